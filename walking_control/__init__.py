@@ -1,0 +1,1 @@
+"""walking_control."""
