@@ -1,0 +1,119 @@
+"""Scenario files: every shipped one loads; bad values give clear errors."""
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from cosim.scenario import (
+    MODES,
+    SOLE_KINDS,
+    list_scenarios,
+    load_scenario,
+)
+
+REQUIRED = {"paper_flat", "paper_gravel", "gravel_8_steps", "plank_to_gravel"}
+
+GOOD = """
+name = "{name}"
+[plan]
+preset = "paper"
+[terrain]
+kind = "gravel"
+seed = 3
+stone_min = 0.010
+stone_max = 0.020
+[run]
+settle_time = 1.5
+"""
+
+
+def _write(tmp_path, text, name="case"):
+    p = tmp_path / f"{name}.toml"
+    p.write_text(text.format(name=name))
+    return p
+
+
+def test_required_scenarios_are_shipped_and_load():
+    names = set(list_scenarios())
+    assert REQUIRED <= names
+    for name in names:
+        sc = load_scenario(name)
+        assert sc.name == name
+        assert sc.sole in SOLE_KINDS
+        assert sc.control_period == pytest.approx(0.005)
+        assert sc.fall_height == pytest.approx(0.5)
+        assert sc.final_com_tolerance == pytest.approx(0.05)
+        assert sc.settle_time >= 0
+
+
+def test_paper_scenarios_match_the_paper():
+    flat, gravel = load_scenario("paper_flat"), load_scenario("paper_gravel")
+    assert flat.plan == {"preset": "paper"} and gravel.plan == {"preset": "paper"}
+    assert flat.terrain_kind == "flat"
+    assert gravel.terrain_kind == "gravel"
+    assert gravel.terrain["stone_min"] == pytest.approx(0.010)
+    assert gravel.terrain["stone_max"] == pytest.approx(0.020)
+    for name in ("gravel_8_steps", "plank_to_gravel"):
+        sc = load_scenario(name)
+        assert sc.plan["n_steps"] == 8
+        assert sc.plan["ssp"] == pytest.approx(1.0) and sc.plan["dsp"] == pytest.approx(2.0)
+
+
+def test_good_file_loads(tmp_path):
+    sc = load_scenario(_write(tmp_path, GOOD))
+    assert sc.terrain == {"seed": 3, "stone_min": 0.010, "stone_max": 0.020}
+    assert sc.settle_time == 1.5
+    assert sc.sole == "bed" and sc.noise_preset == "default"
+    assert MODES == ("closed_loop", "open_loop", "rigid")
+
+
+@pytest.mark.parametrize(
+    "old,new,pattern",
+    [
+        ("settle_time = 1.5", "settle_time = -1.0", r"\[run\] settle_time = -1.0 is invalid; allowed: a number >= 0"),
+        ("settle_time = 1.5", "settle_tme = 1.0", r"\[run\] key 'settle_tme' is unknown; allowed keys: .*settle_time"),
+        ('kind = "gravel"', 'kind = "lava"', r"\[terrain\] kind = 'lava' is invalid; allowed: flat, gravel, plank_to_gravel"),
+        ("seed = 3", "seed = -2", r"\[terrain\] seed = -2 is invalid; allowed: an integer >= 0"),
+        ("seed = 3", "seed = 1.5", r"\[terrain\] seed = 1.5 is invalid"),
+        ("stone_min = 0.010", "stone_min = 0.030", r"stone_min = 0.03 must not exceed stone_max = 0.02"),
+        ("stone_min = 0.010", "stone_size = 0.01", r"\[terrain\] key 'stone_size' is unknown"),
+        ('preset = "paper"', 'preset = "fast"', r"\[plan\] preset = 'fast' is invalid; allowed: paper"),
+        ('preset = "paper"', "n_steps = 4\nssp = -1.0", r"\[plan\] ssp = -1.0 is invalid; allowed: a number > 0"),
+        ('preset = "paper"', "n_steps = 0", r"\[plan\] n_steps = 0 is invalid"),
+        ('preset = "paper"', 'preset = "paper"\nn_steps = 3', r"takes no other keys"),
+        ("[run]", "[sole]\nkind = \"ffrf2\"\n[run]", r"\[sole\] kind = 'ffrf2' is invalid; allowed: bed, rigid"),
+        ("[run]", "[colour]\nred = 1\n[run]", r"top-level key 'colour' is unknown"),
+        ("[run]", "[noise]\nimu_std = -0.1\n[run]", r"\[noise\] imu_std = -0.1 is invalid"),
+        ("settle_time = 1.5", "start = [0.0, 1.0]", r"\[run\] start = \[0.0, 1.0\] is invalid"),
+        ("settle_time = 1.5", "control_period = 0", r"\[run\] control_period = 0 is invalid; allowed: a number > 0"),
+    ],
+)
+def test_bad_values_give_clear_errors(tmp_path, old, new, pattern):
+    assert old in GOOD
+    path = _write(tmp_path, GOOD.replace(old, new, 1))
+    with pytest.raises(ValueError) as info:
+        load_scenario(path)
+    msg = str(info.value)
+    assert str(path) in msg, msg
+    assert re.search(pattern, msg), msg
+
+
+def test_name_must_match_file_and_unknown_name(tmp_path):
+    p = tmp_path / "other.toml"
+    p.write_text(GOOD.format(name="case"))
+    with pytest.raises(ValueError, match="must match the file name 'other'"):
+        load_scenario(p)
+    with pytest.raises(ValueError, match="scenario 'no_such' is unknown; shipped scenarios: .*paper_flat"):
+        load_scenario("no_such")
+    bad = tmp_path / "broken.toml"
+    bad.write_text("name = \n")
+    with pytest.raises(ValueError, match="not valid TOML"):
+        load_scenario(bad)
+
+
+def test_with_overrides_checks_sole():
+    sc = load_scenario("paper_flat")
+    assert sc.with_overrides(sole="rigid").sole == "rigid"
+    with pytest.raises(ValueError, match="allowed: bed, rigid"):
+        sc.with_overrides(sole="jelly")
