@@ -1,0 +1,177 @@
+"""Linear (small-strain) FEM of the foam sole with scikit-fem.
+
+- :func:`assemble`: stiffness K and mass M (scipy CSR) on a hex (``MeshHex``) or wedge
+  (``MeshWedge1``) mesh, vector trilinear elements, DOFs interleaved x, y, z per node
+  (node i has DOFs 3i, 3i+1, 3i+2 — the order Exudyn's ``FEMinterface`` expects).
+- :func:`condense_plate`: bottom face bonded to rigid flat ground (Dirichlet), top face
+  bonded to a rigid plate; the plate's 6 DoF are kept and everything else is eliminated
+  as a block (Schur complement on the interior DOFs, one sparse factorization, 6 right
+  hand sides). Returns K6 and the 6 static plate modes.
+- :func:`plate_stiffness`: K6 for a material and a mesh (the common entry point).
+
+K6 convention (see ``sole_fem.model``): the wrench applied to the plate, reduced to the
+reference point (default: the centre of the top face, the sole-frame origin), per unit
+plate displacement q = [t_x, t_y, t_z, θ_x, θ_y, θ_z] (m, rad); a top node at r moves by
+t + θ × (r − r_ref).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+import skfem
+from skfem import BilinearForm
+from skfem.helpers import dot
+from skfem.models.elasticity import lame_parameters, linear_elasticity
+
+from .material import Material
+from .mesh import bottom_nodes, top_nodes
+
+#: Quadrature order for trilinear hexes: 2×2×2 Gauss points give the same K as the
+#: default rule (field notes) at about 1/9 of the cost; 3 is the smallest order skfem
+#: maps to that rule.
+HEX_INTORDER = 3
+
+
+def element_for(mesh) -> skfem.ElementVector:
+    """Vector first-order element matching the mesh type."""
+    if isinstance(mesh, skfem.MeshHex):
+        return skfem.ElementVector(skfem.ElementHex1())
+    if isinstance(mesh, skfem.MeshWedge1):
+        return skfem.ElementVector(skfem.ElementWedge1())
+    raise ValueError(f"unsupported mesh type {type(mesh).__name__}: use MeshHex or MeshWedge1")
+
+
+def make_basis(mesh, intorder: int | None = None) -> skfem.CellBasis:
+    """Vector basis with the quadrature used throughout ``sole_fem``."""
+    if intorder is None and isinstance(mesh, skfem.MeshHex):
+        intorder = HEX_INTORDER
+    kw = {} if intorder is None else {"intorder": intorder}
+    return skfem.Basis(mesh, element_for(mesh), **kw)
+
+
+def _mass_form(rho: float):
+    @BilinearForm
+    def mass(u, v, w):
+        return rho * dot(u, v)
+
+    return mass
+
+
+@dataclass
+class SoleMatrices:
+    """Assembled linear FEM of one sole mesh.
+
+    Attributes:
+        mesh: the scikit-fem mesh (m).
+        basis: the vector basis used.
+        K: (3n, 3n) stiffness, N/m, CSR.
+        M: (3n, 3n) consistent mass, kg, CSR (None if not requested).
+        top: node indices of the top face (bonded to the plate).
+        bottom: node indices of the bottom face (bonded to the ground).
+    """
+
+    mesh: object
+    basis: object
+    K: sp.csr_matrix
+    M: sp.csr_matrix | None
+    top: np.ndarray
+    bottom: np.ndarray
+
+    @property
+    def n_nodes(self) -> int:
+        return int(self.mesh.p.shape[1])
+
+    @property
+    def n_elements(self) -> int:
+        return int(self.mesh.t.shape[1])
+
+
+def assemble(mesh, material: Material | None = None, with_mass: bool = True,
+             intorder: int | None = None) -> SoleMatrices:
+    """Assemble K (and M) of the linear-elastic sole (SI units)."""
+    material = material or Material()
+    if not isinstance(material, Material):
+        raise ValueError(f"material must be a sole_fem.material.Material, got {type(material).__name__}")
+    basis = make_basis(mesh, intorder)
+    nd = basis.nodal_dofs
+    if not np.array_equal(nd, np.arange(3 * mesh.p.shape[1]).reshape(-1, 3).T):
+        raise RuntimeError("unexpected DOF layout: expected x, y, z interleaved per node")
+    lam, mu = lame_parameters(material.E, material.nu)
+    K = linear_elasticity(lam, mu).assemble(basis).tocsr()
+    M = _mass_form(material.density).assemble(basis).tocsr() if with_mass else None
+    top, bottom = top_nodes(mesh), bottom_nodes(mesh)
+    if len(top) < 3 or len(bottom) < 3:
+        raise ValueError("the mesh must have nodes on its top face z = 0 and bottom face z = -H")
+    return SoleMatrices(mesh, basis, K, M, top, bottom)
+
+
+def rigid_map(points: np.ndarray, ref=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """(3m, 6) map from plate motion q = [t, θ] to the displacements of m points
+    (3, m) attached to it, interleaved x, y, z: u = t + θ × (p − ref)."""
+    r = np.asarray(points, float).T - np.asarray(ref, float)
+    m = r.shape[0]
+    T = np.zeros((m, 3, 6))
+    T[:, 0, 0] = T[:, 1, 1] = T[:, 2, 2] = 1.0
+    # θ × r = [θy rz − θz ry, θz rx − θx rz, θx ry − θy rx]
+    T[:, 0, 4], T[:, 0, 5] = r[:, 2], -r[:, 1]
+    T[:, 1, 3], T[:, 1, 5] = -r[:, 2], r[:, 0]
+    T[:, 2, 3], T[:, 2, 4] = r[:, 1], -r[:, 0]
+    return T.reshape(3 * m, 6)
+
+
+@dataclass
+class PlateCondensation:
+    """Result of :func:`condense_plate`.
+
+    Attributes:
+        K6: (6, 6) plate stiffness at ``ref`` (N/m, N/rad, N·m/m, N·m/rad).
+        modes: (3n, 6) nodal displacements for a unit plate motion along each of the
+            6 coordinates (bottom fixed); the static response to q is ``modes @ q``.
+        ref: (3,) reference point, m.
+    """
+
+    K6: np.ndarray
+    modes: np.ndarray
+    ref: np.ndarray
+
+    def displacement(self, q) -> np.ndarray:
+        """(3n,) nodal displacements (m) for plate motion q = [t, θ] (m, rad)."""
+        return self.modes @ np.asarray(q, float)
+
+    def plate_motion(self, wrench) -> np.ndarray:
+        """q = K6⁻¹ w: plate motion under the applied wrench w (N, N·m) at ``ref``."""
+        return np.linalg.solve(self.K6, np.asarray(wrench, float))
+
+
+def condense_plate(mats: SoleMatrices, ref=(0.0, 0.0, 0.0)) -> PlateCondensation:
+    """Bottom bonded, top bonded to a rigid plate: K6 by a block Schur complement."""
+    n = mats.n_nodes
+    ndof = 3 * n
+    top_d = (3 * mats.top[:, None] + np.arange(3)).ravel()
+    bot_d = (3 * mats.bottom[:, None] + np.arange(3)).ravel()
+    fixed = np.zeros(ndof, bool)
+    fixed[top_d] = True
+    fixed[bot_d] = True
+    if np.intersect1d(top_d, bot_d).size:
+        raise ValueError("top and bottom faces share nodes: the sole has zero thickness")
+    inner = np.flatnonzero(~fixed)
+    T = rigid_map(mats.mesh.p[:, mats.top], ref)
+    K = mats.K
+    U = np.zeros((ndof, 6))
+    U[top_d] = T
+    if inner.size:
+        K_II = K[inner][:, inner].tocsc()
+        rhs = -(K[inner][:, top_d] @ T)
+        U[inner] = spla.splu(K_II).solve(rhs)
+    K6 = U.T @ (K @ U)
+    K6 = 0.5 * (K6 + K6.T)
+    return PlateCondensation(K6=K6, modes=U, ref=np.asarray(ref, float))
+
+
+def plate_stiffness(material: Material, mesh, ref=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """K6 (6×6, SI) of the sole mesh made of ``material``, at the point ``ref``
+    (default: the top-face centre, the sole-frame origin)."""
+    return condense_plate(assemble(mesh, material, with_mass=False), ref).K6

@@ -1,0 +1,165 @@
+"""One call from sole parameters to K6, J(μ0) and δ0: what ``softsole stiffness`` prints
+and what ``sole_fem.presets`` stores.
+
+The hook for the contact-linearized J(μ0): :data:`JACOBIAN_METHODS` maps a method name
+to a function ``f(ctx) -> (J, delta0)`` where ``ctx`` is a :class:`StiffnessContext`
+(material, size, F_z0, mesh, assembled matrices, plate condensation). The default
+:data:`DEFAULT_JACOBIAN_METHOD` is ``"linear_chain_rule"``: J from K6 by the chain rule
+and δ0 = K6⁻¹ · (−w0) (linear elastic, bonded bottom, no lift-off). ``sole_fem`` part 2
+registers its nonlinear/contact method here and may switch the default.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .material import Material
+from .model import GRAVITY, SoleModel
+
+#: Default sole size (L, W, H), m.
+DEFAULT_SIZE = (0.224, 0.13, 0.02)
+#: Default robot mass, kg (F_z0 = M g / 2).
+DEFAULT_MASS = 39.0
+#: Default structured hex mesh (nx, ny, nz), chosen by the convergence study
+#: (``sole_fem.convergence``).
+DEFAULT_MESH = (23, 13, 4)
+
+
+@dataclass
+class StiffnessContext:
+    """Everything a J(μ0) method may need (SI units)."""
+
+    material: Material
+    size: tuple
+    fz0: float
+    mesh: object
+    matrices: object
+    condensation: object
+
+
+@dataclass
+class StiffnessResult:
+    """Result of :func:`compute_stiffness`.
+
+    Attributes:
+        K6: plate stiffness at the top-face centre (order x, y, z, rx, ry, rz; SI).
+        J: ∂μ/∂δ at μ0.
+        delta0: nominal deformation (m, rad).
+        fz0: nominal vertical force, N.
+        n_nodes, n_elements: mesh size.
+        mesh_divisions: (nx, ny, nz).
+        jacobian_method: name of the J(μ0) method used.
+        wall_time_s: wall time of the whole computation, s.
+        sole_model: the resulting :class:`SoleModel`.
+    """
+
+    K6: np.ndarray
+    J: np.ndarray
+    delta0: np.ndarray
+    fz0: float
+    n_nodes: int
+    n_elements: int
+    mesh_divisions: tuple
+    jacobian_method: str
+    wall_time_s: float
+    sole_model: SoleModel
+    extra: dict = field(default_factory=dict)
+
+    def to_json_dict(self) -> dict:
+        return {
+            "reference_point": "centre of the sole's top face (sole frame origin), x forward, z up",
+            "K6": self.K6.tolist(),
+            "J": self.J.tolist(),
+            "delta0": self.delta0.tolist(),
+            "fz0": self.fz0,
+            "mesh": {"nodes": self.n_nodes, "elements": self.n_elements,
+                     "divisions": list(self.mesh_divisions)},
+            "jacobian_method": self.jacobian_method,
+            "wall_time_s": self.wall_time_s,
+        }
+
+
+def _linear_chain_rule(ctx: StiffnessContext):
+    K6 = ctx.condensation.K6
+    w0 = np.array([0.0, 0.0, ctx.fz0, 0.0, 0.0, 0.0])
+    tmp = SoleModel.from_K6(K6, ctx.fz0, *ctx.size)
+    return tmp.J, -np.linalg.solve(K6, w0)
+
+
+JACOBIAN_METHODS = {"linear_chain_rule": _linear_chain_rule}
+DEFAULT_JACOBIAN_METHOD = "linear_chain_rule"
+
+
+def _check_size(size):
+    try:
+        vals = [float(v) for v in size]
+    except (TypeError, ValueError):
+        raise ValueError(f"size must be three lengths L W H in m, got {size!r}") from None
+    if len(vals) != 3:
+        raise ValueError(f"size must be three lengths L W H in m, got {size!r}")
+    for name, v in zip("LWH", vals):
+        if not np.isfinite(v) or v <= 0:
+            raise ValueError(f"size {name} must be a positive finite length in m, got {v!r}")
+    if vals[2] >= min(vals[0], vals[1]):
+        raise ValueError(f"sole thickness H = {vals[2]} m must be smaller than its length and width")
+    return tuple(vals)
+
+
+def compute_stiffness(material: Material | None = None, size=DEFAULT_SIZE, mass: float = DEFAULT_MASS,
+                      mesh=DEFAULT_MESH, jacobian_method: str | None = None) -> StiffnessResult:
+    """K6, J(μ0), δ0 of a rectangular sole.
+
+    Args:
+        material: foam (default: the paper's E = 0.32 MPa, ν = 0.31).
+        size: (L, W, H), m.
+        mass: robot mass M, kg; F_z0 = M g / 2.
+        mesh: (nx, ny, nz) hex divisions.
+        jacobian_method: a key of :data:`JACOBIAN_METHODS` (default
+            :data:`DEFAULT_JACOBIAN_METHOD`).
+    """
+    from .linear import assemble, condense_plate
+    from .mesh import box_mesh
+
+    t0 = time.perf_counter()
+    material = material or Material()
+    size = _check_size(size)
+    try:
+        mass = float(mass)
+    except (TypeError, ValueError):
+        raise ValueError(f"mass must be a positive number of kg, got {mass!r}") from None
+    if not np.isfinite(mass) or mass <= 0:
+        raise ValueError(f"mass must be a positive finite number of kg, got {mass!r}")
+    try:
+        divs = tuple(int(n) for n in mesh)
+    except (TypeError, ValueError):
+        raise ValueError(f"mesh must be three integers NX NY NZ, got {mesh!r}") from None
+    if len(divs) != 3 or any(d < 1 for d in divs) or any(int(a) != a for a in mesh):
+        raise ValueError(f"mesh must be three integers NX NY NZ ≥ 1, got {mesh!r}")
+    if np.prod(divs) > 200_000:
+        raise ValueError(f"mesh {divs} has {np.prod(divs)} elements; at most 200000 are allowed")
+    method = jacobian_method or DEFAULT_JACOBIAN_METHOD
+    if method not in JACOBIAN_METHODS:
+        raise ValueError(f"unknown jacobian method {method!r}; known: {sorted(JACOBIAN_METHODS)}")
+    fz0 = mass * GRAVITY / 2.0
+    m = box_mesh(*size, *divs)
+    mats = assemble(m, material, with_mass=False)
+    cond = condense_plate(mats)
+    ctx = StiffnessContext(material, size, fz0, m, mats, cond)
+    J, delta0 = JACOBIAN_METHODS[method](ctx)
+    sole = SoleModel(
+        length=size[0], width=size[1], thickness=size[2], fz0=fz0, K6=cond.K6, J=J, delta0=delta0,
+        meta={
+            "material": material.to_dict(),
+            "mesh": {"type": "hex", "divisions": list(divs), "nodes": mats.n_nodes,
+                     "elements": mats.n_elements},
+            "jacobian_method": method,
+            "reference_point": "centre of the sole's top face",
+            "generator": "sole_fem.stiffness.compute_stiffness",
+        },
+    )
+    wall = time.perf_counter() - t0
+    return StiffnessResult(K6=cond.K6, J=J, delta0=np.asarray(delta0, float), fz0=fz0,
+                           n_nodes=mats.n_nodes, n_elements=mats.n_elements, mesh_divisions=divs,
+                           jacobian_method=method, wall_time_s=wall, sole_model=sole)
