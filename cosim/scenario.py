@@ -21,11 +21,15 @@ file, the ``[section] key`` and what is allowed. Schema (units in brackets)::
     [terrain]
     kind = "flat" | "gravel" | "plank_to_gravel"
     seed = 0                           # [-] gravel packing seed, >= 0
-    stone_min = 0.010                  # [m] smallest stone diameter
-    stone_max = 0.020                  # [m] largest stone diameter
-    plank_length = 0.30                # [m] plank_to_gravel only: plank from x = x0
-    plank_height = 0.0                 # [m] plank_to_gravel only: top of the plank
-    ...                                # see TERRAIN_KEYS for each kind
+    stone_min = 0.010                  # [m] smallest stone diameter (GravelGround d_min)
+    stone_max = 0.020                  # [m] largest stone diameter (GravelGround d_max)
+    packing = 0.6                      # [-] covered area fraction, relief = 0.004 [m]
+    z = 0.0                            # [m] height of the highest stone tops / flat ground
+    x_min = -0.35                      # [m] gravel patch x_min, x_max, y_min, y_max
+    plank_length = 0.50                # [m] plank_to_gravel: plank over [x_min, x_min + length]
+    plank_height = 0.0                 # [m] plank_to_gravel: top of the plank
+    width = 0.6                        # [m] plank_to_gravel: width of plank and gravel
+    # (see TERRAIN_KEYS for the keys of each kind)
 
     [sole]
     kind = "bed" | "rigid"             # default simulated sole (``--sole`` overrides)
@@ -92,16 +96,16 @@ _GRAVEL = {
     "seed": _SEED,
     "stone_min": _POS,
     "stone_max": _POS,
+    "packing": _POS,
+    "relief": _NONNEG,
+    "z": _ANY,
     "x_min": _ANY,
     "x_max": _ANY,
-    "y_min": _ANY,
-    "y_max": _ANY,
-    "z": _ANY,
 }
 TERRAIN_KEYS = {
     "flat": {"z": _ANY},
-    "gravel": dict(_GRAVEL),
-    "plank_to_gravel": {**_GRAVEL, "plank_length": _POS, "plank_height": _ANY},
+    "gravel": {**_GRAVEL, "y_min": _ANY, "y_max": _ANY},
+    "plank_to_gravel": {**_GRAVEL, "plank_length": _POS, "plank_height": _ANY, "width": _POS},
 }
 
 RUN_KEYS = {
@@ -165,7 +169,7 @@ class Scenario:
                 return ground.FlatGround(**p)
             if self.terrain_kind == "gravel":
                 return ground.GravelGround(**_gravel_kwargs(p))
-            return ground.PlankToGravel(**_plank_kwargs(p))
+            return ground.PlankToGravel.make(**_plank_kwargs(p))
         except (TypeError, ValueError) as exc:
             raise ValueError(f"{self._where()}: [terrain] {exc}") from exc
 
@@ -221,14 +225,32 @@ def _noise_from_dataclass(sensors_sim, preset: str, overrides: dict, where: str)
     return dataclasses.replace(base, **overrides)
 
 
+_STONE_KEYS = {"stone_min": "d_min", "stone_max": "d_max", "packing": "packing",
+               "relief": "relief", "z": "z", "seed": "seed"}
+
+
 def _gravel_kwargs(p: dict) -> dict:
     """Map scenario gravel keys to ``sole_fem.ground.GravelGround`` arguments."""
-    return dict(p)
+    kw = {_STONE_KEYS[k]: v for k, v in p.items() if k in _STONE_KEYS}
+    defaults = (-0.5, 0.5, -0.3, 0.3)  # GravelGround's default extent (m)
+    kw["extent"] = tuple(p.get(k, d) for k, d in zip(("x_min", "x_max", "y_min", "y_max"), defaults))
+    return kw
 
 
 def _plank_kwargs(p: dict) -> dict:
-    """Map scenario plank-to-gravel keys to ``sole_fem.ground.PlankToGravel`` arguments."""
-    return dict(p)
+    """Map scenario plank-to-gravel keys to ``sole_fem.ground.PlankToGravel.make`` arguments."""
+    kw = {_STONE_KEYS[k]: v for k, v in p.items() if k in _STONE_KEYS}
+    x_start = p.get("x_min", -0.5)
+    plank_length = p.get("plank_length", 0.5)
+    x_max = p.get("x_max", x_start + plank_length + 1.0)
+    if x_max <= x_start + plank_length:
+        raise ValueError(
+            f"x_max = {x_max} m leaves no gravel after the plank (x_min + plank_length = "
+            f"{x_start + plank_length} m); allowed: x_max > x_min + plank_length"
+        )
+    kw.update(plank_length=plank_length, plank_top=p.get("plank_height", 0.0), x_start=x_start,
+              gravel_length=x_max - x_start - plank_length, width=p.get("width", 0.6))
+    return kw
 
 
 # ------------------------------------------------------------------- loading

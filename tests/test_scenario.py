@@ -117,3 +117,30 @@ def test_with_overrides_checks_sole():
     assert sc.with_overrides(sole="rigid").sole == "rigid"
     with pytest.raises(ValueError, match="allowed: bed, rigid"):
         sc.with_overrides(sole="jelly")
+
+
+def test_shipped_terrains_build_as_specified():
+    import numpy as np
+
+    for name in list_scenarios():
+        sc = load_scenario(name)
+        ground = sc.build_terrain()
+        if sc.terrain_kind == "flat":
+            assert float(ground.height(0.3, -0.2)) == sc.terrain.get("z", 0.0)
+            continue
+        gravel = ground.gravel if sc.terrain_kind == "plank_to_gravel" else ground
+        d = gravel.diameters
+        assert d.min() >= sc.terrain["stone_min"] - 1e-12 and d.max() <= sc.terrain["stone_max"] + 1e-12
+        # The whole walk (feet start at x = 0, 0.224 m long) lies on the terrain's extent.
+        assert ground.extent[0] <= -0.15 and ground.extent[1] >= 0.40
+        if sc.terrain_kind == "plank_to_gravel":
+            x_end = sc.terrain["x_min"] + sc.terrain["plank_length"]
+            assert ground.x_end == pytest.approx(x_end)
+            assert np.all(ground.height(np.linspace(-0.3, x_end - 1e-3, 20), 0.0) == sc.terrain["plank_height"])
+
+
+def test_terrain_errors_name_the_file(tmp_path):
+    text = GOOD.replace('kind = "gravel"', 'kind = "plank_to_gravel"\nplank_length = 0.5\nx_min = -0.3\nx_max = 0.1')
+    sc = load_scenario(_write(tmp_path, text))
+    with pytest.raises(ValueError, match=r"case.toml: \[terrain\] x_max = 0.1 m leaves no gravel after the plank"):
+        sc.build_terrain()
