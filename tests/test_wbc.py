@@ -1,0 +1,118 @@
+"""Whole-body QP: reaches CoM and feet targets within joint limits; scene invariance."""
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from walking_control.robot_model import build_pinocchio_model, half_sitting_q
+from walking_control.wbc import WbcConfig, WholeBodyQP, rot_z
+
+
+@pytest.fixture(scope="module")
+def model():
+    return build_pinocchio_model()
+
+
+def _targets(qp):
+    k = qp.kinematics()
+    com = k["com"] + np.array([0.02, -0.03, -0.015])
+    XR = k["right"].copy()
+    XL = k["left"].copy()
+    XL[:3, 3] += [0.05, 0.01, 0.02]
+    XL[:3, :3] = rot_z(0.1) @ XL[:3, :3]
+    return com, XR, XL
+
+
+def _rot_err(Ra, Rb):
+    return float(np.linalg.norm(pin.log3(Ra.T @ Rb)))
+
+
+def test_reaches_com_and_feet_targets_within_limits(model):
+    q0 = half_sitting_q(model)
+    qp = WholeBodyQP(model, q0)
+    com, XR, XL = _targets(qp)
+    q_prev = qp.q.copy()
+    vmax = model.velocityLimit[6:] * qp.config.dt
+    for _ in range(40):
+        qp.step(com, XR, XL)
+        dqj = qp.q[7:] - q_prev[7:]
+        assert np.all(np.abs(dqj) <= vmax * (1 + 1e-6) + 1e-9)
+        q_prev = qp.q.copy()
+    k = qp.kinematics()
+    assert np.linalg.norm(k["com"] - com) < 1e-3
+    for key, X in (("right", XR), ("left", XL)):
+        assert np.linalg.norm(k[key][:3, 3] - X[:3, 3]) < 1e-3
+        assert _rot_err(k[key][:3, :3], X[:3, :3]) < 1e-3
+    # pelvis upright (roll/pitch), yaw halfway between the feet
+    Rp = k["pelvis"][:3, :3]
+    assert abs(Rp[2, 0]) < 2e-3 and abs(Rp[2, 1]) < 2e-3
+    assert abs(np.arctan2(Rp[1, 0], Rp[0, 0]) - 0.05) < 5e-3
+    qj = qp.q[7:]
+    assert np.all(qj >= model.lowerPositionLimit[7:] - 1e-9)
+    assert np.all(qj <= model.upperPositionLimit[7:] + 1e-9)
+    assert qp.residuals["com_err"] < 1e-3
+
+
+def test_position_limits_hold_when_the_target_needs_more():
+    model = build_pinocchio_model()
+    q0 = half_sitting_q(model)
+    knees = [3, 9]  # R_KNEE_P, L_KNEE_P in q[7:]
+    for j in knees:  # half-sitting knee is 0.72 rad: leave it 0.08 rad of travel
+        model.upperPositionLimit[7 + j] = 0.80
+    cfg = WbcConfig(position_margin=0.0)
+    qp = WholeBodyQP(model, q0, cfg)
+    k = qp.kinematics()
+    com = k["com"] + np.array([0.0, 0.0, -0.10])  # a squat deeper than the knees allow
+    for _ in range(60):
+        qp.step(com, k["right"], k["left"])
+    qj = qp.q[7:]
+    lo, hi = model.lowerPositionLimit[7:], model.upperPositionLimit[7:]
+    assert np.all(qj >= lo - 1e-7) and np.all(qj <= hi + 1e-7)
+    np.testing.assert_allclose(qj[knees], 0.80, atol=1e-6)  # the bound is active
+    assert qp.kinematics()["com"][2] > com[2] + 0.01  # so the CoM target is not reached
+    assert np.all(np.isfinite(qp.q))
+
+
+def _move_scene(q, X_new_old):
+    """Apply a rigid world transform to the floating base of q."""
+    M = pin.XYZQUATToSE3(q[:7])
+    out = q.copy()
+    out[:7] = pin.SE3ToXYZQUAT(X_new_old * M)
+    return out
+
+
+@pytest.mark.parametrize("yaw, shift", [(0.7, (1.3, -0.4, 0.05)), (-2.5, (-3.0, 2.0, 0.0))])
+def test_translating_and_yawing_the_scene_leaves_joint_commands_unchanged(model, yaw, shift):
+    q0 = half_sitting_q(model)
+    a = WholeBodyQP(model, q0)
+    com, XR, XL = _targets(a)
+    T = pin.SE3(rot_z(yaw), np.array(shift))
+    b = WholeBodyQP(model, _move_scene(q0, T))
+    Th = T.homogeneous
+    for _ in range(15):
+        ja = a.step(com, XR, XL)
+        jb = b.step(Th[:3, :3] @ com + Th[:3, 3], Th @ XR, Th @ XL)
+        np.testing.assert_allclose(jb, ja, atol=1e-7)
+    # and the floating bases are related by the same transform
+    Ma = pin.XYZQUATToSE3(a.q[:7])
+    Mb = pin.XYZQUATToSE3(b.q[:7])
+    np.testing.assert_allclose((T * Ma).homogeneous, Mb.homogeneous, atol=1e-7)
+
+
+def test_non_finite_target_is_a_clear_error_and_keeps_the_command(model):
+    q0 = half_sitting_q(model)
+    qp = WholeBodyQP(model, q0)
+    k = qp.kinematics()
+    with pytest.raises(ValueError, match="non-finite"):
+        qp.step(np.array([np.nan, 0.0, 0.7]), k["right"], k["left"])
+    np.testing.assert_array_equal(qp.q, q0)
+
+
+def test_bad_configuration_is_rejected(model):
+    with pytest.raises(ValueError, match="per-tick gain"):
+        WbcConfig(k_com=1.5).validate()
+    with pytest.raises(ValueError, match="positive time step"):
+        WholeBodyQP(model, half_sitting_q(model), WbcConfig(dt=0.0))
+    with pytest.raises(ValueError, match="frame 'nope'"):
+        WholeBodyQP(model, half_sitting_q(model), WbcConfig(torso_frame="nope"))
+    with pytest.raises(ValueError, match="configuration"):
+        WholeBodyQP(model, np.zeros(3))

@@ -1,0 +1,350 @@
+"""Whole-body QP: differential inverse kinematics for a position-controlled humanoid.
+
+Each 5 ms tick the controller asks for one configuration step ``Δq`` (a tangent
+vector of the Pinocchio configuration space, size ``nv``) minimizing
+
+    Σ_tasks w_t ‖J_t Δq − k_t e_t‖²  +  w_p ‖Δq_j + k_p (q_j − q_j^hs)‖²  +  w_d ‖Δq‖²
+
+subject to the joint position limits ``q_lo + m ≤ q_j + Δq_j ≤ q_hi − m`` and the joint
+velocity limits ``|Δq_j| ≤ s · v_max · dt`` (both as ProxSuite box constraints), then
+integrates ``q ← q ⊕ Δq`` (``pinocchio.integrate``). The tasks are
+
+- CoM: ``e = c^ref − c`` (world frame, m);
+- each foot's sole frame (``r_sole``, ``l_sole``), 6D: ``e = [p^ref − p, log3(R^ref Rᵀ)]``
+  in the frame located at the sole origin with world-aligned axes (Pinocchio's
+  ``LOCAL_WORLD_ALIGNED``), m and rad;
+- the pelvis and the torso kept upright: their orientation error to ``R_z(ψ)``, where ψ
+  is the mean yaw of the two foot targets (or a given yaw), rad;
+- posture regularization toward half-sitting (``q^hs``), joints only.
+
+Gains ``k_t`` are per tick (1 = try to remove the whole error this tick, which is what a
+position-controlled robot wants); weights make the feet dominant, then the CoM, then
+orientations, with posture and damping small enough that a feasible target is reached to
+well under a millimetre (see ``tests/test_wbc.py``).
+
+State: the *commanded* configuration (the robot is position controlled, so the
+controller integrates its own command; the measured configuration only enters through
+the stabilizer's references, see ``walking_control.controller``). The free-flyer part of
+that commanded configuration lives in the same world frame as the foot references: the
+stance-foot tasks pin it there, which is the same "contacts do not translate" anchoring
+the observer uses.
+
+Every task is written in the world frame with the free-flyer's tangent in the base frame
+(Pinocchio's convention), and the upright target follows the feet's yaw, so translating
+and yawing the whole scene (robot and targets) leaves the joint commands unchanged.
+
+Assembly cost (measured in ``benchmarks/bench_controller.py``): the dense task rows are
+written into one preallocated ``(m, nv)`` array and ``H = AᵀA`` is a single BLAS call;
+the posture and damping terms only touch the diagonal.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import math
+
+import numpy as np
+
+__all__ = ["WbcConfig", "WholeBodyQP", "yaw_of", "rot_z"]
+
+
+@dataclass
+class WbcConfig:
+    """Weights, per-tick gains and limits of the whole-body QP (dimensionless unless stated).
+
+    dt: tick, s. The weights multiply squared errors in m² (CoM, feet positions) or
+    rad² (orientations, posture).
+    """
+
+    dt: float = 0.005
+    w_com: float = 100.0
+    w_foot: float = 1000.0
+    w_pelvis: float = 10.0
+    w_torso: float = 10.0
+    w_posture: float = 1e-3
+    w_damping: float = 1e-6
+    k_com: float = 1.0
+    k_foot: float = 1.0
+    k_orientation: float = 1.0
+    k_posture: float = 0.05
+    velocity_scale: float = 1.0
+    position_margin: float = 0.005
+    eps_abs: float = 1e-9
+    max_iter: int = 200
+    pelvis_frame: str = "pelvis"
+    torso_frame: str = "torso"
+    right_foot_frame: str = "r_sole"
+    left_foot_frame: str = "l_sole"
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` on a non-physical setting."""
+        if not (np.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"wbc.dt must be a positive time step in s, got {self.dt!r}")
+        for name in ("w_com", "w_foot", "w_pelvis", "w_torso", "w_posture", "w_damping"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"wbc.{name} must be a finite weight >= 0, got {v!r}")
+        if not self.w_damping > 0 and not self.w_posture > 0:
+            raise ValueError("wbc: at least one of w_posture, w_damping must be > 0 "
+                             "(the QP Hessian must be positive definite)")
+        for name in ("k_com", "k_foot", "k_orientation", "k_posture"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and 0 <= v <= 1):
+                raise ValueError(f"wbc.{name} is a per-tick gain in [0, 1], got {v!r}")
+        if not (0 < self.velocity_scale <= 1):
+            raise ValueError(f"wbc.velocity_scale must be in (0, 1], got {self.velocity_scale!r}")
+        if not (0 <= self.position_margin < 0.2):
+            raise ValueError(f"wbc.position_margin must be in [0, 0.2) rad, got {self.position_margin!r}")
+        if not (self.eps_abs > 0 and self.max_iter >= 1):
+            raise ValueError("wbc.eps_abs must be > 0 and wbc.max_iter >= 1")
+
+
+def rot_z(yaw: float) -> np.ndarray:
+    """Rotation matrix about z by ``yaw`` rad."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def yaw_of(R: np.ndarray) -> float:
+    """Yaw (rad) of the x axis of rotation ``R`` projected on the ground plane."""
+    return float(np.arctan2(R[1, 0], R[0, 0]))
+
+
+def _log3(R: np.ndarray) -> np.ndarray:
+    """Rotation vector of ``R`` (rad), robust near 0 and π."""
+    cos_t = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
+    cos_t = min(1.0, max(-1.0, cos_t))
+    t = np.arccos(cos_t)
+    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if t < 1e-6:
+        return 0.5 * w
+    if t > np.pi - 1e-6:
+        import pinocchio as pin
+
+        return np.asarray(pin.log3(R))
+    return (0.5 * t / np.sin(t)) * w
+
+
+class WholeBodyQP:
+    """Differential-IK QP (ProxSuite dense, warm started) on a floating-base Pinocchio model.
+
+    Parameters
+    ----------
+    model: ``pinocchio.Model`` with a free-flyer root and the frames named in ``config``.
+    q0: (nq,) initial commanded configuration (e.g. half-sitting).
+    config: ``WbcConfig``.
+    q_posture: (nq,) posture target (defaults to ``q0``).
+    """
+
+    def __init__(self, model, q0, config: WbcConfig | None = None, q_posture=None):
+        import pinocchio as pin
+        from proxsuite import proxqp
+
+        self._pin = pin
+        self.config = config or WbcConfig()
+        self.config.validate()
+        cfg = self.config
+        self.model = model
+        self.data = model.createData()
+        nq, nv = model.nq, model.nv
+        if model.joints[1].shortname() != "JointModelFreeFlyer":
+            raise ValueError("WholeBodyQP needs a free-flyer root joint (pinocchio.JointModelFreeFlyer)")
+        q0 = np.asarray(q0, dtype=float)
+        if q0.shape != (nq,) or not np.isfinite(q0).all():
+            raise ValueError(f"q0 must be a finite ({nq},) configuration, got shape {q0.shape}")
+        self.q = q0.copy()
+        self.q_posture = (q0 if q_posture is None else np.asarray(q_posture, dtype=float)).copy()
+        self.nq, self.nv, self.nj = nq, nv, nv - 6
+
+        def fid(name):
+            if not model.existFrame(name):
+                raise ValueError(f"frame {name!r} is not in the Pinocchio model")
+            return model.getFrameId(name)
+
+        self._fid = {
+            "right": fid(cfg.right_foot_frame),
+            "left": fid(cfg.left_foot_frame),
+            "pelvis": fid(cfg.pelvis_frame),
+            "torso": fid(cfg.torso_frame),
+        }
+        # joint limits (joints only: indices 7.. in q, 6.. in v)
+        self.q_lo = np.asarray(model.lowerPositionLimit[7:], dtype=float).copy()
+        self.q_hi = np.asarray(model.upperPositionLimit[7:], dtype=float).copy()
+        self.v_max = np.asarray(model.velocityLimit[6:], dtype=float).copy()
+        if not (np.isfinite(self.q_lo).all() and np.isfinite(self.q_hi).all()
+                and np.isfinite(self.v_max).all() and (self.v_max > 0).all()):
+            raise ValueError("the model must give finite joint position limits and positive "
+                             "finite velocity limits for every actuated joint")
+
+        # preallocated assembly buffers: rows = com 3, feet 12, pelvis 3, torso 3
+        self._m = 21
+        self._A = np.zeros((self._m, nv))
+        self._e = np.zeros(self._m)
+        self._sw = np.zeros(self._m)  # sqrt of weights per row
+        self._sw[0:3] = np.sqrt(cfg.w_com)
+        self._sw[3:15] = np.sqrt(cfg.w_foot)
+        self._sw[15:18] = np.sqrt(cfg.w_pelvis)
+        self._sw[18:21] = np.sqrt(cfg.w_torso)
+        self._diag = np.full(nv, cfg.w_damping)
+        self._diag[6:] += cfg.w_posture
+        self._lb = np.full(nv, -1e3)
+        self._ub = np.full(nv, 1e3)
+        self._g = np.zeros(nv)
+
+        self._qp = proxqp.dense.QP(nv, 0, 0, True)
+        s = self._qp.settings
+        s.eps_abs = cfg.eps_abs
+        s.eps_rel = 0.0
+        s.max_iter = cfg.max_iter
+        s.verbose = False
+        s.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        self._initialized = False
+        self.dq = np.zeros(nv)
+        self._r = None
+        self._e_last = None
+        self._blocks = np.array([0, 3, 9, 15])
+        self._R_up = np.eye(3)
+        self._fw = (1.0, 1.0)
+        self._wk_post = cfg.w_posture * cfg.k_posture
+        self._vdt = cfg.velocity_scale * self.v_max * cfg.dt
+        self._neg_vdt = -self._vdt
+        self._q_lo_m = self.q_lo + cfg.position_margin
+        self._q_hi_m = self.q_hi - cfg.position_margin
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def joints(self) -> np.ndarray:
+        """(nj,) commanded joint angles, rad (copy)."""
+        return self.q[7:].copy()
+
+    def reset(self, q) -> None:
+        """Set the commanded configuration (e.g. at start-up or after a safe hold)."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.nq,) or not np.isfinite(q).all():
+            raise ValueError(f"reset needs a finite ({self.nq},) configuration")
+        self.q = q.copy()
+
+    def kinematics(self, q=None) -> dict:
+        """CoM (3,) and world poses (4×4) of the task frames at ``q`` (default: commanded)."""
+        pin = self._pin
+        q = self.q if q is None else np.asarray(q, dtype=float)
+        data = self.model.createData()
+        com = pin.centerOfMass(self.model, data, q)
+        pin.updateFramePlacements(self.model, data)
+        out = {"com": np.array(com)}
+        for k, f in self._fid.items():
+            out[k] = data.oMf[f].homogeneous.copy()
+        return out
+
+    # ------------------------------------------------------------------ the tick
+    def step(self, com_ref, X_W_right, X_W_left, yaw_ref: float | None = None,
+             foot_weights=(1.0, 1.0)) -> np.ndarray:
+        """One QP tick toward the targets; returns the new commanded joints (nj,), rad.
+
+        com_ref: (3,) CoM target in W, m. X_W_right / X_W_left: target poses of the sole
+        frames in W, (4, 4) homogeneous matrices or ``pinocchio.SE3``. yaw_ref: upright
+        target yaw, rad (default: mean of the feet targets' yaw). foot_weights:
+        multipliers of ``w_foot`` for (right, left). A non-finite target raises
+        ``ValueError`` (the commanded configuration is left unchanged).
+        """
+        pin = self._pin
+        model, data, cfg = self.model, self.data, self.config
+        S_R = X_W_right if isinstance(X_W_right, pin.SE3) else pin.SE3(np.asarray(X_W_right, dtype=float))
+        S_L = X_W_left if isinstance(X_W_left, pin.SE3) else pin.SE3(np.asarray(X_W_left, dtype=float))
+        q = self.q
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        A, e, sw = self._A, self._e, self._sw
+        A[0:3] = pin.jacobianCenterOfMass(model, data, False)
+        e[0:3] = com_ref
+        e[0:3] -= data.com[0]
+        e[0:3] *= cfg.k_com
+        # feet: 6D error in the sole frame (LOCAL), e = log6(X_W_sole⁻¹ X_W_target)
+        oMf, fid, LOCAL = data.oMf, self._fid, pin.ReferenceFrame.LOCAL
+        fR, fL, fP, fT = fid["right"], fid["left"], fid["pelvis"], fid["torso"]
+        A[3:9] = pin.getFrameJacobian(model, data, fR, LOCAL)
+        e[3:9] = pin.log6(oMf[fR].actInv(S_R)).vector
+        A[9:15] = pin.getFrameJacobian(model, data, fL, LOCAL)
+        e[9:15] = pin.log6(oMf[fL].actInv(S_L)).vector
+        e[3:15] *= cfg.k_foot
+        # upright pelvis and torso, yaw following the feet
+        if yaw_ref is None:
+            RR, RL = S_R.rotation, S_L.rotation
+            yR = math.atan2(RR[1, 0], RR[0, 0])
+            yL = math.atan2(RL[1, 0], RL[0, 0])
+            d = yR - yL
+            yaw_ref = yL + 0.5 * math.atan2(math.sin(d), math.cos(d))
+        c, s_ = math.cos(yaw_ref), math.sin(yaw_ref)
+        R_up = self._R_up
+        R_up[0, 0] = c
+        R_up[0, 1] = -s_
+        R_up[1, 0] = s_
+        R_up[1, 1] = c
+        A[15:18] = pin.getFrameJacobian(model, data, fP, LOCAL)[3:6]
+        e[15:18] = pin.log3(oMf[fP].rotation.T @ R_up)
+        A[18:21] = pin.getFrameJacobian(model, data, fT, LOCAL)[3:6]
+        e[18:21] = pin.log3(oMf[fT].rotation.T @ R_up)
+        e[15:21] *= cfg.k_orientation
+        if not np.isfinite(e).all():
+            raise ValueError("WholeBodyQP.step: non-finite target (CoM, foot pose or yaw)")
+
+        if foot_weights[0] != self._fw[0] or foot_weights[1] != self._fw[1]:
+            self._fw = (float(foot_weights[0]), float(foot_weights[1]))
+            sw[3:9] = math.sqrt(cfg.w_foot * self._fw[0])
+            sw[9:15] = math.sqrt(cfg.w_foot * self._fw[1])
+        As = A * sw[:, None]
+        H = As.T @ As
+        H.ravel()[:: self.nv + 1] += self._diag
+        g = self._g
+        np.dot(As.T, e * sw, out=g)
+        # posture: w_p ‖Δq_j − k_p (q^hs_j − q_j)‖²  →  g_j −= w_p k_p (q^hs_j − q_j)
+        g[6:] += self._wk_post * (self.q_posture[7:] - q[7:])
+        g *= -1.0
+
+        # box: position and velocity limits on joints
+        qj = q[7:]
+        lo = np.maximum(self._q_lo_m - qj, self._neg_vdt)
+        hi = np.minimum(self._q_hi_m - qj, self._vdt)
+        self._lb[6:] = lo
+        self._ub[6:] = np.maximum(hi, lo)
+
+        qp = self._qp
+        if not self._initialized:
+            qp.init(H, g, None, None, None, None, None, self._lb, self._ub)
+            self._initialized = True
+        else:
+            qp.update(H=H, g=g, l_box=self._lb, u_box=self._ub, update_preconditioner=False)
+        qp.solve()
+        dq = qp.results.x
+        if not np.isfinite(dq).all():
+            # never integrate a non-finite step: hold the configuration
+            dq = np.zeros(self.nv)
+        self.dq = dq
+        self._r = A @ dq - e
+        self._e_last = e.copy()
+        self.q = pin.integrate(model, q, dq)
+        return self.q[7:].copy()
+
+    @property
+    def residuals(self) -> dict:
+        """Last tick: task errors before the step (``*_err``) and the linearized
+        residuals after it (``com``, ``right``, ``left``, ``upright``), m / rad, plus the
+        ProxSuite iteration count and primal residual."""
+        if self._r is None:
+            return {}
+        r2 = np.add.reduceat(self._r * self._r, self._blocks)
+        e2 = np.add.reduceat(self._e_last * self._e_last, self._blocks)
+        info = self._qp.results.info
+        return {
+            "com": float(np.sqrt(r2[0])), "right": float(np.sqrt(r2[1])),
+            "left": float(np.sqrt(r2[2])), "upright": float(np.sqrt(r2[3])),
+            "com_err": float(np.sqrt(e2[0])), "right_err": float(np.sqrt(e2[1])),
+            "left_err": float(np.sqrt(e2[2])), "upright_err": float(np.sqrt(e2[3])),
+            "qp_iter": float(info.iter), "qp_pri_res": float(info.pri_res),
+        }
+
+    def residual_vector(self) -> np.ndarray:
+        """(4,) linearized residual norms [com, right, left, upright] of the last tick."""
+        if self._r is None:
+            return np.zeros(4)
+        return np.sqrt(np.add.reduceat(self._r * self._r, self._blocks))
