@@ -1,0 +1,253 @@
+"""Figures of a walk: the paper's Fig. 8 and stick-figure snapshots, as PNGs.
+
+All functions take a *run log*: the flat dict written by ``cosim.logs``
+(``ctrl.*`` = the controller's log, ``truth.*`` = simulator ground truth,
+``sensors.*``), so figures can be redrawn from ``log.npz`` alone
+(``plot_run(read_npz(path), out_dir)``).
+
+Files (paper Fig. 8 panels; "reference" = WPG (d), "control" = commanded (c),
+"measured" = what the robot's sensors give through the controller's observer;
+the simulator's true values are drawn thin and grey-dashed for comparison):
+
+- ``fig8_zmp_com_x.png``, ``fig8_zmp_com_y.png`` — ZMP and COM along x / y (m);
+- ``fig8_grf.png`` — vertical ground reaction force of each foot (N), reference
+  against measured;
+- ``fig8_cop.png`` — CoP of each foot, x and y (m, world), reference against
+  measured;
+- ``snapshots.png`` — the robot as a stick figure (side and front views) at
+  evenly spaced times, from the logged true joint and base configurations
+  through Pinocchio's frame placements, with the terrain profile under the feet.
+
+Public API: ``plot_run(log, out_dir, title="") -> list[Path]``,
+``plot_fig8(...)``, ``plot_snapshots(...)``. PNGs are written atomically.
+"""
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+
+from cosim.logs import atomic_write
+from cosim.metrics import FEET, measured_zmp
+
+_FOOT_SUFFIX = {"right": ("right", "R", "r"), "left": ("left", "L", "l")}
+
+
+def _save(fig, path: Path) -> Path:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    with atomic_write(path, "wb") as fh:
+        fh.write(buf.getvalue())
+    return path
+
+
+def _get(log: dict, *names):
+    for n in names:
+        if n in log:
+            return np.asarray(log[n])
+    return None
+
+
+def foot_signal(log: dict, name: str, foot: str):
+    """A per-foot controller signal, whatever way the controller log stores it.
+
+    Tries ``ctrl.{name}_{right|R|r}``, ``ctrl.{foot}.{name}``, ``ctrl.{foot}_{name}``,
+    then ``ctrl.{name}`` with a foot axis of size 2 (index 0 = right, 1 = left).
+    Returns None when absent.
+    """
+    cands = []
+    for s in _FOOT_SUFFIX[foot]:
+        cands += [f"ctrl.{name}_{s}", f"ctrl.{s}.{name}", f"ctrl.{s}_{name}"]
+    a = _get(log, *cands)
+    if a is not None:
+        return a.astype(float)
+    a = _get(log, f"ctrl.{name}")
+    if a is not None and a.ndim >= 2 and a.shape[1] == 2 and (a.ndim == 3 or name.startswith("fz")):
+        return a[:, FEET.index(foot)].astype(float)
+    return None
+
+
+def _time(log: dict) -> np.ndarray:
+    t = _get(log, "ctrl.t", "truth.t")
+    if t is None:
+        raise ValueError("the run log has neither ctrl.t nor truth.t: cannot plot against time")
+    return t.astype(float)
+
+
+def _line(ax, t, y, axis, **kw):
+    if y is None:
+        return
+    y = np.asarray(y, float)
+    if y.ndim == 2:
+        if y.shape[1] <= axis:
+            return
+        y = y[:, axis]
+    n = min(len(t), len(y))
+    ax.plot(t[:n], y[:n], **kw)
+
+
+def _true_zmp(log: dict):
+    keys = ["truth.right.force", "truth.right.cop", "truth.left.force", "truth.left.cop"]
+    if not all(k in log for k in keys):
+        return None
+    return measured_zmp(*(log[k] for k in keys))
+
+
+def plot_fig8(log: dict, out_dir, title: str = "") -> list[Path]:
+    """Write the Fig. 8 PNGs (see module docstring); returns their paths."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    out = Path(out_dir)
+    t = _time(log)
+    zmp_true = _true_zmp(log)
+    paths = []
+
+    for axis, name in ((0, "x"), (1, "y")):
+        fig, ax = plt.subplots(figsize=(9, 4.2))
+        _line(ax, t, _get(log, "ctrl.zmp_ref"), axis, color="tab:blue", ls="--", label="ZMP reference")
+        _line(ax, t, _get(log, "ctrl.zmp_cmd"), axis, color="tab:blue", lw=0.8, alpha=0.6, label="ZMP control")
+        _line(ax, t, _get(log, "ctrl.zmp_meas"), axis, color="tab:blue", lw=1.4, label="ZMP measured")
+        _line(ax, t, _get(log, "ctrl.com_ref"), axis, color="tab:red", ls="--", label="COM reference")
+        _line(ax, t, _get(log, "ctrl.com_meas"), axis, color="tab:red", lw=1.4, label="COM measured (observer)")
+        _line(ax, t, zmp_true, axis, color="0.4", lw=0.7, ls=":", label="ZMP true (contact forces)")
+        _line(ax, t, _get(log, "truth.com"), axis, color="0.2", lw=0.7, ls="-.", label="COM true")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(f"{name} (m)")
+        ax.set_title(f"ZMP and COM along {name}" + (f" — {title}" if title else ""))
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, ncol=2, loc="best")
+        fig.tight_layout()
+        paths.append(_save(fig, out / f"fig8_zmp_com_{name}.png"))
+
+    fig, axes = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
+    for ax, foot in zip(axes, FEET):
+        _line(ax, t, foot_signal(log, "fz_ref", foot), 0, color="tab:green", ls="--", label="reference")
+        _line(ax, t, foot_signal(log, "fz_cmd", foot), 0, color="tab:green", lw=0.8, alpha=0.6, label="control")
+        _line(ax, t, foot_signal(log, "fz_meas", foot), 0, color="tab:green", lw=1.4, label="measured (F/T sensor)")
+        f_true = _get(log, f"truth.{foot}.force")
+        _line(ax, t, None if f_true is None else f_true[:, 2], 0, color="0.3", lw=0.7, ls=":", label="true contact force")
+        ax.set_ylabel(f"{foot} foot F_z (N)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    axes[0].set_title("Vertical ground reaction force" + (f" — {title}" if title else ""))
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    paths.append(_save(fig, out / "fig8_grf.png"))
+
+    fig, axes = plt.subplots(2, 2, figsize=(10, 5.5), sharex=True)
+    for col, foot in enumerate(FEET):
+        cop_true = _get(log, f"truth.{foot}.cop")
+        f_true = _get(log, f"truth.{foot}.force")
+        if cop_true is not None and f_true is not None:
+            cop_true = np.where(f_true[:, 2:3] > 10.0, cop_true[:, :2], np.nan)
+        for row, name in enumerate("xy"):
+            ax = axes[row, col]
+            _line(ax, t, foot_signal(log, "cop_ref", foot), row, color="tab:purple", ls="--", label="reference")
+            _line(ax, t, foot_signal(log, "cop_cmd", foot), row, color="tab:purple", lw=0.8, alpha=0.6, label="control")
+            _line(ax, t, foot_signal(log, "cop_meas", foot), row, color="tab:purple", lw=1.4, label="measured")
+            _line(ax, t, cop_true, row, color="0.3", lw=0.7, ls=":", label="true")
+            ax.set_ylabel(f"{foot} CoP {name} (m)")
+            ax.grid(alpha=0.3)
+            if row == 0 and col == 0:
+                ax.legend(fontsize=7, loc="best")
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    fig.suptitle("Centre of pressure of each foot" + (f" — {title}" if title else ""))
+    fig.tight_layout()
+    paths.append(_save(fig, out / "fig8_cop.png"))
+    return paths
+
+
+def _base_q(pos, R, joints):
+    import pinocchio as pin
+
+    quat = pin.Quaternion(np.asarray(R, float))
+    quat.normalize()
+    return np.concatenate([pos, quat.coeffs(), joints])  # coeffs = (x, y, z, w)
+
+
+def plot_snapshots(log: dict, out_dir, n: int = 6, title: str = "", terrain=None,
+                   model=None) -> Path | None:
+    """Stick-figure snapshots (side x-z and front y-z views) at ``n`` evenly spaced ticks.
+
+    Needs ``truth.q`` (T, 34), ``truth.pelvis_pos`` (T, 3), ``truth.pelvis_R`` (T, 3, 3);
+    returns None (nothing drawn) when they are absent. ``terrain``: an object with
+    ``height(x, y)`` to draw the ground under each foot line.
+    """
+    q = _get(log, "truth.q")
+    pos = _get(log, "truth.pelvis_pos")
+    R = _get(log, "truth.pelvis_R")
+    if q is None or pos is None or R is None:
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+    import pinocchio as pin
+    from matplotlib.ticker import MaxNLocator
+
+    from walking_control.robot_model import build_pinocchio_model
+
+    model = model or build_pinocchio_model()
+    data = model.createData()
+    t = _time(log)
+    n = max(1, min(n, len(q)))
+    ticks = np.linspace(0, len(q) - 1, n).round().astype(int)
+    sole_ids = [model.getFrameId(f) for f in ("r_sole", "l_sole")]
+    fig, axes = plt.subplots(2, n, figsize=(2.2 * n, 6.5), sharey="row", squeeze=False)
+    for j, k in enumerate(ticks):
+        qk = _base_q(pos[k], R[k], q[k])
+        pin.framesForwardKinematics(model, data, qk)
+        pts = np.array([data.oMi[i].translation for i in range(len(model.joints))])
+        soles = [data.oMf[i] for i in sole_ids]
+        for row, (h, label) in enumerate(((0, "x"), (1, "y"))):
+            ax = axes[row, j]
+            for i in range(2, len(model.joints)):
+                p = model.parents[i]
+                if p == 0:
+                    continue
+                side = model.names[i][:2]
+                color = "tab:red" if side == "R_" else "tab:blue" if side == "L_" else "k"
+                ax.plot([pts[p, h], pts[i, h]], [pts[p, 2], pts[i, 2]], "-", color=color, lw=1.5)
+                ax.plot(pts[i, h], pts[i, 2], "o", color=color, ms=2)
+            for s, color in zip(soles, ("tab:red", "tab:blue")):
+                half = np.array([0.112, 0.0, 0.0]) if h == 0 else np.array([0.0, 0.065, 0.0])
+                a, b = s.act(-half), s.act(half)
+                ax.plot([a[h], b[h]], [a[2], b[2]], "-", color=color, lw=3)
+            if terrain is not None:
+                c = np.mean([s.translation for s in soles], axis=0)
+                xs = np.linspace(c[h] - 0.3, c[h] + 0.3, 300)
+                for s in soles:
+                    if h == 0:
+                        z = terrain.height(xs, np.full_like(xs, s.translation[1]))
+                    else:
+                        z = terrain.height(np.full_like(xs, s.translation[0]), xs)
+                    ax.plot(xs, z, color="0.5", lw=0.8)
+            ax.set_aspect("equal")
+            ax.set_ylim(-0.05, 1.55)
+            ax.xaxis.set_major_locator(MaxNLocator(3))
+            ax.set_xlabel(f"{label} (m)")
+            ax.grid(alpha=0.2)
+            if row == 0:
+                ax.set_title(f"t = {t[k]:.1f} s", fontsize=9)
+        axes[0, 0].set_ylabel("z (m) — side view")
+        axes[1, 0].set_ylabel("z (m) — front view")
+    fig.suptitle("Snapshots" + (f" — {title}" if title else ""))
+    fig.tight_layout()
+    return _save(fig, Path(out_dir) / "snapshots.png")
+
+
+def plot_run(log: dict, out_dir, title: str = "", terrain=None) -> list[Path]:
+    """All figures of a run (Fig. 8 PNGs and snapshots) into ``out_dir``."""
+    paths = plot_fig8(log, out_dir, title=title)
+    snap = plot_snapshots(log, out_dir, title=title, terrain=terrain)
+    if snap is not None:
+        paths.append(snap)
+    return paths
