@@ -1,0 +1,362 @@
+"""The sole on the ground: top bonded to a rigid plate (the foot), bottom in
+unilateral sticking contact with a ground height field.
+
+Frames and coordinates (SI):
+
+- Sole frame at rest: origin at the centre of the unloaded top face, x forward,
+  y left, z up; the foam occupies z ∈ [−H, 0].  The ground (a
+  :mod:`sole_fem.ground` height field, x-y in this frame) is shifted vertically so
+  that its highest point under the bottom nodes is at z = −H: the unloaded sole
+  just touches it (this is the "unloaded, resting pose" δ is measured from).
+- Plate motion δ = [p, θ] (m, rad): the foot's sole frame is at p with rotation
+  R(θ) = exp([θ]×) (rotation vector, world axes).  Top node X moves to
+  p + R(θ) X (neo-Hookean variant) or X + p + θ × X (linear variant, small
+  rotations).
+- The wrench ``w = [F, τ]`` is the wrench the sole exerts on the foot, moment τ
+  taken at the foot's sole-frame origin p, both **in foot (sole-frame) axes**: what
+  the ankle force/torque sensor measures, moved to the sole frame.  ``mu`` is
+  [F_x, F_y, F_z, x_CoP, y_CoP, Γ_z] of that wrench (``sole_fem.model.mu_of_wrench``):
+  CoP in the plane z = 0 of the foot's sole frame.
+
+Contact: a bottom node in contact sticks where it touched the ground (high
+friction) and carries any compressive normal reaction; it lifts off when the ground
+would have to pull it.  Solved by an active set on the bottom nodes, updated after
+every Newton iteration (a primal-dual active-set / semi-smooth Newton scheme); the
+plate DoF are eliminated by a Schur complement (one sparse factorization of the
+free-DOF tangent per iteration, 7 right-hand sides).  Driven either by δ (returns
+the wrench) or by a wrench / μ (returns δ).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from .ground import FlatGround, Ground
+from .hyperelastic import HexFE, law_for
+from .material import Material
+from .model import mu_of_wrench, wrench_of_mu
+
+__all__ = ["SoleContact", "ContactResult", "rotation", "skew"]
+
+
+def skew(v) -> np.ndarray:
+    x, y, z = v
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def rotation(theta) -> np.ndarray:
+    """R = exp([θ]×) (Rodrigues), θ rotation vector (rad)."""
+    theta = np.asarray(theta, float)
+    a = float(np.linalg.norm(theta))
+    S = skew(theta)
+    if a < 1e-8:
+        return np.eye(3) + S + 0.5 * S @ S
+    return np.eye(3) + np.sin(a) / a * S + (1 - np.cos(a)) / a**2 * S @ S
+
+
+@dataclass
+class ContactResult:
+    """One static contact solve.
+
+    Attributes:
+        delta: (6,) plate pose [p, θ] (m, rad).
+        wrench: (6,) wrench on the foot, at the foot's sole-frame origin, foot axes (N, N·m).
+        wrench_world: (6,) same wrench in rest-frame axes (moment still at p).
+        mu: (6,) [F_x, F_y, F_z, x_CoP, y_CoP, Γ_z] of ``wrench`` (NaN CoP if F_z ≤ 0).
+        u: (3n,) nodal displacements, m.
+        bottom: (nb,) bottom node ids; ``bottom_xy`` their rest x, y (m).
+        active: (nb,) bool, nodes in contact.
+        reaction: (nb, 3) ground reaction force on each bottom node, N (rest axes).
+        pressure: (nb,) normal reaction / tributary area, Pa (0 off contact).
+        contact_points: (nb, 3) current positions of the bottom nodes, m.
+        iterations: Newton / active-set iterations; converged: bool.
+    """
+
+    delta: np.ndarray
+    wrench: np.ndarray
+    wrench_world: np.ndarray
+    mu: np.ndarray
+    u: np.ndarray
+    bottom: np.ndarray
+    bottom_xy: np.ndarray
+    active: np.ndarray
+    reaction: np.ndarray
+    pressure: np.ndarray
+    contact_points: np.ndarray
+    iterations: int
+    residual: float
+    info: dict = field(default_factory=dict)
+
+    @property
+    def contact_fraction(self) -> float:
+        """Fraction of bottom nodes in contact."""
+        return float(np.mean(self.active))
+
+
+class SoleContact:
+    """Sole mesh + material + ground: static solves δ → wrench and wrench → δ.
+
+    Args:
+        mesh: ``skfem.MeshHex`` of the sole (top at z = 0, bottom at z = −H; m).
+        material: :class:`sole_fem.material.Material`.
+        model: ``"linear"`` or ``"neo_hookean"`` (default ``material.model``).
+        ground: a :class:`sole_fem.ground.Ground` (default flat), x-y in the sole's
+            rest frame; shifted vertically so the unloaded sole just touches it.
+    """
+
+    def __init__(self, mesh, material: Material | None = None, model: str | None = None,
+                 ground: Ground | None = None):
+        from .mesh import bottom_nodes, thickness_of, top_nodes
+
+        material = material or Material()
+        self.material = material
+        self.law = law_for(material, model)
+        self.model = self.law.name
+        if ground is not None and not isinstance(ground, Ground):
+            raise ValueError(f"ground must be a sole_fem.ground.Ground, got {type(ground).__name__}")
+        self.ground = ground or FlatGround()
+        self.fe = HexFE(mesh)
+        self.mesh = mesh
+        self.X = mesh.p.T.copy()  # (n, 3)
+        self.H = thickness_of(mesh)
+        self.top = top_nodes(mesh)
+        self.bottom = bottom_nodes(mesh)
+        self.top_dofs = (3 * self.top[:, None] + np.arange(3)).ravel()
+        self.bot_dofs = (3 * self.bottom[:, None] + np.arange(3))  # (nb, 3)
+        Xb = self.X[self.bottom]
+        self.ground_shift = -self.H - float(np.max(self.ground.height(Xb[:, 0], Xb[:, 1])))
+        self.area = self._tributary_areas()
+
+    # ----------------------------------------------------------------- helpers
+    def ground_height(self, x, y):
+        """Ground height in the sole's rest frame (m)."""
+        return self.ground.height(x, y) + self.ground_shift
+
+    def _tributary_areas(self) -> np.ndarray:
+        """Bottom-node tributary areas (m²): each bottom quad face gives 1/4 of its area
+        to each of its nodes."""
+        fe = self.fe
+        Xb_z = self.X[:, 2]
+        pos = {n: i for i, n in enumerate(self.bottom)}
+        area = np.zeros(len(self.bottom))
+        for conn in fe.conn:
+            nodes = [n for n in conn if abs(Xb_z[n] + self.H) < 1e-9 * max(self.H, 1)]
+            if len(nodes) == 4:
+                p = self.X[nodes][:, :2]
+                a = (np.ptp(p[:, 0]) * np.ptp(p[:, 1]))
+                for n in nodes:
+                    area[pos[n]] += a / 4
+        return area
+
+    def _top_positions(self, q):
+        Xt = self.X[self.top]
+        if self.model == "linear":
+            return Xt + q[:3] + np.cross(q[3:], Xt)
+        return q[:3] + Xt @ rotation(q[3:]).T
+
+    def _plate_map(self, q) -> np.ndarray:
+        """(3 nt, 6): d(top positions)/d(t, spin)."""
+        Xt = self.X[self.top]
+        r = Xt if self.model == "linear" else Xt @ rotation(q[3:]).T
+        nt = len(Xt)
+        T = np.zeros((nt, 3, 6))
+        T[:, 0, 0] = T[:, 1, 1] = T[:, 2, 2] = 1.0
+        T[:, 0, 4], T[:, 0, 5] = r[:, 2], -r[:, 1]
+        T[:, 1, 3], T[:, 1, 5] = -r[:, 2], r[:, 0]
+        T[:, 2, 3], T[:, 2, 4] = r[:, 1], -r[:, 0]
+        return T.reshape(3 * nt, 6)
+
+    def _frame_R(self, q):
+        return rotation(q[3:])
+
+    def plate_wrench_world(self, f, q) -> np.ndarray:
+        """Wrench on the foot (rest axes, moment at p) from internal forces f."""
+        ft = f[self.top_dofs].reshape(-1, 3)
+        Xt = self.X[self.top]
+        r = Xt if self.model == "linear" else Xt @ rotation(q[3:]).T
+        return -np.concatenate([ft.sum(0), np.cross(r, ft).sum(0)])
+
+    def to_foot_axes(self, w_world, q):
+        R = self._frame_R(q)
+        return np.concatenate([R.T @ w_world[:3], R.T @ w_world[3:]])
+
+    def to_world_axes(self, w_foot, q):
+        R = self._frame_R(q)
+        return np.concatenate([R @ w_foot[:3], R @ w_foot[3:]])
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, delta=None, wrench=None, mu=None, n_steps: int = 1, tol: float = 1e-11,
+              max_iter: int = 60) -> ContactResult:
+        """Static equilibrium.  Give exactly one of
+
+        - ``delta`` (6,): plate pose [p, θ] (m, rad) → the wrench;
+        - ``wrench`` (6,): wrench on the foot [F, τ] at the foot's sole-frame origin,
+          foot axes (N, N·m), F_z > 0 → δ;
+        - ``mu`` (6,): [F_x, F_y, F_z, x_CoP, y_CoP, Γ_z] → δ.
+
+        ``n_steps``: load steps (more for large loads; retried automatically with 4
+        and 16 steps if Newton fails).  ``tol``: relative residual.
+        """
+        given = [v is not None for v in (delta, wrench, mu)]
+        if sum(given) != 1:
+            raise ValueError("give exactly one of delta, wrench or mu")
+        if mu is not None:
+            mu = np.asarray(mu, float)
+            if mu.shape != (6,) or not np.all(np.isfinite(mu)):
+                raise ValueError("mu must be 6 finite numbers [Fx, Fy, Fz, x_CoP, y_CoP, Gamma_z]")
+            if mu[2] <= 0:
+                raise ValueError(f"F_z must be > 0 N to drive the sole by a wrench, got {mu[2]!r}")
+            wrench = wrench_of_mu(mu)
+        target = np.asarray(delta if delta is not None else wrench, float)
+        if target.shape != (6,) or not np.all(np.isfinite(target)):
+            raise ValueError("delta / wrench must be 6 finite numbers")
+        force_mode = delta is None
+        if force_mode and target[2] <= 0:
+            raise ValueError(f"F_z must be > 0 N (the ground can only push), got {target[2]!r}")
+        if force_mode:
+            L = np.ptp(self.X[:, 0]) / 2
+            W = np.ptp(self.X[:, 1]) / 2
+            cx, cy = -target[4] / target[2], target[3] / target[2]
+            if abs(cx) >= L or abs(cy) >= W:
+                raise ValueError(
+                    f"CoP ({cx:.4f}, {cy:.4f}) m is outside the footprint |x| < {L}, |y| < {W}: "
+                    "no static equilibrium"
+                )
+        steps = [n_steps] if n_steps > 1 else [1, 4, 16]
+        last = None
+        for ns in steps:
+            try:
+                return self._solve(target, force_mode, ns, tol, max_iter)
+            except (RuntimeError, FloatingPointError, np.linalg.LinAlgError) as exc:
+                last = exc
+        raise RuntimeError(f"contact solve failed: {last}")
+
+    def _initial_state(self, force_mode):
+        """Rest state; on uneven ground a first contact set from a vertical push."""
+        n = self.fe.n_nodes
+        u = np.zeros(3 * n)
+        q = np.zeros(6)
+        Xb = self.X[self.bottom]
+        hb = self.ground_height(Xb[:, 0], Xb[:, 1])
+        gap = Xb[:, 2] - hb  # >= 0
+        active = gap <= 1e-12 + 1e-9 * self.H
+        target = np.column_stack([Xb[:, 0], Xb[:, 1], hb])
+        if force_mode and active.sum() < max(8, len(active) // 10):
+            # push the plate down rigidly until ~1/5 of the nodes touch, as a start
+            g = np.sort(gap)[max(8, len(gap) // 5)]
+            active = gap <= g
+            u_b = np.zeros_like(Xb)
+            u_b[active, 2] = hb[active] - Xb[active, 2]
+            q[2] = -g
+            for k in np.flatnonzero(active):
+                u[self.bot_dofs[k]] = u_b[k]
+        return u, q, active, target
+
+    def _solve(self, target, force_mode, n_steps, tol, max_iter):
+        fe, law = self.fe, self.law
+        nb = len(self.bottom)
+        u, q, active, stick = self._initial_state(force_mode)
+        q_start = q.copy()
+        it = 0
+        res = np.inf
+        for step in range(1, n_steps + 1):
+            s = step / n_steps
+            q_goal = None if force_mode else q_start + s * (target - q_start)
+            w_goal = s * target if force_mode else None
+            if not force_mode:
+                q = q_goal.copy()
+            changed = True
+            for _ in range(max_iter):
+                # impose plate and contact kinematics
+                xt = self._top_positions(q)
+                u[self.top_dofs] = (xt - self.X[self.top]).ravel()
+                act = np.flatnonzero(active)
+                if act.size:
+                    u[self.bot_dofs[act].ravel()] = (stick[act] - self.X[self.bottom[act]]).ravel()
+                f, K = fe.force_and_tangent(u, law)
+                fixed = np.zeros(fe.ndof, bool)
+                fixed[self.top_dofs] = True
+                fixed[self.bot_dofs[act].ravel()] = True
+                free = np.flatnonzero(~fixed)
+                T = self._plate_map(q)
+                Q_int = -self.plate_wrench_world(f, q)  # generalized internal force on the plate
+                if force_mode:
+                    w_world = self.to_world_axes(w_goal, q)
+                    r_q = Q_int + w_world
+                else:
+                    r_q = np.zeros(6)
+                r_f = f[free]
+                scale = max(np.linalg.norm(f[fixed]), 1e-9)
+                res = max(np.linalg.norm(r_f), np.linalg.norm(r_q)) / scale
+                if res < tol and not changed:
+                    break
+                if force_mode and act.size < 3:
+                    raise ValueError("the sole lost contact with the ground (fewer than 3 nodes touch): "
+                                     "F_z too small or the CoP outside the support")
+                Kff = K[free][:, free].tocsc()
+                Kft = K[free][:, self.top_dofs] @ T  # (nf, 6)
+                lu = spla.splu(Kff, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                               options=dict(SymmetricMode=True))
+                if force_mode:
+                    Ktt = T.T @ (K[self.top_dofs][:, self.top_dofs] @ T)
+                    Z = lu.solve(np.column_stack([r_f, Kft]))
+                    S = Ktt - Kft.T @ Z[:, 1:]
+                    dq = np.linalg.solve(S, -r_q + Kft.T @ Z[:, 0])
+                    du_f = -(Z[:, 0] + Z[:, 1:] @ dq)
+                else:
+                    dq = np.zeros(6)
+                    du_f = -lu.solve(r_f)
+                du = np.zeros(fe.ndof)
+                du[free] = du_f
+                du[self.top_dofs] = T @ dq
+                # backtrack if an element would invert
+                alpha = 1.0
+                for _ls in range(8):
+                    try:
+                        if self.model == "neo_hookean":
+                            trial = u + alpha * du
+                            if fe.min_detF(trial) <= 0.05:
+                                raise FloatingPointError
+                        break
+                    except FloatingPointError:
+                        alpha *= 0.5
+                else:
+                    raise FloatingPointError("Newton step inverts elements")
+                u = u + alpha * du
+                q = q + alpha * dq
+                it += 1
+                # active set update (linearized reactions / gaps after the step)
+                f_pred = f + alpha * (K @ du)
+                Rz = f_pred[self.bot_dofs[:, 2]]
+                xb = self.X[self.bottom] + u[self.bot_dofs]
+                hb = self.ground_height(xb[:, 0], xb[:, 1])
+                gap = xb[:, 2] - hb
+                rtol = 1e-10 * scale
+                release = active & (Rz < -rtol)
+                add = (~active) & (gap < -1e-12 - 1e-10 * self.H)
+                changed = bool(release.any() or add.any())
+                active = (active & ~release) | add
+                if add.any():
+                    stick[add] = np.column_stack([xb[add, 0], xb[add, 1], hb[add]])
+                if active.sum() == 0:
+                    raise ValueError("the sole lost all contact with the ground")
+            else:
+                raise RuntimeError(f"no convergence in {max_iter} iterations (residual {res:.3g})")
+        # results
+        f = fe.internal_force(u, law)
+        w_world = self.plate_wrench_world(f, q)
+        wrench = self.to_foot_axes(w_world, q)
+        R = f[self.bot_dofs] * active[:, None]
+        pressure = np.where(active, R[:, 2], 0.0) / self.area
+        try:
+            mu = mu_of_wrench(wrench)
+        except ValueError:
+            mu = np.concatenate([wrench[:3], [np.nan, np.nan, np.nan]])
+        return ContactResult(
+            delta=q.copy(), wrench=wrench, wrench_world=w_world, mu=mu, u=u, bottom=self.bottom,
+            bottom_xy=self.X[self.bottom][:, :2], active=active.copy(), reaction=R, pressure=pressure,
+            contact_points=self.X[self.bottom] + u[self.bot_dofs], iterations=it, residual=float(res),
+            info={"n_steps": n_steps, "model": self.model},
+        )
