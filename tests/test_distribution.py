@@ -1,0 +1,255 @@
+"""ZMP-force distribution: split identities, optimality, projections, yawed feet."""
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import NonlinearConstraint, minimize
+
+from walking_control.distribution import (
+    DistributionConfig,
+    ForceDistributor,
+    closest_point_in_polygon,
+    foot_polygon,
+    line_segment_in_polygon,
+    project_zmp,
+    reduced_support_hull,
+    split_double_support,
+)
+
+L, W = 0.224, 0.13
+
+
+def _rot(a):
+    return np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+
+
+def _random_scene(rng):
+    p_R = rng.uniform(-1, 1, 2)
+    ang = rng.uniform(-math.pi, math.pi)
+    dist = rng.uniform(0.12, 0.35)
+    p_L = p_R + dist * np.array([math.cos(ang), math.sin(ang)])
+    u = (p_L - p_R) / dist
+    n = np.array([-u[1], u[0]])
+    zmp = p_R + rng.uniform(0.05, 0.95) * (p_L - p_R) + rng.uniform(-0.06, 0.06) * n
+    return zmp, p_R, p_L
+
+
+def test_split_satisfies_force_and_zmp_equations_and_perpendicular_lines():
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        zmp, p_R, p_L = _random_scene(rng)
+        T = rng.uniform(100, 600)
+        fz_R, fz_L, cop_R, cop_L = split_double_support(zmp, p_R, p_L, T)
+        assert fz_R + fz_L == pytest.approx(T, rel=1e-12)
+        np.testing.assert_allclose(fz_R * (cop_R - zmp) + fz_L * (cop_L - zmp), 0.0, atol=1e-9 * T)
+        d = p_L - p_R
+        assert abs((cop_R - p_R) @ d) < 1e-12  # on (R)
+        assert abs((cop_L - p_L) @ d) < 1e-12  # on (L)
+        # equal moments about the feet line: each foot carries half
+        np.testing.assert_allclose(fz_R * (cop_R - p_R), fz_L * (cop_L - p_L), atol=1e-9 * T)
+
+
+def test_split_matches_the_papers_formulas():
+    p_R, p_L, zmp = np.array([0.0, -0.085]), np.array([0.05, 0.085]), np.array([0.03, 0.02])
+    T = 39 * 9.81
+    fz_R, fz_L, cop_R, cop_L = split_double_support(zmp, p_R, p_L, T)
+    d = p_L - p_R
+    P0 = p_R + ((zmp - p_R) @ d) / (d @ d) * d
+    N = 0.5 * (p_R + p_L)
+    assert fz_L == pytest.approx(T * np.linalg.norm(P0 - p_R) / np.linalg.norm(d), rel=1e-12)
+    np.testing.assert_allclose(cop_L, N + (zmp - p_R) * np.linalg.norm(N - p_R) / np.linalg.norm(P0 - p_R), atol=1e-12)
+    np.testing.assert_allclose(cop_R, N + (zmp - p_L) * np.linalg.norm(N - p_L) / np.linalg.norm(P0 - p_L), atol=1e-12)
+
+
+def test_split_minimizes_sum_of_squared_ankle_torques_against_a_numeric_qp():
+    rng = np.random.default_rng(2)
+    for _ in range(25):
+        zmp, p_R, p_L = _random_scene(rng)
+        T = 39 * 9.81
+        # variables (scaled by T): F_L, and the ankle moments m_i = F_i (CoP_i - P_i)
+        # (2 each): a convex QP, solved numerically
+        def cons(v):
+            fL, mR, mL = v[0], v[1:3], v[3:5]
+            return (1 - fL) * p_R + mR + fL * p_L + mL - zmp  # the ZMP equation / T
+        res = minimize(
+            lambda v: v[1:] @ v[1:],
+            np.r_[0.5, 0, 0, 0, 0],
+            jac=lambda v: np.r_[0.0, 2 * v[1:]],
+            hess=lambda v: np.diag([0.0, 2, 2, 2, 2]),
+            constraints=[NonlinearConstraint(cons, 0.0, 0.0, jac=lambda v: np.column_stack([p_L - p_R, np.eye(2), np.eye(2)]), hess=lambda v, w: np.zeros((5, 5)))],
+            method="trust-constr",
+            options={"gtol": 1e-12, "xtol": 1e-14, "maxiter": 2000},
+        )
+        assert res.constr_violation < 1e-10
+        fz_R, fz_L, cop_R, cop_L = split_double_support(zmp, p_R, p_L, T)
+        ours = np.sum((fz_R * (cop_R - p_R)) ** 2) + np.sum((fz_L * (cop_L - p_L)) ** 2)
+        assert ours / T**2 <= res.fun * (1 + 1e-6) + 1e-12
+        assert fz_L / T == pytest.approx(res.x[0], abs=1e-6)
+
+
+def _boundary_samples(poly, k=4000):
+    pts = []
+    for i in range(len(poly)):
+        a, b = poly[i], poly[(i + 1) % len(poly)]
+        s = np.linspace(0, 1, k)[:, None]
+        pts.append(a + s * (b - a))
+    return np.vstack(pts)
+
+
+def test_polygon_projection_leaves_inside_points_and_sends_outside_ones_to_nearest_boundary():
+    rng = np.random.default_rng(3)
+    for _ in range(60):
+        c, yaw = rng.uniform(-1, 1, 2), rng.uniform(-math.pi, math.pi)
+        poly = foot_polygon(c, yaw, L, W)
+        local = rng.uniform(-0.2, 0.2, 2)
+        p = c + local
+        q = closest_point_in_polygon(p, poly)
+        inside = abs((_rot(-yaw) @ local)[0]) <= L / 2 and abs((_rot(-yaw) @ local)[1]) <= W / 2
+        if inside:
+            np.testing.assert_array_equal(q, p)
+        else:
+            samples = _boundary_samples(poly)
+            dmin = np.min(np.linalg.norm(samples - p, axis=1))
+            assert np.linalg.norm(q - p) <= dmin + 1e-12
+            assert np.linalg.norm(q - p) >= dmin - 1e-4  # sampling resolution
+            # q on the boundary: in the polygon, not strictly inside
+            ql = _rot(-yaw) @ (q - c)
+            assert max(abs(ql[0]) - L / 2, abs(ql[1]) - W / 2) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_line_segment_in_polygon_is_the_chord():
+    poly = foot_polygon([0, 0], 0.0, L, W)
+    P1, P2 = line_segment_in_polygon([0.0, 0.0], [0.0, 1.0], poly)
+    np.testing.assert_allclose(P1, [0, -W / 2], atol=1e-15)
+    np.testing.assert_allclose(P2, [0, W / 2], atol=1e-15)
+    # a yawed foot: the chord through the centre along y is longer than the width
+    P1, P2 = line_segment_in_polygon([0.0, 0.0], [0.0, 1.0], foot_polygon([0, 0], 0.3, L, W))
+    assert np.linalg.norm(P2 - P1) == pytest.approx(W / math.cos(0.3), rel=1e-12)
+    with pytest.raises(ValueError, match="does not cross"):
+        line_segment_in_polygon([1.0, 1.0], [0.0, 1.0], poly)
+
+
+def test_dsp_projection_inside_hull_unchanged_and_outside_to_nearest_hull_point():
+    rng = np.random.default_rng(4)
+    pose_R, pose_L = np.array([0.0, -0.085, 0.1]), np.array([0.12, 0.085, -0.2])
+    hull = reduced_support_hull(pose_R, pose_L, L, W)
+    u = (pose_L[:2] - pose_R[:2]) / np.linalg.norm(pose_L[:2] - pose_R[:2])
+    for _ in range(200):
+        z = rng.uniform([-0.2, -0.25], [0.35, 0.25])
+        zs, support = project_zmp(z, "dsp", None, pose_R, pose_L, L, W)
+        t = (z - pose_R[:2]) @ u / np.linalg.norm(pose_L[:2] - pose_R[:2])
+        if t < 0:
+            assert support == "right"
+            np.testing.assert_allclose(zs, closest_point_in_polygon(z, foot_polygon(pose_R[:2], pose_R[2], L, W)))
+        elif t > 1:
+            assert support == "left"
+            np.testing.assert_allclose(zs, closest_point_in_polygon(z, foot_polygon(pose_L[:2], pose_L[2], L, W)))
+        else:
+            assert support == "both"
+            dmin = np.min(np.linalg.norm(_boundary_samples(hull) - z, axis=1))
+            e = hull - z
+            inside = all(
+                (hull[(i + 1) % 4] - hull[i])[0] * (z - hull[i])[1] - (hull[(i + 1) % 4] - hull[i])[1] * (z - hull[i])[0] >= 0
+                for i in range(4)
+            )
+            if inside:
+                np.testing.assert_array_equal(zs, z)
+            else:
+                assert np.linalg.norm(zs - z) == pytest.approx(dmin, abs=1e-4)
+
+
+def test_ssp_projection_onto_the_stance_foot():
+    pose_R, pose_L = np.array([0.0, -0.085, 0.0]), np.array([0.1, 0.085, 0.0])
+    zs, support = project_zmp([0.3, 0.0], "ssp", "right", pose_R, pose_L, L, W)
+    assert support == "right"
+    np.testing.assert_allclose(zs, [L / 2, -0.085 + W / 2])
+    zs, support = project_zmp([0.1, 0.1], "ssp", "left", pose_R, pose_L, L, W)
+    np.testing.assert_array_equal(zs, [0.1, 0.1])
+    with pytest.raises(ValueError, match="stance"):
+        project_zmp([0, 0], "ssp", "both", pose_R, pose_L, L, W)
+
+
+def test_distributor_keeps_zmp_equation_and_cops_on_their_feet():
+    rng = np.random.default_rng(5)
+    dist = ForceDistributor()
+    M, g, w2 = 39.0, 9.81, 9.81 / 0.78
+    for _ in range(300):
+        pose_R = np.array([*rng.uniform(-0.1, 0.1, 2), rng.uniform(-0.4, 0.4)])
+        pose_L = pose_R + np.array([*(_rot(pose_R[2]) @ [rng.uniform(-0.2, 0.2), rng.uniform(0.12, 0.3)]), rng.uniform(-0.3, 0.3)])
+        zmp_cmd = pose_R[:2] + rng.uniform(-0.3, 0.4, 2)
+        com = zmp_cmd + rng.uniform(-0.05, 0.05, 2)
+        r = dist.distribute(zmp_cmd, com, "dsp", None, pose_R, pose_L)
+        assert r.fz.sum() == pytest.approx(M * g, rel=1e-12)
+        assert np.all(r.fz >= 0)
+        np.testing.assert_allclose(r.fz[0] * (r.cop_R - r.zmp) + r.fz[1] * (r.cop_L - r.zmp), 0, atol=1e-9)
+        for cop, pose, fz in ((r.cop_R, pose_R, r.fz[0]), (r.cop_L, pose_L, r.fz[1])):
+            loc = _rot(-pose[2]) @ (cop - pose[:2])
+            assert abs(loc[0]) <= L / 2 + 1e-9 and abs(loc[1]) <= W / 2 + 1e-9
+        # tangential forces: same ratio as the vertical ones, summing to the LIPM force
+        F = M * np.array([*(w2 * (com - r.zmp)), g])
+        np.testing.assert_allclose(r.force_R + r.force_L, F, atol=1e-9)
+        if r.fz[0] > 0:
+            np.testing.assert_allclose(r.force_R[:2] / r.fz[0], F[:2] / F[2], atol=1e-12)
+        # sole-frame targets: rotate back to the world and they match
+        for mu, force, cop, pose in ((r.mu_R, r.force_R, r.cop_R, pose_R), (r.mu_L, r.force_L, r.cop_L, pose_L)):
+            np.testing.assert_allclose(_rot(pose[2]) @ mu[:2], force[:2], atol=1e-9)
+            np.testing.assert_allclose(pose[:2] + _rot(pose[2]) @ mu[3:5], cop, atol=1e-12)
+            assert mu[2] == force[2] and mu[5] == 0.0
+
+
+def test_distributor_equals_paper_split_when_it_is_feasible():
+    dist = ForceDistributor()
+    pose_R, pose_L = np.array([0.0, -0.085, 0.0]), np.array([0.0, 0.085, 0.0])
+    zmp = np.array([0.02, 0.01])  # near the middle: the unconstrained CoPs are inside
+    r = dist.distribute(zmp, zmp, "dsp", None, pose_R, pose_L)
+    fz_R, fz_L, cop_R, cop_L = split_double_support(zmp, pose_R[:2], pose_L[:2], 39 * 9.81)
+    assert not r.projected and r.support == "both"
+    np.testing.assert_allclose(r.fz, [fz_R, fz_L], rtol=1e-12)
+    np.testing.assert_allclose(r.cop_R, cop_R, atol=1e-12)
+    np.testing.assert_allclose(r.cop_L, cop_L, atol=1e-12)
+
+
+def test_distributor_ssp_and_beyond_perpendicular_puts_all_weight_on_one_foot():
+    dist = ForceDistributor()
+    pose_R, pose_L = np.array([0.0, -0.085, 0.0]), np.array([0.0, 0.085, 0.0])
+    r = dist.distribute([0.0, -0.2], [0.0, -0.1], "dsp", None, pose_R, pose_L)
+    assert r.support == "right" and r.fz[1] == 0 and not r.loaded_L
+    np.testing.assert_allclose(r.zmp, [0.0, -0.085 - W / 2])
+    r = dist.distribute([0.05, 0.3], [0.0, 0.0], "ssp", "right", pose_R, pose_L)
+    assert r.support == "right" and r.fz[0] == pytest.approx(39 * 9.81)
+    np.testing.assert_allclose(r.zmp, [0.05, -0.085 + W / 2])
+    np.testing.assert_allclose(r.mu_L, 0.0)
+
+
+def test_translating_and_yawing_the_scene_rotates_the_result():
+    rng = np.random.default_rng(6)
+    dist = ForceDistributor()
+    for _ in range(30):
+        pose_R = np.array([0.0, -0.085, 0.05])
+        pose_L = np.array([0.07, 0.09, -0.1])
+        zmp, com = rng.uniform(-0.1, 0.15, 2), rng.uniform(-0.05, 0.1, 2)
+        a, tr = rng.uniform(-math.pi, math.pi), rng.uniform(-2, 2, 2)
+        Rm = _rot(a)
+        move = lambda p: tr + Rm @ p
+        movepose = lambda P: np.array([*move(P[:2]), P[2] + a])
+        r0 = dist.distribute(zmp, com, "dsp", None, pose_R, pose_L)
+        r1 = dist.distribute(move(zmp), move(com), "dsp", None, movepose(pose_R), movepose(pose_L))
+        np.testing.assert_allclose(r1.fz, r0.fz, rtol=1e-9)
+        np.testing.assert_allclose(r1.cop_R, move(r0.cop_R), atol=1e-9)
+        np.testing.assert_allclose(r1.cop_L, move(r0.cop_L), atol=1e-9)
+        np.testing.assert_allclose(r1.mu_R, r0.mu_R, atol=1e-8)  # sole-frame targets unchanged
+        np.testing.assert_allclose(r1.mu_L, r0.mu_L, atol=1e-8)
+
+
+def test_bad_input_gives_clear_errors():
+    dist = ForceDistributor()
+    with pytest.raises(ValueError, match="zmp_cmd must be finite"):
+        dist.distribute([np.nan, 0], [0, 0], "dsp", None, [0, -0.1, 0], [0, 0.1, 0])
+    with pytest.raises(ValueError, match="phase"):
+        dist.distribute([0, 0], [0, 0], "flight", None, [0, -0.1, 0], [0, 0.1, 0])
+    with pytest.raises(ValueError, match="apart"):
+        dist.distribute([0, 0], [0, 0], "dsp", None, [0, 0, 0], [0.01, 0, 0])
+    with pytest.raises(ValueError, match="coincide"):
+        split_double_support([0, 0], [0, 0], [0, 0], 100.0)
+    with pytest.raises(ValueError, match="margin"):
+        ForceDistributor(DistributionConfig(margin=0.1))
