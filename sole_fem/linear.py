@@ -44,12 +44,31 @@ def element_for(mesh) -> skfem.ElementVector:
     raise ValueError(f"unsupported mesh type {type(mesh).__name__}: use MeshHex or MeshWedge1")
 
 
+def wedge_quadrature(order: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Tensor-product rule on the reference wedge (triangle × [0, 1]), exact to the
+    given polynomial order in each factor.
+
+    scikit-fem 12.0.2's own wedge rule combines the triangle points incorrectly (its
+    weights sum to 1/4 instead of the reference volume 1/2), so wedge bases are built
+    with this rule instead.
+    """
+    from skfem.quadrature import get_quadrature_line, get_quadrature_tri
+
+    X1, W1 = get_quadrature_line(order)
+    X2, W2 = get_quadrature_tri(order)
+    n1, n2 = X1.shape[1], X2.shape[1]
+    X = np.vstack([np.tile(X2, (1, n1)), np.repeat(X1[0], n2)[None, :]])
+    W = np.tile(W2, n1) * np.repeat(W1, n2)
+    return X, W
+
+
 def make_basis(mesh, intorder: int | None = None) -> skfem.CellBasis:
     """Vector basis with the quadrature used throughout ``sole_fem``."""
-    if intorder is None and isinstance(mesh, skfem.MeshHex):
+    if isinstance(mesh, skfem.MeshWedge1):
+        return skfem.Basis(mesh, element_for(mesh), quadrature=wedge_quadrature(intorder or 2))
+    if intorder is None:
         intorder = HEX_INTORDER
-    kw = {} if intorder is None else {"intorder": intorder}
-    return skfem.Basis(mesh, element_for(mesh), **kw)
+    return skfem.Basis(mesh, element_for(mesh), intorder=intorder)
 
 
 def _mass_form(rho: float):
@@ -66,7 +85,8 @@ class SoleMatrices:
 
     Attributes:
         mesh: the scikit-fem mesh (m).
-        basis: the vector basis used.
+        basis: unused (None); kept for callers that build their own basis with
+            :func:`make_basis`.
         K: (3n, 3n) stiffness, N/m, CSR.
         M: (3n, 3n) consistent mass, kg, CSR (None if not requested).
         top: node indices of the top face (bonded to the plate).
@@ -89,12 +109,69 @@ class SoleMatrices:
         return int(self.mesh.t.shape[1])
 
 
+def scalar_basis(mesh, intorder: int | None = None) -> skfem.CellBasis:
+    """Scalar first-order basis with the same quadrature as :func:`make_basis`."""
+    if isinstance(mesh, skfem.MeshWedge1):
+        return skfem.Basis(mesh, skfem.ElementWedge1(), quadrature=wedge_quadrature(intorder or 2))
+    if isinstance(mesh, skfem.MeshHex):
+        return skfem.Basis(mesh, skfem.ElementHex1(), intorder=intorder or HEX_INTORDER)
+    raise ValueError(f"unsupported mesh type {type(mesh).__name__}: use MeshHex or MeshWedge1")
+
+
+def _scatter(t: np.ndarray, Ke: np.ndarray, ndof: int) -> sp.csr_matrix:
+    """Sum element matrices Ke (nel, 3a, 3a), local DOF 3·a + c, into a global CSR."""
+    dofs = (3 * t.T[:, :, None] + np.arange(3)).reshape(t.shape[1], -1)  # (nel, 3a)
+    rows = np.repeat(dofs, dofs.shape[1], axis=1).ravel()
+    cols = np.tile(dofs, (1, dofs.shape[1])).ravel()
+    return sp.csr_matrix((Ke.ravel(), (rows, cols)), shape=(ndof, ndof))
+
+
+def elasticity_matrices(mesh, material: Material, with_mass: bool = True, intorder: int | None = None):
+    """Vectorized assembly of the linear-elastic K and the consistent mass M.
+
+    K_e[(a,i),(b,j)] = ∫ λ ∂_i N_a ∂_j N_b + μ (δ_ij ∇N_a·∇N_b + ∂_j N_a ∂_i N_b) dV,
+    M_e[(a,i),(b,j)] = ∫ ρ δ_ij N_a N_b dV, with the scalar shape functions N_a of
+    scikit-fem's first-order element; identical to assembling skfem's
+    ``linear_elasticity`` form on the vector basis (tested), several times faster.
+    """
+    sb = scalar_basis(mesh, intorder)
+    nloc = len(sb.basis)
+    G = np.stack([sb.basis[a][0].grad for a in range(nloc)], axis=0)  # (a, i, e, q)
+    dx = sb.dx  # (e, q)
+    lam, mu = material.lame_lambda, material.lame_mu
+    Gw = G * dx[None, None]
+    A = np.einsum("aieq,bjeq->eaibj", Gw, G, optimize=True)  # ∫ ∂_i N_a ∂_j N_b
+    lap = np.einsum("eaibi->eab", A)
+    Ke = lam * A + mu * A.transpose(0, 1, 4, 3, 2)  # μ ∫ ∂_j N_a ∂_i N_b
+    Ke = Ke + mu * np.einsum("eab,ij->eaibj", lap, np.eye(3))
+    nel = Ke.shape[0]
+    ndof = 3 * mesh.p.shape[1]
+    K = _scatter(mesh.t, Ke.reshape(nel, 3 * nloc, 3 * nloc), ndof)
+    M = None
+    if with_mass:
+        Nv = np.stack([sb.basis[a][0].value for a in range(nloc)], axis=0)  # (a, e, q)
+        Me = material.density * np.einsum("aeq,beq,eq->eab", Nv, Nv, dx, optimize=True)
+        Me = np.einsum("eab,ij->eaibj", Me, np.eye(3)).reshape(nel, 3 * nloc, 3 * nloc)
+        M = _scatter(mesh.t, Me, ndof)
+    return K, M
+
+
 def assemble(mesh, material: Material | None = None, with_mass: bool = True,
              intorder: int | None = None) -> SoleMatrices:
     """Assemble K (and M) of the linear-elastic sole (SI units)."""
     material = material or Material()
     if not isinstance(material, Material):
         raise ValueError(f"material must be a sole_fem.material.Material, got {type(material).__name__}")
+    K, M = elasticity_matrices(mesh, material, with_mass, intorder)
+    top, bottom = top_nodes(mesh), bottom_nodes(mesh)
+    if len(top) < 3 or len(bottom) < 3:
+        raise ValueError("the mesh must have nodes on its top face z = 0 and bottom face z = -H")
+    return SoleMatrices(mesh, None, K, M, top, bottom)
+
+
+def assemble_skfem(mesh, material: Material, with_mass: bool = True, intorder: int | None = None):
+    """Reference assembly with scikit-fem's own forms on the vector basis (slower;
+    used to check :func:`elasticity_matrices`). Returns (basis, K, M)."""
     basis = make_basis(mesh, intorder)
     nd = basis.nodal_dofs
     if not np.array_equal(nd, np.arange(3 * mesh.p.shape[1]).reshape(-1, 3).T):
@@ -102,10 +179,7 @@ def assemble(mesh, material: Material | None = None, with_mass: bool = True,
     lam, mu = lame_parameters(material.E, material.nu)
     K = linear_elasticity(lam, mu).assemble(basis).tocsr()
     M = _mass_form(material.density).assemble(basis).tocsr() if with_mass else None
-    top, bottom = top_nodes(mesh), bottom_nodes(mesh)
-    if len(top) < 3 or len(bottom) < 3:
-        raise ValueError("the mesh must have nodes on its top face z = 0 and bottom face z = -H")
-    return SoleMatrices(mesh, basis, K, M, top, bottom)
+    return basis, K, M
 
 
 def rigid_map(points: np.ndarray, ref=(0.0, 0.0, 0.0)) -> np.ndarray:

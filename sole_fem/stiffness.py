@@ -24,7 +24,7 @@ DEFAULT_SIZE = (0.224, 0.13, 0.02)
 DEFAULT_MASS = 39.0
 #: Default structured hex mesh (nx, ny, nz), chosen by the convergence study
 #: (``sole_fem.convergence``).
-DEFAULT_MESH = (23, 13, 4)
+DEFAULT_MESH = (22, 13, 4)
 
 
 @dataclass
