@@ -1,0 +1,175 @@
+"""Observer: anchored base, COM, velocity filter, per-foot CoP/μ and ZMP from F/T sensors."""
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from sole_fem.model import mu_of_wrench
+from walking_control.observer import Observer, ObserverConfig
+from walking_control.robot_model import build_pinocchio_model, half_sitting_q
+from walking_control.sensors import SensorReadings
+from walking_control.wbc import rot_z
+
+H = 0.02  # sole thickness (ground plane below the sole frame)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return build_pinocchio_model()
+
+
+def _frames(model, q):
+    d = model.createData()
+    pin.framesForwardKinematics(model, d, q)
+    get = lambda n: d.oMf[model.getFrameId(n)]
+    return {n: get(n) for n in ("r_sole", "l_sole", "r_ankle_ft", "l_ankle_ft", "pelvis_imu")}, d
+
+
+def _ft(M_ft, g_W, f_W):
+    """Sensor reading for a point force f_W applied at ground point g_W (world)."""
+    f = M_ft.rotation.T @ f_W
+    tau = M_ft.rotation.T @ np.cross(g_W - M_ft.translation, f_W)
+    return np.concatenate([f, tau])
+
+
+def _sensors(model, q, t, contacts):
+    """contacts: {'r': (g_W, f_W), 'l': ...}; missing foot = unloaded."""
+    fr, _ = _frames(model, q)
+    ft = {}
+    for s in "rl":
+        if s in contacts:
+            ft[s] = _ft(fr[f"{s}_ankle_ft"], *contacts[s])
+        else:
+            ft[s] = np.zeros(6)
+    return SensorReadings(t=t, q=q[7:].copy(), dq=np.zeros(34), imu_rotation=fr["pelvis_imu"].rotation.copy(),
+                          imu_gyro=np.zeros(3), ft_right=ft["r"], ft_left=ft["l"])
+
+
+def _scene(model, yaw=0.0, shift=(0.0, 0.0, 0.0), bend=0.05):
+    q = half_sitting_q(model)
+    T = pin.SE3(rot_z(yaw), np.array(shift, dtype=float))
+    q[:7] = pin.SE3ToXYZQUAT(T * pin.XYZQUATToSE3(q[:7]))
+    q[7 + 2] += bend  # a non-trivial posture: bend the right hip a bit (tilts that foot)
+    return q
+
+
+@pytest.mark.parametrize("yaw, shift", [(0.0, (0, 0, 0)), (0.8, (1.2, -0.7, 0.1))])
+def test_base_com_and_cops_are_recovered(model, yaw, shift):
+    q = _scene(model, yaw, shift)
+    fr, d = _frames(model, q)
+    com_true = pin.centerOfMass(model, model.createData(), q)
+    aR, aL = fr["r_sole"].translation, fr["l_sole"].translation
+    # ground points: on the plane H below each sole frame, off-centre, with shear
+    gR = fr["r_sole"].act(np.array([0.03, -0.01, -H]))
+    gL = fr["l_sole"].act(np.array([-0.02, 0.015, -H]))
+    fR = np.array([4.0, -3.0, 150.0])
+    fL = np.array([-2.0, 5.0, 230.0])
+    obs = Observer(model).update(_sensors(model, q, 0.0, {"r": (gR, fR), "l": (gL, fL)}), aR, aL)
+    np.testing.assert_allclose(obs.q[:3], q[:3], atol=1e-10)
+    np.testing.assert_allclose(obs.com, com_true, atol=1e-10)
+    np.testing.assert_allclose(obs.cop_world[0], gR[:2], atol=1e-10)
+    np.testing.assert_allclose(obs.cop_world[1], gL[:2], atol=1e-10)
+    fz_sole = [(fr["r_sole"].rotation.T @ fR)[2], (fr["l_sole"].rotation.T @ fL)[2]]
+    np.testing.assert_allclose(obs.fz, fz_sole, atol=1e-9)  # normal force, sole frame
+    # the tilted right sole puts the CoPs at different heights: the ZMP is where the
+    # horizontal moments vanish on the plane at the force-weighted CoP height
+    h = (fR[2] * gR[2] + fL[2] * gL[2]) / (fR[2] + fL[2])
+    p = np.array([obs.zmp[0], obs.zmp[1], h])
+    tau = np.cross(gR - p, fR) + np.cross(gL - p, fL)
+    assert abs(tau[0]) < 1e-9 and abs(tau[1]) < 1e-9
+    assert obs.zmp_valid and obs.contact.all()
+    assert obs.weight_right == pytest.approx(fz_sole[0] / sum(fz_sole))
+    # μ: the wrench at the sole-frame origin (top face), sole frame, as SoleModel defines it
+    for i, (s, g, f) in enumerate((("r_sole", gR, fR), ("l_sole", gL, fL))):
+        M = fr[s]
+        f_s = M.rotation.T @ f
+        tau_s = M.rotation.T @ np.cross(g - M.translation, f)
+        np.testing.assert_allclose(obs.mu[i], mu_of_wrench(np.concatenate([f_s, tau_s])), atol=1e-9)
+
+
+def test_zmp_on_flat_ground_is_the_force_weighted_cop_mean(model):
+    q = _scene(model, bend=0.0)
+    fr, _ = _frames(model, q)
+    gR = fr["r_sole"].act(np.array([0.05, 0.02, -H]))
+    gL = fr["l_sole"].act(np.array([-0.04, -0.01, -H]))
+    fR, fL = np.array([10.0, 3.0, 100.0]), np.array([-10.0, 2.0, 300.0])
+    obs = Observer(model).update(_sensors(model, q, 0.0, {"r": (gR, fR), "l": (gL, fL)}),
+                                 fr["r_sole"].translation, fr["l_sole"].translation)
+    zmp = (fR[2] * gR[:2] + fL[2] * gL[:2]) / (fR[2] + fL[2])
+    np.testing.assert_allclose(obs.zmp, zmp, atol=1e-10)
+    # the sole-frame CoP of μ is on the top face: shear moves it by H·F_t/F_z
+    np.testing.assert_allclose(obs.mu[0, 3], 0.05 + H * fR[0] / fR[2], atol=1e-10)
+    np.testing.assert_allclose(obs.mu[0, 4], 0.02 + H * fR[1] / fR[2], atol=1e-10)
+
+
+def test_anchor_blends_by_weight_and_does_not_jump(model):
+    q = _scene(model, bend=0.0)
+    fr, _ = _frames(model, q)
+    aR = fr["r_sole"].translation.copy()
+    aL = fr["l_sole"].translation + np.array([0.01, 0.0, 0.0])  # inconsistent by 1 cm
+    ob = Observer(model)
+    gR = fr["r_sole"].act(np.array([0, 0, -H]))
+    gL = fr["l_sole"].act(np.array([0, 0, -H]))
+    bases = []
+    for k, w in enumerate(np.linspace(1.0, 0.0, 201)):
+        c = {}
+        if w > 0:
+            c["r"] = (gR, np.array([0, 0, 380.0 * w]))
+        if w < 1:
+            c["l"] = (gL, np.array([0, 0, 380.0 * (1 - w)]))
+        obs = ob.update(_sensors(model, q, 0.005 * k, c), aR, aL)
+        # below the contact threshold the force still counts for the weight
+        assert obs.weight_right == pytest.approx(w, abs=1e-12)
+        np.testing.assert_allclose(obs.q[:3], q[:3] + (1 - w) * np.array([0.01, 0, 0]), atol=1e-12)
+        bases.append(obs.q[0])
+    assert np.max(np.abs(np.diff(bases))) <= 0.01 / 200 + 1e-12
+
+
+def test_velocity_low_pass_has_the_stated_cutoff(model):
+    cfg = ObserverConfig(velocity_cutoff_hz=10.0)
+    ob = Observer(model, cfg)
+    q = _scene(model)
+    fr, _ = _frames(model, q)
+    v = np.array([0.1, -0.05, 0.02])
+    alpha = 1 - math.exp(-2 * math.pi * 10.0 * 0.005)
+    for k in range(60):
+        shift = v * 0.005 * k
+        qk = q.copy()
+        qk[:3] += shift
+        s = _sensors(model, qk, 0.005 * k, {"r": (fr["r_sole"].act(np.array([0, 0, -H])) + shift,
+                                                  np.array([0, 0, 190.0])),
+                                            "l": (fr["l_sole"].act(np.array([0, 0, -H])) + shift,
+                                                  np.array([0, 0, 190.0]))})
+        obs = ob.update(s, fr["r_sole"].translation + shift, fr["l_sole"].translation + shift)
+        np.testing.assert_allclose(obs.comd, v * (1 - (1 - alpha) ** k), atol=1e-9)
+
+
+def test_unloaded_feet_keep_the_last_zmp_and_report_no_contact(model):
+    q = _scene(model)
+    fr, _ = _frames(model, q)
+    ob = Observer(model)
+    g = fr["r_sole"].act(np.array([0.02, 0.0, -H]))
+    o1 = ob.update(_sensors(model, q, 0.0, {"r": (g, np.array([0, 0, 380.0]))}),
+                   fr["r_sole"].translation, fr["l_sole"].translation)
+    assert o1.contact.tolist() == [True, False] and o1.zmp_valid
+    np.testing.assert_allclose(o1.mu[1], 0.0)
+    o2 = ob.update(_sensors(model, q, 0.005, {}), fr["r_sole"].translation, fr["l_sole"].translation)
+    assert not o2.zmp_valid and not o2.contact.any()
+    np.testing.assert_allclose(o2.zmp, o1.zmp)
+    assert o2.weight_right == 1.0  # last weight kept
+    assert np.all(np.isfinite(o2.com)) and np.all(np.isfinite(o2.mu))
+
+
+def test_non_finite_sensor_is_a_clear_error(model):
+    q = _scene(model)
+    fr, _ = _frames(model, q)
+    s = _sensors(model, q, 0.0, {})
+    s.ft_left[2] = np.nan
+    with pytest.raises(ValueError, match="ft_left"):
+        Observer(model).update(s, fr["r_sole"].translation, fr["l_sole"].translation)
+    s = _sensors(model, q, 0.0, {})
+    with pytest.raises(ValueError, match="anchors"):
+        Observer(model).update(s, np.array([np.inf, 0, 0]), fr["l_sole"].translation)
+    with pytest.raises(ValueError, match="velocity_cutoff_hz"):
+        Observer(model, ObserverConfig(velocity_cutoff_hz=0.0))

@@ -1,0 +1,253 @@
+"""State observer: COM, COM velocity, measured ZMP and per-foot CoP (paper §VI-A).
+
+Inputs are only the ``SensorReadings`` of one tick (joint encoders, pelvis IMU, the two
+ankle force/torque sensors) and the *anchor* of each foot: the world position of its
+sole frame where the controller believes the foot rests (its planned footstep; the
+contact is assumed not to translate).
+
+Floating base. The pelvis orientation is the IMU's, ``R_W_pelvis = R_W_imu R_imu_pelvis``
+(``R_imu_pelvis`` from the model's ``pelvis_imu`` frame). Its position is chosen so that
+the sole frames sit at their anchors: with the base at the origin, forward kinematics of
+the encoder angles gives each sole's offset ``o_i``, and each foot alone would put the
+base at ``b_i = a_i − o_i``. The estimate is the blend ``b = w_R b_R + (1 − w_R) b_L``
+with ``w_R = F_z,R / (F_z,R + F_z,L)`` the measured share of the weight on the right foot
+(rule for double support: "the foot the weight is on, in proportion"). In single support
+this is the stance foot (the swing foot carries no force), and since the vertical forces
+move continuously from one foot to the other the anchor never jumps at a contact switch.
+When both feet are unloaded (``F_z,R + F_z,L`` below ``2 · contact_fz_min``) the last
+weight is kept.
+
+COM velocity: backward difference of the COM estimate, then a first-order low-pass
+``v ← v + α (v_raw − v)``, ``α = 1 − exp(−2π f_c dt)`` with cutoff ``f_c =
+velocity_cutoff_hz`` (default 10 Hz, well above the walking's ~0.5 Hz content and
+below the 100 Hz Nyquist rate of the 200 Hz loop). At the first tick the velocity is 0.
+
+Wrenches. ``ft_*`` is the wrench the foot receives at the ankle F/T-sensor origin in the
+sensor frame. It is moved to the sole frame (rigid transform from the model, 0.093 m
+down the foot): ``f_s = R_s_ft f``, ``τ_s = R_s_ft τ + p_s_ft × f_s``. From it
+
+- ``mu`` (per foot): ``[F_x, F_y, F_z, x_CoP, y_CoP, Γ_z]`` in the sole frame, CoP in the
+  sole frame's z = 0 plane (the foam's top face, where ``SoleModel`` defines μ), Γ_z the
+  vertical moment at the CoP — the admittance's measured μ;
+- ``cop_world`` (per foot): the CoP on the ground plane, taken as the foam's bottom face,
+  ``sole_thickness`` below the sole frame (its resting thickness; the compression, a
+  fraction of a millimetre at nominal load, is neglected), expressed in W;
+- ``zmp``: the ZMP of the sum of both feet's contact wrenches on the horizontal plane at
+  the force-weighted height of the two ground CoPs, world x, y. Moments are taken at the
+  force-weighted CoP midpoint, never at the world origin.
+
+A foot whose F_z is below ``contact_fz_min`` (N) is "not in contact": its CoP is reported
+at the sole centre and its μ has zero force. If neither foot is in contact the ZMP keeps
+its last value (and ``zmp_valid`` is False).
+
+Non-finite or malformed sensor values raise ``ValueError`` (``SensorReadings.validate``);
+nothing non-finite ever leaves the observer.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from walking_control.sensors import SensorReadings
+
+__all__ = ["ObserverConfig", "Observation", "Observer"]
+
+
+@dataclass
+class ObserverConfig:
+    """Observer settings.
+
+    dt: nominal tick (s), used when the sensor clock does not advance.
+    velocity_cutoff_hz: cutoff of the COM-velocity low-pass (Hz).
+    contact_fz_min: vertical force below which a foot is not in contact (N).
+    sole_thickness: resting foam thickness between sole frame and ground (m).
+    """
+
+    dt: float = 0.005
+    velocity_cutoff_hz: float = 10.0
+    contact_fz_min: float = 10.0
+    sole_thickness: float = 0.02
+
+    def validate(self) -> None:
+        if not (math.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"observer.dt must be a positive time step in s, got {self.dt!r}")
+        if not (math.isfinite(self.velocity_cutoff_hz) and self.velocity_cutoff_hz > 0):
+            raise ValueError("observer.velocity_cutoff_hz must be a positive frequency in Hz, "
+                             f"got {self.velocity_cutoff_hz!r}")
+        if not (math.isfinite(self.contact_fz_min) and self.contact_fz_min > 0):
+            raise ValueError(f"observer.contact_fz_min must be a positive force in N, "
+                             f"got {self.contact_fz_min!r}")
+        if not (math.isfinite(self.sole_thickness) and self.sole_thickness >= 0):
+            raise ValueError(f"observer.sole_thickness must be >= 0 m, got {self.sole_thickness!r}")
+
+
+@dataclass
+class Observation:
+    """What the observer estimated at one tick (world frame W unless stated; m, m/s, N).
+
+    Per-foot arrays are ordered (right, left).
+    """
+
+    t: float
+    q: np.ndarray            # (nq,) estimated configuration (anchored floating base)
+    com: np.ndarray          # (3,)
+    comd: np.ndarray         # (3,) low-passed
+    zmp: np.ndarray          # (2,) x, y on the ground plane
+    zmp_valid: bool
+    fz: np.ndarray           # (2,) vertical force in each sole frame
+    contact: np.ndarray      # (2,) bool
+    mu: np.ndarray           # (2, 6) [F, x_CoP, y_CoP, Γ_z] in each sole frame
+    cop_world: np.ndarray    # (2, 2) ground CoP x, y in W
+    p_sole: np.ndarray       # (2, 3) sole-frame origins in W
+    R_sole: np.ndarray       # (2, 3, 3) sole-frame orientations in W
+    weight_right: float      # anchor weight of the right foot in [0, 1]
+
+
+class Observer:
+    """COM / ZMP / CoP observer on a Pinocchio model (see module docstring)."""
+
+    def __init__(self, model, config: ObserverConfig | None = None):
+        import pinocchio as pin
+
+        self._pin = pin
+        self.config = config or ObserverConfig()
+        self.config.validate()
+        self.model = model
+        self.data = model.createData()
+        self.nj = model.nv - 6
+        for name in ("r_sole", "l_sole", "r_ankle_ft", "l_ankle_ft", "pelvis_imu"):
+            if not model.existFrame(name):
+                raise ValueError(f"the observer needs frame {name!r} in the Pinocchio model")
+        self._fs = (model.getFrameId("r_sole"), model.getFrameId("l_sole"))
+        fimu = model.frames[model.getFrameId("pelvis_imu")]
+        if fimu.parentJoint != 1:
+            raise ValueError("the pelvis_imu frame must be attached to the floating base")
+        self._R_imu_base = fimu.placement.rotation.T.copy()
+        # sensor → sole rigid transforms (both frames on the foot body)
+        self._X_s_ft = []
+        for s, f in (("r_sole", "r_ankle_ft"), ("l_sole", "l_ankle_ft")):
+            Fs, Ff = model.frames[model.getFrameId(s)], model.frames[model.getFrameId(f)]
+            if Fs.parentJoint != Ff.parentJoint:
+                raise ValueError(f"{s} and {f} must be on the same body")
+            X = Fs.placement.actInv(Ff.placement)
+            self._X_s_ft.append((X.rotation.copy(), X.translation.copy()))
+        self._alpha = 1.0 - math.exp(-2.0 * math.pi * self.config.velocity_cutoff_hz * self.config.dt)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the filter state (next tick starts at rest)."""
+        self._t_prev = None
+        self._com_prev = None
+        self._comd = np.zeros(3)
+        self._w_right = 0.5
+        self._zmp = None
+
+    # ------------------------------------------------------------------ wrenches
+    def _foot_wrench(self, i: int, ft) -> tuple[np.ndarray, np.ndarray]:
+        R, p = self._X_s_ft[i]
+        f = R @ ft[:3]
+        tau = R @ ft[3:] + np.cross(p, f)
+        return f, tau
+
+    def update(self, sensors: SensorReadings, anchor_right, anchor_left) -> Observation:
+        """Estimate the state at this tick.
+
+        sensors: the tick's readings (validated here). anchor_right / anchor_left: (3,)
+        world positions (m) of the sole frames of the feet as planned/last known.
+        """
+        pin = self._pin
+        cfg = self.config
+        sensors.validate(self.nj)
+        aR = np.asarray(anchor_right, dtype=float)
+        aL = np.asarray(anchor_left, dtype=float)
+        if aR.shape != (3,) or aL.shape != (3,) or not (np.isfinite(aR).all() and np.isfinite(aL).all()):
+            raise ValueError("observer anchors must be finite (3,) world positions in m")
+        t = float(sensors.t)
+        model, data = self.model, self.data
+
+        # --- forces first: they decide the anchor weight
+        fz_min = cfg.contact_fz_min
+        fR, tR = self._foot_wrench(0, np.asarray(sensors.ft_right, dtype=float))
+        fL, tL = self._foot_wrench(1, np.asarray(sensors.ft_left, dtype=float))
+        fzR, fzL = float(fR[2]), float(fL[2])
+        total = max(fzR, 0.0) + max(fzL, 0.0)
+        if total >= 2.0 * fz_min:
+            self._w_right = max(fzR, 0.0) / total
+        w = self._w_right
+
+        # --- kinematics with the base at the origin, IMU orientation
+        R_W_base = np.asarray(sensors.imu_rotation, dtype=float) @ self._R_imu_base
+        q = np.empty(model.nq)
+        q[0:3] = 0.0
+        q[3:7] = pin.Quaternion(R_W_base).coeffs()
+        q[7:] = sensors.q
+        pin.centerOfMass(model, data, q, False)
+        pin.updateFramePlacements(model, data)
+        MR, ML = data.oMf[self._fs[0]], data.oMf[self._fs[1]]
+        oR, oL = MR.translation, ML.translation
+        base = w * (aR - oR) + (1.0 - w) * (aL - oL)
+        q[0:3] = base
+        com = data.com[0] + base
+        p_sole = np.array([oR + base, oL + base])
+        R_sole = np.array([MR.rotation, ML.rotation])
+
+        # --- COM velocity: backward difference, first-order low-pass
+        if self._com_prev is None:
+            self._comd = np.zeros(3)
+        else:
+            dt = t - self._t_prev
+            if not dt > 0:
+                dt = cfg.dt
+            self._comd = self._comd + self._alpha * ((com - self._com_prev) / dt - self._comd)
+        self._com_prev = com
+        self._t_prev = t
+
+        # --- per-foot μ (sole frame, top face) and ground CoP (world)
+        h = cfg.sole_thickness
+        mu = np.zeros((2, 6))
+        cop_w = np.empty((2, 2))
+        ground = np.empty((2, 3))
+        f_world = np.empty((2, 3))
+        contact = np.array([fzR >= fz_min, fzL >= fz_min])
+        for i, (f, tau) in enumerate(((fR, tR), (fL, tL))):
+            fx, fy, fz = f
+            if contact[i]:
+                x, y = -tau[1] / fz, tau[0] / fz
+                mu[i] = (fx, fy, fz, x, y, tau[2] - (x * fy - y * fx))
+                # moment at the point h below the sole origin: τ_g = τ + (0, 0, h) × f
+                xg = -(tau[1] + h * fx) / fz
+                yg = (tau[0] - h * fy) / fz
+            else:
+                xg = yg = 0.0
+            pg = p_sole[i] + R_sole[i] @ np.array([xg, yg, -h])
+            ground[i] = pg
+            cop_w[i] = pg[:2]
+            f_world[i] = R_sole[i] @ f
+
+        # --- ZMP of both feet on the horizontal plane at the weighted CoP height
+        Fz = sum(f_world[i, 2] for i in range(2) if contact[i])
+        if contact.any() and Fz > 0:
+            idx = np.flatnonzero(contact)
+            wts = f_world[idx, 2] / Fz
+            O = wts @ ground[idx]
+            tx = ty = 0.0
+            for i in idx:
+                d = ground[i] - O
+                fw = f_world[i]
+                tx += d[1] * fw[2] - d[2] * fw[1]
+                ty += d[2] * fw[0] - d[0] * fw[2]
+            zmp = np.array([O[0] - ty / Fz, O[1] + tx / Fz])
+            self._zmp = zmp
+            zmp_valid = True
+        else:
+            zmp_valid = False
+            zmp = com[:2].copy() if self._zmp is None else self._zmp.copy()
+            self._zmp = zmp
+
+        return Observation(
+            t=t, q=q, com=com, comd=self._comd.copy(), zmp=zmp, zmp_valid=zmp_valid,
+            fz=np.array([fzR, fzL]), contact=contact, mu=mu, cop_world=cop_w,
+            p_sole=p_sole, R_sole=R_sole, weight_right=w,
+        )
