@@ -1,0 +1,194 @@
+"""Reaction-force (admittance) control of each foot (paper §V, method.md §4).
+
+Per foot in contact, the sole-frame pose offset δ = [p_x, p_y, p_z, θ_x, θ_y, θ_z]
+(m, rad) of the foot from its reference pose is driven by
+
+    δ̇ = −λ_a J(F_z)⁻¹ (μ^c − μ),      J(F_z) = J(μ0) · blockdiag(I₃, k_f(F_z) I₃)
+
+with μ = [F_x, F_y, F_z, x_CoP, y_CoP, Γ_z] (N, N, N, m, m, N·m) the measured wrench
+the sole exerts on the foot, μ^c its target from the distribution layer and J, k_f from
+the ``SoleModel`` (k_f = F_z/F_z0 saturated to [0.5, 1.5] in DSP, 0.9 in SSP; F_z is the
+measured normal force). On the sole plant μ̇ = J δ̇ the error Δμ = μ^c − μ obeys
+Δμ̇ = −J δ̇ = λ_a Δμ: it decays as e^{λ_a t} (λ_a = −200 s⁻¹ in the paper).
+
+Discretization: explicit Euler at the control rate, δ_{k+1} = δ_k + dt δ̇_k. On the
+linear plant the error then shrinks by (1 + λ_a dt) per tick — with the paper's
+λ_a dt = −1 at 200 Hz that is a dead-beat loop.
+
+Clamps (``AdmittanceConfig``, both always applied): each component of δ̇ is clipped to
+``rate_limit`` and each component of δ to ``offset_limit``. When the foot is not in
+contact (swing) the whole offset leaks back to zero, δ̇ = −δ / ``leak_time_constant``
+(also rate-clipped). When the measured or the target normal force is below ``fz_min``
+the CoP rows are not tracked (the measured CoP is meaningless as F_z → 0) and the
+roll/pitch offsets leak instead; the force and yaw-moment rows are still tracked.
+
+Measured μ from a wrench [f, τ] at the sole centre (top face of the foam, sole frame):
+x_CoP = −τ_y/F_z, y_CoP = τ_x/F_z, Γ_z = τ_z − x_CoP F_y + y_CoP F_x, with the CoP set to
+the sole centre when F_z < ``fz_min`` (``mu_from_wrench``).
+
+Output: per foot the 6-vector offset in its sole frame, to add to the foot's
+reference pose (position offset rotated by the foot's orientation into the world).
+
+Public API
+----------
+- ``AdmittanceConfig``
+- ``mu_from_wrench(wrench, fz_min) -> (mu (6,), cop_valid)``, ``wrench_from_mu(mu)``
+- ``FootAdmittance(sole, config)``: ``update(mu_target, wrench, in_contact, phase, dt)
+  -> offset (6,)``, ``offset``, ``rate``, ``reset()``
+- ``AdmittanceController(sole, config)``: ``update(mu_c_R, mu_c_L, wrench_R, wrench_L,
+  contact_R, contact_L, phase, dt) -> (offset_R, offset_L)``; phase is the k_f law's
+  ("dsp", "ssp" or "fitted").
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class AdmittanceConfig:
+    """Admittance gains and clamps.
+
+    lambda_a: error pole λ_a (1/s), < 0; the paper's −200 s⁻¹.
+    rate_limit: |δ̇| bound per component (m/s ×3, rad/s ×3).
+    offset_limit: |δ| bound per component (m ×3, rad ×3).
+    leak_time_constant: time constant (s) with which the offsets return to zero when
+        the foot is not in contact (and the roll/pitch ones when the CoP is not tracked).
+    fz_min: normal force (N) below which the CoP is not measured/tracked.
+    """
+
+    lambda_a: float = -200.0
+    rate_limit: tuple = (0.05, 0.05, 0.05, 0.5, 0.5, 0.5)
+    offset_limit: tuple = (0.02, 0.02, 0.02, 0.2, 0.2, 0.2)
+    leak_time_constant: float = 0.2
+    fz_min: float = 10.0
+
+    def validate(self) -> None:
+        if not (math.isfinite(self.lambda_a) and self.lambda_a < 0):
+            raise ValueError(f"lambda_a must be a negative number (1/s), got {self.lambda_a!r}")
+        for name in ("rate_limit", "offset_limit"):
+            v = np.asarray(getattr(self, name), dtype=float)
+            if v.shape != (6,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
+                raise ValueError(f"{name} must be 6 positive numbers (3 translations, 3 rotations), got {getattr(self, name)!r}")
+        for name in ("leak_time_constant", "fz_min"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive number, got {v!r}")
+
+
+def _vec6(name: str, v) -> np.ndarray:
+    a = np.asarray(v, dtype=float)
+    if a.shape != (6,):
+        raise ValueError(f"{name} must be a 6-vector, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite, got {a.tolist()}")
+    return a
+
+
+def mu_from_wrench(wrench, fz_min: float = 10.0) -> tuple[np.ndarray, bool]:
+    """μ from the wrench [f (N), τ (N·m)] at the sole centre, sole frame.
+
+    Returns (μ (6,), cop_valid); when F_z < fz_min (N) the CoP is reported at the sole
+    centre (0, 0), Γ_z = τ_z, and cop_valid is False.
+    """
+    fx, fy, fz, tx, ty, tz = _vec6("wrench", wrench)
+    if fz < fz_min:
+        return np.array([fx, fy, fz, 0.0, 0.0, tz]), False
+    x, y = -ty / fz, tx / fz
+    return np.array([fx, fy, fz, x, y, tz - x * fy + y * fx]), True
+
+
+def wrench_from_mu(mu) -> np.ndarray:
+    """Inverse of ``mu_from_wrench`` (for F_z ≥ fz_min): [f, τ] at the sole centre."""
+    fx, fy, fz, x, y, gz = _vec6("mu", mu)
+    return np.array([fx, fy, fz, y * fz, -x * fz, gz + x * fy - y * fx])
+
+
+class FootAdmittance:
+    """Admittance of one foot; ``sole`` is a ``sole_fem.model.SoleModel`` (uses ``J``
+    and ``kf(fz, phase)``)."""
+
+    def __init__(self, sole, config: AdmittanceConfig | None = None):
+        self.config = config or AdmittanceConfig()
+        self.config.validate()
+        self.sole = sole
+        J = np.asarray(sole.J, dtype=float)
+        if J.shape != (6, 6) or not np.all(np.isfinite(J)):
+            raise ValueError("sole.J must be a finite 6x6 matrix")
+        try:
+            self._J_inv = np.linalg.inv(J)
+        except np.linalg.LinAlgError:
+            raise ValueError("sole.J is singular: the admittance needs an invertible J(μ0)") from None
+        self._rate_limit = np.asarray(self.config.rate_limit, dtype=float)
+        self._offset_limit = np.asarray(self.config.offset_limit, dtype=float)
+        self.reset()
+
+    def reset(self) -> None:
+        self.offset = np.zeros(6)
+        self.rate = np.zeros(6)
+        self.mu = np.zeros(6)
+        self.error = np.zeros(6)
+        self.cop_tracked = False
+
+    def J_inv(self, fz: float, phase: str) -> np.ndarray:
+        """J(F_z)⁻¹ = blockdiag(I₃, I₃/k_f) J(μ0)⁻¹."""
+        k = float(self.sole.kf(fz, phase))
+        return np.diag([1.0, 1.0, 1.0, 1.0 / k, 1.0 / k, 1.0 / k]) @ self._J_inv
+
+    def update(self, mu_target, wrench, in_contact: bool, phase: str, dt: float) -> np.ndarray:
+        """One control tick; returns the new offset δ (6,) in the sole frame (m, rad).
+
+        mu_target: μ^c (6,); wrench: measured [f, τ] at the sole centre, sole frame;
+        in_contact: whether the foot is a support foot now (False: swing, leak);
+        phase: the k_f law ("dsp", "ssp", "fitted"); dt: tick (s).
+        """
+        try:
+            dt = float(dt)
+        except (TypeError, ValueError):
+            raise ValueError(f"dt must be a positive number (s), got {dt!r}") from None
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a positive finite number (s), got {dt!r}")
+        cfg = self.config
+        leak = -self.offset / cfg.leak_time_constant
+        if not in_contact:
+            rate = leak
+            self.error = np.zeros(6)
+            self.cop_tracked = False
+        else:
+            mu_target = _vec6("mu_target", mu_target)
+            mu, valid = mu_from_wrench(wrench, cfg.fz_min)
+            self.mu = mu
+            err = mu_target - mu
+            track_cop = valid and mu_target[2] >= cfg.fz_min
+            if not track_cop:
+                err[3:5] = 0.0
+            self.error = err
+            self.cop_tracked = track_cop
+            rate = -cfg.lambda_a * (self.J_inv(max(mu[2], 0.0), phase) @ err)
+            if not track_cop:
+                rate[3:5] = leak[3:5]
+        rate = np.clip(rate, -self._rate_limit, self._rate_limit)
+        self.rate = rate
+        self.offset = np.clip(self.offset + rate * dt, -self._offset_limit, self._offset_limit)
+        return self.offset.copy()
+
+
+class AdmittanceController:
+    """Both feet (right, left), one ``FootAdmittance`` each."""
+
+    def __init__(self, sole, config: AdmittanceConfig | None = None):
+        self.config = config or AdmittanceConfig()
+        self.right = FootAdmittance(sole, self.config)
+        self.left = FootAdmittance(sole, self.config)
+
+    def reset(self) -> None:
+        self.right.reset()
+        self.left.reset()
+
+    def update(self, mu_c_R, mu_c_L, wrench_R, wrench_L, contact_R: bool, contact_L: bool, phase: str, dt: float):
+        """Returns (offset_R (6,), offset_L (6,)) in the sole frames (m, rad)."""
+        off_R = self.right.update(mu_c_R, wrench_R, contact_R, phase, dt)
+        off_L = self.left.update(mu_c_L, wrench_L, contact_L, phase, dt)
+        return off_R, off_L
