@@ -44,7 +44,10 @@ file, the ``[section] key`` and what is allowed. Schema (units in brackets)::
     control_period = 0.005             # [s] controller tick (HRP-4: 200 Hz)
     fall_height = 0.5                  # [m] pelvis height below which the robot fell
     final_com_tolerance = 0.05         # [m] success: final COM to the plan's end
-    start = [0.0, 0.0, 0.0]            # [m, m, rad] base x, y, yaw at reset
+    max_time = 30.0                    # [s] optional cap on the simulated time
+
+The robot starts in half-sitting with its feet where the plan puts them
+(FootstepPlan's initial stance, centred on the world origin).
 
 Public API: ``Scenario`` (frozen dataclass), ``load_scenario(name_or_path)``,
 ``list_scenarios()``, ``scenario_path(name)``, ``SCENARIO_DIR``, ``MODES``,
@@ -140,7 +143,6 @@ class Scenario:
     control_period: float
     fall_height: float
     final_com_tolerance: float
-    start: tuple
     max_time: float | None = None
     path: Path | None = field(default=None, compare=False)
 
@@ -406,13 +408,7 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
     run_t = data.get("run", {})
     if not isinstance(run_t, dict):
         raise ValueError(f"{where}: [run] must be a table")
-    start = run_t.get("start", [0.0, 0.0, 0.0])
-    run = _check_table(where, "run", run_t, RUN_KEYS, extra_ok=("start",))
-    if (not isinstance(start, list) or len(start) != 3
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-                       for v in start)):
-        raise ValueError(f"{where}: [run] start = {start!r} is invalid; allowed: [x (m), y (m), yaw (rad)]")
-    run = {**RUN_DEFAULTS, **run}
+    run = {**RUN_DEFAULTS, **_check_table(where, "run", run_t, RUN_KEYS)}
 
     return Scenario(
         name=name,
@@ -428,7 +424,6 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
         control_period=run["control_period"],
         fall_height=run["fall_height"],
         final_com_tolerance=run["final_com_tolerance"],
-        start=tuple(float(v) for v in start),
         max_time=run.get("max_time"),
         path=path,
     )

@@ -85,7 +85,7 @@ def test_good_file_loads(tmp_path):
         ("[run]", "[sole]\nkind = \"ffrf2\"\n[run]", r"\[sole\] kind = 'ffrf2' is invalid; allowed: bed, rigid"),
         ("[run]", "[colour]\nred = 1\n[run]", r"top-level key 'colour' is unknown"),
         ("[run]", "[noise]\nimu_std = -0.1\n[run]", r"\[noise\] imu_std = -0.1 is invalid"),
-        ("settle_time = 1.5", "start = [0.0, 1.0]", r"\[run\] start = \[0.0, 1.0\] is invalid"),
+        ("settle_time = 1.5", "max_time = -3", r"\[run\] max_time = -3 is invalid; allowed: a number > 0"),
         ("settle_time = 1.5", "control_period = 0", r"\[run\] control_period = 0 is invalid; allowed: a number > 0"),
     ],
 )

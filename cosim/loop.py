@@ -1,0 +1,311 @@
+"""The co-simulation loop: the walking controller against the Exudyn robot, at 200 Hz.
+
+``run_scenario(scenario, mode, sole, seed, out_dir=None, progress=True)``:
+
+1. builds the plan, terrain, sole model and sensor noise of the scenario
+   (``cosim.scenario``), the simulated robot (``cosim.simulation.Simulation``)
+   and the controller (``walking_control.controller.Controller``);
+2. resets the robot standing in half-sitting on the terrain;
+3. every ``control_period`` (5 ms): reads the sensors, gives them — and only
+   them — to ``Controller.step``, whose joint command becomes the servo targets
+   for the next 5 ms of physics (``Simulation.advance``);
+4. stops at the plan's end plus ``settle_time``, or when the pelvis falls below
+   ``fall_height`` (the *harness* watches the ground truth for that; the
+   controller never sees it), or if the controller or simulator raises (the
+   error is recorded, not hidden);
+5. computes the metrics (``cosim.metrics``), and if ``out_dir`` is given writes
+   ``log.npz``, ``log.csv``, ``summary.json`` and the figures there.
+
+Timing: ``wall_time_s`` covers the loop only (physics + controller, not the set-up,
+logs or plots); ``rtf`` = simulated / wall seconds.
+
+Row alignment: row k of every logged signal is tick k — the sensors read at
+t_k, the ground truth at t_k (same instant), and the controller's output for
+that tick.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from cosim import metrics as metrics_mod
+from cosim.scenario import MODES, SOLE_KINDS, Scenario, load_scenario
+
+FEET = ("right", "left")
+
+
+@dataclass
+class RunResult:
+    """Outcome of one co-simulated walk."""
+
+    scenario: str
+    mode: str
+    sole: str
+    seed: int
+    metrics: metrics_mod.Metrics
+    log: dict = field(repr=False)
+    error: str = ""
+    n_ticks: int = 0
+    out_dir: Path | None = None
+    files: list = field(default_factory=list)
+    info: dict = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        """A JSON-ready dict: run identity, metrics, error, files, settings."""
+        d = {
+            "scenario": self.scenario,
+            "mode": self.mode,
+            "sole": self.sole,
+            "seed": self.seed,
+            **self.metrics.to_dict(),
+            "error": self.error,
+            "n_ticks": self.n_ticks,
+            **self.info,
+        }
+        if self.out_dir is not None:
+            d["out_dir"] = str(self.out_dir)
+            d["files"] = [str(p) for p in self.files]
+        return d
+
+
+def _flatten(prefix: str, value, out: dict) -> None:
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _flatten(f"{prefix}.{k}" if prefix else str(k), v, out)
+    else:
+        out[prefix] = value
+
+
+def truth_row(gt: dict) -> dict:
+    """One tick of ground truth as a flat dict with the names ``cosim.metrics`` reads.
+
+    Accepts the simulator's nested dict (per-foot sub-dicts are flattened with
+    dots) and maps its names onto ``{foot}.sole_pos``, ``{foot}.sole_R``,
+    ``{foot}.force``, ``{foot}.cop``.
+    """
+    flat: dict = {}
+    _flatten("", gt, flat)
+    aliases = {
+        "sole_pos": ("sole_pos", "sole_position", "p_W_sole", "pos", "position"),
+        "sole_R": ("sole_R", "sole_rotation", "R_W_sole", "R", "rotation"),
+        "force": ("force", "contact_force", "f_W", "total_force"),
+        "cop": ("cop", "contact_cop", "cop_W", "p_W_cop"),
+    }
+    for foot in FEET:
+        for canon, names in aliases.items():
+            key = f"{foot}.{canon}"
+            if key in flat:
+                continue
+            for n in names:
+                for cand in (f"{foot}.{n}", f"{foot}_{n}", f"{n}_{foot}", f"{foot[0]}_{n}"):
+                    if cand in flat:
+                        flat[key] = flat[cand]
+                        break
+                if key in flat:
+                    break
+    return flat
+
+
+def _sensor_row(s) -> dict:
+    return {
+        "t": s.t,
+        "q": np.asarray(s.q, float),
+        "dq": np.asarray(s.dq, float),
+        "imu_rotation": np.asarray(s.imu_rotation, float),
+        "imu_gyro": np.asarray(s.imu_gyro, float),
+        "ft_right": np.asarray(s.ft_right, float),
+        "ft_left": np.asarray(s.ft_left, float),
+    }
+
+
+def _stack(rows: list[dict]) -> dict:
+    if not rows:
+        return {}
+    keys = [k for k in rows[0] if all(k in r for r in rows)]
+    out = {}
+    for k in keys:
+        try:
+            out[k] = np.asarray([r[k] for r in rows])
+        except ValueError:
+            continue  # ragged: not a per-tick array signal
+    return out
+
+
+def _controller_log(ctrl) -> dict:
+    log = getattr(ctrl, "log", {}) or {}
+    if callable(log):
+        log = log()
+    out = {}
+    for k, v in dict(log).items():
+        try:
+            a = np.asarray(v)
+        except ValueError:
+            continue
+        if a.dtype == object:
+            try:
+                a = a.astype(float)
+            except (TypeError, ValueError):
+                a = np.asarray([str(x) for x in v])
+        if a.ndim >= 1:
+            out[k] = a
+    return out
+
+
+def _plan_duration(ctrl, plan) -> float:
+    for obj, name in ((ctrl, "duration"), (plan, "duration")):
+        d = getattr(obj, name, None)
+        if d is not None:
+            d = d() if callable(d) else d
+            return float(d)
+    raise ValueError("neither the controller nor the plan states its duration")
+
+
+def run_scenario(
+    scenario: Scenario | str | Path,
+    mode: str = "closed_loop",
+    sole: str | None = None,
+    seed: int = 0,
+    out_dir=None,
+    progress: bool = True,
+    plots: bool = True,
+    controller_config=None,
+) -> RunResult:
+    """Co-simulate one walk (see module docstring) and return its ``RunResult``.
+
+    ``sole`` defaults to the scenario's sole; ``seed`` seeds the sensor noise
+    (the terrain has its own seed in the scenario file).
+    """
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if mode not in MODES:
+        raise ValueError(f"mode {mode!r} is unknown; allowed: {', '.join(MODES)}")
+    sole = sc.sole if sole is None else sole
+    if sole not in SOLE_KINDS:
+        raise ValueError(f"sole {sole!r} is unknown; allowed: {', '.join(SOLE_KINDS)}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed {seed!r} is invalid; allowed: an integer >= 0")
+    seed = int(seed)
+
+    from tqdm import tqdm
+
+    from cosim.simulation import Simulation
+    from walking_control.controller import Controller
+    from walking_control.robot_model import half_sitting_joints
+
+    plan = sc.build_plan()
+    terrain = sc.build_terrain()
+    sole_model = sc.build_sole_model()
+    noise = sc.build_noise()
+
+    sim = Simulation(sole=sole, terrain=terrain, sole_model=sole_model, noise=noise, seed=seed)
+    ctrl = Controller(plan, sole_model, mode, controller_config)
+    sim.reset(half_sitting_joints())
+
+    dt = sc.control_period
+    plan_end = _plan_duration(ctrl, plan)
+    t_stop = plan_end + sc.settle_time
+    if sc.max_time is not None:
+        t_stop = min(t_stop, sc.max_time)
+    n_ticks = int(math.ceil(t_stop / dt - 1e-9))
+
+    sensor_rows, truth_rows = [], []
+    error = ""
+    fell_early = False
+    t0_sim = None
+    wall0 = time.perf_counter()
+    bar = tqdm(total=n_ticks, unit="tick", disable=not progress, leave=False,
+               desc=f"{sc.name} {mode} {sole}", mininterval=0.5)
+    try:
+        for _ in range(n_ticks):
+            s = sim.read_sensors()
+            gt = sim.ground_truth()
+            if t0_sim is None:
+                t0_sim = float(s.t)
+            q_cmd = ctrl.step(s, s.t)
+            sensor_rows.append(_sensor_row(s))
+            truth_rows.append(truth_row(gt))
+            sim.advance(np.asarray(q_cmd, float), dt)
+            bar.update(1)
+            if float(np.asarray(truth_rows[-1]["pelvis_pos"])[2]) < sc.fall_height:
+                fell_early = True
+                break
+    except Exception as exc:  # recorded in the result and summary, not hidden
+        error = f"{type(exc).__name__}: {exc}"
+    finally:
+        bar.close()
+    wall = time.perf_counter() - wall0
+
+    truth = _stack(truth_rows)
+    sensors = _stack(sensor_rows)
+    clog = _controller_log(ctrl)
+    n = len(truth_rows)
+    # Align the controller log to the ticks that have ground truth.
+    clog = {k: v[:n] for k, v in clog.items() if len(v) >= n}
+    if n == 0:
+        raise RuntimeError(f"the run stopped before its first tick: {error}")
+    sim_time = n * dt
+    t_final = t0_sim + sim_time
+    finished = getattr(ctrl, "finished", None)
+    reached_end = sim_time + 1e-9 >= plan_end
+    plan_completed = (not error) and reached_end and (finished(t_final) if callable(finished) else True)
+    final_com_ref = getattr(ctrl, "final_com_ref", None)
+    if final_com_ref is None:
+        final_com_ref = plan_final_com(plan)
+    m = metrics_mod.compute_metrics(
+        truth, clog, final_com_ref=np.asarray(final_com_ref, float), plan_completed=plan_completed,
+        wall_time_s=wall, fall_height=sc.fall_height, final_com_tolerance=sc.final_com_tolerance,
+        sim_time_s=sim_time,
+    )
+    if error:
+        m.failure = "; ".join(x for x in (f"error: {error}", m.failure) if x)
+        m.success = False
+    log = {f"truth.{k}": v for k, v in truth.items()}
+    log.update({f"ctrl.{k}": v for k, v in clog.items()})
+    log.update({f"sensors.{k}": v for k, v in sensors.items()})
+    info = {
+        "terrain": sc.terrain_kind,
+        "plan_duration_s": plan_end,
+        "settle_time_s": sc.settle_time,
+        "control_period_s": dt,
+        "stopped_by_fall": fell_early,
+        "mass_kg": float(getattr(sim, "mass", float("nan"))),
+        "physics_step_s": getattr(sim, "step_size", None),
+    }
+    result = RunResult(sc.name, mode, sole, seed, m, log, error=error, n_ticks=n, info=info)
+    if out_dir is not None:
+        write_outputs(result, out_dir, terrain=terrain, plots=plots)
+    return result
+
+
+def plan_final_com(plan):
+    """Fallback final COM (x, y): the midpoint of the plan's last two footsteps."""
+    steps = getattr(plan, "steps", None) or getattr(plan, "footsteps", None)
+    if not steps:
+        raise ValueError("cannot find the plan's final COM: no final_com_ref and no footsteps")
+    last = steps[-2:]
+    return np.mean([[s.x, s.y] for s in last], axis=0)
+
+
+def write_outputs(result: RunResult, out_dir, terrain=None, plots: bool = True) -> list[Path]:
+    """Write the logs, ``summary.json`` and (optionally) the figures of ``result``."""
+    from cosim import logs
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    split = {"truth": {}, "ctrl": {}, "sensors": {}}
+    for k, v in result.log.items():
+        prefix, name = k.split(".", 1)
+        split[prefix][name] = v
+    result.out_dir = out
+    files = [out / "log.npz", out / "log.csv", out / "summary.json"]
+    if plots:
+        from cosim.plots import plot_run
+
+        title = f"{result.scenario}, {result.mode}, {result.sole} sole"
+        files += plot_run(result.log, out, title=title, terrain=terrain)
+    result.files = files
+    logs.write_run_logs(out, split["ctrl"], split["truth"], split["sensors"], summary=result.summary())
+    return files

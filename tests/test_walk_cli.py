@@ -1,0 +1,58 @@
+"""`softsole walk/ablation/demo`: registered, parse their options, clear errors."""
+from __future__ import annotations
+
+import pytest
+
+from cosim import cli
+
+
+def test_commands_are_registered():
+    parser = cli.build_parser()
+    args = parser.parse_args(["walk", "--scenario", "paper_flat", "--mode", "open_loop", "--sole", "rigid",
+                              "--seed", "3", "--out", "x", "--json"])
+    assert (args.scenario, args.mode, args.sole, args.seed, args.out, args.json) == (
+        "paper_flat", "open_loop", "rigid", 3, "x", True)
+    args = parser.parse_args(["ablation", "--scenarios", "paper_flat", "--modes", "rigid"])
+    assert args.scenarios == ["paper_flat"] and args.modes == ["rigid"] and args.soles == ["bed"]
+    assert args.out == "out/ablation"
+    args = parser.parse_args(["demo"])
+    assert args.out == "out" and args.seed == 0
+
+
+@pytest.mark.parametrize("argv", [
+    ["walk", "--scenario", "paper_flat", "--mode", "fast"],
+    ["walk", "--scenario", "paper_flat", "--sole", "jelly"],
+    ["walk", "--scenario", "paper_flat", "--seed", "-1"],
+    ["walk"],
+])
+def test_bad_options_exit_2(argv, capsys):
+    with pytest.raises(SystemExit) as info:
+        cli.main(argv)
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert "usage: softsole walk" in err
+
+
+def test_unknown_scenario_is_a_one_line_error(capsys, tmp_path):
+    assert cli.main(["walk", "--scenario", "moon_base", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("softsole walk: error: scenario 'moon_base' is unknown; shipped scenarios:")
+    assert "\n" not in err
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "bad"\n[plan]\npreset = "paper"\n[terrain]\nkind = "flat"\n[run]\nsettle_time = -2\n')
+    assert cli.main(["walk", "--scenario", str(bad), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "bad.toml: [run] settle_time = -2 is invalid; allowed: a number >= 0" in err
+
+
+def test_sole_stiffness_lines():
+    import numpy as np
+
+    from cosim.walk_cli import sole_stiffness_lines
+    from sole_fem.model import SoleModel
+
+    sole = SoleModel.default()
+    text = "\n".join(sole_stiffness_lines(sole))
+    assert f"F_z0 = {sole.fz0:.1f} N" in text
+    assert f"k_z  = {np.asarray(sole.K6)[2, 2]:.4g} N/m" in text
+    assert "J(μ0)" in text and "δ0" in text
