@@ -149,7 +149,7 @@ def elasticity_matrices(mesh, material: Material, with_mass: bool = True, intord
     K = _scatter(mesh.t, Ke.reshape(nel, 3 * nloc, 3 * nloc), ndof)
     M = None
     if with_mass:
-        Nv = np.stack([sb.basis[a][0].value for a in range(nloc)], axis=0)  # (a, e, q)
+        Nv = np.stack([np.array(sb.basis[a][0]) for a in range(nloc)], axis=0)  # (a, e, q)
         Me = material.density * np.einsum("aeq,beq,eq->eab", Nv, Nv, dx, optimize=True)
         Me = np.einsum("eab,ij->eaibj", Me, np.eye(3)).reshape(nel, 3 * nloc, 3 * nloc)
         M = _scatter(mesh.t, Me, ndof)

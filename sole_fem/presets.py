@@ -37,7 +37,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     model = build_default_sole_model()
     model.to_json(args.out)
-    print(f"wrote {args.out}: K6 diag = {[round(v, 3) for v in model.K6.diagonal()]}, "
+    print(f"wrote {args.out}: K6 diag = {[round(float(v), 3) for v in model.K6.diagonal()]}, "
           f"F_z0 = {model.fz0:.3f} N, delta0_z = {model.delta0[2] * 1e3:.3f} mm")
     return 0
 
