@@ -107,16 +107,12 @@ def write_csv(path, arrays: dict) -> Path:
         header += cols
         if flat.dtype.kind == "b":
             flat = flat.astype(int)
-        blocks.append(flat)
+        # csv writes Python floats with repr: the shortest text that round-trips.
+        blocks.append((flat.astype(np.float64) if flat.dtype.kind == "f" else flat.astype(str)).tolist())
     with atomic_write(path, "w") as fh:
         w = csv.writer(fh)
         w.writerow(header)
-        for i in range(n):
-            row = []
-            for b in blocks:
-                for v in b[i]:
-                    row.append(repr(float(v)) if b.dtype.kind == "f" else str(v))
-            w.writerow(row)
+        w.writerows([sum((b[i] for b in blocks), []) for i in range(n)])
     return Path(path)
 
 

@@ -139,9 +139,11 @@ def sole_stiffness_lines(sole_model) -> list[str]:
              f"F_z0 = {sole_model.fz0:.1f} N"]
     lines.append("  K6 diagonal (wrench on the top plate per unit displacement, at the top-face centre):")
     lines += [f"    k_{n:2s} = {K[i, i]:.4g} {u}" for i, (n, u) in enumerate(zip(names, units))]
+    J = np.asarray(sole_model.J, float)
+    J = np.where(np.abs(J) < 1e-9 * np.abs(J).max(axis=1, keepdims=True), 0.0, J)  # round-off → 0
     with np.printoptions(precision=4, suppress=False, linewidth=120):
         lines.append("  J(μ0) = ∂[F_x F_y F_z x_CoP y_CoP Γ_z]/∂[p_x p_y p_z θ_x θ_y θ_z]:")
-        lines += ["    " + row for row in str(np.asarray(sole_model.J, float)).splitlines()]
+        lines += ["    " + row for row in str(J).splitlines()]
     d0 = np.asarray(sole_model.delta0, float)
     lines.append(f"  δ0 (nominal deformation under F_z0) = {np.array2string(d0, precision=4)}"
                  f"  (δ0_z = {1000 * d0[2]:.2f} mm)")
