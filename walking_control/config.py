@@ -1,0 +1,263 @@
+"""One configuration object for the whole controller, loaded from / saved to TOML.
+
+``ControllerConfig`` aggregates one dataclass per block of the paper's Fig. 2, each with
+the paper's defaults and its own documentation:
+
+=================  ==========================================  ===================
+TOML section       dataclass                                   block
+=================  ==========================================  ===================
+``[controller]``   :class:`ControllerOptions` (this module)    composition, modes
+``[wpg]``          ``walking_control.wpg.WpgConfig``           pattern generator
+``[zmp_com]``      ``walking_control.zmp_com.ZmpComConfig``    ZMP-COM tracking
+``[distribution]`` ``walking_control.distribution.DistributionConfig``  force split
+``[admittance]``   ``walking_control.admittance.AdmittanceConfig``      foot admittance
+``[observer]``     ``walking_control.observer.ObserverConfig`` state observer
+``[wbc]``          ``walking_control.wbc.WbcConfig``           whole-body QP
+=================  ==========================================  ===================
+
+A TOML file may give any subset of sections and keys; missing ones keep their
+defaults. An unknown section or key, or a value of the wrong type, raises
+``ValueError`` naming it and listing what is allowed. ``save`` writes atomically
+(temporary file in the same folder, then ``os.replace``).
+
+Shared physical constants must agree between blocks: ``validate`` checks that the tick
+(``controller.dt``, ``zmp_com.dt``, ``observer.dt``, ``wbc.dt``), the COM height
+(``zmp_com.com_height``, ``distribution.com_height``) and gravity agree, and raises
+``ValueError`` otherwise instead of silently using one of them.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover
+    import tomli as tomllib
+
+from walking_control.admittance import AdmittanceConfig
+from walking_control.distribution import DistributionConfig
+from walking_control.observer import ObserverConfig
+from walking_control.wbc import WbcConfig
+from walking_control.zmp_com import ZmpComConfig
+
+try:
+    from walking_control.wpg import WpgConfig
+except ImportError:  # pragma: no cover - the WPG module lands separately
+    WpgConfig = None
+
+__all__ = ["ControllerOptions", "ControllerConfig", "MODES", "KF_LAWS"]
+
+MODES = ("closed_loop", "open_loop", "rigid")
+KF_LAWS = ("paper", "fitted")
+
+
+@dataclass
+class ControllerOptions:
+    """Controller-level options.
+
+    dt: control period (s), HRP-4's 200 Hz.
+    kf_law: which F_z law of the ``SoleModel`` the admittance uses: "paper" (k_f = F_z/F_z0
+        saturated in DSP, fixed in SSP) or "fitted" (the law fitted to the nonlinear FEM).
+    startup_blend_time: the COM task target moves from the half-sitting COM to the
+        pattern's COM reference over this time (s), with a smooth (cosine) blend, so the
+        first tick does not ask for a jump.
+    reach_margin: a footstep is "beyond leg reach" if at any sample of the plan the
+        hip-to-ankle distance would exceed (thigh + shank − reach_margin) (m).
+    reach_check_period: plan sampling period of that check (s).
+    """
+
+    dt: float = 0.005
+    kf_law: str = "paper"
+    startup_blend_time: float = 1.0
+    reach_margin: float = 0.01
+    reach_check_period: float = 0.05
+
+    def validate(self) -> None:
+        if not (math.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"controller.dt must be a positive time step in s, got {self.dt!r}")
+        if self.kf_law not in KF_LAWS:
+            raise ValueError(f"controller.kf_law must be one of {KF_LAWS}, got {self.kf_law!r}")
+        if not (math.isfinite(self.startup_blend_time) and self.startup_blend_time >= 0):
+            raise ValueError("controller.startup_blend_time must be >= 0 s")
+        if not (math.isfinite(self.reach_margin) and 0 <= self.reach_margin < 0.2):
+            raise ValueError("controller.reach_margin must be in [0, 0.2) m")
+        if not (math.isfinite(self.reach_check_period) and self.reach_check_period > 0):
+            raise ValueError("controller.reach_check_period must be > 0 s")
+
+
+def _section_types() -> dict:
+    types = {
+        "controller": ControllerOptions,
+        "zmp_com": ZmpComConfig,
+        "distribution": DistributionConfig,
+        "admittance": AdmittanceConfig,
+        "observer": ObserverConfig,
+        "wbc": WbcConfig,
+    }
+    if WpgConfig is not None:
+        types["wpg"] = WpgConfig
+    return types
+
+
+
+@dataclass
+class ControllerConfig:
+    """Every block's configuration (see module docstring)."""
+
+    controller: ControllerOptions = field(default_factory=ControllerOptions)
+    wpg: object = field(default_factory=lambda: WpgConfig() if WpgConfig is not None else None)
+    zmp_com: ZmpComConfig = field(default_factory=ZmpComConfig)
+    distribution: DistributionConfig = field(default_factory=DistributionConfig)
+    admittance: AdmittanceConfig = field(default_factory=AdmittanceConfig)
+    observer: ObserverConfig = field(default_factory=ObserverConfig)
+    wbc: WbcConfig = field(default_factory=WbcConfig)
+
+    # ----------------------------------------------------------------- checks
+    def validate(self) -> None:
+        """Validate every block and the constants they share; raise ``ValueError``."""
+        for name in _section_types():
+            block = getattr(self, name)
+            check = getattr(block, "validate", None)
+            if callable(check):
+                check()
+        dt = self.controller.dt
+        for where, v in (("zmp_com.dt", self.zmp_com.dt), ("observer.dt", self.observer.dt),
+                         ("wbc.dt", self.wbc.dt)):
+            if abs(v - dt) > 1e-12:
+                raise ValueError(f"{where} = {v} s differs from controller.dt = {dt} s: "
+                                 "every block must run at the control period")
+        if abs(self.zmp_com.com_height - self.distribution.com_height) > 1e-9:
+            raise ValueError(
+                f"zmp_com.com_height = {self.zmp_com.com_height} m differs from "
+                f"distribution.com_height = {self.distribution.com_height} m")
+        if abs(self.zmp_com.gravity - self.distribution.gravity) > 1e-9:
+            raise ValueError("zmp_com.gravity and distribution.gravity differ")
+        wpg = self.wpg
+        if wpg is not None:
+            for key in ("com_height", "dt", "gravity"):
+                if hasattr(wpg, key):
+                    ref = {"com_height": self.zmp_com.com_height, "dt": dt,
+                           "gravity": self.zmp_com.gravity}[key]
+                    if abs(float(getattr(wpg, key)) - ref) > 1e-9:
+                        raise ValueError(f"wpg.{key} = {getattr(wpg, key)} differs from the "
+                                         f"controller's {key} = {ref}")
+
+    # ----------------------------------------------------------------- dict / TOML
+    def to_dict(self) -> dict:
+        out = {}
+        for name in _section_types():
+            block = getattr(self, name)
+            if block is None:
+                continue
+            out[name] = {k: _to_toml_value(v) for k, v in dataclasses.asdict(block).items()}
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "ControllerConfig":
+        if not isinstance(data, dict):
+            raise ValueError("a controller configuration must be a table of sections")
+        types = _section_types()
+        unknown = sorted(set(data) - set(types))
+        if unknown:
+            raise ValueError(f"unknown configuration section(s) {unknown}; allowed: {sorted(types)}")
+        kwargs = {}
+        for name, typ in types.items():
+            sec = data.get(name, {})
+            if not isinstance(sec, dict):
+                raise ValueError(f"[{name}] must be a table of keys")
+            kwargs[name] = _build(typ, sec, name)
+        cfg = cls(**kwargs)
+        cfg.validate()
+        return cfg
+
+    @classmethod
+    def load(cls, path) -> "ControllerConfig":
+        """Read a TOML file (any subset of sections/keys)."""
+        path = Path(path)
+        try:
+            with open(path, "rb") as fh:
+                data = tomllib.load(fh)
+        except FileNotFoundError:
+            raise ValueError(f"controller configuration file not found: {path}") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"{path} is not valid TOML: {exc}") from None
+        return cls.from_dict(data)
+
+    def save(self, path) -> Path:
+        """Write all sections to a TOML file, atomically."""
+        import tomli_w
+
+        path = Path(path)
+        text = tomli_w.dumps(self.to_dict())
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                fh.write(text)
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        return path
+
+
+def _to_toml_value(v):
+    if isinstance(v, tuple):
+        return [_to_toml_value(x) for x in v]
+    if isinstance(v, list):
+        return [_to_toml_value(x) for x in v]
+    if isinstance(v, dict):
+        return {k: _to_toml_value(x) for k, x in v.items()}
+    return v
+
+
+def _build(typ, sec: dict, name: str):
+    fields = {f.name: f for f in dataclasses.fields(typ)}
+    unknown = sorted(set(sec) - set(fields))
+    if unknown:
+        raise ValueError(f"unknown key(s) {unknown} in [{name}]; allowed: {sorted(fields)}")
+    default = typ()
+    kwargs = {}
+    for key, value in sec.items():
+        ref = getattr(default, key)
+        kwargs[key] = _coerce(value, ref, f"{name}.{key}")
+    return dataclasses.replace(default, **kwargs)
+
+
+def _coerce(value, ref, where: str):
+    """Convert a TOML value to the type of the default ``ref``; ValueError if it cannot."""
+    if isinstance(ref, bool):
+        if not isinstance(value, bool):
+            raise ValueError(f"{where} must be true or false, got {value!r}")
+        return value
+    if isinstance(ref, int) and not isinstance(ref, bool):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"{where} must be an integer, got {value!r}")
+        return value
+    if isinstance(ref, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{where} must be a number, got {value!r}")
+        return float(value)
+    if isinstance(ref, str):
+        if not isinstance(value, str):
+            raise ValueError(f"{where} must be a string, got {value!r}")
+        return value
+    if isinstance(ref, (tuple, list)):
+        if not isinstance(value, list):
+            raise ValueError(f"{where} must be an array, got {value!r}")
+        if ref and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in ref):
+            if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value):
+                raise ValueError(f"{where} must be an array of numbers, got {value!r}")
+            value = [float(x) for x in value]
+        return tuple(value) if isinstance(ref, tuple) else list(value)
+    if isinstance(ref, dict):
+        if not isinstance(value, dict):
+            raise ValueError(f"{where} must be a table, got {value!r}")
+        return value
+    return value
