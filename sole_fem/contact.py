@@ -18,9 +18,12 @@ Frames and coordinates (SI):
   [F_x, F_y, F_z, x_CoP, y_CoP, Γ_z] of that wrench (``sole_fem.model.mu_of_wrench``):
   CoP in the plane z = 0 of the foot's sole frame.
 
-Contact: a bottom node in contact sticks where it touched the ground (high
-friction) and carries any compressive normal reaction; it lifts off when the ground
-would have to pull it.  Solved by an active set on the bottom nodes, updated after
+Contact: a bottom node in contact sticks (high friction) at the ground point below
+its rest position, (X, Y, h(X, Y)), and carries any compressive normal reaction; it
+lifts off when the ground would have to pull it.  (Sticking at the rest x, y rather
+than where the node touches down makes the static map δ ↔ wrench path independent;
+the two differ by the lateral displacement of a node before it touches, a few µm.)
+The gap of a free node is measured vertically above that same ground point.  Solved by an active set on the bottom nodes, updated after
 every Newton iteration (a primal-dual active-set / semi-smooth Newton scheme); the
 plate DoF are eliminated by a Schur complement (one sparse factorization of the
 free-DOF tangent per iteration, 7 right-hand sides).  Driven either by δ (returns
@@ -234,7 +237,8 @@ class SoleContact:
         raise RuntimeError(f"contact solve failed: {last}")
 
     def _initial_state(self, force_mode):
-        """Rest state; on uneven ground a first contact set from a vertical push."""
+        """Rest state; on uneven ground (wrench driven) a first contact set from a
+        displacement-driven vertical push, so that enough nodes touch."""
         n = self.fe.n_nodes
         u = np.zeros(3 * n)
         q = np.zeros(6)
@@ -242,17 +246,12 @@ class SoleContact:
         hb = self.ground_height(Xb[:, 0], Xb[:, 1])
         gap = Xb[:, 2] - hb  # >= 0
         active = gap <= 1e-12 + 1e-9 * self.H
-        target = np.column_stack([Xb[:, 0], Xb[:, 1], hb])
+        stick = np.column_stack([Xb[:, 0], Xb[:, 1], hb])
         if force_mode and active.sum() < max(8, len(active) // 10):
-            # push the plate down rigidly until ~1/5 of the nodes touch, as a start
-            g = np.sort(gap)[max(8, len(gap) // 5)]
-            active = gap <= g
-            u_b = np.zeros_like(Xb)
-            u_b[active, 2] = hb[active] - Xb[active, 2]
-            q[2] = -g
-            for k in np.flatnonzero(active):
-                u[self.bot_dofs[k]] = u_b[k]
-        return u, q, active, target
+            g = float(np.sort(gap)[max(8, len(gap) // 5)])
+            pre = self._solve(np.array([0, 0, -g, 0, 0, 0.0]), False, 4, 1e-6, 60)
+            return pre.u.copy(), pre.delta.copy(), pre.active.copy(), stick
+        return u, q, active, stick
 
     def _solve(self, target, force_mode, n_steps, tol, max_iter):
         fe, law = self.fe, self.law
@@ -261,6 +260,7 @@ class SoleContact:
         q_start = q.copy()
         it = 0
         res = np.inf
+        toggles = np.zeros(nb, dtype=int)
         for step in range(1, n_steps + 1):
             s = step / n_steps
             q_goal = None if force_mode else q_start + s * (target - q_start)
@@ -331,15 +331,27 @@ class SoleContact:
                 f_pred = f + alpha * (K @ du)
                 Rz = f_pred[self.bot_dofs[:, 2]]
                 xb = self.X[self.bottom] + u[self.bot_dofs]
-                hb = self.ground_height(xb[:, 0], xb[:, 1])
-                gap = xb[:, 2] - hb
+                gap = xb[:, 2] - stick[:, 2]
                 rtol = 1e-10 * scale
                 release = active & (Rz < -rtol)
                 add = (~active) & (gap < -1e-12 - 1e-10 * self.H)
+                if it > 12 and (release.sum() + add.sum()) > 1:
+                    # safeguard against active-set cycling: one change at a time,
+                    # the most violated condition first
+                    viol_r = np.where(release, -Rz / scale, -np.inf)
+                    viol_a = np.where(add, -gap / self.H, -np.inf)
+                    release = np.zeros_like(release)
+                    add = np.zeros_like(add)
+                    if viol_r.max() >= viol_a.max():
+                        release[np.argmax(viol_r)] = True
+                    else:
+                        add[np.argmax(viol_a)] = True
+                # a node that keeps toggling sits on the contact boundary (zero gap,
+                # zero reaction up to the linearization error): keep it in contact
+                toggles += release | add
+                release &= toggles <= 4
                 changed = bool(release.any() or add.any())
                 active = (active & ~release) | add
-                if add.any():
-                    stick[add] = np.column_stack([xb[add, 0], xb[add, 1], hb[add]])
                 if active.sum() == 0:
                     raise ValueError("the sole lost all contact with the ground")
             else:
@@ -358,5 +370,36 @@ class SoleContact:
             delta=q.copy(), wrench=wrench, wrench_world=w_world, mu=mu, u=u, bottom=self.bottom,
             bottom_xy=self.X[self.bottom][:, :2], active=active.copy(), reaction=R, pressure=pressure,
             contact_points=self.X[self.bottom] + u[self.bot_dofs], iterations=it, residual=float(res),
-            info={"n_steps": n_steps, "model": self.model},
+            info={"n_steps": n_steps, "model": self.model,
+                  "max_penetration_m": float(max(0.0, -np.min(
+                      (self.X[self.bottom] + u[self.bot_dofs])[:, 2] - stick[:, 2]))),
+                  "max_tension_N": float(max(0.0, -np.min(R[:, 2])))},
         )
+
+
+def plate_tangent(sc: SoleContact, res: ContactResult) -> np.ndarray:
+    """6×6 tangent ∂Q/∂δ of the generalized internal plate force Q = −w_world
+    (rest axes, moment at the plate origin p) at the converged state ``res``, with
+    its contact set held fixed: Schur complement of the free DOFs, plus the
+    geometric term of the moment arms (neo-Hookean variant).  N/m, N/rad, N·m/m,
+    N·m/rad."""
+    fe = sc.fe
+    q = res.delta
+    f, K = fe.force_and_tangent(res.u, sc.law)
+    act = np.flatnonzero(res.active)
+    fixed = np.zeros(fe.ndof, bool)
+    fixed[sc.top_dofs] = True
+    fixed[sc.bot_dofs[act].ravel()] = True
+    free = np.flatnonzero(~fixed)
+    T = sc._plate_map(q)
+    Kft = K[free][:, sc.top_dofs] @ T
+    Ktt = T.T @ (K[sc.top_dofs][:, sc.top_dofs] @ T)
+    lu = spla.splu(K[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                   options=dict(SymmetricMode=True))
+    S = Ktt - Kft.T @ lu.solve(Kft)
+    if sc.model == "neo_hookean":
+        ft = f[sc.top_dofs].reshape(-1, 3)
+        r = sc.X[sc.top] @ rotation(q[3:]).T
+        G = sum(skew(fa) @ skew(ra) for fa, ra in zip(ft, r))
+        S[3:, 3:] += G
+    return S
