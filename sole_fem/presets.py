@@ -2,11 +2,12 @@
 
 ``python -m sole_fem.presets [--out FILE]`` rebuilds the file.
 
-Today J(μ0) comes from the linear FEM's K6 by the chain rule (``SoleModel.from_K6``):
-bonded bottom, no lift-off. The hook :func:`build_default_sole_model` is where the
-contact-linearized J(μ0) and the fitted F_z law are plugged in (``sole_fem`` part 2):
-pass ``stiffness=`` a function with the signature of
-:func:`sole_fem.stiffness.compute_stiffness`.
+K6 is the linear FEM's bonded plate stiffness; J(μ0) and δ0 come from the preloaded
+neo-Hookean sole in unilateral contact with flat ground (``sole_fem.linearize``, the
+``"contact_neo_hookean"`` method of :mod:`sole_fem.stiffness`), and the fitted F_z law
+(``fz_law["fitted"]``, a table) from the same FEM at several F_z
+(:func:`sole_fem.linearize.fit_fz_law`).  ``stiffness=`` may replace the computation by
+any function with the signature of :func:`sole_fem.stiffness.compute_stiffness`.
 """
 from __future__ import annotations
 
@@ -26,8 +27,24 @@ def build_default_sole_model(stiffness=None, **kwargs) -> SoleModel:
     """
     if stiffness is None:
         from .stiffness import compute_stiffness as stiffness
+    fit_law = kwargs.pop("fit_fz_law", True)
     result = stiffness(**kwargs)
-    return result.sole_model
+    model = result.sole_model
+    if fit_law and result.jacobian_method == "contact_neo_hookean":
+        # the F_z law measured by the nonlinear contact FEM (sole_fem.linearize)
+        from .contact import SoleContact
+        from .linearize import fit_fz_law
+        from .material import Material
+        from .mesh import box_mesh
+
+        material = Material.from_dict(model.meta["material"])
+        divs = model.meta["mesh"]["divisions"]
+        sc = SoleContact(box_mesh(model.length, model.width, model.thickness, *divs), material,
+                         model="neo_hookean")
+        law, _ = fit_fz_law(sc, fz0=model.fz0)
+        model.fz_law = {"paper": dict(model.fz_law["paper"]), "fitted": law}
+        model.__post_init__()
+    return model
 
 
 def main(argv=None) -> int:

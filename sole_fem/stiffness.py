@@ -88,8 +88,18 @@ def _linear_chain_rule(ctx: StiffnessContext):
     return tmp.J, -np.linalg.solve(K6, w0)
 
 
-JACOBIAN_METHODS = {"linear_chain_rule": _linear_chain_rule}
-DEFAULT_JACOBIAN_METHOD = "linear_chain_rule"
+def _contact_neo_hookean(ctx: StiffnessContext):
+    """J(μ0) of the preloaded neo-Hookean sole in unilateral contact with flat ground
+    (``sole_fem.linearize``); δ0 from the same nonlinear solve."""
+    from .contact import SoleContact
+    from .linearize import linearize
+
+    lin = linearize(SoleContact(ctx.mesh, ctx.material, model="neo_hookean"), fz0=ctx.fz0)
+    return lin.J, lin.delta0
+
+
+JACOBIAN_METHODS = {"linear_chain_rule": _linear_chain_rule, "contact_neo_hookean": _contact_neo_hookean}
+DEFAULT_JACOBIAN_METHOD = "contact_neo_hookean"
 
 
 def _check_size(size):
