@@ -15,6 +15,7 @@ import sys
 REGISTRARS = [
     "walking_control.robot_cli",
     "cosim.walk_cli",
+    "sole_fem.cli",
 ]
 
 
