@@ -3,10 +3,15 @@ and what ``sole_fem.presets`` stores.
 
 The hook for the contact-linearized J(μ0): :data:`JACOBIAN_METHODS` maps a method name
 to a function ``f(ctx) -> (J, delta0)`` where ``ctx`` is a :class:`StiffnessContext`
-(material, size, F_z0, mesh, assembled matrices, plate condensation). The default
-:data:`DEFAULT_JACOBIAN_METHOD` is ``"linear_chain_rule"``: J from K6 by the chain rule
-and δ0 = K6⁻¹ · (−w0) (linear elastic, bonded bottom, no lift-off). ``sole_fem`` part 2
-registers its nonlinear/contact method here and may switch the default.
+(material, size, F_z0, mesh, assembled matrices, plate condensation). Methods:
+
+- ``"linear_chain_rule"``: J from K6 by the chain rule and δ0 = K6⁻¹ · (−w0) (linear
+  elastic, bonded bottom, no lift-off);
+- ``"contact_neo_hookean"`` (:data:`DEFAULT_JACOBIAN_METHOD`): the tangent of the
+  preloaded neo-Hookean sole in unilateral contact with flat ground
+  (``sole_fem.linearize``).
+
+K6 is always the linear, bonded plate stiffness.
 """
 from __future__ import annotations
 
