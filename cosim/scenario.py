@@ -16,7 +16,9 @@ file, the ``[section] key`` and what is allowed. Schema (units in brackets)::
     # turn = 0.0                       # [rad] yaw change per step
     # ssp = 1.0                        # [s] single-support duration, > 0
     # dsp = 2.0                        # [s] double-support duration, > 0
-    # (extra keys are handed to from_steps; it rejects what it does not know)
+    # initial_dsp, final_dsp           # [s] first / last weight transfer (default dsp)
+    # initial_hold, final_hold         # [s] standing before / after (default 1 s)
+    # step_height = 0.04               # [m] swing apex; com_height = 0.78 [m]
 
     [terrain]
     kind = "flat" | "gravel" | "plank_to_gravel"
@@ -92,6 +94,8 @@ PLAN_STEP_KEYS = {
     "final_dsp": _POS,
     "step_height": _NONNEG,
     "com_height": _POS,
+    "initial_hold": _NONNEG,
+    "final_hold": _NONNEG,
 }
 PLAN_PRESETS = ("paper",)
 

@@ -144,3 +144,22 @@ def test_terrain_errors_name_the_file(tmp_path):
     sc = load_scenario(_write(tmp_path, text))
     with pytest.raises(ValueError, match=r"case.toml: \[terrain\] x_max = 0.1 m leaves no gravel after the plank"):
         sc.build_terrain()
+
+
+def test_shipped_plans_build():
+    for name in list_scenarios():
+        plan = load_scenario(name).build_plan()
+        assert plan.ssp == pytest.approx(1.0) and plan.dsp == pytest.approx(2.0)
+        if name.startswith("paper_"):
+            assert [round(s.x, 4) for s in plan.steps] == [0.0667, 0.1333, 0.2, 0.2]
+            assert [s.side for s in plan.steps] == ["right", "left", "right", "left"]
+        else:
+            assert len(plan.steps) == 8
+            assert plan.final_com()[0] == pytest.approx(7 * 0.0667)
+
+
+def test_plan_errors_name_the_file(tmp_path):
+    text = GOOD.replace('preset = "paper"', "n_steps = 3\nstep_length = 0.5")
+    sc = load_scenario(_write(tmp_path, text))
+    with pytest.raises(ValueError, match=r"case.toml: \[plan\] .*0.35"):
+        sc.build_plan()
