@@ -16,8 +16,9 @@
 5. computes the metrics (``cosim.metrics``), and if ``out_dir`` is given writes
    ``log.npz``, ``log.csv``, ``summary.json`` and the figures there.
 
-Timing: ``wall_time_s`` covers the loop only (physics + controller, not the set-up,
-logs or plots); ``rtf`` = simulated / wall seconds.
+Timing: ``wall_time_s`` covers the loop only (physics + controller + sensor and
+ground-truth reads, not the set-up, logs or plots); ``rtf`` = simulated / wall
+seconds; the summary's ``wall_split_s`` says where the loop's time went.
 
 Row alignment: row k of every logged signal is tick k — the sensors read at
 t_k, the ground truth at t_k (same instant), and the controller's output for
@@ -218,16 +219,28 @@ def run_scenario(
     wall0 = time.perf_counter()
     bar = tqdm(total=n_ticks, unit="tick", disable=not progress, leave=False,
                desc=f"{sc.name} {mode} {sole}", mininterval=0.5)
+    split = {"sensors": 0.0, "ground_truth": 0.0, "controller": 0.0, "physics": 0.0}
+    clock = time.perf_counter
     try:
         for _ in range(n_ticks):
+            c0 = clock()
             s = sim.read_sensors()
+            c1 = clock()
             gt = sim.ground_truth()
+            c2 = clock()
             if t0_sim is None:
                 t0_sim = float(s.t)
             q_cmd = ctrl.step(s, s.t)
+            c3 = clock()
             sensor_rows.append(_sensor_row(s))
             truth_rows.append(truth_row(gt))
+            c4 = clock()
             sim.advance(np.asarray(q_cmd, float), dt)
+            c5 = clock()
+            split["sensors"] += c1 - c0
+            split["ground_truth"] += c2 - c1 + c4 - c3
+            split["controller"] += c3 - c2
+            split["physics"] += c5 - c4
             bar.update(1)
             if float(np.asarray(truth_rows[-1]["pelvis_pos"])[2]) < sc.fall_height:
                 fell_early = True
@@ -273,6 +286,7 @@ def run_scenario(
         "stopped_by_fall": fell_early,
         "mass_kg": float(getattr(sim, "mass", float("nan"))),
         "physics_step_s": getattr(sim, "step_size", None),
+        "wall_split_s": {k: round(v, 3) for k, v in split.items()},
     }
     result = RunResult(sc.name, mode, sole, seed, m, log, error=error, n_ticks=n, info=info)
     if out_dir is not None:
