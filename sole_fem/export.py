@@ -7,7 +7,11 @@
     ``elements=[{'Name', 'Hex8': (ne, 8)}]`` in Abaqus C3D8 / VTK node order,
     ``surface=[{'Name', 'Trigs': (nt, 3)}]``, ``massMatrix``, ``stiffnessMatrix``,
     ``nodeSets=[{'Name', 'NodeNumbers', 'NodeWeights'}]``), for a reduced-order
-    (FFRF / Craig–Bampton) flexible sole. Wedge meshes export their elements as
+    (FFRF / Craig–Bampton) flexible sole. Checked (tests): Exudyn's
+    ``ComputeHurtyCraigBamptonModes`` with ``boundaryNodesList=[bottom, top]`` and RBE2
+    gives static top-interface modes whose reduced stiffness is K6 — with the rotations
+    of opposite sign (Exudyn's RBE2 rotation modes move a node at r by r × θ), i.e.
+    S K6 S with S = diag(1, 1, 1, −1, −1, −1). Wedge meshes export their elements as
     ``'Wedge6'`` (Exudyn does not use them; nodes, surface, M and K suffice for FFRF).
 (b) :func:`element_stress` / :func:`write_vtk`: a (deformed) mesh with displacement,
     per-element Cauchy stress (small strain) and von Mises stress, written atomically

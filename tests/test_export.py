@@ -110,3 +110,22 @@ def test_export_needs_mass_matrix():
     mats = assemble(box_mesh(*SOLE, 2, 2, 1), Material(), with_mass=False)
     with pytest.raises(ValueError, match="mass matrix"):
         fem_data(mats)
+
+
+def test_exudyn_craig_bampton_static_modes_reproduce_K6(small):
+    """Exudyn's Hurty–Craig–Bampton RBE2 static modes of the top interface, with the
+    bottom interface as the fixed reference, are the plate modes of our condensation:
+    their reduced stiffness must equal K6 — up to the sign of the rotations: Exudyn
+    1.13's RBE2 rotation modes displace a node at r by r × θ (not θ × r), so
+    K_red = S K6 S with S = diag(1, 1, 1, −1, −1, −1)."""
+    from exudyn.FEM import HCBstaticModeSelection
+
+    K6 = condense_plate(small).K6
+    fem = to_fem_interface(small)
+    fem.ComputeHurtyCraigBamptonModes(boundaryNodesList=[small.bottom, small.top], nEigenModes=2,
+                                      useSparseSolver=True,
+                                      computationMode=HCBstaticModeSelection.RBE2)
+    Phi = fem.modeBasis["matrix"][:, :6]
+    K_red = Phi.T @ (small.K @ Phi)
+    S = np.diag([1.0, 1, 1, -1, -1, -1])
+    np.testing.assert_allclose(K_red, S @ K6 @ S, rtol=1e-8, atol=1e-8 * np.abs(K6).max())
