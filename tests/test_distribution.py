@@ -253,3 +253,19 @@ def test_bad_input_gives_clear_errors():
         split_double_support([0, 0], [0, 0], [0, 0], 100.0)
     with pytest.raises(ValueError, match="margin"):
         ForceDistributor(DistributionConfig(margin=0.1))
+
+
+def test_fast_rectangle_chords_match_generic_clipping():
+    from walking_control.distribution import _perpendicular_segments
+
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        pose_R = np.array([*rng.uniform(-1, 1, 2), rng.uniform(-math.pi, math.pi)])
+        pose_L = np.array([*(pose_R[:2] + rng.uniform(0.1, 0.3) * np.array([math.cos(a := rng.uniform(-3, 3)), math.sin(a)])), rng.uniform(-math.pi, math.pi)])
+        n = pose_L[:2] - pose_R[:2]
+        n = np.array([-n[1], n[0]]) / np.linalg.norm(n)
+        seg_R, seg_L = _perpendicular_segments(pose_R, pose_L, L, W, 0.01)
+        for seg, pose in ((seg_R, pose_R), (seg_L, pose_L)):
+            P1, P2 = line_segment_in_polygon(pose[:2], n, foot_polygon(pose[:2], pose[2], L, W, 0.01))
+            np.testing.assert_allclose(seg[0], P1, atol=1e-12)
+            np.testing.assert_allclose(seg[1], P2, atol=1e-12)

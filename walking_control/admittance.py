@@ -79,10 +79,13 @@ class AdmittanceConfig:
 
 
 def _vec6(name: str, v) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
+    try:
+        a = np.array(v, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a 6-vector of numbers, got {v!r}") from None
     if a.shape != (6,):
         raise ValueError(f"{name} must be a 6-vector, got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         raise ValueError(f"{name} must be finite, got {a.tolist()}")
     return a
 
@@ -151,9 +154,8 @@ class FootAdmittance:
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a positive finite number (s), got {dt!r}")
         cfg = self.config
-        leak = -self.offset / cfg.leak_time_constant
         if not in_contact:
-            rate = leak
+            rate = self.offset * (-1.0 / cfg.leak_time_constant)
             self.error = np.zeros(6)
             self.cop_tracked = False
         else:
@@ -163,15 +165,19 @@ class FootAdmittance:
             err = mu_target - mu
             track_cop = valid and mu_target[2] >= cfg.fz_min
             if not track_cop:
-                err[3:5] = 0.0
+                err[3] = err[4] = 0.0
             self.error = err
             self.cop_tracked = track_cop
-            rate = -cfg.lambda_a * (self.J_inv(max(mu[2], 0.0), phase) @ err)
+            k = float(self.sole.kf(max(mu[2], 0.0), phase))
+            rate = self._J_inv @ err  # J(F_z)⁻¹ = blockdiag(I₃, I₃/k_f) J(μ0)⁻¹
+            rate[3:] *= 1.0 / k
+            rate *= -cfg.lambda_a
             if not track_cop:
-                rate[3:5] = leak[3:5]
-        rate = np.clip(rate, -self._rate_limit, self._rate_limit)
+                rate[3:5] = self.offset[3:5] * (-1.0 / cfg.leak_time_constant)
+        rate = np.minimum(np.maximum(rate, -self._rate_limit), self._rate_limit)
         self.rate = rate
-        self.offset = np.clip(self.offset + rate * dt, -self._offset_limit, self._offset_limit)
+        off = self.offset + rate * dt
+        self.offset = np.minimum(np.maximum(off, -self._offset_limit), self._offset_limit)
         return self.offset.copy()
 
 

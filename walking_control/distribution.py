@@ -149,20 +149,31 @@ def _ccw(poly: np.ndarray) -> np.ndarray:
     return poly if area2 >= 0 else poly[::-1].copy()
 
 
-def _inside(p: np.ndarray, poly: np.ndarray, tol: float = 1e-12) -> bool:
-    e = np.roll(poly, -1, axis=0) - poly
-    w = p - poly
-    cross = e[:, 0] * w[:, 1] - e[:, 1] * w[:, 0]
-    return bool(np.all(cross >= -tol))
-
-
-def _closest_on_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ab = b - a
-    L2 = float(ab @ ab)
-    if L2 == 0.0:
-        return a.copy()
-    s = min(1.0, max(0.0, float((p - a) @ ab) / L2))
-    return a + s * ab
+def _closest_xy(px: float, py: float, verts) -> tuple:
+    """Closest point of a convex CCW polygon (list of (x, y)) to (px, py): (qx, qy, inside)."""
+    n = len(verts)
+    inside = True
+    for i in range(n):
+        ax, ay = verts[i]
+        bx, by = verts[(i + 1) % n]
+        if (bx - ax) * (py - ay) - (by - ay) * (px - ax) < 0.0:
+            inside = False
+            break
+    if inside:
+        return px, py, True
+    best = (px, py)
+    best_d = math.inf
+    for i in range(n):
+        ax, ay = verts[i]
+        bx, by = verts[(i + 1) % n]
+        ex, ey = bx - ax, by - ay
+        L2 = ex * ex + ey * ey
+        s = 0.0 if L2 == 0.0 else min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) / L2))
+        qx, qy = ax + s * ex, ay + s * ey
+        d = (qx - px) ** 2 + (qy - py) ** 2
+        if d < best_d:
+            best, best_d = (qx, qy), d
+    return best[0], best[1], False
 
 
 def closest_point_in_polygon(p, poly) -> np.ndarray:
@@ -170,15 +181,8 @@ def closest_point_in_polygon(p, poly) -> np.ndarray:
     inside (boundary included), else the nearest point of the boundary."""
     p = _vec2("point", p)
     poly = _ccw(np.asarray(poly, dtype=float))
-    if _inside(p, poly):
-        return p.copy()
-    best, best_d = None, math.inf
-    for i in range(len(poly)):
-        q = _closest_on_segment(p, poly[i], poly[(i + 1) % len(poly)])
-        dq = float(np.sum((q - p) ** 2))
-        if dq < best_d:
-            best, best_d = q, dq
-    return best
+    qx, qy, _ = _closest_xy(float(p[0]), float(p[1]), [tuple(v) for v in poly.tolist()])
+    return np.array([qx, qy])
 
 
 def line_segment_in_polygon(point, direction, poly):
@@ -208,33 +212,99 @@ def line_segment_in_polygon(point, direction, poly):
     return point + lo * direction, point + hi * direction
 
 
-def _feet_frame(p_R: np.ndarray, p_L: np.ndarray, min_dist: float):
-    d = p_L - p_R
-    dist = float(np.hypot(*d))
-    if dist < min_dist:
-        raise ValueError(
-            f"the sole centres are {dist:.3f} m apart: double support needs at least {min_dist} m"
-        )
-    u = d / dist
-    return u, np.array([-u[1], u[0]]), dist
+def _rect_verts(cx: float, cy: float, yaw: float, a: float, b: float) -> list:
+    """CCW corners of the half-sizes a × b rectangle at (cx, cy), rotated by yaw."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return [(cx + c * x - s * y, cy + s * x + c * y) for x, y in ((-a, -b), (a, -b), (a, b), (-a, b))]
+
+
+def _rect_chord(yaw: float, nx: float, ny: float, a: float, b: float) -> float:
+    """Half-length of the chord through the centre of a rectangle (half-sizes a, b,
+    rotated by yaw) along the unit direction (nx, ny)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    lx, ly = abs(c * nx + s * ny), abs(-s * nx + c * ny)
+    return min(a / lx if lx > 1e-15 else math.inf, b / ly if ly > 1e-15 else math.inf)
+
+
+class _Geometry:
+    """Feet line, perpendiculars and chords of one DSP configuration."""
+
+    __slots__ = ("rx", "ry", "lx", "ly", "ux", "uy", "nx", "ny", "dist", "hR", "hL")
+
+    def __init__(self, pose_R, pose_L, a: float, b: float, min_dist: float):
+        self.rx, self.ry, yaw_R = pose_R
+        self.lx, self.ly, yaw_L = pose_L
+        dx, dy = self.lx - self.rx, self.ly - self.ry
+        dist = math.hypot(dx, dy)
+        if dist < min_dist:
+            raise ValueError(
+                f"the sole centres are {dist:.3f} m apart: double support needs at least {min_dist} m"
+            )
+        self.dist = dist
+        self.ux, self.uy = dx / dist, dy / dist
+        self.nx, self.ny = -self.uy, self.ux
+        self.hR = _rect_chord(yaw_R, self.nx, self.ny, a, b)
+        self.hL = _rect_chord(yaw_L, self.nx, self.ny, a, b)
+
+    def t_h(self, zx: float, zy: float) -> tuple:
+        """(t, h): position of a point along R→L (0 at P_R, 1 at P_L) and its offset (m)."""
+        rx, ry = zx - self.rx, zy - self.ry
+        return (rx * self.ux + ry * self.uy) / self.dist, rx * self.nx + ry * self.ny
+
+    def hull(self) -> list:
+        """Reduced hull P1_R P2_R P2_L P1_L as (P_R + h_R n, P_R − h_R n, P_L − h_L n,
+        P_L + h_L n): counter-clockwise since n is u turned left."""
+        return [
+            (self.rx + self.hR * self.nx, self.ry + self.hR * self.ny),
+            (self.rx - self.hR * self.nx, self.ry - self.hR * self.ny),
+            (self.lx - self.hL * self.nx, self.ly - self.hL * self.ny),
+            (self.lx + self.hL * self.nx, self.ly + self.hL * self.ny),
+        ]
+
+
+def _half_sizes(length: float, width: float, margin: float) -> tuple:
+    a, b = length / 2.0 - margin, width / 2.0 - margin
+    if a <= 0 or b <= 0:
+        raise ValueError(f"margin {margin} m leaves no support area on a {length} x {width} m foot")
+    return a, b
 
 
 def _perpendicular_segments(pose_R, pose_L, length, width, margin, min_dist=1e-6):
-    p_R, p_L = pose_R[:2], pose_L[:2]
-    u, n, dist = _feet_frame(p_R, p_L, min_dist)
-    poly_R = foot_polygon(p_R, pose_R[2], length, width, margin)
-    poly_L = foot_polygon(p_L, pose_L[2], length, width, margin)
-    seg_R = line_segment_in_polygon(p_R, n, poly_R)
-    seg_L = line_segment_in_polygon(p_L, n, poly_L)
-    return u, n, dist, poly_R, poly_L, seg_R, seg_L
+    a, b = _half_sizes(length, width, margin)
+    g = _Geometry(tuple(map(float, pose_R)), tuple(map(float, pose_L)), a, b, min_dist)
+    n = np.array([g.nx, g.ny])
+    p_R, p_L = np.array([g.rx, g.ry]), np.array([g.lx, g.ly])
+    return (p_R - g.hR * n, p_R + g.hR * n), (p_L - g.hL * n, p_L + g.hL * n)
 
 
 def reduced_support_hull(pose_R, pose_L, length: float, width: float, margin: float = 0.0) -> np.ndarray:
     """(4, 2) CCW polygon P1_R P2_R P2_L P1_L (world, m): the DSP region of the ZMP for
     which each CoP can stay on its perpendicular (R)/(L) inside its foot."""
     pose_R, pose_L = _pose("pose_R", pose_R), _pose("pose_L", pose_L)
-    *_, seg_R, seg_L = _perpendicular_segments(pose_R, pose_L, length, width, margin)
+    seg_R, seg_L = _perpendicular_segments(pose_R, pose_L, length, width, margin)
     return _ccw(np.array([seg_R[0], seg_R[1], seg_L[1], seg_L[0]]))
+
+
+def _project(zx, zy, phase, stance, pose_R, pose_L, a, b, min_dist):
+    """Float core of ``project_zmp``: (qx, qy, support, geometry or None)."""
+    if phase == "ssp":
+        if stance not in SIDES:
+            raise ValueError(f"in SSP the stance foot must be one of {SIDES}, got {stance!r}")
+        x, y, yaw = pose_R if stance == "right" else pose_L
+        qx, qy, _ = _closest_xy(zx, zy, _rect_verts(x, y, yaw, a, b))
+        return qx, qy, stance, None
+    if phase != "dsp":
+        raise ValueError(f"phase must be one of {PHASES}, got {phase!r}")
+    g = _Geometry(pose_R, pose_L, a, b, min_dist)
+    t, _ = g.t_h(zx, zy)
+    if t < 0.0:
+        qx, qy, _ = _closest_xy(zx, zy, _rect_verts(*pose_R, a, b))
+        return qx, qy, "right", g
+    if t > 1.0:
+        qx, qy, _ = _closest_xy(zx, zy, _rect_verts(*pose_L, a, b))
+        return qx, qy, "left", g
+    qx, qy, _ = _closest_xy(zx, zy, g.hull())
+    return qx, qy, "both", g
 
 
 def project_zmp(zmp, phase: str, stance, pose_R, pose_L, length: float, width: float, margin: float = 0.0,
@@ -248,23 +318,10 @@ def project_zmp(zmp, phase: str, stance, pose_R, pose_L, length: float, width: f
     """
     zmp = _vec2("zmp", zmp)
     pose_R, pose_L = _pose("pose_R", pose_R), _pose("pose_L", pose_L)
-    if phase not in PHASES:
-        raise ValueError(f"phase must be one of {PHASES}, got {phase!r}")
-    if phase == "ssp":
-        if stance not in SIDES:
-            raise ValueError(f"in SSP the stance foot must be one of {SIDES}, got {stance!r}")
-        pose = pose_R if stance == "right" else pose_L
-        return closest_point_in_polygon(zmp, foot_polygon(pose[:2], pose[2], length, width, margin)), stance
-    u, n, dist, poly_R, poly_L, seg_R, seg_L = _perpendicular_segments(
-        pose_R, pose_L, length, width, margin, min_feet_distance
-    )
-    t = float((zmp - pose_R[:2]) @ u) / dist
-    if t < 0.0:
-        return closest_point_in_polygon(zmp, poly_R), "right"
-    if t > 1.0:
-        return closest_point_in_polygon(zmp, poly_L), "left"
-    hull = _ccw(np.array([seg_R[0], seg_R[1], seg_L[1], seg_L[0]]))
-    return closest_point_in_polygon(zmp, hull), "both"
+    a, b = _half_sizes(length, width, margin)
+    qx, qy, support, _ = _project(float(zmp[0]), float(zmp[1]), phase, stance, tuple(pose_R.tolist()),
+                                  tuple(pose_L.tolist()), a, b, min_feet_distance)
+    return np.array([qx, qy]), support
 
 
 @dataclass
@@ -293,11 +350,23 @@ class DistributionResult:
     loaded_L: bool
 
 
-def _mu_in_sole(force_w: np.ndarray, cop_w: np.ndarray, pose: np.ndarray) -> np.ndarray:
-    Rt = _rot(pose[2]).T
-    f_xy = Rt @ force_w[:2]
-    cop = Rt @ (cop_w - pose[:2])
-    return np.array([f_xy[0], f_xy[1], force_w[2], cop[0], cop[1], 0.0])
+def _mu_in_sole(fx: float, fy: float, fz: float, cx: float, cy: float, pose) -> np.ndarray:
+    x, y, yaw = pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    dx, dy = cx - x, cy - y
+    return np.array([c * fx + s * fy, -s * fx + c * fy, fz, c * dx + s * dy, -s * dx + c * dy, 0.0])
+
+
+def _floats(name: str, v, n: int, what: str) -> tuple:
+    try:
+        vals = tuple(float(x) for x in v)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {what}, got {v!r}") from None
+    if len(vals) != n:
+        raise ValueError(f"{name} must be {what}, got {len(vals)} values")
+    if not all(map(math.isfinite, vals)):
+        raise ValueError(f"{name} must be finite, got {list(vals)}")
+    return vals
 
 
 class ForceDistributor:
@@ -308,13 +377,14 @@ class ForceDistributor:
         c = self.config
         for name in ("mass", "gravity", "com_height", "foot_length", "foot_width", "min_feet_distance"):
             v = getattr(c, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"DistributionConfig.{name} must be a positive number, got {v!r}")
         if not (math.isfinite(c.margin) and 0 <= c.margin < min(c.foot_length, c.foot_width) / 2):
             raise ValueError(
                 f"DistributionConfig.margin must be in [0, {min(c.foot_length, c.foot_width) / 2}) m, got {c.margin!r}"
             )
         self.omega2 = c.gravity / c.com_height
+        self._a, self._b = _half_sizes(c.foot_length, c.foot_width, c.margin)
 
     def net_force(self, com, zmp) -> np.ndarray:
         """F = M (ω²(c − z), g) (3,) N, the LIPM ground reaction for COM c and ZMP z (m)."""
@@ -325,57 +395,49 @@ class ForceDistributor:
         """zmp_cmd, com: world 2-vectors (m); phase "dsp"/"ssp"; stance "right"/"left"
         (used in SSP); pose_R, pose_L: (x, y, yaw) of the sole centres (m, m, rad)."""
         c = self.config
-        zmp_cmd = _vec2("zmp_cmd", zmp_cmd)
-        pose_R, pose_L = _pose("pose_R", pose_R), _pose("pose_L", pose_L)
-        zmp_s, support = project_zmp(
-            zmp_cmd, phase, stance, pose_R, pose_L, c.foot_length, c.foot_width, c.margin, c.min_feet_distance
-        )
-        F = self.net_force(com, zmp_s)
-        total = F[2]
-        p_R, p_L = pose_R[:2], pose_L[:2]
+        zx, zy = _floats("zmp_cmd", zmp_cmd, 2, "a 2-vector (x, y) in m")
+        cx, cy = _floats("com", com, 2, "a 2-vector (x, y) in m")
+        pR = _floats("pose_R", pose_R, 3, "a foot pose (x, y, yaw) in m, m, rad")
+        pL = _floats("pose_L", pose_L, 3, "a foot pose (x, y, yaw) in m, m, rad")
+        qx, qy, support, g = _project(zx, zy, phase, stance, pR, pL, self._a, self._b, c.min_feet_distance)
+        total = c.mass * c.gravity
+        Fx, Fy = c.mass * self.omega2 * (cx - qx), c.mass * self.omega2 * (cy - qy)
         if support == "right":
-            fz_R, fz_L, cop_R, cop_L = total, 0.0, zmp_s.copy(), p_L.copy()
+            fz_R, fz_L, cop_R, cop_L = total, 0.0, (qx, qy), (pL[0], pL[1])
         elif support == "left":
-            fz_R, fz_L, cop_R, cop_L = 0.0, total, p_R.copy(), zmp_s.copy()
+            fz_R, fz_L, cop_R, cop_L = 0.0, total, (pR[0], pR[1]), (qx, qy)
         else:
-            fz_R, fz_L, cop_R, cop_L = self._bounded_split(zmp_s, pose_R, pose_L, total)
-        ratio_R, ratio_L = fz_R / total, fz_L / total
-        force_R = np.array([ratio_R * F[0], ratio_R * F[1], fz_R])
-        force_L = np.array([ratio_L * F[0], ratio_L * F[1], fz_L])
+            fz_R, fz_L, cop_R, cop_L = self._bounded_split(qx, qy, g, total)
+        rR, rL = fz_R / total, fz_L / total
+        force_R = np.array([rR * Fx, rR * Fy, fz_R])
+        force_L = np.array([rL * Fx, rL * Fy, fz_L])
         return DistributionResult(
-            zmp=zmp_s,
-            projected=bool(np.hypot(*(zmp_s - zmp_cmd)) > 1e-12),
+            zmp=np.array([qx, qy]),
+            projected=math.hypot(qx - zx, qy - zy) > 1e-12,
             support=support,
             fz=np.array([fz_R, fz_L]),
-            cop_R=cop_R,
-            cop_L=cop_L,
+            cop_R=np.array(cop_R),
+            cop_L=np.array(cop_L),
             force_R=force_R,
             force_L=force_L,
-            mu_R=_mu_in_sole(force_R, cop_R, pose_R),
-            mu_L=_mu_in_sole(force_L, cop_L, pose_L),
+            mu_R=_mu_in_sole(rR * Fx, rR * Fy, fz_R, cop_R[0], cop_R[1], pR),
+            mu_L=_mu_in_sole(rL * Fx, rL * Fy, fz_L, cop_L[0], cop_L[1], pL),
             loaded_R=fz_R > 0.0,
             loaded_L=fz_L > 0.0,
         )
 
-    def _bounded_split(self, zmp, pose_R, pose_L, total):
+    @staticmethod
+    def _bounded_split(qx: float, qy: float, g: _Geometry, total: float):
         """Equal-moment split with each CoP kept on its segment [P1_i P2_i]."""
-        c = self.config
-        u, n, dist, _, _, seg_R, seg_L = _perpendicular_segments(
-            pose_R, pose_L, c.foot_length, c.foot_width, c.margin, c.min_feet_distance
-        )
-        p_R, p_L = pose_R[:2], pose_L[:2]
-        r = zmp - p_R
-        t = min(1.0, max(0.0, float(r @ u) / dist))
-        h = float(r @ n)
+        t, h = g.t_h(qx, qy)
+        t = min(1.0, max(0.0, t))
         fz_L = total * t
         fz_R = total - fz_L
-        lo_R, hi_R = sorted(float((s - p_R) @ n) for s in seg_R)
-        lo_L, hi_L = sorted(float((s - p_L) @ n) for s in seg_L)
         M = total * h  # total moment about the feet line, N·m
-        m_lo = max(fz_R * lo_R, M - fz_L * hi_L)
-        m_hi = min(fz_R * hi_R, M - fz_L * lo_L)
+        m_lo = max(-fz_R * g.hR, M - fz_L * g.hL)
+        m_hi = min(fz_R * g.hR, M + fz_L * g.hL)
         m_R = min(max(0.5 * M, m_lo), m_hi) if m_lo <= m_hi else 0.5 * (m_lo + m_hi)
         m_L = M - m_R
         a_R = m_R / fz_R if fz_R > 1e-9 * total else 0.0
         a_L = m_L / fz_L if fz_L > 1e-9 * total else 0.0
-        return fz_R, fz_L, p_R + a_R * n, p_L + a_L * n
+        return (fz_R, fz_L, (g.rx + a_R * g.nx, g.ry + a_R * g.ny), (g.lx + a_L * g.nx, g.ly + a_L * g.ny))

@@ -603,16 +603,16 @@ class WalkingPattern:
         i = bisect.bisect_right(self._starts, t) - 1
         return self._segments[min(max(i, 0), len(self._segments) - 1)]
 
-    def zmp_reference(self, t: float) -> np.ndarray:
+    def zmp_reference(self, t: float, seg: _Segment | None = None) -> np.ndarray:
         """The ZMP reference (2,) at time t (s)."""
-        seg = self._segment(t)
+        seg = seg or self._segment(t)
         s = _quintic((t - seg.t0) / (seg.t1 - seg.t0))[0]
         return seg.zmp_from + s * (seg.zmp_to - seg.zmp_from)
 
-    def feet(self, t: float):
+    def feet(self, t: float, seg: _Segment | None = None):
         """(pose_R, pose_L, vel_R, vel_L, contact_R, contact_L, segment) at time t (s);
         poses (x, y, z, yaw)."""
-        seg = self._segment(t)
+        seg = seg or self._segment(t)
         out = {}
         for side in SIDES:
             if seg.phase == "ssp" and side == seg.swing and t <= seg.t1:
@@ -621,7 +621,7 @@ class WalkingPattern:
                 out[side] = (pos, vel, False)
             else:
                 f = seg.feet[side] if not (seg.phase == "ssp" and side == seg.swing) else seg.swing_to
-                out[side] = (np.array([f[0], f[1], 0.0, f[2]]), np.zeros(4), True)
+                out[side] = (np.array((f[0], f[1], 0.0, f[2])), np.zeros(4), True)
         return out["right"][0], out["left"][0], out["right"][1], out["left"][1], out["right"][2], out["left"][2], seg
 
     # -------------------------------------------------------------- preview
@@ -690,7 +690,7 @@ class WalkingPattern:
         M = np.array([[1.0, s, 0.5 * s * s, s**3 / 6.0], [0.0, 1.0, s, 0.5 * s * s], [0.0, 0.0, 1.0, s]])
         com, comd, comdd = M @ self._poly[k]
         pR, pL, vR, vL, cR, cL, seg = self.feet(t)
-        zmp = self.zmp_reference(t)
+        zmp = self.zmp_reference(t, seg)
         if seg.phase == "ssp":
             stance = seg.stance
         else:

@@ -352,22 +352,19 @@ class ZmpComTracker:
         self.integral = np.zeros(2)
 
     def update(self, com_ref, comd_ref, zmp_ref, com_meas, comd_meas, zmp_meas, dt: float) -> np.ndarray:
-        names = ("com_ref", "comd_ref", "zmp_ref", "com_meas", "comd_meas", "zmp_meas")
-        vals = []
-        for name, v in zip(names, (com_ref, comd_ref, zmp_ref, com_meas, comd_meas, zmp_meas)):
-            a = np.asarray(v, dtype=float)
-            if a.shape != (2,):
-                raise ValueError(f"{name} must be a 2-vector (x, y), got shape {a.shape}")
-            if not np.all(np.isfinite(a)):
-                raise ValueError(f"{name} must be finite, got {a.tolist()}")
-            vals.append(a)
-        com_ref, comd_ref, zmp_ref, com_meas, comd_meas, zmp_meas = vals
+        try:
+            X = np.array((com_ref, comd_ref, zmp_ref, com_meas, comd_meas, zmp_meas), dtype=float)
+        except (TypeError, ValueError):
+            X = None
+        if X is None or X.shape != (6, 2) or not np.isfinite(X).all():
+            self._explain_bad_input(com_ref, comd_ref, zmp_ref, com_meas, comd_meas, zmp_meas)
         try:
             dt = float(dt)
         except (TypeError, ValueError):
             raise ValueError(f"dt must be a positive number (s), got {dt!r}") from None
-        if not math.isfinite(dt) or dt <= 0:
+        if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a positive finite number (s), got {dt!r}")
+        com_ref, comd_ref, zmp_ref, com_meas, comd_meas, zmp_meas = X
         self._t += dt
         v = self._integral.add(com_meas - com_ref, dt, self._t)
         self.integral = v
@@ -377,3 +374,17 @@ class ZmpComTracker:
         cmd = zmp_ref + np.clip(offset, -lim, lim)
         self.last_cmd = cmd
         return cmd.copy()
+
+    @staticmethod
+    def _explain_bad_input(*vectors) -> None:
+        names = ("com_ref", "comd_ref", "zmp_ref", "com_meas", "comd_meas", "zmp_meas")
+        for name, v in zip(names, vectors):
+            try:
+                a = np.asarray(v, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"{name} must be a 2-vector (x, y) of numbers, got {v!r}") from None
+            if a.shape != (2,):
+                raise ValueError(f"{name} must be a 2-vector (x, y), got shape {a.shape}")
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"{name} must be finite, got {a.tolist()}")
+        raise ValueError("the ZMP-COM tracker inputs must be six finite 2-vectors")
