@@ -49,6 +49,15 @@ def skew(v) -> np.ndarray:
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
+def _skew_rows(v) -> np.ndarray:
+    """(m, 3, 3) skew matrices of the rows of v (m, 3)."""
+    S = np.zeros((len(v), 3, 3))
+    S[:, 0, 1], S[:, 0, 2] = -v[:, 2], v[:, 1]
+    S[:, 1, 0], S[:, 1, 2] = v[:, 2], -v[:, 0]
+    S[:, 2, 0], S[:, 2, 1] = -v[:, 1], v[:, 0]
+    return S
+
+
 def rotation(theta) -> np.ndarray:
     """R = exp([θ]×) (Rodrigues), θ rotation vector (rad)."""
     theta = np.asarray(theta, float)
@@ -301,6 +310,14 @@ class SoleContact:
                                options=dict(SymmetricMode=True))
                 if force_mode:
                     Ktt = T.T @ (K[self.top_dofs][:, self.top_dofs] @ T)
+                    if self.model == "neo_hookean":
+                        # geometric terms: moment arms of the top-node forces, and the
+                        # applied wrench turning with the foot (w_world = R w_foot)
+                        ft = f[self.top_dofs].reshape(-1, 3)
+                        r = xt - q[:3]
+                        Ktt[3:, 3:] += np.einsum("aij,ajk->ik", _skew_rows(ft), _skew_rows(r))
+                        Ktt[0:3, 3:6] -= skew(w_world[:3])
+                        Ktt[3:6, 3:6] -= skew(w_world[3:])
                     Z = lu.solve(np.column_stack([r_f, Kft]))
                     S = Ktt - Kft.T @ Z[:, 1:]
                     dq = np.linalg.solve(S, -r_q + Kft.T @ Z[:, 0])
@@ -400,6 +417,5 @@ def plate_tangent(sc: SoleContact, res: ContactResult) -> np.ndarray:
     if sc.model == "neo_hookean":
         ft = f[sc.top_dofs].reshape(-1, 3)
         r = sc.X[sc.top] @ rotation(q[3:]).T
-        G = sum(skew(fa) @ skew(ra) for fa, ra in zip(ft, r))
-        S[3:, 3:] += G
+        S[3:, 3:] += np.einsum("aij,ajk->ik", _skew_rows(ft), _skew_rows(r))
     return S
