@@ -203,3 +203,14 @@ def test_plot_writes_a_png(tmp_path):
     wp = WalkingPattern(FootstepPlan.from_steps(2, 0.05, initial_dsp=1.0, final_dsp=1.0))
     out = wp.plot(tmp_path / "pattern.png")
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_dsp_stance_is_the_nearer_foot_with_a_stated_tie_rule(paper_pattern):
+    wp = paper_pattern
+    p = wp.plan
+    assert wp.sample(0.0).stance == "left"  # standing: the first stance foot (right swings first)
+    assert wp.sample(p.initial_hold + 0.1).stance == "left"  # ZMP on its way to the left foot
+    t_dsp1 = p.initial_hold + p.initial_dsp + p.ssp  # right foot just landed, ZMP goes right
+    assert wp.sample(t_dsp1 + 0.1 * p.dsp).stance == "left"
+    assert wp.sample(t_dsp1 + 0.9 * p.dsp).stance == "right"
+    assert wp.sample(wp.duration).stance == "right"  # the end: the last SSP's stance foot

@@ -496,7 +496,7 @@ class _Segment:
     t0: float
     t1: float
     phase: str  # "dsp" / "ssp"
-    stance: str | None  # SSP: the stance side
+    stance: str  # SSP: the stance side; DSP: the tie-break side (the next/last stance)
     swing: str | None  # SSP: the swinging side
     zmp_from: np.ndarray
     zmp_to: np.ndarray
@@ -509,7 +509,8 @@ class PatternSample:
     """The references at one instant (world frame).
 
     t (s); phase "dsp"/"ssp"; stance: the SSP support side, in DSP the foot closer to
-    the ZMP reference ("right" on a tie); contact_right / contact_left: support flags;
+    the ZMP reference (on a tie, e.g. standing at the start or the end: the stance foot
+    of the next SSP, or of the last one at the end); contact_right / contact_left: support flags;
     foot_right / foot_left: sole poses (x, y, z, yaw) (m, rad), foot_*_vel their rates
     (m/s, rad/s); com, comd, comdd: COM position/velocity/acceleration (2,) (m, m/s,
     m/s²) at height com_height (m); zmp: the ZMP reference (2,) (m).
@@ -575,9 +576,9 @@ class WalkingPattern:
         first_stance = _other(p.steps[0].side)
         mid = 0.5 * (xy(feet["right"]) + xy(feet["left"]))
         if p.initial_hold > 0:
-            segs.append(_Segment(t, t + p.initial_hold, "dsp", None, None, mid, mid, dict(feet), None))
+            segs.append(_Segment(t, t + p.initial_hold, "dsp", first_stance, None, mid, mid, dict(feet), None))
             t += p.initial_hold
-        segs.append(_Segment(t, t + p.initial_dsp, "dsp", None, None, mid, xy(feet[first_stance]), dict(feet), None))
+        segs.append(_Segment(t, t + p.initial_dsp, "dsp", first_stance, None, mid, xy(feet[first_stance]), dict(feet), None))
         t += p.initial_dsp
         n = len(p.steps)
         for k, step in enumerate(p.steps):
@@ -587,14 +588,14 @@ class WalkingPattern:
             t += p.ssp
             feet[step.side] = step.pose
             if k < n - 1:
-                segs.append(_Segment(t, t + p.dsp, "dsp", None, None, c, xy(step.pose), dict(feet), None))
+                segs.append(_Segment(t, t + p.dsp, "dsp", step.side, None, c, xy(step.pose), dict(feet), None))
                 t += p.dsp
             else:
                 end = 0.5 * (xy(feet["right"]) + xy(feet["left"]))
-                segs.append(_Segment(t, t + p.final_dsp, "dsp", None, None, c, end, dict(feet), None))
+                segs.append(_Segment(t, t + p.final_dsp, "dsp", stance, None, c, end, dict(feet), None))
                 t += p.final_dsp
                 if p.final_hold > 0:
-                    segs.append(_Segment(t, t + p.final_hold, "dsp", None, None, end, end, dict(feet), None))
+                    segs.append(_Segment(t, t + p.final_hold, "dsp", stance, None, end, end, dict(feet), None))
                     t += p.final_hold
         self._segments = segs
         self._final_feet = dict(feet)
@@ -696,7 +697,7 @@ class WalkingPattern:
         else:
             dR = (zmp[0] - pR[0]) ** 2 + (zmp[1] - pR[1]) ** 2
             dL = (zmp[0] - pL[0]) ** 2 + (zmp[1] - pL[1]) ** 2
-            stance = "left" if dL < dR - 1e-15 else "right"
+            stance = seg.stance if abs(dL - dR) <= 1e-12 else ("left" if dL < dR else "right")
         return PatternSample(t, seg.phase, stance, cR, cL, pR, pL, vR, vL, com, comd, comdd, zmp, self.com_height)
 
     def plot(self, path) -> Path:

@@ -25,7 +25,11 @@ constant over the tick (zero-order hold) and the integral accumulated by the
 rectangle rule (v_k = v_{k−1} + dt · e_k, e_k included in the command of tick k).
 ``discrete_closed_loop(k_r, k_i, omega, tp, dt)`` builds the exact ZOH closed loop of
 that scheme (with a pure integrator); its eigenvalues lie inside the unit circle and
-close to exp(λ_j dt) (see ``tests/test_zmp_com.py``).
+close to exp(λ_j dt): for the paper's poles the equivalent continuous poles log(z)/dt
+are −4.44, −3.83 ± 1.20j, −2.41 s⁻¹ (targets −4, −4, −3, −3.55; the double pole is
+very sensitive to the half-tick delay of the hold). ``discrete_pole_placement_gains``
+(``ZmpComConfig.discrete_gains = True``) places the sampled poles exactly at
+exp(λ_j dt) instead; its gains differ from the continuous ones by about 1 %.
 
 Public API
 ----------
