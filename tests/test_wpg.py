@@ -41,6 +41,7 @@ def test_zmp_of_the_com_follows_the_reference_within_5mm(paper_pattern):
     zmp = c[1:-1] - cdd / W2
     err = np.abs(zmp - wp.zmp_ref[1:-1])
     assert err.max() < 0.005  # measured: 0.11 mm on x, 1.6 mm on y
+    np.testing.assert_allclose(wp.zmp_tracking_error, err.max(axis=0), atol=2e-4)  # FD vs exact c̈
     # and the COM ends at rest between the final feet
     np.testing.assert_allclose(wp.final_com, wp.plan.final_com(), atol=1e-3)
     assert np.abs(wp.comd[-1]).max() < 1e-3
@@ -58,6 +59,14 @@ def test_sample_between_ticks_is_the_exact_cubic(paper_pattern):
     np.testing.assert_allclose(a.com, b.com, atol=1e-10)
     np.testing.assert_allclose(a.comd, b.comd, atol=1e-8)
     np.testing.assert_allclose(a.comdd, b.comdd, atol=1e-6)
+
+
+def test_without_an_initial_hold_the_start_is_not_trackable():
+    # the COM starts at rest: the preview controller needs time to get it moving
+    # before the first transfer (documented in the module docstring)
+    hold = WalkingPattern(FootstepPlan.from_steps(2, 0.05, initial_hold=1.0))
+    none = WalkingPattern(FootstepPlan.from_steps(2, 0.05, initial_hold=0.0))
+    assert hold.zmp_tracking_error.max() < 0.005 < none.zmp_tracking_error.max()
 
 
 def test_a_short_preview_tracks_worse():

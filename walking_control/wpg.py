@@ -543,7 +543,8 @@ class WalkingPattern:
     Grid arrays (n = number of samples, spacing ``dt``): ``t`` (n,), ``com``, ``comd``,
     ``comdd``, ``zmp_ref``, ``zmp_model`` (n, 2) (``zmp_model`` = c − c̈ z_c/g of the
     generated COM), ``foot_right`` / ``foot_left`` (n, 4), ``phase`` (n,) str,
-    ``contact`` (n, 2) bool.
+    ``contact`` (n, 2) bool; ``zmp_tracking_error`` (2,) max |zmp_model − zmp_ref| (m)
+    (paper plan: 0.11 mm on x, 1.6 mm on y).
     """
 
     def __init__(self, plan: FootstepPlan, config: WpgConfig | None = None):
@@ -656,6 +657,8 @@ class WalkingPattern:
         self.jerk = jerks
         self.zmp_ref = ref[:n]
         self.zmp_model = states[:, 0] - self.com_height / self.gravity * states[:, 2]
+        #: max |ZMP of the COM − ZMP reference| over the pattern, per axis (m)
+        self.zmp_tracking_error = np.abs(self.zmp_model - self.zmp_ref).max(axis=0)
         self._final_state = x  # one sample past the last
 
     def _fill_arrays(self) -> None:
