@@ -1,28 +1,42 @@
-"""A kinematic test/bench plant: *not* a simulation of the robot.
+"""A kinematic test/bench plant with linear-spring soles: *not* a simulation of the robot.
 
-It stands in for the robot when the controller has to be exercised without the
-Exudyn co-simulation (``softsole bench``, ``tests/test_controller.py``):
+It stands in for the robot when the controller has to be exercised without the Exudyn
+co-simulation (``softsole bench``, ``tests/test_controller.py``). Model:
 
-- the robot is an ideal position-controlled robot that *is* at the commanded
-  configuration (joints and floating base: the controller's own integrated
-  configuration, ``Controller.q_command``);
-- the ground reaction is the linear-inverted-pendulum wrench of that motion,
-  ``F = M (ω² (c_x − z_x), ω² (c_y − z_y), g)`` with the ZMP ``z = c − c̈ / ω²``
-  (c̈ by a backward second difference of the configuration's COM, ω² = g / (c_z − h_g)
-  with h_g the ground height);
-- the wrench is split between the feet that touch the ground (sole frame less than
-  ``contact_height`` above its resting height, ``ground_z + sole_thickness``): the
-  vertical force by the lever rule along the feet line, the moment about that line
-  half on each foot (the ankle-torque-minimizing split), tangential forces in the same
-  ratio, each CoP clipped to its footprint; a single foot in contact takes it all with
-  its CoP at the ZMP (clipped);
-- the sensors report exactly that: encoders = commanded joints, IMU = pelvis
-  orientation and angular velocity (backward difference), ankle F/T = the wrench on the
-  foot moved to the sensor frame.
+- the robot is an ideal position-controlled robot: its joints are at the commanded
+  angles, and the whole body is the commanded configuration (the controller's own
+  integrated configuration, ``Controller.q_command``) moved by one small rigid
+  displacement ε = (ρ, φ) (translation of the point O, rotation vector) that the soles'
+  compliance allows;
+- the net ground reaction is the static linear-inverted-pendulum wrench of the commanded
+  motion: force ``F = M (ω² (c_x − z_x), ω² (c_y − z_y), g)`` through the ZMP
+  ``z = c − c̈ / ω²`` (c̈ by a backward second difference of the commanded COM, passed
+  through a first-order low-pass of ``accel_cutoff_hz`` = 20 Hz so that micrometre
+  tick-to-tick jitter of the command, amplified by 1/dt², does not reach the forces;
+  ω² = g / (c_z − h_g), h_g the ground height) with no horizontal moment there;
+- each foot in contact stands on a linear sole, ``w_i = −K6 δ_i`` (the wrench the sole
+  exerts on the foot at its top-face centre, ``SoleModel.K6``), where δ_i is the foot's
+  sole-frame pose relative to its resting pose (the footprint where it touched down, at
+  the rest height z = 0 of the sole frame, level);
+- the static displacement ε* solves the 6 linear equations Σ_i w_i(ε*) = F at O (first
+  order in ε), feet pulling (F_z,i ≤ 0) are released and the system re-solved. So the
+  split between the feet depends on how each foot is pushed into its sole, which is
+  what the admittance acts on. The body does not jump to ε*: it follows with a
+  first-order lag of ``settle_time`` (default 50 ms), a crude stand-in for its inertia
+  (without it, an instantaneous body tilt closes a tick-rate loop through the IMU, the
+  COM-velocity estimate and the admittance that no real robot has); the wrenches are
+  those of the lagged ε, so during a transient they do not sum exactly to F;
+  A foot is a contact candidate while its commanded sole frame is below
+  ``contact_height`` above the rest height;
+- the sensors report exactly that: encoders = commanded joints, IMU = pelvis orientation
+  (rotated by φ) and angular velocity (backward difference), ankle F/T = each foot's
+  wrench moved to the sensor frame.
 
-The forces do not depend on how hard a foot is pushed into the ground, so the
-admittance loop cannot change them here: this plant checks wiring, signs of the
-kinematic chain, absence of NaNs and timing, not stabilization.
+Simplifications, on purpose: the soles are linear (no lift-off of part of a sole, CoP
+not confined to the footprint), the dynamics are the LIPM's (no angular momentum), and
+the displacement is first order. This plant checks the wiring, signs and convergence of
+the controller and gives a realistic tick sequence for timing, not stabilization on
+gravel — that is the co-simulation's job.
 """
 from __future__ import annotations
 
@@ -35,50 +49,93 @@ from walking_control.sensors import SensorReadings
 __all__ = ["KinematicPlant"]
 
 
-class KinematicPlant:
-    """Sensors synthesized from a commanded configuration (see module docstring).
+def _skew(v) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
-    model: the Pinocchio model; mass: robot mass M (kg, default: the model's);
-    sole_thickness, ground_z, contact_height, foot_length, foot_width: m; dt: s.
+
+def _rot_z(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+class KinematicPlant:
+    """Sensors of the commanded robot standing on linear soles (see module docstring).
+
+    model: the Pinocchio model; sole: ``sole_fem.model.SoleModel`` (its ``K6``; default
+    ``SoleModel.default()``); mass: robot mass M (kg, default: the model's);
+    ground_z: height of the ground (foam bottom) in W (m); contact_height (m); dt (s).
     """
 
-    def __init__(self, model, mass: float | None = None, sole_thickness: float = 0.02,
-                 ground_z: float = -0.02, contact_height: float = 0.005,
-                 foot_length: float = 0.224, foot_width: float = 0.13, dt: float = 0.005,
-                 gravity: float = 9.81):
+    def __init__(self, model, sole=None, mass: float | None = None, ground_z: float = -0.02,
+                 contact_height: float = 0.005, dt: float = 0.005, gravity: float = 9.81,
+                 accel_cutoff_hz: float = 20.0, settle_time: float = 0.05):
         import pinocchio as pin
 
+        if sole is None:
+            from sole_fem.model import SoleModel
+
+            sole = SoleModel.default()
         self._pin = pin
         self.model = model
         self.data = model.createData()
+        self.K6 = np.asarray(sole.K6, dtype=float)
         self.mass = float(pin.computeTotalMass(model) if mass is None else mass)
-        self.h = float(sole_thickness)
         self.ground_z = float(ground_z)
+        self.rest_z = self.ground_z + float(sole.thickness)
         self.contact_height = float(contact_height)
-        self.half = (0.5 * foot_length, 0.5 * foot_width)
         self.dt = float(dt)
         self.g = float(gravity)
-        self._f = {n: model.getFrameId(n) for n in
-                   ("r_sole", "l_sole", "r_ankle_ft", "l_ankle_ft", "pelvis_imu")}
+        self._alpha = 1.0 - math.exp(-2.0 * math.pi * accel_cutoff_hz * self.dt)
+        self._beta = 1.0 if settle_time <= 0 else 1.0 - math.exp(-self.dt / settle_time)
+        f = {n: model.getFrameId(n) for n in ("r_sole", "l_sole", "r_ankle_ft", "l_ankle_ft", "pelvis_imu")}
+        self._f = f
+        self._X_s_ft = {}
+        for key in ("r", "l"):
+            Fs, Ff = model.frames[f[f"{key}_sole"]], model.frames[f[f"{key}_ankle_ft"]]
+            X = Fs.placement.actInv(Ff.placement)
+            self._X_s_ft[key] = (X.rotation.copy(), X.translation.copy())
         self.reset()
 
     def reset(self) -> None:
         self._coms: list[np.ndarray] = []
-        self._q_prev = None
+        self._cdd = np.zeros(3)
         self._R_imu_prev = None
+        self._q_prev = None
+        self._rest: dict[str, tuple] = {}
         self.zmp = None
-        self.contact = (False, False)
+        self.eps = np.zeros(6)
+        self.contact = {"r": False, "l": False}
+        self.wrench = {"r": np.zeros(6), "l": np.zeros(6)}
 
-    def _clip_to_foot(self, cop_w, M) -> np.ndarray:
-        """Clip a world CoP (x, y) into the footprint of the sole frame M; returns the
-        ground point (3,) in W on the plane ``sole_thickness`` below the sole frame."""
-        local = M.rotation.T @ (np.array([cop_w[0], cop_w[1], M.translation[2]]) - M.translation)
-        x = min(max(local[0], -self.half[0]), self.half[0])
-        y = min(max(local[1], -self.half[1]), self.half[1])
-        return M.translation + M.rotation @ np.array([x, y, -self.h])
+    # ------------------------------------------------------------------ statics
+    def _solve(self, feet: dict, O: np.ndarray, W_net: np.ndarray):
+        """ε and per-foot sole-frame wrenches for the feet in ``feet``
+        (key -> (p, R, p_G, R_G))."""
+        Msum = np.zeros((6, 6))
+        rhs = W_net.copy()
+        parts = {}
+        for key, (p, R, pG, RG) in feet.items():
+            d0 = np.concatenate([RG.T @ (p - pG), np.asarray(self._pin.log3(RG.T @ R))])
+            r = p - O
+            T = np.zeros((6, 6))
+            T[:3, :3] = RG.T
+            T[:3, 3:] = -RG.T @ _skew(r)
+            T[3:, 3:] = RG.T
+            A = np.zeros((6, 6))
+            A[:3, :3] = RG
+            A[3:, :3] = _skew(r) @ RG
+            A[3:, 3:] = RG
+            Msum += A @ self.K6 @ T
+            rhs += A @ (self.K6 @ d0)
+            parts[key] = (d0, T)
+        eps = -np.linalg.solve(Msum, rhs)
+        return eps, parts
+
+    def _wrenches(self, parts: dict, eps: np.ndarray) -> dict:
+        return {key: -self.K6 @ (d0 + T @ eps) for key, (d0, T) in parts.items()}
 
     def sensors(self, q, t: float) -> SensorReadings:
-        """Readings of the plant standing at configuration ``q`` (nq,) at time ``t`` (s)."""
+        """Readings of the plant at commanded configuration ``q`` (nq,), time ``t`` (s)."""
         pin = self._pin
         model, data = self.model, self.data
         q = np.asarray(q, dtype=float)
@@ -86,48 +143,56 @@ class KinematicPlant:
         pin.updateFramePlacements(model, data)
         self._coms = (self._coms + [com])[-3:]
         if len(self._coms) == 3:
-            cdd = (self._coms[2] - 2 * self._coms[1] + self._coms[0]) / self.dt**2
-        else:
-            cdd = np.zeros(3)
+            raw = (self._coms[2] - 2 * self._coms[1] + self._coms[0]) / self.dt**2
+            self._cdd = self._cdd + self._alpha * (raw - self._cdd)
+        cdd = self._cdd
         w2 = self.g / max(com[2] - self.ground_z, 1e-3)
         zmp = com[:2] - cdd[:2] / w2
         self.zmp = zmp
         F = self.mass * np.array([w2 * (com[0] - zmp[0]), w2 * (com[1] - zmp[1]), self.g])
+        O = np.array([zmp[0], zmp[1], self.rest_z])
+        W_net = np.concatenate([F, np.zeros(3)])
 
-        MR, ML = data.oMf[self._f["r_sole"]], data.oMf[self._f["l_sole"]]
-        rest = self.ground_z + self.h
-        inR = MR.translation[2] - rest < self.contact_height
-        inL = ML.translation[2] - rest < self.contact_height
-        self.contact = (bool(inR), bool(inL))
-        forces = {"r": np.zeros(3), "l": np.zeros(3)}
-        points = {"r": MR.translation.copy(), "l": ML.translation.copy()}
-        if inR and inL:
-            pR, pL = MR.translation[:2], ML.translation[:2]
-            d = pL - pR
-            L = math.hypot(d[0], d[1])
-            u = d / L
-            n = np.array([-u[1], u[0]])
-            s = float(np.clip((zmp - pR) @ u / L, 0.0, 1.0))
-            hoff = float((zmp - pR) @ n)
-            for key, share, p, M in (("r", 1.0 - s, pR, MR), ("l", s, pL, ML)):
-                if share <= 1e-9:
-                    continue
-                off = 0.5 * hoff / share  # each foot carries half the moment F_z·h
-                points[key] = self._clip_to_foot(p + off * n, M)
-                forces[key] = share * F
-        elif inR or inL:
-            key, M = ("r", MR) if inR else ("l", ML)
-            points[key] = self._clip_to_foot(zmp, M)
-            forces[key] = F.copy()
+        cand = {}
+        for key in ("r", "l"):
+            M = data.oMf[self._f[f"{key}_sole"]]
+            p, R = M.translation.copy(), M.rotation.copy()
+            if p[2] - self.rest_z < self.contact_height:
+                if key not in self._rest:  # touch-down: the footprint is where it lands
+                    yaw = math.atan2(R[1, 0], R[0, 0])
+                    self._rest[key] = (np.array([p[0], p[1], self.rest_z]), _rot_z(yaw))
+                cand[key] = (p, R) + self._rest[key]
+            else:
+                self._rest.pop(key, None)
+        eps = self.eps
+        wr = {}
+        for _ in range(3):
+            if not cand:
+                break
+            eps_static, parts = self._solve(cand, O, W_net)
+            beta = 1.0 if self._q_prev is None else self._beta  # start settled
+            eps = self.eps + beta * (eps_static - self.eps)
+            wr = self._wrenches(parts, eps)
+            pulling = [k for k, w in wr.items() if w[2] <= 0.0]
+            if not pulling:
+                break
+            for k in pulling:
+                cand.pop(k)
+                self._rest.pop(k, None)
+            wr = {}
+        self.eps = eps
+        self.contact = {k: k in wr for k in ("r", "l")}
+        self.wrench = {k: wr.get(k, np.zeros(6)) for k in ("r", "l")}
 
         ft = {}
         for key in ("r", "l"):
-            Mft = data.oMf[self._f[f"{key}_ankle_ft"]]
-            fw = forces[key]
-            tau_w = np.cross(points[key] - Mft.translation, fw)
-            ft[key] = np.concatenate([Mft.rotation.T @ fw, Mft.rotation.T @ tau_w])
+            w = self.wrench[key]
+            R_s_ft, p_s_ft = self._X_s_ft[key]
+            f, tau = w[:3], w[3:]
+            ft[key] = np.concatenate([R_s_ft.T @ f, R_s_ft.T @ (tau - np.cross(p_s_ft, f))])
 
-        R_imu = data.oMf[self._f["pelvis_imu"]].rotation.copy()
+        R_phi = np.asarray(pin.exp3(eps[3:]))
+        R_imu = R_phi @ data.oMf[self._f["pelvis_imu"]].rotation
         if self._q_prev is None:
             dq = np.zeros(model.nv - 6)
             gyro = np.zeros(3)
@@ -136,5 +201,6 @@ class KinematicPlant:
             gyro = np.asarray(pin.log3(self._R_imu_prev.T @ R_imu)) / self.dt
         self._q_prev = q.copy()
         self._R_imu_prev = R_imu
+        self.com = com + eps[:3] + np.cross(eps[3:], com - O)
         return SensorReadings(t=float(t), q=q[7:].copy(), dq=dq, imu_rotation=R_imu,
                               imu_gyro=gyro, ft_right=ft["r"], ft_left=ft["l"])

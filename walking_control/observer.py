@@ -100,6 +100,7 @@ class Observation:
     contact: np.ndarray      # (2,) bool
     mu: np.ndarray           # (2, 6) [F, x_CoP, y_CoP, Γ_z] in each sole frame
     cop_world: np.ndarray    # (2, 2) ground CoP x, y in W
+    wrench_sole: np.ndarray  # (2, 6) [f, τ] at each sole-frame origin, sole frame (N, N·m)
     p_sole: np.ndarray       # (2, 3) sole-frame origins in W
     R_sole: np.ndarray       # (2, 3, 3) sole-frame orientations in W
     weight_right: float      # anchor weight of the right foot in [0, 1]
@@ -249,5 +250,6 @@ class Observer:
         return Observation(
             t=t, q=q, com=com, comd=self._comd.copy(), zmp=zmp, zmp_valid=zmp_valid,
             fz=np.array([fzR, fzL]), contact=contact, mu=mu, cop_world=cop_w,
+            wrench_sole=np.array([np.concatenate([fR, tR]), np.concatenate([fL, tL])]),
             p_sole=p_sole, R_sole=R_sole, weight_right=w,
         )

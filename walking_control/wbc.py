@@ -256,8 +256,10 @@ class WholeBodyQP:
         pin.updateFramePlacements(model, data)
         A, e, sw = self._A, self._e, self._sw
         A[0:3] = pin.jacobianCenterOfMass(model, data, False)
+        com = data.com[0]
+        self._com_before = np.array(com)
         e[0:3] = com_ref
-        e[0:3] -= data.com[0]
+        e[0:3] -= com
         e[0:3] *= cfg.k_com
         # feet: 6D error in the sole frame (LOCAL), e = log6(X_W_sole⁻¹ X_W_target)
         oMf, fid, LOCAL = data.oMf, self._fid, pin.ReferenceFrame.LOCAL
@@ -342,6 +344,25 @@ class WholeBodyQP:
             "left_err": float(np.sqrt(e2[2])), "upright_err": float(np.sqrt(e2[3])),
             "qp_iter": float(info.iter), "qp_pri_res": float(info.pri_res),
         }
+
+    @property
+    def com_predicted(self) -> np.ndarray:
+        """(3,) CoM of the new command to first order, c + J_c Δq (m, world)."""
+        if self._r is None:
+            return np.full(3, np.nan)
+        return self._com_before + self._A[0:3] @ self.dq
+
+    @property
+    def qp_iterations(self) -> int:
+        """ProxSuite iterations of the last solve."""
+        return int(self._qp.results.info.iter)
+
+    def error_vector(self) -> np.ndarray:
+        """(4,) task error norms [com, right, left, upright] before the last step (m / rad,
+        6D norms mix m and rad)."""
+        if self._e_last is None:
+            return np.zeros(4)
+        return np.sqrt(np.add.reduceat(self._e_last * self._e_last, self._blocks))
 
     def residual_vector(self) -> np.ndarray:
         """(4,) linearized residual norms [com, right, left, upright] of the last tick."""

@@ -1,0 +1,124 @@
+"""Controller: the three modes on the paper's plan with the kinematic spring-sole plant,
+the log, and bad input (NaN sensor, footstep beyond leg reach, bad mode)."""
+import numpy as np
+import pytest
+
+from sole_fem.model import SoleModel
+from walking_control.controller import BLOCKS, LOG_KEYS, Controller
+from walking_control.kinematic_plant import KinematicPlant
+from walking_control.wpg import FootstepPlan
+
+
+@pytest.fixture(scope="module")
+def sole():
+    return SoleModel.default()
+
+
+def _run(mode, sole):
+    c = Controller(FootstepPlan.paper(), sole, mode)
+    plant = KinematicPlant(c.model, sole)
+    n = int(round(c.duration / c.dt)) + 1
+    true_com, cmds = [], []
+    for k in range(n):
+        t = k * c.dt
+        s = plant.sensors(c.q_command, t)
+        true_com.append(plant.com.copy())
+        cmds.append(c.step(s, t))
+    return c, np.array(true_com), np.array(cmds)
+
+
+@pytest.fixture(scope="module")
+def runs(sole):
+    return {m: _run(m, sole) for m in ("closed_loop", "open_loop", "rigid")}
+
+
+@pytest.mark.parametrize("mode", ["closed_loop", "open_loop", "rigid"])
+def test_modes_walk_the_paper_plan_and_the_com_follows(runs, mode):
+    c, true_com, cmds = runs[mode]
+    model = c.model
+    assert np.all(np.isfinite(cmds))
+    assert np.all(cmds >= model.lowerPositionLimit[7:] - 1e-9)
+    assert np.all(cmds <= model.upperPositionLimit[7:] + 1e-9)
+    L = c.log
+    after = L["t"] > c.config.controller.startup_blend_time
+    err = np.linalg.norm(true_com[after, :2] - L["com_ref"][after, :2], axis=1)
+    assert err.max() < 5e-3
+    assert np.linalg.norm(true_com[-1, :2] - c.final_com_ref[:2]) < 5e-3
+    # the observer's COM agrees with the plant's true COM
+    obs_err = np.linalg.norm(L["com_meas"][after, :2] - true_com[after, :2], axis=1)
+    assert obs_err.max() < 2e-3
+    assert c.finished(c.duration) and not c.finished(c.duration - 0.1)
+    # the QP reaches its feet targets (first-order residual) to well under a millimetre
+    assert np.nanmax(L["qp_res_right"]) < 1e-3 and np.nanmax(L["qp_res_left"]) < 1e-3
+
+
+def test_force_feedback_and_offline_compensation_beat_rigid_tracking(runs):
+    """On the spring-sole plant, the per-foot vertical force follows its target better
+    with the admittance (closed loop) or the SoleModel compensation (open loop) than
+    with rigid tracking."""
+    err = {}
+    for mode, (c, _, _) in runs.items():
+        L = c.log
+        err[mode] = np.mean(np.abs(L["fz_meas_right"] - L["fz_ref_right"])
+                            + np.abs(L["fz_meas_left"] - L["fz_ref_left"]))
+    assert err["closed_loop"] < 0.5 * err["rigid"]
+    assert err["open_loop"] < 0.5 * err["rigid"]
+
+
+def test_modes_use_their_blocks(runs, sole):
+    c, _, _ = runs["rigid"]
+    L = c.log
+    assert np.all(L["offset_right"] == 0) and np.all(L["zmp_cmd"] == L["zmp_ref"])
+    c, _, _ = runs["open_loop"]
+    L = c.log
+    assert np.all(L["zmp_cmd"] == L["zmp_ref"])
+    # stance compensation = predicted compression under the planned load
+    i = np.argmax(L["fz_ref_right"])
+    kz = sole.K6[2, 2]
+    assert L["offset_right"][i, 2] == pytest.approx(-L["fz_ref_right"][i] / kz, rel=0.05)
+    c, _, _ = runs["closed_loop"]
+    L = c.log
+    assert np.abs(L["zmp_cmd"] - L["zmp_ref"]).max() > 1e-4  # the ZMP-COM feedback acts
+    lim = np.asarray(c.config.admittance.offset_limit)
+    assert np.all(np.abs(L["offset_right"]) <= lim + 1e-12)
+
+
+def test_log_has_every_signal_one_row_per_tick(runs):
+    c, _, cmds = runs["closed_loop"]
+    L = c.log
+    n = len(cmds)
+    assert set(LOG_KEYS) <= set(L)
+    for k, shape in LOG_KEYS.items():
+        assert L[k].shape == (n,) + shape, k
+    for b in BLOCKS:
+        assert np.all(L[f"time_{b}_us"] >= 0)
+    assert set(np.unique(L["phase"])) == {"dsp", "ssp"}
+    np.testing.assert_allclose(L["q_cmd"], cmds)
+
+
+def test_nan_sensor_is_a_clear_error_and_commands_nothing(sole):
+    c = Controller(FootstepPlan.paper(), sole, "closed_loop")
+    plant = KinematicPlant(c.model, sole)
+    c.step(plant.sensors(c.q_command, 0.0), 0.0)
+    q_before = c.q_command
+    s = plant.sensors(c.q_command, 0.005)
+    s.q[5] = np.nan
+    with pytest.raises(ValueError, match="non-finite value"):
+        c.step(s, 0.005)
+    np.testing.assert_array_equal(c.q_command, q_before)
+    assert len(c.log["t"]) == 1
+
+
+def test_footstep_beyond_leg_reach_is_rejected_at_construction(sole):
+    plan = FootstepPlan.from_steps(2, step_length=0.30)  # allowed by the plan, not by the legs
+    with pytest.raises(ValueError, match="beyond leg reach"):
+        Controller(plan, sole)
+
+
+def test_bad_arguments(sole):
+    with pytest.raises(ValueError, match="mode must be one of"):
+        Controller(FootstepPlan.paper(), sole, "fast")
+    with pytest.raises(ValueError, match="FootstepPlan"):
+        Controller([(0.1, 0.0)], sole)
+    with pytest.raises(ValueError, match="SoleModel"):
+        Controller(FootstepPlan.paper(), object())

@@ -1,0 +1,390 @@
+"""The walking controller: every block of the paper's Fig. 2, composed once per tick.
+
+``Controller(plan, sole, mode, config, model).step(sensors, t) -> q_cmd (34,)``:
+
+    WPG (walking_control.wpg)          P^d_COM, Ṗ^d_COM, P^d_ZMP, foot references, phase
+      → observer (observer)            COM, COM velocity, ZMP, per-foot μ from the sensors
+      → ZMP-COM tracking (zmp_com)     P^c_ZMP                  [closed_loop only]
+      → distribution (distribution)    per-foot F^c_i, CoP^c_i → μ^c_i (sole frames)
+      → admittance (admittance)        foot pose offsets δ_i    [closed_loop only]
+      → whole-body QP (wbc)            joint position commands
+
+Modes (the paper's ablation):
+
+- ``closed_loop`` — the paper: ZMP-COM feedback, force distribution of the commanded
+  ZMP (net force from the *measured* COM), foot admittance on the support feet
+  (planned support; k_f law of the ``SoleModel``: "dsp"/"ssp" by phase, or "fitted").
+- ``open_loop`` — the WPG plus an offline sole-deformation compensation: each support
+  foot is lowered and tilted by the static deformation the ``SoleModel`` predicts under
+  its *planned* wrench (the distribution of the reference ZMP with the reference COM),
+  δ = −K6⁻¹ w^d (w^d the wrench the sole exerts on the foot at the top-face centre; the
+  foot pushes the plate with −w^d). It depends on the plan only, so it could be
+  tabulated offline; it is evaluated each tick. No ZMP-COM feedback, no admittance.
+- ``rigid`` — the WPG tracked as if the soles were rigid: feet at their references.
+
+In every mode the observer and the distribution run, so the log has the same signals.
+
+Whole-body targets: the CoM task tracks (P^d_COM, z_c) — during the first
+``startup_blend_time`` seconds blended (cosine) from the half-sitting COM, so the first
+tick does not ask for a jump; each foot's sole frame tracks its reference pose composed
+with its offset ``X_ref · (exp(θ), p)`` (offset δ = [p, θ] in the sole frame); pelvis
+and torso upright with the feet's mean yaw.
+
+Frames: the plan's world frame (sole frames at z = 0 on flat ground, the foam's bottom
+face ``sole_thickness`` below). The observer anchors the floating base at the *planned*
+sole positions of the feet that carry the weight (``walking_control.observer``).
+
+Start-up: the commanded configuration starts in half-sitting
+(``robot_model.half_sitting_q``). Bad input: a plan whose foot references go beyond
+leg reach raises ``ValueError`` at construction (``check_reach``: the hip-pitch joint
+estimated from the COM reference and the half-sitting hip/COM offset must stay within
+thigh + shank − ``reach_margin`` of the ankle, at every ``reach_check_period`` of the
+plan); a non-finite sensor value raises ``ValueError`` (``SensorReadings.validate``)
+before anything is commanded — never a NaN command. A QP failure holds the last command.
+
+``log`` (property): dict of numpy arrays, one row per tick — see ``LOG_KEYS``; per-foot
+signals have ``_right`` / ``_left`` suffixes; ``time_*_us`` is each block's wall time.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from walking_control.admittance import AdmittanceController, wrench_from_mu
+from walking_control.config import MODES, ControllerConfig
+from walking_control.distribution import ForceDistributor
+from walking_control.observer import Observer
+from walking_control.sensors import SensorReadings
+from walking_control.wbc import WholeBodyQP
+from walking_control.wpg import FootstepPlan, WalkingPattern
+from walking_control.zmp_com import ZmpComTracker
+
+__all__ = ["Controller", "LOG_KEYS", "BLOCKS"]
+
+BLOCKS = ("wpg", "observer", "zmp_com", "distribution", "admittance", "wbc", "log")
+
+#: name -> row shape (per tick) of the logged signals
+LOG_KEYS = {
+    "t": (),
+    "phase": (),            # "dsp" / "ssp"
+    "stance": (),           # "right" / "left"
+    "com_ref": (3,), "comd_ref": (3,), "com_target": (3,),
+    "com_meas": (3,), "comd_meas": (3,), "com_cmd": (3,),
+    "zmp_ref": (2,), "zmp_cmd": (2,), "zmp_dist": (2,), "zmp_meas": (2,), "zmp_integral": (2,),
+    "fz_ref_right": (), "fz_ref_left": (), "fz_meas_right": (), "fz_meas_left": (),
+    "cop_ref_right": (2,), "cop_ref_left": (2,), "cop_meas_right": (2,), "cop_meas_left": (2,),
+    "mu_ref_right": (6,), "mu_ref_left": (6,), "mu_meas_right": (6,), "mu_meas_left": (6,),
+    "offset_right": (6,), "offset_left": (6,),
+    "contact_ref_right": (), "contact_ref_left": (),
+    "contact_meas_right": (), "contact_meas_left": (),
+    "foot_ref_right": (4,), "foot_ref_left": (4,),
+    "foot_target_right": (3,), "foot_target_left": (3,),
+    "qp_com_err": (), "qp_right_err": (), "qp_left_err": (),
+    "qp_res_com": (), "qp_res_right": (), "qp_res_left": (), "qp_res_upright": (),
+    "qp_iter": (),
+    "q_cmd": (34,),
+    "anchor_weight_right": (),
+    **{f"time_{b}_us": () for b in BLOCKS},
+    "time_step_us": (),
+}
+_STR_KEYS = {"phase": "<U3", "stance": "<U5"}
+
+
+def _se3(xyz, yaw) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    X = np.eye(4)
+    X[0, 0], X[0, 1], X[1, 0], X[1, 1] = c, -s, s, c
+    X[:3, 3] = xyz
+    return X
+
+
+def _exp3(w) -> np.ndarray:
+    """Rotation matrix of the rotation vector w (rad), Rodrigues."""
+    th = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    if th < 1e-9:
+        return np.eye(3) + K
+    return np.eye(3) + (math.sin(th) / th) * K + ((1.0 - math.cos(th)) / (th * th)) * (K @ K)
+
+
+class Controller:
+    """The paper's stabilizer around a whole-body QP (see module docstring).
+
+    plan: ``walking_control.wpg.FootstepPlan`` (or an already generated
+    ``WalkingPattern``); sole: ``sole_fem.model.SoleModel``; mode: one of ``MODES``;
+    config: ``ControllerConfig``; model: Pinocchio model (default: the HRP-4-class one).
+    """
+
+    def __init__(self, plan, sole, mode: str = "closed_loop", config: ControllerConfig | None = None,
+                 model=None):
+        import pinocchio as pin
+
+        from walking_control.robot_model import build_pinocchio_model, half_sitting_q, load_robot_table
+
+        if mode not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+        self.mode = mode
+        self.config = config if config is not None else ControllerConfig()
+        if not isinstance(self.config, ControllerConfig):
+            raise ValueError("config must be a walking_control.config.ControllerConfig")
+        self.config.validate()
+        cfg = self.config
+        for attr in ("J", "K6", "kf", "thickness"):
+            if not hasattr(sole, attr):
+                raise ValueError(f"sole must be a sole_fem.model.SoleModel (missing {attr!r})")
+        self.sole = sole
+        if cfg.controller.kf_law == "fitted" and not getattr(sole, "has_fitted_law", False):
+            raise ValueError("controller.kf_law = 'fitted' but this SoleModel has no fitted F_z law")
+        self.model = model if model is not None else build_pinocchio_model()
+        if self.model.nv - 6 != 34:
+            raise ValueError(f"the controller drives 34 joints; the model has {self.model.nv - 6}")
+        mass = float(pin.computeTotalMass(self.model))
+        if abs(mass - cfg.distribution.mass) > 1e-3 * mass:
+            raise ValueError(f"distribution.mass = {cfg.distribution.mass} kg but the robot model "
+                             f"weighs {mass:.3f} kg")
+        if isinstance(plan, WalkingPattern):
+            self.pattern = plan
+            self.plan = plan.plan
+        elif isinstance(plan, FootstepPlan):
+            self.plan = plan
+            self.pattern = WalkingPattern.generate(plan, cfg.wpg)
+        else:
+            raise ValueError("plan must be a walking_control.wpg.FootstepPlan or WalkingPattern")
+        if abs(self.plan.com_height - cfg.zmp_com.com_height) > 1e-9:
+            raise ValueError(f"the plan's COM height {self.plan.com_height} m differs from "
+                             f"zmp_com.com_height = {cfg.zmp_com.com_height} m")
+        if abs(self.pattern.dt - cfg.controller.dt) > 1e-12:
+            raise ValueError(f"the pattern is sampled at {self.pattern.dt} s, the controller runs at "
+                             f"{cfg.controller.dt} s")
+        self.duration = float(self.pattern.duration)
+        fc = self.pattern.final_com
+        self.final_com_ref = np.array([fc[0], fc[1], self.plan.com_height])
+        self.dt = cfg.controller.dt
+        self.h_sole = float(cfg.observer.sole_thickness)
+        if abs(self.h_sole - float(sole.thickness)) > 1e-9:
+            raise ValueError(f"observer.sole_thickness = {self.h_sole} m differs from the sole "
+                             f"model's thickness {sole.thickness} m")
+
+        table = load_robot_table()
+        self.q0 = half_sitting_q(self.model, table)
+        self._reach_setup()
+        self.check_reach()
+
+        self.wbc = WholeBodyQP(self.model, self.q0, cfg.wbc)
+        self.observer = Observer(self.model, cfg.observer)
+        self.tracker = ZmpComTracker(cfg.zmp_com)
+        self.distributor = ForceDistributor(cfg.distribution)
+        self.admittance = AdmittanceController(sole, cfg.admittance)
+        self._K6_inv = np.linalg.inv(np.asarray(sole.K6, dtype=float))
+        d = self.model.createData()
+        self.com0 = np.array(pin.centerOfMass(self.model, d, self.q0))
+        self._kf_law = cfg.controller.kf_law
+        self._n = 0
+        self._alloc(max(16, int(math.ceil(self.duration / self.dt)) + 400))
+
+    # ------------------------------------------------------------------ reach
+    def _reach_setup(self) -> None:
+        import pinocchio as pin
+
+        m = self.model
+        d = m.createData()
+        pin.framesForwardKinematics(m, d, pin.neutral(m))
+        P = lambda n: d.oMf[m.getFrameId(n)].translation.copy()
+        self._leg_length = {}
+        self._ankle_above_sole = {}
+        for side, s in (("right", "R"), ("left", "L")):
+            hip, knee, ankle = P(f"{s}_HIP_P"), P(f"{s}_KNEE_P"), P(f"{s}_ANKLE_P")
+            self._leg_length[side] = float(np.linalg.norm(hip - knee) + np.linalg.norm(knee - ankle))
+            self._ankle_above_sole[side] = float(ankle[2] - P(f"{s[0].lower()}_sole")[2])
+        pin.framesForwardKinematics(m, d, self.q0)
+        com = pin.centerOfMass(m, d, self.q0)
+        self._hip_from_com = {side: P(f"{s}_HIP_P") - com for side, s in (("right", "R"), ("left", "L"))}
+
+    def check_reach(self) -> None:
+        """Raise ``ValueError`` if the plan asks a leg to reach farther than it can."""
+        margin = self.config.controller.reach_margin
+        period = self.config.controller.reach_check_period
+        n = int(math.ceil(self.duration / period)) + 1
+        z_c = self.plan.com_height
+        for k in range(n):
+            t = min(k * period, self.duration)
+            s = self.pattern.sample(t)
+            yaw = 0.5 * (s.foot_right[3] + s.foot_left[3])
+            c, sn = math.cos(yaw), math.sin(yaw)
+            com = np.array([s.com[0], s.com[1], z_c])
+            for side, foot in (("right", s.foot_right), ("left", s.foot_left)):
+                o = self._hip_from_com[side]
+                hip = com + np.array([c * o[0] - sn * o[1], sn * o[0] + c * o[1], o[2]])
+                ankle = np.array([foot[0], foot[1], foot[2] + self._ankle_above_sole[side]])
+                dist = float(np.linalg.norm(hip - ankle))
+                reach = self._leg_length[side] - margin
+                if dist > reach:
+                    raise ValueError(
+                        f"the plan is beyond leg reach: at t = {t:.2f} s the {side} ankle would be "
+                        f"{dist:.3f} m from its hip, more than thigh + shank - margin = {reach:.3f} m "
+                        "(shorten the steps or lower the COM height)")
+
+    # ------------------------------------------------------------------ logging
+    def _alloc(self, n: int) -> None:
+        self._cap = n
+        self._buf = {}
+        for k, shape in LOG_KEYS.items():
+            if k in _STR_KEYS:
+                self._buf[k] = np.empty((n,), dtype=_STR_KEYS[k])
+            else:
+                self._buf[k] = np.full((n,) + shape, np.nan)
+
+    def _grow(self) -> None:
+        old, n = self._buf, self._n
+        self._alloc(2 * self._cap)
+        for k in old:
+            self._buf[k][:n] = old[k][:n]
+
+    @property
+    def log(self) -> dict:
+        """Every internal signal, one row per tick (copies; see ``LOG_KEYS``)."""
+        return {k: v[: self._n].copy() for k, v in self._buf.items()}
+
+    def finished(self, t: float) -> bool:
+        """True once the plan is over (t ≥ duration, s)."""
+        return float(t) >= self.duration - 1e-9
+
+    @property
+    def q_command(self) -> np.ndarray:
+        """(nq,) the commanded configuration (integrated floating base + joints)."""
+        return self.wbc.q.copy()
+
+    # ------------------------------------------------------------------ helpers
+    def _targets_from_offset(self, foot, offset) -> np.ndarray:
+        """World pose (4×4) of a sole frame: reference (x, y, z, yaw) ∘ offset δ."""
+        X = _se3(foot[:3], foot[3])
+        if offset is None:
+            return X
+        R = X[:3, :3]
+        X[:3, 3] = X[:3, 3] + R @ offset[:3]
+        X[:3, :3] = R @ _exp3(offset[3:])
+        return X
+
+    def _mu_top(self, mu) -> np.ndarray:
+        """Move a target μ's CoP from the ground plane (distribution) to the foam's top
+        face (SoleModel/admittance): x_top = x_g + h F_x/F_z, y_top = y_g + h F_y/F_z."""
+        out = np.array(mu, dtype=float)
+        if out[2] > 1e-9:
+            out[3] += self.h_sole * out[0] / out[2]
+            out[4] += self.h_sole * out[1] / out[2]
+        return out
+
+    def _compensation(self, mu_top) -> np.ndarray:
+        """Static sole deformation under the wrench w the sole exerts on the foot:
+        δ = −K6⁻¹ w (the foot pushes the plate with −w)."""
+        if mu_top[2] <= 1e-9:
+            return np.zeros(6)
+        return -(self._K6_inv @ wrench_from_mu(mu_top))
+
+    # ------------------------------------------------------------------ the tick
+    def step(self, sensors: SensorReadings, t: float) -> np.ndarray:
+        """One control tick at time t (s): returns the joint position commands (34,), rad."""
+        T0 = time.perf_counter()
+        cfg = self.config
+        t = float(t)
+        if not math.isfinite(t):
+            raise ValueError(f"t must be finite (s), got {t!r}")
+
+        ref = self.pattern.sample(t)
+        z_c = ref.com_height
+        T1 = time.perf_counter()
+
+        fR, fL = ref.foot_right, ref.foot_left
+        obs = self.observer.update(sensors, fR[:3], fL[:3])
+        T2 = time.perf_counter()
+
+        if self.mode == "closed_loop":
+            zmp_cmd = self.tracker.update(ref.com, ref.comd, ref.zmp, obs.com[:2], obs.comd[:2],
+                                          obs.zmp, self.dt)
+            com_for_force = obs.com[:2]
+        else:
+            zmp_cmd = ref.zmp
+            com_for_force = ref.com
+        T3 = time.perf_counter()
+
+        pose_R, pose_L = ref.pose("right"), ref.pose("left")
+        dist = self.distributor.distribute(zmp_cmd, com_for_force, ref.phase, ref.stance, pose_R, pose_L)
+        mu_c_R, mu_c_L = self._mu_top(dist.mu_R), self._mu_top(dist.mu_L)
+        T4 = time.perf_counter()
+
+        support_R, support_L = bool(ref.contact_right), bool(ref.contact_left)
+        if self.mode == "closed_loop":
+            phase = "fitted" if self._kf_law == "fitted" else ref.phase
+            off_R, off_L = self.admittance.update(mu_c_R, mu_c_L, obs.wrench_sole[0], obs.wrench_sole[1],
+                                                  support_R, support_L, phase, self.dt)
+        elif self.mode == "open_loop":
+            off_R = self._compensation(mu_c_R) if support_R else np.zeros(6)
+            off_L = self._compensation(mu_c_L) if support_L else np.zeros(6)
+        else:
+            off_R = off_L = np.zeros(6)
+        T5 = time.perf_counter()
+
+        X_R = self._targets_from_offset(fR, off_R)
+        X_L = self._targets_from_offset(fL, off_L)
+        com_target = np.array([ref.com[0], ref.com[1], z_c])
+        tb = cfg.controller.startup_blend_time
+        if tb > 0 and t < tb:
+            b = 0.5 * (1.0 + math.cos(math.pi * max(t, 0.0) / tb))  # 1 → 0
+            com_target = com_target + b * (self.com0 - com_target)
+        q_cmd = self.wbc.step(com_target, X_R, X_L)
+        T6 = time.perf_counter()
+
+        # ---- log
+        if self._n >= self._cap:
+            self._grow()
+        i = self._n
+        b = self._buf
+        b["t"][i] = t
+        b["phase"][i] = ref.phase
+        b["stance"][i] = ref.stance
+        b["com_ref"][i, :2] = ref.com
+        b["com_ref"][i, 2] = z_c
+        b["comd_ref"][i, :2] = ref.comd
+        b["comd_ref"][i, 2] = 0.0
+        b["com_target"][i] = com_target
+        b["com_meas"][i] = obs.com
+        b["comd_meas"][i] = obs.comd
+        b["com_cmd"][i] = self.wbc.com_predicted
+        b["zmp_ref"][i] = ref.zmp
+        b["zmp_cmd"][i] = zmp_cmd
+        b["zmp_dist"][i] = dist.zmp
+        b["zmp_meas"][i] = obs.zmp
+        b["zmp_integral"][i] = self.tracker.integral
+        b["fz_ref_right"][i], b["fz_ref_left"][i] = dist.fz
+        b["fz_meas_right"][i], b["fz_meas_left"][i] = obs.fz
+        b["cop_ref_right"][i] = dist.cop_R
+        b["cop_ref_left"][i] = dist.cop_L
+        b["cop_meas_right"][i] = obs.cop_world[0]
+        b["cop_meas_left"][i] = obs.cop_world[1]
+        b["mu_ref_right"][i] = mu_c_R
+        b["mu_ref_left"][i] = mu_c_L
+        b["mu_meas_right"][i] = obs.mu[0]
+        b["mu_meas_left"][i] = obs.mu[1]
+        b["offset_right"][i] = off_R
+        b["offset_left"][i] = off_L
+        b["contact_ref_right"][i], b["contact_ref_left"][i] = support_R, support_L
+        b["contact_meas_right"][i], b["contact_meas_left"][i] = obs.contact
+        b["foot_ref_right"][i] = fR
+        b["foot_ref_left"][i] = fL
+        b["foot_target_right"][i] = X_R[:3, 3]
+        b["foot_target_left"][i] = X_L[:3, 3]
+        r = self.wbc.residual_vector()
+        e = self.wbc.error_vector()
+        b["qp_com_err"][i], b["qp_right_err"][i], b["qp_left_err"][i] = e[0], e[1], e[2]
+        b["qp_res_com"][i], b["qp_res_right"][i], b["qp_res_left"][i], b["qp_res_upright"][i] = r
+        b["qp_iter"][i] = self.wbc.qp_iterations
+        b["q_cmd"][i] = q_cmd
+        b["anchor_weight_right"][i] = obs.weight_right
+        T7 = time.perf_counter()
+        for name, (a, z) in zip(BLOCKS, ((T0, T1), (T1, T2), (T2, T3), (T3, T4), (T4, T5), (T5, T6), (T6, T7))):
+            b[f"time_{name}_us"][i] = (z - a) * 1e6
+        b["time_step_us"][i] = (T7 - T0) * 1e6
+        self._n += 1
+        return q_cmd
