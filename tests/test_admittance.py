@@ -162,3 +162,55 @@ def test_controller_runs_both_feet_and_validates_input():
         AdmittanceController(_sole(), AdmittanceConfig(lambda_a=200.0))
     with pytest.raises(ValueError, match="rate_limit"):
         AdmittanceController(_sole(), AdmittanceConfig(rate_limit=(0.1, 0.1)))
+
+
+def _linear_sole_loop(sole, cfg, w_start, mu_target, phase, n):
+    """The exact linear sole w = w0 − K6 δ (nonlinear in μ): returns μ errors per tick."""
+    from sole_fem.model import mu_of_wrench
+
+    K6 = sole.K6
+    w0 = np.array([0.0, 0.0, sole.fz0, 0.0, 0.0, 0.0])
+    delta_start = np.linalg.solve(K6, w0 - w_start)
+    adm = FootAdmittance(sole, cfg)
+    w = np.array(w_start, dtype=float)
+    errs = [mu_target - mu_of_wrench(w)]
+    for _ in range(n):
+        off = adm.update(mu_target, w, True, phase, 0.005)
+        w = w0 - K6 @ (delta_start + off)
+        errs.append(mu_target - mu_of_wrench(w))
+    return np.array(errs)
+
+
+def test_paper_law_cop_loop_diverges_on_a_linear_sole_at_low_load():
+    sole = _sole(coupled=False)
+    cfg = AdmittanceConfig(rate_limit=(10.0,) * 6, offset_limit=(1.0,) * 6)
+    for fz, grows in ((80.0, True), (FZ0, False)):
+        w = np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0])
+        target = np.array([0.0, 0.0, fz, 0.001, 0.0, 0.0])  # move the CoP 1 mm forward
+        errs = _linear_sole_loop(sole, cfg, w, target, "dsp", 4)
+        if grows:  # r = 2 F_z0 / F_z = 4.8: factor −3.8 per tick
+            assert abs(errs[4, 3]) > 50 * abs(errs[0, 3])
+        else:  # r = 1 at the nominal load: dead beat
+            assert abs(errs[1, 3]) < 1e-3 * abs(errs[0, 3])
+
+
+def test_state_jacobian_is_dead_beat_on_a_linear_sole_at_any_load():
+    K6 = np.diag([2.0e5, 2.0e5, 1.6e6, 1.2e3, 3.5e3, 0.6e3])
+    K6[0, 4] = K6[4, 0] = -2.0e3
+    K6[1, 3] = K6[3, 1] = 2.0e3
+    law = {"paper": {"kf_min": 0.5, "kf_max": 1.5, "kf_ssp": 0.9},
+           "fitted": {"kind": "power", "exponent": -1.0, "kf_min": 1e-3, "kf_max": 1e3}}
+    sole = SoleModel.from_K6(K6, FZ0, 0.224, 0.13, 0.02, fz_law=law)  # k_f = F_z0/F_z: k_τ = 1
+    cfg = AdmittanceConfig(jacobian="state", rate_limit=(10.0,) * 6, offset_limit=(1.0,) * 6)
+    for fz in (30.0, 80.0, FZ0, 350.0):
+        cop = np.array([0.03, -0.02])
+        w = np.array([2.0, -1.0, fz, cop[1] * fz, -cop[0] * fz, 0.1])
+        target = np.array([3.0, 0.0, 1.1 * fz, 0.035, -0.025, 0.0])
+        errs = _linear_sole_loop(sole, cfg, w, target, "fitted", 3)
+        scale = np.abs(errs[0]) + 1e-12
+        # first-order exact: the residual is second order (CoP = τ/F_z with F_z moving
+        # 10 %: ~10 % after one tick), then it shrinks quadratically
+        r1, r2, r3 = (np.max(np.abs(errs[k]) / scale) for k in (1, 2, 3))
+        assert r1 < 0.15 and r2 < 2 * r1**2 + 1e-9 and r3 < 1e-4
+    with pytest.raises(ValueError, match="jacobian"):
+        AdmittanceConfig(jacobian="exact").validate()

@@ -11,6 +11,23 @@ the ``SoleModel`` (k_f = F_z/F_z0 saturated to [0.5, 1.5] in DSP, 0.9 in SSP; F_
 measured normal force). On the sole plant μ̇ = J δ̇ the error Δμ = μ^c − μ obeys
 Δμ̇ = −J δ̇ = λ_a Δμ: it decays as e^{λ_a t} (λ_a = −200 s⁻¹ in the paper).
 
+Two choices of J (``AdmittanceConfig.jacobian``):
+
+- ``"nominal"`` (default, the paper): J(F_z) = J(μ0) · blockdiag(I₃, k_f I₃) as above.
+- ``"state"``: J at the *measured* wrench by the chain rule from the sole's K6,
+  J(w) = ∂μ/∂w(w) · (−K6 · blockdiag(I₃, k_τ I₃)), k_τ = k_f(F_z) F_z / F_z0, i.e. the same
+  F_z law expressed on the torque stiffness (∂CoP/∂θ ≈ k_τ k_θ / F_z = k_f k_θ / F_z0 as in
+  the paper), plus the coupling terms J(μ0) drops away from the nominal state (e.g.
+  ∂x_CoP/∂p_z = −x_CoP/F_z · ∂F_z/∂p_z when the CoP is off-centre). On a linear sole
+  (w = w0 − K6 δ) with a law whose k_τ = 1 (k_f = F_z0/F_z — what the nonlinear FEM's
+  fitted law is close to) it is the exact Jacobian at every load.
+
+Why it matters, measured in ``tests/test_admittance.py``: on a linear sole the true
+∂CoP/∂θ is k_θ/F_z, so with the paper's law the CoP loop's per-tick factor is 1 + λ_a dt · r with
+r = (F_z0/F_z)² (r = 2 F_z0/F_z below the 0.5 saturation) — at λ_a dt = −1 it diverges
+for a foot carrying less than F_z0/√2 (135 N for 39 kg), which every foot does during
+each DSP transfer. The "state" Jacobian with a law close to the sole's keeps it stable.
+
 Discretization: explicit Euler at the control rate, δ_{k+1} = δ_k + dt δ̇_k. On the
 linear plant the error then shrinks by (1 + λ_a dt) per tick — with the paper's
 λ_a dt = −1 at 200 Hz that is a dead-beat loop.
@@ -46,6 +63,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sole_fem.model import dmu_dwrench
+
+JACOBIANS = ("nominal", "state")
+
 
 @dataclass
 class AdmittanceConfig:
@@ -57,6 +78,8 @@ class AdmittanceConfig:
     leak_time_constant: time constant (s) with which the offsets return to zero when
         the foot is not in contact (and the roll/pitch ones when the CoP is not tracked).
     fz_min: normal force (N) below which the CoP is not measured/tracked.
+    jacobian: "nominal" (the paper's J(μ0)·blockdiag(I₃, k_f I₃)) or "state" (the chain
+        rule at the measured wrench, see the module docstring).
     """
 
     lambda_a: float = -200.0
@@ -64,6 +87,7 @@ class AdmittanceConfig:
     offset_limit: tuple = (0.02, 0.02, 0.02, 0.2, 0.2, 0.2)
     leak_time_constant: float = 0.2
     fz_min: float = 10.0
+    jacobian: str = "nominal"
 
     def validate(self) -> None:
         if not (math.isfinite(self.lambda_a) and self.lambda_a < 0):
@@ -72,6 +96,8 @@ class AdmittanceConfig:
             v = np.asarray(getattr(self, name), dtype=float)
             if v.shape != (6,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
                 raise ValueError(f"{name} must be 6 positive numbers (3 translations, 3 rotations), got {getattr(self, name)!r}")
+        if self.jacobian not in JACOBIANS:
+            raise ValueError(f"jacobian must be one of {JACOBIANS}, got {self.jacobian!r}")
         for name in ("leak_time_constant", "fz_min"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
@@ -124,6 +150,12 @@ class FootAdmittance:
             self._J_inv = np.linalg.inv(J)
         except np.linalg.LinAlgError:
             raise ValueError("sole.J is singular: the admittance needs an invertible J(μ0)") from None
+        if self.config.jacobian == "state":
+            K6 = getattr(sole, "K6", None)
+            if K6 is None or np.shape(K6) != (6, 6):
+                raise ValueError("jacobian = 'state' needs the sole's 6x6 stiffness K6")
+            self._K6 = np.asarray(K6, dtype=float)
+            self._fz0 = float(sole.fz0)
         self._rate_limit = np.asarray(self.config.rate_limit, dtype=float)
         self._offset_limit = np.asarray(self.config.offset_limit, dtype=float)
         self.reset()
@@ -139,6 +171,14 @@ class FootAdmittance:
         """J(F_z)⁻¹ = blockdiag(I₃, I₃/k_f) J(μ0)⁻¹."""
         k = float(self.sole.kf(fz, phase))
         return np.diag([1.0, 1.0, 1.0, 1.0 / k, 1.0 / k, 1.0 / k]) @ self._J_inv
+
+    def J_state(self, wrench, kf: float) -> np.ndarray:
+        """Chain-rule J at the measured wrench (F_z raised to ``fz_min`` if lower):
+        ∂μ/∂w(w) · (−K6 · blockdiag(I₃, k_τ I₃)), k_τ = k_f F_z / F_z0."""
+        w = np.array(wrench, dtype=float)
+        w[2] = max(w[2], self.config.fz_min)
+        k_tau = kf * w[2] / self._fz0
+        return dmu_dwrench(w) @ (-(self._K6 * np.array([1.0, 1.0, 1.0, k_tau, k_tau, k_tau])))
 
     def update(self, mu_target, wrench, in_contact: bool, phase: str, dt: float) -> np.ndarray:
         """One control tick; returns the new offset δ (6,) in the sole frame (m, rad).
@@ -169,9 +209,12 @@ class FootAdmittance:
             self.error = err
             self.cop_tracked = track_cop
             k = float(self.sole.kf(max(mu[2], 0.0), phase))
-            rate = self._J_inv @ err  # J(F_z)⁻¹ = blockdiag(I₃, I₃/k_f) J(μ0)⁻¹
-            rate[3:] *= 1.0 / k
-            rate *= -cfg.lambda_a
+            if cfg.jacobian == "state":
+                rate = -cfg.lambda_a * np.linalg.solve(self.J_state(wrench, k), err)
+            else:
+                rate = self._J_inv @ err  # J(F_z)⁻¹ = blockdiag(I₃, I₃/k_f) J(μ0)⁻¹
+                rate[3:] *= 1.0 / k
+                rate *= -cfg.lambda_a
             if not track_cop:
                 rate[3:5] = self.offset[3:5] * (-1.0 / cfg.leak_time_constant)
         rate = np.minimum(np.maximum(rate, -self._rate_limit), self._rate_limit)
