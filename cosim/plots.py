@@ -191,7 +191,6 @@ def plot_snapshots(log: dict, out_dir, n: int = 6, title: str = "", terrain=None
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
     import pinocchio as pin
-    from matplotlib.ticker import MaxNLocator
 
     from walking_control.robot_model import build_pinocchio_model
 
@@ -201,44 +200,50 @@ def plot_snapshots(log: dict, out_dir, n: int = 6, title: str = "", terrain=None
     n = max(1, min(n, len(q)))
     ticks = np.linspace(0, len(q) - 1, n).round().astype(int)
     sole_ids = [model.getFrameId(f) for f in ("r_sole", "l_sole")]
-    fig, axes = plt.subplots(2, n, figsize=(2.2 * n, 6.5), sharey="row", squeeze=False)
+    # A filmstrip: one axes per view, snapshot j drawn shifted by j * gap along the
+    # horizontal axis (the shift is removed from the tick labels' meaning: each
+    # snapshot is labelled with its time and its true pelvis position).
+    gap = 0.7
+    fig, axes = plt.subplots(2, 1, figsize=(max(8.0, 1.6 * n), 7.5))
+    colors = {"R_": "tab:red", "L_": "tab:blue"}
+    seg_color = [colors.get(model.names[i][:2], "k") for i in range(len(model.joints))]
     for j, k in enumerate(ticks):
         qk = _base_q(pos[k], R[k], q[k])
         pin.framesForwardKinematics(model, data, qk)
         pts = np.array([data.oMi[i].translation for i in range(len(model.joints))])
         soles = [data.oMf[i] for i in sole_ids]
-        for row, (h, label) in enumerate(((0, "x"), (1, "y"))):
-            ax = axes[row, j]
+        for h, ax in enumerate(axes):
+            shift = j * gap - (pts[1, h] if h == 0 else 0.0)  # side view: follow the pelvis
             for i in range(2, len(model.joints)):
                 p = model.parents[i]
                 if p == 0:
                     continue
-                side = model.names[i][:2]
-                color = "tab:red" if side == "R_" else "tab:blue" if side == "L_" else "k"
-                ax.plot([pts[p, h], pts[i, h]], [pts[p, 2], pts[i, 2]], "-", color=color, lw=1.5)
-                ax.plot(pts[i, h], pts[i, 2], "o", color=color, ms=2)
-            for s, color in zip(soles, ("tab:red", "tab:blue")):
+                ax.plot([pts[p, h] + shift, pts[i, h] + shift], [pts[p, 2], pts[i, 2]], "-",
+                        color=seg_color[i], lw=1.4)
+            for sf, color in zip(soles, ("tab:red", "tab:blue")):
                 half = np.array([0.112, 0.0, 0.0]) if h == 0 else np.array([0.0, 0.065, 0.0])
-                a, b = s.act(-half), s.act(half)
-                ax.plot([a[h], b[h]], [a[2], b[2]], "-", color=color, lw=3)
+                a, b = sf.act(-half), sf.act(half)
+                ax.plot([a[h] + shift, b[h] + shift], [a[2], b[2]], "-", color=color, lw=3)
             if terrain is not None:
-                c = np.mean([s.translation for s in soles], axis=0)
-                xs = np.linspace(c[h] - 0.3, c[h] + 0.3, 300)
-                for s in soles:
+                c = pts[1]
+                xs = np.linspace(c[h] - 0.3, c[h] + 0.3, 200)
+                for sf in soles:
                     if h == 0:
-                        z = terrain.height(xs, np.full_like(xs, s.translation[1]))
+                        z = terrain.height(xs, np.full_like(xs, sf.translation[1]))
                     else:
-                        z = terrain.height(np.full_like(xs, s.translation[0]), xs)
-                    ax.plot(xs, z, color="0.5", lw=0.8)
-            ax.set_aspect("equal")
-            ax.set_ylim(-0.05, 1.55)
-            ax.xaxis.set_major_locator(MaxNLocator(3))
-            ax.set_xlabel(f"{label} (m)")
-            ax.grid(alpha=0.2)
-            if row == 0:
-                ax.set_title(f"t = {t[k]:.1f} s", fontsize=9)
-        axes[0, 0].set_ylabel("z (m) — side view")
-        axes[1, 0].set_ylabel("z (m) — front view")
+                        z = terrain.height(np.full_like(xs, sf.translation[0]), xs)
+                    ax.plot(xs + shift, z, color="0.5", lw=0.7)
+            label = f"t = {t[k]:.1f} s" + (f"\npelvis x = {pts[1, 0]:.3f} m" if h == 0 else "")
+            ax.text(j * gap, 1.45, label, ha="center", va="top", fontsize=8)
+    for ax, view in zip(axes, ("side view (x shifted per snapshot, centred on the pelvis)",
+                               "front view (y, shifted per snapshot)")):
+        ax.set_aspect("equal")
+        ax.set_ylim(-0.05, 1.55)
+        ax.set_xlim(-0.4, (n - 1) * gap + 0.4)
+        ax.set_xticks([])
+        ax.set_ylabel("z (m)")
+        ax.set_title(view, fontsize=9)
+        ax.grid(alpha=0.2)
     fig.suptitle("Snapshots" + (f" — {title}" if title else ""))
     fig.tight_layout()
     return _save(fig, Path(out_dir) / "snapshots.png")
