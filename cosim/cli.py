@@ -14,6 +14,7 @@ import sys
 # ``func`` (a callable taking the parsed args, returning an exit status).
 REGISTRARS = [
     "walking_control.robot_cli",
+    "walking_control.cli",
     "cosim.walk_cli",
     "sole_fem.cli",
 ]

@@ -1,0 +1,31 @@
+"""``softsole bench``: runs through the CLI, prints the documented JSON, rejects bad input."""
+import json
+
+import pytest
+
+from cosim.cli import main
+
+
+def test_bench_json_has_step_and_block_figures(capsys):
+    assert main(["bench", "--json", "--ticks", "40"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    step = r["controller_step_us"]
+    assert 0 < step["median"] <= step["p99"] <= step["max"]
+    assert set(r["blocks_us"]) == {"wpg", "observer", "zmp_com", "distribution", "admittance", "wbc", "log"}
+    blocks = sum(v["median"] for v in r["blocks_us"].values())
+    # the blocks account for the step (medians of parts vs median of the whole: loose)
+    assert 0.3 * step["median"] < blocks < 3.0 * step["median"]
+    assert r["ticks"] == 40 and r["mode"] == "closed_loop"
+    assert "kinematic" in r["plant"]
+
+
+def test_bench_text_report(capsys):
+    assert main(["bench", "--ticks", "10", "--mode", "rigid"]) == 0
+    out = capsys.readouterr().out
+    assert "median" in out and "p99" in out and "wbc" in out
+
+
+def test_bench_bad_ticks_is_a_one_line_error(capsys):
+    assert main(["bench", "--ticks", "-3"]) == 2
+    err = capsys.readouterr().err
+    assert "--ticks must be an integer >= 0" in err and "Traceback" not in err

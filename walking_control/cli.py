@@ -1,0 +1,99 @@
+"""``softsole bench``: time the walking controller's step, every block included.
+
+The tick sequence is the paper's plan (``FootstepPlan.paper()``, 14 s + hold) driven by
+the *kinematic spring-sole test plant* (``walking_control.kinematic_plant``): sensors
+synthesized each tick from the commanded configuration with the static LIPM wrench
+split between linear soles. The plant's own time is not counted.
+
+Reported: the wall time of ``Controller.step`` per tick (median, p99, mean, max, µs),
+the per-block split from the controller's log (``time_<block>_us``: WPG sample, observer,
+ZMP-COM tracking, distribution, admittance, whole-body QP, logging), and the QP's
+iteration count. ``--json`` prints one JSON object with at least
+``{"controller_step_us": {"median", "p99"}, "blocks_us": {...}}``.
+"""
+from __future__ import annotations
+
+import json
+
+BENCH_PLANT = "kinematic spring-sole test plant (walking_control.kinematic_plant, not a simulation)"
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "bench", help="time the controller step (all blocks, QP included) on the paper's plan",
+        description="Run the walking controller on the paper's footstep plan against the "
+        "kinematic spring-sole test plant and report the wall time per controller step "
+        "(median, p99) and per block.")
+    p.add_argument("--ticks", type=int, default=0,
+                   help="number of 5 ms ticks to time (default 0 = the whole plan, 3201 ticks)")
+    p.add_argument("--mode", default="closed_loop", choices=("closed_loop", "open_loop", "rigid"),
+                   help="controller mode (default closed_loop, the paper's)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_run)
+
+
+def _stats(values) -> dict:
+    import numpy as np
+
+    a = np.asarray(values, dtype=float)
+    return {"median": float(np.median(a)), "p99": float(np.percentile(a, 99)),
+            "mean": float(a.mean()), "max": float(a.max())}
+
+
+def bench_controller(ticks: int = 0, mode: str = "closed_loop", progress: bool = False) -> dict:
+    """Run the bench (see module docstring); returns the figures as a dict."""
+    import math
+    import time
+
+    import numpy as np
+    from tqdm import tqdm
+
+    from sole_fem.model import SoleModel
+    from walking_control.controller import BLOCKS, Controller
+    from walking_control.kinematic_plant import KinematicPlant
+    from walking_control.wpg import FootstepPlan
+
+    if isinstance(ticks, bool) or not isinstance(ticks, int) or ticks < 0:
+        raise ValueError(f"--ticks must be an integer >= 0 (0 = the whole plan), got {ticks!r}")
+    sole = SoleModel.default()
+    ctrl = Controller(FootstepPlan.paper(), sole, mode)
+    plant = KinematicPlant(ctrl.model, sole)
+    n = ticks or int(math.floor(ctrl.duration / ctrl.dt + 1e-9)) + 1
+    step_us = np.empty(n)
+    for k in tqdm(range(n), disable=not progress, unit="tick", desc="softsole bench", leave=False):
+        t = k * ctrl.dt
+        s = plant.sensors(ctrl.q_command, t)
+        t0 = time.perf_counter()
+        ctrl.step(s, t)
+        step_us[k] = (time.perf_counter() - t0) * 1e6
+    log = ctrl.log
+    return {
+        "controller_step_us": _stats(step_us),
+        "blocks_us": {b: _stats(log[f"time_{b}_us"]) for b in BLOCKS},
+        "qp_iterations": _stats(log["qp_iter"]),
+        "ticks": n,
+        "mode": mode,
+        "plant": BENCH_PLANT,
+        "aim_us": {"median": 500.0, "p99": 1500.0},
+    }
+
+
+def format_report(r: dict) -> str:
+    s = r["controller_step_us"]
+    lines = [
+        f"controller step ({r['mode']}, {r['ticks']} ticks, {r['plant']}):",
+        f"  median {s['median']:8.1f} us   p99 {s['p99']:8.1f} us   mean {s['mean']:8.1f} us   "
+        f"max {s['max']:8.1f} us   (aim: median <= 500, p99 <= 1500)",
+        "per block (median / p99, us):",
+    ]
+    for b, v in r["blocks_us"].items():
+        lines.append(f"  {b:13s} {v['median']:8.1f} / {v['p99']:8.1f}")
+    q = r["qp_iterations"]
+    lines.append(f"QP iterations: median {q['median']:.0f}, max {q['max']:.0f}")
+    return "\n".join(lines)
+
+
+def _run(args) -> int:
+    r = bench_controller(args.ticks, args.mode, progress=not args.json)
+    print(json.dumps(r, indent=2) if args.json else format_report(r))
+    return 0
