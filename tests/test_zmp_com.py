@@ -140,7 +140,7 @@ def test_discrete_pole_placement_is_exact():
     np.testing.assert_allclose(np.r_[k_r, k_i], np.r_[k_r0, k_i0], rtol=0.02)
 
 
-def _simulate(tracker, x0, y0, t_end, dt=0.005, substeps=20):
+def _simulate(tracker, x0, y0, t_end, dt=0.005, substeps=5):
     """Lagged LIPM on both axes, integrated with fine RK4 substeps, tracker at 1/dt."""
     A, B = state_matrices(tracker.omega, tracker.tp)
     X = np.array([x0, y0], dtype=float)  # rows: axis, cols: [c, cd, z]
@@ -199,3 +199,25 @@ def test_bad_input_gives_clear_errors():
         tr.update([0, 0, 0], [0, 0], [0, 0], [0, 0], [0, 0], [0, 0], 0.005)
     with pytest.raises(ValueError, match="dt"):
         tr.update([0, 0], [0, 0], [0, 0], [0, 0], [0, 0], [0, 0], -0.005)
+
+
+def test_windowed_integral_only_reduces_a_static_com_bias():
+    """A constant bias b on the measured COM: with a pure integrator the measured COM
+    error would vanish; the 400 ms window turns k_i into a finite extra gain k_i·W, so
+    the static error is e = b (1 + k_r3) / (1 + k_r3 + k_r1 + k_i W) (measured: −0.71 b,
+    against −0.96 b without the integral term)."""
+    tr = ZmpComTracker()
+    A, B = state_matrices(tr.omega, tr.tp)
+    b, dt = 0.01, 0.005
+    X = np.zeros(3)
+    zero = np.zeros(2)
+    for _ in range(int(8 / dt)):
+        cmd = tr.update(zero, zero, zero, [X[0] + b, 0.0], [X[1], 0.0], [X[2], 0.0], dt)[0]
+        for _ in range(4):  # RK2 substeps of the lagged LIPM
+            h = dt / 4
+            k1 = A @ X + B * cmd
+            X = X + h * (A @ (X + 0.5 * h * k1) + B * cmd)
+    k1_, k2_, k3_ = tr.k_r
+    expected = b * (1 + k3_) / (1 + k3_ + k1_ + tr.k_i * CFG.window)
+    assert (X[0] + b) == pytest.approx(expected, rel=1e-3)
+    assert expected == pytest.approx(-0.709 * b, rel=1e-3)

@@ -17,7 +17,10 @@ requested poles (the paper: (−4, −4, −3, −ω), T_p = 0.11 s).
 
 Anti-windup: the integral v is taken over a sliding window of the last 400 ms only
 (``SlidingIntegral``: a ring buffer of the last ⌈window/dt⌉ samples, each sample
-forgotten exactly once it is older than the window).
+forgotten exactly once it is older than the window). Note that a windowed integral has
+a finite DC gain W: a constant error e gives v = W e, so a static bias b of the
+measured COM is not removed but reduced, to e = b (1 + k_r3)/(1 + k_r3 + k_r1 + k_i W)
+= −0.71 b for the paper's gains (−0.96 b without the integral term; tested).
 
 Discretization (dt = 5 ms, HRP-4's 200 Hz loop): the *continuous* gains are used
 unchanged; the controller is evaluated once per tick, the commanded ZMP held
