@@ -147,7 +147,6 @@ def test_dsp_projection_inside_hull_unchanged_and_outside_to_nearest_hull_point(
         else:
             assert support == "both"
             dmin = np.min(np.linalg.norm(_boundary_samples(hull) - z, axis=1))
-            e = hull - z
             inside = all(
                 (hull[(i + 1) % 4] - hull[i])[0] * (z - hull[i])[1] - (hull[(i + 1) % 4] - hull[i])[1] * (z - hull[i])[0] >= 0
                 for i in range(4)
