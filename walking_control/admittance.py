@@ -104,16 +104,24 @@ class AdmittanceConfig:
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
 
 
-def _vec6(name: str, v) -> np.ndarray:
+def _floats6(name: str, v) -> list:
     try:
-        a = np.array(v, dtype=float)
+        vals = [float(x) for x in v]
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a 6-vector of numbers, got {v!r}") from None
-    if a.shape != (6,):
-        raise ValueError(f"{name} must be a 6-vector, got shape {a.shape}")
-    if not np.isfinite(a).all():
-        raise ValueError(f"{name} must be finite, got {a.tolist()}")
-    return a
+    if len(vals) != 6:
+        raise ValueError(f"{name} must be a 6-vector, got {len(vals)} values")
+    if not all(map(math.isfinite, vals)):
+        raise ValueError(f"{name} must be finite, got {vals}")
+    return vals
+
+
+def _mu_list(wrench, fz_min: float) -> tuple[list, bool]:
+    fx, fy, fz, tx, ty, tz = _floats6("wrench", wrench)
+    if fz < fz_min:
+        return [fx, fy, fz, 0.0, 0.0, tz], False
+    x, y = -ty / fz, tx / fz
+    return [fx, fy, fz, x, y, tz - x * fy + y * fx], True
 
 
 def mu_from_wrench(wrench, fz_min: float = 10.0) -> tuple[np.ndarray, bool]:
@@ -122,16 +130,13 @@ def mu_from_wrench(wrench, fz_min: float = 10.0) -> tuple[np.ndarray, bool]:
     Returns (μ (6,), cop_valid); when F_z < fz_min (N) the CoP is reported at the sole
     centre (0, 0), Γ_z = τ_z, and cop_valid is False.
     """
-    fx, fy, fz, tx, ty, tz = _vec6("wrench", wrench)
-    if fz < fz_min:
-        return np.array([fx, fy, fz, 0.0, 0.0, tz]), False
-    x, y = -ty / fz, tx / fz
-    return np.array([fx, fy, fz, x, y, tz - x * fy + y * fx]), True
+    mu, valid = _mu_list(wrench, fz_min)
+    return np.array(mu), valid
 
 
 def wrench_from_mu(mu) -> np.ndarray:
     """Inverse of ``mu_from_wrench`` (for F_z ≥ fz_min): [f, τ] at the sole centre."""
-    fx, fy, fz, x, y, gz = _vec6("mu", mu)
+    fx, fy, fz, x, y, gz = _floats6("mu", mu)
     return np.array([fx, fy, fz, y * fz, -x * fz, gz + x * fy - y * fx])
 
 
@@ -156,12 +161,12 @@ class FootAdmittance:
                 raise ValueError("jacobian = 'state' needs the sole's 6x6 stiffness K6")
             self._K6 = np.asarray(K6, dtype=float)
             self._fz0 = float(sole.fz0)
-        self._rate_limit = np.asarray(self.config.rate_limit, dtype=float)
-        self._offset_limit = np.asarray(self.config.offset_limit, dtype=float)
+        self._rl = [float(v) for v in self.config.rate_limit]
+        self._ol = [float(v) for v in self.config.offset_limit]
         self.reset()
 
     def reset(self) -> None:
-        self.offset = np.zeros(6)
+        self._off = [0.0] * 6
         self.rate = np.zeros(6)
         self.mu = np.zeros(6)
         self.error = np.zeros(6)
@@ -194,34 +199,47 @@ class FootAdmittance:
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a positive finite number (s), got {dt!r}")
         cfg = self.config
+        tau = cfg.leak_time_constant
+        off = self._off  # list of 6 floats, the state
         if not in_contact:
-            rate = self.offset * (-1.0 / cfg.leak_time_constant)
+            rate = [-o / tau for o in off]
             self.error = np.zeros(6)
             self.cop_tracked = False
         else:
-            mu_target = _vec6("mu_target", mu_target)
-            mu, valid = mu_from_wrench(wrench, cfg.fz_min)
-            self.mu = mu
-            err = mu_target - mu
-            track_cop = valid and mu_target[2] >= cfg.fz_min
+            target = _floats6("mu_target", mu_target)
+            mu, valid = _mu_list(wrench, cfg.fz_min)
+            self.mu = np.array(mu)
+            err = [a - b for a, b in zip(target, mu)]
+            track_cop = valid and target[2] >= cfg.fz_min
             if not track_cop:
                 err[3] = err[4] = 0.0
-            self.error = err
+            self.error = np.array(err)
             self.cop_tracked = track_cop
             k = float(self.sole.kf(max(mu[2], 0.0), phase))
+            g = -cfg.lambda_a
             if cfg.jacobian == "state":
-                rate = -cfg.lambda_a * np.linalg.solve(self.J_state(wrench, k), err)
+                rate = (g * np.linalg.solve(self.J_state(wrench, k), self.error)).tolist()
             else:
-                rate = self._J_inv @ err  # J(F_z)⁻¹ = blockdiag(I₃, I₃/k_f) J(μ0)⁻¹
-                rate[3:] *= 1.0 / k
-                rate *= -cfg.lambda_a
+                rate = (self._J_inv @ self.error).tolist()  # J(F_z)⁻¹ = blockdiag(I₃, I₃/k_f) J(μ0)⁻¹
+                gk = g / k
+                rate = [g * r for r in rate[:3]] + [gk * r for r in rate[3:]]
             if not track_cop:
-                rate[3:5] = self.offset[3:5] * (-1.0 / cfg.leak_time_constant)
-        rate = np.minimum(np.maximum(rate, -self._rate_limit), self._rate_limit)
-        self.rate = rate
-        off = self.offset + rate * dt
-        self.offset = np.minimum(np.maximum(off, -self._offset_limit), self._offset_limit)
-        return self.offset.copy()
+                rate[3] = -off[3] / tau
+                rate[4] = -off[4] / tau
+        rate = [min(max(r, -l), l) for r, l in zip(rate, self._rl)]
+        off = [min(max(o + r * dt, -l), l) for o, r, l in zip(off, rate, self._ol)]
+        self._off = off
+        self.rate = np.array(rate)
+        return np.array(off)
+
+    @property
+    def offset(self) -> np.ndarray:
+        """The current offset δ (6,) in the sole frame (m, rad)."""
+        return np.array(self._off)
+
+    @offset.setter
+    def offset(self, value) -> None:
+        self._off = _floats6("offset", value)
 
 
 class AdmittanceController:

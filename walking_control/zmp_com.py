@@ -294,35 +294,45 @@ class SlidingIntegral:
 
     def reset(self) -> None:
         self._buf: deque = deque()
-        self._sum = np.zeros(self.dim)
+        self._sum = [0.0] * self.dim
         self._pops = 0
 
     @property
     def value(self) -> np.ndarray:
         """Current windowed integral (dim,)."""
-        return self._sum.copy()
+        return np.array(self._sum)
 
     def __len__(self) -> int:
         return len(self._buf)
 
     def add(self, e, dt: float, t: float) -> np.ndarray:
         """Add sample e (dim,) over dt (s) at time t (s); return the windowed integral."""
-        e = np.asarray(e, dtype=float).reshape(self.dim)
-        if self._buf and t < self._buf[-1][0]:
-            raise ValueError(f"time went backwards in SlidingIntegral ({t} < {self._buf[-1][0]} s)")
-        inc = e * float(dt)
-        self._buf.append((float(t), inc))
-        self._sum = self._sum + inc
+        try:
+            vals = [float(x) for x in np.ravel(e)]
+        except (TypeError, ValueError):
+            raise ValueError(f"SlidingIntegral.add needs {self.dim} numbers, got {e!r}") from None
+        if len(vals) != self.dim:
+            raise ValueError(f"SlidingIntegral.add needs {self.dim} numbers, got {len(vals)}")
+        return np.array(self._add(vals, float(dt), float(t)))
+
+    def _add(self, vals: list, dt: float, t: float) -> list:
+        buf = self._buf
+        if buf and t < buf[-1][0]:
+            raise ValueError(f"time went backwards in SlidingIntegral ({t} < {buf[-1][0]} s)")
+        inc = [v * dt for v in vals]
+        buf.append((t, inc))
+        total = [a + b for a, b in zip(self._sum, inc)]
         # tolerance: a sample exactly `window` old (up to rounding of t) is forgotten
-        eps = 1e-9 * max(1.0, abs(t))
-        while self._buf and t - self._buf[0][0] >= self.window - eps:
-            _, old = self._buf.popleft()
-            self._sum = self._sum - old
+        horizon = self.window - 1e-9 * max(1.0, abs(t))
+        while buf and t - buf[0][0] >= horizon:
+            _, old = buf.popleft()
+            total = [a - b for a, b in zip(total, old)]
             self._pops += 1
         if self._pops >= 4096:  # re-sum now and then so rounding cannot accumulate
-            self._sum = np.sum([s for _, s in self._buf], axis=0) if self._buf else np.zeros(self.dim)
+            total = [math.fsum(sample[i] for _, sample in buf) for i in range(self.dim)]
             self._pops = 0
-        return self._sum.copy()
+        self._sum = total
+        return total
 
 
 class ZmpComTracker:
@@ -349,6 +359,8 @@ class ZmpComTracker:
         else:
             self.k_r, self.k_i = pole_placement_gains(cfg.all_poles(), self.omega, self.tp)
         self.k_l = static_gain(self.k_r)
+        self._k = tuple(float(k) for k in self.k_r)
+        self._lim = float(cfg.zmp_cmd_offset_limit)
         self._integral = SlidingIntegral(cfg.window, dim=2)
         self.reset()
 
@@ -371,14 +383,19 @@ class ZmpComTracker:
             raise ValueError(f"dt must be a positive number (s), got {dt!r}") from None
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a positive finite number (s), got {dt!r}")
-        com_ref, comd_ref, zmp_ref, com_meas, comd_meas, zmp_meas = X
+        (crx, cry), (cdrx, cdry), (zrx, zry), (cmx, cmy), (cdmx, cdmy), (zmx, zmy) = X.tolist()
         self._t += dt
-        v = self._integral.add(com_meas - com_ref, dt, self._t)
-        self.integral = v
-        k1, k2, k3 = self.k_r
-        offset = -(k1 * (com_meas - com_ref) + k2 * (comd_meas - comd_ref) + k3 * (zmp_meas - zmp_ref)) - self.k_i * v
-        lim = self.config.zmp_cmd_offset_limit
-        cmd = zmp_ref + np.clip(offset, -lim, lim)
+        ex, ey = cmx - crx, cmy - cry
+        vx, vy = self._integral._add([ex, ey], dt, self._t)
+        self.integral = np.array((vx, vy))
+        k1, k2, k3 = self._k
+        ki = self.k_i
+        lim = self._lim
+        ox = -(k1 * ex + k2 * (cdmx - cdrx) + k3 * (zmx - zrx)) - ki * vx
+        oy = -(k1 * ey + k2 * (cdmy - cdry) + k3 * (zmy - zry)) - ki * vy
+        ox = min(max(ox, -lim), lim)
+        oy = min(max(oy, -lim), lim)
+        cmd = np.array((zrx + ox, zry + oy))
         self.last_cmd = cmd
         return cmd.copy()
 
