@@ -122,3 +122,19 @@ def test_bad_arguments(sole):
         Controller([(0.1, 0.0)], sole)
     with pytest.raises(ValueError, match="SoleModel"):
         Controller(FootstepPlan.paper(), object())
+
+
+def test_foot_target_composes_reference_and_offset_like_se3():
+    import pinocchio as pin
+
+    from walking_control.controller import _foot_target
+    from walking_control.wbc import rot_z
+
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        foot = rng.normal(size=4)
+        off = np.concatenate([rng.normal(scale=0.01, size=3), rng.normal(scale=0.3, size=3)])
+        R, p = _foot_target(foot.tolist(), off.tolist())
+        X = pin.SE3(rot_z(foot[3]), foot[:3]) * pin.SE3(pin.exp3(off[3:]), off[:3])
+        np.testing.assert_allclose(np.array(R), X.rotation, atol=1e-12)
+        np.testing.assert_allclose(np.array(p), X.translation, atol=1e-12)

@@ -26,9 +26,11 @@ def _rot_err(Ra, Rb):
     return float(np.linalg.norm(pin.log3(Ra.T @ Rb)))
 
 
-def test_reaches_com_and_feet_targets_within_limits(model):
+@pytest.mark.parametrize("held", [None, ()], ids=["arms_held", "all_joints"])
+def test_reaches_com_and_feet_targets_within_limits(model, held):
     q0 = half_sitting_q(model)
-    qp = WholeBodyQP(model, q0)
+    cfg = WbcConfig() if held is None else WbcConfig(held_joint_prefixes=held)
+    qp = WholeBodyQP(model, q0, cfg)
     com, XR, XL = _targets(qp)
     q_prev = qp.q.copy()
     vmax = model.velocityLimit[6:] * qp.config.dt
@@ -50,6 +52,14 @@ def test_reaches_com_and_feet_targets_within_limits(model):
     assert np.all(qj >= model.lowerPositionLimit[7:] - 1e-9)
     assert np.all(qj <= model.upperPositionLimit[7:] + 1e-9)
     assert qp.residuals["com_err"] < 1e-3
+    # held joints (arms, hands, neck by default) keep their angles exactly
+    moved = np.abs(qp.q[7:] - q0[7:]) > 1e-9
+    names = [model.names[j] for j in range(2, model.njoints)]
+    arms = np.array([n.startswith(("R_SHOULDER", "L_ELBOW", "NECK", "R_HAND")) for n in names])
+    if held is None:
+        assert not moved[arms].any() and qp.n_var == 6 + 14
+    else:
+        assert moved[arms].any() and qp.n_var == model.nv
 
 
 def test_position_limits_hold_when_the_target_needs_more():

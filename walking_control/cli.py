@@ -6,6 +6,8 @@ synthesized each tick from the commanded configuration with the static LIPM wren
 split between linear soles. The plant's own time is not counted.
 
 Reported: the wall time of ``Controller.step`` per tick (median, p99, mean, max, µs),
+its CPU time (``controller_step_cpu_us``, thread CPU clock: what the step costs when the
+machine is shared and the wall clock includes waiting for a core),
 the per-block split from the controller's log (``time_<block>_us``: WPG sample, observer,
 ZMP-COM tracking, distribution, admittance, whole-body QP, logging), and the QP's
 iteration count. ``--json`` prints one JSON object with at least
@@ -60,15 +62,19 @@ def bench_controller(ticks: int = 0, mode: str = "closed_loop", progress: bool =
     plant = KinematicPlant(ctrl.model, sole)
     n = ticks or int(math.floor(ctrl.duration / ctrl.dt + 1e-9)) + 1
     step_us = np.empty(n)
+    cpu_us = np.empty(n)
     for k in tqdm(range(n), disable=not progress, unit="tick", desc="softsole bench", leave=False):
         t = k * ctrl.dt
         s = plant.sensors(ctrl.q_command, t)
+        c0 = time.thread_time_ns()
         t0 = time.perf_counter()
         ctrl.step(s, t)
         step_us[k] = (time.perf_counter() - t0) * 1e6
+        cpu_us[k] = (time.thread_time_ns() - c0) * 1e-3
     log = ctrl.log
     return {
         "controller_step_us": _stats(step_us),
+        "controller_step_cpu_us": _stats(cpu_us),
         "blocks_us": {b: _stats(log[f"time_{b}_us"]) for b in BLOCKS},
         "qp_iterations": _stats(log["qp_iter"]),
         "ticks": n,
@@ -84,7 +90,9 @@ def format_report(r: dict) -> str:
         f"controller step ({r['mode']}, {r['ticks']} ticks, {r['plant']}):",
         f"  median {s['median']:8.1f} us   p99 {s['p99']:8.1f} us   mean {s['mean']:8.1f} us   "
         f"max {s['max']:8.1f} us   (aim: median <= 500, p99 <= 1500)",
-        "per block (median / p99, us):",
+        f"  CPU time: median {r['controller_step_cpu_us']['median']:8.1f} us   "
+        f"p99 {r['controller_step_cpu_us']['p99']:8.1f} us",
+        "per block (wall, median / p99, us):",
     ]
     for b, v in r["blocks_us"].items():
         lines.append(f"  {b:13s} {v['median']:8.1f} / {v['p99']:8.1f}")

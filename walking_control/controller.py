@@ -89,24 +89,42 @@ LOG_KEYS = {
     **{f"time_{b}_us": () for b in BLOCKS},
     "time_step_us": (),
 }
-_STR_KEYS = {"phase": "<U3", "stance": "<U5"}
+#: string signals, stored as codes in the packed buffer
+_STR_CODES = {"phase": ("dsp", "ssp"), "stance": ("right", "left")}
+_LAYOUT = {}
+_w = 0
+for _k, _shape in LOG_KEYS.items():
+    _size = int(np.prod(_shape)) if _shape else 1
+    _LAYOUT[_k] = (_w, _w + _size, _shape)
+    _w += _size
+_ROW = _w
+del _k, _shape, _size, _w
 
 
-def _se3(xyz, yaw) -> np.ndarray:
+def _foot_target(foot, offset):
+    """Sole-frame target: reference (x, y, z, yaw) composed with a sole-frame offset
+    δ = [p, θ] (m, rad): p_W = p_ref + R_z(yaw) p, R_W = R_z(yaw) exp(θ).
+    Returns (R as nested lists 3×3, p as a list of 3), scalar math (tiny sizes)."""
+    x, y, z, yaw = foot
     c, s = math.cos(yaw), math.sin(yaw)
-    X = np.eye(4)
-    X[0, 0], X[0, 1], X[1, 0], X[1, 1] = c, -s, s, c
-    X[:3, 3] = xyz
-    return X
-
-
-def _exp3(w) -> np.ndarray:
-    """Rotation matrix of the rotation vector w (rad), Rodrigues."""
-    th = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
-    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-    if th < 1e-9:
-        return np.eye(3) + K
-    return np.eye(3) + (math.sin(th) / th) * K + ((1.0 - math.cos(th)) / (th * th)) * (K @ K)
+    if offset is None:
+        return [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]], [x, y, z]
+    px, py, pz, wx, wy, wz = offset
+    p = [x + c * px - s * py, y + s * px + c * py, z + pz]
+    th2 = wx * wx + wy * wy + wz * wz
+    if th2 < 1e-18:
+        a, b = 1.0, 0.5
+    else:
+        th = math.sqrt(th2)
+        a, b = math.sin(th) / th, (1.0 - math.cos(th)) / th2
+    # exp(θ) = I + a K + b K², K = [θ]×
+    E = [[1.0 - b * (wy * wy + wz * wz), -a * wz + b * wx * wy, a * wy + b * wx * wz],
+         [a * wz + b * wx * wy, 1.0 - b * (wx * wx + wz * wz), -a * wx + b * wy * wz],
+         [-a * wy + b * wx * wz, a * wx + b * wy * wz, 1.0 - b * (wx * wx + wy * wy)]]
+    R = [[c * E[0][j] - s * E[1][j] for j in range(3)],
+         [s * E[0][j] + c * E[1][j] for j in range(3)],
+         E[2]]
+    return R, p
 
 
 class Controller:
@@ -181,6 +199,8 @@ class Controller:
         d = self.model.createData()
         self.com0 = np.array(pin.centerOfMass(self.model, d, self.q0))
         self._kf_law = cfg.controller.kf_law
+        self._has_offsets = mode != "rigid"
+        self._SE3 = pin.SE3
         self._n = 0
         self._alloc(max(16, int(math.ceil(self.duration / self.dt)) + 400))
 
@@ -229,23 +249,27 @@ class Controller:
     # ------------------------------------------------------------------ logging
     def _alloc(self, n: int) -> None:
         self._cap = n
-        self._buf = {}
-        for k, shape in LOG_KEYS.items():
-            if k in _STR_KEYS:
-                self._buf[k] = np.empty((n,), dtype=_STR_KEYS[k])
-            else:
-                self._buf[k] = np.full((n,) + shape, np.nan)
+        self._buf = np.full((n, _ROW), np.nan)
 
     def _grow(self) -> None:
-        old, n = self._buf, self._n
+        old = self._buf
         self._alloc(2 * self._cap)
-        for k in old:
-            self._buf[k][:n] = old[k][:n]
+        self._buf[: self._n] = old[: self._n]
 
     @property
     def log(self) -> dict:
         """Every internal signal, one row per tick (copies; see ``LOG_KEYS``)."""
-        return {k: v[: self._n].copy() for k, v in self._buf.items()}
+        buf = self._buf[: self._n]
+        out = {}
+        for k, (a, b, shape) in _LAYOUT.items():
+            col = buf[:, a:b].reshape((self._n,) + shape) if shape else buf[:, a].copy()
+            if k in _STR_CODES:
+                names = np.array(_STR_CODES[k])
+                col = names[col.astype(int)]
+            elif k.startswith("contact_"):
+                col = col.astype(bool)
+            out[k] = col.copy() if shape else col
+        return out
 
     def finished(self, t: float) -> bool:
         """True once the plan is over (t ≥ duration, s)."""
@@ -257,16 +281,6 @@ class Controller:
         return self.wbc.q.copy()
 
     # ------------------------------------------------------------------ helpers
-    def _targets_from_offset(self, foot, offset) -> np.ndarray:
-        """World pose (4×4) of a sole frame: reference (x, y, z, yaw) ∘ offset δ."""
-        X = _se3(foot[:3], foot[3])
-        if offset is None:
-            return X
-        R = X[:3, :3]
-        X[:3, 3] = X[:3, 3] + R @ offset[:3]
-        X[:3, :3] = R @ _exp3(offset[3:])
-        return X
-
     def _mu_top(self, mu) -> np.ndarray:
         """Move a target μ's CoP from the ground plane (distribution) to the foam's top
         face (SoleModel/admittance): x_top = x_g + h F_x/F_z, y_top = y_g + h F_y/F_z."""
@@ -326,8 +340,10 @@ class Controller:
             off_R = off_L = np.zeros(6)
         T5 = time.perf_counter()
 
-        X_R = self._targets_from_offset(fR, off_R)
-        X_L = self._targets_from_offset(fL, off_L)
+        R_R, p_R = _foot_target(fR.tolist(), off_R.tolist() if self._has_offsets else None)
+        R_L, p_L = _foot_target(fL.tolist(), off_L.tolist() if self._has_offsets else None)
+        X_R = self._SE3(np.array(R_R), np.array(p_R))
+        X_L = self._SE3(np.array(R_L), np.array(p_L))
         com_target = np.array([ref.com[0], ref.com[1], z_c])
         tb = cfg.controller.startup_blend_time
         if tb > 0 and t < tb:
@@ -336,55 +352,48 @@ class Controller:
         q_cmd = self.wbc.step(com_target, X_R, X_L)
         T6 = time.perf_counter()
 
-        # ---- log
+        # ---- log: one packed row, in LOG_KEYS order
         if self._n >= self._cap:
             self._grow()
-        i = self._n
-        b = self._buf
-        b["t"][i] = t
-        b["phase"][i] = ref.phase
-        b["stance"][i] = ref.stance
-        b["com_ref"][i, :2] = ref.com
-        b["com_ref"][i, 2] = z_c
-        b["comd_ref"][i, :2] = ref.comd
-        b["comd_ref"][i, 2] = 0.0
-        b["com_target"][i] = com_target
-        b["com_meas"][i] = obs.com
-        b["comd_meas"][i] = obs.comd
-        b["com_cmd"][i] = self.wbc.com_predicted
-        b["zmp_ref"][i] = ref.zmp
-        b["zmp_cmd"][i] = zmp_cmd
-        b["zmp_dist"][i] = dist.zmp
-        b["zmp_meas"][i] = obs.zmp
-        b["zmp_integral"][i] = self.tracker.integral
-        b["fz_ref_right"][i], b["fz_ref_left"][i] = dist.fz
-        b["fz_meas_right"][i], b["fz_meas_left"][i] = obs.fz
-        b["cop_ref_right"][i] = dist.cop_R
-        b["cop_ref_left"][i] = dist.cop_L
-        b["cop_meas_right"][i] = obs.cop_world[0]
-        b["cop_meas_left"][i] = obs.cop_world[1]
-        b["mu_ref_right"][i] = mu_c_R
-        b["mu_ref_left"][i] = mu_c_L
-        b["mu_meas_right"][i] = obs.mu[0]
-        b["mu_meas_left"][i] = obs.mu[1]
-        b["offset_right"][i] = off_R
-        b["offset_left"][i] = off_L
-        b["contact_ref_right"][i], b["contact_ref_left"][i] = support_R, support_L
-        b["contact_meas_right"][i], b["contact_meas_left"][i] = obs.contact
-        b["foot_ref_right"][i] = fR
-        b["foot_ref_left"][i] = fL
-        b["foot_target_right"][i] = X_R[:3, 3]
-        b["foot_target_left"][i] = X_L[:3, 3]
         r = self.wbc.residual_vector()
         e = self.wbc.error_vector()
-        b["qp_com_err"][i], b["qp_right_err"][i], b["qp_left_err"][i] = e[0], e[1], e[2]
-        b["qp_res_com"][i], b["qp_res_right"][i], b["qp_res_left"][i], b["qp_res_upright"][i] = r
-        b["qp_iter"][i] = self.wbc.qp_iterations
-        b["q_cmd"][i] = q_cmd
-        b["anchor_weight_right"][i] = obs.weight_right
+        row = [t, 0.0 if ref.phase == "dsp" else 1.0, 0.0 if ref.stance == "right" else 1.0]
+        row += ref.com.tolist()
+        row.append(z_c)
+        row += ref.comd.tolist()
+        row.append(0.0)
+        row += com_target.tolist()
+        row += obs.com.tolist()
+        row += obs.comd.tolist()
+        row += self.wbc.com_predicted.tolist()
+        row += ref.zmp.tolist()
+        row += zmp_cmd.tolist()
+        row += dist.zmp.tolist()
+        row += obs.zmp.tolist()
+        row += self.tracker.integral.tolist() if self.mode == "closed_loop" else [0.0, 0.0]
+        row += dist.fz.tolist()
+        row += obs.fz.tolist()
+        row += dist.cop_R.tolist()
+        row += dist.cop_L.tolist()
+        row += obs.cop_world.ravel().tolist()
+        row += mu_c_R.tolist()
+        row += mu_c_L.tolist()
+        row += obs.mu.ravel().tolist()
+        row += off_R.tolist()
+        row += off_L.tolist()
+        row += [float(support_R), float(support_L), float(obs.contact[0]), float(obs.contact[1])]
+        row += fR.tolist()
+        row += fL.tolist()
+        row += p_R
+        row += p_L
+        row += e[:3].tolist()
+        row += r.tolist()
+        row.append(float(self.wbc.qp_iterations))
+        row += q_cmd.tolist()
+        row.append(obs.weight_right)
         T7 = time.perf_counter()
-        for name, (a, z) in zip(BLOCKS, ((T0, T1), (T1, T2), (T2, T3), (T3, T4), (T4, T5), (T5, T6), (T6, T7))):
-            b[f"time_{name}_us"][i] = (z - a) * 1e6
-        b["time_step_us"][i] = (T7 - T0) * 1e6
+        row += [(T1 - T0) * 1e6, (T2 - T1) * 1e6, (T3 - T2) * 1e6, (T4 - T3) * 1e6,
+                (T5 - T4) * 1e6, (T6 - T5) * 1e6, (T7 - T6) * 1e6, (T7 - T0) * 1e6]
+        self._buf[self._n] = row
         self._n += 1
         return q_cmd

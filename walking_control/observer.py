@@ -118,6 +118,7 @@ class Observer:
         self.model = model
         self.data = model.createData()
         self.nj = model.nv - 6
+        self._nq = model.nq
         for name in ("r_sole", "l_sole", "r_ankle_ft", "l_ankle_ft", "pelvis_imu"):
             if not model.existFrame(name):
                 raise ValueError(f"the observer needs frame {name!r} in the Pinocchio model")
@@ -133,7 +134,8 @@ class Observer:
             if Fs.parentJoint != Ff.parentJoint:
                 raise ValueError(f"{s} and {f} must be on the same body")
             X = Fs.placement.actInv(Ff.placement)
-            self._X_s_ft.append((X.rotation.copy(), X.translation.copy()))
+            self._X_s_ft.append((X.rotation.tolist(), X.translation.tolist()))
+        self._imu_is_base = bool(np.allclose(self._R_imu_base, np.eye(3), atol=0.0, rtol=0.0))
         self._alpha = 1.0 - math.exp(-2.0 * math.pi * self.config.velocity_cutoff_hz * self.config.dt)
         self.reset()
 
@@ -142,15 +144,45 @@ class Observer:
         self._t_prev = None
         self._com_prev = None
         self._comd = np.zeros(3)
+        self._comd_list = [0.0, 0.0, 0.0]
         self._w_right = 0.5
         self._zmp = None
 
     # ------------------------------------------------------------------ wrenches
-    def _foot_wrench(self, i: int, ft) -> tuple[np.ndarray, np.ndarray]:
-        R, p = self._X_s_ft[i]
-        f = R @ ft[:3]
-        tau = R @ ft[3:] + np.cross(p, f)
-        return f, tau
+    def _foot_wrench(self, i: int, ft) -> list:
+        """[f, τ] (6 floats) of an ankle F/T reading moved to the sole-frame origin, in
+        the sole frame: f_s = R f, τ_s = R τ + p × f_s."""
+        (r0, r1, r2), (px, py, pz) = self._X_s_ft[i]
+        fx, fy, fz, tx, ty, tz = ft
+        f0 = r0[0] * fx + r0[1] * fy + r0[2] * fz
+        f1 = r1[0] * fx + r1[1] * fy + r1[2] * fz
+        f2 = r2[0] * fx + r2[1] * fy + r2[2] * fz
+        t0 = r0[0] * tx + r0[1] * ty + r0[2] * tz + py * f2 - pz * f1
+        t1 = r1[0] * tx + r1[1] * ty + r1[2] * tz + pz * f0 - px * f2
+        t2 = r2[0] * tx + r2[1] * ty + r2[2] * tz + px * f1 - py * f0
+        return [f0, f1, f2, t0, t1, t2]
+
+    def _check(self, sensors: SensorReadings) -> tuple:
+        """Fast path of ``SensorReadings.validate``: one finiteness test over all fields;
+        on any problem the full validation runs and raises its detailed ``ValueError``."""
+        try:
+            q = np.asarray(sensors.q, dtype=float)
+            R = np.asarray(sensors.imu_rotation, dtype=float)
+            ftR = np.asarray(sensors.ft_right, dtype=float)
+            ftL = np.asarray(sensors.ft_left, dtype=float)
+            ok = (q.shape == (self.nj,) and R.shape == (3, 3) and ftR.shape == (6,)
+                  and ftL.shape == (6,) and np.shape(sensors.dq) == (self.nj,)
+                  and np.shape(sensors.imu_gyro) == (3,)
+                  and math.isfinite(sensors.t)
+                  and np.isfinite(np.concatenate([q, R.ravel(), ftR, ftL,
+                                                  np.asarray(sensors.dq, dtype=float),
+                                                  np.asarray(sensors.imu_gyro, dtype=float)])).all())
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            sensors.validate(self.nj)  # raises with the field and index
+            raise ValueError("malformed sensor readings")  # pragma: no cover
+        return q, R, ftR, ftL
 
     def update(self, sensors: SensorReadings, anchor_right, anchor_left) -> Observation:
         """Estimate the state at this tick.
@@ -160,96 +192,99 @@ class Observer:
         """
         pin = self._pin
         cfg = self.config
-        sensors.validate(self.nj)
+        qj, R_W_imu, ftR, ftL = self._check(sensors)
         aR = np.asarray(anchor_right, dtype=float)
         aL = np.asarray(anchor_left, dtype=float)
-        if aR.shape != (3,) or aL.shape != (3,) or not (np.isfinite(aR).all() and np.isfinite(aL).all()):
+        if aR.shape != (3,) or aL.shape != (3,) or not np.isfinite(np.concatenate([aR, aL])).all():
             raise ValueError("observer anchors must be finite (3,) world positions in m")
         t = float(sensors.t)
         model, data = self.model, self.data
 
-        # --- forces first: they decide the anchor weight
+        # --- forces first: they decide the anchor weight (scalar math: tiny vectors)
         fz_min = cfg.contact_fz_min
-        fR, tR = self._foot_wrench(0, np.asarray(sensors.ft_right, dtype=float))
-        fL, tL = self._foot_wrench(1, np.asarray(sensors.ft_left, dtype=float))
-        fzR, fzL = float(fR[2]), float(fL[2])
+        wR = self._foot_wrench(0, ftR.tolist())
+        wL = self._foot_wrench(1, ftL.tolist())
+        fzR, fzL = wR[2], wL[2]
         total = max(fzR, 0.0) + max(fzL, 0.0)
         if total >= 2.0 * fz_min:
             self._w_right = max(fzR, 0.0) / total
         w = self._w_right
 
         # --- kinematics with the base at the origin, IMU orientation
-        R_W_base = np.asarray(sensors.imu_rotation, dtype=float) @ self._R_imu_base
-        q = np.empty(model.nq)
+        R_W_base = R_W_imu if self._imu_is_base else R_W_imu @ self._R_imu_base
+        q = np.empty(self._nq)
         q[0:3] = 0.0
         q[3:7] = pin.Quaternion(R_W_base).coeffs()
-        q[7:] = sensors.q
+        q[7:] = qj
         pin.centerOfMass(model, data, q, False)
         pin.updateFramePlacements(model, data)
         MR, ML = data.oMf[self._fs[0]], data.oMf[self._fs[1]]
-        oR, oL = MR.translation, ML.translation
-        base = w * (aR - oR) + (1.0 - w) * (aL - oL)
+        oR, oL = MR.translation.tolist(), ML.translation.tolist()
+        RR, RL = MR.rotation.tolist(), ML.rotation.tolist()
+        aR, aL = aR.tolist(), aL.tolist()
+        w1 = 1.0 - w
+        base = [w * (aR[k] - oR[k]) + w1 * (aL[k] - oL[k]) for k in range(3)]
         q[0:3] = base
-        com = data.com[0] + base
-        p_sole = np.array([oR + base, oL + base])
-        R_sole = np.array([MR.rotation, ML.rotation])
+        c0 = data.com[0].tolist()
+        com = [c0[k] + base[k] for k in range(3)]
+        pR = [oR[k] + base[k] for k in range(3)]
+        pL = [oL[k] + base[k] for k in range(3)]
 
         # --- COM velocity: backward difference, first-order low-pass
         if self._com_prev is None:
-            self._comd = np.zeros(3)
+            comd = [0.0, 0.0, 0.0]
         else:
             dt = t - self._t_prev
             if not dt > 0:
                 dt = cfg.dt
-            self._comd = self._comd + self._alpha * ((com - self._com_prev) / dt - self._comd)
+            a_ = self._alpha
+            cp, v = self._com_prev, self._comd_list
+            comd = [v[k] + a_ * ((com[k] - cp[k]) / dt - v[k]) for k in range(3)]
+        self._comd_list = comd
+        self._comd = np.array(comd)
         self._com_prev = com
         self._t_prev = t
 
-        # --- per-foot μ (sole frame, top face) and ground CoP (world)
+        # --- per-foot μ (sole frame, top face), ground CoP and world force
         h = cfg.sole_thickness
-        mu = np.zeros((2, 6))
-        cop_w = np.empty((2, 2))
-        ground = np.empty((2, 3))
-        f_world = np.empty((2, 3))
-        contact = np.array([fzR >= fz_min, fzL >= fz_min])
-        for i, (f, tau) in enumerate(((fR, tR), (fL, tL))):
-            fx, fy, fz = f
-            if contact[i]:
-                x, y = -tau[1] / fz, tau[0] / fz
-                mu[i] = (fx, fy, fz, x, y, tau[2] - (x * fy - y * fx))
+        mus, grounds, fws, contact = [], [], [], []
+        for wr, p, R in ((wR, pR, RR), (wL, pL, RL)):
+            fx, fy, fz, tx, ty, tz = wr
+            on = fz >= fz_min
+            contact.append(on)
+            if on:
+                x, y = -ty / fz, tx / fz
+                mus.append([fx, fy, fz, x, y, tz - (x * fy - y * fx)])
                 # moment at the point h below the sole origin: τ_g = τ + (0, 0, h) × f
-                xg = -(tau[1] + h * fx) / fz
-                yg = (tau[0] - h * fy) / fz
+                lx, ly = -(ty + h * fx) / fz, (tx - h * fy) / fz
             else:
-                xg = yg = 0.0
-            pg = p_sole[i] + R_sole[i] @ np.array([xg, yg, -h])
-            ground[i] = pg
-            cop_w[i] = pg[:2]
-            f_world[i] = R_sole[i] @ f
+                mus.append([0.0] * 6)
+                lx = ly = 0.0
+            grounds.append([p[k] + R[k][0] * lx + R[k][1] * ly - R[k][2] * h for k in range(3)])
+            fws.append([R[k][0] * fx + R[k][1] * fy + R[k][2] * fz for k in range(3)])
 
-        # --- ZMP of both feet on the horizontal plane at the weighted CoP height
-        Fz = sum(f_world[i, 2] for i in range(2) if contact[i])
-        if contact.any() and Fz > 0:
-            idx = np.flatnonzero(contact)
-            wts = f_world[idx, 2] / Fz
-            O = wts @ ground[idx]
+        # --- ZMP of the feet in contact on the horizontal plane at their weighted height
+        Fz = sum(fws[i][2] for i in range(2) if contact[i])
+        if (contact[0] or contact[1]) and Fz > 0:
+            O = [sum(fws[i][2] * grounds[i][k] for i in range(2) if contact[i]) / Fz for k in range(3)]
             tx = ty = 0.0
-            for i in idx:
-                d = ground[i] - O
-                fw = f_world[i]
-                tx += d[1] * fw[2] - d[2] * fw[1]
-                ty += d[2] * fw[0] - d[0] * fw[2]
+            for i in range(2):
+                if contact[i]:
+                    d0, d1, d2 = (grounds[i][k] - O[k] for k in range(3))
+                    f0, f1, f2 = fws[i]
+                    tx += d1 * f2 - d2 * f1
+                    ty += d2 * f0 - d0 * f2
             zmp = np.array([O[0] - ty / Fz, O[1] + tx / Fz])
-            self._zmp = zmp
             zmp_valid = True
         else:
             zmp_valid = False
-            zmp = com[:2].copy() if self._zmp is None else self._zmp.copy()
-            self._zmp = zmp
+            zmp = np.array(com[:2]) if self._zmp is None else self._zmp.copy()
+        self._zmp = zmp
 
         return Observation(
-            t=t, q=q, com=com, comd=self._comd.copy(), zmp=zmp, zmp_valid=zmp_valid,
-            fz=np.array([fzR, fzL]), contact=contact, mu=mu, cop_world=cop_w,
-            wrench_sole=np.array([np.concatenate([fR, tR]), np.concatenate([fL, tL])]),
-            p_sole=p_sole, R_sole=R_sole, weight_right=w,
+            t=t, q=q, com=np.array(com), comd=self._comd, zmp=zmp, zmp_valid=zmp_valid,
+            fz=np.array([fzR, fzL]), contact=np.array(contact), mu=np.array(mus),
+            cop_world=np.array([grounds[0][:2], grounds[1][:2]]),
+            wrench_sole=np.array([wR, wL]),
+            p_sole=np.array([pR, pL]), R_sole=np.array([RR, RL]), weight_right=w,
         )

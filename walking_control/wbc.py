@@ -54,6 +54,10 @@ class WbcConfig:
 
     dt: tick, s. The weights multiply squared errors in m² (CoM, feet positions) or
     rad² (orientations, posture).
+    held_joint_prefixes: joints whose name starts with one of these are not QP variables:
+    they hold their commanded angle (half-sitting) — by default the arms, hands and neck,
+    which no task needs (the legs, the two chest joints and the free flyer remain:
+    20 variables instead of 40, which roughly halves the QP's cost). ``()`` = every joint.
     """
 
     dt: float = 0.005
@@ -75,6 +79,8 @@ class WbcConfig:
     torso_frame: str = "torso"
     right_foot_frame: str = "r_sole"
     left_foot_frame: str = "l_sole"
+    held_joint_prefixes: tuple = ("R_SHOULDER", "R_ELBOW", "R_WRIST", "R_HAND", "L_SHOULDER",
+                                  "L_ELBOW", "L_WRIST", "L_HAND", "NECK")
 
     def validate(self) -> None:
         """Raise ``ValueError`` on a non-physical setting."""
@@ -95,6 +101,8 @@ class WbcConfig:
             raise ValueError(f"wbc.velocity_scale must be in (0, 1], got {self.velocity_scale!r}")
         if not (0 <= self.position_margin < 0.2):
             raise ValueError(f"wbc.position_margin must be in [0, 0.2) rad, got {self.position_margin!r}")
+        if not all(isinstance(x, str) and x for x in self.held_joint_prefixes):
+            raise ValueError("wbc.held_joint_prefixes must be a list of non-empty joint-name prefixes")
         if not (self.eps_abs > 0 and self.max_iter >= 1):
             raise ValueError("wbc.eps_abs must be > 0 and wbc.max_iter >= 1")
 
@@ -176,8 +184,28 @@ class WholeBodyQP:
             raise ValueError("the model must give finite joint position limits and positive "
                              "finite velocity limits for every actuated joint")
 
+        # QP variables: the free flyer and the joints that are not held
+        held = tuple(cfg.held_joint_prefixes)
+        act = list(range(6))
+        self.active_joints = []
+        for jid in range(2, model.njoints):
+            name = model.names[jid]
+            if held and name.startswith(held):
+                continue
+            iv = model.joints[jid].idx_v
+            act += list(range(iv, iv + model.joints[jid].nv))
+            self.active_joints.append(name)
+        self._act = np.array(act)
+        self._actj = self._act[6:] - 6  # indices into the joint vectors
+        na = len(act)
+        self.n_var = na
+        self.q_lo = self.q_lo[self._actj]
+        self.q_hi = self.q_hi[self._actj]
+        self.v_max = self.v_max[self._actj]
+
         # preallocated assembly buffers: rows = com 3, feet 12, pelvis 3, torso 3
         self._m = 21
+        nv = na
         self._A = np.zeros((self._m, nv))
         self._e = np.zeros(self._m)
         self._sw = np.zeros(self._m)  # sqrt of weights per row
@@ -199,7 +227,9 @@ class WholeBodyQP:
         s.verbose = False
         s.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         self._initialized = False
-        self.dq = np.zeros(nv)
+        self._qj_idx = 7 + self._actj  # active joints in q
+        self._q_post_act = self.q_posture[self._qj_idx].copy()
+        self.dq = np.zeros(self.nv)
         self._r = None
         self._e_last = None
         self._blocks = np.array([0, 3, 9, 15])
@@ -255,7 +285,9 @@ class WholeBodyQP:
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         A, e, sw = self._A, self._e, self._sw
-        A[0:3] = pin.jacobianCenterOfMass(model, data, False)
+        act = self._act
+        take = np.take
+        take(pin.jacobianCenterOfMass(model, data, False), act, axis=1, out=A[0:3])
         com = data.com[0]
         self._com_before = np.array(com)
         e[0:3] = com_ref
@@ -264,9 +296,9 @@ class WholeBodyQP:
         # feet: 6D error in the sole frame (LOCAL), e = log6(X_W_sole⁻¹ X_W_target)
         oMf, fid, LOCAL = data.oMf, self._fid, pin.ReferenceFrame.LOCAL
         fR, fL, fP, fT = fid["right"], fid["left"], fid["pelvis"], fid["torso"]
-        A[3:9] = pin.getFrameJacobian(model, data, fR, LOCAL)
+        take(pin.getFrameJacobian(model, data, fR, LOCAL), act, axis=1, out=A[3:9])
         e[3:9] = pin.log6(oMf[fR].actInv(S_R)).vector
-        A[9:15] = pin.getFrameJacobian(model, data, fL, LOCAL)
+        take(pin.getFrameJacobian(model, data, fL, LOCAL), act, axis=1, out=A[9:15])
         e[9:15] = pin.log6(oMf[fL].actInv(S_L)).vector
         e[3:15] *= cfg.k_foot
         # upright pelvis and torso, yaw following the feet
@@ -282,9 +314,9 @@ class WholeBodyQP:
         R_up[0, 1] = -s_
         R_up[1, 0] = s_
         R_up[1, 1] = c
-        A[15:18] = pin.getFrameJacobian(model, data, fP, LOCAL)[3:6]
+        take(pin.getFrameJacobian(model, data, fP, LOCAL)[3:6], act, axis=1, out=A[15:18])
         e[15:18] = pin.log3(oMf[fP].rotation.T @ R_up)
-        A[18:21] = pin.getFrameJacobian(model, data, fT, LOCAL)[3:6]
+        take(pin.getFrameJacobian(model, data, fT, LOCAL)[3:6], act, axis=1, out=A[18:21])
         e[18:21] = pin.log3(oMf[fT].rotation.T @ R_up)
         e[15:21] *= cfg.k_orientation
         if not np.isfinite(e).all():
@@ -296,15 +328,15 @@ class WholeBodyQP:
             sw[9:15] = math.sqrt(cfg.w_foot * self._fw[1])
         As = A * sw[:, None]
         H = As.T @ As
-        H.ravel()[:: self.nv + 1] += self._diag
+        H.ravel()[:: self.n_var + 1] += self._diag
         g = self._g
         np.dot(As.T, e * sw, out=g)
         # posture: w_p ‖Δq_j − k_p (q^hs_j − q_j)‖²  →  g_j −= w_p k_p (q^hs_j − q_j)
-        g[6:] += self._wk_post * (self.q_posture[7:] - q[7:])
+        qj = q[self._qj_idx]
+        g[6:] += self._wk_post * (self._q_post_act - qj)
         g *= -1.0
 
         # box: position and velocity limits on joints
-        qj = q[7:]
         lo = np.maximum(self._q_lo_m - qj, self._neg_vdt)
         hi = np.minimum(self._q_hi_m - qj, self._vdt)
         self._lb[6:] = lo
@@ -317,12 +349,14 @@ class WholeBodyQP:
         else:
             qp.update(H=H, g=g, l_box=self._lb, u_box=self._ub, update_preconditioner=False)
         qp.solve()
-        dq = qp.results.x
-        if not np.isfinite(dq).all():
-            # never integrate a non-finite step: hold the configuration
-            dq = np.zeros(self.nv)
+        x = qp.results.x
+        dq = np.zeros(self.nv)
+        if np.isfinite(x).all():  # never integrate a non-finite step: hold instead
+            dq[act] = x
+        else:
+            x = np.zeros(self.n_var)
         self.dq = dq
-        self._r = A @ dq - e
+        self._r = A @ x - e
         self._e_last = e.copy()
         self.q = pin.integrate(model, q, dq)
         return self.q[7:].copy()
@@ -350,7 +384,7 @@ class WholeBodyQP:
         """(3,) CoM of the new command to first order, c + J_c Δq (m, world)."""
         if self._r is None:
             return np.full(3, np.nan)
-        return self._com_before + self._A[0:3] @ self.dq
+        return self._com_before + self._A[0:3] @ self.dq[self._act]
 
     @property
     def qp_iterations(self) -> int:
