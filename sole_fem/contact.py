@@ -200,7 +200,7 @@ class SoleContact:
 
     # ------------------------------------------------------------------ solve
     def solve(self, delta=None, wrench=None, mu=None, n_steps: int = 1, tol: float = 1e-11,
-              max_iter: int = 60) -> ContactResult:
+              max_iter: int = 60, init: ContactResult | None = None) -> ContactResult:
         """Static equilibrium.  Give exactly one of
 
         - ``delta`` (6,): plate pose [p, θ] (m, rad) → the wrench;
@@ -209,7 +209,10 @@ class SoleContact:
         - ``mu`` (6,): [F_x, F_y, F_z, x_CoP, y_CoP, Γ_z] → δ.
 
         ``n_steps``: load steps (more for large loads; retried automatically with 4
-        and 16 steps if Newton fails).  ``tol``: relative residual.
+        and 16 steps if Newton fails).  ``tol``: relative residual.  ``init``: an
+        earlier result of this solver to start Newton and the active set from (a
+        neighbouring load in a sweep: fewer iterations; same answer, since the static
+        map does not depend on the path).
         """
         given = [v is not None for v in (delta, wrench, mu)]
         if sum(given) != 1:
@@ -238,6 +241,13 @@ class SoleContact:
                 )
         steps = [n_steps] if n_steps > 1 else [1, 4, 16]
         last = None
+        if init is not None:
+            if not isinstance(init, ContactResult) or init.u.shape != (self.fe.ndof,):
+                raise ValueError("init must be a ContactResult of this sole")
+            try:
+                return self._solve(target, force_mode, 1, tol, max_iter, init=init)
+            except (RuntimeError, FloatingPointError, np.linalg.LinAlgError, ValueError) as exc:
+                last = exc
         for ns in steps:
             try:
                 return self._solve(target, force_mode, ns, tol, max_iter)
@@ -262,10 +272,12 @@ class SoleContact:
             return pre.u.copy(), pre.delta.copy(), pre.active.copy(), stick
         return u, q, active, stick
 
-    def _solve(self, target, force_mode, n_steps, tol, max_iter):
+    def _solve(self, target, force_mode, n_steps, tol, max_iter, init=None):
         fe, law = self.fe, self.law
         nb = len(self.bottom)
-        u, q, active, stick = self._initial_state(force_mode)
+        u, q, active, stick = self._initial_state(force_mode and init is None)
+        if init is not None:
+            u, q, active = init.u.copy(), init.delta.copy(), init.active.copy()
         q_start = q.copy()
         it = 0
         res = np.inf
