@@ -1,0 +1,62 @@
+"""Benchmarks of the nonlinear sole: one neo-Hookean contact solve at nominal load
+(default mesh, flat ground), J(μ0) linearization, one surrogate-estimator
+evaluation; wall time and peak memory (tracemalloc, Python allocations incl. numpy)
+of each.  Plain script: prints its figures."""
+from __future__ import annotations
+
+import time
+import tracemalloc
+
+import numpy as np
+
+from sole_fem.contact import SoleContact
+from sole_fem.estimator import LinearEstimator, SurrogateEstimator
+from sole_fem.linearize import linearize
+from sole_fem.material import Material
+from sole_fem.mesh import box_mesh
+from sole_fem.model import SoleModel
+from sole_fem.stiffness import DEFAULT_MESH
+
+
+def measure(fn, repeat=1):
+    """(result, mean wall time s, peak traced memory MiB); the time is taken without
+    tracemalloc (which slows allocation-heavy code), the memory in a second run."""
+    t0 = time.perf_counter()
+    for _ in range(repeat):
+        out = fn()
+    dt = (time.perf_counter() - t0) / repeat
+    tracemalloc.start()
+    fn()
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return out, dt, peak / 2**20
+
+
+def main():
+    sole = SoleModel.default()
+    mesh = box_mesh(sole.length, sole.width, sole.thickness, *DEFAULT_MESH)
+    sc = SoleContact(mesh, Material(), model="neo_hookean")
+    mu0 = sole.mu0
+    sc.solve(mu=mu0)  # warm-up
+    res, dt, mem = measure(lambda: sc.solve(mu=mu0))
+    print(f"contact solve, nominal load, mesh {DEFAULT_MESH} ({mesh.p.shape[1]} nodes): "
+          f"{dt:.3f} s, {res.iterations} iterations, peak {mem:.1f} MiB")
+    mu1 = np.array([0, 0, sole.fz0, 0.06, 0.02, 0])
+    res, dt, mem = measure(lambda: sc.solve(mu=mu1))
+    print(f"contact solve, nominal load + CoP (60, 20) mm: {dt:.3f} s, {res.iterations} iterations, "
+          f"{100 * res.contact_fraction:.0f} % nodes in contact, peak {mem:.1f} MiB")
+    _, dt, mem = measure(lambda: linearize(sc, fz0=sole.fz0))
+    print(f"J(mu0) by linearization (solve + tangent): {dt:.3f} s, peak {mem:.1f} MiB")
+    est = SurrogateEstimator.load()
+    mu = np.array([3.0, -2.0, 150.0, 0.03, -0.01, 0.1])
+    est(mu)
+    n = 20000
+    _, dt, mem = measure(lambda: est(mu), repeat=n)
+    print(f"surrogate estimator, one evaluation: {dt * 1e6:.1f} us, peak {mem * 1024:.1f} KiB")
+    lin = LinearEstimator(sole, "dsp")
+    _, dt, _ = measure(lambda: lin(mu), repeat=n)
+    print(f"linear estimator (paper k_f), one evaluation: {dt * 1e6:.1f} us")
+
+
+if __name__ == "__main__":
+    main()
