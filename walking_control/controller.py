@@ -25,8 +25,8 @@ Modes (the paper's ablation):
 In every mode the observer and the distribution run, so the log has the same signals.
 
 Whole-body targets: the CoM task tracks (P^d_COM, z_c) — during the first
-``startup_blend_time`` seconds blended (cosine) from the half-sitting COM, so the first
-tick does not ask for a jump; each foot's sole frame tracks its reference pose composed
+``startup_blend_time`` seconds after the first tick blended (cosine) from the
+half-sitting COM, so the first tick does not ask for a jump; each foot's sole frame tracks its reference pose composed
 with its offset ``X_ref · (exp(θ), p)`` (offset δ = [p, θ] in the sole frame); pelvis
 and torso upright with the feet's mean yaw.
 
@@ -200,6 +200,7 @@ class Controller:
         self.com0 = np.array(pin.centerOfMass(self.model, d, self.q0))
         self._kf_law = cfg.controller.kf_law
         self._has_offsets = mode != "rigid"
+        self._t_first = None
         self._SE3 = pin.SE3
         self._n = 0
         self._alloc(max(16, int(math.ceil(self.duration / self.dt)) + 400))
@@ -299,7 +300,8 @@ class Controller:
 
     # ------------------------------------------------------------------ the tick
     def step(self, sensors: SensorReadings, t: float) -> np.ndarray:
-        """One control tick at time t (s): returns the joint position commands (34,), rad."""
+        """One control tick at time t (s, the plan's clock: the walk starts at t = 0):
+        returns the joint position commands (34,), rad."""
         T0 = time.perf_counter()
         cfg = self.config
         t = float(t)
@@ -346,10 +348,15 @@ class Controller:
         X_L = self._SE3(np.array(R_L), np.array(p_L))
         com_target = np.array([ref.com[0], ref.com[1], z_c])
         tb = cfg.controller.startup_blend_time
-        if tb > 0 and t < tb:
-            b = 0.5 * (1.0 + math.cos(math.pi * max(t, 0.0) / tb))  # 1 → 0
+        if self._t_first is None:
+            self._t_first = t
+        ts = t - self._t_first
+        if tb > 0 and ts < tb:
+            b = 0.5 * (1.0 + math.cos(math.pi * max(ts, 0.0) / tb))  # 1 → 0
             com_target = com_target + b * (self.com0 - com_target)
-        q_cmd = self.wbc.step(com_target, X_R, X_L)
+        dyaw = fR[3] - fL[3]
+        yaw_up = fL[3] + 0.5 * math.atan2(math.sin(dyaw), math.cos(dyaw))  # mean reference yaw
+        q_cmd = self.wbc.step(com_target, X_R, X_L, yaw_ref=float(yaw_up))
         T6 = time.perf_counter()
 
         # ---- log: one packed row, in LOG_KEYS order

@@ -207,6 +207,7 @@ class WholeBodyQP:
         self._m = 21
         nv = na
         self._A = np.zeros((self._m, nv))
+        self._A_full = np.zeros((self._m, model.nv))
         self._e = np.zeros(self._m)
         self._sw = np.zeros(self._m)  # sqrt of weights per row
         self._sw[0:3] = np.sqrt(cfg.w_com)
@@ -234,6 +235,7 @@ class WholeBodyQP:
         self._e_last = None
         self._blocks = np.array([0, 3, 9, 15])
         self._R_up = np.eye(3)
+        self._yaw_up = 0.0
         self._fw = (1.0, 1.0)
         self._wk_post = cfg.w_posture * cfg.k_posture
         self._vdt = cfg.velocity_scale * self.v_max * cfg.dt
@@ -287,7 +289,8 @@ class WholeBodyQP:
         A, e, sw = self._A, self._e, self._sw
         act = self._act
         take = np.take
-        take(pin.jacobianCenterOfMass(model, data, False), act, axis=1, out=A[0:3])
+        Af = self._A_full
+        Af[0:3] = pin.jacobianCenterOfMass(model, data, False)
         com = data.com[0]
         self._com_before = np.array(com)
         e[0:3] = com_ref
@@ -296,9 +299,9 @@ class WholeBodyQP:
         # feet: 6D error in the sole frame (LOCAL), e = log6(X_W_sole⁻¹ X_W_target)
         oMf, fid, LOCAL = data.oMf, self._fid, pin.ReferenceFrame.LOCAL
         fR, fL, fP, fT = fid["right"], fid["left"], fid["pelvis"], fid["torso"]
-        take(pin.getFrameJacobian(model, data, fR, LOCAL), act, axis=1, out=A[3:9])
+        Af[3:9] = pin.getFrameJacobian(model, data, fR, LOCAL)
         e[3:9] = pin.log6(oMf[fR].actInv(S_R)).vector
-        take(pin.getFrameJacobian(model, data, fL, LOCAL), act, axis=1, out=A[9:15])
+        Af[9:15] = pin.getFrameJacobian(model, data, fL, LOCAL)
         e[9:15] = pin.log6(oMf[fL].actInv(S_L)).vector
         e[3:15] *= cfg.k_foot
         # upright pelvis and torso, yaw following the feet
@@ -308,18 +311,21 @@ class WholeBodyQP:
             yL = math.atan2(RL[1, 0], RL[0, 0])
             d = yR - yL
             yaw_ref = yL + 0.5 * math.atan2(math.sin(d), math.cos(d))
-        c, s_ = math.cos(yaw_ref), math.sin(yaw_ref)
         R_up = self._R_up
-        R_up[0, 0] = c
-        R_up[0, 1] = -s_
-        R_up[1, 0] = s_
-        R_up[1, 1] = c
-        take(pin.getFrameJacobian(model, data, fP, LOCAL)[3:6], act, axis=1, out=A[15:18])
+        if yaw_ref != self._yaw_up:
+            c, s_ = math.cos(yaw_ref), math.sin(yaw_ref)
+            R_up[0, 0] = c
+            R_up[0, 1] = -s_
+            R_up[1, 0] = s_
+            R_up[1, 1] = c
+            self._yaw_up = yaw_ref
+        Af[15:18] = pin.getFrameJacobian(model, data, fP, LOCAL)[3:6]
         e[15:18] = pin.log3(oMf[fP].rotation.T @ R_up)
-        take(pin.getFrameJacobian(model, data, fT, LOCAL)[3:6], act, axis=1, out=A[18:21])
+        Af[18:21] = pin.getFrameJacobian(model, data, fT, LOCAL)[3:6]
+        take(Af, act, axis=1, out=A)  # the QP's columns (free flyer + active joints)
         e[18:21] = pin.log3(oMf[fT].rotation.T @ R_up)
         e[15:21] *= cfg.k_orientation
-        if not np.isfinite(e).all():
+        if not math.isfinite(float(e.sum())):
             raise ValueError("WholeBodyQP.step: non-finite target (CoM, foot pose or yaw)")
 
         if foot_weights[0] != self._fw[0] or foot_weights[1] != self._fw[1]:
