@@ -138,3 +138,22 @@ def test_foot_target_composes_reference_and_offset_like_se3():
         X = pin.SE3(rot_z(foot[3]), foot[:3]) * pin.SE3(pin.exp3(off[3:]), off[:3])
         np.testing.assert_allclose(np.array(R), X.rotation, atol=1e-12)
         np.testing.assert_allclose(np.array(p), X.translation, atol=1e-12)
+
+
+@pytest.mark.parametrize("mode, ticks", [("open_loop", 1000), ("closed_loop", 300)])
+def test_yawing_the_plan_leaves_joint_commands_unchanged(sole, mode, ticks):
+    """The whole scene (plan, start-up stance, plant) yawed about the origin: every block
+    is frame-invariant, so the joint commands are the same. open_loop: through the first
+    step (5 s); closed_loop: the first 1.5 s only — its feedback through this quasi-static
+    plant amplifies round-off differences later (1e-9 m of COM → 1e-6 N of target force).
+    A *translation* of the plan is not tested here: the WPG's finite-horizon preview
+    control is not exactly translation invariant (a few mm of COM after 0.5 s for a 1.4 m
+    shift); the blocks downstream are (tests/test_wbc.py, tests/test_observer.py)."""
+    cmds = []
+    for start in ((0.0, 0.0, 0.0), (0.0, 0.0, 0.9)):
+        plan = FootstepPlan.from_steps(4, 0.2 / 3, start=start)
+        c = Controller(plan, sole, mode)
+        plant = KinematicPlant(c.model, sole)
+        cmds.append(np.array([c.step(plant.sensors(c.q_command, k * c.dt), k * c.dt)
+                              for k in range(ticks)]))
+    np.testing.assert_allclose(cmds[1], cmds[0], atol=1e-6)

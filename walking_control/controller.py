@@ -35,7 +35,8 @@ face ``sole_thickness`` below). The observer anchors the floating base at the *p
 sole positions of the feet that carry the weight (``walking_control.observer``).
 
 Start-up: the commanded configuration starts in half-sitting
-(``robot_model.half_sitting_q``). Bad input: a plan whose foot references go beyond
+(``robot_model.half_sitting_q``), placed on the plan's initial stance (its feet midpoint
+and mean yaw). Bad input: a plan whose foot references go beyond
 leg reach raises ``ValueError`` at construction (``check_reach``: the hip-pitch joint
 estimated from the COM reference and the half-sitting hip/COM offset must stay within
 thigh + shank − ``reach_margin`` of the ankle, at every ``reach_check_period`` of the
@@ -186,8 +187,16 @@ class Controller:
                              f"model's thickness {sole.thickness} m")
 
         table = load_robot_table()
-        self.q0 = half_sitting_q(self.model, table)
-        self._reach_setup()
+        q_hs = half_sitting_q(self.model, table)
+        self._reach_setup(q_hs)
+        # start-up: half-sitting, placed on the plan's initial stance (midpoint, mean yaw)
+        r0, l0 = self.plan.initial_right, self.plan.initial_left
+        dyaw = r0[2] - l0[2]
+        yaw0 = l0[2] + 0.5 * math.atan2(math.sin(dyaw), math.cos(dyaw))
+        X0 = pin.SE3(pin.utils.rotate("z", yaw0),
+                     np.array([0.5 * (r0[0] + l0[0]), 0.5 * (r0[1] + l0[1]), 0.0]))
+        self.q0 = q_hs.copy()
+        self.q0[:7] = pin.SE3ToXYZQUAT(X0 * pin.XYZQUATToSE3(q_hs[:7]))
         self.check_reach()
 
         self.wbc = WholeBodyQP(self.model, self.q0, cfg.wbc)
@@ -206,7 +215,7 @@ class Controller:
         self._alloc(max(16, int(math.ceil(self.duration / self.dt)) + 400))
 
     # ------------------------------------------------------------------ reach
-    def _reach_setup(self) -> None:
+    def _reach_setup(self, q_hs) -> None:
         import pinocchio as pin
 
         m = self.model
@@ -219,8 +228,8 @@ class Controller:
             hip, knee, ankle = P(f"{s}_HIP_P"), P(f"{s}_KNEE_P"), P(f"{s}_ANKLE_P")
             self._leg_length[side] = float(np.linalg.norm(hip - knee) + np.linalg.norm(knee - ankle))
             self._ankle_above_sole[side] = float(ankle[2] - P(f"{s[0].lower()}_sole")[2])
-        pin.framesForwardKinematics(m, d, self.q0)
-        com = pin.centerOfMass(m, d, self.q0)
+        pin.framesForwardKinematics(m, d, q_hs)
+        com = pin.centerOfMass(m, d, q_hs)
         self._hip_from_com = {side: P(f"{s}_HIP_P") - com for side, s in (("right", "R"), ("left", "L"))}
 
     def check_reach(self) -> None:
