@@ -109,25 +109,23 @@ class KinematicPlant:
 
     # ------------------------------------------------------------------ statics
     def _solve(self, feet: dict, O: np.ndarray, W_net: np.ndarray):
-        """ε and per-foot sole-frame wrenches for the feet in ``feet``
-        (key -> (p, R, p_G, R_G))."""
+        """Static ε* and, per foot, (δ⁰, T) with δ = δ⁰ + T ε for the feet in ``feet``
+        (key -> (p, R, p_G, R_G)). T maps ε (at O, world) to the sole-frame pose change;
+        the map of the sole-frame wrench to the net wrench at O is its transpose A = Tᵀ."""
         Msum = np.zeros((6, 6))
         rhs = W_net.copy()
         parts = {}
+        K = self.K6
         for key, (p, R, pG, RG) in feet.items():
             d0 = np.concatenate([RG.T @ (p - pG), np.asarray(self._pin.log3(RG.T @ R))])
-            r = p - O
-            T = np.zeros((6, 6))
-            T[:3, :3] = RG.T
-            T[:3, 3:] = -RG.T @ _skew(r)
-            T[3:, 3:] = RG.T
             A = np.zeros((6, 6))
             A[:3, :3] = RG
-            A[3:, :3] = _skew(r) @ RG
+            A[3:, :3] = _skew(p - O) @ RG
             A[3:, 3:] = RG
-            Msum += A @ self.K6 @ T
-            rhs += A @ (self.K6 @ d0)
-            parts[key] = (d0, T)
+            AK = A @ K
+            Msum += AK @ A.T
+            rhs += AK @ d0
+            parts[key] = (d0, A.T)
         eps = -np.linalg.solve(Msum, rhs)
         return eps, parts
 
