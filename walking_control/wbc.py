@@ -242,6 +242,13 @@ class WholeBodyQP:
         self._neg_vdt = -self._vdt
         self._q_lo_m = self.q_lo + cfg.position_margin
         self._q_hi_m = self.q_hi - cfg.position_margin
+        if np.any(self._q_lo_m > self._q_hi_m):
+            raise ValueError("wbc.position_margin leaves no range for some joint")
+        self._lb_j = self._lb[6:]  # views written in place each tick
+        self._ub_j = self._ub[6:]
+        self._k_rows = np.concatenate([np.full(3, cfg.k_com), np.full(12, cfg.k_foot),
+                                       np.full(6, cfg.k_orientation)])
+        self._scale_e = bool(np.any(self._k_rows != 1.0))
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -292,10 +299,8 @@ class WholeBodyQP:
         Af = self._A_full
         Af[0:3] = pin.jacobianCenterOfMass(model, data, False)
         com = data.com[0]
-        self._com_before = np.array(com)
-        e[0:3] = com_ref
-        e[0:3] -= com
-        e[0:3] *= cfg.k_com
+        self._com_before = com
+        np.subtract(com_ref, com, out=e[0:3])
         # feet: 6D error in the sole frame (LOCAL), e = log6(X_W_sole⁻¹ X_W_target)
         oMf, fid, LOCAL = data.oMf, self._fid, pin.ReferenceFrame.LOCAL
         fR, fL, fP, fT = fid["right"], fid["left"], fid["pelvis"], fid["torso"]
@@ -303,7 +308,7 @@ class WholeBodyQP:
         e[3:9] = pin.log6(oMf[fR].actInv(S_R)).vector
         Af[9:15] = pin.getFrameJacobian(model, data, fL, LOCAL)
         e[9:15] = pin.log6(oMf[fL].actInv(S_L)).vector
-        e[3:15] *= cfg.k_foot
+
         # upright pelvis and torso, yaw following the feet
         if yaw_ref is None:
             RR, RL = S_R.rotation, S_L.rotation
@@ -324,7 +329,8 @@ class WholeBodyQP:
         Af[18:21] = pin.getFrameJacobian(model, data, fT, LOCAL)[3:6]
         take(Af, act, axis=1, out=A)  # the QP's columns (free flyer + active joints)
         e[18:21] = pin.log3(oMf[fT].rotation.T @ R_up)
-        e[15:21] *= cfg.k_orientation
+        if self._scale_e:
+            e *= self._k_rows
         if not math.isfinite(float(e.sum())):
             raise ValueError("WholeBodyQP.step: non-finite target (CoM, foot pose or yaw)")
 
@@ -342,11 +348,10 @@ class WholeBodyQP:
         g[6:] += self._wk_post * (self._q_post_act - qj)
         g *= -1.0
 
-        # box: position and velocity limits on joints
-        lo = np.maximum(self._q_lo_m - qj, self._neg_vdt)
-        hi = np.minimum(self._q_hi_m - qj, self._vdt)
-        self._lb[6:] = lo
-        self._ub[6:] = np.maximum(hi, lo)
+        # box: position limits (with margin), clipped to the velocity limits |Δq| ≤ v dt;
+        # lo ≤ hi always (a joint beyond a limit is driven back at most at full speed)
+        np.clip(self._q_lo_m - qj, self._neg_vdt, self._vdt, out=self._lb_j)
+        np.clip(self._q_hi_m - qj, self._neg_vdt, self._vdt, out=self._ub_j)
 
         qp = self._qp
         if not self._initialized:
