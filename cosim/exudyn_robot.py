@@ -1,0 +1,375 @@
+"""The HRP-4-class robot as an Exudyn ``ObjectKinematicTree`` with a floating base.
+
+Built from the same parameter table as the controller's Pinocchio model
+(``walking_control.robot_model.load_robot_table``), so both see one robot.
+
+Coordinates (``n = 40``, all minimal):
+
+- ``q_e[0:3]``  base position ``p_W_pelvis`` (three virtual prismatic joints along
+  world x, y, z) [m];
+- ``q_e[3:6]``  base orientation as Z-Y-X angles ``(yaw, pitch, roll)``, i.e.
+  ``R_W_pelvis = Rz(yaw) Ry(pitch) Rx(roll)`` (three virtual revolute joints) [rad];
+- ``q_e[6:40]`` the 34 actuated joints in ``JOINT_NAMES`` (Pinocchio) order [rad].
+
+The five virtual base links are massless; the pelvis is the sixth link. All body
+frames are aligned with their parent in the zero configuration (no constant joint
+rotations), exactly as in the table.
+
+Servos (HRP-4 is position controlled). Each actuated joint is a stiff PD servo
+computed in C++ by the kinematic tree (``jointPControlVector``,
+``jointDControlVector``, targets in ``jointPositionOffsetVector`` /
+``jointVelocityOffsetVector``):
+
+    tau_i = Kp_i (q_ref_i - q_i) + Kd_i (dq_ref_i - dq_i)
+
+with, by default (:class:`ServoGains`),
+
+- ``Kp_i = effort_i / full_torque_error`` with ``full_torque_error = 0.05 rad``:
+  the servo reaches its torque limit at a 0.05 rad (2.9 deg) tracking error. This
+  ``Kp`` is also the robot's finite joint stiffness (servo + harmonic drive
+  flexibility lumped into one spring); e.g. knee 3000 N·m/rad, hip roll
+  2000 N·m/rad, ankle roll 1200 N·m/rad;
+- ``Kd_i = 2 * damping_ratio * sqrt(Kp_i * M_ii)``, ``damping_ratio = 1``, with
+  ``M_ii`` the diagonal of the joint-space inertia matrix in half-sitting (the
+  inertia that joint sees with all other joints locked): critically damped.
+
+Torque limits (the table's ``effort``) are applied per joint and per integration
+step by :meth:`ExudynRobot.servo_step`: at the start of every step the PD torque is
+evaluated at the current state; a joint whose PD torque exceeds its limit has its
+gains switched off for that step and receives the saturated torque
+``sign(tau) * effort`` through ``jointForceVector`` (a saturated actuator is a
+torque source, so applying it as a constant over one 1 ms step is exact up to the
+step size). The commanded targets are interpolated linearly over each control
+period (see :class:`ServoTargets`), with the matching velocity feed-forward.
+"""
+from __future__ import annotations
+
+import sys
+
+sys.exudynFast = True  # the fast module (no range checks): 1.6-1.8x faster (field notes)
+
+from dataclasses import dataclass  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from walking_control.robot_model import (  # noqa: E402
+    JOINT_NAMES,
+    RobotTable,
+    build_pinocchio_model,
+    half_sitting_joints,
+    load_robot_table,
+)
+
+N_BASE = 6
+N_JOINTS = len(JOINT_NAMES)
+N_COORDS = N_BASE + N_JOINTS
+GRAVITY = 9.81
+
+
+@dataclass
+class ServoGains:
+    """PD servo gains (see module docstring for the formulas).
+
+    full_torque_error: joint error [rad] at which a servo's P term reaches the
+        joint's torque limit; ``Kp = effort / full_torque_error``.
+    damping_ratio: ``Kd = 2 * damping_ratio * sqrt(Kp * M_ii)`` (dimensionless).
+    torque_limits: apply the table's effort limits (per-step clamp).
+    velocity_feedforward: feed the target velocity (from the interpolated targets)
+        to the D term; otherwise the D term damps towards zero velocity.
+    """
+
+    full_torque_error: float = 0.05
+    damping_ratio: float = 1.0
+    torque_limits: bool = True
+    velocity_feedforward: bool = True
+
+    def __post_init__(self):
+        if not (np.isfinite(self.full_torque_error) and self.full_torque_error > 0):
+            raise ValueError(
+                f"full_torque_error must be a positive angle in rad, got {self.full_torque_error!r}")
+        if not (np.isfinite(self.damping_ratio) and self.damping_ratio >= 0):
+            raise ValueError(
+                f"damping_ratio must be a non-negative number, got {self.damping_ratio!r}")
+
+
+def rotation_zyx(yaw: float, pitch: float, roll: float) -> np.ndarray:
+    """``Rz(yaw) Ry(pitch) Rx(roll)`` (3, 3)."""
+    cz, sz = np.cos(yaw), np.sin(yaw)
+    cy, sy = np.cos(pitch), np.sin(pitch)
+    cx, sx = np.cos(roll), np.sin(roll)
+    return np.array([
+        [cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
+        [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
+        [-sy, cy * sx, cy * cx],
+    ])
+
+
+def zyx_from_rotation(R: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`rotation_zyx`: ``(yaw, pitch, roll)`` [rad]."""
+    return np.array([np.arctan2(R[1, 0], R[0, 0]),
+                     -np.arcsin(np.clip(R[2, 0], -1.0, 1.0)),
+                     np.arctan2(R[2, 1], R[2, 2])])
+
+
+def angular_rate_map(yaw: float, pitch: float) -> np.ndarray:
+    """``E`` with ``omega_W = E @ (dyaw, dpitch, droll)`` for Z-Y-X angles (3, 3)."""
+    cz, sz = np.cos(yaw), np.sin(yaw)
+    cy, sy = np.cos(pitch), np.sin(pitch)
+    return np.array([[0.0, -sz, cz * cy],
+                     [0.0, cz, sz * cy],
+                     [1.0, 0.0, -sy]])
+
+
+class ServoTargets:
+    """Servo references between two controller ticks.
+
+    A new command ``q_cmd`` given at time ``t0`` for a control period ``T`` is
+    reached linearly at ``t0 + T`` starting from the previous command (one period of
+    delay, as a motor driver that interpolates its 200 Hz set-points); the velocity
+    reference is the slope ``(q_cmd - q_prev) / T``.
+    """
+
+    def __init__(self, q0: np.ndarray):
+        self.q_prev = np.array(q0, dtype=float)
+        self.q_cmd = np.array(q0, dtype=float)
+        self.t0 = 0.0
+        self.period = 1.0
+
+    def command(self, q_cmd: np.ndarray, t0: float, period: float) -> None:
+        self.q_prev = self.reference(t0)[0]
+        self.q_cmd = np.array(q_cmd, dtype=float)
+        self.t0 = float(t0)
+        self.period = float(period)
+
+    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(q_ref, dq_ref) at time t [rad, rad/s]."""
+        s = (t - self.t0) / self.period
+        if s >= 1.0:
+            return self.q_cmd.copy(), np.zeros_like(self.q_cmd)
+        s = max(s, 0.0)
+        dq = (self.q_cmd - self.q_prev) / self.period
+        return self.q_prev + s * (self.q_cmd - self.q_prev), dq
+
+
+class ExudynRobot:
+    """The robot's kinematic tree, its servos and the Exudyn <-> Pinocchio maps.
+
+    Create, then :meth:`add_to` an Exudyn ``MainSystem`` (before ``Assemble``).
+    Attributes: ``table``, ``model`` / ``data`` (Pinocchio, for kinematics),
+    ``n`` (= 40 coordinates), ``joint_names``, ``mass`` [kg], ``kp`` / ``kd`` (34,),
+    ``effort`` (34,) [N·m], ``link_of_body`` (body name -> Exudyn link index).
+    """
+
+    def __init__(self, table: RobotTable | None = None, gains: ServoGains | None = None):
+        import pinocchio as pin
+
+        self.table = table or load_robot_table()
+        self.gains = gains or ServoGains()
+        self.model = build_pinocchio_model(self.table)
+        self.data = self.model.createData()
+        self.n = N_COORDS
+        self.joint_names = list(JOINT_NAMES)
+        self.mass = self.table.total_mass
+        self.link_of_body: dict[str, int] = {}
+        bodies = self.table.bodies
+        if bodies[0].parent is not None:
+            raise ValueError("the robot table's first body must be the root (pelvis)")
+        for k, b in enumerate(bodies):
+            self.link_of_body[b.name] = N_BASE - 1 + k
+        self.effort = np.array([b.limits.effort for b in bodies[1:]])
+        # gains: Kp from the torque limits, Kd critically damped on diag(M) in half-sitting
+        self.kp = self.effort / self.gains.full_torque_error
+        q = pin.neutral(self.model)
+        q[7:] = half_sitting_joints(self.table)
+        M = pin.crba(self.model, self.data, q)
+        self.joint_inertia = np.diag(M)[6:].copy()
+        self.kd = 2.0 * self.gains.damping_ratio * np.sqrt(self.kp * self.joint_inertia)
+        self._frame_ids = {f.name: self.model.getFrameId(f.name) for f in self.model.frames}
+        self.mbs = None
+        self.node = None
+        self.object = None
+        self._saturated = np.zeros(N_JOINTS, dtype=bool)
+        self.last_servo_torque = np.zeros(N_JOINTS)
+
+    # ------------------------------------------------------------------ Exudyn model
+    def add_to(self, mbs, q0: np.ndarray, v0: np.ndarray | None = None):
+        """Add the node and the kinematic tree to ``mbs`` with initial Exudyn
+        coordinates ``q0`` (40,) and velocities ``v0``. Returns the object index."""
+        import exudyn as exu
+        import exudyn.itemInterface as eii
+
+        q0 = np.asarray(q0, dtype=float)
+        v0 = np.zeros(self.n) if v0 is None else np.asarray(v0, dtype=float)
+        if q0.shape != (self.n,) or v0.shape != (self.n,):
+            raise ValueError(f"initial coordinates must have shape ({self.n},)")
+        JT = exu.JointType
+        revolute = {"x": JT.RevoluteX, "y": JT.RevoluteY, "z": JT.RevoluteZ}
+        jtypes = [JT.PrismaticX, JT.PrismaticY, JT.PrismaticZ,
+                  JT.RevoluteZ, JT.RevoluteY, JT.RevoluteX]
+        parents = [-1, 0, 1, 2, 3, 4]
+        offsets = [[0.0, 0.0, 0.0]] * N_BASE
+        masses = [0.0] * (N_BASE - 1)
+        coms = [[0.0, 0.0, 0.0]] * (N_BASE - 1)
+        inertias = [np.zeros((3, 3))] * (N_BASE - 1)
+        for b in self.table.bodies:
+            if b.parent is not None:
+                jtypes.append(revolute[b.axis])
+                parents.append(self.link_of_body[b.parent])
+                offsets.append([float(v) for v in b.origin])
+            masses.append(float(b.mass))
+            coms.append([float(v) for v in b.com])
+            inertias.append(np.asarray(b.inertia, dtype=float))
+        self.node = mbs.AddNode(eii.NodeGenericODE2(
+            referenceCoordinates=[0.0] * self.n, initialCoordinates=q0.tolist(),
+            initialCoordinates_t=v0.tolist(), numberOfODE2Coordinates=self.n))
+        kp = np.r_[np.zeros(N_BASE), self.kp]
+        kd = np.r_[np.zeros(N_BASE), self.kd]
+        self.object = mbs.AddObject(eii.ObjectKinematicTree(
+            nodeNumber=self.node, jointTypes=jtypes, linkParents=parents,
+            jointTransformations=exu.Matrix3DList([np.eye(3)] * self.n),
+            jointOffsets=exu.Vector3DList(offsets),
+            linkInertiasCOM=exu.Matrix3DList(inertias), linkCOMs=exu.Vector3DList(coms),
+            linkMasses=masses, gravity=[0.0, 0.0, -GRAVITY],
+            jointForceVector=[0.0] * self.n,
+            jointPControlVector=kp.tolist(), jointDControlVector=kd.tolist(),
+            jointPositionOffsetVector=q0.tolist(), jointVelocityOffsetVector=[0.0] * self.n,
+            visualization=eii.VObjectKinematicTree(show=False)))
+        self.mbs = mbs
+        self._kp_full = kp
+        self._kd_full = kd
+        self._saturated[:] = False
+        return self.object
+
+    def servo_step(self, q_e: np.ndarray, v_e: np.ndarray, q_ref: np.ndarray,
+                   dq_ref: np.ndarray) -> None:
+        """Set the servo targets for the coming step and apply the torque limits
+        (see module docstring). ``q_e``, ``v_e``: current Exudyn state (40,);
+        ``q_ref``, ``dq_ref``: joint references (34,)."""
+        mbs, obj = self.mbs, self.object
+        if not self.gains.velocity_feedforward:
+            dq_ref = np.zeros(N_JOINTS)
+        tau = self.kp * (q_ref - q_e[N_BASE:]) + self.kd * (dq_ref - v_e[N_BASE:])
+        pos = np.r_[np.zeros(N_BASE), q_ref]
+        vel = np.r_[np.zeros(N_BASE), dq_ref]
+        mbs.SetObjectParameter(obj, "jointPositionOffsetVector", pos)
+        mbs.SetObjectParameter(obj, "jointVelocityOffsetVector", vel)
+        if self.gains.torque_limits:
+            sat = np.abs(tau) > self.effort
+            tau_applied = np.clip(tau, -self.effort, self.effort)
+            if sat.any() or self._saturated.any():
+                kp = self._kp_full.copy()
+                kd = self._kd_full.copy()
+                kp[N_BASE:][sat] = 0.0
+                kd[N_BASE:][sat] = 0.0
+                force = np.zeros(self.n)
+                force[N_BASE:][sat] = tau_applied[sat]
+                mbs.SetObjectParameter(obj, "jointPControlVector", kp)
+                mbs.SetObjectParameter(obj, "jointDControlVector", kd)
+                mbs.SetObjectParameter(obj, "jointForceVector", force)
+            self._saturated = sat
+            self.last_servo_torque = tau_applied
+        else:
+            self.last_servo_torque = tau
+
+    @property
+    def saturated(self) -> np.ndarray:
+        """(34,) bool: joints whose torque was clamped in the last step."""
+        return self._saturated.copy()
+
+    # ------------------------------------------------------- coordinate conversions
+    def to_pinocchio(self, q_e: np.ndarray, v_e: np.ndarray | None = None):
+        """Exudyn coordinates (40,) [and velocities] -> Pinocchio ``q`` (41,)
+        [and ``v`` (40,), base twist in the pelvis frame]."""
+        import pinocchio as pin
+
+        q_e = np.asarray(q_e, dtype=float)
+        R = rotation_zyx(q_e[3], q_e[4], q_e[5])
+        q = np.empty(self.model.nq)
+        q[0:3] = q_e[0:3]
+        q[3:7] = pin.Quaternion(R).coeffs()
+        q[7:] = q_e[N_BASE:]
+        if v_e is None:
+            return q
+        v_e = np.asarray(v_e, dtype=float)
+        E = angular_rate_map(q_e[3], q_e[4])
+        v = np.empty(self.model.nv)
+        v[0:3] = R.T @ v_e[0:3]
+        v[3:6] = R.T @ (E @ v_e[3:6])
+        v[6:] = v_e[N_BASE:]
+        return q, v
+
+    def from_pinocchio(self, q: np.ndarray, v: np.ndarray | None = None):
+        """Pinocchio ``q`` (41,) [and ``v`` (40,)] -> Exudyn coordinates (40,)
+        [and velocities]."""
+        import pinocchio as pin
+
+        q = np.asarray(q, dtype=float)
+        R = pin.Quaternion(q[3:7]).normalized().toRotationMatrix()
+        q_e = np.empty(self.n)
+        q_e[0:3] = q[0:3]
+        q_e[3:6] = zyx_from_rotation(R)
+        q_e[N_BASE:] = q[7:]
+        if v is None:
+            return q_e
+        v = np.asarray(v, dtype=float)
+        E = angular_rate_map(q_e[3], q_e[4])
+        v_e = np.empty(self.n)
+        v_e[0:3] = R @ v[0:3]
+        v_e[3:6] = np.linalg.solve(E, R @ v[3:6])
+        v_e[N_BASE:] = v[6:]
+        return q_e, v_e
+
+    def velocity_map_blocks(self, q_e: np.ndarray):
+        """(R^T, R^T E): the base blocks of ``v_pin = T(q_e) @ v_e``."""
+        R = rotation_zyx(q_e[3], q_e[4], q_e[5])
+        E = angular_rate_map(q_e[3], q_e[4])
+        return R.T, R.T @ E
+
+    def frame_id(self, name: str) -> int:
+        try:
+            return self._frame_ids[name]
+        except KeyError:
+            raise ValueError(f"no frame named {name!r} in the robot model") from None
+
+    def frame_jacobian_exudyn(self, q_pin: np.ndarray, fid: int, RT: np.ndarray,
+                              RTE: np.ndarray) -> np.ndarray:
+        """Jacobian (6, 40) of frame ``fid``'s world twist ``[v_origin; omega]``
+        (both in world axes) with respect to the Exudyn velocities. Needs a prior
+        ``pinocchio.forwardKinematics`` / ``computeJointJacobians`` at ``q_pin``."""
+        import pinocchio as pin
+
+        J = pin.getFrameJacobian(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED)
+        Je = np.empty((6, self.n))
+        Je[:, 0:3] = J[:, 0:3] @ RT
+        Je[:, 3:6] = J[:, 3:6] @ RTE
+        Je[:, 6:] = J[:, 6:]
+        return Je
+
+    def kinematics(self, q_e: np.ndarray, v_e: np.ndarray | None = None) -> None:
+        """Run Pinocchio forward kinematics (frames, and joint Jacobians) for the
+        Exudyn state; read results from ``self.data``."""
+        import pinocchio as pin
+
+        if v_e is None:
+            q = self.to_pinocchio(q_e)
+            pin.framesForwardKinematics(self.model, self.data, q)
+        else:
+            q, v = self.to_pinocchio(q_e, v_e)
+            pin.forwardKinematics(self.model, self.data, q, v)
+            pin.updateFramePlacements(self.model, self.data)
+        return q
+
+    def com(self, q_e: np.ndarray) -> np.ndarray:
+        """Centre of mass in the world [m] (Pinocchio, same table)."""
+        import pinocchio as pin
+
+        return np.array(pin.centerOfMass(self.model, self.data, self.to_pinocchio(q_e)))
+
+    def exudyn_q_for(self, q_joints: np.ndarray, base_xyz, base_yaw_pitch_roll=(0, 0, 0)):
+        """Exudyn coordinates for given joints (34,), base position [m] and Z-Y-X angles."""
+        q_joints = np.asarray(q_joints, dtype=float)
+        if q_joints.shape != (N_JOINTS,) or not np.all(np.isfinite(q_joints)):
+            raise ValueError(f"q_joints must be {N_JOINTS} finite joint angles in rad "
+                             f"(JOINT_NAMES order), got shape {q_joints.shape}")
+        return np.r_[np.asarray(base_xyz, dtype=float), np.asarray(base_yaw_pitch_roll, float),
+                     q_joints]

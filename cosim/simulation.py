@@ -1,0 +1,361 @@
+"""The co-simulated robot: Exudyn physics + soles + terrain + sensors, one class.
+
+``Simulation(sole="bed"|"rigid", terrain="flat"|<sole_fem.ground object>, ...)``;
+``reset(q_joints)`` places the robot; then, every control tick,
+``read_sensors()`` -> controller -> ``advance(q_cmd, 0.005)``. ``ground_truth()``
+is for metrics and logs only — the controller sees nothing but ``SensorReadings``.
+
+Physics
+-------
+- Robot: ``cosim.exudyn_robot.ExudynRobot`` (kinematic tree, 40 minimal
+  coordinates, PD servos in C++ with per-step torque limits).
+- Integrator: Exudyn's implicit generalized-α (spectral radius 0.8, modified
+  Newton), **step h = 1 ms** by default. Why: the stiffest dynamics are the servos
+  on the light hand/finger links (up to ~1000 rad/s) and the contact (foam sole
+  ~170 rad/s, rigid sole ~700 rad/s vertical modes); the implicit scheme is stable
+  there with ω h ≤ 1 and damps the unresolved finger modes numerically, while the
+  foam mode is resolved with ~37 steps per period. The field notes found explicit
+  schemes unstable above 1e-4 s. The step-size study in ``benchmarks/
+  bench_simulation.py`` compares 1 ms with 0.5 ms.
+- Contact formulation: per-point sole contact (``cosim.soles``) against the terrain
+  height field (``cosim.terrain``), vectorized in numpy over the 2 × 84 (bed) or
+  2 × 104 (rigid) points, **linearly implicit**: at the start of every step
+  (PreStep) the exact nonlinear contact wrench of each foot ``W0`` and its tangent
+  stiffness and damping (6×6) are evaluated at the current state and the friction
+  anchors are advanced; they are mapped to the 40 generalized coordinates
+  (``Q0 = Σ Jᵀ W0``, ``K = Σ Jᵀ K6 J``, ``D = Σ Jᵀ D6 J`` with the sole frames'
+  Jacobians ``J``) and handed to an ``ObjectGenericODE2`` on the robot's node, so
+  that within the step the contact force ``Q0 - K (q - q0) - D (q̇ - q̇0)`` is
+  implicit and its Jacobian exact for the step's contact set. Why: Exudyn's
+  ``GeneralContact`` costs ~16 µs per kinematic-tree marker per Newton iteration
+  (field notes: 2 × 84 markers would be ~3 ms per iteration) and friction on
+  position markers hung its solver; a Python force user function is called at every
+  Newton iteration and ~80 times per numerical Jacobian. The linearly implicit
+  coupling calls Python once per step and keeps the stiff contact stable at 1 ms;
+  its error is the change of the contact set within one step (a point that touches
+  down mid-step pushes from the next step on: ≤ v h = 0.1 mm at 0.1 m/s).
+- Terrain: flat is the exact plane; gravel and plank-to-gravel are
+  ``sole_fem.ground`` surfaces sampled on a 1 mm grid (``cosim.terrain``).
+
+Reset: the base is placed so that both soles are level (the posture's foot
+orientation, yaw ``base_xy_yaw[2]``), their midpoint at ``base_xy_yaw[:2]``, the
+contact points that meet the highest terrain just touching, then lowered by the
+sole's static compression under half the weight; then the robot settles for
+``settle_time`` (default 0.5 s) with the servos holding ``q_joints``. The clock is
+then reset: ``t = 0`` after settling.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from cosim.exudyn_robot import GRAVITY, N_BASE, N_JOINTS, ExudynRobot, ServoGains, ServoTargets
+from cosim.exudyn_robot import rotation_zyx, zyx_from_rotation
+from cosim.sensors_sim import SensorNoise, SimulatedSensors
+from cosim.soles import SOLE_BUILDERS, SoleContact, build_sole
+from cosim.terrain import as_height_field
+
+DEFAULT_STEP = 1.0e-3  # s
+SPECTRAL_RADIUS = 0.8
+FEET = ("right", "left")
+SOLE_FRAMES = ("r_sole", "l_sole")
+FT_FRAMES = ("r_ankle_ft", "l_ankle_ft")
+FOOT_BODIES = ("r_foot", "l_foot")
+
+
+class Simulation:
+    """The simulated HRP-4-class robot on soft (``bed``) or rigid soles.
+
+    Args:
+        sole: a key of ``cosim.soles.SOLE_BUILDERS`` ("bed", "rigid").
+        terrain: "flat" or a ``sole_fem.ground`` object (or a ``cosim.terrain``
+            height field).
+        sole_model: ``sole_fem.model.SoleModel`` for the bed's calibration (default
+            ``SoleModel.default()``).
+        noise: ``cosim.sensors_sim.SensorNoise`` or None (noise-free sensors).
+        seed: seed of the sensor noise.
+        step_size: integration step [s] (default 1 ms).
+        servo_gains: ``cosim.exudyn_robot.ServoGains``.
+        settle_time: simulated settling after ``reset`` [s].
+    Attributes: ``mass`` [kg], ``joint_names`` (34), ``t`` [s], ``step_size`` [s].
+    """
+
+    def __init__(self, sole: str = "bed", terrain="flat", sole_model=None,
+                 noise: SensorNoise | None = None, seed: int = 0,
+                 step_size: float | None = None, servo_gains: ServoGains | None = None,
+                 settle_time: float = 0.5):
+        if sole not in SOLE_BUILDERS:
+            raise ValueError(f"sole {sole!r} is unknown; allowed: {', '.join(sorted(SOLE_BUILDERS))}")
+        h = DEFAULT_STEP if step_size is None else step_size
+        if not (isinstance(h, (int, float)) and np.isfinite(h) and 1e-5 <= h <= 5e-3):
+            raise ValueError(f"step_size must be a time in [1e-5, 5e-3] s, got {step_size!r}")
+        if not (np.isfinite(settle_time) and settle_time >= 0):
+            raise ValueError(f"settle_time must be >= 0 s, got {settle_time!r}")
+        if sole_model is None and sole == "bed":
+            from sole_fem.model import SoleModel
+
+            sole_model = SoleModel.default()
+        self.sole_kind = sole
+        self.sole_model = sole_model
+        self.step_size = float(h)
+        self.settle_time = float(settle_time)
+        self.robot = ExudynRobot(gains=servo_gains)
+        self.sole = build_sole(sole, sole_model=sole_model)
+        self.terrain = as_height_field(terrain)
+        self.contact = SoleContact(self.sole, self.terrain, n_feet=2)
+        self.sensors = SimulatedSensors(noise, seed)
+        self.mass = self.robot.mass
+        self.joint_names = list(self.robot.joint_names)
+        r = self.robot
+        self._sole_fids = [r.frame_id(n) for n in SOLE_FRAMES]
+        self._ft_fids = [r.frame_id(n) for n in FT_FRAMES]
+        self._imu_fid = r.frame_id("pelvis_imu")
+        self._pelvis_fid = r.frame_id("pelvis")
+        self._body_boxes = self._make_body_boxes()
+        self.mbs = None
+        self.t = 0.0
+        self.stats = {"steps": 0, "pre_step_s": 0.0, "solver_s": 0.0}
+
+    # ------------------------------------------------------------------ building
+    def _make_body_boxes(self):
+        """Corners (8 per body) of every body's box, body frame, except the feet."""
+        names, corners = [], []
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        for b in self.robot.table.bodies:
+            if b.name in FOOT_BODIES:
+                continue
+            names.append(b.name)
+            corners.append(b.com + 0.5 * signs * b.box)
+        fids = [self.robot.frame_id(n) for n in names]
+        return names, fids, np.array(corners)  # (B, 8, 3)
+
+    def _placement(self, q_joints: np.ndarray, base_xy_yaw) -> np.ndarray:
+        """Exudyn coordinates with both soles level on the terrain (see module doc)."""
+        import pinocchio as pin
+
+        r = self.robot
+        x0, y0, yaw = (float(v) for v in base_xy_yaw)
+        q_e = r.exudyn_q_for(q_joints, [0.0, 0.0, 0.0])
+        r.kinematics(q_e)
+        R_sole = r.data.oMf[self._sole_fids[0]].rotation  # base = identity
+        R_base = rotation_zyx(yaw, 0.0, 0.0) @ R_sole.T
+        q_e[3:6] = zyx_from_rotation(R_base)
+        r.kinematics(q_e)
+        mid = 0.5 * sum(r.data.oMf[f].translation for f in self._sole_fids)
+        q_e[0:3] = [x0 - mid[0], y0 - mid[1], -mid[2]]
+        r.kinematics(q_e)
+        # lift so that the highest terrain under any contact point is just touched
+        lift = -np.inf
+        for f in self._sole_fids:
+            M = r.data.oMf[f]
+            pts = M.translation[:, None] + M.rotation @ self.sole.p_normal.T
+            h = self.terrain.height(pts[0], pts[1])
+            lift = max(lift, float(np.max(h - pts[2])))
+        kz = float(self.sole.k_n.sum())
+        compression = 0.5 * self.mass * GRAVITY / kz
+        q_e[2] += lift - compression
+        del pin
+        return q_e
+
+    def reset(self, q_joints, base_xy_yaw=(0.0, 0.0, 0.0)) -> None:
+        """Place the robot standing in posture ``q_joints`` (34,) [rad] with the
+        feet's midpoint at ``base_xy_yaw[:2]`` [m] and yaw ``base_xy_yaw[2]`` [rad],
+        settle, and set ``t = 0``."""
+        import exudyn as exu
+        import exudyn.itemInterface as eii
+
+        q_joints = np.asarray(q_joints, dtype=float)
+        if q_joints.shape != (N_JOINTS,) or not np.all(np.isfinite(q_joints)):
+            raise ValueError(f"q_joints must be {N_JOINTS} finite joint angles (rad) in "
+                             f"JOINT_NAMES order, got shape {q_joints.shape}")
+        b = np.asarray(base_xy_yaw, dtype=float)
+        if b.shape != (3,) or not np.all(np.isfinite(b)):
+            raise ValueError(f"base_xy_yaw must be 3 finite numbers (x [m], y [m], yaw [rad]), "
+                             f"got {base_xy_yaw!r}")
+        q0 = self._placement(q_joints, b)
+        self.sc = exu.SystemContainer()
+        mbs = self.sc.AddSystem()
+        self.mbs = mbs
+        n = self.robot.n
+        self.robot.add_to(mbs, q0)
+        self._contact_obj = mbs.AddObject(eii.ObjectGenericODE2(
+            nodeNumbers=[self.robot.node], massMatrix=np.zeros((n, n)),
+            stiffnessMatrix=np.zeros((n, n)), dampingMatrix=np.zeros((n, n)),
+            forceVector=[0.0] * n, visualization=eii.VObjectGenericODE2(show=False)))
+        self.targets = ServoTargets(q_joints)
+        self.contact.reset()
+        mbs.SetPreStepUserFunction(self._pre_step)
+        mbs.Assemble()
+        ss = exu.SimulationSettings()
+        ti = ss.timeIntegration
+        ti.numberOfSteps = 1
+        ti.endTime = self.step_size
+        ti.verboseMode = 0
+        ti.generalizedAlpha.spectralRadius = SPECTRAL_RADIUS
+        ti.newton.useModifiedNewton = True
+        ti.adaptiveStep = True
+        ss.solutionSettings.writeSolutionToFile = False
+        ss.solutionSettings.sensorsWritePeriod = 1e10
+        ss.displayComputationTime = False
+        ss.displayStatistics = False
+        self.ss = ss
+        self.solver = exu.MainSolverImplicitSecondOrder()
+        self.solver.InitializeSolver(mbs, ss)
+        self._t_exu = 0.0
+        self._t_offset = 0.0
+        self._cache = None
+        self.t = 0.0
+        if self.settle_time > 0:
+            self._integrate(self.settle_time)
+        self._t_offset = self._t_exu
+        self.t = 0.0
+        self.targets.t0 = -1.0  # hold q_joints
+        self.stats = {"steps": 0, "pre_step_s": 0.0, "solver_s": 0.0}
+
+    # ------------------------------------------------------------------ stepping
+    def _state(self):
+        sd = self.mbs.systemData
+        return np.asarray(sd.GetODE2Coordinates()), np.asarray(sd.GetODE2Coordinates_t())
+
+    def _feet(self, q_e, v_e, jacobians: bool):
+        """Sole frames: R (2,3,3), p (2,3), v (2,3), w (2,3) [and Jacobians (2,6,40)]."""
+        import pinocchio as pin
+
+        r = self.robot
+        q_pin = r.kinematics(q_e, v_e)
+        R = np.empty((2, 3, 3))
+        p = np.empty((2, 3))
+        v = np.empty((2, 3))
+        w = np.empty((2, 3))
+        for k, f in enumerate(self._sole_fids):
+            M = r.data.oMf[f]
+            R[k] = M.rotation
+            p[k] = M.translation
+            tw = pin.getFrameVelocity(r.model, r.data, f, pin.LOCAL_WORLD_ALIGNED)
+            v[k] = tw.linear
+            w[k] = tw.angular
+        J = None
+        if jacobians:
+            pin.computeJointJacobians(r.model, r.data, q_pin)
+            RT, RTE = r.velocity_map_blocks(q_e)
+            J = np.stack([r.frame_jacobian_exudyn(q_pin, f, RT, RTE) for f in self._sole_fids])
+        return R, p, v, w, J
+
+    def _pre_step(self, mbs, t):
+        c0 = time.perf_counter()
+        q, v = self._state()
+        h = self.step_size
+        q_ref, dq_ref = self.targets.reference(t - self._t_offset + h)
+        self.robot.servo_step(q, v, q_ref, dq_ref)
+        R, p, vf, wf, J = self._feet(q, v, jacobians=True)
+        res = self.contact.evaluate(R, p, vf, wf, update=True, linearize=True)
+        Jt = J.transpose(0, 2, 1)
+        Q = (Jt @ res.wrench[:, :, None]).sum(axis=0)[:, 0]
+        K = (Jt @ res.K @ J).sum(axis=0)
+        D = (Jt @ res.D @ J).sum(axis=0)
+        f = Q + K @ q + D @ v
+        obj = self._contact_obj
+        mbs.SetObjectParameter(obj, "stiffnessMatrix", K)
+        mbs.SetObjectParameter(obj, "dampingMatrix", D)
+        mbs.SetObjectParameter(obj, "forceVector", f)
+        self.stats["steps"] += 1
+        self.stats["pre_step_s"] += time.perf_counter() - c0
+        return True
+
+    def _integrate(self, duration: float) -> None:
+        n = max(int(round(duration / self.step_size)), 1)
+        it = self.solver.it
+        it.startTime = self._t_exu
+        it.endTime = self._t_exu + n * self.step_size
+        c0 = time.perf_counter()
+        ok = self.solver.SolveSteps(self.mbs, self.ss)
+        self.stats["solver_s"] += time.perf_counter() - c0
+        if not ok:
+            raise RuntimeError(f"the Exudyn solver failed to converge at t = {self.t:.4f} s")
+        self._t_exu = it.endTime
+        self.t = self._t_exu - self._t_offset
+        self._cache = None
+
+    def advance(self, q_cmd, duration: float = 0.005) -> None:
+        """Integrate ``duration`` [s] (a multiple of the step size) with the servo
+        targets moving linearly from the previous command to ``q_cmd`` (34,) [rad]."""
+        if self.mbs is None:
+            raise ValueError("call reset(q_joints) before advance()")
+        q_cmd = np.asarray(q_cmd, dtype=float)
+        if q_cmd.shape != (N_JOINTS,) or not np.all(np.isfinite(q_cmd)):
+            raise ValueError(f"q_cmd must be {N_JOINTS} finite joint angles (rad), got shape "
+                             f"{q_cmd.shape}")
+        if not (np.isfinite(duration) and duration > 0):
+            raise ValueError(f"duration must be a positive time in s, got {duration!r}")
+        n = int(round(duration / self.step_size))
+        if n < 1 or abs(n * self.step_size - duration) > 1e-9:
+            raise ValueError(f"duration {duration} s must be a multiple of the step size "
+                             f"{self.step_size} s")
+        self.targets.command(q_cmd, self.t, duration)
+        self._integrate(duration)
+
+    # ------------------------------------------------------------------ outputs
+    def _evaluate_now(self):
+        """Kinematics and exact contact at the current state (cached per time)."""
+        if self._cache is not None:
+            return self._cache
+        q, v = self._state()
+        R, p, vf, wf, _ = self._feet(q, v, jacobians=False)
+        res = self.contact.evaluate(R, p, vf, wf, update=False, linearize=False)
+        self._cache = (q.copy(), v.copy(), R, p, res)
+        return self._cache
+
+    def read_sensors(self):
+        """The sensors at the current time (``walking_control.sensors.SensorReadings``)."""
+        if self.mbs is None:
+            raise ValueError("call reset(q_joints) before read_sensors()")
+        import pinocchio as pin
+
+        q, v, R, p, res = self._evaluate_now()
+        d = self.robot.data
+        r = self.robot
+        imu = d.oMf[self._imu_fid]
+        omega = pin.getFrameVelocity(r.model, d, self._imu_fid, pin.LOCAL_WORLD_ALIGNED).angular
+        ft = [(d.oMf[f].rotation, d.oMf[f].translation) for f in self._ft_fids]
+        soles = [(R[k], p[k]) for k in range(2)]
+        return self.sensors.read(self.t, q[N_BASE:], v[N_BASE:], imu.rotation, omega, ft, soles,
+                                 res.wrench)
+
+    def ground_truth(self) -> dict:
+        """True state for metrics/logs (never for the controller). Keys: ``t`` [s],
+        ``com`` (3,) [m], ``pelvis_pos`` (3,), ``pelvis_R`` (3,3), ``q`` / ``dq`` (34,),
+        ``non_sole_contact`` (bool: a box corner of any non-foot body below the
+        terrain), ``non_sole_bodies`` (their names), ``servo_saturated`` (number of
+        torque-limited joints), and per foot ``right`` / ``left``: ``sole_pos`` (3,),
+        ``sole_R`` (3,3) sole frame pose, ``force`` (3,) total contact force (world),
+        ``cop`` (3,) centre of pressure on the terrain (NaN when unloaded),
+        ``wrench`` (6,) at the sole frame origin (world), ``n_contacts``."""
+        if self.mbs is None:
+            raise ValueError("call reset(q_joints) before ground_truth()")
+        import pinocchio as pin
+
+        q, v, R, p, res = self._evaluate_now()
+        r = self.robot
+        d = r.data
+        com = np.array(pin.centerOfMass(r.model, d, r.to_pinocchio(q)))
+        pel = d.oMf[self._pelvis_fid]
+        names, fids, corners = self._body_boxes
+        Rb = np.stack([d.oMf[f].rotation for f in fids])
+        pb = np.stack([d.oMf[f].translation for f in fids])
+        cw = pb[:, None, :] + np.einsum("bij,bkj->bki", Rb, corners)
+        hb = self.terrain.height(cw[..., 0], cw[..., 1])
+        below = (cw[..., 2] < hb).any(axis=1)
+        out = {
+            "t": self.t, "com": com, "pelvis_pos": np.array(pel.translation),
+            "pelvis_R": np.array(pel.rotation), "q": q[N_BASE:].copy(), "dq": v[N_BASE:].copy(),
+            "non_sole_contact": bool(below.any()),
+            "non_sole_bodies": [nm for nm, bb in zip(names, below) if bb],
+            "servo_saturated": int(self.robot.saturated.sum()),
+        }
+        for k, foot in enumerate(FEET):
+            out[foot] = {"sole_pos": p[k].copy(), "sole_R": R[k].copy(),
+                         "force": res.wrench[k, 0:3].copy(), "cop": res.cop[k].copy(),
+                         "wrench": res.wrench[k].copy(),
+                         "n_contacts": int(res.active[k].sum())}
+        return out

@@ -1,0 +1,378 @@
+"""Simulated soles: grids of unilateral contact points with friction under each foot.
+
+Sole kinds (registry :data:`SOLE_BUILDERS`, chosen by name in
+``cosim.simulation.Simulation``; a flexible-multibody ``ffrf`` sole can be
+registered later):
+
+``bed`` (default)
+    The foam as a bed of contact points calibrated to the FEM (``sole_fem``):
+    ``sole_fem.calibration.calibrate_grid`` gives an ``nx × ny`` grid (default 12 × 7,
+    pitch 18.7 × 18.6 mm, no coarser than the 10-20 mm gravel stones) with per-point
+    normal and tangential springs and stiffness-proportional damping (ζ = 0.1 on the
+    nominal vertical mode). Each point touches the terrain at the foam bottom
+    ``z = -H`` (sole frame). The tangential springs act on the foot at the height
+    ``z_t = K6[0, 4] / K6[0, 0]`` (= -H/2 for the default sole): the bonded layer's
+    shear centre, read from the FEM's own shear/pitch coupling. With that lever the
+    bed's 6×6 stiffness at the sole-frame origin matches the FEM ``K6`` entry by
+    entry, couplings included (measured in ``tests/test_soles.py``).
+``rigid``
+    A rigid foot on the terrain: stiff contact points on a grid that includes the
+    footprint's edges (13 × 8, pitch 18.7 × 18.6 mm) at the rigid foot's bottom
+    (``z = 0`` of the sole frame), total vertical stiffness 1e7 N/m per foot (a
+    0.02 mm static deflection under half the robot's weight), damping ratio 0.5.
+
+Contact law of one point (terrain height ``h`` and unit normal ``n`` at the point's
+x, y; ``d = (h - p_z) n_z`` the penetration, normal to the local tangent plane):
+
+- normal: ``f_n = max(0, k_n d - d_n n·v)`` along ``n``, only while ``d > 0``;
+- tangential (stick/slip Coulomb with a per-point anchor): when a point comes into
+  contact, its anchor is set at its tangential attachment point; while sticking,
+  ``f_t = -k_t P (p_t - a) - d_t P v_t`` (``P = I - n nᵀ``); when
+  ``|f_t| > mu f_n`` it is scaled to ``mu f_n`` and the anchor is moved so the
+  spring alone gives that force (slip). Anchors are advanced only by
+  :meth:`SoleContact.evaluate` with ``update=True`` (once per integration step).
+
+:meth:`SoleContact.evaluate` returns per foot the wrench on the foot at the sole
+frame origin (world axes) and its tangent stiffness / damping 6×6 (world axes), all
+vectorized over both feet (numpy, no Python loop over points).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+GRAVITY = 9.81
+DEFAULT_FRICTION = 0.8
+RIGID_STIFFNESS = 1.0e7  # N/m per foot (vertical)
+RIGID_DAMPING_RATIO = 0.5
+RIGID_GRID = (13, 8)
+
+
+@dataclass
+class PointSole:
+    """A sole as contact points (sole frame: origin at the centre of the rigid foot's
+    bottom face, x forward, z up; SI units).
+
+    kind: registry name. p_normal: (N, 3) points that touch the terrain [m].
+    p_tangent: (N, 3) attachment points of the tangential springs [m].
+    k_n, k_t: (N,) normal / tangential stiffness [N/m]; d_n, d_t: (N,) damping
+    [N·s/m]; mu: Coulomb friction coefficient [-]; length, width: footprint [m];
+    thickness: distance from the sole frame down to the contact surface [m].
+    """
+
+    kind: str
+    p_normal: np.ndarray
+    p_tangent: np.ndarray
+    k_n: np.ndarray
+    k_t: np.ndarray
+    d_n: np.ndarray
+    d_t: np.ndarray
+    mu: float
+    length: float
+    width: float
+    thickness: float
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.p_normal = np.asarray(self.p_normal, dtype=float)
+        self.p_tangent = np.asarray(self.p_tangent, dtype=float)
+        n = len(self.p_normal)
+        if self.p_normal.shape != (n, 3) or self.p_tangent.shape != (n, 3) or n == 0:
+            raise ValueError("p_normal and p_tangent must both have shape (N, 3), N >= 1")
+        for name in ("k_n", "k_t", "d_n", "d_t"):
+            v = np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (n,)).copy()
+            if not np.all(np.isfinite(v)) or np.any(v < 0):
+                raise ValueError(f"{name} must be {n} finite non-negative numbers")
+            setattr(self, name, v)
+        if not (np.isfinite(self.mu) and self.mu >= 0):
+            raise ValueError(f"friction coefficient mu must be >= 0, got {self.mu!r}")
+
+    @property
+    def n_points(self) -> int:
+        return len(self.p_normal)
+
+    def stiffness6(self) -> np.ndarray:
+        """6×6 stiffness at the sole-frame origin, every point in sticking contact
+        with flat ground (order x, y, z, rx, ry, rz; N/m, N/rad, N·m/rad)."""
+        return _grid6(self.p_normal, self.p_tangent, self.k_n, self.k_t)
+
+    def damping6(self) -> np.ndarray:
+        """6×6 damping at the sole-frame origin (same conditions)."""
+        return _grid6(self.p_normal, self.p_tangent, self.d_n, self.d_t)
+
+
+def _grid6(pn, pt, wn, wt) -> np.ndarray:
+    K = np.zeros((6, 6))
+    for r, w, rows in ((pn, wn, (2,)), (pt, wt, (0, 1))):
+        for i in rows:
+            e = np.zeros(3)
+            e[i] = 1.0
+            b = np.zeros((len(r), 6))
+            b[:, i] = 1.0
+            b[:, 3:] = np.cross(r, e)
+            K += (b * w[:, None]).T @ b
+    return K
+
+
+# --------------------------------------------------------------------- builders
+def bed_sole(sole_model=None, nx: int | None = None, ny: int | None = None,
+             damping_ratio: float | None = None, mu: float = DEFAULT_FRICTION) -> PointSole:
+    """The foam sole as a calibrated bed of contact points (see module docstring)."""
+    from sole_fem import calibration
+    from sole_fem.model import SoleModel
+
+    sm = sole_model if sole_model is not None else SoleModel.default()
+    if not isinstance(sm, SoleModel):
+        raise ValueError(f"sole_model must be a sole_fem.model.SoleModel, got {type(sm).__name__}")
+    nx = calibration.DEFAULT_GRID[0] if nx is None else nx
+    ny = calibration.DEFAULT_GRID[1] if ny is None else ny
+    zeta = calibration.DEFAULT_DAMPING_RATIO if damping_ratio is None else damping_ratio
+    K6 = sm.K6
+    kt_mean = 0.5 * (K6[0, 0] + K6[1, 1])
+    # shear centre height from the FEM's x/pitch and y/roll couplings (both ≈ -H/2)
+    z_t = 0.5 * (K6[0, 4] / K6[0, 0] - K6[1, 3] / K6[1, 1])
+    if not (-sm.thickness <= z_t < 0):
+        raise ValueError(f"the sole's K6 gives a shear-centre height {z_t:.4g} m outside "
+                         f"[-{sm.thickness}, 0) m")
+    # calibrate_grid corrects roll/pitch for the tangential springs' lever "thickness":
+    # give it the shear-centre depth, then put the normal contacts at the foam bottom.
+    grid = calibration.calibrate_grid(K6, nx, ny, length=sm.length, width=sm.width,
+                                      thickness=-z_t, damping_ratio=zeta,
+                                      reference_mass=sm.fz0 / GRAVITY)
+    pt = grid.points.copy()
+    pn = grid.points.copy()
+    pn[:, 2] = -sm.thickness
+    del kt_mean
+    return PointSole("bed", pn, pt, grid.k_n, grid.k_t, grid.d_n, grid.d_t, mu, sm.length,
+                     sm.width, sm.thickness,
+                     meta={"nx": grid.nx, "ny": grid.ny, "pitch": grid.pitch, "z_t": z_t,
+                           "tau": grid.tau, "damping_ratio": grid.damping_ratio,
+                           "K6_target": np.array(K6)})
+
+
+def rigid_sole(length: float = 0.224, width: float = 0.13, nx: int = RIGID_GRID[0],
+               ny: int = RIGID_GRID[1], stiffness: float = RIGID_STIFFNESS,
+               damping_ratio: float = RIGID_DAMPING_RATIO, mu: float = DEFAULT_FRICTION,
+               reference_mass: float = 39.0 / 2, sole_model=None) -> PointSole:
+    """A rigid foot: stiff points on a grid including the edges, at z = 0."""
+    if sole_model is not None:
+        length, width = sole_model.length, sole_model.width
+    for name, v in (("length", length), ("width", width), ("stiffness", stiffness),
+                    ("reference_mass", reference_mass)):
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"{name} must be a positive number, got {v!r}")
+    if int(nx) < 2 or int(ny) < 2:
+        raise ValueError(f"the rigid grid needs nx, ny >= 2, got {nx} x {ny}")
+    xs = np.linspace(-length / 2, length / 2, int(nx))
+    ys = np.linspace(-width / 2, width / 2, int(ny))
+    X, Y = np.meshgrid(xs, ys)
+    P = np.column_stack([X.ravel(), Y.ravel(), np.zeros(X.size)])
+    n = len(P)
+    k = stiffness / n
+    omega = np.sqrt(stiffness / reference_mass)
+    tau = 2.0 * damping_ratio / omega
+    return PointSole("rigid", P, P.copy(), k, 0.5 * k, tau * k, tau * 0.5 * k, mu, length,
+                     width, 0.0, meta={"nx": int(nx), "ny": int(ny),
+                                       "pitch": (length / (nx - 1), width / (ny - 1)),
+                                       "tau": tau, "damping_ratio": damping_ratio})
+
+
+#: Sole kinds by name: ``builder(sole_model=...) -> PointSole``.
+SOLE_BUILDERS = {"bed": bed_sole, "rigid": rigid_sole}
+
+
+def build_sole(kind: str, sole_model=None, **options) -> PointSole:
+    """Build the sole ``kind`` (a key of :data:`SOLE_BUILDERS`)."""
+    try:
+        builder = SOLE_BUILDERS[kind]
+    except (KeyError, TypeError):
+        raise ValueError(f"sole kind {kind!r} is unknown; allowed: "
+                         f"{', '.join(sorted(SOLE_BUILDERS))}") from None
+    return builder(sole_model=sole_model, **options)
+
+
+# ---------------------------------------------------------------------- contact
+@dataclass
+class ContactResult:
+    """Contact of F feet (world axes; SI units).
+
+    wrench: (F, 6) ``[f; tau]`` the terrain exerts on each foot, moment at the sole
+    frame origin. K, D: (F, 6, 6) tangent stiffness / damping of that wrench with
+    respect to the sole frame's pose / twist ``[p; theta]``, ``[v; omega]``
+    (restoring sign: ``d wrench = -K d pose - D d twist``). points: (F, 3, N)
+    contact points (world); forces: (F, 3, N) force at each point; active: (F, N)
+    points in contact; cop: (F, 3) centre of pressure on the terrain (force-
+    weighted mean of the loaded points; NaN when unloaded).
+    """
+
+    wrench: np.ndarray
+    K: np.ndarray
+    D: np.ndarray
+    points: np.ndarray
+    forces: np.ndarray
+    active: np.ndarray
+    cop: np.ndarray
+
+
+class SoleContact:
+    """The contact of ``n_feet`` identical soles with a terrain height field,
+    with the per-point friction anchors as state."""
+
+    def __init__(self, sole: PointSole, terrain, n_feet: int = 2):
+        self.sole = sole
+        self.terrain = terrain
+        self.n_feet = int(n_feet)
+        N = sole.n_points
+        self.Pn = sole.p_normal.T.copy()  # (3, N)
+        self.Pt = sole.p_tangent.T.copy()
+        self.kn, self.kt, self.dn, self.dt = sole.k_n, sole.k_t, sole.d_n, sole.d_t
+        self.anchors = np.full((self.n_feet, 3, N), np.nan)
+        self._same_points = bool(np.allclose(self.Pn, self.Pt))
+        self._kt_safe = np.where(self.kt > 0, self.kt, 1.0)
+
+    def reset(self) -> None:
+        self.anchors[:] = np.nan
+
+    def evaluate(self, R: np.ndarray, p: np.ndarray, v: np.ndarray, w: np.ndarray,
+                 update: bool = False, linearize: bool = True) -> ContactResult:
+        """Contact of the feet whose sole frames have rotations ``R`` (F, 3, 3),
+        origins ``p`` (F, 3), origin velocities ``v`` (F, 3) and angular velocities
+        ``w`` (F, 3), all in world axes. ``update``: advance the friction anchors
+        (call once per integration step, at its start)."""
+        rn = R @ self.Pn  # (F, 3, N)
+        rt = rn if self._same_points else R @ self.Pt
+        pn = p[:, :, None] + rn
+        pt = pn if self._same_points else p[:, :, None] + rt
+        Wx = _skew(w)
+        vn = v[:, :, None] + Wx @ rn
+        vt = vn if self._same_points else v[:, :, None] + Wx @ rt
+        if self.terrain.flat:
+            nrm = None
+            depth = self.terrain.z0 - pn[:, 2]
+            vdotn = vn[:, 2]
+        else:
+            h, nrm = self.terrain.height_normal(pn[:, 0], pn[:, 1])  # (F, N), (3, F, N)
+            nrm = nrm.transpose(1, 0, 2)  # (F, 3, N)
+            depth = (h - pn[:, 2]) * nrm[:, 2]
+            vdotn = _dot(vn, nrm)
+        fn = self.kn * depth - self.dn * vdotn
+        active = (depth > 0.0) & (fn > 0.0)
+        fn = fn * active
+        # tangential stick/slip with anchors
+        A = self.anchors
+        new = active & np.isnan(A[:, 0])
+        A_eff = np.where(new[:, None, :], pt, A)
+        u = pt - A_eff
+        if nrm is None:
+            ft = -self.kt * u - self.dt * vt
+            ft[:, 2] = 0.0
+        else:
+            ut = u - _dot(u, nrm)[:, None] * nrm
+            vtt = vt - _dot(vt, nrm)[:, None] * nrm
+            ft = -self.kt * ut - self.dt * vtt
+        ft = np.where(active[:, None, :], ft, 0.0)
+        if nrm is None:
+            ftn = np.hypot(ft[:, 0], ft[:, 1])
+        else:
+            ftn = np.sqrt(_dot(ft, ft))
+        lim = self.sole.mu * fn
+        slip = ftn > lim
+        if slip.any():
+            ft = ft * np.where(slip, lim / np.maximum(ftn, 1e-300), 1.0)[:, None, :]
+        if update:
+            A_new = np.where(slip[:, None, :], pt + ft / self._kt_safe, A_eff)
+            self.anchors = np.where(active[:, None, :], A_new, np.nan)
+        if nrm is None:
+            fnv = np.zeros_like(rn)
+            fnv[:, 2] = fn
+        else:
+            fnv = fn[:, None, :] * nrm
+        forces = fnv + ft
+        # wrench at the sole origin: moments from C = Σ r fᵀ
+        C = rn @ fnv.transpose(0, 2, 1) + rt @ ft.transpose(0, 2, 1)
+        wrench = np.empty((self.n_feet, 6))
+        wrench[:, 0:3] = forces.sum(axis=2)
+        wrench[:, 3] = C[:, 1, 2] - C[:, 2, 1]
+        wrench[:, 4] = C[:, 2, 0] - C[:, 0, 2]
+        wrench[:, 5] = C[:, 0, 1] - C[:, 1, 0]
+        fz = wrench[:, 2] if nrm is None else forces[:, 2].sum(axis=1)
+        loaded = fz > 0
+        cop = (pn @ forces[:, 2, :, None])[:, :, 0] / np.where(loaded, fz, 1.0)[:, None]
+        if not loaded.all():
+            cop[~loaded] = np.nan
+        K = D = None
+        if linearize:
+            K, D = self._tangent(rn, rt, nrm, active, slip)
+        return ContactResult(wrench, K, D, pn, forces, active, cop)
+
+    def _tangent(self, rn, rt, nrm, active, slip):
+        """6×6 tangent stiffness and damping per foot (see ContactResult).
+
+        Columns of Y: normal ``b = [n; rn×n]`` (weight k_n), tangential
+        ``g_j = [e_j; rt×e_j]`` (weight k_t, j = x, y, z) and ``c = [n; rt×n]``
+        (weight -k_t), since ``GᵀPG = Σ_j g_j g_jᵀ - c cᵀ``; on flat ground
+        (n = e_z) this reduces to b, g_x, g_y."""
+        F, _, N = rn.shape
+        rx, ry, rz = rt[:, 0], rt[:, 1], rt[:, 2]
+        ncol = 3 if nrm is None else 5
+        Y = np.zeros((F, 6, ncol * N))
+        s0, s1, s2 = slice(0, N), slice(N, 2 * N), slice(2 * N, 3 * N)
+        if nrm is None:
+            Y[:, 2, s0] = 1.0
+            Y[:, 3, s0] = rn[:, 1]
+            Y[:, 4, s0] = -rn[:, 0]
+        else:
+            Y[:, 0:3, s0] = nrm
+            Y[:, 3:6, s0] = _cross(rn, nrm)
+        Y[:, 0, s1] = 1.0
+        Y[:, 4, s1] = rz
+        Y[:, 5, s1] = -ry
+        Y[:, 1, s2] = 1.0
+        Y[:, 3, s2] = -rz
+        Y[:, 5, s2] = rx
+        an = active * 1.0
+        st = (active & ~slip) * 1.0
+        kn, kt, dn, dt = an * self.kn, st * self.kt, an * self.dn, st * self.dt
+        if nrm is None:
+            wk = np.concatenate([kn, kt, kt], axis=1)
+            wd = np.concatenate([dn, dt, dt], axis=1)
+        else:
+            s3, s4 = slice(3 * N, 4 * N), slice(4 * N, 5 * N)
+            Y[:, 2, s3] = 1.0
+            Y[:, 3, s3] = ry
+            Y[:, 4, s3] = -rx
+            Y[:, 0:3, s4] = nrm
+            Y[:, 3:6, s4] = _cross(rt, nrm)
+            wk = np.concatenate([kn, kt, kt, kt, -kt], axis=1)
+            wd = np.concatenate([dn, dt, dt, dt, -dt], axis=1)
+        Yt = Y.transpose(0, 2, 1)
+        K = (Y * wk[:, None, :]) @ Yt
+        D = (Y * wd[:, None, :]) @ Yt
+        return K, D
+
+
+def _skew(w: np.ndarray) -> np.ndarray:
+    """(F, 3) -> (F, 3, 3) cross-product matrices."""
+    S = np.zeros((len(w), 3, 3))
+    S[:, 0, 1] = -w[:, 2]
+    S[:, 0, 2] = w[:, 1]
+    S[:, 1, 0] = w[:, 2]
+    S[:, 1, 2] = -w[:, 0]
+    S[:, 2, 0] = -w[:, 1]
+    S[:, 2, 1] = w[:, 0]
+    return S
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot of (F, 3, N) arrays -> (F, N)."""
+    return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1] + a[:, 2] * b[:, 2]
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of (F, 3, N) arrays along axis 1."""
+    c = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    c[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    c[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    c[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return c
