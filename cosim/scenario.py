@@ -193,42 +193,19 @@ class Scenario:
         return SoleModel.from_json(path)
 
     def build_noise(self):
-        """The simulator's sensor-noise options, or None for no noise."""
-        if self.noise_preset == "none" and not self.noise:
-            return None
-        from cosim import sensors_sim
+        """The simulator's sensor noise (``cosim.sensors_sim.SensorNoise``) of this scenario."""
+        from cosim.sensors_sim import make_noise
 
-        return sensors_sim.make_noise(self.noise_preset, **self.noise) if hasattr(
-            sensors_sim, "make_noise"
-        ) else _noise_from_dataclass(sensors_sim, self.noise_preset, self.noise, self._where())
+        try:
+            return make_noise(self.noise_preset, **self.noise)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{self._where()}: [noise] {exc}") from exc
 
     def with_overrides(self, **changes) -> "Scenario":
         """A copy with some fields replaced (e.g. ``sole="rigid"``), validated."""
         if "sole" in changes and changes["sole"] not in SOLE_KINDS:
             raise ValueError(f"sole {changes['sole']!r} is unknown; allowed: {', '.join(SOLE_KINDS)}")
         return replace(self, **changes)
-
-
-def _noise_from_dataclass(sensors_sim, preset: str, overrides: dict, where: str):
-    """Build the noise dataclass of cosim.sensors_sim (whatever it is named)."""
-    import dataclasses
-
-    cls = getattr(sensors_sim, "SensorNoise", None) or getattr(sensors_sim, "NoiseConfig", None)
-    if cls is None:
-        raise ValueError(f"{where}: [noise] the simulator exposes no noise options")
-    if preset == "none":
-        base = cls.none() if hasattr(cls, "none") else cls(**{
-            f.name: 0.0 for f in dataclasses.fields(cls)
-        })
-    else:
-        base = cls()
-    names = {f.name for f in dataclasses.fields(cls)}
-    for key in overrides:
-        if key not in names:
-            raise ValueError(
-                f"{where}: [noise] key {key!r} is unknown; allowed: preset, {', '.join(sorted(names))}"
-            )
-    return dataclasses.replace(base, **overrides)
 
 
 _STONE_KEYS = {"stone_min": "d_min", "stone_max": "d_max", "packing": "packing",
@@ -405,8 +382,14 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
     for key, value in noise_t.items():
         if key == "preset":
             continue
-        noise[key] = _check_value(where, "noise", key, value, _NONNEG) if not isinstance(
-            value, bool) else value
+        if isinstance(value, list):
+            if len(value) != 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                          and math.isfinite(v) for v in value):
+                raise ValueError(f"{where}: [noise] {key} = {value!r} is invalid; allowed: a number "
+                                 "(standard deviation >= 0) or 3 numbers (a bias vector)")
+            noise[key] = tuple(float(v) for v in value)
+        else:
+            noise[key] = _check_value(where, "noise", key, value, _ANY if key.endswith("_bias") else _NONNEG)
 
     # run
     run_t = data.get("run", {})

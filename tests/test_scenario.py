@@ -163,3 +163,17 @@ def test_plan_errors_name_the_file(tmp_path):
     sc = load_scenario(_write(tmp_path, text))
     with pytest.raises(ValueError, match=r"case.toml: \[plan\] .*0.35"):
         sc.build_plan()
+
+
+def test_noise_options(tmp_path):
+    text = GOOD.replace("[run]", "[noise]\npreset = \"none\"\nft_force_std = 0.3\nft_force_bias = [0.0, 0.0, 2.0]\n[run]")
+    noise = load_scenario(_write(tmp_path, text)).build_noise()
+    assert noise.ft_force_std == 0.3 and noise.ft_force_bias == (0.0, 0.0, 2.0)
+    assert noise.encoder_std == 0.0  # the "none" preset
+    assert load_scenario("paper_flat").build_noise().ft_force_std > 0  # default: realistic noise
+    text = GOOD.replace("[run]", "[noise]\nft_colour_std = 0.3\n[run]")
+    with pytest.raises(ValueError, match=r"case.toml: \[noise\] unknown noise option\(s\) \['ft_colour_std'\]"):
+        load_scenario(_write(tmp_path, text)).build_noise()
+    text = GOOD.replace("[run]", "[noise]\nft_force_bias = [1.0, 2.0]\n[run]")
+    with pytest.raises(ValueError, match=r"\[noise\] ft_force_bias = \[1.0, 2.0\] is invalid"):
+        load_scenario(_write(tmp_path, text))
