@@ -127,7 +127,7 @@ def test_anchor_blends_by_weight_and_does_not_jump(model):
 
 
 def test_velocity_low_pass_has_the_stated_cutoff(model):
-    cfg = ObserverConfig(velocity_cutoff_hz=10.0)
+    cfg = ObserverConfig(velocity_cutoff_hz=10.0, velocity_source="difference")
     ob = Observer(model, cfg)
     q = _scene(model)
     fr, _ = _frames(model, q)
@@ -143,6 +143,53 @@ def test_velocity_low_pass_has_the_stated_cutoff(model):
                                                   np.array([0, 0, 190.0]))})
         obs = ob.update(s, fr["r_sole"].translation + shift, fr["l_sole"].translation + shift)
         np.testing.assert_allclose(obs.comd, v * (1 - (1 - alpha) ** k), atol=1e-9)
+
+
+def _stance_scene(model, qj, X_W_sole):
+    """Configuration with joints qj whose right sole frame sits at X_W_sole."""
+    q = pin.neutral(model)
+    q[7:] = qj
+    d = model.createData()
+    pin.framesForwardKinematics(model, d, q)
+    X_base_sole = d.oMf[model.getFrameId("r_sole")]
+    q[:7] = pin.SE3ToXYZQUAT(X_W_sole * X_base_sole.inverse())
+    return q
+
+
+def test_kinematic_com_velocity_matches_the_motion_with_the_stance_foot_fixed(model):
+    rng = np.random.default_rng(7)
+    q0 = half_sitting_q(model)
+    X_W_sole = pin.SE3(rot_z(0.3), np.array([0.2, -0.1, 0.0]))
+    qdot = np.zeros(34)
+    qdot[:14] = rng.normal(scale=0.3, size=14)  # legs and chest move
+    qdot[14:] = rng.normal(scale=0.1, size=20)
+    t, h = 0.4, 1e-6
+    qj = lambda tt: q0[7:] + qdot * tt
+    qs = {tt: _stance_scene(model, qj(tt), X_W_sole) for tt in (t - h, t, t + h)}
+    com = {tt: pin.centerOfMass(model, model.createData(), q) for tt, q in qs.items()}
+    v_true = (com[t + h] - com[t - h]) / (2 * h)
+    R = {tt: pin.XYZQUATToSE3(q[:7]).rotation for tt, q in qs.items()}
+    gyro = np.asarray(pin.log3(R[t - h].T @ R[t + h])) / (2 * h)  # pelvis = IMU frame here
+    fr, _ = _frames(model, qs[t])
+    g = fr["r_sole"].act(np.array([0, 0, -H]))
+    s = _sensors(model, qs[t], t, {"r": (g, np.array([0, 0, 380.0]))})
+    s.dq = qdot.copy()
+    s.imu_gyro = gyro
+    ob = Observer(model)
+    obs = ob.update(s, X_W_sole.translation, fr["l_sole"].translation)
+    assert obs.weight_right == 1.0
+    np.testing.assert_allclose(obs.com, com[t], atol=1e-10)
+    np.testing.assert_allclose(obs.comd_raw, v_true, atol=1e-6)
+    assert np.linalg.norm(v_true) > 0.05  # a real motion
+    np.testing.assert_allclose(obs.comd, obs.comd_raw)  # first tick: filter starts at it
+    # the low-pass then moves by α of the difference
+    s2 = _sensors(model, qs[t], t + 0.005, {"r": (g, np.array([0, 0, 380.0]))})
+    s2.dq = np.zeros(34)
+    s2.imu_gyro = np.zeros(3)
+    o2 = ob.update(s2, X_W_sole.translation, fr["l_sole"].translation)
+    alpha = 1 - math.exp(-2 * math.pi * 10.0 * 0.005)
+    np.testing.assert_allclose(o2.comd_raw, 0.0, atol=1e-12)
+    np.testing.assert_allclose(o2.comd, (1 - alpha) * obs.comd_raw, atol=1e-12)
 
 
 def test_unloaded_feet_keep_the_last_zmp_and_report_no_contact(model):
@@ -173,3 +220,5 @@ def test_non_finite_sensor_is_a_clear_error(model):
         Observer(model).update(s, np.array([np.inf, 0, 0]), fr["l_sole"].translation)
     with pytest.raises(ValueError, match="velocity_cutoff_hz"):
         Observer(model, ObserverConfig(velocity_cutoff_hz=0.0))
+    with pytest.raises(ValueError, match="velocity_source"):
+        Observer(model, ObserverConfig(velocity_source="guess"))

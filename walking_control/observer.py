@@ -17,10 +17,18 @@ move continuously from one foot to the other the anchor never jumps at a contact
 When both feet are unloaded (``F_z,R + F_z,L`` below ``2 · contact_fz_min``) the last
 weight is kept.
 
-COM velocity: backward difference of the COM estimate, then a first-order low-pass
-``v ← v + α (v_raw − v)``, ``α = 1 − exp(−2π f_c dt)`` with cutoff ``f_c =
-velocity_cutoff_hz`` (default 10 Hz, well above the walking's ~0.5 Hz content and
-below the 100 Hz Nyquist rate of the 200 Hz loop). At the first tick the velocity is 0.
+COM velocity (``velocity_source``). ``"kinematic"`` (default): from the joint-velocity
+encoders and the gyro, with the same anchors held still:
+``ċ_raw = ω × (c − p_a) + (J_c − J_a) q̇_j``, where ω = R_W_imu ω_imu is the pelvis angular
+velocity in W, p_a = w p_R + (1 − w) p_L the weighted anchor point and J_c, J_a the
+joint columns of the COM and anchor-sole translation Jacobians (world axes). This avoids
+differentiating the IMU *orientation*, whose noise (1 mrad ≈ 0.8 mm of COM per tick)
+becomes ~0.2 m/s once differentiated. ``"difference"``: backward difference of the COM
+estimate. Either is then low-passed, ``v ← v + α (v_raw − v)``,
+``α = 1 − exp(−2π f_c dt)`` with cutoff ``f_c = velocity_cutoff_hz`` (default 10 Hz,
+well above the walking's ~0.5 Hz content and below the 100 Hz Nyquist rate of the
+200 Hz loop). At the first tick the filter starts at the raw value (kinematic) or 0
+(difference).
 
 Wrenches. ``ft_*`` is the wrench the foot receives at the ankle F/T-sensor origin in the
 sensor frame. It is moved to the sole frame (rigid transform from the model, 0.093 m
@@ -61,12 +69,14 @@ class ObserverConfig:
 
     dt: nominal tick (s), used when the sensor clock does not advance.
     velocity_cutoff_hz: cutoff of the COM-velocity low-pass (Hz).
+    velocity_source: "kinematic" (encoders' q̇ + gyro) or "difference" (of the COM).
     contact_fz_min: vertical force below which a foot is not in contact (N).
     sole_thickness: resting foam thickness between sole frame and ground (m).
     """
 
     dt: float = 0.005
     velocity_cutoff_hz: float = 10.0
+    velocity_source: str = "kinematic"
     contact_fz_min: float = 10.0
     sole_thickness: float = 0.02
 
@@ -76,6 +86,9 @@ class ObserverConfig:
         if not (math.isfinite(self.velocity_cutoff_hz) and self.velocity_cutoff_hz > 0):
             raise ValueError("observer.velocity_cutoff_hz must be a positive frequency in Hz, "
                              f"got {self.velocity_cutoff_hz!r}")
+        if self.velocity_source not in ("kinematic", "difference"):
+            raise ValueError("observer.velocity_source must be 'kinematic' or 'difference', "
+                             f"got {self.velocity_source!r}")
         if not (math.isfinite(self.contact_fz_min) and self.contact_fz_min > 0):
             raise ValueError(f"observer.contact_fz_min must be a positive force in N, "
                              f"got {self.contact_fz_min!r}")
@@ -94,6 +107,7 @@ class Observation:
     q: np.ndarray            # (nq,) estimated configuration (anchored floating base)
     com: np.ndarray          # (3,)
     comd: np.ndarray         # (3,) low-passed
+    comd_raw: np.ndarray     # (3,) before the low-pass
     zmp: np.ndarray          # (2,) x, y on the ground plane
     zmp_valid: bool
     fz: np.ndarray           # (2,) vertical force in each sole frame
@@ -137,6 +151,7 @@ class Observer:
             self._X_s_ft.append((X.rotation.tolist(), X.translation.tolist()))
         self._imu_is_base = bool(np.allclose(self._R_imu_base, np.eye(3), atol=0.0, rtol=0.0))
         self._alpha = 1.0 - math.exp(-2.0 * math.pi * self.config.velocity_cutoff_hz * self.config.dt)
+        self._kinematic_velocity = self.config.velocity_source == "kinematic"
         self.reset()
 
     def reset(self) -> None:
@@ -216,7 +231,12 @@ class Observer:
         q[0:3] = 0.0
         q[3:7] = pin.Quaternion(R_W_base).coeffs()
         q[7:] = qj
-        pin.centerOfMass(model, data, q, False)
+        kinematic = self._kinematic_velocity
+        if kinematic:
+            pin.computeJointJacobians(model, data, q)
+            Jc = pin.jacobianCenterOfMass(model, data, False)
+        else:
+            pin.centerOfMass(model, data, q, False)
         pin.updateFramePlacements(model, data)
         MR, ML = data.oMf[self._fs[0]], data.oMf[self._fs[1]]
         oR, oL = MR.translation.tolist(), ML.translation.tolist()
@@ -230,16 +250,34 @@ class Observer:
         pR = [oR[k] + base[k] for k in range(3)]
         pL = [oL[k] + base[k] for k in range(3)]
 
-        # --- COM velocity: backward difference, first-order low-pass
-        if self._com_prev is None:
-            comd = [0.0, 0.0, 0.0]
+        # --- COM velocity (raw), then the first-order low-pass
+        if kinematic:
+            LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            Ja = w * pin.getFrameJacobian(model, data, self._fs[0], LWA)[:3, 6:]
+            if w1 != 0.0:
+                Ja += w1 * pin.getFrameJacobian(model, data, self._fs[1], LWA)[:3, 6:]
+            vj = ((Jc[:, 6:] - Ja) @ sensors.dq).tolist()
+            om = (R_W_imu @ np.asarray(sensors.imu_gyro, dtype=float)).tolist()
+            r = [com[k] - w * pR[k] - w1 * pL[k] for k in range(3)]
+            raw = [om[1] * r[2] - om[2] * r[1] + vj[0],
+                   om[2] * r[0] - om[0] * r[2] + vj[1],
+                   om[0] * r[1] - om[1] * r[0] + vj[2]]
+        elif self._com_prev is None:
+            raw = None
         else:
             dt = t - self._t_prev
             if not dt > 0:
                 dt = cfg.dt
-            a_ = self._alpha
-            cp, v = self._com_prev, self._comd_list
-            comd = [v[k] + a_ * ((com[k] - cp[k]) / dt - v[k]) for k in range(3)]
+            cp = self._com_prev
+            raw = [(com[k] - cp[k]) / dt for k in range(3)]
+        if raw is None:
+            comd = [0.0, 0.0, 0.0]
+        elif self._com_prev is None:
+            comd = raw
+        else:
+            a_, v = self._alpha, self._comd_list
+            comd = [v[k] + a_ * (raw[k] - v[k]) for k in range(3)]
+        self._comd_raw = raw if raw is not None else [0.0, 0.0, 0.0]
         self._comd_list = comd
         self._comd = np.array(comd)
         self._com_prev = com
@@ -282,7 +320,8 @@ class Observer:
         self._zmp = zmp
 
         return Observation(
-            t=t, q=q, com=np.array(com), comd=self._comd, zmp=zmp, zmp_valid=zmp_valid,
+            t=t, q=q, com=np.array(com), comd=self._comd, comd_raw=np.array(self._comd_raw),
+            zmp=zmp, zmp_valid=zmp_valid,
             fz=np.array([fzR, fzL]), contact=np.array(contact), mu=np.array(mus),
             cop_world=np.array([grounds[0][:2], grounds[1][:2]]),
             wrench_sole=np.array([wR, wL]),
