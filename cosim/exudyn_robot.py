@@ -44,6 +44,7 @@ period (see :class:`ServoTargets`), with the matching velocity feed-forward.
 """
 from __future__ import annotations
 
+import math
 import sys
 
 sys.exudynFast = True  # the fast module (no range checks): 1.6-1.8x faster (field notes)
@@ -94,14 +95,13 @@ class ServoGains:
 
 def rotation_zyx(yaw: float, pitch: float, roll: float) -> np.ndarray:
     """``Rz(yaw) Ry(pitch) Rx(roll)`` (3, 3)."""
-    cz, sz = np.cos(yaw), np.sin(yaw)
-    cy, sy = np.cos(pitch), np.sin(pitch)
-    cx, sx = np.cos(roll), np.sin(roll)
+    cz, sz = math.cos(yaw), math.sin(yaw)
+    cy, sy = math.cos(pitch), math.sin(pitch)
+    cx, sx = math.cos(roll), math.sin(roll)
     return np.array([
-        [cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
-        [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
-        [-sy, cy * sx, cy * cx],
-    ])
+        cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx,
+        sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx,
+        -sy, cy * sx, cy * cx]).reshape(3, 3)
 
 
 def zyx_from_rotation(R: np.ndarray) -> np.ndarray:
@@ -111,13 +111,20 @@ def zyx_from_rotation(R: np.ndarray) -> np.ndarray:
                      np.arctan2(R[2, 1], R[2, 2])])
 
 
+def quaternion_zyx(yaw: float, pitch: float, roll: float) -> list:
+    """Unit quaternion ``[x, y, z, w]`` of ``Rz(yaw) Ry(pitch) Rx(roll)``."""
+    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
+    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    return [sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy]
+
+
 def angular_rate_map(yaw: float, pitch: float) -> np.ndarray:
     """``E`` with ``omega_W = E @ (dyaw, dpitch, droll)`` for Z-Y-X angles (3, 3)."""
-    cz, sz = np.cos(yaw), np.sin(yaw)
-    cy, sy = np.cos(pitch), np.sin(pitch)
-    return np.array([[0.0, -sz, cz * cy],
-                     [0.0, cz, sz * cy],
-                     [1.0, 0.0, -sy]])
+    cz, sz = math.cos(yaw), math.sin(yaw)
+    cy, sy = math.cos(pitch), math.sin(pitch)
+    return np.array([0.0, -sz, cz * cy, 0.0, cz, sz * cy, 1.0, 0.0, -sy]).reshape(3, 3)
 
 
 class ServoTargets:
@@ -177,19 +184,62 @@ class ExudynRobot:
         for k, b in enumerate(bodies):
             self.link_of_body[b.name] = N_BASE - 1 + k
         self.effort = np.array([b.limits.effort for b in bodies[1:]])
-        # gains: Kp from the torque limits, Kd critically damped on diag(M) in half-sitting
+        # gains: Kp from the torque limits, Kd critically damped on the inertia the
+        # joint moves (leg joints: the larger of the foot side and the body side)
         self.kp = self.effort / self.gains.full_torque_error
-        q = pin.neutral(self.model)
-        q[7:] = half_sitting_joints(self.table)
-        M = pin.crba(self.model, self.data, q)
-        self.joint_inertia = np.diag(M)[6:].copy()
+        self.joint_inertia = self._joint_inertias(half_sitting_joints(self.table))
         self.kd = 2.0 * self.gains.damping_ratio * np.sqrt(self.kp * self.joint_inertia)
         self._frame_ids = {f.name: self.model.getFrameId(f.name) for f in self.model.frames}
         self.mbs = None
         self.node = None
         self.object = None
         self._saturated = np.zeros(N_JOINTS, dtype=bool)
+        self._any_saturated = False
         self.last_servo_torque = np.zeros(N_JOINTS)
+        self._pos = np.zeros(self.n)
+        self._vel = np.zeros(self.n)
+        self._zeros_j = np.zeros(N_JOINTS)
+
+    def _joint_inertias(self, q_joints: np.ndarray) -> np.ndarray:
+        """Inertia [kg·m²] about each joint axis in posture ``q_joints``: of the
+        bodies the joint moves relative to the pelvis (its subtree); for the leg
+        joints (hip, knee, ankle) the larger of that and the rest of the robot,
+        which the joint moves when its foot stands on the ground."""
+        import pinocchio as pin
+
+        q = pin.neutral(self.model)
+        q[7:] = q_joints
+        pin.framesForwardKinematics(self.model, self.data, q)
+        bodies = self.table.bodies
+        names = [b.name for b in bodies]
+        parent = {b.name: b.parent for b in bodies}
+        unit = {"x": 0, "y": 1, "z": 2}
+        pose = {b.name: self.data.oMf[self.model.getFrameId(b.name)] for b in bodies}
+
+        def about_axis(b, o, a):
+            M = pose[b.name]
+            c = M.translation + M.rotation @ b.com
+            d = c - o
+            d_perp = d - (d @ a) * a
+            return b.mass * (d_perp @ d_perp) + a @ (M.rotation @ b.inertia @ M.rotation.T) @ a
+
+        out = np.empty(N_JOINTS)
+        for j, b in enumerate(bodies[1:]):
+            M = pose[b.name]
+            a = M.rotation[:, unit[b.axis]]
+            o = M.translation
+            sub = set()
+            for n in names:
+                k = n
+                while k is not None and k != b.name:
+                    k = parent[k]
+                if k == b.name:
+                    sub.add(n)
+            inside = sum(about_axis(x, o, a) for x in bodies if x.name in sub)
+            outside = sum(about_axis(x, o, a) for x in bodies if x.name not in sub)
+            leg = any(t in b.joint for t in ("HIP", "KNEE", "ANKLE"))
+            out[j] = max(inside, outside) if leg else inside
+        return out
 
     # ------------------------------------------------------------------ Exudyn model
     def add_to(self, mbs, q0: np.ndarray, v0: np.ndarray | None = None):
@@ -238,6 +288,7 @@ class ExudynRobot:
         self._kp_full = kp
         self._kd_full = kd
         self._saturated[:] = False
+        self._any_saturated = False
         return self.object
 
     def servo_step(self, q_e: np.ndarray, v_e: np.ndarray, q_ref: np.ndarray,
@@ -247,29 +298,31 @@ class ExudynRobot:
         ``q_ref``, ``dq_ref``: joint references (34,)."""
         mbs, obj = self.mbs, self.object
         if not self.gains.velocity_feedforward:
-            dq_ref = np.zeros(N_JOINTS)
+            dq_ref = self._zeros_j
         tau = self.kp * (q_ref - q_e[N_BASE:]) + self.kd * (dq_ref - v_e[N_BASE:])
-        pos = np.r_[np.zeros(N_BASE), q_ref]
-        vel = np.r_[np.zeros(N_BASE), dq_ref]
-        mbs.SetObjectParameter(obj, "jointPositionOffsetVector", pos)
-        mbs.SetObjectParameter(obj, "jointVelocityOffsetVector", vel)
-        if self.gains.torque_limits:
-            sat = np.abs(tau) > self.effort
-            tau_applied = np.clip(tau, -self.effort, self.effort)
-            if sat.any() or self._saturated.any():
-                kp = self._kp_full.copy()
-                kd = self._kd_full.copy()
-                kp[N_BASE:][sat] = 0.0
-                kd[N_BASE:][sat] = 0.0
-                force = np.zeros(self.n)
-                force[N_BASE:][sat] = tau_applied[sat]
-                mbs.SetObjectParameter(obj, "jointPControlVector", kp)
-                mbs.SetObjectParameter(obj, "jointDControlVector", kd)
-                mbs.SetObjectParameter(obj, "jointForceVector", force)
-            self._saturated = sat
-            self.last_servo_torque = tau_applied
-        else:
+        self._pos[N_BASE:] = q_ref
+        self._vel[N_BASE:] = dq_ref
+        mbs.SetObjectParameter(obj, "jointPositionOffsetVector", self._pos.tolist())
+        mbs.SetObjectParameter(obj, "jointVelocityOffsetVector", self._vel.tolist())
+        if not self.gains.torque_limits:
             self.last_servo_torque = tau
+            return
+        sat = np.abs(tau) > self.effort
+        any_sat = bool(sat.any())
+        if any_sat or self._any_saturated:
+            tau = np.clip(tau, -self.effort, self.effort)
+            kp = self._kp_full.copy()
+            kd = self._kd_full.copy()
+            kp[N_BASE:][sat] = 0.0
+            kd[N_BASE:][sat] = 0.0
+            force = np.zeros(self.n)
+            force[N_BASE:][sat] = tau[sat]
+            mbs.SetObjectParameter(obj, "jointPControlVector", kp)
+            mbs.SetObjectParameter(obj, "jointDControlVector", kd)
+            mbs.SetObjectParameter(obj, "jointForceVector", force)
+        self._saturated = sat
+        self._any_saturated = any_sat
+        self.last_servo_torque = tau
 
     @property
     def saturated(self) -> np.ndarray:

@@ -51,17 +51,67 @@ import time
 import numpy as np
 
 from cosim.exudyn_robot import GRAVITY, N_BASE, N_JOINTS, ExudynRobot, ServoGains, ServoTargets
-from cosim.exudyn_robot import rotation_zyx, zyx_from_rotation
+from cosim.exudyn_robot import angular_rate_map, quaternion_zyx, rotation_zyx, zyx_from_rotation
 from cosim.sensors_sim import SensorNoise, SimulatedSensors
 from cosim.soles import SOLE_BUILDERS, SoleContact, build_sole
 from cosim.terrain import as_height_field
 
 DEFAULT_STEP = 1.0e-3  # s
+RUN_HORIZON = 1.0e5  # s, end time handed to Exudyn (the caller decides when to stop)
 SPECTRAL_RADIUS = 0.8
+NEWTON_RELATIVE_TOLERANCE = 1e-5
 FEET = ("right", "left")
 SOLE_FRAMES = ("r_sole", "l_sole")
 FT_FRAMES = ("r_ankle_ft", "l_ankle_ft")
 FOOT_BODIES = ("r_foot", "l_foot")
+
+
+def _generalized_contact_py(J, W, K6, D6, q, v):
+    """Map the feet's contact wrenches W (F, 6) and tangents K6, D6 (F, 6, 6) with
+    Jacobians J (F, 6, n) to the generalized ``K = Σ Jᵀ K6 J``, ``D = Σ Jᵀ D6 J`` and
+    the force vector ``f = Σ Jᵀ W + K q + D v`` of the ObjectGenericODE2."""
+    F, _, n = J.shape
+    K = np.zeros((n, n))
+    D = np.zeros((n, n))
+    Q = np.zeros(n)
+    A = np.zeros((n, 6))
+    B = np.zeros((n, 6))
+    for f in range(F):
+        for i in range(n):
+            for a in range(6):
+                Q[i] += J[f, a, i] * W[f, a]
+        for i in range(n):
+            for b in range(6):
+                sa = 0.0
+                sb = 0.0
+                for a in range(6):
+                    sa += J[f, a, i] * K6[f, a, b]
+                    sb += J[f, a, i] * D6[f, a, b]
+                A[i, b] = sa
+                B[i, b] = sb
+        for i in range(n):
+            if A[i, 0] == 0.0 and A[i, 1] == 0.0 and A[i, 2] == 0.0 and A[i, 3] == 0.0 \
+                    and A[i, 4] == 0.0 and A[i, 5] == 0.0 and B[i, 0] == 0.0 and B[i, 1] == 0.0 \
+                    and B[i, 2] == 0.0 and B[i, 3] == 0.0 and B[i, 4] == 0.0 and B[i, 5] == 0.0:
+                continue
+            for j in range(n):
+                sk = 0.0
+                sd = 0.0
+                for b in range(6):
+                    sk += A[i, b] * J[f, b, j]
+                    sd += B[i, b] * J[f, b, j]
+                K[i, j] += sk
+                D[i, j] += sd
+    fv = Q + K @ q + D @ v
+    return K, D, fv
+
+
+try:  # compiled with numba when available (a declared dependency)
+    import numba as _numba
+
+    _generalized_contact = _numba.njit(cache=True)(_generalized_contact_py)
+except Exception:  # pragma: no cover
+    _generalized_contact = _generalized_contact_py
 
 
 class Simulation:
@@ -113,6 +163,9 @@ class Simulation:
         self._imu_fid = r.frame_id("pelvis_imu")
         self._pelvis_fid = r.frame_id("pelvis")
         self._body_boxes = self._make_body_boxes()
+        self._qp = np.zeros(r.model.nq)
+        self._vp = np.zeros(r.model.nv)
+        self._T = np.eye(r.n)
         self.mbs = None
         self.t = 0.0
         self.stats = {"steps": 0, "pre_step_s": 0.0, "solver_s": 0.0}
@@ -173,6 +226,7 @@ class Simulation:
         if b.shape != (3,) or not np.all(np.isfinite(b)):
             raise ValueError(f"base_xy_yaw must be 3 finite numbers (x [m], y [m], yaw [rad]), "
                              f"got {base_xy_yaw!r}")
+        self.close()
         q0 = self._placement(q_joints, b)
         self.sc = exu.SystemContainer()
         mbs = self.sc.AddSystem()
@@ -189,11 +243,13 @@ class Simulation:
         mbs.Assemble()
         ss = exu.SimulationSettings()
         ti = ss.timeIntegration
-        ti.numberOfSteps = 1
-        ti.endTime = self.step_size
+        # one SolveSteps call runs the whole simulation in a worker thread (below)
+        ti.endTime = RUN_HORIZON
+        ti.numberOfSteps = int(round(RUN_HORIZON / self.step_size))
         ti.verboseMode = 0
         ti.generalizedAlpha.spectralRadius = SPECTRAL_RADIUS
         ti.newton.useModifiedNewton = True
+        ti.newton.relativeTolerance = NEWTON_RELATIVE_TOLERANCE
         ti.adaptiveStep = True
         ss.solutionSettings.writeSolutionToFile = False
         ss.solutionSettings.sensorsWritePeriod = 1e10
@@ -204,14 +260,80 @@ class Simulation:
         self.solver.InitializeSolver(mbs, ss)
         self._t_exu = 0.0
         self._t_offset = 0.0
+        self._until = 0.0
         self._cache = None
         self.t = 0.0
+        self._start_worker()
         if self.settle_time > 0:
-            self._integrate(self.settle_time)
+            self._run_until(self.settle_time)
         self._t_offset = self._t_exu
         self.t = 0.0
         self.targets.t0 = -1.0  # hold q_joints
         self.stats = {"steps": 0, "pre_step_s": 0.0, "solver_s": 0.0}
+
+    # ------------------------------------------------------------- worker thread
+    # Exudyn's SolveSteps recomputes the Newton Jacobian at every call (~1.4 ms here),
+    # i.e. once per 5 ms tick if called per tick. Instead, one SolveSteps call runs in
+    # a worker thread for the whole simulation, and the PreStep function hands control
+    # back to the caller at the end of each advance(): the threads never run at the
+    # same time (strict hand-over through two events), so there is no shared-state race.
+    def _start_worker(self):
+        import threading
+
+        self._stop = False
+        self._error = None
+        self._finished = False
+        self._go = threading.Event()
+        self._done = threading.Event()
+        self._worker = threading.Thread(target=self._work, name="softsole-exudyn", daemon=True)
+        self._worker.start()
+        self._wait_done()
+
+    def _work(self):
+        try:
+            self.solver.SolveSteps(self.mbs, self.ss)
+            if not self._stop:
+                self._error = RuntimeError(
+                    f"the Exudyn solver stopped at t = {self.t:.4f} s (Newton failed to "
+                    "converge even with reduced steps)")
+        except BaseException as exc:  # handed over to the caller
+            self._error = exc
+        finally:
+            self._finished = True
+            self._done.set()
+
+    def _wait_done(self):
+        self._done.wait()
+        self._done.clear()
+        if self._error is not None:
+            err, self._error = self._error, None
+            self._stop = True
+            raise RuntimeError(f"simulation failed: {err}") from err
+
+    def _run_until(self, t_exu_end: float) -> None:
+        if self._finished:
+            raise RuntimeError("the simulation has stopped; call reset() again")
+        c0 = time.perf_counter()
+        self._until = t_exu_end
+        self._cache = None
+        self._go.set()
+        self._wait_done()
+        self.stats["solver_s"] += time.perf_counter() - c0
+
+    def close(self) -> None:
+        """Stop the worker thread (also done by reset() and when garbage collected)."""
+        w = getattr(self, "_worker", None)
+        if w is not None and w.is_alive():
+            self._stop = True
+            self._go.set()
+            w.join(timeout=10.0)
+        self._worker = None
+
+    def __del__(self):  # pragma: no cover - best effort
+        try:
+            self.close()
+        except Exception:
+            pass
 
     # ------------------------------------------------------------------ stepping
     def _state(self):
@@ -219,63 +341,77 @@ class Simulation:
         return np.asarray(sd.GetODE2Coordinates()), np.asarray(sd.GetODE2Coordinates_t())
 
     def _feet(self, q_e, v_e, jacobians: bool):
-        """Sole frames: R (2,3,3), p (2,3), v (2,3), w (2,3) [and Jacobians (2,6,40)]."""
+        """Sole frames: R (2,3,3), p (2,3), v (2,3), w (2,3) [and Jacobians (2,6,40)
+        of their world twists w.r.t. the Exudyn velocities]. Leaves Pinocchio's
+        ``data`` at this state (frames placements and velocities)."""
         import pinocchio as pin
 
         r = self.robot
-        q_pin = r.kinematics(q_e, v_e)
+        model, data = r.model, r.data
+        yaw, pitch, roll = q_e[3:6].tolist()
+        Rb = rotation_zyx(yaw, pitch, roll)
+        RT = Rb.T
+        RTE = RT @ angular_rate_map(yaw, pitch)
+        qp = self._qp
+        qp[0:3] = q_e[0:3]
+        qp[3:7] = quaternion_zyx(yaw, pitch, roll)
+        qp[7:] = q_e[N_BASE:]
+        vp = self._vp
+        vp[0:3] = RT @ v_e[0:3]
+        vp[3:6] = RTE @ v_e[3:6]
+        vp[6:] = v_e[N_BASE:]
+        pin.forwardKinematics(model, data, qp, vp)
         R = np.empty((2, 3, 3))
         p = np.empty((2, 3))
         v = np.empty((2, 3))
         w = np.empty((2, 3))
+        lwa = pin.LOCAL_WORLD_ALIGNED
         for k, f in enumerate(self._sole_fids):
-            M = r.data.oMf[f]
+            M = pin.updateFramePlacement(model, data, f)
             R[k] = M.rotation
             p[k] = M.translation
-            tw = pin.getFrameVelocity(r.model, r.data, f, pin.LOCAL_WORLD_ALIGNED)
+            tw = pin.getFrameVelocity(model, data, f, lwa)
             v[k] = tw.linear
             w[k] = tw.angular
         J = None
         if jacobians:
-            pin.computeJointJacobians(r.model, r.data, q_pin)
-            RT, RTE = r.velocity_map_blocks(q_e)
-            J = np.stack([r.frame_jacobian_exudyn(q_pin, f, RT, RTE) for f in self._sole_fids])
+            pin.computeJointJacobians(model, data, qp)
+            J = np.empty((2, 6, r.n))
+            for k, f in enumerate(self._sole_fids):
+                J[k] = pin.getFrameJacobian(model, data, f, lwa)
+            # Pinocchio's base velocity (pelvis frame) -> Exudyn's base rates
+            J[:, :, 0:3] = J[:, :, 0:3] @ RT
+            J[:, :, 3:6] = J[:, :, 3:6] @ RTE
         return R, p, v, w, J
 
     def _pre_step(self, mbs, t):
+        # Exudyn passes the END time of the step about to be solved; the coordinates
+        # are still those at its start ts.
+        ts = t - self.solver.it.currentStepSize
+        if ts >= self._until - 1e-9:
+            self._t_exu = ts
+            self.t = ts - self._t_offset
+            self._done.set()
+            self._go.wait()
+            self._go.clear()
+        if self._stop:
+            return False
         c0 = time.perf_counter()
-        q, v = self._state()
-        h = self.step_size
-        q_ref, dq_ref = self.targets.reference(t - self._t_offset + h)
+        sd = mbs.systemData
+        q = np.asarray(sd.GetODE2Coordinates())
+        v = np.asarray(sd.GetODE2Coordinates_t())
+        q_ref, dq_ref = self.targets.reference(t - self._t_offset)
         self.robot.servo_step(q, v, q_ref, dq_ref)
         R, p, vf, wf, J = self._feet(q, v, jacobians=True)
         res = self.contact.evaluate(R, p, vf, wf, update=True, linearize=True)
-        Jt = J.transpose(0, 2, 1)
-        Q = (Jt @ res.wrench[:, :, None]).sum(axis=0)[:, 0]
-        K = (Jt @ res.K @ J).sum(axis=0)
-        D = (Jt @ res.D @ J).sum(axis=0)
-        f = Q + K @ q + D @ v
+        K, D, f = _generalized_contact(J, res.wrench, res.K, res.D, q, v)
         obj = self._contact_obj
         mbs.SetObjectParameter(obj, "stiffnessMatrix", K)
         mbs.SetObjectParameter(obj, "dampingMatrix", D)
-        mbs.SetObjectParameter(obj, "forceVector", f)
+        mbs.SetObjectParameter(obj, "forceVector", f.tolist())
         self.stats["steps"] += 1
         self.stats["pre_step_s"] += time.perf_counter() - c0
         return True
-
-    def _integrate(self, duration: float) -> None:
-        n = max(int(round(duration / self.step_size)), 1)
-        it = self.solver.it
-        it.startTime = self._t_exu
-        it.endTime = self._t_exu + n * self.step_size
-        c0 = time.perf_counter()
-        ok = self.solver.SolveSteps(self.mbs, self.ss)
-        self.stats["solver_s"] += time.perf_counter() - c0
-        if not ok:
-            raise RuntimeError(f"the Exudyn solver failed to converge at t = {self.t:.4f} s")
-        self._t_exu = it.endTime
-        self.t = self._t_exu - self._t_offset
-        self._cache = None
 
     def advance(self, q_cmd, duration: float = 0.005) -> None:
         """Integrate ``duration`` [s] (a multiple of the step size) with the servo
@@ -293,7 +429,7 @@ class Simulation:
             raise ValueError(f"duration {duration} s must be a multiple of the step size "
                              f"{self.step_size} s")
         self.targets.command(q_cmd, self.t, duration)
-        self._integrate(duration)
+        self._run_until(self._t_exu + n * self.step_size)
 
     # ------------------------------------------------------------------ outputs
     def _evaluate_now(self):

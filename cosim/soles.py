@@ -219,7 +219,7 @@ class SoleContact:
     """The contact of ``n_feet`` identical soles with a terrain height field,
     with the per-point friction anchors as state."""
 
-    def __init__(self, sole: PointSole, terrain, n_feet: int = 2):
+    def __init__(self, sole: PointSole, terrain, n_feet: int = 2, compiled: bool | None = None):
         self.sole = sole
         self.terrain = terrain
         self.n_feet = int(n_feet)
@@ -230,6 +230,22 @@ class SoleContact:
         self.anchors = np.full((self.n_feet, 3, N), np.nan)
         self._same_points = bool(np.allclose(self.Pn, self.Pt))
         self._kt_safe = np.where(self.kt > 0, self.kt, 1.0)
+        # terrain parameters of the compiled kernel (flat plane or 1-mm grid)
+        from cosim.terrain import GridHeightField
+
+        self._kflat = bool(getattr(terrain, "flat", False))
+        if self._kflat:
+            self._kgrid, self._kx0, self._ky0, self._kdx = np.zeros((2, 2)), 0.0, 0.0, 1.0
+            self._kz0 = float(terrain.z0)
+        elif isinstance(terrain, GridHeightField):
+            self._kgrid, self._kx0, self._ky0, self._kdx = terrain.z, terrain.x0, terrain.y0, terrain.dx
+            self._kz0 = 0.0
+        else:
+            self._kgrid = None
+        can = _kernel is not None and (self._kflat or self._kgrid is not None)
+        if compiled and not can:
+            raise ValueError("the compiled contact kernel needs numba and a flat or grid terrain")
+        self.compiled = can if compiled is None else bool(compiled)
 
     def reset(self) -> None:
         self.anchors[:] = np.nan
@@ -240,6 +256,8 @@ class SoleContact:
         origins ``p`` (F, 3), origin velocities ``v`` (F, 3) and angular velocities
         ``w`` (F, 3), all in world axes. ``update``: advance the friction anchors
         (call once per integration step, at its start)."""
+        if self.compiled:
+            return self._evaluate_compiled(R, p, v, w, update, linearize)
         rn = R @ self.Pn  # (F, 3, N)
         rt = rn if self._same_points else R @ self.Pt
         pn = p[:, :, None] + rn
@@ -304,6 +322,25 @@ class SoleContact:
         K = D = None
         if linearize:
             K, D = self._tangent(rn, rt, nrm, active, slip)
+        return ContactResult(wrench, K, D, pn, forces, active, cop)
+
+    def _evaluate_compiled(self, R, p, v, w, update, linearize):
+        F, N = self.n_feet, self.sole.n_points
+        wrench = np.empty((F, 6))
+        K = np.empty((F, 6, 6))
+        D = np.empty((F, 6, 6))
+        pn = np.empty((F, 3, N))
+        forces = np.empty((F, 3, N))
+        active = np.empty((F, N), dtype=np.bool_)
+        cop = np.empty((F, 3))
+        _kernel(np.ascontiguousarray(R, dtype=float), np.ascontiguousarray(p, dtype=float),
+                np.ascontiguousarray(v, dtype=float), np.ascontiguousarray(w, dtype=float),
+                self.Pn, self.Pt, self.kn, self.kt, self.dn, self.dt, float(self.sole.mu),
+                self.anchors, bool(update), bool(linearize), self._kflat, self._kz0,
+                self._kgrid, self._kx0, self._ky0, self._kdx, wrench, K, D, pn, forces,
+                active, cop)
+        if not linearize:
+            K = D = None
         return ContactResult(wrench, K, D, pn, forces, active, cop)
 
     def _tangent(self, rn, rt, nrm, active, slip):
@@ -376,3 +413,195 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     c[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
     c[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
     return c
+
+
+# ------------------------------------------------------------ compiled contact kernel
+# The same contact law as SoleContact.evaluate (numpy), written as loops for numba:
+# one call per integration step instead of ~60 numpy calls (tests compare the two).
+try:  # pragma: no cover - exercised when numba is installed (a declared dependency)
+    import numba as _numba
+
+    _njit = _numba.njit(cache=True, fastmath=False, nogil=True)
+except Exception:  # pragma: no cover
+    _njit = None
+
+
+def _kernel_py(R, p, v, w, Pn, Pt, kn, kt, dn, dt, mu, anchors, update, linearize,
+               flat, z0, grid, x0, y0, dxg, wrench, K, D, pn_out, forces, active, cop):
+    F = R.shape[0]
+    N = Pn.shape[1]
+    nxg = grid.shape[0]
+    nyg = grid.shape[1]
+    for f in range(F):
+        for a in range(6):
+            wrench[f, a] = 0.0
+            for b in range(6):
+                K[f, a, b] = 0.0
+                D[f, a, b] = 0.0
+        czx = 0.0
+        czy = 0.0
+        czz = 0.0
+        fzs = 0.0
+        for i in range(N):
+            rn0 = R[f, 0, 0] * Pn[0, i] + R[f, 0, 1] * Pn[1, i] + R[f, 0, 2] * Pn[2, i]
+            rn1 = R[f, 1, 0] * Pn[0, i] + R[f, 1, 1] * Pn[1, i] + R[f, 1, 2] * Pn[2, i]
+            rn2 = R[f, 2, 0] * Pn[0, i] + R[f, 2, 1] * Pn[1, i] + R[f, 2, 2] * Pn[2, i]
+            rt0 = R[f, 0, 0] * Pt[0, i] + R[f, 0, 1] * Pt[1, i] + R[f, 0, 2] * Pt[2, i]
+            rt1 = R[f, 1, 0] * Pt[0, i] + R[f, 1, 1] * Pt[1, i] + R[f, 1, 2] * Pt[2, i]
+            rt2 = R[f, 2, 0] * Pt[0, i] + R[f, 2, 1] * Pt[1, i] + R[f, 2, 2] * Pt[2, i]
+            px = p[f, 0] + rn0
+            py = p[f, 1] + rn1
+            pz = p[f, 2] + rn2
+            pn_out[f, 0, i] = px
+            pn_out[f, 1, i] = py
+            pn_out[f, 2, i] = pz
+            tx = p[f, 0] + rt0
+            ty = p[f, 1] + rt1
+            tz = p[f, 2] + rt2
+            vnx = v[f, 0] + w[f, 1] * rn2 - w[f, 2] * rn1
+            vny = v[f, 1] + w[f, 2] * rn0 - w[f, 0] * rn2
+            vnz = v[f, 2] + w[f, 0] * rn1 - w[f, 1] * rn0
+            vtx = v[f, 0] + w[f, 1] * rt2 - w[f, 2] * rt1
+            vty = v[f, 1] + w[f, 2] * rt0 - w[f, 0] * rt2
+            vtz = v[f, 2] + w[f, 0] * rt1 - w[f, 1] * rt0
+            if flat:
+                h = z0
+                n0 = 0.0
+                n1 = 0.0
+                n2 = 1.0
+            else:
+                uu = (px - x0) / dxg
+                vv = (py - y0) / dxg
+                uu = min(max(uu, 0.0), nxg - 1.000001)
+                vv = min(max(vv, 0.0), nyg - 1.000001)
+                ii = int(uu)
+                jj = int(vv)
+                fu = uu - ii
+                fv = vv - jj
+                z00 = grid[ii, jj]
+                z01 = grid[ii, jj + 1]
+                z10 = grid[ii + 1, jj]
+                z11 = grid[ii + 1, jj + 1]
+                ca = z10 - z00
+                cb = z01 - z00
+                cc = z11 - z10 - z01 + z00
+                h = z00 + ca * fu + cb * fv + cc * fu * fv
+                hx = (ca + cc * fv) / dxg
+                hy = (cb + cc * fu) / dxg
+                inv = 1.0 / np.sqrt(1.0 + hx * hx + hy * hy)
+                n0 = -hx * inv
+                n1 = -hy * inv
+                n2 = inv
+            depth = (h - pz) * n2
+            vdn = vnx * n0 + vny * n1 + vnz * n2
+            fn = kn[i] * depth - dn[i] * vdn
+            act = depth > 0.0 and fn > 0.0
+            active[f, i] = act
+            if not act:
+                fn = 0.0
+                for c in range(3):
+                    forces[f, c, i] = 0.0
+                if update:
+                    anchors[f, 0, i] = np.nan
+                    anchors[f, 1, i] = np.nan
+                    anchors[f, 2, i] = np.nan
+                continue
+            if np.isnan(anchors[f, 0, i]):
+                ax, ay, az = tx, ty, tz
+            else:
+                ax, ay, az = anchors[f, 0, i], anchors[f, 1, i], anchors[f, 2, i]
+            ux = tx - ax
+            uy = ty - ay
+            uz = tz - az
+            if flat:
+                ftx = -kt[i] * ux - dt[i] * vtx
+                fty = -kt[i] * uy - dt[i] * vty
+                ftz = 0.0
+            else:
+                un = ux * n0 + uy * n1 + uz * n2
+                vtn = vtx * n0 + vty * n1 + vtz * n2
+                ftx = -kt[i] * (ux - un * n0) - dt[i] * (vtx - vtn * n0)
+                fty = -kt[i] * (uy - un * n1) - dt[i] * (vty - vtn * n1)
+                ftz = -kt[i] * (uz - un * n2) - dt[i] * (vtz - vtn * n2)
+            ftn = np.sqrt(ftx * ftx + fty * fty + ftz * ftz)
+            lim = mu * fn
+            slip = ftn > lim
+            if slip:
+                s = lim / max(ftn, 1e-300)
+                ftx *= s
+                fty *= s
+                ftz *= s
+            if update:
+                if slip and kt[i] > 0.0:
+                    anchors[f, 0, i] = tx + ftx / kt[i]
+                    anchors[f, 1, i] = ty + fty / kt[i]
+                    anchors[f, 2, i] = tz + ftz / kt[i]
+                else:
+                    anchors[f, 0, i] = ax
+                    anchors[f, 1, i] = ay
+                    anchors[f, 2, i] = az
+            fnx = fn * n0
+            fny = fn * n1
+            fnz = fn * n2
+            forces[f, 0, i] = fnx + ftx
+            forces[f, 1, i] = fny + fty
+            forces[f, 2, i] = fnz + ftz
+            wrench[f, 0] += fnx + ftx
+            wrench[f, 1] += fny + fty
+            wrench[f, 2] += fnz + ftz
+            wrench[f, 3] += rn1 * fnz - rn2 * fny + rt1 * ftz - rt2 * fty
+            wrench[f, 4] += rn2 * fnx - rn0 * fnz + rt2 * ftx - rt0 * ftz
+            wrench[f, 5] += rn0 * fny - rn1 * fnx + rt0 * fty - rt1 * ftx
+            fzi = fnz + ftz
+            czx += px * fzi
+            czy += py * fzi
+            czz += pz * fzi
+            fzs += fzi
+            if linearize:
+                # normal: b = [n; rn x n], weight k_n / d_n
+                b3 = rn1 * n2 - rn2 * n1
+                b4 = rn2 * n0 - rn0 * n2
+                b5 = rn0 * n1 - rn1 * n0
+                bb = (n0, n1, n2, b3, b4, b5)
+                for a in range(6):
+                    for c in range(6):
+                        K[f, a, c] += kn[i] * bb[a] * bb[c]
+                        D[f, a, c] += dn[i] * bb[a] * bb[c]
+                if not slip:
+                    # tangential: G^T G - c c^T, c = [n; rt x n]
+                    r2 = rt0 * rt0 + rt1 * rt1 + rt2 * rt2
+                    c3 = rt1 * n2 - rt2 * n1
+                    c4 = rt2 * n0 - rt0 * n2
+                    c5 = rt0 * n1 - rt1 * n0
+                    cv = (n0, n1, n2, c3, c4, c5)
+                    # skew [rt]x
+                    S = ((0.0, -rt2, rt1), (rt2, 0.0, -rt0), (-rt1, rt0, 0.0))
+                    rr = (rt0, rt1, rt2)
+                    for a in range(3):
+                        K[f, a, a] += kt[i]
+                        D[f, a, a] += dt[i]
+                        for c in range(3):
+                            K[f, a, 3 + c] -= kt[i] * S[a][c]
+                            D[f, a, 3 + c] -= dt[i] * S[a][c]
+                            K[f, 3 + a, c] += kt[i] * S[a][c]
+                            D[f, 3 + a, c] += dt[i] * S[a][c]
+                            g = -rr[a] * rr[c]
+                            if a == c:
+                                g += r2
+                            K[f, 3 + a, 3 + c] += kt[i] * g
+                            D[f, 3 + a, 3 + c] += dt[i] * g
+                    for a in range(6):
+                        for c in range(6):
+                            K[f, a, c] -= kt[i] * cv[a] * cv[c]
+                            D[f, a, c] -= dt[i] * cv[a] * cv[c]
+        if fzs > 0.0:
+            cop[f, 0] = czx / fzs
+            cop[f, 1] = czy / fzs
+            cop[f, 2] = czz / fzs
+        else:
+            cop[f, 0] = np.nan
+            cop[f, 1] = np.nan
+            cop[f, 2] = np.nan
+
+
+_kernel = _njit(_kernel_py) if _njit is not None else None
