@@ -34,7 +34,7 @@ PAPER_OUTCOME = {
 ROW_KEYS = (
     "scenario", "terrain", "mode", "sole", "seed", "success", "paper_success", "agrees_with_paper",
     "fell", "plan_completed", "non_sole_contact", "com_rms_error_m", "zmp_rms_error_m",
-    "max_zmp_outside_support_m", "final_com_error_m", "observer_com_rms_error_m",
+    "max_zmp_outside_support_m", "min_zmp_margin_m", "final_com_error_m", "observer_com_rms_error_m",
     "min_pelvis_height_m", "sim_time_s", "wall_time_s", "rtf", "failure", "error",
 )
 

@@ -26,8 +26,15 @@ Definitions:
 - *true support polygon*: convex hull (in x, y) of the footprints
   (``foot_length`` × ``foot_width`` rectangles centred on the sole frame, at the
   sole's true pose) of the feet carrying more than ``min_foot_fz``.
-- ``max_zmp_outside_support_m``: the largest distance of the measured ZMP outside
-  that polygon (0 when it stays inside).
+- ``max_zmp_outside_support_m``: the largest distance outside that polygon of the
+  ZMP the robot *measures* (the controller's ``zmp_meas``, from its ankle F/T
+  sensors; the true ZMP when the log lacks it), 0 when it stays inside. (The
+  true ZMP of the contact forces cannot leave the contact area, so this catches
+  sensing/estimation errors and a foot that has slid or tipped away from where
+  the robot thinks it is.)
+- ``min_zmp_margin_m``: the smallest signed distance of the *true* ZMP to the
+  edge of the true support polygon (> 0 inside; ≈ 0 means the robot is tipping
+  over an edge of its feet).
 - ``com_rms_error_m`` / ``zmp_rms_error_m``: RMS over ticks of the horizontal
   distance true COM → ``com_ref`` and measured ZMP → ``zmp_ref``.
 - ``observer_com_rms_error_m``: RMS of controller's COM estimate → true COM
@@ -39,7 +46,7 @@ Definitions:
 - ``rtf``: simulated seconds per wall-clock second.
 
 Public API: ``compute_metrics(...) -> Metrics``, ``measured_zmp``,
-``footprint_corners``, ``convex_hull``, ``distance_outside``.
+``footprint_corners``, ``convex_hull``, ``distance_outside``, ``support_margin``.
 """
 from __future__ import annotations
 
@@ -66,6 +73,7 @@ class Metrics:
     zmp_rms_error_m: float
     max_zmp_outside_support_m: float
     observer_com_rms_error_m: float
+    min_zmp_margin_m: float
     min_pelvis_height_m: float
     sim_time_s: float
     wall_time_s: float
@@ -146,6 +154,23 @@ def distance_outside(point, hull) -> float:
     return best
 
 
+def support_margin(point, hull) -> float:
+    """Signed distance (m) of a 2-D point to the edge of a CCW convex polygon:
+    > 0 inside (distance to the nearest edge), < 0 outside."""
+    out = distance_outside(point, hull)
+    if out > 0 or len(hull) < 3:
+        return -out
+    p = np.asarray(point, float)
+    h = np.asarray(hull, float)
+    best = np.inf
+    for i in range(len(h)):
+        a, b = h[i], h[(i + 1) % len(h)]
+        e = b - a
+        s = np.clip(np.dot(p - a, e) / max(np.dot(e, e), 1e-300), 0.0, 1.0)
+        best = min(best, float(np.linalg.norm(p - (a + s * e))))
+    return best
+
+
 def _rms(x) -> float:
     x = np.asarray(x, float)
     x = x[np.isfinite(x)]
@@ -195,19 +220,28 @@ def compute_metrics(
                        truth["left.cop"], min_total_fz)
     zmp_err = np.linalg.norm(zmp - zmp_ref, axis=1)
 
-    outside = np.zeros(n)
+    zmp_seen = zmp
+    if "zmp_meas" in ctrl and len(ctrl["zmp_meas"]) == n:
+        zmp_seen = np.asarray(ctrl["zmp_meas"], float)[:, :2]
+    outside = np.full(n, np.nan)
+    margin = np.full(n, np.nan)
     for k in range(n):
-        if not np.all(np.isfinite(zmp[k])):
-            outside[k] = np.nan
-            continue
         corners = [
             footprint_corners(truth[f"{f}.sole_pos"][k], truth[f"{f}.sole_R"][k], foot_length, foot_width)
             for f in FEET
             if truth[f"{f}.force"][k][2] > min_foot_fz
         ]
-        outside[k] = distance_outside(zmp[k], convex_hull(np.vstack(corners))) if corners else np.nan
+        if not corners:
+            continue
+        hull = convex_hull(np.vstack(corners))
+        if np.all(np.isfinite(zmp_seen[k])):
+            outside[k] = distance_outside(zmp_seen[k], hull)
+        if np.all(np.isfinite(zmp[k])):
+            margin[k] = support_margin(zmp[k], hull)
     finite = outside[np.isfinite(outside)]
     max_out = float(finite.max()) if finite.size else float("nan")
+    finite = margin[np.isfinite(margin)]
+    min_margin = float(finite.min()) if finite.size else float("nan")
 
     obs_err = float("nan")
     if "com_meas" in ctrl and len(ctrl["com_meas"]) == n:
@@ -239,6 +273,7 @@ def compute_metrics(
         zmp_rms_error_m=_rms(zmp_err),
         max_zmp_outside_support_m=max_out,
         observer_com_rms_error_m=obs_err,
+        min_zmp_margin_m=min_margin,
         min_pelvis_height_m=min_pelvis,
         sim_time_s=sim_time,
         wall_time_s=float(wall_time_s),

@@ -24,7 +24,7 @@ from cosim.scenario import MODES
 from cosim.scenario import SOLE_KINDS as SOLES
 
 SUMMARY_KEYS = ("success", "fell", "com_rms_error_m", "zmp_rms_error_m",
-                "max_zmp_outside_support_m", "final_com_error_m", "observer_com_rms_error_m",
+                "max_zmp_outside_support_m", "min_zmp_margin_m", "final_com_error_m", "observer_com_rms_error_m",
                 "sim_time_s", "wall_time_s", "rtf")
 
 

@@ -53,6 +53,9 @@ def test_standing_known_errors_and_success():
     assert m.zmp_rms_error_m == pytest.approx(0.01, abs=1e-12)
     assert m.observer_com_rms_error_m == pytest.approx(0.02, abs=1e-12)
     assert m.max_zmp_outside_support_m == 0.0
+    # True ZMP at (0, 0); the hull of both feet spans x in [-0.112, 0.112] and y in
+    # [-0.15, 0.15]: the nearest edges are the toe and heel lines, 0.112 m away.
+    assert m.min_zmp_margin_m == pytest.approx(FOOT_LENGTH / 2)
     assert m.final_com_error_m == pytest.approx(0.02)
     assert m.min_pelvis_height_m == pytest.approx(0.70)
     assert m.rtf == pytest.approx(2.0)
@@ -79,7 +82,7 @@ def test_failures_are_detected_and_named():
 
 
 def test_zmp_outside_single_support_foot():
-    truth, ctrl = standing_logs()
+    truth, ctrl = standing_logs()  # no controller zmp_meas: the true ZMP is checked
     # Single support on the right foot, its CoP 3 cm ahead of the toe: 3 cm outside.
     truth["left.force"][10] = 0.0
     truth["right.force"][10] = [0.0, 0.0, MG]
@@ -138,3 +141,28 @@ def test_bad_logs_raise_clear_errors():
     ctrl["com_ref"] = ctrl["com_ref"][:-1]
     with pytest.raises(ValueError, match="same ticks"):
         compute_metrics(truth, ctrl, [0, 0], True, 1.0)
+
+
+def test_measured_zmp_of_the_controller_against_true_support():
+    truth, ctrl = standing_logs()
+    # The controller believes the ZMP is 4 cm beyond the toes at tick 5 (e.g. its
+    # foot estimate is off), while the true contact ZMP stays at the centre.
+    ctrl["zmp_meas"] = np.zeros((100, 2))
+    ctrl["zmp_meas"][5] = [FOOT_LENGTH / 2 + 0.04, 0.0]
+    # At tick 7 only the right foot carries load, with its CoP 1 cm inside the toe edge.
+    truth["left.force"][7] = 0.0
+    truth["right.force"][7] = [0.0, 0.0, MG]
+    truth["right.cop"][7] = [FOOT_LENGTH / 2 - 0.01, -0.085, 0.0]
+    m = compute_metrics(truth, ctrl, [0, 0], True, 1.0)
+    assert m.max_zmp_outside_support_m == pytest.approx(0.04)
+    assert m.min_zmp_margin_m == pytest.approx(0.01)
+
+
+def test_support_margin_signs():
+    from cosim.metrics import support_margin
+
+    hull = convex_hull([[0, 0], [2, 0], [2, 1], [0, 1]])
+    assert support_margin([1.0, 0.5], hull) == pytest.approx(0.5)
+    assert support_margin([1.9, 0.5], hull) == pytest.approx(0.1)
+    assert support_margin([3.0, 0.5], hull) == pytest.approx(-1.0)
+    assert support_margin([2.0, 0.5], hull) == 0.0
