@@ -57,6 +57,7 @@ import math
 import os
 import sys
 import tempfile
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -475,6 +476,8 @@ class PatchContact:
         self.anchor = None  # (np, 3) world
         self.n_force_calls = 0
         self.n_jac_calls = 0
+        self.t_force = 0.0  # wall time spent in generalized_force / jacobian, s
+        self.t_jac = 0.0
 
     # terrain
     def height_normal(self, x):
@@ -527,6 +530,7 @@ class PatchContact:
 
     def generalized_force(self, q, q_t) -> np.ndarray:
         """Q (7 + m): generalized contact force on [p, e, η]."""
+        t0 = time.perf_counter()
         self.n_force_calls += 1
         st, R, G, r = self.evaluate(q, q_t)
         f_loc = st.force @ R  # rows R^T f
@@ -534,17 +538,20 @@ class PatchContact:
         Q[:3] = st.force.sum(axis=0)
         Q[3:7] = G.T @ _cross_rows(r, f_loc).sum(axis=0)
         Q[7:] = f_loc.reshape(-1) @ self.P2
+        self.t_force += time.perf_counter() - t0
         return Q
 
     def jacobian(self, q, q_t, f_q: float, f_qt: float) -> np.ndarray:
         """f_q · (−∂Q/∂q) + f_qt · (−∂Q/∂q̇), approximated by Bᵀ K B and Bᵀ D B with
         the stick stiffness of the patches in contact (geometric terms dropped)."""
+        t0 = time.perf_counter()
         self.n_jac_calls += 1
         nq = 7 + self.m
         R, G, r, x, v = self.kinematics(q, q_t)
         h, n = self.height_normal(x)
         act = (h - x[:, 2]) * n[:, 2] > 0.0
         if not np.any(act):
+            self.t_jac += time.perf_counter() - t0
             return np.zeros((nq, nq))
         r, n = r[act], n[act]
         k = len(r)
@@ -558,7 +565,9 @@ class PatchContact:
         Dp = self.dn[act, None, None] * nn + self.dt[act, None, None] * tt
         W = f_q * Kp + f_qt * Dp
         WB = np.matmul(W, B)  # (k, 3, nq)
-        return B.reshape(-1, nq).T @ WB.reshape(-1, nq)
+        J = B.reshape(-1, nq).T @ WB.reshape(-1, nq)
+        self.t_jac += time.perf_counter() - t0
+        return J
 
     def update_anchors(self, q, q_t) -> ContactState:
         """Once per step: move the anchors of slipping patches to the Coulomb cone and
@@ -624,6 +633,7 @@ class FFRFSole:
         self.name = str(name)
         self.contact = None
         self.mbs = None
+        self.t_pre_step = 0.0  # wall time in pre_step, s
 
     def add_to(self, mbs, position, rotation=None, gravity=(0.0, 0.0, -GRAVITY), ground_shift: float = 0.0):
         """Add the sole with its frame (top-face centre) at ``position`` (world, m) and
@@ -693,8 +703,11 @@ class FFRFSole:
 
     def pre_step(self, mbs=None) -> ContactState:
         """Anchor update of the tangential law; call once at the start of every step."""
+        t0 = time.perf_counter()
         q, q_t = self.coordinates(mbs)
-        return self.contact.update_anchors(q, q_t)
+        st = self.contact.update_anchors(q, q_t)
+        self.t_pre_step += time.perf_counter() - t0
+        return st
 
     def contact_state(self, mbs=None) -> ContactState:
         q, q_t = self.coordinates(mbs)
