@@ -137,9 +137,11 @@ class SimulatedSensors:
         """
         ft = []
         for (R_s, p_s), (_, p_sole), w in zip(ft_frames, sole_frames, sole_wrenches):
-            f = w[0:3]
-            tau = w[3:6] + np.cross(p_sole - p_s, f)
-            ft.append(np.concatenate([R_s.T @ f, R_s.T @ tau]))
+            fx, fy, fz = w[0], w[1], w[2]
+            dx, dy, dz = (p_sole - p_s).tolist()
+            wt = np.array([fx, fy, fz, w[3] + dy * fz - dz * fy, w[4] + dz * fx - dx * fz,
+                           w[5] + dx * fy - dy * fx]).reshape(2, 3)
+            ft.append((wt @ R_s).ravel())  # rows: R_s^T f, R_s^T tau
         R_imu = np.array(R_W_imu, dtype=float)
         gyro = R_imu.T @ np.asarray(omega_W_imu, dtype=float)
         q = np.array(q, dtype=float)

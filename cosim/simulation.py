@@ -41,7 +41,8 @@ Reset: the base is placed so that both soles are level (the posture's foot
 orientation, yaw ``base_xy_yaw[2]``), their midpoint at ``base_xy_yaw[:2]``, the
 contact points that meet the highest terrain just touching, then lowered by the
 sole's static compression under half the weight; then the robot settles for
-``settle_time`` (default 0.5 s) with the servos holding ``q_joints``. The clock is
+``settle_time`` (default 1.5 s: the slowest mode, the body swaying on the compliant
+ankles and soles at ~1.3 Hz, has decayed by then) with the servos holding ``q_joints``. The clock is
 then reset: ``t = 0`` after settling.
 """
 from __future__ import annotations
@@ -60,6 +61,10 @@ DEFAULT_STEP = 1.0e-3  # s
 RUN_HORIZON = 1.0e5  # s, end time handed to Exudyn (the caller decides when to stop)
 SPECTRAL_RADIUS = 0.8
 NEWTON_RELATIVE_TOLERANCE = 1e-5
+# residual units are N and N·m; the contact object's K q - f cancels terms of up to
+# ~1e7 N (rigid sole) with round-off ~1e-9 N, so Exudyn's default 1e-10 is below
+# the noise floor and made Newton fail when standing still
+NEWTON_ABSOLUTE_TOLERANCE = 1e-7
 FEET = ("right", "left")
 SOLE_FRAMES = ("r_sole", "l_sole")
 FT_FRAMES = ("r_ankle_ft", "l_ankle_ft")
@@ -134,7 +139,7 @@ class Simulation:
     def __init__(self, sole: str = "bed", terrain="flat", sole_model=None,
                  noise: SensorNoise | None = None, seed: int = 0,
                  step_size: float | None = None, servo_gains: ServoGains | None = None,
-                 settle_time: float = 0.5):
+                 settle_time: float = 1.5):
         if sole not in SOLE_BUILDERS:
             raise ValueError(f"sole {sole!r} is unknown; allowed: {', '.join(sorted(SOLE_BUILDERS))}")
         h = DEFAULT_STEP if step_size is None else step_size
@@ -250,11 +255,12 @@ class Simulation:
         ti.generalizedAlpha.spectralRadius = SPECTRAL_RADIUS
         ti.newton.useModifiedNewton = True
         ti.newton.relativeTolerance = NEWTON_RELATIVE_TOLERANCE
+        ti.newton.absoluteTolerance = NEWTON_ABSOLUTE_TOLERANCE
         ti.adaptiveStep = True
-        ss.solutionSettings.writeSolutionToFile = False
-        ss.solutionSettings.sensorsWritePeriod = 1e10
-        ss.displayComputationTime = False
-        ss.displayStatistics = False
+        ss.solution.file.write = False
+        ss.solution.sensors.writePeriod = 1e10
+        ss.show.computationTime = False
+        ss.show.statistics = False
         self.ss = ss
         self.solver = exu.MainSolverImplicitSecondOrder()
         self.solver.InitializeSolver(mbs, ss)
@@ -436,8 +442,11 @@ class Simulation:
         """Kinematics and exact contact at the current state (cached per time)."""
         if self._cache is not None:
             return self._cache
+        import pinocchio as pin
+
         q, v = self._state()
         R, p, vf, wf, _ = self._feet(q, v, jacobians=False)
+        pin.updateFramePlacements(self.robot.model, self.robot.data)
         res = self.contact.evaluate(R, p, vf, wf, update=False, linearize=False)
         self._cache = (q.copy(), v.copy(), R, p, res)
         return self._cache
@@ -474,12 +483,11 @@ class Simulation:
         q, v, R, p, res = self._evaluate_now()
         r = self.robot
         d = r.data
-        com = np.array(pin.centerOfMass(r.model, d, r.to_pinocchio(q)))
+        com = np.array(pin.centerOfMass(r.model, d, self._qp, False))
         pel = d.oMf[self._pelvis_fid]
         names, fids, corners = self._body_boxes
-        Rb = np.stack([d.oMf[f].rotation for f in fids])
-        pb = np.stack([d.oMf[f].translation for f in fids])
-        cw = pb[:, None, :] + np.einsum("bij,bkj->bki", Rb, corners)
+        H = np.array([d.oMf[f].homogeneous for f in fids])  # (B, 4, 4)
+        cw = H[:, None, :3, 3] + corners @ H[:, :3, :3].transpose(0, 2, 1)  # (B, 8, 3)
         hb = self.terrain.height(cw[..., 0], cw[..., 1])
         below = (cw[..., 2] < hb).any(axis=1)
         out = {

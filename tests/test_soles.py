@@ -1,0 +1,188 @@
+"""Simulated soles: the bed matches the FEM's K6, the contact law and its tangents."""
+import numpy as np
+import pytest
+
+from cosim.exudyn_robot import rotation_zyx
+from cosim.soles import SOLE_BUILDERS, SoleContact, bed_sole, build_sole, rigid_sole
+from cosim.terrain import as_height_field
+from sole_fem.ground import GravelGround
+from sole_fem.model import SoleModel
+
+
+@pytest.fixture(scope="module")
+def sole_model():
+    return SoleModel.default()
+
+
+@pytest.fixture(scope="module")
+def bed(sole_model):
+    return bed_sole(sole_model)
+
+
+def test_bed_stiffness_matches_K6_within_5_percent(bed, sole_model):
+    """Every entry of the bed's 6×6 at the sole-frame origin against the FEM K6,
+    relative to sqrt(K_ii K_jj) (couplings included); diagonals relative."""
+    K = bed.stiffness6()
+    K6 = sole_model.K6
+    d = np.diag(K6)
+    scale = np.sqrt(np.outer(d, d))
+    assert np.max(np.abs(K - K6) / scale) < 0.05
+    np.testing.assert_array_less(np.abs(np.diag(K) / d - 1.0), 0.05)
+    # the x/pitch and y/roll couplings are what the shear-centre lever reproduces
+    assert K[0, 4] == pytest.approx(K6[0, 4], rel=0.05)
+    assert K[1, 3] == pytest.approx(K6[1, 3], rel=0.05)
+    np.testing.assert_allclose(K, K.T, atol=1e-9 * np.abs(K).max())
+
+
+def test_bed_geometry_pitch_and_damping(bed, sole_model):
+    dx, dy = bed.meta["pitch"]
+    assert dx <= 0.020 and dy <= 0.020  # no coarser than the gravel stones
+    assert bed.n_points == 84
+    np.testing.assert_allclose(bed.p_normal[:, 2], -sole_model.thickness)
+    assert -sole_model.thickness < bed.meta["z_t"] < 0
+    # contact points stay inside the footprint
+    assert np.all(np.abs(bed.p_normal[:, 0]) < sole_model.length / 2)
+    assert np.all(np.abs(bed.p_normal[:, 1]) < sole_model.width / 2)
+    # stiffness-proportional damping, positive
+    tau = bed.d_n / bed.k_n
+    np.testing.assert_allclose(tau, tau[0])
+    assert 0 < tau[0] < 0.01
+
+
+def test_rigid_sole_is_stiff_and_reaches_the_edges():
+    s = rigid_sole()
+    K = s.stiffness6()
+    assert K[2, 2] == pytest.approx(1e7)
+    assert s.thickness == 0.0
+    assert np.abs(s.p_normal[:, 0]).max() == pytest.approx(0.112)
+    assert np.abs(s.p_normal[:, 1]).max() == pytest.approx(0.065)
+    assert max(s.meta["pitch"]) <= 0.020
+
+
+def test_registry_and_errors(sole_model):
+    assert set(SOLE_BUILDERS) >= {"bed", "rigid"}
+    assert build_sole("rigid").kind == "rigid"
+    assert build_sole("bed", sole_model=sole_model).kind == "bed"
+    with pytest.raises(ValueError, match="unknown; allowed: bed, rigid"):
+        build_sole("ffrf-not-yet")
+    with pytest.raises(ValueError, match="SoleModel"):
+        bed_sole(sole_model="default")
+
+
+def _pose(dx):
+    """Sole-frame pose (R (1,3,3), p (1,3)) from a 6-vector [p; small rotation]."""
+    return rotation_zyx(dx[5], dx[4], dx[3])[None], np.asarray(dx[:3], float)[None]
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_static_compression_and_tilt(bed, sole_model, compiled):
+    """Pressing the bed down by 1 mm gives K_zz·1 mm; a small pitch gives K_ryry·θ."""
+    c = SoleContact(bed, as_height_field("flat"), n_feet=1, compiled=compiled)
+    z = np.zeros((1, 3))
+    H = sole_model.thickness
+    R, p = _pose([0, 0, H - 1e-3, 0, 0, 0])
+    r = c.evaluate(R, p, z, z, update=True)
+    np.testing.assert_allclose(r.wrench[0], [0, 0, sole_model.K6[2, 2] * 1e-3, 0, 0, 0],
+                               atol=1e-6)
+    np.testing.assert_allclose(r.cop[0], [0, 0, -1e-3], atol=1e-9)
+    c.reset()
+    th = 2e-3  # rad, small enough that no point lifts off at 1 mm compression
+    R, p = _pose([0, 0, H - 1e-3, 0, th, 0])
+    r = c.evaluate(R, p, z, z, update=True)
+    assert r.active.all()
+    # restoring pitch moment of the normal springs ≈ -(K_ryry - lever part) θ
+    K = bed.stiffness6()
+    assert r.wrench[0, 4] == pytest.approx(-(K[4, 4] - bed.meta["z_t"] ** 2 * K[0, 0]) * th,
+                                           rel=0.02)
+
+
+@pytest.mark.parametrize("terrain", ["flat", "gravel"])
+@pytest.mark.parametrize("compiled", [False, True])
+def test_tangent_matches_finite_differences(bed, terrain, compiled):
+    """K and D of ContactResult are the derivatives of the wrench (anchors fixed)."""
+    g = GravelGround(seed=3, extent=(-0.2, 0.2, -0.2, 0.2))
+    hf = as_height_field("flat" if terrain == "flat" else g)
+    z0 = 0.0 if terrain == "flat" else g.z
+    c = SoleContact(bed, hf, n_feet=1, compiled=compiled)
+    x0 = np.array([0.003, -0.002, z0 + bed.thickness - 0.003, 0.004, -0.003, 0.01])
+    R, p = _pose(x0)
+    v0 = np.array([[1e-3, -2e-3, -5e-4]])
+    w0 = np.array([[2e-3, 1e-3, -3e-3]])
+    c.evaluate(R, p, v0, w0, update=True)  # place anchors
+    shift = np.array([1e-5, 5e-6, 0])  # small: every loaded point keeps sticking
+    r = c.evaluate(R, p + shift, v0, w0, update=False)
+    assert r.active.sum() > 5
+    x1 = x0 + np.r_[shift, 0, 0, 0]
+
+    def wrench_at(dx, dv):
+        # rotation perturbation about world axes: R = exp(dθ) R1
+        Rr = rotation_zyx(dx[5], dx[4], dx[3]) @ _pose(x1)[0][0]
+        return c.evaluate(Rr[None], _pose(x1)[1] + dx[None, :3], v0 + dv[None, :3],
+                          w0 + dv[None, 3:], update=False, linearize=False).wrench[0]
+
+    Kfd = np.zeros((6, 6))
+    Dfd = np.zeros((6, 6))
+    for j in range(6):
+        e = np.zeros(6)
+        e[j] = 1e-8
+        Kfd[:, j] = -(wrench_at(e, np.zeros(6)) - wrench_at(-e, np.zeros(6))) / 2e-8
+        e[j] = 1e-5
+        Dfd[:, j] = -(wrench_at(np.zeros(6), e) - wrench_at(np.zeros(6), -e)) / 2e-5
+    scale = np.abs(r.K[0]).max()
+    # the tangent ignores the terrain curvature: exact on flat ground, close on gravel
+    tol = 1e-4 if terrain == "flat" else 0.05
+    assert np.abs(Kfd - r.K[0]).max() < tol * scale
+    np.testing.assert_allclose(Dfd, r.D[0], atol=1e-6 * np.abs(r.D[0]).max())
+
+
+def test_friction_sticks_then_slips(bed, sole_model):
+    """Below mu·F_z the sole sticks (force = shear stiffness × displacement); beyond,
+    the tangential force saturates at mu·F_z and the anchors move with the foot."""
+    c = SoleContact(bed, as_height_field("flat"), n_feet=1, compiled=False)
+    z = np.zeros((1, 3))
+    H = sole_model.thickness
+    R, p = _pose([0, 0, H - 5e-4, 0, 0, 0])
+    r0 = c.evaluate(R, p, z, z, update=True)
+    fz = r0.wrench[0, 2]
+    kx = bed.k_t.sum()
+    small = 1e-5
+    r = c.evaluate(R, p + [[small, 0, 0]], z, z, update=True)
+    assert r.wrench[0, 0] == pytest.approx(-kx * small, rel=1e-6)
+    big = 0.01  # 10 mm: far beyond mu F_z / k_x
+    r = c.evaluate(R, p + [[big, 0, 0]], z, z, update=True)
+    assert r.wrench[0, 0] == pytest.approx(-bed.mu * fz, rel=1e-9)
+    # after slipping, the anchors sit where the springs give mu F_z: moving back a
+    # little sticks again and unloads the springs
+    r = c.evaluate(R, p + [[big - small, 0, 0]], z, z, update=True)
+    assert r.wrench[0, 0] == pytest.approx(-bed.mu * fz + kx * small, rel=1e-9)
+    # lifted off: no force, anchors cleared
+    R, p = _pose([0, 0, H + 1e-3, 0, 0, 0])
+    r = c.evaluate(R, p, z, z, update=True)
+    np.testing.assert_array_equal(r.wrench, 0.0)
+    assert np.isnan(c.anchors).all() and np.isnan(r.cop).all()
+
+
+@pytest.mark.parametrize("terrain", ["flat", "gravel"])
+def test_compiled_kernel_equals_numpy(bed, terrain):
+    g = GravelGround(seed=1, extent=(-0.3, 0.3, -0.3, 0.3))
+    hf = as_height_field("flat" if terrain == "flat" else g)
+    dz = 0.0 if terrain == "flat" else g.z - 0.002
+    rng = np.random.default_rng(0)
+    for sole in (bed, rigid_sole()):
+        a = SoleContact(sole, hf, compiled=False)
+        b = SoleContact(sole, hf, compiled=True)
+        R = np.stack([rotation_zyx(*rng.normal(0, 0.02, 3)) for _ in range(2)])
+        p = np.array([[0.01, -0.08, sole.thickness - 0.002 + dz],
+                      [0.0, 0.09, sole.thickness - 0.0005 + dz]])
+        v = rng.normal(0, 0.01, (2, 3))
+        w = rng.normal(0, 0.05, (2, 3))
+        for k in range(3):
+            ra = a.evaluate(R, p + 0.001 * k, v, w, update=True)
+            rb = b.evaluate(R, p + 0.001 * k, v, w, update=True)
+            assert ra.active.any()
+            np.testing.assert_array_equal(ra.active, rb.active)
+            for name in ("wrench", "K", "D", "points", "forces", "cop"):
+                x, y = getattr(ra, name), getattr(rb, name)
+                np.testing.assert_allclose(x, y, rtol=1e-10, atol=1e-10 * np.nanmax(np.abs(x)),
+                                           err_msg=name)
+            np.testing.assert_allclose(a.anchors, b.anchors, atol=1e-14)
