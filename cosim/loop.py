@@ -201,7 +201,8 @@ def run_scenario(
     sole_model = sc.build_sole_model()
     noise = sc.build_noise()
 
-    sim = Simulation(sole=sole, terrain=terrain, sole_model=sole_model, noise=noise, seed=seed)
+    sim = Simulation(sole=sole, terrain=terrain, sole_model=sole_model, noise=noise, seed=seed,
+                     servo_gains=sc.build_servo_gains())
     ctrl = Controller(plan, sole_model, mode, controller_config)
     sim.reset(half_sitting_joints())
 
@@ -286,6 +287,7 @@ def run_scenario(
         "stopped_by_fall": fell_early,
         "mass_kg": float(getattr(sim, "mass", float("nan"))),
         "physics_step_s": getattr(sim, "step_size", None),
+        "servo": dict(sc.servo),
         "wall_split_s": {k: round(v, 3) for k, v in split.items()},
     }
     result = RunResult(sc.name, mode, sole, seed, m, log, error=error, n_ticks=n, info=info)

@@ -41,6 +41,12 @@ file, the ``[section] key`` and what is allowed. Schema (units in brackets)::
     preset = "default" | "none"        # sensor noise of the simulated sensors
     # further keys override fields of the simulator's noise dataclass
 
+    [servo]                            # joint servos (cosim.exudyn_robot.ServoGains)
+    velocity_feedforward = false       # feed the target velocity to the D term
+    torque_limits = true               # effort limits of the robot table
+    full_torque_error = 0.05           # [rad] error at which P reaches the limit
+    damping_ratio = 1.0                # [-]
+
     [run]
     settle_time = 2.0                  # [s] simulated after the plan's end
     control_period = 0.005             # [s] controller tick (HRP-4: 200 Hz)
@@ -75,7 +81,7 @@ SOLE_KINDS = ("bed", "rigid")
 TERRAIN_KINDS = ("flat", "gravel", "plank_to_gravel")
 NOISE_PRESETS = ("default", "none")
 
-_TOP_KEYS = {"name", "description", "plan", "terrain", "sole", "noise", "run"}
+_TOP_KEYS = {"name", "description", "plan", "terrain", "sole", "noise", "servo", "run"}
 
 # (type, check, description of what is allowed)
 _POS = (float, lambda v: v > 0, "a number > 0")
@@ -115,6 +121,14 @@ TERRAIN_KEYS = {
     "plank_to_gravel": {**_GRAVEL, "plank_length": _POS, "plank_height": _ANY, "width": _POS},
 }
 
+#: [servo] keys: fields of cosim.exudyn_robot.ServoGains (number or bool).
+SERVO_KEYS = {
+    "full_torque_error": _POS,
+    "damping_ratio": _NONNEG,
+    "torque_limits": "bool",
+    "velocity_feedforward": "bool",
+}
+
 RUN_KEYS = {
     "settle_time": _NONNEG,
     "control_period": _POS,
@@ -143,6 +157,7 @@ class Scenario:
     sole_model: str
     noise_preset: str
     noise: dict
+    servo: dict
     settle_time: float
     control_period: float
     fall_height: float
@@ -200,6 +215,17 @@ class Scenario:
             return make_noise(self.noise_preset, **self.noise)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"{self._where()}: [noise] {exc}") from exc
+
+    def build_servo_gains(self):
+        """``cosim.exudyn_robot.ServoGains`` from the [servo] table (None: simulator defaults)."""
+        if not self.servo:
+            return None
+        from cosim.exudyn_robot import ServoGains
+
+        try:
+            return ServoGains(**self.servo)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{self._where()}: [servo] {exc}") from exc
 
     def with_overrides(self, **changes) -> "Scenario":
         """A copy with some fields replaced (e.g. ``sole="rigid"``), validated."""
@@ -391,6 +417,21 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
         else:
             noise[key] = _check_value(where, "noise", key, value, _ANY if key.endswith("_bias") else _NONNEG)
 
+    # servo
+    servo_t = data.get("servo", {})
+    if not isinstance(servo_t, dict):
+        raise ValueError(f"{where}: [servo] must be a table")
+    servo = {}
+    for key, value in servo_t.items():
+        if key not in SERVO_KEYS:
+            raise ValueError(f"{where}: [servo] key {key!r} is unknown; allowed keys: {', '.join(sorted(SERVO_KEYS))}")
+        if SERVO_KEYS[key] == "bool":
+            if not isinstance(value, bool):
+                raise ValueError(f"{where}: [servo] {key} = {value!r} is invalid; allowed: true or false")
+            servo[key] = value
+        else:
+            servo[key] = _check_value(where, "servo", key, value, SERVO_KEYS[key])
+
     # run
     run_t = data.get("run", {})
     if not isinstance(run_t, dict):
@@ -407,6 +448,7 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
         sole_model=sole_model,
         noise_preset=preset,
         noise=noise,
+        servo=servo,
         settle_time=run["settle_time"],
         control_period=run["control_period"],
         fall_height=run["fall_height"],

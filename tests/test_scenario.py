@@ -177,3 +177,18 @@ def test_noise_options(tmp_path):
     text = GOOD.replace("[run]", "[noise]\nft_force_bias = [1.0, 2.0]\n[run]")
     with pytest.raises(ValueError, match=r"\[noise\] ft_force_bias = \[1.0, 2.0\] is invalid"):
         load_scenario(_write(tmp_path, text))
+
+
+def test_servo_options(tmp_path):
+    sc = load_scenario("paper_flat")
+    gains = sc.build_servo_gains()
+    assert gains.velocity_feedforward is False and gains.torque_limits is True
+    text = GOOD.replace("[run]", "[servo]\nvelocity_feedforward = 1\n[run]")
+    with pytest.raises(ValueError, match=r"\[servo\] velocity_feedforward = 1 is invalid; allowed: true or false"):
+        load_scenario(_write(tmp_path, text))
+    text = GOOD.replace("[run]", "[servo]\nkp = 3.0\n[run]")
+    with pytest.raises(ValueError, match=r"\[servo\] key 'kp' is unknown; allowed keys: damping_ratio"):
+        load_scenario(_write(tmp_path, text))
+    text = GOOD.replace("[run]", "[servo]\nfull_torque_error = 0.0\n[run]")
+    with pytest.raises(ValueError, match=r"full_torque_error = 0.0 is invalid; allowed: a number > 0"):
+        load_scenario(_write(tmp_path, text))
