@@ -87,13 +87,22 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
         return 1.0 if kind == "const" else sole.kf(fz, {"paper": "dsp", "fitted": "fitted"}[kind])
 
     models = ("const", "paper", "fitted")
+    from .estimator import LinearEstimator
+
+    estimators = {kind: LinearEstimator(sole, {"const": "const", "paper": "dsp", "fitted": "fitted"}[kind])
+                  for kind in models}
+
+    def tilt_model(kind, fz, xs):
+        """θ_y (rad) of the linear model ``kind`` under F_z (N) and x_CoP = xs (m)."""
+        return np.array([estimators[kind]([0, 0, fz, x, 0, 0])[4] for x in np.atleast_1d(xs)])
+
     # 1. force–compression
     dz_fem = []
     for r in fz_ratios:
         dz_fem.append(flat.solve(mu=[0, 0, r * fz0, 0, 0, 0]).delta[2])
         bar.update()
     dz_fem = np.array(dz_fem)
-    dz_lin = sole.delta0[2] + (fz_ratios - 1) * fz0 / sole.J[2, 2]
+    dz_lin = np.array([estimators["const"]([0, 0, r * fz0, 0, 0, 0])[2] for r in fz_ratios])
     dz_sur = (np.array([surrogate([0, 0, r * fz0, 0, 0, 0])[2] for r in fz_ratios])
               if surrogate else None)
 
@@ -102,13 +111,12 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     for ground_name, sc, loads in (("flat", flat, cop_loads), ("gravel", gravel, [1.0])):
         for r in loads:
             th = []
+            prev = None
             for x in cops:
-                th.append(sc.solve(mu=[0, 0, r * fz0, x, 0, 0]).delta[4])
+                prev = sc.solve(mu=[0, 0, r * fz0, x, 0, 0], init=prev)  # warm start along the sweep
+                th.append(prev.delta[4])
                 bar.update()
             tilt[f"{ground_name}@{r:g}Fz0"] = np.array(th)
-
-    def tilt_model(kind, fz, x, ref_theta0=0.0):
-        return ref_theta0 + x / (kf(fz, kind) * J34)
 
     # 3. rotational stiffness against F_z
     rot = []

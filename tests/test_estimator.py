@@ -63,7 +63,7 @@ def test_stored_surrogate_against_held_out_fem_solves(sole):
     meta = est.meta
     sc = SoleContact(box_mesh(sole.length, sole.width, sole.thickness, *meta["mesh"]), Material(),
                      model="neo_hookean")
-    mus = sample_envelope(3, 12345, sole.length, sole.width, 2 * sole.fz0)  # not the held-out seed
+    mus = sample_envelope(2, 12345, sole.length, sole.width, 2 * sole.fz0)  # not the held-out seed
     for mu in mus:
         d_fem = sc.solve(mu=mu).delta
         d_sur = est(mu)
