@@ -35,11 +35,13 @@ with, by default (:class:`ServoGains`),
 
 Torque limits (the table's ``effort``) are applied per joint and per integration
 step by :meth:`ExudynRobot.servo_step`: at the start of every step the PD torque is
-evaluated at the current state; a joint whose PD torque exceeds its limit has its
-gains switched off for that step and receives the saturated torque
-``sign(tau) * effort`` through ``jointForceVector`` (a saturated actuator is a
-torque source, so applying it as a constant over one 1 ms step is exact up to the
-step size). The commanded targets are interpolated linearly over each control
+evaluated at the current state; for a joint whose PD torque exceeds its limit the
+position reference of that step is moved so that the PD torque at the step start
+equals ``sign(tau) * effort`` (reference-side anti-windup). The PD stays implicit
+inside the step, so saturation cannot destabilize it; within one 1 ms step the
+torque departs from the limit only by ``Kp dq + Kd d(dq/dt)`` of that step.
+(Switching the gains off and applying the limit as an explicit torque was tried
+first: with the stiff leg servos it chattered and the feet hammered the ground.) The commanded targets are interpolated linearly over each control
 period (see :class:`ServoTargets`), with the matching velocity feed-forward.
 """
 from __future__ import annotations
@@ -285,8 +287,6 @@ class ExudynRobot:
             jointPositionOffsetVector=q0.tolist(), jointVelocityOffsetVector=[0.0] * self.n,
             visualization=eii.VObjectKinematicTree(show=False)))
         self.mbs = mbs
-        self._kp_full = kp
-        self._kd_full = kd
         self._saturated[:] = False
         self._any_saturated = False
         return self.object
@@ -302,24 +302,24 @@ class ExudynRobot:
         tau = self.kp * (q_ref - q_e[N_BASE:]) + self.kd * (dq_ref - v_e[N_BASE:])
         self._pos[N_BASE:] = q_ref
         self._vel[N_BASE:] = dq_ref
-        mbs.SetObjectParameter(obj, "jointPositionOffsetVector", self._pos.tolist())
-        mbs.SetObjectParameter(obj, "jointVelocityOffsetVector", self._vel.tolist())
         if not self.gains.torque_limits:
+            mbs.SetObjectParameter(obj, "jointPositionOffsetVector", self._pos.tolist())
+            mbs.SetObjectParameter(obj, "jointVelocityOffsetVector", self._vel.tolist())
             self.last_servo_torque = tau
             return
         sat = np.abs(tau) > self.effort
         any_sat = bool(sat.any())
-        if any_sat or self._any_saturated:
-            tau = np.clip(tau, -self.effort, self.effort)
-            kp = self._kp_full.copy()
-            kd = self._kd_full.copy()
-            kp[N_BASE:][sat] = 0.0
-            kd[N_BASE:][sat] = 0.0
-            force = np.zeros(self.n)
-            force[N_BASE:][sat] = tau[sat]
-            mbs.SetObjectParameter(obj, "jointPControlVector", kp)
-            mbs.SetObjectParameter(obj, "jointDControlVector", kd)
-            mbs.SetObjectParameter(obj, "jointForceVector", force)
+        if any_sat:
+            # keep the (implicit, stable) C++ PD but move the saturated joints'
+            # position references so that the PD torque at the step start equals
+            # the limit: q_ref' = q + (tau_lim - Kd (dq_ref - dq)) / Kp
+            tau_lim = np.clip(tau, -self.effort, self.effort)
+            qj = q_e[N_BASE:]
+            q_mod = qj + (tau_lim - self.kd * (dq_ref - v_e[N_BASE:])) / self.kp
+            self._pos[N_BASE:][sat] = q_mod[sat]
+            tau = tau_lim
+        mbs.SetObjectParameter(obj, "jointPositionOffsetVector", self._pos.tolist())
+        mbs.SetObjectParameter(obj, "jointVelocityOffsetVector", self._vel.tolist())
         self._saturated = sat
         self._any_saturated = any_sat
         self.last_servo_torque = tau
