@@ -53,6 +53,10 @@ def _cm(v) -> str:
     return "—" if v is None else f"{100 * v:.1f}"
 
 
+def _num(v) -> str:
+    return "—" if v is None else f"{v:.2f}"
+
+
 def _yes(v) -> str:
     return "—" if v is None else ("yes" if v else "no")
 
@@ -65,9 +69,14 @@ def ablation_markdown(rows: list[dict]) -> str:
         "Paper (Pajon et al. 2017, §VI-B): rigid (no deformation estimator) fails on gravel; "
         "open loop walks on flat ground, not on gravel; closed loop walks on both.",
         "",
-        "| scenario | mode | sole | success | paper | agrees | fell | COM RMS (cm) | ZMP RMS (cm) "
-        "| max ZMP outside (cm) | final COM err (cm) | RTF | failure |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "Metrics (cosim.metrics): errors are horizontal, true COM / true contact ZMP against the "
+        "WPG references; 'max ZMP outside' is the robot's measured ZMP against the true support "
+        "polygon; 'min ZMP margin' the true ZMP's closest approach to the support edge; 'sim time' "
+        "ends at the plan's end + settle time, or at the fall.",
+        "",
+        "| scenario | mode | sole | success | paper | agrees | fell | sim time (s) | COM RMS (cm) "
+        "| ZMP RMS (cm) | max ZMP outside (cm) | min ZMP margin (cm) | final COM err (cm) | RTF | failure |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         rtf = "—" if r.get("rtf") is None else f"{r['rtf']:.2f}"
@@ -75,8 +84,9 @@ def ablation_markdown(rows: list[dict]) -> str:
         lines.append(
             f"| {r['scenario']} | {r['mode']} | {r['sole']} | {_yes(r['success'])} | "
             f"{_yes(r['paper_success'])} | {_yes(r['agrees_with_paper'])} | {_yes(r.get('fell'))} | "
-            f"{_cm(r.get('com_rms_error_m'))} | {_cm(r.get('zmp_rms_error_m'))} | "
-            f"{_cm(r.get('max_zmp_outside_support_m'))} | {_cm(r.get('final_com_error_m'))} | "
+            f"{_num(r.get('sim_time_s'))} | {_cm(r.get('com_rms_error_m'))} | {_cm(r.get('zmp_rms_error_m'))} | "
+            f"{_cm(r.get('max_zmp_outside_support_m'))} | {_cm(r.get('min_zmp_margin_m'))} | "
+            f"{_cm(r.get('final_com_error_m'))} | "
             f"{rtf} | {failure} |"
         )
     n_rep = [r for r in rows if r["agrees_with_paper"] is not None]

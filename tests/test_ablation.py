@@ -33,7 +33,7 @@ def test_rows_compare_with_the_paper(tmp_path):
     table = [line for line in md.splitlines() if line.startswith("| paper_")]
     assert len(table) == 4
     assert table[0].split("|")[4].strip() == "yes"
-    assert "| 1.2 | 2.1 | 0.0 | 1.0 | 1.50 |" in table[0]
+    assert "| 15.00 | 1.2 | 2.1 | 0.0 | — | 1.0 | 1.50 |" in table[0]
     assert table[3].split("|")[-3].strip() == "—"  # missing RTF shown as a dash
     assert "fell (pelvis 0.3 m < 0.5 m)" in table[3]
     paths = write_ablation(rows, tmp_path)
