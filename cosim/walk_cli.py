@@ -17,6 +17,7 @@
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 
@@ -100,8 +101,11 @@ def cmd_walk(args) -> int:
     sc = load_scenario(args.scenario)
     sole = args.sole or sc.sole
     out = args.out or f"out/walk/{sc.name}-{args.mode}-{sole}"
-    res = run_scenario(sc, mode=args.mode, sole=sole, seed=args.seed, out_dir=out,
-                       progress=not args.no_progress, plots=not args.no_plots)
+    # With --json, stdout carries exactly one JSON object: anything the libraries
+    # print while running (e.g. Exudyn's import banner) goes to stderr.
+    with contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext():
+        res = run_scenario(sc, mode=args.mode, sole=sole, seed=args.seed, out_dir=out,
+                           progress=not args.no_progress, plots=not args.no_plots)
     summary = res.summary()
     if args.json:
         from cosim.logs import _clean_json

@@ -82,3 +82,10 @@ def test_stack_rows():
     s = logs.stack_rows(rows)
     assert s["a"].shape == (2,) and s["b"].tolist() == [[1, 2], [3, 4]]
     assert logs.stack_rows([]) == {}
+
+
+def test_written_files_have_ordinary_permissions(tmp_path):
+    path = logs.write_json(tmp_path / "s.json", {"a": 1})
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (path.stat().st_mode & 0o777) == (0o666 & ~umask)
