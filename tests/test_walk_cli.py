@@ -56,3 +56,30 @@ def test_sole_stiffness_lines():
     assert f"F_z0 = {sole.fz0:.1f} N" in text
     assert f"k_z  = {np.asarray(sole.K6)[2, 2]:.4g} N/m" in text
     assert "J(μ0)" in text and "δ0" in text
+
+
+def test_walk_json_prints_one_object(tmp_path, capsys):
+    import json
+
+    src = (cli_dir() / "paper_flat.toml").read_text()
+    short = tmp_path / "short_flat.toml"
+    short.write_text(src.replace('name = "paper_flat"', 'name = "short_flat"')
+                     .replace("settle_time = 2.0", "settle_time = 2.0\nmax_time = 0.1"))
+    out = tmp_path / "out"
+    code = cli.main(["walk", "--scenario", str(short), "--out", str(out), "--json", "--no-progress",
+                     "--no-plots"])
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)  # stdout is exactly one JSON object
+    assert code == 1 and data["success"] is False and data["plan_completed"] is False
+    assert data["sim_time_s"] == 0.1 and data["n_ticks"] == 20
+    for key in ("success", "fell", "com_rms_error_m", "zmp_rms_error_m", "max_zmp_outside_support_m",
+                "sim_time_s", "wall_time_s", "rtf"):
+        assert key in data
+    assert json.loads((out / "summary.json").read_text())["n_ticks"] == 20
+    assert (out / "log.npz").exists() and (out / "log.csv").exists()
+
+
+def cli_dir():
+    from cosim.scenario import SCENARIO_DIR
+
+    return SCENARIO_DIR
