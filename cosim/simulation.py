@@ -16,7 +16,10 @@ Physics
   there with ω h ≤ 1 and damps the unresolved finger modes numerically, while the
   foam mode is resolved with ~37 steps per period. The field notes found explicit
   schemes unstable above 1e-4 s. The step-size study in ``benchmarks/
-  bench_simulation.py`` compares 1 ms with 0.5 ms.
+  bench_simulation.py`` (squatting from the placement, against h = 0.25 ms): COM
+  within 1.5 mm at 1 ms and 0.6 mm at 0.5 ms, i.e. first order, as expected from the
+  linearly implicit contact below. Newton: modified Newton, relative tolerance 1e-4
+  (against 1e-6: COM within 0.2 µm, forces within 1 mN), absolute 1e-7 (see below).
 - Contact formulation: per-point sole contact (``cosim.soles``) against the terrain
   height field (``cosim.terrain``), vectorized in numpy over the 2 × 84 (bed) or
   2 × 104 (rigid) points, **linearly implicit**: at the start of every step
@@ -36,6 +39,13 @@ Physics
   down mid-step pushes from the next step on: ≤ v h = 0.1 mm at 0.1 m/s).
 - Terrain: flat is the exact plane; gravel and plank-to-gravel are
   ``sole_fem.ground`` surfaces sampled on a 1 mm grid (``cosim.terrain``).
+
+Stepping: Exudyn's ``SolveSteps`` recomputes the Newton Jacobian (numerically, ~80
+tree evaluations, ~1.4 ms here) at every call; so one call integrates the whole run
+in a worker thread and the PreStep function hands control back to the caller at the
+end of each ``advance`` (strict hand-over, the two threads never run at once). A
+tick lasts ``duration``; only after an adaptive step reduction (Newton failure) can
+one tick end half a step later — ``t`` is always the exact simulated time.
 
 Reset: the base is placed so that both soles are level (the posture's foot
 orientation, yaw ``base_xy_yaw[2]``), their midpoint at ``base_xy_yaw[:2]``, the
@@ -60,7 +70,7 @@ from cosim.terrain import as_height_field
 DEFAULT_STEP = 1.0e-3  # s
 RUN_HORIZON = 1.0e5  # s, end time handed to Exudyn (the caller decides when to stop)
 SPECTRAL_RADIUS = 0.8
-NEWTON_RELATIVE_TOLERANCE = 1e-5
+NEWTON_RELATIVE_TOLERANCE = 1e-4  # measured: COM within 0.2 µm, forces within 1 mN of 1e-6
 # residual units are N and N·m; the contact object's K q - f cancels terms of up to
 # ~1e7 N (rigid sole) with round-off ~1e-9 N, so Exudyn's default 1e-10 is below
 # the noise floor and made Newton fail when standing still
