@@ -18,13 +18,21 @@ from sole_fem.model import SoleModel
 from sole_fem.stiffness import DEFAULT_MESH
 
 
+LAST_CPU = 0.0
+
+
 def measure(fn, repeat=1):
     """(result, mean wall time s, peak traced memory MiB); the time is taken without
-    tracemalloc (which slows allocation-heavy code), the memory in a second run."""
+    tracemalloc (which slows allocation-heavy code), the memory in a second run.  The
+    process CPU time per call is left in ``LAST_CPU`` (s; on a shared machine the wall
+    time can be much longer)."""
     t0 = time.perf_counter()
+    c0 = time.process_time()
     for _ in range(repeat):
         out = fn()
     dt = (time.perf_counter() - t0) / repeat
+    global LAST_CPU
+    LAST_CPU = (time.process_time() - c0) / repeat
     tracemalloc.start()
     fn()
     _, peak = tracemalloc.get_traced_memory()
@@ -40,22 +48,25 @@ def main():
     sc.solve(mu=mu0)  # warm-up
     res, dt, mem = measure(lambda: sc.solve(mu=mu0))
     print(f"contact solve, nominal load, mesh {DEFAULT_MESH} ({mesh.p.shape[1]} nodes): "
-          f"{dt:.3f} s, {res.iterations} iterations, peak {mem:.1f} MiB")
+          f"{dt:.3f} s wall ({LAST_CPU:.3f} s CPU), {res.iterations} iterations, peak {mem:.1f} MiB")
     mu1 = np.array([0, 0, sole.fz0, 0.06, 0.02, 0])
     res, dt, mem = measure(lambda: sc.solve(mu=mu1))
-    print(f"contact solve, nominal load + CoP (60, 20) mm: {dt:.3f} s, {res.iterations} iterations, "
+    print(f"contact solve, nominal load + CoP (60, 20) mm: {dt:.3f} s wall ({LAST_CPU:.3f} s CPU), "
+          f"{res.iterations} iterations, "
           f"{100 * res.contact_fraction:.0f} % nodes in contact, peak {mem:.1f} MiB")
     _, dt, mem = measure(lambda: linearize(sc, fz0=sole.fz0))
-    print(f"J(mu0) by linearization (solve + tangent): {dt:.3f} s, peak {mem:.1f} MiB")
+    print(f"J(mu0) by linearization (solve + tangent): {dt:.3f} s wall ({LAST_CPU:.3f} s CPU), "
+          f"peak {mem:.1f} MiB")
     est = SurrogateEstimator.load()
     mu = np.array([3.0, -2.0, 150.0, 0.03, -0.01, 0.1])
     est(mu)
     n = 20000
     _, dt, mem = measure(lambda: est(mu), repeat=n)
-    print(f"surrogate estimator, one evaluation: {dt * 1e6:.1f} us, peak {mem * 1024:.1f} KiB")
+    print(f"surrogate estimator, one evaluation: {dt * 1e6:.1f} us wall ({LAST_CPU * 1e6:.1f} us CPU), "
+          f"peak {mem * 1024:.1f} KiB")
     lin = LinearEstimator(sole, "dsp")
     _, dt, _ = measure(lambda: lin(mu), repeat=n)
-    print(f"linear estimator (paper k_f), one evaluation: {dt * 1e6:.1f} us")
+    print(f"linear estimator (paper k_f), one evaluation: {dt * 1e6:.1f} us wall ({LAST_CPU * 1e6:.1f} us CPU)")
 
 
 if __name__ == "__main__":

@@ -50,7 +50,7 @@ COP_FRACTION = 0.85
 
 def _check_mu(mu):
     mu = np.asarray(mu, dtype=float)
-    if mu.shape != (6,) or not np.all(np.isfinite(mu)):
+    if mu.shape != (6,) or not np.isfinite(mu).all():
         raise ValueError("mu must be 6 finite numbers [Fx, Fy, Fz (N), x_CoP, y_CoP (m), Gamma_z (N m)]")
     return mu
 
@@ -62,18 +62,30 @@ class LinearEstimator:
     def __init__(self, sole: SoleModel, phase: str = "const"):
         if phase not in ("const", "dsp", "ssp", "fitted"):
             raise ValueError(f"phase must be const, dsp, ssp or fitted, got {phase!r}")
+        if phase == "fitted" and not sole.has_fitted_law:
+            raise ValueError("this sole model has no fitted F_z law; use phase const, dsp or ssp")
         self.sole, self.phase = sole, phase
         self._Jinv = np.linalg.inv(sole.J)
+        self._d0 = sole.delta0.copy()
+        self._mu0 = sole.mu0
+        paper = sole.fz_law["paper"]
+        self._kmin, self._kmax, self._kssp = (float(paper["kf_min"]), float(paper["kf_max"]),
+                                              float(paper["kf_ssp"]))
+
+    def _kf(self, fz: float) -> float:
+        if self.phase == "dsp":
+            return min(max(fz / self.sole.fz0, self._kmin), self._kmax)
+        if self.phase == "ssp":
+            return self._kssp
+        return self.sole.kf(fz, "fitted")
 
     def __call__(self, mu) -> np.ndarray:
         mu = _check_mu(mu)
-        d = mu - self.sole.mu0
-        if self.phase == "const":
-            return self.sole.delta0 + self._Jinv @ d
-        k = self.sole.kf(mu[2], self.phase)
-        # J_at = J diag(1,1,1,k,k,k)  ⇒  J_at⁻¹ = diag(1,1,1,1/k,1/k,1/k) J⁻¹
-        s = np.array([1, 1, 1, 1 / k, 1 / k, 1 / k])
-        return self.sole.delta0 + s * (self._Jinv @ d)
+        d = self._Jinv @ (mu - self._mu0)
+        if self.phase != "const":
+            # J_at = J diag(1,1,1,k,k,k)  ⇒  J_at⁻¹ = diag(1,1,1,1/k,1/k,1/k) J⁻¹
+            d[3:] /= self._kf(float(mu[2]))
+        return self._d0 + d
 
     def mu_of_delta(self, delta) -> np.ndarray:
         """Forward model μ = μ0 + J (δ − δ0) (constant J)."""
