@@ -29,9 +29,15 @@ with, by default (:class:`ServoGains`),
   ``Kp`` is also the robot's finite joint stiffness (servo + harmonic drive
   flexibility lumped into one spring); e.g. knee 3000 N·m/rad, hip roll
   2000 N·m/rad, ankle roll 1200 N·m/rad;
-- ``Kd_i = 2 * damping_ratio * sqrt(Kp_i * M_ii)``, ``damping_ratio = 1``, with
-  ``M_ii`` the diagonal of the joint-space inertia matrix in half-sitting (the
-  inertia that joint sees with all other joints locked): critically damped.
+- ``Kd_i = 2 * damping_ratio * sqrt(Kp_i * I_i)``, ``damping_ratio = 1``, with
+  ``I_i`` the inertia about the joint axis (half-sitting) of what the joint moves:
+  its subtree for the upper body, and for hip, knee and ankle joints the larger of
+  the foot side and the body side (in stance the ankle moves the whole robot,
+  ~23 kg·m²). Critically damped on that load (e.g. knee Kd = 340, ankle pitch
+  430 N·m·s/rad): with the foot-side inertia only, the body's sway on the
+  compliant ankles and foam (~1.3 Hz) was left with a damping ratio of ~0.005.
+  Such a servo follows a commanded velocity within ~30 ms: commands should be
+  continuous (a 200 Hz controller's are).
 
 Torque limits (the table's ``effort``) are applied per joint and per integration
 step by :meth:`ExudynRobot.servo_step`: at the start of every step the PD torque is
@@ -41,8 +47,10 @@ equals ``sign(tau) * effort`` (reference-side anti-windup). The PD stays implici
 inside the step, so saturation cannot destabilize it; within one 1 ms step the
 torque departs from the limit only by ``Kp dq + Kd d(dq/dt)`` of that step.
 (Switching the gains off and applying the limit as an explicit torque was tried
-first: with the stiff leg servos it chattered and the feet hammered the ground.) The commanded targets are interpolated linearly over each control
-period (see :class:`ServoTargets`), with the matching velocity feed-forward.
+first: with the stiff leg servos it chattered and the feet hammered the ground.)
+
+The commanded targets are interpolated linearly over each control period (see
+:class:`ServoTargets`), with the matching velocity feed-forward.
 """
 from __future__ import annotations
 

@@ -200,8 +200,6 @@ class Simulation:
 
     def _placement(self, q_joints: np.ndarray, base_xy_yaw) -> np.ndarray:
         """Exudyn coordinates with both soles level on the terrain (see module doc)."""
-        import pinocchio as pin
-
         r = self.robot
         x0, y0, yaw = (float(v) for v in base_xy_yaw)
         q_e = r.exudyn_q_for(q_joints, [0.0, 0.0, 0.0])
@@ -223,7 +221,6 @@ class Simulation:
         kz = float(self.sole.k_n.sum())
         compression = 0.5 * self.mass * GRAVITY / kz
         q_e[2] += lift - compression
-        del pin
         return q_e
 
     def reset(self, q_joints, base_xy_yaw=(0.0, 0.0, 0.0)) -> None:

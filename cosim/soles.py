@@ -129,7 +129,6 @@ def bed_sole(sole_model=None, nx: int | None = None, ny: int | None = None,
     ny = calibration.DEFAULT_GRID[1] if ny is None else ny
     zeta = calibration.DEFAULT_DAMPING_RATIO if damping_ratio is None else damping_ratio
     K6 = sm.K6
-    kt_mean = 0.5 * (K6[0, 0] + K6[1, 1])
     # shear centre height from the FEM's x/pitch and y/roll couplings (both ≈ -H/2)
     z_t = 0.5 * (K6[0, 4] / K6[0, 0] - K6[1, 3] / K6[1, 1])
     if not (-sm.thickness <= z_t < 0):
@@ -143,7 +142,6 @@ def bed_sole(sole_model=None, nx: int | None = None, ny: int | None = None,
     pt = grid.points.copy()
     pn = grid.points.copy()
     pn[:, 2] = -sm.thickness
-    del kt_mean
     return PointSole("bed", pn, pt, grid.k_n, grid.k_t, grid.d_n, grid.d_t, mu, sm.length,
                      sm.width, sm.thickness,
                      meta={"nx": grid.nx, "ny": grid.ny, "pitch": grid.pitch, "z_t": z_t,
