@@ -99,8 +99,6 @@ def main() -> None:
     inner = sim._pre_step
 
     def profiled_pre_step(mbs, t):
-        if t - sim.solver.it.currentStepSize >= sim._until - 1e-9:
-            return inner(mbs, t)  # the hand-over wait is not work
         step_prof.enable()
         try:
             return inner(mbs, t)

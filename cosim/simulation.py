@@ -129,6 +129,53 @@ except Exception:  # pragma: no cover
     _generalized_contact = _generalized_contact_py
 
 
+class _Handover:
+    """State shared by the caller and the Exudyn worker thread (see Simulation)."""
+
+    def __init__(self, solver):
+        import threading
+
+        self.solver = solver
+        self.go = threading.Event()
+        self.done = threading.Event()
+        self.stop = False
+        self.finished = False
+        self.error = None
+        self.until = 0.0  # Exudyn time at which to hand control back
+        self.t_exu = 0.0  # Exudyn time of the state when control was handed back
+
+
+def _make_pre_step(ho: _Handover, sim_ref):
+    def pre_step(mbs, t):
+        ts = t - ho.solver.it.currentStepSize  # Exudyn passes the step's END time
+        if ts >= ho.until - 1e-9:
+            ho.t_exu = ts
+            ho.done.set()
+            ho.go.wait()
+            ho.go.clear()
+        if ho.stop:
+            return False
+        sim = sim_ref()
+        if sim is None:
+            return False
+        return sim._pre_step(mbs, t)
+
+    return pre_step
+
+
+def _work(ho: _Handover, mbs, ss) -> None:
+    try:
+        ho.solver.SolveSteps(mbs, ss)
+        if not ho.stop:
+            ho.error = RuntimeError("the Exudyn solver stopped (Newton failed to converge "
+                                    "even with reduced steps)")
+    except BaseException as exc:  # handed over to the caller
+        ho.error = exc
+    finally:
+        ho.finished = True
+        ho.done.set()
+
+
 class Simulation:
     """The simulated HRP-4-class robot on soft (``bed``) or rigid soles.
 
@@ -251,7 +298,7 @@ class Simulation:
             forceVector=[0.0] * n, visualization=eii.VObjectGenericODE2(show=False)))
         self.targets = ServoTargets(q_joints)
         self.contact.reset()
-        mbs.SetPreStepUserFunction(self._pre_step)
+        mbs.SetPreStepUserFunction(lambda mbs_, t_: True)  # replaced in _start_worker
         mbs.Assemble()
         ss = exu.SimulationSettings()
         ti = ss.timeIntegration
@@ -273,7 +320,6 @@ class Simulation:
         self.solver.InitializeSolver(mbs, ss)
         self._t_exu = 0.0
         self._t_offset = 0.0
-        self._until = 0.0
         self._cache = None
         self.t = 0.0
         self._start_worker()
@@ -290,46 +336,38 @@ class Simulation:
     # a worker thread for the whole simulation, and the PreStep function hands control
     # back to the caller at the end of each advance(): the threads never run at the
     # same time (strict hand-over through two events), so there is no shared-state race.
+    # The worker holds no reference to the Simulation (only a weak one), so a dropped
+    # Simulation is collected and its worker stopped.
     def _start_worker(self):
         import threading
+        import weakref
 
-        self._stop = False
-        self._error = None
-        self._finished = False
-        self._go = threading.Event()
-        self._done = threading.Event()
-        self._worker = threading.Thread(target=self._work, name="softsole-exudyn", daemon=True)
+        ho = _Handover(self.solver)
+        self._ho = ho
+        self.mbs.SetPreStepUserFunction(_make_pre_step(ho, weakref.ref(self)))
+        self._worker = threading.Thread(target=_work, args=(ho, self.mbs, self.ss),
+                                        name="softsole-exudyn", daemon=True)
         self._worker.start()
         self._wait_done()
 
-    def _work(self):
-        try:
-            self.solver.SolveSteps(self.mbs, self.ss)
-            if not self._stop:
-                self._error = RuntimeError(
-                    f"the Exudyn solver stopped at t = {self.t:.4f} s (Newton failed to "
-                    "converge even with reduced steps)")
-        except BaseException as exc:  # handed over to the caller
-            self._error = exc
-        finally:
-            self._finished = True
-            self._done.set()
-
     def _wait_done(self):
-        self._done.wait()
-        self._done.clear()
-        if self._error is not None:
-            err, self._error = self._error, None
-            self._stop = True
-            raise RuntimeError(f"simulation failed: {err}") from err
+        ho = self._ho
+        ho.done.wait()
+        ho.done.clear()
+        self._t_exu = ho.t_exu
+        self.t = self._t_exu - self._t_offset
+        if ho.error is not None:
+            err, ho.error = ho.error, None
+            ho.stop = True
+            raise RuntimeError(f"simulation failed at t = {self.t:.4f} s: {err}") from err
 
     def _run_until(self, t_exu_end: float) -> None:
-        if self._finished:
+        if self._ho.finished:
             raise RuntimeError("the simulation has stopped; call reset() again")
         c0 = time.perf_counter()
-        self._until = t_exu_end
+        self._ho.until = t_exu_end
         self._cache = None
-        self._go.set()
+        self._ho.go.set()
         self._wait_done()
         self.stats["solver_s"] += time.perf_counter() - c0
 
@@ -337,8 +375,8 @@ class Simulation:
         """Stop the worker thread (also done by reset() and when garbage collected)."""
         w = getattr(self, "_worker", None)
         if w is not None and w.is_alive():
-            self._stop = True
-            self._go.set()
+            self._ho.stop = True
+            self._ho.go.set()
             w.join(timeout=10.0)
         self._worker = None
 
@@ -398,17 +436,8 @@ class Simulation:
         return R, p, v, w, J
 
     def _pre_step(self, mbs, t):
-        # Exudyn passes the END time of the step about to be solved; the coordinates
-        # are still those at its start ts.
-        ts = t - self.solver.it.currentStepSize
-        if ts >= self._until - 1e-9:
-            self._t_exu = ts
-            self.t = ts - self._t_offset
-            self._done.set()
-            self._go.wait()
-            self._go.clear()
-        if self._stop:
-            return False
+        """Servo targets and contact linearization for the step ending at ``t``
+        (Exudyn passes the end time; the coordinates are those at the step start)."""
         c0 = time.perf_counter()
         sd = mbs.systemData
         q = np.asarray(sd.GetODE2Coordinates())

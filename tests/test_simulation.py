@@ -150,3 +150,31 @@ def test_standing_on_gravel_bed_sole():
     # on stones only part of the bed touches
     n = gt["right"]["n_contacts"] + gt["left"]["n_contacts"]
     assert 4 < n < 2 * sim.sole.n_points
+
+
+def test_worker_thread_stops_with_the_simulation():
+    """The Exudyn worker thread ends on close(), on reset(), and when a dropped
+    Simulation is garbage collected."""
+    import gc
+    import threading
+    import time
+    import weakref
+
+    def workers():
+        return [t for t in threading.enumerate() if t.name == "softsole-exudyn"]
+
+    q0 = half_sitting_joints()
+    sim = Simulation(sole="rigid", settle_time=0.05)
+    sim.reset(q0)
+    sim.reset(q0)  # the first run's worker is stopped
+    assert len(workers()) == 1
+    sim.advance(q0, 0.005)
+    assert sim.t == pytest.approx(0.005)
+    ref = weakref.ref(sim)
+    del sim
+    gc.collect()
+    for _ in range(50):
+        if not workers():
+            break
+        time.sleep(0.05)
+    assert ref() is None and not workers()
