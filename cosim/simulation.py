@@ -18,7 +18,9 @@ Physics
   schemes unstable above 1e-4 s. The step-size study in ``benchmarks/
   bench_simulation.py`` (squatting from the placement, against h = 0.25 ms): COM
   within 1.5 mm at 1 ms and 0.6 mm at 0.5 ms, i.e. first order, as expected from the
-  linearly implicit contact below. Newton: modified Newton, relative tolerance 1e-4
+  linearly implicit contact below. After settling, runs at different h differ by
+  0.1-0.6 mm in COM and stop converging: the sticking tangential springs lock in
+  slightly different shear states (friction makes the state path dependent). Newton: modified Newton, relative tolerance 1e-4
   (against 1e-6: COM within 0.2 µm, forces within 1 mN), absolute 1e-7 (see below).
 - Contact formulation: per-point sole contact (``cosim.soles``) against the terrain
   height field (``cosim.terrain``), vectorized in numpy over the 2 × 84 (bed) or
