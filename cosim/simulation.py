@@ -192,13 +192,19 @@ class Simulation:
         step_size: integration step [s] (default 1 ms).
         servo_gains: ``cosim.exudyn_robot.ServoGains``.
         settle_time: simulated settling after ``reset`` [s].
+        encoders: where the joint encoders sit. "link" (default): they read the
+            joint angle itself. "motor": before the joint's flexibility (the servo
+            stiffness Kp stands for it), so they read the motor position = the
+            servo's current position reference and the controller does not see
+            the joints' static deflection under load — one source of the static
+            COM bias the paper's observer shows.
     Attributes: ``mass`` [kg], ``joint_names`` (34), ``t`` [s], ``step_size`` [s].
     """
 
     def __init__(self, sole: str = "bed", terrain="flat", sole_model=None,
                  noise: SensorNoise | None = None, seed: int = 0,
                  step_size: float | None = None, servo_gains: ServoGains | None = None,
-                 settle_time: float = 1.5):
+                 settle_time: float = 1.5, encoders: str = "link"):
         if sole not in SOLE_BUILDERS:
             raise ValueError(f"sole {sole!r} is unknown; allowed: {', '.join(sorted(SOLE_BUILDERS))}")
         h = DEFAULT_STEP if step_size is None else step_size
@@ -206,6 +212,9 @@ class Simulation:
             raise ValueError(f"step_size must be a time in [1e-5, 5e-3] s, got {step_size!r}")
         if not (np.isfinite(settle_time) and settle_time >= 0):
             raise ValueError(f"settle_time must be >= 0 s, got {settle_time!r}")
+        if encoders not in ("link", "motor"):
+            raise ValueError(f"encoders {encoders!r} is unknown; allowed: link, motor")
+        self.encoders = encoders
         if sole_model is None and sole == "bed":
             from sole_fem.model import SoleModel
 
@@ -502,8 +511,11 @@ class Simulation:
         omega = pin.getFrameVelocity(r.model, d, self._imu_fid, pin.LOCAL_WORLD_ALIGNED).angular
         ft = [(d.oMf[f].rotation, d.oMf[f].translation) for f in self._ft_fids]
         soles = [(R[k], p[k]) for k in range(2)]
-        return self.sensors.read(self.t, q[N_BASE:], v[N_BASE:], imu.rotation, omega, ft, soles,
-                                 res.wrench)
+        if self.encoders == "motor":  # the servo reference of the step that just ended
+            qj, vj = r._pos[N_BASE:].copy(), r._vel[N_BASE:].copy()
+        else:
+            qj, vj = q[N_BASE:], v[N_BASE:]
+        return self.sensors.read(self.t, qj, vj, imu.rotation, omega, ft, soles, res.wrench)
 
     def ground_truth(self) -> dict:
         """True state for metrics/logs (never for the controller). Keys: ``t`` [s],

@@ -136,3 +136,22 @@ def test_encoders_and_imu_are_the_true_state(standing):
     np.testing.assert_allclose(s.imu_rotation, gt["pelvis_R"], atol=1e-12)  # IMU aligned
     assert np.linalg.norm(s.imu_gyro) < 0.05
     s.validate(34)
+
+
+def test_motor_side_encoders_do_not_see_the_joint_deflection():
+    """With encoders="motor" the reading is the servo reference: under the robot's
+    weight the knees deflect (link angle != command) but the encoders read the command."""
+    from cosim.simulation import Simulation
+
+    q0 = half_sitting_joints()
+    sim = Simulation(sole="rigid", settle_time=0.3, encoders="motor")
+    sim.reset(q0)
+    sim.advance(q0, 0.005)
+    s = sim.read_sensors()
+    gt = sim.ground_truth()
+    sim.close()
+    knee = sim.joint_names.index("R_KNEE_P")
+    np.testing.assert_allclose(s.q, q0, atol=1e-12)
+    assert abs(gt["q"][knee] - q0[knee]) > 1e-3  # the link deflects by a few mrad
+    with pytest.raises(ValueError, match="allowed: link, motor"):
+        Simulation(sole="rigid", encoders="hall")
