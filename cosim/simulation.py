@@ -418,16 +418,30 @@ class Simulation:
         qp[0:3] = q_e[0:3]
         qp[3:7] = quaternion_zyx(yaw, pitch, roll)
         qp[7:] = q_e[N_BASE:]
+        lwa = pin.LOCAL_WORLD_ALIGNED
+        R = np.empty((2, 3, 3))
+        p = np.empty((2, 3))
+        if jacobians:
+            # one kinematics pass: placements + Jacobians; twists = J @ v_e
+            pin.computeJointJacobians(model, data, qp)
+            J = np.empty((2, 6, r.n))
+            for k, f in enumerate(self._sole_fids):
+                M = pin.updateFramePlacement(model, data, f)
+                R[k] = M.rotation
+                p[k] = M.translation
+                J[k] = pin.getFrameJacobian(model, data, f, lwa)
+            # Pinocchio's base velocity (pelvis frame) -> Exudyn's base rates
+            J[:, :, 0:3] = J[:, :, 0:3] @ RT
+            J[:, :, 3:6] = J[:, :, 3:6] @ RTE
+            tw = J @ v_e
+            return R, p, tw[:, 0:3], tw[:, 3:6], J
         vp = self._vp
         vp[0:3] = RT @ v_e[0:3]
         vp[3:6] = RTE @ v_e[3:6]
         vp[6:] = v_e[N_BASE:]
         pin.forwardKinematics(model, data, qp, vp)
-        R = np.empty((2, 3, 3))
-        p = np.empty((2, 3))
         v = np.empty((2, 3))
         w = np.empty((2, 3))
-        lwa = pin.LOCAL_WORLD_ALIGNED
         for k, f in enumerate(self._sole_fids):
             M = pin.updateFramePlacement(model, data, f)
             R[k] = M.rotation
@@ -435,16 +449,7 @@ class Simulation:
             tw = pin.getFrameVelocity(model, data, f, lwa)
             v[k] = tw.linear
             w[k] = tw.angular
-        J = None
-        if jacobians:
-            pin.computeJointJacobians(model, data, qp)
-            J = np.empty((2, 6, r.n))
-            for k, f in enumerate(self._sole_fids):
-                J[k] = pin.getFrameJacobian(model, data, f, lwa)
-            # Pinocchio's base velocity (pelvis frame) -> Exudyn's base rates
-            J[:, :, 0:3] = J[:, :, 0:3] @ RT
-            J[:, :, 3:6] = J[:, :, 3:6] @ RTE
-        return R, p, v, w, J
+        return R, p, v, w, None
 
     def _pre_step(self, mbs, t):
         """Servo targets and contact linearization for the step ending at ``t``

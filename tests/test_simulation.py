@@ -164,17 +164,18 @@ def test_worker_thread_stops_with_the_simulation():
         return [t for t in threading.enumerate() if t.name == "softsole-exudyn"]
 
     q0 = half_sitting_joints()
+    n0 = len(workers())  # other tests' simulations may still be alive
     sim = Simulation(sole="rigid", settle_time=0.05)
     sim.reset(q0)
     sim.reset(q0)  # the first run's worker is stopped
-    assert len(workers()) == 1
+    assert len(workers()) == n0 + 1
     sim.advance(q0, 0.005)
     assert sim.t == pytest.approx(0.005)
     ref = weakref.ref(sim)
     del sim
     gc.collect()
     for _ in range(50):
-        if not workers():
+        if len(workers()) == n0:
             break
         time.sleep(0.05)
-    assert ref() is None and not workers()
+    assert ref() is None and len(workers()) == n0
