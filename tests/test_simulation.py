@@ -156,26 +156,24 @@ def test_worker_thread_stops_with_the_simulation():
     """The Exudyn worker thread ends on close(), on reset(), and when a dropped
     Simulation is garbage collected."""
     import gc
-    import threading
-    import time
     import weakref
 
-    def workers():
-        return [t for t in threading.enumerate() if t.name == "softsole-exudyn"]
-
     q0 = half_sitting_joints()
-    n0 = len(workers())  # other tests' simulations may still be alive
     sim = Simulation(sole="rigid", settle_time=0.05)
     sim.reset(q0)
+    first = sim._worker
     sim.reset(q0)  # the first run's worker is stopped
-    assert len(workers()) == n0 + 1
+    second = sim._worker
+    assert first is not second and not first.is_alive() and second.is_alive()
+    assert first.name == second.name == "softsole-exudyn"
     sim.advance(q0, 0.005)
     assert sim.t == pytest.approx(0.005)
+    sim.close()
+    assert not second.is_alive()
+    sim.reset(q0)
+    third = sim._worker
     ref = weakref.ref(sim)
     del sim
     gc.collect()
-    for _ in range(50):
-        if len(workers()) == n0:
-            break
-        time.sleep(0.05)
-    assert ref() is None and len(workers()) == n0
+    third.join(timeout=10.0)
+    assert ref() is None and not third.is_alive()
