@@ -77,6 +77,8 @@ __all__ = [
 ]
 
 GRAVITY = 9.81
+#: Penetration over which the normal contact damping is faded in, m.
+DAMPING_RAMP = 2e-6
 
 
 @dataclass
@@ -455,13 +457,16 @@ class PatchContact:
     def __init__(self, modes: SoleModes, cfg: FFRFSoleConfig, ground, ground_shift: float = 0.0):
         from sole_fem.ground import Ground
 
-        if not isinstance(ground, Ground):
-            raise ValueError(f"ground must be a sole_fem.ground.Ground, got {type(ground).__name__}")
+        self.height_field = hasattr(ground, "height_normal")  # a cosim.terrain.HeightField
+        if not (isinstance(ground, Ground) or self.height_field):
+            raise ValueError("ground must be a sole_fem.ground.Ground or a cosim.terrain.HeightField, "
+                             f"got {type(ground).__name__}")
         self.modes = modes
         self.cfg = cfg
         self.ground = ground
         self.shift = float(ground_shift)
-        self.flat = type(ground).__name__ == "FlatGround"
+        self.flat = type(ground).__name__ == "FlatGround" or bool(getattr(ground, "flat", False))
+        self.z_flat = float(getattr(ground, "z", getattr(ground, "z0", 0.0))) if self.flat else 0.0
         EH = cfg.E / cfg.thickness
         A = modes.patch_area
         self.kn = cfg.penalty * EH * A
@@ -482,10 +487,13 @@ class PatchContact:
     # terrain
     def height_normal(self, x):
         if self.flat:
-            h = np.full(len(x), float(self.ground.z) + self.shift)
+            h = np.full(len(x), self.z_flat + self.shift)
             n = np.zeros((len(x), 3))
             n[:, 2] = 1.0
             return h, n
+        if self.height_field:
+            h, n = self.ground.height_normal(x[:, 0], x[:, 1])
+            return np.asarray(h) + self.shift, np.asarray(n).T
         h = self.ground.height(x[:, 0], x[:, 1]) + self.shift
         hx, hy = self.ground.gradient(x[:, 0], x[:, 1])
         n = np.column_stack([-hx, -hy, np.ones_like(hx)])
@@ -513,7 +521,10 @@ class PatchContact:
         pen = (h - x[:, 2]) * n[:, 2]
         active = pen > 0.0
         vn = (v * n).sum(axis=1)
-        fn = np.where(active, self.kn * pen - self.dn * vn, 0.0)
+        # damping faded in over the first DAMPING_RAMP of penetration: no force jump
+        # at touch-down (a jump there stalls Newton when patches land on stones)
+        ramp = np.clip(pen / DAMPING_RAMP, 0.0, 1.0)
+        fn = np.where(active, self.kn * pen - ramp * self.dn * vn, 0.0)
         fn = np.maximum(fn, 0.0)
         s = x - self.anchor
         s_t = s - (s * n).sum(axis=1)[:, None] * n
@@ -548,8 +559,9 @@ class PatchContact:
         self.n_jac_calls += 1
         nq = 7 + self.m
         R, G, r, x, v = self.kinematics(q, q_t)
-        h, n = self.height_normal(x)
-        act = (h - x[:, 2]) * n[:, 2] > 0.0
+        h, n_all = self.height_normal(x)
+        act = (h - x[:, 2]) * n_all[:, 2] > 0.0
+        n = n_all
         if not np.any(act):
             self.t_jac += time.perf_counter() - t0
             return np.zeros((nq, nq))
@@ -562,7 +574,8 @@ class PatchContact:
         nn = np.einsum("pi,pj->pij", n, n)
         tt = np.eye(3)[None] - nn
         Kp = self.kn[act, None, None] * nn + self.kt[act, None, None] * tt
-        Dp = self.dn[act, None, None] * nn + self.dt[act, None, None] * tt
+        ramp = np.clip(((h - x[:, 2]) * n_all[:, 2])[act] / DAMPING_RAMP, 0.0, 1.0)
+        Dp = (ramp * self.dn[act])[:, None, None] * nn + self.dt[act, None, None] * tt
         W = f_q * Kp + f_qt * Dp
         WB = np.matmul(W, B)  # (k, 3, nq)
         J = B.reshape(-1, nq).T @ WB.reshape(-1, nq)
@@ -688,6 +701,20 @@ class FFRFSole:
         self.marker = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=self.node_rigid))
         self.mbs = mbs
         return self.marker
+
+    def attach(self, mbs, foot_marker) -> int:
+        """Bond the sole's top to the foot: a rigid ``ObjectJointGeneric`` between
+        ``foot_marker`` (a rigid marker at the foot's sole frame, e.g.
+        ``MarkerBodyRigid`` or ``MarkerKinematicTreeRigid``) and the sole frame.
+        Returns the joint's object number."""
+        import exudyn.itemInterface as eii
+
+        if self.mbs is None:
+            raise ValueError("add the sole to the system (add_to) before attaching it")
+        self.joint = mbs.AddObject(eii.ObjectJointGeneric(
+            markerNumbers=[foot_marker, self.marker], constrainedAxes=[1] * 6,
+            visualization=eii.VObjectJointGeneric(show=False)))
+        return self.joint
 
     # ------------------------------------------------------------ state access
     def coordinates(self, mbs=None):
@@ -853,7 +880,9 @@ class SoleRig:
         mbs = SC.AddSystem()
         Hs = cfg.thickness
         xb = sole.modes.nodes[sole.modes.bottom]
-        hmax = float(np.max(sole.ground.height(xb[:, 0], xb[:, 1])))
+        gh = sole.ground.height_normal(xb[:, 0], xb[:, 1])[0] if hasattr(sole.ground, "height_normal") \
+            else sole.ground.height(xb[:, 0], xb[:, 1])
+        hmax = float(np.max(gh))
         p0 = np.array([0.0, 0.0, hmax + Hs])
         g = [0.0, 0.0, -GRAVITY]
         m_sole = sole.add_to(mbs, p0, gravity=g)
@@ -863,9 +892,8 @@ class SoleRig:
         pc = p0 + [0.0, 0.0, hb / 2]
         body = mbs.CreateRigidBody(inertia=inertia, referencePosition=list(pc), gravity=g)
         m_block_bottom = mbs.AddMarker(eii.MarkerBodyRigid(bodyNumber=body, localPosition=[0, 0, -hb / 2]))
-        mbs.AddObject(eii.ObjectJointGeneric(markerNumbers=[m_block_bottom, m_sole],
-                                             constrainedAxes=[1] * 6,
-                                             visualization=eii.VObjectJointGeneric(show=False)))
+        sole.attach(mbs, m_block_bottom)
+        del m_sole
         ramp, load = self.ramp, self.load
 
         def ramp_of(t):
@@ -916,8 +944,9 @@ class SoleRig:
         ss.timeIntegration.numberOfSteps = steps
         ss.timeIntegration.endTime = steps * h
         ss.timeIntegration.generalizedAlpha.spectralRadius = 0.8
-        ss.timeIntegration.newton.useModifiedNewton = True
-        ss.timeIntegration.verboseMode = 0
+        ss.timeIntegration.newton.useModifiedNewton = bool(getattr(self, "modified_newton", True))
+        ss.timeIntegration.newton.relativeTolerance = float(getattr(self, "newton_tol", 1e-8))
+        ss.timeIntegration.verboseMode = int(getattr(self, "verbose", 0))
         ss.solution.file.write = False
         ss.show.computationTime = bool(getattr(self, "show_timers", False))
         ss.show.statistics = bool(getattr(self, "show_timers", False))
