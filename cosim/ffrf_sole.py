@@ -966,3 +966,77 @@ class SoleRig:
             expected_fz=expected, wall_time_s=wall, sim_time_s=steps * h, steps=steps,
             n_modes=sole.modes.n_modes, n_patches=sole.modes.n_patches,
             force_calls=sole.contact.n_force_calls, jacobian_calls=sole.contact.n_jac_calls)
+
+
+# ------------------------------------------------------------ convergence CLI
+def write_convergence(rows: list[dict], out_dir) -> tuple[str, str]:
+    """Write the :func:`mode_convergence` table as CSV and a PNG plot into ``out_dir``
+    (atomically). Returns (csv path, png path)."""
+    import csv
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir = os.fspath(out_dir)
+    os.makedirs(out_dir, exist_ok=True)
+    keys = ["patches", "n_eig", "n_modes", "compression_m", "tilt_x_rad", "tilt_y_rad",
+            "compression_ratio", "tilt_x_ratio", "tilt_y_ratio", "full_compression_m"]
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(keys)
+    for r in rows:
+        w.writerow(["x".join(map(str, r["patches"])) if k == "patches" else r[k] for k in keys])
+    csv_path = os.path.join(out_dir, "ffrf_mode_convergence.csv")
+    fd, tmp = tempfile.mkstemp(suffix=".csv", dir=out_dir)
+    with os.fdopen(fd, "w") as f:
+        f.write(buf.getvalue())
+    os.replace(tmp, csv_path)
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.0))
+    for ne in sorted({r["n_eig"] for r in rows}):
+        sel = sorted((r for r in rows if r["n_eig"] == ne), key=lambda r: r["n_modes"])
+        n = [r["n_modes"] for r in sel]
+        for key, mk, lab in (("compression_ratio", "o", "compression"), ("tilt_x_ratio", "s", "roll tilt"),
+                             ("tilt_y_ratio", "^", "pitch tilt")):
+            ax.plot(n, [r[key] for r in sel], marker=mk, ls="-" if ne else "--",
+                    label=f"{lab}, {ne} HCB modes")
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.axhspan(0.9, 1.1, color="0.9", zorder=0)
+    ax.set_xlabel("number of modes (3 in-plane + patch + HCB)")
+    ax.set_ylabel("reduced / full linear FEM (bonded)")
+    ax.set_title("FFRF sole: static response under F_z0 with a 2 cm CoP offset")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    png_path = os.path.join(out_dir, "ffrf_mode_convergence.png")
+    fd, tmp = tempfile.mkstemp(suffix=".png", dir=out_dir)
+    os.close(fd)
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    os.replace(tmp, png_path)
+    return csv_path, png_path
+
+
+def main(argv=None) -> int:
+    """``python -m cosim.ffrf_sole [--out DIR]``: the mode-convergence study."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m cosim.ffrf_sole",
+                                     description="Mode convergence of the FFRF sole (static "
+                                                 "compression and tilt vs the full FEM).")
+    parser.add_argument("--out", default="results/ffrf", help="output folder (default: %(default)s)")
+    args = parser.parse_args(argv)
+    rows = mode_convergence(FFRFSoleConfig(max_pitch=1.0))
+    for r in rows:
+        print(f"{'x'.join(map(str, r['patches'])):>5} HCB {r['n_eig']:2d} modes {r['n_modes']:3d}: "
+              f"compression {r['compression_m'] * 1e3:.4f} mm (x{r['compression_ratio']:.4f}), "
+              f"roll x{r['tilt_x_ratio']:.4f}, pitch x{r['tilt_y_ratio']:.4f}")
+    csv_path, png_path = write_convergence(rows, args.out)
+    print(f"wrote {csv_path} and {png_path}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
