@@ -17,27 +17,13 @@ comparison measures the models, not the mesh.  Writes PNGs, ``compare.json`` and
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import save_figure, write_text
+
 from .model import SoleModel
-
-
-def _atomic_write(path: Path, text: str):
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
-
-
-def _atomic_savefig(fig, path: Path):
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem + ".", suffix=".png")
-    os.close(fd)
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, path)
 
 
 def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
@@ -190,7 +176,7 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     ax.legend()
     ax.set_title("force–compression, flat ground")
     fig.tight_layout()
-    _atomic_savefig(fig, out / "force_compression.png")
+    save_figure(fig, out / "force_compression.png", dpi=110)
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
@@ -206,7 +192,7 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     ax.legend(fontsize=6, ncol=2)
     ax.set_title("CoP–tilt")
     fig.tight_layout()
-    _atomic_savefig(fig, out / "cop_tilt.png")
+    save_figure(fig, out / "cop_tilt.png", dpi=110)
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -220,7 +206,7 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     ax.legend()
     ax.set_title("rotational stiffness (CoP coordinates) vs F_z")
     fig.tight_layout()
-    _atomic_savefig(fig, out / "rotational_stiffness.png")
+    save_figure(fig, out / "rotational_stiffness.png", dpi=110)
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -233,7 +219,7 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     ax.set_ylabel("y (mm)")
     ax.set_title(f"gravel contact patch at F_z0 ({100 * g_res.contact_fraction:.0f} % of nodes)")
     fig.tight_layout()
-    _atomic_savefig(fig, out / "gravel_pressure.png")
+    save_figure(fig, out / "gravel_pressure.png", dpi=110)
     plt.close(fig)
 
     result = {
@@ -252,7 +238,7 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
                    "max_pressure_Pa": float(g_res.pressure.max())},
         "errors": errors,
     }
-    _atomic_write(out / "compare.json", json.dumps(result, indent=2) + "\n")
+    write_text(out / "compare.json", json.dumps(result, indent=2) + "\n")
     lines = ["# softsole compare: nonlinear FEM vs linear sole models", "",
              f"Mesh {mesh_div}, F_z0 = {fz0:.2f} N. Errors against the neo-Hookean contact FEM.", "",
              "| quantity | " + " | ".join(errors["compression_mm"].keys()) + " |",
@@ -272,5 +258,5 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
               "",
               "Rows: compression (mm), θ_y over the CoP sweeps (mrad; 'inner': |x_CoP| ≤ 0.4 L/2), "
               "relative error of ∂x_CoP/∂θ_y against the FEM tangent at each F_z.", ""]
-    _atomic_write(out / "compare.md", "\n".join(lines))
+    write_text(out / "compare.md", "\n".join(lines))
     return result

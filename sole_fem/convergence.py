@@ -16,14 +16,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from .atomic import save_figure, write_text
 
 from .material import Material
 
@@ -144,15 +144,10 @@ def plot_study(study: ConvergenceStudy, path) -> Path:
     a2.grid(True, which="both", alpha=0.3)
     a2.legend(fontsize=8)
     fig.tight_layout()
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem + ".", suffix=".png")
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
+        save_figure(fig, path, dpi=110)
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return path
 
 
@@ -165,11 +160,7 @@ def main(argv=None) -> int:
     study = run_study(levels=range(1, args.max_level + 1), progress=True)
     out = Path(args.out)
     png = plot_study(study, out / "k6_convergence.png")
-    data = json.dumps(study.to_dict(), indent=2)
-    fd, tmp = tempfile.mkstemp(dir=out, suffix=".json")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(data)
-    os.replace(tmp, out / "k6_convergence.json")
+    write_text(out / "k6_convergence.json", json.dumps(study.to_dict(), indent=2))
     for k, d, n, c, f, t in zip(study.levels, study.divisions, study.nodes,
                                 study.change_to_next + [None], study.change_to_finest, study.wall_time_s):
         print(f"level {k}: mesh {d}, {n} nodes, {t:.2f} s, change to next: "

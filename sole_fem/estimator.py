@@ -32,12 +32,12 @@ its unloaded rest pose.
 from __future__ import annotations
 
 import json
-import os
 from bisect import bisect_right
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from .atomic import atomic_path
 
 from .model import SoleModel
 
@@ -184,19 +184,10 @@ class SurrogateEstimator:
         return d * self._masks[(sx < 0) + 2 * (sy < 0)]
 
     def save(self, path=DEFAULT_SURROGATE):
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem + ".", suffix=".npz")
-        os.close(fd)
-        try:
+        with atomic_path(path, suffix=".npz") as tmp:
             np.savez(tmp, table=self.table, gx=self.grid[0], gy=self.grid[1], gf=self.grid[2],
                      dims=np.array([self.length, self.width, self.thickness, self.fz0]),
                      meta=np.array(json.dumps(self.meta)))
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
 
     @classmethod
     def load(cls, path=DEFAULT_SURROGATE) -> "SurrogateEstimator":

@@ -21,12 +21,12 @@ All quantities SI, in the sole frame (top-face centre origin, z up).
 """
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import skfem
+
+from .atomic import atomic_path
 
 from .linear import SoleMatrices, scalar_basis
 from .material import Material
@@ -211,12 +211,6 @@ def write_vtk(path, mesh, u=None, material: Material | None = None, deformed: bo
             s = element_stress(mesh, material, u)
             cdata = {"stress": [s], "von_mises": [von_mises(s)]}
     out = meshio.Mesh(pts, cells, point_data=pdata, cell_data=cdata)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem + ".", suffix=".vtu")
-    os.close(fd)
-    try:
+    with atomic_path(path, suffix=".vtu") as tmp:
         meshio.write(tmp, out, file_format="vtu")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return path

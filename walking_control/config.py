@@ -29,8 +29,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -39,6 +37,7 @@ try:  # Python >= 3.11
 except ModuleNotFoundError:  # pragma: no cover
     import tomli as tomllib
 
+from sole_fem.atomic import write_text
 from walking_control.admittance import AdmittanceConfig
 from walking_control.distribution import DistributionConfig
 from walking_control.observer import ObserverConfig
@@ -192,19 +191,7 @@ class ControllerConfig:
         """Write all sections to a TOML file, atomically."""
         import tomli_w
 
-        path = Path(path)
-        text = tomli_w.dumps(self.to_dict())
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                fh.write(text)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        return path
+        return write_text(path, tomli_w.dumps(self.to_dict()))
 
 
 def _to_toml_value(v):

@@ -25,11 +25,12 @@ sole frame) and ``pelvis_imu``.
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from sole_fem.atomic import write_text
 
 try:  # Python >= 3.11
     import tomllib
@@ -419,13 +420,7 @@ def urdf_string(table: RobotTable | None = None) -> str:
 
 def write_urdf(path: str | os.PathLike = DEFAULT_URDF, table: RobotTable | None = None) -> Path:
     """Write the URDF atomically; returns the path."""
-    path = Path(path)
-    text = urdf_string(table)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
-    return path
+    return write_text(path, urdf_string(table))
 
 
 # ------------------------------------------------------------------------- summary

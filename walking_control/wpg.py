@@ -55,12 +55,12 @@ from __future__ import annotations
 import bisect
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from sole_fem.atomic import save_figure, write_text
 
 SIDES = ("right", "left")
 MAX_STEP = 0.35  # m
@@ -356,17 +356,7 @@ class FootstepPlan:
             text = json.dumps(self.to_dict(), indent=2)
         else:
             raise ValueError(f"a plan file must end in .toml or .json, got {path.name!r}")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w") as f:
-                f.write(text)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        return path
+        return write_text(path, text)
 
     @classmethod
     def load(cls, path) -> "FootstepPlan":
@@ -738,16 +728,10 @@ class WalkingPattern:
         ax.grid(True, alpha=0.3)
         fig.suptitle(f"Walking pattern: {len(self.plan.steps)} footsteps, {self.duration:.1f} s")
         fig.tight_layout()
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem + ".", suffix=".png")
-        os.close(fd)
         try:
-            fig.savefig(tmp, dpi=110)
-            os.replace(tmp, path)
+            save_figure(fig, path, dpi=110)
         finally:
             plt.close(fig)
-            if os.path.exists(tmp):
-                os.unlink(tmp)
         return path
 
 
