@@ -554,14 +554,18 @@ class PatchContact:
 
     def jacobian(self, q, q_t, f_q: float, f_qt: float) -> np.ndarray:
         """f_q · (−∂Q/∂q) + f_qt · (−∂Q/∂q̇), approximated by Bᵀ K B and Bᵀ D B with
-        the stick stiffness of the patches in contact (geometric terms dropped)."""
+        the normal stiffness of the patches in contact, plus the tangential stick
+        stiffness of those that stick (geometric terms dropped)."""
         t0 = time.perf_counter()
         self.n_jac_calls += 1
         nq = 7 + self.m
-        R, G, r, x, v = self.kinematics(q, q_t)
-        h, n_all = self.height_normal(x)
-        act = (h - x[:, 2]) * n_all[:, 2] > 0.0
+        st, R, G, r = self.evaluate(q, q_t)
+        x, n_all, act = st.x, st.normal, st.active
+        h = x[:, 2] + st.penetration / n_all[:, 2]
         n = n_all
+        # slipping patches: no tangential stiffness (the Coulomb cap does not grow
+        # with the tangential displacement); a stick stiffness there stalls Newton
+        stick = (~st.slipping[act]).astype(float)
         if not np.any(act):
             self.t_jac += time.perf_counter() - t0
             return np.zeros((nq, nq))
@@ -573,9 +577,9 @@ class PatchContact:
         B[:, :, 7:] = np.matmul(R, self.P[act])
         nn = np.einsum("pi,pj->pij", n, n)
         tt = np.eye(3)[None] - nn
-        Kp = self.kn[act, None, None] * nn + self.kt[act, None, None] * tt
+        Kp = self.kn[act, None, None] * nn + (stick * self.kt[act])[:, None, None] * tt
         ramp = np.clip(((h - x[:, 2]) * n_all[:, 2])[act] / DAMPING_RAMP, 0.0, 1.0)
-        Dp = (ramp * self.dn[act])[:, None, None] * nn + self.dt[act, None, None] * tt
+        Dp = (ramp * self.dn[act])[:, None, None] * nn + (stick * self.dt[act])[:, None, None] * tt
         W = f_q * Kp + f_qt * Dp
         WB = np.matmul(W, B)  # (k, 3, nq)
         J = B.reshape(-1, nq).T @ WB.reshape(-1, nq)
