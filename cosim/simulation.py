@@ -226,7 +226,7 @@ class Simulation:
         self.robot = ExudynRobot(gains=servo_gains)
         self.sole = build_sole(sole, sole_model=sole_model)
         self.terrain = as_height_field(terrain)
-        self.contact = SoleContact(self.sole, self.terrain, n_feet=2)
+        self.contact = SoleContact(self.sole, self.terrain, n_feet=2, step_size=self.step_size)
         self.sensors = SimulatedSensors(noise, seed)
         self.mass = self.robot.mass
         self.joint_names = list(self.robot.joint_names)

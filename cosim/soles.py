@@ -9,7 +9,10 @@ registered later):
     ``sole_fem.calibration.calibrate_grid`` gives an ``nx × ny`` grid (default 12 × 7,
     pitch 18.7 × 18.6 mm, no coarser than the 10-20 mm gravel stones) with per-point
     normal and tangential springs and stiffness-proportional damping (ζ = 0.1 on the
-    nominal vertical mode). Each point touches the terrain at the foam bottom
+    nominal vertical mode), plus a Maxwell branch on each normal spring (stiffness
+    ``k_m = 0.5 k_n``, relaxation time 0.1 s: the foam's loss factor ≈ 0.15-0.2 from
+    5 rad/s up, where a damper alone gives 0.006 at the 5 rad/s body-roll mode; see
+    ``sole_fem.calibration``). Each point touches the terrain at the foam bottom
     ``z = -H`` (sole frame). The tangential springs act on the foot at the height
     ``z_t = K6[0, 4] / K6[0, 0]`` (= -H/2 for the default sole): the bonded layer's
     shear centre, read from the FEM's own shear/pitch coupling. With that lever the
@@ -24,7 +27,14 @@ registered later):
 Contact law of one point (terrain height ``h`` and unit normal ``n`` at the point's
 x, y; ``d = (h - p_z) n_z`` the penetration, normal to the local tangent plane):
 
-- normal: ``f_n = max(0, k_n d - d_n n·v)`` along ``n``, only while ``d > 0``;
+- normal: ``f_n = max(0, k_n d - d_n n·v + s)`` along ``n``, only while ``d > 0``,
+  with ``s`` the force of the point's Maxwell branch (``k_m``, ``tau_m``; zero when
+  ``k_m = 0``). Its state is advanced, like the anchors, once per integration step
+  (``update=True``) by the exact solution for a constant depth rate over the step
+  ``h``: ``s ← a s + b (d - d_prev)``, ``a = exp(-h/τ_m)``,
+  ``b = k_m τ_m (1 - a) / h``; between updates ``s = s_n + b (d - d_n)``, so the
+  branch adds ``b`` to the point's normal stiffness in the step's tangent. It is reset
+  to 0 when the point leaves the terrain;
 - tangential (stick/slip Coulomb with a per-point anchor): when a point comes into
   contact, its anchor is set at its tangential attachment point; while sticking,
   ``f_t = -k_t P (p_t - a) - d_t P v_t`` (``P = I - n nᵀ``); when
@@ -59,6 +69,8 @@ class PointSole:
     k_n, k_t: (N,) normal / tangential stiffness [N/m]; d_n, d_t: (N,) damping
     [N·s/m]; mu: Coulomb friction coefficient [-]; length, width: footprint [m];
     thickness: distance from the sole frame down to the contact surface [m].
+    k_m: (N,) Maxwell-branch stiffness of the normal springs [N/m] (0: none);
+    tau_m: its relaxation time [s].
     """
 
     kind: str
@@ -73,6 +85,8 @@ class PointSole:
     width: float
     thickness: float
     meta: dict = field(default_factory=dict)
+    k_m: np.ndarray = 0.0
+    tau_m: float = 0.1
 
     def __post_init__(self):
         self.p_normal = np.asarray(self.p_normal, dtype=float)
@@ -80,13 +94,15 @@ class PointSole:
         n = len(self.p_normal)
         if self.p_normal.shape != (n, 3) or self.p_tangent.shape != (n, 3) or n == 0:
             raise ValueError("p_normal and p_tangent must both have shape (N, 3), N >= 1")
-        for name in ("k_n", "k_t", "d_n", "d_t"):
+        for name in ("k_n", "k_t", "d_n", "d_t", "k_m"):
             v = np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (n,)).copy()
             if not np.all(np.isfinite(v)) or np.any(v < 0):
                 raise ValueError(f"{name} must be {n} finite non-negative numbers")
             setattr(self, name, v)
         if not (np.isfinite(self.mu) and self.mu >= 0):
             raise ValueError(f"friction coefficient mu must be >= 0, got {self.mu!r}")
+        if not (np.isfinite(self.tau_m) and self.tau_m > 0):
+            raise ValueError(f"tau_m must be a positive time in s, got {self.tau_m!r}")
 
     @property
     def n_points(self) -> int:
@@ -117,8 +133,11 @@ def _grid6(pn, pt, wn, wt) -> np.ndarray:
 
 # --------------------------------------------------------------------- builders
 def bed_sole(sole_model=None, nx: int | None = None, ny: int | None = None,
-             damping_ratio: float | None = None, mu: float = DEFAULT_FRICTION) -> PointSole:
-    """The foam sole as a calibrated bed of contact points (see module docstring)."""
+             damping_ratio: float | None = None, mu: float = DEFAULT_FRICTION,
+             maxwell_ratio: float | None = None, maxwell_time: float | None = None) -> PointSole:
+    """The foam sole as a calibrated bed of contact points (see module docstring);
+    ``maxwell_ratio`` / ``maxwell_time``: the normal springs' Maxwell branch
+    (default ``sole_fem.calibration``'s; ratio 0 removes it)."""
     from sole_fem import calibration
     from sole_fem.model import SoleModel
 
@@ -128,6 +147,8 @@ def bed_sole(sole_model=None, nx: int | None = None, ny: int | None = None,
     nx = calibration.DEFAULT_GRID[0] if nx is None else nx
     ny = calibration.DEFAULT_GRID[1] if ny is None else ny
     zeta = calibration.DEFAULT_DAMPING_RATIO if damping_ratio is None else damping_ratio
+    beta = calibration.DEFAULT_MAXWELL_RATIO if maxwell_ratio is None else maxwell_ratio
+    tau_m = calibration.DEFAULT_MAXWELL_TIME if maxwell_time is None else maxwell_time
     K6 = sm.K6
     # shear centre height from the FEM's x/pitch and y/roll couplings (both ≈ -H/2)
     z_t = 0.5 * (K6[0, 4] / K6[0, 0] - K6[1, 3] / K6[1, 1])
@@ -138,7 +159,8 @@ def bed_sole(sole_model=None, nx: int | None = None, ny: int | None = None,
     # give it the shear-centre depth, then put the normal contacts at the foam bottom.
     grid = calibration.calibrate_grid(K6, nx, ny, length=sm.length, width=sm.width,
                                       thickness=-z_t, damping_ratio=zeta,
-                                      reference_mass=sm.fz0 / GRAVITY)
+                                      reference_mass=sm.fz0 / GRAVITY, maxwell_ratio=beta,
+                                      maxwell_time=tau_m)
     pt = grid.points.copy()
     pn = grid.points.copy()
     pn[:, 2] = -sm.thickness
@@ -146,7 +168,8 @@ def bed_sole(sole_model=None, nx: int | None = None, ny: int | None = None,
                      sm.width, sm.thickness,
                      meta={"nx": grid.nx, "ny": grid.ny, "pitch": grid.pitch, "z_t": z_t,
                            "tau": grid.tau, "damping_ratio": grid.damping_ratio,
-                           "K6_target": np.array(K6)})
+                           "K6_target": np.array(K6)},
+                     k_m=grid.k_m, tau_m=grid.tau_m)
 
 
 def rigid_sole(length: float = 0.224, width: float = 0.13, nx: int = RIGID_GRID[0],
@@ -215,9 +238,14 @@ class ContactResult:
 
 class SoleContact:
     """The contact of ``n_feet`` identical soles with a terrain height field,
-    with the per-point friction anchors as state."""
+    with the per-point friction anchors and Maxwell-branch forces as state.
+    ``step_size``: the integration step h [s] between ``update=True`` calls (the
+    Maxwell branch's update uses it)."""
 
-    def __init__(self, sole: PointSole, terrain, n_feet: int = 2, compiled: bool | None = None):
+    def __init__(self, sole: PointSole, terrain, n_feet: int = 2, compiled: bool | None = None,
+                 step_size: float = 1.0e-3):
+        if not (np.isfinite(step_size) and step_size > 0):
+            raise ValueError(f"step_size must be a positive time in s, got {step_size!r}")
         self.sole = sole
         self.terrain = terrain
         self.n_feet = int(n_feet)
@@ -226,6 +254,14 @@ class SoleContact:
         self.Pt = sole.p_tangent.T.copy()
         self.kn, self.kt, self.dn, self.dt = sole.k_n, sole.k_t, sole.d_n, sole.d_t
         self.anchors = np.full((self.n_feet, 3, N), np.nan)
+        # Maxwell branch of the normal springs: force s [N] and depth at the last update
+        self.step_size = float(step_size)
+        self.maxwell = bool(np.any(sole.k_m > 0))
+        a = float(np.exp(-self.step_size / sole.tau_m))
+        self._ma = np.full(N, a)
+        self._mb = sole.k_m * sole.tau_m * (1.0 - a) / self.step_size
+        self.branch = np.zeros((self.n_feet, N))
+        self.depth_prev = np.full((self.n_feet, N), np.nan)
         self._same_points = bool(np.allclose(self.Pn, self.Pt))
         self._kt_safe = np.where(self.kt > 0, self.kt, 1.0)
         # terrain parameters of the compiled kernel (flat plane or 1-mm grid)
@@ -247,6 +283,8 @@ class SoleContact:
 
     def reset(self) -> None:
         self.anchors[:] = np.nan
+        self.branch[:] = 0.0
+        self.depth_prev[:] = np.nan
 
     def evaluate(self, R: np.ndarray, p: np.ndarray, v: np.ndarray, w: np.ndarray,
                  update: bool = False, linearize: bool = True) -> ContactResult:
@@ -273,6 +311,19 @@ class SoleContact:
             depth = (h - pn[:, 2]) * nrm[:, 2]
             vdotn = _dot(vn, nrm)
         fn = self.kn * depth - self.dn * vdotn
+        kn_eff = None
+        if self.maxwell:
+            touch = depth > 0.0
+            if update:
+                dd = np.where(np.isnan(self.depth_prev), 0.0, depth - self.depth_prev)
+                self.branch = np.where(touch, self._ma * self.branch + self._mb * dd, 0.0)
+                self.depth_prev = np.where(touch, depth, np.nan)
+                live = touch
+                fn = fn + self.branch
+            else:
+                live = touch & ~np.isnan(self.depth_prev)
+                fn = fn + np.where(live, self.branch + self._mb * (depth - self.depth_prev), 0.0)
+            kn_eff = self.kn + self._mb * live
         active = (depth > 0.0) & (fn > 0.0)
         fn = fn * active
         # tangential stick/slip with anchors
@@ -319,7 +370,7 @@ class SoleContact:
             cop[~loaded] = np.nan
         K = D = None
         if linearize:
-            K, D = self._tangent(rn, rt, nrm, active, slip)
+            K, D = self._tangent(rn, rt, nrm, active, slip, kn_eff)
         return ContactResult(wrench, K, D, pn, forces, active, cop)
 
     def _evaluate_compiled(self, R, p, v, w, update, linearize):
@@ -334,15 +385,17 @@ class SoleContact:
         _kernel(np.ascontiguousarray(R, dtype=float), np.ascontiguousarray(p, dtype=float),
                 np.ascontiguousarray(v, dtype=float), np.ascontiguousarray(w, dtype=float),
                 self.Pn, self.Pt, self.kn, self.kt, self.dn, self.dt, float(self.sole.mu),
-                self.anchors, bool(update), bool(linearize), self._kflat, self._kz0,
+                self.anchors, self.maxwell, self._ma, self._mb, self.branch, self.depth_prev,
+                bool(update), bool(linearize), self._kflat, self._kz0,
                 self._kgrid, self._kx0, self._ky0, self._kdx, wrench, K, D, pn, forces,
                 active, cop)
         if not linearize:
             K = D = None
         return ContactResult(wrench, K, D, pn, forces, active, cop)
 
-    def _tangent(self, rn, rt, nrm, active, slip):
-        """6×6 tangent stiffness and damping per foot (see ContactResult).
+    def _tangent(self, rn, rt, nrm, active, slip, kn_eff=None):
+        """6×6 tangent stiffness and damping per foot (see ContactResult);
+        ``kn_eff`` (F, N): normal stiffness including the Maxwell branch's ``b``.
 
         Columns of Y: normal ``b = [n; rn×n]`` (weight k_n), tangential
         ``g_j = [e_j; rt×e_j]`` (weight k_t, j = x, y, z) and ``c = [n; rt×n]``
@@ -368,7 +421,8 @@ class SoleContact:
         Y[:, 5, s2] = rx
         an = active * 1.0
         st = (active & ~slip) * 1.0
-        kn, kt, dn, dt = an * self.kn, st * self.kt, an * self.dn, st * self.dt
+        kn = an * (self.kn if kn_eff is None else kn_eff)
+        kt, dn, dt = st * self.kt, an * self.dn, st * self.dt
         if nrm is None:
             wk = np.concatenate([kn, kt, kt], axis=1)
             wd = np.concatenate([dn, dt, dt], axis=1)
@@ -424,7 +478,8 @@ except Exception:  # pragma: no cover
     _njit = None
 
 
-def _kernel_py(R, p, v, w, Pn, Pt, kn, kt, dn, dt, mu, anchors, update, linearize,
+def _kernel_py(R, p, v, w, Pn, Pt, kn, kt, dn, dt, mu, anchors, maxwell, ma, mb, sm, dprev,
+               update, linearize,
                flat, z0, grid, x0, y0, dxg, wrench, K, D, pn_out, forces, active, cop):
     F = R.shape[0]
     N = Pn.shape[1]
@@ -493,6 +548,24 @@ def _kernel_py(R, p, v, w, Pn, Pt, kn, kt, dn, dt, mu, anchors, update, lineariz
             depth = (h - pz) * n2
             vdn = vnx * n0 + vny * n1 + vnz * n2
             fn = kn[i] * depth - dn[i] * vdn
+            kni = kn[i]
+            if maxwell:
+                dp = dprev[f, i]
+                if depth > 0.0:
+                    if update:
+                        snew = ma[i] * sm[f, i]
+                        if not np.isnan(dp):
+                            snew += mb[i] * (depth - dp)
+                        sm[f, i] = snew
+                        dprev[f, i] = depth
+                        fn += snew
+                        kni += mb[i]
+                    elif not np.isnan(dp):
+                        fn += sm[f, i] + mb[i] * (depth - dp)
+                        kni += mb[i]
+                elif update:
+                    sm[f, i] = 0.0
+                    dprev[f, i] = np.nan
             act = depth > 0.0 and fn > 0.0
             active[f, i] = act
             if not act:
@@ -563,7 +636,7 @@ def _kernel_py(R, p, v, w, Pn, Pt, kn, kt, dn, dt, mu, anchors, update, lineariz
                 bb = (n0, n1, n2, b3, b4, b5)
                 for a in range(6):
                     for c in range(6):
-                        K[f, a, c] += kn[i] * bb[a] * bb[c]
+                        K[f, a, c] += kni * bb[a] * bb[c]
                         D[f, a, c] += dn[i] * bb[a] * bb[c]
                 if not slip:
                     # tangential: G^T G - c c^T, c = [n; rt x n]

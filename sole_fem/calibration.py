@@ -32,6 +32,25 @@ frequency of the nominal load m_ref = F_z0 / g on one sole. Every grid mode of
 frequency ω then has damping ratio ζ ω / ω_ref, and the nominal vertical mode exactly
 ζ. Default ζ = 0.1: closed-cell polymer foams have loss factors η ≈ 0.1–0.3, and
 ζ ≈ η / 2 at resonance.
+
+Viscoelastic branch: a viscous damper alone has the loss factor η(ω) = τ ω, so
+with τ set at the vertical mode (~178 rad/s) the robot's slow sole-rocking modes
+(~5–20 rad/s: body roll on one sole, rocking between the two feet) see η ≈ 0.006–0.02,
+ten times less than a foam dissipates there (a foam's loss factor is roughly
+independent of frequency). Each normal spring therefore also gets a Maxwell branch in
+parallel (standard linear solid): a spring k_m = β k_n in series with a damper of
+relaxation time τ_m. Static stiffness stays k_n (the FEM's K6; the branch relaxes),
+the dynamic stiffness rises to (1 + β) k_n well above 1/τ_m, and the loss factor of
+the normal springs is (:func:`loss_factor`)
+
+    η(ω) = [β ωτ_m / (1 + ω²τ_m²) + τ ω] / [1 + β ω²τ_m² / (1 + ω²τ_m²)].
+
+Defaults β = 0.5, τ_m = 0.1 s (branch centred on 10 rad/s, the middle of the
+rocking band): η ≈ 0.19 at 5 rad/s, 0.21 at 10, 0.16 at 20, 0.15 at the vertical mode.
+These are estimates chosen to give η ≈ 0.1–0.3 across the robot's band, the range
+quoted above for polymer foams — not a measurement of this foam. The tangential
+springs keep the viscous damper only (the rocking modes load the normal springs).
+``maxwell_ratio = 0`` removes the branch.
 """
 from __future__ import annotations
 
@@ -46,6 +65,19 @@ from .model import GRAVITY, SoleModel
 #: (the gravel stones are 10–20 mm).
 DEFAULT_GRID = (12, 7)
 DEFAULT_DAMPING_RATIO = 0.1
+DEFAULT_MAXWELL_RATIO = 0.5  # β = k_m / k_n
+DEFAULT_MAXWELL_TIME = 0.1  # s, τ_m
+
+
+def loss_factor(omega, tau: float, maxwell_ratio: float, maxwell_time: float):
+    """Loss factor η(ω) (dimensionless) of one normal spring k_n with its viscous
+    damper τ k_n and its Maxwell branch (β k_n, τ_m), at angular frequency ω [rad/s]
+    (see module docstring): η = k''(ω) / k'(ω)."""
+    w = np.asarray(omega, dtype=float)
+    x = w * maxwell_time
+    storage = 1.0 + maxwell_ratio * x * x / (1.0 + x * x)
+    loss = maxwell_ratio * x / (1.0 + x * x) + tau * w
+    return loss / storage
 
 
 def grid_points(length: float, width: float, thickness: float, nx: int, ny: int) -> np.ndarray:
@@ -82,6 +114,8 @@ class GridSole:
         nx, ny: grid size; pitch: (dx, dy) spacing, m.
         K6_target: the FEM K6 it was calibrated to; tau: damping time constant, s;
         damping_ratio: ζ of the nominal vertical mode.
+        k_m: (n,) Maxwell-branch stiffness of the normal springs, N/m (β k_n);
+        tau_m: its relaxation time, s.
     """
 
     points: np.ndarray
@@ -95,6 +129,17 @@ class GridSole:
     K6_target: np.ndarray
     tau: float
     damping_ratio: float
+    k_m: np.ndarray = None
+    tau_m: float = DEFAULT_MAXWELL_TIME
+
+    def __post_init__(self):
+        if self.k_m is None:
+            self.k_m = np.zeros_like(np.asarray(self.k_n, dtype=float))
+
+    def loss_factor(self, omega):
+        """Loss factor η(ω) of the normal springs (all share it), ω in rad/s."""
+        ratio = float(self.k_m[0] / self.k_n[0]) if len(self.k_n) else 0.0
+        return loss_factor(omega, self.tau, ratio, self.tau_m)
 
     def stiffness6(self) -> np.ndarray:
         """The grid's own 6×6 stiffness at the sole-frame origin."""
@@ -113,7 +158,7 @@ class GridSole:
             "points": self.points.tolist(), "k_n": self.k_n.tolist(), "k_t": self.k_t.tolist(),
             "d_n": self.d_n.tolist(), "d_t": self.d_t.tolist(), "nx": self.nx, "ny": self.ny,
             "pitch": list(self.pitch), "K6_target": self.K6_target.tolist(), "tau": self.tau,
-            "damping_ratio": self.damping_ratio,
+            "damping_ratio": self.damping_ratio, "k_m": self.k_m.tolist(), "tau_m": self.tau_m,
         }
 
 
@@ -129,7 +174,9 @@ def _count(name, n):
 def calibrate_grid(sole, nx: int = DEFAULT_GRID[0], ny: int = DEFAULT_GRID[1], *,
                    length: float | None = None, width: float | None = None,
                    thickness: float | None = None, damping_ratio: float = DEFAULT_DAMPING_RATIO,
-                   reference_mass: float | None = None) -> GridSole:
+                   reference_mass: float | None = None,
+                   maxwell_ratio: float = DEFAULT_MAXWELL_RATIO,
+                   maxwell_time: float = DEFAULT_MAXWELL_TIME) -> GridSole:
     """Calibrate an nx × ny grid of contacts to a sole's K6.
 
     Args:
@@ -139,6 +186,8 @@ def calibrate_grid(sole, nx: int = DEFAULT_GRID[0], ny: int = DEFAULT_GRID[1], *
         damping_ratio: ζ of the nominal vertical mode (0 ≤ ζ < 1).
         reference_mass: kg, mass on one sole for the damping time constant (default
             F_z0 / g of the sole model, or 39 kg / 2 with a raw K6).
+        maxwell_ratio: β ≥ 0, the normal springs' Maxwell branch stiffness k_m = β k_n
+            (0: no branch); maxwell_time: its relaxation time τ_m > 0, s.
     """
     nx, ny = _count("nx", nx), _count("ny", ny)
     if isinstance(sole, SoleModel):
@@ -160,6 +209,10 @@ def calibrate_grid(sole, nx: int = DEFAULT_GRID[0], ny: int = DEFAULT_GRID[1], *
         raise ValueError("K6 must have a positive diagonal")
     if not (0.0 <= damping_ratio < 1.0):
         raise ValueError(f"damping_ratio must be in [0, 1), got {damping_ratio!r}")
+    if not (math.isfinite(maxwell_ratio) and maxwell_ratio >= 0.0):
+        raise ValueError(f"maxwell_ratio must be a finite number >= 0, got {maxwell_ratio!r}")
+    if not (math.isfinite(maxwell_time) and maxwell_time > 0.0):
+        raise ValueError(f"maxwell_time must be a positive time in s, got {maxwell_time!r}")
 
     P = grid_points(L, W, H, nx, ny)
     x2, y2 = P[:, 0] ** 2, P[:, 1] ** 2
@@ -185,4 +238,5 @@ def calibrate_grid(sole, nx: int = DEFAULT_GRID[0], ny: int = DEFAULT_GRID[1], *
     tau = 2.0 * damping_ratio / omega_ref
     return GridSole(points=P, k_n=k_n, k_t=k_t, d_n=tau * k_n, d_t=tau * k_t, nx=nx, ny=ny,
                     pitch=(L / nx, W / ny), K6_target=np.array(K6), tau=tau,
-                    damping_ratio=float(damping_ratio))
+                    damping_ratio=float(damping_ratio), k_m=float(maxwell_ratio) * k_n,
+                    tau_m=float(maxwell_time))

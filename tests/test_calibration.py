@@ -80,3 +80,32 @@ def test_raw_K6_and_bad_inputs(sole):
         calibrate_grid(sole, damping_ratio=1.5)
     with pytest.raises(ValueError, match="6×6"):
         calibrate_grid(np.eye(3), length=1, width=1, thickness=0.1)
+
+
+def test_loss_factor_is_the_standard_linear_solid_and_covers_the_rocking_band(sole):
+    """η(ω) = Im/Re of k [1 + iωτ + β iωτ_m / (1 + iωτ_m)] (spring ∥ damper ∥ Maxwell
+    arm); the default branch gives a foam-like η ≥ 0.1 from the body-roll mode
+    (~5 rad/s) to the vertical mode (~178 rad/s), where the damper alone gives 0.006
+    at 5 rad/s."""
+    from sole_fem.calibration import loss_factor
+
+    g = calibrate_grid(sole)
+    np.testing.assert_allclose(g.k_m, 0.5 * g.k_n)
+    assert g.tau_m == 0.1
+    w = np.array([1.0, 5.0, 10.0, 20.0, 50.0, 178.0])
+    kc = 1 + 1j * w * g.tau + 0.5 * 1j * w * g.tau_m / (1 + 1j * w * g.tau_m)
+    np.testing.assert_allclose(g.loss_factor(w), kc.imag / kc.real, rtol=1e-12)
+    assert np.all(g.loss_factor(w[1:]) >= 0.1)
+    assert np.all(g.loss_factor(w[1:]) <= 0.3)
+    bare = calibrate_grid(sole, maxwell_ratio=0.0)
+    np.testing.assert_array_equal(bare.k_m, 0.0)
+    np.testing.assert_allclose(bare.loss_factor(w), bare.tau * w, rtol=1e-12)
+    assert bare.loss_factor(5.0) < 0.01
+    assert loss_factor(5.0, g.tau, 0.5, 0.1) == pytest.approx(float(g.loss_factor(5.0)))
+
+
+def test_maxwell_parameters_are_checked(sole):
+    with pytest.raises(ValueError, match="maxwell_ratio"):
+        calibrate_grid(sole, maxwell_ratio=-0.1)
+    with pytest.raises(ValueError, match="maxwell_time"):
+        calibrate_grid(sole, maxwell_time=0.0)

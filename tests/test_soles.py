@@ -177,8 +177,10 @@ def test_compiled_kernel_equals_numpy(bed, terrain):
         v = rng.normal(0, 0.01, (2, 3))
         w = rng.normal(0, 0.05, (2, 3))
         for k in range(3):
-            ra = a.evaluate(R, p + 0.001 * k, v, w, update=True)
-            rb = b.evaluate(R, p + 0.001 * k, v, w, update=True)
+            # the feet rise 0.5 mm per 1-ms update (0.5 m/s): the bed's Maxwell branch
+            # unloads, some points leave, the rest stay loaded
+            ra = a.evaluate(R, p + 0.0005 * k, v, w, update=True)
+            rb = b.evaluate(R, p + 0.0005 * k, v, w, update=True)
             assert ra.active.any()
             np.testing.assert_array_equal(ra.active, rb.active)
             for name in ("wrench", "K", "D", "points", "forces", "cop"):
@@ -186,3 +188,74 @@ def test_compiled_kernel_equals_numpy(bed, terrain):
                 np.testing.assert_allclose(x, y, rtol=1e-10, atol=1e-10 * np.nanmax(np.abs(x)),
                                            err_msg=name)
             np.testing.assert_allclose(a.anchors, b.anchors, atol=1e-14)
+            np.testing.assert_allclose(a.branch, b.branch, rtol=1e-12, atol=1e-12)
+            np.testing.assert_array_equal(np.isnan(a.depth_prev), np.isnan(b.depth_prev))
+
+
+def test_maxwell_branch_relaxes_to_the_static_stiffness(bed, sole_model):
+    """A sudden 0.5 mm extra compression first meets k_n + b per point (the branch),
+    then relaxes with τ_m to the calibrated static K_zz (the FEM's K6 is static)."""
+    c = SoleContact(bed, as_height_field("flat"), n_feet=1, step_size=1e-3)
+    z = np.zeros((1, 3))
+    H = sole_model.thickness
+    R, p = _pose([0, 0, H - 5e-4, 0, 0, 0])
+    for _ in range(1000):  # 1 s = 10 τ_m at 0.5 mm: relaxed
+        r = c.evaluate(R, p, z, z, update=True)
+    Kzz = bed.stiffness6()[2, 2]
+    assert r.wrench[0, 2] == pytest.approx(Kzz * 5e-4, rel=1e-4)
+    R, p = _pose([0, 0, H - 1e-3, 0, 0, 0])
+    r = c.evaluate(R, p, z, z, update=True)
+    b = bed.k_m.sum() * bed.tau_m * (1 - np.exp(-1e-3 / bed.tau_m)) / 1e-3
+    assert r.wrench[0, 2] == pytest.approx(Kzz * 5e-4 + (Kzz + b) * 5e-4, rel=1e-4)
+    assert r.K[0, 2, 2] == pytest.approx(Kzz + b, rel=1e-9)
+    for _ in range(1000):
+        r = c.evaluate(R, p, z, z, update=True)
+    assert r.wrench[0, 2] == pytest.approx(Kzz * 1e-3, rel=1e-4)
+
+
+@pytest.mark.parametrize("omega", [5.0, 20.0])
+def test_roll_loss_factor_in_the_rocking_band(bed, sole_model, omega):
+    """Roll the preloaded bed sinusoidally (θ0 = 5 mrad at 1 mm compression: every
+    point stays loaded and sticking) at the body-roll (~5 rad/s) and foot-to-foot
+    rocking (~20 rad/s) frequencies, stepping the contact at h = 1 ms like the
+    simulation; fit the roll moment M = -(K' θ + K''/ω θ̇) over the third cycle.
+    The measured loss factor K''/K' matches the standard-linear-solid prediction
+    (normal springs: Maxwell branch + damper; tangential springs at the shear-centre
+    lever: damper) and is foam-like (≥ 0.1)."""
+    from sole_fem.calibration import loss_factor
+
+    h = 1e-3
+    c = SoleContact(bed, as_height_field("flat"), n_feet=1, step_size=h)
+    H = sole_model.thickness
+    th0 = 5e-3
+    z = np.zeros((1, 3))
+    R, p = _pose([0, 0, H - 1e-3, 0, 0, 0])
+    for _ in range(1000):  # preload and relax
+        c.evaluate(R, p, z, z, update=True)
+    T = 2 * np.pi / omega
+    n = int(round(3 * T / h))
+    ts = np.arange(n) * h
+    M = np.empty(n)
+    for k, t in enumerate(ts):
+        th, thd = th0 * np.sin(omega * t), th0 * omega * np.cos(omega * t)
+        R, p = _pose([0, 0, H - 1e-3, th, 0, 0])
+        r = c.evaluate(R, p, z, np.array([[thd, 0.0, 0.0]]), update=True)
+        assert r.active.all()
+        M[k] = r.wrench[0, 3]
+    last = ts >= 2 * T
+    A = np.column_stack([np.sin(omega * ts[last]), np.cos(omega * ts[last])]) * th0
+    (ks, kl), *_ = np.linalg.lstsq(A, -M[last], rcond=None)
+    eta = kl / ks
+    # prediction: normal part Σ k_n y² with the SLS, tangential part z_t² Σ k_t with τ
+    Kn = np.sum(bed.k_n * bed.p_normal[:, 1] ** 2)
+    Kt = bed.meta["z_t"] ** 2 * bed.k_t.sum()
+    x = omega * bed.tau_m
+    beta = bed.k_m[0] / bed.k_n[0]
+    tau = bed.meta["tau"]
+    re = Kn * (1 + beta * x * x / (1 + x * x)) + Kt
+    im = Kn * (beta * x / (1 + x * x) + tau * omega) + Kt * tau * omega
+    assert ks == pytest.approx(re, rel=0.02)
+    assert eta == pytest.approx(im / re, rel=0.05)
+    assert eta >= 0.1
+    # the normal springs alone carry the SLS loss factor of sole_fem.calibration
+    assert im / re == pytest.approx(float(loss_factor(omega, tau, beta, bed.tau_m)), rel=0.1)
