@@ -50,6 +50,15 @@ Jacobian B) in its ``jacobianUserFunction``.
 
 The anchor update must run once per step: call :meth:`FFRFSole.pre_step` from the
 simulation's PreStep user function (the rig does).
+
+Status (measured, see ``tests/test_ffrf_sole.py`` and ``benchmarks/bench_ffrf.py``):
+on flat ground the rig (one sole under a 19.5 kg block) carries the load to 0.01 %,
+compresses 0.316 mm (neo-Hookean contact FEM: 0.308 mm), pitches within 6 % of the
+FEM under a 2 cm CoP offset and holds a 10 %-of-weight shear with no creep. On the
+gravel height fields Newton does not converge yet once several patches land on
+stones (the step size collapses at ~15 ms of the drop); the robot integration
+(``--sole ffrf`` in ``cosim.simulation``) is not wired: ``cosim.soles`` builds point
+soles only (see the hook described in the report of issue 6).
 """
 from __future__ import annotations
 
