@@ -65,7 +65,6 @@ from __future__ import annotations
 import math
 import os
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 
@@ -790,18 +789,11 @@ class FFRFSole:
         out = meshio.Mesh(points=x, cells=mm.cells,
                           point_data={"displacement_sole_frame": u_local,
                                       "displacement_world": u_local @ R.T})
+        from sole_fem.atomic import atomic_path
+
         path = os.fspath(path)
-        folder = os.path.dirname(os.path.abspath(path))
-        os.makedirs(folder, exist_ok=True)
-        ext = os.path.splitext(path)[1] or ".vtu"
-        fd, tmp = tempfile.mkstemp(suffix=ext, dir=folder)
-        os.close(fd)
-        try:
+        with atomic_path(path, suffix=os.path.splitext(path)[1] or ".vtu") as tmp:
             meshio.write(tmp, out)
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.remove(tmp)
         return path
 
 
@@ -993,6 +985,8 @@ def write_convergence(rows: list[dict], out_dir) -> tuple[str, str]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from sole_fem.atomic import save_figure, write_text
+
     out_dir = os.fspath(out_dir)
     os.makedirs(out_dir, exist_ok=True)
     keys = ["patches", "n_eig", "n_modes", "compression_m", "tilt_x_rad", "tilt_y_rad",
@@ -1003,10 +997,7 @@ def write_convergence(rows: list[dict], out_dir) -> tuple[str, str]:
     for r in rows:
         w.writerow(["x".join(map(str, r["patches"])) if k == "patches" else r[k] for k in keys])
     csv_path = os.path.join(out_dir, "ffrf_mode_convergence.csv")
-    fd, tmp = tempfile.mkstemp(suffix=".csv", dir=out_dir)
-    with os.fdopen(fd, "w") as f:
-        f.write(buf.getvalue())
-    os.replace(tmp, csv_path)
+    write_text(csv_path, buf.getvalue())
 
     fig, ax = plt.subplots(figsize=(6.5, 4.0))
     for ne in sorted({r["n_eig"] for r in rows}):
@@ -1024,11 +1015,8 @@ def write_convergence(rows: list[dict], out_dir) -> tuple[str, str]:
     ax.legend(fontsize=7)
     fig.tight_layout()
     png_path = os.path.join(out_dir, "ffrf_mode_convergence.png")
-    fd, tmp = tempfile.mkstemp(suffix=".png", dir=out_dir)
-    os.close(fd)
-    fig.savefig(tmp, dpi=120)
+    save_figure(fig, png_path, dpi=120)
     plt.close(fig)
-    os.replace(tmp, png_path)
     return csv_path, png_path
 
 
