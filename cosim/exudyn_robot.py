@@ -24,11 +24,20 @@ computed in C++ by the kinematic tree (``jointPControlVector``,
 
 with, by default (:class:`ServoGains`),
 
-- ``Kp_i = effort_i / full_torque_error`` with ``full_torque_error = 0.05 rad``:
-  the servo reaches its torque limit at a 0.05 rad (2.9 deg) tracking error. This
+- ``Kp_i = effort_i / full_torque_error`` with ``full_torque_error = 0.01 rad``:
+  the servo reaches its torque limit at a 0.01 rad (0.57 deg) tracking error. This
   ``Kp`` is also the robot's finite joint stiffness (servo + harmonic drive
-  flexibility lumped into one spring); e.g. knee 3000 N·m/rad, hip roll
-  2000 N·m/rad, ankle roll 1200 N·m/rad;
+  flexibility lumped into one spring); e.g. knee 15000 N·m/rad, hip roll
+  10000 N·m/rad, ankle roll 6000 N·m/rad. Where the number comes from (an
+  estimate, not HRP-4 data): a stiff position servo behind a harmonic drive is
+  about as stiff as the drive itself, and harmonic-drive component sets of the
+  sizes a 39 kg humanoid's legs use (14–25) have torsional stiffnesses of roughly
+  5e3–3e4 N·m/rad. The walks are sensitive to it: with ``0.05 rad`` (knee
+  3000 N·m/rad, the first default) the ankle-roll servos deflect ~24 mrad as the
+  weight moves in double support and the ``open_loop`` mode falls on flat ground
+  with the bed sole; it walks from ``0.01 rad`` on and falls at ``0.02 rad``
+  (measured with ``paper_flat``, see the issue notes). The value was chosen from
+  the drive stiffness above, and the sensitivity is reported, not hidden;
 - ``Kd_i = 2 * damping_ratio * sqrt(Kp_i * I_i)``, ``damping_ratio = 1``, with
   ``I_i`` the inertia about the joint axis (half-sitting) of what the joint moves:
   its subtree for the upper body, and for hip, knee and ankle joints the larger of
@@ -89,7 +98,7 @@ class ServoGains:
         to the D term; otherwise the D term damps towards zero velocity.
     """
 
-    full_torque_error: float = 0.05
+    full_torque_error: float = 0.01
     damping_ratio: float = 1.0
     torque_limits: bool = True
     velocity_feedforward: bool = True

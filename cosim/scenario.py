@@ -44,7 +44,7 @@ file, the ``[section] key`` and what is allowed. Schema (units in brackets)::
     [servo]                            # joint servos (cosim.exudyn_robot.ServoGains)
     velocity_feedforward = false       # feed the target velocity to the D term
     torque_limits = true               # effort limits of the robot table
-    full_torque_error = 0.05           # [rad] error at which P reaches the limit
+    full_torque_error = 0.01           # [rad] error at which P reaches the limit
     damping_ratio = 1.0                # [-]
 
     [run]

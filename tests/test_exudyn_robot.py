@@ -129,7 +129,7 @@ def test_frames_mass_and_com_agree_with_pinocchio(robot):
 
 def test_gains_from_limits_and_inertia(robot):
     eff = np.array([b.limits.effort for b in robot.table.bodies[1:]])
-    np.testing.assert_allclose(robot.kp, eff / 0.05)
+    np.testing.assert_allclose(robot.kp, eff / 0.01)  # the default full_torque_error
     assert np.all(robot.kd > 0)
     np.testing.assert_allclose(robot.kd, 2 * np.sqrt(robot.kp * robot.joint_inertia))
     with pytest.raises(ValueError, match="full_torque_error"):

@@ -89,7 +89,9 @@ def moving():
     i_sh = names.index("R_SHOULDER_P")
     i_f = names.index("L_HAND_J0")
     log = []
-    for k in range(140):  # 0.5 s of swing, then 0.2 s holding the last command
+    # 0.5 s of swing, then 0.7 s holding the last command: on rigid soles the stiff
+    # servos pass the arm's reaction to the feet, which rock heel-to-toe for ~0.5 s
+    for k in range(240):
         t = min((k + 1) * 0.005, 0.5)
         q = q0.copy()
         q[i_sh] = q0[i_sh] - 0.4 * np.sin(np.pi * t / 0.5) ** 2
@@ -120,7 +122,7 @@ def test_servos_track_and_respect_torque_limits(moving):
     tau = np.array([r[2] for r in log])
     sat = np.array([r[3] for r in log])
     # the shoulder follows its 0.4 rad swing (lag: one control period of target
-    # interpolation plus the inertia and gravity of the arm on an 800 N·m/rad servo)
+    # interpolation plus the inertia and gravity of the arm on a 4000 N·m/rad servo)
     err = np.abs(q[:, i_sh] - q_cmd[:, i_sh])
     assert err.max() < 0.05
     assert err.max() > 1e-3  # it is a real servo, not a kinematic update
