@@ -106,7 +106,10 @@ class AdmittanceConfig:
 
 def _floats6(name: str, v) -> list:
     try:
-        vals = [float(x) for x in v]
+        if type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (6,):
+            vals = v.tolist()  # fast path (same floats)
+        else:
+            vals = [float(x) for x in v]
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a 6-vector of numbers, got {v!r}") from None
     if len(vals) != 6:
@@ -163,6 +166,18 @@ class FootAdmittance:
             self._fz0 = float(sole.fz0)
         self._rl = [float(v) for v in self.config.rate_limit]
         self._ol = [float(v) for v in self.config.offset_limit]
+        # k_f of a plain SoleModel's "dsp"/"ssp" laws in scalar math (the same numbers as
+        # SoleModel.kf, without its numpy clip); any other sole/phase calls sole.kf
+        self._kf_fast = None
+        try:
+            from sole_fem.model import SoleModel
+
+            if type(sole).kf is SoleModel.kf:
+                paper = sole.fz_law["paper"]
+                self._kf_fast = (float(sole.fz0), float(paper["kf_min"]), float(paper["kf_max"]),
+                                 float(paper["kf_ssp"]))
+        except (AttributeError, KeyError, TypeError, ValueError):
+            self._kf_fast = None
         self.reset()
 
     def reset(self) -> None:
@@ -215,7 +230,13 @@ class FootAdmittance:
                 err[3] = err[4] = 0.0
             self.error = np.array(err)
             self.cop_tracked = track_cop
-            k = float(self.sole.kf(max(mu[2], 0.0), phase))
+            kfast = self._kf_fast
+            if kfast is not None and phase == "dsp":
+                k = min(max(max(mu[2], 0.0) / kfast[0], kfast[1]), kfast[2])
+            elif kfast is not None and phase == "ssp":
+                k = kfast[3]
+            else:
+                k = float(self.sole.kf(max(mu[2], 0.0), phase))
             g = -cfg.lambda_a
             if cfg.jacobian == "state":
                 rate = (g * np.linalg.solve(self.J_state(wrench, k), self.error)).tolist()
@@ -226,11 +247,15 @@ class FootAdmittance:
             if not track_cop:
                 rate[3] = -off[3] / tau
                 rate[4] = -off[4] / tau
-        rate = [min(max(r, -l), l) for r, l in zip(rate, self._rl)]
-        off = [min(max(o + r * dt, -l), l) for o, r, l in zip(off, rate, self._ol)]
-        self._off = off
-        self.rate = np.array(rate)
-        return np.array(off)
+        rl, ol = self._rl, self._ol
+        new_rate, new_off = [0.0] * 6, [0.0] * 6
+        for i in range(6):
+            r = min(max(rate[i], -rl[i]), rl[i])
+            new_rate[i] = r
+            new_off[i] = min(max(off[i] + r * dt, -ol[i]), ol[i])
+        self._off = new_off
+        self.rate = np.array(new_rate)
+        return np.array(new_off)
 
     @property
     def offset(self) -> np.ndarray:
