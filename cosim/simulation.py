@@ -1,6 +1,6 @@
 """The co-simulated robot: Exudyn physics + soles + terrain + sensors, one class.
 
-``Simulation(sole="bed"|"rigid", terrain="flat"|<sole_fem.ground object>, ...)``;
+``Simulation(sole="bed"|"rigid"|"ffrf", terrain="flat"|<sole_fem.ground object>, ...)``;
 ``reset(q_joints)`` places the robot; then, every control tick,
 ``read_sensors()`` -> controller -> ``advance(q_cmd, 0.005)``. ``ground_truth()``
 is for metrics and logs only — the controller sees nothing but ``SensorReadings``.
@@ -41,6 +41,16 @@ Physics
   down mid-step pushes from the next step on: ≤ v h = 0.1 mm at 0.1 m/s).
 - Terrain: flat is the exact plane; gravel and plank-to-gravel are
   ``sole_fem.ground`` surfaces sampled on a 1 mm grid (``cosim.terrain``).
+
+- ``sole="ffrf"`` (flat terrain only): each foot carries a ``cosim.ffrf_sole.FFRFSole``
+  (the FEM foam as an ``ObjectFFRFreducedOrder`` body with patch contact, one mode
+  basis shared by both feet) bonded to the foot's sole frame by a rigid
+  ``ObjectJointGeneric`` on a ``MarkerKinematicTreeRigid``; the point-sole contact
+  object is not used, the soles' own contact user functions act within Newton, and
+  PreStep only advances their friction anchors. The robot is placed with the
+  unloaded foam just touching the ground. The F/T sensors and ground truth use the
+  soles' contact wrenches. On gravel Newton does not converge yet (see
+  ``cosim.ffrf_sole``), so rough terrain is refused with a ValueError.
 
 Stepping: Exudyn's ``SolveSteps`` recomputes the Newton Jacobian (numerically, ~80
 tree evaluations, ~1.4 ms here) at every call; so one call integrates the whole run
@@ -182,7 +192,8 @@ class Simulation:
     """The simulated HRP-4-class robot on soft (``bed``) or rigid soles.
 
     Args:
-        sole: a key of ``cosim.soles.SOLE_BUILDERS`` ("bed", "rigid").
+        sole: a key of ``cosim.soles.SOLE_BUILDERS`` ("bed", "rigid") or "ffrf" (the
+            FFRF foam body, flat terrain only).
         terrain: "flat" or a ``sole_fem.ground`` object (or a ``cosim.terrain``
             height field).
         sole_model: ``sole_fem.model.SoleModel`` for the bed's calibration (default
@@ -205,8 +216,9 @@ class Simulation:
                  noise: SensorNoise | None = None, seed: int = 0,
                  step_size: float | None = None, servo_gains: ServoGains | None = None,
                  settle_time: float = 1.5, encoders: str = "link"):
-        if sole not in SOLE_BUILDERS:
-            raise ValueError(f"sole {sole!r} is unknown; allowed: {', '.join(sorted(SOLE_BUILDERS))}")
+        if sole not in SOLE_BUILDERS and sole != "ffrf":
+            allowed = ", ".join(sorted(SOLE_BUILDERS) + ["ffrf"])
+            raise ValueError(f"sole {sole!r} is unknown; allowed: {allowed}")
         h = DEFAULT_STEP if step_size is None else step_size
         if not (isinstance(h, (int, float)) and np.isfinite(h) and 1e-5 <= h <= 5e-3):
             raise ValueError(f"step_size must be a time in [1e-5, 5e-3] s, got {step_size!r}")
@@ -224,9 +236,23 @@ class Simulation:
         self.step_size = float(h)
         self.settle_time = float(settle_time)
         self.robot = ExudynRobot(gains=servo_gains)
-        self.sole = build_sole(sole, sole_model=sole_model)
         self.terrain = as_height_field(terrain)
-        self.contact = SoleContact(self.sole, self.terrain, n_feet=2, step_size=self.step_size)
+        self.ffrf = None
+        if sole == "ffrf":
+            if not self.terrain.flat:
+                raise ValueError("sole 'ffrf' supports flat terrain only for now (on gravel "
+                                 "the FFRF sole's Newton solve does not converge yet); use "
+                                 "sole 'bed' or 'rigid' on rough terrain")
+            from cosim.ffrf_sole import FFRFSoleConfig, build_modes
+
+            cfg = FFRFSoleConfig()
+            self.ffrf = (cfg, build_modes(cfg))  # one mode basis for both feet
+            self.sole = None
+            self.contact = None
+        else:
+            self.sole = build_sole(sole, sole_model=sole_model)
+            self.contact = SoleContact(self.sole, self.terrain, n_feet=2, step_size=self.step_size)
+        self.ffrf_soles = []
         self.sensors = SimulatedSensors(noise, seed)
         self.mass = self.robot.mass
         self.joint_names = list(self.robot.joint_names)
@@ -270,14 +296,19 @@ class Simulation:
         q_e[0:3] = [x0 - mid[0], y0 - mid[1], -mid[2]]
         r.kinematics(q_e)
         # lift so that the highest terrain under any contact point is just touched
+        if self.ffrf is not None:  # the foam's bottom nodes, unloaded
+            modes = self.ffrf[1]
+            p_sole = modes.nodes[modes.bottom]
+            compression = 0.0
+        else:
+            p_sole = self.sole.p_normal
+            compression = 0.5 * self.mass * GRAVITY / float(self.sole.k_n.sum())
         lift = -np.inf
         for f in self._sole_fids:
             M = r.data.oMf[f]
-            pts = M.translation[:, None] + M.rotation @ self.sole.p_normal.T
+            pts = M.translation[:, None] + M.rotation @ p_sole.T
             h = self.terrain.height(pts[0], pts[1])
             lift = max(lift, float(np.max(h - pts[2])))
-        kz = float(self.sole.k_n.sum())
-        compression = 0.5 * self.mass * GRAVITY / kz
         q_e[2] += lift - compression
         return q_e
 
@@ -303,12 +334,15 @@ class Simulation:
         self.mbs = mbs
         n = self.robot.n
         self.robot.add_to(mbs, q0)
-        self._contact_obj = mbs.AddObject(eii.ObjectGenericODE2(
-            nodeNumbers=[self.robot.node], massMatrix=np.zeros((n, n)),
-            stiffnessMatrix=np.zeros((n, n)), dampingMatrix=np.zeros((n, n)),
-            forceVector=[0.0] * n, visualization=eii.VObjectGenericODE2(show=False)))
         self.targets = ServoTargets(q_joints)
-        self.contact.reset()
+        if self.ffrf is not None:
+            self._add_ffrf_soles(mbs, q0)
+        else:
+            self._contact_obj = mbs.AddObject(eii.ObjectGenericODE2(
+                nodeNumbers=[self.robot.node], massMatrix=np.zeros((n, n)),
+                stiffnessMatrix=np.zeros((n, n)), dampingMatrix=np.zeros((n, n)),
+                forceVector=[0.0] * n, visualization=eii.VObjectGenericODE2(show=False)))
+            self.contact.reset()
         mbs.SetPreStepUserFunction(lambda mbs_, t_: True)  # replaced in _start_worker
         mbs.Assemble()
         ss = exu.SimulationSettings()
@@ -340,6 +374,46 @@ class Simulation:
         self.t = 0.0
         self.targets.t0 = -1.0  # hold q_joints
         self.stats = {"steps": 0, "pre_step_s": 0.0, "solver_s": 0.0}
+
+    def _add_ffrf_soles(self, mbs, q0: np.ndarray) -> None:
+        """One FFRF sole per foot at the foot's sole frame, bonded to the foot link."""
+        import exudyn.itemInterface as eii
+
+        from cosim.ffrf_sole import FFRFSole
+
+        r = self.robot
+        r.kinematics(q0)
+        cfg, modes = self.ffrf
+        frames = {f.name: f for f in r.table.frames}
+        self.ffrf_soles = []
+        for k, (foot, frame) in enumerate(zip(FEET, SOLE_FRAMES)):
+            M = r.data.oMf[self._sole_fids[k]]
+            sole = FFRFSole(cfg, modes=modes, ground=self.terrain, name=f"{foot}_sole")
+            sole.add_to(mbs, np.array(M.translation), np.array(M.rotation))
+            fr = frames[frame]
+            marker = mbs.AddMarker(eii.MarkerKinematicTreeRigid(
+                objectNumber=r.object, linkNumber=r.link_of_body[fr.body],
+                localPosition=[float(v) for v in fr.origin]))
+            sole.attach(mbs, marker)
+            self.ffrf_soles.append(sole)
+
+    def _ffrf_contact(self, R, p):
+        """The FFRF soles' contact as a ``cosim.soles.ContactResult``-like record
+        (wrench at the sole-frame origin, world axes; CoP; active patches)."""
+        from types import SimpleNamespace
+
+        W = np.empty((2, 6))
+        cop = np.full((2, 3), np.nan)
+        active = []
+        for k, sole in enumerate(self.ffrf_soles):
+            st = sole.contact_state(self.mbs)
+            W[k, 0:3] = st.force.sum(axis=0)
+            W[k, 3:6] = np.cross(st.x - p[k], st.force).sum(axis=0)
+            fn = st.fn * st.active
+            if fn.sum() > 0:
+                cop[k] = (fn @ st.x) / fn.sum()
+            active.append(st.active.copy())
+        return SimpleNamespace(wrench=W, cop=cop, active=np.array(active))
 
     # ------------------------------------------------------------- worker thread
     # Exudyn's SolveSteps recomputes the Newton Jacobian at every call (~1.4 ms here),
@@ -399,8 +473,9 @@ class Simulation:
 
     # ------------------------------------------------------------------ stepping
     def _state(self):
-        sd = self.mbs.systemData
-        return np.asarray(sd.GetODE2Coordinates()), np.asarray(sd.GetODE2Coordinates_t())
+        sd = self.mbs.systemData  # the robot's node comes first (the FFRF soles after it)
+        n = self.robot.n
+        return np.asarray(sd.GetODE2Coordinates())[:n], np.asarray(sd.GetODE2Coordinates_t())[:n]
 
     def _feet(self, q_e, v_e, jacobians: bool):
         """Sole frames: R (2,3,3), p (2,3), v (2,3), w (2,3) [and Jacobians (2,6,40)
@@ -456,10 +531,17 @@ class Simulation:
         (Exudyn passes the end time; the coordinates are those at the step start)."""
         c0 = time.perf_counter()
         sd = mbs.systemData
-        q = np.asarray(sd.GetODE2Coordinates())
-        v = np.asarray(sd.GetODE2Coordinates_t())
+        n = self.robot.n
+        q = np.asarray(sd.GetODE2Coordinates())[:n]
+        v = np.asarray(sd.GetODE2Coordinates_t())[:n]
         q_ref, dq_ref = self.targets.reference(t - self._t_offset)
         self.robot.servo_step(q, v, q_ref, dq_ref)
+        if self.ffrf is not None:  # the soles' contact acts within Newton
+            for sole in self.ffrf_soles:
+                sole.pre_step(mbs)
+            self.stats["steps"] += 1
+            self.stats["pre_step_s"] += time.perf_counter() - c0
+            return True
         R, p, vf, wf, J = self._feet(q, v, jacobians=True)
         res = self.contact.evaluate(R, p, vf, wf, update=True, linearize=True)
         K, D, f = _generalized_contact(J, res.wrench, res.K, res.D, q, v)
@@ -499,7 +581,10 @@ class Simulation:
         q, v = self._state()
         R, p, vf, wf, _ = self._feet(q, v, jacobians=False)
         pin.updateFramePlacements(self.robot.model, self.robot.data)
-        res = self.contact.evaluate(R, p, vf, wf, update=False, linearize=False)
+        if self.ffrf is not None:
+            res = self._ffrf_contact(R, p)
+        else:
+            res = self.contact.evaluate(R, p, vf, wf, update=False, linearize=False)
         self._cache = (q.copy(), v.copy(), R, p, res)
         return self._cache
 

@@ -1,0 +1,90 @@
+"""The FFRF sole in the walking co-simulation (``Simulation(sole="ffrf")``): the
+robot standing on flat ground on two FEM foam bodies."""
+import numpy as np
+import pytest
+
+from cosim.simulation import GRAVITY, Simulation
+
+STAND_TIME = 3.0  # s, after 1 s of settling
+
+
+@pytest.fixture(scope="module")
+def standing():
+    from walking_control.robot_model import half_sitting_joints
+
+    sim = Simulation(sole="ffrf", settle_time=1.0)
+    qj = half_sitting_joints()
+    sim.reset(qj)
+    g0 = sim.ground_truth()
+    s0 = sim.read_sensors()
+    for _ in range(int(round(STAND_TIME / 0.005))):
+        sim.advance(qj, 0.005)
+    g1 = sim.ground_truth()
+    s1 = sim.read_sensors()
+    pen = max(float(s.bottom_penetration(sim.mbs).max()) for s in sim.ffrf_soles)
+    m_soles = sum(s.cms.totalMass for s in sim.ffrf_soles)
+    out = {"sim": sim, "g0": g0, "g1": g1, "s0": s0, "s1": s1, "pen": pen, "m_soles": m_soles}
+    yield out
+    sim.close()
+
+
+def test_ffrf_standing_carries_the_weight(standing):
+    g, sim = standing["g1"], standing["sim"]
+    fz = g["right"]["force"][2] + g["left"]["force"][2]
+    weight = (sim.mass + standing["m_soles"]) * GRAVITY
+    assert fz == pytest.approx(weight, rel=0.02)
+    # the robot stands symmetrically: each foot carries half
+    assert g["right"]["force"][2] == pytest.approx(0.5 * weight, rel=0.02)
+    assert g["left"]["force"][2] == pytest.approx(0.5 * weight, rel=0.02)
+    # friction carries no net horizontal load when standing still
+    assert abs(g["right"]["force"][0] + g["left"]["force"][0]) < 0.01 * weight
+    assert abs(g["right"]["force"][1] + g["left"]["force"][1]) < 0.01 * weight
+
+
+def test_ffrf_standing_compression_matches_the_fem(standing):
+    from sole_fem.model import SoleModel
+
+    sm = SoleModel.default()
+    fem = -float(sm.delta0[2])  # m, compression of the top-face centre under F_z0
+    assert fem > 0
+    for foot in ("right", "left"):
+        g = standing["g1"][foot]
+        # sole frame = top-face centre; the unloaded foam's bottom touches z = 0
+        compression = sm.thickness - float(g["sole_pos"][2])
+        # the FEM's delta0 is under F_z0 = 39 kg g / 2; scale to this foot's load
+        expected = fem * float(g["force"][2]) / sm.fz0
+        assert compression == pytest.approx(expected, rel=0.10), foot
+        # the sole stays level (the CoP sits within the foot)
+        assert abs(g["cop"][0] - g["sole_pos"][0]) < 0.5 * sm.length
+        assert g["n_contacts"] > 0
+
+
+def test_ffrf_standing_does_not_drift_or_penetrate(standing):
+    for foot in ("right", "left"):
+        d = standing["g1"][foot]["sole_pos"] - standing["g0"][foot]["sole_pos"]
+        assert np.linalg.norm(d[:2]) < 1e-3, foot  # horizontal foot drift < 1 mm
+        assert abs(d[2]) < 1e-4, foot
+    # penalty contact: the deepest bottom node is within 0.2 mm of the surface
+    assert standing["pen"] < 2e-4
+
+
+def test_ffrf_force_sensors_see_the_contact(standing):
+    s, g = standing["s1"], standing["g1"]
+    # the ankle F/T sensors read the wrench the foot receives (sensor frame): the
+    # vertical component carries the foot's load (no noise by default)
+    for ft, foot in ((s.ft_right, "right"), (s.ft_left, "left")):
+        R = g[foot]["sole_R"]  # sensor frame is aligned with the sole frame
+        f_world = R @ np.asarray(ft)[0:3]
+        assert f_world[2] == pytest.approx(g[foot]["force"][2], rel=1e-6)
+
+
+def test_ffrf_refuses_rough_terrain():
+    from sole_fem.ground import GravelGround
+
+    with pytest.raises(ValueError, match="flat terrain only"):
+        Simulation(sole="ffrf", terrain=GravelGround(seed=0))
+
+
+def test_unknown_sole_lists_ffrf():
+    with pytest.raises(ValueError, match="allowed: bed, rigid, ffrf"):
+        Simulation(sole="foam")
