@@ -206,8 +206,12 @@ class WholeBodyQP:
         # preallocated assembly buffers: rows = com 3, feet 12, pelvis 3, torso 3
         self._m = 21
         nv = na
-        self._A = np.zeros((self._m, nv))
         self._A_full = np.zeros((self._m, model.nv))
+        # the QP's columns: a view of the leading columns when the variables are the first
+        # na tangent coordinates (the default: free flyer, legs, chest), else a gathered copy
+        self._act_prefix = bool(np.array_equal(self._act, np.arange(na)))
+        self._A = self._A_full[:, :na] if self._act_prefix else np.zeros((self._m, nv))
+        self._zeros_var = np.zeros(nv)
         self._e = np.zeros(self._m)
         self._sw = np.zeros(self._m)  # sqrt of weights per row
         self._sw[0:3] = np.sqrt(cfg.w_com)
@@ -327,7 +331,8 @@ class WholeBodyQP:
         Af[15:18] = pin.getFrameJacobian(model, data, fP, LOCAL)[3:6]
         e[15:18] = pin.log3(oMf[fP].rotation.T @ R_up)
         Af[18:21] = pin.getFrameJacobian(model, data, fT, LOCAL)[3:6]
-        take(Af, act, axis=1, out=A)  # the QP's columns (free flyer + active joints)
+        if not self._act_prefix:
+            take(Af, act, axis=1, out=A)  # the QP's columns (free flyer + active joints)
         e[18:21] = pin.log3(oMf[fT].rotation.T @ R_up)
         if self._scale_e:
             e *= self._k_rows
@@ -350,8 +355,12 @@ class WholeBodyQP:
 
         # box: position limits (with margin), clipped to the velocity limits |Δq| ≤ v dt;
         # lo ≤ hi always (a joint beyond a limit is driven back at most at full speed)
-        np.clip(self._q_lo_m - qj, self._neg_vdt, self._vdt, out=self._lb_j)
-        np.clip(self._q_hi_m - qj, self._neg_vdt, self._vdt, out=self._ub_j)
+        # (np.clip(x, lo, hi) as minimum(maximum(x, lo), hi): the same numbers, less overhead)
+        lb_j, ub_j = self._lb_j, self._ub_j
+        np.subtract(self._q_lo_m, qj, out=lb_j)
+        np.minimum(np.maximum(lb_j, self._neg_vdt, out=lb_j), self._vdt, out=lb_j)
+        np.subtract(self._q_hi_m, qj, out=ub_j)
+        np.minimum(np.maximum(ub_j, self._neg_vdt, out=ub_j), self._vdt, out=ub_j)
 
         qp = self._qp
         if not self._initialized:
@@ -362,8 +371,12 @@ class WholeBodyQP:
         qp.solve()
         x = qp.results.x
         dq = np.zeros(self.nv)
-        if np.isfinite(x).all():  # never integrate a non-finite step: hold instead
-            dq[act] = x
+        # never integrate a non-finite step: hold instead (x·0 is NaN iff some x is not finite)
+        if math.isfinite(float(x @ self._zeros_var)):
+            if self._act_prefix:
+                dq[: self.n_var] = x
+            else:
+                dq[act] = x
         else:
             x = np.zeros(self.n_var)
         self.dq = dq
@@ -395,7 +408,8 @@ class WholeBodyQP:
         """(3,) CoM of the new command to first order, c + J_c Δq (m, world)."""
         if self._r is None:
             return np.full(3, np.nan)
-        return self._com_before + self._A[0:3] @ self.dq[self._act]
+        return self._com_before + self._A[0:3] @ (self.dq[: self.n_var] if self._act_prefix
+                                                   else self.dq[self._act])
 
     @property
     def qp_iterations(self) -> int:
