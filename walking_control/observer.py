@@ -120,6 +120,33 @@ class Observation:
     weight_right: float      # anchor weight of the right foot in [0, 1]
 
 
+def _quat_xyzw(m) -> list:
+    """Unit quaternion (x, y, z, w) of a rotation matrix given as nested lists, in scalar
+    math: the same operations, in the same order, as Eigen's ``Quaternion(Matrix3)``
+    (``pinocchio.Quaternion(R).coeffs()``), without its numpy conversion."""
+    t = m[0][0] + m[1][1] + m[2][2]
+    if t > 0.0:
+        t = math.sqrt(t + 1.0)
+        w = 0.5 * t
+        t = 0.5 / t
+        return [(m[2][1] - m[1][2]) * t, (m[0][2] - m[2][0]) * t, (m[1][0] - m[0][1]) * t, w]
+    i = 0
+    if m[1][1] > m[0][0]:
+        i = 1
+    if m[2][2] > m[i][i]:
+        i = 2
+    j = (i + 1) % 3
+    k = (j + 1) % 3
+    t = math.sqrt(m[i][i] - m[j][j] - m[k][k] + 1.0)
+    out = [0.0, 0.0, 0.0, 0.0]
+    out[i] = 0.5 * t
+    t = 0.5 / t
+    out[3] = (m[k][j] - m[j][k]) * t
+    out[j] = (m[j][i] + m[i][j]) * t
+    out[k] = (m[k][i] + m[i][k]) * t
+    return out
+
+
 class Observer:
     """COM / ZMP / CoP observer on a Pinocchio model (see module docstring)."""
 
@@ -185,19 +212,18 @@ class Observer:
             R = np.asarray(sensors.imu_rotation, dtype=float)
             ftR = np.asarray(sensors.ft_right, dtype=float)
             ftL = np.asarray(sensors.ft_left, dtype=float)
+            dq = np.asarray(sensors.dq, dtype=float)
+            gyro = np.asarray(sensors.imu_gyro, dtype=float)
             ok = (q.shape == (self.nj,) and R.shape == (3, 3) and ftR.shape == (6,)
-                  and ftL.shape == (6,) and np.shape(sensors.dq) == (self.nj,)
-                  and np.shape(sensors.imu_gyro) == (3,)
+                  and ftL.shape == (6,) and dq.shape == (self.nj,) and gyro.shape == (3,)
                   and math.isfinite(sensors.t)
-                  and np.isfinite(np.concatenate([q, R.ravel(), ftR, ftL,
-                                                  np.asarray(sensors.dq, dtype=float),
-                                                  np.asarray(sensors.imu_gyro, dtype=float)])).all())
+                  and np.isfinite(np.concatenate([q, R.ravel(), ftR, ftL, dq, gyro])).all())
         except (TypeError, ValueError):
             ok = False
         if not ok:
             sensors.validate(self.nj)  # raises with the field and index
             raise ValueError("malformed sensor readings")  # pragma: no cover
-        return q, R, ftR, ftL
+        return q, R, ftR, ftL, dq, gyro
 
     def update(self, sensors: SensorReadings, anchor_right, anchor_left) -> Observation:
         """Estimate the state at this tick.
@@ -207,10 +233,13 @@ class Observer:
         """
         pin = self._pin
         cfg = self.config
-        qj, R_W_imu, ftR, ftL = self._check(sensors)
+        qj, R_W_imu, ftR, ftL, dq_j, gyro = self._check(sensors)
         aR = np.asarray(anchor_right, dtype=float)
         aL = np.asarray(anchor_left, dtype=float)
-        if aR.shape != (3,) or aL.shape != (3,) or not np.isfinite(np.concatenate([aR, aL])).all():
+        if aR.shape != (3,) or aL.shape != (3,):
+            raise ValueError("observer anchors must be finite (3,) world positions in m")
+        aR, aL = aR.tolist(), aL.tolist()
+        if not all(map(math.isfinite, aR + aL)):
             raise ValueError("observer anchors must be finite (3,) world positions in m")
         t = float(sensors.t)
         model, data = self.model, self.data
@@ -229,7 +258,7 @@ class Observer:
         R_W_base = R_W_imu if self._imu_is_base else R_W_imu @ self._R_imu_base
         q = np.empty(self._nq)
         q[0:3] = 0.0
-        q[3:7] = pin.Quaternion(R_W_base).coeffs()
+        q[3:7] = _quat_xyzw(R_W_base.tolist())
         q[7:] = qj
         kinematic = self._kinematic_velocity
         if kinematic:
@@ -241,7 +270,6 @@ class Observer:
         MR, ML = data.oMf[self._fs[0]], data.oMf[self._fs[1]]
         oR, oL = MR.translation.tolist(), ML.translation.tolist()
         RR, RL = MR.rotation.tolist(), ML.rotation.tolist()
-        aR, aL = aR.tolist(), aL.tolist()
         w1 = 1.0 - w
         base = [w * (aR[k] - oR[k]) + w1 * (aL[k] - oL[k]) for k in range(3)]
         q[0:3] = base
@@ -256,8 +284,8 @@ class Observer:
             Ja = w * pin.getFrameJacobian(model, data, self._fs[0], LWA)[:3, 6:]
             if w1 != 0.0:
                 Ja += w1 * pin.getFrameJacobian(model, data, self._fs[1], LWA)[:3, 6:]
-            vj = ((Jc[:, 6:] - Ja) @ sensors.dq).tolist()
-            om = (R_W_imu @ np.asarray(sensors.imu_gyro, dtype=float)).tolist()
+            vj = ((Jc[:, 6:] - Ja) @ dq_j).tolist()
+            om = (R_W_imu @ gyro).tolist()
             r = [com[k] - w * pR[k] - w1 * pL[k] for k in range(3)]
             raw = [om[1] * r[2] - om[2] * r[1] + vj[0],
                    om[2] * r[0] - om[0] * r[2] + vj[1],
