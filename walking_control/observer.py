@@ -330,17 +330,26 @@ class Observer:
             fws.append([R[k][0] * fx + R[k][1] * fy + R[k][2] * fz for k in range(3)])
 
         # --- ZMP of the feet in contact on the horizontal plane at their weighted height
-        Fz = sum(fws[i][2] for i in range(2) if contact[i])
-        if (contact[0] or contact[1]) and Fz > 0:
-            O = [sum(fws[i][2] * grounds[i][k] for i in range(2) if contact[i]) / Fz for k in range(3)]
+        on = [i for i in (0, 1) if contact[i]]
+        Fz = 0  # plain loops: the same sums, in the same order, as sum() over generators
+        for i in on:
+            Fz += fws[i][2]
+        if on and Fz > 0:
+            O0 = O1 = O2 = 0
+            for i in on:
+                f2, g = fws[i][2], grounds[i]
+                O0 += f2 * g[0]
+                O1 += f2 * g[1]
+                O2 += f2 * g[2]
+            O0, O1, O2 = O0 / Fz, O1 / Fz, O2 / Fz
             tx = ty = 0.0
-            for i in range(2):
-                if contact[i]:
-                    d0, d1, d2 = (grounds[i][k] - O[k] for k in range(3))
-                    f0, f1, f2 = fws[i]
-                    tx += d1 * f2 - d2 * f1
-                    ty += d2 * f0 - d0 * f2
-            zmp = np.array([O[0] - ty / Fz, O[1] + tx / Fz])
+            for i in on:
+                g = grounds[i]
+                d0, d1, d2 = g[0] - O0, g[1] - O1, g[2] - O2
+                f0, f1, f2 = fws[i]
+                tx += d1 * f2 - d2 * f1
+                ty += d2 * f0 - d0 * f2
+            zmp = np.array([O0 - ty / Fz, O1 + tx / Fz])
             zmp_valid = True
         else:
             zmp_valid = False
