@@ -49,7 +49,11 @@ Physics
   object is not used, the soles' own contact user functions act within Newton, and
   PreStep only advances their friction anchors. The robot is placed with the
   unloaded foam just touching the ground. The F/T sensors and ground truth use the
-  soles' contact wrenches. On gravel Newton does not converge yet (see
+  soles' contact wrenches. Measured: standing works (``tests/test_ffrf_walk.py``,
+  RTF ~0.13); walking does not yet: in ``paper_flat`` Newton stops converging when
+  the first foot unloads (t ≈ 2.26 s, part of the patches leaving the ground), and
+  the run stops there with an error (adaptive steps are not reduced below
+  ``FFRF_MIN_STEP``). On gravel Newton does not converge either (see
   ``cosim.ffrf_sole``), so rough terrain is refused with a ValueError.
 
 Stepping: Exudyn's ``SolveSteps`` recomputes the Newton Jacobian (numerically, ~80
@@ -87,6 +91,8 @@ NEWTON_RELATIVE_TOLERANCE = 1e-4  # measured: COM within 0.2 µm, forces within 
 # ~1e7 N (rigid sole) with round-off ~1e-9 N, so Exudyn's default 1e-10 is below
 # the noise floor and made Newton fail when standing still
 NEWTON_ABSOLUTE_TOLERANCE = 1e-7
+#: smallest adaptive step with the FFRF soles, s (below it the run stops with an error)
+FFRF_MIN_STEP = 1.0e-4
 FEET = ("right", "left")
 SOLE_FRAMES = ("r_sole", "l_sole")
 FT_FRAMES = ("r_ankle_ft", "l_ankle_ft")
@@ -356,6 +362,11 @@ class Simulation:
         ti.newton.relativeTolerance = NEWTON_RELATIVE_TOLERANCE
         ti.newton.absoluteTolerance = NEWTON_ABSOLUTE_TOLERANCE
         ti.adaptiveStep = True
+        if self.ffrf is not None:
+            # the FFRF soles' Newton solve does not converge yet while a foot unloads
+            # (t ≈ 2.26 s of paper_flat: relative error stalls at ~3e-3, the step
+            # shrinks to 3e-5 s and the run crawls); fail there instead of crawling
+            ti.minimumStepSize = FFRF_MIN_STEP
         ss.solution.file.write = False
         ss.solution.sensors.writePeriod = 1e10
         ss.show.computationTime = False

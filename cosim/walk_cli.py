@@ -1,6 +1,6 @@
 """CLI: ``softsole walk``, ``softsole ablation``, ``softsole demo``.
 
-- ``softsole walk --scenario NAME [--mode MODE] [--sole bed|rigid] [--seed N]
+- ``softsole walk --scenario NAME [--mode MODE] [--sole bed|rigid|ffrf] [--seed N]
   [--out DIR] [--json]`` co-simulates one scenario (a shipped name or a .toml
   path) and writes into DIR (default ``out/walk/<scenario>-<mode>-<sole>``) the
   log of every signal (``log.npz``, ``log.csv``), the paper's Fig. 8 PNGs,
