@@ -67,10 +67,14 @@ lazily, so loading a scenario stays cheap.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: the tomli backport (a declared dependency)
+    import tomli as tomllib
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "data" / "scenarios"
 

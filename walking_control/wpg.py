@@ -370,7 +370,10 @@ class FootstepPlan:
             raise ValueError(f"cannot read plan file {path}: {exc.strerror}") from None
         try:
             if path.suffix == ".toml":
-                import tomllib
+                try:  # Python >= 3.11
+                    import tomllib
+                except ModuleNotFoundError:  # Python 3.10: the tomli backport
+                    import tomli as tomllib
 
                 data = tomllib.loads(raw.decode())
             else:
