@@ -87,6 +87,8 @@ __all__ = [
 GRAVITY = 9.81
 #: Penetration over which the normal contact damping is faded in, m.
 DAMPING_RAMP = 2e-6
+#: How the contact force enters the time step (see FFRFSoleConfig.scheme).
+CONTACT_SCHEMES = ("linearized", "newton")
 
 
 @dataclass
@@ -108,6 +110,11 @@ class FFRFSoleConfig:
         stiffness_damping: stiffness-proportional (Rayleigh) damping of the modal
             coordinates, s.
         max_pitch: largest allowed patch pitch, m.
+        scheme: how the contact enters the time step: "linearized" (default: the
+            patch forces linearized once per step at its start, active set predicted
+            for the step's end, stick/slip frozen; the Newton solve sees a linear
+            force) or "newton" (the nonlinear law evaluated in every Newton iteration
+            through user functions; does not converge when a walking foot unloads).
     """
 
     length: float = 0.224
@@ -125,8 +132,12 @@ class FFRFSoleConfig:
     friction: float = 0.8
     stiffness_damping: float = 2e-3
     max_pitch: float = 0.02
+    scheme: str = "linearized"
 
     def __post_init__(self):
+        if self.scheme not in CONTACT_SCHEMES:
+            raise ValueError(f"FFRF contact scheme must be one of {', '.join(CONTACT_SCHEMES)}, "
+                             f"got {self.scheme!r}")
         for name in ("length", "width", "thickness", "E", "density", "penalty",
                      "tangential_penalty", "max_pitch"):
             v = getattr(self, name)
@@ -487,6 +498,11 @@ class PatchContact:
         self.P2 = np.ascontiguousarray(modes.patch_modes.reshape(-1, modes.n_modes))  # (3 np, m)
         self.m = modes.n_modes
         self.anchor = None  # (np, 3) world
+        self.frozen = None  # the linearized step's patch law (see linearize)
+        # the normal and tangential damping are the same multiple of their stiffness
+        c = cfg.contact_damping
+        same = np.allclose(self.dn, c * self.kn) and np.allclose(self.dt, c * self.kt)
+        self._d_over_k = float(c) if same else None
         self.n_force_calls = 0
         self.n_jac_calls = 0
         self.t_force = 0.0  # wall time spent in generalized_force / jacobian, s
@@ -578,11 +594,7 @@ class PatchContact:
             self.t_jac += time.perf_counter() - t0
             return np.zeros((nq, nq))
         r, n = r[act], n[act]
-        k = len(r)
-        B = np.zeros((k, 3, nq))
-        B[:, :, :3] = np.eye(3)
-        B[:, :, 3:7] = -np.matmul(np.matmul(R, _skew_rows(r)), G)
-        B[:, :, 7:] = np.matmul(R, self.P[act])
+        B = self.patch_jacobian(R, G, r, self.P[act])
         nn = np.einsum("pi,pj->pij", n, n)
         tt = np.eye(3)[None] - nn
         Kp = self.kn[act, None, None] * nn + (stick * self.kt[act])[:, None, None] * tt
@@ -611,6 +623,104 @@ class PatchContact:
             frac = (lim[sl] / np.maximum(spring[sl], 1e-300))[:, None]
             a[sl] = x[sl] - frac * s_t[sl]
         return st
+
+    def patch_jacobian(self, R, G, r, P) -> np.ndarray:
+        """B (k, 3, 7 + m): ∂x/∂[p, e, η] of the patch points with local positions r
+        (k, 3) and patch modes P (k, 3, m)."""
+        B = np.zeros((len(r), 3, 7 + self.m))
+        B[:, :, :3] = np.eye(3)
+        B[:, :, 3:7] = -np.matmul(np.matmul(R, _skew_rows(r)), G)
+        B[:, :, 7:] = np.matmul(R, P)
+        return B
+
+    def linearize(self, q, q_t, h: float) -> tuple:
+        """The contact of one time step of length ``h`` (s) starting at (q, q_t), as a
+        force linear in the sole's coordinates: ``Q(q', q̇') ≈ Q0 − K (q' − q) −
+        D (q̇' − q̇)``. Returns (Q0, K, D); call after :meth:`update_anchors`.
+
+        Within the step the law is frozen: a patch is in contact if its normal force
+        *predicted for the step's end* (penetration advanced by its normal velocity)
+        is positive, so that landing patches push and leaving ones let go during the
+        step in which they do; a patch sticks (tangential spring-damper to its
+        anchor) unless its trial force exceeds μ F_n at the step start, in which case
+        it slides with the force μ F_n(q') along the frozen trial direction; the
+        terrain is its tangent plane at the patch. Newton then sees a smooth, in the
+        contact exactly linear, force: switching happens only between steps, which
+        is what makes a foot that unloads converge (the nonlinear law, switching
+        inside Newton, stalls there). Geometric stiffness terms are dropped (O(F r)
+        ≈ 40 N m/rad against a contact rotational stiffness of ~1e3 N m/rad).
+        """
+        R, G, r, x, v = self.kinematics(q, q_t)
+        if self.anchor is None:
+            self.anchor = x.copy()
+        hgt, n = self.height_normal(x)
+        pen = (hgt - x[:, 2]) * n[:, 2]
+        vn = (v * n).sum(axis=1)
+        # full normal damping from touch-down: a force jump between steps does not
+        # trouble the Newton solve within one (the ramp of the "newton" scheme is
+        # not needed, and a patch landing undamped would bounce off the stiff penalty)
+        ramp = np.ones_like(pen)
+        fn0 = self.kn * pen - self.dn * vn
+        # in contact: pushing now, or landing within the step (normal force predicted
+        # for the step's end positive)
+        pen_end = pen - vn * h
+        act = ((pen > 0.0) & (fn0 > 0.0)) | ((pen_end > 0.0) & (self.kn * pen_end - self.dn * vn > 0.0))
+        s = x - self.anchor
+        s_t = s - (s * n).sum(axis=1)[:, None] * n
+        v_t = v - vn[:, None] * n
+        trial = -(self.kt[:, None] * s_t + self.dt[:, None] * v_t)
+        mag = np.linalg.norm(trial, axis=1)
+        slip = act & (mag > self.mu * np.maximum(fn0, 0.0))
+        d = trial / np.maximum(mag, 1e-300)[:, None]
+        ft0 = np.where(slip[:, None], self.mu * fn0[:, None] * d, trial)
+        f0 = np.where(act[:, None], fn0[:, None] * n + ft0, 0.0)
+        nn = np.einsum("pi,pj->pij", n, n)
+        tt = np.eye(3)[None] - nn
+        dn_ = np.einsum("pi,pj->pij", d, n)
+        # tangential tangent: the stick spring-damper for every patch in contact, also
+        # for those sliding (an elastic predictor: the cap is applied again at the
+        # next step's anchor update). The slide's exact tangent (0 along the
+        # tangent plane) would change the system matrix whenever a patch toggles
+        # between stick and slip, and every such change costs Exudyn a Jacobian.
+        a = act.astype(float)[:, None, None]
+        sl = slip.astype(float)[:, None, None]
+        kn, dn = self.kn[:, None, None], (ramp * self.dn)[:, None, None]
+        Kp = a * (kn * nn + self.kt[:, None, None] * tt) + sl * self.mu * kn * dn_
+        Dp = a * (dn * nn + self.dt[:, None, None] * tt) + sl * self.mu * dn * dn_
+        f_loc = f0 @ R
+        nq = 7 + self.m
+        Q0 = np.empty(nq)
+        Q0[:3] = f0.sum(axis=0)
+        Q0[3:7] = G.T @ _cross_rows(r, f_loc).sum(axis=0)
+        Q0[7:] = f_loc.reshape(-1) @ self.P2
+        K = np.zeros((nq, nq))
+        D = np.zeros((nq, nq))
+        if np.any(act):
+            B = self.patch_jacobian(R, G, r[act], self.P[act])
+            Bf = B.reshape(-1, nq)
+            K = Bf.T @ np.matmul(Kp[act], B).reshape(-1, nq)
+            if self._d_over_k is not None:  # D_p = c K_p patch by patch: D = c K
+                D = self._d_over_k * K
+            else:
+                D = Bf.T @ np.matmul(Dp[act], B).reshape(-1, nq)
+        self.frozen = {"x": x, "v": v, "f": f0, "K": Kp, "D": Dp, "active": act,
+                       "slipping": slip}
+        return Q0, K, D
+
+    def evaluate_frozen(self, q, q_t) -> ContactState:
+        """The patch forces the linearized step applies at (q, q_t) (see
+        :meth:`linearize`; what the sole actually receives in that scheme)."""
+        fr = self.frozen
+        if fr is None:
+            raise ValueError("no linearized contact yet: call linearize() first")
+        R, G, r, x, v = self.kinematics(q, q_t)
+        hgt, n = self.height_normal(x)
+        pen = (hgt - x[:, 2]) * n[:, 2]
+        dx, dv = x - fr["x"], v - fr["v"]
+        f = fr["f"] - np.einsum("pij,pj->pi", fr["K"], dx) - np.einsum("pij,pj->pi", fr["D"], dv)
+        f[~fr["active"]] = 0.0
+        fn = (f * n).sum(axis=1)
+        return ContactState(x, v, n, pen, f, fn, fr["active"].copy(), fr["slipping"].copy())
 
 
 # --------------------------------------------------------------- Exudyn body
@@ -659,6 +769,7 @@ class FFRFSole:
         self.contact = None
         self.mbs = None
         self.t_pre_step = 0.0  # wall time in pre_step, s
+        self.step_size = 1e-3  # s, the step the linearized contact predicts over
 
     def add_to(self, mbs, position, rotation=None, gravity=(0.0, 0.0, -GRAVITY), ground_shift: float = 0.0):
         """Add the sole with its frame (top-face centre) at ``position`` (world, m) and
@@ -697,19 +808,27 @@ class FFRFSole:
         contact = self.contact
         q_ref = self.q_ref
 
-        def uf_force(mbs_, t, item, q, q_t):
-            return contact.generalized_force(q_ref + np.asarray(q), q_t)
-
-        def uf_jac(mbs_, t, item, q, q_t, f_q, f_qt):
-            return contact.jacobian(q_ref + np.asarray(q), q_t, f_q, f_qt)
-
         nq = 7 + m.n_modes
-        zero = exu.MatrixContainer()
-        zero.SetWithSparseMatrixCSR(nq, nq, [[0, 0, 0.0]], useDenseMatrix=False)
-        self.contact_object = mbs.AddObject(eii.ObjectGenericODE2(
-            name=f"{self.name}_contact", nodeNumbers=[self.node_rigid, self.node_modal],
-            massMatrix=zero, forceUserFunction=uf_force, jacobianUserFunction=uf_jac,
-            visualization=eii.VObjectGenericODE2(show=False)))
+        if self.cfg.scheme == "linearized":
+            # K, D and the force vector are set once per step in pre_step
+            Z = np.zeros((nq, nq))
+            self.contact_object = mbs.AddObject(eii.ObjectGenericODE2(
+                name=f"{self.name}_contact", nodeNumbers=[self.node_rigid, self.node_modal],
+                massMatrix=Z, stiffnessMatrix=Z, dampingMatrix=Z, forceVector=[0.0] * nq,
+                visualization=eii.VObjectGenericODE2(show=False)))
+        else:
+            def uf_force(mbs_, t, item, q, q_t):
+                return contact.generalized_force(q_ref + np.asarray(q), q_t)
+
+            def uf_jac(mbs_, t, item, q, q_t, f_q, f_qt):
+                return contact.jacobian(q_ref + np.asarray(q), q_t, f_q, f_qt)
+
+            zero = exu.MatrixContainer()
+            zero.SetWithSparseMatrixCSR(nq, nq, [[0, 0, 0.0]], useDenseMatrix=False)
+            self.contact_object = mbs.AddObject(eii.ObjectGenericODE2(
+                name=f"{self.name}_contact", nodeNumbers=[self.node_rigid, self.node_modal],
+                massMatrix=zero, forceUserFunction=uf_force, jacobianUserFunction=uf_jac,
+                visualization=eii.VObjectGenericODE2(show=False)))
         self.marker = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=self.node_rigid))
         self.mbs = mbs
         return self.marker
@@ -740,16 +859,33 @@ class FFRFSole:
         vm = np.asarray(mbs.GetNodeOutput(self.node_modal, exu.OutputVariableType.Coordinates_t), float)
         return self.q_ref + np.concatenate([qr, qm]), np.concatenate([vr, vm])
 
-    def pre_step(self, mbs=None) -> ContactState:
-        """Anchor update of the tangential law; call once at the start of every step."""
+    def pre_step(self, mbs=None, h: float | None = None) -> ContactState:
+        """Call once at the start of every step (of length ``h`` s, default
+        ``step_size``): the anchor update of the tangential law and, with the
+        "linearized" scheme, the step's linear contact force. Returns the contact
+        state at the step start."""
         t0 = time.perf_counter()
+        mbs = mbs or self.mbs
         q, q_t = self.coordinates(mbs)
         st = self.contact.update_anchors(q, q_t)
+        if self.cfg.scheme == "linearized":
+            h = self.step_size if h is None else float(h)
+            Q0, K, D = self.contact.linearize(q, q_t, h)
+            qn = q - self.q_ref  # the nodes' ODE2 coordinates
+            obj = self.contact_object
+            mbs.SetObjectParameter(obj, "stiffnessMatrix", K)
+            mbs.SetObjectParameter(obj, "dampingMatrix", D)
+            mbs.SetObjectParameter(obj, "forceVector", (Q0 + K @ qn + D @ q_t).tolist())
+            st = self.contact.evaluate_frozen(q, q_t)
         self.t_pre_step += time.perf_counter() - t0
         return st
 
     def contact_state(self, mbs=None) -> ContactState:
+        """The patch forces acting now (with the "linearized" scheme: those of the
+        current step's linear law, i.e. what the sole receives)."""
         q, q_t = self.coordinates(mbs)
+        if self.cfg.scheme == "linearized" and self.contact.frozen is not None:
+            return self.contact.evaluate_frozen(q, q_t)
         return self.contact.evaluate(q, q_t)[0]
 
     def contact_wrench(self, mbs=None, point=None) -> np.ndarray:
@@ -795,6 +931,21 @@ class FFRFSole:
         with atomic_path(path, suffix=os.path.splitext(path)[1] or ".vtu") as tmp:
             meshio.write(tmp, out)
         return path
+
+
+def write_pvd(path, entries) -> str:
+    """Write a ParaView collection ``path`` (.pvd) of ``entries`` = [(time s, file,
+    part)] (files relative to the .pvd's folder), atomically: ParaView then plays
+    the deformed soles as one time series."""
+    from xml.sax.saxutils import quoteattr
+
+    from sole_fem.atomic import write_text
+
+    rows = "\n".join(f'    <DataSet timestep="{float(t):.6f}" part="{int(k)}" file={quoteattr(os.fspath(f))}/>'
+                     for t, f, k in entries)
+    text = ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
+            f"{rows}\n  </Collection>\n</VTKFile>\n")
+    return str(write_text(path, text))
 
 
 # ------------------------------------------------------------------------ rig
@@ -922,7 +1073,7 @@ class SoleRig:
 
         def pre_step(mbs_, t):
             k = counter["k"]
-            st = sole.pre_step(mbs_)
+            st = sole.pre_step(mbs_, h)
             if k % sample_every == 0:
                 q, _ = sole.coordinates(mbs_)
                 from scipy.spatial.transform import Rotation
@@ -948,7 +1099,7 @@ class SoleRig:
         ss = exu.SimulationSettings()
         ss.timeIntegration.numberOfSteps = steps
         ss.timeIntegration.endTime = steps * h
-        ss.timeIntegration.generalizedAlpha.spectralRadius = 0.8
+        ss.timeIntegration.generalizedAlpha.spectralRadius = float(getattr(self, "spectral_radius", 0.8))
         ss.timeIntegration.newton.useModifiedNewton = bool(getattr(self, "modified_newton", True))
         ss.timeIntegration.newton.relativeTolerance = float(getattr(self, "newton_tol", 1e-8))
         ss.timeIntegration.verboseMode = int(getattr(self, "verbose", 0))

@@ -167,6 +167,72 @@ def test_no_force_off_the_ground_and_unilateral(modes, cfg):
     assert np.all(st.fn >= 0.0)
 
 
+def test_linearized_step_force_equals_the_law_and_its_tangent(modes, cfg):
+    """In stick, the linearized step force is the nonlinear law at the step start,
+    and its K, D predict the law's change to first order."""
+    c = PatchContact(modes, cfg, FlatGround())
+    q, qt = _state(modes)
+    c.update_anchors(q, qt)  # anchors at the current points: every patch sticks
+    Q0, K, D = c.linearize(q, qt, 1e-3)
+    st = c.evaluate(q, qt)[0]
+    assert c.frozen["active"].sum() == st.active.sum() > 10
+    assert not c.frozen["slipping"].any()
+    np.testing.assert_allclose(Q0, c.generalized_force(q, qt), rtol=1e-12, atol=1e-9)
+    rng = np.random.default_rng(11)
+    dq = _tangent(q, rng.standard_normal(q.size) * 1e-9)
+    dQ = c.generalized_force(q + dq, qt) - c.generalized_force(q - dq, qt)
+    assert np.linalg.norm(K @ (2 * dq) + dQ) < 1e-3 * np.linalg.norm(dQ)
+    dv = rng.standard_normal(q.size) * 1e-4
+    dv[3:7] = 0.0
+    dQv = c.generalized_force(q, qt + dv) - c.generalized_force(q, qt - dv)
+    assert np.linalg.norm(D @ (2 * dv) + dQv) < 1e-6 * np.linalg.norm(dQv)
+    # the frozen law reports the same patch forces at the step start
+    fr = c.evaluate_frozen(q, qt)
+    np.testing.assert_allclose(fr.force, st.force, rtol=1e-12, atol=1e-9)
+
+
+def test_linearized_step_predicts_landing_and_slides_at_the_cap(modes, cfg):
+    c = PatchContact(modes, cfg, FlatGround())
+    # 5 µm above the ground, falling at 10 mm/s: lands within a 1 ms step
+    q, qt = _state(modes, z=0.02 + 5e-6)
+    q[3:7], q[7:] = [1.0, 0.0, 0.0, 0.0], 0.0
+    qt[2] = -0.01
+    c.update_anchors(q, qt)
+    c.linearize(q, qt, 1e-3)
+    assert c.frozen["active"].all()
+    c.anchor = None
+    c.linearize(q, qt, 1e-4)  # a shorter step: not in reach
+    assert not c.frozen["active"].any()
+    # pressed 3 µm in and dragged sideways 1 mm from the anchors: every patch slides
+    # with the Coulomb force μ F_n against the drag
+    q, qt = _state(modes, z=0.02 - 3e-6)
+    q[3:7], q[7:] = [1.0, 0.0, 0.0, 0.0], 0.0
+    c.anchor = None
+    c.update_anchors(q, qt)
+    c.anchor[:, 0] -= 1e-3
+    Q0, K, D = c.linearize(q, qt, 1e-3)
+    st = c.evaluate_frozen(q, qt)
+    assert st.slipping.all()
+    np.testing.assert_allclose(-st.force[:, 0], cfg.friction * st.fn, rtol=1e-9)
+    assert Q0[2] == pytest.approx(st.fn.sum(), rel=1e-12)
+
+
+def test_linearized_scheme_is_validated():
+    with pytest.raises(ValueError, match="scheme must be one of linearized, newton"):
+        FFRFSoleConfig(scheme="explicit")
+
+
+def test_pvd_collection_lists_the_files(tmp_path):
+    import xml.etree.ElementTree as ET
+
+    from cosim.ffrf_sole import write_pvd
+
+    p = write_pvd(tmp_path / "s.pvd", [(0.0, "a_000000.vtu", 0), (0.005, "b & c.vtu", 1)])
+    sets = ET.parse(p).getroot().find("Collection").findall("DataSet")
+    assert [(float(d.get("timestep")), d.get("file"), d.get("part")) for d in sets] == [
+        (0.0, "a_000000.vtu", "0"), (0.005, "b & c.vtu", "1")]
+
+
 # --------------------------------------------------------------------- rig
 @pytest.fixture(scope="module")
 def standing(modes, cfg):
