@@ -174,11 +174,15 @@ def run_scenario(
     progress: bool = True,
     plots: bool = True,
     controller_config=None,
+    vtk_every: int = 0,
 ) -> RunResult:
     """Co-simulate one walk (see module docstring) and return its ``RunResult``.
 
     ``sole`` defaults to the scenario's sole; ``seed`` seeds the sensor noise
-    (the terrain has its own seed in the scenario file).
+    (the terrain has its own seed in the scenario file). ``vtk_every`` > 0 (with
+    ``sole="ffrf"`` and an ``out_dir``): write the deformed soles every that many
+    ticks to ``<out_dir>/vtk/`` (``<foot>_sole_<tick>.vtu`` and ``soles.pvd``, which
+    ParaView plays as a time series).
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     if mode not in MODES:
@@ -189,6 +193,14 @@ def run_scenario(
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed {seed!r} is invalid; allowed: an integer >= 0")
     seed = int(seed)
+    if isinstance(vtk_every, bool) or not isinstance(vtk_every, (int, np.integer)) or vtk_every < 0:
+        raise ValueError(f"vtk_every {vtk_every!r} is invalid; allowed: an integer >= 0 (ticks)")
+    if vtk_every and (sole != "ffrf" or out_dir is None):
+        raise ValueError("vtk_every needs sole='ffrf' (only the FFRF sole has a deforming mesh) "
+                         "and an out_dir to write to")
+    vtk_dir = Path(out_dir) / "vtk" if vtk_every else None
+    vtk_entries = []
+    vtk_time = 0.0
 
     from tqdm import tqdm
 
@@ -223,9 +235,14 @@ def run_scenario(
     split = {"sensors": 0.0, "ground_truth": 0.0, "controller": 0.0, "physics": 0.0}
     clock = time.perf_counter
     try:
-        for _ in range(n_ticks):
+        for k in range(n_ticks):
             c0 = clock()
             s = sim.read_sensors()
+            if vtk_dir is not None and k % vtk_every == 0:
+                for j, f in enumerate(sim.write_sole_vtk(vtk_dir, k)):
+                    vtk_entries.append((float(s.t), Path(f).name, j))
+                vtk_time += clock() - c0  # the files are not loop time
+                c0 = clock()
             c1 = clock()
             gt = sim.ground_truth()
             c2 = clock()
@@ -250,7 +267,11 @@ def run_scenario(
         error = f"{type(exc).__name__}: {exc}"
     finally:
         bar.close()
-    wall = time.perf_counter() - wall0
+    wall = time.perf_counter() - wall0 - vtk_time
+    if vtk_entries:
+        from cosim.ffrf_sole import write_pvd
+
+        write_pvd(vtk_dir / "soles.pvd", vtk_entries)
 
     truth = _stack(truth_rows)
     sensors = _stack(sensor_rows)

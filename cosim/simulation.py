@@ -93,6 +93,8 @@ NEWTON_RELATIVE_TOLERANCE = 1e-4  # measured: COM within 0.2 µm, forces within 
 NEWTON_ABSOLUTE_TOLERANCE = 1e-7
 #: smallest adaptive step with the FFRF soles, s (below it the run stops with an error)
 FFRF_MIN_STEP = 1.0e-4
+#: Newton settings with the FFRF soles
+FFRF_NEWTON = {}
 FEET = ("right", "left")
 SOLE_FRAMES = ("r_sole", "l_sole")
 FT_FRAMES = ("r_ankle_ft", "l_ankle_ft")
@@ -367,6 +369,8 @@ class Simulation:
             # (t ≈ 2.26 s of paper_flat: relative error stalls at ~3e-3, the step
             # shrinks to 3e-5 s and the run crawls); fail there instead of crawling
             ti.minimumStepSize = FFRF_MIN_STEP
+            for k, val in FFRF_NEWTON.items():
+                setattr(ti.newton, k, val)
         ss.solution.file.write = False
         ss.solution.sensors.writePeriod = 1e10
         ss.show.computationTime = False
@@ -425,6 +429,19 @@ class Simulation:
                 cop[k] = (fn @ st.x) / fn.sum()
             active.append(st.active.copy())
         return SimpleNamespace(wrench=W, cop=cop, active=np.array(active))
+
+    def write_sole_vtk(self, folder, index: int) -> list:
+        """Write each FFRF sole's deformed mesh now as ``<folder>/<foot>_sole_<index>.vtu``
+        (world coordinates; point data: displacement in the sole frame and in world
+        axes), atomically. Returns the paths. Only with ``sole="ffrf"``."""
+        import os
+
+        if self.ffrf is None or not self.ffrf_soles:
+            raise ValueError("write_sole_vtk needs sole='ffrf' and a reset() simulation")
+        os.makedirs(folder, exist_ok=True)
+        return [sole.write_vtk(os.path.join(os.fspath(folder), f"{foot}_sole_{int(index):06d}.vtu"),
+                               self.mbs)
+                for foot, sole in zip(FEET, self.ffrf_soles)]
 
     # ------------------------------------------------------------- worker thread
     # Exudyn's SolveSteps recomputes the Newton Jacobian at every call (~1.4 ms here),
@@ -549,7 +566,7 @@ class Simulation:
         self.robot.servo_step(q, v, q_ref, dq_ref)
         if self.ffrf is not None:  # the soles' contact acts within Newton
             for sole in self.ffrf_soles:
-                sole.pre_step(mbs)
+                sole.pre_step(mbs, self.step_size)
             self.stats["steps"] += 1
             self.stats["pre_step_s"] += time.perf_counter() - c0
             return True

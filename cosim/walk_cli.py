@@ -53,6 +53,9 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--vtk-every", type=int, default=0, metavar="N",
+                   help="with --sole ffrf: write the deformed soles to <out>/vtk every N ticks "
+                        "(5 ms each; soles.pvd plays them in ParaView)")
     p.set_defaults(func=cmd_walk)
 
     p = subparsers.add_parser("ablation", help="all controller modes on flat ground and gravel",
@@ -105,7 +108,8 @@ def cmd_walk(args) -> int:
     # print while running (e.g. Exudyn's import banner) goes to stderr.
     with contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext():
         res = run_scenario(sc, mode=args.mode, sole=sole, seed=args.seed, out_dir=out,
-                           progress=not args.no_progress, plots=not args.no_plots)
+                           progress=not args.no_progress, plots=not args.no_plots,
+                           vtk_every=args.vtk_every)
     summary = res.summary()
     if args.json:
         from cosim.logs import _clean_json
