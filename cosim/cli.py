@@ -16,6 +16,7 @@ REGISTRARS = [
     "walking_control.robot_cli",
     "walking_control.cli",
     "cosim.walk_cli",
+    "cosim.sole_compare",
     "sole_fem.cli",
     "sole_fem.compare_cli",
 ]

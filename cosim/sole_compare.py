@@ -1,0 +1,210 @@
+"""Cross-validation of two simulated soles along the same walk (``softsole compare-soles``).
+
+Runs one scenario with two soles (default ``ffrf`` — the FEM foam as an Exudyn FFRF
+body — against ``bed``, the calibrated grid of contacts) under the same controller,
+seed and plan, or reads two finished runs (``--runs DIR_A DIR_B``, each with the
+``log.npz`` that ``softsole walk`` writes), and compares the ground-truth contact of
+each foot tick by tick:
+
+- the vertical force F_z (N), over every tick both runs reached;
+- the CoP x and y (m, world), over the ticks where the foot carries more than
+  ``min_fz`` (default 20 N) in both runs (the CoP of an unloaded foot is undefined).
+
+Writes ``compare.json`` (RMS and max differences, the window compared, each run's
+success) and ``compare_soles.png`` (both traces per foot) atomically into the output
+folder, and prints the table.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+FEET = ("right", "left")
+#: A foot carrying less than this (N) in either run has no CoP to compare.
+MIN_FZ = 20.0
+
+__all__ = ["compare_logs", "plot_comparison", "compare_runs", "register", "MIN_FZ"]
+
+
+def _trace(log: dict, foot: str):
+    t = np.asarray(log["truth.t"], float)
+    f = np.asarray(log[f"truth.{foot}.force"], float)
+    c = np.asarray(log[f"truth.{foot}.cop"], float)
+    if f.ndim != 2 or f.shape[1] < 3 or c.ndim != 2 or c.shape[1] < 2 or len(f) != len(t):
+        raise ValueError(f"log signal truth.{foot}.force / .cop has an unexpected shape "
+                         f"{f.shape} / {c.shape}; expected (T, 3)")
+    return t, f[:, 2], c[:, :2]
+
+
+def compare_logs(log_a: dict, log_b: dict, min_fz: float = MIN_FZ) -> dict:
+    """RMS / max differences of the per-foot F_z and CoP of two run logs (dicts of
+    arrays, as ``cosim.logs.read_npz`` returns), tick by tick over the ticks both
+    runs have (the runs must share the control period and start time)."""
+    if not (math.isfinite(min_fz) and min_fz >= 0):
+        raise ValueError(f"min_fz must be a finite force >= 0 N, got {min_fz!r}")
+    for name, log in (("first", log_a), ("second", log_b)):
+        missing = [k for k in ("truth.t", "truth.right.force", "truth.right.cop",
+                               "truth.left.force", "truth.left.cop") if k not in log]
+        if missing:
+            raise ValueError(f"the {name} run log lacks {', '.join(missing)}: is it a "
+                             "softsole walk log.npz?")
+    out = {"min_fz_N": float(min_fz), "feet": {}}
+    for foot in FEET:
+        ta, fa, ca = _trace(log_a, foot)
+        tb, fb, cb = _trace(log_b, foot)
+        n = min(len(ta), len(tb))
+        if n == 0:
+            raise ValueError("a run log has no ticks")
+        if not np.allclose(ta[:n], tb[:n], atol=1e-6):
+            raise ValueError("the two runs' ticks are not at the same times (different control "
+                             "period or start): they cannot be compared tick by tick")
+        dfz = fa[:n] - fb[:n]
+        loaded = (fa[:n] > min_fz) & (fb[:n] > min_fz) & np.all(np.isfinite(ca[:n]), axis=1) \
+            & np.all(np.isfinite(cb[:n]), axis=1)
+        dc = (ca[:n] - cb[:n])[loaded]
+        rms = lambda v: float(np.sqrt(np.mean(v ** 2))) if len(v) else float("nan")  # noqa: E731
+        amax = lambda v: float(np.max(np.abs(v))) if len(v) else float("nan")  # noqa: E731
+        out["feet"][foot] = {
+            "fz_rms_N": rms(dfz), "fz_max_N": amax(dfz),
+            "fz_mean_N": [float(np.mean(fa[:n])), float(np.mean(fb[:n]))],
+            "cop_x_rms_m": rms(dc[:, 0]) if len(dc) else float("nan"),
+            "cop_y_rms_m": rms(dc[:, 1]) if len(dc) else float("nan"),
+            "cop_max_m": amax(np.linalg.norm(dc, axis=1)) if len(dc) else float("nan"),
+            "loaded_ticks": int(loaded.sum()),
+        }
+        out["t_start_s"], out["t_end_s"], out["ticks"] = float(ta[0]), float(ta[n - 1]), int(n)
+    return out
+
+
+def plot_comparison(log_a: dict, log_b: dict, labels, path, title: str = "") -> Path:
+    """Both runs' per-foot F_z and CoP x, y over time (PNG, written atomically)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from sole_fem.atomic import save_figure
+
+    fig, ax = plt.subplots(3, 2, figsize=(12, 8), sharex=True)
+    for j, foot in enumerate(FEET):
+        for log, lab, style in ((log_a, labels[0], "-"), (log_b, labels[1], "--")):
+            t, fz, cop = _trace(log, foot)
+            ax[0, j].plot(t, fz, style, lw=1.0, label=lab)
+            ax[1, j].plot(t, cop[:, 0] * 100, style, lw=1.0, label=lab)
+            ax[2, j].plot(t, cop[:, 1] * 100, style, lw=1.0, label=lab)
+        ax[0, j].set_title(f"{foot} foot")
+        ax[0, j].set_ylabel("F_z (N)")
+        ax[1, j].set_ylabel("CoP x (cm, world)")
+        ax[2, j].set_ylabel("CoP y (cm, world)")
+        ax[2, j].set_xlabel("time (s)")
+        for a in ax[:, j]:
+            a.grid(alpha=0.3)
+        ax[0, j].legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    p = save_figure(fig, path, dpi=110)
+    plt.close(fig)
+    return p
+
+
+def compare_runs(scenario: str = "paper_flat", soles=("ffrf", "bed"), mode: str = "closed_loop",
+                 seed: int = 0, out_dir="out/compare_soles", runs=None, progress: bool = True,
+                 min_fz: float = MIN_FZ) -> dict:
+    """Run (or read, ``runs`` = two run folders) the two soles' walks and write the
+    comparison into ``out_dir``. Returns the comparison dict (see module docstring)."""
+    from cosim.logs import read_npz, write_json
+
+    out_dir = Path(out_dir)
+    soles = tuple(soles)
+    if len(soles) != 2:
+        raise ValueError(f"compare two soles, got {soles!r}")
+    summaries = []
+    if runs is not None:
+        runs = [Path(r) for r in runs]
+        if len(runs) != 2:
+            raise ValueError(f"--runs needs two run folders, got {len(runs)}")
+        logs = []
+        for r in runs:
+            f = r / "log.npz"
+            if not f.is_file():
+                raise ValueError(f"{f} does not exist: give folders written by softsole walk")
+            logs.append(read_npz(f))
+            s = r / "summary.json"
+            summaries.append(json.loads(s.read_text()) if s.is_file() else {"out_dir": str(r)})
+        labels = [str(s.get("sole", r.name)) for s, r in zip(summaries, runs)]
+    else:
+        from cosim.loop import run_scenario
+
+        logs, labels = [], list(soles)
+        for sole in soles:
+            res = run_scenario(scenario, mode=mode, sole=sole, seed=seed,
+                               out_dir=out_dir / f"{sole}", progress=progress)
+            logs.append(res.log)
+            summaries.append(res.summary())
+    cmp = compare_logs(logs[0], logs[1], min_fz=min_fz)
+    keep = ("scenario", "mode", "sole", "success", "fell", "failure", "rtf", "sim_time_s",
+            "wall_time_s", "com_rms_error_m", "zmp_rms_error_m", "out_dir")
+    cmp["runs"] = [{k: s.get(k) for k in keep if k in s} for s in summaries]
+    cmp["labels"] = labels
+    out_dir.mkdir(parents=True, exist_ok=True)
+    name = summaries[0].get("scenario", scenario)
+    cmp["plot"] = str(plot_comparison(
+        logs[0], logs[1], labels, out_dir / "compare_soles.png",
+        title=f"{name}: {labels[0]} (solid) against {labels[1]} (dashed) — ground-truth contact"))
+    write_json(out_dir / "compare.json", cmp)
+    return cmp
+
+
+def comparison_lines(cmp: dict) -> list[str]:
+    a, b = cmp["labels"]
+    lines = [f"{a} vs {b}, t = {cmp['t_start_s']:.2f}..{cmp['t_end_s']:.2f} s ({cmp['ticks']} ticks; "
+             f"CoP where both feet carry > {cmp['min_fz_N']:.0f} N)",
+             f"  {'foot':6s} {'Fz rms':>9s} {'Fz max':>9s} {'CoPx rms':>9s} {'CoPy rms':>9s} {'CoP max':>9s}"]
+    for foot, d in cmp["feet"].items():
+        lines.append(f"  {foot:6s} {d['fz_rms_N']:7.1f} N {d['fz_max_N']:7.1f} N "
+                     f"{d['cop_x_rms_m'] * 1e3:6.1f} mm {d['cop_y_rms_m'] * 1e3:6.1f} mm "
+                     f"{d['cop_max_m'] * 1e3:6.1f} mm")
+    for r in cmp.get("runs", []):
+        ok = "walks" if r.get("success") else f"fails ({r.get('failure', '')})"
+        lines.append(f"  {r.get('sole', '?')}: {ok}; RTF {r.get('rtf', float('nan')):.3g}")
+    return lines
+
+
+def register(subparsers) -> None:
+    from cosim.scenario import MODES, SOLE_KINDS
+
+    p = subparsers.add_parser(
+        "compare-soles", help="run one walk with two soles (default ffrf and bed) and compare "
+                              "their per-foot force and CoP traces",
+        description=__doc__.split("\n\n")[0])
+    p.add_argument("--scenario", default="paper_flat", help="scenario name or .toml (default paper_flat)")
+    p.add_argument("--soles", nargs=2, default=["ffrf", "bed"], choices=SOLE_KINDS, metavar=("A", "B"),
+                   help="the two soles (default ffrf bed)")
+    p.add_argument("--mode", default="closed_loop", choices=MODES, help="controller mode (default closed_loop)")
+    p.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0)")
+    p.add_argument("--runs", nargs=2, default=None, metavar=("DIR_A", "DIR_B"),
+                   help="compare two finished softsole walk folders instead of running")
+    p.add_argument("--out", default=None, help="output folder (default out/compare_soles/<scenario>)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd)
+
+
+def _cmd(args) -> int:
+    out = args.out or f"out/compare_soles/{Path(args.scenario).stem}"
+    cmp = compare_runs(args.scenario, soles=args.soles, mode=args.mode, seed=args.seed,
+                       out_dir=out, runs=args.runs, progress=not args.no_progress)
+    for line in comparison_lines(cmp):
+        print(line)
+    print(f"  files in {out}/")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    from cosim.cli import main
+
+    sys.exit(main(["compare-soles", *sys.argv[1:]]))
