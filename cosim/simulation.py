@@ -247,10 +247,6 @@ class Simulation:
         self.terrain = as_height_field(terrain)
         self.ffrf = None
         if sole == "ffrf":
-            if not self.terrain.flat:
-                raise ValueError("sole 'ffrf' supports flat terrain only for now (on gravel "
-                                 "the FFRF sole's Newton solve does not converge yet); use "
-                                 "sole 'bed' or 'rigid' on rough terrain")
             from cosim.ffrf_sole import FFRFSoleConfig, build_modes
 
             cfg = FFRFSoleConfig()
@@ -344,6 +340,11 @@ class Simulation:
         self.robot.add_to(mbs, q0)
         self.targets = ServoTargets(q_joints)
         if self.ffrf is not None:
+            # the soles' per-step linearization multiplies ~100 x 250 matrices: a
+            # multithreaded BLAS is several times slower there than one thread
+            from threadpoolctl import threadpool_limits
+
+            self._blas_limit = threadpool_limits(limits=1, user_api="blas")
             self._add_ffrf_soles(mbs, q0)
         else:
             self._contact_obj = mbs.AddObject(eii.ObjectGenericODE2(
@@ -492,6 +493,10 @@ class Simulation:
             self._ho.go.set()
             w.join(timeout=10.0)
         self._worker = None
+        lim = getattr(self, "_blas_limit", None)
+        if lim is not None:
+            lim.restore_original_limits()
+            self._blas_limit = None
 
     def __del__(self):  # pragma: no cover - best effort
         try:

@@ -78,11 +78,55 @@ def test_ffrf_force_sensors_see_the_contact(standing):
         assert f_world[2] == pytest.approx(g[foot]["force"][2], rel=1e-6)
 
 
-def test_ffrf_refuses_rough_terrain():
-    from sole_fem.ground import GravelGround
+# ------------------------------------------------------------------ walking
+WALK_TIME = 3.2  # s of paper_flat: past the first weight transfer into single support
 
-    with pytest.raises(ValueError, match="flat terrain only"):
-        Simulation(sole="ffrf", terrain=GravelGround(seed=0))
+
+@pytest.fixture(scope="module")
+def first_step():
+    """paper_flat in closed loop, ffrf and bed, up to the first single support (the
+    nonlinear "newton" contact scheme stalled at t = 2.26 s, when the right foot
+    started to unload)."""
+    from dataclasses import replace
+
+    from cosim.loop import run_scenario
+    from cosim.scenario import load_scenario
+
+    sc = replace(load_scenario("paper_flat"), max_time=WALK_TIME)
+    return {sole: run_scenario(sc, sole=sole, progress=False, plots=False) for sole in ("ffrf", "bed")}
+
+
+def test_ffrf_walks_through_the_first_weight_transfer(first_step):
+    res = first_step["ffrf"]
+    assert res.error == ""
+    assert res.n_ticks == int(round(WALK_TIME / 0.005))
+    log = res.log
+    t = log["truth.t"]
+    end = t > t[-1] - 0.2
+    fr, fl = log["truth.right.force"], log["truth.left.force"]
+    # the right foot lifts off (a last light touch of its heel or toe aside), the left
+    # carries robot + soles
+    weight = (39.0 + 2 * 0.02 * 0.224 * 0.13 * 200.0) * GRAVITY
+    assert np.all(fr[end, 2] < 0.05 * weight)
+    assert fr[-1, 2] == 0.0
+    assert np.mean(fl[end, 2]) == pytest.approx(weight, rel=0.05)
+    # the stance foot sticks: no friction chatter (sliding patches at ±μ F_z)
+    assert np.max(np.linalg.norm(fl[end, :2], axis=1)) < 0.1 * weight
+    assert res.metrics.com_rms_error_m < 0.02
+
+
+def test_ffrf_and_bed_contact_agree_along_the_first_step(first_step):
+    from cosim.sole_compare import compare_logs
+
+    # CoP where both runs' foot carries > 100 N: a lightly loaded foot's CoP sits on
+    # whichever heel or toe patches still touch and differs between the two models
+    c = compare_logs(first_step["ffrf"].log, first_step["bed"].log, min_fz=100.0)
+    for foot, d in c["feet"].items():
+        # same controller, plan and seed: the feet's loads follow each other (measured
+        # 6.7 N rms on each foot, 1.7 % of the weight)
+        assert d["fz_rms_N"] < 15.0, foot
+        assert d["cop_x_rms_m"] < 0.01 and d["cop_y_rms_m"] < 0.01, foot
+        assert d["loaded_ticks"] > 300, foot
 
 
 def test_unknown_sole_lists_ffrf():
