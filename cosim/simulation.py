@@ -93,8 +93,6 @@ NEWTON_RELATIVE_TOLERANCE = 1e-4  # measured: COM within 0.2 µm, forces within 
 NEWTON_ABSOLUTE_TOLERANCE = 1e-7
 #: smallest adaptive step with the FFRF soles, s (below it the run stops with an error)
 FFRF_MIN_STEP = 1.0e-4
-#: Newton settings with the FFRF soles
-FFRF_NEWTON = {}
 FEET = ("right", "left")
 SOLE_FRAMES = ("r_sole", "l_sole")
 FT_FRAMES = ("r_ankle_ft", "l_ankle_ft")
@@ -370,8 +368,6 @@ class Simulation:
             # (t ≈ 2.26 s of paper_flat: relative error stalls at ~3e-3, the step
             # shrinks to 3e-5 s and the run crawls); fail there instead of crawling
             ti.minimumStepSize = FFRF_MIN_STEP
-            for k, val in FFRF_NEWTON.items():
-                setattr(ti.newton, k, val)
         ss.solution.file.write = False
         ss.solution.sensors.writePeriod = 1e10
         ss.show.computationTime = False

@@ -129,6 +129,30 @@ def test_ffrf_and_bed_contact_agree_along_the_first_step(first_step):
         assert d["loaded_ticks"] > 300, foot
 
 
+def test_ffrf_stands_on_gravel():
+    """On the paper's gravel the soles rest on a few stones each: the load is carried
+    and the foam conforms (the nonlinear contact scheme failed ~15 ms after the drop)."""
+    from sole_fem.ground import GravelGround
+    from walking_control.robot_model import half_sitting_joints
+
+    sim = Simulation(sole="ffrf", terrain=GravelGround(seed=0), settle_time=0.5)
+    try:
+        qj = half_sitting_joints()
+        sim.reset(qj)
+        fz = []
+        for _ in range(60):
+            sim.advance(qj, 0.005)
+            g = sim.ground_truth()
+            fz.append(g["right"]["force"][2] + g["left"]["force"][2])
+        weight = (sim.mass + sum(s.cms.totalMass for s in sim.ffrf_soles)) * GRAVITY
+        assert np.mean(fz[-20:]) == pytest.approx(weight, rel=0.02)
+        n = [int(s.contact_state(sim.mbs).active.sum()) for s in sim.ffrf_soles]
+        # on stones only part of the 84 patches touch
+        assert all(0 < k < 84 for k in n), n
+    finally:
+        sim.close()
+
+
 def test_unknown_sole_lists_ffrf():
     with pytest.raises(ValueError, match="allowed: bed, rigid, ffrf"):
         Simulation(sole="foam")
