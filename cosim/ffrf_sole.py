@@ -48,17 +48,37 @@ per-contact Python object. The force is a vectorised numpy function in the
 analytic Jacobian (Bᵀ K B, the contact stiffness mapped through the patch-point
 Jacobian B) in its ``jacobianUserFunction``.
 
-The anchor update must run once per step: call :meth:`FFRFSole.pre_step` from the
-simulation's PreStep user function (the rig does).
+How the contact enters the time step (``FFRFSoleConfig.scheme``):
 
-Status (measured, see ``tests/test_ffrf_sole.py`` and ``benchmarks/bench_ffrf.py``):
-on flat ground the rig (one sole under a 19.5 kg block) carries the load to 0.01 %,
-compresses 0.316 mm (neo-Hookean contact FEM: 0.308 mm), pitches within 6 % of the
-FEM under a 2 cm CoP offset and holds a 10 %-of-weight shear with no creep. On the
-gravel height fields Newton does not converge yet once several patches land on
-stones (the step size collapses at ~15 ms of the drop); the robot integration
-(``--sole ffrf`` in ``cosim.simulation``) is not wired: ``cosim.soles`` builds point
-soles only (see the hook described in the report of issue 6).
+- ``"linearized"`` (default). Once per step, in :meth:`FFRFSole.pre_step` (call it
+  from the simulation's PreStep user function), the anchors are updated and the
+  patch law is linearized at the step start (:meth:`PatchContact.linearize`): a
+  patch is in contact if it pushes now or its normal force predicted for the step's
+  end is positive; it sticks (tangential spring-damper to its anchor) unless its
+  trial force exceeds μ F_n, then it slides with μ F_n(q) along the frozen trial
+  direction; the terrain is the tangent plane at the patch. The sole's force is then
+  ``Q0 − K (q − q0) − D (q̇ − q̇0)``, handed to Exudyn as the stiffness, damping and
+  force vector of a plain ``ObjectGenericODE2`` (no Python in the Newton loop).
+  Switching happens between steps only, as in ``cosim.soles`` for the point soles.
+- ``"newton"``: the nonlinear law in a ``forceUserFunction`` with an analytic
+  ``jacobianUserFunction``, evaluated at every Newton iteration. It stands, but
+  Newton stalls when a walking foot unloads (patches switching between stick, slip
+  and lift-off inside the iteration: ``paper_flat`` stopped at t = 2.26 s) and ~15 ms
+  after landing on gravel. Kept for comparison.
+
+Status (measured; ``tests/test_ffrf_sole.py``, ``tests/test_ffrf_walk.py``,
+``benchmarks/bench_ffrf.py``): on flat ground the rig (one sole under a 19.5 kg
+block) carries the load to 0.01 %, compresses 0.316 mm (neo-Hookean contact FEM:
+0.308 mm), pitches within 6 % of the FEM under a 2 cm CoP offset and holds a
+10 %-of-weight shear with no creep. With the robot (``cosim.simulation``,
+``sole="ffrf"``) ``paper_flat`` and ``paper_gravel`` walk in closed loop; per-foot F_z
+differs from the ``bed`` sole by 13.8 N rms on flat ground and 9.7 N rms on gravel
+(``softsole compare-soles``). Cost: the real-time factor is ~0.04–0.05 walking,
+~0.12 standing. Most of it is Exudyn recomputing the Newton Jacobian (numerical
+differentiation of the FFRF body: 34 ms per sole at 93 modes, growing as
+n_modes^2.8): every change of the contact set alters the stiffness in the sole's
+soft modal directions, and the modified Newton then needs a fresh Jacobian (about
+11 updates per 100 steps in single support).
 """
 from __future__ import annotations
 

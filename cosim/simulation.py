@@ -42,19 +42,18 @@ Physics
 - Terrain: flat is the exact plane; gravel and plank-to-gravel are
   ``sole_fem.ground`` surfaces sampled on a 1 mm grid (``cosim.terrain``).
 
-- ``sole="ffrf"`` (flat terrain only): each foot carries a ``cosim.ffrf_sole.FFRFSole``
-  (the FEM foam as an ``ObjectFFRFreducedOrder`` body with patch contact, one mode
-  basis shared by both feet) bonded to the foot's sole frame by a rigid
+- ``sole="ffrf"``: each foot carries a ``cosim.ffrf_sole.FFRFSole`` (the FEM foam as
+  an ``ObjectFFRFreducedOrder`` body with patch contact on the terrain, one mode basis
+  shared by both feet) bonded to the foot's sole frame by a rigid
   ``ObjectJointGeneric`` on a ``MarkerKinematicTreeRigid``; the point-sole contact
-  object is not used, the soles' own contact user functions act within Newton, and
-  PreStep only advances their friction anchors. The robot is placed with the
-  unloaded foam just touching the ground. The F/T sensors and ground truth use the
-  soles' contact wrenches. Measured: standing works (``tests/test_ffrf_walk.py``,
-  RTF ~0.13); walking does not yet: in ``paper_flat`` Newton stops converging when
-  the first foot unloads (t ≈ 2.26 s, part of the patches leaving the ground), and
-  the run stops there with an error (adaptive steps are not reduced below
-  ``FFRF_MIN_STEP``). On gravel Newton does not converge either (see
-  ``cosim.ffrf_sole``), so rough terrain is refused with a ValueError.
+  object is not used: PreStep has each sole linearize its patch contact for the step
+  (``FFRFSole.pre_step``, the "linearized" scheme). The robot is placed with the
+  unloaded foam just touching the terrain. The F/T sensors and ground truth use the
+  soles' contact wrenches; ``write_sole_vtk`` writes the deformed meshes. Measured:
+  ``paper_flat`` and ``paper_gravel`` walk in closed loop, RTF ~0.04–0.05 (see
+  ``cosim.ffrf_sole`` for where the time goes). BLAS is held to one thread while the
+  FFRF soles run (threadpoolctl). Adaptive steps are not reduced below
+  ``FFRF_MIN_STEP``: a run whose Newton fails stops with an error.
 
 Stepping: Exudyn's ``SolveSteps`` recomputes the Newton Jacobian (numerically, ~80
 tree evaluations, ~1.4 ms here) at every call; so one call integrates the whole run
@@ -199,7 +198,7 @@ class Simulation:
 
     Args:
         sole: a key of ``cosim.soles.SOLE_BUILDERS`` ("bed", "rigid") or "ffrf" (the
-            FFRF foam body, flat terrain only).
+            FFRF foam body; any terrain).
         terrain: "flat" or a ``sole_fem.ground`` object (or a ``cosim.terrain``
             height field).
         sole_model: ``sole_fem.model.SoleModel`` for the bed's calibration (default
