@@ -229,6 +229,7 @@ class SoleModes:
     n_eig: int
     patches: tuple
     timings: dict = field(default_factory=dict)
+    mats: object = None  # the sole_fem.linear.SoleMatrices the basis was built from
 
     @property
     def n_modes(self) -> int:
@@ -281,7 +282,9 @@ def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None,
 
     import scipy.linalg as sla
     import scipy.sparse.linalg as spla
-    from exudyn.FEM import FEMinterface, HCBstaticModeSelection
+    from exudyn.FEM import HCBstaticModeSelection
+
+    from sole_fem.export import to_fem_interface
 
     from sole_fem.linear import assemble
     from sole_fem.mesh import box_mesh
@@ -304,9 +307,7 @@ def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None,
     t0 = time.perf_counter()
     E_modes = np.zeros((nd, 0))
     if n_eig > 0:
-        fem = FEMinterface()
-        fem.nodes = {"Position": X.copy()}
-        fem.massMatrix, fem.stiffnessMatrix = M, K
+        fem = to_fem_interface(mats)
         fem.ComputeHurtyCraigBamptonModes([list(map(int, top))], n_eig,
                                           computationMode=HCBstaticModeSelection.RBE2)
         E_modes = np.asarray(fem.modeBasis["matrix"])
@@ -360,7 +361,7 @@ def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None,
     return SoleModes(mesh=mesh, K=K, M=M, Phi=Phi, omega2=w2, top=top, bottom=bot,
                      bottom_area=area, patch_of_bottom=pid, patch_area=patch_area,
                      patch_centre=centre, patch_modes=patch_modes, n_eig=n_eig,
-                     patches=(px, py), timings=timings)
+                     patches=(px, py), timings=timings, mats=mats)
 
 
 def _rigid_rows(points: np.ndarray) -> np.ndarray:
@@ -744,32 +745,6 @@ class PatchContact:
 
 
 # --------------------------------------------------------------- Exudyn body
-def _surface_triangles(mesh) -> np.ndarray:
-    """(k, 3) outer-surface triangles of a hex mesh (each boundary quad split in two)."""
-    quads = mesh.facets[:, mesh.boundary_facets()].T
-    X = mesh.p.T
-    centre = X.mean(axis=0)
-    tris = []
-    for q in quads:
-        a, b, c, d = q
-        # skfem facets are not ordered around the quad: order by angle in the face plane
-        P = X[q]
-        nrm = np.cross(P[1] - P[0], P[2] - P[0])
-        if np.linalg.norm(nrm) < 1e-14:
-            nrm = np.cross(P[1] - P[0], P[3] - P[0])
-        nrm /= np.linalg.norm(nrm)
-        u = P[0] - P.mean(axis=0)
-        u /= np.linalg.norm(u)
-        w = np.cross(nrm, u)
-        ang = np.arctan2((P - P.mean(axis=0)) @ w, (P - P.mean(axis=0)) @ u)
-        o = q[np.argsort(ang)]
-        if np.dot(nrm, P.mean(axis=0) - centre) < 0:
-            o = o[::-1]
-        tris.append([o[0], o[1], o[2]])
-        tris.append([o[0], o[2], o[3]])
-    return np.array(tris, dtype=int)
-
-
 class FFRFSole:
     """One sole as an Exudyn ``ObjectFFRFreducedOrder`` plus its terrain contact.
 
@@ -797,7 +772,9 @@ class FFRFSole:
         to the terrain height. Returns the rigid-node marker (``MarkerNodeRigid``)."""
         import exudyn as exu
         import exudyn.itemInterface as eii
-        from exudyn.FEM import FEMinterface, ObjectFFRFreducedOrderInterface
+        from exudyn.FEM import ObjectFFRFreducedOrderInterface
+
+        from sole_fem.export import to_fem_interface
 
         position = np.asarray(position, float)
         if position.shape != (3,) or not np.all(np.isfinite(position)):
@@ -806,11 +783,10 @@ class FFRFSole:
         if R0.shape != (3, 3) or not np.allclose(R0 @ R0.T, np.eye(3), atol=1e-8):
             raise ValueError("sole rotation must be a 3x3 rotation matrix")
         m = self.modes
-        fem = FEMinterface()
-        fem.nodes = {"Position": m.nodes.copy()}
-        fem.elements = [{"Name": "foam", "Hex8": m.mesh.t.T.copy()}]
-        fem.surface = [{"Name": "surface", "Trigs": _surface_triangles(m.mesh)}]
-        fem.massMatrix, fem.stiffnessMatrix = m.M, m.K
+        if m.mats is None:
+            raise ValueError("the mode basis lacks its assembled FEM (SoleModes.mats): build it "
+                             "with build_modes")
+        fem = to_fem_interface(m.mats)  # nodes, hexahedra, surface, M, K, node sets
         fem.modeBasis = {"matrix": m.Phi, "type": "HCBmodes"}
         fem.eigenValues = m.omega2
         cms = ObjectFFRFreducedOrderInterface(fem)
