@@ -350,6 +350,12 @@ def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None,
     Kr, Mr = 0.5 * (Kr + Kr.T), 0.5 * (Mr + Mr.T)
     w2, Y = sla.eigh(Kr, Mr)
     Phi = Phi @ Y
+    # a deterministic sign per mode (ARPACK's random start leaves the HCB modes' signs,
+    # and so the Ritz vectors', to chance): each mode has a positive projection on a
+    # fixed generic vector (not its largest entry: a symmetric sole has mirrored
+    # entries of equal size)
+    probe = np.random.default_rng(12345).standard_normal(Phi.shape[0])
+    Phi *= np.where(probe @ Phi < 0.0, -1.0, 1.0)
     timings["ritz_s"] = time.perf_counter() - t0
 
     patch_area = np.bincount(pid, area, minlength=npch)
