@@ -107,7 +107,7 @@ def write_ablation(rows: list[dict], out_dir) -> dict:
 
 
 def run_ablation(out_dir, scenarios=DEFAULT_SCENARIOS, modes=MODES, soles=("bed",), seed: int = 0,
-                 progress: bool = True, plots: bool = True, echo=None) -> list[dict]:
+                 progress: bool = True, plots: bool = True, echo=None, ffrf_patches=None) -> list[dict]:
     """Run every (scenario, mode, sole), write the tables, return the rows."""
     from cosim.loop import run_scenario
     from cosim.scenario import load_scenario
@@ -122,7 +122,8 @@ def run_ablation(out_dir, scenarios=DEFAULT_SCENARIOS, modes=MODES, soles=("bed"
         for sole in soles:
             for mode in modes:
                 res = run_scenario(sc, mode=mode, sole=sole, seed=seed,
-                                   out_dir=out / f"{sc.name}-{mode}-{sole}", progress=progress, plots=plots)
+                                   out_dir=out / f"{sc.name}-{mode}-{sole}", progress=progress, plots=plots,
+                                   ffrf_patches=ffrf_patches if sole == "ffrf" else None)
                 row = ablation_row(res.summary())
                 rows.append(row)
                 if echo is not None:

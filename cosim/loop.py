@@ -175,6 +175,7 @@ def run_scenario(
     plots: bool = True,
     controller_config=None,
     vtk_every: int = 0,
+    ffrf_patches=None,
 ) -> RunResult:
     """Co-simulate one walk (see module docstring) and return its ``RunResult``.
 
@@ -182,7 +183,8 @@ def run_scenario(
     (the terrain has its own seed in the scenario file). ``vtk_every`` > 0 (with
     ``sole="ffrf"`` and an ``out_dir``): write the deformed soles every that many
     ticks to ``<out_dir>/vtk/`` (``<foot>_sole_<tick>.vtu`` and ``soles.pvd``, which
-    ParaView plays as a time series).
+    ParaView plays as a time series). ``ffrf_patches`` (px, py): the FFRF sole's
+    contact-patch grid (see ``cosim.simulation.Simulation``).
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     if mode not in MODES:
@@ -214,7 +216,7 @@ def run_scenario(
     noise = sc.build_noise()
 
     sim = Simulation(sole=sole, terrain=terrain, sole_model=sole_model, noise=noise, seed=seed,
-                     servo_gains=sc.build_servo_gains())
+                     servo_gains=sc.build_servo_gains(), ffrf_patches=ffrf_patches)
     ctrl = Controller(plan, sole_model, mode, controller_config)
     sim.reset(half_sitting_joints())
 
@@ -309,6 +311,7 @@ def run_scenario(
         "mass_kg": float(getattr(sim, "mass", float("nan"))),
         "physics_step_s": getattr(sim, "step_size", None),
         "servo": dict(sc.servo),
+        "ffrf_patches": list(sim.ffrf[0].patches) if getattr(sim, "ffrf", None) else None,
         "wall_split_s": {k: round(v, 3) for k, v in split.items()},
     }
     result = RunResult(sc.name, mode, sole, seed, m, log, error=error, n_ticks=n, info=info)

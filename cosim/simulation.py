@@ -193,6 +193,18 @@ def _work(ho: _Handover, mbs, ss) -> None:
         ho.done.set()
 
 
+def _patch_grid(value) -> tuple:
+    try:
+        px, py = (int(v) for v in value)
+        ok = all(float(v) == int(v) for v in value) and px >= 1 and py >= 1
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ValueError(f"ffrf_patches must be two integers >= 1 (patches along x and y), "
+                         f"got {value!r}")
+    return px, py
+
+
 class Simulation:
     """The simulated HRP-4-class robot on soft (``bed``) or rigid soles.
 
@@ -214,13 +226,17 @@ class Simulation:
             servo's current position reference and the controller does not see
             the joints' static deflection under load — one source of the static
             COM bias the paper's observer shows.
+        ffrf_patches: (px, py) contact patches of the FFRF sole (default 12 x 7, at
+            18.7 x 18.6 mm no coarser than the gravel's stones; 93 modes). Coarser
+            grids are allowed on flat ground only: 8 x 5 (49 modes) is within 5 % of
+            the full FEM in compression and tilt and ~3x faster.
     Attributes: ``mass`` [kg], ``joint_names`` (34), ``t`` [s], ``step_size`` [s].
     """
 
     def __init__(self, sole: str = "bed", terrain="flat", sole_model=None,
                  noise: SensorNoise | None = None, seed: int = 0,
                  step_size: float | None = None, servo_gains: ServoGains | None = None,
-                 settle_time: float = 1.5, encoders: str = "link"):
+                 settle_time: float = 1.5, encoders: str = "link", ffrf_patches=None):
         if sole not in SOLE_BUILDERS and sole != "ffrf":
             allowed = ", ".join(sorted(SOLE_BUILDERS) + ["ffrf"])
             raise ValueError(f"sole {sole!r} is unknown; allowed: {allowed}")
@@ -247,10 +263,21 @@ class Simulation:
             from cosim.ffrf_sole import FFRFSoleConfig, build_modes
 
             cfg = FFRFSoleConfig()
+            if ffrf_patches is not None:
+                px, py = _patch_grid(ffrf_patches)
+                pitch = max(cfg.length / px, cfg.width / py)
+                if pitch > cfg.max_pitch and not self.terrain.flat:
+                    raise ValueError(
+                        f"ffrf_patches {px} x {py} has a {pitch * 1e3:.1f} mm pitch, coarser than "
+                        f"{cfg.max_pitch * 1e3:.0f} mm: allowed on flat ground only (on rough "
+                        "terrain a stone could fall between contact points)")
+                cfg = FFRFSoleConfig(patches=(px, py), max_pitch=max(cfg.max_pitch, pitch))
             self.ffrf = (cfg, build_modes(cfg))  # one mode basis for both feet
             self.sole = None
             self.contact = None
         else:
+            if ffrf_patches is not None:
+                raise ValueError(f"ffrf_patches is for sole='ffrf', not {sole!r}")
             self.sole = build_sole(sole, sole_model=sole_model)
             self.contact = SoleContact(self.sole, self.terrain, n_feet=2, step_size=self.step_size)
         self.ffrf_soles = []

@@ -53,6 +53,9 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--ffrf-patches", type=int, nargs=2, default=None, metavar=("PX", "PY"),
+                   help="with --sole ffrf: contact patches along x, y (default 12 7; coarser, "
+                        "e.g. 8 5, on flat ground only: ~3x faster, within 5 %% of the FEM)")
     p.add_argument("--vtk-every", type=int, default=0, metavar="N",
                    help="with --sole ffrf: write the deformed soles to <out>/vtk every N ticks "
                         "(5 ms each; soles.pvd plays them in ParaView)")
@@ -65,6 +68,8 @@ def register(subparsers) -> None:
     p.add_argument("--scenarios", nargs="+", default=["paper_flat", "paper_gravel"], help="scenario names")
     p.add_argument("--modes", nargs="+", default=list(MODES), choices=MODES, help="controller modes")
     p.add_argument("--soles", nargs="+", default=["bed"], choices=SOLES, help="simulated soles (default bed)")
+    p.add_argument("--ffrf-patches", type=int, nargs=2, default=None, metavar=("PX", "PY"),
+                   help="the FFRF sole's contact patches (default 12 7; coarser on flat ground only)")
     p.add_argument("--seed", type=_seed, default=0, help="sensor-noise seed (default 0)")
     p.add_argument("--no-plots", action="store_true", help="skip the per-run PNG figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -109,7 +114,7 @@ def cmd_walk(args) -> int:
     with contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext():
         res = run_scenario(sc, mode=args.mode, sole=sole, seed=args.seed, out_dir=out,
                            progress=not args.no_progress, plots=not args.no_plots,
-                           vtk_every=args.vtk_every)
+                           vtk_every=args.vtk_every, ffrf_patches=args.ffrf_patches)
     summary = res.summary()
     if args.json:
         from cosim.logs import _clean_json
@@ -131,7 +136,8 @@ def cmd_ablation(args) -> int:
               f"RTF {_fmt(row['rtf'])}  {row.get('failure') or ''}", flush=True)
 
     run_ablation(args.out, scenarios=args.scenarios, modes=args.modes, soles=args.soles, seed=args.seed,
-                 progress=not args.no_progress, plots=not args.no_plots, echo=echo)
+                 progress=not args.no_progress, plots=not args.no_plots, echo=echo,
+                 ffrf_patches=args.ffrf_patches)
     print(f"wrote {args.out}/ablation.md and {args.out}/ablation.json")
     return 0
 

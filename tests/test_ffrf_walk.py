@@ -153,6 +153,29 @@ def test_ffrf_stands_on_gravel():
         sim.close()
 
 
+@pytest.mark.parametrize("kwargs, match", [
+    ({"sole": "ffrf", "ffrf_patches": (8, 0)}, "two integers >= 1"),
+    ({"sole": "ffrf", "ffrf_patches": (2.5, 3)}, "two integers >= 1"),
+    ({"sole": "bed", "ffrf_patches": (8, 5)}, "is for sole='ffrf'"),
+])
+def test_ffrf_patch_grid_is_validated(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        Simulation(**kwargs)
+
+
+def test_coarse_ffrf_patches_are_refused_on_gravel():
+    from sole_fem.ground import GravelGround
+
+    with pytest.raises(ValueError, match="28.0 mm pitch, coarser than 20 mm: allowed on flat ground only"):
+        Simulation(sole="ffrf", terrain=GravelGround(seed=0), ffrf_patches=(8, 5))
+
+
+def test_coarse_ffrf_patches_on_flat_ground():
+    sim = Simulation(sole="ffrf", ffrf_patches=(8, 5), settle_time=0.0)
+    cfg, modes = sim.ffrf
+    assert cfg.patches == (8, 5) and modes.n_modes == 3 + 40 + 6
+
+
 def test_unknown_sole_lists_ffrf():
     with pytest.raises(ValueError, match="allowed: bed, rigid, ffrf"):
         Simulation(sole="foam")
