@@ -731,7 +731,10 @@ class PatchContact:
             else:
                 D = Bf.T @ np.matmul(Dp[act], B).reshape(-1, nq)
         self.frozen = {"x": x, "v": v, "f": f0, "K": Kp, "D": Dp, "active": act,
-                       "slipping": slip}
+                       "slipping": slip,
+                       # what evaluate_frozen gives at the step start, without recomputing
+                       "start": ContactState(x, v, n, pen, f0, (f0 * n).sum(axis=1), act.copy(),
+                                             slip.copy())}
         return Q0, K, D
 
     def evaluate_frozen(self, q, q_t) -> ContactState:
@@ -878,7 +881,7 @@ class FFRFSole:
             mbs.SetObjectParameter(obj, "stiffnessMatrix", K)
             mbs.SetObjectParameter(obj, "dampingMatrix", D)
             mbs.SetObjectParameter(obj, "forceVector", (Q0 + K @ qn + D @ q_t).tolist())
-            st = self.contact.evaluate_frozen(q, q_t)
+            st = self.contact.frozen["start"]
         self.t_pre_step += time.perf_counter() - t0
         return st
 

@@ -189,6 +189,8 @@ def test_linearized_step_force_equals_the_law_and_its_tangent(modes, cfg):
     # the frozen law reports the same patch forces at the step start
     fr = c.evaluate_frozen(q, qt)
     np.testing.assert_allclose(fr.force, st.force, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(c.frozen["start"].force, fr.force, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(c.frozen["start"].fn, fr.fn, rtol=1e-12, atol=1e-12)
 
 
 def test_linearized_step_predicts_landing_and_slides_at_the_cap(modes, cfg):
