@@ -8,6 +8,7 @@
    Jacobian of the rig (Exudyn differentiates the FFRF body numerically). Then
    least-squares lines ms/step = a + b · n_modes (b: the cost of each added mode).
 2. The robot: the first 3.2 s of ``paper_flat`` in closed loop on two FFRF soles
+   (default 12 x 7 patches, then the 8 x 5 grid allowed on flat ground)
    (double support, the first weight transfer, the start of single support): RTF,
    the loop's split (physics / controller / sensors), within the physics the soles'
    linearization, and Exudyn's Newton iterations and Jacobian updates — each update
@@ -74,7 +75,7 @@ def rig_table():
     print("mode basis build split (12x7):", {k: round(v, 2) for k, v in modes.timings.items()})
 
 
-def walk_slice():
+def walk_slice(patches=None):
     from cosim import simulation as sim_mod
     from cosim.loop import run_scenario
     from cosim.scenario import load_scenario
@@ -93,13 +94,14 @@ def walk_slice():
     sim_mod.Simulation.advance = advance
     try:
         sc = replace(load_scenario("paper_flat"), max_time=WALK_TIME)
-        res = run_scenario(sc, sole="ffrf", progress=False, plots=False)
+        res = run_scenario(sc, sole="ffrf", progress=False, plots=False, ffrf_patches=patches)
     finally:
         sim_mod.Simulation.advance = orig
     s = res.summary()
     steps = int(round(s["sim_time_s"] / 1e-3))
     split = s["wall_split_s"]
-    print(f"\nrobot on two FFRF soles, paper_flat closed loop, first {s['sim_time_s']:.1f} s "
+    grid = "x".join(map(str, s.get("ffrf_patches") or ("?",)))
+    print(f"\nrobot on two FFRF soles ({grid} patches), paper_flat closed loop, first {s['sim_time_s']:.1f} s "
           f"(error: {s['error'] or 'none'}): RTF {s['rtf']:.3f}, {1e3 * s['wall_time_s'] / steps:.1f} ms "
           f"per 1 ms step")
     print(f"  loop split (s): {split}")
@@ -113,6 +115,7 @@ def walk_slice():
 def main():
     rig_table()
     walk_slice()
+    walk_slice((8, 5))  # the coarser grid allowed on flat ground
 
 
 if __name__ == "__main__":
