@@ -526,10 +526,6 @@ class PatchContact:
         self.m = modes.n_modes
         self.anchor = None  # (np, 3) world
         self.frozen = None  # the linearized step's patch law (see linearize)
-        # the normal and tangential damping are the same multiple of their stiffness
-        c = cfg.contact_damping
-        same = np.allclose(self.dn, c * self.kn) and np.allclose(self.dt, c * self.kt)
-        self._d_over_k = float(c) if same else None
         self.n_force_calls = 0
         self.n_jac_calls = 0
         self.t_force = 0.0  # wall time spent in generalized_force / jacobian, s
@@ -665,10 +661,10 @@ class PatchContact:
         force linear in the sole's coordinates: ``Q(q', q̇') ≈ Q0 − K (q' − q) −
         D (q̇' − q̇)``. Returns (Q0, K, D); call after :meth:`update_anchors`.
 
-        Within the step the law is frozen: a patch is in contact if its normal force
-        *predicted for the step's end* (penetration advanced by its normal velocity)
-        is positive, so that landing patches push and leaving ones let go during the
-        step in which they do; a patch sticks (tangential spring-damper to its
+        Within the step the law is frozen: a patch is in contact if it pushes now or
+        its normal force *predicted for the step's end* (penetration advanced by its
+        normal velocity) is positive, so that a landing patch pushes during the step
+        in which it lands; a patch sticks (tangential spring-damper to its
         anchor) unless its trial force exceeds μ F_n at the step start, in which case
         it slides with the force μ F_n(q') along the frozen trial direction; the
         terrain is its tangent plane at the patch. Newton then sees a smooth, in the
@@ -686,7 +682,6 @@ class PatchContact:
         # full normal damping from touch-down: a force jump between steps does not
         # trouble the Newton solve within one (the ramp of the "newton" scheme is
         # not needed, and a patch landing undamped would bounce off the stiff penalty)
-        ramp = np.ones_like(pen)
         fn0 = self.kn * pen - self.dn * vn
         # in contact: pushing now, or landing within the step (normal force predicted
         # for the step's end positive)
@@ -711,9 +706,12 @@ class PatchContact:
         # between stick and slip, and every such change costs Exudyn a Jacobian.
         a = act.astype(float)[:, None, None]
         sl = slip.astype(float)[:, None, None]
-        kn, dn = self.kn[:, None, None], (ramp * self.dn)[:, None, None]
+        kn = self.kn[:, None, None]
         Kp = a * (kn * nn + self.kt[:, None, None] * tt) + sl * self.mu * kn * dn_
-        Dp = a * (dn * nn + self.dt[:, None, None] * tt) + sl * self.mu * dn * dn_
+        # the normal and tangential dampers are the same multiple c of their springs
+        # (__init__), so the damping tangent is c times the stiffness tangent
+        c = self.cfg.contact_damping
+        Dp = c * Kp
         f_loc = f0 @ R
         nq = 7 + self.m
         Q0 = np.empty(nq)
@@ -726,10 +724,7 @@ class PatchContact:
             B = self.patch_jacobian(R, G, r[act], self.P[act])
             Bf = B.reshape(-1, nq)
             K = Bf.T @ np.matmul(Kp[act], B).reshape(-1, nq)
-            if self._d_over_k is not None:  # D_p = c K_p patch by patch: D = c K
-                D = self._d_over_k * K
-            else:
-                D = Bf.T @ np.matmul(Dp[act], B).reshape(-1, nq)
+            D = c * K
         self.frozen = {"x": x, "v": v, "f": f0, "K": Kp, "D": Dp, "active": act,
                        "slipping": slip,
                        # what evaluate_frozen gives at the step start, without recomputing
