@@ -176,6 +176,8 @@ def run_scenario(
     controller_config=None,
     vtk_every: int = 0,
     ffrf_patches=None,
+    controller="default",
+    faults=(),
 ) -> RunResult:
     """Co-simulate one walk (see module docstring) and return its ``RunResult``.
 
@@ -184,7 +186,11 @@ def run_scenario(
     ``sole="ffrf"`` and an ``out_dir``): write the deformed soles every that many
     ticks to ``<out_dir>/vtk/`` (``<foot>_sole_<tick>.vtu`` and ``soles.pvd``, which
     ParaView plays as a time series). ``ffrf_patches`` (px, py): the FFRF sole's
-    contact-patch grid (see ``cosim.simulation.Simulation``).
+    contact-patch grid (see ``cosim.simulation.Simulation``). ``controller``: a preset
+    name ("default", "paper"), a TOML file or a ``ControllerConfig``
+    (``walking_control.config.controller_preset``; ``controller_config``, if given, wins).
+    ``faults``: ``cosim.faults.Fault`` list injected into the sensor readings the
+    controller sees (``cosim.faults``).
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     if mode not in MODES:
@@ -215,17 +221,26 @@ def run_scenario(
     sole_model = sc.build_sole_model()
     noise = sc.build_noise()
 
+    from walking_control.config import controller_preset
+
+    from cosim.faults import FaultInjector
+
+    cfg, controller_name = controller_preset(controller if controller_config is None else controller_config)
+    injector = FaultInjector(faults)
     sim = Simulation(sole=sole, terrain=terrain, sole_model=sole_model, noise=noise, seed=seed,
                      servo_gains=sc.build_servo_gains(), ffrf_patches=ffrf_patches)
-    ctrl = Controller(plan, sole_model, mode, controller_config)
+    ctrl = Controller(plan, sole_model, mode, cfg)
     sim.reset(half_sitting_joints())
 
     dt = sc.control_period
     plan_end = _plan_duration(ctrl, plan)
-    t_stop = plan_end + sc.settle_time
+    # the online pattern moves the end with early / late landings: stop at the walk's
+    # current end plus the settle time, within the plan's end plus every allowed wait
+    slack = len(plan.steps) * ctrl.config.wpg.max_wait + 1.0 if ctrl.online else 0.0
+    t_cap = plan_end + sc.settle_time + slack
     if sc.max_time is not None:
-        t_stop = min(t_stop, sc.max_time)
-    n_ticks = int(math.ceil(t_stop / dt - 1e-9))
+        t_cap = min(t_cap, sc.max_time)
+    n_ticks = int(math.ceil(t_cap / dt - 1e-9))
 
     sensor_rows, truth_rows = [], []
     error = ""
@@ -239,7 +254,7 @@ def run_scenario(
     try:
         for k in range(n_ticks):
             c0 = clock()
-            s = sim.read_sensors()
+            s = injector.apply(sim.read_sensors())
             if vtk_dir is not None and k % vtk_every == 0:
                 for j, f in enumerate(sim.write_sole_vtk(vtk_dir, k)):
                     vtk_entries.append((float(s.t), Path(f).name, j))
@@ -265,6 +280,9 @@ def run_scenario(
             if float(np.asarray(truth_rows[-1]["pelvis_pos"])[2]) < sc.fall_height:
                 fell_early = True
                 break
+            t_next = (k + 1) * dt
+            if t_next >= ctrl.duration + sc.settle_time - 1e-9:
+                break
     except Exception as exc:  # recorded in the result and summary, not hidden
         error = f"{type(exc).__name__}: {exc}"
     finally:
@@ -285,9 +303,10 @@ def run_scenario(
         raise RuntimeError(f"the run stopped before its first tick: {error}")
     sim_time = n * dt
     t_final = t0_sim + sim_time
-    finished = getattr(ctrl, "finished", None)
-    reached_end = sim_time + 1e-9 >= plan_end
-    plan_completed = (not error) and reached_end and (finished(t_final) if callable(finished) else True)
+    walk_end = float(ctrl.duration)
+    reached_end = sim_time + 1e-9 >= walk_end
+    safe_stop = bool(ctrl.live.stopped)
+    plan_completed = (not error) and reached_end and ctrl.finished(t_final) and not safe_stop
     final_com_ref = getattr(ctrl, "final_com_ref", None)
     if final_com_ref is None:
         final_com_ref = plan_final_com(plan)
@@ -296,6 +315,11 @@ def run_scenario(
         wall_time_s=wall, fall_height=sc.fall_height, final_com_tolerance=sc.final_com_tolerance,
         sim_time_s=sim_time,
     )
+    for key, value in metrics_mod.walk_metrics(truth, clog, plan, ctrl.events, dt=dt,
+                                               fz0=float(sole_model.fz0)).items():
+        setattr(m, key, value)
+    if safe_stop and "safe stop" not in m.failure:
+        m.failure = "; ".join(x for x in (m.failure, "safe stop") if x)
     if error:
         m.failure = "; ".join(x for x in (f"error: {error}", m.failure) if x)
         m.success = False
@@ -305,6 +329,10 @@ def run_scenario(
     info = {
         "terrain": sc.terrain_kind,
         "plan_duration_s": plan_end,
+        "walk_duration_s": walk_end,
+        "safe_stop": safe_stop,
+        "controller": controller_name,
+        "faults": [f.to_dict() for f in injector.faults],
         "settle_time_s": sc.settle_time,
         "control_period_s": dt,
         "stopped_by_fall": fell_early,
@@ -313,6 +341,8 @@ def run_scenario(
         "servo": dict(sc.servo),
         "ffrf_patches": list(sim.ffrf[0].patches) if getattr(sim, "ffrf", None) else None,
         "wall_split_s": {k: round(v, 3) for k, v in split.items()},
+        "landings": [ld.to_dict() for ld in ctrl.landings],
+        "events": ctrl.events,
     }
     result = RunResult(sc.name, mode, sole, seed, m, log, error=error, n_ticks=n, info=info)
     if out_dir is not None:

@@ -45,12 +45,33 @@ Definitions:
   ``final_com_tolerance`` of the plan's final COM (horizontally).
 - ``rtf``: simulated seconds per wall-clock second.
 
+Stabilizer metrics (``walk_metrics``, docs/stabilizer.md §7), from the ground truth unless
+said otherwise:
+
+- ``landing_errors_m``: per footstep of the plan, in order, the horizontal distance
+  between where the foot really landed (its sole frame when the true contact force
+  first exceeds half the weight after a swing: a bounce at touchdown does not count)
+  and the planned footstep; ``max_landing_error_m`` their maximum.
+- ``final_feet_drift_m``: the larger horizontal distance of a final foot (true, at the
+  end) from its planned final pose: the world-frame drift of the walk.
+- ``final_com_error_feet_m``: the final true COM against the middle of the *true* final
+  feet (the COM error relative to the actual support).
+- ``anchor_rms_error_m``: RMS of the controller's anchor (``anchor_*`` log, x, y) of each
+  loaded foot against that foot's true sole position (the odometry's error).
+- ``tilt_clamp_fraction``: fraction of loaded foot-ticks (support foot with measured
+  F_z > 10 N) at which the admittance's tilt-rate clamp (θ_x or θ_y rate) bound;
+  ``tilt_clamp_fraction_low_load`` the same over the foot-ticks at 10–135 N
+  (below F_z0/√2, where the paper's law is unstable on a linear sole).
+- ``fallback_events``: mode changes of the fallback supervisor; ``final_mode`` the last.
+- ``tp_estimate_s`` / ``tp_estimate_iqr_s``: median and interquartile range of the online
+  T_p estimate over the walk once it has left its prior (NaN if not estimated).
+
 Public API: ``compute_metrics(...) -> Metrics``, ``measured_zmp``,
 ``footprint_corners``, ``convex_hull``, ``distance_outside``, ``support_margin``.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -79,6 +100,17 @@ class Metrics:
     wall_time_s: float
     rtf: float
     failure: str
+    landing_errors_m: list = field(default_factory=list)
+    max_landing_error_m: float = float("nan")
+    final_feet_drift_m: float = float("nan")
+    final_com_error_feet_m: float = float("nan")
+    anchor_rms_error_m: float = float("nan")
+    tilt_clamp_fraction: float = float("nan")
+    tilt_clamp_fraction_low_load: float = float("nan")
+    fallback_events: int = 0
+    final_mode: str = "nominal"
+    tp_estimate_s: float = float("nan")
+    tp_estimate_iqr_s: float = float("nan")
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -280,3 +312,83 @@ def compute_metrics(
         rtf=float(rtf),
         failure="; ".join(reasons),
     )
+
+
+def _landings(fz: np.ndarray, fz_on: float) -> list:
+    """Tick indices at which a foot lands: its force first exceeds ``fz_on`` (N) after
+    having been below 5 N (in the air)."""
+    out, airborne = [], False
+    for k, f in enumerate(fz):
+        if f < 5.0:
+            airborne = True
+        elif airborne and f > fz_on:
+            out.append(k)
+            airborne = False
+    return out
+
+
+def walk_metrics(truth: dict, ctrl: dict, plan, events=(), landing_fz: float = 25.0,
+                 dt: float = 0.005, fz0: float = 191.3) -> dict:
+    """The stabilizer metrics of the module docstring (a dict of ``Metrics`` fields).
+
+    plan: the run's ``FootstepPlan``; events: the controller's event list; fz0: half the
+    weight (N); landing_fz: the load (N) above which a foot counts as loaded."""
+    out: dict = {}
+    n = len(truth["t"])
+    steps = list(plan.steps)
+    errs: list = [None] * len(steps)
+    for foot in FEET:
+        idx = [i for i, s in enumerate(steps) if s.side == foot]
+        lands = _landings(np.asarray(truth[f"{foot}.force"], float)[:, 2], fz0)
+        for i, k in zip(idx, lands):
+            p = np.asarray(truth[f"{foot}.sole_pos"][k], float)
+            errs[i] = float(np.hypot(p[0] - steps[i].x, p[1] - steps[i].y))
+    out["landing_errors_m"] = errs
+    done = [e for e in errs if e is not None]
+    out["max_landing_error_m"] = float(max(done)) if done else float("nan")
+    final = plan.final_feet()
+    drift = []
+    feet_final = []
+    for foot, pose in zip(FEET, final):
+        p = np.asarray(truth[f"{foot}.sole_pos"][-1], float)
+        feet_final.append(p[:2])
+        drift.append(float(np.hypot(p[0] - pose[0], p[1] - pose[1])))
+    out["final_feet_drift_m"] = max(drift)
+    com = np.asarray(truth["com"], float)
+    out["final_com_error_feet_m"] = float(np.linalg.norm(com[-1, :2] - 0.5 * (feet_final[0] + feet_final[1])))
+    if "anchor_right" in ctrl and len(ctrl["anchor_right"]) == n:
+        e = []
+        for foot in FEET:
+            a = np.asarray(ctrl[f"anchor_{foot}"], float)[:, :2]
+            p = np.asarray(truth[f"{foot}.sole_pos"], float)[:, :2]
+            loaded = np.asarray(truth[f"{foot}.force"], float)[:, 2] > landing_fz
+            e.append(np.linalg.norm(a - p, axis=1)[loaded])
+        out["anchor_rms_error_m"] = _rms(np.concatenate(e))
+    if "adm_clamp_right" in ctrl and len(ctrl["adm_clamp_right"]) == n:
+        tilt = (1 << 3) | (1 << 4)
+        hits = loaded_n = low_hits = low_n = 0
+        for foot in FEET:
+            clamp = np.asarray(ctrl[f"adm_clamp_{foot}"], float).astype(np.int64)
+            fz = np.asarray(ctrl[f"fz_meas_{foot}"], float)
+            support = np.asarray(ctrl[f"contact_ref_{foot}"], bool)
+            loaded = support & (fz > 10.0)
+            low = loaded & (fz <= fz0 / np.sqrt(2.0))
+            bound = (clamp & tilt) != 0
+            hits += int(np.sum(bound & loaded))
+            loaded_n += int(np.sum(loaded))
+            low_hits += int(np.sum(bound & low))
+            low_n += int(np.sum(low))
+        out["tilt_clamp_fraction"] = hits / loaded_n if loaded_n else float("nan")
+        out["tilt_clamp_fraction_low_load"] = low_hits / low_n if low_n else float("nan")
+    modes = [e for e in events if e.get("event") == "mode"]
+    out["fallback_events"] = len(modes)
+    out["final_mode"] = modes[-1]["mode"] if modes else "nominal"
+    if "tp_est" in ctrl and len(ctrl["tp_est"]) == n:
+        tp = np.asarray(ctrl["tp_est"], float)
+        tp = tp[np.isfinite(tp)]
+        if tp.size and np.ptp(tp) > 0:
+            moved = tp[np.argmax(tp != tp[0]):]
+            q1, q2, q3 = np.percentile(moved, [25, 50, 75])
+            out["tp_estimate_s"] = float(q2)
+            out["tp_estimate_iqr_s"] = float(q3 - q1)
+    return out

@@ -72,7 +72,10 @@ JACOBIANS = ("nominal", "state")
 class AdmittanceConfig:
     """Admittance gains and clamps.
 
-    lambda_a: error pole λ_a (1/s), < 0; the paper's −200 s⁻¹.
+    lambda_a: error pole λ_a (1/s), < 0. Default −50 s⁻¹ (λ_a dt = −0.25): the largest
+        pole that keeps the CoP loop stable with a gain margin of 3 over the measured loop
+        lags (``cop_loop_radius``, docs/stabilizer.md §4); the paper's −200 s⁻¹ is dead-beat
+        on the model and unstable on the co-simulated robot's lags.
     rate_limit: |δ̇| bound per component (m/s ×3, rad/s ×3).
     offset_limit: |δ| bound per component (m ×3, rad ×3).
     leak_time_constant: time constant (s) with which the offsets return to zero when
@@ -82,7 +85,7 @@ class AdmittanceConfig:
         rule at the measured wrench, see the module docstring).
     """
 
-    lambda_a: float = -200.0
+    lambda_a: float = -50.0
     rate_limit: tuple = (0.05, 0.05, 0.05, 0.5, 0.5, 0.5)
     offset_limit: tuple = (0.02, 0.02, 0.02, 0.2, 0.2, 0.2)
     leak_time_constant: float = 0.2
@@ -143,6 +146,50 @@ def wrench_from_mu(mu) -> np.ndarray:
     return np.array([fx, fy, fz, y * fz, -x * fz, gz + x * fy - y * fx])
 
 
+def cop_loop_radius(gain: float, ratio: float, delay_ticks: int = 0, lag_s: float = 0.0,
+                    dt: float = 0.005) -> float:
+    """Spectral radius of one μ row's sampled admittance loop (docs/stabilizer.md §4).
+
+    Controller: δ_{k+1} = δ_k + g J_m⁻¹ (μ^c − μ_k), g = −λ_a dt (``gain``). Plant: the
+    measured row follows the offset with static ratio r = J_plant / J_m (``ratio``), a
+    first-order lag of time constant ``lag_s`` (a = exp(−dt/τ)) and ``delay_ticks`` ticks
+    of dead time beyond the ideal loop (in which the reading at tick k+1 already shows
+    δ_{k+1}): x_{k+1} = a x_k + (1 − a) δ_{k+1−d}. The characteristic polynomial is
+    (z − 1)(z − a) z^{d−1} + g r (1 − a) = 0 for d ≥ 1 and (z − 1)(z − a) + g r (1 − a) z
+    for d = 0; the loop is stable iff the radius is < 1. Without lag or delay the error
+    shrinks by (1 − g r) per tick (stable iff 0 < g r < 2; the paper's g = 1 is dead-beat).
+    """
+    a = math.exp(-dt / lag_s) if lag_s > 0 else 0.0
+    d = int(delay_ticks)
+    if d < 0:
+        raise ValueError(f"delay_ticks must be >= 0, got {delay_ticks!r}")
+    gr = float(gain) * float(ratio) * (1.0 - a)
+    base = np.polymul([1.0, -1.0], [1.0, -a])
+    if d == 0:
+        poly = np.polyadd(base, [gr, 0.0])
+    else:
+        poly = np.polyadd(np.polymul(base, [1.0] + [0.0] * (d - 1)), [gr])
+    return float(np.max(np.abs(np.roots(poly))))
+
+
+def critical_gain(ratio: float, delay_ticks: int = 0, lag_s: float = 0.0, dt: float = 0.005) -> float:
+    """The gain g = −λ_a dt at which ``cop_loop_radius`` reaches 1 (bisection; ratio > 0)."""
+    if not ratio > 0:
+        raise ValueError(f"ratio must be > 0, got {ratio!r}")
+    lo, hi = 0.0, 1.0
+    while cop_loop_radius(hi, ratio, delay_ticks, lag_s, dt) < 1.0:
+        hi *= 2.0
+        if hi > 1e6:
+            return math.inf
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if cop_loop_radius(mid, ratio, delay_ticks, lag_s, dt) < 1.0:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
 class FootAdmittance:
     """Admittance of one foot; ``sole`` is a ``sole_fem.model.SoleModel`` (uses ``J``
     and ``kf(fz, phase)``)."""
@@ -183,6 +230,9 @@ class FootAdmittance:
     def reset(self) -> None:
         self._off = [0.0] * 6
         self.rate = np.zeros(6)
+        #: bit i (0-5): component i of δ̇ was clipped to ``rate_limit`` at the last update;
+        #: bit 6 + i: component i of δ was clipped to ``offset_limit``
+        self.clamped = 0
         self.mu = np.zeros(6)
         self.error = np.zeros(6)
         self.cop_tracked = False
@@ -249,13 +299,28 @@ class FootAdmittance:
                 rate[4] = -off[4] / tau
         rl, ol = self._rl, self._ol
         new_rate, new_off = [0.0] * 6, [0.0] * 6
+        clamped = 0
         for i in range(6):
-            r = min(max(rate[i], -rl[i]), rl[i])
+            r0 = rate[i]
+            r = min(max(r0, -rl[i]), rl[i])
+            if r != r0:
+                clamped |= 1 << i
             new_rate[i] = r
-            new_off[i] = min(max(off[i] + r * dt, -ol[i]), ol[i])
+            o0 = off[i] + r * dt
+            o = min(max(o0, -ol[i]), ol[i])
+            if o != o0:
+                clamped |= 1 << (6 + i)
+            new_off[i] = o
         self._off = new_off
         self.rate = np.array(new_rate)
+        self.clamped = clamped
         return np.array(new_off)
+
+    def hold(self) -> np.ndarray:
+        """Keep the offset this tick (δ̇ = 0): the foot's F/T reading is not trusted."""
+        self.rate = np.zeros(6)
+        self.clamped = 0
+        return np.array(self._off)
 
     @property
     def offset(self) -> np.ndarray:

@@ -41,15 +41,19 @@ from sole_fem.atomic import write_text
 from walking_control.admittance import AdmittanceConfig
 from walking_control.distribution import DistributionConfig
 from walking_control.observer import ObserverConfig
+from walking_control.odometry import OdometryConfig
+from walking_control.safety import SafetyConfig
+from walking_control.tp_estimator import TpEstimatorConfig
 from walking_control.wbc import WbcConfig
+from walking_control.wpg import WpgConfig
 from walking_control.zmp_com import ZmpComConfig
 
-try:
-    from walking_control.wpg import WpgConfig
-except ImportError:  # pragma: no cover - the WPG module lands separately
-    WpgConfig = None
+__all__ = ["ControllerOptions", "ControllerConfig", "MODES", "KF_LAWS", "PRESETS", "controller_preset"]
 
-__all__ = ["ControllerOptions", "ControllerConfig", "MODES", "KF_LAWS"]
+#: named controller configurations: "default" (this package's stabilizer: leg odometry,
+#: online pattern, T_p estimate, robust admittance) and "paper" (Pajon et al. 2017 exactly)
+PRESETS = ("default", "paper")
+PRESETS_DIR = Path(__file__).resolve().parent.parent / "data" / "controllers"
 
 MODES = ("closed_loop", "open_loop", "rigid")
 KF_LAWS = ("paper", "fitted")
@@ -60,8 +64,10 @@ class ControllerOptions:
     """Controller-level options.
 
     dt: control period (s), HRP-4's 200 Hz.
-    kf_law: which F_z law of the ``SoleModel`` the admittance uses: "paper" (k_f = F_z/F_z0
-        saturated in DSP, fixed in SSP) or "fitted" (the law fitted to the nonlinear FEM).
+    kf_law: which F_z law of the ``SoleModel`` the admittance uses: "fitted" (default: the
+        law fitted to the nonlinear FEM, close to the sole's at every load) or "paper"
+        (k_f = F_z/F_z0 saturated in DSP, fixed in SSP; unstable at low load on a linear
+        sole, docs/stabilizer.md §4).
     startup_blend_time: the COM task target moves from the half-sitting COM to the
         pattern's COM reference over this time (s), with a smooth (cosine) blend, so the
         first tick does not ask for a jump.
@@ -71,7 +77,7 @@ class ControllerOptions:
     """
 
     dt: float = 0.005
-    kf_law: str = "paper"
+    kf_law: str = "fitted"
     startup_blend_time: float = 1.0
     reach_margin: float = 0.01
     reach_check_period: float = 0.05
@@ -90,17 +96,18 @@ class ControllerOptions:
 
 
 def _section_types() -> dict:
-    types = {
+    return {
         "controller": ControllerOptions,
+        "wpg": WpgConfig,
         "zmp_com": ZmpComConfig,
         "distribution": DistributionConfig,
         "admittance": AdmittanceConfig,
         "observer": ObserverConfig,
+        "odometry": OdometryConfig,
+        "tp_estimator": TpEstimatorConfig,
+        "safety": SafetyConfig,
         "wbc": WbcConfig,
     }
-    if WpgConfig is not None:
-        types["wpg"] = WpgConfig
-    return types
 
 
 
@@ -109,11 +116,14 @@ class ControllerConfig:
     """Every block's configuration (see module docstring)."""
 
     controller: ControllerOptions = field(default_factory=ControllerOptions)
-    wpg: object = field(default_factory=lambda: WpgConfig() if WpgConfig is not None else None)
+    wpg: WpgConfig = field(default_factory=WpgConfig)
     zmp_com: ZmpComConfig = field(default_factory=ZmpComConfig)
     distribution: DistributionConfig = field(default_factory=DistributionConfig)
     admittance: AdmittanceConfig = field(default_factory=AdmittanceConfig)
     observer: ObserverConfig = field(default_factory=ObserverConfig)
+    odometry: OdometryConfig = field(default_factory=OdometryConfig)
+    tp_estimator: TpEstimatorConfig = field(default_factory=TpEstimatorConfig)
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
     wbc: WbcConfig = field(default_factory=WbcConfig)
 
     # ----------------------------------------------------------------- checks
@@ -136,15 +146,10 @@ class ControllerConfig:
                 f"distribution.com_height = {self.distribution.com_height} m")
         if abs(self.zmp_com.gravity - self.distribution.gravity) > 1e-9:
             raise ValueError("zmp_com.gravity and distribution.gravity differ")
-        wpg = self.wpg
-        if wpg is not None:
-            for key in ("com_height", "dt", "gravity"):
-                if hasattr(wpg, key):
-                    ref = {"com_height": self.zmp_com.com_height, "dt": dt,
-                           "gravity": self.zmp_com.gravity}[key]
-                    if abs(float(getattr(wpg, key)) - ref) > 1e-9:
-                        raise ValueError(f"wpg.{key} = {getattr(wpg, key)} differs from the "
-                                         f"controller's {key} = {ref}")
+        for key, ref in (("dt", dt), ("gravity", self.zmp_com.gravity)):
+            if abs(float(getattr(self.wpg, key)) - ref) > 1e-9:
+                raise ValueError(f"wpg.{key} = {getattr(self.wpg, key)} differs from the "
+                                 f"controller's {key} = {ref}")
 
     # ----------------------------------------------------------------- dict / TOML
     def to_dict(self) -> dict:
@@ -248,3 +253,20 @@ def _coerce(value, ref, where: str):
             raise ValueError(f"{where} must be a table, got {value!r}")
         return value
     return value
+
+
+def controller_preset(spec=None) -> tuple:
+    """(ControllerConfig, name) from a preset name ("default", "paper"), a TOML file path
+    or a ``ControllerConfig`` (name "custom"); None is "default"."""
+    if spec is None or spec == "default":
+        return ControllerConfig(), "default"
+    if isinstance(spec, ControllerConfig):
+        spec.validate()
+        return spec, "custom"
+    if spec == "paper":
+        return ControllerConfig.load(PRESETS_DIR / "paper.toml"), "paper"
+    path = Path(spec)
+    if path.suffix == ".toml" and path.is_file():
+        return ControllerConfig.load(path), str(path)
+    raise ValueError(f"controller {spec!r} is unknown: give one of {', '.join(PRESETS)} or a .toml "
+                     "configuration file that exists")

@@ -48,6 +48,7 @@ signals have ``_right`` / ``_left`` suffixes; ``time_*_us`` is each block's wall
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -57,14 +58,18 @@ from walking_control.admittance import AdmittanceController, wrench_from_mu
 from walking_control.config import MODES, ControllerConfig
 from walking_control.distribution import ForceDistributor
 from walking_control.observer import Observer
+from walking_control.odometry import Landing, LegOdometry
+from walking_control.online_wpg import OnlinePattern
+from walking_control.safety import FLAGS, MODES as FALLBACK_MODES, SensorGuard, Supervisor
 from walking_control.sensors import SensorReadings
+from walking_control.tp_estimator import TpEstimator
 from walking_control.wbc import WholeBodyQP
 from walking_control.wpg import FootstepPlan, WalkingPattern
 from walking_control.zmp_com import ZmpComTracker
 
 __all__ = ["Controller", "LOG_KEYS", "BLOCKS"]
 
-BLOCKS = ("wpg", "observer", "zmp_com", "distribution", "admittance", "wbc", "log")
+BLOCKS = ("safety", "observer_wpg", "zmp_com", "distribution", "admittance", "wbc", "log")
 
 #: name -> row shape (per tick) of the logged signals
 LOG_KEYS = {
@@ -87,6 +92,15 @@ LOG_KEYS = {
     "qp_iter": (),
     "q_cmd": (34,),
     "anchor_weight_right": (),
+    "anchor_right": (4,), "anchor_left": (4,),   # odometry anchors (x, y, z, yaw)
+    "touchdown": (),        # 0 none, 1 right, 2 left landed this tick
+    "waiting": (),          # 1 while a swing foot looks for the ground
+    "tp_est": (),           # online T_p estimate (s)
+    "adm_rate_right": (6,), "adm_rate_left": (6,),
+    "adm_clamp_right": (), "adm_clamp_left": (),  # FootAdmittance.clamped bit masks
+    "mode_code": (),        # index in walking_control.safety.MODES
+    "sensor_flags": (),     # walking_control.safety.FLAGS mask of the bridged channels
+    "qp_status": (),        # 1 if ProxSuite solved the whole-body QP, else 0 (command held)
     **{f"time_{b}_us": () for b in BLOCKS},
     "time_step_us": (),
 }
@@ -100,6 +114,15 @@ for _k, _shape in LOG_KEYS.items():
     _w += _size
 _ROW = _w
 del _k, _shape, _size, _w
+
+
+def _quintic_s(tau) -> float:
+    """10τ³ − 15τ⁴ + 6τ⁵ clamped to [0, 1]."""
+    if tau is None or tau <= 0.0:
+        return 0.0
+    if tau >= 1.0:
+        return 1.0
+    return tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau)
 
 
 def _foot_target(foot, offset):
@@ -163,21 +186,23 @@ class Controller:
         if abs(mass - cfg.distribution.mass) > 1e-3 * mass:
             raise ValueError(f"distribution.mass = {cfg.distribution.mass} kg but the robot model "
                              f"weighs {mass:.3f} kg")
+        # the online pattern replans only in closed loop: open_loop and rigid are the
+        # paper's feed-forward baselines and keep its offline pattern whatever the preset
+        self.online = bool(cfg.wpg.online) and mode == "closed_loop"
+        wpg_cfg = dataclasses.replace(cfg.wpg, online=self.online)
         if isinstance(plan, WalkingPattern):
-            self.pattern = plan
-            self.plan = plan.plan
-        elif isinstance(plan, FootstepPlan):
-            self.plan = plan
-            self.pattern = WalkingPattern.generate(plan, cfg.wpg)
-        else:
+            plan = plan.plan
+        if not isinstance(plan, FootstepPlan):
             raise ValueError("plan must be a walking_control.wpg.FootstepPlan or WalkingPattern")
+        self.plan = plan
+        self.live = OnlinePattern(plan, wpg_cfg)
+        self.pattern = self.live.offline
         if abs(self.plan.com_height - cfg.zmp_com.com_height) > 1e-9:
             raise ValueError(f"the plan's COM height {self.plan.com_height} m differs from "
                              f"zmp_com.com_height = {cfg.zmp_com.com_height} m")
         if abs(self.pattern.dt - cfg.controller.dt) > 1e-12:
             raise ValueError(f"the pattern is sampled at {self.pattern.dt} s, the controller runs at "
                              f"{cfg.controller.dt} s")
-        self.duration = float(self.pattern.duration)
         fc = self.pattern.final_com
         self.final_com_ref = np.array([fc[0], fc[1], self.plan.com_height])
         self.dt = cfg.controller.dt
@@ -200,7 +225,7 @@ class Controller:
         self.check_reach()
 
         self.wbc = WholeBodyQP(self.model, self.q0, cfg.wbc)
-        self.observer = Observer(self.model, cfg.observer)
+        self.observer = Observer(self.model, cfg.observer, sole_K6=sole.K6)
         self.tracker = ZmpComTracker(cfg.zmp_com)
         self.distributor = ForceDistributor(cfg.distribution)
         self.admittance = AdmittanceController(sole, cfg.admittance)
@@ -209,8 +234,23 @@ class Controller:
         self.com0 = np.array(pin.centerOfMass(self.model, d, self.q0))
         self._kf_law = cfg.controller.kf_law
         self._has_offsets = mode != "rigid"
+        self.odometry = (LegOdometry(cfg.odometry, self.plan.initial_right, self.plan.initial_left)
+                         if cfg.odometry.anchors == "measured" else None)
+        self.tp_estimator = TpEstimator(cfg.tp_estimator, cfg.zmp_com.tp, self.dt)
+        self.guard = SensorGuard(self.model, cfg.safety, mass, self.dt, cfg.zmp_com.gravity)
+        self.supervisor = Supervisor(cfg.safety, self.dt)
+        self._qp_ok = True
+        self._pending = None  # a swing not yet felt landing (offline pattern)
+        # command-world offsets (online pattern): per foot the SE3 H_i with
+        # X_cmd_i = H_i · X_ref_i; held on the ground, interpolated over a swing
+        self._H = [pin.SE3.Identity(), pin.SE3.Identity()]
+        self._H_liftoff = [pin.SE3.Identity(), pin.SE3.Identity()]
+        self._X_cmd = [None, None]
+        self._swinging = [False, False]
+        self._landed = 0      # footsteps landed so far
         self._t_first = None
         self._SE3 = pin.SE3
+        self._pin = pin
         self._n = 0
         self._alloc(max(16, int(math.ceil(self.duration / self.dt)) + 400))
 
@@ -281,8 +321,30 @@ class Controller:
             out[k] = col.copy() if shape else col
         return out
 
+    @property
+    def duration(self) -> float:
+        """When the walk ends as now planned (s): the plan's duration, shifted by early
+        and late landings and shortened by a safe stop."""
+        return float(self.live.duration)
+
+    @property
+    def mode_now(self) -> str:
+        """The fallback mode now: "nominal", "degraded" or "safe_stop"."""
+        return self.supervisor.mode
+
+    @property
+    def events(self) -> list:
+        """Every landing, replan, wait and fallback event, time-ordered (dicts)."""
+        ev = [dict(e) for e in self.live.events] + [dict(e) for e in self.supervisor.events]
+        return sorted(ev, key=lambda e: e["t"])
+
+    @property
+    def landings(self) -> list:
+        """The odometry's ``Landing`` records (empty with anchors at the plan)."""
+        return list(self.odometry.landings) if self.odometry is not None else []
+
     def finished(self, t: float) -> bool:
-        """True once the plan is over (t ≥ duration, s)."""
+        """True once the walk is over (t ≥ duration, s)."""
         return float(t) >= self.duration - 1e-9
 
     @property
@@ -308,28 +370,131 @@ class Controller:
         return -(self._K6_inv @ wrench_from_mu(mu_top))
 
     # ------------------------------------------------------------------ the tick
+    def _command_world(self, X_R, X_L, ref, obs, touchdown: int):
+        """Whole-body targets of the feet in the command world (online pattern).
+
+        The robot is position controlled: the whole-body QP integrates its own commanded
+        configuration, whose stance foot is where the *command* put it (its reference and
+        its admittance offset), not where the foot really is. Each foot's target is
+        X_cmd_i = H_i · X_ref_i: on the ground H_i is held — set at touchdown so that
+        the landed foot's command does not jump (H = X_cmd(before) · X_ref(anchor)⁻¹);
+        over a swing it moves (quintic in the swing's progress) from its value at
+        lift-off to the stance foot's offset M = X_cmd_st · X_act_st⁻¹ (command against
+        the estimated actual sole pose), so that the foot lands at its planned *world*
+        pose relative to where the stance foot really is (``odometry.swing_target =
+        "stance"``; "world" ends the swing at H = identity instead)."""
+        pin = self._pin
+        X = [X_R, X_L]
+        side, progress = self.live.swing()
+        for i, name in enumerate(("right", "left")):
+            swinging = side == name
+            if touchdown == i + 1 and self._X_cmd[i] is not None:
+                self._H[i] = self._X_cmd[i] * X[i].inverse()
+            if swinging and not self._swinging[i]:
+                self._H_liftoff[i] = self._H[i]
+            self._swinging[i] = swinging
+            if swinging:
+                st = 1 - i
+                if self.config.odometry.swing_target == "stance" and self._X_cmd[st] is not None:
+                    X_act = pin.SE3(obs.R_sole[st], obs.p_sole[st])
+                    M = self._X_cmd[st] * X_act.inverse()
+                else:
+                    M = pin.SE3.Identity()
+                s = _quintic_s(progress)
+                H0 = self._H_liftoff[i]
+                self._H[i] = H0 * pin.exp6(s * pin.log6(H0.inverse() * M))
+            X[i] = self._H[i] * X[i]
+        self._X_cmd = [X[0], X[1]]
+        return X[0], X[1]
+
+    def _planned_touchdown(self, k: int) -> float:
+        """Planned landing time of footstep k on the plan's clock (s)."""
+        p = self.plan
+        return p.initial_hold + p.initial_dsp + (k + 1) * p.ssp + k * p.dsp
+
+    def _feet_now(self) -> dict:
+        """side -> (x, y, z, yaw) of both anchors (measured), for the pattern."""
+        return {"right": self.odometry.anchor("right"), "left": self.odometry.anchor("left")}
+
+    def _observe(self, sensors: SensorReadings, t: float, degraded: bool):
+        """Observer + leg odometry + (online) pattern for this tick: (obs, ref, touchdown code)."""
+        live, odo = self.live, self.odometry
+        if odo is None:  # the paper: each foot anchored at its reference
+            ref = live.sample(t)
+            return self.observer.update(sensors, ref.foot_right[:3], ref.foot_left[:3]), ref, 0
+        fzR, fzL = self.observer.foot_forces(sensors.ft_right, sensors.ft_left)
+        odo.contact(fzR, fzL)
+        side, progress = live.swing(t)
+        forced = live.wait_expired(t)
+        lands = side is not None and (odo.touchdown(side, side, progress) or forced
+                                      or (degraded and progress >= 1.0))
+        if side is None and self._pending is not None:
+            # the plan's clock (offline pattern) ended the swing before the foot was felt:
+            # anchor it now, where the kinematics put it
+            side, lands, forced = self._pending, True, True
+        self._pending = side if (side is not None and not lands) else None
+        relocate = (0 if side == "right" else 1) if lands else None
+        aR, aL = odo.anchors
+        anchored = (side != "right" or lands, side != "left" or lands)
+        obs = self.observer.update(sensors, aR, aL, relocate, anchored)
+        code = 0
+        if lands:
+            i, j = relocate, 1 - relocate
+            other = "left" if side == "right" else "right"
+            Ri, Rj = obs.R_sole[i], obs.R_sole[j]
+            rel = Rj.T @ Ri
+            yaw = odo.anchor(other)[3] + math.atan2(rel[1, 0], rel[0, 0])
+            pose = (*obs.anchors[i].tolist(), (yaw + math.pi) % (2.0 * math.pi) - math.pi)
+            odo.set_anchor(side, pose)
+            if self.online:
+                ev = live.touchdown(t, side, self._feet_now(), obs.com, obs.comd, forced=forced)
+                k, timing, delay = ev["step"], ev["timing"], ev["delay_s"]
+            else:
+                k = self._landed
+                planned_t = self._planned_touchdown(k)
+                delay = t - planned_t
+                timing = "early" if delay < -0.5 * self.dt else ("late" if delay > 0.5 * self.dt else "on_time")
+            self._landed += 1
+            step = self.plan.steps[k] if k < len(self.plan.steps) else None
+            if step is not None:
+                odo.record(Landing(side, t, k, pose, step.pose, timing, delay))
+            code = 1 if side == "right" else 2
+        return obs, live.sample(t), code
+
     def step(self, sensors: SensorReadings, t: float) -> np.ndarray:
         """One control tick at time t (s, the plan's clock: the walk starts at t = 0):
-        returns the joint position commands (34,), rad."""
+        returns the joint position commands (34,), rad. Never raises on sensor values
+        (``walking_control.safety``); malformed readings (wrong shapes) raise ValueError."""
         T0 = time.perf_counter()
         cfg = self.config
         t = float(t)
         if not math.isfinite(t):
             raise ValueError(f"t must be finite (s), got {t!r}")
-
-        ref = self.pattern.sample(t)
-        z_c = ref.com_height
+        sensors, flags = self.guard.check(sensors, self.wbc.q[7:])
+        sup = self.supervisor
+        mode_now = sup.update(t, flags, self._qp_ok, self.guard.reasons)
+        degraded = mode_now != "nominal"
+        if mode_now == "safe_stop" and not self.live.stopped:
+            feet = self._feet_now() if self.odometry is not None else None
+            if feet is None:
+                seg = self.live.segment
+                feet = {s_: (seg.feet[s_][0], seg.feet[s_][1], 0.0, seg.feet[s_][2]) for s_ in ("right", "left")}
+            self.live.stop(t, feet)
         T1 = time.perf_counter()
 
+        obs, ref, touchdown = self._observe(sensors, t, degraded)
+        z_c = ref.com_height
         fR, fL = ref.foot_right, ref.foot_left
-        obs = self.observer.update(sensors, fR[:3], fL[:3])
         T2 = time.perf_counter()
 
-        if self.mode == "closed_loop":
+        closed = self.mode == "closed_loop" and not degraded
+        if closed:
             zmp_cmd = self.tracker.update(ref.com, ref.comd, ref.zmp, obs.com[:2], obs.comd[:2],
                                           obs.zmp, self.dt)
             com_for_force = obs.com[:2]
         else:
+            if self.mode == "closed_loop":
+                self.tracker.reset()
             zmp_cmd = ref.zmp
             com_for_force = ref.com
         T3 = time.perf_counter()
@@ -337,13 +502,27 @@ class Controller:
         pose_R, pose_L = ref.pose("right"), ref.pose("left")
         dist = self.distributor.distribute(zmp_cmd, com_for_force, ref.phase, ref.stance, pose_R, pose_L)
         mu_c_R, mu_c_L = self._mu_top(dist.mu_R), self._mu_top(dist.mu_L)
+        # ZMP lag: the command applied over the last tick against the ZMP measured now
+        tp = self.tp_estimator.update(dist.zmp, obs.zmp, obs.zmp_valid)
+        if cfg.zmp_com.adapt_gains and closed and abs(tp - self.tracker.tp) > 0.02 * self.tracker.tp:
+            self.tracker.set_tp(tp)
         T4 = time.perf_counter()
 
         support_R, support_L = bool(ref.contact_right), bool(ref.contact_left)
+        adm = self.admittance
         if self.mode == "closed_loop":
             phase = "fitted" if self._kf_law == "fitted" else ref.phase
-            off_R, off_L = self.admittance.update(mu_c_R, mu_c_L, obs.wrench_sole[0], obs.wrench_sole[1],
-                                                  support_R, support_L, phase, self.dt)
+            feet = ((adm.right, mu_c_R, obs.wrench_sole[0], support_R, FLAGS["ft_right"]),
+                    (adm.left, mu_c_L, obs.wrench_sole[1], support_L, FLAGS["ft_left"]))
+            offs = []
+            for foot, mu_c, wrench, support, bit in feet:
+                if degraded:  # rigid tracking: the offsets leak back to the references
+                    offs.append(foot.update(mu_c, wrench, False, phase, self.dt))
+                elif flags & bit:  # the F/T reading is bridged: hold the offset
+                    offs.append(foot.hold())
+                else:
+                    offs.append(foot.update(mu_c, wrench, support, phase, self.dt))
+            off_R, off_L = offs
         elif self.mode == "open_loop":
             off_R = self._compensation(mu_c_R) if support_R else np.zeros(6)
             off_L = self._compensation(mu_c_L) if support_L else np.zeros(6)
@@ -355,6 +534,9 @@ class Controller:
         R_L, p_L = _foot_target(fL.tolist(), off_L.tolist() if self._has_offsets else None)
         X_R = self._SE3(np.array(R_R), np.array(p_R))
         X_L = self._SE3(np.array(R_L), np.array(p_L))
+        if self.online:
+            X_R, X_L = self._command_world(X_R, X_L, ref, obs, touchdown)
+            p_R, p_L = X_R.translation.tolist(), X_L.translation.tolist()
         com_target = np.array([ref.com[0], ref.com[1], z_c])
         tb = cfg.controller.startup_blend_time
         if self._t_first is None:
@@ -366,6 +548,7 @@ class Controller:
         dyaw = fR[3] - fL[3]
         yaw_up = fL[3] + 0.5 * math.atan2(math.sin(dyaw), math.cos(dyaw))  # mean reference yaw
         q_cmd = self.wbc.step(com_target, X_R, X_L, yaw_ref=float(yaw_up))
+        self._qp_ok = self.wbc.solved
         T6 = time.perf_counter()
 
         # ---- log: one packed row, in LOG_KEYS order
@@ -407,6 +590,15 @@ class Controller:
         row.append(float(self.wbc.qp_iterations))
         row += q_cmd.tolist()
         row.append(obs.weight_right)
+        if self.odometry is not None:
+            row += list(self.odometry.anchor("right")) + list(self.odometry.anchor("left"))
+        else:
+            row += [fR[0], fR[1], fR[2], fR[3], fL[0], fL[1], fL[2], fL[3]]
+        row += [float(touchdown), float(self.live.waiting),
+                tp if cfg.tp_estimator.enabled else math.nan]
+        row += adm.right.rate.tolist() + adm.left.rate.tolist()
+        row += [float(adm.right.clamped), float(adm.left.clamped)]
+        row += [float(FALLBACK_MODES.index(sup.mode)), float(flags), float(self._qp_ok)]
         T7 = time.perf_counter()
         row += [(T1 - T0) * 1e6, (T2 - T1) * 1e6, (T3 - T2) * 1e6, (T4 - T3) * 1e6,
                 (T5 - T4) * 1e6, (T6 - T5) * 1e6, (T7 - T6) * 1e6, (T7 - T0) * 1e6]

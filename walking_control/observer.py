@@ -72,6 +72,10 @@ class ObserverConfig:
     velocity_source: "kinematic" (encoders' q̇ + gyro) or "difference" (of the COM).
     contact_fz_min: vertical force below which a foot is not in contact (N).
     sole_thickness: resting foam thickness between sole frame and ground (m).
+    sole_deflection: True — an anchor is the foot's *unloaded* rest position and the
+        loaded sole frame sits at a_i + R_i δ_i, δ_i = −(K6⁻¹ w_i)[:3] the foam's
+        deflection under the measured wrench (needs the sole's K6, ``Observer(...,
+        sole_K6=...)``); False — the paper: the sole frame sits at its anchor.
     """
 
     dt: float = 0.005
@@ -79,6 +83,7 @@ class ObserverConfig:
     velocity_source: str = "kinematic"
     contact_fz_min: float = 10.0
     sole_thickness: float = 0.02
+    sole_deflection: bool = True
 
     def validate(self) -> None:
         if not (math.isfinite(self.dt) and self.dt > 0):
@@ -118,6 +123,7 @@ class Observation:
     p_sole: np.ndarray       # (2, 3) sole-frame origins in W
     R_sole: np.ndarray       # (2, 3, 3) sole-frame orientations in W
     weight_right: float      # anchor weight of the right foot in [0, 1]
+    anchors: np.ndarray      # (2, 3) the sole anchors used this tick (after ``relocate``)
 
 
 def _quat_xyzw(m) -> list:
@@ -150,7 +156,7 @@ def _quat_xyzw(m) -> list:
 class Observer:
     """COM / ZMP / CoP observer on a Pinocchio model (see module docstring)."""
 
-    def __init__(self, model, config: ObserverConfig | None = None):
+    def __init__(self, model, config: ObserverConfig | None = None, sole_K6=None):
         import pinocchio as pin
 
         self._pin = pin
@@ -179,6 +185,10 @@ class Observer:
         self._imu_is_base = bool(np.allclose(self._R_imu_base, np.eye(3), atol=0.0, rtol=0.0))
         self._alpha = 1.0 - math.exp(-2.0 * math.pi * self.config.velocity_cutoff_hz * self.config.dt)
         self._kinematic_velocity = self.config.velocity_source == "kinematic"
+        self._compliance = None
+        if self.config.sole_deflection and sole_K6 is not None:
+            C = np.linalg.inv(np.asarray(sole_K6, dtype=float))
+            self._compliance = (-C[:3]).tolist()  # δ_p = −(K6⁻¹ w)[:3], rows of 6
         self.reset()
 
     def reset(self) -> None:
@@ -204,6 +214,20 @@ class Observer:
         t2 = r2[0] * tx + r2[1] * ty + r2[2] * tz + px * f1 - py * f0
         return [f0, f1, f2, t0, t1, t2]
 
+    def _deflection(self, wrench: list, R: list, fz_min: float) -> list:
+        """World-frame deflection R δ_p of a loaded sole frame (m); 0 without compliance or load."""
+        C = self._compliance
+        if C is None or wrench[2] < fz_min:
+            return [0.0, 0.0, 0.0]
+        d = [sum(C[i][j] * wrench[j] for j in range(6)) for i in range(3)]
+        return [R[k][0] * d[0] + R[k][1] * d[1] + R[k][2] * d[2] for k in range(3)]
+
+    def foot_forces(self, ft_right, ft_left) -> tuple:
+        """(F_z right, F_z left) (N): the normal forces of two ankle F/T readings in the
+        sole frames (what decides contact)."""
+        return (self._foot_wrench(0, [float(v) for v in ft_right])[2],
+                self._foot_wrench(1, [float(v) for v in ft_left])[2])
+
     def _check(self, sensors: SensorReadings) -> tuple:
         """Fast path of ``SensorReadings.validate``: one finiteness test over all fields;
         on any problem the full validation runs and raises its detailed ``ValueError``."""
@@ -225,11 +249,18 @@ class Observer:
             raise ValueError("malformed sensor readings")  # pragma: no cover
         return q, R, ftR, ftL, dq, gyro
 
-    def update(self, sensors: SensorReadings, anchor_right, anchor_left) -> Observation:
+    def update(self, sensors: SensorReadings, anchor_right, anchor_left, relocate: int | None = None,
+               anchored=(True, True)) -> Observation:
         """Estimate the state at this tick.
 
         sensors: the tick's readings (validated here). anchor_right / anchor_left: (3,)
         world positions (m) of the sole frames of the feet as planned/last known.
+        relocate: None, or 0 (right) / 1 (left): that foot's anchor is re-derived this tick
+        through the other foot's anchor and the kinematics, ``a_i = a_j + (o_i − o_j)``
+        (leg odometry at touchdown, ``walking_control.odometry``); the anchors used are
+        returned in ``Observation.anchors``. anchored: (right, left) whether each foot's
+        anchor holds (False for a swing foot not landed yet: it gets no weight, whatever
+        its F_z).
         """
         pin = self._pin
         cfg = self.config
@@ -249,9 +280,13 @@ class Observer:
         wR = self._foot_wrench(0, ftR.tolist())
         wL = self._foot_wrench(1, ftL.tolist())
         fzR, fzL = wR[2], wL[2]
-        total = max(fzR, 0.0) + max(fzL, 0.0)
+        gR = max(fzR, 0.0) if anchored[0] else 0.0
+        gL = max(fzL, 0.0) if anchored[1] else 0.0
+        total = gR + gL
         if total >= 2.0 * fz_min:
-            self._w_right = max(fzR, 0.0) / total
+            self._w_right = gR / total
+        elif anchored[0] != anchored[1]:
+            self._w_right = 1.0 if anchored[0] else 0.0
         w = self._w_right
 
         # --- kinematics with the base at the origin, IMU orientation
@@ -270,8 +305,18 @@ class Observer:
         MR, ML = data.oMf[self._fs[0]], data.oMf[self._fs[1]]
         oR, oL = MR.translation.tolist(), ML.translation.tolist()
         RR, RL = MR.rotation.tolist(), ML.rotation.tolist()
+        dR, dL = self._deflection(wR, RR, fz_min), self._deflection(wL, RL, fz_min)
+        # where each loaded sole frame is now: its (unloaded) anchor moved by the foam's deflection
+        sR = [aR[k] + dR[k] for k in range(3)]
+        sL = [aL[k] + dL[k] for k in range(3)]
+        if relocate == 0:
+            sR = [sL[k] + oR[k] - oL[k] for k in range(3)]
+            aR = [sR[k] - dR[k] for k in range(3)]
+        elif relocate == 1:
+            sL = [sR[k] + oL[k] - oR[k] for k in range(3)]
+            aL = [sL[k] - dL[k] for k in range(3)]
         w1 = 1.0 - w
-        base = [w * (aR[k] - oR[k]) + w1 * (aL[k] - oL[k]) for k in range(3)]
+        base = [w * (sR[k] - oR[k]) + w1 * (sL[k] - oL[k]) for k in range(3)]
         q[0:3] = base
         c0 = data.com[0].tolist()
         com = [c0[k] + base[k] for k in range(3)]
@@ -363,4 +408,5 @@ class Observer:
             cop_world=np.array([grounds[0][:2], grounds[1][:2]]),
             wrench_sole=np.array([wR, wL]),
             p_sole=np.array([pR, pL]), R_sole=np.array([RR, RL]), weight_right=w,
+            anchors=np.array([aR, aL]),
         )

@@ -232,6 +232,9 @@ class WholeBodyQP:
         s.verbose = False
         s.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         self._initialized = False
+        self._SOLVED = proxqp.PROXQP_SOLVED
+        #: whether the last QP solve succeeded (ProxSuite status PROXQP_SOLVED, finite step)
+        self.solved = True
         self._qj_idx = 7 + self._actj  # active joints in q
         self._q_post_act = self.q_posture[self._qj_idx].copy()
         self.dq = np.zeros(self.nv)
@@ -371,8 +374,11 @@ class WholeBodyQP:
         qp.solve()
         x = qp.results.x
         dq = np.zeros(self.nv)
-        # never integrate a non-finite step: hold instead (x·0 is NaN iff some x is not finite)
-        if math.isfinite(float(x @ self._zeros_var)):
+        # integrate only a solved, finite step; otherwise hold the command
+        # (x·0 is NaN iff some x is not finite)
+        self.solved = (qp.results.info.status == self._SOLVED
+                       and math.isfinite(float(x @ self._zeros_var)))
+        if self.solved:
             if self._act_prefix:
                 dq[: self.n_var] = x
             else:

@@ -397,6 +397,18 @@ class WpgConfig:
     preview_time: preview horizon (s), Kajita's 1.6 s.
     q_e: weight on the ZMP tracking error (1/m²); r: weight on the COM jerk (s⁶/m²).
     gravity: g (m/s²).
+
+    Online pattern (``walking_control.online_wpg``, closed loop only):
+
+    online: True — replan at every detected touchdown (a swing ends at its touchdown,
+        the rest of the walk is rebuilt from the measured feet and COM); False — the
+        paper's offline pattern, on the plan's clock.
+    replan_from_estimate: at a replan, restart the preview controller from the
+        estimated COM position and velocity (False: keep the pattern's own state).
+    search_speed: how fast a swing foot that has not found the ground at the end of its
+        swing keeps going down (m/s).
+    search_depth: how far below its planned height it goes at most (m).
+    max_wait: after this long without touchdown (s) the foot is taken as landed.
     """
 
     dt: float = 0.005
@@ -404,6 +416,18 @@ class WpgConfig:
     q_e: float = 1.0
     r: float = 1e-6
     gravity: float = 9.81
+    online: bool = True
+    replan_from_estimate: bool = True
+    search_speed: float = 0.05
+    search_depth: float = 0.03
+    max_wait: float = 0.6
+
+    def validate(self) -> None:
+        for name in ("dt", "preview_time", "q_e", "r", "gravity", "search_speed", "search_depth", "max_wait"):
+            _num(f"wpg.{name}", getattr(self, name), positive=True)
+        for name in ("online", "replan_from_estimate"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"wpg.{name} must be true or false, got {getattr(self, name)!r}")
 
 
 def cart_table(dt: float, com_height: float, gravity: float = 9.81):
@@ -495,6 +519,7 @@ class _Segment:
     zmp_to: np.ndarray
     feet: dict  # side -> (x, y, yaw) of the feet on the ground at the segment start
     swing_to: tuple | None
+    heights: dict | None = None  # side -> z (m) of the feet on the ground (None: all 0)
 
 
 @dataclass
@@ -528,6 +553,69 @@ class PatternSample:
         """(x, y, yaw) of a foot's sole centre, for the distribution layer."""
         f = self.foot_right if side == "right" else self.foot_left
         return np.array([f[0], f[1], f[3]])
+
+
+def _xy(pose) -> np.ndarray:
+    return np.array(pose[:2], dtype=float)
+
+
+def build_schedule(plan: "FootstepPlan", t: float, feet: dict, steps, lead=None, heights=None):
+    """The phase segments of a walk from time ``t`` (s): feet on the ground at ``feet``
+    (side -> (x, y, yaw)), ``steps`` (footsteps) still to take. Returns (segments,
+    final feet).
+
+    lead: None — the plan's start: initial hold (ZMP at the middle of the feet) and
+    initial DSP (to the first stance foot); or (zmp_from (2,), landed side) — a foot has
+    just touched down: the first segment is the double support that follows it, the ZMP
+    from ``zmp_from`` to the landed foot's centre (to the middle of the feet, then the
+    final hold, when no step is left). heights: side -> z (m) of the feet on the ground
+    now (default 0); a footstep still to take lands at the height of the foot it steps
+    from (terrain-blind: the ground is taken as level with the stance foot).
+    """
+    segs = []
+    feet = dict(feet)
+    z = {"right": 0.0, "left": 0.0} if heights is None else dict(heights)
+    n = len(steps)
+    if lead is None:
+        first_stance = _other(steps[0].side)
+        mid = 0.5 * (_xy(feet["right"]) + _xy(feet["left"]))
+        if plan.initial_hold > 0:
+            segs.append(_Segment(t, t + plan.initial_hold, "dsp", first_stance, None, mid, mid, dict(feet), None,
+                                 dict(z)))
+            t += plan.initial_hold
+        segs.append(_Segment(t, t + plan.initial_dsp, "dsp", first_stance, None, mid, _xy(feet[first_stance]),
+                             dict(feet), None, dict(z)))
+        t += plan.initial_dsp
+    else:
+        zmp_from, landed = lead
+        t = _transfer(segs, plan, t, feet, z, np.asarray(zmp_from, dtype=float), landed, last=n == 0)
+    for k, step in enumerate(steps):
+        stance = _other(step.side)
+        c = _xy(feet[stance])
+        segs.append(_Segment(t, t + plan.ssp, "ssp", stance, step.side, c, c, dict(feet), step.pose, dict(z)))
+        t += plan.ssp
+        feet[step.side] = step.pose
+        z[step.side] = z[stance]
+        t = _transfer(segs, plan, t, feet, z, c, step.side, last=k == n - 1)
+    return segs, feet
+
+
+def _transfer(segs: list, plan: "FootstepPlan", t: float, feet: dict, z: dict, zmp_from, landed: str,
+              last: bool) -> float:
+    """Append the double support after ``landed`` touched down (the final one and the
+    final hold when ``last``); return the time after it."""
+    if not last:
+        segs.append(_Segment(t, t + plan.dsp, "dsp", landed, None, zmp_from, _xy(feet[landed]), dict(feet), None,
+                             dict(z)))
+        return t + plan.dsp
+    end = 0.5 * (_xy(feet["right"]) + _xy(feet["left"]))
+    stance = _other(landed)
+    segs.append(_Segment(t, t + plan.final_dsp, "dsp", stance, None, zmp_from, end, dict(feet), None, dict(z)))
+    t += plan.final_dsp
+    if plan.final_hold > 0:
+        segs.append(_Segment(t, t + plan.final_hold, "dsp", stance, None, end, end, dict(feet), None, dict(z)))
+        t += plan.final_hold
+    return t
 
 
 class WalkingPattern:
@@ -564,35 +652,7 @@ class WalkingPattern:
     def _build_segments(self) -> None:
         p = self.plan
         feet = {"right": tuple(p.initial_right), "left": tuple(p.initial_left)}
-        xy = lambda pose: np.array(pose[:2], dtype=float)
-        segs = []
-        t = 0.0
-        first_stance = _other(p.steps[0].side)
-        mid = 0.5 * (xy(feet["right"]) + xy(feet["left"]))
-        if p.initial_hold > 0:
-            segs.append(_Segment(t, t + p.initial_hold, "dsp", first_stance, None, mid, mid, dict(feet), None))
-            t += p.initial_hold
-        segs.append(_Segment(t, t + p.initial_dsp, "dsp", first_stance, None, mid, xy(feet[first_stance]), dict(feet), None))
-        t += p.initial_dsp
-        n = len(p.steps)
-        for k, step in enumerate(p.steps):
-            stance = _other(step.side)
-            c = xy(feet[stance])
-            segs.append(_Segment(t, t + p.ssp, "ssp", stance, step.side, c, c, dict(feet), step.pose))
-            t += p.ssp
-            feet[step.side] = step.pose
-            if k < n - 1:
-                segs.append(_Segment(t, t + p.dsp, "dsp", step.side, None, c, xy(step.pose), dict(feet), None))
-                t += p.dsp
-            else:
-                end = 0.5 * (xy(feet["right"]) + xy(feet["left"]))
-                segs.append(_Segment(t, t + p.final_dsp, "dsp", stance, None, c, end, dict(feet), None))
-                t += p.final_dsp
-                if p.final_hold > 0:
-                    segs.append(_Segment(t, t + p.final_hold, "dsp", stance, None, end, end, dict(feet), None))
-                    t += p.final_hold
-        self._segments = segs
-        self._final_feet = dict(feet)
+        self._segments, self._final_feet = build_schedule(p, 0.0, feet, p.steps)
 
     def _segment(self, t: float) -> _Segment:
         i = bisect.bisect_right(self._starts, t) - 1

@@ -74,6 +74,8 @@ class ZmpComConfig:
     discrete_gains: False (paper, default): the continuous closed-form gains are used
         at 200 Hz; True: ``discrete_pole_placement_gains`` puts the poles of the sampled
         loop exactly at exp(λ dt).
+    adapt_gains: recompute the gains from the online T_p estimate
+        (``walking_control.tp_estimator``, ``ZmpComTracker.set_tp``); False keeps ``tp``.
     """
 
     poles: tuple = (-4.0, -4.0, -3.0)
@@ -85,6 +87,7 @@ class ZmpComConfig:
     dt: float = 0.005
     zmp_cmd_offset_limit: float = 0.3
     discrete_gains: bool = False
+    adapt_gains: bool = False
 
     def omega(self) -> float:
         """ω = sqrt(g / z_c) (1/s)."""
@@ -358,11 +361,26 @@ class ZmpComTracker:
             self.k_r, self.k_i = discrete_pole_placement_gains(cfg.all_poles(), self.omega, self.tp, cfg.dt)
         else:
             self.k_r, self.k_i = pole_placement_gains(cfg.all_poles(), self.omega, self.tp)
-        self.k_l = static_gain(self.k_r)
-        self._k = tuple(float(k) for k in self.k_r)
+        self._set_gains(self.k_r, self.k_i)
         self._lim = float(cfg.zmp_cmd_offset_limit)
         self._integral = SlidingIntegral(cfg.window, dim=2)
         self.reset()
+
+    def _set_gains(self, k_r, k_i) -> None:
+        self.k_r, self.k_i = np.asarray(k_r, dtype=float), float(k_i)
+        self.k_l = static_gain(self.k_r)
+        self._k = tuple(float(k) for k in self.k_r)
+
+    def set_tp(self, tp: float) -> None:
+        """Re-place the poles for a new ZMP lag T_p (s) (the online estimate)."""
+        tp = _check_positive("tp", tp)
+        cfg = self.config
+        if cfg.discrete_gains:
+            k_r, k_i = discrete_pole_placement_gains(cfg.all_poles(), self.omega, tp, cfg.dt)
+        else:
+            k_r, k_i = pole_placement_gains(cfg.all_poles(), self.omega, tp)
+        self.tp = tp
+        self._set_gains(k_r, k_i)
 
     def reset(self) -> None:
         self._integral.reset()

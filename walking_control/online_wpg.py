@@ -1,0 +1,356 @@
+"""Online walking pattern: the preview controller replanned at every touchdown
+(docs/stabilizer.md §2; the paper's future work, §VII).
+
+``OnlinePattern(plan, config)`` gives the same ``PatternSample`` stream as the offline
+``walking_control.wpg.WalkingPattern`` (the same schedule and the same preview law, run
+one tick at a time; equal to rounding as long as nothing happens) and changes the plan
+only when the robot reports what the plan did not foresee:
+
+- **Touchdown** (``touchdown(t, side, feet, com, comd)``, from the leg odometry): the
+  schedule is rebuilt from now by ``walking_control.wpg.build_schedule``: the double
+  support that follows the landing starts *now* (an early landing shortens the swing, a
+  late one lengthens it: the phase timing shifts instead of being fought), the feet on
+  the ground are where the odometry says (x, y, z, yaw), the footsteps still to take
+  keep their planned *world* poses (so the next swing corrects a landing error, within
+  the plan's reach limits), and the ZMP reference starts from the actual stance foot.
+  The preview controller's state is reset to the estimated COM position and velocity
+  (``replan_from_estimate``; its acceleration — the model's ZMP — is kept continuous)
+  and its integral of the ZMP error restarts at zero; the COM reference is then
+  recomputed, tick by tick, by the same preview law (``wpg.preview_gains``).
+- **No ground at the end of a swing** (``online``: a swing ends only at its touchdown):
+  the pattern time stops — the ZMP reference stays on the stance foot and the preview
+  keeps running on it — and the swing foot keeps going down at ``search_speed`` to at
+  most ``search_depth`` below its planned height. ``wait_expired(t)`` turns true after
+  ``max_wait`` s; the controller then takes the foot as landed where it is.
+- **Safe stop** (``stop(t, feet)``, from the fallback logic): no further footstep. In
+  single support the swing finishes and its landing's double support becomes the final
+  one; in double support the ZMP goes to the middle of the feet from now; then the
+  pattern holds.
+
+With ``online = False`` (the paper's offline WPG) the segments follow the plan's clock and
+only ``stop`` changes them. Cost per tick: one dot product of the preview gains with the
+next ``preview_time`` of ZMP reference (320 samples at 5 ms); a replan evaluates the ZMP
+reference of the rest of the walk once, vectorized (``softsole bench`` reports both).
+
+Public API: ``OnlinePattern``: ``sample(t)``, ``swing()``, ``planned_touchdown()``,
+``touchdown(...)``, ``stop(...)``, ``wait_expired(t)``, ``duration``, ``final_com``,
+``final_feet``, ``next_step``, ``replans``, ``waiting``, ``stopped``, ``events``, and
+``offline`` (the ``WalkingPattern`` of the initial plan, for reach checks and plots).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from walking_control.wpg import (
+    SIDES,
+    FootstepPlan,
+    PatternSample,
+    WalkingPattern,
+    WpgConfig,
+    _bump,
+    _other,
+    _quintic,
+    _wrap,
+    build_schedule,
+    cart_table,
+)
+
+__all__ = ["OnlinePattern"]
+
+_EPS = 1e-9
+
+
+def _zmp_samples(segs: list, times: np.ndarray) -> np.ndarray:
+    """ZMP reference (n, 2) of ``segs`` at ``times`` (held after the last segment),
+    the quintic transfer of ``WalkingPattern.zmp_reference`` vectorized."""
+    starts = np.array([s.t0 for s in segs])
+    ends = np.array([s.t1 for s in segs])
+    idx = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(segs) - 1)
+    tau = np.clip((times - starts[idx]) / (ends[idx] - starts[idx]), 0.0, 1.0)
+    s = tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+    z0 = np.array([seg.zmp_from for seg in segs])[idx]
+    z1 = np.array([seg.zmp_to for seg in segs])[idx]
+    return z0 + s[:, None] * (z1 - z0)
+
+
+class OnlinePattern:
+    """The walking pattern, replanned at touchdowns (see module docstring).
+
+    plan: ``FootstepPlan``; config: ``WpgConfig`` (``online``, ``replan_from_estimate``,
+    ``search_speed``, ``search_depth`` and ``max_wait`` drive the online behaviour).
+    """
+
+    def __init__(self, plan: FootstepPlan, config: WpgConfig | None = None):
+        self.config = config or WpgConfig()
+        self.offline = WalkingPattern(plan, self.config)
+        self.plan = plan
+        self.dt = self.offline.dt
+        self.com_height = plan.com_height
+        self._online = bool(self.config.online)
+        self._G_i, self._G_x, self._G_p = self.offline._G
+        self._npv = len(self._G_p)
+        self._A, self._B, self._C = cart_table(self.dt, self.com_height, self.offline.gravity)
+        # live state, from the offline pattern's start
+        off = self.offline
+        self._segs = list(off._segments)
+        self._seg_i = 0
+        self._final_feet = dict(off._final_feet)
+        n_ref = len(off.t) + self._npv + 2
+        self._ref = np.vstack([off.zmp_ref, np.repeat(off.zmp_ref[-1:], n_ref - len(off.t), axis=0)])
+        self._t0 = 0.0              # real time of ref[0] (and of the schedule's start)
+        self._i = 0                 # ref index of the current tick
+        self._t_tick = 0.0          # real time of the current tick
+        self._x = np.array(off._poly[0, :3])
+        self._err_before = np.zeros(2)  # Σ of the ZMP error up to the previous tick
+        self._err = np.zeros(2)
+        self._u = np.zeros(2)
+        self._control()
+        self._next_step = 0
+        self._stop_requested = False
+        self._stopped = False
+        self._wait_from = None
+        self.replans = 0
+        self.events: list[dict] = []
+
+    # ------------------------------------------------------------------ queries
+    @property
+    def duration(self) -> float:
+        """Planned end of the walk in real time (s): moves with early / late landings."""
+        delay = 0.0 if self._wait_from is None else self._t_tick - self._wait_from + self.dt
+        return self._segs[-1].t1 + delay
+
+    @property
+    def final_feet(self) -> tuple:
+        """(pose_R, pose_L) of the final feet as now planned, each (x, y, yaw)."""
+        return self._final_feet["right"], self._final_feet["left"]
+
+    @property
+    def final_com(self) -> np.ndarray:
+        """(x, y) where the COM comes to rest as now planned: the middle of the final feet (m)."""
+        r, l = self.final_feet
+        return np.array([(r[0] + l[0]) / 2.0, (r[1] + l[1]) / 2.0])
+
+    @property
+    def next_step(self) -> int:
+        """Index in ``plan.steps`` of the next footstep to land (len(steps) once all have)."""
+        return self._next_step
+
+    @property
+    def waiting(self) -> bool:
+        """True while a swing foot is past its planned end and looking for the ground."""
+        return self._wait_from is not None
+
+    @property
+    def stopped(self) -> bool:
+        """True once a safe stop has removed the remaining footsteps."""
+        return self._stopped
+
+    def _tau(self) -> float:
+        """Pattern time of the current tick (s)."""
+        return self._t0 + self._i * self.dt
+
+    @property
+    def segment(self):
+        return self._segs[self._seg_i]
+
+    def swing(self, t: float | None = None):
+        """(side, progress) of the swing at tick time t (default: the current tick):
+        time since lift-off over the SSP time (> 1 while waiting for the ground);
+        (None, None) in double support."""
+        if t is not None:
+            self._advance_to(float(t))
+        seg = self.segment
+        if seg.phase != "ssp":
+            return None, None
+        extra = 0.0 if self._wait_from is None else self._t_tick - self._wait_from + self.dt
+        return seg.swing, (self._tau() + extra - seg.t0) / (seg.t1 - seg.t0)
+
+    def planned_touchdown(self) -> float | None:
+        """Planned end of the current swing (real time, s); None in double support."""
+        seg = self.segment
+        return seg.t1 if seg.phase == "ssp" else None
+
+    def wait_expired(self, t: float) -> bool:
+        """True once a wait for the ground has lasted ``max_wait`` (s)."""
+        return self._wait_from is not None and t - self._wait_from >= self.config.max_wait - _EPS
+
+    # ------------------------------------------------------------------ preview
+    def _control(self) -> None:
+        """Jerk of the current tick: the preview law of ``WalkingPattern``, one tick."""
+        ref = self._ref
+        i = min(self._i, len(ref) - 1)
+        self._err = self._err_before + (self._C @ self._x - ref[i])
+        j0, j1 = i + 1, i + 1 + self._npv
+        if j1 <= len(ref):
+            win = ref[j0:j1]
+        else:
+            win = np.vstack([ref[min(j0, len(ref)):], np.repeat(ref[-1:], j1 - max(j0, len(ref)), axis=0)])
+        self._u = -self._G_i * self._err - self._G_x @ self._x - self._G_p @ win
+
+    def _next_tick(self) -> None:
+        """Advance the state by one tick of real time."""
+        self._x = self._A @ self._x + np.outer(self._B, self._u)
+        self._t_tick += self.dt
+        self._err_before = self._err
+        seg = self.segment
+        tau_next = self._t0 + (self._i + 1) * self.dt
+        if self._online and seg.phase == "ssp" and tau_next > seg.t1 + _EPS:
+            if self._wait_from is None:  # the swing is over and has not landed
+                self._wait_from = self._t_tick
+                self.events.append({"t": self._t_tick, "event": "wait_for_ground", "side": seg.swing,
+                                    "step": self._next_step})
+        else:
+            self._i += 1
+            self._update_segment()
+        self._control()
+
+    def _update_segment(self) -> None:
+        tau = self._tau()
+        while self._seg_i + 1 < len(self._segs) and tau >= self._segs[self._seg_i].t1 - _EPS:
+            seg = self._segs[self._seg_i]
+            if seg.phase == "ssp":
+                if self._online:
+                    return  # a swing ends at its touchdown only
+                self._next_step += 1  # the paper's clock: the foot is down at the planned time
+                if self._stop_requested and not self._stopped:
+                    self._seg_i += 1
+                    self._stop_at(tau, None)
+                    return
+            self._seg_i += 1
+
+    def _advance_to(self, t: float) -> None:
+        while self._t_tick + self.dt <= t + _EPS:
+            self._next_tick()
+
+    def _rebuild(self, t: float, feet: dict, steps, lead) -> None:
+        """A new schedule and ZMP reference from real time t (a tick); the preview
+        state is kept (the caller resets what it must)."""
+        poses = {s: (float(feet[s][0]), float(feet[s][1]), float(feet[s][3])) for s in SIDES}
+        heights = {s: float(feet[s][2]) for s in SIDES}
+        segs, final = build_schedule(self.plan, t, poses, steps, lead=lead, heights=heights)
+        self._segs = segs
+        self._seg_i = 0
+        self._final_feet = final
+        n = int(math.ceil((segs[-1].t1 - t) / self.dt)) + self._npv + 2
+        self._ref = _zmp_samples(segs, t + np.arange(n) * self.dt)
+        self._t0 = t
+        self._i = 0
+        self._t_tick = t
+        self._wait_from = None
+        self.replans += 1
+
+    # ------------------------------------------------------------------ events
+    def touchdown(self, t: float, side: str, feet: dict, com=None, comd=None, forced: bool = False) -> dict:
+        """A foot has landed at tick time t: rebuild the rest of the walk from now.
+
+        feet: side -> (x, y, z, yaw) of both feet on the ground now (the odometry's
+        anchors; m, rad); com, comd: the estimated COM position / velocity (≥ 2,) (m, m/s)
+        the preview restarts from (None, or ``replan_from_estimate`` False: keep the
+        pattern's own). Returns the event (planned step, timing, delay).
+        """
+        self._advance_to(t)
+        seg = self.segment
+        if seg.phase != "ssp" or seg.swing != side:
+            raise ValueError(f"touchdown of the {side} foot at t = {t:.3f} s, but the pattern has no "
+                             f"{side} swing now")
+        k = self._next_step
+        delay = t - seg.t1 if self._wait_from is None else t - self._wait_from + self.dt
+        timing = ("early" if delay < -0.5 * self.dt else "late" if delay > 0.5 * self.dt else "on_time")
+        event = {"t": t, "event": "touchdown_forced" if forced else "touchdown", "side": side, "step": k,
+                 "timing": timing, "delay_s": delay, "planned_t": seg.t1}
+        self.events.append(event)
+        self._next_step = k + 1
+        rest = [] if self._stop_requested else list(self.plan.steps[k + 1:])
+        self._stopped = self._stopped or self._stop_requested
+        lead = (np.array([feet[_other(side)][0], feet[_other(side)][1]], dtype=float), side)
+        x_keep = self._x.copy()
+        self._rebuild(t, feet, rest, lead)
+        self._x = x_keep
+        if com is not None and comd is not None and self.config.replan_from_estimate:
+            self._x[0] = np.asarray(com, dtype=float)[:2]
+            self._x[1] = np.asarray(comd, dtype=float)[:2]
+        self._err_before = np.zeros(2)
+        self._control()
+        return event
+
+    def stop(self, t: float, feet: dict) -> None:
+        """Safe stop at tick time t: no footstep after the current one (module
+        docstring). feet: side -> (x, y, z, yaw) of the feet now (m, rad)."""
+        if self._stop_requested:
+            return
+        self._stop_requested = True
+        self.events.append({"t": t, "event": "safe_stop_requested"})
+        self._advance_to(t)
+        if self.segment.phase == "ssp":
+            return  # the swing lands first; its double support becomes the final one
+        self._stop_at(t, feet)
+        self._control()
+
+    def _stop_at(self, t: float, feet) -> None:
+        seg = self.segment
+        if feet is None:
+            feet = {s: (*seg.feet[s][:2], (seg.heights or {}).get(s, 0.0), seg.feet[s][2]) for s in SIDES}
+        zmp_now = self._ref[min(self._i, len(self._ref) - 1)].copy()
+        x_keep = self._x.copy()
+        self._rebuild(t, feet, [], (zmp_now, _other(seg.stance)))
+        self._stopped = True
+        self._x = x_keep
+        self._err_before = np.zeros(2)  # the caller computes this tick's jerk
+        self.events.append({"t": t, "event": "safe_stop"})
+
+    # ------------------------------------------------------------------ sampling
+    def sample(self, t: float) -> PatternSample:
+        """All references at real time t (s); t must not go backwards by more than a tick."""
+        t = float(t)
+        if not math.isfinite(t):
+            raise ValueError(f"t must be finite (s), got {t!r}")
+        self._advance_to(t)
+        seg = self.segment
+        s = max(t - self._t_tick, 0.0)
+        x, u = self._x, self._u
+        com = x[0] + s * x[1] + 0.5 * s * s * x[2] + s ** 3 / 6.0 * u
+        comd = x[1] + s * x[2] + 0.5 * s * s * u
+        comdd = x[2] + s * u
+        tau = self._tau() + (0.0 if self._wait_from is not None else s)
+        tau_seg = min(tau, seg.t1) if seg.phase == "ssp" else tau
+        zmp = seg.zmp_from + _quintic((tau_seg - seg.t0) / (seg.t1 - seg.t0))[0] * (seg.zmp_to - seg.zmp_from)
+        pR, pL, vR, vL, cR, cL = self._feet(seg, tau_seg, t)
+        if seg.phase == "ssp":
+            stance = seg.stance
+        else:
+            dR = (zmp[0] - pR[0]) ** 2 + (zmp[1] - pR[1]) ** 2
+            dL = (zmp[0] - pL[0]) ** 2 + (zmp[1] - pL[1]) ** 2
+            stance = seg.stance if abs(dL - dR) <= 1e-12 else ("left" if dL < dR else "right")
+        return PatternSample(t, seg.phase, stance, cR, cL, pR, pL, vR, vL, com, comd, comdd, zmp,
+                             self.com_height)
+
+    def _feet(self, seg, tau: float, t: float):
+        """(pose_R, pose_L, vel_R, vel_L, contact_R, contact_L); poses (x, y, z, yaw)."""
+        h = seg.heights or {"right": 0.0, "left": 0.0}
+        out = {}
+        for side in SIDES:
+            if seg.phase == "ssp" and side == seg.swing:
+                f0, f1 = seg.feet[side], seg.swing_to
+                T = seg.t1 - seg.t0
+                tau_s = (tau - seg.t0) / T
+                s_, ds, _ = _quintic(tau_s)
+                b, db, _ = _bump(tau_s)
+                z0 = h[side]  # the swing ends level with the stance foot
+                d = np.array([f1[0] - f0[0], f1[1] - f0[1], h[seg.stance] - z0, _wrap(f1[2] - f0[2])])
+                pos = np.array([f0[0], f0[1], z0, f0[2]]) + s_ * d
+                vel = ds / T * d
+                pos[2] += self.plan.step_height * b
+                vel[2] += self.plan.step_height * db / T
+                if self._wait_from is not None:  # look for the ground below the plan
+                    cfg = self.config
+                    dz = min(cfg.search_speed * (t - self._wait_from + self.dt), cfg.search_depth)
+                    pos[2] -= dz
+                    vel[:] = 0.0
+                    vel[2] = -cfg.search_speed if dz < cfg.search_depth else 0.0
+                out[side] = (pos, vel, False)
+            else:
+                f = seg.feet[side]
+                out[side] = (np.array((f[0], f[1], h[side], f[2])), np.zeros(4), True)
+        return out["right"][0], out["left"][0], out["right"][1], out["left"][1], out["right"][2], out["left"][2]
