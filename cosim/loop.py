@@ -308,6 +308,7 @@ def run_scenario(
         "settle_time_s": sc.settle_time,
         "control_period_s": dt,
         "stopped_by_fall": fell_early,
+        "fall_height_m": sc.fall_height,
         "mass_kg": float(getattr(sim, "mass", float("nan"))),
         "physics_step_s": getattr(sim, "step_size", None),
         "servo": dict(sc.servo),
@@ -330,7 +331,8 @@ def plan_final_com(plan):
 
 
 def write_outputs(result: RunResult, out_dir, terrain=None, plots: bool = True) -> list[Path]:
-    """Write the logs, ``summary.json`` and (optionally) the figures of ``result``."""
+    """Write the logs, ``summary.json`` and (optionally) the figures and the 3-D
+    replay ``replay.html`` (``cosim.replay``) of ``result``."""
     from cosim import logs
 
     out = Path(out_dir)
@@ -346,6 +348,9 @@ def write_outputs(result: RunResult, out_dir, terrain=None, plots: bool = True) 
 
         title = f"{result.scenario}, {result.mode}, {result.sole} sole"
         files += plot_run(result.log, out, title=title, terrain=terrain)
+        from cosim.replay import write_replay
+
+        files.append(write_replay(result, out / "replay.html", terrain=terrain))
     result.files = files
     logs.write_run_logs(out, split["ctrl"], split["truth"], split["sensors"], summary=result.summary())
     return files
