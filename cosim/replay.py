@@ -214,9 +214,29 @@ def _sole_points(kind: str, sole_model):
 def _compression(ground, sole, R: np.ndarray, p: np.ndarray) -> np.ndarray:
     """(F, N) penetration d = (h - p_z) n_z >= 0 of the sole points (cosim.soles' law)."""
     pts = p[:, None, :] + np.einsum("fij,nj->fni", R, sole.p_normal)
-    h = ground.height(pts[..., 0], pts[..., 1])
-    nz = ground.normal(pts[..., 0], pts[..., 1])[..., 2]  # normal: shape x.shape + (3,)
-    return np.maximum(0.0, (h - pts[..., 2]) * nz)
+    d = np.zeros(pts.shape[:-1])
+    near = pts[..., 2] < _terrain_top(ground)  # points above the highest terrain touch nothing
+    if near.any():
+        x, y, z = pts[..., 0][near], pts[..., 1][near], pts[..., 2][near]
+        dn = np.maximum(0.0, ground.height(x, y) - z)
+        hit = dn > 0  # the normal only where a point touches (its gradient costs 4 heights)
+        if hit.any():
+            dn[hit] *= ground.normal(x[hit], y[hit])[..., 2]
+        d[near] = dn
+    return d
+
+
+def _terrain_top(ground) -> float:
+    """An upper bound of the terrain height (m)."""
+    from sole_fem.ground import FlatGround, GravelGround, PlankToGravel
+
+    if isinstance(ground, FlatGround):
+        return float(ground.z)
+    if isinstance(ground, GravelGround):
+        return float(ground.z)
+    if isinstance(ground, PlankToGravel):
+        return max(float(ground.plank_top), float(ground.gravel.z))
+    return np.inf
 
 
 def _hull(points: np.ndarray) -> np.ndarray:
@@ -376,8 +396,12 @@ def build_replay(source, terrain=None, sole_model=None, hz: float = REPLAY_HZ) -
     sole_kind = str(summary.get("sole", "bed"))
     sole, sole_note = _sole_points(sole_kind, sole_model)
     comp = np.stack([_compression(ground, sole, Rs[:, f], ps[:, f]) for f in range(2)], axis=1)
-    c_max = float(comp.max()) if comp.size and comp.max() > 0 else 1e-3
-    comp_q = np.round(comp / c_max * 255.0).astype(np.uint8)
+    # colour scale: the 99.5th percentile of the points in contact (one stone under one
+    # point would otherwise wash out the rest); deeper points saturate at red
+    pos_c = comp[comp > 0]
+    c_max = float(comp.max()) if pos_c.size else 0.0
+    c_scale = float(np.percentile(pos_c, 99.5)) if pos_c.size else 1e-3
+    comp_q = np.round(np.minimum(comp / c_scale, 1.0) * 255.0).astype(np.uint8)
     count, hull = _support(log, idx, Rs, ps, sole)
 
     def sig(key, cols=None):
@@ -439,7 +463,7 @@ def build_replay(source, terrain=None, sole_model=None, hz: float = REPLAY_HZ) -
         "sole": {"kind": sole_kind, "note": sole_note, "length": float(sole.length),
                  "width": float(sole.width), "thickness": float(sole.thickness),
                  "points": _pack(sole.p_normal), "compression": _pack(comp_q, "u1"),
-                 "compression_max_m": c_max,
+                 "compression_max_m": c_max, "compression_scale_m": c_scale,
                  "pitch": [float(sole.length / max(1, len(set(np.round(sole.p_normal[:, 0], 6))))),
                            float(sole.width / max(1, len(set(np.round(sole.p_normal[:, 1], 6)))))]},
         "markers": markers,

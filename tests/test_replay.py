@@ -103,9 +103,9 @@ def test_sole_compression_and_contact_markers(run_dir, log):
     f_sw, f_st = (0, 1) if swing == "right" else (1, 0)
     assert comp[i, f_sw].max() == 0  # the swing foot's sole touches nothing
     assert comp[i, f_st].mean() > 40  # the stance foot's sole carries the robot
-    c_max = scene["sole"]["compression_max_m"]
+    c_scale, c_max = scene["sole"]["compression_scale_m"], scene["sole"]["compression_max_m"]
     # the bed sole's static compression under the full weight is ~0.3-0.6 mm per point
-    assert 2e-4 < c_max < 3e-3
+    assert 2e-4 < c_scale <= c_max < 3e-3
     force = _unpack(scene["markers"]["force"])
     assert np.allclose(force[:, 0], log["truth.right.force"][ticks], atol=1e-3)
     n = _unpack(scene["markers"]["support_count"])
@@ -162,8 +162,8 @@ needs_browser = pytest.mark.skipif(find_chromium() is None,
                                    reason="no Chromium found (apt-get install chromium)")
 
 
-@pytest.fixture(scope="module")
-def page(run_dir):
+@pytest.fixture
+def page(run_dir):  # one browser per test: two Playwright sessions cannot overlap
     pytest.importorskip("playwright", reason="the playwright package is not installed")
     from cosim.replay_browser import open_replay
 
@@ -244,7 +244,7 @@ def test_mid_swing_differs_from_t0_where_the_swing_leg_is(page, log):
     img0b, _, _, _ = _shot(page, 0.0)
     assert np.array_equal(img0, img0b)  # the same time draws the same picture
     shape = img0.shape[:2]
-    hud = page.evaluate("['info', 'legend', 'controls'].map(i => { const r = document."
+    hud = page.evaluate("['info', 'legend', 'controls', 'soles'].map(i => { const r = document."
                         "getElementById(i).getBoundingClientRect(); return {x0: r.left, "
                         "y0: r.top, x1: r.right, y1: r.bottom}; })")
     changed = (np.abs(img0 - img1).max(axis=2) > 30) & ~_mask(shape, hud, pad=1)
@@ -270,3 +270,34 @@ def test_mid_swing_differs_from_t0_where_the_swing_leg_is(page, log):
     assert stance_foot.sum() > 200
     assert changed[stance_foot].mean() < 0.1
     assert page.replay_errors == []
+
+
+def test_a_fall_is_shown_where_and_when_it_happened(tmp_path):
+    """Rigid mode on gravel falls (the paper's outcome): the replay's fall marker is
+    at the first tick whose pelvis is below the fall height, and the page offers it."""
+    from cosim.loop import run_scenario
+    from cosim.scenario import load_scenario
+
+    sc = replace(load_scenario("paper_gravel"), max_time=7.0)
+    res = run_scenario(sc, mode="rigid", out_dir=tmp_path, progress=False, plots=False)
+    write_replay(tmp_path)  # from the folder: terrain rebuilt from the scenario's name
+    assert res.metrics.fell, "this walk is expected to fall (README: rigid on gravel falls at 4.7 s)"
+    scene = build_replay(tmp_path)
+    z = res.log["truth.pelvis_pos"][:, 2]
+    k = int(np.flatnonzero(z < sc.fall_height)[0])
+    assert scene["fall"]["tick"] == k
+    assert scene["fall"]["t"] == pytest.approx(res.log["truth.t"][k])
+    assert scene["fall"]["xy"] == pytest.approx(list(res.log["truth.pelvis_pos"][k, :2]))
+    assert scene["verdict"]["kind"] == "fall"
+    assert scene["verdict"]["text"] == f"falls at {res.log['truth.t'][k]:.2f} s"
+    if find_chromium() is None:
+        pytest.skip("no Chromium found (apt-get install chromium): page part not run")
+    pytest.importorskip("playwright", reason="the playwright package is not installed")
+    from cosim.replay_browser import open_replay
+
+    with open_replay(tmp_path / "replay.html", width=900, height=600) as pg:
+        assert pg.evaluate("document.getElementById('verdict').textContent") == scene["verdict"]["text"]
+        pg.click("#goto-fall")
+        assert pg.evaluate("replay.time") == pytest.approx(scene["fall"]["t"])
+        assert pg.evaluate("replay.worldPosition('fall')")[:2] == pytest.approx(scene["fall"]["xy"], abs=1e-6)
+        assert pg.replay_errors == [] and pg.replay_requests == []

@@ -244,10 +244,36 @@ async function main() {
     scene.add(pole);
   }
 
+  const rgb = [0, 0, 0], col = new THREE.Color();
+  // ------------------------------------------------------------------ sole map (2-D panel)
+  const solePanel = $('sole-map');
+  const sctx = solePanel.getContext('2d');
+  function drawSoles(i, j, a) {
+    const W = solePanel.width, H = solePanel.height;
+    const sc = Math.min((H - 24) / sole.length, (W / 2 - 16) / sole.width);
+    sctx.clearRect(0, 0, W, H);
+    sctx.font = '11px system-ui, sans-serif';
+    sctx.textAlign = 'center';
+    sctx.fillStyle = '#1d232b';
+    for (const [f, label, cxf] of [[0, 'right', 0.75], [1, 'left', 0.25]]) {
+      const cx = W * cxf, cy = 4 + (H - 20) / 2;
+      sctx.strokeStyle = '#6b7280';
+      sctx.strokeRect(cx - (sole.width / 2) * sc, cy - (sole.length / 2) * sc, sole.width * sc, sole.length * sc);
+      for (let p = 0; p < NP; p++) {
+        const c = (COMP[(i * 2 + f) * NP + p] * (1 - a) + COMP[(j * 2 + f) * NP + p] * a) / 255;
+        ramp(c, rgb);
+        sctx.fillStyle = `rgb(${(255 * rgb[0]) | 0},${(255 * rgb[1]) | 0},${(255 * rgb[2]) | 0})`;
+        const u = cx - PTS[3 * p + 1] * sc, v = cy - PTS[3 * p] * sc;
+        sctx.fillRect(u - 0.4 * pitch[1] * sc, v - 0.4 * pitch[0] * sc, 0.8 * pitch[1] * sc, 0.8 * pitch[0] * sc);
+      }
+      sctx.fillStyle = '#1d232b';
+      sctx.fillText(label, cx, H - 4);
+    }
+  }
+
   // ------------------------------------------------------------------ state at t
   const pa = new THREE.Vector3(), pb = new THREE.Vector3();
   const qa = new THREE.Quaternion(), qb = new THREE.Quaternion();
-  const rgb = [0, 0, 0], col = new THREE.Color();
 
   function frameAt(t) {
     if (!(t > T[0])) return [0, 1, 0];
@@ -288,6 +314,7 @@ async function main() {
       }
       pts.instanceColor.needsUpdate = true;
     }
+    drawSoles(i, j, a);
     const place = (obj, A, n, k) => {
       if (!obj) return;
       const v = lerpAt(A, n, k, i, j, a, tmp);
@@ -332,7 +359,7 @@ async function main() {
   for (let i = 0; i < F; i++) { cx += COMP_PATH[3 * i]; cy += COMP_PATH[3 * i + 1]; }
   const centre = new THREE.Vector3(cx / F, cy / F, groundZ + 0.62);
   const VIEWS = {
-    three_quarter: [2.6, -3.3, 1.1], side: [0, -4.6, 0.25], front: [4.6, 0, 0.25], top: [0.001, -0.001, 5.0],
+    three_quarter: [2.0, -2.6, 0.9], side: [0, -4.6, 0.25], front: [4.6, 0, 0.25], top: [0.001, -0.001, 5.0],
   };
   const controls = new OrbitControls(camera, renderer.domElement);
   const follow = $('follow'), viewSel = $('viewsel');
@@ -394,7 +421,7 @@ async function main() {
 
   // ------------------------------------------------------------------ HUD
   const run = S.run;
-  $('run-title').textContent = `${run.scenario} · ${run.mode} · ${run.sole} sole · seed ${run.seed}`;
+  $("run-title").textContent = `${run.scenario} · ${run.mode} mode · ${run.sole} sole · seed ${run.seed}`;
   const vd = $('verdict');
   vd.textContent = S.verdict.text;
   vd.className = S.verdict.kind;
@@ -430,7 +457,8 @@ async function main() {
   note.style.display = 'block';
   note.innerHTML = '';
   note.appendChild(document.createTextNode(
-    `sole: ${sole.note}, 0 … ${(sole.compression_max_m * 1000).toFixed(2)} mm`));
+    `sole: ${sole.note}, 0 … ${(sole.compression_scale_m * 1000).toFixed(2)} mm ` +
+    `(deepest ${(sole.compression_max_m * 1000).toFixed(2)} mm)`));
   const rampDiv = document.createElement('div');
   rampDiv.id = 'ramp';
   note.appendChild(rampDiv);
