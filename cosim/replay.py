@@ -394,6 +394,8 @@ def build_replay(source, terrain=None, sole_model=None, hz: float = REPLAY_HZ) -
     Rs = np.array([[_rot_from_quat(*quat[i, j]) for j in js] for i in range(len(idx))])
     ps = pos[:, js, :]
     sole_kind = str(summary.get("sole", "bed"))
+    if sole_kind not in ("bed", "rigid", "ffrf"):
+        raise ValueError(f"summary sole {sole_kind!r} is unknown; allowed: bed, rigid, ffrf")
     sole, sole_note = _sole_points(sole_kind, sole_model)
     comp = np.stack([_compression(ground, sole, Rs[:, f], ps[:, f]) for f in range(2)], axis=1)
     # colour scale: the 99.5th percentile of the points in contact (one stone under one
