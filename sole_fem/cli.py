@@ -2,9 +2,16 @@
 
     softsole stiffness [--young PA] [--poisson NU] [--size L W H] [--mass KG]
                        [--mesh NX NY NZ] [--jacobian METHOD] [--json] [--out FILE]
+    softsole stiffness --outline FILE [--outline-units m|cm|mm|in] [--origin centroid|file]
+                       [--thickness H] [--element-size M] [--layers N] [--check-convergence] ...
 
 ``--out FILE`` saves the resulting sole model (``SoleModel`` JSON, loadable with
 ``SoleModel.from_json``) atomically.
+
+``--outline FILE``: the sole's own footprint from CAD (SVG, DXF or CSV; a closed polygon
+with optional holes, ``sole_fem.outline``) instead of the L × W rectangle, meshed with
+hexahedra (``sole_fem.outline_stiffness``); ``--check-convergence`` also computes K6 on
+the next finer mesh of the family and reports the change (the 1 % criterion).
 """
 from __future__ import annotations
 
@@ -17,6 +24,8 @@ REFERENCE = ("reference point: centre of the sole's top face (sole frame origin)
 
 
 def register(subparsers) -> None:
+    from .outline import UNITS
+    from .outline_stiffness import DEFAULT_LAYERS, ORIGINS
     from .stiffness import DEFAULT_JACOBIAN_METHOD, DEFAULT_MASS, DEFAULT_MESH, DEFAULT_SIZE, JACOBIAN_METHODS
 
     p = subparsers.add_parser(
@@ -30,12 +39,29 @@ def register(subparsers) -> None:
                    help="Young's modulus, Pa (default %(default)g)")
     p.add_argument("--poisson", type=float, default=0.31, metavar="NU",
                    help="Poisson's ratio, in (-1, 0.5) (default %(default)g)")
-    p.add_argument("--size", type=float, nargs=3, default=list(DEFAULT_SIZE), metavar=("L", "W", "H"),
-                   help="sole length, width, thickness, m (default %(default)s)")
+    p.add_argument("--size", type=float, nargs=3, default=None, metavar=("L", "W", "H"),
+                   help=f"sole length, width, thickness, m (default {list(DEFAULT_SIZE)})")
     p.add_argument("--mass", type=float, default=DEFAULT_MASS, metavar="KG",
                    help="robot mass, kg; F_z0 = M g / 2 (default %(default)g)")
-    p.add_argument("--mesh", type=float, nargs=3, default=list(DEFAULT_MESH), metavar=("NX", "NY", "NZ"),
-                   help="hex elements along x, y, z (default %(default)s)")
+    p.add_argument("--mesh", type=float, nargs=3, default=None, metavar=("NX", "NY", "NZ"),
+                   help=f"hex elements along x, y, z (default {list(DEFAULT_MESH)})")
+    g = p.add_argument_group("the sole's own outline (instead of the L x W rectangle)")
+    g.add_argument("--outline", metavar="FILE",
+                   help="closed polygon with optional holes: .svg, .dxf or .csv (x,y per line, rings "
+                        "separated by blank lines, each ending on its first point)")
+    g.add_argument("--outline-units", choices=list(UNITS), default="mm",
+                   help="length of one drawing unit of the outline file (default %(default)s)")
+    g.add_argument("--origin", choices=list(ORIGINS), default="centroid",
+                   help="sole-frame origin (reference point of K6 and J): the outline's area centroid "
+                        "or the file's (0, 0) (default %(default)s)")
+    g.add_argument("--thickness", type=float, metavar="H", default=None,
+                   help=f"foam thickness, m (default {DEFAULT_SIZE[2]:g})")
+    g.add_argument("--element-size", type=float, metavar="M", default=None,
+                   help="in-plane element edge, m (default thickness / 2)")
+    g.add_argument("--layers", type=float, metavar="N", default=None,
+                   help=f"hexahedra through the thickness (default {DEFAULT_LAYERS})")
+    g.add_argument("--check-convergence", action="store_true",
+                   help="also compute K6 on the next finer mesh and report the change")
     p.add_argument("--jacobian", choices=sorted(JACOBIAN_METHODS), default=DEFAULT_JACOBIAN_METHOD,
                    help="how J(mu0) and delta0 are obtained (default %(default)s)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -58,8 +84,18 @@ def _fmt(matrix: np.ndarray) -> str:
 
 def run_stiffness(args) -> int:
     from .material import Material
-    from .stiffness import compute_stiffness
+    from .stiffness import DEFAULT_MESH, DEFAULT_SIZE, compute_stiffness
 
+    if getattr(args, "outline", None):
+        return run_outline_stiffness(args)
+    for flag, value in (("--outline-units", args.outline_units != "mm"), ("--origin", args.origin != "centroid"),
+                        ("--thickness", args.thickness is not None), ("--element-size", args.element_size is not None),
+                        ("--layers", args.layers is not None), ("--check-convergence", args.check_convergence)):
+        if value:
+            raise ValueError(f"{flag} applies to --outline FILE only; the rectangular sole takes --size L W H "
+                             "and --mesh NX NY NZ")
+    args.size = list(DEFAULT_SIZE) if args.size is None else args.size
+    args.mesh = list(DEFAULT_MESH) if args.mesh is None else args.mesh
     material = Material(E=args.young, nu=args.poisson)
     result = compute_stiffness(material=material, size=tuple(args.size), mass=args.mass,
                                mesh=_mesh_counts(args.mesh), jacobian_method=args.jacobian)
@@ -79,6 +115,72 @@ def run_stiffness(args) -> int:
           f"delta = [p, theta] of the foot (method: {result.jacobian_method}):")
     print(_fmt(result.J))
     print("delta0 (m, rad): " + " ".join(f"{v:.5g}" for v in result.delta0))
+    print(f"wall time: {result.wall_time_s:.3f} s")
+    if args.out:
+        print(f"saved sole model to {args.out}")
+    return 0
+
+
+def run_outline_stiffness(args) -> int:
+    """``softsole stiffness --outline FILE``: the same outputs for the sole's own outline."""
+    from .material import Material
+    from .outline import read_outline
+    from .outline_stiffness import DEFAULT_LAYERS, compute_outline_stiffness, outline_K6, scaled_change
+    from .stiffness import DEFAULT_SIZE
+
+    if args.size is not None:
+        raise ValueError("--size does not apply with --outline (length and width come from the outline); "
+                         "give the foam thickness with --thickness H")
+    if args.mesh is not None:
+        raise ValueError("--mesh does not apply with --outline; give --element-size M and --layers N")
+    layers = DEFAULT_LAYERS
+    if args.layers is not None:
+        if not np.isfinite(args.layers) or args.layers != int(args.layers) or args.layers < 1:
+            raise ValueError(f"--layers must be an integer >= 1, got {args.layers:g}")
+        layers = int(args.layers)
+    thickness = DEFAULT_SIZE[2] if args.thickness is None else args.thickness
+    material = Material(E=args.young, nu=args.poisson)
+    outline = read_outline(args.outline, units=args.outline_units)
+    result = compute_outline_stiffness(outline, thickness=thickness, material=material, mass=args.mass,
+                                       element_size=args.element_size, layers=layers,
+                                       jacobian_method=args.jacobian, origin=args.origin)
+    conv = None
+    if args.check_convergence:
+        h2, n2 = result.element_size * layers / (layers + 1), layers + 1
+        K_fine, nodes_fine = outline_K6(outline, thickness, h2, n2, material, args.origin)
+        change = scaled_change(result.K6, K_fine)
+        conv = {"next_mesh": {"element_size_m": h2, "layers": n2, "nodes": nodes_fine},
+                "max_scaled_change": change, "tol": 0.01, "converged": bool(change < 0.01)}
+    if args.out:
+        result.sole_model.to_json(args.out)
+    if args.json:
+        d = result.to_json_dict()
+        if conv is not None:
+            d["convergence"] = conv
+        print(json.dumps(d))
+        return 0
+    o = result.outline
+    L, W = o.size
+    print(f"foam sole of outline {args.outline}: {L:.4g} x {W:.4g} m (bounding box), area {o.area:.5g} m^2, "
+          f"{len(o.holes)} hole(s), H = {thickness:g} m, E = {material.E:g} Pa, nu = {material.nu:g}; "
+          f"F_z0 = {result.fz0:.4g} N (M = {args.mass:g} kg)")
+    x0, y0 = result.origin_in_file
+    print(f"sole-frame origin: the outline's {args.origin}, at ({x0:.6g}, {y0:.6g}) m in the file's frame")
+    print(f"mesh: {result.n_nodes} nodes, {result.n_elements} hex elements, element size "
+          f"{result.element_size:.4g} m, {result.layers} layers")
+    ref = "reference point: the sole-frame origin on the top face; x forward, y left, z up; order x, y, z, rx, ry, rz"
+    print(f"K6 (wrench on the foot plate per unit plate displacement; N/m, N/rad, N m/rad), {ref}:")
+    print(_fmt(result.K6))
+    print("J(mu0) = dmu/ddelta, mu = [F_x, F_y, F_z, x_CoP, y_CoP, Gamma_z] (sole on foot), "
+          f"delta = [p, theta] of the foot (method: {result.jacobian_method}):")
+    print(_fmt(result.J))
+    print("delta0 (m, rad): " + " ".join(f"{v:.5g}" for v in result.delta0))
+    if conv is not None:
+        nm = conv["next_mesh"]
+        verdict = "converged" if conv["converged"] else "NOT converged: refine (--element-size, --layers)"
+        print(f"convergence: K6 changes by {100 * conv['max_scaled_change']:.2f} % on the next mesh "
+              f"({nm['element_size_m']:.4g} m, {nm['layers']} layers, {nm['nodes']} nodes): {verdict} "
+              f"(criterion 1 %)")
     print(f"wall time: {result.wall_time_s:.3f} s")
     if args.out:
         print(f"saved sole model to {args.out}")

@@ -6,8 +6,9 @@ face z = 0 is bonded to the rigid foot, the bottom face z = −H rests on the gr
 
 - :func:`box_mesh`: structured hexahedra (``skfem.MeshHex``) for the rectangular sole.
 - :func:`outline_mesh`: a sole outline given as a polygon (e.g. :func:`rounded_rectangle`,
-  with optional polygonal cut-outs), triangulated in 2D and extruded to wedges
-  (``skfem.MeshWedge1``).
+  with optional polygonal cut-outs) or as a ``sole_fem.outline.Outline`` read from CAD,
+  meshed in 2-D by Triangle (:func:`outline_mesh_2d`; any simple polygon with holes) and
+  extruded to wedges (``skfem.MeshWedge1``) or hexahedra (``skfem.MeshHex``).
 - :func:`top_nodes` / :func:`bottom_nodes`: node indices of the two bonded faces.
 """
 from __future__ import annotations
@@ -92,121 +93,173 @@ def rounded_rectangle(length: float, width: float, radius: float, n_arc: int = 6
     return pts[keep]
 
 
+def _rings_of(outline, holes):
+    """The checked outline (``sole_fem.outline.Outline``) of a polygon and its holes (m)."""
+    from .outline import Outline
+
+    if isinstance(outline, Outline):
+        if len(holes):
+            raise ValueError("give holes either in the Outline or as holes=, not both")
+        return outline
+    rings = []
+    for name, poly in [("outline", outline)] + [(f"hole {i}", hp) for i, hp in enumerate(holes)]:
+        try:
+            p = np.array(poly, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be an (n, 2) array of points in m") from None
+        if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 3:
+            raise ValueError(f"{name} must be an (n ≥ 3, 2) array of points, got shape {p.shape}")
+        rings.append(p)
+    return Outline.from_rings(rings, where="outline", shell_index=0)
+
+
 def _polygon_area(poly: np.ndarray) -> float:
     x, y = poly[:, 0], poly[:, 1]
     return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
 
 
-def _points_in_polygon(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    """Even-odd ray casting; pts (m, 2), poly (n, 2)."""
-    x, y = pts[:, 0][:, None], pts[:, 1][:, None]
-    x1, y1 = poly[:, 0][None, :], poly[:, 1][None, :]
-    x2, y2 = np.roll(poly[:, 0], -1)[None, :], np.roll(poly[:, 1], -1)[None, :]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cross = ((y1 > y) != (y2 > y)) & (x < (x2 - x1) * (y - y1) / (y2 - y1) + x1)
-    return np.count_nonzero(cross, axis=1) % 2 == 1
+#: Maximum triangle area in units of (edge length)²: with Triangle's quality
+#: refinement (minimum angle 30°) this gives a mean edge close to the target (measured).
+_AREA_PER_EDGE2 = 0.65
 
 
-def _check_polygon(name: str, poly) -> np.ndarray:
-    try:
-        p = np.array(poly, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be an (n, 2) array of points in m") from None
-    if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 3:
-        raise ValueError(f"{name} must be an (n ≥ 3, 2) array of points, got shape {p.shape}")
-    if not np.all(np.isfinite(p)):
-        raise ValueError(f"{name} must contain finite coordinates")
-    if abs(_polygon_area(p)) < 1e-12:
-        raise ValueError(f"{name} has zero area")
-    if _polygon_area(p) < 0:
-        p = p[::-1].copy()
-    return p
+def _triangulate(sole, edge: float):
+    """Constrained quality Delaunay triangulation (Shewchuk's Triangle, via the
+    ``triangle`` package) of the outline minus its holes; target edge ``edge`` (m).
+    Returns (points (n, 2), triangles (m, 3) counter-clockwise)."""
+    import triangle
+    from shapely.geometry import Polygon
+
+    verts, segs = [], []
+    for ring in (sole.shell, *sole.holes):
+        pts = []
+        for a, b in zip(ring, np.roll(ring, -1, axis=0)):
+            n = max(1, int(math.ceil(np.linalg.norm(b - a) / edge - 1e-9)))
+            pts.extend(a + (b - a) * (np.arange(n)[:, None] / n))
+        i0, m = len(verts), len(pts)
+        verts.extend(pts)
+        segs.extend((i0 + k, i0 + (k + 1) % m) for k in range(m))
+    data = {"vertices": np.array(verts), "segments": np.array(segs, dtype=np.int32)}
+    if sole.holes:
+        data["holes"] = np.array([Polygon(h).representative_point().coords[0] for h in sole.holes])
+    # p: planar straight-line graph, q30: minimum angle 30°, a: maximum area (fixed-point
+    # notation: Triangle's switch parser does not read exponents), Q: quiet
+    area = format(_AREA_PER_EDGE2 * edge * edge, ".20f")
+    out = triangle.triangulate(data, f"pq30a{area}Q")
+    p, t = np.asarray(out["vertices"], float), np.asarray(out["triangles"], np.int64)
+    a = p[t]
+    signed = (a[:, 1, 0] - a[:, 0, 0]) * (a[:, 2, 1] - a[:, 0, 1]) - (a[:, 2, 0] - a[:, 0, 0]) * (a[:, 1, 1] - a[:, 0, 1])
+    t[signed < 0] = t[signed < 0][:, [0, 2, 1]]
+    used = np.unique(t)
+    remap = -np.ones(len(p), np.int64)
+    remap[used] = np.arange(len(used))
+    return p[used], remap[t]
 
 
-def outline_mesh_2d(outline, holes=(), h: float = 0.01) -> skfem.MeshTri:
-    """Triangle mesh of a polygon ``outline`` minus polygonal ``holes`` (m), target
-    edge length ``h`` (m).
-
-    Method: boundary points resampled at spacing ≤ h, interior points on a triangular
-    lattice of spacing h kept at ≥ h/2 from the boundary, Delaunay triangulation
-    (scipy), triangles whose centroid lies outside the region are dropped.
-    Convex outlines and convex holes are handled exactly; for a non-convex outline
-    the boundary edges must be shorter than the features (choose h accordingly).
-    """
-    from scipy.spatial import Delaunay
-
-    outer = _check_polygon("outline", outline)
-    hole_polys = [_check_polygon(f"hole {i}", hp) for i, hp in enumerate(holes)]
+def _check_h(sole, h) -> float:
     try:
         h = float(h)
     except (TypeError, ValueError):
         raise ValueError(f"target edge length h must be a positive number of metres, got {h!r}") from None
     if not math.isfinite(h) or h <= 0:
         raise ValueError(f"target edge length h must be > 0 m, got {h!r}")
-    ext = np.ptp(outer, axis=0)
+    ext = np.ptp(sole.shell, axis=0)
     if h > 0.5 * ext.min():
         raise ValueError(f"target edge length h = {h} m is too coarse for an outline of size {ext} m")
-    for i, hp in enumerate(hole_polys):
-        if not np.all(_points_in_polygon(hp, outer)):
-            raise ValueError(f"hole {i} is not inside the outline")
-
-    def resample(poly):
-        out = []
-        for a, b in zip(poly, np.roll(poly, -1, axis=0)):
-            n = max(1, int(math.ceil(np.linalg.norm(b - a) / h)))
-            for s in np.arange(n) / n:
-                out.append(a + s * (b - a))
-        return np.array(out)
-
-    boundary = [resample(outer)] + [resample(hp) for hp in hole_polys]
-    bpts = np.vstack(boundary)
-    lo, hi = outer.min(axis=0), outer.max(axis=0)
-    dy = h * math.sqrt(3) / 2
-    rows = []
-    for j, yv in enumerate(np.arange(lo[1], hi[1] + dy, dy)):
-        xs = np.arange(lo[0] + (h / 2 if j % 2 else 0.0), hi[0] + h, h)
-        rows.append(np.column_stack([xs, np.full_like(xs, yv)]))
-    lattice = np.vstack(rows)
-    inside = _points_in_polygon(lattice, outer)
-    for hp in hole_polys:
-        inside &= ~_points_in_polygon(lattice, hp)
-    lattice = lattice[inside]
-    # distance from lattice points to boundary points (approx. distance to boundary)
-    if len(lattice):
-        d2 = ((lattice[:, None, :] - bpts[None, :, :]) ** 2).sum(-1).min(axis=1)
-        lattice = lattice[d2 >= (0.5 * h) ** 2]
-    pts = np.vstack([bpts, lattice])
-    tri = Delaunay(pts).simplices
-    cen = pts[tri].mean(axis=1)
-    keep = _points_in_polygon(cen, outer)
-    for hp in hole_polys:
-        keep &= ~_points_in_polygon(cen, hp)
-    tri = tri[keep]
-    # drop slivers (zero area) that Delaunay may leave along collinear boundary points
-    a = pts[tri]
-    area = 0.5 * ((a[:, 1, 0] - a[:, 0, 0]) * (a[:, 2, 1] - a[:, 0, 1])
-                  - (a[:, 2, 0] - a[:, 0, 0]) * (a[:, 1, 1] - a[:, 0, 1]))
-    tri = tri[np.abs(area) > 1e-6 * h * h]
-    area = area[np.abs(area) > 1e-6 * h * h]
-    tri[area < 0] = tri[area < 0][:, [0, 2, 1]]
-    used = np.unique(tri)
-    remap = -np.ones(len(pts), int)
-    remap[used] = np.arange(len(used))
-    return skfem.MeshTri(pts[used].T.copy(), remap[tri].T.copy())
+    return h
 
 
-def outline_mesh(outline, thickness: float, holes=(), h: float = 0.01, nz: int = 4) -> skfem.MeshWedge1:
-    """Wedge mesh of a sole outline (polygon, m) with polygonal cut-outs ``holes``,
-    extruded from z = −thickness (bottom) to z = 0 (top) in ``nz`` layers; ``h`` the
-    in-plane target edge length, m."""
+def outline_mesh_2d(outline, holes=(), h: float = 0.01, cells: str = "tri"):
+    """2-D mesh of a polygon ``outline`` minus polygonal ``holes`` (m), or of a
+    ``sole_fem.outline.Outline``; target edge length ``h`` (m).
+
+    ``cells="tri"``: a quality constrained Delaunay triangulation (Triangle; minimum
+    angle 30°, maximum area 0.65 h²) → ``skfem.MeshTri``. ``cells="quad"``: the same
+    triangulation at edge 2h with every triangle split into three quadrilaterals
+    (vertex, two edge midpoints, centroid) → ``skfem.MeshQuad``, all convex, edges ≈ h.
+    Any simple polygon with holes is meshed exactly (the boundary vertices are mesh
+    nodes; non-convex outlines included); the input is checked as in
+    :meth:`sole_fem.outline.Outline.from_rings`.
+    """
+    if cells not in ("tri", "quad"):
+        raise ValueError(f"cells must be 'tri' or 'quad', got {cells!r}")
+    sole = _rings_of(outline, holes)
+    h = _check_h(sole, h)
+    if cells == "tri":
+        p, t = _triangulate(sole, h)
+        return skfem.MeshTri(p.T.copy(), t.T.copy())
+    p, t = _triangulate(sole, 2.0 * h)
+    P, Q = _split_triangles(p, t)
+    return skfem.MeshQuad(P.T.copy(), Q.T.copy())
+
+
+def _split_triangles(p: np.ndarray, t: np.ndarray):
+    """Each counter-clockwise triangle (a, b, c) → quads (a, m_ab, g, m_ca),
+    (b, m_bc, g, m_ab), (c, m_ca, g, m_bc), g the centroid (counter-clockwise)."""
+    nt = len(t)
+    edges = np.sort(np.vstack([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
+    uniq, inv = np.unique(edges, axis=0, return_inverse=True)
+    inv = inv.reshape(3, nt).T  # ids of edges ab, bc, ca
+    n0 = len(p)
+    P = np.vstack([p, p[uniq].mean(axis=1), p[t].mean(axis=1)])
+    m = n0 + inv
+    g = n0 + len(uniq) + np.arange(nt)
+    Q = np.vstack([np.column_stack([t[:, 0], m[:, 0], g, m[:, 2]]),
+                   np.column_stack([t[:, 1], m[:, 1], g, m[:, 0]]),
+                   np.column_stack([t[:, 2], m[:, 2], g, m[:, 1]])])
+    return P, Q
+
+
+def outline_mesh(outline, thickness: float, holes=(), h: float = 0.01, nz: int = 4, cells: str = "wedge"):
+    """3-D mesh of a sole outline (polygon, m, or ``sole_fem.outline.Outline``) with
+    polygonal cut-outs ``holes``, extruded from z = −thickness (bottom) to z = 0 (top) in
+    ``nz`` layers; ``h`` the in-plane target edge length, m.
+
+    ``cells="wedge"``: triangles → prisms (``skfem.MeshWedge1``; linear FEM only);
+    ``cells="hex"``: quadrilaterals → hexahedra (``skfem.MeshHex``), the element the
+    nonlinear contact FEM (``sole_fem.contact``) needs as well.
+    """
+    if cells not in ("wedge", "hex"):
+        raise ValueError(f"cells must be 'wedge' or 'hex', got {cells!r}")
     _, _, H = _check_dims(1.0, 1.0, thickness)
     nz = _check_count("nz", nz)
-    m2 = outline_mesh_2d(outline, holes, h)
+    m2 = outline_mesh_2d(outline, holes, h, cells="tri" if cells == "wedge" else "quad")
     n2 = m2.p.shape[1]
     zs = np.linspace(-H, 0.0, nz + 1)
-    p = np.vstack([np.tile(m2.p, (1, nz + 1)), np.repeat(zs, n2)[None, :]])
+    if cells == "wedge":
+        p = np.vstack([np.tile(m2.p, (1, nz + 1)), np.repeat(zs, n2)[None, :]])
+
+        def node(i, k):  # layer by layer
+            return i + k * n2
+    else:
+        # in-plane nodes in reverse Cuthill-McKee order, each through-thickness column
+        # numbered together: a narrower matrix profile, a faster sparse factorization
+        from scipy.sparse import csr_matrix
+        from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+        nv = m2.t.shape[0]
+        adj = csr_matrix((np.ones(nv * nv * m2.t.shape[1]),
+                          (np.repeat(m2.t, nv, axis=0).ravel(), np.tile(m2.t, (nv, 1)).ravel())),
+                         shape=(n2, n2))
+        perm = np.asarray(reverse_cuthill_mckee(adj, symmetric_mode=True))
+        rank = np.empty(n2, np.int64)
+        rank[perm] = np.arange(n2)
+        m2 = type(m2)(m2.p[:, perm].copy(), rank[m2.t])
+        p = np.vstack([np.repeat(m2.p, nz + 1, axis=1), np.tile(zs, n2)[None, :]])
+
+        def node(i, k):
+            return i * (nz + 1) + k
     t = []
     for k in range(nz):
-        lo, hi = m2.t + k * n2, m2.t + (k + 1) * n2
-        t.append(np.vstack([lo, hi]))
-    return skfem.MeshWedge1(p, np.hstack(t))
+        lo, hi = node(m2.t, k), node(m2.t, k + 1)
+        if cells == "wedge":
+            t.append(np.vstack([lo, hi]))
+        else:
+            # scikit-fem's hex numbering: reference vertices (0,0,0), (0,0,1), (0,1,0),
+            # (1,0,0), (0,1,1), (1,0,1), (1,1,0), (1,1,1) with ξ along a→b, η along a→d
+            a, b, c, d = lo
+            a1, b1, c1, d1 = hi
+            t.append(np.vstack([a, a1, d, b, d1, b1, c, c1]))
+    if cells == "wedge":
+        return skfem.MeshWedge1(p, np.hstack(t))
+    return skfem.MeshHex(p, np.hstack(t))
