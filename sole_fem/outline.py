@@ -137,14 +137,15 @@ class Outline:
             if len(r) < 3:
                 raise ValueError(f"{where}: ring {i} has {len(r)} distinct point(s); a ring needs at least 3")
             ext = float(np.max(np.ptp(r, axis=0)))
-            if abs(_signed_area(r)) <= 1e-9 * ext * ext:
+            spread = np.linalg.svd(r - r.mean(axis=0), compute_uv=False)
+            if spread[-1] <= 1e-9 * max(ext, 1e-300):
                 raise ValueError(f"{where}: ring {i} has zero area (its points are collinear); "
                                  "a sole outline must enclose an area")
-            lr = LinearRing(r)
-            if not lr.is_simple:
-                why = explain_validity(Polygon(r))
-                loc = _where_in(why, scale)
+            if not LinearRing(r).is_simple:
+                loc = _where_in(explain_validity(Polygon(r)), scale)
                 raise ValueError(f"{where}: ring {i} crosses itself{loc}; allowed: simple closed curves")
+            if abs(_signed_area(r)) <= 1e-9 * ext * ext:  # pragma: no cover - a simple ring has an area
+                raise ValueError(f"{where}: ring {i} has zero area; a sole outline must enclose an area")
             normal.append(r)
         areas = [abs(_signed_area(r)) for r in normal]
         k = int(np.argmax(areas)) if shell_index is None else int(shell_index)

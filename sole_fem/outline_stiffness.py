@@ -64,24 +64,36 @@ def _check_positive(name: str, v) -> float:
     return f
 
 
-def place_outline(outline: Outline, origin: str = "centroid") -> Outline:
-    """The outline in the sole frame: moved so that the reference point is at (0, 0)."""
+def reference_point(outline: Outline, origin: str = "centroid") -> np.ndarray:
+    """(x, y) of the sole-frame origin in the outline's own frame, m (module docstring)."""
     if not isinstance(outline, Outline):
         raise ValueError(f"outline must be a sole_fem.outline.Outline, got {type(outline).__name__}")
     if origin not in ORIGINS:
         raise ValueError(f"origin must be one of {ORIGINS}, got {origin!r}")
-    placed = outline.translated(*(-outline.centroid)) if origin == "centroid" else outline
-    if not placed.contains((0.0, 0.0)):
+    ref = outline.centroid if origin == "centroid" else np.zeros(2)
+    if not outline.contains(ref):
         raise ValueError(f"{outline.source or 'outline'}: the reference point (the file's origin) is outside "
                          "the outline's convex hull; allowed: a point the sole can stand on (or origin 'centroid')")
-    return placed
+    return ref
 
 
-def outline_hex_mesh(outline: Outline, thickness: float, element_size: float, layers: int):
-    """The hexahedral sole mesh of a placed outline (see :func:`sole_fem.mesh.outline_mesh`)."""
+def place_outline(outline: Outline, origin: str = "centroid") -> Outline:
+    """The outline in the sole frame: moved so that the reference point is at (0, 0)."""
+    return outline.translated(*(-reference_point(outline, origin)))
+
+
+def outline_hex_mesh(outline: Outline, thickness: float, element_size: float, layers: int,
+                     origin: str = "centroid"):
+    """The hexahedral sole mesh of an outline (see :func:`sole_fem.mesh.outline_mesh`), in
+    the sole frame. The mesh is made in the outline's own frame and then moved, so the
+    choice of reference point does not change the mesh."""
     from .mesh import outline_mesh
 
-    return outline_mesh(outline, thickness, h=element_size, nz=layers, cells="hex")
+    ref = reference_point(outline, origin)
+    mesh = outline_mesh(outline, thickness, h=element_size, nz=layers, cells="hex")
+    p = mesh.p.copy()
+    p[:2] -= ref[:, None]
+    return type(mesh)(p, mesh.t)
 
 
 @dataclass
@@ -141,7 +153,7 @@ def compute_outline_stiffness(outline: Outline, thickness: float = DEFAULT_SIZE[
     method = jacobian_method or DEFAULT_JACOBIAN_METHOD
     if method not in JACOBIAN_METHODS:
         raise ValueError(f"unknown jacobian method {method!r}; known: {sorted(JACOBIAN_METHODS)}")
-    mesh = outline_hex_mesh(placed, H, h, layers)
+    mesh = outline_hex_mesh(outline, H, h, layers, origin)
     if mesh.t.shape[1] > 200_000:
         raise ValueError(f"the mesh has {mesh.t.shape[1]} elements; at most 200000 are allowed "
                          "(a larger element size or fewer layers)")
@@ -175,8 +187,7 @@ def outline_K6(outline: Outline, thickness: float, element_size: float, layers: 
     """(K6 (6, 6), nodes) of the linear bonded sole on one outline mesh (no contact solve)."""
     from .linear import plate_stiffness
 
-    placed = place_outline(outline, origin)
-    mesh = outline_hex_mesh(placed, _check_positive("thickness", thickness), element_size, layers)
+    mesh = outline_hex_mesh(outline, _check_positive("thickness", thickness), element_size, layers, origin)
     return plate_stiffness(material or Material(), mesh), int(mesh.p.shape[1])
 
 

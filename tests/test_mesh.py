@@ -72,3 +72,43 @@ def test_outline_mesh_bad_inputs():
         outline_mesh_2d([[0, 0], [1, 0]], h=0.1)
     with pytest.raises(ValueError, match="thickness"):
         outline_mesh(outer, 0.0)
+
+
+def _foot_m():
+    from test_outline import FOOT_MM, HOLE_MM
+
+    return np.array(FOOT_MM) * 1e-3, np.array(HOLE_MM) * 1e-3
+
+
+@pytest.mark.parametrize("cells", ["tri", "quad"])
+def test_non_convex_outline_with_a_hole_is_meshed_exactly(cells):
+    foot, hole = _foot_m()
+    m2 = outline_mesh_2d(foot, [hole], h=0.01, cells=cells)
+    elem = skfem.ElementTriP1() if cells == "tri" else skfem.ElementQuad1()
+    b = skfem.Basis(m2, elem)
+    assert np.all(b.dx > 0)  # every element positively oriented
+    assert b.dx.sum() == pytest.approx(_poly_area(foot) - _poly_area(hole), rel=1e-12)
+    # every outline vertex (the instep's concave corner included) is a mesh node
+    for v in np.vstack([foot, hole]):
+        assert np.min(np.linalg.norm(m2.p.T - v, axis=1)) < 1e-12
+    if cells == "quad":  # all quadrilaterals convex: the cross products of consecutive edges > 0
+        q = m2.p.T[m2.t.T]
+        e = np.roll(q, -1, axis=1) - q
+        cross = e[:, :, 0] * np.roll(e, -1, axis=1)[:, :, 1] - e[:, :, 1] * np.roll(e, -1, axis=1)[:, :, 0]
+        assert np.all(cross > 0)
+
+
+def test_hex_outline_mesh_volume_faces_and_orientation():
+    foot, hole = _foot_m()
+    m = outline_mesh(foot, 0.02, holes=[hole], h=0.01, nz=3, cells="hex")
+    assert isinstance(m, skfem.MeshHex)
+    b = skfem.Basis(m, skfem.ElementHex1(), intorder=3)
+    assert np.all(b.dx > 0)
+    assert b.dx.sum() == pytest.approx((_poly_area(foot) - _poly_area(hole)) * 0.02, rel=1e-12)
+    top, bot = top_nodes(m), bottom_nodes(m)
+    assert len(top) == len(bot) == m.p.shape[1] // 4
+
+
+def test_self_intersecting_polygon_is_refused_by_the_mesher():
+    with pytest.raises(ValueError, match="crosses itself"):
+        outline_mesh_2d([[0, 0], [0.1, 0.05], [0.1, 0], [0, 0.03]], h=0.01)
