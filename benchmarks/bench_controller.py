@@ -2,7 +2,7 @@
 
 Same figures as ``softsole bench``: the paper's plan driven by the kinematic
 spring-sole test plant; prints the step's median/p99 and the per-block split.
-Aim (issue 4): median <= 500 us, p99 <= 1.5 ms on the CI machine.
+Aim: median <= 500 us, p99 <= 1.5 ms on the CI machine.
 """
 import argparse
 import json

@@ -3,7 +3,7 @@
 For each (scenario, sole) it runs the first ``SIM_SECONDS`` of the walk (standing
 hold, the first weight transfer) and prints the RTF (simulated s / wall s) and
 where the loop's time goes (physics, controller, sensor and ground-truth reads).
-Aims (issue 5): RTF >= 1 with the bed sole on flat ground, >= 0.5 on gravel.
+Aims: RTF >= 1 with the bed sole on flat ground, >= 0.5 on gravel.
 Whole walks' RTFs are in each run's summary.json (``softsole walk``/``ablation``).
 
 Run: ``.venv/bin/python benchmarks/bench_loop.py`` (about a minute).

@@ -36,7 +36,7 @@ with, by default (:class:`ServoGains`),
   3000 N·m/rad, the first default) the ankle-roll servos deflect ~24 mrad as the
   weight moves in double support and the ``open_loop`` mode falls on flat ground
   with the bed sole; it walks from ``0.01 rad`` on and falls at ``0.02 rad``
-  (measured with ``paper_flat``, see the issue notes). The value was chosen from
+  (measured with ``paper_flat``, see ``docs/cosim.md``). The value was chosen from
   the drive stiffness above, and the sensitivity is reported, not hidden;
 - ``Kd_i = 2 * damping_ratio * sqrt(Kp_i * I_i)``, ``damping_ratio = 1``, with
   ``I_i`` the inertia about the joint axis (half-sitting) of what the joint moves:
@@ -66,7 +66,7 @@ from __future__ import annotations
 import math
 import sys
 
-sys.exudynFast = True  # the fast module (no range checks): 1.6-1.8x faster (field notes)
+sys.exudynFast = True  # the fast module (no range checks): 1.6-1.8x faster (measured, 2 cores)
 
 from dataclasses import dataclass  # noqa: E402
 

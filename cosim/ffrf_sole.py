@@ -6,7 +6,7 @@ frame: origin at the centre of the foam's top face (where it is bonded to the ri
 foot), x forward, y left, z up; the foam occupies z ∈ [−H, 0] in that frame (the mesh
 of :func:`sole_fem.mesh.box_mesh`). The FFRF rigid node therefore *is* the sole frame,
 and the foot is joined to it rigidly (a ``GenericJoint`` on ``MarkerNodeRigid`` of the
-body's rigid node: field notes, ~5× cheaper than averaging the top nodes).
+body's rigid node: measured ~5× cheaper than averaging the top nodes).
 
 Mode basis (all with the top face clamped to the frame, so the frame carries the rigid
 motion and the top stays bonded to the foot):
@@ -22,7 +22,7 @@ motion and the top stays bonded to the foot):
    spread over the patch's bottom nodes by their tributary areas).
 
    Why the bottom is held in-plane: interface modes alone are ~10× too stiff in
-   compression (field notes); plain unit-load attachment modes with a free bottom, in
+   compression (measured); plain unit-load attachment modes with a free bottom, in
    contact with a penalty at every bottom node, still lock (K_zz 1.27× and the tilt
    stiffness ~2× too high with 231 modes): the penalty enforces nodal stick that the
    basis cannot represent. With stick, the bottom's in-plane displacement in the
@@ -42,7 +42,7 @@ spring-damper; the force is capped at μ F_n (Coulomb); after each step the anch
 moved so that the spring force does not exceed μ F_n (slip) and follows the patch when
 it is off the ground. This holds a standing foot with zero creep (a regularized
 velocity-based Coulomb law creeps at v ≈ v_ε · F_t / (μ F_n)), it is not GeneralContact
-friction (which hung the solver on position-only markers, field notes), and it needs no
+friction (which hung the solver on position-only markers when tried), and it needs no
 per-contact Python object. The force is a vectorised numpy function in the
 ``forceUserFunction`` of an ``ObjectGenericODE2`` on the sole's two nodes, with an
 analytic Jacobian (Bᵀ K B, the contact stiffness mapped through the patch-point
@@ -90,7 +90,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-sys.exudynFast = True  # noqa: E402  (field notes: 1.6-1.8x faster)
+sys.exudynFast = True  # noqa: E402  (measured: 1.6-1.8x faster)
 
 __all__ = [
     "FFRFSoleConfig",

@@ -14,7 +14,7 @@ Physics
   on the light hand/finger links (up to ~1000 rad/s) and the contact (foam sole
   ~170 rad/s, rigid sole ~700 rad/s vertical modes); the implicit scheme is stable
   there with ω h ≤ 1 and damps the unresolved finger modes numerically, while the
-  foam mode is resolved with ~37 steps per period. The field notes found explicit
+  foam mode is resolved with ~37 steps per period. Prototypes found explicit
   schemes unstable above 1e-4 s. The step-size study in ``benchmarks/
   bench_simulation.py`` (squatting from the placement, against h = 0.25 ms): COM
   within 1.5 mm at 1 ms and 0.6 mm at 0.5 ms, i.e. first order, as expected from the
@@ -33,7 +33,7 @@ Physics
   that within the step the contact force ``Q0 - K (q - q0) - D (q̇ - q̇0)`` is
   implicit and its Jacobian exact for the step's contact set. Why: Exudyn's
   ``GeneralContact`` costs ~16 µs per kinematic-tree marker per Newton iteration
-  (field notes: 2 × 84 markers would be ~3 ms per iteration) and friction on
+  (measured: 2 × 84 markers would be ~3 ms per iteration) and friction on
   position markers hung its solver; a Python force user function is called at every
   Newton iteration and ~80 times per numerical Jacobian. The linearly implicit
   coupling calls Python once per step and keeps the stiff contact stable at 1 ms;

@@ -13,7 +13,7 @@ K_grid = Σ T_iᵀ diag(k_t, k_t, k_n) T_i with u_i = t + θ × r_i, so
     K_rxrx = Σ k_n y² + H² Σ k_t, K_ryry = Σ k_n x² + H² Σ k_t,
     K_rzrz = Σ k_t (x² + y²).
 
-Calibration (method.md §7 — vertical springs carry roll and pitch, tangential springs
+Calibration (``docs/cosim.md`` — vertical springs carry roll and pitch, tangential springs
 shear and yaw): uniform weights cannot match the FEM exactly (the FEM's bonded edges
 are softer than a uniform spring bed: K_ry(FEM) ≈ 0.98 k_z I_yy / A), so each family
 gets a quadratic weight profile,

@@ -30,7 +30,7 @@ from .material import Material
 from .mesh import bottom_nodes, top_nodes
 
 #: Quadrature order for trilinear hexes: 2×2×2 Gauss points give the same K as the
-#: default rule (field notes) at about 1/9 of the cost; 3 is the smallest order skfem
+#: default rule (measured) at about 1/9 of the cost; 3 is the smallest order skfem
 #: maps to that rule.
 HEX_INTORDER = 3
 

@@ -1,4 +1,4 @@
-"""J(μ0) = ∂μ/∂δ of the preloaded, contacting sole (paper §V; method.md §4).
+"""J(μ0) = ∂μ/∂δ of the preloaded, contacting sole (paper §V; ``docs/sole_model.md``).
 
 Coordinates (see :mod:`sole_fem.contact`):
 

@@ -3,7 +3,7 @@
 Importing this module must not import scikit-fem (or anything heavy): the controller
 only needs the serializable numbers below, produced offline by the FEM.
 
-Frames, points and signs (see ``shared/design/method.md`` §4):
+Frames, points and signs (see ``docs/sole_model.md``):
 
 - Sole frame: origin at the **centre of the sole's top face** (where the foam is
   bonded to the rigid foot, the robot's ``r_sole`` / ``l_sole`` frame), x forward,
@@ -253,7 +253,7 @@ class SoleModel:
         return float(np.clip(ratio ** float(fitted["exponent"]), fitted["kf_min"], fitted["kf_max"]))
 
     def J_at(self, fz: float, phase: str) -> np.ndarray:
-        """J(F_z) = J(μ0) · blockdiag(I₃, k_f(F_z) I₃) (method.md §4)."""
+        """J(F_z) = J(μ0) · blockdiag(I₃, k_f(F_z) I₃) (``docs/sole_model.md``)."""
         k = self.kf(fz, phase)
         return self.J @ np.diag([1.0, 1.0, 1.0, k, k, k])
 

@@ -1,4 +1,4 @@
-"""Reaction-force (admittance) control of each foot (paper §V, method.md §4).
+"""Reaction-force (admittance) control of each foot (paper §V, ``docs/controller.md`` §4).
 
 Per foot in contact, the sole-frame pose offset δ = [p_x, p_y, p_z, θ_x, θ_y, θ_z]
 (m, rad) of the foot from its reference pose is driven by

@@ -1,4 +1,4 @@
-"""ZMP-force distribution (paper §IV, ``shared/design/method.md`` §3).
+"""ZMP-force distribution (paper §IV, ``docs/controller.md`` §3).
 
 Splits the commanded whole-body ZMP and the LIPM net force
 F = M (ω²(x_c − x_z), ω²(y_c − y_z), g) between the feet, enforcing the support
@@ -104,7 +104,7 @@ def _rot(yaw: float) -> np.ndarray:
 
 
 def split_double_support(zmp, p_R, p_L, total_fz: float):
-    """Ankle-torque-minimizing split of (ZMP, F_z) between two feet (method.md §3).
+    """Ankle-torque-minimizing split of (ZMP, F_z) between two feet (``docs/controller.md`` §3).
 
     zmp, p_R, p_L: world 2-vectors (m), the ZMP and the sole centres; total_fz (N).
     Returns (fz_R, fz_L, cop_R, cop_L) with cop_* world 2-vectors (m). No projection

@@ -3,7 +3,7 @@
 This is the only channel from the (real or simulated) robot into
 ``walking_control``: nothing else of the plant's state may be read.
 
-Conventions (see ``shared/design/architecture.md``):
+Conventions (see ``docs/layout.md``):
 
 - Joint vectors are in the Pinocchio model's joint order
   (``walking_control.robot_model.JOINT_NAMES``), radians and rad/s.

@@ -1,5 +1,5 @@
 """Walking pattern generator: footstep plan → ZMP reference → COM by preview control,
-plus swing-foot trajectories (paper §VI-A, method.md §5; Kajita et al., ICRA 2003).
+plus swing-foot trajectories (paper §VI-A, ``docs/controller.md`` §5; Kajita et al., ICRA 2003).
 
 World frame W: x forward, y left, z up, ground at z = 0. A foot pose is that of its
 sole frame (centre of the sole, the ``r_sole`` / ``l_sole`` frame), given as

@@ -1,4 +1,4 @@
-"""ZMP-COM tracking (paper §III, ``shared/design/method.md`` §2).
+"""ZMP-COM tracking (paper §III, ``docs/controller.md`` §2).
 
 The linear inverted pendulum with a lagging ZMP, one horizontal axis at a time
 (everything on x repeats on y):
@@ -167,7 +167,7 @@ def pole_placement_gains(poles, omega: float, tp: float) -> tuple[np.ndarray, fl
     """Closed-form gains placing the four poles of the augmented closed loop.
 
     Matches λ⁴ + (1 + k_r3)/T_p λ³ − ω²(T_p + k_r2)/T_p λ² − ω²(1 + k_r1 + k_r3)/T_p λ
-    − k_i ω²/T_p to Π (λ − λ_j) (method.md §2):
+    − k_i ω²/T_p to Π (λ − λ_j) (``docs/controller.md`` §2):
 
         k_r3 = −T_p e1 − 1,  k_r2 = −T_p (1 + e2/ω²),
         k_r1 = T_p e3/ω² − 1 − k_r3,  k_i = −T_p e4/ω²
