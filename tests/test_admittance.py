@@ -37,7 +37,7 @@ def _run(adm, sole, mu0, mu_target, phase, dt, n, gain=1.0):
     return np.array(errs)
 
 
-def test_jacobian_signs_match_method_md():
+def test_jacobian_signs_match_docs_sole_model():
     J = _sole().J
     assert J[2, 2] < 0 and J[3, 4] > 0 and J[4, 3] < 0
 

@@ -12,7 +12,7 @@ SOURCES = [p for d in ("sole_fem", "walking_control", "cosim", "benchmarks", "ex
 SOURCES += [ROOT / "README.md", ROOT / "pyproject.toml", ROOT / "Makefile"]
 
 #: references to documents that are not in the repository
-OUTSIDE = re.compile(r"shared/design|/work/shared|\.\./shared|(?<![\w/])method\.md|architecture\.md|"
+OUTSIDE = re.compile(r"shared/design|/work/shared|\.\./shared|(?<![\w/])method[._]md|architecture\.md|"
                      r"field[- ]notes|H\d+ report|issue notes?\b|\(issue \d+\)|style\.md", re.IGNORECASE)
 
 

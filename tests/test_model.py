@@ -45,7 +45,7 @@ def test_from_K6_chain_rule_rows_and_finite_differences():
     np.testing.assert_allclose(J, J_fd, rtol=1e-6, atol=1e-6 * np.abs(J).max())
 
 
-def test_sign_conventions_of_method_md():
+def test_sign_conventions_of_docs_sole_model():
     s = SoleModel.default()
     assert s.J[2, 2] < 0  # pushing down raises F_z
     assert s.J[3, 4] > 0  # toe down moves the CoP forward
