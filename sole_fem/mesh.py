@@ -113,11 +113,6 @@ def _rings_of(outline, holes):
     return Outline.from_rings(rings, where="outline", shell_index=0)
 
 
-def _polygon_area(poly: np.ndarray) -> float:
-    x, y = poly[:, 0], poly[:, 1]
-    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
-
-
 #: Maximum triangle area in units of (edge length)²: with Triangle's quality
 #: refinement (minimum angle 30°) this gives a mean edge close to the target (measured).
 _AREA_PER_EDGE2 = 0.65

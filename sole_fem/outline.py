@@ -243,7 +243,7 @@ def read_outline(path, units: str = "mm") -> Outline:
     """The outline in the file ``path`` (``.svg``, ``.dxf`` or ``.csv``), coordinates in
     ``units`` (see module docstring), checked and in normal form (m)."""
     path = Path(path)
-    scale = _unit_scale(units)
+    _unit_scale(units)  # refuse unknown units before reading
     if not path.is_file():
         raise ValueError(f"outline file {str(path)!r} does not exist")
     suffix = path.suffix.lower()
