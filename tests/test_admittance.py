@@ -6,6 +6,8 @@ import pytest
 
 from sole_fem.model import SoleModel
 from walking_control.admittance import (
+    cop_loop_radius,
+    critical_gain,
     AdmittanceConfig,
     AdmittanceController,
     FootAdmittance,
@@ -58,9 +60,12 @@ def test_error_decays_at_rate_lambda_a():
     assert np.all(np.abs(adm.rate) < np.asarray(cfg.rate_limit))  # clamps did not bind
 
 
+PAPER = -200.0  # the paper's pole (1/s): λ_a dt = −1 at 200 Hz
+
+
 def test_paper_rate_is_dead_beat_at_200_hz_in_dsp():
     sole = _sole()
-    adm = FootAdmittance(sole)
+    adm = FootAdmittance(sole, AdmittanceConfig(lambda_a=PAPER))
     mu0 = np.array([0.0, 0.0, 0.8 * FZ0, 0.0, 0.0, 0.0])  # k_f = 0.8 in DSP
     target = np.array([3.0, 1.0, 0.85 * FZ0, 0.004, 0.003, -0.02])
     errs = _run(adm, sole, mu0, target, "dsp", 0.005, 3)
@@ -69,7 +74,7 @@ def test_paper_rate_is_dead_beat_at_200_hz_in_dsp():
 
 def test_model_mismatch_still_converges_geometrically():
     sole = _sole()
-    adm = FootAdmittance(sole)
+    adm = FootAdmittance(sole, AdmittanceConfig(lambda_a=PAPER))
     mu0 = np.array([0.0, 0.0, FZ0, 0.0, 0.0, 0.0])
     target = mu0 + np.array([1.0, 1.0, 5.0, 0.002, 0.002, 0.01])
     errs = _run(adm, sole, mu0, target, "ssp", 0.005, 10, gain=1.3)  # plant 30 % stiffer
@@ -183,7 +188,7 @@ def _linear_sole_loop(sole, cfg, w_start, mu_target, phase, n):
 
 def test_paper_law_cop_loop_diverges_on_a_linear_sole_at_low_load():
     sole = _sole(coupled=False)
-    cfg = AdmittanceConfig(rate_limit=(10.0,) * 6, offset_limit=(1.0,) * 6)
+    cfg = AdmittanceConfig(lambda_a=PAPER, rate_limit=(10.0,) * 6, offset_limit=(1.0,) * 6)
     for fz, grows in ((80.0, True), (FZ0, False)):
         w = np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0])
         target = np.array([0.0, 0.0, fz, 0.001, 0.0, 0.0])  # move the CoP 1 mm forward
@@ -201,7 +206,7 @@ def test_state_jacobian_is_dead_beat_on_a_linear_sole_at_any_load():
     law = {"paper": {"kf_min": 0.5, "kf_max": 1.5, "kf_ssp": 0.9},
            "fitted": {"kind": "power", "exponent": -1.0, "kf_min": 1e-3, "kf_max": 1e3}}
     sole = SoleModel.from_K6(K6, FZ0, 0.224, 0.13, 0.02, fz_law=law)  # k_f = F_z0/F_z: k_τ = 1
-    cfg = AdmittanceConfig(jacobian="state", rate_limit=(10.0,) * 6, offset_limit=(1.0,) * 6)
+    cfg = AdmittanceConfig(lambda_a=PAPER, jacobian="state", rate_limit=(10.0,) * 6, offset_limit=(1.0,) * 6)
     for fz in (30.0, 80.0, FZ0, 350.0):
         cop = np.array([0.03, -0.02])
         w = np.array([2.0, -1.0, fz, cop[1] * fz, -cop[0] * fz, 0.1])
@@ -214,3 +219,28 @@ def test_state_jacobian_is_dead_beat_on_a_linear_sole_at_any_load():
         assert r1 < 0.15 and r2 < 2 * r1**2 + 1e-9 and r3 < 1e-4
     with pytest.raises(ValueError, match="jacobian"):
         AdmittanceConfig(jacobian="exact").validate()
+
+
+def test_loop_radius_matches_the_closed_forms():
+    """No lag, no delay: the error shrinks by |1 − g r| per tick; one extra tick of delay:
+    z² − z + g r = 0, stable iff g r < 1."""
+    for g, r in ((1.0, 1.0), (0.25, 0.7), (1.0, 2.5), (0.5, 3.9)):
+        assert cop_loop_radius(g, r) == pytest.approx(abs(1.0 - g * r), abs=1e-12)
+    assert cop_loop_radius(0.99, 1.0, delay_ticks=1) < 1.0 < cop_loop_radius(1.01, 1.0, delay_ticks=1)
+    assert critical_gain(1.0, 1) == pytest.approx(1.0, rel=1e-9)
+    assert critical_gain(0.5) == pytest.approx(4.0, rel=1e-9)  # |1 − g r| = 1 at g r = 2
+    # a lag and more dead time only shrink the stable range
+    assert critical_gain(1.0, 2, 0.02) < critical_gain(1.0, 1, 0.02) <= critical_gain(1.0, 0, 0.02)
+
+
+def test_the_default_pole_keeps_a_margin_where_the_papers_has_none():
+    """On a plant with two extra ticks of dead time and a 20 ms lag (the order of what the
+    co-simulated robot shows, cosim.admittance_ident), the paper's λ_a dt = −1 needs the
+    robot to be at most 0.53 as stiff as the model; the default −50 s⁻¹ allows 2.1."""
+    dt = 0.005
+    g_paper, g_default = 200.0 * dt, -AdmittanceConfig().lambda_a * dt
+    gc = critical_gain(1.0, 2, 0.02, dt)
+    assert 0.5 < gc < 0.56
+    assert g_paper > gc and g_default * 2.0 < gc
+    with pytest.raises(ValueError, match="ratio"):
+        critical_gain(-0.3)

@@ -11,7 +11,7 @@ def test_bench_json_has_step_and_block_figures(capsys):
     r = json.loads(capsys.readouterr().out)
     step = r["controller_step_us"]
     assert 0 < step["median"] <= step["p99"] <= step["max"]
-    assert set(r["blocks_us"]) == {"wpg", "observer", "zmp_com", "distribution", "admittance", "wbc", "log"}
+    assert set(r["blocks_us"]) == {"safety", "observer_wpg", "zmp_com", "distribution", "admittance", "wbc", "log"}
     blocks = sum(v["median"] for v in r["blocks_us"].values())
     # the blocks account for the step (medians of parts vs median of the whole: loose)
     assert 0.3 * step["median"] < blocks < 3.0 * step["median"]

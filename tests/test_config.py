@@ -3,16 +3,45 @@ import dataclasses
 
 import pytest
 
-from walking_control.config import ControllerConfig
+from walking_control.config import PRESETS, ControllerConfig, controller_preset
 
 
-def test_defaults_are_the_papers():
-    c = ControllerConfig()
-    c.validate()
-    assert c.admittance.lambda_a == -200.0
+def test_the_paper_preset_is_the_papers():
+    c, name = controller_preset("paper")
+    assert name == "paper"
+    assert c.admittance.lambda_a == -200.0 and c.admittance.jacobian == "nominal"
+    assert c.controller.kf_law == "paper"
+    assert c.wpg.online is False and c.odometry.anchors == "plan"
+    assert c.observer.sole_deflection is False and c.zmp_com.adapt_gains is False
     assert tuple(c.zmp_com.poles) == (-4.0, -4.0, -3.0) and c.zmp_com.omega_pole
     assert c.zmp_com.tp == 0.11 and c.zmp_com.window == 0.4
     assert c.controller.dt == 0.005 and c.zmp_com.com_height == 0.78
+
+
+def test_the_default_preset_differs_from_the_paper_only_where_documented():
+    default, name = controller_preset(None)
+    assert name == "default" and default == ControllerConfig()
+    paper, _ = controller_preset("paper")
+    differ = {(sec, key) for sec, table in default.to_dict().items() for key, v in table.items()
+              if paper.to_dict()[sec][key] != v}
+    assert differ == {("controller", "kf_law"), ("wpg", "online"), ("odometry", "anchors"),
+                      ("observer", "sole_deflection"), ("admittance", "lambda_a"),
+                      ("tp_estimator", "enabled")}
+    assert default.admittance.lambda_a == -50.0 and default.controller.kf_law == "fitted"
+    # the gains of the paper stay the default's
+    assert tuple(default.zmp_com.poles) == (-4.0, -4.0, -3.0) and default.zmp_com.tp == 0.11
+
+
+def test_controller_preset_refuses_unknown_names(tmp_path):
+    assert PRESETS == ("default", "paper")
+    with pytest.raises(ValueError, match="controller 'fast' is unknown"):
+        controller_preset("fast")
+    with pytest.raises(ValueError, match="unknown"):
+        controller_preset(str(tmp_path / "missing.toml"))
+    f = tmp_path / "mine.toml"
+    f.write_text("[admittance]\nlambda_a = -30.0\n")
+    c, name = controller_preset(str(f))
+    assert c.admittance.lambda_a == -30.0 and name == str(f)
 
 
 def test_toml_round_trip_preserves_every_value(tmp_path):

@@ -96,17 +96,28 @@ def test_log_has_every_signal_one_row_per_tick(runs):
     np.testing.assert_allclose(L["q_cmd"], cmds)
 
 
-def test_nan_sensor_is_a_clear_error_and_commands_nothing(sole):
+def test_nan_sensor_is_bridged_never_commanded_and_logged(sole):
+    """A NaN encoder is replaced by its last command, a NaN F/T by its last reading: the
+    command stays finite, the tick is logged with the channel's flag and the event is
+    recorded; a malformed reading (wrong shape) is still a clear error."""
+    from walking_control.safety import FLAGS
+
     c = Controller(FootstepPlan.paper(), sole, "closed_loop")
     plant = KinematicPlant(c.model, sole)
     c.step(plant.sensors(c.q_command, 0.0), 0.0)
-    q_before = c.q_command
     s = plant.sensors(c.q_command, 0.005)
     s.q[5] = np.nan
-    with pytest.raises(ValueError, match="non-finite value"):
-        c.step(s, 0.005)
-    np.testing.assert_array_equal(c.q_command, q_before)
-    assert len(c.log["t"]) == 1
+    s.ft_left[:] = np.nan
+    q = c.step(s, 0.005)
+    assert np.all(np.isfinite(q)) and np.all(np.isfinite(c.q_command))
+    L = c.log
+    assert int(L["sensor_flags"][1]) == FLAGS["encoders"] | FLAGS["ft_left"]
+    assert np.all(np.isfinite(L["com_meas"][1])) and L["mode_code"][1] == 0  # bridged, still nominal
+    assert any(e["event"] == "sensor_rejected" and "encoder(s) [5]" in e["reason"] for e in c.events)
+    s = plant.sensors(c.q_command, 0.010)
+    s.q = s.q[:10]
+    with pytest.raises(ValueError, match="shape"):
+        c.step(s, 0.010)
 
 
 def test_footstep_beyond_leg_reach_is_rejected_at_construction(sole):

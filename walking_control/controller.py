@@ -240,6 +240,7 @@ class Controller:
         self.guard = SensorGuard(self.model, cfg.safety, mass, self.dt, cfg.zmp_com.gravity)
         self.supervisor = Supervisor(cfg.safety, self.dt)
         self._qp_ok = True
+        self._contact_prev = (True, True)
         self._pending = None  # a swing not yet felt landing (offline pattern)
         # command-world offsets (online pattern): per foot the SE3 H_i with
         # X_cmd_i = H_i · X_ref_i; held on the ground, interpolated over a swing
@@ -247,6 +248,8 @@ class Controller:
         self._H_liftoff = [pin.SE3.Identity(), pin.SE3.Identity()]
         self._X_cmd = [None, None]
         self._swinging = [False, False]
+        self._M = None
+        self._m_alpha = 1.0 - math.exp(-self.dt / 0.05)
         self._landed = 0      # footsteps landed so far
         self._t_first = None
         self._SE3 = pin.SE3
@@ -379,13 +382,20 @@ class Controller:
         X_cmd_i = H_i · X_ref_i: on the ground H_i is held — set at touchdown so that
         the landed foot's command does not jump (H = X_cmd(before) · X_ref(anchor)⁻¹);
         over a swing it moves (quintic in the swing's progress) from its value at
-        lift-off to the stance foot's offset M = X_cmd_st · X_act_st⁻¹ (command against
-        the estimated actual sole pose), so that the foot lands at its planned *world*
-        pose relative to where the stance foot really is (``odometry.swing_target =
-        "stance"``; "world" ends the swing at H = identity instead)."""
+        lift-off to the offset of the command against the estimate at the body,
+        M = B_cmd · B_act⁻¹ (the QP's commanded floating base against the observer's,
+        low-passed over 50 ms), so that the swing leg — which follows its command —
+        puts the foot at its planned *world* pose relative to where the body really is
+        (``odometry.swing_target = "body"``; "world" ends the swing at H = identity)."""
         pin = self._pin
         X = [X_R, X_L]
         side, progress = self.live.swing()
+        # command world against the estimated world at the body: M = B_cmd · B_act⁻¹,
+        # low-passed (the IMU's orientation noise would shake the swing foot)
+        B_cmd = pin.XYZQUATToSE3(self.wbc.q[:7])
+        B_act = pin.XYZQUATToSE3(obs.q[:7])
+        M_now = B_cmd * B_act.inverse()
+        self._M = M_now if self._M is None else self._M * pin.exp6(self._m_alpha * pin.log6(self._M.inverse() * M_now))
         for i, name in enumerate(("right", "left")):
             swinging = side == name
             if touchdown == i + 1 and self._X_cmd[i] is not None:
@@ -394,12 +404,7 @@ class Controller:
                 self._H_liftoff[i] = self._H[i]
             self._swinging[i] = swinging
             if swinging:
-                st = 1 - i
-                if self.config.odometry.swing_target == "stance" and self._X_cmd[st] is not None:
-                    X_act = pin.SE3(obs.R_sole[st], obs.p_sole[st])
-                    M = self._X_cmd[st] * X_act.inverse()
-                else:
-                    M = pin.SE3.Identity()
+                M = self._M if self.config.odometry.swing_target == "body" else pin.SE3.Identity()
                 s = _quintic_s(progress)
                 H0 = self._H_liftoff[i]
                 self._H[i] = H0 * pin.exp6(s * pin.log6(H0.inverse() * M))
@@ -502,8 +507,14 @@ class Controller:
         pose_R, pose_L = ref.pose("right"), ref.pose("left")
         dist = self.distributor.distribute(zmp_cmd, com_for_force, ref.phase, ref.stance, pose_R, pose_L)
         mu_c_R, mu_c_L = self._mu_top(dist.mu_R), self._mu_top(dist.mu_L)
+        #: the ZMP commanded this tick (after the support projection), world x, y (m)
+        self.zmp_command = dist.zmp
         # ZMP lag: the command applied over the last tick against the ZMP measured now
-        tp = self.tp_estimator.update(dist.zmp, obs.zmp, obs.zmp_valid)
+        # (after the start-up blend: its COM target is not the pattern's)
+        started = self._t_first is not None and t - self._t_first >= cfg.controller.startup_blend_time
+        contact = (bool(obs.contact[0]), bool(obs.contact[1]))
+        switch, self._contact_prev = contact != self._contact_prev, contact
+        tp = self.tp_estimator.update(dist.zmp, obs.zmp, obs.zmp_valid and started, switch)
         if cfg.zmp_com.adapt_gains and closed and abs(tp - self.tracker.tp) > 0.02 * self.tracker.tp:
             self.tracker.set_tp(tp)
         T4 = time.perf_counter()

@@ -32,6 +32,22 @@ co-simulation (``softsole bench``, ``tests/test_controller.py``). Model:
   (rotated by φ) and angular velocity (backward difference), ankle F/T = each foot's
   wrench moved to the sensor frame.
 
+Two test hooks, each a known disturbance for a stabilizer test:
+
+- ``landing_offsets = {("r" | "l", n): (dx, dy)}``: the n-th touchdown (1-based) of that
+  foot lands (dx, dy) (m, world) away from where it was commanded — the offset grows while
+  the foot comes down from 3 ``contact_height`` to the contact height — and stays there
+  while it is on the ground: the leg's joints are deflected (a leg IK puts the sole frame at the
+  commanded pose moved by (dx, dy)) and the encoders read the deflected angles — a foot
+  pushed aside by a stone while the body stays where it was commanded (the initial stance
+  is each foot's first touchdown). ``landings`` lists every touchdown (foot, time, x, y
+  of its sole frame, m).
+- ``zmp_lag = T`` (s): the net ground reaction passes through a ZMP that follows the
+  ZMP *command* given in ``sensors(..., zmp_command=u)`` as a first-order lag of time
+  constant T, ``z_{k+1} = a z_k + (1 − a) u_k``, a = exp(−dt/T), instead of the ZMP of
+  the commanded motion (z on the ground plane) — a plant whose ZMP lag is known (the T_p
+  estimate's test; with ``settle_time = 0`` the feet's wrenches pass exactly through z).
+
 Simplifications, on purpose: the soles are linear (no lift-off of part of a sole, CoP
 not confined to the footprint), the dynamics are the LIPM's (no angular momentum), and
 the displacement is first order. This plant checks the wiring, signs and convergence of
@@ -68,7 +84,8 @@ class KinematicPlant:
 
     def __init__(self, model, sole=None, mass: float | None = None, ground_z: float = -0.02,
                  contact_height: float = 0.005, dt: float = 0.005, gravity: float = 9.81,
-                 accel_cutoff_hz: float = 20.0, settle_time: float = 0.05):
+                 accel_cutoff_hz: float = 20.0, settle_time: float = 0.05, landing_offsets=None,
+                 zmp_lag: float | None = None):
         import pinocchio as pin
 
         if sole is None:
@@ -89,6 +106,20 @@ class KinematicPlant:
         self._beta = 1.0 if settle_time <= 0 else 1.0 - math.exp(-self.dt / settle_time)
         f = {n: model.getFrameId(n) for n in ("r_sole", "l_sole", "r_ankle_ft", "l_ankle_ft", "pelvis_imu")}
         self._f = f
+        self.landing_offsets = dict(landing_offsets or {})
+        for (key, n), off in self.landing_offsets.items():
+            if key not in ("r", "l") or not (isinstance(n, int) and n >= 1) or len(off) != 2:
+                raise ValueError("landing_offsets maps ('r' | 'l', n >= 1) to (dx, dy) in m")
+        if zmp_lag is not None and not (math.isfinite(zmp_lag) and zmp_lag > 0):
+            raise ValueError(f"zmp_lag must be a positive time constant in s, got {zmp_lag!r}")
+        self._lag_a = None if zmp_lag is None else math.exp(-self.dt / zmp_lag)
+        self._push_height = 3.0 * self.contact_height  # a landing offset grows below this
+        from walking_control.robot_model import JOINT_NAMES
+
+        legs = {"r": "R_", "l": "L_"}
+        self._leg_v = {k: np.array([6 + i for i, n in enumerate(JOINT_NAMES)
+                                    if n.startswith(p) and ("HIP" in n or "KNEE" in n or "ANKLE" in n)])
+                       for k, p in legs.items()}
         self._X_s_ft = {}
         for key in ("r", "l"):
             Fs, Ff = model.frames[f[f"{key}_sole"]], model.frames[f[f"{key}_ankle_ft"]]
@@ -106,6 +137,13 @@ class KinematicPlant:
         self.eps = np.zeros(6)
         self.contact = {"r": False, "l": False}
         self.wrench = {"r": np.zeros(6), "l": np.zeros(6)}
+        self._n_landings = {"r": 0, "l": 0}
+        self._airborne = {"r": True, "l": True}
+        self._full_offset = {"r": (0.0, 0.0), "l": (0.0, 0.0)}
+        self._logged = {"r": False, "l": False}
+        self._offset = {}          # foot -> (dx, dy) while it is deflected
+        self.landings: list = []   # (foot, t, x, y) of every footprint
+        self._zmp_lagged = None
 
     # ------------------------------------------------------------------ statics
     def _solve(self, feet: dict, O: np.ndarray, W_net: np.ndarray):
@@ -132,11 +170,60 @@ class KinematicPlant:
     def _wrenches(self, parts: dict, eps: np.ndarray) -> dict:
         return {key: -self.K6 @ (d0 + T @ eps) for key, (d0, T) in parts.items()}
 
-    def sensors(self, q, t: float) -> SensorReadings:
-        """Readings of the plant at commanded configuration ``q`` (nq,), time ``t`` (s)."""
+    def _deflect(self, q: np.ndarray) -> np.ndarray:
+        """The commanded configuration with each deflected leg's joints moved so that its
+        sole frame sits at the commanded pose shifted by the foot's landing offset."""
+        pin = self._pin
+        model, data = self.model, self.data
+        if not self._offset:
+            return q
+        pin.framesForwardKinematics(model, data, q)
+        targets = {}
+        for key, (dx, dy) in self._offset.items():
+            M = data.oMf[self._f[f"{key}_sole"]]
+            targets[key] = pin.SE3(M.rotation, M.translation + np.array([dx, dy, 0.0]))
+        qa = q.copy()
+        for _ in range(6):
+            pin.computeJointJacobians(model, data, qa)
+            pin.updateFramePlacements(model, data)
+            for key, target in targets.items():
+                fid = self._f[f"{key}_sole"]
+                err = pin.log6(data.oMf[fid].actInv(target)).vector
+                J = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL)[:, self._leg_v[key]]
+                qa[self._leg_v[key] + 1] += np.linalg.solve(J, err)
+        return qa
+
+    def sensors(self, q, t: float, zmp_command=None) -> SensorReadings:
+        """Readings of the plant at commanded configuration ``q`` (nq,), time ``t`` (s);
+        ``zmp_command`` (2,) (m): the controller's ZMP command, used with ``zmp_lag``."""
         pin = self._pin
         model, data = self.model, self.data
         q = np.asarray(q, dtype=float)
+        # touchdowns on the command, then the deflection of the legs that landed off
+        pin.framesForwardKinematics(model, data, q)
+        h0 = self._push_height
+        for key in ("r", "l"):
+            p = data.oMf[self._f[f"{key}_sole"]].translation
+            h = p[2] - self.rest_z
+            if h >= h0:
+                self._offset.pop(key, None)
+                self._airborne[key] = True
+                continue
+            if self._airborne[key]:  # coming down after a swing (or the first reading)
+                self._airborne[key] = False
+                self._n_landings[key] += 1
+                off = self.landing_offsets.get((key, self._n_landings[key]))
+                self._full_offset[key] = (0.0, 0.0) if off is None else (float(off[0]), float(off[1]))
+                self._logged[key] = False
+            # the push grows from h0 down to the contact height, then holds
+            frac = min(max((h0 - h) / (h0 - self.contact_height), 0.0), 1.0)
+            dx, dy = self._full_offset[key]
+            if dx or dy:
+                self._offset[key] = (frac * dx, frac * dy)
+            if h < self.contact_height and not self._logged[key]:
+                self._logged[key] = True
+                self.landings.append((key, float(t), float(p[0] + dx), float(p[1] + dy)))
+        q = self._deflect(q)
         com = np.array(pin.centerOfMass(model, data, q))
         pin.updateFramePlacements(model, data)
         self._coms = (self._coms + [com])[-3:]
@@ -146,9 +233,17 @@ class KinematicPlant:
         cdd = self._cdd
         w2 = self.g / max(com[2] - self.ground_z, 1e-3)
         zmp = com[:2] - cdd[:2] / w2
+        if self._lag_a is not None:
+            if self._zmp_lagged is None:
+                self._zmp_lagged = zmp.copy()
+            elif zmp_command is not None:
+                u = np.asarray(zmp_command, dtype=float)[:2]
+                self._zmp_lagged = self._lag_a * self._zmp_lagged + (1.0 - self._lag_a) * u
+            zmp = self._zmp_lagged.copy()
         self.zmp = zmp
         F = self.mass * np.array([w2 * (com[0] - zmp[0]), w2 * (com[1] - zmp[1]), self.g])
-        O = np.array([zmp[0], zmp[1], self.rest_z])
+        # the lagged ZMP is a point of the ground (where the observer measures the ZMP)
+        O = np.array([zmp[0], zmp[1], self.rest_z if self._lag_a is None else self.ground_z])
         W_net = np.concatenate([F, np.zeros(3)])
 
         cand = {}
@@ -182,14 +277,17 @@ class KinematicPlant:
         self.contact = {k: k in wr for k in ("r", "l")}
         self.wrench = {k: wr.get(k, np.zeros(6)) for k in ("r", "l")}
 
+        R_phi = np.asarray(pin.exp3(eps[3:]))
         ft = {}
         for key in ("r", "l"):
             w = self.wrench[key]
+            if key in wr:  # the sole's wrench is in the footprint's axes: turn it into the foot's
+                Rw = (R_phi @ cand[key][1]).T @ cand[key][3]
+                w = np.concatenate([Rw @ w[:3], Rw @ w[3:]])
             R_s_ft, p_s_ft = self._X_s_ft[key]
             f, tau = w[:3], w[3:]
             ft[key] = np.concatenate([R_s_ft.T @ f, R_s_ft.T @ (tau - np.cross(p_s_ft, f))])
 
-        R_phi = np.asarray(pin.exp3(eps[3:]))
         R_imu = R_phi @ data.oMf[self._f["pelvis_imu"]].rotation
         if self._q_prev is None:
             dq = np.zeros(model.nv - 6)

@@ -56,16 +56,16 @@ class OdometryConfig:
     anchors: "measured" — leg odometry (this module); "plan" — the paper: each foot is
         anchored at its planned footstep (the pattern's foot reference).
     swing_target: how a swing foot's whole-body target reaches its planned world pose
-        (online pattern only, ``Controller._command_world``): "stance" — relative to where
-        the stance foot really is (the command's offset at the stance foot is carried
-        over); "world" — the target itself, in the command's world.
+        (online pattern only, ``Controller._command_world``): "body" — relative to where
+        the body really is (the offset of the commanded floating base against the
+        estimated one is carried over); "world" — the target itself, in the command's world.
     """
 
     fz_on: float = 25.0
     fz_off: float = 10.0
     touchdown_window: float = 0.5
     anchors: str = "measured"
-    swing_target: str = "stance"
+    swing_target: str = "body"
 
     def validate(self) -> None:
         if self.anchors not in ANCHORS:
@@ -80,8 +80,8 @@ class OdometryConfig:
         w = self.touchdown_window
         if not (isinstance(w, (int, float)) and math.isfinite(w) and 0.0 <= w < 1.0):
             raise ValueError(f"odometry.touchdown_window must be in [0, 1), got {w!r}")
-        if self.swing_target not in ("stance", "world"):
-            raise ValueError(f"odometry.swing_target must be 'stance' or 'world', got {self.swing_target!r}")
+        if self.swing_target not in ("body", "world"):
+            raise ValueError(f"odometry.swing_target must be 'body' or 'world', got {self.swing_target!r}")
 
 
 @dataclass

@@ -263,7 +263,9 @@ class OnlinePattern:
         self.events.append(event)
         self._next_step = k + 1
         rest = [] if self._stop_requested else list(self.plan.steps[k + 1:])
-        self._stopped = self._stopped or self._stop_requested
+        if self._stop_requested and not self._stopped:
+            self._stopped = True
+            self.events.append({"t": t, "event": "safe_stop"})
         lead = (np.array([feet[_other(side)][0], feet[_other(side)][1]], dtype=float), side)
         x_keep = self._x.copy()
         self._rebuild(t, feet, rest, lead)
