@@ -3,6 +3,9 @@
 A reader never sees a half-written result, and a failed write leaves the previous file
 (or nothing) in place. Standard library only, so that every package — including
 ``walking_control``, which otherwise imports only ``sole_fem.model`` — can use it.
+
+``check_output_dir`` / ``check_output_file`` say, before any computation, whether an
+output path can be created and written (``sole_fem.errors.InputError`` if not).
 """
 from __future__ import annotations
 
@@ -50,3 +53,49 @@ def save_figure(fig, path, **savefig_kwargs) -> Path:
     with atomic_path(path) as tmp:
         fig.savefig(tmp, **savefig_kwargs)
     return Path(path)
+
+
+def _unwritable(what: str, path: Path, exc: OSError):
+    from .errors import InputError
+
+    reason = exc.strerror or str(exc)
+    return InputError(f"{what} {str(path)!r} cannot be created or written ({reason}); "
+                      "allowed: a path where you may write")
+
+
+def check_output_dir(path, what: str = "--out") -> Path:
+    """Make sure the folder ``path`` exists (created if needed) and is writable, before
+    any computation. Raises ``sole_fem.errors.InputError`` naming ``what`` otherwise
+    (an empty path, an existing file, a folder that cannot be created or written)."""
+    from .errors import InputError
+
+    if path is None or not str(path).strip():
+        raise InputError(f"{what} is empty; allowed: a folder path")
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"{what} {str(p)!r} is an existing file; allowed: a folder (new or existing)")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=p, prefix=".softsole-write-check.")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise _unwritable(what, p, exc) from None
+    return p
+
+
+def check_output_file(path, what: str = "--out") -> Path:
+    """Make sure the file ``path`` can be written (its folder is created if needed),
+    before any computation. Raises ``sole_fem.errors.InputError`` naming ``what``
+    otherwise (an empty path, an existing folder, a folder that cannot be written)."""
+    from .errors import InputError
+
+    if path is None or not str(path).strip():
+        raise InputError(f"{what} is empty; allowed: a file path")
+    p = Path(path)
+    if p.is_dir() or str(path).endswith(os.sep):
+        raise InputError(f"{what} {str(p)!r} is a folder; allowed: a file path")
+    check_output_dir(p.parent if str(p.parent) else ".", what=f"{what} folder")
+    if p.exists() and not os.access(p, os.W_OK):
+        raise InputError(f"{what} {str(p)!r} exists and is not writable")
+    return p

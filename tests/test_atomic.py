@@ -38,3 +38,22 @@ def test_save_figure_keeps_the_extension_for_the_format(tmp_path):
     path = save_figure(fig, tmp_path / "f.png", dpi=50)
     plt.close(fig)
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_output_paths_are_checked_before_any_work(tmp_path):
+    from sole_fem.atomic import check_output_dir, check_output_file
+    from sole_fem.errors import InputError
+
+    assert check_output_dir(tmp_path / "new" / "dir") == tmp_path / "new" / "dir"
+    assert (tmp_path / "new" / "dir").is_dir() and os.listdir(tmp_path / "new" / "dir") == []  # no probe left
+    (tmp_path / "file").write_text("x")
+    for bad, word in (("", "--out is empty"), (tmp_path / "file", "is an existing file"),
+                      (tmp_path / "file" / "x", r"cannot be created or written \(Not a directory\)"),
+                      ("/proc/softsole-nope", "cannot be created or written")):
+        with pytest.raises(InputError, match=word):
+            check_output_dir(bad)
+    assert check_output_file(tmp_path / "a" / "sole.json") == tmp_path / "a" / "sole.json"
+    with pytest.raises(InputError, match="is a folder"):
+        check_output_file(tmp_path / "a")
+    with pytest.raises(InputError, match="--model is empty"):
+        check_output_file(" ", what="--model")
