@@ -3,12 +3,27 @@
 Each package registers its own subcommands through a ``register(subparsers)``
 function; heavy imports happen inside the command handlers so that
 ``softsole --help`` stays fast.
+
+Exit status (:data:`EXIT_CODES`), mapped here once from what a command returns or
+raises (``sole_fem.errors``):
+
+- 0: done (for ``walk`` and ``demo``: the walk succeeded);
+- 1: the walk ran but failed its success criterion (it fell, did not finish the
+  plan, or ended too far from the plan's end);
+- 2: bad input (``InputError``, ``ValueError``, a wrong option), found before any
+  computation; one line naming the field and what is allowed;
+- 3: an internal or solver failure (``SolverError`` or any other exception; also a
+  walk stopped by one): one line, ``--debug`` prints the traceback;
+- 130 / 143: stopped by SIGINT / SIGTERM (the run folder is marked ``interrupted``).
 """
 from __future__ import annotations
 
 import argparse
 import importlib
 import sys
+import traceback
+
+from sole_fem.errors import InputError, SolverError
 
 # (module, register function). Each module adds its subparsers and sets
 # ``func`` (a callable taking the parsed args, returning an exit status).
@@ -21,9 +36,37 @@ REGISTRARS = [
     "sole_fem.compare_cli",
 ]
 
+EXIT_OK, EXIT_WALK_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+EXIT_SIGINT, EXIT_SIGTERM = 130, 143
+EXIT_CODES = {
+    EXIT_OK: "done (walk, demo: the walk succeeded)",
+    EXIT_WALK_FAILED: "the walk failed its success criterion (fell, plan not completed, final COM too far)",
+    EXIT_BAD_INPUT: "bad input, refused before any computation (one line names the field)",
+    EXIT_INTERNAL: "internal or solver failure (one line; --debug prints the traceback)",
+    EXIT_SIGINT: "stopped by SIGINT (Ctrl-C); the run folder is marked interrupted",
+    EXIT_SIGTERM: "stopped by SIGTERM; the run folder is marked interrupted",
+}
 
-class CliError(Exception):
+
+class CliError(InputError):
     """A user error: printed as one line, exit status 2."""
+
+
+def version() -> str:
+    """The installed softsole version ("unknown" when run from an uninstalled tree)."""
+    try:
+        from importlib.metadata import PackageNotFoundError, version as _v
+    except ImportError:  # pragma: no cover
+        return "unknown"
+    try:
+        return _v("softsole")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def _epilog() -> str:
+    lines = ["exit status:"] + [f"  {code:<4d}{text}" for code, text in EXIT_CODES.items()]
+    return "\n".join(lines)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -31,24 +74,67 @@ def build_parser() -> argparse.ArgumentParser:
         prog="softsole",
         description="Soft-soled humanoid walking: FEM sole stiffness, the Pajon et al. "
         "(Humanoids 2017) stabilizer, and an Exudyn co-simulation of an HRP-4-class robot.",
+        epilog=_epilog(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    parser.add_argument("--version", action="version", version=f"softsole {version()}")
+    parser.add_argument("--debug", action="store_true",
+                        help="on an internal or solver failure, print the traceback")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in REGISTRARS:
         importlib.import_module(name).register(sub)
+    for p in sub.choices.values():  # --debug also after the command name
+        if not any("--debug" in a.option_strings for a in p._actions):
+            p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                           help="on an internal or solver failure, print the traceback")
+        if p.epilog is None:
+            p.epilog = "exit status: 0 done, 1 walk failed, 2 bad input, 3 internal/solver failure, " \
+                       "130/143 interrupted (softsole --help)"
     return parser
 
 
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text
+
+
+def _close_folders(status: str, error: str) -> None:
+    from cosim.run_folder import close_open_folders
+
+    close_open_folders(status, error)
+
+
 def main(argv: list[str] | None = None) -> int:
+    from cosim import run_folder
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    run_folder.COMMAND = ["softsole", *argv]
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
+    name = f"softsole {args.command}"
     try:
         return int(args.func(args) or 0)
-    except (CliError, ValueError) as exc:
-        print(f"softsole {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    except (InputError, ValueError) as exc:
+        _close_folders("error", f"bad input: {_one_line(exc)}")
+        print(f"{name}: error: {_one_line(exc)}", file=sys.stderr)
+        if getattr(args, "debug", False):
+            traceback.print_exc()
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        _close_folders("interrupted", "KeyboardInterrupt")
+        print(f"{name}: interrupted", file=sys.stderr)
+        return EXIT_SIGINT
+    except Exception as exc:  # a solver or internal failure: one line, exit 3
+        _close_folders("error", f"{type(exc).__name__}: {_one_line(exc)}")
+        what = "solver failed" if isinstance(exc, SolverError) else f"internal error: {type(exc).__name__}"
+        print(f"{name}: {what}: {_one_line(exc)}"
+              + ("" if getattr(args, "debug", False) else " (--debug for the traceback)"), file=sys.stderr)
+        if getattr(args, "debug", False):
+            traceback.print_exc()
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover
