@@ -1,0 +1,76 @@
+"""The softsole entry point: --version, exit codes documented and mapped once."""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from cosim import cli
+from sole_fem.errors import InputError, SoftsoleError, SolverError
+
+
+def test_error_hierarchy_keeps_value_error_as_bad_input():
+    assert issubclass(InputError, ValueError) and issubclass(InputError, SoftsoleError)
+    assert issubclass(SolverError, RuntimeError) and issubclass(SolverError, SoftsoleError)
+    assert issubclass(cli.CliError, InputError)
+
+
+def test_version_and_help_document_the_exit_codes(capsys):
+    with pytest.raises(SystemExit) as info:
+        cli.main(["--version"])
+    assert info.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith("softsole ") and out.strip() != "softsole"
+    with pytest.raises(SystemExit):
+        cli.main(["--help"])
+    out = capsys.readouterr().out
+    for code in ("0 ", "1 ", "2 ", "3 ", "130 ", "143 "):
+        assert f"\n  {code}" in out, code
+    assert "--debug" in out and "--version" in out
+    with pytest.raises(SystemExit):
+        cli.main(["walk", "--help"])
+    assert "2 bad input, 3 internal/solver failure" in capsys.readouterr().out
+
+
+def _raising(exc):
+    def handler(args):
+        raise exc
+    return handler
+
+
+@pytest.mark.parametrize("exc, code, line", [
+    (InputError("--foo must be > 0, got -1"), 2, "softsole walk: error: --foo must be > 0, got -1"),
+    (ValueError("bad\nvalue"), 2, "softsole walk: error: bad value"),
+    (SolverError("contact solve failed: try a finer mesh"), 3,
+     "softsole walk: solver failed: contact solve failed: try a finer mesh (--debug for the traceback)"),
+    (ZeroDivisionError("division by zero"), 3,
+     "softsole walk: internal error: ZeroDivisionError: division by zero (--debug for the traceback)"),
+    (KeyboardInterrupt(), 130, "softsole walk: interrupted"),
+])
+def test_exceptions_map_to_one_line_and_an_exit_code(monkeypatch, capsys, exc, code, line):
+    from cosim import walk_cli
+
+    monkeypatch.setattr(walk_cli, "cmd_walk", _raising(exc))
+    assert cli.main(["walk", "--scenario", "paper_flat"]) == code
+    assert capsys.readouterr().err.splitlines() == [line]
+
+
+def test_debug_prints_the_traceback_before_or_after_the_command(monkeypatch, capsys):
+    from cosim import walk_cli
+
+    monkeypatch.setattr(walk_cli, "cmd_walk", _raising(SolverError("Newton failed")))
+    for argv in (["--debug", "walk", "--scenario", "x"], ["walk", "--scenario", "x", "--debug"]):
+        assert cli.main(argv) == 3
+        err = capsys.readouterr().err
+        assert err.startswith("softsole walk: solver failed: Newton failed\n")
+        assert "Traceback (most recent call last)" in err and "SolverError: Newton failed" in err
+
+
+def test_the_installed_entry_point_exits_2_on_bad_input():
+    exe = [sys.executable, "-m", "cosim.cli"]
+    r = subprocess.run([*exe, "walk", "--scenario", "moon_base"], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.strip().count("\n") == 0
+    assert "softsole walk: error: scenario 'moon_base' is unknown" in r.stderr
+    r = subprocess.run([*exe, "--version"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.startswith("softsole ")
