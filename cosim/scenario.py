@@ -1,8 +1,12 @@
 """Scenario files: what to walk, on what, with which sole, for how long.
 
 A scenario is a TOML file in ``data/scenarios/`` (or anywhere, given by path).
-It is validated when loaded; every mistake raises a ``ValueError`` that names the
-file, the ``[section] key`` and what is allowed. Schema (units in brackets)::
+It is validated when loaded; every mistake raises a ``ValueError``
+(``sole_fem.errors.InputError``) that names the file, the ``[section] key`` and what
+is allowed. Every number has a physical range (given below as ``in [lo, hi]``);
+``check_run_timing`` adds the checks that need the controller and the simulator
+(``cosim.loop.run_scenario`` calls it before any physics step). Schema (units in
+brackets)::
 
     name = "paper_flat"                # must match the file stem
     description = "free text"
@@ -10,28 +14,32 @@ file, the ``[section] key`` and what is allowed. Schema (units in brackets)::
     [plan]                             # the footstep plan (walking_control.wpg)
     preset = "paper"                   # FootstepPlan.paper(): 4 steps over 0.20 m
     # ... or, instead of preset, the arguments of FootstepPlan.from_steps:
-    # n_steps = 8                      # [-], >= 1
-    # step_length = 0.05               # [m], forward length of one step
-    # step_width = 0.17                # [m], lateral distance between the feet
-    # turn = 0.0                       # [rad] yaw change per step
-    # ssp = 1.0                        # [s] single-support duration, > 0
-    # dsp = 2.0                        # [s] double-support duration, > 0
-    # initial_dsp, final_dsp           # [s] first / last weight transfer (default dsp)
-    # initial_hold, final_hold         # [s] standing before / after (default 1 s)
-    # step_height = 0.04               # [m] swing apex; com_height = 0.78 [m]
+    # n_steps = 8                      # [-], in [1, 1000]
+    # step_length = 0.05               # [m], forward length of one step; a negative
+    #                                  #   length walks backwards (the WPG limits a
+    #                                  #   step to the leg reach, 0.35 m either way)
+    # step_width = 0.17                # [m], lateral distance between the feet (WPG: [0.10, 0.35])
+    # turn = 0.0                       # [rad] yaw change per step, in [-0.785, 0.785]
+    # ssp = 1.0                        # [s] single-support duration, in [0.2, 10]
+    # dsp = 2.0                        # [s] double-support duration, in [0.1, 10]
+    # initial_dsp, final_dsp           # [s] first / last weight transfer (default dsp), in [0.1, 10]
+    # initial_hold, final_hold         # [s] standing before / after (default 1 s), in [0, 60]
+    # step_height = 0.04               # [m] swing apex (WPG: <= 0.2); com_height = 0.78 [m], in [0.3, 1.5]
 
     [terrain]
     kind = "flat" | "gravel" | "plank_to_gravel"
     seed = 0                           # [-] gravel packing seed, >= 0
-    stone_min = 0.010                  # [m] smallest stone diameter (GravelGround d_min)
-    stone_max = 0.020                  # [m] largest stone diameter (GravelGround d_max)
-    packing = 0.6                      # [-] covered area fraction, relief = 0.004 [m]
-    z = 0.0                            # [m] height of the highest stone tops / flat ground
-    x_min = -0.35                      # [m] gravel patch x_min, x_max, y_min, y_max
-    plank_length = 0.50                # [m] plank_to_gravel: plank over [x_min, x_min + length]
-    plank_height = 0.0                 # [m] plank_to_gravel: top of the plank
-    width = 0.6                        # [m] plank_to_gravel: width of plank and gravel
-    # (see TERRAIN_KEYS for the keys of each kind)
+    stone_min = 0.010                  # [m] smallest stone diameter (GravelGround d_min), in [0.001, 0.1]
+    stone_max = 0.020                  # [m] largest stone diameter (GravelGround d_max), in [0.001, 0.1]
+    packing = 0.6                      # [-] covered area fraction, in [0.05, 0.8]
+    relief = 0.004                     # [m] spread of the stone tops, in [0, 0.05]
+    z = 0.0                            # [m] height of the highest stone tops / flat ground, in [-1, 1]
+    x_min = -0.35                      # [m] gravel patch x_min, x_max, y_min, y_max, in [-5, 5]
+    plank_length = 0.50                # [m] plank_to_gravel: plank over [x_min, x_min + length], in (0, 10]
+    plank_height = 0.0                 # [m] plank_to_gravel: top of the plank, in [-1, 1]
+    width = 0.6                        # [m] plank_to_gravel: width of plank and gravel, in (0, 4]
+    # (see TERRAIN_KEYS for the keys of each kind); the patch covers at most
+    # MAX_TERRAIN_AREA = 4 m² (the simulator samples it on a 1 mm grid)
 
     [sole]
     kind = "bed" | "rigid" | "ffrf"    # default simulated sole (``--sole`` overrides)
@@ -40,26 +48,36 @@ file, the ``[section] key`` and what is allowed. Schema (units in brackets)::
     [noise]
     preset = "default" | "none"        # sensor noise of the simulated sensors
     # further keys override fields of the simulator's noise dataclass
+    # (cosim.sensors_sim.SensorNoise): standard deviations >= 0, biases a number or
+    # 3 numbers; NOISE_LIMITS bounds each (e.g. ft_force_std <= 100 N)
 
     [servo]                            # joint servos (cosim.exudyn_robot.ServoGains)
     velocity_feedforward = false       # feed the target velocity to the D term
     torque_limits = true               # effort limits of the robot table
-    full_torque_error = 0.01           # [rad] error at which P reaches the limit
-    damping_ratio = 1.0                # [-]
+    full_torque_error = 0.01           # [rad] error at which P reaches the limit, in (0, 0.5]
+    damping_ratio = 1.0                # [-], in [0, 10]
 
     [run]
-    settle_time = 2.0                  # [s] simulated after the plan's end
-    control_period = 0.005             # [s] controller tick (HRP-4: 200 Hz)
-    fall_height = 0.5                  # [m] pelvis height below which the robot fell
-    final_com_tolerance = 0.05         # [m] success: final COM to the plan's end
-    max_time = 30.0                    # [s] optional cap on the simulated time
+    settle_time = 2.0                  # [s] simulated after the plan's end, in [0, 60]
+    control_period = 0.005             # [s] controller tick (HRP-4: 200 Hz), in [0.001, 0.05];
+    #                                  #   must equal the controller's tick and be a
+    #                                  #   multiple of the simulator's step (1 ms)
+    fall_height = 0.5                  # [m] pelvis height below which the robot fell, in
+    #                                  #   (0, 1.5], below the pelvis in half-sitting (0.83 m)
+    final_com_tolerance = 0.05         # [m] success: final COM to the plan's end, in (0, 0.5]
+    max_time = 30.0                    # [s] optional cap on the simulated time, in (0, 3600]
+
+The walk (plan + settle time, or max_time) lasts at most ``MAX_SIM_TIME`` = 3600 s of
+simulated time; the loop keeps its log in memory, and ``run_scenario`` refuses a run
+whose estimated memory exceeds what the machine has free.
 
 The robot starts in half-sitting with its feet where the plan puts them
 (FootstepPlan's initial stance, centred on the world origin).
 
 Public API: ``Scenario`` (frozen dataclass), ``load_scenario(name_or_path)``,
 ``list_scenarios()``, ``scenario_path(name)``, ``SCENARIO_DIR``, ``MODES``,
-``SOLE_KINDS``, ``TERRAIN_KINDS``. The builders ``Scenario.build_plan()``,
+``SOLE_KINDS``, ``TERRAIN_KINDS``, ``check_run_timing``. ``Scenario.digest()`` is a
+hash of its contents (two runs of the same scenario have the same digest). The builders ``Scenario.build_plan()``,
 ``Scenario.build_terrain()``, ``Scenario.build_sole_model()`` and
 ``Scenario.build_noise()`` import walking_control / sole_fem / cosim physics
 lazily, so loading a scenario stays cheap.
@@ -67,7 +85,7 @@ lazily, so loading a scenario stays cheap.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -75,6 +93,8 @@ try:  # Python >= 3.11
     import tomllib
 except ModuleNotFoundError:  # Python 3.10: the tomli backport (a declared dependency)
     import tomli as tomllib
+
+from sole_fem.errors import InputError
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "data" / "scenarios"
 
@@ -93,52 +113,78 @@ _NONNEG = (float, lambda v: v >= 0, "a number >= 0")
 _ANY = (float, lambda v: True, "a number")
 _SEED = (int, lambda v: v >= 0, "an integer >= 0")
 
+
+def _within(lo: float | None, hi: float, unit: str, base=_POS):
+    """``base`` (> 0, >= 0 or any number) further bounded to [lo, hi] (``unit``)."""
+    typ, check, text = base
+    lo_text = f"from {lo:g} to {hi:g}" if lo is not None else f"at most {hi:g}"
+    return (typ, lambda v: check(v) and (lo is None or v >= lo) and v <= hi,
+            f"{text}, {lo_text}{' ' + unit if unit else ''}")
+
+
+#: Simulated time of one walk at most (s): the loop keeps its log in memory.
+MAX_SIM_TIME = 3600.0
+#: Largest terrain patch (m²): the simulator samples it on a 1 mm grid.
+MAX_TERRAIN_AREA = 4.0
+
 PLAN_STEP_KEYS = {
-    "n_steps": (int, lambda v: v >= 1, "an integer >= 1"),
-    "step_length": _ANY,
-    "step_width": _POS,
-    "turn": _ANY,
-    "ssp": _POS,
-    "dsp": _POS,
-    "initial_dsp": _POS,
-    "final_dsp": _POS,
-    "step_height": _NONNEG,
-    "com_height": _POS,
-    "initial_hold": _NONNEG,
-    "final_hold": _NONNEG,
+    "n_steps": (int, lambda v: 1 <= v <= 1000, "an integer >= 1, at most 1000"),
+    "step_length": _ANY,  # the WPG bounds it by the leg reach; negative = backwards
+    "step_width": _POS,  # the WPG bounds it to [MIN_WIDTH, MAX_WIDTH]
+    "turn": _within(-0.785, 0.785, "rad (45 degrees per step)", _ANY),
+    "ssp": _within(0.2, 10.0, "s"),
+    "dsp": _within(0.1, 10.0, "s"),
+    "initial_dsp": _within(0.1, 10.0, "s"),
+    "final_dsp": _within(0.1, 10.0, "s"),
+    "step_height": _NONNEG,  # the WPG bounds it by MAX_STEP_HEIGHT
+    "com_height": _within(0.3, 1.5, "m"),
+    "initial_hold": _within(None, 60.0, "s", _NONNEG),
+    "final_hold": _within(None, 60.0, "s", _NONNEG),
 }
 PLAN_PRESETS = ("paper",)
 
+_COORD = _within(-5.0, 5.0, "m", _ANY)
 _GRAVEL = {
     "seed": _SEED,
-    "stone_min": _POS,
-    "stone_max": _POS,
-    "packing": _POS,
-    "relief": _NONNEG,
-    "z": _ANY,
-    "x_min": _ANY,
-    "x_max": _ANY,
+    "stone_min": _within(0.001, 0.1, "m"),
+    "stone_max": _within(0.001, 0.1, "m"),
+    "packing": _within(0.05, 0.8, "(covered area fraction)"),
+    "relief": _within(None, 0.05, "m", _NONNEG),
+    "z": _within(-1.0, 1.0, "m", _ANY),
+    "x_min": _COORD,
+    "x_max": _COORD,
 }
 TERRAIN_KEYS = {
-    "flat": {"z": _ANY},
-    "gravel": {**_GRAVEL, "y_min": _ANY, "y_max": _ANY},
-    "plank_to_gravel": {**_GRAVEL, "plank_length": _POS, "plank_height": _ANY, "width": _POS},
+    "flat": {"z": _within(-1.0, 1.0, "m", _ANY)},
+    "gravel": {**_GRAVEL, "y_min": _COORD, "y_max": _COORD},
+    "plank_to_gravel": {**_GRAVEL, "plank_length": _within(None, 10.0, "m"),
+                        "plank_height": _within(-1.0, 1.0, "m", _ANY), "width": _within(None, 4.0, "m")},
+}
+
+#: Upper bounds of the [noise] keys (fields of cosim.sensors_sim.SensorNoise): a
+#: standard deviation (>= 0) or the size of a bias (either sign; each component).
+NOISE_LIMITS = {
+    "encoder_std": (0.1, "rad"), "encoder_velocity_std": (10.0, "rad/s"),
+    "imu_orientation_std": (0.5, "rad"), "imu_gyro_std": (10.0, "rad/s"),
+    "ft_force_std": (100.0, "N"), "ft_torque_std": (10.0, "N·m"),
+    "encoder_bias": (0.1, "rad"), "imu_orientation_bias": (0.5, "rad"),
+    "imu_gyro_bias": (1.0, "rad/s"), "ft_force_bias": (200.0, "N"), "ft_torque_bias": (20.0, "N·m"),
 }
 
 #: [servo] keys: fields of cosim.exudyn_robot.ServoGains (number or bool).
 SERVO_KEYS = {
-    "full_torque_error": _POS,
-    "damping_ratio": _NONNEG,
+    "full_torque_error": _within(None, 0.5, "rad"),
+    "damping_ratio": _within(None, 10.0, "", _NONNEG),
     "torque_limits": "bool",
     "velocity_feedforward": "bool",
 }
 
 RUN_KEYS = {
-    "settle_time": _NONNEG,
-    "control_period": _POS,
-    "fall_height": _POS,
-    "final_com_tolerance": _POS,
-    "max_time": _POS,
+    "settle_time": _within(None, 60.0, "s", _NONNEG),
+    "control_period": _within(0.001, 0.05, "s"),
+    "fall_height": _within(None, 1.5, "m"),
+    "final_com_tolerance": _within(None, 0.5, "m"),
+    "max_time": _within(None, MAX_SIM_TIME, "s"),
 }
 RUN_DEFAULTS = {
     "settle_time": 2.0,
@@ -209,7 +255,13 @@ class Scenario:
             path = self.path.parent / path
         if not path.exists():
             raise ValueError(f"{self._where()}: [sole] model file {str(path)!r} does not exist")
-        return SoleModel.from_json(path)
+        if not path.is_file():
+            raise InputError(f"{self._where()}: [sole] model = {self.sole_model!r} is a folder; allowed: "
+                             "\"default\" or a SoleModel JSON file (softsole stiffness --out FILE)")
+        try:
+            return SoleModel.from_json(path)
+        except ValueError as exc:
+            raise InputError(f"{self._where()}: [sole] model: {exc}") from exc
 
     def build_noise(self):
         """The simulator's sensor noise (``cosim.sensors_sim.SensorNoise``) of this scenario."""
@@ -230,6 +282,15 @@ class Scenario:
             return ServoGains(**self.servo)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"{self._where()}: [servo] {exc}") from exc
+
+    def digest(self) -> str:
+        """SHA-256 of the scenario's contents (not its path): equal for two runs of the
+        same scenario, whatever file it was read from."""
+        import hashlib
+        import json
+
+        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "path"}
+        return hashlib.sha256(json.dumps(d, sort_keys=True, default=repr).encode()).hexdigest()
 
     def with_overrides(self, **changes) -> "Scenario":
         """A copy with some fields replaced (e.g. ``sole="rigid"``), validated."""
@@ -338,6 +399,51 @@ def _check_choice(where: str, section: str, key: str, value: Any, choices) -> st
     return value
 
 
+def _check_terrain_area(where: str, kind: str, terrain: dict) -> None:
+    if kind == "flat":
+        return
+    if kind == "gravel":
+        x0, x1, y0, y1 = _gravel_kwargs(terrain)["extent"]
+        what = "(x_max - x_min) * (y_max - y_min)"
+    else:
+        x0 = terrain.get("x_min", -0.5)
+        x1 = terrain.get("x_max", x0 + terrain.get("plank_length", 0.5) + 1.0)
+        y0, y1 = 0.0, terrain.get("width", 0.6)
+        what = "(x_max - x_min) * width"
+    area = (x1 - x0) * (y1 - y0)
+    if area > MAX_TERRAIN_AREA:
+        raise InputError(f"{where}: [terrain] covers {what} = {area:.3g} m²; allowed: at most "
+                         f"{MAX_TERRAIN_AREA:g} m² (the simulator samples it on a 1 mm grid)")
+
+
+def check_run_timing(sc: "Scenario", controller_dt: float, physics_step: float, plan_duration: float) -> int:
+    """The checks of ``sc`` that need the controller and the simulator; returns the
+    number of control ticks the walk will take.
+
+    ``[run] control_period`` must equal the controller's tick ``controller_dt`` (its
+    gains and pattern are built for it) and be a whole number of simulator steps
+    ``physics_step``; the walk (``plan_duration`` + settle time, or ``max_time``)
+    must be at most ``MAX_SIM_TIME``. Raises ``InputError`` naming the file and key.
+    """
+    where, dt = sc._where(), sc.control_period
+    if abs(dt - controller_dt) > 1e-12:
+        raise InputError(f"{where}: [run] control_period = {dt:g} s differs from the controller's tick "
+                         f"controller.dt = {controller_dt:g} s; allowed: {controller_dt:g} s (the "
+                         "controller's gains and walking pattern are built for its tick)")
+    n = round(dt / physics_step)
+    if n < 1 or abs(n * physics_step - dt) > 1e-9:
+        raise InputError(f"{where}: [run] control_period = {dt:g} s is not a multiple of the simulator's "
+                         f"step {physics_step:g} s; allowed: a whole number of steps")
+    t_stop = plan_duration + sc.settle_time
+    if sc.max_time is not None:
+        t_stop = min(t_stop, sc.max_time)
+    if t_stop > MAX_SIM_TIME:
+        raise InputError(f"{where}: the walk lasts {t_stop:g} s ([plan] {plan_duration:g} s + [run] "
+                         f"settle_time); allowed: at most {MAX_SIM_TIME:g} s of simulated time "
+                         "(fewer or shorter steps, or [run] max_time)")
+    return int(math.ceil(t_stop / dt - 1e-9))
+
+
 def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
     """Validate a parsed scenario table (see module docstring)."""
     where = str(path) if path else "scenario"
@@ -390,6 +496,7 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
     for a, b in (("x_min", "x_max"), ("y_min", "y_max")):
         if a in terrain and b in terrain and terrain[a] >= terrain[b]:
             raise ValueError(f"{where}: [terrain] {a} = {terrain[a]} must be below {b} = {terrain[b]}")
+    _check_terrain_area(where, kind, terrain)
 
     # sole
     sole_t = data.get("sole", {})
@@ -412,14 +519,21 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
     for key, value in noise_t.items():
         if key == "preset":
             continue
+        limit, unit = NOISE_LIMITS.get(key, (math.inf, ""))
         if isinstance(value, list):
             if len(value) != 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
                                           and math.isfinite(v) for v in value):
                 raise ValueError(f"{where}: [noise] {key} = {value!r} is invalid; allowed: a number "
                                  "(standard deviation >= 0) or 3 numbers (a bias vector)")
+            if any(abs(v) > limit for v in value):
+                raise InputError(f"{where}: [noise] {key} = {value!r} is invalid; allowed: 3 numbers "
+                                 f"of at most {limit:g} {unit} each")
             noise[key] = tuple(float(v) for v in value)
         else:
-            noise[key] = _check_value(where, "noise", key, value, _ANY if key.endswith("_bias") else _NONNEG)
+            spec = _ANY if key.endswith("_bias") else _NONNEG
+            if limit < math.inf:
+                spec = _within(-limit if key.endswith("_bias") else None, limit, unit, spec)
+            noise[key] = _check_value(where, "noise", key, value, spec)
 
     # servo
     servo_t = data.get("servo", {})
