@@ -17,7 +17,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/softsole demo --out out
+	$(VENV)/bin/softsole demo --out out --overwrite
 
 test: $(STAMP)
 	$(PY) -m pytest -q

@@ -107,26 +107,43 @@ def write_ablation(rows: list[dict], out_dir) -> dict:
 
 
 def run_ablation(out_dir, scenarios=DEFAULT_SCENARIOS, modes=MODES, soles=("bed",), seed: int = 0,
-                 progress: bool = True, plots: bool = True, echo=None, ffrf_patches=None) -> list[dict]:
-    """Run every (scenario, mode, sole), write the tables, return the rows."""
+                 progress: bool = True, plots: bool = True, echo=None, ffrf_patches=None,
+                 overwrite: bool = False, stop=None) -> list[dict]:
+    """Run every (scenario, mode, sole), write the tables, return the rows.
+
+    ``out_dir`` is a run folder (``cosim.run_folder``) whose child runs are the walks;
+    ``overwrite`` replaces an ablation already there; ``stop`` (polled after every
+    tick) ends the ablation after the walk it interrupts (folder ``interrupted``)."""
     from cosim.loop import run_scenario
-    from cosim.scenario import load_scenario
+    from cosim.run_folder import RunFolder
+    from cosim.scenario import SOLE_KINDS, load_scenario
 
     for m in modes:
         if m not in MODES:
             raise ValueError(f"mode {m!r} is unknown; allowed: {', '.join(MODES)}")
+    for s in soles:
+        if s not in SOLE_KINDS:
+            raise ValueError(f"sole {s!r} is unknown; allowed: {', '.join(SOLE_KINDS)}")
     loaded = [load_scenario(s) for s in scenarios]  # fail early on a bad name
     out = Path(out_dir)
+    folder = RunFolder.create(out, "ablation", overwrite=overwrite, inputs={
+        "scenarios": [sc.name for sc in loaded], "modes": list(modes), "soles": list(soles), "seed": seed})
     rows = []
     for sc in loaded:
         for sole in soles:
             for mode in modes:
                 res = run_scenario(sc, mode=mode, sole=sole, seed=seed,
                                    out_dir=out / f"{sc.name}-{mode}-{sole}", progress=progress, plots=plots,
-                                   ffrf_patches=ffrf_patches if sole == "ffrf" else None)
+                                   ffrf_patches=ffrf_patches if sole == "ffrf" else None,
+                                   overwrite=overwrite, stop=stop)
                 row = ablation_row(res.summary())
                 rows.append(row)
                 if echo is not None:
                     echo(row)
                 write_ablation(rows, out)  # keep the tables current after every run
+                if res.status == "interrupted":
+                    folder.finish("interrupted")
+                    return rows
+    folder.finish("error" if any(r.get("error") for r in rows) else "complete",
+                  error="; ".join(r["error"] for r in rows if r.get("error")))
     return rows

@@ -16,6 +16,25 @@
 5. computes the metrics (``cosim.metrics``), and if ``out_dir`` is given writes
    ``log.npz``, ``log.csv``, ``summary.json`` and the figures there.
 
+Before any physics step every input is checked (``ValueError`` /
+``sole_fem.errors.InputError``): the arguments, the scenario's plan, terrain, sole
+model, noise and servos (built first), the controller (built before the simulator:
+it refuses a plan beyond leg reach), the timing (``cosim.scenario.check_run_timing``:
+control period = the controller's tick, a multiple of the simulator's step), the
+memory the log will need (``RUN_BYTES_PER_TICK``) and the output folder
+(``cosim.run_folder.RunFolder``: writable, not holding another run unless
+``overwrite``). The folder's ``run.json`` says ``running`` from then on and
+``complete``, ``interrupted`` or ``error`` at the end; ``summary.json`` carries the
+same ``status``.
+
+Stopping: ``stop`` (a callable, e.g. a ``cosim.run_folder.StopSignals``) is polled
+after every tick; when it returns True the walk stops there, the log and metrics up
+to that tick are written (no figures) and the status is ``interrupted``. Without a
+``stop``, ``run_scenario`` itself turns SIGINT / SIGTERM into that stop (main thread
+only) and, once the outputs are written, raises ``KeyboardInterrupt`` (SIGINT) or
+``SystemExit(143)`` (SIGTERM). An exception in the loop stops the walk with status
+``error`` (the log up to the failure is written; ``RunResult.exception`` keeps it).
+
 Timing: ``wall_time_s`` covers the loop only (physics + controller + sensor and
 ground-truth reads, not the set-up, logs or plots); ``rtf`` = simulated / wall
 seconds; the summary's ``wall_split_s`` says where the loop's time went.
@@ -34,7 +53,9 @@ from pathlib import Path
 import numpy as np
 
 from cosim import metrics as metrics_mod
-from cosim.scenario import MODES, SOLE_KINDS, Scenario, load_scenario
+from cosim.scenario import MODES, SOLE_KINDS, Scenario, check_run_timing, load_scenario
+from sole_fem.errors import InputError, SolverError
+from sole_fem.resources import check_memory
 
 FEET = ("right", "left")
 
@@ -54,6 +75,10 @@ class RunResult:
     out_dir: Path | None = None
     files: list = field(default_factory=list)
     info: dict = field(default_factory=dict)
+    #: "complete" (ran to the plan's end, the fall or max_time), "interrupted" (``stop``)
+    #: or "error" (an exception stopped it: ``error``, ``exception``)
+    status: str = "complete"
+    exception: BaseException | None = field(default=None, repr=False, compare=False)
 
     def summary(self) -> dict:
         """A JSON-ready dict: run identity, metrics, error, files, settings."""
@@ -62,6 +87,7 @@ class RunResult:
             "mode": self.mode,
             "sole": self.sole,
             "seed": self.seed,
+            "status": self.status,
             **self.metrics.to_dict(),
             "error": self.error,
             "n_ticks": self.n_ticks,
@@ -176,6 +202,8 @@ def run_scenario(
     controller_config=None,
     vtk_every: int = 0,
     ffrf_patches=None,
+    overwrite: bool = False,
+    stop=None,
 ) -> RunResult:
     """Co-simulate one walk (see module docstring) and return its ``RunResult``.
 
@@ -184,7 +212,9 @@ def run_scenario(
     ``sole="ffrf"`` and an ``out_dir``): write the deformed soles every that many
     ticks to ``<out_dir>/vtk/`` (``<foot>_sole_<tick>.vtu`` and ``soles.pvd``, which
     ParaView plays as a time series). ``ffrf_patches`` (px, py): the FFRF sole's
-    contact-patch grid (see ``cosim.simulation.Simulation``).
+    contact-patch grid (see ``cosim.simulation.Simulation``). ``overwrite``: replace
+    a run already in ``out_dir`` (its files are removed first). ``stop``: a callable
+    polled after every tick (see the module docstring).
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     if mode not in MODES:
@@ -203,21 +233,46 @@ def run_scenario(
     vtk_dir = Path(out_dir) / "vtk" if vtk_every else None
     vtk_entries = []
     vtk_time = 0.0
+    from cosim.run_folder import RunFolder, StopSignals
+
+    if out_dir is not None:
+        RunFolder.check(out_dir, overwrite=overwrite)
 
     from tqdm import tqdm
 
-    from cosim.simulation import Simulation
+    from cosim.simulation import DEFAULT_STEP, Simulation, _patch_grid
+    from walking_control.config import ControllerConfig
     from walking_control.controller import Controller
     from walking_control.robot_model import half_sitting_joints
 
+    if ffrf_patches is not None:
+        if sole != "ffrf":
+            raise InputError(f"ffrf_patches is for sole='ffrf', not {sole!r}")
+        ffrf_patches = _patch_grid(ffrf_patches)
     plan = sc.build_plan()
     terrain = sc.build_terrain()
     sole_model = sc.build_sole_model()
     noise = sc.build_noise()
+    servo_gains = sc.build_servo_gains()
+    if controller_config is None:
+        controller_config = ControllerConfig()
+    ticks = check_run_timing(sc, controller_config.controller.dt, DEFAULT_STEP, _plan_duration(None, plan))
+    check_memory(ticks * RUN_BYTES_PER_TICK, f"{sc._where()}: a walk of {ticks} ticks",
+                 "fewer or shorter steps, or [run] max_time")
+    ctrl = Controller(plan, sole_model, mode, controller_config)  # refuses a plan beyond reach
+    _check_fall_height(sc, ctrl)
+    folder = None
+    if out_dir is not None:
+        folder = RunFolder.create(out_dir, "walk", overwrite=overwrite, inputs={
+            "scenario": sc.name, "scenario_path": str(sc.path) if sc.path else None,
+            "scenario_digest": sc.digest(), "mode": mode, "sole": sole, "seed": seed,
+            "control_period_s": sc.control_period, "vtk_every": vtk_every,
+            "ffrf_patches": list(ffrf_patches) if ffrf_patches is not None else None})
+        if vtk_dir is not None:
+            folder.subdir("vtk")
 
     sim = Simulation(sole=sole, terrain=terrain, sole_model=sole_model, noise=noise, seed=seed,
-                     servo_gains=sc.build_servo_gains(), ffrf_patches=ffrf_patches)
-    ctrl = Controller(plan, sole_model, mode, controller_config)
+                     servo_gains=servo_gains, ffrf_patches=ffrf_patches)
     sim.reset(half_sitting_joints())
 
     dt = sc.control_period
@@ -229,6 +284,10 @@ def run_scenario(
 
     sensor_rows, truth_rows = [], []
     error = ""
+    exception = None
+    interrupted = False
+    own_stop = StopSignals() if stop is None else None  # SIGINT / SIGTERM -> stop after the tick
+    stop = own_stop if stop is None else stop
     fell_early = False
     t0_sim = None
     wall0 = time.perf_counter()
@@ -236,6 +295,8 @@ def run_scenario(
                desc=f"{sc.name} {mode} {sole}", mininterval=0.5)
     split = {"sensors": 0.0, "ground_truth": 0.0, "controller": 0.0, "physics": 0.0}
     clock = time.perf_counter
+    if own_stop is not None:
+        own_stop.__enter__()
     try:
         for k in range(n_ticks):
             c0 = clock()
@@ -265,10 +326,16 @@ def run_scenario(
             if float(np.asarray(truth_rows[-1]["pelvis_pos"])[2]) < sc.fall_height:
                 fell_early = True
                 break
+            if stop():
+                interrupted = True
+                break
     except Exception as exc:  # recorded in the result and summary, not hidden
         error = f"{type(exc).__name__}: {exc}"
+        exception = exc
     finally:
         bar.close()
+        if own_stop is not None:
+            own_stop.__exit__(None, None, None)
     wall = time.perf_counter() - wall0 - vtk_time
     if vtk_entries:
         from cosim.ffrf_sole import write_pvd
@@ -282,7 +349,9 @@ def run_scenario(
     # Align the controller log to the ticks that have ground truth.
     clog = {k: v[:n] for k, v in clog.items() if len(v) >= n}
     if n == 0:
-        raise RuntimeError(f"the run stopped before its first tick: {error}")
+        if folder is not None:
+            folder.finish("error", error=error)
+        raise SolverError(f"the run stopped before its first tick: {error}") from exception
     sim_time = n * dt
     t_final = t0_sim + sim_time
     finished = getattr(ctrl, "finished", None)
@@ -314,10 +383,34 @@ def run_scenario(
         "ffrf_patches": list(sim.ffrf[0].patches) if getattr(sim, "ffrf", None) else None,
         "wall_split_s": {k: round(v, 3) for k, v in split.items()},
     }
-    result = RunResult(sc.name, mode, sole, seed, m, log, error=error, n_ticks=n, info=info)
+    info["scenario_digest"] = sc.digest()
+    if interrupted:
+        m.failure = "; ".join(x for x in ("interrupted", m.failure) if x)
+        m.success = False
+    result = RunResult(sc.name, mode, sole, seed, m, log, error=error, n_ticks=n, info=info,
+                       status="error" if error else ("interrupted" if interrupted else "complete"),
+                       exception=exception)
     if out_dir is not None:
-        write_outputs(result, out_dir, terrain=terrain, plots=plots)
+        write_outputs(result, out_dir, terrain=terrain, plots=plots and not interrupted)
+        folder.finish(result.status, error=error)
+    if own_stop is not None and own_stop():
+        own_stop.reraise()
     return result
+
+
+#: Memory one control tick of a walk needs until its outputs are written (log rows,
+#: stacked arrays, the CSV text), bytes: 34 kB measured on paper_flat with the bed sole
+#: (``benchmarks/bench_run_memory.py``), planned with some margin.
+RUN_BYTES_PER_TICK = 40_000
+
+
+def _check_fall_height(sc: Scenario, ctrl) -> None:
+    """``[run] fall_height`` must lie below the pelvis in the starting posture."""
+    z0 = float(np.asarray(ctrl.q0)[2]) + float(getattr(ctrl, "h_sole", 0.0))
+    if sc.fall_height >= z0 - 0.05:
+        raise InputError(f"{sc._where()}: [run] fall_height = {sc.fall_height:g} m is not below the "
+                         f"pelvis height in half-sitting ({z0:.3f} m) by 5 cm; allowed: at most "
+                         f"{z0 - 0.05:.3f} m (else the walk counts as fallen at once)")
 
 
 def plan_final_com(plan):

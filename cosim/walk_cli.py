@@ -6,14 +6,22 @@
   log of every signal (``log.npz``, ``log.csv``), the paper's Fig. 8 PNGs,
   ``snapshots.png`` and ``summary.json``. ``--json`` prints one JSON object (the
   summary: success, fell, com_rms_error_m, zmp_rms_error_m,
-  max_zmp_outside_support_m, sim_time_s, wall_time_s, rtf, ...). Exit status 0
-  if the walk succeeded, 1 if it did not, 2 on bad input.
+  max_zmp_outside_support_m, sim_time_s, wall_time_s, rtf, status, ...). Exit
+  status 0 if the walk succeeded, 1 if it did not, 2 on bad input (refused before
+  any physics step, ``--out`` included), 3 if a solver or internal failure stopped
+  it, 130 / 143 on SIGINT / SIGTERM (the walk stops after the current tick, writes
+  its log and summary up to there and marks the folder interrupted). A folder that
+  holds another run is refused unless ``--overwrite`` (which removes that run's
+  files first); see ``cosim.run_folder``.
 - ``softsole ablation [--out DIR] [--scenarios ...] [--modes ...] [--soles ...]``
   runs every mode on ``paper_flat`` and ``paper_gravel`` (default) and writes
-  ``ablation.md`` and ``ablation.json`` into DIR (default ``out/ablation``).
+  ``ablation.md`` and ``ablation.json`` into DIR (default ``out/ablation``). Exit
+  status 0 when every run completed (a fall is a result), 3 if a run stopped on a
+  solver or internal failure, 130 / 143 when interrupted.
 - ``softsole demo [--out DIR]`` runs ``paper_gravel`` in closed loop with the
   ``bed`` sole, writes its figures into DIR (default ``out``), prints where they
-  are, the summary, and the sole's stiffness (``SoleModel.default()``).
+  are, the summary, and the sole's stiffness (``SoleModel.default()``). Exit status
+  as for ``walk``.
 """
 from __future__ import annotations
 
@@ -53,6 +61,7 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _overwrite_option(p)
     p.add_argument("--ffrf-patches", type=int, nargs=2, default=None, metavar=("PX", "PY"),
                    help="with --sole ffrf: contact patches along x, y (default 12 7; coarser, "
                         "e.g. 8 5, on flat ground only: ~3x faster, within 5 %% of the FEM)")
@@ -73,6 +82,7 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=_seed, default=0, help="sensor-noise seed (default 0)")
     p.add_argument("--no-plots", action="store_true", help="skip the per-run PNG figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _overwrite_option(p)
     p.set_defaults(func=cmd_ablation)
 
     p = subparsers.add_parser("demo", help="the paper's gravel walk, closed loop, bed sole",
@@ -81,7 +91,36 @@ def register(subparsers) -> None:
     p.add_argument("--out", default="out", help="output folder (default out)")
     p.add_argument("--seed", type=_seed, default=0, help="sensor-noise seed (default 0)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _overwrite_option(p)
     p.set_defaults(func=cmd_demo)
+
+
+def _overwrite_option(p) -> None:
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a run already in the output folder (its files are removed first)")
+
+
+def walk_exit_status(result, stop=None) -> int:
+    """Exit status of a walk (see ``cosim.cli``): 0 succeeded, 1 failed its success
+    criterion, 3 stopped by a solver or internal failure, 128 + signal if interrupted."""
+    if result.status == "interrupted":
+        return (stop.exit_status if stop is not None and stop.exit_status else 130)
+    if result.status == "error":
+        return 3
+    return 0 if result.metrics.success else 1
+
+
+def _report_error(command: str, result, debug: bool) -> None:
+    if result.status != "error":
+        return
+    import traceback
+
+    where = f" (the log up to t = {result.metrics.sim_time_s:.3f} s is in {result.out_dir}/)" \
+        if result.out_dir is not None else ""
+    print(f"softsole {command}: solver failed: {result.error}{where}"
+          + ("" if debug else " (--debug for the traceback)"), file=sys.stderr)
+    if debug and result.exception is not None:
+        traceback.print_exception(type(result.exception), result.exception, result.exception.__traceback__)
 
 
 def _fmt(v) -> str:
@@ -104,17 +143,21 @@ def print_summary(summary: dict, out=sys.stdout) -> None:
 
 def cmd_walk(args) -> int:
     from cosim.loop import run_scenario
+    from cosim.run_folder import RunFolder, StopSignals
     from cosim.scenario import load_scenario
 
     sc = load_scenario(args.scenario)
     sole = args.sole or sc.sole
-    out = args.out or f"out/walk/{sc.name}-{args.mode}-{sole}"
+    out = args.out if args.out is not None else f"out/walk/{sc.name}-{args.mode}-{sole}"
+    RunFolder.check(out, overwrite=args.overwrite)
     # With --json, stdout carries exactly one JSON object: anything the libraries
     # print while running (e.g. Exudyn's import banner) goes to stderr.
-    with contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext():
+    with StopSignals() as stop, \
+            contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext():
         res = run_scenario(sc, mode=args.mode, sole=sole, seed=args.seed, out_dir=out,
                            progress=not args.no_progress, plots=not args.no_plots,
-                           vtk_every=args.vtk_every, ffrf_patches=args.ffrf_patches)
+                           vtk_every=args.vtk_every, ffrf_patches=args.ffrf_patches,
+                           overwrite=args.overwrite, stop=stop)
     summary = res.summary()
     if args.json:
         from cosim.logs import _clean_json
@@ -122,12 +165,14 @@ def cmd_walk(args) -> int:
         print(json.dumps(_clean_json(summary), default=str))
     else:
         print_summary(summary)
-        print(f"  files in {out}/")
-    return 0 if summary["success"] else 1
+        print(f"  files in {out}/ (status {res.status})")
+    _report_error("walk", res, getattr(args, "debug", False))
+    return walk_exit_status(res, stop)
 
 
 def cmd_ablation(args) -> int:
     from cosim.ablation import run_ablation
+    from cosim.run_folder import RunFolder, StopSignals
 
     def echo(row):
         verdict = "success" if row["success"] else "failed"
@@ -135,11 +180,23 @@ def cmd_ablation(args) -> int:
         print(f"{row['scenario']:14s} {row['mode']:12s} {row['sole']:6s} {verdict:8s} (paper: {paper}) "
               f"RTF {_fmt(row['rtf'])}  {row.get('failure') or ''}", flush=True)
 
-    run_ablation(args.out, scenarios=args.scenarios, modes=args.modes, soles=args.soles, seed=args.seed,
-                 progress=not args.no_progress, plots=not args.no_plots, echo=echo,
-                 ffrf_patches=args.ffrf_patches)
+    RunFolder.check(args.out, overwrite=args.overwrite)
+    with StopSignals() as stop:
+        rows = run_ablation(args.out, scenarios=args.scenarios, modes=args.modes, soles=args.soles,
+                            seed=args.seed, progress=not args.no_progress, plots=not args.no_plots,
+                            echo=echo, ffrf_patches=args.ffrf_patches, overwrite=args.overwrite, stop=stop)
     print(f"wrote {args.out}/ablation.md and {args.out}/ablation.json")
-    return 0
+    from cosim.run_folder import read_manifest
+
+    if read_manifest(args.out)["status"] == "interrupted":
+        print(f"softsole ablation: interrupted after {len(rows)} run(s); {args.out} is marked "
+              "interrupted", file=sys.stderr)
+        return stop.exit_status or 130
+    errors = [r for r in rows if r.get("error")]
+    for r in errors:
+        print(f"softsole ablation: solver failed in {r['scenario']} {r['mode']} {r['sole']}: {r['error']}",
+              file=sys.stderr)
+    return 3 if errors else 0
 
 
 def sole_stiffness_lines(sole_model) -> list[str]:
@@ -166,15 +223,19 @@ def sole_stiffness_lines(sole_model) -> list[str]:
 
 def cmd_demo(args) -> int:
     from cosim.loop import run_scenario
+    from cosim.run_folder import RunFolder, StopSignals
     from sole_fem.model import SoleModel
 
+    RunFolder.check(args.out, overwrite=args.overwrite)
     print("softsole demo: paper_gravel, closed loop, bed sole (Pajon et al. 2017, Fig. 8)", flush=True)
     for line in sole_stiffness_lines(SoleModel.default()):
         print(line)
-    res = run_scenario("paper_gravel", mode="closed_loop", sole="bed", seed=args.seed, out_dir=args.out,
-                       progress=not args.no_progress, plots=True)
+    with StopSignals() as stop:
+        res = run_scenario("paper_gravel", mode="closed_loop", sole="bed", seed=args.seed, out_dir=args.out,
+                           progress=not args.no_progress, plots=True, overwrite=args.overwrite, stop=stop)
     print_summary(res.summary())
-    print(f"figures and logs in {args.out}/:")
+    print(f"figures and logs in {args.out}/ (status {res.status}):")
     for p in res.files:
         print(f"  {p}")
-    return 0
+    _report_error("demo", res, getattr(args, "debug", False))
+    return walk_exit_status(res, stop)
