@@ -13,6 +13,14 @@ each foot tick by tick:
 Writes ``compare.json`` (RMS and max differences, the window compared, each run's
 success) and ``compare_soles.png`` (both traces per foot) atomically into the output
 folder, and prints the table.
+
+The output folder is a run folder (``cosim.run_folder``: checked before any work,
+refused if it holds another run unless ``--overwrite``; the two walks are its child
+runs). ``--runs`` accepts only two folders that each hold a *complete* walk
+(``run.json`` status ``complete``) of the same scenario (same contents), controller
+mode, seed and control period; anything else is refused (exit status 2) before any
+computation. Exit status 0 when the comparison is written, 3 if a walk stopped on a
+solver failure, 130 / 143 when interrupted.
 """
 from __future__ import annotations
 
@@ -27,7 +35,8 @@ FEET = ("right", "left")
 #: A foot carrying less than this (N) in either run has no CoP to compare.
 MIN_FZ = 20.0
 
-__all__ = ["compare_logs", "plot_comparison", "compare_runs", "register", "MIN_FZ"]
+__all__ = ["compare_logs", "plot_comparison", "compare_runs", "check_runs", "register", "MIN_FZ",
+           "MATCH_KEYS"]
 
 
 def _trace(log: dict, foot: str):
@@ -112,38 +121,89 @@ def plot_comparison(log_a: dict, log_b: dict, labels, path, title: str = "") -> 
     return p
 
 
+#: What two runs must share to be compared tick by tick (run.json inputs).
+MATCH_KEYS = ("scenario_digest", "mode", "seed", "control_period_s")
+
+
+def check_runs(runs) -> list[dict]:
+    """The manifests of two run folders that hold complete, comparable walks; else
+    ``InputError`` naming the folder and what is wrong (see module docstring)."""
+    from cosim.run_folder import require_complete
+    from sole_fem.errors import InputError
+
+    runs = [Path(r) for r in runs]
+    if len(runs) != 2:
+        raise InputError(f"--runs needs two run folders, got {len(runs)}")
+    manifests = [require_complete(r, kind="walk", what="--runs folder") for r in runs]
+    for r in runs:
+        for name in ("log.npz", "summary.json"):
+            if not (r / name).is_file():
+                raise InputError(f"--runs folder {str(r)!r} is marked complete but has no {name}")
+    a, b = (m.get("inputs", {}) for m in manifests)
+    for key in MATCH_KEYS:
+        if a.get(key) != b.get(key):
+            what = "scenario contents" if key == "scenario_digest" else key
+            raise InputError(
+                f"--runs {runs[0]} and {runs[1]} differ in {what} ({a.get('scenario') if key == 'scenario_digest' else a.get(key)!r} "
+                f"vs {b.get('scenario') if key == 'scenario_digest' else b.get(key)!r}); allowed: two walks of the same scenario, "
+                "mode, seed and control period (only the sole may differ)")
+    return manifests
+
+
 def compare_runs(scenario: str = "paper_flat", soles=("ffrf", "bed"), mode: str = "closed_loop",
                  seed: int = 0, out_dir="out/compare_soles", runs=None, progress: bool = True,
-                 min_fz: float = MIN_FZ) -> dict:
+                 min_fz: float = MIN_FZ, overwrite: bool = False, stop=None) -> dict:
     """Run (or read, ``runs`` = two run folders) the two soles' walks and write the
-    comparison into ``out_dir``. Returns the comparison dict (see module docstring)."""
+    comparison into ``out_dir``. Returns the comparison dict (see module docstring);
+    ``cmp["status"]`` is ``complete`` or, when ``stop`` ended a walk, ``interrupted``.
+    Raises ``SolverError`` if a walk stopped on a solver failure."""
     from cosim.logs import read_npz, write_json
+    from cosim.run_folder import RunFolder
+    from cosim.scenario import MODES, SOLE_KINDS, load_scenario
+    from sole_fem.errors import InputError, SolverError
 
-    out_dir = Path(out_dir)
+    out_dir = Path(out_dir) if out_dir is not None and str(out_dir).strip() else out_dir
     soles = tuple(soles)
     if len(soles) != 2:
         raise ValueError(f"compare two soles, got {soles!r}")
+    if not (math.isfinite(min_fz) and min_fz >= 0):
+        raise ValueError(f"min_fz must be a finite force >= 0 N, got {min_fz!r}")
     summaries = []
     if runs is not None:
+        check_runs(runs)
         runs = [Path(r) for r in runs]
-        if len(runs) != 2:
-            raise ValueError(f"--runs needs two run folders, got {len(runs)}")
+        if out_dir is not None and any(Path(out_dir).resolve() == r.resolve() for r in runs):
+            raise InputError(f"--out {str(out_dir)!r} is one of the --runs folders; allowed: another folder")
+        folder = RunFolder.create(out_dir, "compare-soles", overwrite=overwrite,
+                                  inputs={"runs": [str(r) for r in runs]})
         logs = []
         for r in runs:
-            f = r / "log.npz"
-            if not f.is_file():
-                raise ValueError(f"{f} does not exist: give folders written by softsole walk")
-            logs.append(read_npz(f))
-            s = r / "summary.json"
-            summaries.append(json.loads(s.read_text()) if s.is_file() else {"out_dir": str(r)})
+            logs.append(read_npz(r / "log.npz"))
+            summaries.append(json.loads((r / "summary.json").read_text()))
         labels = [str(s.get("sole", r.name)) for s, r in zip(summaries, runs)]
     else:
         from cosim.loop import run_scenario
 
+        sc = load_scenario(scenario)
+        for s in soles:
+            if s not in SOLE_KINDS:
+                raise ValueError(f"sole {s!r} is unknown; allowed: {', '.join(SOLE_KINDS)}")
+        if mode not in MODES:
+            raise ValueError(f"mode {mode!r} is unknown; allowed: {', '.join(MODES)}")
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ValueError(f"seed {seed!r} is invalid; allowed: an integer >= 0")
+        folder = RunFolder.create(out_dir, "compare-soles", overwrite=overwrite, inputs={
+            "scenario": sc.name, "soles": list(soles), "mode": mode, "seed": seed})
         logs, labels = [], list(soles)
         for sole in soles:
-            res = run_scenario(scenario, mode=mode, sole=sole, seed=seed,
-                               out_dir=out_dir / f"{sole}", progress=progress)
+            res = run_scenario(sc, mode=mode, sole=sole, seed=seed,
+                               out_dir=out_dir / f"{sole}", progress=progress, stop=stop)
+            if res.status == "interrupted":
+                folder.finish("interrupted")
+                return {"status": "interrupted", "runs": [res.summary()]}
+            if res.status == "error":
+                folder.finish("error", error=f"{sole} walk: {res.error}")
+                raise SolverError(f"the {sole} walk stopped: {res.error} (its log is in {out_dir / sole}/)")
             logs.append(res.log)
             summaries.append(res.summary())
     cmp = compare_logs(logs[0], logs[1], min_fz=min_fz)
@@ -151,12 +211,13 @@ def compare_runs(scenario: str = "paper_flat", soles=("ffrf", "bed"), mode: str 
             "wall_time_s", "com_rms_error_m", "zmp_rms_error_m", "out_dir")
     cmp["runs"] = [{k: s.get(k) for k in keep if k in s} for s in summaries]
     cmp["labels"] = labels
-    out_dir.mkdir(parents=True, exist_ok=True)
     name = summaries[0].get("scenario", scenario)
     cmp["plot"] = str(plot_comparison(
         logs[0], logs[1], labels, out_dir / "compare_soles.png",
         title=f"{name}: {labels[0]} (solid) against {labels[1]} (dashed) — ground-truth contact"))
+    cmp["status"] = "complete"
     write_json(out_dir / "compare.json", cmp)
+    folder.finish("complete")
     return cmp
 
 
@@ -177,6 +238,7 @@ def comparison_lines(cmp: dict) -> list[str]:
 
 def register(subparsers) -> None:
     from cosim.scenario import MODES, SOLE_KINDS
+    from cosim.walk_cli import _seed
 
     p = subparsers.add_parser(
         "compare-soles", help="run one walk with two soles (default ffrf and bed) and compare "
@@ -186,18 +248,30 @@ def register(subparsers) -> None:
     p.add_argument("--soles", nargs=2, default=["ffrf", "bed"], choices=SOLE_KINDS, metavar=("A", "B"),
                    help="the two soles (default ffrf bed)")
     p.add_argument("--mode", default="closed_loop", choices=MODES, help="controller mode (default closed_loop)")
-    p.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0)")
+    p.add_argument("--seed", type=_seed, default=0, help="sensor-noise seed (default 0)")
     p.add_argument("--runs", nargs=2, default=None, metavar=("DIR_A", "DIR_B"),
                    help="compare two finished softsole walk folders instead of running")
     p.add_argument("--out", default=None, help="output folder (default out/compare_soles/<scenario>)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a comparison already in the output folder (its files are removed first)")
     p.set_defaults(func=_cmd)
 
 
 def _cmd(args) -> int:
-    out = args.out or f"out/compare_soles/{Path(args.scenario).stem}"
-    cmp = compare_runs(args.scenario, soles=args.soles, mode=args.mode, seed=args.seed,
-                       out_dir=out, runs=args.runs, progress=not args.no_progress)
+    from cosim.run_folder import RunFolder, StopSignals
+
+    out = args.out if args.out is not None else f"out/compare_soles/{Path(args.scenario).stem}"
+    if args.runs is not None:
+        check_runs(args.runs)
+    RunFolder.check(out, overwrite=args.overwrite)
+    with StopSignals() as stop:
+        cmp = compare_runs(args.scenario, soles=args.soles, mode=args.mode, seed=args.seed,
+                           out_dir=out, runs=args.runs, progress=not args.no_progress,
+                           overwrite=args.overwrite, stop=stop)
+    if cmp.get("status") == "interrupted":
+        print(f"softsole compare-soles: interrupted; {out} is marked interrupted", file=sys.stderr)
+        return stop.exit_status or 130
     for line in comparison_lines(cmp):
         print(line)
     print(f"  files in {out}/")

@@ -59,12 +59,26 @@ def test_bad_inputs_are_clear_errors():
         compare_logs(a, a, min_fz=float("nan"))
 
 
+WALK_INPUTS = {"scenario": "paper_flat", "scenario_digest": "abc", "mode": "closed_loop", "seed": 0,
+               "control_period_s": 0.005}
+
+
+def _run_folder(d, log, sole, status="complete", **inputs):
+    """A finished softsole walk folder: run.json (status), log.npz, summary.json."""
+    from cosim.run_folder import RunFolder
+
+    f = RunFolder.create(d, "walk", inputs={**WALK_INPUTS, "sole": sole, **inputs})
+    write_npz(d / "log.npz", log)
+    (d / "summary.json").write_text(json.dumps({"sole": sole, "success": True, "rtf": 1.0,
+                                                "status": status}))
+    if status != "running":
+        f.finish(status)
+    return d
+
+
 def test_compare_finished_runs_writes_json_and_plot(tmp_path):
     for name, log in (("ffrf", _log(dfz=5.0)), ("bed", _log())):
-        d = tmp_path / name
-        d.mkdir()
-        write_npz(d / "log.npz", log)
-        (d / "summary.json").write_text(json.dumps({"sole": name, "success": True, "rtf": 1.0}))
+        _run_folder(tmp_path / name, log, name)
     out = tmp_path / "cmp"
     c = compare_runs(runs=[tmp_path / "ffrf", tmp_path / "bed"], out_dir=out)
     assert c["labels"] == ["ffrf", "bed"]
@@ -73,3 +87,53 @@ def test_compare_finished_runs_writes_json_and_plot(tmp_path):
     assert (out / "compare_soles.png").stat().st_size > 10_000
     with pytest.raises(ValueError, match="does not exist"):
         compare_runs(runs=[tmp_path / "ffrf", tmp_path / "nope"], out_dir=out)
+
+
+@pytest.mark.parametrize("status, word", [("running", "incomplete"), ("interrupted", "interrupted"),
+                                          ("error", "stopped by an error")])
+def test_runs_must_be_complete(tmp_path, status, word):
+    from cosim.cli import main
+
+    a = _run_folder(tmp_path / "a", _log(), "ffrf")
+    b = _run_folder(tmp_path / "b", _log(), "bed", status=status)
+    out = tmp_path / "cmp"
+    with pytest.raises(ValueError, match=f"--runs folder '{b}' is {word}"):
+        compare_runs(runs=[a, b], out_dir=out)
+    assert main(["compare-soles", "--runs", str(a), str(b), "--out", str(out)]) == 2
+    assert not out.exists() or not (out / "compare.json").exists()
+
+
+def test_runs_of_an_older_softsole_or_of_different_walks_are_refused(tmp_path, capsys):
+    from cosim.cli import main
+
+    a = _run_folder(tmp_path / "a", _log(), "ffrf")
+    old = tmp_path / "old"  # a folder from before run.json: a summary says success, nothing says complete
+    old.mkdir()
+    write_npz(old / "log.npz", _log())
+    (old / "summary.json").write_text(json.dumps({"sole": "bed", "success": True}))
+    with pytest.raises(ValueError, match="has no run.json: .*older softsole: rerun it"):
+        compare_runs(runs=[a, old], out_dir=tmp_path / "cmp")
+    for key, value, word in (("seed", 1, "seed"), ("mode", "open_loop", "mode"),
+                             ("scenario_digest", "other", "scenario contents"),
+                             ("control_period_s", 0.01, "control_period_s")):
+        b = _run_folder(tmp_path / f"b_{key}", _log(), "bed", **{key: value})
+        with pytest.raises(ValueError, match=f"differ in {word} .*allowed: two walks of the same scenario"):
+            compare_runs(runs=[a, b], out_dir=tmp_path / "cmp")
+        assert main(["compare-soles", "--runs", str(a), str(b), "--out", str(tmp_path / "cmp")]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and f"differ in {word}" in err
+    with pytest.raises(ValueError, match="is one of the --runs folders"):
+        compare_runs(runs=[a, _run_folder(tmp_path / "b", _log(), "bed")], out_dir=a)
+
+
+def test_a_comparison_folder_is_a_run_folder(tmp_path):
+    from cosim.run_folder import read_manifest
+
+    a, b = _run_folder(tmp_path / "a", _log(), "ffrf"), _run_folder(tmp_path / "b", _log(), "bed")
+    compare_runs(runs=[a, b], out_dir=tmp_path / "cmp")
+    m = read_manifest(tmp_path / "cmp")
+    assert m["kind"] == "compare-soles" and m["status"] == "complete"
+    assert set(m["files"]) == {"compare.json", "compare_soles.png"}
+    with pytest.raises(ValueError, match="holds a compare-soles run"):
+        compare_runs(runs=[a, b], out_dir=tmp_path / "cmp")
+    compare_runs(runs=[a, b], out_dir=tmp_path / "cmp", overwrite=True)
