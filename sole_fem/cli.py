@@ -4,11 +4,20 @@
                        [--mesh NX NY NZ] [--jacobian METHOD] [--json] [--out FILE]
 
 ``--out FILE`` saves the resulting sole model (``SoleModel`` JSON, loadable with
-``SoleModel.from_json``) atomically.
+``SoleModel.from_json``) atomically; it is checked to be writable before any
+computation. ``--json`` prints one object with the results, their ``units`` and the
+``inputs`` it was computed from (E, ν, size, mass, mesh, method).
+
+The mesh is checked before any work: NX, NY >= 2 (the contact solve needs 3 x 3
+bottom nodes at least), NZ >= 1, and the memory it needs (:func:`memory_estimate`,
+from measured peaks) must fit in what the machine has free (else a one-line
+refusal, exit status 2). Meshes above ``TICKER_DOFS`` unknowns print their size and
+estimate and show the elapsed time while they run.
 """
 from __future__ import annotations
 
 import json
+import threading
 
 import numpy as np
 
@@ -45,11 +54,79 @@ def register(subparsers) -> None:
 
 def _mesh_counts(values) -> tuple[int, int, int]:
     out = []
-    for name, v in zip(("NX", "NY", "NZ"), values):
-        if not np.isfinite(v) or v != int(v) or v < 1:
-            raise ValueError(f"--mesh {name} must be an integer >= 1, got {v:g}")
+    for name, v, lo in zip(("NX", "NY", "NZ"), values, (2, 2, 1)):
+        if not np.isfinite(v) or v != int(v) or v < lo:
+            why = " (the contact solve needs at least 3 x 3 bottom nodes)" if lo == 2 else ""
+            raise ValueError(f"--mesh {name} must be an integer >= {lo}{why}, got {v:g}")
         out.append(int(v))
     return tuple(out)
+
+
+#: Peak memory of ``softsole stiffness`` (MB above the ~80 MB interpreter) at
+#: 60 x 36 x 10 elements (74481 unknowns), and its growth exponent in the number of
+#: unknowns, per J(μ0) method — measured with ``benchmarks/bench_stiffness_memory.py``
+#: (contact 2.4 GB, linear 1.5 GB there; sparse factorizations grow faster than linearly).
+MEMORY_MODEL = {"contact_neo_hookean": (2414.0, 1.4), "linear_chain_rule": (1483.0, 1.6)}
+_MODEL_DOFS = 3 * 61 * 37 * 11
+#: Above this many unknowns the command shows what it is doing while it runs (~30 s).
+TICKER_DOFS = 20_000
+
+
+def n_unknowns(mesh) -> int:
+    """Displacement unknowns of an NX x NY x NZ hex mesh: 3 per node."""
+    nx, ny, nz = mesh
+    return 3 * (nx + 1) * (ny + 1) * (nz + 1)
+
+
+def memory_estimate(mesh, method: str) -> float:
+    """Estimated peak memory (bytes) of ``softsole stiffness`` on ``mesh`` (see
+    :data:`MEMORY_MODEL`): anchored at the largest measured mesh and within 3 % of the
+    measured peak at 44 x 26 x 8; it under-estimates mid-size meshes (by up to 30 %
+    at 22 x 13 x 4 and 32 x 19 x 6), which are far below any machine's memory."""
+    peak, exponent = MEMORY_MODEL.get(method, max(MEMORY_MODEL.values()))
+    return (80.0 + peak * (n_unknowns(mesh) / _MODEL_DOFS) ** exponent) * 2**20
+
+
+class _Elapsed:
+    """An elapsed-time line (tqdm, on stderr) while a long solve runs."""
+
+    def __init__(self, desc: str, enabled: bool):
+        self.desc, self.enabled = desc, enabled
+
+    def __enter__(self):
+        if not self.enabled:
+            return self
+        from tqdm import tqdm
+
+        self._bar = tqdm(total=None, desc=self.desc, bar_format="{desc}: {elapsed} elapsed", leave=False)
+        self._done = threading.Event()
+
+        def tick():
+            while not self._done.wait(1.0):
+                self._bar.refresh()
+
+        self._thread = threading.Thread(target=tick, daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        if self.enabled:
+            self._done.set()
+            self._thread.join()
+            self._bar.close()
+        return False
+
+
+UNITS = {
+    "K6": "N/m (force per translation), N/rad (force per rotation), N (moment per translation), "
+          "N·m/rad (moment per rotation); rows and columns x, y, z, rx, ry, rz",
+    "J": "rows mu = F_x, F_y, F_z [N], x_CoP, y_CoP [m], Gamma_z [N·m]; columns delta = "
+         "p_x, p_y, p_z [m], theta_x, theta_y, theta_z [rad]",
+    "delta0": "m, m, m, rad, rad, rad",
+    "fz0": "N",
+    "wall_time_s": "s",
+    "young": "Pa", "poisson": "-", "size": "m (L, W, H)", "mass": "kg", "mesh": "hex elements (NX, NY, NZ)",
+}
 
 
 def _fmt(matrix: np.ndarray) -> str:
@@ -57,16 +134,35 @@ def _fmt(matrix: np.ndarray) -> str:
 
 
 def run_stiffness(args) -> int:
+    import sys
+
+    from .atomic import check_output_file
     from .material import Material
+    from .resources import check_memory, format_bytes
     from .stiffness import compute_stiffness
 
     material = Material(E=args.young, nu=args.poisson)
-    result = compute_stiffness(material=material, size=tuple(args.size), mass=args.mass,
-                               mesh=_mesh_counts(args.mesh), jacobian_method=args.jacobian)
+    mesh = _mesh_counts(args.mesh)
+    if args.out is not None:
+        check_output_file(args.out, what="--out")
+    estimate = memory_estimate(mesh, args.jacobian)
+    check_memory(estimate, f"--mesh {' '.join(map(str, mesh))} ({n_unknowns(mesh)} unknowns)",
+                 "a coarser mesh; the default 22 13 4 is converged to 1 %")
+    big = n_unknowns(mesh) > TICKER_DOFS
+    if big:
+        print(f"softsole stiffness: mesh {'x'.join(map(str, mesh))}, {n_unknowns(mesh)} unknowns, "
+              f"about {format_bytes(estimate)} of memory; this takes minutes", file=sys.stderr, flush=True)
+    with _Elapsed(f"softsole stiffness ({args.jacobian})", enabled=big):
+        result = compute_stiffness(material=material, size=tuple(args.size), mass=args.mass,
+                                   mesh=mesh, jacobian_method=args.jacobian)
     if args.out:
         result.sole_model.to_json(args.out)
     if args.json:
-        print(json.dumps(result.to_json_dict()))
+        data = result.to_json_dict()
+        data["inputs"] = {"young": material.E, "poisson": material.nu, "size": [float(v) for v in args.size],
+                          "mass": float(args.mass), "mesh": list(mesh), "jacobian_method": args.jacobian}
+        data["units"] = UNITS
+        print(json.dumps(data))
         return 0
     L, W, H = args.size
     print(f"foam sole {L:g} x {W:g} x {H:g} m, E = {material.E:g} Pa, nu = {material.nu:g}; "

@@ -223,7 +223,7 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     plt.close(fig)
 
     result = {
-        "mesh": list(mesh_div), "fz0": fz0, "J_mu0": sole.J.tolist(), "delta0": sole.delta0.tolist(),
+        "quick": bool(quick), "mesh": list(mesh_div), "fz0": fz0, "J_mu0": sole.J.tolist(), "delta0": sole.delta0.tolist(),
         "fz_ratios": fz_ratios.tolist(), "compression_fem_m": dz_fem.tolist(),
         "cops_m": cops.tolist(), "tilt_fem_rad": {k: v.tolist() for k, v in tilt.items()},
         "k_ratios": k_ratios.tolist(),
@@ -241,6 +241,8 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     write_text(out / "compare.json", json.dumps(result, indent=2) + "\n")
     lines = ["# softsole compare: nonlinear FEM vs linear sole models", "",
              f"Mesh {mesh_div}, F_z0 = {fz0:.2f} N. Errors against the neo-Hookean contact FEM.", "",
+             *(["**Quick run** (`--quick`: coarse mesh, few points, for tests): not the converged "
+                "numbers.", ""] if quick else []),
              "| quantity | " + " | ".join(errors["compression_mm"].keys()) + " |",
              "|---|" + "---|" * len(errors["compression_mm"])]
     for q, d in errors.items():

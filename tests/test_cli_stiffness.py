@@ -71,3 +71,65 @@ def test_bad_values_give_one_line_error_and_status_2(argv, word, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and err.startswith("softsole stiffness: error:")
     assert word in err
+
+
+def test_json_states_units_and_echoes_the_inputs(capsys):
+    argv = ["stiffness", "--json", "--mesh", "8", "5", "2", "--jacobian", "linear_chain_rule",
+            "--young", "4e5", "--poisson", "0.3", "--size", "0.2", "0.1", "0.02", "--mass", "50"]
+    assert main(argv) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["inputs"] == {"young": 4e5, "poisson": 0.3, "size": [0.2, 0.1, 0.02], "mass": 50.0,
+                              "mesh": [8, 5, 2], "jacobian_method": "linear_chain_rule"}
+    for key in ("K6", "J", "delta0", "fz0", "young", "size", "mass"):
+        assert key in data["units"]
+    assert "N/m" in data["units"]["K6"] and "N·m/rad" in data["units"]["K6"]
+    assert data["fz0"] == pytest.approx(50 * 9.81 / 2)
+
+
+@pytest.mark.parametrize("mesh, word", [(["1", "1", "1"], "--mesh NX must be an integer >= 2"),
+                                        (["3", "1", "2"], "--mesh NY must be an integer >= 2")])
+def test_meshes_the_contact_solve_cannot_use_are_refused(mesh, word, capsys):
+    assert main(["stiffness", "--mesh", *mesh]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and word in err and "3 x 3 bottom nodes" in err
+
+
+def _no_fem(monkeypatch):
+    from sole_fem import stiffness
+
+    calls = []
+    monkeypatch.setattr(stiffness, "compute_stiffness", lambda *a, **k: calls.append(1))
+    return calls
+
+
+def test_a_mesh_that_would_not_fit_in_memory_is_refused_before_any_work(monkeypatch, capsys):
+    import sole_fem.resources as res
+
+    calls = _no_fem(monkeypatch)
+    monkeypatch.setattr(res, "available_memory", lambda: 2 * 2**30)
+    assert main(["stiffness", "--mesh", "60", "36", "10"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("softsole stiffness: error: --mesh 60 36 10 (74481 unknowns) needs about 2.44 GB "
+                          "of memory and 2 GB is free; allowed: at most 1.6 GB"), err
+    assert not calls
+
+
+def test_out_is_checked_before_any_work(tmp_path, monkeypatch, capsys):
+    calls = _no_fem(monkeypatch)
+    (tmp_path / "f").write_text("x")
+    for out, word in ((tmp_path, "is a folder"), ("", "--out is empty"), (tmp_path / "f" / "s.json", "--out folder")):
+        assert main(["stiffness", *FAST, "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and word in err, err
+    assert not calls
+
+
+def test_memory_estimate_is_anchored_on_measured_peaks():
+    from sole_fem.cli import memory_estimate, n_unknowns
+
+    # benchmarks/bench_run_memory.py: 60 x 36 x 10 peaked at 2.49 GB (contact) and 1.56 GB (linear)
+    assert n_unknowns((60, 36, 10)) == 74481
+    assert memory_estimate((60, 36, 10), "contact_neo_hookean") / 2**20 == pytest.approx(2494, rel=0.01)
+    assert memory_estimate((60, 36, 10), "linear_chain_rule") / 2**20 == pytest.approx(1563, rel=0.01)
+    small, big = (memory_estimate(m, "contact_neo_hookean") for m in ((8, 5, 2), (100, 60, 20)))
+    assert small < 100 * 2**20 and big > 20 * 2**30

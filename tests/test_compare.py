@@ -6,9 +6,13 @@ import pytest
 from cosim.cli import main
 
 
-def test_compare_quick_writes_results_and_measures_the_models(tmp_path):
+def test_compare_quick_writes_results_and_measures_the_models(tmp_path, capsys):
     out = tmp_path / "cmp"
     assert main(["compare", "--out", str(out), "--quick"]) == 0
+    # a quick run says so: on stdout, in compare.json and in compare.md
+    assert "quick run: coarse 8 x 5 x 2 mesh" in capsys.readouterr().out
+    assert json.loads((out / "compare.json").read_text())["quick"] is True
+    assert "**Quick run**" in (out / "compare.md").read_text()
     for name in ("compare.json", "compare.md", "force_compression.png", "cop_tilt.png",
                  "rotational_stiffness.png", "gravel_pressure.png"):
         assert (out / name).stat().st_size > 100
@@ -31,3 +35,16 @@ def test_compare_quick_writes_results_and_measures_the_models(tmp_path):
 def test_compare_needs_out(capsys):
     with pytest.raises(SystemExit):
         main(["compare"])
+
+
+def test_compare_checks_out_and_seed_before_any_work(tmp_path, capsys, monkeypatch):
+    from sole_fem import compare
+
+    monkeypatch.setattr(compare, "run_compare", lambda *a, **k: pytest.fail("the FEM ran"))
+    (tmp_path / "f").write_text("x")
+    assert main(["compare", "--out", str(tmp_path / "f"), "--quick"]) == 2
+    assert f"--out '{tmp_path / 'f'}' is an existing file" in capsys.readouterr().err
+    assert main(["compare", "--out", "", "--quick"]) == 2
+    assert "--out is empty" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["compare", "--out", str(tmp_path / "o"), "--seed", "-3"])
