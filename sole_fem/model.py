@@ -344,16 +344,26 @@ class SoleModel:
 
     @classmethod
     def from_json(cls, path) -> "SoleModel":
+        """Read a sole model file; every error (``sole_fem.errors.InputError``, a
+        ``ValueError``) names the file."""
+        from .errors import InputError
+
         path = Path(path)
         try:
             text = path.read_text()
         except FileNotFoundError:
-            raise ValueError(f"sole model file not found: {path}") from None
+            raise InputError(f"sole model file not found: {path}") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputError(f"sole model file {path} cannot be read: "
+                             f"{getattr(exc, 'strerror', None) or exc}") from None
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise ValueError(f"sole model file {path} is not valid JSON: {exc}") from None
-        return cls.from_dict(data)
+            raise InputError(f"sole model file {path} is not valid JSON: {exc}") from None
+        try:
+            return cls.from_dict(data)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"sole model file {path}: {exc}") from None
 
     @classmethod
     def default(cls) -> "SoleModel":

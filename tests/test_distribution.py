@@ -268,3 +268,11 @@ def test_fast_rectangle_chords_match_generic_clipping():
             P1, P2 = line_segment_in_polygon(pose[:2], n, foot_polygon(pose[:2], pose[2], L, W, 0.01))
             np.testing.assert_allclose(seg[0], P1, atol=1e-12)
             np.testing.assert_allclose(seg[1], P2, atol=1e-12)
+
+
+def test_a_negative_total_force_is_refused():
+    # the ground only pushes: a negative total F_z would give negative forces on both feet
+    with pytest.raises(ValueError, match=r"total_fz must be a finite force >= 0 N \(the ground only pushes\), got -380.0"):
+        split_double_support([0, 0], [0, -0.085], [0, 0.085], -380.0)
+    fz_R, fz_L, _, _ = split_double_support([0, 0], [0, -0.085], [0, 0.085], 0.0)
+    assert fz_R == fz_L == 0.0

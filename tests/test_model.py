@@ -141,3 +141,15 @@ def test_importing_model_does_not_import_scikit_fem():
             "print('skfem' in sys.modules, 'scipy' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
+
+
+def test_errors_of_a_sole_model_file_name_the_file(tmp_path):
+    good = SoleModel.default().to_dict()
+    bad = dict(good, K6=[[1.0] * 6] * 6)  # not positive definite
+    p = tmp_path / "broken_sole.json"
+    p.write_text(json.dumps(bad))
+    with pytest.raises(ValueError, match=r"sole model file .*broken_sole.json: K6 must be positive definite"):
+        SoleModel.from_json(p)
+    with pytest.raises(ValueError, match=r"sole model file .*soles_dir cannot be read"):
+        (tmp_path / "soles_dir").mkdir()
+        SoleModel.from_json(tmp_path / "soles_dir")

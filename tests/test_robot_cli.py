@@ -23,3 +23,10 @@ def test_model_bad_table_exit_2(tmp_path, capsys):
     assert main(["model", "--table", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "missing section" in err and "\n" == err[-1] and err.count("\n") == 1
+
+
+def test_model_write_urdf_is_checked_first(tmp_path, capsys):
+    (tmp_path / "f").write_text("x")
+    assert main(["model", "--write-urdf", str(tmp_path / "f" / "robot.urdf")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--write-urdf folder" in err and "is an existing file" in err

@@ -221,3 +221,14 @@ def test_windowed_integral_only_reduces_a_static_com_bias():
     expected = b * (1 + k3_) / (1 + k3_ + k1_ + tr.k_i * CFG.window)
     assert (X[0] + b) == pytest.approx(expected, rel=1e-3)
     assert expected == pytest.approx(-0.709 * b, rel=1e-3)
+
+
+def test_absurd_poles_are_refused_instead_of_giving_infinite_gains():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no overflow warnings either
+        with pytest.raises(ValueError, match="give non-finite gains"):
+            pole_placement_gains((-1e300, -2e300, -3e300, -4e300), OMEGA, TP)
+    k_r, k_i = pole_placement_gains((-1e3, -2e3, -3e3, -4e3), OMEGA, TP)  # large but finite
+    assert np.all(np.isfinite(k_r)) and np.isfinite(k_i)

@@ -113,8 +113,8 @@ def split_double_support(zmp, p_R, p_L, total_fz: float):
     """
     zmp, p_R, p_L = _vec2("zmp", zmp), _vec2("p_R", p_R), _vec2("p_L", p_L)
     total_fz = float(total_fz)
-    if not math.isfinite(total_fz):
-        raise ValueError(f"total_fz must be finite (N), got {total_fz!r}")
+    if not math.isfinite(total_fz) or total_fz < 0:
+        raise ValueError(f"total_fz must be a finite force >= 0 N (the ground only pushes), got {total_fz!r}")
     d = p_L - p_R
     dist = float(np.hypot(*d))
     if dist < 1e-6:

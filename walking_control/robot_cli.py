@@ -21,6 +21,10 @@ def register(subparsers) -> None:
 def _run(args) -> int:
     from walking_control import robot_model as rm
 
+    if args.write_urdf is not None:
+        from sole_fem.atomic import check_output_file
+
+        check_output_file(args.write_urdf, what="--write-urdf")
     table = rm.load_robot_table(args.table)
     summary = rm.robot_summary(table)
     if args.write_urdf:

@@ -163,6 +163,14 @@ def _validate_poles(poles) -> np.ndarray:
     return p
 
 
+def _finite_gains(k_r: np.ndarray, k_i: float, poles):
+    if not (np.all(np.isfinite(k_r)) and np.isfinite(k_i)):
+        raise ValueError(f"poles {poles!r} give non-finite gains (k_r = {k_r.tolist()}, k_i = {k_i}); "
+                         "allowed: poles small enough for finite gains (a few times the control "
+                         "rate at most)")
+    return k_r, k_i
+
+
 def pole_placement_gains(poles, omega: float, tp: float) -> tuple[np.ndarray, float]:
     """Closed-form gains placing the four poles of the augmented closed loop.
 
@@ -180,12 +188,13 @@ def pole_placement_gains(poles, omega: float, tp: float) -> tuple[np.ndarray, fl
     omega = _check_positive("omega", omega)
     tp = _check_positive("tp", tp)
     w2 = omega * omega
-    e1, e2, e3, e4 = (complex(e).real for e in _elementary_symmetric(p))
-    kr3 = -tp * e1 - 1.0
-    kr2 = -tp * (1.0 + e2 / w2)
-    kr1 = tp * e3 / w2 - 1.0 - kr3
-    ki = -tp * e4 / w2
-    return np.array([kr1, kr2, kr3]), float(ki)
+    with np.errstate(over="ignore", invalid="ignore"):
+        e1, e2, e3, e4 = (complex(e).real for e in _elementary_symmetric(p))
+        kr3 = -tp * e1 - 1.0
+        kr2 = -tp * (1.0 + e2 / w2)
+        kr1 = tp * e3 / w2 - 1.0 - kr3
+        ki = -tp * e4 / w2
+    return _finite_gains(np.array([kr1, kr2, kr3]), float(ki), poles)
 
 
 def static_gain(k_r) -> np.ndarray:
@@ -275,7 +284,7 @@ def discrete_pole_placement_gains(poles, omega: float, tp: float, dt: float) -> 
     G = np.linalg.solve(ctrb.T, np.array([0.0, 0.0, 0.0, 1.0])) @ phi_of_Phi
     k_i = float(G[3])
     k_r = G[:3] - k_i * dt * C
-    return k_r, k_i
+    return _finite_gains(k_r, k_i, poles)
 
 
 class SlidingIntegral:
