@@ -18,8 +18,8 @@
 
 Before any physics step every input is checked (``ValueError`` /
 ``sole_fem.errors.InputError``): the arguments, the scenario's plan, terrain, sole
-model, noise and servos (built first), the controller (built before the simulator:
-it refuses a plan beyond leg reach), the timing (``cosim.scenario.check_run_timing``:
+model, noise and servos (built first), the controller (it refuses a plan beyond leg
+reach) and the simulator (built, not yet stepped), the timing (``cosim.scenario.check_run_timing``:
 control period = the controller's tick, a multiple of the simulator's step), the
 memory the log will need (``RUN_BYTES_PER_TICK``) and the output folder
 (``cosim.run_folder.RunFolder``: writable, not holding another run unless
@@ -261,6 +261,8 @@ def run_scenario(
                  "fewer or shorter steps, or [run] max_time")
     ctrl = Controller(plan, sole_model, mode, controller_config)  # refuses a plan beyond reach
     _check_fall_height(sc, ctrl)
+    sim = Simulation(sole=sole, terrain=terrain, sole_model=sole_model, noise=noise, seed=seed,
+                     servo_gains=servo_gains, ffrf_patches=ffrf_patches)  # checks; no physics step yet
     folder = None
     if out_dir is not None:
         folder = RunFolder.create(out_dir, "walk", overwrite=overwrite, inputs={
@@ -270,9 +272,6 @@ def run_scenario(
             "ffrf_patches": list(ffrf_patches) if ffrf_patches is not None else None})
         if vtk_dir is not None:
             folder.subdir("vtk")
-
-    sim = Simulation(sole=sole, terrain=terrain, sole_model=sole_model, noise=noise, seed=seed,
-                     servo_gains=servo_gains, ffrf_patches=ffrf_patches)
     sim.reset(half_sitting_joints())
 
     dt = sc.control_period
