@@ -334,6 +334,8 @@ def scenario_path(name: str) -> Path:
     if p.suffix == ".toml" or p.exists() or "/" in name:
         if not p.exists():
             raise ValueError(f"scenario file {name!r} does not exist")
+        if not p.is_file():
+            raise InputError(f"scenario {name!r} is a folder; allowed: a shipped scenario name or a .toml file")
         return p
     p = SCENARIO_DIR / f"{name}.toml"
     if not p.exists():
@@ -357,6 +359,9 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
             data = tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: not valid TOML: {exc}") from exc
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot be read as a TOML text file "
+                         f"({getattr(exc, 'strerror', None) or exc})") from None
     return scenario_from_dict(data, path=path)
 
 

@@ -241,3 +241,12 @@ def test_digest_depends_on_contents_not_on_the_file(tmp_path):
     c = load_scenario(_write(tmp_path / "x", GOOD.replace("seed = 3", "seed = 4"), name="a"))
     assert a.digest() == b.digest() and a.path != b.path
     assert a.digest() != c.digest()
+
+
+def test_a_folder_or_a_binary_file_is_not_a_scenario(tmp_path):
+    (tmp_path / "dir").mkdir()
+    with pytest.raises(ValueError, match="is a folder; allowed: a shipped scenario name or a .toml file"):
+        load_scenario(tmp_path / "dir")
+    (tmp_path / "junk.toml").write_bytes(bytes(range(128, 256)))
+    with pytest.raises(ValueError, match=r"junk.toml: cannot be read as a TOML text file"):
+        load_scenario(tmp_path / "junk.toml")
