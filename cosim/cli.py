@@ -19,8 +19,11 @@ raises (``sole_fem.errors``):
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import signal
 import sys
+import threading
 import traceback
 
 from sole_fem.errors import InputError, SolverError
@@ -93,6 +96,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM outside a run that stops cleanly on it (exit status 143)."""
+
+
+def _terminate(signum, frame):
+    raise Terminated("SIGTERM")
+
+
+@contextlib.contextmanager
+def _sigterm_stops():
+    """SIGTERM ends a command like Ctrl-C does (temporaries removed, open run folders
+    marked) with exit status 143; runs that poll a stop (``StopSignals``) override it."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
 def _one_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split()) or type(exc).__name__
     return text
@@ -116,17 +141,19 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     name = f"softsole {args.command}"
     try:
-        return int(args.func(args) or 0)
+        with _sigterm_stops():
+            return int(args.func(args) or 0)
     except (InputError, ValueError) as exc:
         _close_folders("error", f"bad input: {_one_line(exc)}")
         print(f"{name}: error: {_one_line(exc)}", file=sys.stderr)
         if getattr(args, "debug", False):
             traceback.print_exc()
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        _close_folders("interrupted", "KeyboardInterrupt")
-        print(f"{name}: interrupted", file=sys.stderr)
-        return EXIT_SIGINT
+    except KeyboardInterrupt as exc:
+        term = isinstance(exc, Terminated)
+        _close_folders("interrupted", "SIGTERM" if term else "KeyboardInterrupt")
+        print(f"{name}: {'terminated (SIGTERM)' if term else 'interrupted'}", file=sys.stderr)
+        return EXIT_SIGTERM if term else EXIT_SIGINT
     except Exception as exc:  # a solver or internal failure: one line, exit 3
         _close_folders("error", f"{type(exc).__name__}: {_one_line(exc)}")
         what = "solver failed" if isinstance(exc, SolverError) else f"internal error: {type(exc).__name__}"

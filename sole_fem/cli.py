@@ -151,7 +151,7 @@ def run_stiffness(args) -> int:
     big = n_unknowns(mesh) > TICKER_DOFS
     if big:
         print(f"softsole stiffness: mesh {'x'.join(map(str, mesh))}, {n_unknowns(mesh)} unknowns, "
-              f"about {format_bytes(estimate)} of memory; this takes minutes", file=sys.stderr, flush=True)
+              f"about {format_bytes(estimate)} of memory; this may take minutes", file=sys.stderr, flush=True)
     with _Elapsed(f"softsole stiffness ({args.jacobian})", enabled=big):
         result = compute_stiffness(material=material, size=tuple(args.size), mass=args.mass,
                                    mesh=mesh, jacobian_method=args.jacobian)

@@ -74,3 +74,23 @@ def test_the_installed_entry_point_exits_2_on_bad_input():
     assert "softsole walk: error: scenario 'moon_base' is unknown" in r.stderr
     r = subprocess.run([*exe, "--version"], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.startswith("softsole ")
+
+
+@pytest.mark.parametrize("sig, code, word", [("SIGINT", 130, "interrupted"), ("SIGTERM", 143, "terminated (SIGTERM)")])
+def test_a_signal_stops_any_command_with_one_line(tmp_path, sig, code, word):
+    import signal
+    import time
+
+    # a FEM that takes ~30 s, stopped after the imports
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "stiffness", "--mesh", "44", "26", "8",
+                             "--out", str(tmp_path / "sole.json")], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        time.sleep(4.0)
+        proc.send_signal(getattr(signal, sig))
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == code, err
+    assert err.strip().splitlines()[-1] == f"softsole stiffness: {word}"
+    assert list(tmp_path.iterdir()) == []  # nothing half-written
