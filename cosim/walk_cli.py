@@ -129,8 +129,9 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def print_summary(summary: dict, out=sys.stdout) -> None:
-    """Human-readable summary lines."""
+def print_summary(summary: dict, out=None) -> None:
+    """Human-readable summary lines (to ``out``, default: the current ``sys.stdout``)."""
+    out = sys.stdout if out is None else out
     verdict = "SUCCESS" if summary.get("success") else "FAILED"
     print(f"{summary['scenario']} | mode {summary['mode']} | sole {summary['sole']} | seed "
           f"{summary['seed']}: {verdict}", file=out)
