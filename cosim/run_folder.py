@@ -24,7 +24,8 @@ folder can be created and written, refuses a folder that holds another run (unle
 
 Readers (``compare-soles --runs``, campaigns) call :func:`require_complete`.
 
-A rerun into a folder that holds a run refuses unless ``overwrite``, which first
+A folder whose run is still running (its ``pid`` alive on this machine) is refused
+even with ``overwrite``. A rerun into a folder that holds a run refuses unless ``overwrite``, which first
 removes the old run's files: every file that appeared in the folder after the old
 run started (whatever wrote it — a replay page, a campaign row, a temporary file of
 an interrupted write), the subfolders it registered (:meth:`RunFolder.subdir`) and
@@ -101,6 +102,19 @@ def read_manifest(path) -> dict | None:
     if not isinstance(data, dict) or "softsole_run" not in data or data.get("status") not in STATUSES:
         raise InputError(f"{f} is not a softsole run manifest (no softsole_run / status)")
     return data
+
+
+def _alive(pid) -> bool:
+    """Whether a process ``pid`` (another than this one) runs on this machine."""
+    if not isinstance(pid, int) or pid <= 0 or pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True
+    return True
 
 
 def _legacy_run(path: Path) -> bool:
@@ -189,6 +203,11 @@ class RunFolder:
         p = Path(path)
         if p.is_dir():
             old = read_manifest(p)
+            if old is not None and old["status"] == "running" and _alive(old.get("pid")):
+                raise InputError(
+                    f"{what} {str(p)!r} is in use: a {old.get('kind', '?')} run started "
+                    f"{old.get('started', '?')} is still running (pid {old.get('pid')}); allowed: "
+                    "another folder (--overwrite does not remove a live run)")
             if (old is not None or _legacy_run(p)) and not overwrite:
                 raise InputError(
                     f"{what} {str(p)!r} holds {_describe(p, old)}; allowed: a new or empty folder, "

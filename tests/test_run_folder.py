@@ -250,3 +250,17 @@ def test_without_a_stop_run_scenario_saves_then_raises_on_sigint(tmp_path, monke
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["n_ticks"] == 5
     assert read_manifest(tmp_path / "run")["status"] == "interrupted"
+
+
+def test_a_live_run_is_not_overwritten(tmp_path):
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    try:
+        f = RunFolder.create(tmp_path, "walk")
+        f.manifest["pid"] = sleeper.pid  # as if another process were writing it
+        f._write()
+        with pytest.raises(InputError, match=rf"is in use: a walk run .* is still running \(pid {sleeper.pid}\)"):
+            RunFolder.create(tmp_path, "walk", overwrite=True)
+    finally:
+        sleeper.kill()
+        sleeper.wait()
+    RunFolder.create(tmp_path, "walk", overwrite=True)  # that process is gone: an abandoned run
