@@ -31,6 +31,7 @@ import sys
 
 from cosim.scenario import MODES
 from cosim.scenario import SOLE_KINDS as SOLES
+from walking_control.config import PRESETS
 
 SUMMARY_KEYS = ("success", "fell", "com_rms_error_m", "zmp_rms_error_m",
                 "max_zmp_outside_support_m", "min_zmp_margin_m", "final_com_error_m", "observer_com_rms_error_m",
@@ -62,6 +63,11 @@ def register(subparsers) -> None:
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _overwrite_option(p)
+    _controller_option(p)
+    p.add_argument("--fault", action="append", default=[], metavar="KIND:T:DURATION[:TARGET[:MAG]]",
+                   help="inject a sensor fault into what the controller reads (repeatable): "
+                        "ft_dropout:T:D:right|left, imu_glitch:T:D::RAD, encoder_stuck:T:D:JOINT "
+                        "(D = inf: to the end); see cosim.faults")
     p.add_argument("--ffrf-patches", type=int, nargs=2, default=None, metavar=("PX", "PY"),
                    help="with --sole ffrf: contact patches along x, y (default 12 7; coarser, "
                         "e.g. 8 5, on flat ground only: ~3x faster, within 5 %% of the FEM)")
@@ -80,6 +86,8 @@ def register(subparsers) -> None:
     p.add_argument("--ffrf-patches", type=int, nargs=2, default=None, metavar=("PX", "PY"),
                    help="the FFRF sole's contact patches (default 12 7; coarser on flat ground only)")
     p.add_argument("--seed", type=_seed, default=0, help="sensor-noise seed (default 0)")
+    p.add_argument("--controllers", nargs="+", default=["default", "paper"], choices=list(PRESETS),
+                   help="controller presets to compare (default: both)")
     p.add_argument("--no-plots", action="store_true", help="skip the per-run PNG figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _overwrite_option(p)
@@ -93,6 +101,13 @@ def register(subparsers) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _overwrite_option(p)
     p.set_defaults(func=cmd_demo)
+
+
+def _controller_option(p) -> None:
+    p.add_argument("--controller", default="default", metavar="NAME|FILE",
+                   help="controller preset: default (leg odometry, online pattern, robust admittance) "
+                        "or paper (Pajon et al. 2017 exactly), or a TOML configuration file "
+                        "(walking_control.config); default %(default)s")
 
 
 def _overwrite_option(p) -> None:
@@ -147,8 +162,13 @@ def cmd_walk(args) -> int:
     from cosim.run_folder import RunFolder, StopSignals
     from cosim.scenario import load_scenario
 
+    from cosim.faults import parse_fault
+    from walking_control.config import controller_preset
+
     sc = load_scenario(args.scenario)
     sole = args.sole or sc.sole
+    controller_preset(args.controller)  # a bad name or file: refused before any work
+    faults = [parse_fault(f) for f in args.fault]
     out = args.out if args.out is not None else f"out/walk/{sc.name}-{args.mode}-{sole}"
     RunFolder.check(out, overwrite=args.overwrite)
     # With --json, stdout carries exactly one JSON object: anything the libraries
@@ -158,7 +178,7 @@ def cmd_walk(args) -> int:
         res = run_scenario(sc, mode=args.mode, sole=sole, seed=args.seed, out_dir=out,
                            progress=not args.no_progress, plots=not args.no_plots,
                            vtk_every=args.vtk_every, ffrf_patches=args.ffrf_patches,
-                           overwrite=args.overwrite, stop=stop)
+                           overwrite=args.overwrite, stop=stop, controller=args.controller, faults=faults)
     summary = res.summary()
     if args.json:
         from cosim.logs import _clean_json
@@ -178,14 +198,16 @@ def cmd_ablation(args) -> int:
     def echo(row):
         verdict = "success" if row["success"] else "failed"
         paper = {True: "walks", False: "fails", None: "not reported"}[row["paper_success"]]
-        print(f"{row['scenario']:14s} {row['mode']:12s} {row['sole']:6s} {verdict:8s} (paper: {paper}) "
+        print(f"{row['scenario']:14s} {row['mode']:12s} {row['sole']:6s} {row['controller']:8s} {verdict:8s} "
+              f"(paper: {paper}) "
               f"RTF {_fmt(row['rtf'])}  {row.get('failure') or ''}", flush=True)
 
     RunFolder.check(args.out, overwrite=args.overwrite)
     with StopSignals() as stop:
         rows = run_ablation(args.out, scenarios=args.scenarios, modes=args.modes, soles=args.soles,
                             seed=args.seed, progress=not args.no_progress, plots=not args.no_plots,
-                            echo=echo, ffrf_patches=args.ffrf_patches, overwrite=args.overwrite, stop=stop)
+                            echo=echo, ffrf_patches=args.ffrf_patches, overwrite=args.overwrite, stop=stop,
+                            controllers=args.controllers)
     print(f"wrote {args.out}/ablation.md and {args.out}/ablation.json")
     from cosim.run_folder import read_manifest
 

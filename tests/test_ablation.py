@@ -32,8 +32,9 @@ def test_rows_compare_with_the_paper(tmp_path):
     assert "Agreement with the paper: 2 of 3 reported outcomes." in md
     table = [line for line in md.splitlines() if line.startswith("| paper_")]
     assert len(table) == 4
-    assert table[0].split("|")[4].strip() == "yes"
-    assert "| 15.00 | 1.2 | 2.1 | 0.0 | — | 1.0 | 1.50 |" in table[0]
+    assert table[0].split("|")[5].strip() == "yes"
+    assert table[0].split("|")[4].strip() == "—"  # no controller preset in this summary
+    assert "| 15.00 | 1.2 | 2.1 | 1.0 | 2.0 | — | — | — | — | 1.50 |" in table[0]
     assert table[3].split("|")[-3].strip() == "—"  # missing RTF shown as a dash
     assert "fell (pelvis 0.3 m < 0.5 m)" in table[3]
     paths = write_ablation(rows, tmp_path)
@@ -57,3 +58,18 @@ def test_bad_mode_and_scenario(tmp_path):
         run_ablation(tmp_path, modes=("fast",))
     with pytest.raises(ValueError, match="scenario 'moon' is unknown"):
         run_ablation(tmp_path, scenarios=("moon",))
+
+
+def test_rows_say_which_controller_preset_ran():
+    r = ablation_row(_summary("paper_flat", "flat", "closed_loop", True, controller="paper",
+                              tilt_clamp_fraction_low_load=0.42, max_landing_error_m=0.021))
+    line = [x for x in ablation_markdown([r]).splitlines() if x.startswith("| paper_")][0]
+    assert line.split("|")[4].strip() == "paper"
+    assert "| 2.1 |" in line and "| 42 % |" in line
+
+
+def test_unknown_controller_preset(tmp_path):
+    from cosim.ablation import run_ablation
+
+    with pytest.raises(ValueError, match="controller 'fast' is unknown; allowed: default, paper"):
+        run_ablation(tmp_path, controllers=("fast",))

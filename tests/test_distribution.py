@@ -246,7 +246,8 @@ def test_bad_input_gives_clear_errors():
         dist.distribute([np.nan, 0], [0, 0], "dsp", None, [0, -0.1, 0], [0, 0.1, 0])
     with pytest.raises(ValueError, match="phase"):
         dist.distribute([0, 0], [0, 0], "flight", None, [0, -0.1, 0], [0, 0.1, 0])
-    with pytest.raises(ValueError, match="apart"):
+    # feet 1 cm apart are handled as single support on the stance foot, which must be named
+    with pytest.raises(ValueError, match="stance foot must be one of"):
         dist.distribute([0, 0], [0, 0], "dsp", None, [0, 0, 0], [0.01, 0, 0])
     with pytest.raises(ValueError, match="coincide"):
         split_double_support([0, 0], [0, 0], [0, 0], 100.0)
@@ -276,3 +277,13 @@ def test_a_negative_total_force_is_refused():
         split_double_support([0, 0], [0, -0.085], [0, 0.085], -380.0)
     fz_R, fz_L, _, _ = split_double_support([0, 0], [0, -0.085], [0, 0.085], 0.0)
     assert fz_R == fz_L == 0.0
+
+
+def test_feet_closer_than_the_minimum_degrade_to_single_support_instead_of_raising():
+    d = ForceDistributor(DistributionConfig())
+    pose_R, pose_L = (0.1, 0.0, 0.0), (0.1 + 0.02, 0.01, 0.0)  # 2.2 cm apart: no feet line
+    r = d.distribute((0.11, 0.0), (0.11, 0.0), "dsp", "left", pose_R, pose_L)
+    assert r.degenerate and r.support == "left"
+    assert r.fz[1] == pytest.approx(39.0 * 9.81) and r.fz[0] == 0.0
+    assert np.all(np.isfinite(r.mu_L)) and np.all(np.isfinite(r.mu_R))
+    assert not d.distribute((0.0, 0.0), (0.0, 0.0), "dsp", "left", (0, -0.085, 0), (0, 0.085, 0)).degenerate

@@ -166,7 +166,9 @@ def test_a_walk_that_would_not_fit_in_memory_is_refused(tmp_path, capsys, no_phy
     monkeypatch.setattr(res, "available_memory", lambda: 50 * 2**20)
     assert cli.main(["walk", "--scenario", "paper_flat", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
-    assert "a walk of 3600 ticks needs about 137 MB of memory and 50 MB is free" in err, err
+    # 18 s of walk and settling, plus what the online pattern may add for late landings
+    # (4 footsteps x wpg.max_wait 0.6 s + 1 s): 4280 ticks of 40 kB
+    assert "a walk of 4280 ticks needs about 163 MB of memory and 50 MB is free" in err, err
     assert not no_physics
 
 
@@ -230,7 +232,7 @@ def test_an_interrupted_ablation_is_marked_and_overwrite_replaces_its_walks(tmp_
     sc = _scenario(tmp_path, [("settle_time = 2.0", "settle_time = 2.0\nmax_time = 0.05")], name="tiny")
     out = tmp_path / "abl"
     argv = ["ablation", "--scenarios", str(sc), "--modes", "rigid", "closed_loop", "--out", str(out),
-            "--no-progress", "--no-plots"]
+            "--controllers", "default", "--no-progress", "--no-plots"]
     real = simulation.Simulation.advance
     calls = []
 
@@ -244,12 +246,12 @@ def test_an_interrupted_ablation_is_marked_and_overwrite_replaces_its_walks(tmp_
     assert cli.main(argv) == 130
     assert "interrupted after 1 run(s)" in capsys.readouterr().err
     m = read_manifest(out)
-    assert m["kind"] == "ablation" and m["status"] == "interrupted" and m["children"] == ["tiny-rigid-bed"]
-    assert read_manifest(out / "tiny-rigid-bed")["status"] == "interrupted"
-    assert not (out / "tiny-closed_loop-bed").exists()  # the ablation stopped there
+    assert m["kind"] == "ablation" and m["status"] == "interrupted" and m["children"] == ["tiny-rigid-bed-default"]
+    assert read_manifest(out / "tiny-rigid-bed-default")["status"] == "interrupted"
+    assert not (out / "tiny-closed_loop-bed-default").exists()  # the ablation stopped there
     assert cli.main(argv) == 2  # holds a run
     assert cli.main(argv + ["--overwrite"]) == 0  # no signal this time (calls > 5): both walks
     m = read_manifest(out)
-    assert m["status"] == "complete" and m["children"] == ["tiny-rigid-bed", "tiny-closed_loop-bed"]
+    assert m["status"] == "complete" and m["children"] == ["tiny-rigid-bed-default", "tiny-closed_loop-bed-default"]
     assert {r["mode"] for r in json.loads((out / "ablation.json").read_text())["rows"]} == {"rigid", "closed_loop"}
-    assert read_manifest(out / "tiny-rigid-bed")["status"] == "complete"
+    assert read_manifest(out / "tiny-rigid-bed-default")["status"] == "complete"

@@ -68,7 +68,9 @@ class DistributionConfig:
     margin: the support polygons are shrunk by this distance on every side (m), a
         safety margin for the CoP (0 = the paper's foot shape).
     min_feet_distance: below this distance between the sole centres (m) the DSP split
-        is undefined and a ``ValueError`` is raised.
+        is undefined: ``ForceDistributor`` then puts everything on the stance foot, as in
+        SSP, and flags the result ``degenerate`` (feet that close mean a bad foot estimate,
+        not a reason to stop a walking robot).
     """
 
     mass: float = 39.0
@@ -333,7 +335,8 @@ class DistributionResult:
     cop_R, cop_L: (2,) m (a foot without load gets its sole centre);
     force_R, force_L: (3,) N, world frame;
     mu_R, mu_L: (6,) [F_x, F_y, F_z, x_CoP, y_CoP, Γ_z] in each sole frame (N, m, N·m);
-    loaded_R, loaded_L: whether the foot is meant to carry load (F_z > 0).
+    loaded_R, loaded_L: whether the foot is meant to carry load (F_z > 0);
+    degenerate: the feet were closer than ``min_feet_distance`` in DSP (handled as SSP).
     """
 
     zmp: np.ndarray
@@ -348,6 +351,7 @@ class DistributionResult:
     mu_L: np.ndarray
     loaded_R: bool
     loaded_L: bool
+    degenerate: bool = False
 
 
 def _mu_in_sole(fx: float, fy: float, fz: float, cx: float, cy: float, pose) -> np.ndarray:
@@ -399,6 +403,9 @@ class ForceDistributor:
         cx, cy = _floats("com", com, 2, "a 2-vector (x, y) in m")
         pR = _floats("pose_R", pose_R, 3, "a foot pose (x, y, yaw) in m, m, rad")
         pL = _floats("pose_L", pose_L, 3, "a foot pose (x, y, yaw) in m, m, rad")
+        degenerate = phase == "dsp" and math.hypot(pL[0] - pR[0], pL[1] - pR[1]) < c.min_feet_distance
+        if degenerate:  # no feet line to split along: everything on the stance foot
+            phase = "ssp"
         qx, qy, support, g = _project(zx, zy, phase, stance, pR, pL, self._a, self._b, c.min_feet_distance)
         total = c.mass * c.gravity
         Fx, Fy = c.mass * self.omega2 * (cx - qx), c.mass * self.omega2 * (cy - qy)
@@ -424,6 +431,7 @@ class ForceDistributor:
             mu_L=_mu_in_sole(rL * Fx, rL * Fy, fz_L, cop_L[0], cop_L[1], pL),
             loaded_R=fz_R > 0.0,
             loaded_L=fz_L > 0.0,
+            degenerate=degenerate,
         )
 
     @staticmethod
