@@ -16,10 +16,16 @@ the simulator's true values are drawn thin and grey-dashed for comparison):
   measured;
 - ``snapshots.png`` — the robot as a stick figure (side and front views) at
   evenly spaced times, from the logged true joint and base configurations
-  through Pinocchio's frame placements, with the terrain profile under the feet.
+  through Pinocchio's frame placements, with the terrain profile under the feet;
+- ``stabilizer.png`` — what the stabilizer knows and does (docs/stabilizer.md): the
+  observer's COM error against the truth with the detected touchdowns, each foot's
+  anchor against its true sole position while it carries load, the admittance's tilt
+  rates with the ticks where the rate clamp bound, the fallback mode, and the online
+  T_p estimate.
 
 Public API: ``plot_run(log, out_dir, title="") -> list[Path]``,
-``plot_fig8(...)``, ``plot_snapshots(...)``. PNGs are written atomically.
+``plot_fig8(...)``, ``plot_snapshots(...)``, ``plot_stabilizer(...)``. PNGs are written
+atomically.
 """
 from __future__ import annotations
 
@@ -249,10 +255,70 @@ def plot_snapshots(log: dict, out_dir, n: int = 6, title: str = "", terrain=None
     return _save(fig, Path(out_dir) / "snapshots.png")
 
 
+def plot_stabilizer(log: dict, out_dir, title: str = "") -> Path | None:
+    """Write ``stabilizer.png`` (see module docstring); None if the log lacks its signals."""
+    need = ("ctrl.com_meas", "truth.com", "ctrl.anchor_right", "ctrl.adm_rate_right", "ctrl.tp_est")
+    if not all(k in log for k in need):
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    t = _time(log)
+    n = len(t)
+    fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
+    err = np.linalg.norm(np.asarray(log["ctrl.com_meas"], float)[:n, :2] - np.asarray(log["truth.com"], float)[:n, :2],
+                         axis=1)
+    ax = axes[0]
+    ax.plot(t, 100 * err, color="tab:red", lw=1.0, label="|COM estimate − true| (horizontal)")
+    td = np.asarray(log.get("ctrl.touchdown", np.zeros(n)), float)[:n]
+    for k in np.flatnonzero(td):
+        ax.axvline(t[k], color="tab:blue" if td[k] == 1 else "tab:green", lw=0.8, alpha=0.6)
+    ax.set_ylabel("observer error [cm]")
+    ax.legend(fontsize=8, loc="upper left", title="touchdowns: blue right, green left", title_fontsize=8)
+    ax = axes[1]
+    for foot, color in (("right", "tab:blue"), ("left", "tab:green")):
+        a = np.asarray(log[f"ctrl.anchor_{foot}"], float)[:n, :2]
+        p = np.asarray(log[f"truth.{foot}.sole_pos"], float)[:n, :2]
+        loaded = np.asarray(log[f"truth.{foot}.force"], float)[:n, 2] > 25.0
+        e = np.where(loaded, 1000 * np.linalg.norm(a - p, axis=1), np.nan)
+        ax.plot(t, e, color=color, lw=1.0, label=f"{foot} anchor − true sole (loaded)")
+    ax.set_ylabel("anchor error [mm]")
+    ax.legend(fontsize=8, loc="upper left")
+    ax = axes[2]
+    for foot, color in (("right", "tab:blue"), ("left", "tab:green")):
+        rate = np.asarray(log[f"ctrl.adm_rate_{foot}"], float)[:n]
+        ax.plot(t, rate[:, 4], color=color, lw=0.8, label=f"{foot} pitch rate θ̇_y")
+        clamp = np.asarray(log.get(f"ctrl.adm_clamp_{foot}", np.zeros(n)), float)[:n].astype(np.int64)
+        bound = (clamp & ((1 << 3) | (1 << 4))) != 0
+        ax.plot(t[bound], rate[bound, 4], ".", color="black", ms=2.5)
+    mode = np.asarray(log.get("ctrl.mode_code", np.zeros(n)), float)[:n]
+    if np.any(mode > 0):
+        ax2 = ax.twinx()
+        ax2.step(t, mode, where="post", color="tab:orange", lw=1.0)
+        ax2.set_yticks([0, 1, 2], ["nominal", "degraded", "safe stop"], fontsize=7)
+    ax.set_ylabel("admittance rate [rad/s]")
+    ax.legend(fontsize=8, loc="upper left", title="black: the tilt-rate clamp bound", title_fontsize=8)
+    ax = axes[3]
+    ax.plot(t, np.asarray(log["ctrl.tp_est"], float)[:n], color="tab:purple", lw=1.2, label="online T_p estimate")
+    ax.set_ylabel("T_p [s]")
+    ax.set_xlabel("t [s]")
+    ax.legend(fontsize=8, loc="upper left")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    fig.suptitle(f"Stabilizer: estimation, anchors, admittance, T_p — {title}" if title else "Stabilizer")
+    fig.tight_layout()
+    return _save(fig, Path(out_dir) / "stabilizer.png")
+
+
 def plot_run(log: dict, out_dir, title: str = "", terrain=None) -> list[Path]:
-    """All figures of a run (Fig. 8 PNGs and snapshots) into ``out_dir``."""
+    """All figures of a run (Fig. 8 PNGs, snapshots, stabilizer) into ``out_dir``."""
     paths = plot_fig8(log, out_dir, title=title)
     snap = plot_snapshots(log, out_dir, title=title, terrain=terrain)
     if snap is not None:
         paths.append(snap)
+    stab = plot_stabilizer(log, out_dir, title=title)
+    if stab is not None:
+        paths.append(stab)
     return paths

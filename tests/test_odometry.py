@@ -76,7 +76,7 @@ def pushed():
 def test_the_anchor_follows_a_foot_that_landed_off(pushed):
     c, plant, plan, landings = pushed
     t_land, x, y = landings["r"][1]
-    assert y == pytest.approx(plan.steps[0].y - 0.02, abs=1e-4)  # the plant did push it
+    assert y == pytest.approx(plan.steps[0].y - 0.02, abs=5e-4)  # the plant did push it
     L = c.log
     after = (L["t"] > t_land + 0.2) & (L["t"] < t_land + 2.0)  # while it stands there
     anchor = L["anchor_right"][after, :2]

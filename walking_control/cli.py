@@ -72,15 +72,18 @@ def bench_controller(ticks: int = 0, mode: str = "closed_loop", progress: bool =
         step_us[k] = (time.perf_counter() - t0) * 1e6
         cpu_us[k] = (time.thread_time_ns() - c0) * 1e-3
     log = ctrl.log
+    replan = log["touchdown"] != 0  # ticks at which a touchdown rebuilt the walk
     return {
         "controller_step_us": _stats(step_us),
         "controller_step_cpu_us": _stats(cpu_us),
+        "replan_step_us": _stats(step_us[replan]) if replan.any() else None,
+        "replans": int(replan.sum()),
         "blocks_us": {b: _stats(log[f"time_{b}_us"]) for b in BLOCKS},
         "qp_iterations": _stats(log["qp_iter"]),
         "ticks": n,
         "mode": mode,
         "plant": BENCH_PLANT,
-        "aim_us": {"median": 500.0, "p99": 1500.0},
+        "aim_us": {"median": 300.0, "p99": 1000.0},
     }
 
 
@@ -89,7 +92,8 @@ def format_report(r: dict) -> str:
     lines = [
         f"controller step ({r['mode']}, {r['ticks']} ticks, {r['plant']}):",
         f"  median {s['median']:8.1f} us   p99 {s['p99']:8.1f} us   mean {s['mean']:8.1f} us   "
-        f"max {s['max']:8.1f} us   (aim: median <= 500, p99 <= 1500)",
+        f"max {s['max']:8.1f} us   (aim: median <= {r['aim_us']['median']:.0f}, "
+        f"p99 <= {r['aim_us']['p99']:.0f})",
         f"  CPU time: median {r['controller_step_cpu_us']['median']:8.1f} us   "
         f"p99 {r['controller_step_cpu_us']['p99']:8.1f} us",
         "per block (wall, median / p99, us):",
@@ -98,6 +102,10 @@ def format_report(r: dict) -> str:
         lines.append(f"  {b:13s} {v['median']:8.1f} / {v['p99']:8.1f}")
     q = r["qp_iterations"]
     lines.append(f"QP iterations: median {q['median']:.0f}, max {q['max']:.0f}")
+    if r.get("replan_step_us"):
+        p = r["replan_step_us"]
+        lines.append(f"ticks with a replan (touchdown): {r['replans']}, median {p['median']:.1f} us, "
+                     f"max {p['max']:.1f} us")
     return "\n".join(lines)
 
 

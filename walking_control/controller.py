@@ -245,6 +245,7 @@ class Controller:
         # command-world offsets (online pattern): per foot the SE3 H_i with
         # X_cmd_i = H_i · X_ref_i; held on the ground, interpolated over a swing
         self._H = [pin.SE3.Identity(), pin.SE3.Identity()]
+        self._H_identity = [True, True]  # skip the product while H is still the identity
         self._H_liftoff = [pin.SE3.Identity(), pin.SE3.Identity()]
         self._X_cmd = [None, None]
         self._swinging = [False, False]
@@ -390,25 +391,32 @@ class Controller:
         pin = self._pin
         X = [X_R, X_L]
         side, progress = self.live.swing()
-        # command world against the estimated world at the body: M = B_cmd · B_act⁻¹,
-        # low-passed (the IMU's orientation noise would shake the swing foot)
-        B_cmd = pin.XYZQUATToSE3(self.wbc.q[:7])
-        B_act = pin.XYZQUATToSE3(obs.q[:7])
-        M_now = B_cmd * B_act.inverse()
-        self._M = M_now if self._M is None else self._M * pin.exp6(self._m_alpha * pin.log6(self._M.inverse() * M_now))
+        if side is not None and self.config.odometry.swing_target == "body":
+            # command world against the estimated world at the body: M = B_cmd · B_act⁻¹,
+            # low-passed over the swing (the IMU's orientation noise would shake the foot)
+            B_cmd = pin.XYZQUATToSE3(self.wbc.q[:7])
+            B_act = pin.XYZQUATToSE3(obs.q[:7])
+            M_now = B_cmd * B_act.inverse()
+            self._M = (M_now if self._M is None
+                       else self._M * pin.exp6(self._m_alpha * pin.log6(self._M.inverse() * M_now)))
+        else:
+            self._M = None  # restarts at the next lift-off
         for i, name in enumerate(("right", "left")):
             swinging = side == name
             if touchdown == i + 1 and self._X_cmd[i] is not None:
                 self._H[i] = self._X_cmd[i] * X[i].inverse()
+                self._H_identity[i] = False
             if swinging and not self._swinging[i]:
                 self._H_liftoff[i] = self._H[i]
             self._swinging[i] = swinging
             if swinging:
-                M = self._M if self.config.odometry.swing_target == "body" else pin.SE3.Identity()
+                M = self._M if self._M is not None else pin.SE3.Identity()
                 s = _quintic_s(progress)
                 H0 = self._H_liftoff[i]
                 self._H[i] = H0 * pin.exp6(s * pin.log6(H0.inverse() * M))
-            X[i] = self._H[i] * X[i]
+                self._H_identity[i] = False
+            if not self._H_identity[i]:
+                X[i] = self._H[i] * X[i]
         self._X_cmd = [X[0], X[1]]
         return X[0], X[1]
 

@@ -219,14 +219,20 @@ class Observer:
         C = self._compliance
         if C is None or wrench[2] < fz_min:
             return [0.0, 0.0, 0.0]
-        d = [sum(C[i][j] * wrench[j] for j in range(6)) for i in range(3)]
-        return [R[k][0] * d[0] + R[k][1] * d[1] + R[k][2] * d[2] for k in range(3)]
+        w0, w1, w2, w3, w4, w5 = wrench
+        c0, c1, c2 = C
+        d0 = c0[0] * w0 + c0[1] * w1 + c0[2] * w2 + c0[3] * w3 + c0[4] * w4 + c0[5] * w5
+        d1 = c1[0] * w0 + c1[1] * w1 + c1[2] * w2 + c1[3] * w3 + c1[4] * w4 + c1[5] * w5
+        d2 = c2[0] * w0 + c2[1] * w1 + c2[2] * w2 + c2[3] * w3 + c2[4] * w4 + c2[5] * w5
+        r0, r1, r2 = R
+        return [r0[0] * d0 + r0[1] * d1 + r0[2] * d2, r1[0] * d0 + r1[1] * d1 + r1[2] * d2,
+                r2[0] * d0 + r2[1] * d1 + r2[2] * d2]
 
     def foot_forces(self, ft_right, ft_left) -> tuple:
         """(F_z right, F_z left) (N): the normal forces of two ankle F/T readings in the
         sole frames (what decides contact)."""
-        return (self._foot_wrench(0, [float(v) for v in ft_right])[2],
-                self._foot_wrench(1, [float(v) for v in ft_left])[2])
+        return (self._foot_wrench(0, np.asarray(ft_right, dtype=float).tolist())[2],
+                self._foot_wrench(1, np.asarray(ft_left, dtype=float).tolist())[2])
 
     def _check(self, sensors: SensorReadings) -> tuple:
         """Fast path of ``SensorReadings.validate``: one finiteness test over all fields;

@@ -60,6 +60,7 @@ from walking_control.wpg import (
 __all__ = ["OnlinePattern"]
 
 _EPS = 1e-9
+_CHUNK = 400  # samples of ZMP reference computed at a time beyond the preview horizon
 
 
 def _zmp_samples(segs: list, times: np.ndarray) -> np.ndarray:
@@ -99,6 +100,7 @@ class OnlinePattern:
         self._final_feet = dict(off._final_feet)
         n_ref = len(off.t) + self._npv + 2
         self._ref = np.vstack([off.zmp_ref, np.repeat(off.zmp_ref[-1:], n_ref - len(off.t), axis=0)])
+        self._ref_end = n_ref
         self._t0 = 0.0              # real time of ref[0] (and of the schedule's start)
         self._i = 0                 # ref index of the current tick
         self._t_tick = 0.0          # real time of the current tick
@@ -179,6 +181,10 @@ class OnlinePattern:
     # ------------------------------------------------------------------ preview
     def _control(self) -> None:
         """Jerk of the current tick: the preview law of ``WalkingPattern``, one tick."""
+        if self._i + self._npv + 2 > len(self._ref) and len(self._ref) < self._ref_end:
+            n0 = len(self._ref)
+            n1 = min(n0 + _CHUNK, self._ref_end)
+            self._ref = np.vstack([self._ref, _zmp_samples(self._segs, self._t0 + np.arange(n0, n1) * self.dt)])
         ref = self._ref
         i = min(self._i, len(ref) - 1)
         self._err = self._err_before + (self._C @ self._x - ref[i])
@@ -233,8 +239,10 @@ class OnlinePattern:
         self._segs = segs
         self._seg_i = 0
         self._final_feet = final
-        n = int(math.ceil((segs[-1].t1 - t) / self.dt)) + self._npv + 2
-        self._ref = _zmp_samples(segs, t + np.arange(n) * self.dt)
+        # the ZMP reference is sampled ahead of the current tick in chunks (``_control``
+        # extends it): a replan costs one preview horizon, not the rest of the walk
+        self._ref_end = int(math.ceil((segs[-1].t1 - t) / self.dt)) + self._npv + 2
+        self._ref = _zmp_samples(segs, t + np.arange(min(self._npv + _CHUNK, self._ref_end)) * self.dt)
         self._t0 = t
         self._i = 0
         self._t_tick = t
@@ -311,10 +319,13 @@ class OnlinePattern:
         self._advance_to(t)
         seg = self.segment
         s = max(t - self._t_tick, 0.0)
-        x, u = self._x, self._u
-        com = x[0] + s * x[1] + 0.5 * s * s * x[2] + s ** 3 / 6.0 * u
-        comd = x[1] + s * x[2] + 0.5 * s * s * u
-        comdd = x[2] + s * u
+        # the exact cubic of the held jerk (scalar math: 2-vectors)
+        (c0, c1), (v0, v1), (a0, a1) = self._x.tolist()
+        j0, j1 = self._u.tolist()
+        h2, h3 = 0.5 * s * s, s * s * s / 6.0
+        com = np.array((c0 + s * v0 + h2 * a0 + h3 * j0, c1 + s * v1 + h2 * a1 + h3 * j1))
+        comd = np.array((v0 + s * a0 + h2 * j0, v1 + s * a1 + h2 * j1))
+        comdd = np.array((a0 + s * j0, a1 + s * j1))
         tau = self._tau() + (0.0 if self._wait_from is not None else s)
         tau_seg = min(tau, seg.t1) if seg.phase == "ssp" else tau
         zmp = seg.zmp_from + _quintic((tau_seg - seg.t0) / (seg.t1 - seg.t0))[0] * (seg.zmp_to - seg.zmp_from)

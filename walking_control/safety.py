@@ -13,6 +13,8 @@ encoders (each)  not finite; beyond the joint limits by more      the previous j
                  than ``encoder_margin``; stuck: the same value   (the robot is position
                  bit for bit for ``stuck_ticks`` readings while   controlled)
                  its command moved by ``stuck_motion`` or more
+                 (counted while the reading is that far from
+                 its command)
 joint rates      not finite, or beyond 2 × the joint speed limit  0
 IMU orientation  not finite, not a rotation (‖RᵀR − I‖ > 1e-3),   the last accepted one
                  or it turned from the last accepted one by more  turned by the gyro
@@ -130,6 +132,8 @@ class SensorGuard:
         self._lo = np.asarray(model.lowerPositionLimit[7:], dtype=float) - m
         self._hi = np.asarray(model.upperPositionLimit[7:], dtype=float) + m
         self._vmax = 2.0 * np.asarray(model.velocityLimit[6:], dtype=float)
+        self._mid = np.concatenate((0.5 * (self._lo + self._hi), np.zeros(self.nj)))
+        self._half = np.concatenate((0.5 * (self._hi - self._lo), self._vmax))
         self._fmax = self.config.force_factor * mass * gravity
         self.reset()
 
@@ -142,6 +146,58 @@ class SensorGuard:
         self._same = np.zeros(self.nj, dtype=int)
         self._cmd_at_freeze = None
         self.reasons: list[str] = []
+
+    def _clean(self, sensors, q_cmd_prev):
+        """The readings themselves if every check passes (the common case, in few numpy
+        calls); None if any check fails or cannot be run (then ``check`` looks closer)."""
+        prev_t, prev_q, prev_R = self._t, self._q, self._R
+        if prev_q is None or prev_R is None:
+            return None
+        try:
+            t = float(sensors.t)
+            q = sensors.q
+            R = sensors.imu_rotation
+            g = sensors.imu_gyro
+            fR, fL = sensors.ft_right, sensors.ft_left
+            if not (type(q) is np.ndarray and q.shape == (self.nj,) and type(R) is np.ndarray
+                    and R.shape == (3, 3) and type(fR) is np.ndarray and fR.shape == (6,)
+                    and type(fL) is np.ndarray and fL.shape == (6,) and type(g) is np.ndarray
+                    and g.shape == (3,) and type(sensors.dq) is np.ndarray and sensors.dq.shape == (self.nj,)):
+                return None
+        except (TypeError, ValueError, AttributeError):
+            return None
+        if not t > prev_t:  # also False for NaN
+            return None
+        cfg = self.config
+        # finite + within limits (NaN fails every comparison): |x − centre| ≤ half range
+        qd = np.concatenate((q, sensors.dq))
+        qd -= self._mid
+        if not (np.abs(qd, out=qd) <= self._half).all():
+            return None
+        # a stuck encoder drifts away from its command: every joint within stuck_motion of
+        # its command cannot be one (else the full check keeps the stuck counters)
+        if not (np.abs(q - q_cmd_prev) < cfg.stuck_motion).all():
+            return None
+        gx, gy, gz = g.tolist()
+        wn = math.sqrt(gx * gx + gy * gy + gz * gz)
+        if not wn <= cfg.gyro_max:
+            return None
+        # a rotation has ‖R‖²_F = 3 (a cheap stand-in for RᵀR = I; the full check tests that)
+        if not abs(float(np.vdot(R, R)) - 3.0) <= 1e-3:
+            return None
+        c = (float(np.vdot(prev_R, R)) - 1.0) / 2.0  # trace(R_prevᵀ R)
+        if not math.acos(min(1.0, max(-1.0, c))) <= wn * self.dt + cfg.imu_jump:
+            return None
+        for w in (fR, fL):
+            a, b, cz = w[0], w[1], w[2]
+            if not (math.sqrt(a * a + b * b + cz * cz) <= self._fmax and cz >= -cfg.pull_max
+                    and math.isfinite(w[3] + w[4] + w[5])):
+                return None
+        self._t, self._q, self._R, self._gyro = t, q.copy(), R.copy(), g.copy()
+        self._ft = [fR.copy(), fL.copy()]
+        self._same[:] = 0
+        self.reasons = []
+        return sensors
 
     def _shape_error(self, sensors) -> str | None:
         for name, shape in (("q", (self.nj,)), ("dq", (self.nj,)), ("imu_rotation", (3, 3)),
@@ -159,6 +215,9 @@ class SensorGuard:
         flags is a bit mask of ``FLAGS``. Malformed readings (wrong shapes: a wiring bug,
         not a sensor fault) raise ``ValueError``. q_cmd_prev: the joint command (nj,) of
         the previous tick (rad), the encoders' substitute."""
+        fast = self._clean(sensors, q_cmd_prev)
+        if fast is not None:
+            return fast, 0
         err = self._shape_error(sensors)
         if err is not None:
             raise ValueError(err)
