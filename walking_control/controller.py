@@ -252,6 +252,8 @@ class Controller:
         self._M = None
         self._m_alpha = 1.0 - math.exp(-self.dt / 0.05)
         self._landed = 0      # footsteps landed so far
+        self._landed_segment = None  # the swing segment whose touchdown was handled
+        self._contact_odo = (True, True)  # the odometry's contact states at the last tick
         self._t_first = None
         self._SE3 = pin.SE3
         self._pin = pin
@@ -436,29 +438,46 @@ class Controller:
             ref = live.sample(t)
             return self.observer.update(sensors, ref.foot_right[:3], ref.foot_left[:3]), ref, 0
         fzR, fzL = self.observer.foot_forces(sensors.ft_right, sensors.ft_left)
-        odo.contact(fzR, fzL)
+        contact = odo.contact(fzR, fzL)
         side, progress = live.swing(t)
+        if side is not None and live.segment is self._landed_segment:
+            side = progress = None  # this swing has landed already (the plan's clock runs on)
         forced = live.wait_expired(t)
-        lands = side is not None and (odo.touchdown(side, side, progress) or forced
-                                      or (degraded and progress >= 1.0))
+        # online, a swing ends at its detected touchdown; on the plan's clock the foot moves
+        # on to its planned end, so it is anchored where it is when the swing ends (below)
+        lands = self.online and side is not None and (odo.touchdown(side, side, progress) or forced
+                                                      or (degraded and progress >= 1.0))
         if side is None and self._pending is not None:
             # the plan's clock (offline pattern) ended the swing before the foot was felt:
             # anchor it now, where the kinematics put it
             side, lands, forced = self._pending, True, True
         self._pending = side if (side is not None and not lands) else None
-        relocate = (0 if side == "right" else 1) if lands else None
+        # on the plan's clock, a foot on the ground that lost its contact and found it again
+        # (it bounced, or was lifted while lightly loaded) is anchored anew where it came
+        # down. Not with the online pattern: measured on gravel, it halves the observer's
+        # error but lands the next footsteps 1.8 cm off the plan instead of 0.6 cm (the
+        # held command and the moved anchor disagree; docs/stabilizer.md §1)
+        onset = [c and not p for c, p in zip(contact, self._contact_odo)]
+        self._contact_odo = contact
+        relocate = None
+        if lands:
+            relocate = 0 if side == "right" else 1
+        elif not self.online:
+            for i, name in enumerate(("right", "left")):
+                if onset[i] and name != side and not onset[1 - i] and contact[1 - i]:
+                    relocate = i
         aR, aL = odo.anchors
         anchored = (side != "right" or lands, side != "left" or lands)
         obs = self.observer.update(sensors, aR, aL, relocate, anchored)
+        if relocate is not None:
+            i = relocate
+            rel = obs.R_sole[1 - i].T @ obs.R_sole[i]
+            yaw = odo.anchor(("right", "left")[1 - i])[3] + math.atan2(rel[1, 0], rel[0, 0])
+            odo.set_anchor(("right", "left")[i],
+                           (*obs.anchors[i].tolist(), (yaw + math.pi) % (2.0 * math.pi) - math.pi))
         code = 0
         if lands:
-            i, j = relocate, 1 - relocate
-            other = "left" if side == "right" else "right"
-            Ri, Rj = obs.R_sole[i], obs.R_sole[j]
-            rel = Rj.T @ Ri
-            yaw = odo.anchor(other)[3] + math.atan2(rel[1, 0], rel[0, 0])
-            pose = (*obs.anchors[i].tolist(), (yaw + math.pi) % (2.0 * math.pi) - math.pi)
-            odo.set_anchor(side, pose)
+            pose = odo.anchor(side)
             if self.online:
                 ev = live.touchdown(t, side, self._feet_now(), obs.com, obs.comd, forced=forced)
                 k, timing, delay = ev["step"], ev["timing"], ev["delay_s"]
@@ -468,6 +487,7 @@ class Controller:
                 delay = t - planned_t
                 timing = "early" if delay < -0.5 * self.dt else ("late" if delay > 0.5 * self.dt else "on_time")
             self._landed += 1
+            self._landed_segment = live.segment
             step = self.plan.steps[k] if k < len(self.plan.steps) else None
             if step is not None:
                 odo.record(Landing(side, t, k, pose, step.pose, timing, delay))

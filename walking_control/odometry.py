@@ -16,7 +16,10 @@ drifts with every landing error. Here the anchors come from the robot's own kine
   sole positions of the forward kinematics of the encoders at the IMU's base
   orientation, and the yaw ``ψ_b = ψ_a + yaw(R_aᵀ R_b)`` (a relative yaw, so a drift of
   the IMU's yaw does not enter) — ``Observer.update(..., relocate=b)``.
-- The anchor (x, y, z, yaw) is then held while the foot carries load.
+- The anchor (x, y, z, yaw) is then held while the foot carries load. On the plan's clock
+  (the offline pattern), a foot on the ground that loses its contact and finds it again
+  (it bounced, or the admittance lifted it while it carried little) is anchored anew, the
+  same way, where it came down (``Controller._observe``).
 
 ``LegOdometry`` keeps the anchors and the contact states; it never sees the ground
 truth. The initial anchors are the plan's initial footprints (the robot starts standing

@@ -15,8 +15,8 @@ only when the robot reports what the plan did not foresee:
   the plan's reach limits), and the ZMP reference starts from the actual stance foot.
   The preview controller's state is reset to the estimated COM position and velocity
   (``replan_from_estimate``; its acceleration — the model's ZMP — is kept continuous)
-  and its integral of the ZMP error restarts at zero; the COM reference is then
-  recomputed, tick by tick, by the same preview law (``wpg.preview_gains``).
+  and its integral of the ZMP error carries over; the COM reference is then recomputed,
+  tick by tick, by the same preview law (``wpg.preview_gains``).
 - **No ground at the end of a swing** (``online``: a swing ends only at its touchdown):
   the pattern time stops — the ZMP reference stays on the stance foot and the preview
   keeps running on it — and the swing foot keeps going down at ``search_speed`` to at
@@ -281,7 +281,8 @@ class OnlinePattern:
         if com is not None and comd is not None and self.config.replan_from_estimate:
             self._x[0] = np.asarray(com, dtype=float)[:2]
             self._x[1] = np.asarray(comd, dtype=float)[:2]
-        self._err_before = np.zeros(2)
+        # the integral of the ZMP error carries over (``_err_before``): restarting it makes
+        # the preview's jerk jump by G_i times what it held
         self._control()
         return event
 
