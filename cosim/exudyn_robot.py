@@ -184,18 +184,37 @@ class ExudynRobot:
     Attributes: ``table``, ``model`` / ``data`` (Pinocchio, for kinematics),
     ``n`` (= 40 coordinates), ``joint_names``, ``mass`` [kg], ``kp`` / ``kd`` (34,),
     ``effort`` (34,) [N·m], ``link_of_body`` (body name -> Exudyn link index).
+
+    ``payload`` [kg]: a point mass at the centre of mass of ``payload_body`` (default
+    the torso), carried by the simulated robot (its Exudyn tree and the Pinocchio
+    ``model`` of its ground truth; ``mass`` includes it). The servo gains stay those
+    of the ``table`` without it; the controller's own model never sees it.
     """
 
-    def __init__(self, table: RobotTable | None = None, gains: ServoGains | None = None):
+    def __init__(self, table: RobotTable | None = None, gains: ServoGains | None = None,
+                 payload: float = 0.0, payload_body: str = "torso"):
         import pinocchio as pin
 
         self.table = table or load_robot_table()
         self.gains = gains or ServoGains()
-        self.model = build_pinocchio_model(self.table)
+        if not (math.isfinite(payload) and payload >= 0):
+            raise ValueError(f"payload must be a mass >= 0 kg, got {payload!r}")
+        if payload_body not in {b.name for b in self.table.bodies}:
+            raise ValueError(f"payload_body {payload_body!r} is not a body of the robot table")
+        self.payload = float(payload)
+        self.payload_body = payload_body
+        self.loaded_table = self.table
+        if self.payload:
+            from dataclasses import replace
+
+            self.loaded_table = replace(self.table, bodies=[
+                replace(b, mass=b.mass + self.payload) if b.name == payload_body else b
+                for b in self.table.bodies])
+        self.model = build_pinocchio_model(self.loaded_table)
         self.data = self.model.createData()
         self.n = N_COORDS
         self.joint_names = list(JOINT_NAMES)
-        self.mass = self.table.total_mass
+        self.mass = self.loaded_table.total_mass
         self.link_of_body: dict[str, int] = {}
         bodies = self.table.bodies
         if bodies[0].parent is not None:
@@ -280,7 +299,7 @@ class ExudynRobot:
         masses = [0.0] * (N_BASE - 1)
         coms = [[0.0, 0.0, 0.0]] * (N_BASE - 1)
         inertias = [np.zeros((3, 3))] * (N_BASE - 1)
-        for b in self.table.bodies:
+        for b in self.loaded_table.bodies:
             if b.parent is not None:
                 jtypes.append(revolute[b.axis])
                 parents.append(self.link_of_body[b.parent])

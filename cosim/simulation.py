@@ -230,13 +230,22 @@ class Simulation:
             18.7 x 18.6 mm no coarser than the gravel's stones; 93 modes). Coarser
             grids are allowed on flat ground only: 8 x 5 (49 modes) is within 5 % of
             the full FEM in compression and tilt and ~3x faster.
+        push: a ``cosim.perturbation.PelvisPush`` (world force on the pelvis' centre
+            of mass over a time window of the clock ``t``; each step gets the push
+            times the fraction of the step it overlaps), or None.
+        payload: kg, a point mass at the torso's centre of mass (the servo gains
+            stay those of the robot without it).
+        sole_stiffness_scale: the simulated foam's modulus over ``sole_model``'s:
+            the bed is calibrated to ``scale × K6``, the FFRF foam gets ``scale × E``
+            (not for the rigid sole).
     Attributes: ``mass`` [kg], ``joint_names`` (34), ``t`` [s], ``step_size`` [s].
     """
 
     def __init__(self, sole: str = "bed", terrain="flat", sole_model=None,
                  noise: SensorNoise | None = None, seed: int = 0,
                  step_size: float | None = None, servo_gains: ServoGains | None = None,
-                 settle_time: float = 1.5, encoders: str = "link", ffrf_patches=None):
+                 settle_time: float = 1.5, encoders: str = "link", ffrf_patches=None,
+                 push=None, payload: float = 0.0, sole_stiffness_scale: float = 1.0):
         if sole not in SOLE_BUILDERS and sole != "ffrf":
             allowed = ", ".join(sorted(SOLE_BUILDERS) + ["ffrf"])
             raise ValueError(f"sole {sole!r} is unknown; allowed: {allowed}")
@@ -252,11 +261,21 @@ class Simulation:
             from sole_fem.model import SoleModel
 
             sole_model = SoleModel.default()
+        from cosim.perturbation import check_value, scaled_sole_model
+
+        stiffness_scale = check_value("sole_stiffness_scale", sole_stiffness_scale)
+        if stiffness_scale != 1.0 and sole == "rigid":
+            raise ValueError("sole_stiffness_scale is for a foam sole (bed, ffrf), not the rigid sole")
+        if stiffness_scale != 1.0 and sole == "bed":
+            sole_model = scaled_sole_model(sole_model, stiffness_scale)
+        self.sole_stiffness_scale = stiffness_scale
+        self.push = push
+        self.push_impulse_applied = np.zeros(3)  # N·s, world, since reset
         self.sole_kind = sole
         self.sole_model = sole_model
         self.step_size = float(h)
         self.settle_time = float(settle_time)
-        self.robot = ExudynRobot(gains=servo_gains)
+        self.robot = ExudynRobot(gains=servo_gains, payload=check_value("payload", payload))
         self.terrain = as_height_field(terrain)
         self.ffrf = None
         if sole == "ffrf":
@@ -272,6 +291,10 @@ class Simulation:
                         f"{cfg.max_pitch * 1e3:.0f} mm: allowed on flat ground only (on rough "
                         "terrain a stone could fall between contact points)")
                 cfg = FFRFSoleConfig(patches=(px, py), max_pitch=max(cfg.max_pitch, pitch))
+            if stiffness_scale != 1.0:
+                from dataclasses import replace
+
+                cfg = replace(cfg, E=cfg.E * stiffness_scale)
             self.ffrf = (cfg, build_modes(cfg))  # one mode basis for both feet
             self.sole = None
             self.contact = None
@@ -376,6 +399,16 @@ class Simulation:
                 stiffnessMatrix=np.zeros((n, n)), dampingMatrix=np.zeros((n, n)),
                 forceVector=[0.0] * n, visualization=eii.VObjectGenericODE2(show=False)))
             self.contact.reset()
+        self._push_load = None
+        self._pushing = False  # not while settling
+        self.push_impulse_applied = np.zeros(3)
+        if self.push is not None:
+            pelvis = self.robot.table.bodies[0]
+            marker = mbs.AddMarker(eii.MarkerKinematicTreeRigid(
+                objectNumber=self.robot.object, linkNumber=self.robot.link_of_body[pelvis.name],
+                localPosition=[float(v) for v in pelvis.com]))
+            self._push_load = mbs.AddLoad(eii.LoadForceVector(markerNumber=marker,
+                                                               loadVector=[0.0, 0.0, 0.0]))
         mbs.SetPreStepUserFunction(lambda mbs_, t_: True)  # replaced in _start_worker
         mbs.Assemble()
         ss = exu.SimulationSettings()
@@ -410,6 +443,7 @@ class Simulation:
             self._run_until(self.settle_time)
         self._t_offset = self._t_exu
         self.t = 0.0
+        self._pushing = self._push_load is not None
         self.targets.t0 = -1.0  # hold q_joints
         self.stats = {"steps": 0, "pre_step_s": 0.0, "solver_s": 0.0}
 
@@ -591,6 +625,11 @@ class Simulation:
         v = np.asarray(sd.GetODE2Coordinates_t())[:n]
         q_ref, dq_ref = self.targets.reference(t - self._t_offset)
         self.robot.servo_step(q, v, q_ref, dq_ref)
+        if self._pushing:
+            h = self._ho.solver.it.currentStepSize
+            f = self.push.force_over(t - h - self._t_offset, h)
+            self.push_impulse_applied += f * h
+            mbs.SetLoadParameter(self._push_load, "loadVector", f.tolist())
         if self.ffrf is not None:  # the soles' contact acts within Newton
             for sole in self.ffrf_soles:
                 sole.pre_step(mbs, self.step_size)
