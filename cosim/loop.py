@@ -176,6 +176,8 @@ def run_scenario(
     controller_config=None,
     vtk_every: int = 0,
     ffrf_patches=None,
+    terrain_seed: int | None = None,
+    perturbation=None,
 ) -> RunResult:
     """Co-simulate one walk (see module docstring) and return its ``RunResult``.
 
@@ -184,9 +186,22 @@ def run_scenario(
     ``sole="ffrf"`` and an ``out_dir``): write the deformed soles every that many
     ticks to ``<out_dir>/vtk/`` (``<foot>_sole_<tick>.vtu`` and ``soles.pvd``, which
     ParaView plays as a time series). ``ffrf_patches`` (px, py): the FFRF sole's
-    contact-patch grid (see ``cosim.simulation.Simulation``).
+    contact-patch grid (see ``cosim.simulation.Simulation``). ``terrain_seed``
+    replaces the scenario's ``[terrain] seed`` (other stones, nothing else);
+    ``perturbation``: a ``cosim.perturbation.Perturbation`` (push, model errors,
+    sensor bias; default none). The summary records ``noise_seed``,
+    ``terrain_seed`` and the perturbation's changes.
     """
+    from cosim.perturbation import Perturbation
+
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if terrain_seed is not None:
+        sc = sc.with_terrain_seed(terrain_seed)
+    pert = Perturbation() if perturbation is None else perturbation
+    if not isinstance(pert, Perturbation):
+        raise ValueError(f"perturbation must be a cosim.perturbation.Perturbation, got {type(pert).__name__}")
+    sc = pert.apply_to_scenario(sc)
+    controller_config = pert.controller_config(controller_config)
     if mode not in MODES:
         raise ValueError(f"mode {mode!r} is unknown; allowed: {', '.join(MODES)}")
     sole = sc.sole if sole is None else sole
@@ -216,7 +231,9 @@ def run_scenario(
     noise = sc.build_noise()
 
     sim = Simulation(sole=sole, terrain=terrain, sole_model=sole_model, noise=noise, seed=seed,
-                     servo_gains=sc.build_servo_gains(), ffrf_patches=ffrf_patches)
+                     servo_gains=sc.build_servo_gains(), ffrf_patches=ffrf_patches,
+                     push=pert.push(plan), payload=pert.payload,
+                     sole_stiffness_scale=pert.sole_stiffness_scale)
     ctrl = Controller(plan, sole_model, mode, controller_config)
     sim.reset(half_sitting_joints())
 
@@ -304,6 +321,10 @@ def run_scenario(
     log.update({f"sensors.{k}": v for k, v in sensors.items()})
     info = {
         "terrain": sc.terrain_kind,
+        "noise_seed": seed,
+        "terrain_seed": sc.terrain_seed,
+        "perturbation": pert.changes(),
+        "push_impulse_applied_Ns": [round(float(v), 9) for v in sim.push_impulse_applied],
         "plan_duration_s": plan_end,
         "settle_time_s": sc.settle_time,
         "control_period_s": dt,

@@ -67,6 +67,7 @@ lazily, so loading a scenario stays cheap.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -230,6 +231,19 @@ class Scenario:
             return ServoGains(**self.servo)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"{self._where()}: [servo] {exc}") from exc
+
+    @property
+    def terrain_seed(self) -> int | None:
+        """The gravel's packing seed (None on flat ground)."""
+        return None if self.terrain_kind == "flat" else int(self.terrain.get("seed", 0))
+
+    def with_terrain_seed(self, seed: int) -> "Scenario":
+        """A copy whose ``[terrain] seed`` is ``seed``: other stones, nothing else."""
+        if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+            raise ValueError(f"terrain seed {seed!r} is invalid; allowed: an integer >= 0")
+        if self.terrain_kind == "flat":
+            raise ValueError(f"a terrain seed needs a gravel terrain; {self._where()} is flat")
+        return replace(self, terrain={**self.terrain, "seed": int(seed)})
 
     def with_overrides(self, **changes) -> "Scenario":
         """A copy with some fields replaced (e.g. ``sole="rigid"``), validated."""

@@ -7,7 +7,11 @@
   ``snapshots.png`` and ``summary.json``. ``--json`` prints one JSON object (the
   summary: success, fell, com_rms_error_m, zmp_rms_error_m,
   max_zmp_outside_support_m, sim_time_s, wall_time_s, rtf, ...). Exit status 0
-  if the walk succeeded, 1 if it did not, 2 on bad input.
+  if the walk succeeded, 1 if it did not, 2 on bad input. ``--terrain-seed N``
+  replaces the scenario's ``[terrain] seed`` (other stones, nothing else);
+  ``--set NAME=VALUE`` (repeatable) applies a campaign factor
+  (``cosim.campaign.factors``: push, payload, stiffness scales, T_p, F/T bias,
+  stone size), so every campaign run can be repeated alone.
 - ``softsole ablation [--out DIR] [--scenarios ...] [--modes ...] [--soles ...]``
   runs every mode on ``paper_flat`` and ``paper_gravel`` (default) and writes
   ``ablation.md`` and ``ablation.json`` into DIR (default ``out/ablation``).
@@ -49,6 +53,12 @@ def register(subparsers) -> None:
     p.add_argument("--mode", default="closed_loop", choices=MODES, help="controller mode (default closed_loop)")
     p.add_argument("--sole", default=None, choices=SOLES, help="simulated sole (default: the scenario's)")
     p.add_argument("--seed", type=_seed, default=0, help="sensor-noise seed (default 0)")
+    p.add_argument("--terrain-seed", type=_seed, default=None, metavar="N",
+                   help="gravel packing seed (default: the scenario's [terrain] seed)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", dest="factors",
+                   help="a perturbation, repeatable: push_impulse (N·s), push_direction (deg), "
+                        "push_phase (0-1, ssp, dsp), payload (kg), sole_stiffness_scale, tp_scale, "
+                        "joint_stiffness_scale, ft_bias (N), stone_max (m)")
     p.add_argument("--out", default=None, help="output folder (default out/walk/<scenario>-<mode>-<sole>)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
@@ -93,8 +103,14 @@ def _fmt(v) -> str:
 def print_summary(summary: dict, out=sys.stdout) -> None:
     """Human-readable summary lines."""
     verdict = "SUCCESS" if summary.get("success") else "FAILED"
-    print(f"{summary['scenario']} | mode {summary['mode']} | sole {summary['sole']} | seed "
-          f"{summary['seed']}: {verdict}", file=out)
+    seeds = f"seed {summary['seed']}"
+    if summary.get("terrain_seed") is not None:
+        seeds += f" | terrain seed {summary['terrain_seed']}"
+    print(f"{summary['scenario']} | mode {summary['mode']} | sole {summary['sole']} | {seeds}: "
+          f"{verdict}", file=out)
+    if summary.get("perturbation"):
+        print("  perturbation: " + ", ".join(f"{k} = {v}" for k, v in summary["perturbation"].items()),
+              file=out)
     if summary.get("failure"):
         print(f"  why: {summary['failure']}", file=out)
     for k in SUMMARY_KEYS[1:]:
@@ -102,11 +118,29 @@ def print_summary(summary: dict, out=sys.stdout) -> None:
             print(f"  {k:28s} {_fmt(summary[k])}", file=out)
 
 
+def walk_perturbation(settings: list):
+    """The ``Perturbation`` of ``softsole walk --set NAME=VALUE ...``."""
+    from cosim.campaign.factors import parse_set
+    from cosim.perturbation import Perturbation
+
+    values = {}
+    for text in settings:
+        name, value = parse_set(text)
+        if name in ("noise_seed", "terrain_seed"):
+            flag = "--seed" if name == "noise_seed" else "--terrain-seed"
+            raise ValueError(f"--set {name}: give the seed with {flag}")
+        if name in values:
+            raise ValueError(f"--set {name} is given twice")
+        values[name] = value
+    return Perturbation.from_dict(values)
+
+
 def cmd_walk(args) -> int:
     from cosim.loop import run_scenario
     from cosim.scenario import load_scenario
 
     sc = load_scenario(args.scenario)
+    perturbation = walk_perturbation(args.factors)
     sole = args.sole or sc.sole
     out = args.out or f"out/walk/{sc.name}-{args.mode}-{sole}"
     # With --json, stdout carries exactly one JSON object: anything the libraries
@@ -114,7 +148,8 @@ def cmd_walk(args) -> int:
     with contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext():
         res = run_scenario(sc, mode=args.mode, sole=sole, seed=args.seed, out_dir=out,
                            progress=not args.no_progress, plots=not args.no_plots,
-                           vtk_every=args.vtk_every, ffrf_patches=args.ffrf_patches)
+                           vtk_every=args.vtk_every, ffrf_patches=args.ffrf_patches,
+                           terrain_seed=args.terrain_seed, perturbation=perturbation)
     summary = res.summary()
     if args.json:
         from cosim.logs import _clean_json

@@ -192,3 +192,31 @@ def test_servo_options(tmp_path):
     text = GOOD.replace("[run]", "[servo]\nfull_torque_error = 0.0\n[run]")
     with pytest.raises(ValueError, match=r"full_torque_error = 0.0 is invalid; allowed: a number > 0"):
         load_scenario(_write(tmp_path, text))
+
+
+def test_terrain_seed_override_changes_the_stones_and_nothing_else():
+    import dataclasses
+
+    import numpy as np
+
+    sc = load_scenario("paper_gravel")
+    other = sc.with_terrain_seed(7)
+    assert sc.terrain_seed == 0 and other.terrain_seed == 7
+    assert other.terrain == {**sc.terrain, "seed": 7}
+    for f in dataclasses.fields(sc):
+        if f.name != "terrain":
+            assert getattr(other, f.name) == getattr(sc, f.name), f.name
+    a, b = sc.build_terrain(), other.build_terrain()
+    assert a.extent == b.extent
+    x, y = np.meshgrid(np.linspace(-0.3, 0.5, 161), np.linspace(-0.25, 0.25, 101))
+    ha, hb = a.height(x, y), b.height(x, y)
+    assert np.abs(ha - hb).max() > 5e-3  # other stones
+    z = sc.terrain.get("z", 0.0)
+    assert ha.max() <= z + 1e-12 and hb.max() <= z + 1e-12  # the same top plane
+    for d in (a.diameters, b.diameters):
+        assert d.min() >= sc.terrain["stone_min"] - 1e-12 and d.max() <= sc.terrain["stone_max"] + 1e-12
+    assert sc.with_terrain_seed(0) == sc
+    with pytest.raises(ValueError, match="a terrain seed needs a gravel terrain; .*paper_flat.toml is flat"):
+        load_scenario("paper_flat").with_terrain_seed(1)
+    with pytest.raises(ValueError, match="terrain seed -1 is invalid; allowed: an integer >= 0"):
+        sc.with_terrain_seed(-1)

@@ -83,3 +83,44 @@ def cli_dir():
     from cosim.scenario import SCENARIO_DIR
 
     return SCENARIO_DIR
+
+
+def test_walk_terrain_seed_is_the_scenario_file_with_that_seed(tmp_path, capsys):
+    """``--terrain-seed 7`` walks exactly what the scenario file with ``seed = 7`` walks
+    (same log, bit for bit), and the summary records both seeds."""
+    import json
+
+    import numpy as np
+
+    src = (cli_dir() / "paper_gravel.toml").read_text().replace("settle_time = 2.0", "settle_time = 2.0\nmax_time = 0.1")
+    assert "seed = 0 " in src
+    base = tmp_path / "short_gravel.toml"
+    base.write_text(src.replace('name = "paper_gravel"', 'name = "short_gravel"'))
+    edited = tmp_path / "edit" / "short_gravel.toml"
+    edited.parent.mkdir()
+    edited.write_text(base.read_text().replace("seed = 0 ", "seed = 7 "))
+    common = ["--json", "--no-progress", "--no-plots", "--seed", "3"]
+    cli.main(["walk", "--scenario", str(base), "--terrain-seed", "7", "--out", str(tmp_path / "a"), *common])
+    a = json.loads(capsys.readouterr().out)
+    cli.main(["walk", "--scenario", str(edited), "--out", str(tmp_path / "b"), *common])
+    b = json.loads(capsys.readouterr().out)
+    assert (a["terrain_seed"], a["noise_seed"], a["seed"]) == (7, 3, 3) and b["terrain_seed"] == 7
+    la, lb = np.load(tmp_path / "a" / "log.npz"), np.load(tmp_path / "b" / "log.npz")
+    assert sorted(la.files) == sorted(lb.files)
+    for k in la.files:
+        if not k.endswith("_us"):  # the controller's own timings (wall clock)
+            np.testing.assert_array_equal(la[k], lb[k], err_msg=k)
+    assert cli.main(["walk", "--scenario", "paper_flat", "--terrain-seed", "1", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("softsole walk: error: a terrain seed needs a gravel terrain") and "\n" not in err
+
+
+def test_walk_set_options_are_checked(tmp_path, capsys):
+    for argv, msg in ((["--set", "payload=-1"], "payload = -1.0 is invalid; allowed: a number in [0, 20] kg"),
+                      (["--set", "mass=1"], "factor 'mass' is unknown; allowed factors: terrain_seed"),
+                      (["--set", "payload"], "--set 'payload' is invalid; allowed: NAME=VALUE"),
+                      (["--set", "noise_seed=2"], "--set noise_seed: give the seed with --seed"),
+                      (["--set", "payload=1", "--set", "payload=2"], "--set payload is given twice")):
+        assert cli.main(["walk", "--scenario", "paper_flat", "--out", str(tmp_path), *argv]) == 2
+        err = capsys.readouterr().err.strip()
+        assert msg in err and "\n" not in err, err
