@@ -17,6 +17,7 @@ REGISTRARS = [
     "walking_control.cli",
     "cosim.walk_cli",
     "cosim.sole_compare",
+    "cosim.campaign.cli",
     "sole_fem.cli",
     "sole_fem.compare_cli",
 ]
