@@ -114,3 +114,21 @@ def test_rows_of_another_design_are_refused(tmp_path, interrupted):
         run_campaign(other, tmp_path, workers=0, progress=False)
     with pytest.raises(ValueError, match="workers = -1 is invalid"):
         run_campaign("smoke", tmp_path, workers=-1)
+
+
+def test_an_existing_cluster_by_its_address(interrupted, tmp_path):
+    """``scheduler=ADDRESS`` submits to a cluster that is already running (here a
+    1-worker LocalCluster started by the test): its row is the serial one."""
+    from dask.distributed import LocalCluster
+
+    _, _, serial = interrupted
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
+        result = run_campaign("smoke", tmp_path, scheduler=cluster.scheduler_address, progress=False,
+                              max_runs=1, report=False)
+        assert len(cluster.scheduler_info["workers"]) == 1  # the campaign left the cluster running
+    assert result.executed == 1 and len(result.rows) == 1
+    row = result.rows[0]
+    assert same_rows([r for r in serial if r["run_id"] == row["run_id"]], read_rows(tmp_path / "runs.parquet"),
+                     ignore=is_volatile) == []
+    with pytest.raises(ValueError, match="give either a scheduler address"):
+        run_campaign("smoke", tmp_path, scheduler=cluster.scheduler_address, workers=2)

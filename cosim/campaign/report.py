@@ -2,8 +2,9 @@
 
 - success rate of every cell (scenario × mode × sole) with its 95 % Wilson interval
   (``scipy.stats.binomtest(...).proportion_ci(method="wilson")``);
-- success rate per factor level (a range factor in 5 equal bins), per cell, with
-  intervals, and one PNG per factor (``success_<factor>.png``);
+- success rate per factor level (a range factor in 5 equal bins; not for seeds drawn
+  from a range, which have no order), per cell, with intervals, and one PNG per
+  factor (``success_<factor>.png``);
 - modes compared on the same samples: for every pair of modes, how many samples
   both / only one / neither walked, and the exact McNemar test of the discordant
   pairs (a two-sided binomial test, p = 0.5);
@@ -141,6 +142,12 @@ def _summary_section(spec, rows, n_total) -> list[str]:
         + ("" if len(rows) == n_total else " (incomplete: rerun the same command to resume)"),
         "- outcomes: " + ", ".join(f"{k} {counts.get(k, 0)}" for k in ("success", "failed", "bad_input", "error")),
     ]
+    codes = Counter(r.get("code") or "unknown" for r in rows)
+    if len(codes) > 1:
+        lines.append("- **rows from several code versions**: "
+                     + ", ".join(f"`{c}` ({n})" for c, n in codes.most_common()))
+    elif codes:
+        lines.append(f"- code: `{next(iter(codes))}`")
     walls = sorted(r["run_wall_s"] for r in rows if isinstance(r.get("run_wall_s"), float)
                    and math.isfinite(r["run_wall_s"]))
     if walls:
@@ -160,6 +167,8 @@ def _factor_sections(spec, rows, out: Path, files: list) -> list[str]:
     for f in spec.factors:
         if f.levels is not None and len(f.levels) == 1:
             continue  # held fixed: stated in the summary
+        if fx.FACTORS[f.name].integer and f.range is not None:
+            continue  # seeds drawn from a range have no order: bins of them mean nothing
         bins, xs = _bins(f, [r.get(f.name) for r in rows])
         unit = fx.FACTORS[f.name].unit
         lines += [f"## Success rate per `{f.name}`" + (f" [{unit}]" if unit else ""), "",

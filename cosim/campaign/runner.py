@@ -79,7 +79,7 @@ def base_row(task: dict, scenario) -> dict:
     """The identity part of a run's row: ids, scenario, mode, sole, factor values,
     the reproducing command."""
     row = {"run_id": task["run_id"], "campaign": task["campaign"], "sample": task["sample"],
-           "scenario": scenario.name, "mode": task["mode"], "sole": task["sole"]}
+           "scenario": scenario.name, "mode": task["mode"], "sole": task["sole"], "code": task.get("code", "")}
     for name in task["factor_names"]:
         row[name] = task["params"].get(name)
     row["command"] = fx.walk_command(_display_ref(task["scenario_ref"]), task["mode"], task["sole"],
@@ -184,10 +184,11 @@ class _Progress:
         self.bar.close()
 
 
-def _task_dict(spec: CampaignSpec, t: design_mod.RunTask) -> dict:
+def _task_dict(spec: CampaignSpec, t: design_mod.RunTask, code: str = "") -> dict:
     d = t.to_dict()
     d["campaign"] = spec.name
     d["factor_names"] = [f.name for f in spec.factors]
+    d["code"] = code  # the submitting checkout's version, recorded in the row
     return d
 
 
@@ -197,7 +198,7 @@ def _make_client(scheduler: str | None, workers: int | None):
     if scheduler:
         return Client(scheduler), None
     n = workers if workers else (os.cpu_count() or 1)
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                            env=dict(BLAS_ENV))
     return Client(cluster), cluster
 
@@ -229,7 +230,8 @@ def run_campaign(spec, out_dir=None, scheduler: str | None = None, workers: int 
         raise ValueError(f"{out / 'runs.parquet'} holds {len(foreign)} runs that are not in campaign "
                          f"{spec.name!r} as it is now (another spec, or an edited spec or scenario); "
                          "give another --out or remove that folder")
-    _write_meta(out, spec, len(tasks))
+    code = _code_version()
+    _write_meta(out, spec, len(tasks), code)
     done = store.rows_by_id()
     pending = [t for t in tasks if t.run_id not in done
                or (retry_errors and done[t.run_id].get("outcome") == "error")]
@@ -250,10 +252,10 @@ def run_campaign(spec, out_dir=None, scheduler: str | None = None, workers: int 
     try:
         if workers == 0 and not scheduler:
             for t in pending:
-                store_row(execute_run(_task_dict(spec, t), by_ref[t.scenario_ref]))
+                store_row(execute_run(_task_dict(spec, t, code), by_ref[t.scenario_ref]))
                 executed += 1
         elif pending:
-            executed = _run_on_dask(spec, pending, by_ref, scheduler, workers, store_row)
+            executed = _run_on_dask(spec, pending, by_ref, scheduler, workers, store_row, code)
     finally:
         bar.close()
     rows_by_id = store.rows_by_id()
@@ -268,7 +270,7 @@ def run_campaign(spec, out_dir=None, scheduler: str | None = None, workers: int 
     return result
 
 
-def _run_on_dask(spec, pending, by_ref, scheduler, workers, store_row) -> int:
+def _run_on_dask(spec, pending, by_ref, scheduler, workers, store_row, code: str) -> int:
     from dask.distributed import as_completed
 
     client, cluster = _make_client(scheduler, workers)
@@ -276,7 +278,7 @@ def _run_on_dask(spec, pending, by_ref, scheduler, workers, store_row) -> int:
     futures = {}
     try:
         for t in pending:
-            task = _task_dict(spec, t)
+            task = _task_dict(spec, t, code)
             fut = client.submit(execute_run, task, by_ref[t.scenario_ref],
                                 key=f"softsole-run-{spec.name}-{t.run_id}", pure=False)
             futures[fut.key] = (fut, task)
@@ -319,9 +321,10 @@ def _code_version() -> str:
         return "unknown"
 
 
-def _write_meta(out: Path, spec: CampaignSpec, n_runs: int) -> None:
-    """``out/campaign.json``: the spec as run, the number of runs, the code version."""
+def _write_meta(out: Path, spec: CampaignSpec, n_runs: int, code: str) -> None:
+    """``out/campaign.json``: the spec as run, the number of runs, the code version
+    of this invocation (each row also records the version that ran it)."""
     from cosim.logs import write_json
 
     write_json(out / "campaign.json", {"spec": spec.to_dict(), "spec_file": str(spec.path or ""),
-                                       "runs": n_runs, "code": _code_version()})
+                                       "runs": n_runs, "code": code})
