@@ -82,8 +82,8 @@ def base_row(task: dict, scenario) -> dict:
            "scenario": scenario.name, "mode": task["mode"], "sole": task["sole"], "code": task.get("code", "")}
     for name in task["factor_names"]:
         row[name] = task["params"].get(name)
-    row["command"] = fx.walk_command(_display_ref(task["scenario_ref"]), task["mode"], task["sole"],
-                                     task["params"], scenario)
+    row["command"] = task.get("command") or fx.walk_command(
+        _display_ref(task["scenario_ref"]), task["mode"], task["sole"], task["params"], scenario)
     return row
 
 
@@ -184,11 +184,13 @@ class _Progress:
         self.bar.close()
 
 
-def _task_dict(spec: CampaignSpec, t: design_mod.RunTask, code: str = "") -> dict:
+def _task_dict(spec: CampaignSpec, t: design_mod.RunTask, scenario, code: str = "") -> dict:
     d = t.to_dict()
     d["campaign"] = spec.name
     d["factor_names"] = [f.name for f in spec.factors]
     d["code"] = code  # the submitting checkout's version, recorded in the row
+    # the command as the user can type it here (a worker elsewhere has another folder)
+    d["command"] = fx.walk_command(_display_ref(t.scenario_ref), t.mode, t.sole, t.params, scenario)
     return d
 
 
@@ -252,7 +254,8 @@ def run_campaign(spec, out_dir=None, scheduler: str | None = None, workers: int 
     try:
         if workers == 0 and not scheduler:
             for t in pending:
-                store_row(execute_run(_task_dict(spec, t, code), by_ref[t.scenario_ref]))
+                sc = by_ref[t.scenario_ref]
+                store_row(execute_run(_task_dict(spec, t, sc, code), sc))
                 executed += 1
         elif pending:
             executed = _run_on_dask(spec, pending, by_ref, scheduler, workers, store_row, code)
@@ -278,7 +281,7 @@ def _run_on_dask(spec, pending, by_ref, scheduler, workers, store_row, code: str
     futures = {}
     try:
         for t in pending:
-            task = _task_dict(spec, t, code)
+            task = _task_dict(spec, t, by_ref[t.scenario_ref], code)
             fut = client.submit(execute_run, task, by_ref[t.scenario_ref],
                                 key=f"softsole-run-{spec.name}-{t.run_id}", pure=False)
             futures[fut.key] = (fut, task)
