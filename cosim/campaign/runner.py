@@ -21,6 +21,9 @@ row (``retry_errors=True`` also redoes those that ended in an internal error), s
 interrupted campaign loses only the runs that were in flight. A run that raises is
 a row with its error, never a dead campaign.
 
+The LocalCluster starts its workers with ``spawn``: a script that calls
+``run_campaign`` with workers must do so under ``if __name__ == "__main__":``.
+
 Outcome of a run (column ``outcome``, and ``exit_code`` as ``softsole walk``'s):
 ``success`` (0, the walk succeeded), ``failed`` (1, it ran and did not: fell,
 stopped short, ended off target), ``bad_input`` (2, its parameters were refused),
