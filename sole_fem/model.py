@@ -3,7 +3,7 @@
 Importing this module must not import scikit-fem (or anything heavy): the controller
 only needs the serializable numbers below, produced offline by the FEM.
 
-Frames, points and signs (see ``shared/design/method.md`` §4):
+Frames, points and signs (see ``docs/sole_model.md``):
 
 - Sole frame: origin at the **centre of the sole's top face** (where the foam is
   bonded to the rigid foot, the robot's ``r_sole`` / ``l_sole`` frame), x forward,
@@ -253,7 +253,7 @@ class SoleModel:
         return float(np.clip(ratio ** float(fitted["exponent"]), fitted["kf_min"], fitted["kf_max"]))
 
     def J_at(self, fz: float, phase: str) -> np.ndarray:
-        """J(F_z) = J(μ0) · blockdiag(I₃, k_f(F_z) I₃) (method.md §4)."""
+        """J(F_z) = J(μ0) · blockdiag(I₃, k_f(F_z) I₃) (``docs/sole_model.md``)."""
         k = self.kf(fz, phase)
         return self.J @ np.diag([1.0, 1.0, 1.0, k, k, k])
 
@@ -344,16 +344,26 @@ class SoleModel:
 
     @classmethod
     def from_json(cls, path) -> "SoleModel":
+        """Read a sole model file; every error (``sole_fem.errors.InputError``, a
+        ``ValueError``) names the file."""
+        from .errors import InputError
+
         path = Path(path)
         try:
             text = path.read_text()
         except FileNotFoundError:
-            raise ValueError(f"sole model file not found: {path}") from None
+            raise InputError(f"sole model file not found: {path}") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputError(f"sole model file {path} cannot be read: "
+                             f"{getattr(exc, 'strerror', None) or exc}") from None
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise ValueError(f"sole model file {path} is not valid JSON: {exc}") from None
-        return cls.from_dict(data)
+            raise InputError(f"sole model file {path} is not valid JSON: {exc}") from None
+        try:
+            return cls.from_dict(data)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"sole model file {path}: {exc}") from None
 
     @classmethod
     def default(cls) -> "SoleModel":

@@ -11,10 +11,12 @@ Rerunning the same command skips the runs already in ``runs.parquet``;
 ``--max-runs N`` stops after N more runs (a campaign in chunks).
 ``--report-only`` rewrites the report from the table without running anything.
 
-Exit status: 0 when every run of the campaign has its row (whether the walks
-succeeded is the campaign's result, not an error); 2 on a bad spec or option;
-3 if some runs ended in an internal error (their rows say which; rerun with
-``--retry-errors`` to redo them); 130 when interrupted (rerun to resume).
+Exit status (``cosim.cli``'s codes): 0 when the runs asked for have their rows
+(whether the walks succeeded is the campaign's result, not an error); 2 on a bad
+spec or option (``--out`` included), before any walk; 3 if some runs ended in an
+internal error (their rows say which; rerun with ``--retry-errors`` to redo them);
+130 / 143 when interrupted by SIGINT / SIGTERM (the finished runs are kept: rerun
+to resume).
 """
 from __future__ import annotations
 
@@ -56,9 +58,12 @@ def cmd_campaign(args) -> int:
     from pathlib import Path
 
     from cosim.campaign.spec import load_spec
+    from cosim.cli import EXIT_INTERNAL, EXIT_OK
+    from sole_fem.atomic import check_output_dir
 
     spec = load_spec(args.spec)
     out = Path(args.out) if args.out else Path("out") / "campaign" / spec.name
+    check_output_dir(out)
     if args.report_only:
         from cosim.campaign.design import runs
         from cosim.campaign.report import write_report
@@ -69,22 +74,20 @@ def cmd_campaign(args) -> int:
         rows = [by_id[t.run_id] for t in tasks if t.run_id in by_id]
         files = write_report(spec, rows, out, len(tasks))
         print(f"{spec.name}: {len(rows)} of {len(tasks)} runs; wrote {files[0]}")
-        return 0
+        return EXIT_OK
     from cosim.campaign.runner import run_campaign
 
     try:
         res = run_campaign(spec, out, scheduler=args.scheduler, workers=args.workers,
                            progress=not args.no_progress, retry_errors=args.retry_errors,
                            max_runs=args.max_runs)
-    except KeyboardInterrupt:
-        print(f"softsole campaign: interrupted; the finished runs are in {out / 'runs.parquet'}: "
-              "rerun the same command to resume", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt:  # SIGINT, or SIGTERM (cosim.cli): it maps the exit status
+        print(f"softsole campaign: the finished runs are in {out / 'runs.parquet'}: rerun the same "
+              "command to resume", file=sys.stderr)
+        raise
     c = res.counts
     print(f"{spec.name}: {len(res.rows)} of {res.total} runs ({res.executed} now, {res.skipped} from before): "
           f"success {c['success']}, failed {c['failed']}, bad input {c['bad_input']}, error {c['error']}; "
           f"{res.wall_s:.0f} s")
     print(f"wrote {out / 'runs.parquet'} and {out / 'campaign.md'}")
-    if c["error"]:
-        return 3
-    return 0
+    return EXIT_INTERNAL if c["error"] else EXIT_OK
