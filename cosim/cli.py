@@ -36,6 +36,7 @@ REGISTRARS = [
     "cosim.walk_cli",
     "cosim.sole_compare",
     "cosim.replay_cli",
+    "cosim.campaign.cli",
     "sole_fem.cli",
     "sole_fem.compare_cli",
 ]

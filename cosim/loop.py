@@ -204,6 +204,8 @@ def run_scenario(
     ffrf_patches=None,
     overwrite: bool = False,
     stop=None,
+    terrain_seed: int | None = None,
+    perturbation=None,
     controller="default",
     faults=(),
 ) -> RunResult:
@@ -216,13 +218,25 @@ def run_scenario(
     ParaView plays as a time series). ``ffrf_patches`` (px, py): the FFRF sole's
     contact-patch grid (see ``cosim.simulation.Simulation``). ``overwrite``: replace
     a run already in ``out_dir`` (its files are removed first). ``stop``: a callable
-    polled after every tick (see the module docstring). ``controller``: a preset name
+    polled after every tick (see the module docstring). ``terrain_seed``
+    replaces the scenario's ``[terrain] seed`` (other stones, nothing else);
+    ``perturbation``: a ``cosim.perturbation.Perturbation`` (push, model errors,
+    sensor bias; default none). The summary records ``noise_seed``,
+    ``terrain_seed`` and the perturbation's changes. ``controller``: a preset name
     ("default", "paper"), a TOML file or a ``ControllerConfig``
-    (``walking_control.config.controller_preset``; ``controller_config``, if given, wins).
-    ``faults``: ``cosim.faults.Fault`` list injected into the sensor readings the
-    controller sees (``cosim.faults``).
+    (``walking_control.config.controller_preset``; ``controller_config``, if given, wins;
+    the perturbation's ``tp_scale`` applies to it). ``faults``: ``cosim.faults.Fault``
+    list injected into the sensor readings the controller sees (``cosim.faults``).
     """
+    from cosim.perturbation import Perturbation
+
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if terrain_seed is not None:
+        sc = sc.with_terrain_seed(terrain_seed)
+    pert = Perturbation() if perturbation is None else perturbation
+    if not isinstance(pert, Perturbation):
+        raise ValueError(f"perturbation must be a cosim.perturbation.Perturbation, got {type(pert).__name__}")
+    sc = pert.apply_to_scenario(sc)
     if mode not in MODES:
         raise ValueError(f"mode {mode!r} is unknown; allowed: {', '.join(MODES)}")
     sole = sc.sole if sole is None else sole
@@ -265,6 +279,7 @@ def run_scenario(
     from cosim.faults import FaultInjector
 
     cfg, controller_name = controller_preset(controller if controller_config is None else controller_config)
+    cfg = pert.controller_config(cfg)  # T_p scaled when the perturbation says so
     injector = FaultInjector(faults)
     # the online pattern may end the walk later than planned (late landings): the
     # checks take every allowed wait into account
@@ -275,7 +290,9 @@ def run_scenario(
     ctrl = Controller(plan, sole_model, mode, cfg)  # refuses a plan beyond reach
     _check_fall_height(sc, ctrl)
     sim = Simulation(sole=sole, terrain=terrain, sole_model=sole_model, noise=noise, seed=seed,
-                     servo_gains=servo_gains, ffrf_patches=ffrf_patches)  # checks; no physics step yet
+                     servo_gains=servo_gains, ffrf_patches=ffrf_patches,  # checks; no physics step yet
+                     push=pert.push(plan), payload=pert.payload,
+                     sole_stiffness_scale=pert.sole_stiffness_scale)
     folder = None
     if out_dir is not None:
         folder = RunFolder.create(out_dir, "walk", overwrite=overwrite, inputs={
@@ -283,7 +300,8 @@ def run_scenario(
             "scenario_digest": sc.digest(), "mode": mode, "sole": sole, "seed": seed,
             "controller": controller_name, "faults": [f.to_dict() for f in injector.faults],
             "control_period_s": sc.control_period, "vtk_every": vtk_every,
-            "ffrf_patches": list(ffrf_patches) if ffrf_patches is not None else None})
+            "ffrf_patches": list(ffrf_patches) if ffrf_patches is not None else None,
+            "terrain_seed": sc.terrain_seed, "perturbation": pert.changes()})
         if vtk_dir is not None:
             folder.subdir("vtk")
     sim.reset(half_sitting_joints())
@@ -397,6 +415,10 @@ def run_scenario(
     log.update({f"sensors.{k}": v for k, v in sensors.items()})
     info = {
         "terrain": sc.terrain_kind,
+        "noise_seed": seed,
+        "terrain_seed": sc.terrain_seed,
+        "perturbation": pert.changes(),
+        "push_impulse_applied_Ns": [round(float(v), 9) for v in sim.push_impulse_applied],
         "plan_duration_s": plan_end,
         "walk_duration_s": walk_end,
         "safe_stop": safe_stop,

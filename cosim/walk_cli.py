@@ -12,7 +12,11 @@
   it, 130 / 143 on SIGINT / SIGTERM (the walk stops after the current tick, writes
   its log and summary up to there and marks the folder interrupted). A folder that
   holds another run is refused unless ``--overwrite`` (which removes that run's
-  files first); see ``cosim.run_folder``.
+  files first); see ``cosim.run_folder``. ``--terrain-seed N`` replaces the
+  scenario's ``[terrain] seed`` (other stones, nothing else); ``--set NAME=VALUE``
+  (repeatable) applies a campaign factor (``cosim.campaign.factors``: push,
+  payload, stiffness scales, T_p, F/T bias, stone size), so every campaign run can
+  be repeated alone.
 - ``softsole ablation [--out DIR] [--scenarios ...] [--modes ...] [--soles ...]``
   runs every mode on ``paper_flat`` and ``paper_gravel`` (default) and writes
   ``ablation.md`` and ``ablation.json`` into DIR (default ``out/ablation``). Exit
@@ -58,6 +62,12 @@ def register(subparsers) -> None:
     p.add_argument("--mode", default="closed_loop", choices=MODES, help="controller mode (default closed_loop)")
     p.add_argument("--sole", default=None, choices=SOLES, help="simulated sole (default: the scenario's)")
     p.add_argument("--seed", type=_seed, default=0, help="sensor-noise seed (default 0)")
+    p.add_argument("--terrain-seed", type=_seed, default=None, metavar="N",
+                   help="gravel packing seed (default: the scenario's [terrain] seed)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", dest="factors",
+                   help="a perturbation, repeatable: push_impulse (N·s), push_direction (deg), "
+                        "push_phase (0-1, ssp, dsp), payload (kg), sole_stiffness_scale, tp_scale, "
+                        "joint_stiffness_scale, ft_bias (N), stone_max (m)")
     p.add_argument("--out", default=None, help="output folder (default out/walk/<scenario>-<mode>-<sole>)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
@@ -148,13 +158,36 @@ def print_summary(summary: dict, out=None) -> None:
     """Human-readable summary lines (to ``out``, default: the current ``sys.stdout``)."""
     out = sys.stdout if out is None else out
     verdict = "SUCCESS" if summary.get("success") else "FAILED"
-    print(f"{summary['scenario']} | mode {summary['mode']} | sole {summary['sole']} | seed "
-          f"{summary['seed']}: {verdict}", file=out)
+    seeds = f"seed {summary['seed']}"
+    if summary.get("terrain_seed") is not None:
+        seeds += f" | terrain seed {summary['terrain_seed']}"
+    print(f"{summary['scenario']} | mode {summary['mode']} | sole {summary['sole']} | {seeds}: "
+          f"{verdict}", file=out)
+    if summary.get("perturbation"):
+        print("  perturbation: " + ", ".join(f"{k} = {v}" for k, v in summary["perturbation"].items()),
+              file=out)
     if summary.get("failure"):
         print(f"  why: {summary['failure']}", file=out)
     for k in SUMMARY_KEYS[1:]:
         if k in summary:
             print(f"  {k:28s} {_fmt(summary[k])}", file=out)
+
+
+def walk_perturbation(settings: list):
+    """The ``Perturbation`` of ``softsole walk --set NAME=VALUE ...``."""
+    from cosim.campaign.factors import parse_set
+    from cosim.perturbation import Perturbation
+
+    values = {}
+    for text in settings:
+        name, value = parse_set(text)
+        if name in ("noise_seed", "terrain_seed"):
+            flag = "--seed" if name == "noise_seed" else "--terrain-seed"
+            raise ValueError(f"--set {name}: give the seed with {flag}")
+        if name in values:
+            raise ValueError(f"--set {name} is given twice")
+        values[name] = value
+    return Perturbation.from_dict(values)
 
 
 def cmd_walk(args) -> int:
@@ -166,6 +199,7 @@ def cmd_walk(args) -> int:
     from walking_control.config import controller_preset
 
     sc = load_scenario(args.scenario)
+    perturbation = walk_perturbation(args.factors)
     sole = args.sole or sc.sole
     controller_preset(args.controller)  # a bad name or file: refused before any work
     faults = [parse_fault(f) for f in args.fault]
@@ -178,7 +212,8 @@ def cmd_walk(args) -> int:
         res = run_scenario(sc, mode=args.mode, sole=sole, seed=args.seed, out_dir=out,
                            progress=not args.no_progress, plots=not args.no_plots,
                            vtk_every=args.vtk_every, ffrf_patches=args.ffrf_patches,
-                           overwrite=args.overwrite, stop=stop, controller=args.controller, faults=faults)
+                           overwrite=args.overwrite, stop=stop, terrain_seed=args.terrain_seed,
+                           perturbation=perturbation, controller=args.controller, faults=faults)
     summary = res.summary()
     if args.json:
         from cosim.logs import _clean_json
