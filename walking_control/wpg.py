@@ -404,7 +404,11 @@ class WpgConfig:
         the rest of the walk is rebuilt from the measured feet and COM); False — the
         paper's offline pattern, on the plan's clock.
     replan_from_estimate: at a replan, restart the preview controller from the
-        estimated COM position and velocity (False: keep the pattern's own state).
+        estimated COM position and velocity; False (default): keep the pattern's own state,
+        so the COM reference stays smooth and the ZMP-COM tracker handles the estimate's
+        error (restarting from the noisy estimate made Kajita's stiff preview jerk the
+        reference by tens of mm/s; a 6 N·s lateral push in single support then toppled the
+        robot, docs/stabilizer.md §2).
     search_speed: how fast a swing foot that has not found the ground at the end of its
         swing keeps going down (m/s).
     search_depth: how far below its planned height it goes at most (m).
@@ -417,7 +421,7 @@ class WpgConfig:
     r: float = 1e-6
     gravity: float = 9.81
     online: bool = True
-    replan_from_estimate: bool = True
+    replan_from_estimate: bool = False
     search_speed: float = 0.05
     search_depth: float = 0.03
     max_wait: float = 0.6
