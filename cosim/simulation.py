@@ -23,8 +23,9 @@ Physics
   slightly different shear states (friction makes the state path dependent). Newton: modified Newton, relative tolerance 1e-4
   (against 1e-6: COM within 0.2 µm, forces within 1 mN), absolute 1e-7 (see below).
 - Contact formulation: per-point sole contact (``cosim.soles``) against the terrain
-  height field (``cosim.terrain``), vectorized in numpy over the 2 × 84 (bed) or
-  2 × 104 (rigid) points, **linearly implicit**: at the start of every step
+  height field (``cosim.terrain``), over the 2 × 84 (bed; each patch's contact
+  integrated over its cell at 5 × 5 sub-points) or 2 × 104 (rigid) points,
+  **linearly implicit**: at the start of every step
   (PreStep) the exact nonlinear contact wrench of each foot ``W0`` and its tangent
   stiffness and damping (6×6) are evaluated at the current state and the friction
   anchors are advanced; they are mapped to the 40 generalized coordinates
@@ -329,7 +330,7 @@ class Simulation:
             p_sole = modes.nodes[modes.bottom]
             compression = 0.0
         else:
-            p_sole = self.sole.p_normal
+            p_sole = self.sole.sub_points().reshape(-1, 3)  # every patch's sub-points
             compression = 0.5 * self.mass * GRAVITY / float(self.sole.k_n.sum())
         lift = -np.inf
         for f in self._sole_fids:

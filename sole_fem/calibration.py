@@ -21,8 +21,13 @@ gets a quadratic weight profile,
     k_t,i = α + β (x_i² + y_i²),      k_n,i = a + b x_i² + c y_i²,
 
 solved from the linear equations Σk_t = (K_xx + K_yy)/2, Σ k_t r² = K_rzrz, and
-Σ k_n = K_zz, Σ k_n x² = K_ryry − H² Σ k_t, Σ k_n y² = K_rxrx − H² Σ k_t. The z, roll,
-pitch and yaw diagonals then match exactly; x and y each miss by half their relative
+Σ k_n = K_zz, Σ k_n x² = K_ryry − H² Σ k_t, Σ k_n y² = K_rxrx − H² Σ k_t. When each point
+stands for a patch whose contact is integrated over its area (``cosim.soles``,
+``cosim.patch_quadrature``: sub-points at offsets o within the patch), a bed in full
+contact gains the patch's own second moments σ_x² = Σ w o_x², σ_y² = Σ w o_y² in roll
+and pitch; ``patch_moments = (σ_x², σ_y²)`` puts them in the moment equations,
+Σ k_n (x² + σ_x²) = K_ryry − H² Σ k_t and Σ k_n (y² + σ_y²) = K_rxrx − H² Σ k_t. The z,
+roll, pitch and yaw diagonals then match exactly; x and y each miss by half their relative
 difference (isotropic tangential springs), ≈ 0.7 % for the default sole. A weight
 ≤ 0 (possible on a very coarse grid) raises ``ValueError``.
 
@@ -116,6 +121,8 @@ class GridSole:
         damping_ratio: ζ of the nominal vertical mode.
         k_m: (n,) Maxwell-branch stiffness of the normal springs, N/m (β k_n);
         tau_m: its relaxation time, s.
+        patch_moments: (σ_x², σ_y²) m², the second moments of area per unit area of
+            the patch each point stands for (0, 0: point contacts).
     """
 
     points: np.ndarray
@@ -131,6 +138,7 @@ class GridSole:
     damping_ratio: float
     k_m: np.ndarray = None
     tau_m: float = DEFAULT_MAXWELL_TIME
+    patch_moments: tuple = (0.0, 0.0)
 
     def __post_init__(self):
         if self.k_m is None:
@@ -142,8 +150,12 @@ class GridSole:
         return loss_factor(omega, self.tau, ratio, self.tau_m)
 
     def stiffness6(self) -> np.ndarray:
-        """The grid's own 6×6 stiffness at the sole-frame origin."""
-        return grid_stiffness6(self.points, self.k_n, self.k_t)
+        """The grid's own 6×6 stiffness at the sole-frame origin (patches in full
+        contact with flat ground: their second moments add to roll and pitch)."""
+        K = grid_stiffness6(self.points, self.k_n, self.k_t)
+        K[3, 3] += self.k_n.sum() * self.patch_moments[1]
+        K[4, 4] += self.k_n.sum() * self.patch_moments[0]
+        return K
 
     def damping6(self) -> np.ndarray:
         """The grid's 6×6 damping at the sole-frame origin, N·s/m etc."""
@@ -159,10 +171,12 @@ class GridSole:
             "d_n": self.d_n.tolist(), "d_t": self.d_t.tolist(), "nx": self.nx, "ny": self.ny,
             "pitch": list(self.pitch), "K6_target": self.K6_target.tolist(), "tau": self.tau,
             "damping_ratio": self.damping_ratio, "k_m": self.k_m.tolist(), "tau_m": self.tau_m,
+            "patch_moments": list(self.patch_moments),
         }
 
 
-def _count(name, n):
+def grid_count(name, n) -> int:
+    """``n`` as a grid size (an integer ≥ 3), or ``ValueError`` naming ``name``."""
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 3:
         raise ValueError(
             f"grid size {name} must be an integer ≥ 3 (the quadratic weight profile needs "
@@ -176,7 +190,8 @@ def calibrate_grid(sole, nx: int = DEFAULT_GRID[0], ny: int = DEFAULT_GRID[1], *
                    thickness: float | None = None, damping_ratio: float = DEFAULT_DAMPING_RATIO,
                    reference_mass: float | None = None,
                    maxwell_ratio: float = DEFAULT_MAXWELL_RATIO,
-                   maxwell_time: float = DEFAULT_MAXWELL_TIME) -> GridSole:
+                   maxwell_time: float = DEFAULT_MAXWELL_TIME,
+                   patch_moments=(0.0, 0.0)) -> GridSole:
     """Calibrate an nx × ny grid of contacts to a sole's K6.
 
     Args:
@@ -188,8 +203,11 @@ def calibrate_grid(sole, nx: int = DEFAULT_GRID[0], ny: int = DEFAULT_GRID[1], *
             F_z0 / g of the sole model, or 39 kg / 2 with a raw K6).
         maxwell_ratio: β ≥ 0, the normal springs' Maxwell branch stiffness k_m = β k_n
             (0: no branch); maxwell_time: its relaxation time τ_m > 0, s.
+        patch_moments: (σ_x², σ_y²) ≥ 0 in m², the second moments of area per unit
+            area of the patch each point's contact is integrated over (see the module
+            docstring; ``cosim.patch_quadrature.PatchRule.second_moments``).
     """
-    nx, ny = _count("nx", nx), _count("ny", ny)
+    nx, ny = grid_count("nx", nx), grid_count("ny", ny)
     if isinstance(sole, SoleModel):
         K6 = sole.K6
         L, W, H = sole.length, sole.width, sole.thickness
@@ -214,6 +232,14 @@ def calibrate_grid(sole, nx: int = DEFAULT_GRID[0], ny: int = DEFAULT_GRID[1], *
     if not (math.isfinite(maxwell_time) and maxwell_time > 0.0):
         raise ValueError(f"maxwell_time must be a positive time in s, got {maxwell_time!r}")
 
+    try:
+        sx2, sy2 = (float(v) for v in patch_moments)
+    except (TypeError, ValueError):
+        raise ValueError(f"patch_moments must be two second moments >= 0 (m²), "
+                         f"got {patch_moments!r}") from None
+    if not (math.isfinite(sx2) and math.isfinite(sy2) and sx2 >= 0 and sy2 >= 0):
+        raise ValueError(f"patch_moments must be two second moments >= 0 (m²), got {patch_moments!r}")
+
     P = grid_points(L, W, H, nx, ny)
     x2, y2 = P[:, 0] ** 2, P[:, 1] ** 2
     n = len(P)
@@ -226,7 +252,7 @@ def calibrate_grid(sole, nx: int = DEFAULT_GRID[0], ny: int = DEFAULT_GRID[1], *
     # normal: k_n = a + b x² + c y²
     rhs = np.array([K6[2, 2], K6[4, 4] - H * H * kt_sum, K6[3, 3] - H * H * kt_sum])
     basis = np.column_stack([np.ones(n), x2, y2])
-    moments = np.vstack([np.ones(n), x2, y2])
+    moments = np.vstack([np.ones(n), x2 + sx2, y2 + sy2])
     coef = np.linalg.solve(moments @ basis, rhs)
     k_n = basis @ coef
     if np.any(k_n <= 0) or np.any(k_t <= 0):
@@ -239,4 +265,4 @@ def calibrate_grid(sole, nx: int = DEFAULT_GRID[0], ny: int = DEFAULT_GRID[1], *
     return GridSole(points=P, k_n=k_n, k_t=k_t, d_n=tau * k_n, d_t=tau * k_t, nx=nx, ny=ny,
                     pitch=(L / nx, W / ny), K6_target=np.array(K6), tau=tau,
                     damping_ratio=float(damping_ratio), k_m=float(maxwell_ratio) * k_n,
-                    tau_m=float(maxwell_time))
+                    tau_m=float(maxwell_time), patch_moments=(sx2, sy2))

@@ -109,3 +109,34 @@ def test_maxwell_parameters_are_checked(sole):
         calibrate_grid(sole, maxwell_ratio=-0.1)
     with pytest.raises(ValueError, match="maxwell_time"):
         calibrate_grid(sole, maxwell_time=0.0)
+
+
+def test_patch_moments_are_counted(sole):
+    """Each point's contact integrated over its patch (4 × 4 sub-points per cell):
+    the patches' own second moments add to roll and pitch; counted in the moment
+    equations, the bed of sub-points (each k_n / 16) matches K6's z, roll, pitch and
+    yaw exactly again, where the point calibration would be ~1-2 % too stiff."""
+    n = 4
+    g0 = calibrate_grid(sole)
+    dx, dy = g0.pitch
+    ox = (np.arange(n) + 0.5) / n * dx - dx / 2
+    oy = (np.arange(n) + 0.5) / n * dy - dy / 2
+    O = np.array([(a, b) for b in oy for a in ox])
+    moments = (float(np.mean(O[:, 0] ** 2)), float(np.mean(O[:, 1] ** 2)))
+    assert moments[0] == pytest.approx(dx**2 * (1 - 1 / n**2) / 12)
+    g = calibrate_grid(sole, patch_moments=moments)
+    zt = -sole.thickness  # tangential springs at the points, normal springs at the sub-points
+
+    def expanded(grid):
+        sub = (grid.points[:, None, :2] + O[None]).reshape(-1, 2)
+        pn = np.column_stack([sub, np.full(len(sub), zt)])
+        Kn = grid_stiffness6(pn, np.repeat(grid.k_n, n * n) / n**2, 0.0)
+        return Kn + grid_stiffness6(grid.points, 0.0, grid.k_t)
+
+    K = expanded(g)
+    np.testing.assert_allclose(np.diag(K)[2:], np.diag(sole.K6)[2:], rtol=1e-9)
+    np.testing.assert_allclose(g.stiffness6(), K, rtol=1e-9, atol=1e-9 * np.abs(K).max())
+    stiff = np.diag(expanded(g0))[3:5] / np.diag(sole.K6)[3:5] - 1
+    assert np.all(stiff > 0.005), stiff
+    with pytest.raises(ValueError, match="patch_moments"):
+        calibrate_grid(sole, patch_moments=(-1.0, 0.0))

@@ -99,11 +99,16 @@ def test_static_compression_and_tilt(bed, sole_model, compiled):
 @pytest.mark.parametrize("terrain", ["flat", "gravel"])
 @pytest.mark.parametrize("compiled", [False, True])
 def test_tangent_matches_finite_differences(bed, terrain, compiled):
-    """K and D of ContactResult are the derivatives of the wrench (anchors fixed)."""
+    """K and D of ContactResult are the derivatives of the wrench (anchors fixed).
+    The tangent of a slipping patch has no tangential part (by design); on gravel a
+    patch whose corner barely touches a stone carries so little normal force that any
+    shear slips it, so the friction coefficient is raised until every patch sticks."""
+    import dataclasses
+
     g = GravelGround(seed=3, extent=(-0.2, 0.2, -0.2, 0.2))
     hf = as_height_field("flat" if terrain == "flat" else g)
     z0 = 0.0 if terrain == "flat" else g.z
-    c = SoleContact(bed, hf, n_feet=1, compiled=compiled)
+    c = SoleContact(dataclasses.replace(bed, mu=1e6), hf, n_feet=1, compiled=compiled)
     x0 = np.array([0.003, -0.002, z0 + bed.thickness - 0.003, 0.004, -0.003, 0.01])
     R, p = _pose(x0)
     v0 = np.array([[1e-3, -2e-3, -5e-4]])
@@ -247,7 +252,8 @@ def test_roll_loss_factor_in_the_rocking_band(bed, sole_model, omega):
     (ks, kl), *_ = np.linalg.lstsq(A, -M[last], rcond=None)
     eta = kl / ks
     # prediction: normal part Σ k_n y² with the SLS, tangential part z_t² Σ k_t with τ
-    Kn = np.sum(bed.k_n * bed.p_normal[:, 1] ** 2)
+    # (each patch's contact integrated over its area adds the patch's second moment)
+    Kn = np.sum(bed.k_n * (bed.p_normal[:, 1] ** 2 + bed.rule.second_moments()[1]))
     Kt = bed.meta["z_t"] ** 2 * bed.k_t.sum()
     x = omega * bed.tau_m
     beta = bed.k_m[0] / bed.k_n[0]
@@ -259,3 +265,64 @@ def test_roll_loss_factor_in_the_rocking_band(bed, sole_model, omega):
     assert eta >= 0.1
     # the normal springs alone carry the SLS loss factor of sole_fem.calibration
     assert im / re == pytest.approx(float(loss_factor(omega, tau, beta, bed.tau_m)), rel=0.1)
+
+
+def _height_for_load(c, R, xy, fz, lo, hi):
+    """Sole-frame height [m] at which the foot (rotation R, x-y position xy) carries
+    the vertical load fz [N] (bisection; static, fresh contact state)."""
+    z = np.zeros((1, 3))
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        c.reset()
+        f = c.evaluate(R[None], np.array([[xy[0], xy[1], mid]]), z, z, linearize=False).wrench[0, 2]
+        lo, hi = (mid, hi) if f > fz else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_gravel_contact_converges_in_the_terrain_sampling(sole_model, seed):
+    """Each bed patch's contact is the integral of the foam's response over its
+    18.7 × 18.6 mm cell (cosim.patch_quadrature). On a stone bed, at the nominal load,
+    level, tilted 20 mrad in pitch and in roll, and shifted by half a patch: the
+    per-foot force, moment (at the sole-frame origin, relative to F_z L/2, the
+    largest moment the foot carries) and CoP at the default 5 × 5 sub-points are
+    within 2 % / 1 mm of 10 × 10, with the same 84 patches. The point contact of one
+    sample per patch (1 × 1) was far from converged."""
+    from cosim.soles import BED_SUBDIVISIONS
+
+    g = GravelGround(seed=seed, extent=(-0.3, 0.3, -0.25, 0.25))
+    hf = as_height_field(g)
+    n = BED_SUBDIVISIONS[0]
+    soles = {k: bed_sole(sole_model, n_sub=(k, k)) for k in (1, 2, n, 2 * n)}
+    assert soles[n].n_sub == BED_SUBDIVISIONS == (5, 5)
+    assert len({s.n_points for s in soles.values()}) == 1  # same patches, finer sampling
+    cs = {k: SoleContact(s, hf, n_feet=1) for k, s in soles.items()}
+    dx, dy = soles[n].patch
+    fz0 = sole_model.fz0
+    L = sole_model.length
+    z = np.zeros((1, 3))
+    rng = np.random.default_rng(seed)
+    worst = {k: np.zeros(3) for k in (1, n)}
+    for xy0 in rng.uniform(-0.1, 0.1, (2, 2)):
+        for shift, ang in (((0, 0), (0, 0, 0)), ((0, 0), (0, 0.02, 0)), ((0, 0), (0, 0, 0.02)),
+                           ((dx / 2, dy / 2), (0, 0, 0))):
+            R = rotation_zyx(*ang)
+            xy = xy0 + np.array(shift)
+            h = _height_for_load(cs[2 * n], R, xy, fz0, g.z - 0.01, g.z + 0.03)
+            p = np.array([[xy[0], xy[1], h]])
+            res = {}
+            for k, c in cs.items():
+                c.reset()
+                r = c.evaluate(R[None], p, z, z, linearize=False)
+                res[k] = (r.wrench[0], r.cop[0])
+            wf, cf = res[2 * n]
+            assert wf[2] == pytest.approx(fz0, rel=1e-6)
+            for k, (j, kk) in ((1, (1, 2)), (n, (n, 2 * n))):
+                wa, ca = res[j]
+                wb, cb = res[kk]
+                e = (np.linalg.norm(wa[:3] - wb[:3]) / np.linalg.norm(wb[:3]),
+                     np.linalg.norm(wa[3:] - wb[3:]) / (wb[2] * L / 2),
+                     np.linalg.norm(ca[:2] - cb[:2]))
+                worst[k] = np.maximum(worst[k], e)
+    assert worst[n][0] < 0.02 and worst[n][1] < 0.02 and worst[n][2] < 1e-3, worst[n]
+    assert worst[1][0] > 0.05 and worst[1][2] > 5e-3, worst[1]  # one point per patch
