@@ -1,7 +1,9 @@
-"""Benchmarks of the nonlinear sole: one neo-Hookean contact solve at nominal load
-(default mesh, flat ground), J(μ0) linearization, one surrogate-estimator
-evaluation; wall time and peak memory (tracemalloc, Python allocations incl. numpy)
-of each.  Plain script: prints its figures."""
+"""Benchmarks of the nonlinear sole: ``softsole stiffness``'s computation
+(``compute_stiffness`` at the defaults: K6 + the contact J(μ0)), one neo-Hookean
+element assembly (compiled and numpy), one contact solve at nominal load (default
+mesh, flat ground), J(μ0) linearization, one surrogate-estimator evaluation; wall
+time and peak memory (tracemalloc, Python allocations incl. numpy) of each.  Plain
+script: prints its figures."""
 from __future__ import annotations
 
 import time
@@ -15,7 +17,7 @@ from sole_fem.linearize import linearize
 from sole_fem.material import Material
 from sole_fem.mesh import box_mesh
 from sole_fem.model import SoleModel
-from sole_fem.stiffness import DEFAULT_MESH
+from sole_fem.stiffness import DEFAULT_MESH, compute_stiffness
 
 
 LAST_CPU = 0.0
@@ -41,9 +43,22 @@ def measure(fn, repeat=1):
 
 
 def main():
+    compute_stiffness()  # warm-up (numba cache)
+    walls, cpus = [], []
+    for _ in range(5):
+        c0 = time.process_time()
+        walls.append(compute_stiffness().wall_time_s)
+        cpus.append(time.process_time() - c0)
+    print(f"softsole stiffness (compute_stiffness, defaults): wall_time_s best {min(walls):.3f} / "
+          f"median {np.median(walls):.3f} s, CPU best {min(cpus):.3f} s (5 runs)")
     sole = SoleModel.default()
     mesh = box_mesh(sole.length, sole.width, sole.thickness, *DEFAULT_MESH)
     sc = SoleContact(mesh, Material(), model="neo_hookean")
+    u = np.random.default_rng(0).normal(0, 1e-5, sc.fe.ndof)
+    for name, fn in (("compiled", sc.fe.force_and_tangent), ("numpy", sc.fe.force_and_tangent_numpy)):
+        _, dt, mem = measure(lambda: fn(u, sc.law), repeat=5)
+        print(f"neo-Hookean force + tangent assembly ({name}), {len(sc.fe.conn)} hexes: "
+              f"{dt * 1e3:.1f} ms wall ({LAST_CPU * 1e3:.1f} ms CPU), peak {mem:.1f} MiB")
     mu0 = sole.mu0
     sc.solve(mu=mu0)  # warm-up
     res, dt, mem = measure(lambda: sc.solve(mu=mu0))

@@ -100,6 +100,11 @@ class ContactResult:
     iterations: int
     residual: float
     info: dict = field(default_factory=dict)
+    #: (f, K, free, lu): the converged state's internal force and tangent (CSR), and the
+    #: free DOFs and factorization of the last Newton step (same contact set, the
+    #: previous iterate's tangent), kept so that :func:`plate_tangent` assembles and
+    #: factorizes nothing again
+    _state: tuple | None = field(default=None, repr=False, compare=False)
 
     @property
     def contact_fraction(self) -> float:
@@ -140,6 +145,7 @@ class SoleContact:
         Xb = self.X[self.bottom]
         self.ground_shift = -self.H - float(np.max(self.ground.height(Xb[:, 0], Xb[:, 1])))
         self.area = self._tributary_areas()
+        self._rest_cache = None
 
     # ----------------------------------------------------------------- helpers
     def ground_height(self, x, y):
@@ -149,18 +155,42 @@ class SoleContact:
     def _tributary_areas(self) -> np.ndarray:
         """Bottom-node tributary areas (m²): each bottom quad face gives 1/4 of its area
         to each of its nodes."""
-        fe = self.fe
-        Xb_z = self.X[:, 2]
-        pos = {n: i for i, n in enumerate(self.bottom)}
-        area = np.zeros(len(self.bottom))
-        for conn in fe.conn:
-            nodes = [n for n in conn if abs(Xb_z[n] + self.H) < 1e-9 * max(self.H, 1)]
-            if len(nodes) == 4:
-                p = self.X[nodes][:, :2]
-                a = (np.ptp(p[:, 0]) * np.ptp(p[:, 1]))
-                for n in nodes:
-                    area[pos[n]] += a / 4
-        return area
+        conn = self.fe.conn
+        on_bottom = np.abs(self.X[conn, 2] + self.H) < 1e-9 * max(self.H, 1)  # (nel, 8)
+        faces = np.flatnonzero(on_bottom.sum(axis=1) == 4)
+        nodes = conn[faces][on_bottom[faces]].reshape(-1, 4)
+        p = self.X[nodes][:, :, :2]
+        a = np.ptp(p[:, :, 0], axis=1) * np.ptp(p[:, :, 1], axis=1)
+        pos = np.full(self.fe.n_nodes, -1)
+        pos[self.bottom] = np.arange(len(self.bottom))
+        return np.bincount(pos[nodes].ravel(), weights=np.repeat(a / 4, 4),
+                           minlength=len(self.bottom))
+
+    def _rest(self):
+        """The unloaded rest state (u = 0, every bottom node on the ground, flat or
+        not): internal force, tangent (= the linear-elastic stiffness), free DOFs
+        (interior) and their factorization, computed once: the bonded plate stiffness
+        and the first Newton step of a wrench-driven solve on flat ground share them."""
+        if self._rest_cache is None:
+            fe = self.fe
+            f, K = fe.force_and_tangent(np.zeros(fe.ndof), self.law)
+            fixed = np.zeros(fe.ndof, bool)
+            fixed[self.top_dofs] = True
+            fixed[self.bot_dofs.ravel()] = True
+            free = np.flatnonzero(~fixed)
+            self._rest_cache = (f, K, free, _factorize(K[free][:, free]))
+        return self._rest_cache
+
+    def bonded_plate_stiffness(self) -> np.ndarray:
+        """K6 (6×6, SI): the small-displacement plate stiffness at the top-face centre,
+        bottom bonded to the ground, top to the rigid plate (the linear FEM's K6 of
+        ``sole_fem.linear.condense_plate``, from the rest tangent and its
+        factorization)."""
+        _, K, free, lu = self._rest()
+        T = self._plate_map(np.zeros(6))
+        Kft = K[free][:, self.top_dofs] @ T
+        K6 = T.T @ (K[self.top_dofs][:, self.top_dofs] @ T) - Kft.T @ lu.solve(Kft)
+        return 0.5 * (K6 + K6.T)
 
     def _top_positions(self, q):
         Xt = self.X[self.top]
@@ -282,6 +312,7 @@ class SoleContact:
         it = 0
         res = np.inf
         toggles = np.zeros(nb, dtype=int)
+        lu_last = free_last = None
         for step in range(1, n_steps + 1):
             s = step / n_steps
             q_goal = None if force_mode else q_start + s * (target - q_start)
@@ -296,11 +327,17 @@ class SoleContact:
                 act = np.flatnonzero(active)
                 if act.size:
                     u[self.bot_dofs[act].ravel()] = (stick[act] - self.X[self.bottom[act]]).ravel()
-                f, K = fe.force_and_tangent(u, law)
+                at_rest = act.size == nb and not u.any() and not q.any()
+                if at_rest:  # the rest state: tangent and factorization computed once
+                    f, K, free, lu = self._rest()
+                else:
+                    f, K = fe.force_and_tangent(u, law)
+                    lu = None
                 fixed = np.zeros(fe.ndof, bool)
                 fixed[self.top_dofs] = True
                 fixed[self.bot_dofs[act].ravel()] = True
-                free = np.flatnonzero(~fixed)
+                if not at_rest:
+                    free = np.flatnonzero(~fixed)
                 T = self._plate_map(q)
                 Q_int = -self.plate_wrench_world(f, q)  # generalized internal force on the plate
                 if force_mode:
@@ -316,10 +353,10 @@ class SoleContact:
                 if force_mode and act.size < 3:
                     raise ValueError("the sole lost contact with the ground (fewer than 3 nodes touch): "
                                      "F_z too small or the CoP outside the support")
-                Kff = K[free][:, free].tocsc()
                 Kft = K[free][:, self.top_dofs] @ T  # (nf, 6)
-                lu = spla.splu(Kff, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                               options=dict(SymmetricMode=True))
+                if lu is None:
+                    lu = _factorize(K[free][:, free])
+                lu_last, free_last = lu, free
                 if force_mode:
                     Ktt = T.T @ (K[self.top_dofs][:, self.top_dofs] @ T)
                     if self.model == "neo_hookean":
@@ -385,8 +422,7 @@ class SoleContact:
                     raise ValueError("the sole lost all contact with the ground")
             else:
                 raise RuntimeError(f"no convergence in {max_iter} iterations (residual {res:.3g})")
-        # results
-        f = fe.internal_force(u, law)
+        # results (f, K: the last Newton pass's, at the converged u and q)
         w_world = self.plate_wrench_world(f, q)
         wrench = self.to_foot_axes(w_world, q)
         R = f[self.bot_dofs] * active[:, None]
@@ -403,6 +439,7 @@ class SoleContact:
                   "max_penetration_m": float(max(0.0, -np.min(
                       (self.X[self.bottom] + u[self.bot_dofs])[:, 2] - stick[:, 2]))),
                   "max_tension_N": float(max(0.0, -np.min(R[:, 2])))},
+            _state=(f, K, free_last, lu_last),
         )
 
 
@@ -414,7 +451,11 @@ def plate_tangent(sc: SoleContact, res: ContactResult) -> np.ndarray:
     N·m/rad."""
     fe = sc.fe
     q = res.delta
-    f, K = fe.force_and_tangent(res.u, sc.law)
+    lu_prev = free_prev = None
+    if res._state is not None:
+        f, K, free_prev, lu_prev = res._state
+    else:
+        f, K = fe.force_and_tangent(res.u, sc.law)
     act = np.flatnonzero(res.active)
     fixed = np.zeros(fe.ndof, bool)
     fixed[sc.top_dofs] = True
@@ -423,11 +464,38 @@ def plate_tangent(sc: SoleContact, res: ContactResult) -> np.ndarray:
     T = sc._plate_map(q)
     Kft = K[free][:, sc.top_dofs] @ T
     Ktt = T.T @ (K[sc.top_dofs][:, sc.top_dofs] @ T)
-    lu = spla.splu(K[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                   options=dict(SymmetricMode=True))
-    S = Ktt - Kft.T @ lu.solve(Kft)
+    Kff = K[free][:, free]
+    if lu_prev is not None and np.array_equal(free, free_prev):
+        X = _refined_solve(Kff, lu_prev, Kft)
+    else:
+        X = None
+    if X is None:
+        X = _factorize(Kff).solve(Kft)
+    S = Ktt - Kft.T @ X
     if sc.model == "neo_hookean":
         ft = f[sc.top_dofs].reshape(-1, 3)
         r = sc.X[sc.top] @ rotation(q[3:]).T
         S[3:, 3:] += np.einsum("aij,ajk->ik", _skew_rows(ft), _skew_rows(r))
     return S
+
+
+def _factorize(A):
+    """Sparse LU of the (symmetric) free-DOF tangent ``A`` (SuperLU, minimum-degree
+    ordering on A + Aᵀ, diagonal pivots)."""
+    return spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                     options=dict(SymmetricMode=True))
+
+
+def _refined_solve(A, lu, B, rtol: float = 1e-14, max_iter: int = 12):
+    """X = A⁻¹ B by iterative refinement on the factorization ``lu`` of a nearby
+    matrix (the previous Newton iterate's tangent: it converges by the relative change
+    of the tangent per sweep); None if it does not reach ``rtol`` (relative residual)
+    in ``max_iter`` sweeps."""
+    X = lu.solve(B)
+    nb = np.linalg.norm(B)
+    for _ in range(max_iter):
+        R = B - A @ X
+        if np.linalg.norm(R) <= rtol * nb:
+            return X
+        X = X + lu.solve(R)
+    return None

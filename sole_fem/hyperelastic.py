@@ -16,10 +16,13 @@ variant.
 
 Assembly: the quadrature data (shape-function gradients ∂N_a/∂X at the 2×2×2 Gauss
 points and the weights ``dx``) come from a scikit-fem ``CellBasis``; the element
-residuals and tangents are contracted with vectorised ``numpy.einsum`` over all
-elements at once (a 24×24 BilinearForm loop costs ~10× more for this 4th-order
-tangent; :func:`skfem_forms` gives the same residual/tangent as scikit-fem forms, used
-by the tests to check this assembly).  DOFs are interleaved x, y, z per node.
+residuals and tangents of the two laws here are computed by a numba-compiled loop over
+elements and quadrature points (F, its cofactor, P and A per point, then the 24×24
+element matrix; ~7× faster than the vectorised ``numpy.einsum`` contraction, which
+remains for other laws and when numba is missing); the element matrices are summed
+into a CSR pattern built once.  :func:`skfem_forms` gives the same residual/tangent as
+scikit-fem forms, used by the tests to check this assembly.  DOFs are interleaved x,
+y, z per node.
 
 :func:`solve_dirichlet` is a plain Newton solver with load stepping for prescribed
 displacements (used by the tests and as a building block); the sole-on-ground
@@ -130,23 +133,36 @@ class HexFE:
         self.ndof = 3 * self.n_nodes
         edofs = (3 * self.conn[:, :, None] + np.arange(3)).reshape(len(self.conn), -1)  # (nel, 24)
         self.edofs = edofs
-        self._rows = np.repeat(edofs, edofs.shape[1], axis=1).ravel()
-        self._cols = np.tile(edofs, (1, edofs.shape[1])).ravel()
-        # CSR pattern once; later assemblies only scatter values
-        coo = sp.coo_matrix((np.arange(self._rows.size, dtype=float) + 1, (self._rows, self._cols)),
-                            shape=(self.ndof, self.ndof))
-        csr = coo.tocsr()
-        csr.sum_duplicates()
-        self._pattern = csr
-        # map each coo entry to its csr slot
-        order = np.lexsort((self._cols, self._rows))
-        r_sorted, c_sorted = self._rows[order], self._cols[order]
-        new = np.ones(order.size, bool)
-        new[1:] = (r_sorted[1:] != r_sorted[:-1]) | (c_sorted[1:] != c_sorted[:-1])
-        slot_sorted = np.cumsum(new) - 1
-        self._slot = np.empty(order.size, dtype=np.int64)
-        self._slot[order] = slot_sorted
-        self._nnz = int(slot_sorted[-1] + 1)
+        self._pattern, self._slot = _csr_pattern(self.conn, self.n_nodes)
+        self._nnz = int(self._pattern.indices.size)
+        self._conn = np.ascontiguousarray(self.conn, dtype=np.int64)
+        self._dNc = np.ascontiguousarray(self.dN)
+        self._wc = np.ascontiguousarray(self.w)
+
+    def _compiled(self, law):
+        """Model code of ``law`` for the compiled kernel (None: use numpy)."""
+        if _fe_kernel is None:
+            return None
+        if isinstance(law, NeoHookean):
+            return 1
+        if isinstance(law, LinearElastic):
+            return 0
+        return None
+
+    def _run_kernel(self, u, law, model, want_K):
+        nel = len(self.conn)
+        fe = np.empty((nel, 24))
+        Ke = np.empty((nel, 24, 24) if want_K else (1, 24, 24))
+        U = np.ascontiguousarray(np.asarray(u, dtype=float).reshape(-1, 3))
+        bad = _fe_kernel(U, self._conn, self._dNc, self._wc, model, law.mu, law.lam, want_K, fe, Ke)
+        if bad:
+            raise FloatingPointError("inverted element (det F <= 0)")
+        return fe, Ke
+
+    def _matrix(self, Ke) -> sp.csr_matrix:
+        data = np.bincount(self._slot, weights=Ke.reshape(-1), minlength=self._nnz)
+        return sp.csr_matrix((data, self._pattern.indices, self._pattern.indptr),
+                             shape=(self.ndof, self.ndof))
 
     def deformation_gradient(self, u) -> np.ndarray:
         """F (nel, nq, 3, 3) of the nodal displacement vector u (3n,)."""
@@ -159,27 +175,208 @@ class HexFE:
 
     def internal_force(self, u, law) -> np.ndarray:
         """f = ∂Π/∂u (3n,), N."""
+        model = self._compiled(law)
+        if model is not None:
+            return self._scatter_vec(self._run_kernel(u, law, model, False)[0])
         P, _ = law.stress_tangent(self.deformation_gradient(u))
         return self._scatter_vec(np.einsum("eqiJ,eqaJ,eq->eai", P, self.dN, self.w))
 
     def force_and_tangent(self, u, law):
         """(f (3n,), K (3n × 3n CSR)) at u."""
+        model = self._compiled(law)
+        if model is not None:
+            fe, Ke = self._run_kernel(u, law, model, True)
+            return self._scatter_vec(fe), self._matrix(Ke)
+        return self.force_and_tangent_numpy(u, law)
+
+    def force_and_tangent_numpy(self, u, law):
+        """:meth:`force_and_tangent` by the vectorised numpy contraction (any law with
+        ``stress_tangent``; the reference for the compiled kernel)."""
         F = self.deformation_gradient(u)
         P, A = law.stress_tangent(F)
         fe = np.einsum("eqiJ,eqaJ,eq->eai", P, self.dN, self.w)
         wdN = self.dN * self.w[..., None, None]
         AB = np.einsum("eqiJkL,eqbL->eqiJkb", A, self.dN)
         Ke = np.einsum("eqaJ,eqiJkb->eaibk", wdN, AB)  # (nel, 8, 3, 8, 3)
-        nel = Ke.shape[0]
-        data = np.bincount(self._slot, weights=Ke.reshape(nel, 24 * 24).ravel(), minlength=self._nnz)
-        K = sp.csr_matrix((data, self._pattern.indices, self._pattern.indptr), shape=(self.ndof, self.ndof))
-        return self._scatter_vec(fe), K
+        return self._scatter_vec(fe), self._matrix(Ke)
 
     def _scatter_vec(self, fe):
         return np.bincount(self.edofs.ravel(), weights=fe.reshape(len(fe), -1).ravel(), minlength=self.ndof)
 
     def min_detF(self, u) -> float:
+        """Smallest det F over all quadrature points at u."""
+        if _detf_kernel is not None:
+            U = np.ascontiguousarray(np.asarray(u, dtype=float).reshape(-1, 3))
+            return float(_detf_kernel(U, self._conn, self._dNc))
         return float(np.min(np.linalg.det(self.deformation_gradient(u))))
+
+
+def _csr_pattern(conn: np.ndarray, n_nodes: int):
+    """CSR pattern of the 3-DOF-per-node matrix of elements ``conn`` (nel, nloc) and
+    the slot in its data array of every element-matrix entry (e, 3 a + i, 3 b + k),
+    in that (row-major) order. Built on the node graph (nel·nloc² node pairs; each
+    node pair is a 3×3 block whose rows are contiguous within their CSR rows)."""
+    nel, nloc = conn.shape
+    A = np.repeat(conn, nloc, axis=1).ravel().astype(np.int64)  # (e, a, b) -> node of a
+    B = np.tile(conn, (1, nloc)).ravel().astype(np.int64)
+    keys = A * n_nodes + B
+    ukeys = np.unique(np.sort(keys))  # sorted input: unique by a linear pass
+    nslot = np.searchsorted(ukeys, keys)
+    ua, ub = ukeys // n_nodes, ukeys % n_nodes
+    deg = np.bincount(ua, minlength=n_nodes)
+    nptr = np.zeros(n_nodes + 1, dtype=np.int64)
+    np.cumsum(deg, out=nptr[1:])
+    # DOF row 3 A + i starts at 9 nptr[A] + 3 i deg(A); node pair (A, B) of rank r in
+    # node row A puts DOF column 3 B + k at that start + 3 r + k
+    i3 = np.arange(3)
+    rows_start = (9 * nptr[:-1, None] + 3 * i3[None, :] * deg[:, None]).ravel()  # (3 n,)
+    indptr = np.append(rows_start, 9 * nptr[-1])
+    rank = np.arange(ukeys.size) - nptr[ua]
+    pos = (9 * nptr[ua][:, None, None] + 3 * i3[None, :, None] * deg[ua][:, None, None]
+           + 3 * rank[:, None, None] + i3[None, None, :])  # (pairs, i, k)
+    indices = np.empty(9 * ukeys.size, dtype=np.int64)
+    indices[pos.ravel()] = np.broadcast_to(3 * ub[:, None, None] + i3[None, None, :],
+                                           pos.shape).ravel()
+    ndof = 3 * n_nodes
+    pattern = sp.csr_matrix((np.zeros(indices.size), indices, indptr), shape=(ndof, ndof))
+    # element entries (e, a, i, b, k): 9 nptr[A] + 3 i deg(A) + 3 rank(A, B) + k
+    ea = rank[nslot].reshape(nel, nloc, nloc)  # rank of node b of e in the row of node a
+    An = conn.astype(np.int64)  # (e, a)
+    slot = ((9 * nptr[An])[:, :, None, None, None]
+            + 3 * i3[None, None, :, None, None] * deg[An][:, :, None, None, None]
+            + 3 * ea[:, :, None, :, None] + i3[None, None, None, None, :])
+    return pattern, slot.reshape(-1)
+
+
+def _fe_kernel_py(U, conn, dN, w, model, mu, lam, want_K, fe_out, Ke_out):
+    """Element forces fe_out (nel, 24) and, if ``want_K``, tangents Ke_out (nel, 24, 24)
+    (local DOF 3 a + i) of the neo-Hookean (model 1) or small-strain linear (model 0)
+    law; returns 1 if an element is inverted (det F <= 0, neo-Hookean), else 0."""
+    nel, nq = w.shape
+    F = np.empty((3, 3))
+    C = np.empty((3, 3))
+    P = np.empty((3, 3))
+    A = np.empty((3, 3, 3, 3))
+    GA = np.empty((8, 3, 3, 3))
+    for e in range(nel):
+        for x in range(24):
+            fe_out[e, x] = 0.0
+        if want_K:
+            for x in range(24):
+                for y in range(24):
+                    Ke_out[e, x, y] = 0.0
+        for q in range(nq):
+            for i in range(3):
+                for J in range(3):
+                    s = 1.0 if i == J else 0.0
+                    for a in range(8):
+                        s += U[conn[e, a], i] * dN[e, q, a, J]
+                    F[i, J] = s
+            wq = w[e, q]
+            if model == 1:
+                # F⁻ᵀ = cof(F) / det F
+                C[0, 0] = F[1, 1] * F[2, 2] - F[1, 2] * F[2, 1]
+                C[0, 1] = F[1, 2] * F[2, 0] - F[1, 0] * F[2, 2]
+                C[0, 2] = F[1, 0] * F[2, 1] - F[1, 1] * F[2, 0]
+                C[1, 0] = F[0, 2] * F[2, 1] - F[0, 1] * F[2, 2]
+                C[1, 1] = F[0, 0] * F[2, 2] - F[0, 2] * F[2, 0]
+                C[1, 2] = F[0, 1] * F[2, 0] - F[0, 0] * F[2, 1]
+                C[2, 0] = F[0, 1] * F[1, 2] - F[0, 2] * F[1, 1]
+                C[2, 1] = F[0, 2] * F[1, 0] - F[0, 0] * F[1, 2]
+                C[2, 2] = F[0, 0] * F[1, 1] - F[0, 1] * F[1, 0]
+                d = F[0, 0] * C[0, 0] + F[0, 1] * C[0, 1] + F[0, 2] * C[0, 2]
+                if not d > 0.0:
+                    return 1
+                lnJ = np.log(d)
+                for i in range(3):
+                    for J in range(3):
+                        C[i, J] /= d
+                        P[i, J] = mu * (F[i, J] - C[i, J]) + lam * lnJ * C[i, J]
+                if want_K:
+                    c2 = mu - lam * lnJ
+                    for i in range(3):
+                        for J in range(3):
+                            for k in range(3):
+                                for L in range(3):
+                                    v = c2 * C[i, L] * C[k, J] + lam * C[i, J] * C[k, L]
+                                    if i == k and J == L:
+                                        v += mu
+                                    A[i, J, k, L] = v * wq
+            else:
+                tr = F[0, 0] + F[1, 1] + F[2, 2] - 3.0
+                for i in range(3):
+                    for J in range(3):
+                        eps = 0.5 * (F[i, J] + F[J, i])
+                        if i == J:
+                            eps -= 1.0
+                        P[i, J] = 2.0 * mu * eps + (lam * tr if i == J else 0.0)
+                if want_K:
+                    for i in range(3):
+                        for J in range(3):
+                            for k in range(3):
+                                for L in range(3):
+                                    v = 0.0
+                                    if i == J and k == L:
+                                        v += lam
+                                    if i == k and J == L:
+                                        v += mu
+                                    if i == L and J == k:
+                                        v += mu
+                                    A[i, J, k, L] = v * wq
+            for a in range(8):
+                for i in range(3):
+                    s = 0.0
+                    for J in range(3):
+                        s += P[i, J] * dN[e, q, a, J]
+                    fe_out[e, 3 * a + i] += wq * s
+            if want_K:
+                for a in range(8):
+                    for i in range(3):
+                        for k in range(3):
+                            for L in range(3):
+                                s = 0.0
+                                for J in range(3):
+                                    s += dN[e, q, a, J] * A[i, J, k, L]
+                                GA[a, i, k, L] = s
+                for a in range(8):
+                    for i in range(3):
+                        for b in range(8):
+                            for k in range(3):
+                                s = 0.0
+                                for L in range(3):
+                                    s += GA[a, i, k, L] * dN[e, q, b, L]
+                                Ke_out[e, 3 * a + i, 3 * b + k] += s
+    return 0
+
+
+def _detf_kernel_py(U, conn, dN):
+    nel, nq = dN.shape[0], dN.shape[1]
+    F = np.empty((3, 3))
+    out = np.inf
+    for e in range(nel):
+        for q in range(nq):
+            for i in range(3):
+                for J in range(3):
+                    s = 1.0 if i == J else 0.0
+                    for a in range(8):
+                        s += U[conn[e, a], i] * dN[e, q, a, J]
+                    F[i, J] = s
+            d = (F[0, 0] * (F[1, 1] * F[2, 2] - F[1, 2] * F[2, 1])
+                 - F[0, 1] * (F[1, 0] * F[2, 2] - F[1, 2] * F[2, 0])
+                 + F[0, 2] * (F[1, 0] * F[2, 1] - F[1, 1] * F[2, 0]))
+            if d < out:
+                out = d
+    return out
+
+
+try:  # numba is a declared dependency; without it the numpy contraction is used
+    import numba as _numba
+
+    _fe_kernel = _numba.njit(cache=True, nogil=True)(_fe_kernel_py)
+    _detf_kernel = _numba.njit(cache=True, nogil=True)(_detf_kernel_py)
+except Exception:  # pragma: no cover
+    _fe_kernel = None
+    _detf_kernel = None
 
 
 def skfem_forms(mu: float, lam: float):

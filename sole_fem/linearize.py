@@ -48,9 +48,10 @@ class Linearization:
     state: ContactResult
 
 
-def wrench_jacobian(sc: SoleContact, res: ContactResult) -> np.ndarray:
-    """∂w/∂δ (foot axes, moment at the foot's sole-frame origin) at ``res``."""
-    S = plate_tangent(sc, res)
+def wrench_jacobian(sc: SoleContact, res: ContactResult, S=None) -> np.ndarray:
+    """∂w/∂δ (foot axes, moment at the foot's sole-frame origin) at ``res``
+    (``S``: its :func:`sole_fem.contact.plate_tangent`, if already computed)."""
+    S = plate_tangent(sc, res) if S is None else S
     w = res.wrench
     D = -S.copy()
     D[0:3, 3:6] += skew(w[:3])
@@ -64,9 +65,10 @@ def linearize(sc: SoleContact, fz0: float = FZ0_DEFAULT, mu0=None) -> Linearizat
     if mu0.shape != (6,) or not mu0[2] > 0:
         raise ValueError("mu0 must be 6 numbers with F_z > 0")
     res = sc.solve(mu=mu0)
-    Jw = wrench_jacobian(sc, res)
+    S = plate_tangent(sc, res)
+    Jw = wrench_jacobian(sc, res, S)
     J = dmu_dwrench(res.wrench) @ Jw
-    return Linearization(J=J, J_wrench=Jw, K6_t=plate_tangent(sc, res), delta0=res.delta.copy(),
+    return Linearization(J=J, J_wrench=Jw, K6_t=S, delta0=res.delta.copy(),
                          mu0=mu_of_wrench(res.wrench), wrench0=res.wrench.copy(), state=res)
 
 

@@ -3,7 +3,7 @@ and what ``sole_fem.presets`` stores.
 
 The hook for the contact-linearized J(μ0): :data:`JACOBIAN_METHODS` maps a method name
 to a function ``f(ctx) -> (J, delta0)`` where ``ctx`` is a :class:`StiffnessContext`
-(material, size, F_z0, mesh, assembled matrices, plate condensation). Methods:
+(material, size, F_z0, mesh, the contacting sole, K6). Methods:
 
 - ``"linear_chain_rule"``: J from K6 by the chain rule and δ0 = K6⁻¹ · (−w0) (linear
   elastic, bonded bottom, no lift-off);
@@ -11,7 +11,10 @@ to a function ``f(ctx) -> (J, delta0)`` where ``ctx`` is a :class:`StiffnessCont
   preloaded neo-Hookean sole in unilateral contact with flat ground
   (``sole_fem.linearize``).
 
-K6 is always the linear, bonded plate stiffness.
+K6 is always the linear, bonded plate stiffness: the Schur complement of the rest
+tangent (the neo-Hookean law's tangent at F = I is the linear-elastic stiffness), whose
+factorization the default method reuses for the first Newton step of its preloaded
+contact solve — one assembly and one factorization for both.
 """
 from __future__ import annotations
 
@@ -34,14 +37,17 @@ DEFAULT_MESH = (22, 13, 4)
 
 @dataclass
 class StiffnessContext:
-    """Everything a J(μ0) method may need (SI units)."""
+    """Everything a J(μ0) method may need (SI units). ``contact``: the neo-Hookean
+    :class:`sole_fem.contact.SoleContact` of the sole on flat ground, whose rest
+    tangent and factorization also gave K6 (the default method reuses them for the
+    first Newton step of the preloaded solve). ``K6``: the bonded plate stiffness."""
 
     material: Material
     size: tuple
     fz0: float
     mesh: object
-    matrices: object
-    condensation: object
+    contact: object
+    K6: np.ndarray
 
 
 @dataclass
@@ -87,7 +93,7 @@ class StiffnessResult:
 
 
 def _linear_chain_rule(ctx: StiffnessContext):
-    K6 = ctx.condensation.K6
+    K6 = ctx.K6
     w0 = np.array([0.0, 0.0, ctx.fz0, 0.0, 0.0, 0.0])
     tmp = SoleModel.from_K6(K6, ctx.fz0, *ctx.size)
     return tmp.J, -np.linalg.solve(K6, w0)
@@ -96,10 +102,9 @@ def _linear_chain_rule(ctx: StiffnessContext):
 def _contact_neo_hookean(ctx: StiffnessContext):
     """J(μ0) of the preloaded neo-Hookean sole in unilateral contact with flat ground
     (``sole_fem.linearize``); δ0 from the same nonlinear solve."""
-    from .contact import SoleContact
     from .linearize import linearize
 
-    lin = linearize(SoleContact(ctx.mesh, ctx.material, model="neo_hookean"), fz0=ctx.fz0)
+    lin = linearize(ctx.contact, fz0=ctx.fz0)
     return lin.J, lin.delta0
 
 
@@ -134,7 +139,7 @@ def compute_stiffness(material: Material | None = None, size=DEFAULT_SIZE, mass:
         jacobian_method: a key of :data:`JACOBIAN_METHODS` (default
             :data:`DEFAULT_JACOBIAN_METHOD`).
     """
-    from .linear import assemble, condense_plate
+    from .contact import SoleContact
     from .mesh import box_mesh
 
     t0 = time.perf_counter()
@@ -159,22 +164,26 @@ def compute_stiffness(material: Material | None = None, size=DEFAULT_SIZE, mass:
         raise ValueError(f"unknown jacobian method {method!r}; known: {sorted(JACOBIAN_METHODS)}")
     fz0 = mass * GRAVITY / 2.0
     m = box_mesh(*size, *divs)
-    mats = assemble(m, material, with_mass=False)
-    cond = condense_plate(mats)
-    ctx = StiffnessContext(material, size, fz0, m, mats, cond)
+    n_nodes, n_elements = int(m.p.shape[1]), int(m.t.shape[1])
+    # one assembly and one factorization of the rest tangent (= the linear-elastic K,
+    # the neo-Hookean law's tangent at F = I) give K6 and the preloaded solve's first
+    # Newton step (the linear solution: a warm start for the nonlinear one)
+    sc = SoleContact(m, material, model="neo_hookean")
+    K6 = sc.bonded_plate_stiffness()
+    ctx = StiffnessContext(material, size, fz0, m, sc, K6)
     J, delta0 = JACOBIAN_METHODS[method](ctx)
     sole = SoleModel(
-        length=size[0], width=size[1], thickness=size[2], fz0=fz0, K6=cond.K6, J=J, delta0=delta0,
+        length=size[0], width=size[1], thickness=size[2], fz0=fz0, K6=K6, J=J, delta0=delta0,
         meta={
             "material": material.to_dict(),
-            "mesh": {"type": "hex", "divisions": list(divs), "nodes": mats.n_nodes,
-                     "elements": mats.n_elements},
+            "mesh": {"type": "hex", "divisions": list(divs), "nodes": n_nodes,
+                     "elements": n_elements},
             "jacobian_method": method,
             "reference_point": "centre of the sole's top face",
             "generator": "sole_fem.stiffness.compute_stiffness",
         },
     )
     wall = time.perf_counter() - t0
-    return StiffnessResult(K6=cond.K6, J=J, delta0=np.asarray(delta0, float), fz0=fz0,
-                           n_nodes=mats.n_nodes, n_elements=mats.n_elements, mesh_divisions=divs,
+    return StiffnessResult(K6=K6, J=J, delta0=np.asarray(delta0, float), fz0=fz0,
+                           n_nodes=n_nodes, n_elements=n_elements, mesh_divisions=divs,
                            jacobian_method=method, wall_time_s=wall, sole_model=sole)

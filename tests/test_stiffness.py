@@ -14,7 +14,10 @@ def test_linear_chain_rule_result_is_consistent():
     mat = Material(E=0.4e6, nu=0.3)
     r = compute_stiffness(material=mat, size=(0.2, 0.1, 0.02), mass=40.0, mesh=COARSE,
                           jacobian_method="linear_chain_rule")
-    np.testing.assert_allclose(r.K6, plate_stiffness(mat, box_mesh(0.2, 0.1, 0.02, *COARSE)))
+    # K6 from the rest tangent of the contact solver = the linear FEM's, to round-off
+    # (entries that are zero by symmetry compared at the matrix's scale)
+    K_lin = plate_stiffness(mat, box_mesh(0.2, 0.1, 0.02, *COARSE))
+    np.testing.assert_allclose(r.K6, K_lin, rtol=1e-9, atol=1e-12 * np.abs(K_lin).max())
     ref = SoleModel.from_K6(r.K6, 40.0 * 9.81 / 2, 0.2, 0.1, 0.02)
     np.testing.assert_allclose(r.J, ref.J)
     np.testing.assert_allclose(r.delta0, ref.delta0)
