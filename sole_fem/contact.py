@@ -41,7 +41,12 @@ from .hyperelastic import HexFE, law_for
 from .material import Material
 from .model import mu_of_wrench, wrench_of_mu
 
-__all__ = ["SoleContact", "ContactResult", "rotation", "skew"]
+__all__ = ["SoleContact", "ContactResult", "ContactSolveError", "rotation", "skew"]
+
+
+class ContactSolveError(RuntimeError):
+    """The nonlinear contact solve failed (a numerical failure for a valid input); the
+    message says what failed and what to try."""
 
 
 def skew(v) -> np.ndarray:
@@ -60,12 +65,18 @@ def _skew_rows(v) -> np.ndarray:
 
 def rotation(theta) -> np.ndarray:
     """R = exp([θ]×) (Rodrigues), θ rotation vector (rad)."""
+    return np.eye(3) + rotation_minus_identity(theta)
+
+
+def rotation_minus_identity(theta) -> np.ndarray:
+    """R − I for R = exp([θ]×), computed without forming R (no cancellation for the
+    tiny rotations of a stiff or lightly loaded sole)."""
     theta = np.asarray(theta, float)
     a = float(np.linalg.norm(theta))
     S = skew(theta)
     if a < 1e-8:
-        return np.eye(3) + S + 0.5 * S @ S
-    return np.eye(3) + np.sin(a) / a * S + (1 - np.cos(a)) / a**2 * S @ S
+        return S + 0.5 * S @ S
+    return np.sin(a) / a * S + 2.0 * (np.sin(0.5 * a) / a) ** 2 * S @ S
 
 
 @dataclass
@@ -192,11 +203,15 @@ class SoleContact:
         K6 = T.T @ (K[self.top_dofs][:, self.top_dofs] @ T) - Kft.T @ lu.solve(Kft)
         return 0.5 * (K6 + K6.T)
 
-    def _top_positions(self, q):
+    def _top_displacements(self, q):
+        """(nt, 3) displacements of the top nodes under plate motion q (m)."""
         Xt = self.X[self.top]
         if self.model == "linear":
-            return Xt + q[:3] + np.cross(q[3:], Xt)
-        return q[:3] + Xt @ rotation(q[3:]).T
+            return q[:3] + np.cross(q[3:], Xt)
+        return q[:3] + Xt @ rotation_minus_identity(q[3:]).T
+
+    def _top_positions(self, q):
+        return self.X[self.top] + self._top_displacements(q)
 
     def _plate_map(self, q) -> np.ndarray:
         """(3 nt, 6): d(top positions)/d(t, spin)."""
@@ -278,12 +293,30 @@ class SoleContact:
                 return self._solve(target, force_mode, 1, tol, max_iter, init=init)
             except (RuntimeError, FloatingPointError, np.linalg.LinAlgError, ValueError) as exc:
                 last = exc
+        failures = []
         for ns in steps:
             try:
                 return self._solve(target, force_mode, ns, tol, max_iter)
             except (RuntimeError, FloatingPointError, np.linalg.LinAlgError) as exc:
                 last = exc
-        raise RuntimeError(f"contact solve failed: {last}")
+                failures.append(ns)
+        raise ContactSolveError(self._failure_message(target, force_mode, failures, last)) from last
+
+    def _failure_message(self, target, force_mode, steps, exc) -> str:
+        """What failed, for which input, and what to try."""
+        m = self.material
+        what = (f"F = ({target[0]:.4g}, {target[1]:.4g}, {target[2]:.4g}) N, "
+                f"tau = ({target[3]:.4g}, {target[4]:.4g}, {target[5]:.4g}) N m" if force_mode else
+                f"delta = {np.array2string(target, precision=4)} (m, rad)")
+        head = (f"contact solve failed for {what} on a {np.ptp(self.X[:, 0]):.4g} x "
+                f"{np.ptp(self.X[:, 1]):.4g} x {self.H:.4g} m sole, E = {m.E:.4g} Pa, "
+                f"nu = {m.nu:.4g} ({self.model}; {'/'.join(map(str, steps))} load steps tried): {exc}")
+        if isinstance(exc, FloatingPointError) or "invert" in str(exc):
+            hint = ("the load compresses the foam so far that an element would invert: use a "
+                    "smaller load (mass), a stiffer foam (larger E) or a thicker sole")
+        else:
+            hint = "try more load steps (n_steps), a finer mesh, or a load nearer F_z0"
+        return f"{head}; {hint}"
 
     def _initial_state(self, force_mode):
         """Rest state; on uneven ground (wrench driven) a first contact set from a
@@ -296,8 +329,9 @@ class SoleContact:
         gap = Xb[:, 2] - hb  # >= 0
         active = gap <= 1e-12 + 1e-9 * self.H
         stick = np.column_stack([Xb[:, 0], Xb[:, 1], hb])
-        if force_mode and active.sum() < max(8, len(active) // 10):
-            g = float(np.sort(gap)[max(8, len(gap) // 5)])
+        nb = len(active)
+        if force_mode and active.sum() < min(nb, max(8, nb // 10)):
+            g = float(np.sort(gap)[min(nb - 1, max(8, nb // 5))])
             pre = self._solve(np.array([0, 0, -g, 0, 0, 0.0]), False, 4, 1e-6, 60)
             return pre.u.copy(), pre.delta.copy(), pre.active.copy(), stick
         return u, q, active, stick
@@ -306,6 +340,10 @@ class SoleContact:
         fe, law = self.fe, self.law
         nb = len(self.bottom)
         u, q, active, stick = self._initial_state(force_mode and init is None)
+        # ground offset of each bottom node's stick point below its rest position (0 on
+        # flat ground): gaps are u_z - g0, free of the cancellation of X_z + u_z - h
+        g0 = stick[:, 2] - self.X[self.bottom][:, 2]
+        f_applied = float(np.linalg.norm(target[:3])) if force_mode else 0.0
         if init is not None:
             u, q, active = init.u.copy(), init.delta.copy(), init.active.copy()
         q_start = q.copy()
@@ -322,8 +360,9 @@ class SoleContact:
             changed = True
             for _ in range(max_iter):
                 # impose plate and contact kinematics
-                xt = self._top_positions(q)
-                u[self.top_dofs] = (xt - self.X[self.top]).ravel()
+                ut = self._top_displacements(q)
+                xt = self.X[self.top] + ut
+                u[self.top_dofs] = ut.ravel()
                 act = np.flatnonzero(active)
                 if act.size:
                     u[self.bot_dofs[act].ravel()] = (stick[act] - self.X[self.bottom[act]]).ravel()
@@ -346,7 +385,9 @@ class SoleContact:
                 else:
                     r_q = np.zeros(6)
                 r_f = f[free]
-                scale = max(np.linalg.norm(f[fixed]), 1e-9)
+                # residual relative to the reactions (or the applied force), whatever
+                # the units and size of the problem
+                scale = max(np.linalg.norm(f[fixed]), f_applied, 1e-300)
                 res = max(np.linalg.norm(r_f), np.linalg.norm(r_q)) / scale
                 if res < tol and not changed:
                     break
@@ -396,16 +437,16 @@ class SoleContact:
                 # active set update (linearized reactions / gaps after the step)
                 f_pred = f + alpha * (K @ du)
                 Rz = f_pred[self.bot_dofs[:, 2]]
-                xb = self.X[self.bottom] + u[self.bot_dofs]
-                gap = xb[:, 2] - stick[:, 2]
+                gap = u[self.bot_dofs[:, 2]] - g0
                 rtol = 1e-10 * scale
+                gtol = 1e-10 * max(float(np.abs(u).max()), 1e-15 * self.H)
                 release = active & (Rz < -rtol)
-                add = (~active) & (gap < -1e-12 - 1e-10 * self.H)
+                add = (~active) & (gap < -gtol)
                 if it > 12 and (release.sum() + add.sum()) > 1:
                     # safeguard against active-set cycling: one change at a time,
                     # the most violated condition first
                     viol_r = np.where(release, -Rz / scale, -np.inf)
-                    viol_a = np.where(add, -gap / self.H, -np.inf)
+                    viol_a = np.where(add, -gap / max(float(np.abs(u).max()), 1e-300), -np.inf)
                     release = np.zeros_like(release)
                     add = np.zeros_like(add)
                     if viol_r.max() >= viol_a.max():

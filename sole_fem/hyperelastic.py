@@ -254,6 +254,7 @@ def _fe_kernel_py(U, conn, dN, w, model, mu, lam, want_K, fe_out, Ke_out):
     law; returns 1 if an element is inverted (det F <= 0, neo-Hookean), else 0."""
     nel, nq = w.shape
     F = np.empty((3, 3))
+    Hd = np.empty((3, 3))
     C = np.empty((3, 3))
     P = np.empty((3, 3))
     A = np.empty((3, 3, 3, 3))
@@ -268,10 +269,11 @@ def _fe_kernel_py(U, conn, dN, w, model, mu, lam, want_K, fe_out, Ke_out):
         for q in range(nq):
             for i in range(3):
                 for J in range(3):
-                    s = 1.0 if i == J else 0.0
+                    s = 0.0
                     for a in range(8):
                         s += U[conn[e, a], i] * dN[e, q, a, J]
-                    F[i, J] = s
+                    Hd[i, J] = s  # ∇u, kept apart from I (no cancellation at tiny strains)
+                    F[i, J] = s + (1.0 if i == J else 0.0)
             wq = w[e, q]
             if model == 1:
                 # F⁻ᵀ = cof(F) / det F
@@ -284,14 +286,30 @@ def _fe_kernel_py(U, conn, dN, w, model, mu, lam, want_K, fe_out, Ke_out):
                 C[2, 0] = F[0, 1] * F[1, 2] - F[0, 2] * F[1, 1]
                 C[2, 1] = F[0, 2] * F[1, 0] - F[0, 0] * F[1, 2]
                 C[2, 2] = F[0, 0] * F[1, 1] - F[0, 1] * F[1, 0]
-                d = F[0, 0] * C[0, 0] + F[0, 1] * C[0, 1] + F[0, 2] * C[0, 2]
+                # J - 1 = tr H + ((tr H)² - tr H²)/2 + det H, ln J = log1p(J - 1)
+                trH = Hd[0, 0] + Hd[1, 1] + Hd[2, 2]
+                trH2 = 0.0
+                for i in range(3):
+                    for J in range(3):
+                        trH2 += Hd[i, J] * Hd[J, i]
+                detH = (Hd[0, 0] * (Hd[1, 1] * Hd[2, 2] - Hd[1, 2] * Hd[2, 1])
+                        - Hd[0, 1] * (Hd[1, 0] * Hd[2, 2] - Hd[1, 2] * Hd[2, 0])
+                        + Hd[0, 2] * (Hd[1, 0] * Hd[2, 1] - Hd[1, 1] * Hd[2, 0]))
+                jm1 = trH + 0.5 * (trH * trH - trH2) + detH
+                d = 1.0 + jm1
                 if not d > 0.0:
                     return 1
-                lnJ = np.log(d)
+                lnJ = np.log1p(jm1)
                 for i in range(3):
                     for J in range(3):
                         C[i, J] /= d
-                        P[i, J] = mu * (F[i, J] - C[i, J]) + lam * lnJ * C[i, J]
+                # F - F⁻ᵀ = H + F⁻ᵀ Hᵀ
+                for i in range(3):
+                    for J in range(3):
+                        s = Hd[i, J]
+                        for k in range(3):
+                            s += C[i, k] * Hd[J, k]
+                        P[i, J] = mu * s + lam * lnJ * C[i, J]
                 if want_K:
                     c2 = mu - lam * lnJ
                     for i in range(3):
@@ -303,12 +321,10 @@ def _fe_kernel_py(U, conn, dN, w, model, mu, lam, want_K, fe_out, Ke_out):
                                         v += mu
                                     A[i, J, k, L] = v * wq
             else:
-                tr = F[0, 0] + F[1, 1] + F[2, 2] - 3.0
+                tr = Hd[0, 0] + Hd[1, 1] + Hd[2, 2]
                 for i in range(3):
                     for J in range(3):
-                        eps = 0.5 * (F[i, J] + F[J, i])
-                        if i == J:
-                            eps -= 1.0
+                        eps = 0.5 * (Hd[i, J] + Hd[J, i])
                         P[i, J] = 2.0 * mu * eps + (lam * tr if i == J else 0.0)
                 if want_K:
                     for i in range(3):
