@@ -358,6 +358,7 @@ class SoleContact:
             if not force_mode:
                 q = q_goal.copy()
             changed = True
+            k_step = 0
             for _ in range(max_iter):
                 # impose plate and contact kinematics
                 ut = self._top_displacements(q)
@@ -434,6 +435,7 @@ class SoleContact:
                 u = u + alpha * du
                 q = q + alpha * dq
                 it += 1
+                k_step += 1
                 # active set update (linearized reactions / gaps after the step)
                 f_pred = f + alpha * (K @ du)
                 Rz = f_pred[self.bot_dofs[:, 2]]
@@ -442,17 +444,18 @@ class SoleContact:
                 gtol = 1e-10 * max(float(np.abs(u).max()), 1e-15 * self.H)
                 release = active & (Rz < -rtol)
                 add = (~active) & (gap < -gtol)
-                if it > 12 and (release.sum() + add.sum()) > 1:
-                    # safeguard against active-set cycling: one change at a time,
-                    # the most violated condition first
-                    viol_r = np.where(release, -Rz / scale, -np.inf)
-                    viol_a = np.where(add, -gap / max(float(np.abs(u).max()), 1e-300), -np.inf)
-                    release = np.zeros_like(release)
-                    add = np.zeros_like(add)
-                    if viol_r.max() >= viol_a.max():
-                        release[np.argmax(viol_r)] = True
-                    else:
-                        add[np.argmax(viol_a)] = True
+                n_changes = int(release.sum() + add.sum())
+                if k_step > 12 and n_changes > 1:
+                    # safeguard against active-set cycling within a load step: only the
+                    # most violated half of the changes (at least one)
+                    viol = np.concatenate([np.where(release, -Rz / scale, -np.inf),
+                                           np.where(add, -gap / max(float(np.abs(u).max()), 1e-300),
+                                                    -np.inf)])
+                    keep = np.argsort(-viol)[:max(1, n_changes // 2)]
+                    sel = np.zeros(2 * nb, bool)
+                    sel[keep] = True
+                    release &= sel[:nb]
+                    add &= sel[nb:]
                 # a node that keeps toggling sits on the contact boundary (zero gap,
                 # zero reaction up to the linearization error): keep it in contact
                 toggles += release | add
