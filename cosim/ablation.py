@@ -31,6 +31,10 @@ PAPER_OUTCOME = {
     ("gravel", "rigid"): False,
 }
 
+#: With rigid feet (``sole="rigid"``) the paper reports only "without a deformation
+#: estimator, HRP-4 was unable to walk on gravel without and with soft soles" (§VI-B).
+PAPER_OUTCOME_RIGID_FEET = {("gravel", "rigid"): False}
+
 ROW_KEYS = (
     "scenario", "terrain", "mode", "sole", "seed", "success", "paper_success", "agrees_with_paper",
     "fell", "plan_completed", "non_sole_contact", "com_rms_error_m", "zmp_rms_error_m",
@@ -42,7 +46,8 @@ ROW_KEYS = (
 def ablation_row(summary: dict) -> dict:
     """One ablation row from a run summary (``RunResult.summary()``)."""
     terrain = summary.get("terrain")
-    paper = PAPER_OUTCOME.get((terrain, summary["mode"]))
+    table = PAPER_OUTCOME_RIGID_FEET if summary.get("sole") == "rigid" else PAPER_OUTCOME
+    paper = table.get((terrain, summary["mode"]))
     row = {k: summary.get(k) for k in ROW_KEYS}
     row["paper_success"] = paper
     row["agrees_with_paper"] = None if paper is None else bool(summary["success"]) == paper
@@ -67,7 +72,8 @@ def ablation_markdown(rows: list[dict]) -> str:
         "# Ablation: controller modes on flat ground and gravel",
         "",
         "Paper (Pajon et al. 2017, §VI-B): rigid (no deformation estimator) fails on gravel; "
-        "open loop walks on flat ground, not on gravel; closed loop walks on both.",
+        "open loop walks on flat ground, not on gravel; closed loop walks on both. With rigid "
+        "feet (sole 'rigid') it reports only that rigid mode fails on gravel.",
         "",
         "Metrics (cosim.metrics): errors are horizontal, true COM / true contact ZMP against the "
         "WPG references; 'max ZMP outside' is the robot's measured ZMP against the true support "

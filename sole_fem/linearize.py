@@ -101,8 +101,9 @@ def fit_fz_law(sc: SoleContact, fz0: float = FZ0_DEFAULT, ratios=(0.25, 0.5, 0.7
     """The rotational-stiffness factor k_f(F_z) of this sole, measured by the FEM: the
     mean over roll and pitch of ∂CoP/∂θ at F_z relative to its value at F_z0 (the
     factor by which ``SoleModel.J_at`` scales the rotation columns of J).  Returns the
-    ``{"kind": "table", ...}`` law of :class:`sole_fem.model.SoleModel` plus the raw
-    numbers."""
+    ``{"kind": "loglog_table", ...}`` law of :class:`sole_fem.model.SoleModel` (read as
+    a piecewise power law: k_f ≈ F_z0/F_z on flat ground, which interpolation linear in
+    F_z misses by up to 12 % between the default nodes) plus the raw numbers."""
     ratios = np.asarray(ratios, float)
     if np.any(ratios <= 0) or np.any(np.diff(ratios) <= 0) or not np.any(np.isclose(ratios, 1.0)):
         raise ValueError("ratios must be positive, increasing and contain 1.0")
@@ -110,7 +111,8 @@ def fit_fz_law(sc: SoleContact, fz0: float = FZ0_DEFAULT, ratios=(0.25, 0.5, 0.7
     a = np.array(rows)
     i0 = int(np.argmin(abs(ratios - 1.0)))
     kf = 0.5 * (a[:, 0] / a[i0, 0] + a[:, 1] / a[i0, 1])
-    law = {"kind": "table", "fz_over_fz0": ratios.tolist(), "kf": kf.tolist(),
+    law = {"kind": "loglog_table", "fz_over_fz0": ratios.tolist(), "kf": kf.tolist(),
            "source": "sole_fem.linearize.fit_fz_law: mean over roll/pitch of dCoP/dtheta(F_z) / "
-                     "dCoP/dtheta(F_z0), nonlinear contact FEM on flat ground"}
+                     "dCoP/dtheta(F_z0), nonlinear contact FEM on flat ground; interpolated "
+                     "log-log (held-out error in tests/test_linearize.py)"}
     return law, a

@@ -136,7 +136,7 @@ def _validate_fitted(fitted: dict) -> None:
     if not isinstance(fitted, dict):
         raise ValueError("fz_law['fitted'] must be a dict")
     kind = fitted.get("kind")
-    if kind == "table":
+    if kind in ("table", "loglog_table"):
         r = _as_matrix("fz_law['fitted']['fz_over_fz0']", fitted.get("fz_over_fz0"),
                        (len(fitted.get("fz_over_fz0", [])),))
         k = _as_matrix("fz_law['fitted']['kf']", fitted.get("kf"), r.shape)
@@ -144,6 +144,8 @@ def _validate_fitted(fitted: dict) -> None:
             raise ValueError("fz_law['fitted']['fz_over_fz0'] must have ≥ 2 strictly increasing values")
         if np.any(k <= 0):
             raise ValueError("fz_law['fitted']['kf'] values must be > 0")
+        if kind == "loglog_table" and r[0] <= 0:
+            raise ValueError("fz_law['fitted']['fz_over_fz0'] of a loglog_table must be > 0")
     elif kind == "power":
         for key in ("exponent", "kf_min", "kf_max"):
             if key not in fitted:
@@ -153,7 +155,7 @@ def _validate_fitted(fitted: dict) -> None:
         _positive("fz_law['fitted']['kf_max']", fitted["kf_max"])
     else:
         raise ValueError(
-            f"fz_law['fitted']['kind'] must be 'table' or 'power', got {kind!r}"
+            f"fz_law['fitted']['kind'] must be 'table', 'loglog_table' or 'power', got {kind!r}"
         )
 
 
@@ -224,7 +226,10 @@ class SoleModel:
         """Rotational-stiffness factor k_f(F_z) (dimensionless).
 
         ``"dsp"``: F_z / F_z0 saturated to [kf_min, kf_max]; ``"ssp"``: kf_ssp
-        (paper values 0.5, 1.5, 0.9); ``"fitted"``: the law fitted to the nonlinear FEM.
+        (paper values 0.5, 1.5, 0.9); ``"fitted"``: the law fitted to the nonlinear FEM
+        (a ``"table"`` is interpolated linearly in F_z, a ``"loglog_table"`` linearly in
+        log k_f against log F_z — a piecewise power law, which follows k_f ≈ F_z0/F_z
+        between its nodes; both are constant beyond their ends).
         ``fz`` in N.
         """
         if phase not in PHASES:
@@ -249,6 +254,9 @@ class SoleModel:
             )
         if fitted["kind"] == "table":
             return float(np.interp(ratio, fitted["fz_over_fz0"], fitted["kf"]))
+        if fitted["kind"] == "loglog_table":  # piecewise power law between the nodes
+            lr = math.log(max(ratio, 1e-300))
+            return float(np.exp(np.interp(lr, np.log(fitted["fz_over_fz0"]), np.log(fitted["kf"]))))
         ratio = max(ratio, 1e-12)
         return float(np.clip(ratio ** float(fitted["exponent"]), fitted["kf_min"], fitted["kf_max"]))
 

@@ -43,6 +43,17 @@ def test_rows_compare_with_the_paper(tmp_path):
     assert paths["md"].read_text() == md
 
 
+def test_rigid_feet_are_scored_only_where_the_paper_reports_them():
+    """With rigid feet the paper reports one outcome: rigid mode fails on gravel. A
+    rigid-foot row of any other (terrain, mode) is not credited as agreeing."""
+    rows = [ablation_row(_summary(sc, terrain, mode, ok, sole="rigid"))
+            for sc, terrain in (("paper_flat", "flat"), ("paper_gravel", "gravel"))
+            for mode, ok in (("closed_loop", True), ("open_loop", terrain == "flat"), ("rigid", False))]
+    assert [r["paper_success"] for r in rows] == [None, None, None, None, None, False]
+    assert [r["agrees_with_paper"] for r in rows] == [None] * 5 + [True]
+    assert "Agreement with the paper: 1 of 1 reported outcomes." in ablation_markdown(rows)
+
+
 def test_paper_outcomes_table():
     # Closed loop walks everywhere; open loop only on flat; rigid fails on gravel.
     assert PAPER_OUTCOME[("gravel", "closed_loop")] and PAPER_OUTCOME[("flat", "closed_loop")]

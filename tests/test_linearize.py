@@ -49,3 +49,28 @@ def test_fitted_fz_law_is_one_at_fz0(lin):
     assert law["kf"][2] == pytest.approx(0.5, rel=0.1)
     with pytest.raises(ValueError):
         fit_fz_law(sc, ratios=(0.5, 2.0))
+
+
+def test_stored_fitted_law_at_held_out_loads():
+    """The default sole's fitted k_f law (data/soles/default.json, nodes at 0.25 … 2
+    F_z0) against fresh FEM tangents at loads between its nodes (default mesh): the
+    log-log interpolation (a piecewise power law) is within 0.2 %; interpolated
+    linearly in F_z the same nodes would miss by up to ~12 % (k_f ≈ F_z0/F_z is convex)."""
+    from sole_fem.linearize import rotational_stiffness
+    from sole_fem.stiffness import DEFAULT_MESH
+
+    s = SoleModel.default()
+    law = s.fz_law["fitted"]
+    assert law["kind"] == "loglog_table"
+    sc = SoleContact(box_mesh(s.length, s.width, s.thickness, *DEFAULT_MESH), Material(),
+                     model="neo_hookean")
+    r0 = rotational_stiffness(sc, s.fz0)
+    worst, worst_linear = 0.0, 0.0
+    for ratio in (0.3, 0.375, 0.625, 1.125, 1.75):
+        assert not np.any(np.isclose(ratio, law["fz_over_fz0"]))  # held out
+        a = rotational_stiffness(sc, ratio * s.fz0)
+        kf = 0.5 * (a[0] / r0[0] + a[1] / r0[1])
+        worst = max(worst, abs(s.kf(ratio * s.fz0, "fitted") / kf - 1))
+        worst_linear = max(worst_linear, abs(np.interp(ratio, law["fz_over_fz0"], law["kf"]) / kf - 1))
+    assert worst < 2e-3, worst
+    assert worst_linear > 0.05
