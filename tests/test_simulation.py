@@ -179,3 +179,52 @@ def test_worker_thread_stops_with_the_simulation():
     gc.collect()
     third.join(timeout=10.0)
     assert ref() is None and not third.is_alive()
+
+
+def _walk_contacts(h, seconds):
+    """paper_flat in closed loop on the bed sole with noise-free sensors at physics step
+    h [s]: each foot's contact F_z [N] and CoP (x, y) [m] at the controller's 5 ms ticks
+    (the wrench the F/T sensors read, moved to the sole frame, without the foot's own
+    weight and inertia)."""
+    from cosim.scenario import load_scenario
+    from walking_control.controller import Controller
+
+    sc = load_scenario("paper_flat")
+    sim = Simulation(sole="bed", terrain=sc.build_terrain(), sole_model=sc.build_sole_model(),
+                     noise=None, servo_gains=sc.build_servo_gains(), step_size=h)
+    ctrl = Controller(sc.build_plan(), sc.build_sole_model(), "closed_loop", None)
+    sim.reset(half_sitting_joints())
+    rows = []
+    for _ in range(int(round(seconds / 0.005))):
+        s = sim.read_sensors()
+        gt = sim.ground_truth()
+        row = []
+        for foot in ("right", "left"):
+            W, p = gt[foot]["wrench"], gt[foot]["sole_pos"]
+            fz = W[2]
+            row += [fz, p[0] - W[4] / fz if fz > 1 else np.nan, p[1] + W[3] / fz if fz > 1 else np.nan]
+        rows.append(row)
+        sim.advance(np.asarray(ctrl.step(s, s.t), float), 0.005)
+    sim.close()
+    return np.array(rows)
+
+
+def test_contact_forces_the_controller_samples_converge_in_the_step_size():
+    """The first 3 s of paper_flat (weight shift and the right foot's lift-off), at
+    h = 1 ms (the default), 0.5 ms and 0.25 ms: per foot, the RMS difference of F_z
+    at the 5 ms ticks from h = 0.25 ms is ≤ 2 % of the foot's mean load, smaller at
+    0.5 ms than at 1 ms (first order); the CoP, where the foot carries ≥ F_z0/4,
+    within 2 % of the foot length RMS."""
+    ref = _walk_contacts(2.5e-4, 3.0)
+    rms = {}
+    for h in (1e-3, 5e-4):
+        a = _walk_contacts(h, 3.0)
+        for k in range(2):
+            fz, fr = a[:, 3 * k], ref[:, 3 * k]
+            rms[h, k] = np.sqrt(np.mean((fz - fr) ** 2)) / fr.mean()
+            loaded = (fr > 191.3 / 4) & (fz > 191.3 / 4)
+            dc = np.hypot(*(a[loaded, 3 * k + 1:3 * k + 3] - ref[loaded, 3 * k + 1:3 * k + 3]).T)
+            assert np.sqrt(np.mean(dc ** 2)) < 0.02 * 0.224, (h, k)
+    for k in range(2):
+        assert rms[1e-3, k] < 0.02, rms
+        assert rms[5e-4, k] < rms[1e-3, k], rms
