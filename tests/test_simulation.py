@@ -55,9 +55,16 @@ def test_standing_five_seconds(standing):
     assert not r["other"].any()
     assert np.ptp(r["pelvis_z"]) < 1e-3
     assert r["sat"].max() == 0  # standing needs no saturated servo
-    # COM height: 0.78 m above the soles, plus the foam for the bed
-    expected = 0.78 + (0.02 if sole == "bed" else 0.0)
-    assert r["com"][-1, 2] == pytest.approx(expected, abs=0.03)
+    # COM height: the model's half-sitting COM above the soles (0.78 m), plus the
+    # foam's thickness (bed: 20 mm) less the static compression of the contact springs
+    # under half the weight each (bed 0.31 mm, rigid 0.02 mm); what remains is the
+    # servos' sag under gravity (measured 0.16-0.17 mm)
+    from walking_control.robot_model import robot_summary
+
+    compression = 0.5 * Mg / sim.sole.k_n.sum()
+    expected = robot_summary()["com_height_half_sitting_m"] + sim.sole.thickness - compression
+    assert sim.sole.thickness == (0.02 if sole == "bed" else 0.0)
+    assert r["com"][-1, 2] == pytest.approx(expected, abs=5e-4)
 
 
 def test_bad_inputs_are_clear_errors():
