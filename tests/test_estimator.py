@@ -54,22 +54,26 @@ def test_table_is_exact_at_its_nodes_mirrored_and_first_order_in_shear():
         SurrogateEstimator(np.zeros((2, 2, 2, 24)), 0.224, 0.13, 0.02, 191.3)
 
 
-def test_stored_surrogate_against_held_out_fem_solves(sole):
+def test_stored_surrogate_against_fresh_fem_solves(sole):
+    """The stored surrogate against fresh nonlinear FEM solves at 8 random loads and
+    CoPs over its envelope that it was neither built on (grid nodes) nor measured on
+    (seed 12345, not its held-out seed): within twice its recorded held-out error, and
+    better than every linear model (J(μ0), the paper's law, the fitted law) in every
+    component of δ on the same solves."""
     from sole_fem.contact import SoleContact
     from sole_fem.material import Material
     from sole_fem.mesh import box_mesh
 
     est = SurrogateEstimator.load(DEFAULT_SURROGATE)
     meta = est.meta
+    assert meta["seed"] != 12345
     sc = SoleContact(box_mesh(sole.length, sole.width, sole.thickness, *meta["mesh"]), Material(),
                      model="neo_hookean")
-    mus = sample_envelope(2, 12345, sole.length, sole.width, 2 * sole.fz0)  # not the held-out seed
-    for mu in mus:
-        d_fem = sc.solve(mu=mu).delta
-        d_sur = est(mu)
-        # bound: twice the max error measured on the stored held-out solves
-        bound = 2 * np.array(meta["held_out"]["max_abs"]) + 1e-9
-        assert np.all(np.abs(d_sur - d_fem) <= bound)
-    # the surrogate beats every linear model on the held-out set, in every component
-    for phase, lin_err in meta["linear_max_abs"].items():
-        assert np.all(np.array(meta["held_out"]["max_abs"]) < np.array(lin_err)), phase
+    mus = sample_envelope(8, 12345, sole.length, sole.width, 2 * sole.fz0)
+    d_fem = np.array([sc.solve(mu=mu).delta for mu in mus])
+    err = np.abs(np.array([est(mu) for mu in mus]) - d_fem).max(axis=0)
+    assert np.all(err <= 2 * np.array(meta["held_out"]["max_abs"]) + 1e-9), err
+    for phase in ("const", "dsp", "fitted"):
+        lin = LinearEstimator(sole, phase)
+        lin_err = np.abs(np.array([lin(mu) for mu in mus]) - d_fem).max(axis=0)
+        assert np.all(err < lin_err), (phase, err, lin_err)
