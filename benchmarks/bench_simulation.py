@@ -1,5 +1,7 @@
 """Co-simulation speed: real-time factor per sole kind and terrain, standing and
-with moving servo targets, where the time goes, and the step-size check.
+with moving servo targets, where the time goes, the bed sole's contact evaluation per
+step (one sample per patch, as first built, against the default sub-patch
+quadrature), and the step-size check.
 
 Plain script (``make bench`` runs it); prints its figures. About a minute.
 RTF = simulated time / wall time, for the same per-tick work as ``cosim.loop``
@@ -68,8 +70,45 @@ def run(sim: Simulation, seconds: float, moving: bool) -> dict:
             "sensors_truth_s": split["sensors+truth"]}
 
 
+def contact_cost() -> None:
+    """One contact evaluation of both feet (update + tangent, as the pre-step does),
+    bed sole, each foot at the nominal load on gravel and on flat ground: CPU time per
+    call, best of 15 x 400 calls."""
+    from cosim.soles import BED_SUBDIVISIONS, SoleContact, bed_sole
+    from cosim.exudyn_robot import rotation_zyx
+    from cosim.terrain import as_height_field
+
+    fz0 = 39.0 * 9.81 / 2
+    g = GravelGround(seed=0)
+    R = np.stack([rotation_zyx(0, 0.005, 0), rotation_zyx(0, 0, -0.004)])
+    z = np.zeros((2, 3))
+    print("bed-sole contact evaluation per step, both feet at F_z0 (CPU time, best of 15 x 400):")
+    for n in (1, BED_SUBDIVISIONS[0]):
+        line = f"  {n} x {n} sub-points per patch:"
+        for name, terrain in (("gravel", as_height_field(g)), ("flat", as_height_field("flat"))):
+            c = SoleContact(bed_sole(n_sub=(n, n)), terrain, n_feet=2)
+            p = np.array([[0.0, -0.09, 0.0], [0.02, 0.09, 0.0]])
+            for k in range(2):  # the height at which each foot carries F_z0
+                lo, hi = g.z - 0.01, g.z + 0.03
+                for _ in range(50):
+                    p[k, 2] = 0.5 * (lo + hi)
+                    c.reset()
+                    fz = c.evaluate(R, p, z, z, linearize=False).wrench[k, 2]
+                    lo, hi = (p[k, 2], hi) if fz > fz0 else (lo, p[k, 2])
+            best = np.inf
+            for _ in range(15):
+                c0 = time.process_time()
+                for _ in range(400):
+                    c.evaluate(R, p, z, z, update=True)
+                best = min(best, (time.process_time() - c0) / 400)
+            line += f" {name} {best * 1e6:6.1f} us"
+        print(line + (" (the first version's sampling)" if n == 1 else " (default)"))
+    print()
+
+
 def main() -> None:
     seconds = 2.0
+    contact_cost()
     try:
         load = os.getloadavg()[0]
     except OSError:  # pragma: no cover
@@ -142,6 +181,57 @@ def main() -> None:
         dfz = np.abs(out[h][1] - ref[1]).max()
         print(f"h = {h * 1e3:.1f} ms: max |COM - COM_ref| = {dcom * 1e3:.3f} mm, "
               f"max |F_z - F_z,ref| = {dfz:.1f} N (F_z spans {np.ptp(ref[1]):.0f} N)")
+
+    walk_step_size()
+
+
+def _walk_contacts(h: float, seconds: float) -> tuple[np.ndarray, float]:
+    """paper_flat, closed loop, bed sole, noise-free sensors at physics step h: each
+    foot's F_z and CoP at the 5 ms ticks; and the wall time."""
+    from cosim.scenario import load_scenario
+    from walking_control.controller import Controller
+
+    sc = load_scenario("paper_flat")
+    sim = Simulation(sole="bed", terrain=sc.build_terrain(), sole_model=sc.build_sole_model(),
+                     noise=None, servo_gains=sc.build_servo_gains(), step_size=h)
+    ctrl = Controller(sc.build_plan(), sc.build_sole_model(), "closed_loop", None)
+    sim.reset(Q0)
+    rows = []
+    w0 = time.perf_counter()
+    for _ in range(int(round(seconds / DT))):
+        s = sim.read_sensors()
+        gt = sim.ground_truth()
+        row = []
+        for foot in ("right", "left"):
+            W, p = gt[foot]["wrench"], gt[foot]["sole_pos"]
+            row += [W[2], p[0] - W[4] / W[2] if W[2] > 1 else np.nan,
+                    p[1] + W[3] / W[2] if W[2] > 1 else np.nan]
+        rows.append(row)
+        sim.advance(np.asarray(ctrl.step(s, s.t), float), DT)
+    wall = time.perf_counter() - w0
+    sim.close()
+    return np.array(rows), wall
+
+
+def walk_step_size(seconds: float = 6.0) -> None:
+    """The F_z and CoP the controller samples, h = 1 / 0.5 ms against 0.25 ms, over
+    the first `seconds` of paper_flat (weight shift, right foot's lift-off, swing,
+    touchdown)."""
+    print(f"\nstep size on a walk: paper_flat, closed loop, bed sole, noise-free, first "
+          f"{seconds:g} s; per foot RMS of F_z at the 5 ms ticks against h = 0.25 ms (% of the "
+          "foot's mean load) and of the CoP where both carry > F_z0/4")
+    res = {h: _walk_contacts(h, seconds) for h in (1e-3, 5e-4, 2.5e-4)}
+    ref = res[2.5e-4][0]
+    for h, (a, wall) in res.items():
+        line = f"h = {h * 1e3:.2f} ms (RTF {seconds / wall:.2f}):"
+        for k, foot in enumerate(("right", "left")):
+            fz, fr = a[:, 3 * k], ref[:, 3 * k]
+            loaded = (fr > 191.3 / 4) & (fz > 191.3 / 4)
+            dc = np.hypot(*(a[loaded, 3 * k + 1:3 * k + 3] - ref[loaded, 3 * k + 1:3 * k + 3]).T)
+            line += (f"  {foot}: F_z {100 * np.sqrt(np.mean((fz - fr) ** 2)) / fr.mean():.2f} %, "
+                     f"max {np.abs(fz - fr).max():.1f} N; CoP {1e3 * np.sqrt(np.mean(dc ** 2)):.2f} mm")
+        print(line)
+
 
 if __name__ == "__main__":
     main()

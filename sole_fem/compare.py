@@ -223,6 +223,9 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     plt.close(fig)
 
     result = {
+        "command": "softsole compare --out DIR" + (" --quick" if quick else "")
+                   + (f" --seed {gravel_seed}" if gravel_seed else ""),
+        "quick": bool(quick),
         "mesh": list(mesh_div), "fz0": fz0, "J_mu0": sole.J.tolist(), "delta0": sole.delta0.tolist(),
         "fz_ratios": fz_ratios.tolist(), "compression_fem_m": dz_fem.tolist(),
         "cops_m": cops.tolist(), "tilt_fem_rad": {k: v.tolist() for k, v in tilt.items()},
@@ -240,6 +243,8 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     }
     write_text(out / "compare.json", json.dumps(result, indent=2) + "\n")
     lines = ["# softsole compare: nonlinear FEM vs linear sole models", "",
+             f"Made by `{result['command']}`" + (" (quick: coarse mesh, few points)" if quick else "")
+             + ".", "",
              f"Mesh {mesh_div}, F_z0 = {fz0:.2f} N. Errors against the neo-Hookean contact FEM.", "",
              "| quantity | " + " | ".join(errors["compression_mm"].keys()) + " |",
              "|---|" + "---|" * len(errors["compression_mm"])]
