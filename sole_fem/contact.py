@@ -127,7 +127,9 @@ class SoleContact:
     """Sole mesh + material + ground: static solves δ → wrench and wrench → δ.
 
     Args:
-        mesh: ``skfem.MeshHex`` of the sole (top at z = 0, bottom at z = −H; m).
+        mesh: ``skfem.MeshHex`` of the sole (top at z = 0, bottom at z = −H; m), or a
+            :class:`sole_fem.refine.ColumnMesh` (refined where the ground touches; its
+            hanging nodes follow their edges, the solve runs on the other nodes).
         material: :class:`sole_fem.material.Material`.
         model: ``"linear"`` or ``"neo_hookean"`` (default ``material.model``).
         ground: a :class:`sole_fem.ground.Ground` (default flat), x-y in the sole's
@@ -145,16 +147,39 @@ class SoleContact:
         if ground is not None and not isinstance(ground, Ground):
             raise ValueError(f"ground must be a sole_fem.ground.Ground, got {type(ground).__name__}")
         self.ground = ground or FlatGround()
-        self.fe = HexFE(mesh)
+        from .refine import ColumnMesh
+
+        self.column_mesh = mesh if isinstance(mesh, ColumnMesh) else None
+        if self.column_mesh is not None:
+            mesh = self.column_mesh.mesh
+            self.T = self.column_mesh.constraints()
+            self.node_ids = self.column_mesh.independent()
+            self.fe = _ConstrainedFE(HexFE(mesh), self.T)
+        else:
+            self.T = None
+            self.node_ids = np.arange(mesh.p.shape[1])
+            self.fe = HexFE(mesh)
         self.mesh = mesh
-        self.X = mesh.p.T.copy()  # (n, 3)
+        self.X = mesh.p.T[self.node_ids].copy()  # (n, 3), the solved (independent) nodes
         self.H = thickness_of(mesh)
-        self.top = top_nodes(mesh)
-        self.bottom = bottom_nodes(mesh)
+        pos = -np.ones(mesh.p.shape[1], dtype=np.int64)
+        pos[self.node_ids] = np.arange(len(self.node_ids))
+        self.top = pos[top_nodes(mesh)]
+        self.top = self.top[self.top >= 0]
+        self.bottom = pos[bottom_nodes(mesh)]
+        self.bottom = self.bottom[self.bottom >= 0]
         self.top_dofs = (3 * self.top[:, None] + np.arange(3)).ravel()
         self.bot_dofs = (3 * self.bottom[:, None] + np.arange(3))  # (nb, 3)
         Xb = self.X[self.bottom]
         self.ground_shift = -self.H - float(np.max(self.ground.height(Xb[:, 0], Xb[:, 1])))
+        if not isinstance(self.ground, FlatGround):
+            # the unloaded sole touches the highest ground point under its footprint,
+            # whether or not a node sits there (sampled at 0.5 mm: mesh independent)
+            L, W = np.ptp(self.X[:, 0]), np.ptp(self.X[:, 1])
+            gx, gy = np.meshgrid(np.linspace(-L / 2, L / 2, int(np.ceil(L / 5e-4)) + 1),
+                                 np.linspace(-W / 2, W / 2, int(np.ceil(W / 5e-4)) + 1))
+            self.ground_shift = min(self.ground_shift,
+                                    -self.H - float(np.max(self.ground.height(gx, gy))))
         self.area = self._tributary_areas()
         self._rest_cache = None
 
@@ -165,17 +190,20 @@ class SoleContact:
 
     def _tributary_areas(self) -> np.ndarray:
         """Bottom-node tributary areas (m²): each bottom quad face gives 1/4 of its area
-        to each of its nodes."""
+        to each of its nodes (a hanging node's share goes to its edge's end nodes)."""
         conn = self.fe.conn
-        on_bottom = np.abs(self.X[conn, 2] + self.H) < 1e-9 * max(self.H, 1)  # (nel, 8)
+        Xall = self.mesh.p.T
+        on_bottom = np.abs(Xall[conn, 2] + self.H) < 1e-9 * max(self.H, 1)  # (nel, 8)
         faces = np.flatnonzero(on_bottom.sum(axis=1) == 4)
         nodes = conn[faces][on_bottom[faces]].reshape(-1, 4)
-        p = self.X[nodes][:, :, :2]
+        p = Xall[nodes][:, :, :2]
         a = np.ptp(p[:, :, 0], axis=1) * np.ptp(p[:, :, 1], axis=1)
-        pos = np.full(self.fe.n_nodes, -1)
-        pos[self.bottom] = np.arange(len(self.bottom))
-        return np.bincount(pos[nodes].ravel(), weights=np.repeat(a / 4, 4),
-                           minlength=len(self.bottom))
+        area_all = np.bincount(nodes.ravel(), weights=np.repeat(a / 4, 4), minlength=len(Xall))
+        if self.T is not None:
+            area_ind = self.T[0::3, 0::3].T @ area_all  # node weights of the constraints
+        else:
+            area_ind = area_all
+        return area_ind[self.bottom]
 
     def _rest(self):
         """The unloaded rest state (u = 0, every bottom node on the ground, flat or
@@ -543,3 +571,26 @@ def _refined_solve(A, lu, B, rtol: float = 1e-14, max_iter: int = 12):
             return X
         X = X + lu.solve(R)
     return None
+
+
+class _ConstrainedFE:
+    """:class:`sole_fem.hyperelastic.HexFE` seen on the independent DOFs ū of a mesh
+    with hanging nodes (u = T ū): forces Tᵀ f, tangent Tᵀ K T."""
+
+    def __init__(self, fe: HexFE, T):
+        self.full = fe
+        self.T = T.tocsr()
+        self.Tt = self.T.T.tocsr()
+        self.conn = fe.conn
+        self.ndof = self.T.shape[1]
+        self.n_nodes = self.ndof // 3
+
+    def force_and_tangent(self, u, law):
+        f, K = self.full.force_and_tangent(self.T @ u, law)
+        return self.Tt @ f, (self.Tt @ K @ self.T).tocsr()
+
+    def internal_force(self, u, law):
+        return self.Tt @ self.full.internal_force(self.T @ u, law)
+
+    def min_detF(self, u) -> float:
+        return self.full.min_detF(self.T @ u)
