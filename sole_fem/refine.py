@@ -119,7 +119,7 @@ class ColumnMesh:
             for layer in range(nz):
                 t.append([corners[(i * k + bx * k, j * k + by * k)] + (layer + bz) * n2
                           for bx, by, bz in _HEX_CORNERS])
-        self.mesh = skfem.MeshHex(p, np.array(t, dtype=np.int64).T)
+        self.mesh = skfem.MeshHex(p, np.ascontiguousarray(np.array(t, dtype=np.int64).T))
         # hanging lattice points: the midpoint of a leaf edge used as another leaf's corner
         hang2 = {}
         for lv, i, j, k in cells:
