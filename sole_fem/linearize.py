@@ -48,9 +48,10 @@ class Linearization:
     state: ContactResult
 
 
-def wrench_jacobian(sc: SoleContact, res: ContactResult) -> np.ndarray:
-    """∂w/∂δ (foot axes, moment at the foot's sole-frame origin) at ``res``."""
-    S = plate_tangent(sc, res)
+def wrench_jacobian(sc: SoleContact, res: ContactResult, S=None) -> np.ndarray:
+    """∂w/∂δ (foot axes, moment at the foot's sole-frame origin) at ``res``
+    (``S``: its :func:`sole_fem.contact.plate_tangent`, if already computed)."""
+    S = plate_tangent(sc, res) if S is None else S
     w = res.wrench
     D = -S.copy()
     D[0:3, 3:6] += skew(w[:3])
@@ -64,9 +65,10 @@ def linearize(sc: SoleContact, fz0: float = FZ0_DEFAULT, mu0=None) -> Linearizat
     if mu0.shape != (6,) or not mu0[2] > 0:
         raise ValueError("mu0 must be 6 numbers with F_z > 0")
     res = sc.solve(mu=mu0)
-    Jw = wrench_jacobian(sc, res)
+    S = plate_tangent(sc, res)
+    Jw = wrench_jacobian(sc, res, S)
     J = dmu_dwrench(res.wrench) @ Jw
-    return Linearization(J=J, J_wrench=Jw, K6_t=plate_tangent(sc, res), delta0=res.delta.copy(),
+    return Linearization(J=J, J_wrench=Jw, K6_t=S, delta0=res.delta.copy(),
                          mu0=mu_of_wrench(res.wrench), wrench0=res.wrench.copy(), state=res)
 
 
@@ -99,8 +101,9 @@ def fit_fz_law(sc: SoleContact, fz0: float = FZ0_DEFAULT, ratios=(0.25, 0.5, 0.7
     """The rotational-stiffness factor k_f(F_z) of this sole, measured by the FEM: the
     mean over roll and pitch of ∂CoP/∂θ at F_z relative to its value at F_z0 (the
     factor by which ``SoleModel.J_at`` scales the rotation columns of J).  Returns the
-    ``{"kind": "table", ...}`` law of :class:`sole_fem.model.SoleModel` plus the raw
-    numbers."""
+    ``{"kind": "loglog_table", ...}`` law of :class:`sole_fem.model.SoleModel` (read as
+    a piecewise power law: k_f ≈ F_z0/F_z on flat ground, which interpolation linear in
+    F_z misses by up to 12 % between the default nodes) plus the raw numbers."""
     ratios = np.asarray(ratios, float)
     if np.any(ratios <= 0) or np.any(np.diff(ratios) <= 0) or not np.any(np.isclose(ratios, 1.0)):
         raise ValueError("ratios must be positive, increasing and contain 1.0")
@@ -108,7 +111,8 @@ def fit_fz_law(sc: SoleContact, fz0: float = FZ0_DEFAULT, ratios=(0.25, 0.5, 0.7
     a = np.array(rows)
     i0 = int(np.argmin(abs(ratios - 1.0)))
     kf = 0.5 * (a[:, 0] / a[i0, 0] + a[:, 1] / a[i0, 1])
-    law = {"kind": "table", "fz_over_fz0": ratios.tolist(), "kf": kf.tolist(),
+    law = {"kind": "loglog_table", "fz_over_fz0": ratios.tolist(), "kf": kf.tolist(),
            "source": "sole_fem.linearize.fit_fz_law: mean over roll/pitch of dCoP/dtheta(F_z) / "
-                     "dCoP/dtheta(F_z0), nonlinear contact FEM on flat ground"}
+                     "dCoP/dtheta(F_z0), nonlinear contact FEM on flat ground; interpolated "
+                     "log-log (held-out error in tests/test_linearize.py)"}
     return law, a
