@@ -135,7 +135,7 @@ def compute_outline_stiffness(outline: Outline, thickness: float = DEFAULT_SIZE[
         jacobian_method: a key of ``sole_fem.stiffness.JACOBIAN_METHODS``.
         origin: the reference point, ``"centroid"`` or ``"file"`` (module docstring).
     """
-    from .linear import assemble, condense_plate
+    from .contact import SoleContact
 
     t0 = time.perf_counter()
     material = material or Material()
@@ -158,17 +158,20 @@ def compute_outline_stiffness(outline: Outline, thickness: float = DEFAULT_SIZE[
         raise ValueError(f"the mesh has {mesh.t.shape[1]} elements; at most 200000 are allowed "
                          "(a larger element size or fewer layers)")
     fz0 = mass * GRAVITY / 2.0
-    mats = assemble(mesh, material, with_mass=False)
-    cond = condense_plate(mats)
-    ctx = StiffnessContext(material, (L, W, H), fz0, mesh, mats, cond)
+    # as compute_stiffness: one assembly and factorization of the rest tangent give K6
+    # and the preloaded contact solve's first Newton step
+    sc = SoleContact(mesh, material, model="neo_hookean")
+    K6 = sc.bonded_plate_stiffness()
+    ctx = StiffnessContext(material, (L, W, H), fz0, mesh, sc, K6)
     J, delta0 = JACOBIAN_METHODS[method](ctx)
+    n_nodes, n_elements = int(mesh.p.shape[1]), int(mesh.t.shape[1])
     shift = outline.centroid if origin == "centroid" else np.zeros(2)
     sole = SoleModel(
-        length=L, width=W, thickness=H, fz0=fz0, K6=cond.K6, J=J, delta0=delta0,
+        length=L, width=W, thickness=H, fz0=fz0, K6=K6, J=J, delta0=delta0,
         meta={
             "material": material.to_dict(),
-            "mesh": {"type": "hex", "element_size": h, "layers": layers, "nodes": mats.n_nodes,
-                     "elements": mats.n_elements},
+            "mesh": {"type": "hex", "element_size": h, "layers": layers, "nodes": n_nodes,
+                     "elements": n_elements},
             "jacobian_method": method,
             "reference_point": f"the outline's {origin} on the sole's top face",
             "outline": {**placed.to_dict(), "origin": origin, "origin_in_file_m": shift.tolist()},
@@ -176,8 +179,8 @@ def compute_outline_stiffness(outline: Outline, thickness: float = DEFAULT_SIZE[
         },
     )
     return OutlineStiffnessResult(
-        K6=cond.K6, J=J, delta0=np.asarray(delta0, float), fz0=fz0, n_nodes=mats.n_nodes,
-        n_elements=mats.n_elements, mesh_divisions=(layers,), jacobian_method=method,
+        K6=K6, J=J, delta0=np.asarray(delta0, float), fz0=fz0, n_nodes=n_nodes,
+        n_elements=n_elements, mesh_divisions=(layers,), jacobian_method=method,
         wall_time_s=time.perf_counter() - t0, sole_model=sole, element_size=h, layers=layers,
         outline=placed, origin_in_file=tuple(float(v) for v in shift))
 

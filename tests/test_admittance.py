@@ -244,3 +244,19 @@ def test_the_default_pole_keeps_a_margin_where_the_papers_has_none():
     assert g_paper > gc and g_default * 2.0 < gc
     with pytest.raises(ValueError, match="ratio"):
         critical_gain(-0.3)
+
+
+def test_default_law_on_a_linear_sole_model_converges_at_every_load():
+    """A sole model without a fitted law (from the linear FEM) uses its own law k_f =
+    F_z0/F_z: the CoP error then shrinks by about 1 + λ_a dt per tick at any load, where
+    the paper's law diverges below F_z0/√2 (test above)."""
+    sole = _sole(coupled=False)
+    assert not sole.has_fitted_law
+    cfg = AdmittanceConfig(rate_limit=(10.0,) * 6, offset_limit=(1.0,) * 6)
+    factor = 1.0 + cfg.lambda_a * 0.005
+    for fz in (30.0, 80.0, FZ0, 350.0):
+        w = np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0])
+        target = np.array([0.0, 0.0, fz, 0.001, 0.0, 0.0])
+        errs = _linear_sole_loop(sole, cfg, w, target, "fitted", 6)
+        ratios = np.abs(errs[1:, 3] / errs[:-1, 3])
+        assert np.all(np.abs(ratios - factor) < 0.02), (fz, ratios)

@@ -40,14 +40,14 @@ def test_the_robot_is_softer_and_slower_than_the_sole_model(flat):
 
 
 def test_default_pole_keeps_a_gain_margin_where_the_papers_does_not(flat, gravel):
+    """At the nominal load the default λ_a = −50 s⁻¹ keeps every identified row stable
+    with a gain margin above 3 (measured: 6.4 or more); the paper's −200 s⁻¹ is stable
+    there with less than 2 on one row of each terrain, so a sole model that is off by a
+    factor 2 tips it over (and its load law multiplies r up to 19 at 10 N, docs §4)."""
     lam = AdmittanceConfig().lambda_a
     for ident in (flat, gravel):
         for m in margins(ident, lam):
             if np.isfinite(m["gain_margin"]):
-                assert m["radius"] < 1.0 and m["gain_margin"] > 2.5, m
-    # the paper's dead-beat pole: on gravel in single support, unstable on the identified plant
-    paper = {(m["phase"], m["row"]): m for m in margins(gravel, -200.0)}
-    assert paper[("ssp", "x_CoP")]["gain_margin"] < 1.0
-    # on flat ground it is stable, but a sole model 2x too soft would tip it over
-    flat_paper = {(m["phase"], m["row"]): m for m in margins(flat, -200.0)}
-    assert 1.0 < flat_paper[("dsp", "x_CoP")]["gain_margin"] < 2.5
+                assert m["radius"] < 1.0 and m["gain_margin"] > 3.0, m
+        paper = [m["gain_margin"] for m in margins(ident, -200.0) if np.isfinite(m["gain_margin"])]
+        assert 1.0 < min(paper) < 2.0

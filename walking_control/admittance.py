@@ -211,6 +211,8 @@ class FootAdmittance:
                 raise ValueError("jacobian = 'state' needs the sole's 6x6 stiffness K6")
             self._K6 = np.asarray(K6, dtype=float)
             self._fz0 = float(sole.fz0)
+        self._has_fitted = bool(getattr(sole, "has_fitted_law", False))
+        self._fz0_lin = float(getattr(sole, "fz0", 1.0))
         self._rl = [float(v) for v in self.config.rate_limit]
         self._ol = [float(v) for v in self.config.offset_limit]
         # k_f of a plain SoleModel's "dsp"/"ssp" laws in scalar math (the same numbers as
@@ -285,6 +287,9 @@ class FootAdmittance:
                 k = min(max(max(mu[2], 0.0) / kfast[0], kfast[1]), kfast[2])
             elif kfast is not None and phase == "ssp":
                 k = kfast[3]
+            elif phase == "fitted" and not self._has_fitted:
+                # a sole model from the linear FEM: its own law, ∂CoP/∂θ = k_θ/F_z
+                k = self._fz0_lin / max(mu[2], cfg.fz_min)
             else:
                 k = float(self.sole.kf(max(mu[2], 0.0), phase))
             g = -cfg.lambda_a

@@ -65,7 +65,8 @@ class ControllerOptions:
 
     dt: control period (s), HRP-4's 200 Hz.
     kf_law: which F_z law of the ``SoleModel`` the admittance uses: "fitted" (default: the
-        law fitted to the nonlinear FEM, close to the sole's at every load) or "paper"
+        law fitted to the nonlinear FEM, close to the sole's at every load; a sole model
+        built from the linear FEM has none and uses its own exact law, k_f = F_z0/F_z) or "paper"
         (k_f = F_z/F_z0 saturated in DSP, fixed in SSP; unstable at low load on a linear
         sole, docs/stabilizer.md §4).
     startup_blend_time: the COM task target moves from the half-sitting COM to the

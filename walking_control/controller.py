@@ -177,8 +177,6 @@ class Controller:
             if not hasattr(sole, attr):
                 raise ValueError(f"sole must be a sole_fem.model.SoleModel (missing {attr!r})")
         self.sole = sole
-        if cfg.controller.kf_law == "fitted" and not getattr(sole, "has_fitted_law", False):
-            raise ValueError("controller.kf_law = 'fitted' but this SoleModel has no fitted F_z law")
         self.model = model if model is not None else build_pinocchio_model()
         if self.model.nv - 6 != 34:
             raise ValueError(f"the controller drives 34 joints; the model has {self.model.nv - 6}")
