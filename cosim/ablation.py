@@ -73,11 +73,13 @@ def _yes(v) -> str:
     return "—" if v is None else ("yes" if v else "no")
 
 
-def ablation_markdown(rows: list[dict]) -> str:
-    """The ablation rows as a Markdown table with the paper's outcome next to ours."""
+def ablation_markdown(rows: list[dict], command: str | None = None) -> str:
+    """The ablation rows as a Markdown table with the paper's outcome next to ours;
+    ``command``: the command that made them (stated under the title)."""
     lines = [
         "# Ablation: controller modes on flat ground and gravel",
         "",
+        *([f"Made by `{command}`.", ""] if command else []),
         "Paper (Pajon et al. 2017, §VI-B): rigid (no deformation estimator) fails on gravel; "
         "open loop walks on flat ground, not on gravel; closed loop walks on both. With rigid "
         "feet (sole 'rigid') it reports only that rigid mode fails on gravel.",
@@ -119,14 +121,15 @@ def ablation_markdown(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def write_ablation(rows: list[dict], out_dir) -> dict:
+def write_ablation(rows: list[dict], out_dir, command: str | None = None) -> dict:
     """Write ``ablation.json`` and ``ablation.md`` into ``out_dir`` (atomically)."""
     from cosim.logs import atomic_write, write_json
 
     out = Path(out_dir)
-    paths = {"json": write_json(out / "ablation.json", {"rows": rows}), "md": out / "ablation.md"}
+    paths = {"json": write_json(out / "ablation.json", {"command": command, "rows": rows}),
+             "md": out / "ablation.md"}
     with atomic_write(paths["md"], "w") as fh:
-        fh.write(ablation_markdown(rows))
+        fh.write(ablation_markdown(rows, command))
     return paths
 
 
@@ -158,6 +161,8 @@ def run_ablation(out_dir, scenarios=DEFAULT_SCENARIOS, modes=MODES, soles=("bed"
     folder = RunFolder.create(out, "ablation", overwrite=overwrite, inputs={
         "scenarios": [sc.name for sc in loaded], "modes": list(modes), "soles": list(soles), "seed": seed,
         "controllers": list(controllers)})
+    command = (f"softsole ablation --scenarios {' '.join(sc.name for sc in loaded)} --modes {' '.join(modes)} "
+               f"--soles {' '.join(soles)} --controllers {' '.join(controllers)} --seed {seed}")
     rows = []
     for sc in loaded:
         for sole in soles:
@@ -171,7 +176,7 @@ def run_ablation(out_dir, scenarios=DEFAULT_SCENARIOS, modes=MODES, soles=("bed"
                     rows.append(row)
                     if echo is not None:
                         echo(row)
-                    write_ablation(rows, out)  # keep the tables current after every run
+                    write_ablation(rows, out, command)  # keep the tables current after every run
                     if res.status == "interrupted":
                         folder.finish("interrupted")
                         return rows
