@@ -9,6 +9,7 @@ import pytest
 from cosim.campaign.design import run_id, runs, samples
 from cosim.campaign.spec import load_spec, spec_from_dict
 from cosim.scenario import load_scenario
+from walking_control.config import PRESETS_DIR
 
 
 def _spec(tmp_path, factors: dict, design="lhs", samples_=12, seed=0, scenarios=("paper_gravel",),
@@ -75,6 +76,28 @@ def test_run_id_is_what_the_run_computes(tmp_path):
     assert a != run_id(sc.with_terrain_seed(5), "closed_loop", "bed", {"payload": 1.0, "noise_seed": 2})
     flat = load_scenario("paper_flat")
     assert run_id(flat, "rigid", "bed", {"terrain_seed": 4}) == run_id(flat, "rigid", "bed", {})
+    # the controller preset is part of what is computed; the default keeps its old ids
+    assert a == run_id(sc, "closed_loop", "bed", {"payload": 1.0, "noise_seed": 2}, "default")
+    paper = run_id(sc, "closed_loop", "bed", {"payload": 1.0, "noise_seed": 2}, "paper")
+    assert paper != a
+    f = tmp_path / "mine.toml"
+    f.write_text((PRESETS_DIR / "paper.toml").read_text())
+    mine = run_id(sc, "closed_loop", "bed", {"payload": 1.0, "noise_seed": 2}, str(f))
+    assert mine not in (a, paper)
+    g = tmp_path / "other_name.toml"
+    g.write_text(f.read_text())  # the same configuration under another name: the same run
+    assert run_id(sc, "closed_loop", "bed", {"payload": 1.0, "noise_seed": 2}, str(g)) == mine
+
+
+def test_paper_twins_run_the_same_samples():
+    """gravel_seeds_paper / ablation_paper: the closed-loop runs of their default twins,
+    sample for sample, with the paper's preset."""
+    for name in ("gravel_seeds", "ablation"):
+        a = [r for r in runs(load_spec(name)) if r.mode == "closed_loop"]
+        b = runs(load_spec(name + "_paper"))
+        assert [(r.sample, r.scenario, r.params) for r in a] == [(r.sample, r.scenario, r.params) for r in b]
+        assert {r.controller for r in b} == {"paper"} and {r.controller for r in a} == {"default"}
+        assert not {r.run_id for r in a} & {r.run_id for r in b}
 
 
 @pytest.mark.parametrize("name, per_cell", [("gravel_seeds", 100), ("ablation", 20)])

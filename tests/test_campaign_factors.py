@@ -66,6 +66,10 @@ def test_walk_command_repeats_the_run_exactly(scenario):
     assert (args.scenario, args.mode, args.sole) == (scenario, "open_loop", "bed")
     assert args.seed == want["seed"] and args.terrain_seed == want["terrain_seed"]
     assert walk_perturbation(args.factors) == want["perturbation"]
+    assert args.controller in (None, "default")
+    args = cli.build_parser().parse_args(shlex.split(fx.walk_command(scenario, "closed_loop", "bed", ALL, sc,
+                                                                      "paper"))[1:])
+    assert args.controller == "paper"
 
 
 def test_parse_set():

@@ -4,6 +4,7 @@ from __future__ import annotations
 import pytest
 
 from cosim import cli
+from walking_control.config import PRESETS_DIR as CONTROLLERS
 from cosim.campaign.spec import MAX_RUNS, list_campaigns, load_spec, n_runs, spec_from_dict
 
 GOOD = '''name = "{name}"
@@ -79,6 +80,9 @@ def test_good_spec(tmp_path):
      "[factors] stone_max: stone_max = 0.005 m is below the scenario's stone_min = 0.01 m"),
     (('scenario = "paper_gravel"', 'scenario = "paper_gravel"\nscenarios = ["paper_flat"]'),
      "give exactly one of scenario"),
+    (("seed = 3", 'seed = 3\ncontroller = "stiff"'), "controller 'stiff' is unknown: give one of default, paper"),
+    (("seed = 3", 'seed = 3\ncontroller = "missing.toml"'), "controller"),
+    (("seed = 3", "seed = 3\ncontroller = 2"), "controller must be a preset name or a .toml file, got 2"),
 ])
 def test_bad_specs_are_one_line_errors(tmp_path, change, message):
     old, new = change
@@ -88,6 +92,24 @@ def test_bad_specs_are_one_line_errors(tmp_path, change, message):
         load_spec(p)
     msg = str(info.value)
     assert msg.startswith(str(p)) and message in msg and "\n" not in msg, msg
+
+
+def test_controller_preset_and_file(tmp_path):
+    """The campaign's controller: the default preset unless named; a configuration file
+    relative to the campaign's folder; the shipped paper-preset twins run the same samples."""
+    assert load_spec(_write(tmp_path, GOOD)).controller == "default"
+    spec = load_spec(_write(tmp_path, GOOD.replace("seed = 3", 'seed = 3\ncontroller = "paper"')))
+    assert spec.controller == "paper" and spec.controller_ref() == "paper"
+    (tmp_path / "ctl").mkdir()
+    (tmp_path / "ctl" / "mine.toml").write_text((CONTROLLERS / "paper.toml").read_text())
+    spec = load_spec(_write(tmp_path, GOOD.replace("seed = 3", 'seed = 3\ncontroller = "ctl/mine.toml"')))
+    assert spec.controller_ref() == str((tmp_path / "ctl" / "mine.toml").resolve())
+    for name in ("gravel_seeds", "ablation"):
+        a, b = load_spec(name), load_spec(name + "_paper")
+        assert a.controller == "default" and b.controller == "paper"
+        assert (a.design, a.samples, a.seed, a.factors, a.scenarios) == \
+            (b.design, b.samples, b.seed, b.factors, b.scenarios)
+        assert b.modes == ("closed_loop",)
 
 
 def test_name_must_match_the_file(tmp_path):

@@ -37,6 +37,7 @@ class RunTask:
     mode: str
     sole: str
     params: dict
+    controller: str = "default"  # as controller_preset takes it
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -84,13 +85,24 @@ def scenario_digest(scenario) -> str:
     return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
-def run_id(scenario, mode: str, sole: str, params: dict) -> str:
-    """The id of a run: a hash of its scenario's content, mode, sole and the factor
-    values that apply to it."""
+def run_id(scenario, mode: str, sole: str, params: dict, controller: str = "default") -> str:
+    """The id of a run: a hash of its scenario's content, mode, sole, controller preset
+    and the factor values that apply to it."""
     applied = {k: v for k, v in params.items() if fx.applies(k, scenario)}
     key = {"scenario": scenario_digest(scenario), "mode": mode, "sole": sole,
            "params": {k: fx.check_value(k, v) for k, v in sorted(applied.items())}}
+    if controller != "default":  # the default preset keeps the ids it always had
+        key["controller"] = _controller_key(controller)
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:20]
+
+
+def _controller_key(controller: str) -> str:
+    """A preset name as it is; a configuration file by its contents (not its path)."""
+    if controller.endswith(".toml"):
+        from pathlib import Path
+
+        return hashlib.sha256(Path(controller).read_bytes()).hexdigest()[:16]
+    return controller
 
 
 def runs(spec: CampaignSpec, scenarios=None) -> list[RunTask]:
@@ -100,13 +112,14 @@ def runs(spec: CampaignSpec, scenarios=None) -> list[RunTask]:
     refs = spec.scenario_refs()
     out = []
     seen = set()
+    ctl = spec.controller_ref()
     for i, params in enumerate(samples(spec)):
         for name, ref, sc in zip(spec.scenarios, refs, scenarios):
             for mode in spec.modes:
                 for sole in spec.soles:
-                    rid = run_id(sc, mode, sole, params)
+                    rid = run_id(sc, mode, sole, params, ctl)
                     if rid in seen:  # e.g. a terrain factor on flat ground: the same walk again
                         continue
                     seen.add(rid)
-                    out.append(RunTask(rid, i, name, ref, mode, sole, dict(params)))
+                    out.append(RunTask(rid, i, name, ref, mode, sole, dict(params), ctl))
     return out

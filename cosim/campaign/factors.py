@@ -136,12 +136,15 @@ def parse_set(text: str) -> tuple[str, object]:
     return name, parse_value(name, value.strip())
 
 
-def walk_command(scenario_ref: str, mode: str, sole: str, params: dict, scenario) -> str:
+def walk_command(scenario_ref: str, mode: str, sole: str, params: dict, scenario,
+                 controller: str = "default") -> str:
     """The ``softsole walk`` command line that repeats the run (same seeds, same
-    perturbation; nothing written but the usual run folder)."""
+    perturbation, same controller preset; nothing written but the usual run folder)."""
     args = walk_arguments(params, scenario)
     parts = ["softsole", "walk", "--scenario", scenario_ref, "--mode", mode, "--sole", sole,
              "--seed", str(args["seed"])]
+    if controller != "default":
+        parts += ["--controller", controller]
     if args["terrain_seed"] is not None:
         parts += ["--terrain-seed", str(args["terrain_seed"])]
     for name in NAMES:

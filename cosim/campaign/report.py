@@ -137,7 +137,8 @@ def _summary_section(spec, rows, n_total) -> list[str]:
         f"- design: {design}; factors: "
         + (", ".join(f"`{f.name}` " + (f"levels {list(f.levels)}" if f.levels is not None
                                        else f"range {list(f.range)}") for f in spec.factors) or "none"),
-        f"- scenarios: {', '.join(spec.scenarios)}; modes: {', '.join(spec.modes)}; soles: {', '.join(spec.soles)}",
+        f"- scenarios: {', '.join(spec.scenarios)}; modes: {', '.join(spec.modes)}; soles: {', '.join(spec.soles)}; "
+        f"controller: {spec.controller}",
         f"- runs: {len(rows)} of {n_total} done"
         + ("" if len(rows) == n_total else " (incomplete: rerun the same command to resume)"),
         "- outcomes: " + ", ".join(f"{k} {counts.get(k, 0)}" for k in ("success", "failed", "bad_input", "error")),

@@ -50,7 +50,7 @@ OUTCOMES = {"success": 0, "failed": 1, "bad_input": 2, "error": 3}
 #: columns that depend on where and when a run ran, not on what it computed
 VOLATILE = ("wall_time_s", "rtf", "run_wall_s", "worker", "finished_at")
 VOLATILE_PREFIXES = ("wall_split_s.",)
-_SUMMARY_SKIP = ("scenario", "mode", "sole", "seed", "out_dir", "files")
+_SUMMARY_SKIP = ("scenario", "mode", "sole", "controller", "seed", "out_dir", "files")
 BLAS_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
@@ -82,11 +82,13 @@ def base_row(task: dict, scenario) -> dict:
     """The identity part of a run's row: ids, scenario, mode, sole, factor values,
     the reproducing command."""
     row = {"run_id": task["run_id"], "campaign": task["campaign"], "sample": task["sample"],
-           "scenario": scenario.name, "mode": task["mode"], "sole": task["sole"], "code": task.get("code", "")}
+           "scenario": scenario.name, "mode": task["mode"], "sole": task["sole"],
+           "controller": task.get("controller", "default"), "code": task.get("code", "")}
     for name in task["factor_names"]:
         row[name] = task["params"].get(name)
     row["command"] = task.get("command") or fx.walk_command(
-        _display_ref(task["scenario_ref"]), task["mode"], task["sole"], task["params"], scenario)
+        _display_ref(task["scenario_ref"]), task["mode"], task["sole"], task["params"], scenario,
+        task.get("controller", "default"))
     return row
 
 
@@ -104,7 +106,8 @@ def execute_run(task: dict, scenario) -> dict:
 
             args = fx.walk_arguments(task["params"], scenario)
             res = run_scenario(scenario, mode=task["mode"], sole=task["sole"], out_dir=None,
-                               progress=False, plots=False, **args)
+                               progress=False, plots=False, controller=task.get("controller", "default"),
+                               **args)
         summary = res.summary()
         for k, v in summary.items():
             if k not in _SUMMARY_SKIP and k not in row:  # a factor column keeps the sample's value
@@ -193,7 +196,8 @@ def _task_dict(spec: CampaignSpec, t: design_mod.RunTask, scenario, code: str = 
     d["factor_names"] = [f.name for f in spec.factors]
     d["code"] = code  # the submitting checkout's version, recorded in the row
     # the command as the user can type it here (a worker elsewhere has another folder)
-    d["command"] = fx.walk_command(_display_ref(t.scenario_ref), t.mode, t.sole, t.params, scenario)
+    d["command"] = fx.walk_command(_display_ref(t.scenario_ref), t.mode, t.sole, t.params, scenario,
+                                   _display_ref(t.controller) if t.controller.endswith(".toml") else t.controller)
     return d
 
 

@@ -9,6 +9,8 @@ A campaign is a TOML file (shipped ones in ``data/campaigns/``, or any path)::
     # scenarios = ["paper_flat", "paper_gravel"]
     modes = ["closed_loop"]            # controller modes, compared on the same samples
     soles = ["bed"]                    # simulated soles (bed, rigid, ffrf)
+    controller = "default"             # controller preset (default, paper) or a .toml
+                                       # configuration (relative to this file)
     design = "lhs"                     # "grid": every combination of the levels;
                                        # "lhs": a Latin hypercube (scipy.stats.qmc)
     samples = 100                      # lhs: number of samples (grid: not allowed)
@@ -21,7 +23,9 @@ A campaign is a TOML file (shipped ones in ``data/campaigns/``, or any path)::
 A factor has ``levels = [...]`` (any design) or ``range = [lo, hi]`` with
 ``lo < hi`` (lhs only; ``integer = true`` draws integers in [lo, hi]; integer
 factors such as the seeds are always drawn as integers). Every run is one sample
-× one scenario × one mode × one sole.
+× one scenario × one mode × one sole, with the campaign's one controller preset (two
+campaigns that differ only in ``controller`` run the same samples, so their tables
+compare the presets run for run).
 
 Every mistake raises a one-line ``ValueError`` naming the file, the key and what is
 allowed: an unknown key or factor, a reversed range, a value out of the factor's
@@ -46,8 +50,8 @@ CAMPAIGN_DIR = Path(__file__).resolve().parents[2] / "data" / "campaigns"
 DESIGNS = ("grid", "lhs")
 #: larger campaigns are refused (a typo in a grid should not mean a year of walks)
 MAX_RUNS = 100_000
-_TOP_KEYS = ("name", "description", "scenario", "scenarios", "modes", "soles", "design", "samples",
-             "seed", "factors")
+_TOP_KEYS = ("name", "description", "scenario", "scenarios", "modes", "soles", "controller", "design",
+             "samples", "seed", "factors")
 _FACTOR_KEYS = ("levels", "range", "integer")
 
 
@@ -80,11 +84,20 @@ class CampaignSpec:
     seed: int
     factors: tuple  # of FactorSpec, in file order
     path: Path | None = field(default=None, compare=False)
+    controller: str = "default"  # a preset name, or a .toml path as written
 
     def scenario_refs(self) -> list[str]:
         """Each scenario as ``load_scenario`` finds it: a shipped name, or a path
         (relative paths are relative to the spec's folder)."""
         return [resolve_scenario_ref(s, self.path) for s in self.scenarios]
+
+    def controller_ref(self) -> str:
+        """The controller as ``walking_control.config.controller_preset`` takes it: a
+        preset name as it is, a path relative to the spec's folder."""
+        c = self.controller
+        if c.endswith(".toml") and self.path is not None and not Path(c).is_absolute():
+            return str((Path(self.path).parent / c).resolve())
+        return c
 
     def load_scenarios(self) -> list:
         """The ``cosim.scenario.Scenario`` objects, in order."""
@@ -102,7 +115,8 @@ class CampaignSpec:
     def to_dict(self) -> dict:
         """The spec as a TOML-ready dict (what a copy of the file would say)."""
         d = {"name": self.name, "description": self.description, "scenarios": list(self.scenarios),
-             "modes": list(self.modes), "soles": list(self.soles), "design": self.design}
+             "modes": list(self.modes), "soles": list(self.soles), "controller": self.controller,
+             "design": self.design}
         if self.design == "lhs":
             d["samples"] = self.samples
             d["seed"] = self.seed
@@ -241,6 +255,9 @@ def spec_from_dict(data: dict, path: Path | None = None) -> CampaignSpec:
     scenarios = _str_list(where, key, data[key])
     modes = _str_list(where, "modes", data.get("modes", ["closed_loop"]), MODES)
     soles = _str_list(where, "soles", data.get("soles", ["bed"]), SOLE_KINDS)
+    controller = data.get("controller", "default")
+    if not isinstance(controller, str) or not controller:
+        raise ValueError(f"{where}: controller must be a preset name or a .toml file, got {controller!r}")
     design = data.get("design")
     if design not in DESIGNS:
         raise ValueError(f"{where}: design = {design!r} is invalid; allowed: {', '.join(DESIGNS)}")
@@ -263,7 +280,13 @@ def spec_from_dict(data: dict, path: Path | None = None) -> CampaignSpec:
                 raise ValueError(f"{where}: [factors] {f.name}: a grid needs levels = [...], not a range")
     spec = CampaignSpec(name=name, description=description, scenarios=scenarios, modes=modes,
                         soles=soles, design=design, samples=samples, seed=seed, factors=factors,
-                        path=Path(path) if path is not None else None)
+                        path=Path(path) if path is not None else None, controller=controller)
+    from walking_control.config import controller_preset
+
+    try:
+        controller_preset(spec.controller_ref())
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from None
     _check_against_scenarios(spec, where)
     n = n_runs(spec)
     if n > MAX_RUNS:
