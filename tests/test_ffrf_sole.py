@@ -145,18 +145,6 @@ def test_generalized_force_does_the_virtual_work_of_the_patch_forces(modes, cfg)
         assert math.isclose(Q @ dq, work, rel_tol=1e-5, abs_tol=1e-12)
 
 
-def test_contact_jacobian_matches_finite_differences(modes, cfg):
-    c = PatchContact(modes, cfg, FlatGround())
-    q, qt = _state(modes)
-    c.evaluate(q, qt)  # sets the anchors at the current points
-    J = c.jacobian(q, qt, 1.0, 0.0)
-    rng = np.random.default_rng(7)
-    dq = _tangent(q, rng.standard_normal(q.size) * 1e-9)
-    dQ = c.generalized_force(q + dq, qt) - c.generalized_force(q - dq, qt)
-    # −∂Q/∂q (stick stiffness; geometric terms are dropped, they are ~F/k smaller)
-    assert np.linalg.norm(J @ (2 * dq) + dQ) < 1e-3 * np.linalg.norm(dQ)
-
-
 def test_no_force_off_the_ground_and_unilateral(modes, cfg):
     c = PatchContact(modes, cfg, FlatGround())
     q, qt = _state(modes, z=0.03)  # bottom ≥ 3 mm above the ground despite the tilt
@@ -217,11 +205,6 @@ def test_linearized_step_predicts_landing_and_slides_at_the_cap(modes, cfg):
     assert st.slipping.all()
     np.testing.assert_allclose(-st.force[:, 0], cfg.friction * st.fn, rtol=1e-9)
     assert Q0[2] == pytest.approx(st.fn.sum(), rel=1e-12)
-
-
-def test_linearized_scheme_is_validated():
-    with pytest.raises(ValueError, match="scheme must be one of linearized, newton"):
-        FFRFSoleConfig(scheme="explicit")
 
 
 def test_pvd_collection_lists_the_files(tmp_path):

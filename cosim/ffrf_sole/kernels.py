@@ -1,0 +1,211 @@
+"""The per-step patch-contact work, compiled with numba (a declared dependency).
+
+:func:`linearize_patches` does, for every patch of one sole, what
+:meth:`cosim.ffrf_sole.contact.PatchContact.linearize` describes: the optional
+anchor update of the stick-anchor law, the step's active set and stick/slip, the
+patch force at the step start and its tangent stiffness, and the generalized force
+on the sole's coordinates [p, e, η]. For the stiffness ``K = Σ_p B̄_pᵀ K_l,p B̄_p``
+(B̄_p = [Rᵀ, −r̃_p G, Φ̄_p] the patch-point Jacobian in the sole frame, K_l,p the
+patch stiffness in the sole frame) it returns the frame columns of B̄ and of
+K_l B̄ and K_lᵀ B̄; the caller forms the products with BLAS and the modal block from
+cached patch Gram matrices (:class:`cosim.ffrf_sole.contact.PatchContact`).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+#: Penetration over which the nonlinear law fades its normal damping in, m (the
+#: reference law of ``PatchContact.evaluate`` and the anchor update).
+DAMPING_RAMP = 2e-6
+
+
+def _patch_kinematics(q, q_t, C, P2):
+    """(R, G, r, x, v) of the patch points for sole coordinates q = [p, e, η] and
+    rates q_t: rotation R(e), G_local(e), points in the sole frame r = c + Φ̄ η
+    (np, 3), in the world x = p + R r, and their velocities v = ṗ + R (ω × r + Φ̄ η̇)
+    with ω = G ė (sole frame)."""
+    npch = C.shape[0]
+    m = P2.shape[1]
+    e0, e1, e2, e3 = q[3], q[4], q[5], q[6]
+    R = np.empty((3, 3))
+    R[0, 0] = 1 - 2 * (e2 * e2 + e3 * e3)
+    R[0, 1] = 2 * (e1 * e2 - e0 * e3)
+    R[0, 2] = 2 * (e1 * e3 + e0 * e2)
+    R[1, 0] = 2 * (e1 * e2 + e0 * e3)
+    R[1, 1] = 1 - 2 * (e1 * e1 + e3 * e3)
+    R[1, 2] = 2 * (e2 * e3 - e0 * e1)
+    R[2, 0] = 2 * (e1 * e3 - e0 * e2)
+    R[2, 1] = 2 * (e2 * e3 + e0 * e1)
+    R[2, 2] = 1 - 2 * (e1 * e1 + e2 * e2)
+    G = np.empty((3, 4))
+    G[0, 0], G[0, 1], G[0, 2], G[0, 3] = -2 * e1, 2 * e0, 2 * e3, -2 * e2
+    G[1, 0], G[1, 1], G[1, 2], G[1, 3] = -2 * e2, -2 * e3, 2 * e0, 2 * e1
+    G[2, 0], G[2, 1], G[2, 2], G[2, 3] = -2 * e3, 2 * e2, -2 * e1, 2 * e0
+    w = np.zeros(3)
+    for i in range(3):
+        for j in range(4):
+            w[i] += G[i, j] * q_t[3 + j]
+    u = P2 @ q[7:]
+    ut = P2 @ q_t[7:]
+    r = np.empty((npch, 3))
+    x = np.empty((npch, 3))
+    v = np.empty((npch, 3))
+    loc = np.empty(3)
+    for p in range(npch):
+        for i in range(3):
+            r[p, i] = C[p, i] + u[3 * p + i]
+        # local velocity ω × r + Φ̄ η̇
+        loc[0] = w[1] * r[p, 2] - w[2] * r[p, 1] + ut[3 * p]
+        loc[1] = w[2] * r[p, 0] - w[0] * r[p, 2] + ut[3 * p + 1]
+        loc[2] = w[0] * r[p, 1] - w[1] * r[p, 0] + ut[3 * p + 2]
+        for i in range(3):
+            x[p, i] = q[i] + R[i, 0] * r[p, 0] + R[i, 1] * r[p, 1] + R[i, 2] * r[p, 2]
+            v[p, i] = q_t[i] + R[i, 0] * loc[0] + R[i, 1] * loc[1] + R[i, 2] * loc[2]
+    return R, G, r, x, v
+
+
+def _linearize_patches(R, G, r, x, v, h, n, anchor, kn, kt, dn, dt, mu, step, ramp_len, P2,
+                       update_anchors):
+    npch = x.shape[0]
+    m = P2.shape[1]
+    nr = 3 + G.shape[1]  # frame columns: translation + rotation parameters
+    pen = np.empty(npch)
+    act = np.zeros(npch, dtype=np.bool_)
+    slip = np.zeros(npch, dtype=np.bool_)
+    f0 = np.zeros((npch, 3))
+    Kp = np.zeros((npch, 3, 3))  # world axes
+    Kl = np.zeros((npch, 3, 3))  # sole frame
+    nl = np.zeros((npch, 3))  # normal in the sole frame
+    dl = np.zeros((npch, 3))  # sliding direction in the sole frame
+    Br = np.zeros((3 * npch, nr))
+    KBr = np.zeros((3 * npch, nr))
+    KtBr = np.zeros((3 * npch, nr))
+    Q0 = np.zeros(nr + m)
+    tau = np.zeros(3)
+    fl = np.zeros(3)
+    rs = np.zeros((3, 3))
+    for p in range(npch):
+        n0, n1, n2 = n[p, 0], n[p, 1], n[p, 2]
+        pp = (h[p] - x[p, 2]) * n2
+        pen[p] = pp
+        vn = v[p, 0] * n0 + v[p, 1] * n1 + v[p, 2] * n2
+        if update_anchors:
+            # the nonlinear law's normal force (damping ramped in) caps the spring
+            if pp > 0.0:
+                ramp = min(max(pp / ramp_len, 0.0), 1.0)
+                fnl = max(kn[p] * pp - ramp * dn[p] * vn, 0.0)
+                s0 = x[p, 0] - anchor[p, 0]
+                s1 = x[p, 1] - anchor[p, 1]
+                s2 = x[p, 2] - anchor[p, 2]
+                sn = s0 * n0 + s1 * n1 + s2 * n2
+                t0, t1, t2 = s0 - sn * n0, s1 - sn * n1, s2 - sn * n2
+                spring = kt[p] * np.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+                lim = mu * fnl
+                if spring > lim:
+                    frac = lim / max(spring, 1e-300)
+                    anchor[p, 0] = x[p, 0] - frac * t0
+                    anchor[p, 1] = x[p, 1] - frac * t1
+                    anchor[p, 2] = x[p, 2] - frac * t2
+            else:
+                anchor[p, 0] = x[p, 0]
+                anchor[p, 1] = x[p, 1]
+                anchor[p, 2] = x[p, 2]
+        fn0 = kn[p] * pp - dn[p] * vn
+        pen_end = pp - vn * step
+        a = (pp > 0.0 and fn0 > 0.0) or (pen_end > 0.0 and kn[p] * pen_end - dn[p] * vn > 0.0)
+        if not a:
+            continue
+        act[p] = True
+        s0 = x[p, 0] - anchor[p, 0]
+        s1 = x[p, 1] - anchor[p, 1]
+        s2 = x[p, 2] - anchor[p, 2]
+        sn = s0 * n0 + s1 * n1 + s2 * n2
+        w0 = v[p, 0] - vn * n0
+        w1 = v[p, 1] - vn * n1
+        w2 = v[p, 2] - vn * n2
+        tr0 = -(kt[p] * (s0 - sn * n0) + dt[p] * w0)
+        tr1 = -(kt[p] * (s1 - sn * n1) + dt[p] * w1)
+        tr2 = -(kt[p] * (s2 - sn * n2) + dt[p] * w2)
+        mag = np.sqrt(tr0 * tr0 + tr1 * tr1 + tr2 * tr2)
+        sl = mag > mu * max(fn0, 0.0)
+        slip[p] = sl
+        inv = 1.0 / max(mag, 1e-300)
+        d0, d1, d2 = tr0 * inv, tr1 * inv, tr2 * inv
+        if sl:
+            f0[p, 0] = fn0 * n0 + mu * fn0 * d0
+            f0[p, 1] = fn0 * n1 + mu * fn0 * d1
+            f0[p, 2] = fn0 * n2 + mu * fn0 * d2
+        else:
+            f0[p, 0] = fn0 * n0 + tr0
+            f0[p, 1] = fn0 * n1 + tr1
+            f0[p, 2] = fn0 * n2 + tr2
+        nv = (n0, n1, n2)
+        dv = (d0, d1, d2)
+        for i in range(3):
+            for j in range(3):
+                nn = nv[i] * nv[j]
+                k = kn[p] * nn + kt[p] * ((1.0 if i == j else 0.0) - nn)
+                if sl:
+                    k += mu * kn[p] * dv[i] * nv[j]
+                Kp[p, i, j] = k
+        # sole-frame normal, sliding direction and stiffness K_l = Rᵀ K_p R
+        for i in range(3):
+            nl[p, i] = R[0, i] * n0 + R[1, i] * n1 + R[2, i] * n2
+            dl[p, i] = R[0, i] * d0 + R[1, i] * d1 + R[2, i] * d2
+        for i in range(3):
+            for j in range(3):
+                nn = nl[p, i] * nl[p, j]
+                k = kn[p] * nn + kt[p] * ((1.0 if i == j else 0.0) - nn)
+                if sl:
+                    k += mu * kn[p] * dl[p, i] * nl[p, j]
+                Kl[p, i, j] = k
+        # generalized force: Σ B̄_pᵀ Rᵀ f_p
+        fx, fy, fz = f0[p, 0], f0[p, 1], f0[p, 2]
+        Q0[0] += fx
+        Q0[1] += fy
+        Q0[2] += fz
+        for i in range(3):
+            fl[i] = R[0, i] * fx + R[1, i] * fy + R[2, i] * fz
+        r0, r1, r2 = r[p, 0], r[p, 1], r[p, 2]
+        tau[0] += r1 * fl[2] - r2 * fl[1]
+        tau[1] += r2 * fl[0] - r0 * fl[2]
+        tau[2] += r0 * fl[1] - r1 * fl[0]
+        for i in range(3):
+            row = 3 * p + i
+            for j in range(m):
+                Q0[nr + j] += P2[row, j] * fl[i]
+        # frame columns of B̄_p = [Rᵀ, −r̃ G] and of K_l B̄_p, K_lᵀ B̄_p
+        rs[0, 1], rs[0, 2] = -r2, r1
+        rs[1, 0], rs[1, 2] = r2, -r0
+        rs[2, 0], rs[2, 1] = -r1, r0
+        for i in range(3):
+            bi = 3 * p + i
+            for j in range(3):
+                Br[bi, j] = R[j, i]
+            for j in range(nr - 3):
+                s = 0.0
+                for l in range(3):
+                    s -= rs[i, l] * G[l, j]
+                Br[bi, 3 + j] = s
+        for i in range(3):
+            for j in range(nr):
+                a0 = 0.0
+                a1 = 0.0
+                for l in range(3):
+                    a0 += Kl[p, i, l] * Br[3 * p + l, j]
+                    a1 += Kl[p, l, i] * Br[3 * p + l, j]
+                KBr[3 * p + i, j] = a0
+                KtBr[3 * p + i, j] = a1
+    for j in range(nr - 3):
+        Q0[3 + j] = G[0, j] * tau[0] + G[1, j] * tau[1] + G[2, j] * tau[2]
+    return Q0, f0, Kp, Kl, nl, dl, pen, act, slip, Br, KBr, KtBr
+
+
+try:
+    import numba as _numba
+
+    linearize_patches = _numba.njit(cache=True)(_linearize_patches)
+    patch_kinematics = _numba.njit(cache=True)(_patch_kinematics)
+except Exception:  # pragma: no cover - numba is a declared dependency
+    linearize_patches = _linearize_patches
+    patch_kinematics = _patch_kinematics

@@ -1,0 +1,126 @@
+"""The modal sole (``--sole modal``): the FEM foam as a rigid body plus linear modal
+coordinates — the same mode basis, mass, inertia and patch contact as the exact FFRF
+body (:mod:`cosim.ffrf_sole.body`), without the FFRF inertial coupling.
+
+Model. The sole frame is an Exudyn rigid body (``NodeRigidBodyEP`` +
+``ObjectRigidBody``) with the undeformed foam's mass m, centre of mass χ and inertia
+J̄ about the frame origin, all from the FEM's consistent mass matrix
+(:meth:`~cosim.ffrf_sole.modes.SoleModes.rigid_mass_properties`, the integrals the
+FFRF body uses), and gravity on it. The modal coordinates η (``NodeGenericODE2``)
+obey, in the sole frame,
+
+    η̈ + c_s Ω² η̇ + Ω² η = Φ̄ᵀ Rᵀ f_contact + Ψᵀ Rᵀ g,
+
+M_ηη = I, K = Ω² = diag(ω²), D = c_s K (as in the FFRF body), loaded by the same
+patch forces through the same patch modes Φ̄ and by gravity (Ψ = Nᵀ M Φ, N the unit
+rigid translations; evaluated with the step-start rotation R). The constant M, K, D
+sit in the contact ``ObjectGenericODE2`` beside the step's linearized contact.
+
+What the FFRF equations have and this model drops (Zwölfer & Gerstmayr's nodal
+FFRF with modal reduction; node positions x̄ + Φ η in the frame, ω the frame's
+angular velocity, u = Φ η):
+
+1. the inertial coupling of frame and modes: in the η equations the modal load of
+   the frame's acceleration field, Φᵀ M [Rᵀ p̈ + ω̇ × (x̄ + u)] (the translational
+   part −Ψᵀ Rᵀ p̈ and the rotational part −(M_θη)ᵀ ω̇), and its reaction on the frame,
+   R Ψ η̈ and M_θη η̈ in the force and moment equations;
+2. the quadratic velocity terms on the modes: Φᵀ M [ω × (ω × (x̄ + u)) + 2 ω × u̇]
+   (centrifugal and Coriolis), and their counterparts on the frame;
+3. the deformation dependence of the frame's inertia: the first moment m χ + Ψ η and
+   the inertia tensor J(η) (J̄ + O(η) + O(η²)), and with them gravity's moment on
+   the deformed foam.
+
+Why they are small: every dropped term is an inertial force of the 0.12 kg foam
+(m ≈ 0.3 % of a foot's 39 kg · g / 2 load / g), driven by the foot's motion
+(accelerations of a few m/s², angular rates of a few rad/s) or by the deformation
+(u ≲ 0.5 mm against the 0.22 m sole), while the modes are loaded by the contact's
+~190 N per foot. Measured along a walk (``python -m cosim.ffrf_sole.dropped_terms``,
+``data/results/modal_dropped_terms.json``: the exact FFRF body's residual, evaluated
+by Exudyn at the modal sole's state and accelerations, minus the modal model's):
+see that file and :mod:`cosim.ffrf_sole.dropped_terms` for the numbers.
+
+Cost: the rigid body has a cheap Jacobian and the modal block is constant, so the
+Newton Jacobian costs what the robot's costs (no numerical differentiation of an
+FFRF body: ~34 ms per sole at 93 modes).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from cosim.ffrf_sole.base import FlexibleSole
+from cosim.ffrf_sole.config import GRAVITY
+from cosim.ffrf_sole.kinematics import ep_rotation
+
+
+class ModalSole(FlexibleSole):
+    """One sole as a rigid body plus linear modal coordinates, with the patch contact
+    of :mod:`cosim.ffrf_sole.contact` (model: the module docstring; usage:
+    :class:`cosim.ffrf_sole.base.FlexibleSole`)."""
+
+    kind = "modal"
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        m = self.modes
+        self._psi = m.translation_participation()  # (3, m)
+        self.gravity = np.zeros(3)
+
+    # ------------------------------------------------------------- building
+    def add_to(self, mbs, position, rotation=None, gravity=(0.0, 0.0, -GRAVITY), ground_shift: float = 0.0):
+        """Add the sole with its own rigid body, frame (top-face centre) at ``position``
+        (world, m) and orientation ``rotation`` (3×3, default identity);
+        ``ground_shift`` (m) is added to the terrain height. Returns the rigid-node
+        marker (``MarkerNodeRigid``) to :meth:`attach` the foot to."""
+        import exudyn.itemInterface as eii
+        from exudyn.rigidBodyUtilities import RotationMatrix2EulerParameters
+
+        position, R0 = self._check_pose(position, rotation)
+        mass, com, J = self.modes.rigid_mass_properties()
+        ep0 = np.asarray(RotationMatrix2EulerParameters(R0), float)
+        self.node_rigid = mbs.AddNode(eii.NodeRigidBodyEP(
+            name=f"{self.name}_frame", referenceCoordinates=list(position) + list(ep0),
+            visualization=eii.VNodeRigidBodyEP(show=False)))
+        inertia6 = [J[0, 0], J[1, 1], J[2, 2], J[1, 2], J[0, 2], J[0, 1]]
+        self.body = mbs.AddObject(eii.ObjectRigidBody(
+            name=f"{self.name}_body", nodeNumber=self.node_rigid, physicsMass=mass,
+            physicsInertia=[float(v) for v in inertia6], physicsCenterOfMass=[float(v) for v in com],
+            visualization=eii.VObjectRigidBody(show=False)))
+        self.gravity = np.asarray(gravity, float)
+        if self.gravity @ self.gravity != 0.0:
+            mk = mbs.AddMarker(eii.MarkerBodyMass(bodyNumber=self.body))
+            mbs.AddLoad(eii.LoadMassProportional(markerNumber=mk, loadVector=list(self.gravity)))
+        self._add_modes(mbs)
+        self._add_contact_object(mbs, np.zeros(7 + self.modes.n_modes), ground_shift)
+        return self.marker
+
+    def _add_modes(self, mbs) -> None:
+        """The modal node and its constant M = I, K = Ω², D = c_s Ω² (sparse, diagonal:
+        Exudyn's numerical Jacobian of it is m cheap evaluations)."""
+        import exudyn as exu
+        import exudyn.itemInterface as eii
+
+        m = self.modes
+        nm = m.n_modes
+        self.node_modal = mbs.AddNode(eii.NodeGenericODE2(
+            name=f"{self.name}_modes", referenceCoordinates=[0.0] * nm, initialCoordinates=[0.0] * nm,
+            initialCoordinates_t=[0.0] * nm, numberOfODE2Coordinates=nm))
+
+        def diag(values):
+            mc = exu.MatrixContainer()
+            mc.SetWithSparseMatrix([[i, i, float(v)] for i, v in enumerate(values)], nm, nm,
+                                   useDenseMatrix=False)
+            return mc
+
+        w2 = np.asarray(m.omega2, float)
+        self.modal_object = mbs.AddObject(eii.ObjectGenericODE2(
+            name=f"{self.name}_modal", nodeNumbers=[self.node_modal], massMatrix=diag(np.ones(nm)),
+            stiffnessMatrix=diag(w2), dampingMatrix=diag(self.cfg.stiffness_damping * w2),
+            visualization=eii.VObjectGenericODE2(show=False)))
+
+    # ------------------------------------------------------------ per step
+    def _extra_force(self, q) -> np.ndarray:
+        """Gravity on the modes, Ψᵀ Rᵀ g, with the step-start rotation."""
+        f = np.zeros(7 + self.modes.n_modes)
+        if self.gravity @ self.gravity != 0.0:
+            f[7:] = self._psi.T @ (ep_rotation(q[3:7]).T @ self.gravity)
+        return f
