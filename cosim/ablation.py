@@ -123,7 +123,7 @@ def run_ablation(out_dir, scenarios=DEFAULT_SCENARIOS, modes=MODES, soles=("bed"
             for mode in modes:
                 res = run_scenario(sc, mode=mode, sole=sole, seed=seed,
                                    out_dir=out / f"{sc.name}-{mode}-{sole}", progress=progress, plots=plots,
-                                   ffrf_patches=ffrf_patches if sole == "ffrf" else None)
+                                   ffrf_patches=ffrf_patches if sole in ("ffrf", "modal") else None)
                 row = ablation_row(res.summary())
                 rows.append(row)
                 if echo is not None:

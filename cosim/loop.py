@@ -181,9 +181,9 @@ def run_scenario(
 
     ``sole`` defaults to the scenario's sole; ``seed`` seeds the sensor noise
     (the terrain has its own seed in the scenario file). ``vtk_every`` > 0 (with
-    ``sole="ffrf"`` and an ``out_dir``): write the deformed soles every that many
+    ``sole="ffrf"`` or ``"modal"`` and an ``out_dir``): write the deformed soles every that many
     ticks to ``<out_dir>/vtk/`` (``<foot>_sole_<tick>.vtu`` and ``soles.pvd``, which
-    ParaView plays as a time series). ``ffrf_patches`` (px, py): the FFRF sole's
+    ParaView plays as a time series). ``ffrf_patches`` (px, py): the flexible sole's
     contact-patch grid (see ``cosim.simulation.Simulation``).
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
@@ -197,9 +197,9 @@ def run_scenario(
     seed = int(seed)
     if isinstance(vtk_every, bool) or not isinstance(vtk_every, (int, np.integer)) or vtk_every < 0:
         raise ValueError(f"vtk_every {vtk_every!r} is invalid; allowed: an integer >= 0 (ticks)")
-    if vtk_every and (sole != "ffrf" or out_dir is None):
-        raise ValueError("vtk_every needs sole='ffrf' (only the FFRF sole has a deforming mesh) "
-                         "and an out_dir to write to")
+    if vtk_every and (sole not in ("ffrf", "modal") or out_dir is None):
+        raise ValueError("vtk_every needs sole='ffrf' or 'modal' (only the flexible soles have a "
+                         "deforming mesh) and an out_dir to write to")
     vtk_dir = Path(out_dir) / "vtk" if vtk_every else None
     vtk_entries = []
     vtk_time = 0.0

@@ -34,7 +34,7 @@ file, the ``[section] key`` and what is allowed. Schema (units in brackets)::
     # (see TERRAIN_KEYS for the keys of each kind)
 
     [sole]
-    kind = "bed" | "rigid" | "ffrf"    # default simulated sole (``--sole`` overrides)
+    kind = "bed" | "rigid" | "ffrf" | "modal"  # default simulated sole (``--sole`` overrides)
     model = "default"                  # "default" = SoleModel.default(), or a JSON path
 
     [noise]
@@ -81,7 +81,7 @@ SCENARIO_DIR = Path(__file__).resolve().parents[1] / "data" / "scenarios"
 #: Controller modes (walking_control.controller.Controller ``mode``).
 MODES = ("closed_loop", "open_loop", "rigid")
 #: Simulated sole kinds (cosim.simulation.Simulation ``sole``).
-SOLE_KINDS = ("bed", "rigid", "ffrf")
+SOLE_KINDS = ("bed", "rigid", "ffrf", "modal")
 TERRAIN_KINDS = ("flat", "gravel", "plank_to_gravel")
 NOISE_PRESETS = ("default", "none")
 

@@ -1,6 +1,6 @@
 """The co-simulated robot: Exudyn physics + soles + terrain + sensors, one class.
 
-``Simulation(sole="bed"|"rigid"|"ffrf", terrain="flat"|<sole_fem.ground object>, ...)``;
+``Simulation(sole="bed"|"rigid"|"ffrf"|"modal", terrain="flat"|<sole_fem.ground object>, ...)``;
 ``reset(q_joints)`` places the robot; then, every control tick,
 ``read_sensors()`` -> controller -> ``advance(q_cmd, 0.005)``. ``ground_truth()``
 is for metrics and logs only — the controller sees nothing but ``SensorReadings``.
@@ -51,7 +51,9 @@ Physics
   unloaded foam just touching the terrain. The F/T sensors and ground truth use the
   soles' contact wrenches; ``write_sole_vtk`` writes the deformed meshes. Measured:
   ``paper_flat`` and ``paper_gravel`` walk in closed loop, RTF ~0.04–0.05 (see
-  ``cosim.ffrf_sole`` for where the time goes). BLAS is held to one thread while the
+  ``cosim.ffrf_sole`` for where the time goes). ``sole="modal"``: the same with
+  ``cosim.ffrf_sole.ModalSole`` (rigid body + linear modal coordinates, same modes
+  and contact, no FFRF inertial coupling; several times faster). BLAS is held to one thread while the
   FFRF soles run (threadpoolctl). Adaptive steps are not reduced below
   ``FFRF_MIN_STEP``: a run whose Newton fails stops with an error.
 
@@ -92,6 +94,10 @@ NEWTON_RELATIVE_TOLERANCE = 1e-4  # measured: COM within 0.2 µm, forces within 
 NEWTON_ABSOLUTE_TOLERANCE = 1e-7
 #: smallest adaptive step with the FFRF soles, s (below it the run stops with an error)
 FFRF_MIN_STEP = 1.0e-4
+#: the flexible soles (cosim.ffrf_sole): the exact FFRF body and the modal sole
+FLEXIBLE_SOLES = ("ffrf", "modal")
+#: steps after which a contact swap of the Newton matrix recomputes it in full
+SWAP_MAX_AGE = 100
 FEET = ("right", "left")
 SOLE_FRAMES = ("r_sole", "l_sole")
 FT_FRAMES = ("r_ankle_ft", "l_ankle_ft")
@@ -209,8 +215,9 @@ class Simulation:
     """The simulated HRP-4-class robot on soft (``bed``) or rigid soles.
 
     Args:
-        sole: a key of ``cosim.soles.SOLE_BUILDERS`` ("bed", "rigid") or "ffrf" (the
-            FFRF foam body; any terrain).
+        sole: a key of ``cosim.soles.SOLE_BUILDERS`` ("bed", "rigid"), "ffrf" (the
+            FFRF foam body) or "modal" (rigid body + modal coordinates); both on any
+            terrain.
         terrain: "flat" or a ``sole_fem.ground`` object (or a ``cosim.terrain``
             height field).
         sole_model: ``sole_fem.model.SoleModel`` for the bed's calibration (default
@@ -226,7 +233,7 @@ class Simulation:
             servo's current position reference and the controller does not see
             the joints' static deflection under load — one source of the static
             COM bias the paper's observer shows.
-        ffrf_patches: (px, py) contact patches of the FFRF sole (default 12 x 7, at
+        ffrf_patches: (px, py) contact patches of the flexible sole (default 12 x 7, at
             18.7 x 18.6 mm no coarser than the gravel's stones; 93 modes). Coarser
             grids are allowed on flat ground only: 8 x 5 (49 modes) is within 5 % of
             the full FEM in compression and tilt and ~3x faster.
@@ -237,8 +244,8 @@ class Simulation:
                  noise: SensorNoise | None = None, seed: int = 0,
                  step_size: float | None = None, servo_gains: ServoGains | None = None,
                  settle_time: float = 1.5, encoders: str = "link", ffrf_patches=None):
-        if sole not in SOLE_BUILDERS and sole != "ffrf":
-            allowed = ", ".join(sorted(SOLE_BUILDERS) + ["ffrf"])
+        if sole not in SOLE_BUILDERS and sole not in FLEXIBLE_SOLES:
+            allowed = ", ".join(sorted(SOLE_BUILDERS) + list(FLEXIBLE_SOLES))
             raise ValueError(f"sole {sole!r} is unknown; allowed: {allowed}")
         h = DEFAULT_STEP if step_size is None else step_size
         if not (isinstance(h, (int, float)) and np.isfinite(h) and 1e-5 <= h <= 5e-3):
@@ -259,7 +266,7 @@ class Simulation:
         self.robot = ExudynRobot(gains=servo_gains)
         self.terrain = as_height_field(terrain)
         self.ffrf = None
-        if sole == "ffrf":
+        if sole in FLEXIBLE_SOLES:
             from cosim.ffrf_sole import FFRFSoleConfig, build_modes
 
             cfg = FFRFSoleConfig()
@@ -277,10 +284,16 @@ class Simulation:
             self.contact = None
         else:
             if ffrf_patches is not None:
-                raise ValueError(f"ffrf_patches is for sole='ffrf', not {sole!r}")
+                raise ValueError(f"ffrf_patches is for sole='ffrf' or 'modal', not {sole!r}")
             self.sole = build_sole(sole, sole_model=sole_model)
             self.contact = SoleContact(self.sole, self.terrain, n_feet=2, step_size=self.step_size)
         self.ffrf_soles = []
+        #: with the flexible soles, how the Newton matrix is renewed after a contact-set
+        #: change: "swap" (only the contact's share, cosim.ffrf_sole.jacobian: ffrf,
+        #: whose body Exudyn differentiates numerically, ~2.6x faster walking) or
+        #: "exudyn" (recomputed: modal, whose full matrix is cheap; a stale rest costs
+        #: Newton iterations, 3.05 against 2.50 per step)
+        self.newton_jacobian = "swap" if sole == "ffrf" else "exudyn"
         self.sensors = SimulatedSensors(noise, seed)
         self.mass = self.robot.mass
         self.joint_names = list(self.robot.joint_names)
@@ -390,10 +403,12 @@ class Simulation:
         ti.newton.absoluteTolerance = NEWTON_ABSOLUTE_TOLERANCE
         ti.adaptiveStep = True
         if self.ffrf is not None:
-            # the FFRF soles' Newton solve does not converge yet while a foot unloads
-            # (t ≈ 2.26 s of paper_flat: relative error stalls at ~3e-3, the step
-            # shrinks to 3e-5 s and the run crawls); fail there instead of crawling
+            # a flexible-sole run whose Newton fails stops with an error instead of
+            # crawling at tiny steps
             ti.minimumStepSize = FFRF_MIN_STEP
+            # 40 + 2 (7 + m) coordinates in blocks: Exudyn's own dense LU took 7.5 ms per
+            # factorization at m = 93, the sparse LU ~0.9 ms (measured on paper_flat)
+            ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
         ss.solution.file.write = False
         ss.solution.sensors.writePeriod = 1e10
         ss.show.computationTime = False
@@ -401,6 +416,13 @@ class Simulation:
         self.ss = ss
         self.solver = exu.MainSolverImplicitSecondOrder()
         self.solver.InitializeSolver(mbs, ss)
+        self._swap = None
+        if self.ffrf is not None and self.newton_jacobian == "swap":
+            from cosim.ffrf_sole.jacobian import ContactSwapJacobian
+
+            self._swap = ContactSwapJacobian(mbs, self.ffrf_soles, self.ffrf[0].contact_damping,
+                                             max_age=SWAP_MAX_AGE)
+            self.solver.SetUserFunctionComputeNewtonJacobian(mbs, self._swap)
         self._t_exu = 0.0
         self._t_offset = 0.0
         self._cache = None
@@ -414,10 +436,11 @@ class Simulation:
         self.stats = {"steps": 0, "pre_step_s": 0.0, "solver_s": 0.0}
 
     def _add_ffrf_soles(self, mbs, q0: np.ndarray) -> None:
-        """One FFRF sole per foot at the foot's sole frame, bonded to the foot link."""
+        """One flexible sole per foot at the foot's sole frame, bonded to the foot link
+        by a rigid joint (an FFRF body, or the modal sole's own rigid body)."""
         import exudyn.itemInterface as eii
 
-        from cosim.ffrf_sole import FFRFSole
+        from cosim.ffrf_sole import sole_class
 
         r = self.robot
         r.kinematics(q0)
@@ -426,7 +449,7 @@ class Simulation:
         self.ffrf_soles = []
         for k, (foot, frame) in enumerate(zip(FEET, SOLE_FRAMES)):
             M = r.data.oMf[self._sole_fids[k]]
-            sole = FFRFSole(cfg, modes=modes, ground=self.terrain, name=f"{foot}_sole")
+            sole = sole_class(self.sole_kind)(cfg, modes=modes, ground=self.terrain, name=f"{foot}_sole")
             sole.add_to(mbs, np.array(M.translation), np.array(M.rotation))
             fr = frames[frame]
             marker = mbs.AddMarker(eii.MarkerKinematicTreeRigid(
@@ -456,11 +479,11 @@ class Simulation:
     def write_sole_vtk(self, folder, index: int) -> list:
         """Write each FFRF sole's deformed mesh now as ``<folder>/<foot>_sole_<index>.vtu``
         (world coordinates; point data: displacement in the sole frame and in world
-        axes), atomically. Returns the paths. Only with ``sole="ffrf"``."""
+        axes), atomically. Returns the paths. Only with ``sole="ffrf"`` or ``"modal"``."""
         import os
 
         if self.ffrf is None or not self.ffrf_soles:
-            raise ValueError("write_sole_vtk needs sole='ffrf' and a reset() simulation")
+            raise ValueError("write_sole_vtk needs sole='ffrf' or 'modal' and a reset() simulation")
         os.makedirs(folder, exist_ok=True)
         return [sole.write_vtk(os.path.join(os.fspath(folder), f"{foot}_sole_{int(index):06d}.vtu"),
                                self.mbs)
@@ -592,8 +615,17 @@ class Simulation:
         q_ref, dq_ref = self.targets.reference(t - self._t_offset)
         self.robot.servo_step(q, v, q_ref, dq_ref)
         if self.ffrf is not None:  # the soles' contact acts within Newton
+            changed = False
             for sole in self.ffrf_soles:
                 sole.pre_step(mbs, self.step_size)
+                changed |= sole.set_changed
+            if changed:
+                # a new contact set changes K in the soles' soft modal directions: the
+                # modified Newton would converge slowly on the old matrix (~2.5 Newton
+                # iterations per step against ~1.1 with a fresh one)
+                mbs.solverSignalJacobianUpdate = True
+                if self._swap is not None:
+                    self._swap.contact_changed = True
             self.stats["steps"] += 1
             self.stats["pre_step_s"] += time.perf_counter() - c0
             return True

@@ -1,6 +1,6 @@
 """CLI: ``softsole walk``, ``softsole ablation``, ``softsole demo``.
 
-- ``softsole walk --scenario NAME [--mode MODE] [--sole bed|rigid|ffrf] [--seed N]
+- ``softsole walk --scenario NAME [--mode MODE] [--sole bed|rigid|ffrf|modal] [--seed N]
   [--out DIR] [--json]`` co-simulates one scenario (a shipped name or a .toml
   path) and writes into DIR (default ``out/walk/<scenario>-<mode>-<sole>``) the
   log of every signal (``log.npz``, ``log.csv``), the paper's Fig. 8 PNGs,
@@ -54,10 +54,10 @@ def register(subparsers) -> None:
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--ffrf-patches", type=int, nargs=2, default=None, metavar=("PX", "PY"),
-                   help="with --sole ffrf: contact patches along x, y (default 12 7; coarser, "
+                   help="with --sole ffrf or modal: contact patches along x, y (default 12 7; coarser, "
                         "e.g. 8 5, on flat ground only: ~3x faster, within 5 %% of the FEM)")
     p.add_argument("--vtk-every", type=int, default=0, metavar="N",
-                   help="with --sole ffrf: write the deformed soles to <out>/vtk every N ticks "
+                   help="with --sole ffrf or modal: write the deformed soles to <out>/vtk every N ticks "
                         "(5 ms each; soles.pvd plays them in ParaView)")
     p.set_defaults(func=cmd_walk)
 
@@ -69,7 +69,7 @@ def register(subparsers) -> None:
     p.add_argument("--modes", nargs="+", default=list(MODES), choices=MODES, help="controller modes")
     p.add_argument("--soles", nargs="+", default=["bed"], choices=SOLES, help="simulated soles (default bed)")
     p.add_argument("--ffrf-patches", type=int, nargs=2, default=None, metavar=("PX", "PY"),
-                   help="the FFRF sole's contact patches (default 12 7; coarser on flat ground only)")
+                   help="the flexible soles' contact patches (default 12 7; coarser on flat ground only)")
     p.add_argument("--seed", type=_seed, default=0, help="sensor-noise seed (default 0)")
     p.add_argument("--no-plots", action="store_true", help="skip the per-run PNG figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
