@@ -176,6 +176,7 @@ def run_scenario(
     controller_config=None,
     vtk_every: int = 0,
     ffrf_patches=None,
+    on_tick=None,
 ) -> RunResult:
     """Co-simulate one walk (see module docstring) and return its ``RunResult``.
 
@@ -184,7 +185,8 @@ def run_scenario(
     ``sole="ffrf"`` or ``"modal"`` and an ``out_dir``): write the deformed soles every that many
     ticks to ``<out_dir>/vtk/`` (``<foot>_sole_<tick>.vtu`` and ``soles.pvd``, which
     ParaView plays as a time series). ``ffrf_patches`` (px, py): the flexible sole's
-    contact-patch grid (see ``cosim.simulation.Simulation``).
+    contact-patch grid (see ``cosim.simulation.Simulation``). ``on_tick(sim, k)``, if
+    given, is called after every tick's physics (measurements; its time is loop time).
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     if mode not in MODES:
@@ -256,6 +258,8 @@ def run_scenario(
             truth_rows.append(truth_row(gt))
             c4 = clock()
             sim.advance(np.asarray(q_cmd, float), dt)
+            if on_tick is not None:
+                on_tick(sim, k)
             c5 = clock()
             split["sensors"] += c1 - c0
             split["ground_truth"] += c2 - c1 + c4 - c3

@@ -408,7 +408,10 @@ class Simulation:
             ti.minimumStepSize = FFRF_MIN_STEP
             # 40 + 2 (7 + m) coordinates in blocks: Exudyn's own dense LU took 7.5 ms per
             # factorization at m = 93, the sparse LU ~0.9 ms (measured on paper_flat)
-            ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+            if hasattr(ss, "linearSolver"):  # Exudyn >= 1.12 (linearSolverType is deprecated)
+                ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+            else:  # pragma: no cover
+                ss.linearSolverType = exu.LinearSolverType.EigenSparse
         ss.solution.file.write = False
         ss.solution.sensors.writePeriod = 1e10
         ss.show.computationTime = False
@@ -464,16 +467,11 @@ class Simulation:
         from types import SimpleNamespace
 
         W = np.empty((2, 6))
-        cop = np.full((2, 3), np.nan)
+        cop = np.empty((2, 3))
         active = []
         for k, sole in enumerate(self.ffrf_soles):
-            st = sole.contact_state(self.mbs)
-            W[k, 0:3] = st.force.sum(axis=0)
-            W[k, 3:6] = np.cross(st.x - p[k], st.force).sum(axis=0)
-            fn = st.fn * st.active
-            if fn.sum() > 0:
-                cop[k] = (fn @ st.x) / fn.sum()
-            active.append(st.active.copy())
+            W[k], cop[k], act = sole.ground_contact(p[k], self.mbs)
+            active.append(act)
         return SimpleNamespace(wrench=W, cop=cop, active=np.array(active))
 
     def write_sole_vtk(self, folder, index: int) -> list:

@@ -4,12 +4,14 @@ contact hand-over, the bond to the foot, state access and the deformed shape.
 A sole has two Exudyn nodes, the sole frame (``NodeRigidBodyEP``: position and
 Euler parameters, the frame at the centre of the foam's top face) and the modal
 coordinates η (``NodeGenericODE2``), and one ``ObjectGenericODE2`` on both nodes
-that carries the step's linearized contact (and, for the modal sole, the modal
-mass, stiffness and damping). Its ``jacobianUserFunction`` returns only the part of
-the Jacobian that is not in its constant K and D — none, so a zero matrix: Exudyn
-adds K and D itself (returning them would count them twice), and without the user
-function it differentiates the object numerically (2 (7 + m) evaluations of a dense
-(7 + m)² product per Jacobian).
+that carries the step's linearized contact: its K, D and force vector are set at
+the start of every step (:meth:`FlexibleSole.pre_step`). Its
+``jacobianUserFunction`` returns only the part of the Jacobian that is not in its
+K and D — none, so a zero matrix: Exudyn adds K and D itself (returning them would
+count them twice), and without the user function it differentiates the object
+numerically (2 (7 + m) evaluations of a dense (7 + m)² product per Jacobian). Its
+mass matrix is stored sparse (the FFRF body carries its own mass; the modal sole's
+modal mass sits in a separate constant object).
 """
 from __future__ import annotations
 
@@ -190,6 +192,16 @@ class FlexibleSole:
         F = st.force.sum(axis=0)
         tau = cross_rows(st.x - c, st.force).sum(axis=0)
         return np.concatenate([F, tau])
+
+    def ground_contact(self, point, mbs=None) -> tuple:
+        """The ground's action now: wrench [F, τ] (6,) with the moment at ``point``
+        (world axes, N, N·m), the centre of pressure (3,) (NaN when no patch pushes)
+        and the active patches (np,) bool."""
+        from cosim.ffrf_sole.kernels import resultant
+
+        st = self.contact_state(mbs)
+        w, cop = resultant(st.x, st.force, st.fn, st.active, np.asarray(point, float))
+        return w, cop, st.active
 
     def deformed_nodes(self, mbs=None) -> np.ndarray:
         """(n, 3) current world positions of all mesh nodes, m."""

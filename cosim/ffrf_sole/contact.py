@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.ffrf_sole.config import FFRFSoleConfig
-from cosim.ffrf_sole.kernels import DAMPING_RAMP, linearize_patches, patch_kinematics
+from cosim.ffrf_sole.kernels import DAMPING_RAMP, frozen_patch_forces, linearize_patches, patch_kinematics
 from cosim.ffrf_sole.kinematics import cross_rows
 from cosim.ffrf_sole.modes import SoleModes
 
@@ -289,9 +289,6 @@ class PatchContact:
             raise ValueError("no linearized contact yet: call step() first")
         R, G, r, x, v = self.kinematics(q, q_t)
         hgt, n = self.height_normal(x)
-        pen = (hgt - x[:, 2]) * n[:, 2]
-        dx, dv = x - fr["x"], v - fr["v"]
-        f = fr["f"] - np.einsum("pij,pj->pi", fr["K"], dx) - np.einsum("pij,pj->pi", fr["D"], dv)
-        f[~fr["active"]] = 0.0
-        fn = (f * n).sum(axis=1)
+        f, fn, pen = frozen_patch_forces(x, v, np.ascontiguousarray(hgt, dtype=float), n, fr["x"], fr["v"],
+                                         fr["f"], fr["K"], float(self.cfg.contact_damping), fr["active"])
         return ContactState(x, v, n, pen, f, fn, fr["active"].copy(), fr["slipping"].copy())

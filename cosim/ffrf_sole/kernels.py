@@ -201,11 +201,61 @@ def _linearize_patches(R, G, r, x, v, h, n, anchor, kn, kt, dn, dt, mu, step, ra
     return Q0, f0, Kp, Kl, nl, dl, pen, act, slip, Br, KBr, KtBr
 
 
+def _frozen_patch_forces(x, v, h, n, x0, v0, f0, K, c, act):
+    """The linearized step's patch forces at (x, v): f = f0 − K (x − x0) − c K (v − v0)
+    on the active patches (0 elsewhere), their normal parts and the penetrations."""
+    npch = x.shape[0]
+    f = np.zeros((npch, 3))
+    fn = np.zeros(npch)
+    pen = np.empty(npch)
+    for p in range(npch):
+        pen[p] = (h[p] - x[p, 2]) * n[p, 2]
+        if not act[p]:
+            continue
+        for i in range(3):
+            s = f0[p, i]
+            for j in range(3):
+                s -= K[p, i, j] * ((x[p, j] - x0[p, j]) + c * (v[p, j] - v0[p, j]))
+            f[p, i] = s
+        fn[p] = f[p, 0] * n[p, 0] + f[p, 1] * n[p, 1] + f[p, 2] * n[p, 2]
+    return f, fn, pen
+
+
+def _resultant(x, f, fn, act, point):
+    """Wrench [Σ f, Σ (x − point) × f] (6,) and centre of pressure (3,) of the patch
+    forces (normal-force weighted over the active patches; NaN when none pushes)."""
+    w = np.zeros(6)
+    cop = np.zeros(3)
+    total = 0.0
+    for p in range(x.shape[0]):
+        d0, d1, d2 = x[p, 0] - point[0], x[p, 1] - point[1], x[p, 2] - point[2]
+        f0_, f1_, f2_ = f[p, 0], f[p, 1], f[p, 2]
+        w[0] += f0_
+        w[1] += f1_
+        w[2] += f2_
+        w[3] += d1 * f2_ - d2 * f1_
+        w[4] += d2 * f0_ - d0 * f2_
+        w[5] += d0 * f1_ - d1 * f0_
+        if act[p]:
+            total += fn[p]
+            for i in range(3):
+                cop[i] += fn[p] * x[p, i]
+    if total > 0.0:
+        cop /= total
+    else:
+        cop[:] = np.nan
+    return w, cop
+
+
 try:
     import numba as _numba
 
     linearize_patches = _numba.njit(cache=True)(_linearize_patches)
     patch_kinematics = _numba.njit(cache=True)(_patch_kinematics)
+    frozen_patch_forces = _numba.njit(cache=True)(_frozen_patch_forces)
+    resultant = _numba.njit(cache=True)(_resultant)
 except Exception:  # pragma: no cover - numba is a declared dependency
     linearize_patches = _linearize_patches
     patch_kinematics = _patch_kinematics
+    frozen_patch_forces = _frozen_patch_forces
+    resultant = _resultant

@@ -71,24 +71,20 @@ class ModalSole(FlexibleSole):
         (world, m) and orientation ``rotation`` (3×3, default identity);
         ``ground_shift`` (m) is added to the terrain height. Returns the rigid-node
         marker (``MarkerNodeRigid``) to :meth:`attach` the foot to."""
-        import exudyn.itemInterface as eii
-        from exudyn.rigidBodyUtilities import RotationMatrix2EulerParameters
+        import exudyn as exu
+        from exudyn.rigidBodyUtilities import RigidBodyInertia
 
         position, R0 = self._check_pose(position, rotation)
         mass, com, J = self.modes.rigid_mass_properties()
-        ep0 = np.asarray(RotationMatrix2EulerParameters(R0), float)
-        self.node_rigid = mbs.AddNode(eii.NodeRigidBodyEP(
-            name=f"{self.name}_frame", referenceCoordinates=list(position) + list(ep0),
-            visualization=eii.VNodeRigidBodyEP(show=False)))
-        inertia6 = [J[0, 0], J[1, 1], J[2, 2], J[1, 2], J[0, 2], J[0, 1]]
-        self.body = mbs.AddObject(eii.ObjectRigidBody(
-            name=f"{self.name}_body", nodeNumber=self.node_rigid, physicsMass=mass,
-            physicsInertia=[float(v) for v in inertia6], physicsCenterOfMass=[float(v) for v in com],
-            visualization=eii.VObjectRigidBody(show=False)))
         self.gravity = np.asarray(gravity, float)
-        if self.gravity @ self.gravity != 0.0:
-            mk = mbs.AddMarker(eii.MarkerBodyMass(bodyNumber=self.body))
-            mbs.AddLoad(eii.LoadMassProportional(markerNumber=mk, loadVector=list(self.gravity)))
+        # inertia about the reference point (the sole-frame origin), Euler parameters
+        # as the FFRF body's frame node has
+        self.body = mbs.CreateRigidBody(
+            inertia=RigidBodyInertia(mass=mass, inertiaTensor=J, com=com),
+            nodeType=exu.NodeType.RotationEulerParameters, referencePosition=list(position),
+            referenceRotationMatrix=R0.tolist(), gravity=list(self.gravity), name=f"{self.name}_body",
+            show=False)
+        self.node_rigid = int(mbs.GetObject(self.body)["nodeNumber"])
         self._add_modes(mbs)
         self._add_contact_object(mbs, np.zeros(7 + self.modes.n_modes), ground_shift)
         return self.marker
