@@ -15,7 +15,10 @@ def rigs(ffrf_cfg, ffrf_modes):
     out = {}
     for name, load in loads.items():
         for kind in ("ffrf", "modal"):
-            r = SoleRig(ffrf_cfg, modes=ffrf_modes, kind=kind, load=load, ramp=0.1).run(t_end=0.3)
+            # 0.8 s: the block's ~10 Hz rocking on the sole, excited by the ramp, has
+            # decayed below 0.1 % of the load by then
+            r = SoleRig(ffrf_cfg, modes=ffrf_modes, kind=kind, load=load, ramp=0.1).run(t_end=0.8,
+                                                                                      sample_every=20)
             out[name, kind] = (r, r.final(0.05))
     return out
 

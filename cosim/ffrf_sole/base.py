@@ -65,7 +65,7 @@ class FlexibleSole:
             raise ValueError("sole rotation must be a 3x3 rotation matrix")
         return position, R0
 
-    def _add_contact_object(self, mbs, mass_diagonal, ground_shift: float) -> None:
+    def _add_contact_object(self, mbs, mass_diagonal) -> None:
         """The contact ``ObjectGenericODE2`` on [rigid node, modal node] with the
         diagonal mass matrix ``mass_diagonal`` (7 + m,), stored sparse (K, D and the
         force vector are set in every pre_step) and the sole-frame marker."""
@@ -75,7 +75,7 @@ class FlexibleSole:
         m = self.modes
         ref = np.asarray(mbs.GetNodeParameter(self.node_rigid, "referenceCoordinates"), float)
         self.q_ref = np.concatenate([ref, np.zeros(m.n_modes)])
-        self.contact = PatchContact(m, self.cfg, self.ground, ground_shift)
+        self.contact = PatchContact(m, self.cfg, self.ground)
         nq = 7 + m.n_modes
         Z = np.zeros((nq, nq))
         self._zero_jacobian = Z

@@ -24,10 +24,10 @@ class FFRFSole(FlexibleSole):
 
     kind = "ffrf"
 
-    def add_to(self, mbs, position, rotation=None, gravity=(0.0, 0.0, -GRAVITY), ground_shift: float = 0.0):
+    def add_to(self, mbs, position, rotation=None, gravity=(0.0, 0.0, -GRAVITY)):
         """Add the sole with its frame (top-face centre) at ``position`` (world, m) and
-        orientation ``rotation`` (3×3, default identity). ``ground_shift`` (m) is added
-        to the terrain height. Returns the rigid-node marker (``MarkerNodeRigid``)."""
+        orientation ``rotation`` (3×3, default identity). Returns the rigid-node marker
+        (``MarkerNodeRigid``)."""
         from exudyn.FEM import ObjectFFRFreducedOrderInterface
 
         from sole_fem.export import to_fem_interface
@@ -49,5 +49,5 @@ class FFRFSole(FlexibleSole):
         self.node_rigid = cms.nRigidBody
         self.node_modal = cms.nGenericODE2
         self.object = cms.oFFRFreducedOrder
-        self._add_contact_object(mbs, np.zeros(7 + m.n_modes), ground_shift)  # the body has the mass
+        self._add_contact_object(mbs, np.zeros(7 + m.n_modes))  # the body has the mass
         return self.marker

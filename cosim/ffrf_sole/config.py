@@ -30,6 +30,12 @@ class FFRFSoleConfig:
         stiffness_damping: stiffness-proportional (Rayleigh) damping of the modal
             coordinates, s.
         max_pitch: largest allowed patch pitch, m.
+        subsamples: (nx, ny) sub-points per patch: each patch's contact is the
+            integral of its penetration over its area, by the midpoint rule of
+            ``cosim.patch_quadrature`` (default 8 × 8, 2.3 mm apart at 12 × 7
+            patches; the stones are 10–20 mm; on gravel its force, CoP and moment are
+            within 1 % / 1 mm of 16 × 16: ``cosim.ffrf_sole.gravel_convergence``);
+            (1, 1) samples the patch point only.
     """
 
     length: float = 0.224
@@ -47,6 +53,7 @@ class FFRFSoleConfig:
     friction: float = 0.8
     stiffness_damping: float = 2e-3
     max_pitch: float = 0.02
+    subsamples: tuple = (8, 8)
 
     def __post_init__(self):
         for name in ("length", "width", "thickness", "E", "density", "penalty",
@@ -60,7 +67,7 @@ class FFRFSoleConfig:
                 raise ValueError(f"FFRF sole {name} must be a finite number ≥ 0, got {v!r}")
         if not (-1.0 < self.nu < 0.5):
             raise ValueError(f"Poisson's ratio nu must be in (-1, 0.5), got {self.nu!r}")
-        for name, n in (("mesh", 3), ("patches", 2)):
+        for name, n in (("mesh", 3), ("patches", 2), ("subsamples", 2)):
             v = tuple(getattr(self, name))
             if len(v) != n or not all(isinstance(k, (int, np.integer)) and not isinstance(k, bool)
                                       and k >= 1 for k in v):

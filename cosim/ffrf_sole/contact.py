@@ -2,8 +2,19 @@
 
 One contact point per bottom patch: the patch's area-weighted mean bottom point,
 exactly linear in the modal coordinates and dual to the patch's attachment load (so
-a stiff penalty does not lock). Normal: unilateral penalty + damping along the
-terrain normal, pressure-scaled (stiffness per patch ``k_n = c_n · E/H · A_patch``).
+a stiff penalty does not lock). Normal: unilateral penalty + damping, pressure-scaled
+(stiffness per patch ``k_n = c_n · E/H · A_patch``), on the patch's penetration
+*integrated over its area*: the terrain is sampled at ``subsamples`` sub-points of
+the patch (the midpoint rule of ``cosim.patch_quadrature``, default 8 × 8), the
+patch pushes ``k_n Σ w max(0, d_s)`` along the depth-weighted terrain normal, with
+stiffness ``k_n n̄ mᵀ`` (m the depth gradient; see
+:func:`cosim.ffrf_sole.kernels.patch_integrals`), so a stone between patch centres
+is felt and the contact converges as the sampling is refined (with the same Exudyn
+coordinates: ``cosim.ffrf_sole.gravel_convergence``). The force acts at the patch
+point: the basis has one translation per patch, so a pressure gradient inside a
+patch has no coordinate to act on (applied at the sub-points, the stiff penalty
+would lock the patch against tilting). A plane under a whole patch gives the
+one-point law exactly.
 Tangential: an elastic–plastic "stick anchor" (bristle) law — each patch in contact
 is tied to an anchor point on the ground by a tangential spring-damper, the force is
 capped at μ F_n (Coulomb), and after each step the anchor is moved so that the
@@ -35,9 +46,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.ffrf_sole.config import FFRFSoleConfig
-from cosim.ffrf_sole.kernels import DAMPING_RAMP, frozen_patch_forces, linearize_patches, patch_kinematics
+from cosim.ffrf_sole.kernels import (DAMPING_RAMP, frozen_patch_forces, linearize_patches, patch_integrals,
+                                     patch_kinematics)
 from cosim.ffrf_sole.kinematics import cross_rows
 from cosim.ffrf_sole.modes import SoleModes
+from cosim.patch_quadrature import integrate, midpoint_rule
+
+_NO_SAMPLES = (np.zeros((1, 1)), np.zeros((1, 1, 3)))
 
 
 @dataclass
@@ -69,17 +84,19 @@ class PatchContact:
     modal coordinates. A patch point is x = p + R (c + Φ̄ η).
     """
 
-    def __init__(self, modes: SoleModes, cfg: FFRFSoleConfig, ground, ground_shift: float = 0.0):
+    def __init__(self, modes: SoleModes, cfg: FFRFSoleConfig, ground):
         from sole_fem.ground import Ground
 
-        self.height_field = hasattr(ground, "height_normal")  # a cosim.terrain.HeightField
-        if not (isinstance(ground, Ground) or self.height_field):
+        from cosim.terrain import as_height_field
+
+        if not (isinstance(ground, Ground) or hasattr(ground, "height_normal")):
             raise ValueError("ground must be a sole_fem.ground.Ground or a cosim.terrain.HeightField, "
                              f"got {type(ground).__name__}")
+        ground = as_height_field(ground)  # one terrain for the law, its reference and the sensors
+        self.height_field = True
         self.modes = modes
         self.cfg = cfg
         self.ground = ground
-        self.shift = float(ground_shift)
         self.flat = type(ground).__name__ == "FlatGround" or bool(getattr(ground, "flat", False))
         self.z_flat = float(getattr(ground, "z", getattr(ground, "z0", 0.0))) if self.flat else 0.0
         EH = cfg.E / cfg.thickness
@@ -98,23 +115,94 @@ class PatchContact:
         self.n_steps = 0
         self._gram = None  # running Σ k_t Φ̄_pᵀ Φ̄_p over the active patches (_modal_block)
         self._gram_active = None
+        # the patch rules (cosim.patch_quadrature): sub-point offsets (np, S, 2) in the
+        # sole frame from each patch point over its own tributary rectangle
+        self.rules = [midpoint_rule(tuple(sz), cfg.subsamples) for sz in modes.patch_size]
+        self.offsets = np.ascontiguousarray(np.stack([r.offsets for r in self.rules]))
+        self.weights = np.ascontiguousarray(self.rules[0].weights)
+        self.centre = np.argmin((self.offsets ** 2).sum(axis=2), axis=1)  # sub-point nearest each patch point
+        grid = getattr(ground, "z", None)
+        if self.flat:
+            self._terrain = (0, self.z_flat, np.zeros((2, 2)), 0.0, 0.0, 1.0)
+        elif type(ground).__name__ == "GridHeightField" and isinstance(grid, np.ndarray):
+            from scipy.ndimage import maximum_filter
+
+            self._terrain = (1, 0.0, np.ascontiguousarray(grid, dtype=float), float(ground.x0),
+                             float(ground.y0), float(ground.dx))
+            # the grid's maximum over a square of the largest patch's half diagonal
+            # (+ 2 cells) around each node: a bound of the terrain under a patch whose
+            # point is at that node (patch_law skips the patches above it)
+            half = 0.5 * float(np.hypot(*modes.patch_size.max(axis=0)))
+            cells = 2 * int(np.ceil(half / ground.dx)) + 5
+            self._hmax_grid = np.ascontiguousarray(maximum_filter(grid, size=cells, mode="nearest"))
+        else:  # sub-point heights and normals in numpy
+            self._terrain = None
+        self._no_bound = np.full(modes.n_patches, np.inf)
 
     # ------------------------------------------------------------- terrain
     def height_normal(self, x):
         """Terrain height (np,) and unit normal (np, 3) under the points x (np, 3)."""
         if self.flat:
-            h = np.full(len(x), self.z_flat + self.shift)
+            h = np.full(len(x), self.z_flat)
             n = np.zeros((len(x), 3))
             n[:, 2] = 1.0
             return h, n
         if self.height_field:
             h, n = self.ground.height_normal(x[:, 0], x[:, 1])
-            return np.asarray(h) + self.shift, np.ascontiguousarray(np.asarray(n).T)
-        h = self.ground.height(x[:, 0], x[:, 1]) + self.shift
+            return np.asarray(h), np.ascontiguousarray(np.asarray(n).T)
+        h = self.ground.height(x[:, 0], x[:, 1])
         hx, hy = self.ground.gradient(x[:, 0], x[:, 1])
         n = np.column_stack([-hx, -hy, np.ones_like(hx)])
         n /= np.linalg.norm(n, axis=1)[:, None]
         return h, n
+
+    def patch_law(self, x, v, R, step: float = 0.0) -> tuple:
+        """Each patch's contact integrated over its area (compiled; see
+        :func:`cosim.ffrf_sole.kernels.patch_integrals`): (pe, n̄, m, inside) — the
+        effective penetration along n̄ (np,), the force direction (np, 3), the depth
+        gradient m (np, 3; the patch's stiffness is k_n n̄ mᵀ), touching now (np,)."""
+        hmax = self._no_bound
+        if self._terrain is not None:
+            mode, z0, grid, x0, y0, dx = self._terrain
+            hs, ns = _NO_SAMPLES
+            if mode == 1:
+                i = np.clip(np.rint((x[:, 0] - x0) / dx).astype(np.intp), 0, grid.shape[0] - 1)
+                j = np.clip(np.rint((x[:, 1] - y0) / dx).astype(np.intp), 0, grid.shape[1] - 1)
+                hmax = self._hmax_grid[i, j]
+        else:
+            X = self.sub_points(x, R)
+            h, n = self.height_normal(X.reshape(-1, 3))
+            hs = np.ascontiguousarray(h.reshape(X.shape[:2]), dtype=float)
+            ns = np.ascontiguousarray(n.reshape(X.shape))
+            mode, z0, grid, x0, y0, dx = 2, 0.0, np.zeros((2, 2)), 0.0, 0.0, 1.0
+        return patch_integrals(x, v, R, self.offsets, self.weights, self.centre, float(step), mode, z0,
+                               grid, x0, y0, dx, hs, ns, hmax)
+
+    def reference_patch_law(self, x, R) -> tuple:
+        """The same integral as :meth:`patch_law` at step 0 (no landing prediction),
+        in numpy through :func:`cosim.patch_quadrature.integrate` (the patch rules
+        grouped by size): the reference the compiled law is tested against."""
+        npch = len(x)
+        pe, nb, mv, inside = np.empty(npch), np.empty((npch, 3)), np.empty((npch, 3)), np.zeros(npch, bool)
+        sizes = np.round(self.modes.patch_size, 12)
+        for size in np.unique(sizes, axis=0):
+            sel = np.flatnonzero(np.all(sizes == size, axis=1))
+            rule = self.rules[sel[0]]
+            pi = integrate(self.ground, x[sel], R, rule)
+            for j, p in enumerate(sel):
+                if pi.depth[j] > 0:
+                    n = pi.force_dir[j] / np.linalg.norm(pi.force_dir[j])
+                    touch = pi.d[j] > 0
+                    mv[p] = rule.weights[touch] @ pi.normals[j][touch]
+                    pe[p], nb[p], inside[p] = pi.depth[j] / (mv[p] @ n), n, True
+                else:
+                    k = self.centre[p]
+                    pe[p], nb[p], mv[p] = pi.d[j, k], pi.normals[j, k], pi.normals[j, k]
+        return pe, nb, mv, inside
+
+    def sub_points(self, x, R) -> np.ndarray:
+        """(np, S, 3) world sub-points of the patches at points x (np, 3), sole frame R."""
+        return x[:, None, :] + self.offsets[..., 0:1] * R[:, 0] + self.offsets[..., 1:2] * R[:, 1]
 
     # ---------------------------------------------------------- kinematics
     def kinematics(self, q, q_t):
@@ -142,12 +230,12 @@ class PatchContact:
         R, G, r, x, v = self.kinematics(q, q_t)
         if self.anchor is None:
             self.anchor = x.copy()
-        h, n = self.height_normal(x)
-        pen = (h - x[:, 2]) * n[:, 2]
-        active = pen > 0.0
+        pen, n, mv, active = self.reference_patch_law(x, R)
         vn = (v * n).sum(axis=1)
+        fr = (mv * n).sum(axis=1)
         ramp = np.clip(pen / DAMPING_RAMP, 0.0, 1.0)
-        fn = np.where(active, self.kn * pen - ramp * self.dn * vn, 0.0)
+        # k_n depth minus the damper on the rate of depth, −m · v (ramped in)
+        fn = np.where(active, self.kn * fr * pen - ramp * self.dn * (mv * v).sum(axis=1), 0.0)
         fn = np.maximum(fn, 0.0)
         s = x - self.anchor
         s_t = s - (s * n).sum(axis=1)[:, None] * n
@@ -227,17 +315,17 @@ class PatchContact:
         R, G, r, x, v = self.kinematics(q, q_t)
         if self.anchor is None:
             self.anchor = x.copy()
-        hgt, n = self.height_normal(x)
-        Q0, f0, Kp, Kl, nl, dl, pen, act, slip, Br, KBr, KtBr = linearize_patches(
-            R, G, r, x, v, np.ascontiguousarray(hgt, dtype=float), n, self.anchor, self.kn,
-            self.kt, self.dn, self.dt, self.mu, float(h), DAMPING_RAMP, self.P2, bool(update_anchors))
+        pe, n, mv, inside = self.patch_law(x, v, R, h)
+        Q0, f0, Kp, Kl, nl, dl, ml, pen, act, slip, Br, KBr, KtBr = linearize_patches(
+            R, G, r, x, v, pe, n, mv, inside, self.anchor, self.kn, self.kt, self.dn, self.dt, self.mu,
+            float(h), DAMPING_RAMP, self.P2, bool(update_anchors))
         # K = Σ_p B̄_pᵀ K_l,p B̄_p over the patches in contact (zero rows elsewhere)
         nq = 7 + self.m
         K = np.empty((nq, nq))
         K[:7, :7] = Br.T @ KBr
         K[7:, :7] = self.P2.T @ KBr
         K[:7, 7:] = (self.P2.T @ KtBr).T
-        K[7:, 7:] = self._modal_block(act, slip, nl, dl)
+        K[7:, 7:] = self._modal_block(act, slip, nl, dl, ml)
         c = self.cfg.contact_damping
         self.n_steps += 1
         self.frozen = {"x": x, "v": v, "f": f0, "K": Kp, "D": c * Kp, "active": act,
@@ -246,12 +334,14 @@ class PatchContact:
                                              slip.copy())}
         return Q0, K, c * K
 
-    def _modal_block(self, act, slip, nl, dl) -> np.ndarray:
+    def _modal_block(self, act, slip, nl, dl, ml) -> np.ndarray:
         """Σ_p Φ̄_pᵀ K_l,p Φ̄_p over the patches in contact, with K_l = k_t I +
-        (k_n − k_t) n nᵀ + [sliding] μ k_n d nᵀ (sole frame): the k_t part depends on the
-        active set only and is kept as a running sum, updated by the patches that
-        toggled (3 m² per patch instead of 3 k m² for all k in contact); the rank-one
-        normal (zero when k_n = k_t, the default) and sliding parts are added per step."""
+        (k_n n mᵀ − k_t n nᵀ) + [sliding] μ k_n d mᵀ (sole frame; m the depth
+        gradient, = n for a patch flat on a plane): the k_t part depends on the active
+        set only and is kept as a running sum, updated by the patches that toggled
+        (3 m² per patch instead of 3 k m² for all k in contact); the rank-one normal
+        correction (zero on flat ground when k_n = k_t, the default) and the sliding
+        part are added per step."""
         prev = self._gram_active
         if not act.any():
             self._gram = np.zeros((self.m, self.m))
@@ -266,12 +356,15 @@ class PatchContact:
         self._gram_active = act.copy()
         S = self._gram.copy()
         P = self.P
-        dk = self.kn - self.kt
-        if np.any(dk[act] != 0.0):
-            U = np.einsum("pim,pi->pm", P[act], nl[act])
-            S += U.T @ (dk[act][:, None] * U)
+        # normal correction k_n n mᵀ − k_t n nᵀ, where it does not vanish
+        corr = self.kn[:, None] * ml - self.kt[:, None] * nl
+        sel = act & (np.abs(corr).max(axis=1) > 1e-12 * self.kt)
+        if sel.any():
+            U = np.einsum("pim,pi->pm", P[sel], nl[sel])
+            W = np.einsum("pim,pi->pm", P[sel], corr[sel])
+            S += U.T @ W
         if slip.any():
-            W = np.einsum("pim,pi->pm", P[slip], nl[slip])
+            W = np.einsum("pim,pi->pm", P[slip], ml[slip])
             V = np.einsum("pim,pi->pm", P[slip], dl[slip]) * (self.mu * self.kn[slip])[:, None]
             S += V.T @ W
         return S
@@ -288,7 +381,7 @@ class PatchContact:
         if fr is None:
             raise ValueError("no linearized contact yet: call step() first")
         R, G, r, x, v = self.kinematics(q, q_t)
-        hgt, n = self.height_normal(x)
-        f, fn, pen = frozen_patch_forces(x, v, np.ascontiguousarray(hgt, dtype=float), n, fr["x"], fr["v"],
-                                         fr["f"], fr["K"], float(self.cfg.contact_damping), fr["active"])
+        pen, n, _, _ = self.patch_law(x, v, R)
+        f, fn = frozen_patch_forces(x, v, n, fr["x"], fr["v"], fr["f"], fr["K"],
+                                    float(self.cfg.contact_damping), fr["active"])
         return ContactState(x, v, n, pen, f, fn, fr["active"].copy(), fr["slipping"].copy())

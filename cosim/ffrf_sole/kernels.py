@@ -64,8 +64,8 @@ def _patch_kinematics(q, q_t, C, P2):
     return R, G, r, x, v
 
 
-def _linearize_patches(R, G, r, x, v, h, n, anchor, kn, kt, dn, dt, mu, step, ramp_len, P2,
-                       update_anchors):
+def _linearize_patches(R, G, r, x, v, pen_in, n, mv, inside, anchor, kn, kt, dn, dt, mu, step,
+                       ramp_len, P2, update_anchors):
     npch = x.shape[0]
     m = P2.shape[1]
     nr = 3 + G.shape[1]  # frame columns: translation + rotation parameters
@@ -84,16 +84,22 @@ def _linearize_patches(R, G, r, x, v, h, n, anchor, kn, kt, dn, dt, mu, step, ra
     tau = np.zeros(3)
     fl = np.zeros(3)
     rs = np.zeros((3, 3))
+    ml = np.zeros((npch, 3))  # m (the depth gradient) in the sole frame
     for p in range(npch):
         n0, n1, n2 = n[p, 0], n[p, 1], n[p, 2]
-        pp = (h[p] - x[p, 2]) * n2
+        mm0, mm1, mm2 = mv[p, 0], mv[p, 1], mv[p, 2]
+        fr = mm0 * n0 + mm1 * n1 + mm2 * n2  # ∂depth / ∂approach along n̄
+        knp = kn[p] * fr  # the point law's stiffness and damper along n̄
+        dnp = dn[p] * fr
+        pp = pen_in[p]
         pen[p] = pp
-        vn = v[p, 0] * n0 + v[p, 1] * n1 + v[p, 2] * n2
+        vn = v[p, 0] * n0 + v[p, 1] * n1 + v[p, 2] * n2  # for the tangent plane
+        vne = (v[p, 0] * mm0 + v[p, 1] * mm1 + v[p, 2] * mm2) / fr  # −(rate of depth) / fr
         if update_anchors:
             # the nonlinear law's normal force (damping ramped in) caps the spring
-            if pp > 0.0:
+            if inside[p]:
                 ramp = min(max(pp / ramp_len, 0.0), 1.0)
-                fnl = max(kn[p] * pp - ramp * dn[p] * vn, 0.0)
+                fnl = max(knp * pp - ramp * dnp * vne, 0.0)
                 s0 = x[p, 0] - anchor[p, 0]
                 s1 = x[p, 1] - anchor[p, 1]
                 s2 = x[p, 2] - anchor[p, 2]
@@ -110,9 +116,9 @@ def _linearize_patches(R, G, r, x, v, h, n, anchor, kn, kt, dn, dt, mu, step, ra
                 anchor[p, 0] = x[p, 0]
                 anchor[p, 1] = x[p, 1]
                 anchor[p, 2] = x[p, 2]
-        fn0 = kn[p] * pp - dn[p] * vn
-        pen_end = pp - vn * step
-        a = (pp > 0.0 and fn0 > 0.0) or (pen_end > 0.0 and kn[p] * pen_end - dn[p] * vn > 0.0)
+        fn0 = knp * pp - dnp * vne
+        pen_end = pp - vne * step
+        a = (inside[p] and fn0 > 0.0) or (pen_end > 0.0 and knp * pen_end - dnp * vne > 0.0)
         if not a:
             continue
         act[p] = True
@@ -141,23 +147,23 @@ def _linearize_patches(R, G, r, x, v, h, n, anchor, kn, kt, dn, dt, mu, step, ra
             f0[p, 2] = fn0 * n2 + tr2
         nv = (n0, n1, n2)
         dv = (d0, d1, d2)
+        mw = (mm0, mm1, mm2)
         for i in range(3):
             for j in range(3):
-                nn = nv[i] * nv[j]
-                k = kn[p] * nn + kt[p] * ((1.0 if i == j else 0.0) - nn)
+                k = kn[p] * nv[i] * mw[j] + kt[p] * ((1.0 if i == j else 0.0) - nv[i] * nv[j])
                 if sl:
-                    k += mu * kn[p] * dv[i] * nv[j]
+                    k += mu * kn[p] * dv[i] * mw[j]
                 Kp[p, i, j] = k
-        # sole-frame normal, sliding direction and stiffness K_l = Rᵀ K_p R
+        # sole-frame normal, depth gradient, sliding direction and K_l = Rᵀ K_p R
         for i in range(3):
             nl[p, i] = R[0, i] * n0 + R[1, i] * n1 + R[2, i] * n2
             dl[p, i] = R[0, i] * d0 + R[1, i] * d1 + R[2, i] * d2
+            ml[p, i] = R[0, i] * mm0 + R[1, i] * mm1 + R[2, i] * mm2
         for i in range(3):
             for j in range(3):
-                nn = nl[p, i] * nl[p, j]
-                k = kn[p] * nn + kt[p] * ((1.0 if i == j else 0.0) - nn)
+                k = kn[p] * nl[p, i] * ml[p, j] + kt[p] * ((1.0 if i == j else 0.0) - nl[p, i] * nl[p, j])
                 if sl:
-                    k += mu * kn[p] * dl[p, i] * nl[p, j]
+                    k += mu * kn[p] * dl[p, i] * ml[p, j]
                 Kl[p, i, j] = k
         # generalized force: Σ B̄_pᵀ Rᵀ f_p
         fx, fy, fz = f0[p, 0], f0[p, 1], f0[p, 2]
@@ -198,18 +204,128 @@ def _linearize_patches(R, G, r, x, v, h, n, anchor, kn, kt, dn, dt, mu, step, ra
                 KtBr[3 * p + i, j] = a1
     for j in range(nr - 3):
         Q0[3 + j] = G[0, j] * tau[0] + G[1, j] * tau[1] + G[2, j] * tau[2]
-    return Q0, f0, Kp, Kl, nl, dl, pen, act, slip, Br, KBr, KtBr
+    return Q0, f0, Kp, Kl, nl, dl, ml, pen, act, slip, Br, KBr, KtBr
 
 
-def _frozen_patch_forces(x, v, h, n, x0, v0, f0, K, c, act):
+def _patch_integrals(x, v, R, offs, w, centre, step, mode, z0, grid, gx0, gy0, gdx, hs, ns, hmax):
+    """The contact of each patch integrated over its area (the midpoint rule of
+    ``cosim.patch_quadrature``: sub-points at ``offs`` (np, S, 2), sole-frame x, y
+    from the patch point, weights ``w`` (S,)), as one effective point law per patch.
+
+    At sub-point s the penetration is d_s = (h − z) n_z along the terrain's local
+    normal n_s; the patch's penetration integral is depth = Σ w max(0, d_s), its
+    direction n̄ ∥ Σ w max(0, d_s) n_s, and its gradient −m with m = Σ_{d_s > 0}
+    w n_s (d_s changes by −n_s · δx, the terrain's curvature left out): the patch
+    pushes k_n depth along n̄, its stiffness k_n n̄ mᵀ, its damper d_n n̄ mᵀ (the
+    rate of depth is −m · v). Returned as a point law: pe = depth / (m · n̄) along n̄
+    and m (a plane under the whole patch: m = n̄ and pe its penetration). A patch not
+    touching now gets the same for its sub-points predicted to touch by the step's
+    end (d_s advanced by the patch point's velocity), pe shifted back to the step
+    start; one touching nowhere gets its centre's point law (m = n). Terrain ``mode``: 0 flat at
+    z0; 1 the grid ``grid`` (origin gx0, gy0, spacing gdx: ``cosim.terrain.
+    GridHeightField``); 2 given sub-point heights ``hs`` (np, S) and normals ``ns``
+    (np, S, 3). ``centre`` (np,): the index of the sub-point that stands for the
+    patch point (the nearest). ``hmax`` (np,): an upper bound of the terrain under
+    each patch (mode 1; +inf: none): a patch whose lowest sub-point stays above it
+    through the step gets its centre's point law without visiting its sub-points.
+    Returns (pe, n̄, m, inside) with inside = depth > 0."""
+    npch = x.shape[0]
+    S = w.shape[0]
+    pe = np.empty(npch)
+    nb = np.empty((npch, 3))
+    mv = np.zeros((npch, 3))
+    inside = np.zeros(npch, dtype=np.bool_)
+    ex0, ex1, ex2 = R[0, 0], R[1, 0], R[2, 0]
+    ey0, ey1, ey2 = R[0, 1], R[1, 1], R[2, 1]
+    # how far below the patch point a sub-point can reach (patch tilted with the frame)
+    reach = np.zeros(npch)
+    for p in range(npch):
+        for k in range(S):
+            dz = -(ex2 * offs[p, k, 0] + ey2 * offs[p, k, 1])
+            if dz > reach[p]:
+                reach[p] = dz
+    for p in range(npch):
+        if mode == 1 and x[p, 2] - reach[p] + min(v[p, 2] * step, 0.0) > hmax[p]:
+            # out of any terrain's reach this step: the point law of the sub-point
+            # nearest the patch point (as below)
+            kc = centre[p]
+            o0, o1 = offs[p, kc, 0], offs[p, kc, 1]
+            px = x[p, 0] + ex0 * o0 + ey0 * o1
+            py = x[p, 1] + ex1 * o0 + ey1 * o1
+            pz = x[p, 2] + ex2 * o0 + ey2 * o1
+            hh, m0, m1, m2 = _sample_grid(grid, gx0, gy0, gdx, px, py)
+            pe[p] = (hh - pz) * m2
+            nb[p, 0], nb[p, 1], nb[p, 2] = m0, m1, m2
+            mv[p, 0], mv[p, 1], mv[p, 2] = m0, m1, m2
+            continue
+        depth = 0.0
+        fd0 = fd1 = fd2 = 0.0  # Σ w d⁺ n
+        ma0 = ma1 = ma2 = 0.0  # Σ_{d > 0} w n
+        de = 0.0
+        fe0 = fe1 = fe2 = 0.0
+        me0 = me1 = me2 = 0.0
+        hc = 0.0
+        nc0, nc1, nc2 = 0.0, 0.0, 1.0
+        for k in range(S):
+            o0, o1 = offs[p, k, 0], offs[p, k, 1]
+            px = x[p, 0] + ex0 * o0 + ey0 * o1
+            py = x[p, 1] + ex1 * o0 + ey1 * o1
+            pz = x[p, 2] + ex2 * o0 + ey2 * o1
+            if mode == 0:
+                hh, m0, m1, m2 = z0, 0.0, 0.0, 1.0
+            elif mode == 1:
+                hh, m0, m1, m2 = _sample_grid(grid, gx0, gy0, gdx, px, py)
+            else:
+                hh, m0, m1, m2 = hs[p, k], ns[p, k, 0], ns[p, k, 1], ns[p, k, 2]
+            d = (hh - pz) * m2
+            if k == centre[p]:  # the sub-point nearest the patch point stands for it
+                hc, nc0, nc1, nc2 = d, m0, m1, m2
+            if d > 0.0:
+                wd = w[k] * d
+                depth += wd
+                fd0 += wd * m0
+                fd1 += wd * m1
+                fd2 += wd * m2
+                ma0 += w[k] * m0
+                ma1 += w[k] * m1
+                ma2 += w[k] * m2
+            d_end = d - (v[p, 0] * m0 + v[p, 1] * m1 + v[p, 2] * m2) * step
+            if d_end > 0.0:
+                wd = w[k] * d_end
+                de += wd
+                fe0 += wd * m0
+                fe1 += wd * m1
+                fe2 += wd * m2
+                me0 += w[k] * m0
+                me1 += w[k] * m1
+                me2 += w[k] * m2
+        if depth > 0.0:
+            nrm = np.sqrt(fd0 * fd0 + fd1 * fd1 + fd2 * fd2)
+            n0, n1, n2 = fd0 / nrm, fd1 / nrm, fd2 / nrm
+            pe[p] = depth / (ma0 * n0 + ma1 * n1 + ma2 * n2)
+            mv[p, 0], mv[p, 1], mv[p, 2] = ma0, ma1, ma2
+            inside[p] = True
+        elif de > 0.0:
+            nrm = np.sqrt(fe0 * fe0 + fe1 * fe1 + fe2 * fe2)
+            n0, n1, n2 = fe0 / nrm, fe1 / nrm, fe2 / nrm
+            f = me0 * n0 + me1 * n1 + me2 * n2
+            pe[p] = de / f + (v[p, 0] * me0 + v[p, 1] * me1 + v[p, 2] * me2) / f * step
+            mv[p, 0], mv[p, 1], mv[p, 2] = me0, me1, me2
+        else:
+            n0, n1, n2 = nc0, nc1, nc2
+            pe[p] = hc
+            mv[p, 0], mv[p, 1], mv[p, 2] = nc0, nc1, nc2
+        nb[p, 0], nb[p, 1], nb[p, 2] = n0, n1, n2
+    return pe, nb, mv, inside
+
+
+def _frozen_patch_forces(x, v, n, x0, v0, f0, K, c, act):
     """The linearized step's patch forces at (x, v): f = f0 − K (x − x0) − c K (v − v0)
-    on the active patches (0 elsewhere), their normal parts and the penetrations."""
+    on the active patches (0 elsewhere) and their parts along the normals n."""
     npch = x.shape[0]
     f = np.zeros((npch, 3))
     fn = np.zeros(npch)
-    pen = np.empty(npch)
     for p in range(npch):
-        pen[p] = (h[p] - x[p, 2]) * n[p, 2]
         if not act[p]:
             continue
         for i in range(3):
@@ -218,7 +334,7 @@ def _frozen_patch_forces(x, v, h, n, x0, v0, f0, K, c, act):
                 s -= K[p, i, j] * ((x[p, j] - x0[p, j]) + c * (v[p, j] - v0[p, j]))
             f[p, i] = s
         fn[p] = f[p, 0] * n[p, 0] + f[p, 1] * n[p, 1] + f[p, 2] * n[p, 2]
-    return f, fn, pen
+    return f, fn
 
 
 def _resultant(x, f, fn, act, point):
@@ -247,15 +363,22 @@ def _resultant(x, f, fn, act, point):
     return w, cop
 
 
+from cosim.patch_quadrature import _sample_grid_py  # noqa: E402
+
 try:
     import numba as _numba
+
+    from cosim.patch_quadrature import sample_grid as _sample_grid
 
     linearize_patches = _numba.njit(cache=True)(_linearize_patches)
     patch_kinematics = _numba.njit(cache=True)(_patch_kinematics)
     frozen_patch_forces = _numba.njit(cache=True)(_frozen_patch_forces)
+    patch_integrals = _numba.njit(cache=True)(_patch_integrals)
     resultant = _numba.njit(cache=True)(_resultant)
 except Exception:  # pragma: no cover - numba is a declared dependency
     linearize_patches = _linearize_patches
     patch_kinematics = _patch_kinematics
     frozen_patch_forces = _frozen_patch_forces
     resultant = _resultant
+    _sample_grid = _sample_grid_py
+    patch_integrals = _patch_integrals

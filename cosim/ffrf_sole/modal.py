@@ -66,11 +66,10 @@ class ModalSole(FlexibleSole):
         self.gravity = np.zeros(3)
 
     # ------------------------------------------------------------- building
-    def add_to(self, mbs, position, rotation=None, gravity=(0.0, 0.0, -GRAVITY), ground_shift: float = 0.0):
+    def add_to(self, mbs, position, rotation=None, gravity=(0.0, 0.0, -GRAVITY)):
         """Add the sole with its own rigid body, frame (top-face centre) at ``position``
-        (world, m) and orientation ``rotation`` (3×3, default identity);
-        ``ground_shift`` (m) is added to the terrain height. Returns the rigid-node
-        marker (``MarkerNodeRigid``) to :meth:`attach` the foot to."""
+        (world, m) and orientation ``rotation`` (3×3, default identity). Returns the
+        rigid-node marker (``MarkerNodeRigid``) to :meth:`attach` the foot to."""
         import exudyn as exu
         from exudyn.rigidBodyUtilities import RigidBodyInertia
 
@@ -86,7 +85,7 @@ class ModalSole(FlexibleSole):
             show=False)
         self.node_rigid = int(mbs.GetObject(self.body)["nodeNumber"])
         self._add_modes(mbs)
-        self._add_contact_object(mbs, np.zeros(7 + self.modes.n_modes), ground_shift)
+        self._add_contact_object(mbs, np.zeros(7 + self.modes.n_modes))
         return self.marker
 
     def _add_modes(self, mbs) -> None:

@@ -24,7 +24,9 @@ class SoleModes:
         patch_of_bottom: (nb,) patch index of each bottom node.
         patch_area: (np,) m²; patch_centre: (np, 3) area-weighted mean of the patch's
             bottom nodes, sole frame, m; patch_modes: (np, 3, m) rows of Phi averaged
-            the same way (patch-point displacement = patch_modes @ eta).
+            the same way (patch-point displacement = patch_modes @ eta); patch_size:
+            (np, 2) the x, y extent of the union of the patch's nodes' tributary
+            cells (a rectangle of area patch_area), m.
         n_eig, patches: how the basis was built; timings: dict of seconds.
     """
 
@@ -44,6 +46,7 @@ class SoleModes:
     patches: tuple
     timings: dict = field(default_factory=dict)
     mats: object = None  # the sole_fem.linear.SoleMatrices the basis was built from
+    patch_size: np.ndarray = None  # (np, 2) x, y extent of each patch's tributary area, m
 
     @property
     def n_modes(self) -> int:
@@ -91,6 +94,28 @@ def _tributary(v: np.ndarray) -> np.ndarray:
     w[:-1] += d / 2
     w[1:] += d / 2
     return w
+
+
+def _tributary_extent(v: np.ndarray) -> tuple:
+    """(lower, upper) ends of the tributary interval of each of the sorted values v."""
+    mid = 0.5 * (v[1:] + v[:-1])
+    return np.r_[v[0], mid], np.r_[mid, v[-1]]
+
+
+def patch_extents(X: np.ndarray, bottom: np.ndarray, pid: np.ndarray, npch: int) -> np.ndarray:
+    """(np, 2) x, y size of each patch's region: the union of its bottom nodes'
+    tributary cells on a structured box mesh (a rectangle)."""
+    out = np.empty((npch, 2))
+    for axis in (0, 1):
+        vals = np.unique(X[bottom, axis])
+        lo, hi = _tributary_extent(vals)
+        k = np.searchsorted(vals, X[bottom, axis])
+        a = np.full(npch, np.inf)
+        b = np.full(npch, -np.inf)
+        np.minimum.at(a, pid, lo[k])
+        np.maximum.at(b, pid, hi[k])
+        out[:, axis] = b - a
+    return out
 
 
 def bottom_tributary_areas(X: np.ndarray, bottom: np.ndarray) -> np.ndarray:
@@ -204,7 +229,8 @@ def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None,
     return SoleModes(mesh=mesh, K=K, M=M, Phi=Phi, omega2=w2, top=top, bottom=bot,
                      bottom_area=area, patch_of_bottom=pid, patch_area=patch_area,
                      patch_centre=centre, patch_modes=patch_modes, n_eig=n_eig,
-                     patches=(px, py), timings=timings, mats=mats)
+                     patches=(px, py), timings=timings, mats=mats,
+                     patch_size=patch_extents(X, bot, pid, npch))
 
 
 def _rigid_rows(points: np.ndarray) -> np.ndarray:

@@ -1,0 +1,38 @@
+"""cosim.ffrf_sole.gravel_convergence: on a stone bed, the flexible sole's contact at
+the default sampling is converged (within 2 % / 1 mm of a sampling twice as fine),
+where one point per patch misses most of the stones."""
+import numpy as np
+import pytest
+
+from cosim.ffrf_sole.gravel_convergence import LOAD, POSES, differences, study
+
+
+@pytest.fixture(scope="module")
+def rows(ffrf_cfg, ffrf_modes):
+    poses = [p for p in POSES if p[0] in ("level", "pitch 20 mrad", "shifted half a patch")]
+    return study(seeds=(0,), poses=poses, cfg=ffrf_cfg, modes=ffrf_modes)
+
+
+def test_default_sampling_is_converged(rows):
+    assert [r["pose"] for r in rows] == ["level", "pitch 20 mrad", "shifted half a patch"]
+    for r in rows:
+        d = differences(r)
+        assert d["force_rel"] < 0.02, r["pose"]
+        assert d["cop_m"] < 1e-3, r["pose"]
+        assert d["moment_rel"] < 0.02, r["pose"]
+        for w in r["wrench"].values():  # both carry the nominal load on part of the patches
+            assert w["force"][2] == pytest.approx(LOAD, rel=1e-5)
+            assert 10 < w["active"] < 84
+
+
+def test_one_point_per_patch_misses_the_stones(rows):
+    """At the same pose the patch centres alone carry a small part of the load: the
+    stones between them were invisible to the old contact."""
+    for r in rows:
+        assert r["point_contact_fz_N"] < 0.5 * LOAD, r["pose"]
+
+
+def test_tilt_moves_the_centre_of_pressure(rows):
+    level, pitch = rows[0]["wrench"][rows[0]["default"]], rows[1]["wrench"][rows[1]["default"]]
+    # toe down (pitch > 0 about y): the load moves forward onto the front stones
+    assert np.array(pitch["cop"])[0] > np.array(level["cop"])[0] + 0.02
