@@ -288,11 +288,11 @@ class Simulation:
             self.sole = build_sole(sole, sole_model=sole_model)
             self.contact = SoleContact(self.sole, self.terrain, n_feet=2, step_size=self.step_size)
         self.ffrf_soles = []
-        #: with the flexible soles, how the Newton matrix is renewed after a contact-set
-        #: change: "swap" (only the contact's share, cosim.ffrf_sole.jacobian: ffrf,
-        #: whose body Exudyn differentiates numerically, ~2.6x faster walking) or
-        #: "exudyn" (recomputed: modal, whose full matrix is cheap; a stale rest costs
-        #: Newton iterations, 3.05 against 2.50 per step)
+        #: with the flexible soles, how the Newton matrix is renewed: "swap" (on every
+        #: contact-set change, only the contact's share, cosim.ffrf_sole.jacobian:
+        #: ffrf, whose body Exudyn differentiates numerically, ~2.6x faster walking)
+        #: or "exudyn" (Exudyn's modified Newton, recomputed when it converges slowly:
+        #: modal, whose full matrix is cheap)
         self.newton_jacobian = "swap" if sole == "ffrf" else "exudyn"
         self.sensors = SimulatedSensors(noise, seed)
         self.mass = self.robot.mass
@@ -617,13 +617,16 @@ class Simulation:
             for sole in self.ffrf_soles:
                 sole.pre_step(mbs, self.step_size)
                 changed |= sole.set_changed
-            if changed:
+            if changed and self._swap is not None:
                 # a new contact set changes K in the soles' soft modal directions: the
-                # modified Newton would converge slowly on the old matrix (~2.5 Newton
-                # iterations per step against ~1.1 with a fresh one)
+                # modified Newton would converge slowly on the old matrix; with the
+                # contact swap the new one costs a swap, not a numerical Jacobian of
+                # the FFRF bodies. (The modal sole is left to the modified Newton's own
+                # updates: on gravel its set changes in 44 of 100 steps, and asking for
+                # a matrix at each cost more than the iterations it saves: paper_gravel
+                # CPU-time RTF 0.40 with, 0.48 without; paper_flat 0.51 and 0.61.)
                 mbs.solverSignalJacobianUpdate = True
-                if self._swap is not None:
-                    self._swap.contact_changed = True
+                self._swap.contact_changed = True
             self.stats["steps"] += 1
             self.stats["pre_step_s"] += time.perf_counter() - c0
             return True
