@@ -37,11 +37,13 @@ def test_frame_acceleration_loads_the_modes(probe):
     a = z.copy()
     a[:3] = [1.0, -2.0, 10.0]
     d = probe.dropped(q, z, a)
-    np.testing.assert_allclose(d["modal"], psi.T @ (R.T @ a[:3]), rtol=1e-9, atol=1e-12)
+    expected = psi.T @ (R.T @ a[:3])
+    np.testing.assert_allclose(d["modal"], expected, rtol=1e-9, atol=1e-10 * np.abs(expected).max())
     a = z.copy()
     a[7:] = 100.0 * rng.standard_normal(probe.m)
     d = probe.dropped(q, z, a)
-    np.testing.assert_allclose(d["force"], R @ psi @ a[7:], rtol=1e-9, atol=1e-9)
+    expected = R @ psi @ a[7:]
+    np.testing.assert_allclose(d["force"], expected, rtol=1e-9, atol=1e-10 * np.abs(expected).max())
 
 
 def test_spinning_frame_gives_the_centrifugal_modal_load(probe):

@@ -235,12 +235,12 @@ def whole_walk(request):
 
 
 #: |COM RMS (modal) - COM RMS (bed)| allowed, m. The aim is 5 mm on both terrains. It
-#: holds on flat ground (1.33 cm against 0.92 cm, data/results/compare_soles_modal.md);
-#: on gravel the flexible soles (modal and ffrf alike) measure 1.61 cm against the bed
-#: sole's 0.49 cm: their landing feet stop ~6 mm short of the plan where the bed's
-#: slide on, and the observer, which anchors the feet at their planned footsteps,
-#: carries the difference into the COM (see the README). The gravel bound guards the
-#: measured 11 mm against growing.
+#: holds on flat ground (1.31 cm against 0.92 cm, data/results/compare_soles_modal.md);
+#: on gravel the flexible soles (modal and ffrf alike) measure 1.62 cm against the bed
+#: sole's 0.49 cm: their feet land short of the plan, more with each step, and the
+#: observer, which anchors the feet at their planned footsteps, carries the difference
+#: into the COM (see the README). The gravel bound guards the measured 11 mm against
+#: growing.
 COM_RMS_TOLERANCE = {"paper_flat": 0.005, "paper_gravel": 0.015}
 
 

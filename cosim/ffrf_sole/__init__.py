@@ -39,21 +39,27 @@ carries the rigid motion and the top stays bonded to the foot):
 The basis is Ritz-orthogonalised (reduced M = I, K diagonal).
 
 Contact (:mod:`.contact`, compiled per-patch work in :mod:`.kernels`): one contact
-point per bottom patch, penalty normal law and stick-anchor Coulomb friction,
-linearized once per time step and handed to Exudyn as the K, D and force vector of
-an ``ObjectGenericODE2`` (:mod:`.base`). The Newton Jacobian: :mod:`.jacobian`.
+point per bottom patch, the patch's penetration integrated over its area (the shared
+``cosim.patch_quadrature`` rule), penalty normal law and stick-anchor Coulomb
+friction, linearized once per time step and handed to Exudyn as the K, D and force
+vector of an ``ObjectGenericODE2`` (:mod:`.base`). The Newton matrix with the FFRF
+body: :mod:`.jacobian`.
 
 Modules: :mod:`.config` (parameters), :mod:`.modes` (basis, mass properties, reduced
 plate stiffness), :mod:`.kinematics` (Euler parameters), :mod:`.contact`,
 :mod:`.kernels`, :mod:`.base` (what both kinds share in Exudyn), :mod:`.body`
-(ffrf), :mod:`.modal` (modal), :mod:`.output` (VTK / PVD), :mod:`.rig` (a one-sole
-rig), :mod:`.convergence` (the mode-convergence study, ``python -m cosim.ffrf_sole``).
+(ffrf), :mod:`.modal` (modal), :mod:`.jacobian` (the contact-swap Newton matrix),
+:mod:`.output` (VTK / PVD), :mod:`.rig` (a one-sole rig), and three studies with a
+command line each: :mod:`.convergence` (modes against the full FEM, ``python -m
+cosim.ffrf_sole``), :mod:`.gravel_convergence` (the contact in the terrain sampling),
+:mod:`.dropped_terms` (what the modal sole leaves out, along a walk).
 
-Status (measured; ``tests/test_ffrf_*.py``, ``benchmarks/bench_ffrf.py``): on flat
-ground the rig (one sole under a 19.5 kg block) carries the load to 0.01 %,
-compresses 0.316 mm (neo-Hookean contact FEM: 0.308 mm), pitches within 6 % of the
-FEM under a 2 cm CoP offset and holds a 10 %-of-weight shear with no creep. With the
-robot (``cosim.simulation``, ``sole="ffrf"`` or ``"modal"``) ``paper_flat`` and
+Status (measured; ``tests/test_ffrf_*.py``, ``benchmarks/bench_ffrf.py``,
+``data/results/``): on flat ground the rig (one sole under a 19.5 kg block) carries
+the load to 0.1 %, compresses within 10 % of the neo-Hookean contact FEM, pitches
+within 10 % of it under a 2 cm CoP offset and holds a 10 %-of-weight shear with no
+creep; the modal sole matches the FFRF body there to ~1e-4. With the robot
+(``cosim.simulation``, ``sole="ffrf"`` or ``"modal"``) ``paper_flat`` and
 ``paper_gravel`` walk in closed loop.
 """
 import sys as _sys

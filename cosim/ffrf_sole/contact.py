@@ -329,7 +329,7 @@ class PatchContact:
         c = self.cfg.contact_damping
         self.n_steps += 1
         self.frozen = {"x": x, "v": v, "f": f0, "K": Kp, "D": c * Kp, "active": act,
-                       "slipping": slip,
+                       "slipping": slip, "normal": n, "gradient": mv, "penetration": pen,
                        "start": ContactState(x, v, n, pen, f0, (f0 * n).sum(axis=1), act.copy(),
                                              slip.copy())}
         return Q0, K, c * K
@@ -376,12 +376,14 @@ class PatchContact:
 
     def evaluate_frozen(self, q, q_t) -> ContactState:
         """The patch forces the linearized step applies at (q, q_t) (see
-        :meth:`step`; what the sole actually receives)."""
+        :meth:`step`; what the sole actually receives), with the step's frozen
+        normals and its linearized penetrations (pe − m · Δx / (m · n̄))."""
         fr = self.frozen
         if fr is None:
             raise ValueError("no linearized contact yet: call step() first")
         R, G, r, x, v = self.kinematics(q, q_t)
-        pen, n, _, _ = self.patch_law(x, v, R)
+        n, m = fr["normal"], fr["gradient"]
+        pen = fr["penetration"] - ((x - fr["x"]) * m).sum(axis=1) / (m * n).sum(axis=1)
         f, fn = frozen_patch_forces(x, v, n, fr["x"], fr["v"], fr["f"], fr["K"],
                                     float(self.cfg.contact_damping), fr["active"])
         return ContactState(x, v, n, pen, f, fn, fr["active"].copy(), fr["slipping"].copy())

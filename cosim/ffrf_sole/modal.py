@@ -13,8 +13,9 @@ obey, in the sole frame,
 
 M_ηη = I, K = Ω² = diag(ω²), D = c_s K (as in the FFRF body), loaded by the same
 patch forces through the same patch modes Φ̄ and by gravity (Ψ = Nᵀ M Φ, N the unit
-rigid translations; evaluated with the step-start rotation R). The constant M, K, D
-sit in the contact ``ObjectGenericODE2`` beside the step's linearized contact.
+rigid translations; evaluated with the step-start rotation R, in the step's force
+vector). The constant M, K, D are a sparse ``ObjectGenericODE2`` on η; the contact's
+is the one of :mod:`cosim.ffrf_sole.base`.
 
 What the FFRF equations have and this model drops (Zwölfer & Gerstmayr's nodal
 FFRF with modal reduction; node positions x̄ + Φ η in the frame, ω the frame's
@@ -31,17 +32,22 @@ angular velocity, u = Φ η):
    the deformed foam.
 
 Why they are small: every dropped term is an inertial force of the 0.12 kg foam
-(m ≈ 0.3 % of a foot's 39 kg · g / 2 load / g), driven by the foot's motion
-(accelerations of a few m/s², angular rates of a few rad/s) or by the deformation
-(u ≲ 0.5 mm against the 0.22 m sole), while the modes are loaded by the contact's
-~190 N per foot. Measured along a walk (``python -m cosim.ffrf_sole.dropped_terms``,
-``data/results/modal_dropped_terms.json``: the exact FFRF body's residual, evaluated
-by Exudyn at the modal sole's state and accelerations, minus the modal model's):
-see that file and :mod:`cosim.ffrf_sole.dropped_terms` for the numbers.
+(0.3 % of the robot's mass per foot), driven by the foot's motion (accelerations of a
+few m/s², angular rates of a few rad/s) or by the deformation (u ≲ 0.5 mm against
+the 0.22 m sole), while the modes are loaded by the ground's 190–400 N per foot.
+Measured along the whole paper walks, closed loop (``python -m
+cosim.ffrf_sole.dropped_terms``: Exudyn's own FFRF residual at the modal sole's state
+and accelerations minus the modal one; ``data/results/modal_dropped_terms.md``): on a
+loaded foot the dropped modal forces are 1.7–1.9e-4 (rms) and at most 3.9e-3 of the
+elastic forces Ω² η on flat ground, 0.8–1.0e-4 and 2.4e-3 on gravel; on the frame the
+dropped force stays below 1.6 N and the moment below 0.15 N m (heel strikes). On the
+one-sole rig the modal sole's compression, tilt and forces are those of the FFRF body
+to 1e-4 (``tests/test_ffrf_modal.py``).
 
-Cost: the rigid body has a cheap Jacobian and the modal block is constant, so the
-Newton Jacobian costs what the robot's costs (no numerical differentiation of an
-FFRF body: ~34 ms per sole at 93 modes).
+Cost: the rigid body has a cheap Jacobian and the modal block is constant (a
+separate sparse ``ObjectGenericODE2``), so the Newton matrix costs about what the
+robot's does (no numerical differentiation of an FFRF body: ~30 ms per sole at 93
+modes; ``benchmarks/bench_ffrf.py``).
 """
 from __future__ import annotations
 
