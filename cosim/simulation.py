@@ -407,7 +407,8 @@ class Simulation:
             # crawling at tiny steps
             ti.minimumStepSize = FFRF_MIN_STEP
             # 40 + 2 (7 + m) coordinates in blocks: Exudyn's own dense LU took 7.5 ms per
-            # factorization at m = 93, the sparse LU ~0.9 ms (measured on paper_flat)
+            # factorization at m = 93, the sparse LU ~0.9 ms (its solver timers on
+            # paper_flat, non-"fast" build)
             if hasattr(ss, "linearSolver"):  # Exudyn >= 1.12 (linearSolverType is deprecated)
                 ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
             else:  # pragma: no cover

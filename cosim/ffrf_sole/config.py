@@ -33,8 +33,9 @@ class FFRFSoleConfig:
         subsamples: (nx, ny) sub-points per patch: each patch's contact is the
             integral of its penetration over its area, by the midpoint rule of
             ``cosim.patch_quadrature`` (default 8 × 8, 2.3 mm apart at 12 × 7
-            patches; the stones are 10–20 mm; on gravel its force, CoP and moment are
-            within 1 % / 1 mm of 16 × 16: ``cosim.ffrf_sole.gravel_convergence``);
+            patches; the stones are 10–20 mm; on five stone beds at the nominal load
+            its force, CoP and moment are within 2.5 % / 1.7 mm / 1.7 % of 16 × 16,
+            17 of 20 cases within 2 % / 1 mm: ``cosim.ffrf_sole.gravel_convergence``);
             (1, 1) samples the patch point only.
     """
 
