@@ -170,7 +170,7 @@ def run_ablation(out_dir, scenarios=DEFAULT_SCENARIOS, modes=MODES, soles=("bed"
                 for ctl in controllers:
                     res = run_scenario(sc, mode=mode, sole=sole, seed=seed,
                                        out_dir=out / f"{sc.name}-{mode}-{sole}-{ctl}", progress=progress,
-                                       plots=plots, ffrf_patches=ffrf_patches if sole == "ffrf" else None,
+                                       plots=plots, ffrf_patches=ffrf_patches if sole in ("ffrf", "modal") else None,
                                        overwrite=overwrite, stop=stop, controller=ctl)
                     row = ablation_row({**res.summary(), "status": res.status})
                     rows.append(row)

@@ -208,14 +208,15 @@ def run_scenario(
     perturbation=None,
     controller="default",
     faults=(),
+    on_tick=None,
 ) -> RunResult:
     """Co-simulate one walk (see module docstring) and return its ``RunResult``.
 
     ``sole`` defaults to the scenario's sole; ``seed`` seeds the sensor noise
     (the terrain has its own seed in the scenario file). ``vtk_every`` > 0 (with
-    ``sole="ffrf"`` and an ``out_dir``): write the deformed soles every that many
+    ``sole="ffrf"`` or ``"modal"`` and an ``out_dir``): write the deformed soles every that many
     ticks to ``<out_dir>/vtk/`` (``<foot>_sole_<tick>.vtu`` and ``soles.pvd``, which
-    ParaView plays as a time series). ``ffrf_patches`` (px, py): the FFRF sole's
+    ParaView plays as a time series). ``ffrf_patches`` (px, py): the flexible sole's
     contact-patch grid (see ``cosim.simulation.Simulation``). ``overwrite``: replace
     a run already in ``out_dir`` (its files are removed first). ``stop``: a callable
     polled after every tick (see the module docstring). ``terrain_seed``
@@ -227,6 +228,8 @@ def run_scenario(
     (``walking_control.config.controller_preset``; ``controller_config``, if given, wins;
     the perturbation's ``tp_scale`` applies to it). ``faults``: ``cosim.faults.Fault``
     list injected into the sensor readings the controller sees (``cosim.faults``).
+    ``on_tick(sim, k)``, if given, is called after every tick's physics (measurements;
+    its time is loop time).
     """
     from cosim.perturbation import Perturbation
 
@@ -247,9 +250,9 @@ def run_scenario(
     seed = int(seed)
     if isinstance(vtk_every, bool) or not isinstance(vtk_every, (int, np.integer)) or vtk_every < 0:
         raise ValueError(f"vtk_every {vtk_every!r} is invalid; allowed: an integer >= 0 (ticks)")
-    if vtk_every and (sole != "ffrf" or out_dir is None):
-        raise ValueError("vtk_every needs sole='ffrf' (only the FFRF sole has a deforming mesh) "
-                         "and an out_dir to write to")
+    if vtk_every and (sole not in ("ffrf", "modal") or out_dir is None):
+        raise ValueError("vtk_every needs sole='ffrf' or 'modal' (only the flexible soles have a "
+                         "deforming mesh) and an out_dir to write to")
     vtk_dir = Path(out_dir) / "vtk" if vtk_every else None
     vtk_entries = []
     vtk_time = 0.0
@@ -351,6 +354,8 @@ def run_scenario(
             truth_rows.append(truth_row(gt))
             c4 = clock()
             sim.advance(np.asarray(q_cmd, float), dt)
+            if on_tick is not None:
+                on_tick(sim, k)
             c5 = clock()
             split["sensors"] += c1 - c0
             split["ground_truth"] += c2 - c1 + c4 - c3

@@ -42,7 +42,7 @@ brackets)::
     # MAX_TERRAIN_AREA = 4 m² (the simulator samples it on a 1 mm grid)
 
     [sole]
-    kind = "bed" | "rigid" | "ffrf"    # default simulated sole (``--sole`` overrides)
+    kind = "bed" | "rigid" | "ffrf" | "modal"  # default simulated sole (``--sole`` overrides)
     model = "default"                  # "default" = SoleModel.default(), or a JSON path
 
     [noise]
@@ -102,7 +102,7 @@ SCENARIO_DIR = Path(__file__).resolve().parents[1] / "data" / "scenarios"
 #: Controller modes (walking_control.controller.Controller ``mode``).
 MODES = ("closed_loop", "open_loop", "rigid")
 #: Simulated sole kinds (cosim.simulation.Simulation ``sole``).
-SOLE_KINDS = ("bed", "rigid", "ffrf")
+SOLE_KINDS = ("bed", "rigid", "ffrf", "modal")
 TERRAIN_KINDS = ("flat", "gravel", "plank_to_gravel")
 NOISE_PRESETS = ("default", "none")
 

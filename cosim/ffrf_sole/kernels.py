@@ -1,0 +1,384 @@
+"""The per-step patch-contact work, compiled with numba (a declared dependency).
+
+:func:`linearize_patches` does, for every patch of one sole, what
+:meth:`cosim.ffrf_sole.contact.PatchContact.linearize` describes: the optional
+anchor update of the stick-anchor law, the step's active set and stick/slip, the
+patch force at the step start and its tangent stiffness, and the generalized force
+on the sole's coordinates [p, e, η]. For the stiffness ``K = Σ_p B̄_pᵀ K_l,p B̄_p``
+(B̄_p = [Rᵀ, −r̃_p G, Φ̄_p] the patch-point Jacobian in the sole frame, K_l,p the
+patch stiffness in the sole frame) it returns the frame columns of B̄ and of
+K_l B̄ and K_lᵀ B̄; the caller forms the products with BLAS and the modal block from
+cached patch Gram matrices (:class:`cosim.ffrf_sole.contact.PatchContact`).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+#: Penetration over which the nonlinear law fades its normal damping in, m (the
+#: reference law of ``PatchContact.evaluate`` and the anchor update).
+DAMPING_RAMP = 2e-6
+
+
+def _patch_kinematics(q, q_t, C, P2):
+    """(R, G, r, x, v) of the patch points for sole coordinates q = [p, e, η] and
+    rates q_t: rotation R(e), G_local(e), points in the sole frame r = c + Φ̄ η
+    (np, 3), in the world x = p + R r, and their velocities v = ṗ + R (ω × r + Φ̄ η̇)
+    with ω = G ė (sole frame)."""
+    npch = C.shape[0]
+    m = P2.shape[1]
+    e0, e1, e2, e3 = q[3], q[4], q[5], q[6]
+    R = np.empty((3, 3))
+    R[0, 0] = 1 - 2 * (e2 * e2 + e3 * e3)
+    R[0, 1] = 2 * (e1 * e2 - e0 * e3)
+    R[0, 2] = 2 * (e1 * e3 + e0 * e2)
+    R[1, 0] = 2 * (e1 * e2 + e0 * e3)
+    R[1, 1] = 1 - 2 * (e1 * e1 + e3 * e3)
+    R[1, 2] = 2 * (e2 * e3 - e0 * e1)
+    R[2, 0] = 2 * (e1 * e3 - e0 * e2)
+    R[2, 1] = 2 * (e2 * e3 + e0 * e1)
+    R[2, 2] = 1 - 2 * (e1 * e1 + e2 * e2)
+    G = np.empty((3, 4))
+    G[0, 0], G[0, 1], G[0, 2], G[0, 3] = -2 * e1, 2 * e0, 2 * e3, -2 * e2
+    G[1, 0], G[1, 1], G[1, 2], G[1, 3] = -2 * e2, -2 * e3, 2 * e0, 2 * e1
+    G[2, 0], G[2, 1], G[2, 2], G[2, 3] = -2 * e3, 2 * e2, -2 * e1, 2 * e0
+    w = np.zeros(3)
+    for i in range(3):
+        for j in range(4):
+            w[i] += G[i, j] * q_t[3 + j]
+    u = P2 @ q[7:]
+    ut = P2 @ q_t[7:]
+    r = np.empty((npch, 3))
+    x = np.empty((npch, 3))
+    v = np.empty((npch, 3))
+    loc = np.empty(3)
+    for p in range(npch):
+        for i in range(3):
+            r[p, i] = C[p, i] + u[3 * p + i]
+        # local velocity ω × r + Φ̄ η̇
+        loc[0] = w[1] * r[p, 2] - w[2] * r[p, 1] + ut[3 * p]
+        loc[1] = w[2] * r[p, 0] - w[0] * r[p, 2] + ut[3 * p + 1]
+        loc[2] = w[0] * r[p, 1] - w[1] * r[p, 0] + ut[3 * p + 2]
+        for i in range(3):
+            x[p, i] = q[i] + R[i, 0] * r[p, 0] + R[i, 1] * r[p, 1] + R[i, 2] * r[p, 2]
+            v[p, i] = q_t[i] + R[i, 0] * loc[0] + R[i, 1] * loc[1] + R[i, 2] * loc[2]
+    return R, G, r, x, v
+
+
+def _linearize_patches(R, G, r, x, v, pen_in, n, mv, inside, anchor, kn, kt, dn, dt, mu, step,
+                       ramp_len, P2, update_anchors):
+    npch = x.shape[0]
+    m = P2.shape[1]
+    nr = 3 + G.shape[1]  # frame columns: translation + rotation parameters
+    pen = np.empty(npch)
+    act = np.zeros(npch, dtype=np.bool_)
+    slip = np.zeros(npch, dtype=np.bool_)
+    f0 = np.zeros((npch, 3))
+    Kp = np.zeros((npch, 3, 3))  # world axes
+    Kl = np.zeros((npch, 3, 3))  # sole frame
+    nl = np.zeros((npch, 3))  # normal in the sole frame
+    dl = np.zeros((npch, 3))  # sliding direction in the sole frame
+    Br = np.zeros((3 * npch, nr))
+    KBr = np.zeros((3 * npch, nr))
+    KtBr = np.zeros((3 * npch, nr))
+    Q0 = np.zeros(nr + m)
+    tau = np.zeros(3)
+    fl = np.zeros(3)
+    rs = np.zeros((3, 3))
+    ml = np.zeros((npch, 3))  # m (the depth gradient) in the sole frame
+    for p in range(npch):
+        n0, n1, n2 = n[p, 0], n[p, 1], n[p, 2]
+        mm0, mm1, mm2 = mv[p, 0], mv[p, 1], mv[p, 2]
+        fr = mm0 * n0 + mm1 * n1 + mm2 * n2  # ∂depth / ∂approach along n̄
+        knp = kn[p] * fr  # the point law's stiffness and damper along n̄
+        dnp = dn[p] * fr
+        pp = pen_in[p]
+        pen[p] = pp
+        vn = v[p, 0] * n0 + v[p, 1] * n1 + v[p, 2] * n2  # for the tangent plane
+        vne = (v[p, 0] * mm0 + v[p, 1] * mm1 + v[p, 2] * mm2) / fr  # −(rate of depth) / fr
+        if update_anchors:
+            # the nonlinear law's normal force (damping ramped in) caps the spring
+            if inside[p]:
+                ramp = min(max(pp / ramp_len, 0.0), 1.0)
+                fnl = max(knp * pp - ramp * dnp * vne, 0.0)
+                s0 = x[p, 0] - anchor[p, 0]
+                s1 = x[p, 1] - anchor[p, 1]
+                s2 = x[p, 2] - anchor[p, 2]
+                sn = s0 * n0 + s1 * n1 + s2 * n2
+                t0, t1, t2 = s0 - sn * n0, s1 - sn * n1, s2 - sn * n2
+                spring = kt[p] * np.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+                lim = mu * fnl
+                if spring > lim:
+                    frac = lim / max(spring, 1e-300)
+                    anchor[p, 0] = x[p, 0] - frac * t0
+                    anchor[p, 1] = x[p, 1] - frac * t1
+                    anchor[p, 2] = x[p, 2] - frac * t2
+            else:
+                anchor[p, 0] = x[p, 0]
+                anchor[p, 1] = x[p, 1]
+                anchor[p, 2] = x[p, 2]
+        fn0 = knp * pp - dnp * vne
+        pen_end = pp - vne * step
+        a = (inside[p] and fn0 > 0.0) or (pen_end > 0.0 and knp * pen_end - dnp * vne > 0.0)
+        if not a:
+            continue
+        act[p] = True
+        s0 = x[p, 0] - anchor[p, 0]
+        s1 = x[p, 1] - anchor[p, 1]
+        s2 = x[p, 2] - anchor[p, 2]
+        sn = s0 * n0 + s1 * n1 + s2 * n2
+        w0 = v[p, 0] - vn * n0
+        w1 = v[p, 1] - vn * n1
+        w2 = v[p, 2] - vn * n2
+        tr0 = -(kt[p] * (s0 - sn * n0) + dt[p] * w0)
+        tr1 = -(kt[p] * (s1 - sn * n1) + dt[p] * w1)
+        tr2 = -(kt[p] * (s2 - sn * n2) + dt[p] * w2)
+        mag = np.sqrt(tr0 * tr0 + tr1 * tr1 + tr2 * tr2)
+        sl = mag > mu * max(fn0, 0.0)
+        slip[p] = sl
+        inv = 1.0 / max(mag, 1e-300)
+        d0, d1, d2 = tr0 * inv, tr1 * inv, tr2 * inv
+        if sl:
+            f0[p, 0] = fn0 * n0 + mu * fn0 * d0
+            f0[p, 1] = fn0 * n1 + mu * fn0 * d1
+            f0[p, 2] = fn0 * n2 + mu * fn0 * d2
+        else:
+            f0[p, 0] = fn0 * n0 + tr0
+            f0[p, 1] = fn0 * n1 + tr1
+            f0[p, 2] = fn0 * n2 + tr2
+        nv = (n0, n1, n2)
+        dv = (d0, d1, d2)
+        mw = (mm0, mm1, mm2)
+        for i in range(3):
+            for j in range(3):
+                k = kn[p] * nv[i] * mw[j] + kt[p] * ((1.0 if i == j else 0.0) - nv[i] * nv[j])
+                if sl:
+                    k += mu * kn[p] * dv[i] * mw[j]
+                Kp[p, i, j] = k
+        # sole-frame normal, depth gradient, sliding direction and K_l = Rᵀ K_p R
+        for i in range(3):
+            nl[p, i] = R[0, i] * n0 + R[1, i] * n1 + R[2, i] * n2
+            dl[p, i] = R[0, i] * d0 + R[1, i] * d1 + R[2, i] * d2
+            ml[p, i] = R[0, i] * mm0 + R[1, i] * mm1 + R[2, i] * mm2
+        for i in range(3):
+            for j in range(3):
+                k = kn[p] * nl[p, i] * ml[p, j] + kt[p] * ((1.0 if i == j else 0.0) - nl[p, i] * nl[p, j])
+                if sl:
+                    k += mu * kn[p] * dl[p, i] * ml[p, j]
+                Kl[p, i, j] = k
+        # generalized force: Σ B̄_pᵀ Rᵀ f_p
+        fx, fy, fz = f0[p, 0], f0[p, 1], f0[p, 2]
+        Q0[0] += fx
+        Q0[1] += fy
+        Q0[2] += fz
+        for i in range(3):
+            fl[i] = R[0, i] * fx + R[1, i] * fy + R[2, i] * fz
+        r0, r1, r2 = r[p, 0], r[p, 1], r[p, 2]
+        tau[0] += r1 * fl[2] - r2 * fl[1]
+        tau[1] += r2 * fl[0] - r0 * fl[2]
+        tau[2] += r0 * fl[1] - r1 * fl[0]
+        for i in range(3):
+            row = 3 * p + i
+            for j in range(m):
+                Q0[nr + j] += P2[row, j] * fl[i]
+        # frame columns of B̄_p = [Rᵀ, −r̃ G] and of K_l B̄_p, K_lᵀ B̄_p
+        rs[0, 1], rs[0, 2] = -r2, r1
+        rs[1, 0], rs[1, 2] = r2, -r0
+        rs[2, 0], rs[2, 1] = -r1, r0
+        for i in range(3):
+            bi = 3 * p + i
+            for j in range(3):
+                Br[bi, j] = R[j, i]
+            for j in range(nr - 3):
+                s = 0.0
+                for l in range(3):
+                    s -= rs[i, l] * G[l, j]
+                Br[bi, 3 + j] = s
+        for i in range(3):
+            for j in range(nr):
+                a0 = 0.0
+                a1 = 0.0
+                for l in range(3):
+                    a0 += Kl[p, i, l] * Br[3 * p + l, j]
+                    a1 += Kl[p, l, i] * Br[3 * p + l, j]
+                KBr[3 * p + i, j] = a0
+                KtBr[3 * p + i, j] = a1
+    for j in range(nr - 3):
+        Q0[3 + j] = G[0, j] * tau[0] + G[1, j] * tau[1] + G[2, j] * tau[2]
+    return Q0, f0, Kp, Kl, nl, dl, ml, pen, act, slip, Br, KBr, KtBr
+
+
+def _patch_integrals(x, v, R, offs, w, centre, step, mode, z0, grid, gx0, gy0, gdx, hs, ns, hmax):
+    """The contact of each patch integrated over its area (the midpoint rule of
+    ``cosim.patch_quadrature``: sub-points at ``offs`` (np, S, 2), sole-frame x, y
+    from the patch point, weights ``w`` (S,)), as one effective point law per patch.
+
+    At sub-point s the penetration is d_s = (h − z) n_z along the terrain's local
+    normal n_s; the patch's penetration integral is depth = Σ w max(0, d_s), its
+    direction n̄ ∥ Σ w max(0, d_s) n_s, and its gradient −m with m = Σ_{d_s > 0}
+    w n_s (d_s changes by −n_s · δx, the terrain's curvature left out): the patch
+    pushes k_n depth along n̄, its stiffness k_n n̄ mᵀ, its damper d_n n̄ mᵀ (the
+    rate of depth is −m · v). Returned as a point law: pe = depth / (m · n̄) along n̄
+    and m (a plane under the whole patch: m = n̄ and pe its penetration). A patch not
+    touching now gets the same for its sub-points predicted to touch by the step's
+    end (d_s advanced by the patch point's velocity), pe shifted back to the step
+    start; one touching nowhere gets its centre's point law (m = n). Terrain ``mode``: 0 flat at
+    z0; 1 the grid ``grid`` (origin gx0, gy0, spacing gdx: ``cosim.terrain.
+    GridHeightField``); 2 given sub-point heights ``hs`` (np, S) and normals ``ns``
+    (np, S, 3). ``centre`` (np,): the index of the sub-point that stands for the
+    patch point (the nearest). ``hmax`` (np,): an upper bound of the terrain under
+    each patch (mode 1; +inf: none): a patch whose lowest sub-point stays above it
+    through the step gets its centre's point law without visiting its sub-points.
+    Returns (pe, n̄, m, inside) with inside = depth > 0."""
+    npch = x.shape[0]
+    S = w.shape[0]
+    pe = np.empty(npch)
+    nb = np.empty((npch, 3))
+    mv = np.zeros((npch, 3))
+    inside = np.zeros(npch, dtype=np.bool_)
+    ex0, ex1, ex2 = R[0, 0], R[1, 0], R[2, 0]
+    ey0, ey1, ey2 = R[0, 1], R[1, 1], R[2, 1]
+    # how far below the patch point a sub-point can reach (patch tilted with the frame)
+    reach = np.zeros(npch)
+    for p in range(npch):
+        for k in range(S):
+            dz = -(ex2 * offs[p, k, 0] + ey2 * offs[p, k, 1])
+            if dz > reach[p]:
+                reach[p] = dz
+    for p in range(npch):
+        if mode == 1 and x[p, 2] - reach[p] + min(v[p, 2] * step, 0.0) > hmax[p]:
+            # out of any terrain's reach this step: the point law of the sub-point
+            # nearest the patch point (as below)
+            kc = centre[p]
+            o0, o1 = offs[p, kc, 0], offs[p, kc, 1]
+            px = x[p, 0] + ex0 * o0 + ey0 * o1
+            py = x[p, 1] + ex1 * o0 + ey1 * o1
+            pz = x[p, 2] + ex2 * o0 + ey2 * o1
+            hh, m0, m1, m2 = _sample_grid(grid, gx0, gy0, gdx, px, py)
+            pe[p] = (hh - pz) * m2
+            nb[p, 0], nb[p, 1], nb[p, 2] = m0, m1, m2
+            mv[p, 0], mv[p, 1], mv[p, 2] = m0, m1, m2
+            continue
+        depth = 0.0
+        fd0 = fd1 = fd2 = 0.0  # Σ w d⁺ n
+        ma0 = ma1 = ma2 = 0.0  # Σ_{d > 0} w n
+        de = 0.0
+        fe0 = fe1 = fe2 = 0.0
+        me0 = me1 = me2 = 0.0
+        hc = 0.0
+        nc0, nc1, nc2 = 0.0, 0.0, 1.0
+        for k in range(S):
+            o0, o1 = offs[p, k, 0], offs[p, k, 1]
+            px = x[p, 0] + ex0 * o0 + ey0 * o1
+            py = x[p, 1] + ex1 * o0 + ey1 * o1
+            pz = x[p, 2] + ex2 * o0 + ey2 * o1
+            if mode == 0:
+                hh, m0, m1, m2 = z0, 0.0, 0.0, 1.0
+            elif mode == 1:
+                hh, m0, m1, m2 = _sample_grid(grid, gx0, gy0, gdx, px, py)
+            else:
+                hh, m0, m1, m2 = hs[p, k], ns[p, k, 0], ns[p, k, 1], ns[p, k, 2]
+            d = (hh - pz) * m2
+            if k == centre[p]:  # the sub-point nearest the patch point stands for it
+                hc, nc0, nc1, nc2 = d, m0, m1, m2
+            if d > 0.0:
+                wd = w[k] * d
+                depth += wd
+                fd0 += wd * m0
+                fd1 += wd * m1
+                fd2 += wd * m2
+                ma0 += w[k] * m0
+                ma1 += w[k] * m1
+                ma2 += w[k] * m2
+            d_end = d - (v[p, 0] * m0 + v[p, 1] * m1 + v[p, 2] * m2) * step
+            if d_end > 0.0:
+                wd = w[k] * d_end
+                de += wd
+                fe0 += wd * m0
+                fe1 += wd * m1
+                fe2 += wd * m2
+                me0 += w[k] * m0
+                me1 += w[k] * m1
+                me2 += w[k] * m2
+        if depth > 0.0:
+            nrm = np.sqrt(fd0 * fd0 + fd1 * fd1 + fd2 * fd2)
+            n0, n1, n2 = fd0 / nrm, fd1 / nrm, fd2 / nrm
+            pe[p] = depth / (ma0 * n0 + ma1 * n1 + ma2 * n2)
+            mv[p, 0], mv[p, 1], mv[p, 2] = ma0, ma1, ma2
+            inside[p] = True
+        elif de > 0.0:
+            nrm = np.sqrt(fe0 * fe0 + fe1 * fe1 + fe2 * fe2)
+            n0, n1, n2 = fe0 / nrm, fe1 / nrm, fe2 / nrm
+            f = me0 * n0 + me1 * n1 + me2 * n2
+            pe[p] = de / f + (v[p, 0] * me0 + v[p, 1] * me1 + v[p, 2] * me2) / f * step
+            mv[p, 0], mv[p, 1], mv[p, 2] = me0, me1, me2
+        else:
+            n0, n1, n2 = nc0, nc1, nc2
+            pe[p] = hc
+            mv[p, 0], mv[p, 1], mv[p, 2] = nc0, nc1, nc2
+        nb[p, 0], nb[p, 1], nb[p, 2] = n0, n1, n2
+    return pe, nb, mv, inside
+
+
+def _frozen_patch_forces(x, v, n, x0, v0, f0, K, c, act):
+    """The linearized step's patch forces at (x, v): f = f0 − K (x − x0) − c K (v − v0)
+    on the active patches (0 elsewhere) and their parts along the normals n."""
+    npch = x.shape[0]
+    f = np.zeros((npch, 3))
+    fn = np.zeros(npch)
+    for p in range(npch):
+        if not act[p]:
+            continue
+        for i in range(3):
+            s = f0[p, i]
+            for j in range(3):
+                s -= K[p, i, j] * ((x[p, j] - x0[p, j]) + c * (v[p, j] - v0[p, j]))
+            f[p, i] = s
+        fn[p] = f[p, 0] * n[p, 0] + f[p, 1] * n[p, 1] + f[p, 2] * n[p, 2]
+    return f, fn
+
+
+def _resultant(x, f, fn, act, point):
+    """Wrench [Σ f, Σ (x − point) × f] (6,) and centre of pressure (3,) of the patch
+    forces (normal-force weighted over the active patches; NaN when none pushes)."""
+    w = np.zeros(6)
+    cop = np.zeros(3)
+    total = 0.0
+    for p in range(x.shape[0]):
+        d0, d1, d2 = x[p, 0] - point[0], x[p, 1] - point[1], x[p, 2] - point[2]
+        f0_, f1_, f2_ = f[p, 0], f[p, 1], f[p, 2]
+        w[0] += f0_
+        w[1] += f1_
+        w[2] += f2_
+        w[3] += d1 * f2_ - d2 * f1_
+        w[4] += d2 * f0_ - d0 * f2_
+        w[5] += d0 * f1_ - d1 * f0_
+        if act[p]:
+            total += fn[p]
+            for i in range(3):
+                cop[i] += fn[p] * x[p, i]
+    if total > 0.0:
+        cop /= total
+    else:
+        cop[:] = np.nan
+    return w, cop
+
+
+from cosim.patch_quadrature import _sample_grid_py  # noqa: E402
+
+try:
+    import numba as _numba
+
+    from cosim.patch_quadrature import sample_grid as _sample_grid
+
+    linearize_patches = _numba.njit(cache=True)(_linearize_patches)
+    patch_kinematics = _numba.njit(cache=True)(_patch_kinematics)
+    frozen_patch_forces = _numba.njit(cache=True)(_frozen_patch_forces)
+    patch_integrals = _numba.njit(cache=True)(_patch_integrals)
+    resultant = _numba.njit(cache=True)(_resultant)
+except Exception:  # pragma: no cover - numba is a declared dependency
+    linearize_patches = _linearize_patches
+    patch_kinematics = _patch_kinematics
+    frozen_patch_forces = _frozen_patch_forces
+    resultant = _resultant
+    _sample_grid = _sample_grid_py
+    patch_integrals = _patch_integrals
