@@ -82,6 +82,44 @@ def test_position_limits_hold_when_the_target_needs_more():
     assert np.all(np.isfinite(qp.q))
 
 
+
+def _proxsuite_minimizer(qp):
+    """The last tick's QP (H, g, box as assembled) solved by ProxSuite alone, tightly."""
+    from proxsuite import proxqp
+
+    n = qp.n_var
+    ref = proxqp.dense.QP(n, 0, 0, True)
+    ref.settings.eps_abs, ref.settings.eps_rel, ref.settings.max_iter = 1e-13, 0.0, 10000
+    ref.init(qp._H, qp._g, None, None, None, None, None, qp._lb, qp._ub)
+    ref.solve()
+    assert ref.results.info.status == proxqp.PROXQP_SOLVED
+    return ref.results.x.copy()
+
+
+@pytest.mark.parametrize("squat, box_active", [(0.0005, False), (0.10, True)])
+def test_cholesky_step_is_the_box_qp_minimizer(model, squat, box_active):
+    """Inside the box the Cholesky minimizer is taken, outside ProxSuite solves the box QP;
+    either way the step is the box-constrained minimizer (here with eps_abs = 1e-12;
+    at the default 1e-9 the box case differs by ProxSuite's tolerance, 8e-10 measured)."""
+    q0 = half_sitting_q(model)
+    qp = WholeBodyQP(model, q0, WbcConfig(eps_abs=1e-12, max_iter=1000))
+    k = qp.kinematics()
+    com = k["com"] + np.array([0.0, 0.0, -squat])
+    for tick in range(3):
+        q_before = qp.q.copy()
+        qp.step(com, k["right"], k["left"])
+        if tick == 0:
+            assert qp.box_active is box_active
+        x = _proxsuite_minimizer(qp)
+        dq = pin.difference(model, q_before, qp.q)
+        np.testing.assert_allclose(dq[qp._act], x, rtol=0, atol=1e-10)
+        if qp.box_active:  # some joint is at its velocity bound
+            assert np.any(np.isclose(np.abs(x[6:]), qp._vdt, rtol=0, atol=1e-10))
+            assert qp.qp_iterations > 0
+        else:
+            assert qp.qp_iterations == 0
+
+
 def _move_scene(q, X_new_old):
     """Apply a rigid world transform to the floating base of q."""
     M = pin.XYZQUATToSE3(q[:7])

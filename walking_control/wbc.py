@@ -6,13 +6,11 @@ vector of the Pinocchio configuration space, size ``nv``) minimizing
     Σ_tasks w_t ‖J_t Δq − k_t e_t‖²  +  w_p ‖Δq_j + k_p (q_j − q_j^hs)‖²  +  w_d ‖Δq‖²
 
 subject to the joint position limits ``q_lo + m ≤ q_j + Δq_j ≤ q_hi − m`` and the joint
-velocity limits ``|Δq_j| ≤ s · v_max · dt`` (both as ProxSuite box constraints), then
-integrates ``q ← q ⊕ Δq`` (``pinocchio.integrate``). The tasks are
+velocity limits ``|Δq_j| ≤ s · v_max · dt`` (a box on Δq), then integrates ``q ← q ⊕ Δq`` (``pinocchio.integrate``). The tasks are
 
 - CoM: ``e = c^ref − c`` (world frame, m);
-- each foot's sole frame (``r_sole``, ``l_sole``), 6D: ``e = [p^ref − p, log3(R^ref Rᵀ)]``
-  in the frame located at the sole origin with world-aligned axes (Pinocchio's
-  ``LOCAL_WORLD_ALIGNED``), m and rad;
+- each foot's sole frame (``r_sole``, ``l_sole``), 6D: ``e = log6(X_sole⁻¹ X^ref)`` in
+  the sole frame itself (Pinocchio's ``LOCAL`` Jacobian and error), m and rad;
 - the pelvis and the torso kept upright: their orientation error to ``R_z(ψ)``, where ψ
   is the mean yaw of the two foot targets (or a given yaw), rad;
 - posture regularization toward half-sitting (``q^hs``), joints only.
@@ -33,9 +31,13 @@ Every task is written in the world frame with the free-flyer's tangent in the ba
 (Pinocchio's convention), and the upright target follows the feet's yaw, so translating
 and yawing the whole scene (robot and targets) leaves the joint commands unchanged.
 
-Assembly cost (measured in ``benchmarks/bench_controller.py``): the dense task rows are
-written into one preallocated ``(m, nv)`` array and ``H = AᵀA`` is a single BLAS call;
-the posture and damping terms only touch the diagonal.
+Solve (``walking_control.wbc_kernels``, measured in ``benchmarks/bench_controller.py``):
+the dense task rows are written into one preallocated ``(m, nv)`` array; a compiled
+kernel forms ``H``, ``g`` and the minimizer without the box by Cholesky. The QP is
+strictly convex, so when that minimizer is inside the box it is the QP's solution;
+otherwise (a joint at its velocity or position bound) ProxSuite (dense, warm started)
+solves the box QP with the same ``H``, ``g``. On the paper's plan the box is never
+active.
 """
 from __future__ import annotations
 
@@ -44,6 +46,8 @@ from dataclasses import dataclass, field
 import math
 
 import numpy as np
+
+from walking_control.wbc_kernels import assemble_and_solve, task_norms
 
 __all__ = ["WbcConfig", "WholeBodyQP", "yaw_of", "rot_z"]
 
@@ -238,8 +242,14 @@ class WholeBodyQP:
         self._qj_idx = 7 + self._actj  # active joints in q
         self._q_post_act = self.q_posture[self._qj_idx].copy()
         self.dq = np.zeros(self.nv)
-        self._r = None
-        self._e_last = None
+        self._stepped = False
+        self._norms = None
+        self._iter = 0
+        #: whether the last tick's unconstrained minimizer left the box (ProxSuite solved it)
+        self.box_active = False
+        self._H = np.zeros((nv, nv))
+        self._L = np.zeros((nv, nv))
+        self._x = np.zeros(nv)
         self._blocks = np.array([0, 3, 9, 15])
         self._R_up = np.eye(3)
         self._yaw_up = 0.0
@@ -346,15 +356,9 @@ class WholeBodyQP:
             self._fw = (float(foot_weights[0]), float(foot_weights[1]))
             sw[3:9] = math.sqrt(cfg.w_foot * self._fw[0])
             sw[9:15] = math.sqrt(cfg.w_foot * self._fw[1])
-        As = A * sw[:, None]
-        H = As.T @ As
-        H.ravel()[:: self.n_var + 1] += self._diag
-        g = self._g
-        np.dot(As.T, e * sw, out=g)
         # posture: w_p ‖Δq_j − k_p (q^hs_j − q_j)‖²  →  g_j −= w_p k_p (q^hs_j − q_j)
         qj = q[self._qj_idx]
-        g[6:] += self._wk_post * (self._q_post_act - qj)
-        g *= -1.0
+        post = self._wk_post * (self._q_post_act - qj)
 
         # box: position limits (with margin), clipped to the velocity limits |Δq| ≤ v dt;
         # lo ≤ hi always (a joint beyond a limit is driven back at most at full speed)
@@ -365,72 +369,87 @@ class WholeBodyQP:
         np.subtract(self._q_hi_m, qj, out=ub_j)
         np.minimum(np.maximum(ub_j, self._neg_vdt, out=ub_j), self._vdt, out=ub_j)
 
-        qp = self._qp
-        if not self._initialized:
-            qp.init(H, g, None, None, None, None, None, self._lb, self._ub)
-            self._initialized = True
+        # the minimizer without the box (Cholesky); ProxSuite only if it leaves the box
+        H, g, x = self._H, self._g, self._x
+        inside = assemble_and_solve(A, sw, e, self._diag, post, self._lb, self._ub, H, g, self._L, x)
+        self.box_active = not inside
+        if inside:
+            self._iter = 0
         else:
-            qp.update(H=H, g=g, l_box=self._lb, u_box=self._ub, update_preconditioner=False)
-        qp.solve()
-        x = qp.results.x
+            qp = self._qp
+            if not self._initialized:
+                qp.init(H, g, None, None, None, None, None, self._lb, self._ub)
+                self._initialized = True
+            else:
+                qp.update(H=H, g=g, l_box=self._lb, u_box=self._ub, update_preconditioner=False)
+            qp.solve()
+            self._iter = int(qp.results.info.iter)
+            if qp.results.info.status == self._SOLVED:
+                x[:] = qp.results.x
+            else:
+                x[:] = math.nan
         dq = np.zeros(self.nv)
-        # integrate only a solved, finite step; otherwise hold the command
+        # integrate only a finite step (solved); otherwise hold the command
         # (x·0 is NaN iff some x is not finite)
-        self.solved = (qp.results.info.status == self._SOLVED
-                       and math.isfinite(float(x @ self._zeros_var)))
+        self.solved = math.isfinite(float(x @ self._zeros_var))
         if self.solved:
             if self._act_prefix:
                 dq[: self.n_var] = x
             else:
                 dq[act] = x
         else:
-            x = np.zeros(self.n_var)
+            x[:] = 0.0
         self.dq = dq
-        self._r = A @ x - e
-        self._e_last = e.copy()
+        self._norms = None
+        self._stepped = True
         self.q = pin.integrate(model, q, dq)
         return self.q[7:].copy()
+
+    def _task_norms(self) -> tuple:
+        """(errors (4,), residuals (4,)) of the last tick, computed once when asked."""
+        if self._norms is None:
+            err, res = np.empty(4), np.empty(4)
+            task_norms(self._A, self._x, self._e, self._blocks, err, res)
+            self._norms = (err, res)
+        return self._norms
 
     @property
     def residuals(self) -> dict:
         """Last tick: task errors before the step (``*_err``) and the linearized
         residuals after it (``com``, ``right``, ``left``, ``upright``), m / rad, plus the
         ProxSuite iteration count and primal residual."""
-        if self._r is None:
+        if not self._stepped:
             return {}
-        r2 = np.add.reduceat(self._r * self._r, self._blocks)
-        e2 = np.add.reduceat(self._e_last * self._e_last, self._blocks)
-        info = self._qp.results.info
+        e, r = self._task_norms()
         return {
-            "com": float(np.sqrt(r2[0])), "right": float(np.sqrt(r2[1])),
-            "left": float(np.sqrt(r2[2])), "upright": float(np.sqrt(r2[3])),
-            "com_err": float(np.sqrt(e2[0])), "right_err": float(np.sqrt(e2[1])),
-            "left_err": float(np.sqrt(e2[2])), "upright_err": float(np.sqrt(e2[3])),
-            "qp_iter": float(info.iter), "qp_pri_res": float(info.pri_res),
+            "com": float(r[0]), "right": float(r[1]), "left": float(r[2]), "upright": float(r[3]),
+            "com_err": float(e[0]), "right_err": float(e[1]),
+            "left_err": float(e[2]), "upright_err": float(e[3]),
+            "qp_iter": float(self._iter),
+            "qp_pri_res": float(self._qp.results.info.pri_res) if self.box_active else 0.0,
         }
 
     @property
     def com_predicted(self) -> np.ndarray:
         """(3,) CoM of the new command to first order, c + J_c Δq (m, world)."""
-        if self._r is None:
+        if not self._stepped:
             return np.full(3, np.nan)
-        return self._com_before + self._A[0:3] @ (self.dq[: self.n_var] if self._act_prefix
-                                                   else self.dq[self._act])
+        return self._com_before + self._A[0:3] @ self._x
 
     @property
     def qp_iterations(self) -> int:
-        """ProxSuite iterations of the last solve."""
-        return int(self._qp.results.info.iter)
+        """ProxSuite iterations of the last solve (0: the Cholesky minimizer was inside the box)."""
+        return self._iter
 
     def error_vector(self) -> np.ndarray:
         """(4,) task error norms [com, right, left, upright] before the last step (m / rad,
         6D norms mix m and rad)."""
-        if self._e_last is None:
+        if not self._stepped:
             return np.zeros(4)
-        return np.sqrt(np.add.reduceat(self._e_last * self._e_last, self._blocks))
+        return self._task_norms()[0].copy()
 
     def residual_vector(self) -> np.ndarray:
         """(4,) linearized residual norms [com, right, left, upright] of the last tick."""
-        if self._r is None:
+        if not self._stepped:
             return np.zeros(4)
-        return np.sqrt(np.add.reduceat(self._r * self._r, self._blocks))
+        return self._task_norms()[1].copy()

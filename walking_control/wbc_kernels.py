@@ -1,0 +1,101 @@
+"""Compiled kernels of the whole-body QP (``walking_control.wbc``), numba (a declared
+dependency; the plain-Python functions run if numba is missing).
+
+``assemble_and_solve`` builds the QP of one tick from the weighted task rows and solves
+it *without* its box constraints by Cholesky; it reports whether that minimizer lies
+inside the box. The QP is strictly convex (the damping/posture diagonal is > 0), so a
+minimizer of the unconstrained problem that satisfies the bounds is the constrained
+minimizer too (its KKT conditions hold with zero multipliers); only otherwise does the
+caller hand the same (H, g, box) to ProxSuite.
+
+``task_norms`` gives the per-task norms of the errors and of the linearized residuals
+``A x − e`` (the log's ``qp_*_err`` / ``qp_res_*``), computed only when asked.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["assemble_and_solve", "task_norms"]
+
+
+def _assemble_and_solve(A, sw, e, diag, post, lb, ub, H, g, L, x) -> bool:
+    """H = (W A)ᵀ(W A) + diag(diag), g = −(W A)ᵀ W e − [0, post] (W = diag(sw)), written
+    into H, g; x = −H⁻¹ g by Cholesky (L: workspace). Returns lb ≤ x ≤ ub."""
+    m, n = A.shape
+    for i in range(n):
+        gi = 0.0
+        for k in range(m):
+            gi += A[k, i] * sw[k] * (e[k] * sw[k])
+        g[i] = -gi
+        for j in range(i + 1):
+            s = 0.0
+            for k in range(m):
+                s += (A[k, i] * sw[k]) * (A[k, j] * sw[k])
+            H[i, j] = s
+            H[j, i] = s
+        H[i, i] += diag[i]
+    n_post = post.shape[0]
+    for i in range(n_post):
+        g[n - n_post + i] -= post[i]
+    # Cholesky H = L Lᵀ (lower), then L y = −g, Lᵀ x = y
+    for j in range(n):
+        s = H[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return False  # not positive definite (non-finite input): let the solver decide
+        d = math.sqrt(s)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            s = H[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / d
+    for i in range(n):
+        s = -g[i]
+        for k in range(i):
+            s -= L[i, k] * x[k]
+        x[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= L[k, i] * x[k]
+        x[i] = s / L[i, i]
+    inside = True
+    for i in range(n):
+        if not (lb[i] <= x[i] <= ub[i]):
+            inside = False
+    return inside
+
+
+def _task_norms(A, x, e, starts, err, res) -> None:
+    """err[b] = ‖e_b‖, res[b] = ‖(A x − e)_b‖ over the row blocks starting at ``starts``."""
+    m, n = A.shape
+    nb = starts.shape[0]
+    for b in range(nb):
+        err[b] = 0.0
+        res[b] = 0.0
+    b = 0
+    for k in range(m):
+        while b + 1 < nb and k >= starts[b + 1]:
+            b += 1
+        r = -e[k]
+        for i in range(n):
+            r += A[k, i] * x[i]
+        err[b] += e[k] * e[k]
+        res[b] += r * r
+    for b in range(nb):
+        err[b] = math.sqrt(err[b])
+        res[b] = math.sqrt(res[b])
+
+
+try:
+    import numba as _numba
+
+    assemble_and_solve = _numba.njit(cache=True)(_assemble_and_solve)
+    task_norms = _numba.njit(cache=True)(_task_norms)
+except Exception:  # pragma: no cover - numba is a declared dependency
+    assemble_and_solve = _assemble_and_solve
+    task_norms = _task_norms
