@@ -159,6 +159,27 @@ def _validate_fitted(fitted: dict) -> None:
         )
 
 
+def _interp(x: float, xs, ys, loglog: bool) -> float:
+    """The k_f table law at x = F_z/F_z0: ``numpy.interp`` (constant beyond the ends) of
+    ys against xs, or of log ys against log xs when ``loglog`` (then exp), in scalar math."""
+    if loglog:
+        x = math.log(x)
+        xs = [math.log(v) for v in xs]
+        ys = [math.log(v) for v in ys]
+    n = len(xs)
+    if x <= xs[0]:
+        y = float(ys[0])
+    elif x >= xs[n - 1]:
+        y = float(ys[n - 1])
+    else:
+        j = 0
+        while xs[j + 1] <= x:
+            j += 1
+        slope = (ys[j + 1] - ys[j]) / (xs[j + 1] - xs[j])
+        y = float(slope * (x - xs[j]) + ys[j])
+    return math.exp(y) if loglog else y
+
+
 @dataclass
 class SoleModel:
     """The linearized foam sole (see module docstring for frames and signs).
@@ -244,8 +265,8 @@ class SoleModel:
         if phase == "ssp":
             return float(paper["kf_ssp"])
         ratio = fz / self.fz0
-        if phase == "dsp":
-            return float(np.clip(ratio, paper["kf_min"], paper["kf_max"]))
+        if phase == "dsp":  # clip(ratio, kf_min, kf_max) in scalar math
+            return float(min(max(ratio, paper["kf_min"]), paper["kf_max"]))
         fitted = self.fz_law.get("fitted")
         if fitted is None:
             raise ValueError(
@@ -253,12 +274,11 @@ class SoleModel:
                 "use phase 'dsp' or 'ssp'"
             )
         if fitted["kind"] == "table":
-            return float(np.interp(ratio, fitted["fz_over_fz0"], fitted["kf"]))
+            return _interp(ratio, fitted["fz_over_fz0"], fitted["kf"], False)
         if fitted["kind"] == "loglog_table":  # piecewise power law between the nodes
-            lr = math.log(max(ratio, 1e-300))
-            return float(np.exp(np.interp(lr, np.log(fitted["fz_over_fz0"]), np.log(fitted["kf"]))))
+            return _interp(max(ratio, 1e-300), fitted["fz_over_fz0"], fitted["kf"], True)
         ratio = max(ratio, 1e-12)
-        return float(np.clip(ratio ** float(fitted["exponent"]), fitted["kf_min"], fitted["kf_max"]))
+        return float(min(max(ratio ** float(fitted["exponent"]), fitted["kf_min"]), fitted["kf_max"]))
 
     def J_at(self, fz: float, phase: str) -> np.ndarray:
         """J(F_z) = J(μ0) · blockdiag(I₃, k_f(F_z) I₃) (``docs/sole_model.md``)."""

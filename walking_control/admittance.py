@@ -215,18 +215,6 @@ class FootAdmittance:
         self._fz0_lin = float(getattr(sole, "fz0", 1.0))
         self._rl = [float(v) for v in self.config.rate_limit]
         self._ol = [float(v) for v in self.config.offset_limit]
-        # k_f of a plain SoleModel's "dsp"/"ssp" laws in scalar math (the same numbers as
-        # SoleModel.kf, without its numpy clip); any other sole/phase calls sole.kf
-        self._kf_fast = None
-        try:
-            from sole_fem.model import SoleModel
-
-            if type(sole).kf is SoleModel.kf:
-                paper = sole.fz_law["paper"]
-                self._kf_fast = (float(sole.fz0), float(paper["kf_min"]), float(paper["kf_max"]),
-                                 float(paper["kf_ssp"]))
-        except (AttributeError, KeyError, TypeError, ValueError):
-            self._kf_fast = None
         self.reset()
 
     def reset(self) -> None:
@@ -282,12 +270,7 @@ class FootAdmittance:
                 err[3] = err[4] = 0.0
             self.error = np.array(err)
             self.cop_tracked = track_cop
-            kfast = self._kf_fast
-            if kfast is not None and phase == "dsp":
-                k = min(max(max(mu[2], 0.0) / kfast[0], kfast[1]), kfast[2])
-            elif kfast is not None and phase == "ssp":
-                k = kfast[3]
-            elif phase == "fitted" and not self._has_fitted:
+            if phase == "fitted" and not self._has_fitted:
                 # a sole model from the linear FEM: its own law, ∂CoP/∂θ = k_θ/F_z
                 k = self._fz0_lin / max(mu[2], cfg.fz_min)
             else:
