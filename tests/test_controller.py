@@ -135,20 +135,21 @@ def test_bad_arguments(sole):
         Controller(FootstepPlan.paper(), object())
 
 
-def test_foot_target_composes_reference_and_offset_like_se3():
+def test_foot_target_composes_reference_and_offset_in_the_sole_frame():
     import pinocchio as pin
 
     from walking_control.controller import _foot_target
-    from walking_control.wbc import rot_z
 
-    rng = np.random.default_rng(4)
-    for _ in range(20):
-        foot = rng.normal(size=4)
-        off = np.concatenate([rng.normal(scale=0.01, size=3), rng.normal(scale=0.3, size=3)])
-        R, p = _foot_target(foot.tolist(), off.tolist())
-        X = pin.SE3(rot_z(foot[3]), foot[:3]) * pin.SE3(pin.exp3(off[3:]), off[:3])
-        np.testing.assert_allclose(np.array(R), X.rotation, atol=1e-12)
-        np.testing.assert_allclose(np.array(p), X.translation, atol=1e-12)
+    foot = [0.3, -0.1, 0.02, np.pi / 2]  # facing +y
+    X0 = _foot_target(pin, foot, None)
+    np.testing.assert_allclose(X0.translation, foot[:3], atol=1e-15)
+    np.testing.assert_allclose(X0.rotation[:, 0], [0.0, 1.0, 0.0], atol=1e-15)
+    # 1 cm forward in the sole frame is +y in the world; a 0.1 rad roll tilts the sole's
+    # z axis toward the world's +x (R_z(π/2) R_x(0.1) e_z = (sin 0.1, 0, cos 0.1))
+    X = _foot_target(pin, foot, [0.01, 0.0, -0.002, 0.1, 0.0, 0.0])
+    np.testing.assert_allclose(X.translation, [0.3, -0.09, 0.018], atol=1e-15)
+    np.testing.assert_allclose(X.rotation[:, 2], [np.sin(0.1), 0.0, np.cos(0.1)], atol=1e-15)
+    np.testing.assert_allclose(X.rotation[:, 0], [0.0, 1.0, 0.0], atol=1e-15)
 
 
 @pytest.mark.parametrize("mode, ticks", [("open_loop", 1000), ("closed_loop", 300)])

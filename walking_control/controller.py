@@ -63,7 +63,7 @@ from walking_control.online_wpg import OnlinePattern
 from walking_control.safety import FLAGS, MODES as FALLBACK_MODES, SensorGuard, Supervisor
 from walking_control.sensors import SensorReadings
 from walking_control.tp_estimator import TpEstimator
-from walking_control.wbc import WholeBodyQP
+from walking_control.wbc import WholeBodyQP, mean_yaw, rot_z
 from walking_control.wpg import FootstepPlan, WalkingPattern
 from walking_control.zmp_com import ZmpComTracker
 
@@ -125,30 +125,15 @@ def _quintic_s(tau) -> float:
     return tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau)
 
 
-def _foot_target(foot, offset):
+def _foot_target(pin, foot, offset):
     """Sole-frame target: reference (x, y, z, yaw) composed with a sole-frame offset
-    δ = [p, θ] (m, rad): p_W = p_ref + R_z(yaw) p, R_W = R_z(yaw) exp(θ).
-    Returns (R as nested lists 3×3, p as a list of 3), scalar math (tiny sizes)."""
-    x, y, z, yaw = foot
-    c, s = math.cos(yaw), math.sin(yaw)
+    δ = [p, θ] (m, rad): X = (R_z(yaw), p_ref) · (exp(θ), p), i.e. p_W = p_ref + R_z(yaw) p,
+    R_W = R_z(yaw) exp(θ). ``pin``: the pinocchio module; returns a ``pinocchio.SE3``."""
+    X = pin.SE3(rot_z(foot[3]), np.asarray(foot[:3], dtype=float))
     if offset is None:
-        return [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]], [x, y, z]
-    px, py, pz, wx, wy, wz = offset
-    p = [x + c * px - s * py, y + s * px + c * py, z + pz]
-    th2 = wx * wx + wy * wy + wz * wz
-    if th2 < 1e-18:
-        a, b = 1.0, 0.5
-    else:
-        th = math.sqrt(th2)
-        a, b = math.sin(th) / th, (1.0 - math.cos(th)) / th2
-    # exp(θ) = I + a K + b K², K = [θ]×
-    E = [[1.0 - b * (wy * wy + wz * wz), -a * wz + b * wx * wy, a * wy + b * wx * wz],
-         [a * wz + b * wx * wy, 1.0 - b * (wx * wx + wz * wz), -a * wx + b * wy * wz],
-         [-a * wy + b * wx * wz, a * wx + b * wy * wz, 1.0 - b * (wx * wx + wy * wy)]]
-    R = [[c * E[0][j] - s * E[1][j] for j in range(3)],
-         [s * E[0][j] + c * E[1][j] for j in range(3)],
-         E[2]]
-    return R, p
+        return X
+    offset = np.asarray(offset, dtype=float)
+    return X * pin.SE3(pin.exp3(offset[3:]), offset[:3])
 
 
 class Controller:
@@ -214,9 +199,7 @@ class Controller:
         self._reach_setup(q_hs)
         # start-up: half-sitting, placed on the plan's initial stance (midpoint, mean yaw)
         r0, l0 = self.plan.initial_right, self.plan.initial_left
-        dyaw = r0[2] - l0[2]
-        yaw0 = l0[2] + 0.5 * math.atan2(math.sin(dyaw), math.cos(dyaw))
-        X0 = pin.SE3(pin.utils.rotate("z", yaw0),
+        X0 = pin.SE3(rot_z(mean_yaw(r0[2], l0[2])),
                      np.array([0.5 * (r0[0] + l0[0]), 0.5 * (r0[1] + l0[1]), 0.0]))
         self.q0 = q_hs.copy()
         self.q0[:7] = pin.SE3ToXYZQUAT(X0 * pin.XYZQUATToSE3(q_hs[:7]))
@@ -285,7 +268,7 @@ class Controller:
         for k in range(n):
             t = min(k * period, self.duration)
             s = self.pattern.sample(t)
-            yaw = 0.5 * (s.foot_right[3] + s.foot_left[3])
+            yaw = mean_yaw(s.foot_right[3], s.foot_left[3])
             c, sn = math.cos(yaw), math.sin(yaw)
             com = np.array([s.com[0], s.com[1], z_c])
             for side, foot in (("right", s.foot_right), ("left", s.foot_left)):
@@ -567,13 +550,11 @@ class Controller:
             off_R = off_L = np.zeros(6)
         T5 = time.perf_counter()
 
-        R_R, p_R = _foot_target(fR.tolist(), off_R.tolist() if self._has_offsets else None)
-        R_L, p_L = _foot_target(fL.tolist(), off_L.tolist() if self._has_offsets else None)
-        X_R = self._SE3(np.array(R_R), np.array(p_R))
-        X_L = self._SE3(np.array(R_L), np.array(p_L))
+        X_R = _foot_target(self._pin, fR, off_R if self._has_offsets else None)
+        X_L = _foot_target(self._pin, fL, off_L if self._has_offsets else None)
         if self.online:
             X_R, X_L = self._command_world(X_R, X_L, ref, obs, touchdown)
-            p_R, p_L = X_R.translation.tolist(), X_L.translation.tolist()
+        p_R, p_L = X_R.translation.tolist(), X_L.translation.tolist()
         com_target = np.array([ref.com[0], ref.com[1], z_c])
         tb = cfg.controller.startup_blend_time
         if self._t_first is None:
@@ -582,9 +563,8 @@ class Controller:
         if tb > 0 and ts < tb:
             b = 0.5 * (1.0 + math.cos(math.pi * max(ts, 0.0) / tb))  # 1 → 0
             com_target = com_target + b * (self.com0 - com_target)
-        dyaw = fR[3] - fL[3]
-        yaw_up = fL[3] + 0.5 * math.atan2(math.sin(dyaw), math.cos(dyaw))  # mean reference yaw
-        q_cmd = self.wbc.step(com_target, X_R, X_L, yaw_ref=float(yaw_up))
+        yaw_up = mean_yaw(float(fR[3]), float(fL[3]))  # mean reference yaw
+        q_cmd = self.wbc.step(com_target, X_R, X_L, yaw_ref=yaw_up)
         self._qp_ok = self.wbc.solved
         T6 = time.perf_counter()
 

@@ -126,33 +126,6 @@ class Observation:
     anchors: np.ndarray      # (2, 3) the sole anchors used this tick (after ``relocate``)
 
 
-def _quat_xyzw(m) -> list:
-    """Unit quaternion (x, y, z, w) of a rotation matrix given as nested lists, in scalar
-    math: the same operations, in the same order, as Eigen's ``Quaternion(Matrix3)``
-    (``pinocchio.Quaternion(R).coeffs()``), without its numpy conversion."""
-    t = m[0][0] + m[1][1] + m[2][2]
-    if t > 0.0:
-        t = math.sqrt(t + 1.0)
-        w = 0.5 * t
-        t = 0.5 / t
-        return [(m[2][1] - m[1][2]) * t, (m[0][2] - m[2][0]) * t, (m[1][0] - m[0][1]) * t, w]
-    i = 0
-    if m[1][1] > m[0][0]:
-        i = 1
-    if m[2][2] > m[i][i]:
-        i = 2
-    j = (i + 1) % 3
-    k = (j + 1) % 3
-    t = math.sqrt(m[i][i] - m[j][j] - m[k][k] + 1.0)
-    out = [0.0, 0.0, 0.0, 0.0]
-    out[i] = 0.5 * t
-    t = 0.5 / t
-    out[3] = (m[k][j] - m[j][k]) * t
-    out[j] = (m[j][i] + m[i][j]) * t
-    out[k] = (m[k][i] + m[i][k]) * t
-    return out
-
-
 class Observer:
     """COM / ZMP / CoP observer on a Pinocchio model (see module docstring)."""
 
@@ -299,7 +272,7 @@ class Observer:
         R_W_base = R_W_imu if self._imu_is_base else R_W_imu @ self._R_imu_base
         q = np.empty(self._nq)
         q[0:3] = 0.0
-        q[3:7] = _quat_xyzw(R_W_base.tolist())
+        q[3:7] = pin.Quaternion(R_W_base).coeffs()
         q[7:] = qj
         kinematic = self._kinematic_velocity
         if kinematic:

@@ -49,7 +49,7 @@ import numpy as np
 
 from walking_control.wbc_kernels import assemble_and_solve, task_norms
 
-__all__ = ["WbcConfig", "WholeBodyQP", "yaw_of", "rot_z"]
+__all__ = ["WbcConfig", "WholeBodyQP", "yaw_of", "rot_z", "mean_yaw"]
 
 
 @dataclass
@@ -115,6 +115,12 @@ def rot_z(yaw: float) -> np.ndarray:
     """Rotation matrix about z by ``yaw`` rad."""
     c, s = np.cos(yaw), np.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def mean_yaw(yaw_a: float, yaw_b: float) -> float:
+    """The mean of two yaws (rad) along the shorter arc between them: b + wrap(a − b)/2."""
+    d = yaw_a - yaw_b
+    return yaw_b + 0.5 * math.atan2(math.sin(d), math.cos(d))
 
 
 def yaw_of(R: np.ndarray) -> float:
@@ -328,11 +334,7 @@ class WholeBodyQP:
 
         # upright pelvis and torso, yaw following the feet
         if yaw_ref is None:
-            RR, RL = S_R.rotation, S_L.rotation
-            yR = math.atan2(RR[1, 0], RR[0, 0])
-            yL = math.atan2(RL[1, 0], RL[0, 0])
-            d = yR - yL
-            yaw_ref = yL + 0.5 * math.atan2(math.sin(d), math.cos(d))
+            yaw_ref = mean_yaw(yaw_of(S_R.rotation), yaw_of(S_L.rotation))
         R_up = self._R_up
         if yaw_ref != self._yaw_up:
             c, s_ = math.cos(yaw_ref), math.sin(yaw_ref)

@@ -16,8 +16,9 @@ i.e. ``zmp_cmd = zmp_ref − K_r (x − x^d) − k_i v``. ``pole_placement_gains
 requested poles (the paper: (−4, −4, −3, −ω), T_p = 0.11 s).
 
 Anti-windup: the integral v is taken over a sliding window of the last 400 ms only
-(``SlidingIntegral``: a ring buffer of the last ⌈window/dt⌉ samples, each sample
-forgotten exactly once it is older than the window). Note that a windowed integral has
+(``SlidingIntegral``: a queue of the time-stamped samples e·dt, each one forgotten
+once it is ``window`` old — round(window/dt) samples at a constant dt — and the sum
+re-added exactly every 4096 removals so that rounding does not accumulate). Note that a windowed integral has
 a finite DC gain W: a constant error e gives v = W e, so a static bias b of the
 measured COM is not removed but reduced, to e = b (1 + k_r3)/(1 + k_r3 + k_r1 + k_i W)
 = −0.71 b for the paper's gains (−0.96 b without the integral term; tested).
@@ -43,7 +44,7 @@ Public API
 - ``characteristic_polynomial(k_r, k_i, omega, tp) -> (5,)`` coefficients (λ⁴ … λ⁰)
 - ``discrete_closed_loop(k_r, k_i, omega, tp, dt) -> (4, 4)``
 - ``discrete_pole_placement_gains(poles, omega, tp, dt) -> (k_r, k_i)`` (optional)
-- ``SlidingIntegral(window, dt_nominal, dim=2)``
+- ``SlidingIntegral(window, dim=2)``: ``add(e, dt, t) -> value``, ``value``, ``reset()``
 - ``ZmpComTracker(config)``: ``update(com_ref, comd_ref, zmp_ref, com_meas, comd_meas,
   zmp_meas, dt) -> zmp_cmd (2,)``, ``reset()``, ``k_r``, ``k_i``, ``omega``.
 """
