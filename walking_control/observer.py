@@ -58,6 +58,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from walking_control.observer_kernels import ROW, estimate, sole_wrench
 from walking_control.sensors import SensorReadings
 
 __all__ = ["ObserverConfig", "Observation", "Observer"]
@@ -154,14 +155,16 @@ class Observer:
             if Fs.parentJoint != Ff.parentJoint:
                 raise ValueError(f"{s} and {f} must be on the same body")
             X = Fs.placement.actInv(Ff.placement)
-            self._X_s_ft.append((X.rotation.tolist(), X.translation.tolist()))
+            self._X_s_ft.append((X.rotation.copy(), X.translation.copy()))
         self._imu_is_base = bool(np.allclose(self._R_imu_base, np.eye(3), atol=0.0, rtol=0.0))
         self._alpha = 1.0 - math.exp(-2.0 * math.pi * self.config.velocity_cutoff_hz * self.config.dt)
         self._kinematic_velocity = self.config.velocity_source == "kinematic"
-        self._compliance = None
-        if self.config.sole_deflection and sole_K6 is not None:
-            C = np.linalg.inv(np.asarray(sole_K6, dtype=float))
-            self._compliance = (-C[:3]).tolist()  # δ_p = −(K6⁻¹ w)[:3], rows of 6
+        self._use_compliance = bool(self.config.sole_deflection and sole_K6 is not None)
+        self._compliance = np.zeros((3, 6))
+        if self._use_compliance:  # δ_p = −(K6⁻¹ w)[:3], rows of 6
+            self._compliance = np.ascontiguousarray(-np.linalg.inv(np.asarray(sole_K6, dtype=float))[:3])
+        self._no_jacobian = np.zeros((3, model.nv))
+        self._no_vector = np.zeros(3)
         self.reset()
 
     def reset(self) -> None:
@@ -174,38 +177,14 @@ class Observer:
         self._zmp = None
 
     # ------------------------------------------------------------------ wrenches
-    def _foot_wrench(self, i: int, ft) -> list:
-        """[f, τ] (6 floats) of an ankle F/T reading moved to the sole-frame origin, in
-        the sole frame: f_s = R f, τ_s = R τ + p × f_s."""
-        (r0, r1, r2), (px, py, pz) = self._X_s_ft[i]
-        fx, fy, fz, tx, ty, tz = ft
-        f0 = r0[0] * fx + r0[1] * fy + r0[2] * fz
-        f1 = r1[0] * fx + r1[1] * fy + r1[2] * fz
-        f2 = r2[0] * fx + r2[1] * fy + r2[2] * fz
-        t0 = r0[0] * tx + r0[1] * ty + r0[2] * tz + py * f2 - pz * f1
-        t1 = r1[0] * tx + r1[1] * ty + r1[2] * tz + pz * f0 - px * f2
-        t2 = r2[0] * tx + r2[1] * ty + r2[2] * tz + px * f1 - py * f0
-        return [f0, f1, f2, t0, t1, t2]
-
-    def _deflection(self, wrench: list, R: list, fz_min: float) -> list:
-        """World-frame deflection R δ_p of a loaded sole frame (m); 0 without compliance or load."""
-        C = self._compliance
-        if C is None or wrench[2] < fz_min:
-            return [0.0, 0.0, 0.0]
-        w0, w1, w2, w3, w4, w5 = wrench
-        c0, c1, c2 = C
-        d0 = c0[0] * w0 + c0[1] * w1 + c0[2] * w2 + c0[3] * w3 + c0[4] * w4 + c0[5] * w5
-        d1 = c1[0] * w0 + c1[1] * w1 + c1[2] * w2 + c1[3] * w3 + c1[4] * w4 + c1[5] * w5
-        d2 = c2[0] * w0 + c2[1] * w1 + c2[2] * w2 + c2[3] * w3 + c2[4] * w4 + c2[5] * w5
-        r0, r1, r2 = R
-        return [r0[0] * d0 + r0[1] * d1 + r0[2] * d2, r1[0] * d0 + r1[1] * d1 + r1[2] * d2,
-                r2[0] * d0 + r2[1] * d1 + r2[2] * d2]
-
     def foot_forces(self, ft_right, ft_left) -> tuple:
         """(F_z right, F_z left) (N): the normal forces of two ankle F/T readings in the
         sole frames (what decides contact)."""
-        return (self._foot_wrench(0, np.asarray(ft_right, dtype=float).tolist())[2],
-                self._foot_wrench(1, np.asarray(ft_left, dtype=float).tolist())[2])
+        w = np.empty(12)
+        for i, ft in enumerate((ft_right, ft_left)):
+            R, p = self._X_s_ft[i]
+            sole_wrench(R, p, np.asarray(ft, dtype=float), w[6 * i: 6 * i + 6])
+        return float(w[2]), float(w[8])
 
     def _check(self, sensors: SensorReadings) -> tuple:
         """Fast path of ``SensorReadings.validate``: one finiteness test over all fields;
@@ -248,17 +227,18 @@ class Observer:
         aL = np.asarray(anchor_left, dtype=float)
         if aR.shape != (3,) or aL.shape != (3,):
             raise ValueError("observer anchors must be finite (3,) world positions in m")
-        aR, aL = aR.tolist(), aL.tolist()
-        if not all(map(math.isfinite, aR + aL)):
+        if not (math.isfinite(float(aR.sum())) and math.isfinite(float(aL.sum()))):
             raise ValueError("observer anchors must be finite (3,) world positions in m")
         t = float(sensors.t)
         model, data = self.model, self.data
 
-        # --- forces first: they decide the anchor weight (scalar math: tiny vectors)
+        # --- forces first: they decide the anchor weight
         fz_min = cfg.contact_fz_min
-        wR = self._foot_wrench(0, ftR.tolist())
-        wL = self._foot_wrench(1, ftL.tolist())
-        fzR, fzL = wR[2], wL[2]
+        row = np.empty(ROW)  # this tick's estimates (``observer_kernels.SLOTS``)
+        for i, ft in ((0, ftR), (1, ftL)):
+            Rs, ps = self._X_s_ft[i]
+            sole_wrench(Rs, ps, ft, row[42 + 6 * i: 48 + 6 * i])
+        fzR, fzL = float(row[44]), float(row[50])
         gR = max(fzR, 0.0) if anchored[0] else 0.0
         gL = max(fzL, 0.0) if anchored[1] else 0.0
         total = gR + gL
@@ -278,42 +258,26 @@ class Observer:
         if kinematic:
             pin.computeJointJacobians(model, data, q)
             Jc = pin.jacobianCenterOfMass(model, data, False)
+            LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            JR = pin.getFrameJacobian(model, data, self._fs[0], LWA)[:3]
+            JL = pin.getFrameJacobian(model, data, self._fs[1], LWA)[:3] if w != 1.0 else JR
+            om = R_W_imu @ gyro
         else:
             pin.centerOfMass(model, data, q, False)
+            Jc = JR = JL = self._no_jacobian
+            om = self._no_vector
         pin.updateFramePlacements(model, data)
         MR, ML = data.oMf[self._fs[0]], data.oMf[self._fs[1]]
-        oR, oL = MR.translation.tolist(), ML.translation.tolist()
-        RR, RL = MR.rotation.tolist(), ML.rotation.tolist()
-        dR, dL = self._deflection(wR, RR, fz_min), self._deflection(wL, RL, fz_min)
-        # where each loaded sole frame is now: its (unloaded) anchor moved by the foam's deflection
-        sR = [aR[k] + dR[k] for k in range(3)]
-        sL = [aL[k] + dL[k] for k in range(3)]
-        if relocate == 0:
-            sR = [sL[k] + oR[k] - oL[k] for k in range(3)]
-            aR = [sR[k] - dR[k] for k in range(3)]
-        elif relocate == 1:
-            sL = [sR[k] + oL[k] - oR[k] for k in range(3)]
-            aL = [sL[k] - dL[k] for k in range(3)]
-        w1 = 1.0 - w
-        base = [w * (sR[k] - oR[k]) + w1 * (sL[k] - oL[k]) for k in range(3)]
-        q[0:3] = base
-        c0 = data.com[0].tolist()
-        com = [c0[k] + base[k] for k in range(3)]
-        pR = [oR[k] + base[k] for k in range(3)]
-        pL = [oL[k] + base[k] for k in range(3)]
+        RR, RL = MR.rotation, ML.rotation
+        estimate(row, MR.translation, ML.translation, RR, RL, aR, aL, self._compliance,
+                 self._use_compliance, -1 if relocate is None else int(relocate), w, data.com[0],
+                 Jc, JR, JL, dq_j, om, kinematic, fz_min, cfg.sole_thickness)
+        q[0:3] = row[12:15]
+        com = row[0:3]
 
         # --- COM velocity (raw), then the first-order low-pass
         if kinematic:
-            LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-            Ja = w * pin.getFrameJacobian(model, data, self._fs[0], LWA)[:3, 6:]
-            if w1 != 0.0:
-                Ja += w1 * pin.getFrameJacobian(model, data, self._fs[1], LWA)[:3, 6:]
-            vj = ((Jc[:, 6:] - Ja) @ dq_j).tolist()
-            om = (R_W_imu @ gyro).tolist()
-            r = [com[k] - w * pR[k] - w1 * pL[k] for k in range(3)]
-            raw = [om[1] * r[2] - om[2] * r[1] + vj[0],
-                   om[2] * r[0] - om[0] * r[2] + vj[1],
-                   om[0] * r[1] - om[1] * r[0] + vj[2]]
+            raw = row[3:6].tolist()
         elif self._com_prev is None:
             raw = None
         else:
@@ -332,60 +296,20 @@ class Observer:
         self._comd_raw = raw if raw is not None else [0.0, 0.0, 0.0]
         self._comd_list = comd
         self._comd = np.array(comd)
-        self._com_prev = com
+        self._com_prev = com.tolist()
         self._t_prev = t
 
-        # --- per-foot μ (sole frame, top face), ground CoP and world force
-        h = cfg.sole_thickness
-        mus, grounds, fws, contact = [], [], [], []
-        for wr, p, R in ((wR, pR, RR), (wL, pL, RL)):
-            fx, fy, fz, tx, ty, tz = wr
-            on = fz >= fz_min
-            contact.append(on)
-            if on:
-                x, y = -ty / fz, tx / fz
-                mus.append([fx, fy, fz, x, y, tz - (x * fy - y * fx)])
-                # moment at the point h below the sole origin: τ_g = τ + (0, 0, h) × f
-                lx, ly = -(ty + h * fx) / fz, (tx - h * fy) / fz
-            else:
-                mus.append([0.0] * 6)
-                lx = ly = 0.0
-            grounds.append([p[k] + R[k][0] * lx + R[k][1] * ly - R[k][2] * h for k in range(3)])
-            fws.append([R[k][0] * fx + R[k][1] * fy + R[k][2] * fz for k in range(3)])
-
-        # --- ZMP of the feet in contact on the horizontal plane at their weighted height
-        on = [i for i in (0, 1) if contact[i]]
-        Fz = 0  # plain loops: the same sums, in the same order, as sum() over generators
-        for i in on:
-            Fz += fws[i][2]
-        if on and Fz > 0:
-            O0 = O1 = O2 = 0
-            for i in on:
-                f2, g = fws[i][2], grounds[i]
-                O0 += f2 * g[0]
-                O1 += f2 * g[1]
-                O2 += f2 * g[2]
-            O0, O1, O2 = O0 / Fz, O1 / Fz, O2 / Fz
-            tx = ty = 0.0
-            for i in on:
-                g = grounds[i]
-                d0, d1, d2 = g[0] - O0, g[1] - O1, g[2] - O2
-                f0, f1, f2 = fws[i]
-                tx += d1 * f2 - d2 * f1
-                ty += d2 * f0 - d0 * f2
-            zmp = np.array([O0 - ty / Fz, O1 + tx / Fz])
-            zmp_valid = True
+        zmp_valid = bool(row[39])
+        if zmp_valid:
+            zmp = row[37:39]
         else:
-            zmp_valid = False
-            zmp = np.array(com[:2]) if self._zmp is None else self._zmp.copy()
+            zmp = com[:2].copy() if self._zmp is None else self._zmp.copy()
         self._zmp = zmp
 
         return Observation(
-            t=t, q=q, com=np.array(com), comd=self._comd, comd_raw=np.array(self._comd_raw),
-            zmp=zmp, zmp_valid=zmp_valid,
-            fz=np.array([fzR, fzL]), contact=np.array(contact), mu=np.array(mus),
-            cop_world=np.array([grounds[0][:2], grounds[1][:2]]),
-            wrench_sole=np.array([wR, wL]),
-            p_sole=np.array([pR, pL]), R_sole=np.array([RR, RL]), weight_right=w,
-            anchors=np.array([aR, aL]),
+            t=t, q=q, com=com, comd=self._comd, comd_raw=np.array(self._comd_raw),
+            zmp=zmp, zmp_valid=zmp_valid, fz=row[[44, 50]], contact=row[40:42] != 0.0,
+            mu=row[21:33].reshape(2, 6), cop_world=row[33:37].reshape(2, 2),
+            wrench_sole=row[42:54].reshape(2, 6), p_sole=row[6:12].reshape(2, 3),
+            R_sole=row[54:72].reshape(2, 3, 3), weight_right=w, anchors=row[15:21].reshape(2, 3),
         )

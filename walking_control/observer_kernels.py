@@ -1,0 +1,160 @@
+"""Compiled kernels of the state observer (``walking_control.observer``), numba (a declared
+dependency; the plain-Python functions run if numba is missing).
+
+``sole_wrench`` moves an ankle F/T reading to the sole frame; ``estimate`` does all the
+observer's small vector work of one tick after the forward kinematics (anchoring, COM,
+kinematic COM velocity, per-foot μ, ground CoPs, ZMP) into one output row, laid out by
+``SLOTS``. The formulas are those of the observer's module docstring.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["SLOTS", "ROW", "sole_wrench", "estimate"]
+
+#: name -> (start, stop) in the row ``estimate`` writes
+SLOTS = {
+    "com": (0, 3), "comd_raw": (3, 6), "p_sole": (6, 12), "base": (12, 15),
+    "anchors": (15, 21), "mu": (21, 33), "cop_world": (33, 37), "zmp": (37, 39),
+    "zmp_valid": (39, 40), "contact": (40, 42), "wrench_sole": (42, 54), "R_sole": (54, 72),
+}
+ROW = 72
+
+
+def _sole_wrench(R, p, ft, out) -> None:
+    """out = [f_s, τ_s]: f_s = R f, τ_s = R τ + p × f_s (R, p: the sole ← sensor transform)."""
+    fx, fy, fz, tx, ty, tz = ft[0], ft[1], ft[2], ft[3], ft[4], ft[5]
+    f0 = R[0, 0] * fx + R[0, 1] * fy + R[0, 2] * fz
+    f1 = R[1, 0] * fx + R[1, 1] * fy + R[1, 2] * fz
+    f2 = R[2, 0] * fx + R[2, 1] * fy + R[2, 2] * fz
+    out[0] = f0
+    out[1] = f1
+    out[2] = f2
+    out[3] = R[0, 0] * tx + R[0, 1] * ty + R[0, 2] * tz + p[1] * f2 - p[2] * f1
+    out[4] = R[1, 0] * tx + R[1, 1] * ty + R[1, 2] * tz + p[2] * f0 - p[0] * f2
+    out[5] = R[2, 0] * tx + R[2, 1] * ty + R[2, 2] * tz + p[0] * f1 - p[1] * f0
+
+
+def _estimate(out, oR, oL, RR, RL, aR, aL, C, use_C, relocate, w, com0, Jc, JR, JL, dq, om,
+              kinematic, fz_min, h) -> None:
+    """One tick of the observer after the kinematics (base at the origin, IMU orientation).
+
+    out: the row (``SLOTS``), its ``wrench_sole`` slots already holding the two sole-frame
+    wrenches. oR, oL / RR, RL: sole positions / orientations; aR, aL: anchors; C: the
+    deflection rows −(K6⁻¹)[:3] (used when ``use_C``); relocate: −1, 0 or 1; w: the right
+    foot's anchor weight; com0: the COM; Jc, JR, JL: COM and sole translation Jacobians
+    (world axes, 3 × nv), dq: joint velocities, om: pelvis angular velocity (world), used
+    when ``kinematic``."""
+    w1 = 1.0 - w
+    sR = np.empty(3)
+    sL = np.empty(3)
+    dR = np.zeros(3)
+    dL = np.zeros(3)
+    for i in range(2):
+        wr = out[42 + 6 * i: 48 + 6 * i]
+        if use_C and wr[2] >= fz_min:
+            Rm = RR if i == 0 else RL
+            d = dR if i == 0 else dL
+            dp = np.empty(3)
+            for r in range(3):
+                s = 0.0
+                for c in range(6):
+                    s += C[r, c] * wr[c]
+                dp[r] = s
+            for r in range(3):
+                d[r] = Rm[r, 0] * dp[0] + Rm[r, 1] * dp[1] + Rm[r, 2] * dp[2]
+    for k in range(3):
+        sR[k] = aR[k] + dR[k]
+        sL[k] = aL[k] + dL[k]
+        out[15 + k] = aR[k]
+        out[18 + k] = aL[k]
+    if relocate == 0:
+        for k in range(3):
+            sR[k] = sL[k] + oR[k] - oL[k]
+            out[15 + k] = sR[k] - dR[k]
+    elif relocate == 1:
+        for k in range(3):
+            sL[k] = sR[k] + oL[k] - oR[k]
+            out[18 + k] = sL[k] - dL[k]
+    for k in range(3):
+        b = w * (sR[k] - oR[k]) + w1 * (sL[k] - oL[k])
+        out[12 + k] = b
+        out[k] = com0[k] + b
+        out[6 + k] = oR[k] + b
+        out[9 + k] = oL[k] + b
+        out[54 + k * 3: 57 + k * 3] = RR[k]
+        out[63 + k * 3: 66 + k * 3] = RL[k]
+    if kinematic:
+        nj = dq.shape[0]
+        vj = np.zeros(3)
+        for r in range(3):
+            s = 0.0
+            for j in range(nj):
+                s += (Jc[r, 6 + j] - (w * JR[r, 6 + j] + w1 * JL[r, 6 + j])) * dq[j]
+            vj[r] = s
+        r0 = out[0] - w * out[6] - w1 * out[9]
+        r1 = out[1] - w * out[7] - w1 * out[10]
+        r2 = out[2] - w * out[8] - w1 * out[11]
+        out[3] = om[1] * r2 - om[2] * r1 + vj[0]
+        out[4] = om[2] * r0 - om[0] * r2 + vj[1]
+        out[5] = om[0] * r1 - om[1] * r0 + vj[2]
+    # per-foot μ (sole frame, top face), ground CoP and world force
+    g = np.empty((2, 3))
+    fw = np.empty((2, 3))
+    for i in range(2):
+        wr = out[42 + 6 * i: 48 + 6 * i]
+        fx, fy, fz, tx, ty, tz = wr[0], wr[1], wr[2], wr[3], wr[4], wr[5]
+        Rm = RR if i == 0 else RL
+        p = out[6 + 3 * i: 9 + 3 * i]
+        mu = out[21 + 6 * i: 27 + 6 * i]
+        on = fz >= fz_min
+        out[40 + i] = 1.0 if on else 0.0
+        if on:
+            x, y = -ty / fz, tx / fz
+            mu[0], mu[1], mu[2], mu[3], mu[4] = fx, fy, fz, x, y
+            mu[5] = tz - (x * fy - y * fx)
+            # moment at the point h below the sole origin: τ_g = τ + (0, 0, h) × f
+            lx, ly = -(ty + h * fx) / fz, (tx - h * fy) / fz
+        else:
+            mu[:] = 0.0
+            lx = ly = 0.0
+        for k in range(3):
+            g[i, k] = p[k] + Rm[k, 0] * lx + Rm[k, 1] * ly - Rm[k, 2] * h
+            fw[i, k] = Rm[k, 0] * fx + Rm[k, 1] * fy + Rm[k, 2] * fz
+        out[33 + 2 * i] = g[i, 0]
+        out[34 + 2 * i] = g[i, 1]
+    # ZMP of the feet in contact on the horizontal plane at their weighted height
+    Fz = 0.0
+    for i in range(2):
+        if out[40 + i] != 0.0:
+            Fz += fw[i, 2]
+    if (out[40] != 0.0 or out[41] != 0.0) and Fz > 0:
+        O0 = O1 = O2 = 0.0
+        for i in range(2):
+            if out[40 + i] != 0.0:
+                f2 = fw[i, 2]
+                O0 += f2 * g[i, 0]
+                O1 += f2 * g[i, 1]
+                O2 += f2 * g[i, 2]
+        O0, O1, O2 = O0 / Fz, O1 / Fz, O2 / Fz
+        tx = ty = 0.0
+        for i in range(2):
+            if out[40 + i] != 0.0:
+                d0, d1, d2 = g[i, 0] - O0, g[i, 1] - O1, g[i, 2] - O2
+                tx += d1 * fw[i, 2] - d2 * fw[i, 1]
+                ty += d2 * fw[i, 0] - d0 * fw[i, 2]
+        out[37] = O0 - ty / Fz
+        out[38] = O1 + tx / Fz
+        out[39] = 1.0
+    else:
+        out[39] = 0.0
+
+
+try:
+    import numba as _numba
+
+    sole_wrench = _numba.njit(cache=True)(_sole_wrench)
+    estimate = _numba.njit(cache=True)(_estimate)
+except Exception:  # pragma: no cover - numba is a declared dependency
+    sole_wrench = _sole_wrench
+    estimate = _estimate
