@@ -9,8 +9,10 @@ Reported: the wall time of ``Controller.step`` per tick (median, p99, mean, max,
 its CPU time (``controller_step_cpu_us``, thread CPU clock: what the step costs when the
 machine is shared and the wall clock includes waiting for a core),
 the per-block split from the controller's log (``time_<block>_us``: WPG sample, observer,
-ZMP-COM tracking, distribution, admittance, whole-body QP, logging), and the QP's
-iteration count. ``--json`` prints one JSON object with at least
+ZMP-COM tracking, distribution, admittance, whole-body QP, logging), and how often the
+QP's box was active (ProxSuite called; otherwise the step is the Cholesky minimizer,
+``walking_control.wbc``). ``--controller`` picks the preset ("default", "paper") or a
+.toml configuration. ``--json`` prints one JSON object with at least
 ``{"controller_step_us": {"median", "p99"}, "blocks_us": {...}}``.
 """
 from __future__ import annotations
@@ -30,6 +32,8 @@ def register(subparsers) -> None:
                    help="number of 5 ms ticks to time (default 0 = the whole plan, 3201 ticks)")
     p.add_argument("--mode", default="closed_loop", choices=("closed_loop", "open_loop", "rigid"),
                    help="controller mode (default closed_loop, the paper's)")
+    p.add_argument("--controller", default="default",
+                   help="controller preset (default, paper) or a .toml configuration (default: default)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_run)
 
@@ -42,8 +46,11 @@ def _stats(values) -> dict:
             "mean": float(a.mean()), "max": float(a.max())}
 
 
-def bench_controller(ticks: int = 0, mode: str = "closed_loop", progress: bool = False) -> dict:
-    """Run the bench (see module docstring); returns the figures as a dict."""
+def bench_controller(ticks: int = 0, mode: str = "closed_loop", progress: bool = False,
+                     controller="default") -> dict:
+    """Run the bench (see module docstring); returns the figures as a dict.
+    controller: a preset name, a .toml path or a ``ControllerConfig``
+    (``walking_control.config.controller_preset``)."""
     import math
     import time
 
@@ -51,14 +58,16 @@ def bench_controller(ticks: int = 0, mode: str = "closed_loop", progress: bool =
     from tqdm import tqdm
 
     from sole_fem.model import SoleModel
+    from walking_control.config import controller_preset
     from walking_control.controller import BLOCKS, Controller
     from walking_control.kinematic_plant import KinematicPlant
     from walking_control.wpg import FootstepPlan
 
     if isinstance(ticks, bool) or not isinstance(ticks, int) or ticks < 0:
         raise ValueError(f"--ticks must be an integer >= 0 (0 = the whole plan), got {ticks!r}")
+    cfg, preset = controller_preset(controller)
     sole = SoleModel.default()
-    ctrl = Controller(FootstepPlan.paper(), sole, mode)
+    ctrl = Controller(FootstepPlan.paper(), sole, mode, cfg)
     plant = KinematicPlant(ctrl.model, sole)
     n = ticks or int(math.floor(ctrl.duration / ctrl.dt + 1e-9)) + 1
     step_us = np.empty(n)
@@ -80,17 +89,19 @@ def bench_controller(ticks: int = 0, mode: str = "closed_loop", progress: bool =
         "replans": int(replan.sum()),
         "blocks_us": {b: _stats(log[f"time_{b}_us"]) for b in BLOCKS},
         "qp_iterations": _stats(log["qp_iter"]),
+        "qp_box_active_ticks": int(np.count_nonzero(log["qp_iter"])),
         "ticks": n,
         "mode": mode,
+        "controller": preset,
         "plant": BENCH_PLANT,
-        "aim_us": {"median": 300.0, "p99": 1000.0},
+        "aim_us": {"median": 150.0, "p99": 400.0},
     }
 
 
 def format_report(r: dict) -> str:
     s = r["controller_step_us"]
     lines = [
-        f"controller step ({r['mode']}, {r['ticks']} ticks, {r['plant']}):",
+        f"controller step ({r['mode']}, controller {r['controller']}, {r['ticks']} ticks, {r['plant']}):",
         f"  median {s['median']:8.1f} us   p99 {s['p99']:8.1f} us   mean {s['mean']:8.1f} us   "
         f"max {s['max']:8.1f} us   (aim: median <= {r['aim_us']['median']:.0f}, "
         f"p99 <= {r['aim_us']['p99']:.0f})",
@@ -101,7 +112,8 @@ def format_report(r: dict) -> str:
     for b, v in r["blocks_us"].items():
         lines.append(f"  {b:13s} {v['median']:8.1f} / {v['p99']:8.1f}")
     q = r["qp_iterations"]
-    lines.append(f"QP iterations: median {q['median']:.0f}, max {q['max']:.0f}")
+    lines.append(f"QP: box active (ProxSuite called) at {r['qp_box_active_ticks']} of {r['ticks']} "
+                 f"ticks, iterations there max {q['max']:.0f} (elsewhere the Cholesky minimizer)")
     if r.get("replan_step_us"):
         p = r["replan_step_us"]
         lines.append(f"ticks with a replan (touchdown): {r['replans']}, median {p['median']:.1f} us, "
@@ -110,6 +122,6 @@ def format_report(r: dict) -> str:
 
 
 def _run(args) -> int:
-    r = bench_controller(args.ticks, args.mode, progress=not args.json)
+    r = bench_controller(args.ticks, args.mode, progress=not args.json, controller=args.controller)
     print(json.dumps(r, indent=2) if args.json else format_report(r))
     return 0
