@@ -64,6 +64,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sole_fem.model import dmu_dwrench
+from walking_control.admittance_kernels import admittance_step
 
 JACOBIANS = ("nominal", "state")
 
@@ -213,12 +214,13 @@ class FootAdmittance:
             self._fz0 = float(sole.fz0)
         self._has_fitted = bool(getattr(sole, "has_fitted_law", False))
         self._fz0_lin = float(getattr(sole, "fz0", 1.0))
-        self._rl = [float(v) for v in self.config.rate_limit]
-        self._ol = [float(v) for v in self.config.offset_limit]
+        self._rl = np.array(self.config.rate_limit, dtype=float)
+        self._ol = np.array(self.config.offset_limit, dtype=float)
+        self._no_rate = np.zeros(6)
         self.reset()
 
     def reset(self) -> None:
-        self._off = [0.0] * 6
+        self._off = np.zeros(6)
         self.rate = np.zeros(6)
         #: bit i (0-5): component i of δ̇ was clipped to ``rate_limit`` at the last update;
         #: bit 6 + i: component i of δ was clipped to ``offset_limit``
@@ -255,17 +257,19 @@ class FootAdmittance:
             raise ValueError(f"dt must be a positive finite number (s), got {dt!r}")
         cfg = self.config
         tau = cfg.leak_time_constant
-        off = self._off  # list of 6 floats, the state
+        g = -cfg.lambda_a
+        k = 1.0
+        rate_in = self._no_rate
+        track_cop = False
         if not in_contact:
-            rate = [-o / tau for o in off]
             self.error = np.zeros(6)
             self.cop_tracked = False
         else:
             target = _floats6("mu_target", mu_target)
             mu, valid = _mu_list(wrench, cfg.fz_min)
             self.mu = np.array(mu)
-            err = [a - b for a, b in zip(target, mu)]
             track_cop = valid and target[2] >= cfg.fz_min
+            err = [a - b for a, b in zip(target, mu)]
             if not track_cop:
                 err[3] = err[4] = 0.0
             self.error = np.array(err)
@@ -275,49 +279,30 @@ class FootAdmittance:
                 k = self._fz0_lin / max(mu[2], cfg.fz_min)
             else:
                 k = float(self.sole.kf(max(mu[2], 0.0), phase))
-            g = -cfg.lambda_a
             if cfg.jacobian == "state":
-                rate = (g * np.linalg.solve(self.J_state(wrench, k), self.error)).tolist()
-            else:
-                rate = (self._J_inv @ self.error).tolist()  # J(F_z)⁻¹ = blockdiag(I₃, I₃/k_f) J(μ0)⁻¹
-                gk = g / k
-                rate = [g * r for r in rate[:3]] + [gk * r for r in rate[3:]]
-            if not track_cop:
-                rate[3] = -off[3] / tau
-                rate[4] = -off[4] / tau
-        rl, ol = self._rl, self._ol
-        new_rate, new_off = [0.0] * 6, [0.0] * 6
-        clamped = 0
-        for i in range(6):
-            r0 = rate[i]
-            r = min(max(r0, -rl[i]), rl[i])
-            if r != r0:
-                clamped |= 1 << i
-            new_rate[i] = r
-            o0 = off[i] + r * dt
-            o = min(max(o0, -ol[i]), ol[i])
-            if o != o0:
-                clamped |= 1 << (6 + i)
-            new_off[i] = o
-        self._off = new_off
-        self.rate = np.array(new_rate)
-        self.clamped = clamped
-        return np.array(new_off)
+                rate_in = g * np.linalg.solve(self.J_state(wrench, k), self.error)
+        off, rate = np.empty(6), np.empty(6)
+        self.clamped = admittance_step(self._off, self.error, rate_in, cfg.jacobian == "state",
+                                       bool(in_contact), track_cop, g, k, self._J_inv, tau,
+                                       self._rl, self._ol, dt, off, rate)
+        self._off = off
+        self.rate = rate
+        return off.copy()
 
     def hold(self) -> np.ndarray:
         """Keep the offset this tick (δ̇ = 0): the foot's F/T reading is not trusted."""
         self.rate = np.zeros(6)
         self.clamped = 0
-        return np.array(self._off)
+        return self._off.copy()
 
     @property
     def offset(self) -> np.ndarray:
         """The current offset δ (6,) in the sole frame (m, rad)."""
-        return np.array(self._off)
+        return self._off.copy()
 
     @offset.setter
     def offset(self, value) -> None:
-        self._off = _floats6("offset", value)
+        self._off = np.array(_floats6("offset", value))
 
 
 class AdmittanceController:
