@@ -164,3 +164,20 @@ def test_bad_configuration_is_rejected(model):
         WholeBodyQP(model, half_sitting_q(model), WbcConfig(torso_frame="nope"))
     with pytest.raises(ValueError, match="configuration"):
         WholeBodyQP(model, np.zeros(3))
+
+
+def test_reduced_model_follows_a_reset_of_the_held_joints(model):
+    """The QP's kinematics lock the held joints (arms) at their commanded angles: after a
+    reset that moves an arm, its COM is the full model's at the new configuration."""
+    q0 = half_sitting_q(model)
+    qp = WholeBodyQP(model, q0)
+    q1 = q0.copy()
+    jid = model.getJointId("R_SHOULDER_P")
+    q1[model.joints[jid].idx_q] += 0.8
+    qp.reset(q1)
+    k = qp.kinematics()  # full model at q1
+    qp.step(k["com"], k["right"], k["left"])
+    np.testing.assert_allclose(qp._com_before, k["com"], atol=1e-12)
+    assert abs(qp.q[model.joints[jid].idx_q] - q1[model.joints[jid].idx_q]) == 0.0  # held
+    # and the arm's mass really moved the COM (the test could fail)
+    assert np.linalg.norm(k["com"] - WholeBodyQP(model, q0).kinematics()["com"]) > 1e-3

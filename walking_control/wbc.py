@@ -213,14 +213,19 @@ class WholeBodyQP:
         self.q_hi = self.q_hi[self._actj]
         self.v_max = self.v_max[self._actj]
 
+        # the QP's kinematics: the model reduced to its variables, the held joints locked
+        # at their commanded angles (pinocchio.buildReducedModel; rebuilt by ``reset`` if
+        # those angles change)
+        self._locked = [jid for jid in range(2, model.njoints)
+                        if held and model.names[jid].startswith(held)]
+        self._frame_names = {"right": cfg.right_foot_frame, "left": cfg.left_foot_frame,
+                             "pelvis": cfg.pelvis_frame, "torso": cfg.torso_frame}
+        self._build_reduced(self.q)
+
         # preallocated assembly buffers: rows = com 3, feet 12, pelvis 3, torso 3
         self._m = 21
         nv = na
-        self._A_full = np.zeros((self._m, model.nv))
-        # the QP's columns: a view of the leading columns when the variables are the first
-        # na tangent coordinates (the default: free flyer, legs, chest), else a gathered copy
-        self._act_prefix = bool(np.array_equal(self._act, np.arange(na)))
-        self._A = self._A_full[:, :na] if self._act_prefix else np.zeros((self._m, nv))
+        self._A = np.zeros((self._m, nv))
         self._zeros_var = np.zeros(nv)
         self._e = np.zeros(self._m)
         self._sw = np.zeros(self._m)  # sqrt of weights per row
@@ -285,6 +290,25 @@ class WholeBodyQP:
         if q.shape != (self.nq,) or not np.isfinite(q).all():
             raise ValueError(f"reset needs a finite ({self.nq},) configuration")
         self.q = q.copy()
+        if not np.array_equal(q[self._held_idx], self._held_q):
+            self._build_reduced(self.q)
+
+    def _build_reduced(self, q) -> None:
+        """The model reduced to the QP's variables, held joints locked at their angles in q."""
+        pin, model = self._pin, self.model
+        rm = pin.buildReducedModel(model, self._locked, q) if self._locked else model
+        idx_q, idx_v = list(range(7)), list(range(6))
+        for j in range(2, rm.njoints):
+            full = model.joints[model.getJointId(rm.names[j])]
+            idx_q += list(range(full.idx_q, full.idx_q + full.nq))
+            idx_v += list(range(full.idx_v, full.idx_v + full.nv))
+        if idx_v != self._act.tolist():  # pragma: no cover - buildReducedModel keeps the order
+            raise ValueError("the reduced model's variables do not match the QP's")
+        self._rmodel, self._rdata = rm, rm.createData()
+        self._q_r_idx = np.array(idx_q)
+        self._held_idx = np.setdiff1d(np.arange(7, self.nq), self._q_r_idx)
+        self._held_q = q[self._held_idx].copy()
+        self._rfid = {k: rm.getFrameId(n) for k, n in self._frame_names.items()}
 
     def kinematics(self, q=None) -> dict:
         """CoM (3,) and world poses (4×4) of the task frames at ``q`` (default: commanded)."""
@@ -310,22 +334,21 @@ class WholeBodyQP:
         ``ValueError`` (the commanded configuration is left unchanged).
         """
         pin = self._pin
-        model, data, cfg = self.model, self.data, self.config
+        model, data, cfg = self._rmodel, self._rdata, self.config
         S_R = X_W_right if isinstance(X_W_right, pin.SE3) else pin.SE3(np.asarray(X_W_right, dtype=float))
         S_L = X_W_left if isinstance(X_W_left, pin.SE3) else pin.SE3(np.asarray(X_W_left, dtype=float))
         q = self.q
-        pin.computeJointJacobians(model, data, q)
+        q_r = q[self._q_r_idx]
+        pin.computeJointJacobians(model, data, q_r)
         pin.updateFramePlacements(model, data)
         A, e, sw = self._A, self._e, self._sw
-        act = self._act
-        take = np.take
-        Af = self._A_full
+        Af = A
         Af[0:3] = pin.jacobianCenterOfMass(model, data, False)
         com = data.com[0]
         self._com_before = com
         np.subtract(com_ref, com, out=e[0:3])
         # feet: 6D error in the sole frame (LOCAL), e = log6(X_W_sole⁻¹ X_W_target)
-        oMf, fid, LOCAL = data.oMf, self._fid, pin.ReferenceFrame.LOCAL
+        oMf, fid, LOCAL = data.oMf, self._rfid, pin.ReferenceFrame.LOCAL
         fR, fL, fP, fT = fid["right"], fid["left"], fid["pelvis"], fid["torso"]
         Af[3:9] = pin.getFrameJacobian(model, data, fR, LOCAL)
         e[3:9] = pin.log6(oMf[fR].actInv(S_R)).vector
@@ -346,8 +369,6 @@ class WholeBodyQP:
         Af[15:18] = pin.getFrameJacobian(model, data, fP, LOCAL)[3:6]
         e[15:18] = pin.log3(oMf[fP].rotation.T @ R_up)
         Af[18:21] = pin.getFrameJacobian(model, data, fT, LOCAL)[3:6]
-        if not self._act_prefix:
-            take(Af, act, axis=1, out=A)  # the QP's columns (free flyer + active joints)
         e[18:21] = pin.log3(oMf[fT].rotation.T @ R_up)
         if self._scale_e:
             e *= self._k_rows
@@ -395,17 +416,16 @@ class WholeBodyQP:
         # (x·0 is NaN iff some x is not finite)
         self.solved = math.isfinite(float(x @ self._zeros_var))
         if self.solved:
-            if self._act_prefix:
-                dq[: self.n_var] = x
-            else:
-                dq[act] = x
+            dq[self._act] = x
         else:
             x[:] = 0.0
         self.dq = dq
         self._norms = None
         self._stepped = True
-        self.q = pin.integrate(model, q, dq)
-        return self.q[7:].copy()
+        q_new = q.copy()
+        q_new[self._q_r_idx] = pin.integrate(model, q_r, x)
+        self.q = q_new
+        return q_new[7:].copy()
 
     def _task_norms(self) -> tuple:
         """(errors (4,), residuals (4,)) of the last tick, computed once when asked."""
