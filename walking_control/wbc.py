@@ -267,13 +267,10 @@ class WholeBodyQP:
         self._fw = (1.0, 1.0)
         self._wk_post = cfg.w_posture * cfg.k_posture
         self._vdt = cfg.velocity_scale * self.v_max * cfg.dt
-        self._neg_vdt = -self._vdt
         self._q_lo_m = self.q_lo + cfg.position_margin
         self._q_hi_m = self.q_hi - cfg.position_margin
         if np.any(self._q_lo_m > self._q_hi_m):
             raise ValueError("wbc.position_margin leaves no range for some joint")
-        self._lb_j = self._lb[6:]  # views written in place each tick
-        self._ub_j = self._ub[6:]
         self._k_rows = np.concatenate([np.full(3, cfg.k_com), np.full(12, cfg.k_foot),
                                        np.full(6, cfg.k_orientation)])
         self._scale_e = bool(np.any(self._k_rows != 1.0))
@@ -379,22 +376,14 @@ class WholeBodyQP:
             self._fw = (float(foot_weights[0]), float(foot_weights[1]))
             sw[3:9] = math.sqrt(cfg.w_foot * self._fw[0])
             sw[9:15] = math.sqrt(cfg.w_foot * self._fw[1])
-        # posture: w_p ‖Δq_j − k_p (q^hs_j − q_j)‖²  →  g_j −= w_p k_p (q^hs_j − q_j)
-        qj = q[self._qj_idx]
-        post = self._wk_post * (self._q_post_act - qj)
-
-        # box: position limits (with margin), clipped to the velocity limits |Δq| ≤ v dt;
-        # lo ≤ hi always (a joint beyond a limit is driven back at most at full speed)
-        # (np.clip(x, lo, hi) as minimum(maximum(x, lo), hi): the same numbers, less overhead)
-        lb_j, ub_j = self._lb_j, self._ub_j
-        np.subtract(self._q_lo_m, qj, out=lb_j)
-        np.minimum(np.maximum(lb_j, self._neg_vdt, out=lb_j), self._vdt, out=lb_j)
-        np.subtract(self._q_hi_m, qj, out=ub_j)
-        np.minimum(np.maximum(ub_j, self._neg_vdt, out=ub_j), self._vdt, out=ub_j)
-
+        # posture: w_p ‖Δq_j − k_p (q^hs_j − q_j)‖²  →  g_j −= w_p k_p (q^hs_j − q_j);
+        # box: position limits (with margin), clipped to the velocity limits |Δq| ≤ v dt
+        # (lo ≤ hi always: a joint beyond a limit is driven back at most at full speed);
         # the minimizer without the box (Cholesky); ProxSuite only if it leaves the box
         H, g, x = self._H, self._g, self._x
-        inside = assemble_and_solve(A, sw, e, self._diag, post, self._lb, self._ub, H, g, self._L, x)
+        inside = assemble_and_solve(A, sw, e, self._diag, self._wk_post, self._q_post_act, q,
+                                    self._qj_idx, self._q_lo_m, self._q_hi_m, self._vdt,
+                                    self._lb, self._ub, H, g, self._L, x)
         self.box_active = not inside
         if inside:
             self._iter = 0

@@ -20,10 +20,20 @@ import numpy as np
 __all__ = ["assemble_and_solve", "task_norms"]
 
 
-def _assemble_and_solve(A, sw, e, diag, post, lb, ub, H, g, L, x) -> bool:
-    """H = (W A)ᵀ(W A) + diag(diag), g = −(W A)ᵀ W e − [0, post] (W = diag(sw)), written
-    into H, g; x = −H⁻¹ g by Cholesky (L: workspace). Returns lb ≤ x ≤ ub."""
+def _assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, vdt,
+                        lb, ub, H, g, L, x) -> bool:
+    """H = (W A)ᵀ(W A) + diag(diag), g = −(W A)ᵀ W e − [0, post] (W = diag(sw)) with the
+    posture term post = wk_post (q_post − q_j), q_j = q[qj_idx], written into H, g; the
+    joints' box lb, ub (from index 6) = clip(q_lo − q_j, −vdt, vdt), clip(q_hi − q_j, −vdt,
+    vdt); x = −H⁻¹ g by Cholesky (L: workspace). Returns lb ≤ x ≤ ub."""
     m, n = A.shape
+    n_post = qj_idx.shape[0]
+    for i in range(n_post):
+        qj = q[qj_idx[i]]
+        lo = q_lo[i] - qj
+        hi = q_hi[i] - qj
+        lb[6 + i] = min(max(lo, -vdt[i]), vdt[i])
+        ub[6 + i] = min(max(hi, -vdt[i]), vdt[i])
     for i in range(n):
         gi = 0.0
         for k in range(m):
@@ -36,9 +46,8 @@ def _assemble_and_solve(A, sw, e, diag, post, lb, ub, H, g, L, x) -> bool:
             H[i, j] = s
             H[j, i] = s
         H[i, i] += diag[i]
-    n_post = post.shape[0]
     for i in range(n_post):
-        g[n - n_post + i] -= post[i]
+        g[n - n_post + i] -= wk_post * (q_post[i] - q[qj_idx[i]])
     # Cholesky H = L Lᵀ (lower), then L y = −g, Lᵀ x = y
     for j in range(n):
         s = H[j, j]
