@@ -363,7 +363,10 @@ def _mu_in_sole(fx: float, fy: float, fz: float, cx: float, cy: float, pose) -> 
 
 def _floats(name: str, v, n: int, what: str) -> tuple:
     try:
-        vals = tuple(float(x) for x in v)
+        if type(v) is np.ndarray and v.dtype == np.float64 and v.ndim == 1:
+            vals = tuple(v.tolist())  # fast path (the same floats)
+        else:
+            vals = tuple(float(x) for x in v)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be {what}, got {v!r}") from None
     if len(vals) != n:

@@ -113,7 +113,7 @@ class WbcConfig:
 
 def rot_z(yaw: float) -> np.ndarray:
     """Rotation matrix about z by ``yaw`` rad."""
-    c, s = np.cos(yaw), np.sin(yaw)
+    c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
