@@ -135,23 +135,6 @@ def test_bad_arguments(sole):
         Controller(FootstepPlan.paper(), object())
 
 
-def test_foot_target_composes_reference_and_offset_in_the_sole_frame():
-    import pinocchio as pin
-
-    from walking_control.controller import _foot_target
-
-    foot = [0.3, -0.1, 0.02, np.pi / 2]  # facing +y
-    X0 = _foot_target(pin, foot, None)
-    np.testing.assert_allclose(X0.translation, foot[:3], atol=1e-15)
-    np.testing.assert_allclose(X0.rotation[:, 0], [0.0, 1.0, 0.0], atol=1e-15)
-    # 1 cm forward in the sole frame is +y in the world; a 0.1 rad roll tilts the sole's
-    # z axis toward the world's +x (R_z(π/2) R_x(0.1) e_z = (sin 0.1, 0, cos 0.1))
-    X = _foot_target(pin, foot, [0.01, 0.0, -0.002, 0.1, 0.0, 0.0])
-    np.testing.assert_allclose(X.translation, [0.3, -0.09, 0.018], atol=1e-15)
-    np.testing.assert_allclose(X.rotation[:, 2], [np.sin(0.1), 0.0, np.cos(0.1)], atol=1e-15)
-    np.testing.assert_allclose(X.rotation[:, 0], [0.0, 1.0, 0.0], atol=1e-15)
-
-
 @pytest.mark.parametrize("mode, ticks", [("open_loop", 1000), ("closed_loop", 300)])
 def test_yawing_the_plan_leaves_joint_commands_unchanged(sole, mode, ticks):
     """The whole scene (plan, start-up stance, plant) yawed about the origin: every block

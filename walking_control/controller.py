@@ -45,6 +45,10 @@ before anything is commanded — never a NaN command. A QP failure holds the las
 
 ``log`` (property): dict of numpy arrays, one row per tick — see ``LOG_KEYS``; per-foot
 signals have ``_right`` / ``_left`` suffixes; ``time_*_us`` is each block's wall time.
+
+Parts in their own modules: the log's layout and buffer (``controller_log``), touchdowns
+and foot anchors (``landing_tracker``), the feet targets and their command-world offsets
+(``command_world``), the plan's leg-reach check (``reach``).
 """
 from __future__ import annotations
 
@@ -55,10 +59,14 @@ import time
 import numpy as np
 
 from walking_control.admittance import AdmittanceController, wrench_from_mu
+from walking_control.command_world import CommandWorld, foot_target
 from walking_control.config import MODES, ControllerConfig
+from walking_control.reach import LegReach
+from walking_control.controller_log import BLOCKS, LOG_KEYS, TickLog
 from walking_control.distribution import ForceDistributor
 from walking_control.observer import Observer
-from walking_control.odometry import Landing, LegOdometry
+from walking_control.landing_tracker import LandingTracker
+from walking_control.odometry import LegOdometry
 from walking_control.online_wpg import OnlinePattern
 from walking_control.safety import FLAGS, MODES as FALLBACK_MODES, SensorGuard, Supervisor
 from walking_control.sensors import SensorReadings
@@ -68,73 +76,6 @@ from walking_control.wpg import FootstepPlan, WalkingPattern
 from walking_control.zmp_com import ZmpComTracker
 
 __all__ = ["Controller", "LOG_KEYS", "BLOCKS"]
-
-BLOCKS = ("safety", "observer_wpg", "zmp_com", "distribution", "admittance", "wbc", "log")
-
-#: name -> row shape (per tick) of the logged signals
-LOG_KEYS = {
-    "t": (),
-    "phase": (),            # "dsp" / "ssp"
-    "stance": (),           # "right" / "left"
-    "com_ref": (3,), "comd_ref": (3,), "com_target": (3,),
-    "com_meas": (3,), "comd_meas": (3,), "com_cmd": (3,),
-    "zmp_ref": (2,), "zmp_cmd": (2,), "zmp_dist": (2,), "zmp_meas": (2,), "zmp_integral": (2,),
-    "fz_ref_right": (), "fz_ref_left": (), "fz_meas_right": (), "fz_meas_left": (),
-    "cop_ref_right": (2,), "cop_ref_left": (2,), "cop_meas_right": (2,), "cop_meas_left": (2,),
-    "mu_ref_right": (6,), "mu_ref_left": (6,), "mu_meas_right": (6,), "mu_meas_left": (6,),
-    "offset_right": (6,), "offset_left": (6,),
-    "contact_ref_right": (), "contact_ref_left": (),
-    "contact_meas_right": (), "contact_meas_left": (),
-    "foot_ref_right": (4,), "foot_ref_left": (4,),
-    "foot_target_right": (3,), "foot_target_left": (3,),
-    "qp_com_err": (), "qp_right_err": (), "qp_left_err": (),
-    "qp_res_com": (), "qp_res_right": (), "qp_res_left": (), "qp_res_upright": (),
-    "qp_iter": (),
-    "q_cmd": (34,),
-    "anchor_weight_right": (),
-    "anchor_right": (4,), "anchor_left": (4,),   # odometry anchors (x, y, z, yaw)
-    "touchdown": (),        # 0 none, 1 right, 2 left landed this tick
-    "waiting": (),          # 1 while a swing foot looks for the ground
-    "tp_est": (),           # online T_p estimate (s)
-    "adm_rate_right": (6,), "adm_rate_left": (6,),
-    "adm_clamp_right": (), "adm_clamp_left": (),  # FootAdmittance.clamped bit masks
-    "mode_code": (),        # index in walking_control.safety.MODES
-    "sensor_flags": (),     # walking_control.safety.FLAGS mask of the bridged channels
-    "qp_status": (),        # 1 if ProxSuite solved the whole-body QP, else 0 (command held)
-    **{f"time_{b}_us": () for b in BLOCKS},
-    "time_step_us": (),
-}
-#: string signals, stored as codes in the packed buffer
-_STR_CODES = {"phase": ("dsp", "ssp"), "stance": ("right", "left")}
-_LAYOUT = {}
-_w = 0
-for _k, _shape in LOG_KEYS.items():
-    _size = int(np.prod(_shape)) if _shape else 1
-    _LAYOUT[_k] = (_w, _w + _size, _shape)
-    _w += _size
-_ROW = _w
-del _k, _shape, _size, _w
-
-
-def _quintic_s(tau) -> float:
-    """10τ³ − 15τ⁴ + 6τ⁵ clamped to [0, 1]."""
-    if tau is None or tau <= 0.0:
-        return 0.0
-    if tau >= 1.0:
-        return 1.0
-    return tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau)
-
-
-def _foot_target(pin, foot, offset):
-    """Sole-frame target: reference (x, y, z, yaw) composed with a sole-frame offset
-    δ = [p, θ] (m, rad): X = (R_z(yaw), p_ref) · (exp(θ), p), i.e. p_W = p_ref + R_z(yaw) p,
-    R_W = R_z(yaw) exp(θ). ``pin``: the pinocchio module; returns a ``pinocchio.SE3``."""
-    X = pin.SE3(rot_z(foot[3]), np.asarray(foot[:3], dtype=float))
-    if offset is None:
-        return X
-    offset = np.asarray(offset, dtype=float)
-    return X * pin.SE3(pin.exp3(offset[3:]), offset[:3])
-
 
 class Controller:
     """The paper's stabilizer around a whole-body QP (see module docstring).
@@ -196,7 +137,8 @@ class Controller:
 
         table = load_robot_table()
         q_hs = half_sitting_q(self.model, table)
-        self._reach_setup(q_hs)
+        cc = cfg.controller
+        self.reach = LegReach(self.model, q_hs, cc.reach_margin, cc.reach_check_period)
         # start-up: half-sitting, placed on the plan's initial stance (midpoint, mean yaw)
         r0, l0 = self.plan.initial_right, self.plan.initial_left
         X0 = pin.SE3(rot_z(mean_yaw(r0[2], l0[2])),
@@ -222,91 +164,25 @@ class Controller:
         self.supervisor = Supervisor(cfg.safety, self.dt)
         self._qp_ok = True
         self._contact_prev = (True, True)
-        self._pending = None  # a swing not yet felt landing (offline pattern)
-        # command-world offsets (online pattern): per foot the SE3 H_i with
-        # X_cmd_i = H_i · X_ref_i; held on the ground, interpolated over a swing
-        self._H = [pin.SE3.Identity(), pin.SE3.Identity()]
-        self._H_identity = [True, True]  # skip the product while H is still the identity
-        self._H_liftoff = [pin.SE3.Identity(), pin.SE3.Identity()]
-        self._X_cmd = [None, None]
-        self._swinging = [False, False]
-        self._M = None
-        self._m_alpha = 1.0 - math.exp(-self.dt / 0.05)
-        self._landed = 0      # footsteps landed so far
-        self._landed_segment = None  # the swing segment whose touchdown was handled
-        self._contact_odo = (True, True)  # the odometry's contact states at the last tick
+        # command-world offsets of the feet targets (online pattern)
+        self.command_world = CommandWorld(self.dt, cfg.odometry.swing_target)
+        self.landings_tracker = LandingTracker(self.plan, self.live, self.observer, self.odometry,
+                                               self.online, self.dt)
         self._t_first = None
         self._SE3 = pin.SE3
         self._pin = pin
-        self._n = 0
-        self._alloc(max(16, int(math.ceil(self.duration / self.dt)) + 400))
+        self._log = TickLog(int(math.ceil(self.duration / self.dt)) + 400)
 
     # ------------------------------------------------------------------ reach
-    def _reach_setup(self, q_hs) -> None:
-        import pinocchio as pin
-
-        m = self.model
-        d = m.createData()
-        pin.framesForwardKinematics(m, d, pin.neutral(m))
-        P = lambda n: d.oMf[m.getFrameId(n)].translation.copy()
-        self._leg_length = {}
-        self._ankle_above_sole = {}
-        for side, s in (("right", "R"), ("left", "L")):
-            hip, knee, ankle = P(f"{s}_HIP_P"), P(f"{s}_KNEE_P"), P(f"{s}_ANKLE_P")
-            self._leg_length[side] = float(np.linalg.norm(hip - knee) + np.linalg.norm(knee - ankle))
-            self._ankle_above_sole[side] = float(ankle[2] - P(f"{s[0].lower()}_sole")[2])
-        pin.framesForwardKinematics(m, d, q_hs)
-        com = pin.centerOfMass(m, d, q_hs)
-        self._hip_from_com = {side: P(f"{s}_HIP_P") - com for side, s in (("right", "R"), ("left", "L"))}
-
     def check_reach(self) -> None:
         """Raise ``ValueError`` if the plan asks a leg to reach farther than it can."""
-        margin = self.config.controller.reach_margin
-        period = self.config.controller.reach_check_period
-        n = int(math.ceil(self.duration / period)) + 1
-        z_c = self.plan.com_height
-        for k in range(n):
-            t = min(k * period, self.duration)
-            s = self.pattern.sample(t)
-            yaw = mean_yaw(s.foot_right[3], s.foot_left[3])
-            c, sn = math.cos(yaw), math.sin(yaw)
-            com = np.array([s.com[0], s.com[1], z_c])
-            for side, foot in (("right", s.foot_right), ("left", s.foot_left)):
-                o = self._hip_from_com[side]
-                hip = com + np.array([c * o[0] - sn * o[1], sn * o[0] + c * o[1], o[2]])
-                ankle = np.array([foot[0], foot[1], foot[2] + self._ankle_above_sole[side]])
-                dist = float(np.linalg.norm(hip - ankle))
-                reach = self._leg_length[side] - margin
-                if dist > reach:
-                    raise ValueError(
-                        f"the plan is beyond leg reach: at t = {t:.2f} s the {side} ankle would be "
-                        f"{dist:.3f} m from its hip, more than thigh + shank - margin = {reach:.3f} m "
-                        "(shorten the steps or lower the COM height)")
+        self.reach.check(self.pattern, self.duration, self.plan.com_height)
 
     # ------------------------------------------------------------------ logging
-    def _alloc(self, n: int) -> None:
-        self._cap = n
-        self._buf = np.full((n, _ROW), np.nan)
-
-    def _grow(self) -> None:
-        old = self._buf
-        self._alloc(2 * self._cap)
-        self._buf[: self._n] = old[: self._n]
-
     @property
     def log(self) -> dict:
         """Every internal signal, one row per tick (copies; see ``LOG_KEYS``)."""
-        buf = self._buf[: self._n]
-        out = {}
-        for k, (a, b, shape) in _LAYOUT.items():
-            col = buf[:, a:b].reshape((self._n,) + shape) if shape else buf[:, a].copy()
-            if k in _STR_CODES:
-                names = np.array(_STR_CODES[k])
-                col = names[col.astype(int)]
-            elif k.startswith("contact_"):
-                col = col.astype(bool)
-            out[k] = col.copy() if shape else col
-        return out
+        return self._log.as_dict()
 
     @property
     def duration(self) -> float:
@@ -357,124 +233,6 @@ class Controller:
         return -(self._K6_inv @ wrench_from_mu(mu_top))
 
     # ------------------------------------------------------------------ the tick
-    def _command_world(self, X_R, X_L, ref, obs, touchdown: int):
-        """Whole-body targets of the feet in the command world (online pattern).
-
-        The robot is position controlled: the whole-body QP integrates its own commanded
-        configuration, whose stance foot is where the *command* put it (its reference and
-        its admittance offset), not where the foot really is. Each foot's target is
-        X_cmd_i = H_i · X_ref_i: on the ground H_i is held — set at touchdown so that
-        the landed foot's command does not jump (H = X_cmd(before) · X_ref(anchor)⁻¹);
-        over a swing it moves (quintic in the swing's progress) from its value at
-        lift-off to the offset of the command against the estimate at the body,
-        M = B_cmd · B_act⁻¹ (the QP's commanded floating base against the observer's,
-        low-passed over 50 ms), so that the swing leg — which follows its command —
-        puts the foot at its planned *world* pose relative to where the body really is
-        (``odometry.swing_target = "body"``; "world" ends the swing at H = identity)."""
-        pin = self._pin
-        X = [X_R, X_L]
-        side, progress = self.live.swing()
-        if side is not None and self.config.odometry.swing_target == "body":
-            # command world against the estimated world at the body: M = B_cmd · B_act⁻¹,
-            # low-passed over the swing (the IMU's orientation noise would shake the foot)
-            B_cmd = pin.XYZQUATToSE3(self.wbc.q[:7])
-            B_act = pin.XYZQUATToSE3(obs.q[:7])
-            M_now = B_cmd * B_act.inverse()
-            self._M = (M_now if self._M is None
-                       else self._M * pin.exp6(self._m_alpha * pin.log6(self._M.inverse() * M_now)))
-        else:
-            self._M = None  # restarts at the next lift-off
-        for i, name in enumerate(("right", "left")):
-            swinging = side == name
-            if touchdown == i + 1 and self._X_cmd[i] is not None:
-                self._H[i] = self._X_cmd[i] * X[i].inverse()
-                self._H_identity[i] = False
-            if swinging and not self._swinging[i]:
-                self._H_liftoff[i] = self._H[i]
-            self._swinging[i] = swinging
-            if swinging:
-                M = self._M if self._M is not None else pin.SE3.Identity()
-                s = _quintic_s(progress)
-                H0 = self._H_liftoff[i]
-                self._H[i] = H0 * pin.exp6(s * pin.log6(H0.inverse() * M))
-                self._H_identity[i] = False
-            if not self._H_identity[i]:
-                X[i] = self._H[i] * X[i]
-        self._X_cmd = [X[0], X[1]]
-        return X[0], X[1]
-
-    def _planned_touchdown(self, k: int) -> float:
-        """Planned landing time of footstep k on the plan's clock (s)."""
-        p = self.plan
-        return p.initial_hold + p.initial_dsp + (k + 1) * p.ssp + k * p.dsp
-
-    def _feet_now(self) -> dict:
-        """side -> (x, y, z, yaw) of both anchors (measured), for the pattern."""
-        return {"right": self.odometry.anchor("right"), "left": self.odometry.anchor("left")}
-
-    def _observe(self, sensors: SensorReadings, t: float, degraded: bool):
-        """Observer + leg odometry + (online) pattern for this tick: (obs, ref, touchdown code)."""
-        live, odo = self.live, self.odometry
-        if odo is None:  # the paper: each foot anchored at its reference
-            ref = live.sample(t)
-            return self.observer.update(sensors, ref.foot_right[:3], ref.foot_left[:3]), ref, 0
-        fzR, fzL = self.observer.foot_forces(sensors.ft_right, sensors.ft_left)
-        contact = odo.contact(fzR, fzL)
-        side, progress = live.swing(t)
-        if side is not None and live.segment is self._landed_segment:
-            side = progress = None  # this swing has landed already (the plan's clock runs on)
-        forced = live.wait_expired(t)
-        # online, a swing ends at its detected touchdown; on the plan's clock the foot moves
-        # on to its planned end, so it is anchored where it is when the swing ends (below)
-        lands = self.online and side is not None and (odo.touchdown(side, side, progress) or forced
-                                                      or (degraded and progress >= 1.0))
-        if side is None and self._pending is not None:
-            # the plan's clock (offline pattern) ended the swing before the foot was felt:
-            # anchor it now, where the kinematics put it
-            side, lands, forced = self._pending, True, True
-        self._pending = side if (side is not None and not lands) else None
-        # on the plan's clock, a foot on the ground that lost its contact and found it again
-        # (it bounced, or was lifted while lightly loaded) is anchored anew where it came
-        # down. Not with the online pattern: measured on gravel, it halves the observer's
-        # error but lands the next footsteps 1.8 cm off the plan instead of 0.6 cm (the
-        # held command and the moved anchor disagree; docs/stabilizer.md §1)
-        onset = [c and not p for c, p in zip(contact, self._contact_odo)]
-        self._contact_odo = contact
-        relocate = None
-        if lands:
-            relocate = 0 if side == "right" else 1
-        elif not self.online:
-            for i, name in enumerate(("right", "left")):
-                if onset[i] and name != side and not onset[1 - i] and contact[1 - i]:
-                    relocate = i
-        aR, aL = odo.anchors
-        anchored = (side != "right" or lands, side != "left" or lands)
-        obs = self.observer.update(sensors, aR, aL, relocate, anchored)
-        if relocate is not None:
-            i = relocate
-            rel = obs.R_sole[1 - i].T @ obs.R_sole[i]
-            yaw = odo.anchor(("right", "left")[1 - i])[3] + math.atan2(rel[1, 0], rel[0, 0])
-            odo.set_anchor(("right", "left")[i],
-                           (*obs.anchors[i].tolist(), (yaw + math.pi) % (2.0 * math.pi) - math.pi))
-        code = 0
-        if lands:
-            pose = odo.anchor(side)
-            if self.online:
-                ev = live.touchdown(t, side, self._feet_now(), obs.com, obs.comd, forced=forced)
-                k, timing, delay = ev["step"], ev["timing"], ev["delay_s"]
-            else:
-                k = self._landed
-                planned_t = self._planned_touchdown(k)
-                delay = t - planned_t
-                timing = "early" if delay < -0.5 * self.dt else ("late" if delay > 0.5 * self.dt else "on_time")
-            self._landed += 1
-            self._landed_segment = live.segment
-            step = self.plan.steps[k] if k < len(self.plan.steps) else None
-            if step is not None:
-                odo.record(Landing(side, t, k, pose, step.pose, timing, delay))
-            code = 1 if side == "right" else 2
-        return obs, live.sample(t), code
-
     def step(self, sensors: SensorReadings, t: float) -> np.ndarray:
         """One control tick at time t (s, the plan's clock: the walk starts at t = 0):
         returns the joint position commands (34,), rad. Never raises on sensor values
@@ -489,14 +247,14 @@ class Controller:
         mode_now = sup.update(t, flags, self._qp_ok, self.guard.reasons)
         degraded = mode_now != "nominal"
         if mode_now == "safe_stop" and not self.live.stopped:
-            feet = self._feet_now() if self.odometry is not None else None
+            feet = self.landings_tracker.feet_now() if self.odometry is not None else None
             if feet is None:
                 seg = self.live.segment
                 feet = {s_: (seg.feet[s_][0], seg.feet[s_][1], 0.0, seg.feet[s_][2]) for s_ in ("right", "left")}
             self.live.stop(t, feet)
         T1 = time.perf_counter()
 
-        obs, ref, touchdown = self._observe(sensors, t, degraded)
+        obs, ref, touchdown = self.landings_tracker.observe(sensors, t, degraded)
         z_c = ref.com_height
         fR, fL = ref.foot_right, ref.foot_left
         T2 = time.perf_counter()
@@ -550,10 +308,12 @@ class Controller:
             off_R = off_L = np.zeros(6)
         T5 = time.perf_counter()
 
-        X_R = _foot_target(self._pin, fR, off_R if self._has_offsets else None)
-        X_L = _foot_target(self._pin, fL, off_L if self._has_offsets else None)
+        X_R = foot_target(self._pin, fR, off_R if self._has_offsets else None)
+        X_L = foot_target(self._pin, fL, off_L if self._has_offsets else None)
         if self.online:
-            X_R, X_L = self._command_world(X_R, X_L, ref, obs, touchdown)
+            side, progress = self.live.swing()
+            X_R, X_L = self.command_world.targets(X_R, X_L, side, progress, self.wbc.q[:7],
+                                                  obs.q[:7], touchdown)
         p_R, p_L = X_R.translation.tolist(), X_L.translation.tolist()
         com_target = np.array([ref.com[0], ref.com[1], z_c])
         tb = cfg.controller.startup_blend_time
@@ -569,8 +329,6 @@ class Controller:
         T6 = time.perf_counter()
 
         # ---- log: one packed row, in LOG_KEYS order
-        if self._n >= self._cap:
-            self._grow()
         r = self.wbc.residual_vector()
         e = self.wbc.error_vector()
         row = [t, 0.0 if ref.phase == "dsp" else 1.0, 0.0 if ref.stance == "right" else 1.0]
@@ -619,6 +377,5 @@ class Controller:
         T7 = time.perf_counter()
         row += [(T1 - T0) * 1e6, (T2 - T1) * 1e6, (T3 - T2) * 1e6, (T4 - T3) * 1e6,
                 (T5 - T4) * 1e6, (T6 - T5) * 1e6, (T7 - T6) * 1e6, (T7 - T0) * 1e6]
-        self._buf[self._n] = row
-        self._n += 1
+        self._log.append(row)
         return q_cmd

@@ -1,0 +1,44 @@
+"""Feet targets: reference ∘ sole offset, and the command-world offsets of the online pattern."""
+import numpy as np
+import pinocchio as pin
+
+from walking_control.command_world import CommandWorld, foot_target, quintic_s
+
+
+def test_foot_target_composes_reference_and_offset_in_the_sole_frame():
+    foot = [0.3, -0.1, 0.02, np.pi / 2]  # facing +y
+    X0 = foot_target(pin, foot, None)
+    np.testing.assert_allclose(X0.translation, foot[:3], atol=1e-15)
+    np.testing.assert_allclose(X0.rotation[:, 0], [0.0, 1.0, 0.0], atol=1e-15)
+    # 1 cm forward in the sole frame is +y in the world; a 0.1 rad roll tilts the sole's
+    # z axis toward the world's +x (R_z(π/2) R_x(0.1) e_z = (sin 0.1, 0, cos 0.1))
+    X = foot_target(pin, foot, [0.01, 0.0, -0.002, 0.1, 0.0, 0.0])
+    np.testing.assert_allclose(X.translation, [0.3, -0.09, 0.018], atol=1e-15)
+    np.testing.assert_allclose(X.rotation[:, 2], [np.sin(0.1), 0.0, np.cos(0.1)], atol=1e-15)
+    np.testing.assert_allclose(X.rotation[:, 0], [0.0, 1.0, 0.0], atol=1e-15)
+
+
+def test_quintic_blend_is_clamped_and_smooth():
+    assert quintic_s(None) == 0.0 and quintic_s(-0.1) == 0.0 and quintic_s(1.3) == 1.0
+    assert quintic_s(0.5) == 0.5
+    assert abs(quintic_s(0.25) - 0.103515625) < 1e-15  # 10/64 − 15/256 + 6/1024
+
+
+def test_touchdown_keeps_the_landed_foot_command_and_a_swing_moves_toward_the_body_offset():
+    cw = CommandWorld(0.005, "body")
+    XR = pin.SE3(np.eye(3), np.array([0.0, -0.1, 0.0]))
+    XL = pin.SE3(np.eye(3), np.array([0.0, 0.1, 0.0]))
+    base = np.array([0.0, 0.0, 0.7, 0.0, 0.0, 0.0, 1.0])
+    a, b = cw.targets(XR, XL, None, None, base, base, 0)
+    assert a.isApprox(XR) and b.isApprox(XL)  # identity offsets before anything happened
+    # the right foot swings while the command's base is 2 cm ahead of the estimate
+    ahead = base.copy()
+    ahead[0] += 0.02
+    for k in range(1, 201):
+        a, _ = cw.targets(XR, XL, "right", k / 200, ahead, base, 0)
+    # at the end of the swing H = M (low-passed over 50 ms: converged after 1 s)
+    np.testing.assert_allclose(a.translation, XR.translation + [0.02, 0.0, 0.0], atol=1e-9)
+    # it lands where the plan put it, 1 cm short: its command does not jump
+    XR_landed = pin.SE3(np.eye(3), np.array([-0.01, -0.1, 0.0]))
+    c, _ = cw.targets(XR_landed, XL, None, None, ahead, base, 1)
+    np.testing.assert_allclose(c.translation, a.translation, atol=1e-12)

@@ -1,0 +1,101 @@
+"""Feet targets of the whole-body QP: the reference pose composed with the sole offset
+(``foot_target``), moved into the *command world* with the online pattern
+(``CommandWorld``).
+
+The robot is position controlled: the whole-body QP integrates its own commanded
+configuration, whose stance foot is where the *command* put it (its reference and
+its admittance offset), not where the foot really is. Each foot's target is
+X_cmd_i = H_i · X_ref_i: on the ground H_i is held — set at touchdown so that
+the landed foot's command does not jump (H = X_cmd(before) · X_ref(anchor)⁻¹);
+over a swing it moves (quintic in the swing's progress) from its value at
+lift-off to the offset of the command against the estimate at the body,
+M = B_cmd · B_act⁻¹ (the QP's commanded floating base against the observer's,
+low-passed over 50 ms), so that the swing leg — which follows its command —
+puts the foot at its planned *world* pose relative to where the body really is
+(``odometry.swing_target = "body"``; "world" ends the swing at H = identity).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from walking_control.wbc import rot_z
+
+__all__ = ["CommandWorld", "foot_target", "quintic_s"]
+
+
+def quintic_s(tau) -> float:
+    """10τ³ − 15τ⁴ + 6τ⁵ clamped to [0, 1]."""
+    if tau is None or tau <= 0.0:
+        return 0.0
+    if tau >= 1.0:
+        return 1.0
+    return tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+
+
+def foot_target(pin, foot, offset):
+    """Sole-frame target: reference (x, y, z, yaw) composed with a sole-frame offset
+    δ = [p, θ] (m, rad): X = (R_z(yaw), p_ref) · (exp(θ), p), i.e. p_W = p_ref + R_z(yaw) p,
+    R_W = R_z(yaw) exp(θ). ``pin``: the pinocchio module; returns a ``pinocchio.SE3``."""
+    X = pin.SE3(rot_z(foot[3]), np.asarray(foot[:3], dtype=float))
+    if offset is None:
+        return X
+    offset = np.asarray(offset, dtype=float)
+    return X * pin.SE3(pin.exp3(offset[3:]), offset[:3])
+
+
+class CommandWorld:
+    """The command-world offsets H_i of both feet (see the module docstring).
+
+    dt: control tick (s; the body offset M is low-passed over 50 ms); swing_target:
+    ``odometry.swing_target`` ("body" or "world")."""
+
+    def __init__(self, dt: float, swing_target: str):
+        import pinocchio as pin
+
+        self._pin = pin
+        self.swing_target = swing_target
+        self._H = [pin.SE3.Identity(), pin.SE3.Identity()]
+        self._H_identity = [True, True]  # skip the product while H is still the identity
+        self._H_liftoff = [pin.SE3.Identity(), pin.SE3.Identity()]
+        self._X_cmd = [None, None]
+        self._swinging = [False, False]
+        self._M = None
+        self._m_alpha = 1.0 - math.exp(-dt / 0.05)
+
+    def targets(self, X_R, X_L, side, progress, base_cmd, base_est, touchdown: int):
+        """(X_cmd_R, X_cmd_L) from the feet targets X_R, X_L (``pinocchio.SE3``, plan world).
+
+        side, progress: the pattern's swing (``OnlinePattern.swing()``; None in double
+        support); base_cmd, base_est: the commanded and the estimated floating base
+        (x, y, z, quaternion xyzw); touchdown: 0, or 1 / 2 when the right / left foot
+        landed this tick."""
+        pin = self._pin
+        X = [X_R, X_L]
+        if side is not None and self.swing_target == "body":
+            # command world against the estimated world at the body: M = B_cmd · B_act⁻¹,
+            # low-passed over the swing (the IMU's orientation noise would shake the foot)
+            M_now = pin.XYZQUATToSE3(base_cmd) * pin.XYZQUATToSE3(base_est).inverse()
+            self._M = (M_now if self._M is None
+                       else self._M * pin.exp6(self._m_alpha * pin.log6(self._M.inverse() * M_now)))
+        else:
+            self._M = None  # restarts at the next lift-off
+        for i, name in enumerate(("right", "left")):
+            swinging = side == name
+            if touchdown == i + 1 and self._X_cmd[i] is not None:
+                self._H[i] = self._X_cmd[i] * X[i].inverse()
+                self._H_identity[i] = False
+            if swinging and not self._swinging[i]:
+                self._H_liftoff[i] = self._H[i]
+            self._swinging[i] = swinging
+            if swinging:
+                M = self._M if self._M is not None else pin.SE3.Identity()
+                s = quintic_s(progress)
+                H0 = self._H_liftoff[i]
+                self._H[i] = H0 * pin.exp6(s * pin.log6(H0.inverse() * M))
+                self._H_identity[i] = False
+            if not self._H_identity[i]:
+                X[i] = self._H[i] * X[i]
+        self._X_cmd = [X[0], X[1]]
+        return X[0], X[1]
