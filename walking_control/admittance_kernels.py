@@ -1,11 +1,13 @@
-"""Compiled kernel of the foot admittance (``walking_control.admittance``), numba (a
-declared dependency; the plain-Python function runs if numba is missing).
+"""Compiled kernel of the foot admittance (``walking_control.admittance``; numba,
+``walking_control.jit``).
 
 ``admittance_step``: one explicit-Euler tick of δ̇ = −λ_a J(F_z)⁻¹ (μ^c − μ) (nominal
 Jacobian, or a given rate), the leaks, and the clamps of ``AdmittanceConfig`` — the
 formulas of the admittance's module docstring.
 """
 from __future__ import annotations
+
+from walking_control.jit import compiled
 
 __all__ = ["admittance_step"]
 
@@ -51,9 +53,4 @@ def _admittance_step(off, err, rate_in, use_rate_in, in_contact, track_cop, g, k
     return clamped
 
 
-try:
-    import numba as _numba
-
-    admittance_step = _numba.njit(cache=True)(_admittance_step)
-except Exception:  # pragma: no cover - numba is a declared dependency
-    admittance_step = _admittance_step
+admittance_step = compiled(_admittance_step)

@@ -1,5 +1,5 @@
-"""Compiled kernels of the state observer (``walking_control.observer``), numba (a declared
-dependency; the plain-Python functions run if numba is missing).
+"""Compiled kernels of the state observer (``walking_control.observer``); numba,
+``walking_control.jit``.
 
 ``sole_wrench`` moves an ankle F/T reading to the sole frame; ``estimate`` does all the
 observer's small vector work of one tick after the forward kinematics (anchoring, COM,
@@ -9,6 +9,8 @@ kinematic COM velocity, per-foot μ, ground CoPs, ZMP) into one output row, laid
 from __future__ import annotations
 
 import numpy as np
+
+from walking_control.jit import compiled
 
 __all__ = ["SLOTS", "ROW", "sole_wrench", "estimate"]
 
@@ -150,11 +152,5 @@ def _estimate(out, oR, oL, RR, RL, aR, aL, C, use_C, relocate, w, com0, Jc, JR, 
         out[39] = 0.0
 
 
-try:
-    import numba as _numba
-
-    sole_wrench = _numba.njit(cache=True)(_sole_wrench)
-    estimate = _numba.njit(cache=True)(_estimate)
-except Exception:  # pragma: no cover - numba is a declared dependency
-    sole_wrench = _sole_wrench
-    estimate = _estimate
+sole_wrench = compiled(_sole_wrench)
+estimate = compiled(_estimate)

@@ -1,5 +1,5 @@
-"""Compiled kernels of the whole-body QP (``walking_control.wbc``), numba (a declared
-dependency; the plain-Python functions run if numba is missing).
+"""Compiled kernels of the whole-body QP (``walking_control.wbc``); numba,
+``walking_control.jit``.
 
 ``assemble_and_solve`` builds the QP of one tick from the weighted task rows and solves
 it *without* its box constraints by Cholesky; it reports whether that minimizer lies
@@ -16,6 +16,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from walking_control.jit import compiled
 
 __all__ = ["assemble_and_solve", "task_norms"]
 
@@ -100,11 +102,5 @@ def _task_norms(A, x, e, starts, err, res) -> None:
         res[b] = math.sqrt(res[b])
 
 
-try:
-    import numba as _numba
-
-    assemble_and_solve = _numba.njit(cache=True)(_assemble_and_solve)
-    task_norms = _numba.njit(cache=True)(_task_norms)
-except Exception:  # pragma: no cover - numba is a declared dependency
-    assemble_and_solve = _assemble_and_solve
-    task_norms = _task_norms
+assemble_and_solve = compiled(_assemble_and_solve)
+task_norms = compiled(_task_norms)
