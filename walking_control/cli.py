@@ -89,7 +89,7 @@ def bench_controller(ticks: int = 0, mode: str = "closed_loop", progress: bool =
         "replans": int(replan.sum()),
         "blocks_us": {b: _stats(log[f"time_{b}_us"]) for b in BLOCKS},
         "qp_iterations": _stats(log["qp_iter"]),
-        "qp_box_active_ticks": int(np.count_nonzero(log["qp_iter"])),
+        "qp_box_active_ticks": int(np.count_nonzero(log["qp_box_active"])),
         "ticks": n,
         "mode": mode,
         "controller": preset,

@@ -362,7 +362,7 @@ class Controller:
         row += p_L
         row += e[:3].tolist()
         row += r.tolist()
-        row.append(float(self.wbc.qp_iterations))
+        row += [float(self.wbc.qp_iterations), float(self.wbc.box_active)]
         row += q_cmd.tolist()
         row.append(obs.weight_right)
         if self.odometry is not None:

@@ -32,7 +32,8 @@ LOG_KEYS = {
     "foot_target_right": (3,), "foot_target_left": (3,),
     "qp_com_err": (), "qp_right_err": (), "qp_left_err": (),
     "qp_res_com": (), "qp_res_right": (), "qp_res_left": (), "qp_res_upright": (),
-    "qp_iter": (),
+    "qp_iter": (),          # ProxSuite's iterations (0 when the Cholesky step was inside the box)
+    "qp_box_active": (),    # 1 if the unconstrained step left the box (ProxSuite solved the QP)
     "q_cmd": (34,),
     "anchor_weight_right": (),
     "anchor_right": (4,), "anchor_left": (4,),   # odometry anchors (x, y, z, yaw)
