@@ -6,13 +6,11 @@ vector of the Pinocchio configuration space, size ``nv``) minimizing
     Σ_tasks w_t ‖J_t Δq − k_t e_t‖²  +  w_p ‖Δq_j + k_p (q_j − q_j^hs)‖²  +  w_d ‖Δq‖²
 
 subject to the joint position limits ``q_lo + m ≤ q_j + Δq_j ≤ q_hi − m`` and the joint
-velocity limits ``|Δq_j| ≤ s · v_max · dt`` (both as ProxSuite box constraints), then
-integrates ``q ← q ⊕ Δq`` (``pinocchio.integrate``). The tasks are
+velocity limits ``|Δq_j| ≤ s · v_max · dt`` (a box on Δq), then integrates ``q ← q ⊕ Δq`` (``pinocchio.integrate``). The tasks are
 
 - CoM: ``e = c^ref − c`` (world frame, m);
-- each foot's sole frame (``r_sole``, ``l_sole``), 6D: ``e = [p^ref − p, log3(R^ref Rᵀ)]``
-  in the frame located at the sole origin with world-aligned axes (Pinocchio's
-  ``LOCAL_WORLD_ALIGNED``), m and rad;
+- each foot's sole frame (``r_sole``, ``l_sole``), 6D: ``e = log6(X_sole⁻¹ X^ref)`` in
+  the sole frame itself (Pinocchio's ``LOCAL`` Jacobian and error), m and rad;
 - the pelvis and the torso kept upright: their orientation error to ``R_z(ψ)``, where ψ
   is the mean yaw of the two foot targets (or a given yaw), rad;
 - posture regularization toward half-sitting (``q^hs``), joints only.
@@ -33,9 +31,13 @@ Every task is written in the world frame with the free-flyer's tangent in the ba
 (Pinocchio's convention), and the upright target follows the feet's yaw, so translating
 and yawing the whole scene (robot and targets) leaves the joint commands unchanged.
 
-Assembly cost (measured in ``benchmarks/bench_controller.py``): the dense task rows are
-written into one preallocated ``(m, nv)`` array and ``H = AᵀA`` is a single BLAS call;
-the posture and damping terms only touch the diagonal.
+Solve (``walking_control.wbc_kernels``, measured in ``benchmarks/bench_controller.py``):
+the dense task rows are written into one preallocated ``(m, nv)`` array; a compiled
+kernel forms ``H``, ``g`` and the minimizer without the box by Cholesky. The QP is
+strictly convex, so when that minimizer is inside the box it is the QP's solution;
+otherwise (a joint at its velocity or position bound) ProxSuite (dense, warm started)
+solves the box QP with the same ``H``, ``g``. On the paper's plan the box is never
+active.
 """
 from __future__ import annotations
 
@@ -45,7 +47,9 @@ import math
 
 import numpy as np
 
-__all__ = ["WbcConfig", "WholeBodyQP", "yaw_of", "rot_z"]
+from walking_control.wbc_kernels import assemble_and_solve, task_norms
+
+__all__ = ["WbcConfig", "WholeBodyQP", "yaw_of", "rot_z", "mean_yaw"]
 
 
 @dataclass
@@ -109,8 +113,14 @@ class WbcConfig:
 
 def rot_z(yaw: float) -> np.ndarray:
     """Rotation matrix about z by ``yaw`` rad."""
-    c, s = np.cos(yaw), np.sin(yaw)
+    c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def mean_yaw(yaw_a: float, yaw_b: float) -> float:
+    """The mean of two yaws (rad) along the shorter arc between them: b + wrap(a − b)/2."""
+    d = yaw_a - yaw_b
+    return yaw_b + 0.5 * math.atan2(math.sin(d), math.cos(d))
 
 
 def yaw_of(R: np.ndarray) -> float:
@@ -203,14 +213,19 @@ class WholeBodyQP:
         self.q_hi = self.q_hi[self._actj]
         self.v_max = self.v_max[self._actj]
 
+        # the QP's kinematics: the model reduced to its variables, the held joints locked
+        # at their commanded angles (pinocchio.buildReducedModel; rebuilt by ``reset`` if
+        # those angles change)
+        self._locked = [jid for jid in range(2, model.njoints)
+                        if held and model.names[jid].startswith(held)]
+        self._frame_names = {"right": cfg.right_foot_frame, "left": cfg.left_foot_frame,
+                             "pelvis": cfg.pelvis_frame, "torso": cfg.torso_frame}
+        self._build_reduced(self.q)
+
         # preallocated assembly buffers: rows = com 3, feet 12, pelvis 3, torso 3
         self._m = 21
         nv = na
-        self._A_full = np.zeros((self._m, model.nv))
-        # the QP's columns: a view of the leading columns when the variables are the first
-        # na tangent coordinates (the default: free flyer, legs, chest), else a gathered copy
-        self._act_prefix = bool(np.array_equal(self._act, np.arange(na)))
-        self._A = self._A_full[:, :na] if self._act_prefix else np.zeros((self._m, nv))
+        self._A = np.zeros((self._m, nv))
         self._zeros_var = np.zeros(nv)
         self._e = np.zeros(self._m)
         self._sw = np.zeros(self._m)  # sqrt of weights per row
@@ -238,21 +253,24 @@ class WholeBodyQP:
         self._qj_idx = 7 + self._actj  # active joints in q
         self._q_post_act = self.q_posture[self._qj_idx].copy()
         self.dq = np.zeros(self.nv)
-        self._r = None
-        self._e_last = None
+        self._stepped = False
+        self._norms = None
+        self._iter = 0
+        #: whether the last tick's unconstrained minimizer left the box (ProxSuite solved it)
+        self.box_active = False
+        self._H = np.zeros((nv, nv))
+        self._L = np.zeros((nv, nv))
+        self._x = np.zeros(nv)
         self._blocks = np.array([0, 3, 9, 15])
         self._R_up = np.eye(3)
         self._yaw_up = 0.0
         self._fw = (1.0, 1.0)
         self._wk_post = cfg.w_posture * cfg.k_posture
         self._vdt = cfg.velocity_scale * self.v_max * cfg.dt
-        self._neg_vdt = -self._vdt
         self._q_lo_m = self.q_lo + cfg.position_margin
         self._q_hi_m = self.q_hi - cfg.position_margin
         if np.any(self._q_lo_m > self._q_hi_m):
             raise ValueError("wbc.position_margin leaves no range for some joint")
-        self._lb_j = self._lb[6:]  # views written in place each tick
-        self._ub_j = self._ub[6:]
         self._k_rows = np.concatenate([np.full(3, cfg.k_com), np.full(12, cfg.k_foot),
                                        np.full(6, cfg.k_orientation)])
         self._scale_e = bool(np.any(self._k_rows != 1.0))
@@ -269,6 +287,25 @@ class WholeBodyQP:
         if q.shape != (self.nq,) or not np.isfinite(q).all():
             raise ValueError(f"reset needs a finite ({self.nq},) configuration")
         self.q = q.copy()
+        if not np.array_equal(q[self._held_idx], self._held_q):
+            self._build_reduced(self.q)
+
+    def _build_reduced(self, q) -> None:
+        """The model reduced to the QP's variables, held joints locked at their angles in q."""
+        pin, model = self._pin, self.model
+        rm = pin.buildReducedModel(model, self._locked, q) if self._locked else model
+        idx_q, idx_v = list(range(7)), list(range(6))
+        for j in range(2, rm.njoints):
+            full = model.joints[model.getJointId(rm.names[j])]
+            idx_q += list(range(full.idx_q, full.idx_q + full.nq))
+            idx_v += list(range(full.idx_v, full.idx_v + full.nv))
+        if idx_v != self._act.tolist():  # pragma: no cover - buildReducedModel keeps the order
+            raise ValueError("the reduced model's variables do not match the QP's")
+        self._rmodel, self._rdata = rm, rm.createData()
+        self._q_r_idx = np.array(idx_q)
+        self._held_idx = np.setdiff1d(np.arange(7, self.nq), self._q_r_idx)
+        self._held_q = q[self._held_idx].copy()
+        self._rfid = {k: rm.getFrameId(n) for k, n in self._frame_names.items()}
 
     def kinematics(self, q=None) -> dict:
         """CoM (3,) and world poses (4×4) of the task frames at ``q`` (default: commanded)."""
@@ -294,22 +331,21 @@ class WholeBodyQP:
         ``ValueError`` (the commanded configuration is left unchanged).
         """
         pin = self._pin
-        model, data, cfg = self.model, self.data, self.config
+        model, data, cfg = self._rmodel, self._rdata, self.config
         S_R = X_W_right if isinstance(X_W_right, pin.SE3) else pin.SE3(np.asarray(X_W_right, dtype=float))
         S_L = X_W_left if isinstance(X_W_left, pin.SE3) else pin.SE3(np.asarray(X_W_left, dtype=float))
         q = self.q
-        pin.computeJointJacobians(model, data, q)
+        q_r = q[self._q_r_idx]
+        pin.computeJointJacobians(model, data, q_r)
         pin.updateFramePlacements(model, data)
         A, e, sw = self._A, self._e, self._sw
-        act = self._act
-        take = np.take
-        Af = self._A_full
+        Af = A
         Af[0:3] = pin.jacobianCenterOfMass(model, data, False)
         com = data.com[0]
         self._com_before = com
         np.subtract(com_ref, com, out=e[0:3])
         # feet: 6D error in the sole frame (LOCAL), e = log6(X_W_sole⁻¹ X_W_target)
-        oMf, fid, LOCAL = data.oMf, self._fid, pin.ReferenceFrame.LOCAL
+        oMf, fid, LOCAL = data.oMf, self._rfid, pin.ReferenceFrame.LOCAL
         fR, fL, fP, fT = fid["right"], fid["left"], fid["pelvis"], fid["torso"]
         Af[3:9] = pin.getFrameJacobian(model, data, fR, LOCAL)
         e[3:9] = pin.log6(oMf[fR].actInv(S_R)).vector
@@ -318,11 +354,7 @@ class WholeBodyQP:
 
         # upright pelvis and torso, yaw following the feet
         if yaw_ref is None:
-            RR, RL = S_R.rotation, S_L.rotation
-            yR = math.atan2(RR[1, 0], RR[0, 0])
-            yL = math.atan2(RL[1, 0], RL[0, 0])
-            d = yR - yL
-            yaw_ref = yL + 0.5 * math.atan2(math.sin(d), math.cos(d))
+            yaw_ref = mean_yaw(yaw_of(S_R.rotation), yaw_of(S_L.rotation))
         R_up = self._R_up
         if yaw_ref != self._yaw_up:
             c, s_ = math.cos(yaw_ref), math.sin(yaw_ref)
@@ -334,8 +366,6 @@ class WholeBodyQP:
         Af[15:18] = pin.getFrameJacobian(model, data, fP, LOCAL)[3:6]
         e[15:18] = pin.log3(oMf[fP].rotation.T @ R_up)
         Af[18:21] = pin.getFrameJacobian(model, data, fT, LOCAL)[3:6]
-        if not self._act_prefix:
-            take(Af, act, axis=1, out=A)  # the QP's columns (free flyer + active joints)
         e[18:21] = pin.log3(oMf[fT].rotation.T @ R_up)
         if self._scale_e:
             e *= self._k_rows
@@ -346,91 +376,91 @@ class WholeBodyQP:
             self._fw = (float(foot_weights[0]), float(foot_weights[1]))
             sw[3:9] = math.sqrt(cfg.w_foot * self._fw[0])
             sw[9:15] = math.sqrt(cfg.w_foot * self._fw[1])
-        As = A * sw[:, None]
-        H = As.T @ As
-        H.ravel()[:: self.n_var + 1] += self._diag
-        g = self._g
-        np.dot(As.T, e * sw, out=g)
-        # posture: w_p ‖Δq_j − k_p (q^hs_j − q_j)‖²  →  g_j −= w_p k_p (q^hs_j − q_j)
-        qj = q[self._qj_idx]
-        g[6:] += self._wk_post * (self._q_post_act - qj)
-        g *= -1.0
-
-        # box: position limits (with margin), clipped to the velocity limits |Δq| ≤ v dt;
-        # lo ≤ hi always (a joint beyond a limit is driven back at most at full speed)
-        # (np.clip(x, lo, hi) as minimum(maximum(x, lo), hi): the same numbers, less overhead)
-        lb_j, ub_j = self._lb_j, self._ub_j
-        np.subtract(self._q_lo_m, qj, out=lb_j)
-        np.minimum(np.maximum(lb_j, self._neg_vdt, out=lb_j), self._vdt, out=lb_j)
-        np.subtract(self._q_hi_m, qj, out=ub_j)
-        np.minimum(np.maximum(ub_j, self._neg_vdt, out=ub_j), self._vdt, out=ub_j)
-
-        qp = self._qp
-        if not self._initialized:
-            qp.init(H, g, None, None, None, None, None, self._lb, self._ub)
-            self._initialized = True
+        # posture: w_p ‖Δq_j − k_p (q^hs_j − q_j)‖²  →  g_j −= w_p k_p (q^hs_j − q_j);
+        # box: position limits (with margin), clipped to the velocity limits |Δq| ≤ v dt
+        # (lo ≤ hi always: a joint beyond a limit is driven back at most at full speed);
+        # the minimizer without the box (Cholesky); ProxSuite only if it leaves the box
+        H, g, x = self._H, self._g, self._x
+        inside = assemble_and_solve(A, sw, e, self._diag, self._wk_post, self._q_post_act, q,
+                                    self._qj_idx, self._q_lo_m, self._q_hi_m, self._vdt,
+                                    self._lb, self._ub, H, g, self._L, x)
+        self.box_active = not inside
+        if inside:
+            self._iter = 0
         else:
-            qp.update(H=H, g=g, l_box=self._lb, u_box=self._ub, update_preconditioner=False)
-        qp.solve()
-        x = qp.results.x
-        dq = np.zeros(self.nv)
-        # integrate only a solved, finite step; otherwise hold the command
-        # (x·0 is NaN iff some x is not finite)
-        self.solved = (qp.results.info.status == self._SOLVED
-                       and math.isfinite(float(x @ self._zeros_var)))
-        if self.solved:
-            if self._act_prefix:
-                dq[: self.n_var] = x
+            qp = self._qp
+            if not self._initialized:
+                qp.init(H, g, None, None, None, None, None, self._lb, self._ub)
+                self._initialized = True
             else:
-                dq[act] = x
+                qp.update(H=H, g=g, l_box=self._lb, u_box=self._ub, update_preconditioner=False)
+            qp.solve()
+            self._iter = int(qp.results.info.iter)
+            if qp.results.info.status == self._SOLVED:
+                x[:] = qp.results.x
+            else:
+                x[:] = math.nan
+        dq = np.zeros(self.nv)
+        # integrate only a finite step (solved); otherwise hold the command
+        # (x·0 is NaN iff some x is not finite)
+        self.solved = math.isfinite(float(x @ self._zeros_var))
+        if self.solved:
+            dq[self._act] = x
         else:
-            x = np.zeros(self.n_var)
+            x[:] = 0.0
         self.dq = dq
-        self._r = A @ x - e
-        self._e_last = e.copy()
-        self.q = pin.integrate(model, q, dq)
-        return self.q[7:].copy()
+        self._norms = None
+        self._stepped = True
+        q_new = q.copy()
+        q_new[self._q_r_idx] = pin.integrate(model, q_r, x)
+        self.q = q_new
+        return q_new[7:].copy()
+
+    def _task_norms(self) -> tuple:
+        """(errors (4,), residuals (4,)) of the last tick, computed once when asked."""
+        if self._norms is None:
+            err, res = np.empty(4), np.empty(4)
+            task_norms(self._A, self._x, self._e, self._blocks, err, res)
+            self._norms = (err, res)
+        return self._norms
 
     @property
     def residuals(self) -> dict:
         """Last tick: task errors before the step (``*_err``) and the linearized
         residuals after it (``com``, ``right``, ``left``, ``upright``), m / rad, plus the
         ProxSuite iteration count and primal residual."""
-        if self._r is None:
+        if not self._stepped:
             return {}
-        r2 = np.add.reduceat(self._r * self._r, self._blocks)
-        e2 = np.add.reduceat(self._e_last * self._e_last, self._blocks)
-        info = self._qp.results.info
+        e, r = self._task_norms()
         return {
-            "com": float(np.sqrt(r2[0])), "right": float(np.sqrt(r2[1])),
-            "left": float(np.sqrt(r2[2])), "upright": float(np.sqrt(r2[3])),
-            "com_err": float(np.sqrt(e2[0])), "right_err": float(np.sqrt(e2[1])),
-            "left_err": float(np.sqrt(e2[2])), "upright_err": float(np.sqrt(e2[3])),
-            "qp_iter": float(info.iter), "qp_pri_res": float(info.pri_res),
+            "com": float(r[0]), "right": float(r[1]), "left": float(r[2]), "upright": float(r[3]),
+            "com_err": float(e[0]), "right_err": float(e[1]),
+            "left_err": float(e[2]), "upright_err": float(e[3]),
+            "qp_iter": float(self._iter),
+            "qp_pri_res": float(self._qp.results.info.pri_res) if self.box_active else 0.0,
         }
 
     @property
     def com_predicted(self) -> np.ndarray:
         """(3,) CoM of the new command to first order, c + J_c Δq (m, world)."""
-        if self._r is None:
+        if not self._stepped:
             return np.full(3, np.nan)
-        return self._com_before + self._A[0:3] @ (self.dq[: self.n_var] if self._act_prefix
-                                                   else self.dq[self._act])
+        return self._com_before + self._A[0:3] @ self._x
 
     @property
     def qp_iterations(self) -> int:
-        """ProxSuite iterations of the last solve."""
-        return int(self._qp.results.info.iter)
+        """ProxSuite iterations of the last solve (0: the Cholesky minimizer was inside the box)."""
+        return self._iter
 
     def error_vector(self) -> np.ndarray:
         """(4,) task error norms [com, right, left, upright] before the last step (m / rad,
         6D norms mix m and rad)."""
-        if self._e_last is None:
+        if not self._stepped:
             return np.zeros(4)
-        return np.sqrt(np.add.reduceat(self._e_last * self._e_last, self._blocks))
+        return self._task_norms()[0].copy()
 
     def residual_vector(self) -> np.ndarray:
         """(4,) linearized residual norms [com, right, left, upright] of the last tick."""
-        if self._r is None:
+        if not self._stepped:
             return np.zeros(4)
-        return np.sqrt(np.add.reduceat(self._r * self._r, self._blocks))
+        return self._task_norms()[1].copy()
