@@ -55,6 +55,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sole_fem.checks import positive
+
 __all__ = ["PatchRule", "PatchIntegral", "midpoint_rule", "subdivisions_for", "integrate",
            "sample_grid"]
 
@@ -151,12 +153,7 @@ def subdivisions_for(size, spacing: float) -> tuple[int, int]:
     """The smallest (n_x, n_y) whose sub-cells of a patch of ``size`` (a, b) [m] are
     at most ``spacing`` [m] on a side."""
     a, b = _positive_pair("size", size)
-    try:
-        s = float(spacing)
-    except (TypeError, ValueError):
-        raise ValueError(f"spacing must be a positive length (m), got {spacing!r}") from None
-    if not (np.isfinite(s) and s > 0):
-        raise ValueError(f"spacing must be a positive length (m), got {spacing!r}")
+    s = positive("spacing", spacing, "m")
     return max(1, int(np.ceil(a / s - 1e-9))), max(1, int(np.ceil(b / s - 1e-9)))
 
 

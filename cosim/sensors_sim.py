@@ -32,6 +32,8 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from sole_fem.geometry import rotvec_matrix
+
 from walking_control.sensors import SensorReadings
 
 
@@ -97,15 +99,6 @@ def make_noise(preset: str = "default", **overrides) -> SensorNoise:
     return replace(base, **overrides)
 
 
-def _rotvec_matrix(r: np.ndarray) -> np.ndarray:
-    th = float(np.linalg.norm(r))
-    if th < 1e-15:
-        return np.eye(3)
-    k = r / th
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + np.sin(th) * K + (1 - np.cos(th)) * (K @ K)
-
-
 @dataclass
 class SimulatedSensors:
     """Turns the simulator's state into :class:`SensorReadings` (see module docstring).
@@ -151,7 +144,7 @@ class SimulatedSensors:
             g = self.rng.standard_normal
             q += nz.encoder_bias + nz.encoder_std * g(q.shape)
             dq += nz.encoder_velocity_std * g(dq.shape)
-            dR = _rotvec_matrix(np.asarray(nz.imu_orientation_bias)
+            dR = rotvec_matrix(np.asarray(nz.imu_orientation_bias)
                                 + nz.imu_orientation_std * g(3))
             R_imu = dR @ R_imu
             gyro = gyro + np.asarray(nz.imu_gyro_bias) + nz.imu_gyro_std * g(3)

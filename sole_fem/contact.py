@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse.linalg as spla
 
+from .geometry import skew, skew_rows
 from .ground import FlatGround, Ground
 from .hyperelastic import HexFE, law_for
 from .material import Material
@@ -47,20 +48,6 @@ __all__ = ["SoleContact", "ContactResult", "ContactSolveError", "rotation", "ske
 class ContactSolveError(RuntimeError):
     """The nonlinear contact solve failed (a numerical failure for a valid input); the
     message says what failed and what to try."""
-
-
-def skew(v) -> np.ndarray:
-    x, y, z = v
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-
-
-def _skew_rows(v) -> np.ndarray:
-    """(m, 3, 3) skew matrices of the rows of v (m, 3)."""
-    S = np.zeros((len(v), 3, 3))
-    S[:, 0, 1], S[:, 0, 2] = -v[:, 2], v[:, 1]
-    S[:, 1, 0], S[:, 1, 2] = v[:, 2], -v[:, 0]
-    S[:, 2, 0], S[:, 2, 1] = -v[:, 1], v[:, 0]
-    return S
 
 
 def rotation(theta) -> np.ndarray:
@@ -434,7 +421,7 @@ class SoleContact:
                         # applied wrench turning with the foot (w_world = R w_foot)
                         ft = f[self.top_dofs].reshape(-1, 3)
                         r = xt - q[:3]
-                        Ktt[3:, 3:] += np.einsum("aij,ajk->ik", _skew_rows(ft), _skew_rows(r))
+                        Ktt[3:, 3:] += np.einsum("aij,ajk->ik", skew_rows(ft), skew_rows(r))
                         Ktt[0:3, 3:6] -= skew(w_world[:3])
                         Ktt[3:6, 3:6] -= skew(w_world[3:])
                     Z = lu.solve(np.column_stack([r_f, Kft]))
@@ -547,7 +534,7 @@ def plate_tangent(sc: SoleContact, res: ContactResult) -> np.ndarray:
     if sc.model == "neo_hookean":
         ft = f[sc.top_dofs].reshape(-1, 3)
         r = sc.X[sc.top] @ rotation(q[3:]).T
-        S[3:, 3:] += np.einsum("aij,ajk->ik", _skew_rows(ft), _skew_rows(r))
+        S[3:, 3:] += np.einsum("aij,ajk->ik", skew_rows(ft), skew_rows(r))
     return S
 
 

@@ -18,18 +18,12 @@ import math
 import numpy as np
 import skfem
 
+from .checks import positive
+
 
 def _check_dims(length, width, thickness) -> tuple[float, float, float]:
-    out = []
-    for name, v in (("length", length), ("width", width), ("thickness", thickness)):
-        try:
-            fv = float(v)
-        except (TypeError, ValueError):
-            raise ValueError(f"sole {name} must be a positive number of metres, got {v!r}") from None
-        if not math.isfinite(fv) or fv <= 0:
-            raise ValueError(f"sole {name} must be a positive finite number of metres, got {v!r}")
-        out.append(fv)
-    return tuple(out)
+    return (positive("sole length", length, "metres"), positive("sole width", width, "metres"),
+            positive("sole thickness", thickness, "metres"))
 
 
 def _check_count(name, n) -> int:
@@ -152,12 +146,7 @@ def _triangulate(sole, edge: float):
 
 
 def _check_h(sole, h) -> float:
-    try:
-        h = float(h)
-    except (TypeError, ValueError):
-        raise ValueError(f"target edge length h must be a positive number of metres, got {h!r}") from None
-    if not math.isfinite(h) or h <= 0:
-        raise ValueError(f"target edge length h must be > 0 m, got {h!r}")
+    h = positive("target edge length h", h, "metres")
     ext = np.ptp(sole.shell, axis=0)
     if h > 0.5 * ext.min():
         raise ValueError(f"target edge length h = {h} m is too coarse for an outline of size {ext} m")

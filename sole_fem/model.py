@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import write_text
+from .checks import positive
 
 #: M g / 2 with M = 39 kg, g = 9.81 m/s²: the nominal vertical force per foot, N.
 ROBOT_MASS = 39.0
@@ -55,18 +56,6 @@ def _as_matrix(name: str, value, shape) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must contain only finite numbers")
     return arr
-
-
-def _positive(name: str, value) -> float:
-    if isinstance(value, bool):
-        raise ValueError(f"{name} must be a positive number, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number, got {value!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-    return v
 
 
 def mu_of_wrench(wrench) -> np.ndarray:
@@ -121,7 +110,7 @@ def _validate_fz_law(fz_law) -> dict:
     for key in ("kf_min", "kf_max", "kf_ssp"):
         if key not in paper:
             raise ValueError(f"fz_law['paper'] is missing {key!r}")
-        _positive(f"fz_law['paper'][{key!r}]", paper[key])
+        positive(f"fz_law['paper'][{key!r}]", paper[key])
     if paper["kf_min"] > paper["kf_max"]:
         raise ValueError(
             f"fz_law['paper']: kf_min ({paper['kf_min']}) must not exceed kf_max ({paper['kf_max']})"
@@ -151,8 +140,8 @@ def _validate_fitted(fitted: dict) -> None:
             if key not in fitted:
                 raise ValueError(f"fz_law['fitted'] (power) is missing {key!r}")
         float(fitted["exponent"])
-        _positive("fz_law['fitted']['kf_min']", fitted["kf_min"])
-        _positive("fz_law['fitted']['kf_max']", fitted["kf_max"])
+        positive("fz_law['fitted']['kf_min']", fitted["kf_min"])
+        positive("fz_law['fitted']['kf_max']", fitted["kf_max"])
     else:
         raise ValueError(
             f"fz_law['fitted']['kind'] must be 'table', 'loglog_table' or 'power', got {kind!r}"
@@ -188,10 +177,10 @@ class SoleModel:
     meta: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        self.length = _positive("length", self.length)
-        self.width = _positive("width", self.width)
-        self.thickness = _positive("thickness", self.thickness)
-        self.fz0 = _positive("fz0", self.fz0)
+        self.length = positive("length", self.length)
+        self.width = positive("width", self.width)
+        self.thickness = positive("thickness", self.thickness)
+        self.fz0 = positive("fz0", self.fz0)
         self.K6 = _as_matrix("K6", self.K6, (6, 6))
         self.J = _as_matrix("J", self.J, (6, 6))
         self.delta0 = _as_matrix("delta0", self.delta0, (6,))
@@ -293,7 +282,7 @@ class SoleModel:
         ``delta0`` defaults to −K6⁻¹ w0 (linear elastic, no lift-off).
         """
         K6 = _as_matrix("K6", K6, (6, 6))
-        fz0 = _positive("fz0", fz0)
+        fz0 = positive("fz0", fz0)
         w0 = np.array([0.0, 0.0, fz0, 0.0, 0.0, 0.0])
         J = dmu_dwrench(w0) @ (-K6)
         if delta0 is None:

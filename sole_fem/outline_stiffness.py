@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .checks import positive
 from .material import Material
 from .model import GRAVITY, SoleModel
 from .outline import Outline
@@ -52,16 +53,6 @@ def level_mesh(level: int, thickness: float, aspect: float = ASPECT) -> tuple[fl
     if isinstance(level, bool) or int(level) != level or level < 1:
         raise ValueError(f"refinement level must be an integer ≥ 1, got {level!r}")
     return aspect * float(thickness) / int(level), int(level)
-
-
-def _check_positive(name: str, v) -> float:
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number, got {v!r}") from None
-    if not np.isfinite(f) or f <= 0:
-        raise ValueError(f"{name} must be a positive finite number, got {v!r}")
-    return f
 
 
 def reference_point(outline: Outline, origin: str = "centroid") -> np.ndarray:
@@ -139,14 +130,14 @@ def compute_outline_stiffness(outline: Outline, thickness: float = DEFAULT_SIZE[
 
     t0 = time.perf_counter()
     material = material or Material()
-    H = _check_positive("thickness", thickness)
-    mass = _check_positive("mass", mass)
+    H = positive("thickness", thickness)
+    mass = positive("mass", mass)
     placed = place_outline(outline, origin)
     L, W = placed.size
     if H >= min(L, W):
         raise ValueError(f"sole thickness H = {H} m must be smaller than the outline's length {L:.4g} m "
                          f"and width {W:.4g} m")
-    h = H / 2 if element_size is None else _check_positive("element_size", element_size)
+    h = H / 2 if element_size is None else positive("element_size", element_size)
     if isinstance(layers, bool) or int(layers) != layers or layers < 1:
         raise ValueError(f"layers must be an integer ≥ 1, got {layers!r}")
     layers = int(layers)
@@ -190,7 +181,7 @@ def outline_K6(outline: Outline, thickness: float, element_size: float, layers: 
     """(K6 (6, 6), nodes) of the linear bonded sole on one outline mesh (no contact solve)."""
     from .linear import plate_stiffness
 
-    mesh = outline_hex_mesh(outline, _check_positive("thickness", thickness), element_size, layers, origin)
+    mesh = outline_hex_mesh(outline, positive("thickness", thickness), element_size, layers, origin)
     return plate_stiffness(material or Material(), mesh), int(mesh.p.shape[1])
 
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .checks import positive
 from .material import Material
 from .model import GRAVITY, SoleModel
 
@@ -145,12 +146,7 @@ def compute_stiffness(material: Material | None = None, size=DEFAULT_SIZE, mass:
     t0 = time.perf_counter()
     material = material or Material()
     size = _check_size(size)
-    try:
-        mass = float(mass)
-    except (TypeError, ValueError):
-        raise ValueError(f"mass must be a positive number of kg, got {mass!r}") from None
-    if not np.isfinite(mass) or mass <= 0:
-        raise ValueError(f"mass must be a positive finite number of kg, got {mass!r}")
+    mass = positive("mass", mass, "kg")
     try:
         divs = tuple(int(n) for n in mesh)
     except (TypeError, ValueError):

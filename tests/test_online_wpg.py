@@ -168,6 +168,6 @@ def test_touchdown_of_a_foot_that_is_not_swinging_is_refused(plan):
 
 def test_wpg_config_validation():
     with pytest.raises(ValueError, match="wpg.search_speed"):
-        WpgConfig(search_speed=0.0).validate()
+        WpgConfig(search_speed=0.0)
     with pytest.raises(ValueError, match="wpg.online"):
-        WpgConfig(online="yes").validate()
+        WpgConfig(online="yes")

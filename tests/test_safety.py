@@ -131,4 +131,4 @@ def test_supervisor_degrades_recovers_and_stops():
                                            ({"force_factor": float("nan")}, "force_factor")])
 def test_bad_safety_config(kwargs, match):
     with pytest.raises(ValueError, match=match):
-        SafetyConfig(**kwargs).validate()
+        SafetyConfig(**kwargs)

@@ -83,7 +83,7 @@ class ControllerOptions:
     reach_margin: float = 0.01
     reach_check_period: float = 0.05
 
-    def validate(self) -> None:
+    def __post_init__(self) -> None:
         if not (math.isfinite(self.dt) and self.dt > 0):
             raise ValueError(f"controller.dt must be a positive time step in s, got {self.dt!r}")
         if self.kf_law not in KF_LAWS:
@@ -129,12 +129,18 @@ class ControllerConfig:
 
     # ----------------------------------------------------------------- checks
     def validate(self) -> None:
-        """Validate every block and the constants they share; raise ``ValueError``."""
+        """Validate every block and the constants they share; raise ``ValueError``.
+
+        Each block checks its own fields on construction (``__post_init__``); they are
+        checked again here, as a field may have been set since. The blocks of
+        ``walking_control.{zmp_com, distribution, admittance, observer, odometry,
+        tp_estimator, wbc}`` still check in a ``validate()`` method.
+        """
         for name in _section_types():
             block = getattr(self, name)
-            check = getattr(block, "validate", None)
-            if callable(check):
-                check()
+            dataclasses.replace(block)  # re-runs the block's __post_init__, if it has one
+            if hasattr(block, "validate"):
+                block.validate()
         dt = self.controller.dt
         for where, v in (("zmp_com.dt", self.zmp_com.dt), ("observer.dt", self.observer.dt),
                          ("wbc.dt", self.wbc.dt)):

@@ -60,18 +60,10 @@ import math
 
 import numpy as np
 
+from sole_fem.geometry import rot_z, skew
 from walking_control.sensors import SensorReadings
 
 __all__ = ["KinematicPlant"]
-
-
-def _skew(v) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
-def _rot_z(yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 class KinematicPlant:
@@ -158,7 +150,7 @@ class KinematicPlant:
             d0 = np.concatenate([RG.T @ (p - pG), np.asarray(self._pin.log3(RG.T @ R))])
             A = np.zeros((6, 6))
             A[:3, :3] = RG
-            A[3:, :3] = _skew(p - O) @ RG
+            A[3:, :3] = skew(p - O) @ RG
             A[3:, 3:] = RG
             AK = A @ K
             Msum += AK @ A.T
@@ -253,7 +245,7 @@ class KinematicPlant:
             if p[2] - self.rest_z < self.contact_height:
                 if key not in self._rest:  # touch-down: the footprint is where it lands
                     yaw = math.atan2(R[1, 0], R[0, 0])
-                    self._rest[key] = (np.array([p[0], p[1], self.rest_z]), _rot_z(yaw))
+                    self._rest[key] = (np.array([p[0], p[1], self.rest_z]), rot_z(yaw))
                 cand[key] = (p, R) + self._rest[key]
             else:
                 self._rest.pop(key, None)

@@ -43,19 +43,13 @@ import math
 
 import numpy as np
 
-from walking_control.wpg import (
-    SIDES,
-    FootstepPlan,
-    PatternSample,
-    WalkingPattern,
-    WpgConfig,
-    _bump,
-    _other,
-    _quintic,
-    _wrap,
-    build_schedule,
-    cart_table,
-)
+from sole_fem.gait import SIDES, other_side
+from walking_control.footsteps import FootstepPlan
+from walking_control.preview import WpgConfig, cart_table
+from walking_control.reach import wrap_angle
+from walking_control.schedule import build_schedule
+from walking_control.swing import bump, quintic
+from walking_control.wpg import PatternSample, WalkingPattern
 
 __all__ = ["OnlinePattern"]
 
@@ -274,7 +268,7 @@ class OnlinePattern:
         if self._stop_requested and not self._stopped:
             self._stopped = True
             self.events.append({"t": t, "event": "safe_stop"})
-        lead = (np.array([feet[_other(side)][0], feet[_other(side)][1]], dtype=float), side)
+        lead = (np.array([feet[other_side(side)][0], feet[other_side(side)][1]], dtype=float), side)
         x_keep = self._x.copy()
         self._rebuild(t, feet, rest, lead)
         self._x = x_keep
@@ -305,7 +299,7 @@ class OnlinePattern:
             feet = {s: (*seg.feet[s][:2], (seg.heights or {}).get(s, 0.0), seg.feet[s][2]) for s in SIDES}
         zmp_now = self._ref[min(self._i, len(self._ref) - 1)].copy()
         x_keep = self._x.copy()
-        self._rebuild(t, feet, [], (zmp_now, _other(seg.stance)))
+        self._rebuild(t, feet, [], (zmp_now, other_side(seg.stance)))
         self._stopped = True
         self._x = x_keep
         self._err_before = np.zeros(2)  # the caller computes this tick's jerk
@@ -329,7 +323,7 @@ class OnlinePattern:
         comdd = np.array((a0 + s * j0, a1 + s * j1))
         tau = self._tau() + (0.0 if self._wait_from is not None else s)
         tau_seg = min(tau, seg.t1) if seg.phase == "ssp" else tau
-        zmp = seg.zmp_from + _quintic((tau_seg - seg.t0) / (seg.t1 - seg.t0))[0] * (seg.zmp_to - seg.zmp_from)
+        zmp = seg.zmp_from + quintic((tau_seg - seg.t0) / (seg.t1 - seg.t0))[0] * (seg.zmp_to - seg.zmp_from)
         pR, pL, vR, vL, cR, cL = self._feet(seg, tau_seg, t)
         if seg.phase == "ssp":
             stance = seg.stance
@@ -349,10 +343,10 @@ class OnlinePattern:
                 f0, f1 = seg.feet[side], seg.swing_to
                 T = seg.t1 - seg.t0
                 tau_s = (tau - seg.t0) / T
-                s_, ds, _ = _quintic(tau_s)
-                b, db, _ = _bump(tau_s)
+                s_, ds, _ = quintic(tau_s)
+                b, db, _ = bump(tau_s)
                 z0 = h[side]  # the swing ends level with the stance foot
-                d = np.array([f1[0] - f0[0], f1[1] - f0[1], h[seg.stance] - z0, _wrap(f1[2] - f0[2])])
+                d = np.array([f1[0] - f0[0], f1[1] - f0[1], h[seg.stance] - z0, wrap_angle(f1[2] - f0[2])])
                 pos = np.array([f0[0], f0[1], z0, f0[2]]) + s_ * d
                 vel = ds / T * d
                 pos[2] += self.plan.step_height * b

@@ -47,6 +47,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sole_fem.geometry import skew
+
 from walking_control.sensors import SensorReadings
 
 __all__ = ["SafetyConfig", "SensorGuard", "Supervisor", "FLAGS", "MODES"]
@@ -86,7 +88,7 @@ class SafetyConfig:
     degraded_time: float = 1.0
     qp_failures: int = 5
 
-    def validate(self) -> None:
+    def __post_init__(self) -> None:
         for name in ("force_factor", "pull_max", "imu_jump", "gyro_max", "encoder_margin", "stuck_motion",
                      "hold_time", "recover_time", "degraded_time"):
             v = getattr(self, name)
@@ -103,7 +105,7 @@ def _rodrigues(w, dt: float) -> np.ndarray:
     if th < 1e-12:
         return np.eye(3)
     k = np.asarray(w, dtype=float) * dt / th
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    K = skew(k)
     return np.eye(3) + math.sin(th) * K + (1.0 - math.cos(th)) * (K @ K)
 
 
@@ -125,7 +127,6 @@ class SensorGuard:
     def __init__(self, model, config: SafetyConfig | None = None, mass: float = 39.0, dt: float = 0.005,
                  gravity: float = 9.81):
         self.config = config or SafetyConfig()
-        self.config.validate()
         self.nj = model.nv - 6
         self.dt = float(dt)
         m = self.config.encoder_margin
@@ -322,7 +323,6 @@ class Supervisor:
 
     def __init__(self, config: SafetyConfig | None = None, dt: float = 0.005):
         self.config = config or SafetyConfig()
-        self.config.validate()
         self.dt = float(dt)
         self.mode = "nominal"
         self.events: list[dict] = []

@@ -1,0 +1,43 @@
+"""Small rotation helpers shared by the packages (numpy only).
+
+``skew`` / ``skew_rows``: cross-product matrices; ``rot_z``: rotation about z;
+``rotvec_matrix``: the rotation of a rotation vector (Rodrigues).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["skew", "skew_rows", "rot_z", "rotvec_matrix"]
+
+
+def skew(v) -> np.ndarray:
+    """[v]× (3, 3): ``skew(v) @ u = v × u``."""
+    x, y, z = v
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def skew_rows(v) -> np.ndarray:
+    """(m, 3, 3) skew matrices of the rows of v (m, 3)."""
+    S = np.zeros((len(v), 3, 3))
+    S[:, 0, 1], S[:, 0, 2] = -v[:, 2], v[:, 1]
+    S[:, 1, 0], S[:, 1, 2] = v[:, 2], -v[:, 0]
+    S[:, 2, 0], S[:, 2, 1] = -v[:, 1], v[:, 0]
+    return S
+
+
+def rot_z(yaw: float) -> np.ndarray:
+    """Rotation matrix (3, 3) about z by ``yaw`` rad."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rotvec_matrix(r) -> np.ndarray:
+    """R = exp([r]×) of the rotation vector ``r`` (rad), Rodrigues' formula; the
+    identity for ``|r| < 1e-15``."""
+    th = float(np.linalg.norm(r))
+    if th < 1e-15:
+        return np.eye(3)
+    K = skew(np.asarray(r, dtype=float) / th)
+    return np.eye(3) + np.sin(th) * K + (1 - np.cos(th)) * (K @ K)
