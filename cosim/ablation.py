@@ -123,14 +123,12 @@ def ablation_markdown(rows: list[dict], command: str | None = None) -> str:
 
 def write_ablation(rows: list[dict], out_dir, command: str | None = None) -> dict:
     """Write ``ablation.json`` and ``ablation.md`` into ``out_dir`` (atomically)."""
-    from cosim.logs import atomic_write, write_json
+    from cosim.logs import write_json
+    from sole_fem.atomic import write_text
 
     out = Path(out_dir)
-    paths = {"json": write_json(out / "ablation.json", {"command": command, "rows": rows}),
-             "md": out / "ablation.md"}
-    with atomic_write(paths["md"], "w") as fh:
-        fh.write(ablation_markdown(rows, command))
-    return paths
+    return {"json": write_json(out / "ablation.json", {"command": command, "rows": rows}),
+            "md": write_text(out / "ablation.md", ablation_markdown(rows, command))}
 
 
 def run_ablation(out_dir, scenarios=DEFAULT_SCENARIOS, modes=MODES, soles=("bed",), seed: int = 0,

@@ -12,34 +12,23 @@ Arrays are (T,) or (T, ...); in the CSV, an array of shape (T, a, b) becomes the
 columns ``name[0,0] ... name[a-1,b-1]`` (row-major), strings stay text, booleans
 become 0/1. The npz keeps the original shapes (load with ``read_npz``).
 
-All files are written atomically: to a temporary file in the same folder, then
-``os.replace`` — a reader never sees a half-written file.
+All files are written atomically (``sole_fem.atomic``): to a temporary file in the
+same folder, flushed to disk, then ``os.replace`` — a reader never sees a half-written
+file.
 
 Public API: ``atomic_write``, ``write_npz``, ``read_npz``, ``write_csv``,
 ``read_csv``, ``write_json``, ``write_run_logs``, ``stack_rows``.
 """
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 
-from sole_fem.atomic import atomic_path
-
-
-@contextlib.contextmanager
-def atomic_write(path, mode: str = "wb"):
-    """Open a temporary file next to ``path``; on success ``os.replace`` it onto ``path``."""
-    with atomic_path(path, suffix=".tmp") as tmp:
-        with open(tmp, mode, **({} if "b" in mode else {"newline": "", "encoding": "utf-8"})) as fh:
-            yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
+from sole_fem.atomic import atomic_open as atomic_write  # the one atomic writer (fsync'd)
 
 
 def _as_array(name: str, value) -> np.ndarray:

@@ -29,58 +29,42 @@ atomically.
 """
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import numpy as np
 
-from cosim.logs import atomic_write
 from cosim.metrics import FEET, measured_zmp
-
-_FOOT_SUFFIX = {"right": ("right", "R", "r"), "left": ("left", "L", "l")}
+from sole_fem.atomic import save_figure
+from sole_fem.gait import Side, check_side
 
 
 def _save(fig, path: Path) -> Path:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
     import matplotlib.pyplot as plt
 
-    plt.close(fig)
-    with atomic_write(path, "wb") as fh:
-        fh.write(buf.getvalue())
+    try:
+        save_figure(fig, path, format="png", dpi=110)
+    finally:
+        plt.close(fig)
     return path
 
 
-def _get(log: dict, *names):
-    for n in names:
-        if n in log:
-            return np.asarray(log[n])
-    return None
+def _get(log: dict, name: str):
+    """The signal ``name`` of the run log as an array, or None if the log lacks it
+    (a figure draws what the log has)."""
+    return np.asarray(log[name]) if name in log else None
 
 
-def foot_signal(log: dict, name: str, foot: str):
-    """A per-foot controller signal, whatever way the controller log stores it.
-
-    Tries ``ctrl.{name}_{right|R|r}``, ``ctrl.{foot}.{name}``, ``ctrl.{foot}_{name}``,
-    then ``ctrl.{name}`` with a foot axis of size 2 (index 0 = right, 1 = left).
-    Returns None when absent.
-    """
-    cands = []
-    for s in _FOOT_SUFFIX[foot]:
-        cands += [f"ctrl.{name}_{s}", f"ctrl.{s}.{name}", f"ctrl.{s}_{name}"]
-    a = _get(log, *cands)
-    if a is not None:
-        return a.astype(float)
-    a = _get(log, f"ctrl.{name}")
-    if a is not None and a.ndim >= 2 and a.shape[1] == 2 and (a.ndim == 3 or name.startswith("fz")):
-        return a[:, FEET.index(foot)].astype(float)
-    return None
+def foot_signal(log: dict, name: str, foot: Side):
+    """The controller's per-foot signal ``ctrl.{name}_{foot}`` (the layout of
+    ``walking_control.controller.LOG_KEYS``) as floats, or None when absent."""
+    a = _get(log, f"ctrl.{name}_{check_side('foot', foot)}")
+    return None if a is None else a.astype(float)
 
 
 def _time(log: dict) -> np.ndarray:
-    t = _get(log, "ctrl.t", "truth.t")
+    t = _get(log, "ctrl.t")
     if t is None:
-        raise ValueError("the run log has neither ctrl.t nor truth.t: cannot plot against time")
+        raise ValueError("the run log has no ctrl.t (the controller's tick times): cannot plot against time")
     return t.astype(float)
 
 

@@ -1,8 +1,13 @@
-"""Atomic file output: write a temporary file in the target's folder, then ``os.replace``.
+"""Atomic file output: write a temporary file in the target's folder, ``fsync`` it, then
+``os.replace`` it onto the target.
 
 A reader never sees a half-written result, and a failed write leaves the previous file
-(or nothing) in place. Standard library only, so that every package — including
-``walking_control``, which otherwise imports only ``sole_fem.model`` — can use it.
+(or nothing) in place. ``atomic_path`` yields the temporary name (for writers that
+take a path), ``atomic_open`` an open file; ``write_text`` and ``save_figure`` use
+them. The temporary file gets the mode an ordinary ``open`` would give (0o666 less the
+umask, applied by the kernel; the umask is never changed). Standard library only, so
+that every package — including ``walking_control``, which otherwise imports only
+``sole_fem.model`` — can use it.
 
 ``check_output_dir`` / ``check_output_file`` say, before any computation, whether an
 output path can be created and written (``sole_fem.errors.InputError`` if not).
@@ -11,13 +16,42 @@ from __future__ import annotations
 
 import contextlib
 import os
+import secrets
 import tempfile
 from pathlib import Path
 
 
+_TMP_TRIES = 100
+
+
+def _create_temp(folder: Path, prefix: str, suffix: str) -> str:
+    """Create a new empty file in ``folder`` and return its name. ``os.open`` with mode
+    0o666 lets the kernel apply the process umask: the file gets the mode an ordinary
+    ``open(path, "w")`` would give, and the umask itself is never read or changed (a
+    read-and-restore of ``os.umask`` races with threads creating files meanwhile)."""
+    for _ in range(_TMP_TRIES):
+        name = folder / f"{prefix}{secrets.token_hex(6)}{suffix}"
+        try:
+            fd = os.open(name, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        except FileExistsError:
+            continue
+        os.close(fd)
+        return str(name)
+    raise FileExistsError(f"no free temporary name in {folder} after {_TMP_TRIES} tries")
+
+
+def _fsync_file(path: str) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
 @contextlib.contextmanager
 def atomic_path(path, suffix: str | None = None):
-    """Yield a temporary file name next to ``path``; on success it replaces ``path``.
+    """Yield a temporary file name next to ``path``; on success it is flushed to disk
+    (``fsync``) and replaces ``path``.
 
     The temporary name keeps ``path``'s suffix (or ``suffix``), so writers that pick a
     format from the extension (``savefig``, ``np.savez``, meshio) work unchanged. The
@@ -25,19 +59,24 @@ def atomic_path(path, suffix: str | None = None):
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
-                               suffix=path.suffix if suffix is None else suffix)
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; results are ordinary files
+    tmp = _create_temp(path.parent, f".{path.name}.", path.suffix if suffix is None else suffix)
     try:
         yield tmp
+        _fsync_file(tmp)
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+@contextlib.contextmanager
+def atomic_open(path, mode: str = "wb"):
+    """Open a temporary file next to ``path`` for writing (``mode`` "w" or "wb"; text is
+    UTF-8 with untranslated newlines); on success it replaces ``path`` (``atomic_path``)."""
+    with atomic_path(path, suffix=".tmp") as tmp:
+        with open(tmp, mode, **({} if "b" in mode else {"newline": "", "encoding": "utf-8"})) as fh:
+            yield fh
 
 
 def write_text(path, text: str) -> Path:

@@ -57,3 +57,28 @@ def test_output_paths_are_checked_before_any_work(tmp_path):
         check_output_file(tmp_path / "a")
     with pytest.raises(InputError, match="--model is empty"):
         check_output_file(" ", what="--model")
+
+
+def test_writes_never_touch_the_umask_and_are_fsynced(tmp_path, monkeypatch):
+    """The umask is process-wide: reading it by setting it (os.umask(0), then back)
+    races with a thread creating files meanwhile, so the writers must not call it."""
+    from sole_fem.atomic import atomic_open
+
+    umask = os.umask(0o022)
+    os.umask(umask)
+
+    def no_umask(*_):
+        raise AssertionError("os.umask called")
+
+    synced = []
+    real_fsync = os.fsync
+    monkeypatch.setattr(os, "umask", no_umask)
+    monkeypatch.setattr(os, "fsync", lambda fd: (synced.append(fd), real_fsync(fd)))
+    a = write_text(tmp_path / "a.txt", "text")
+    with atomic_open(tmp_path / "b.bin", "wb") as fh:
+        fh.write(b"\x00\x01")
+    assert a.read_text() == "text" and (tmp_path / "b.bin").read_bytes() == b"\x00\x01"
+    assert len(synced) == 2
+    for name in ("a.txt", "b.bin"):
+        assert ((tmp_path / name).stat().st_mode & 0o777) == (0o666 & ~umask)
+    assert sorted(os.listdir(tmp_path)) == ["a.txt", "b.bin"]

@@ -29,10 +29,11 @@ def _log(n=40):
         "ctrl.zmp_ref": np.c_[0.02 * s, 0.05 * s],
         "ctrl.zmp_cmd": np.c_[0.025 * s, 0.06 * s],
         "ctrl.zmp_meas": np.c_[0.022 * s, 0.055 * s],
-        "ctrl.fz_ref": np.c_[MG / 2 * (1 + s), MG / 2 * (1 - s)],
-        "ctrl.fz_meas": np.c_[MG / 2 * (1 + 0.9 * s), MG / 2 * (1 - 0.9 * s)],
-        "ctrl.cop_ref": np.stack([np.c_[0.01 * s, -0.085 + 0 * s], np.c_[0.01 * s, 0.085 + 0 * s]], axis=1),
-        "ctrl.cop_meas": np.stack([np.c_[0.012 * s, -0.085 + 0 * s], np.c_[0.012 * s, 0.085 + 0 * s]], axis=1),
+        "ctrl.fz_ref_right": MG / 2 * (1 + s), "ctrl.fz_ref_left": MG / 2 * (1 - s),
+        "ctrl.fz_meas_right": MG / 2 * (1 + 0.9 * s), "ctrl.fz_meas_left": MG / 2 * (1 - 0.9 * s),
+        "ctrl.cop_ref_right": np.c_[0.01 * s, -0.085 + 0 * s], "ctrl.cop_ref_left": np.c_[0.01 * s, 0.085 + 0 * s],
+        "ctrl.cop_meas_right": np.c_[0.012 * s, -0.085 + 0 * s],
+        "ctrl.cop_meas_left": np.c_[0.012 * s, 0.085 + 0 * s],
         "truth.t": t,
         "truth.com": np.c_[0.01 * s, 0.02 * s, 0.78 + 0 * s],
         "truth.q": np.tile(q0[7:], (n, 1)),
@@ -72,21 +73,22 @@ def test_plot_run_writes_all_figures(tmp_path):
     assert sorted(os.listdir(tmp_path / "fig")) == names  # no temporary files left
 
 
-def test_foot_signal_layouts():
+def test_foot_signal_is_the_controller_layout():
+    from walking_control.controller import LOG_KEYS
+
     log = _log(5)
-    fz_r = plots.foot_signal(log, "fz_ref", "right")
-    np.testing.assert_allclose(fz_r, log["ctrl.fz_ref"][:, 0])
-    cop_l = plots.foot_signal(log, "cop_meas", "left")
-    np.testing.assert_allclose(cop_l, log["ctrl.cop_meas"][:, 1])
-    log2 = {"ctrl.fz_meas_L": np.arange(5.0), "ctrl.right.cop_ref": np.zeros((5, 2))}
-    np.testing.assert_allclose(plots.foot_signal(log2, "fz_meas", "left"), np.arange(5.0))
-    assert plots.foot_signal(log2, "cop_ref", "right").shape == (5, 2)
-    assert plots.foot_signal(log2, "fz_ref", "right") is None
+    np.testing.assert_allclose(plots.foot_signal(log, "fz_ref", "right"), log["ctrl.fz_ref_right"])
+    np.testing.assert_allclose(plots.foot_signal(log, "cop_meas", "left"), log["ctrl.cop_meas_left"])
+    for name in ("fz_ref", "fz_meas", "cop_ref", "cop_meas"):  # the names the figures read
+        assert {f"{name}_right", f"{name}_left"} <= set(LOG_KEYS)
+    assert plots.foot_signal({"ctrl.t": np.arange(5.0)}, "fz_ref", "right") is None
+    with pytest.raises(ValueError, match="foot must be one of"):
+        plots.foot_signal(log, "fz_ref", "R")
 
 
 def test_snapshots_need_configurations_and_time(tmp_path):
     log = _log(5)
     del log["truth.q"]
     assert plots.plot_snapshots(log, tmp_path) is None
-    with pytest.raises(ValueError, match="neither ctrl.t nor truth.t"):
+    with pytest.raises(ValueError, match="no ctrl.t"):
         plots.plot_fig8({"ctrl.com_ref": np.zeros((3, 2))}, tmp_path)
