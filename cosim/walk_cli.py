@@ -35,6 +35,7 @@ import sys
 
 from cosim.scenario import MODES
 from cosim.scenario import SOLE_KINDS as SOLES
+from sole_fem.cli_args import nonneg_int
 from walking_control.config import PRESETS
 
 SUMMARY_KEYS = ("success", "fell", "com_rms_error_m", "zmp_rms_error_m",
@@ -42,16 +43,7 @@ SUMMARY_KEYS = ("success", "fell", "com_rms_error_m", "zmp_rms_error_m",
                 "sim_time_s", "wall_time_s", "rtf")
 
 
-def _seed(text: str) -> int:
-    import argparse
-
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"seed must be an integer >= 0, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"seed must be an integer >= 0, got {v}")
-    return v
+_seed = nonneg_int("seed")
 
 
 def register(subparsers) -> None:

@@ -7,20 +7,13 @@ its numbers are not the converged ones of the README.
 """
 from __future__ import annotations
 
+from .cli_args import nonneg_int
+
 QUICK_NOTE = ("quick run: coarse 8 x 5 x 2 mesh and few points, for tests; not the converged "
               "numbers (run without --quick for those)")
 
 
-def _seed(text: str) -> int:
-    import argparse
-
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"seed must be an integer >= 0, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"seed must be an integer >= 0, got {v}")
-    return v
+_seed = nonneg_int("seed")
 
 
 def _handler(args) -> int:

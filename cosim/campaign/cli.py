@@ -22,17 +22,9 @@ from __future__ import annotations
 
 import sys
 
+from sole_fem.cli_args import nonneg_int
 
-def _workers(text: str) -> int:
-    import argparse
-
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"workers must be an integer >= 0, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"workers must be an integer >= 0, got {v}")
-    return v
+_workers = nonneg_int("workers")
 
 
 def register(subparsers) -> None:
