@@ -74,7 +74,8 @@ def contact_cost() -> None:
     """One contact evaluation of both feet (update + tangent, as the pre-step does),
     bed sole, each foot at the nominal load on gravel and on flat ground: CPU time per
     call, best of 15 x 400 calls."""
-    from cosim.soles import BED_SUBDIVISIONS, SoleContact, bed_sole
+    from cosim.point_contact import PointSoleContact
+    from cosim.soles import BED_SUBDIVISIONS, bed_sole
     from cosim.exudyn_robot import rotation_zyx
     from cosim.terrain import as_height_field
 
@@ -86,7 +87,7 @@ def contact_cost() -> None:
     for n in (1, BED_SUBDIVISIONS[0]):
         line = f"  {n} x {n} sub-points per patch:"
         for name, terrain in (("gravel", as_height_field(g)), ("flat", as_height_field("flat"))):
-            c = SoleContact(bed_sole(n_sub=(n, n)), terrain, n_feet=2)
+            c = PointSoleContact(bed_sole(n_sub=(n, n)), terrain, n_feet=2)
             p = np.array([[0.0, -0.09, 0.0], [0.02, 0.09, 0.0]])
             for k in range(2):  # the height at which each foot carries F_z0
                 lo, hi = g.z - 0.01, g.z + 0.03

@@ -82,7 +82,8 @@ import numpy as np
 from cosim.exudyn_robot import GRAVITY, N_BASE, N_JOINTS, ExudynRobot, ServoGains, ServoTargets
 from cosim.exudyn_robot import angular_rate_map, quaternion_zyx, rotation_zyx, zyx_from_rotation
 from cosim.sensors_sim import SensorNoise, SimulatedSensors
-from cosim.soles import SOLE_BUILDERS, SoleContact, build_sole
+from cosim.point_contact import PointSoleContact
+from cosim.soles import SOLE_BUILDERS, build_sole
 from cosim.terrain import as_height_field
 
 DEFAULT_STEP = 1.0e-3  # s
@@ -310,7 +311,7 @@ class Simulation:
             if ffrf_patches is not None:
                 raise ValueError(f"ffrf_patches is for sole='ffrf' or 'modal', not {sole!r}")
             self.sole = build_sole(sole, sole_model=sole_model)
-            self.contact = SoleContact(self.sole, self.terrain, n_feet=2, step_size=self.step_size)
+            self.contact = PointSoleContact(self.sole, self.terrain, n_feet=2, step_size=self.step_size)
         self.ffrf_soles = []
         #: with the flexible soles, how the Newton matrix is renewed: "swap" (on every
         #: contact-set change, only the contact's share, cosim.ffrf_sole.jacobian:
@@ -498,7 +499,7 @@ class Simulation:
             self.ffrf_soles.append(sole)
 
     def _ffrf_contact(self, R, p):
-        """The FFRF soles' contact as a ``cosim.soles.ContactResult``-like record
+        """The FFRF soles' contact as a ``cosim.point_contact.PointContactResult``-like record
         (wrench at the sole-frame origin, world axes; CoP; active patches)."""
         from types import SimpleNamespace
 

@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from cosim.exudyn_robot import rotation_zyx
-from cosim.soles import SOLE_BUILDERS, SoleContact, bed_sole, build_sole, rigid_sole
+from cosim.point_contact import PointSoleContact
+from cosim.soles import SOLE_BUILDERS, bed_sole, build_sole, rigid_sole
 from cosim.terrain import as_height_field
 from sole_fem.ground import GravelGround
 from sole_fem.model import SoleModel
@@ -77,7 +78,7 @@ def _pose(dx):
 @pytest.mark.parametrize("compiled", [False, True])
 def test_static_compression_and_tilt(bed, sole_model, compiled):
     """Pressing the bed down by 1 mm gives K_zz·1 mm; a small pitch gives K_ryry·θ."""
-    c = SoleContact(bed, as_height_field("flat"), n_feet=1, compiled=compiled)
+    c = PointSoleContact(bed, as_height_field("flat"), n_feet=1, compiled=compiled)
     z = np.zeros((1, 3))
     H = sole_model.thickness
     R, p = _pose([0, 0, H - 1e-3, 0, 0, 0])
@@ -99,7 +100,7 @@ def test_static_compression_and_tilt(bed, sole_model, compiled):
 @pytest.mark.parametrize("terrain", ["flat", "gravel"])
 @pytest.mark.parametrize("compiled", [False, True])
 def test_tangent_matches_finite_differences(bed, terrain, compiled):
-    """K and D of ContactResult are the derivatives of the wrench (anchors fixed).
+    """K and D of PointContactResult are the derivatives of the wrench (anchors fixed).
     The tangent of a slipping patch has no tangential part (by design); on gravel a
     patch whose corner barely touches a stone carries so little normal force that any
     shear slips it, so the friction coefficient is raised until every patch sticks."""
@@ -108,7 +109,7 @@ def test_tangent_matches_finite_differences(bed, terrain, compiled):
     g = GravelGround(seed=3, extent=(-0.2, 0.2, -0.2, 0.2))
     hf = as_height_field("flat" if terrain == "flat" else g)
     z0 = 0.0 if terrain == "flat" else g.z
-    c = SoleContact(dataclasses.replace(bed, mu=1e6), hf, n_feet=1, compiled=compiled)
+    c = PointSoleContact(dataclasses.replace(bed, mu=1e6), hf, n_feet=1, compiled=compiled)
     x0 = np.array([0.003, -0.002, z0 + bed.thickness - 0.003, 0.004, -0.003, 0.01])
     R, p = _pose(x0)
     v0 = np.array([[1e-3, -2e-3, -5e-4]])
@@ -143,7 +144,7 @@ def test_tangent_matches_finite_differences(bed, terrain, compiled):
 def test_friction_sticks_then_slips(bed, sole_model):
     """Below mu·F_z the sole sticks (force = shear stiffness × displacement); beyond,
     the tangential force saturates at mu·F_z and the anchors move with the foot."""
-    c = SoleContact(bed, as_height_field("flat"), n_feet=1, compiled=False)
+    c = PointSoleContact(bed, as_height_field("flat"), n_feet=1, compiled=False)
     z = np.zeros((1, 3))
     H = sole_model.thickness
     R, p = _pose([0, 0, H - 5e-4, 0, 0, 0])
@@ -174,8 +175,8 @@ def test_compiled_kernel_equals_numpy(bed, terrain):
     dz = 0.0 if terrain == "flat" else g.z - 0.002
     rng = np.random.default_rng(0)
     for sole in (bed, rigid_sole()):
-        a = SoleContact(sole, hf, compiled=False)
-        b = SoleContact(sole, hf, compiled=True)
+        a = PointSoleContact(sole, hf, compiled=False)
+        b = PointSoleContact(sole, hf, compiled=True)
         R = np.stack([rotation_zyx(*rng.normal(0, 0.02, 3)) for _ in range(2)])
         p = np.array([[0.01, -0.08, sole.thickness - 0.002 + dz],
                       [0.0, 0.09, sole.thickness - 0.0005 + dz]])
@@ -200,7 +201,7 @@ def test_compiled_kernel_equals_numpy(bed, terrain):
 def test_maxwell_branch_relaxes_to_the_static_stiffness(bed, sole_model):
     """A sudden 0.5 mm extra compression first meets k_n + b per point (the branch),
     then relaxes with τ_m to the calibrated static K_zz (the FEM's K6 is static)."""
-    c = SoleContact(bed, as_height_field("flat"), n_feet=1, step_size=1e-3)
+    c = PointSoleContact(bed, as_height_field("flat"), n_feet=1, step_size=1e-3)
     z = np.zeros((1, 3))
     H = sole_model.thickness
     R, p = _pose([0, 0, H - 5e-4, 0, 0, 0])
@@ -230,7 +231,7 @@ def test_roll_loss_factor_in_the_rocking_band(bed, sole_model, omega):
     from sole_fem.calibration import loss_factor
 
     h = 1e-3
-    c = SoleContact(bed, as_height_field("flat"), n_feet=1, step_size=h)
+    c = PointSoleContact(bed, as_height_field("flat"), n_feet=1, step_size=h)
     H = sole_model.thickness
     th0 = 5e-3
     z = np.zeros((1, 3))
@@ -296,7 +297,7 @@ def test_gravel_contact_converges_in_the_terrain_sampling(sole_model, seed):
     soles = {k: bed_sole(sole_model, n_sub=(k, k)) for k in (1, 2, n, 2 * n)}
     assert soles[n].n_sub == BED_SUBDIVISIONS == (5, 5)
     assert len({s.n_points for s in soles.values()}) == 1  # same patches, finer sampling
-    cs = {k: SoleContact(s, hf, n_feet=1) for k, s in soles.items()}
+    cs = {k: PointSoleContact(s, hf, n_feet=1) for k, s in soles.items()}
     dx, dy = soles[n].patch
     fz0 = sole_model.fz0
     L = sole_model.length
