@@ -137,10 +137,18 @@ def write_json(path, obj) -> Path:
 
 
 def stack_rows(rows: list[dict]) -> dict:
-    """Turn a list of per-tick dicts (same keys) into a dict of stacked arrays."""
+    """Turn a list of per-tick dicts into a dict of stacked arrays: the keys every row
+    has, except those whose values do not stack (ragged, e.g. a list of names that
+    changes length from tick to tick: not a per-tick array signal)."""
     if not rows:
         return {}
-    return {k: np.asarray([r[k] for r in rows]) for k in rows[0]}
+    out = {}
+    for k in (k for k in rows[0] if all(k in r for r in rows)):
+        try:
+            out[k] = np.asarray([r[k] for r in rows])
+        except ValueError:
+            continue
+    return out
 
 
 def write_run_logs(out_dir, ctrl: dict, truth: dict, sensors: dict | None = None,

@@ -47,148 +47,22 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from cosim import metrics as metrics_mod
+from cosim.logs import stack_rows
+from cosim.run_result import RunResult, sensor_row, truth_row, write_outputs
 from cosim.scenario import MODES, SOLE_KINDS, Scenario, check_run_timing, load_scenario
 from sole_fem.errors import InputError, SolverError
 from sole_fem.resources import check_memory
 
-FEET = ("right", "left")
+if TYPE_CHECKING:
+    from walking_control.controller import Controller
 
-
-@dataclass
-class RunResult:
-    """Outcome of one co-simulated walk."""
-
-    scenario: str
-    mode: str
-    sole: str
-    seed: int
-    metrics: metrics_mod.Metrics
-    log: dict = field(repr=False)
-    error: str = ""
-    n_ticks: int = 0
-    out_dir: Path | None = None
-    files: list = field(default_factory=list)
-    info: dict = field(default_factory=dict)
-    #: "complete" (ran to the plan's end, the fall or max_time), "interrupted" (``stop``)
-    #: or "error" (an exception stopped it: ``error``, ``exception``)
-    status: str = "complete"
-    exception: BaseException | None = field(default=None, repr=False, compare=False)
-
-    def summary(self) -> dict:
-        """A JSON-ready dict: run identity, metrics, error, files, settings."""
-        d = {
-            "scenario": self.scenario,
-            "mode": self.mode,
-            "sole": self.sole,
-            "seed": self.seed,
-            "status": self.status,
-            **self.metrics.to_dict(),
-            "error": self.error,
-            "n_ticks": self.n_ticks,
-            **self.info,
-        }
-        if self.out_dir is not None:
-            d["out_dir"] = str(self.out_dir)
-            d["files"] = [str(p) for p in self.files]
-        return d
-
-
-def _flatten(prefix: str, value, out: dict) -> None:
-    if isinstance(value, dict):
-        for k, v in value.items():
-            _flatten(f"{prefix}.{k}" if prefix else str(k), v, out)
-    else:
-        out[prefix] = value
-
-
-def truth_row(gt: dict) -> dict:
-    """One tick of ground truth as a flat dict with the names ``cosim.metrics`` reads.
-
-    Accepts the simulator's nested dict (per-foot sub-dicts are flattened with
-    dots) and maps its names onto ``{foot}.sole_pos``, ``{foot}.sole_R``,
-    ``{foot}.force``, ``{foot}.cop``.
-    """
-    flat: dict = {}
-    _flatten("", gt, flat)
-    aliases = {
-        "sole_pos": ("sole_pos", "sole_position", "p_W_sole", "pos", "position"),
-        "sole_R": ("sole_R", "sole_rotation", "R_W_sole", "R", "rotation"),
-        "force": ("force", "contact_force", "f_W", "total_force"),
-        "cop": ("cop", "contact_cop", "cop_W", "p_W_cop"),
-    }
-    for foot in FEET:
-        for canon, names in aliases.items():
-            key = f"{foot}.{canon}"
-            if key in flat:
-                continue
-            for n in names:
-                for cand in (f"{foot}.{n}", f"{foot}_{n}", f"{n}_{foot}", f"{foot[0]}_{n}"):
-                    if cand in flat:
-                        flat[key] = flat[cand]
-                        break
-                if key in flat:
-                    break
-    return flat
-
-
-def _sensor_row(s) -> dict:
-    return {
-        "t": s.t,
-        "q": np.asarray(s.q, float),
-        "dq": np.asarray(s.dq, float),
-        "imu_rotation": np.asarray(s.imu_rotation, float),
-        "imu_gyro": np.asarray(s.imu_gyro, float),
-        "ft_right": np.asarray(s.ft_right, float),
-        "ft_left": np.asarray(s.ft_left, float),
-    }
-
-
-def _stack(rows: list[dict]) -> dict:
-    if not rows:
-        return {}
-    keys = [k for k in rows[0] if all(k in r for r in rows)]
-    out = {}
-    for k in keys:
-        try:
-            out[k] = np.asarray([r[k] for r in rows])
-        except ValueError:
-            continue  # ragged: not a per-tick array signal
-    return out
-
-
-def _controller_log(ctrl) -> dict:
-    log = getattr(ctrl, "log", {}) or {}
-    if callable(log):
-        log = log()
-    out = {}
-    for k, v in dict(log).items():
-        try:
-            a = np.asarray(v)
-        except ValueError:
-            continue
-        if a.dtype == object:
-            try:
-                a = a.astype(float)
-            except (TypeError, ValueError):
-                a = np.asarray([str(x) for x in v])
-        if a.ndim >= 1:
-            out[k] = a
-    return out
-
-
-def _plan_duration(ctrl, plan) -> float:
-    for obj, name in ((ctrl, "duration"), (plan, "duration")):
-        d = getattr(obj, name, None)
-        if d is not None:
-            d = d() if callable(d) else d
-            return float(d)
-    raise ValueError("neither the controller nor the plan states its duration")
+__all__ = ["run_scenario", "RunResult", "truth_row", "write_outputs", "RUN_BYTES_PER_TICK"]
 
 
 def run_scenario(
@@ -264,7 +138,6 @@ def run_scenario(
     from tqdm import tqdm
 
     from cosim.simulation import DEFAULT_STEP, Simulation, _patch_grid
-    from walking_control.config import ControllerConfig
     from walking_control.controller import Controller
     from walking_control.robot_model import half_sitting_joints
 
@@ -287,7 +160,7 @@ def run_scenario(
     # the online pattern may end the walk later than planned (late landings): the
     # checks take every allowed wait into account
     slack = len(plan.steps) * cfg.wpg.max_wait + 1.0 if (cfg.wpg.online and mode == "closed_loop") else 0.0
-    ticks = check_run_timing(sc, cfg.controller.dt, DEFAULT_STEP, _plan_duration(None, plan) + slack)
+    ticks = check_run_timing(sc, cfg.controller.dt, DEFAULT_STEP, float(plan.duration) + slack)
     check_memory(ticks * RUN_BYTES_PER_TICK, f"{sc._where()}: a walk of {ticks} ticks",
                  "fewer or shorter steps, or [run] max_time")
     ctrl = Controller(plan, sole_model, mode, cfg)  # refuses a plan beyond reach
@@ -310,7 +183,7 @@ def run_scenario(
     sim.reset(half_sitting_joints())
 
     dt = sc.control_period
-    plan_end = _plan_duration(ctrl, plan)
+    plan_end = float(ctrl.duration)
     # the online pattern moves the end with early / late landings: stop at the walk's
     # current end plus the settle time, within the plan's end plus every allowed wait
     slack = len(plan.steps) * ctrl.config.wpg.max_wait + 1.0 if ctrl.online else 0.0
@@ -350,7 +223,7 @@ def run_scenario(
                 t0_sim = float(s.t)
             q_cmd = ctrl.step(s, s.t)
             c3 = clock()
-            sensor_rows.append(_sensor_row(s))
+            sensor_rows.append(sensor_row(s))
             truth_rows.append(truth_row(gt))
             c4 = clock()
             sim.advance(np.asarray(q_cmd, float), dt)
@@ -383,9 +256,9 @@ def run_scenario(
 
         write_pvd(vtk_dir / "soles.pvd", vtk_entries)
 
-    truth = _stack(truth_rows)
-    sensors = _stack(sensor_rows)
-    clog = _controller_log(ctrl)
+    truth = stack_rows(truth_rows)
+    sensors = stack_rows(sensor_rows)
+    clog = ctrl.log
     n = len(truth_rows)
     # Align the controller log to the ticks that have ground truth.
     clog = {k: v[:n] for k, v in clog.items() if len(v) >= n}
@@ -399,11 +272,8 @@ def run_scenario(
     reached_end = sim_time + 1e-9 >= walk_end
     safe_stop = bool(ctrl.live.stopped)
     plan_completed = (not error) and reached_end and ctrl.finished(t_final) and not safe_stop
-    final_com_ref = getattr(ctrl, "final_com_ref", None)
-    if final_com_ref is None:
-        final_com_ref = plan_final_com(plan)
     m = metrics_mod.compute_metrics(
-        truth, clog, final_com_ref=np.asarray(final_com_ref, float), plan_completed=plan_completed,
+        truth, clog, final_com_ref=np.asarray(ctrl.final_com_ref, float), plan_completed=plan_completed,
         wall_time_s=wall, fall_height=sc.fall_height, final_com_tolerance=sc.final_com_tolerance,
         sim_time_s=sim_time,
     )
@@ -433,10 +303,10 @@ def run_scenario(
         "control_period_s": dt,
         "stopped_by_fall": fell_early,
         "fall_height_m": sc.fall_height,
-        "mass_kg": float(getattr(sim, "mass", float("nan"))),
-        "physics_step_s": getattr(sim, "step_size", None),
+        "mass_kg": float(sim.mass),
+        "physics_step_s": sim.step_size,
         "servo": dict(sc.servo),
-        "ffrf_patches": list(sim.ffrf[0].patches) if getattr(sim, "ffrf", None) else None,
+        "ffrf_patches": list(sim.ffrf[0].patches) if sim.ffrf is not None else None,
         "wall_split_s": {k: round(v, 3) for k, v in split.items()},
         "landings": [ld.to_dict() for ld in ctrl.landings],
         "events": ctrl.events,
@@ -462,45 +332,10 @@ def run_scenario(
 RUN_BYTES_PER_TICK = 40_000
 
 
-def _check_fall_height(sc: Scenario, ctrl) -> None:
+def _check_fall_height(sc: Scenario, ctrl: Controller) -> None:
     """``[run] fall_height`` must lie below the pelvis in the starting posture."""
-    z0 = float(np.asarray(ctrl.q0)[2]) + float(getattr(ctrl, "h_sole", 0.0))
+    z0 = float(np.asarray(ctrl.q0)[2]) + float(ctrl.h_sole)
     if sc.fall_height >= z0 - 0.05:
         raise InputError(f"{sc._where()}: [run] fall_height = {sc.fall_height:g} m is not below the "
                          f"pelvis height in half-sitting ({z0:.3f} m) by 5 cm; allowed: at most "
                          f"{z0 - 0.05:.3f} m (else the walk counts as fallen at once)")
-
-
-def plan_final_com(plan):
-    """Fallback final COM (x, y): the midpoint of the plan's last two footsteps."""
-    steps = getattr(plan, "steps", None) or getattr(plan, "footsteps", None)
-    if not steps:
-        raise ValueError("cannot find the plan's final COM: no final_com_ref and no footsteps")
-    last = steps[-2:]
-    return np.mean([[s.x, s.y] for s in last], axis=0)
-
-
-def write_outputs(result: RunResult, out_dir, terrain=None, plots: bool = True) -> list[Path]:
-    """Write the logs, ``summary.json`` and (optionally) the figures and the 3-D
-    replay ``replay.html`` (``cosim.replay``) of ``result``."""
-    from cosim import logs
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    split = {"truth": {}, "ctrl": {}, "sensors": {}}
-    for k, v in result.log.items():
-        prefix, name = k.split(".", 1)
-        split[prefix][name] = v
-    result.out_dir = out
-    files = [out / "log.npz", out / "log.csv", out / "summary.json"]
-    if plots:
-        from cosim.plots import plot_run
-
-        title = f"{result.scenario}, {result.mode}, {result.sole} sole"
-        files += plot_run(result.log, out, title=title, terrain=terrain)
-        from cosim.replay import write_replay
-
-        files.append(write_replay(result, out / "replay.html", terrain=terrain))
-    result.files = files
-    logs.write_run_logs(out, split["ctrl"], split["truth"], split["sensors"], summary=result.summary())
-    return files
