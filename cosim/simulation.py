@@ -1,5 +1,10 @@
 """The co-simulated robot: Exudyn physics + soles + terrain + sensors, one class.
 
+This module assembles the model and steps it; the class's other jobs are in
+``cosim.sim_kinematics`` (placement, sole-frame kinematics), ``cosim.sim_worker`` (the
+Exudyn worker thread), ``cosim.sim_outputs`` (sensor readings, ground truth) and
+``cosim.generalized_contact`` (the contact in generalized coordinates).
+
 ``Simulation(sole="bed"|"rigid"|"ffrf"|"modal", terrain="flat"|<sole_fem.ground object>, ...)``;
 ``reset(q_joints)`` places the robot; then, every control tick,
 ``read_sensors()`` -> controller -> ``advance(q_cmd, 0.005)``. ``ground_truth()``
@@ -58,7 +63,7 @@ Physics
   FFRF soles run (threadpoolctl). Adaptive steps are not reduced below
   ``FFRF_MIN_STEP``: a run whose Newton fails stops with an error.
 
-Stepping: Exudyn's ``SolveSteps`` recomputes the Newton Jacobian (numerically, ~80
+Stepping (``cosim.sim_worker``): Exudyn's ``SolveSteps`` recomputes the Newton Jacobian (numerically, ~80
 tree evaluations, ~1.4 ms here) at every call; so one call integrates the whole run
 in a worker thread and the PreStep function hands control back to the caller at the
 end of each ``advance`` (strict hand-over, the two threads never run at once). A
@@ -79,12 +84,18 @@ import time
 
 import numpy as np
 
-from cosim.exudyn_robot import GRAVITY, N_BASE, N_JOINTS, ExudynRobot, ServoGains, ServoTargets
-from cosim.exudyn_robot import angular_rate_map, quaternion_zyx, rotation_zyx, zyx_from_rotation
-from cosim.sensors_sim import SensorNoise, SimulatedSensors
+from cosim.exudyn_robot import GRAVITY, N_JOINTS, ExudynRobot, ServoGains, ServoTargets
+from cosim.generalized_contact import generalized_contact
 from cosim.point_contact import PointSoleContact
+from cosim.sensors_sim import SensorNoise, SimulatedSensors
+from cosim.sim_kinematics import FOOT_BODIES, SimKinematics
+from cosim.sim_outputs import FEET, SimOutputs
+from cosim.sim_worker import WorkerThread
 from cosim.soles import SOLE_BUILDERS, build_sole
 from cosim.terrain import as_height_field
+
+__all__ = ["Simulation", "DEFAULT_STEP", "FLEXIBLE_SOLES", "FEET", "SOLE_FRAMES", "FT_FRAMES", "FOOT_BODIES",
+           "GRAVITY"]
 
 DEFAULT_STEP = 1.0e-3  # s
 RUN_HORIZON = 1.0e5  # s, end time handed to Exudyn (the caller decides when to stop)
@@ -100,105 +111,8 @@ FFRF_MIN_STEP = 1.0e-4
 FLEXIBLE_SOLES = ("ffrf", "modal")
 #: steps after which a contact swap of the Newton matrix recomputes it in full
 SWAP_MAX_AGE = 100
-FEET = ("right", "left")
 SOLE_FRAMES = ("r_sole", "l_sole")
 FT_FRAMES = ("r_ankle_ft", "l_ankle_ft")
-FOOT_BODIES = ("r_foot", "l_foot")
-
-
-def _generalized_contact_py(J, W, K6, D6, q, v):
-    """Map the feet's contact wrenches W (F, 6) and tangents K6, D6 (F, 6, 6) with
-    Jacobians J (F, 6, n) to the generalized ``K = Σ Jᵀ K6 J``, ``D = Σ Jᵀ D6 J`` and
-    the force vector ``f = Σ Jᵀ W + K q + D v`` of the ObjectGenericODE2."""
-    F, _, n = J.shape
-    K = np.zeros((n, n))
-    D = np.zeros((n, n))
-    Q = np.zeros(n)
-    A = np.zeros((n, 6))
-    B = np.zeros((n, 6))
-    for f in range(F):
-        for i in range(n):
-            for a in range(6):
-                Q[i] += J[f, a, i] * W[f, a]
-        for i in range(n):
-            for b in range(6):
-                sa = 0.0
-                sb = 0.0
-                for a in range(6):
-                    sa += J[f, a, i] * K6[f, a, b]
-                    sb += J[f, a, i] * D6[f, a, b]
-                A[i, b] = sa
-                B[i, b] = sb
-        for i in range(n):
-            if A[i, 0] == 0.0 and A[i, 1] == 0.0 and A[i, 2] == 0.0 and A[i, 3] == 0.0 \
-                    and A[i, 4] == 0.0 and A[i, 5] == 0.0 and B[i, 0] == 0.0 and B[i, 1] == 0.0 \
-                    and B[i, 2] == 0.0 and B[i, 3] == 0.0 and B[i, 4] == 0.0 and B[i, 5] == 0.0:
-                continue
-            for j in range(n):
-                sk = 0.0
-                sd = 0.0
-                for b in range(6):
-                    sk += A[i, b] * J[f, b, j]
-                    sd += B[i, b] * J[f, b, j]
-                K[i, j] += sk
-                D[i, j] += sd
-    fv = Q + K @ q + D @ v
-    return K, D, fv
-
-
-try:  # compiled with numba when available (a declared dependency)
-    import numba as _numba
-
-    _generalized_contact = _numba.njit(cache=True)(_generalized_contact_py)
-except Exception:  # pragma: no cover
-    _generalized_contact = _generalized_contact_py
-
-
-class _Handover:
-    """State shared by the caller and the Exudyn worker thread (see Simulation)."""
-
-    def __init__(self, solver):
-        import threading
-
-        self.solver = solver
-        self.go = threading.Event()
-        self.done = threading.Event()
-        self.stop = False
-        self.finished = False
-        self.error = None
-        self.until = 0.0  # Exudyn time at which to hand control back
-        self.t_exu = 0.0  # Exudyn time of the state when control was handed back
-
-
-def _make_pre_step(ho: _Handover, sim_ref):
-    def pre_step(mbs, t):
-        ts = t - ho.solver.it.currentStepSize  # Exudyn passes the step's END time
-        if ts >= ho.until - 1e-9:
-            ho.t_exu = ts
-            ho.done.set()
-            ho.go.wait()
-            ho.go.clear()
-        if ho.stop:
-            return False
-        sim = sim_ref()
-        if sim is None:
-            return False
-        return sim._pre_step(mbs, t)
-
-    return pre_step
-
-
-def _work(ho: _Handover, mbs, ss) -> None:
-    try:
-        ho.solver.SolveSteps(mbs, ss)
-        if not ho.stop:
-            ho.error = RuntimeError("the Exudyn solver stopped (Newton failed to converge "
-                                    "even with reduced steps)")
-    except BaseException as exc:  # handed over to the caller
-        ho.error = exc
-    finally:
-        ho.finished = True
-        ho.done.set()
 
 
 def _patch_grid(value) -> tuple:
@@ -213,7 +127,7 @@ def _patch_grid(value) -> tuple:
     return px, py
 
 
-class Simulation:
+class Simulation(SimKinematics, SimOutputs, WorkerThread):
     """The simulated HRP-4-class robot on soft (``bed``) or rigid soles.
 
     Args:
@@ -247,7 +161,8 @@ class Simulation:
         sole_stiffness_scale: the simulated foam's modulus over ``sole_model``'s:
             the bed is calibrated to ``scale × K6``, the FFRF foam gets ``scale × E``
             (not for the rigid sole).
-    Attributes: ``mass`` [kg], ``joint_names`` (34), ``t`` [s], ``step_size`` [s].
+    Attributes: ``mass`` [kg], ``joint_names`` (34), ``t`` [s], ``step_size`` [s],
+    ``ffrf`` (the flexible soles' ``(FFRFSoleConfig, modes)``, None for bed / rigid).
     """
 
     def __init__(self, sole: str = "bed", terrain="flat", sole_model=None,
@@ -336,48 +251,6 @@ class Simulation:
         self.stats = {"steps": 0, "pre_step_s": 0.0, "solver_s": 0.0}
 
     # ------------------------------------------------------------------ building
-    def _make_body_boxes(self):
-        """Corners (8 per body) of every body's box, body frame, except the feet."""
-        names, corners = [], []
-        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
-        for b in self.robot.table.bodies:
-            if b.name in FOOT_BODIES:
-                continue
-            names.append(b.name)
-            corners.append(b.com + 0.5 * signs * b.box)
-        fids = [self.robot.frame_id(n) for n in names]
-        return names, fids, np.array(corners)  # (B, 8, 3)
-
-    def _placement(self, q_joints: np.ndarray, base_xy_yaw) -> np.ndarray:
-        """Exudyn coordinates with both soles level on the terrain (see module doc)."""
-        r = self.robot
-        x0, y0, yaw = (float(v) for v in base_xy_yaw)
-        q_e = r.exudyn_q_for(q_joints, [0.0, 0.0, 0.0])
-        r.kinematics(q_e)
-        R_sole = r.data.oMf[self._sole_fids[0]].rotation  # base = identity
-        R_base = rotation_zyx(yaw, 0.0, 0.0) @ R_sole.T
-        q_e[3:6] = zyx_from_rotation(R_base)
-        r.kinematics(q_e)
-        mid = 0.5 * sum(r.data.oMf[f].translation for f in self._sole_fids)
-        q_e[0:3] = [x0 - mid[0], y0 - mid[1], -mid[2]]
-        r.kinematics(q_e)
-        # lift so that the highest terrain under any contact point is just touched
-        if self.ffrf is not None:  # the foam's bottom nodes, unloaded
-            modes = self.ffrf[1]
-            p_sole = modes.nodes[modes.bottom]
-            compression = 0.0
-        else:
-            p_sole = self.sole.sub_points().reshape(-1, 3)  # every patch's sub-points
-            compression = 0.5 * self.mass * GRAVITY / float(self.sole.k_n.sum())
-        lift = -np.inf
-        for f in self._sole_fids:
-            M = r.data.oMf[f]
-            pts = M.translation[:, None] + M.rotation @ p_sole.T
-            h = self.terrain.height(pts[0], pts[1])
-            lift = max(lift, float(np.max(h - pts[2])))
-        q_e[2] += lift - compression
-        return q_e
-
     def reset(self, q_joints, base_xy_yaw=(0.0, 0.0, 0.0)) -> None:
         """Place the robot standing in posture ``q_joints`` (34,) [rad] with the
         feet's midpoint at ``base_xy_yaw[:2]`` [m] and yaw ``base_xy_yaw[2]`` [rad],
@@ -498,19 +371,6 @@ class Simulation:
             sole.attach(mbs, marker)
             self.ffrf_soles.append(sole)
 
-    def _ffrf_contact(self, R, p):
-        """The FFRF soles' contact as a ``cosim.point_contact.PointContactResult``-like record
-        (wrench at the sole-frame origin, world axes; CoP; active patches)."""
-        from types import SimpleNamespace
-
-        W = np.empty((2, 6))
-        cop = np.empty((2, 3))
-        active = []
-        for k, sole in enumerate(self.ffrf_soles):
-            W[k], cop[k], act = sole.ground_contact(p[k], self.mbs)
-            active.append(act)
-        return SimpleNamespace(wrench=W, cop=cop, active=np.array(active))
-
     def write_sole_vtk(self, folder, index: int) -> list:
         """Write each FFRF sole's deformed mesh now as ``<folder>/<foot>_sole_<index>.vtu``
         (world coordinates; point data: displacement in the sole frame and in world
@@ -524,121 +384,7 @@ class Simulation:
                                self.mbs)
                 for foot, sole in zip(FEET, self.ffrf_soles)]
 
-    # ------------------------------------------------------------- worker thread
-    # Exudyn's SolveSteps recomputes the Newton Jacobian at every call (~1.4 ms here),
-    # i.e. once per 5 ms tick if called per tick. Instead, one SolveSteps call runs in
-    # a worker thread for the whole simulation, and the PreStep function hands control
-    # back to the caller at the end of each advance(): the threads never run at the
-    # same time (strict hand-over through two events), so there is no shared-state race.
-    # The worker holds no reference to the Simulation (only a weak one), so a dropped
-    # Simulation is collected and its worker stopped.
-    def _start_worker(self):
-        import threading
-        import weakref
-
-        ho = _Handover(self.solver)
-        self._ho = ho
-        self.mbs.SetPreStepUserFunction(_make_pre_step(ho, weakref.ref(self)))
-        self._worker = threading.Thread(target=_work, args=(ho, self.mbs, self.ss),
-                                        name="softsole-exudyn", daemon=True)
-        self._worker.start()
-        self._wait_done()
-
-    def _wait_done(self):
-        ho = self._ho
-        ho.done.wait()
-        ho.done.clear()
-        self._t_exu = ho.t_exu
-        self.t = self._t_exu - self._t_offset
-        if ho.error is not None:
-            err, ho.error = ho.error, None
-            ho.stop = True
-            raise RuntimeError(f"simulation failed at t = {self.t:.4f} s: {err}") from err
-
-    def _run_until(self, t_exu_end: float) -> None:
-        if self._ho.finished:
-            raise RuntimeError("the simulation has stopped; call reset() again")
-        c0 = time.perf_counter()
-        self._ho.until = t_exu_end
-        self._cache = None
-        self._ho.go.set()
-        self._wait_done()
-        self.stats["solver_s"] += time.perf_counter() - c0
-
-    def close(self) -> None:
-        """Stop the worker thread (also done by reset() and when garbage collected)."""
-        w = getattr(self, "_worker", None)
-        if w is not None and w.is_alive():
-            self._ho.stop = True
-            self._ho.go.set()
-            w.join(timeout=10.0)
-        self._worker = None
-        lim = getattr(self, "_blas_limit", None)
-        if lim is not None:
-            lim.restore_original_limits()
-            self._blas_limit = None
-
-    def __del__(self):  # pragma: no cover - best effort
-        try:
-            self.close()
-        except Exception:
-            pass
-
     # ------------------------------------------------------------------ stepping
-    def _state(self):
-        sd = self.mbs.systemData  # the robot's node comes first (the FFRF soles after it)
-        n = self.robot.n
-        return np.asarray(sd.GetODE2Coordinates())[:n], np.asarray(sd.GetODE2Coordinates_t())[:n]
-
-    def _feet(self, q_e, v_e, jacobians: bool):
-        """Sole frames: R (2,3,3), p (2,3), v (2,3), w (2,3) [and Jacobians (2,6,40)
-        of their world twists w.r.t. the Exudyn velocities]. Leaves Pinocchio's
-        ``data`` at this state (frames placements and velocities)."""
-        import pinocchio as pin
-
-        r = self.robot
-        model, data = r.model, r.data
-        yaw, pitch, roll = q_e[3:6].tolist()
-        Rb = rotation_zyx(yaw, pitch, roll)
-        RT = Rb.T
-        RTE = RT @ angular_rate_map(yaw, pitch)
-        qp = self._qp
-        qp[0:3] = q_e[0:3]
-        qp[3:7] = quaternion_zyx(yaw, pitch, roll)
-        qp[7:] = q_e[N_BASE:]
-        lwa = pin.LOCAL_WORLD_ALIGNED
-        R = np.empty((2, 3, 3))
-        p = np.empty((2, 3))
-        if jacobians:
-            # one kinematics pass: placements + Jacobians; twists = J @ v_e
-            pin.computeJointJacobians(model, data, qp)
-            J = np.empty((2, 6, r.n))
-            for k, f in enumerate(self._sole_fids):
-                M = pin.updateFramePlacement(model, data, f)
-                R[k] = M.rotation
-                p[k] = M.translation
-                J[k] = pin.getFrameJacobian(model, data, f, lwa)
-            # Pinocchio's base velocity (pelvis frame) -> Exudyn's base rates
-            J[:, :, 0:3] = J[:, :, 0:3] @ RT
-            J[:, :, 3:6] = J[:, :, 3:6] @ RTE
-            tw = J @ v_e
-            return R, p, tw[:, 0:3], tw[:, 3:6], J
-        vp = self._vp
-        vp[0:3] = RT @ v_e[0:3]
-        vp[3:6] = RTE @ v_e[3:6]
-        vp[6:] = v_e[N_BASE:]
-        pin.forwardKinematics(model, data, qp, vp)
-        v = np.empty((2, 3))
-        w = np.empty((2, 3))
-        for k, f in enumerate(self._sole_fids):
-            M = pin.updateFramePlacement(model, data, f)
-            R[k] = M.rotation
-            p[k] = M.translation
-            tw = pin.getFrameVelocity(model, data, f, lwa)
-            v[k] = tw.linear
-            w[k] = tw.angular
-        return R, p, v, w, None
-
     def _pre_step(self, mbs, t):
         """Servo targets and contact linearization for the step ending at ``t``
         (Exudyn passes the end time; the coordinates are those at the step start)."""
@@ -674,7 +420,7 @@ class Simulation:
             return True
         R, p, vf, wf, J = self._feet(q, v, jacobians=True)
         res = self.contact.evaluate(R, p, vf, wf, update=True, linearize=True)
-        K, D, f = _generalized_contact(J, res.wrench, res.K, res.D, q, v)
+        K, D, f = generalized_contact(J, res.wrench, res.K, res.D, q, v)
         obj = self._contact_obj
         mbs.SetObjectParameter(obj, "stiffnessMatrix", K)
         mbs.SetObjectParameter(obj, "dampingMatrix", D)
@@ -700,76 +446,3 @@ class Simulation:
                              f"{self.step_size} s")
         self.targets.command(q_cmd, self.t, duration)
         self._run_until(self._t_exu + n * self.step_size)
-
-    # ------------------------------------------------------------------ outputs
-    def _evaluate_now(self):
-        """Kinematics and exact contact at the current state (cached per time)."""
-        if self._cache is not None:
-            return self._cache
-        import pinocchio as pin
-
-        q, v = self._state()
-        R, p, vf, wf, _ = self._feet(q, v, jacobians=False)
-        pin.updateFramePlacements(self.robot.model, self.robot.data)
-        if self.ffrf is not None:
-            res = self._ffrf_contact(R, p)
-        else:
-            res = self.contact.evaluate(R, p, vf, wf, update=False, linearize=False)
-        self._cache = (q.copy(), v.copy(), R, p, res)
-        return self._cache
-
-    def read_sensors(self):
-        """The sensors at the current time (``walking_control.sensors.SensorReadings``)."""
-        if self.mbs is None:
-            raise ValueError("call reset(q_joints) before read_sensors()")
-        import pinocchio as pin
-
-        q, v, R, p, res = self._evaluate_now()
-        d = self.robot.data
-        r = self.robot
-        imu = d.oMf[self._imu_fid]
-        omega = pin.getFrameVelocity(r.model, d, self._imu_fid, pin.LOCAL_WORLD_ALIGNED).angular
-        ft = [(d.oMf[f].rotation, d.oMf[f].translation) for f in self._ft_fids]
-        soles = [(R[k], p[k]) for k in range(2)]
-        if self.encoders == "motor":  # the servo reference of the step that just ended
-            qj, vj = r._pos[N_BASE:].copy(), r._vel[N_BASE:].copy()
-        else:
-            qj, vj = q[N_BASE:], v[N_BASE:]
-        return self.sensors.read(self.t, qj, vj, imu.rotation, omega, ft, soles, res.wrench)
-
-    def ground_truth(self) -> dict:
-        """True state for metrics/logs (never for the controller). Keys: ``t`` [s],
-        ``com`` (3,) [m], ``pelvis_pos`` (3,), ``pelvis_R`` (3,3), ``q`` / ``dq`` (34,),
-        ``non_sole_contact`` (bool: a box corner of any non-foot body below the
-        terrain), ``non_sole_bodies`` (their names), ``servo_saturated`` (number of
-        torque-limited joints), and per foot ``right`` / ``left``: ``sole_pos`` (3,),
-        ``sole_R`` (3,3) sole frame pose, ``force`` (3,) total contact force (world),
-        ``cop`` (3,) centre of pressure on the terrain (NaN when unloaded),
-        ``wrench`` (6,) at the sole frame origin (world), ``n_contacts``."""
-        if self.mbs is None:
-            raise ValueError("call reset(q_joints) before ground_truth()")
-        import pinocchio as pin
-
-        q, v, R, p, res = self._evaluate_now()
-        r = self.robot
-        d = r.data
-        com = np.array(pin.centerOfMass(r.model, d, self._qp, False))
-        pel = d.oMf[self._pelvis_fid]
-        names, fids, corners = self._body_boxes
-        H = np.array([d.oMf[f].homogeneous for f in fids])  # (B, 4, 4)
-        cw = H[:, None, :3, 3] + corners @ H[:, :3, :3].transpose(0, 2, 1)  # (B, 8, 3)
-        hb = self.terrain.height(cw[..., 0], cw[..., 1])
-        below = (cw[..., 2] < hb).any(axis=1)
-        out = {
-            "t": self.t, "com": com, "pelvis_pos": np.array(pel.translation),
-            "pelvis_R": np.array(pel.rotation), "q": q[N_BASE:].copy(), "dq": v[N_BASE:].copy(),
-            "non_sole_contact": bool(below.any()),
-            "non_sole_bodies": [nm for nm, bb in zip(names, below) if bb],
-            "servo_saturated": int(self.robot.saturated.sum()),
-        }
-        for k, foot in enumerate(FEET):
-            out[foot] = {"sole_pos": p[k].copy(), "sole_R": R[k].copy(),
-                         "force": res.wrench[k, 0:3].copy(), "cop": res.cop[k].copy(),
-                         "wrench": res.wrench[k].copy(),
-                         "n_contacts": int(res.active[k].sum())}
-        return out
