@@ -74,6 +74,10 @@ whose estimated memory exceeds what the machine has free.
 The robot starts in half-sitting with its feet where the plan puts them
 (FootstepPlan's initial stance, centred on the world origin).
 
+Modules: ``cosim.scenario_schema`` (keys, ranges, checks), ``cosim.scenario_def``
+(``Scenario`` and its builders), this one (reading and validating files, the run
+timing); this one re-exports the names below.
+
 Public API: ``Scenario`` (frozen dataclass), ``load_scenario(name_or_path)``,
 ``list_scenarios()``, ``scenario_path(name)``, ``SCENARIO_DIR``, ``MODES``,
 ``SOLE_KINDS``, ``TERRAIN_KINDS``, ``check_run_timing``. ``Scenario.digest()`` is a
@@ -85,260 +89,40 @@ lazily, so loading a scenario stays cheap.
 from __future__ import annotations
 
 import math
-import numbers
-from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any
 
-try:  # Python >= 3.11
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10: the tomli backport (a declared dependency)
-    import tomli as tomllib
-
+from cosim.scenario_def import Scenario
+from cosim.scenario_schema import (
+    ANY_NUMBER,
+    MAX_SIM_TIME,
+    MAX_TERRAIN_AREA,
+    MODES,
+    NOISE_LIMITS,
+    NOISE_PRESETS,
+    NONNEG,
+    PLAN_PRESETS,
+    PLAN_STEP_KEYS,
+    RUN_DEFAULTS,
+    RUN_KEYS,
+    SERVO_KEYS,
+    SOLE_KINDS,
+    TERRAIN_KEYS,
+    TERRAIN_KINDS,
+    TOP_KEYS,
+    check_choice,
+    check_table,
+    check_terrain_area,
+    check_value,
+    within,
+)
 from sole_fem.errors import InputError
+from sole_fem.toml_file import read_toml
+
+__all__ = ["Scenario", "load_scenario", "list_scenarios", "scenario_path", "scenario_from_dict",
+           "check_run_timing", "SCENARIO_DIR", "MODES", "SOLE_KINDS", "TERRAIN_KINDS", "NOISE_PRESETS",
+           "MAX_SIM_TIME", "MAX_TERRAIN_AREA"]
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "data" / "scenarios"
-
-#: Controller modes (walking_control.controller.Controller ``mode``).
-MODES = ("closed_loop", "open_loop", "rigid")
-#: Simulated sole kinds (cosim.simulation.Simulation ``sole``).
-SOLE_KINDS = ("bed", "rigid", "ffrf", "modal")
-TERRAIN_KINDS = ("flat", "gravel", "plank_to_gravel")
-NOISE_PRESETS = ("default", "none")
-
-_TOP_KEYS = {"name", "description", "plan", "terrain", "sole", "noise", "servo", "run"}
-
-# (type, check, description of what is allowed)
-_POS = (float, lambda v: v > 0, "a number > 0")
-_NONNEG = (float, lambda v: v >= 0, "a number >= 0")
-_ANY = (float, lambda v: True, "a number")
-_SEED = (int, lambda v: v >= 0, "an integer >= 0")
-
-
-def _within(lo: float | None, hi: float, unit: str, base=_POS):
-    """``base`` (> 0, >= 0 or any number) further bounded to [lo, hi] (``unit``)."""
-    typ, check, text = base
-    lo_text = f"from {lo:g} to {hi:g}" if lo is not None else f"at most {hi:g}"
-    return (typ, lambda v: check(v) and (lo is None or v >= lo) and v <= hi,
-            f"{text}, {lo_text}{' ' + unit if unit else ''}")
-
-
-#: Simulated time of one walk at most (s): the loop keeps its log in memory.
-MAX_SIM_TIME = 3600.0
-#: Largest terrain patch (m²): the simulator samples it on a 1 mm grid.
-MAX_TERRAIN_AREA = 4.0
-
-PLAN_STEP_KEYS = {
-    "n_steps": (int, lambda v: 1 <= v <= 1000, "an integer >= 1, at most 1000"),
-    "step_length": _ANY,  # the WPG bounds it by the leg reach; negative = backwards
-    "step_width": _POS,  # the WPG bounds it to [MIN_WIDTH, MAX_WIDTH]
-    "turn": _within(-0.785, 0.785, "rad (45 degrees per step)", _ANY),
-    "ssp": _within(0.2, 10.0, "s"),
-    "dsp": _within(0.1, 10.0, "s"),
-    "initial_dsp": _within(0.1, 10.0, "s"),
-    "final_dsp": _within(0.1, 10.0, "s"),
-    "step_height": _NONNEG,  # the WPG bounds it by MAX_STEP_HEIGHT
-    "com_height": _within(0.3, 1.5, "m"),
-    "initial_hold": _within(None, 60.0, "s", _NONNEG),
-    "final_hold": _within(None, 60.0, "s", _NONNEG),
-}
-PLAN_PRESETS = ("paper",)
-
-_COORD = _within(-5.0, 5.0, "m", _ANY)
-_GRAVEL = {
-    "seed": _SEED,
-    "stone_min": _within(0.001, 0.1, "m"),
-    "stone_max": _within(0.001, 0.1, "m"),
-    "packing": _within(0.05, 0.8, "(covered area fraction)"),
-    "relief": _within(None, 0.05, "m", _NONNEG),
-    "z": _within(-1.0, 1.0, "m", _ANY),
-    "x_min": _COORD,
-    "x_max": _COORD,
-}
-TERRAIN_KEYS = {
-    "flat": {"z": _within(-1.0, 1.0, "m", _ANY)},
-    "gravel": {**_GRAVEL, "y_min": _COORD, "y_max": _COORD},
-    "plank_to_gravel": {**_GRAVEL, "plank_length": _within(None, 10.0, "m"),
-                        "plank_height": _within(-1.0, 1.0, "m", _ANY), "width": _within(None, 4.0, "m")},
-}
-
-#: Upper bounds of the [noise] keys (fields of cosim.sensors_sim.SensorNoise): a
-#: standard deviation (>= 0) or the size of a bias (either sign; each component).
-NOISE_LIMITS = {
-    "encoder_std": (0.1, "rad"), "encoder_velocity_std": (10.0, "rad/s"),
-    "imu_orientation_std": (0.5, "rad"), "imu_gyro_std": (10.0, "rad/s"),
-    "ft_force_std": (100.0, "N"), "ft_torque_std": (10.0, "N·m"),
-    "encoder_bias": (0.1, "rad"), "imu_orientation_bias": (0.5, "rad"),
-    "imu_gyro_bias": (1.0, "rad/s"), "ft_force_bias": (200.0, "N"), "ft_torque_bias": (20.0, "N·m"),
-}
-
-#: [servo] keys: fields of cosim.exudyn_robot.ServoGains (number or bool).
-SERVO_KEYS = {
-    "full_torque_error": _within(None, 0.5, "rad"),
-    "damping_ratio": _within(None, 10.0, "", _NONNEG),
-    "torque_limits": "bool",
-    "velocity_feedforward": "bool",
-}
-
-RUN_KEYS = {
-    "settle_time": _within(None, 60.0, "s", _NONNEG),
-    "control_period": _within(0.001, 0.05, "s"),
-    "fall_height": _within(None, 1.5, "m"),
-    "final_com_tolerance": _within(None, 0.5, "m"),
-    "max_time": _within(None, MAX_SIM_TIME, "s"),
-}
-RUN_DEFAULTS = {
-    "settle_time": 2.0,
-    "control_period": 0.005,
-    "fall_height": 0.5,
-    "final_com_tolerance": 0.05,
-}
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """A validated scenario (see the module docstring for every field and unit)."""
-
-    name: str
-    description: str
-    plan: dict
-    terrain_kind: str
-    terrain: dict
-    sole: str
-    sole_model: str
-    noise_preset: str
-    noise: dict
-    servo: dict
-    settle_time: float
-    control_period: float
-    fall_height: float
-    final_com_tolerance: float
-    max_time: float | None = None
-    path: Path | None = field(default=None, compare=False)
-
-    # ----------------------------------------------------------------- builders
-    def _where(self) -> str:
-        return str(self.path) if self.path else f"scenario {self.name!r}"
-
-    def build_plan(self):
-        """The ``walking_control.wpg.FootstepPlan`` of this scenario."""
-        from walking_control.wpg import FootstepPlan
-
-        try:
-            if "preset" in self.plan:
-                return FootstepPlan.paper()
-            return FootstepPlan.from_steps(**self.plan)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{self._where()}: [plan] {exc}") from exc
-
-    def build_terrain(self):
-        """The terrain object of ``sole_fem.ground`` (FlatGround / GravelGround / PlankToGravel)."""
-        from sole_fem import ground
-
-        p = dict(self.terrain)
-        try:
-            if self.terrain_kind == "flat":
-                return ground.FlatGround(**p)
-            if self.terrain_kind == "gravel":
-                return ground.GravelGround(**_gravel_kwargs(p))
-            return ground.PlankToGravel.make(**_plank_kwargs(p))
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{self._where()}: [terrain] {exc}") from exc
-
-    def build_sole_model(self):
-        """The ``sole_fem.model.SoleModel`` the controller (and the bed sole) use."""
-        from sole_fem.model import SoleModel
-
-        if self.sole_model == "default":
-            return SoleModel.default()
-        path = Path(self.sole_model)
-        if not path.is_absolute() and self.path is not None:
-            path = self.path.parent / path
-        if not path.exists():
-            raise ValueError(f"{self._where()}: [sole] model file {str(path)!r} does not exist")
-        if not path.is_file():
-            raise InputError(f"{self._where()}: [sole] model = {self.sole_model!r} is a folder; allowed: "
-                             "\"default\" or a SoleModel JSON file (softsole stiffness --out FILE)")
-        try:
-            return SoleModel.from_json(path)
-        except ValueError as exc:
-            raise InputError(f"{self._where()}: [sole] model: {exc}") from exc
-
-    def build_noise(self):
-        """The simulator's sensor noise (``cosim.sensors_sim.SensorNoise``) of this scenario."""
-        from cosim.sensors_sim import make_noise
-
-        try:
-            return make_noise(self.noise_preset, **self.noise)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{self._where()}: [noise] {exc}") from exc
-
-    def build_servo_gains(self):
-        """``cosim.exudyn_robot.ServoGains`` from the [servo] table (None: simulator defaults)."""
-        if not self.servo:
-            return None
-        from cosim.exudyn_robot import ServoGains
-
-        try:
-            return ServoGains(**self.servo)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{self._where()}: [servo] {exc}") from exc
-
-    @property
-    def terrain_seed(self) -> int | None:
-        """The gravel's packing seed (None on flat ground)."""
-        return None if self.terrain_kind == "flat" else int(self.terrain.get("seed", 0))
-
-    def with_terrain_seed(self, seed: int) -> "Scenario":
-        """A copy whose ``[terrain] seed`` is ``seed``: other stones, nothing else."""
-        if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
-            raise ValueError(f"terrain seed {seed!r} is invalid; allowed: an integer >= 0")
-        if self.terrain_kind == "flat":
-            raise ValueError(f"a terrain seed needs a gravel terrain; {self._where()} is flat")
-        return replace(self, terrain={**self.terrain, "seed": int(seed)})
-
-    def digest(self) -> str:
-        """SHA-256 of the scenario's contents (not its path): equal for two runs of the
-        same scenario, whatever file it was read from."""
-        import hashlib
-        import json
-
-        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "path"}
-        return hashlib.sha256(json.dumps(d, sort_keys=True, default=repr).encode()).hexdigest()
-
-    def with_overrides(self, **changes) -> "Scenario":
-        """A copy with some fields replaced (e.g. ``sole="rigid"``), validated."""
-        if "sole" in changes and changes["sole"] not in SOLE_KINDS:
-            raise ValueError(f"sole {changes['sole']!r} is unknown; allowed: {', '.join(SOLE_KINDS)}")
-        return replace(self, **changes)
-
-
-_STONE_KEYS = {"stone_min": "d_min", "stone_max": "d_max", "packing": "packing",
-               "relief": "relief", "z": "z", "seed": "seed"}
-
-
-def _gravel_kwargs(p: dict) -> dict:
-    """Map scenario gravel keys to ``sole_fem.ground.GravelGround`` arguments."""
-    kw = {_STONE_KEYS[k]: v for k, v in p.items() if k in _STONE_KEYS}
-    defaults = (-0.5, 0.5, -0.3, 0.3)  # GravelGround's default extent (m)
-    kw["extent"] = tuple(p.get(k, d) for k, d in zip(("x_min", "x_max", "y_min", "y_max"), defaults))
-    return kw
-
-
-def _plank_kwargs(p: dict) -> dict:
-    """Map scenario plank-to-gravel keys to ``sole_fem.ground.PlankToGravel.make`` arguments."""
-    kw = {_STONE_KEYS[k]: v for k, v in p.items() if k in _STONE_KEYS}
-    x_start = p.get("x_min", -0.5)
-    plank_length = p.get("plank_length", 0.5)
-    x_max = p.get("x_max", x_start + plank_length + 1.0)
-    if x_max <= x_start + plank_length:
-        raise ValueError(
-            f"x_max = {x_max} m leaves no gravel after the plank (x_min + plank_length = "
-            f"{x_start + plank_length} m); allowed: x_max > x_min + plank_length"
-        )
-    kw.update(plank_length=plank_length, plank_top=p.get("plank_height", 0.0), x_start=x_start,
-              gravel_length=x_max - x_start - plank_length, width=p.get("width", 0.6))
-    return kw
 
 
 # ------------------------------------------------------------------- loading
@@ -368,71 +152,7 @@ def list_scenarios() -> list[str]:
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load and validate a scenario by shipped name or by file path."""
     path = scenario_path(str(name_or_path))
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{path}: not valid TOML: {exc}") from exc
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot be read as a TOML text file "
-                         f"({getattr(exc, 'strerror', None) or exc})") from None
-    return scenario_from_dict(data, path=path)
-
-
-def _check_value(where: str, section: str, key: str, value: Any, spec) -> Any:
-    typ, check, allowed = spec
-    original = value
-    if typ is float:
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if ok:
-            value = float(value)
-            ok = math.isfinite(value)
-    else:
-        ok = isinstance(value, int) and not isinstance(value, bool)
-    if not ok or not check(value):
-        raise ValueError(f"{where}: [{section}] {key} = {original!r} is invalid; allowed: {allowed}")
-    return value
-
-
-def _check_table(where: str, section: str, table: Any, specs: dict, extra_ok=()) -> dict:
-    if not isinstance(table, dict):
-        raise ValueError(f"{where}: [{section}] must be a table")
-    out = {}
-    for key, value in table.items():
-        if key in extra_ok:
-            continue
-        if key not in specs:
-            allowed = sorted(set(specs) | set(extra_ok))
-            raise ValueError(
-                f"{where}: [{section}] key {key!r} is unknown; allowed keys: {', '.join(allowed)}"
-            )
-        out[key] = _check_value(where, section, key, value, specs[key])
-    return out
-
-
-def _check_choice(where: str, section: str, key: str, value: Any, choices) -> str:
-    if value not in choices:
-        raise ValueError(
-            f"{where}: [{section}] {key} = {value!r} is invalid; allowed: {', '.join(choices)}"
-        )
-    return value
-
-
-def _check_terrain_area(where: str, kind: str, terrain: dict) -> None:
-    if kind == "flat":
-        return
-    if kind == "gravel":
-        x0, x1, y0, y1 = _gravel_kwargs(terrain)["extent"]
-        what = "(x_max - x_min) * (y_max - y_min)"
-    else:
-        x0 = terrain.get("x_min", -0.5)
-        x1 = terrain.get("x_max", x0 + terrain.get("plank_length", 0.5) + 1.0)
-        y0, y1 = 0.0, terrain.get("width", 0.6)
-        what = "(x_max - x_min) * width"
-    area = (x1 - x0) * (y1 - y0)
-    if area > MAX_TERRAIN_AREA:
-        raise InputError(f"{where}: [terrain] covers {what} = {area:.3g} m²; allowed: at most "
-                         f"{MAX_TERRAIN_AREA:g} m² (the simulator samples it on a 1 mm grid)")
+    return scenario_from_dict(read_toml(path), path=path)
 
 
 def check_run_timing(sc: "Scenario", controller_dt: float, physics_step: float, plan_duration: float) -> int:
@@ -469,9 +189,9 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
     if not isinstance(data, dict):
         raise ValueError(f"{where}: a scenario must be a TOML table")
     for key in data:
-        if key not in _TOP_KEYS:
+        if key not in TOP_KEYS:
             raise ValueError(
-                f"{where}: top-level key {key!r} is unknown; allowed keys: {', '.join(sorted(_TOP_KEYS))}"
+                f"{where}: top-level key {key!r} is unknown; allowed keys: {', '.join(sorted(TOP_KEYS))}"
             )
     for key in ("name", "plan", "terrain"):
         if key not in data:
@@ -490,7 +210,7 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
     if not isinstance(plan_t, dict):
         raise ValueError(f"{where}: [plan] must be a table")
     if "preset" in plan_t:
-        _check_choice(where, "plan", "preset", plan_t["preset"], PLAN_PRESETS)
+        check_choice(where, "plan", "preset", plan_t["preset"], PLAN_PRESETS)
         others = sorted(set(plan_t) - {"preset"})
         if others:
             raise ValueError(
@@ -498,7 +218,7 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
             )
         plan = {"preset": plan_t["preset"]}
     else:
-        plan = _check_table(where, "plan", plan_t, PLAN_STEP_KEYS)
+        plan = check_table(where, "plan", plan_t, PLAN_STEP_KEYS)
         if "n_steps" not in plan:
             raise ValueError(f"{where}: [plan] needs either preset = \"paper\" or n_steps (and step_length, ...)")
 
@@ -506,8 +226,8 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
     terr_t = data["terrain"]
     if not isinstance(terr_t, dict):
         raise ValueError(f"{where}: [terrain] must be a table")
-    kind = _check_choice(where, "terrain", "kind", terr_t.get("kind"), TERRAIN_KINDS)
-    terrain = _check_table(where, "terrain", {k: v for k, v in terr_t.items() if k != "kind"},
+    kind = check_choice(where, "terrain", "kind", terr_t.get("kind"), TERRAIN_KINDS)
+    terrain = check_table(where, "terrain", {k: v for k, v in terr_t.items() if k != "kind"},
                            TERRAIN_KEYS[kind])
     lo, hi = terrain.get("stone_min"), terrain.get("stone_max")
     if lo is not None and hi is not None and lo > hi:
@@ -515,7 +235,7 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
     for a, b in (("x_min", "x_max"), ("y_min", "y_max")):
         if a in terrain and b in terrain and terrain[a] >= terrain[b]:
             raise ValueError(f"{where}: [terrain] {a} = {terrain[a]} must be below {b} = {terrain[b]}")
-    _check_terrain_area(where, kind, terrain)
+    check_terrain_area(where, kind, terrain)
 
     # sole
     sole_t = data.get("sole", {})
@@ -524,7 +244,7 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
     for key in sole_t:
         if key not in ("kind", "model"):
             raise ValueError(f"{where}: [sole] key {key!r} is unknown; allowed keys: kind, model")
-    sole = _check_choice(where, "sole", "kind", sole_t.get("kind", "bed"), SOLE_KINDS)
+    sole = check_choice(where, "sole", "kind", sole_t.get("kind", "bed"), SOLE_KINDS)
     sole_model = sole_t.get("model", "default")
     if not isinstance(sole_model, str) or not sole_model:
         raise ValueError(f"{where}: [sole] model must be \"default\" or a path to a SoleModel JSON file")
@@ -533,7 +253,7 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
     noise_t = data.get("noise", {})
     if not isinstance(noise_t, dict):
         raise ValueError(f"{where}: [noise] must be a table")
-    preset = _check_choice(where, "noise", "preset", noise_t.get("preset", "default"), NOISE_PRESETS)
+    preset = check_choice(where, "noise", "preset", noise_t.get("preset", "default"), NOISE_PRESETS)
     noise = {}
     for key, value in noise_t.items():
         if key == "preset":
@@ -549,10 +269,10 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
                                  f"of at most {limit:g} {unit} each")
             noise[key] = tuple(float(v) for v in value)
         else:
-            spec = _ANY if key.endswith("_bias") else _NONNEG
+            spec = ANY_NUMBER if key.endswith("_bias") else NONNEG
             if limit < math.inf:
-                spec = _within(-limit if key.endswith("_bias") else None, limit, unit, spec)
-            noise[key] = _check_value(where, "noise", key, value, spec)
+                spec = within(-limit if key.endswith("_bias") else None, limit, unit, spec)
+            noise[key] = check_value(where, "noise", key, value, spec)
 
     # servo
     servo_t = data.get("servo", {})
@@ -567,13 +287,13 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
                 raise ValueError(f"{where}: [servo] {key} = {value!r} is invalid; allowed: true or false")
             servo[key] = value
         else:
-            servo[key] = _check_value(where, "servo", key, value, SERVO_KEYS[key])
+            servo[key] = check_value(where, "servo", key, value, SERVO_KEYS[key])
 
     # run
     run_t = data.get("run", {})
     if not isinstance(run_t, dict):
         raise ValueError(f"{where}: [run] must be a table")
-    run = {**RUN_DEFAULTS, **_check_table(where, "run", run_t, RUN_KEYS)}
+    run = {**RUN_DEFAULTS, **check_table(where, "run", run_t, RUN_KEYS)}
 
     return Scenario(
         name=name,

@@ -39,11 +39,6 @@ import numbers
 from dataclasses import dataclass, field
 from pathlib import Path
 
-try:  # Python >= 3.11
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10: the tomli backport (a declared dependency)
-    import tomli as tomllib
-
 from cosim.campaign import factors as fx
 
 CAMPAIGN_DIR = Path(__file__).resolve().parents[2] / "data" / "campaigns"
@@ -160,13 +155,10 @@ def spec_path(name: str) -> Path:
 
 def load_spec(name_or_path) -> CampaignSpec:
     """Load and validate a campaign by shipped name or by path."""
+    from sole_fem.toml_file import read_toml
+
     path = spec_path(str(name_or_path))
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{path}: not valid TOML: {exc}") from None
-    return spec_from_dict(data, path=path)
+    return spec_from_dict(read_toml(path), path=path)
 
 
 def _str_list(where: str, key: str, value, allowed=None) -> tuple:

@@ -1,0 +1,27 @@
+"""Reading a TOML input file with one-line errors that name it."""
+from __future__ import annotations
+
+from pathlib import Path
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: the tomli backport (a declared dependency)
+    import tomli as tomllib
+
+from .errors import InputError
+
+__all__ = ["read_toml"]
+
+
+def read_toml(path) -> dict:
+    """The table of the TOML file ``path``. A file that is not valid TOML raises
+    ``ValueError``, one that cannot be read as text ``InputError``; both name it."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{path}: not valid TOML: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot be read as a TOML text file "
+                         f"({getattr(exc, 'strerror', None) or exc})") from None
