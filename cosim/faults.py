@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from sole_fem.gait import SIDES
 from walking_control.sensors import SensorReadings
 
 __all__ = ["Fault", "FaultInjector", "parse_fault", "KINDS"]
@@ -48,7 +49,7 @@ class Fault:
                 raise ValueError(f"fault {name} must be a time >= 0 in s, got {v!r}")
         if not math.isfinite(self.t):
             raise ValueError(f"fault t must be finite, got {self.t!r}")
-        if self.kind == "ft_dropout" and self.target not in ("right", "left"):
+        if self.kind == "ft_dropout" and self.target not in SIDES:
             raise ValueError(f"an ft_dropout needs target right or left, got {self.target!r}")
         if self.kind == "encoder_stuck" and self.target not in JOINT_NAMES:
             raise ValueError(f"an encoder_stuck needs a joint name as target, got {self.target!r}; "

@@ -75,7 +75,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-FEET = ("right", "left")
+from sole_fem.gait import SIDES
+
+FEET = SIDES  # sole_fem.gait: the one list of sides
 #: Defaults (HRP-4 foot; see RobotTable.foot).
 FOOT_LENGTH = 0.224
 FOOT_WIDTH = 0.13

@@ -42,9 +42,11 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
+from sole_fem.gait import PHASES, Phase
+
 #: duration of the pelvis push [s]
 PUSH_DURATION = 0.1
-PUSH_PHASES = ("ssp", "dsp")
+PUSH_PHASES = PHASES  # sole_fem.gait.PHASES: "dsp", "ssp"
 
 # field -> (low, high, low inclusive, unit); all floats
 _BOUNDS = {
@@ -116,7 +118,7 @@ class Perturbation:
     stone_max: float | None = None
     push_impulse: float = 0.0
     push_direction: float = 0.0
-    push_phase: float | str = "ssp"
+    push_phase: float | Phase = "ssp"
     sole_stiffness_scale: float = 1.0
     tp_scale: float = 1.0
     payload: float = 0.0

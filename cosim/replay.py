@@ -48,12 +48,13 @@ from pathlib import Path
 import numpy as np
 
 from sole_fem.atomic import write_text
+from sole_fem.gait import SIDES
 
 REPLAY_HZ = 50.0  # frames per second, and the most allowed
 THREE_VERSION = "0.187.0"
 ASSETS = Path(__file__).resolve().parent / "replay_assets"
 THREE_FILES = {"core": "three.core.js", "module": "three.module.js", "orbit": "OrbitControls.js"}
-FEET = ("right", "left")
+FEET = SIDES  # sole_fem.gait: the one list of sides
 SOLE_FRAMES = ("r_sole", "l_sole")
 FORCE_SCALE = 0.001  # m of arrow per N
 REQUIRED = ("truth.t", "truth.pelvis_pos", "truth.pelvis_R", "truth.q", "truth.com",

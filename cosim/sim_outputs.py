@@ -10,10 +10,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.exudyn_robot import N_BASE
+from sole_fem.gait import SIDES
 
 __all__ = ["SimOutputs", "FlexibleContact", "FEET"]
 
-FEET = ("right", "left")
+FEET = SIDES  # sole_fem.gait: the one list of sides
 
 
 @dataclass

@@ -31,7 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
-FEET = ("right", "left")
+from sole_fem.gait import SIDES
+
+FEET = SIDES  # sole_fem.gait: the one list of sides
 #: A foot carrying less than this (N) in either run has no CoP to compare.
 MIN_FZ = 20.0
 

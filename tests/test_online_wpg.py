@@ -164,6 +164,8 @@ def test_touchdown_of_a_foot_that_is_not_swinging_is_refused(plan):
     p.sample(0.5)
     with pytest.raises(ValueError, match="no right swing now"):
         p.touchdown(0.5, "right", _feet(p))
+    with pytest.raises(ValueError, match=r"side must be one of \('right', 'left'\), got 'R'"):
+        p.touchdown(0.5, "R", _feet(p))
 
 
 def test_wpg_config_validation():

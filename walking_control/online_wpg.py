@@ -43,7 +43,7 @@ import math
 
 import numpy as np
 
-from sole_fem.gait import SIDES, other_side
+from sole_fem.gait import SIDES, Side, check_side, other_side
 from walking_control.footsteps import FootstepPlan
 from walking_control.preview import WpgConfig, cart_table
 from walking_control.reach import wrap_angle
@@ -244,7 +244,7 @@ class OnlinePattern:
         self.replans += 1
 
     # ------------------------------------------------------------------ events
-    def touchdown(self, t: float, side: str, feet: dict, com=None, comd=None, forced: bool = False) -> dict:
+    def touchdown(self, t: float, side: Side, feet: dict, com=None, comd=None, forced: bool = False) -> dict:
         """A foot has landed at tick time t: rebuild the rest of the walk from now.
 
         feet: side -> (x, y, z, yaw) of both feet on the ground now (the odometry's
@@ -252,6 +252,7 @@ class OnlinePattern:
         the preview restarts from (None, or ``replan_from_estimate`` False: keep the
         pattern's own). Returns the event (planned step, timing, delay).
         """
+        check_side("side", side)
         self._advance_to(t)
         seg = self.segment
         if seg.phase != "ssp" or seg.swing != side:
