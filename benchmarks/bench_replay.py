@@ -15,7 +15,8 @@ import time
 from pathlib import Path
 
 from cosim.loop import run_scenario
-from cosim.replay import REPLAY_HZ, _libs, write_replay
+from cosim.replay import REPLAY_HZ, write_replay
+from cosim.replay_page import _libs
 from cosim.scenario import load_scenario
 
 SCENARIOS = ("paper_flat", "paper_gravel")

@@ -34,6 +34,8 @@ class HeightField:
     """
 
     flat: bool = False
+    #: the ``sole_fem.ground`` object the field stands for (None: none kept)
+    ground = None
 
     def height_normal(self, x, y):  # pragma: no cover - interface
         raise NotImplementedError

@@ -125,6 +125,25 @@ def test_terrain_has_every_stone(run_dir):
     assert ter["plank"]["x_end"] == pytest.approx(ground.x_end)
 
 
+def test_a_flexible_sole_run_shows_the_undeformed_foam(tmp_path, run_dir):
+    import shutil
+
+    for sole in ("modal", "ffrf", "jelly"):
+        d = tmp_path / sole
+        d.mkdir()
+        shutil.copy(run_dir / "log.npz", d / "log.npz")
+        summary = json.loads((run_dir / "summary.json").read_text())
+        (d / "summary.json").write_text(json.dumps({**summary, "sole": sole}))
+        if sole == "jelly":
+            with pytest.raises(ValueError, match=r"summary sole 'jelly' is unknown; allowed: bed, rigid, ffrf, modal"):
+                build_replay(d)
+            continue
+        scene = build_replay(d)
+        assert scene["sole"]["kind"] == sole
+        assert "deformed surface is not logged" in scene["sole"]["note"]
+        assert _unpack(scene["sole"]["points"]).shape == (84, 3)  # the 12 x 7 foam bottom
+
+
 def test_bad_inputs_are_one_line_errors(tmp_path, run_dir):
     with pytest.raises(ValueError, match="does not exist"):
         write_replay(tmp_path / "nope")
