@@ -28,86 +28,28 @@ every Newton iteration (a primal-dual active-set / semi-smooth Newton scheme); t
 plate DoF are eliminated by a Schur complement (one sparse factorization of the
 free-DOF tangent per iteration, 7 right-hand sides).  Driven either by δ (returns
 the wrench) or by a wrench / μ (returns δ).
+
+Modules: this one (``SoleContact``: mesh, ground, plate kinematics, the solve's
+inputs and retries), ``sole_fem.contact_newton`` (the Newton / active-set solve),
+``sole_fem.contact_linalg`` (factorization, hanging-node constraints,
+``plate_tangent``), ``sole_fem.contact_result`` (``ContactResult``,
+``ContactSolveError``); this one re-exports their public names.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
-import scipy.sparse.linalg as spla
 
-from .geometry import skew, skew_rows
+from .contact_linalg import ConstrainedFE, factorize, plate_tangent
+from .contact_newton import newton_solve
+from .contact_result import ContactResult, ContactSolveError
+from .geometry import rotation, rotation_minus_identity, skew
 from .ground import FlatGround, Ground
 from .hyperelastic import HexFE, law_for
 from .material import Material
-from .model import mu_of_wrench, wrench_of_mu
+from .model import wrench_of_mu
 
-__all__ = ["SoleContact", "ContactResult", "ContactSolveError", "rotation", "skew"]
-
-
-class ContactSolveError(RuntimeError):
-    """The nonlinear contact solve failed (a numerical failure for a valid input); the
-    message says what failed and what to try."""
-
-
-def rotation(theta) -> np.ndarray:
-    """R = exp([θ]×) (Rodrigues), θ rotation vector (rad)."""
-    return np.eye(3) + rotation_minus_identity(theta)
-
-
-def rotation_minus_identity(theta) -> np.ndarray:
-    """R − I for R = exp([θ]×), computed without forming R (no cancellation for the
-    tiny rotations of a stiff or lightly loaded sole)."""
-    theta = np.asarray(theta, float)
-    a = float(np.linalg.norm(theta))
-    S = skew(theta)
-    if a < 1e-8:
-        return S + 0.5 * S @ S
-    return np.sin(a) / a * S + 2.0 * (np.sin(0.5 * a) / a) ** 2 * S @ S
-
-
-@dataclass
-class ContactResult:
-    """One static contact solve.
-
-    Attributes:
-        delta: (6,) plate pose [p, θ] (m, rad).
-        wrench: (6,) wrench on the foot, at the foot's sole-frame origin, foot axes (N, N·m).
-        wrench_world: (6,) same wrench in rest-frame axes (moment still at p).
-        mu: (6,) [F_x, F_y, F_z, x_CoP, y_CoP, Γ_z] of ``wrench`` (NaN CoP if F_z ≤ 0).
-        u: (3n,) nodal displacements, m.
-        bottom: (nb,) bottom node ids; ``bottom_xy`` their rest x, y (m).
-        active: (nb,) bool, nodes in contact.
-        reaction: (nb, 3) ground reaction force on each bottom node, N (rest axes).
-        pressure: (nb,) normal reaction / tributary area, Pa (0 off contact).
-        contact_points: (nb, 3) current positions of the bottom nodes, m.
-        iterations: Newton / active-set iterations; converged: bool.
-    """
-
-    delta: np.ndarray
-    wrench: np.ndarray
-    wrench_world: np.ndarray
-    mu: np.ndarray
-    u: np.ndarray
-    bottom: np.ndarray
-    bottom_xy: np.ndarray
-    active: np.ndarray
-    reaction: np.ndarray
-    pressure: np.ndarray
-    contact_points: np.ndarray
-    iterations: int
-    residual: float
-    info: dict = field(default_factory=dict)
-    #: (f, K, free, lu): the converged state's internal force and tangent (CSR), and the
-    #: free DOFs and factorization of the last Newton step (same contact set, the
-    #: previous iterate's tangent), kept so that :func:`plate_tangent` assembles and
-    #: factorizes nothing again
-    _state: tuple | None = field(default=None, repr=False, compare=False)
-
-    @property
-    def contact_fraction(self) -> float:
-        """Fraction of bottom nodes in contact."""
-        return float(np.mean(self.active))
+__all__ = ["SoleContact", "ContactResult", "ContactSolveError", "plate_tangent", "rotation",
+           "rotation_minus_identity", "skew"]
 
 
 class SoleContact:
@@ -141,7 +83,7 @@ class SoleContact:
             mesh = self.column_mesh.mesh
             self.T = self.column_mesh.constraints()
             self.node_ids = self.column_mesh.independent()
-            self.fe = _ConstrainedFE(HexFE(mesh), self.T)
+            self.fe = ConstrainedFE(HexFE(mesh), self.T)
         else:
             self.T = None
             self.node_ids = np.arange(mesh.p.shape[1])
@@ -204,7 +146,7 @@ class SoleContact:
             fixed[self.top_dofs] = True
             fixed[self.bot_dofs.ravel()] = True
             free = np.flatnonzero(~fixed)
-            self._rest_cache = (f, K, free, _factorize(K[free][:, free]))
+            self._rest_cache = (f, K, free, factorize(K[free][:, free]))
         return self._rest_cache
 
     def bonded_plate_stiffness(self) -> np.ndarray:
@@ -333,251 +275,5 @@ class SoleContact:
             hint = "try more load steps (n_steps), a finer mesh, or a load nearer F_z0"
         return f"{head}; {hint}"
 
-    def _initial_state(self, force_mode):
-        """Rest state; on uneven ground (wrench driven) a first contact set from a
-        displacement-driven vertical push, so that enough nodes touch."""
-        n = self.fe.n_nodes
-        u = np.zeros(3 * n)
-        q = np.zeros(6)
-        Xb = self.X[self.bottom]
-        hb = self.ground_height(Xb[:, 0], Xb[:, 1])
-        gap = Xb[:, 2] - hb  # >= 0
-        active = gap <= 1e-12 + 1e-9 * self.H
-        stick = np.column_stack([Xb[:, 0], Xb[:, 1], hb])
-        nb = len(active)
-        if force_mode and active.sum() < min(nb, max(8, nb // 10)):
-            g = float(np.sort(gap)[min(nb - 1, max(8, nb // 5))])
-            pre = self._solve(np.array([0, 0, -g, 0, 0, 0.0]), False, 4, 1e-6, 60)
-            return pre.u.copy(), pre.delta.copy(), pre.active.copy(), stick
-        return u, q, active, stick
-
-    def _solve(self, target, force_mode, n_steps, tol, max_iter, init=None):
-        fe, law = self.fe, self.law
-        nb = len(self.bottom)
-        u, q, active, stick = self._initial_state(force_mode and init is None)
-        # ground offset of each bottom node's stick point below its rest position (0 on
-        # flat ground): gaps are u_z - g0, free of the cancellation of X_z + u_z - h
-        g0 = stick[:, 2] - self.X[self.bottom][:, 2]
-        f_applied = float(np.linalg.norm(target[:3])) if force_mode else 0.0
-        if init is not None:
-            u, q, active = init.u.copy(), init.delta.copy(), init.active.copy()
-        q_start = q.copy()
-        it = 0
-        res = np.inf
-        toggles = np.zeros(nb, dtype=int)
-        lu_last = free_last = None
-        for step in range(1, n_steps + 1):
-            s = step / n_steps
-            q_goal = None if force_mode else q_start + s * (target - q_start)
-            w_goal = s * target if force_mode else None
-            if not force_mode:
-                q = q_goal.copy()
-            changed = True
-            k_step = 0
-            for _ in range(max_iter):
-                # impose plate and contact kinematics
-                ut = self._top_displacements(q)
-                xt = self.X[self.top] + ut
-                u[self.top_dofs] = ut.ravel()
-                act = np.flatnonzero(active)
-                if act.size:
-                    u[self.bot_dofs[act].ravel()] = (stick[act] - self.X[self.bottom[act]]).ravel()
-                at_rest = act.size == nb and not u.any() and not q.any()
-                if at_rest:  # the rest state: tangent and factorization computed once
-                    f, K, free, lu = self._rest()
-                else:
-                    f, K = fe.force_and_tangent(u, law)
-                    lu = None
-                fixed = np.zeros(fe.ndof, bool)
-                fixed[self.top_dofs] = True
-                fixed[self.bot_dofs[act].ravel()] = True
-                if not at_rest:
-                    free = np.flatnonzero(~fixed)
-                T = self._plate_map(q)
-                Q_int = -self.plate_wrench_world(f, q)  # generalized internal force on the plate
-                if force_mode:
-                    w_world = self.to_world_axes(w_goal, q)
-                    r_q = Q_int + w_world
-                else:
-                    r_q = np.zeros(6)
-                r_f = f[free]
-                # residual relative to the reactions (or the applied force), whatever
-                # the units and size of the problem
-                scale = max(np.linalg.norm(f[fixed]), f_applied, 1e-300)
-                res = max(np.linalg.norm(r_f), np.linalg.norm(r_q)) / scale
-                if res < tol and not changed:
-                    break
-                if force_mode and act.size < 3:
-                    raise ValueError("the sole lost contact with the ground (fewer than 3 nodes touch): "
-                                     "F_z too small or the CoP outside the support")
-                Kft = K[free][:, self.top_dofs] @ T  # (nf, 6)
-                if lu is None:
-                    lu = _factorize(K[free][:, free])
-                lu_last, free_last = lu, free
-                if force_mode:
-                    Ktt = T.T @ (K[self.top_dofs][:, self.top_dofs] @ T)
-                    if self.model == "neo_hookean":
-                        # geometric terms: moment arms of the top-node forces, and the
-                        # applied wrench turning with the foot (w_world = R w_foot)
-                        ft = f[self.top_dofs].reshape(-1, 3)
-                        r = xt - q[:3]
-                        Ktt[3:, 3:] += np.einsum("aij,ajk->ik", skew_rows(ft), skew_rows(r))
-                        Ktt[0:3, 3:6] -= skew(w_world[:3])
-                        Ktt[3:6, 3:6] -= skew(w_world[3:])
-                    Z = lu.solve(np.column_stack([r_f, Kft]))
-                    S = Ktt - Kft.T @ Z[:, 1:]
-                    dq = np.linalg.solve(S, -r_q + Kft.T @ Z[:, 0])
-                    du_f = -(Z[:, 0] + Z[:, 1:] @ dq)
-                else:
-                    dq = np.zeros(6)
-                    du_f = -lu.solve(r_f)
-                du = np.zeros(fe.ndof)
-                du[free] = du_f
-                du[self.top_dofs] = T @ dq
-                # backtrack if an element would invert
-                alpha = 1.0
-                for _ls in range(8):
-                    try:
-                        if self.model == "neo_hookean":
-                            trial = u + alpha * du
-                            if fe.min_detF(trial) <= 0.05:
-                                raise FloatingPointError
-                        break
-                    except FloatingPointError:
-                        alpha *= 0.5
-                else:
-                    raise FloatingPointError("Newton step inverts elements")
-                u = u + alpha * du
-                q = q + alpha * dq
-                it += 1
-                k_step += 1
-                # active set update (linearized reactions / gaps after the step)
-                f_pred = f + alpha * (K @ du)
-                Rz = f_pred[self.bot_dofs[:, 2]]
-                gap = u[self.bot_dofs[:, 2]] - g0
-                rtol = 1e-10 * scale
-                gtol = 1e-10 * max(float(np.abs(u).max()), 1e-15 * self.H)
-                release = active & (Rz < -rtol)
-                add = (~active) & (gap < -gtol)
-                n_changes = int(release.sum() + add.sum())
-                if k_step > 12 and n_changes > 1:
-                    # safeguard against active-set cycling within a load step: only the
-                    # most violated half of the changes (at least one)
-                    viol = np.concatenate([np.where(release, -Rz / scale, -np.inf),
-                                           np.where(add, -gap / max(float(np.abs(u).max()), 1e-300),
-                                                    -np.inf)])
-                    keep = np.argsort(-viol)[:max(1, n_changes // 2)]
-                    sel = np.zeros(2 * nb, bool)
-                    sel[keep] = True
-                    release &= sel[:nb]
-                    add &= sel[nb:]
-                # a node that keeps toggling sits on the contact boundary (zero gap,
-                # zero reaction up to the linearization error): keep it in contact
-                toggles += release | add
-                release &= toggles <= 4
-                changed = bool(release.any() or add.any())
-                active = (active & ~release) | add
-                if active.sum() == 0:
-                    raise ValueError("the sole lost all contact with the ground")
-            else:
-                raise RuntimeError(f"no convergence in {max_iter} iterations (residual {res:.3g})")
-        # results (f, K: the last Newton pass's, at the converged u and q)
-        w_world = self.plate_wrench_world(f, q)
-        wrench = self.to_foot_axes(w_world, q)
-        R = f[self.bot_dofs] * active[:, None]
-        pressure = np.where(active, R[:, 2], 0.0) / self.area
-        try:
-            mu = mu_of_wrench(wrench)
-        except ValueError:
-            mu = np.concatenate([wrench[:3], [np.nan, np.nan, np.nan]])
-        return ContactResult(
-            delta=q.copy(), wrench=wrench, wrench_world=w_world, mu=mu, u=u, bottom=self.bottom,
-            bottom_xy=self.X[self.bottom][:, :2], active=active.copy(), reaction=R, pressure=pressure,
-            contact_points=self.X[self.bottom] + u[self.bot_dofs], iterations=it, residual=float(res),
-            info={"n_steps": n_steps, "model": self.model,
-                  "max_penetration_m": float(max(0.0, -np.min(
-                      (self.X[self.bottom] + u[self.bot_dofs])[:, 2] - stick[:, 2]))),
-                  "max_tension_N": float(max(0.0, -np.min(R[:, 2])))},
-            _state=(f, K, free_last, lu_last),
-        )
-
-
-def plate_tangent(sc: SoleContact, res: ContactResult) -> np.ndarray:
-    """6×6 tangent ∂Q/∂δ of the generalized internal plate force Q = −w_world
-    (rest axes, moment at the plate origin p) at the converged state ``res``, with
-    its contact set held fixed: Schur complement of the free DOFs, plus the
-    geometric term of the moment arms (neo-Hookean variant).  N/m, N/rad, N·m/m,
-    N·m/rad."""
-    fe = sc.fe
-    q = res.delta
-    lu_prev = free_prev = None
-    if res._state is not None:
-        f, K, free_prev, lu_prev = res._state
-    else:
-        f, K = fe.force_and_tangent(res.u, sc.law)
-    act = np.flatnonzero(res.active)
-    fixed = np.zeros(fe.ndof, bool)
-    fixed[sc.top_dofs] = True
-    fixed[sc.bot_dofs[act].ravel()] = True
-    free = np.flatnonzero(~fixed)
-    T = sc._plate_map(q)
-    Kft = K[free][:, sc.top_dofs] @ T
-    Ktt = T.T @ (K[sc.top_dofs][:, sc.top_dofs] @ T)
-    Kff = K[free][:, free]
-    if lu_prev is not None and np.array_equal(free, free_prev):
-        X = _refined_solve(Kff, lu_prev, Kft)
-    else:
-        X = None
-    if X is None:
-        X = _factorize(Kff).solve(Kft)
-    S = Ktt - Kft.T @ X
-    if sc.model == "neo_hookean":
-        ft = f[sc.top_dofs].reshape(-1, 3)
-        r = sc.X[sc.top] @ rotation(q[3:]).T
-        S[3:, 3:] += np.einsum("aij,ajk->ik", skew_rows(ft), skew_rows(r))
-    return S
-
-
-def _factorize(A):
-    """Sparse LU of the (symmetric) free-DOF tangent ``A`` (SuperLU, minimum-degree
-    ordering on A + Aᵀ, diagonal pivots)."""
-    return spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                     options=dict(SymmetricMode=True))
-
-
-def _refined_solve(A, lu, B, rtol: float = 1e-14, max_iter: int = 12):
-    """X = A⁻¹ B by iterative refinement on the factorization ``lu`` of a nearby
-    matrix (the previous Newton iterate's tangent: it converges by the relative change
-    of the tangent per sweep); None if it does not reach ``rtol`` (relative residual)
-    in ``max_iter`` sweeps."""
-    X = lu.solve(B)
-    nb = np.linalg.norm(B)
-    for _ in range(max_iter):
-        R = B - A @ X
-        if np.linalg.norm(R) <= rtol * nb:
-            return X
-        X = X + lu.solve(R)
-    return None
-
-
-class _ConstrainedFE:
-    """:class:`sole_fem.hyperelastic.HexFE` seen on the independent DOFs ū of a mesh
-    with hanging nodes (u = T ū): forces Tᵀ f, tangent Tᵀ K T."""
-
-    def __init__(self, fe: HexFE, T):
-        self.full = fe
-        self.T = T.tocsr()
-        self.Tt = self.T.T.tocsr()
-        self.conn = fe.conn
-        self.ndof = self.T.shape[1]
-        self.n_nodes = self.ndof // 3
-
-    def force_and_tangent(self, u, law):
-        f, K = self.full.force_and_tangent(self.T @ u, law)
-        return self.Tt @ f, (self.Tt @ K @ self.T).tocsr()
-
-    def internal_force(self, u, law):
-        return self.Tt @ self.full.internal_force(self.T @ u, law)
-
-    def min_detF(self, u) -> float:
-        return self.full.min_detF(self.T @ u)
+    def _solve(self, target, force_mode, n_steps, tol, max_iter, init=None) -> ContactResult:
+        return newton_solve(self, target, force_mode, n_steps, tol, max_iter, init=init)

@@ -1,7 +1,9 @@
 """Small rotation helpers shared by the packages (numpy only).
 
 ``skew`` / ``skew_rows``: cross-product matrices; ``rot_z``: rotation about z;
-``rotvec_matrix``: the rotation of a rotation vector (Rodrigues).
+``rotvec_matrix``: the rotation of a rotation vector (Rodrigues' formula, as the
+simulated sensors' noise uses it); ``rotation`` / ``rotation_minus_identity``: the
+same map written without cancellation for tiny angles (the contact FEM's plate).
 """
 from __future__ import annotations
 
@@ -9,7 +11,7 @@ import math
 
 import numpy as np
 
-__all__ = ["skew", "skew_rows", "rot_z", "rotvec_matrix"]
+__all__ = ["skew", "skew_rows", "rot_z", "rotvec_matrix", "rotation", "rotation_minus_identity"]
 
 
 def skew(v) -> np.ndarray:
@@ -41,3 +43,19 @@ def rotvec_matrix(r) -> np.ndarray:
         return np.eye(3)
     K = skew(np.asarray(r, dtype=float) / th)
     return np.eye(3) + np.sin(th) * K + (1 - np.cos(th)) * (K @ K)
+
+
+def rotation(theta) -> np.ndarray:
+    """R = exp([θ]×) (Rodrigues), θ rotation vector (rad)."""
+    return np.eye(3) + rotation_minus_identity(theta)
+
+
+def rotation_minus_identity(theta) -> np.ndarray:
+    """R − I for R = exp([θ]×), computed without forming R (no cancellation for the
+    tiny rotations of a stiff or lightly loaded sole)."""
+    theta = np.asarray(theta, float)
+    a = float(np.linalg.norm(theta))
+    S = skew(theta)
+    if a < 1e-8:
+        return S + 0.5 * S @ S
+    return np.sin(a) / a * S + 2.0 * (np.sin(0.5 * a) / a) ** 2 * S @ S
