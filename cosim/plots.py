@@ -39,13 +39,7 @@ from sole_fem.gait import Side, check_side
 
 
 def _save(fig, path: Path) -> Path:
-    import matplotlib.pyplot as plt
-
-    try:
-        save_figure(fig, path, format="png", dpi=110)
-    finally:
-        plt.close(fig)
-    return path
+    return save_figure(fig, path, format="png", dpi=110)
 
 
 def _get(log: dict, name: str):

@@ -119,7 +119,6 @@ def plot_comparison(log_a: dict, log_b: dict, labels, path, title: str = "") -> 
         fig.suptitle(title)
     fig.tight_layout()
     p = save_figure(fig, path, dpi=110)
-    plt.close(fig)
     return p
 
 

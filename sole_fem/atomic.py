@@ -87,10 +87,17 @@ def write_text(path, text: str) -> Path:
     return Path(path)
 
 
-def save_figure(fig, path, **savefig_kwargs) -> Path:
-    """``fig.savefig`` to ``path`` atomically; returns the path."""
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, **savefig_kwargs)
+def save_figure(fig, path, close: bool = True, **savefig_kwargs) -> Path:
+    """``fig.savefig`` to ``path`` atomically; returns the path. ``close``: close the
+    figure afterwards (pyplot's ``close``), also when saving fails."""
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, **savefig_kwargs)
+    finally:
+        if close:
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
     return Path(path)
 
 

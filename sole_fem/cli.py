@@ -159,6 +159,16 @@ def _fmt(matrix: np.ndarray) -> str:
     return "\n".join("  " + " ".join(f"{v:13.5g}" for v in row) for row in np.atleast_2d(matrix))
 
 
+def _print_sole(result, reference: str) -> None:
+    """K6, J(μ0) and δ0 of a stiffness result, as both stiffness commands print them."""
+    print(f"K6 (wrench on the foot plate per unit plate displacement; N/m, N/rad, N m/rad), {reference}:")
+    print(_fmt(result.K6))
+    print("J(mu0) = dmu/ddelta, mu = [F_x, F_y, F_z, x_CoP, y_CoP, Gamma_z] (sole on foot), "
+          f"delta = [p, theta] of the foot (method: {result.jacobian_method}):")
+    print(_fmt(result.J))
+    print("delta0 (m, rad): " + " ".join(f"{v:.5g}" for v in result.delta0))
+
+
 def run_stiffness(args) -> int:
     import sys
 
@@ -205,12 +215,7 @@ def run_stiffness(args) -> int:
           f"F_z0 = {result.fz0:.4g} N (M = {args.mass:g} kg)")
     print(f"mesh: {result.n_nodes} nodes, {result.n_elements} hex elements "
           f"{'x'.join(map(str, result.mesh_divisions))}")
-    print(f"K6 (wrench on the foot plate per unit plate displacement; N/m, N/rad, N m/rad), {REFERENCE}:")
-    print(_fmt(result.K6))
-    print("J(mu0) = dmu/ddelta, mu = [F_x, F_y, F_z, x_CoP, y_CoP, Gamma_z] (sole on foot), "
-          f"delta = [p, theta] of the foot (method: {result.jacobian_method}):")
-    print(_fmt(result.J))
-    print("delta0 (m, rad): " + " ".join(f"{v:.5g}" for v in result.delta0))
+    _print_sole(result, REFERENCE)
     print(f"wall time: {result.wall_time_s:.3f} s")
     if args.out:
         print(f"saved sole model to {args.out}")
@@ -269,12 +274,7 @@ def run_outline_stiffness(args) -> int:
     print(f"mesh: {result.n_nodes} nodes, {result.n_elements} hex elements, element size "
           f"{result.element_size:.4g} m, {result.layers} layers")
     ref = "reference point: the sole-frame origin on the top face; x forward, y left, z up; order x, y, z, rx, ry, rz"
-    print(f"K6 (wrench on the foot plate per unit plate displacement; N/m, N/rad, N m/rad), {ref}:")
-    print(_fmt(result.K6))
-    print("J(mu0) = dmu/ddelta, mu = [F_x, F_y, F_z, x_CoP, y_CoP, Gamma_z] (sole on foot), "
-          f"delta = [p, theta] of the foot (method: {result.jacobian_method}):")
-    print(_fmt(result.J))
-    print("delta0 (m, rad): " + " ".join(f"{v:.5g}" for v in result.delta0))
+    _print_sole(result, ref)
     if conv is not None:
         nm = conv["next_mesh"]
         verdict = "converged" if conv["converged"] else "NOT converged: refine (--element-size, --layers)"

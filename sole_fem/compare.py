@@ -177,7 +177,6 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     ax.set_title("force–compression, flat ground")
     fig.tight_layout()
     save_figure(fig, out / "force_compression.png", dpi=110)
-    plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     colors = {"const": "b", "paper": "r", "fitted": "m"}
@@ -193,7 +192,6 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     ax.set_title("CoP–tilt")
     fig.tight_layout()
     save_figure(fig, out / "cop_tilt.png", dpi=110)
-    plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(6, 4))
     fz_k = k_ratios * fz0
@@ -207,7 +205,6 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     ax.set_title("rotational stiffness (CoP coordinates) vs F_z")
     fig.tight_layout()
     save_figure(fig, out / "rotational_stiffness.png", dpi=110)
-    plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(6, 4))
     xy = g_res.bottom_xy
@@ -220,7 +217,6 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     ax.set_title(f"gravel contact patch at F_z0 ({100 * g_res.contact_fraction:.0f} % of nodes)")
     fig.tight_layout()
     save_figure(fig, out / "gravel_pressure.png", dpi=110)
-    plt.close(fig)
 
     result = {
         "command": "softsole compare --out DIR" + (" --quick" if quick else "")

@@ -144,10 +144,7 @@ def plot_study(study: ConvergenceStudy, path) -> Path:
     a2.grid(True, which="both", alpha=0.3)
     a2.legend(fontsize=8)
     fig.tight_layout()
-    try:
-        save_figure(fig, path, dpi=110)
-    finally:
-        plt.close(fig)
+    save_figure(fig, path, dpi=110)
     return path
 
 

@@ -118,7 +118,6 @@ def plot(results: list[dict], path) -> Path:
         ax.legend(title="mesh")
     fig.tight_layout()
     out = save_figure(fig, path, dpi=110)
-    plt.close(fig)
     return out
 
 

@@ -13,13 +13,19 @@ from .errors import InputError
 __all__ = ["read_toml"]
 
 
-def read_toml(path) -> dict:
+def read_toml(path, what: str | None = None) -> dict:
     """The table of the TOML file ``path``. A file that is not valid TOML raises
-    ``ValueError``, one that cannot be read as text ``InputError``; both name it."""
+    ``ValueError``, one that cannot be read as text ``InputError``; both name it.
+    ``what`` (e.g. "controller configuration file"): a missing file is then the
+    ``InputError`` "<what> not found: <path>"."""
     path = Path(path)
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)
+    except FileNotFoundError:
+        if what is None:
+            raise InputError(f"{path}: cannot be read as a TOML text file (No such file or directory)") from None
+        raise InputError(f"{what} not found: {path}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: not valid TOML: {exc}") from None
     except (OSError, UnicodeDecodeError) as exc:

@@ -82,3 +82,22 @@ def test_writes_never_touch_the_umask_and_are_fsynced(tmp_path, monkeypatch):
     for name in ("a.txt", "b.bin"):
         assert ((tmp_path / name).stat().st_mode & 0o777) == (0o666 & ~umask)
     assert sorted(os.listdir(tmp_path)) == ["a.txt", "b.bin"]
+
+
+def test_save_figure_closes_the_figure_even_when_saving_fails(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, _ = plt.subplots()
+    save_figure(fig, tmp_path / "a.png", dpi=30)
+    assert not plt.fignum_exists(fig.number)
+    fig, _ = plt.subplots()
+    with pytest.raises(ValueError):
+        save_figure(fig, tmp_path / "b.png", format="no-such-format")
+    assert not plt.fignum_exists(fig.number) and os.listdir(tmp_path) == ["a.png"]
+    fig, _ = plt.subplots()
+    save_figure(fig, tmp_path / "c.png", close=False, dpi=30)
+    assert plt.fignum_exists(fig.number)
+    plt.close(fig)

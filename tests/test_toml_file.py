@@ -17,3 +17,7 @@ def test_read_toml(tmp_path):
         read_toml(p)
     with pytest.raises(InputError, match=r"cannot be read as a TOML text file"):
         read_toml(tmp_path)  # a folder
+    with pytest.raises(InputError, match=r"nope.toml: cannot be read as a TOML text file \(No such file"):
+        read_toml(tmp_path / "nope.toml")
+    with pytest.raises(InputError, match=r"^robot table not found: .*nope.toml$"):
+        read_toml(tmp_path / "nope.toml", what="robot table")

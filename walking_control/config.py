@@ -32,12 +32,8 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-try:  # Python >= 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover
-    import tomli as tomllib
-
 from sole_fem.atomic import write_text
+from sole_fem.toml_file import read_toml
 from walking_control.admittance import AdmittanceConfig
 from walking_control.distribution import DistributionConfig
 from walking_control.observer import ObserverConfig
@@ -189,15 +185,7 @@ class ControllerConfig:
     @classmethod
     def load(cls, path) -> "ControllerConfig":
         """Read a TOML file (any subset of sections/keys)."""
-        path = Path(path)
-        try:
-            with open(path, "rb") as fh:
-                data = tomllib.load(fh)
-        except FileNotFoundError:
-            raise ValueError(f"controller configuration file not found: {path}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"{path} is not valid TOML: {exc}") from None
-        return cls.from_dict(data)
+        return cls.from_dict(read_toml(path, what="controller configuration file"))
 
     def save(self, path) -> Path:
         """Write all sections to a TOML file, atomically."""

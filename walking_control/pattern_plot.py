@@ -44,8 +44,5 @@ def plot_pattern(pattern, path) -> Path:
     ax.grid(True, alpha=0.3)
     fig.suptitle(f"Walking pattern: {len(pattern.plan.steps)} footsteps, {pattern.duration:.1f} s")
     fig.tight_layout()
-    try:
-        save_figure(fig, path, dpi=110)
-    finally:
-        plt.close(fig)
+    save_figure(fig, path, dpi=110)
     return path

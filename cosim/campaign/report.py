@@ -225,7 +225,6 @@ def _plot_factor(path, name, unit, bins, xs, numeric, rates):
     ax.legend(fontsize=7)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
-    plt.close(fig)
     return Path(path)
 
 
@@ -328,7 +327,6 @@ def _plot_push(path, env, dirs, phases, cells):
     fig.suptitle("largest push survived (bars) and smallest push failed (x)", fontsize=9)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
-    plt.close(fig)
     return Path(path)
 
 
@@ -402,7 +400,6 @@ def _plot_mismatch(path, mism, rows):
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
-    plt.close(fig)
     return Path(path)
 
 

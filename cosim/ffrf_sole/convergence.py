@@ -91,7 +91,6 @@ def write_convergence(rows: list[dict], out_dir) -> tuple[str, str]:
     fig.tight_layout()
     png_path = os.path.join(out_dir, "ffrf_mode_convergence.png")
     save_figure(fig, png_path, dpi=120)
-    plt.close(fig)
     return csv_path, png_path
 
 

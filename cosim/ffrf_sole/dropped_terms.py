@@ -191,7 +191,6 @@ def write_results(out: dict, out_dir, command: str = "") -> tuple:
     fig.suptitle(f"{out['scenario']}: FFRF terms the modal sole drops, against its elastic forces")
     fig.tight_layout()
     png = save_figure(fig, out_dir / "modal_dropped_terms.png", dpi=110)
-    plt.close(fig)
     return js, png
 
 
