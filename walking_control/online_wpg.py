@@ -47,7 +47,7 @@ from sole_fem.gait import SIDES, Side, check_side, other_side
 from walking_control.footsteps import FootstepPlan
 from walking_control.preview import WpgConfig, cart_table
 from walking_control.reach import wrap_angle
-from walking_control.schedule import build_schedule
+from walking_control.schedule import build_schedule, stance_at
 from walking_control.swing import bump, quintic
 from walking_control.wpg import PatternSample, WalkingPattern
 
@@ -326,12 +326,7 @@ class OnlinePattern:
         tau_seg = min(tau, seg.t1) if seg.phase == "ssp" else tau
         zmp = seg.zmp_from + quintic((tau_seg - seg.t0) / (seg.t1 - seg.t0))[0] * (seg.zmp_to - seg.zmp_from)
         pR, pL, vR, vL, cR, cL = self._feet(seg, tau_seg, t)
-        if seg.phase == "ssp":
-            stance = seg.stance
-        else:
-            dR = (zmp[0] - pR[0]) ** 2 + (zmp[1] - pR[1]) ** 2
-            dL = (zmp[0] - pL[0]) ** 2 + (zmp[1] - pL[1]) ** 2
-            stance = seg.stance if abs(dL - dR) <= 1e-12 else ("left" if dL < dR else "right")
+        stance = stance_at(seg, zmp, pR, pL)
         return PatternSample(t, seg.phase, stance, cR, cL, pR, pL, vR, vL, com, comd, comdd, zmp,
                              self.com_height)
 

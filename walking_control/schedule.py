@@ -16,7 +16,7 @@ from sole_fem.gait import Phase, Side, other_side
 if TYPE_CHECKING:
     from walking_control.footsteps import FootstepPlan
 
-__all__ = ["Segment", "build_schedule"]
+__all__ = ["Segment", "build_schedule", "stance_at"]
 
 
 @dataclass
@@ -34,6 +34,17 @@ class Segment:
     feet: dict  # side -> (x, y, yaw) of the feet on the ground at the segment start
     swing_to: tuple | None
     heights: dict | None = None  # side -> z (m) of the feet on the ground (None: all 0)
+
+
+def stance_at(seg: Segment, zmp, foot_right, foot_left) -> Side:
+    """The stance foot at a sample of ``seg``: the support side in SSP; in DSP the foot
+    whose centre is closer to the ZMP reference ``zmp`` (on a tie, e.g. standing at the
+    start or the end, the segment's own: the next or last stance foot)."""
+    if seg.phase == "ssp":
+        return seg.stance
+    dR = (zmp[0] - foot_right[0]) ** 2 + (zmp[1] - foot_right[1]) ** 2
+    dL = (zmp[0] - foot_left[0]) ** 2 + (zmp[1] - foot_left[1]) ** 2
+    return seg.stance if abs(dL - dR) <= 1e-12 else ("left" if dL < dR else "right")
 
 
 def _xy(pose) -> np.ndarray:

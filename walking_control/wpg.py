@@ -58,7 +58,7 @@ from sole_fem.gait import SIDES, Phase, Side
 from walking_control.footsteps import HIP_SPACING, MAX_STEP_HEIGHT, Footstep, FootstepPlan
 from walking_control.preview import WpgConfig, cart_table, preview_gains
 from walking_control.reach import MAX_RELATIVE_YAW, MAX_STEP, MAX_WIDTH, MIN_WIDTH
-from walking_control.schedule import Segment, build_schedule
+from walking_control.schedule import Segment, build_schedule, stance_at
 from walking_control.swing import quintic, swing_trajectory
 
 __all__ = ["SIDES", "MAX_STEP", "MIN_WIDTH", "MAX_WIDTH", "MAX_RELATIVE_YAW", "MAX_STEP_HEIGHT",
@@ -229,12 +229,7 @@ class WalkingPattern:
         com, comd, comdd = M @ self._poly[k]
         pR, pL, vR, vL, cR, cL, seg = self.feet(t)
         zmp = self.zmp_reference(t, seg)
-        if seg.phase == "ssp":
-            stance = seg.stance
-        else:
-            dR = (zmp[0] - pR[0]) ** 2 + (zmp[1] - pR[1]) ** 2
-            dL = (zmp[0] - pL[0]) ** 2 + (zmp[1] - pL[1]) ** 2
-            stance = seg.stance if abs(dL - dR) <= 1e-12 else ("left" if dL < dR else "right")
+        stance = stance_at(seg, zmp, pR, pL)
         return PatternSample(t, seg.phase, stance, cR, cL, pR, pL, vR, vL, com, comd, comdd, zmp, self.com_height)
 
     def plot(self, path) -> Path:
