@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from cosim.metrics import convex_hull
 from cosim.replay_page import pack
 from sole_fem.gait import SIDES as FEET
 
-__all__ = ["SOLE_FRAMES", "body_poses", "body_side", "sole_points", "compression", "terrain_top", "convex_hull",
+__all__ = ["SOLE_FRAMES", "body_poses", "body_side", "sole_points", "compression", "terrain_top",
            "support", "terrain_scene", "ground_object", "quat_xyzw", "rot_from_quat"]
 
 SOLE_FRAMES = ("r_sole", "l_sole")
@@ -97,27 +98,6 @@ def terrain_top(ground) -> float:
     if isinstance(ground, PlankToGravel):
         return max(float(ground.plank_top), float(ground.gravel.z))
     return np.inf
-
-
-def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Convex hull (counter-clockwise) of 2-D points by the monotone chain."""
-    pts = sorted(set(map(tuple, np.round(points, 9))))
-    if len(pts) <= 2:
-        return np.array(pts)
-
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower, upper = [], []
-    for pt in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], pt) <= 0:
-            lower.pop()
-        lower.append(pt)
-    for pt in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], pt) <= 0:
-            upper.pop()
-        upper.append(pt)
-    return np.array(lower[:-1] + upper[:-1])
 
 
 def support(log: dict, idx: np.ndarray, R: np.ndarray, p: np.ndarray, sole):

@@ -40,6 +40,19 @@ def family_divisions(level: int, size, aspect: float = 2.0) -> tuple[int, int, i
     return (max(1, round(level * L / (aspect * H))), max(1, round(level * W / (aspect * H))), int(level))
 
 
+def refinement_levels(levels, progress: bool, desc: str) -> tuple[list, object]:
+    """``levels`` checked (≥ 2 strictly increasing integers) and the iterable to loop
+    over them (a tqdm bar named ``desc`` when ``progress``)."""
+    levels = [int(k) for k in levels]
+    if len(levels) < 2 or sorted(levels) != levels or len(set(levels)) != len(levels):
+        raise ValueError(f"levels must be ≥ 2 strictly increasing integers, got {levels!r}")
+    if not progress:
+        return levels, levels
+    from tqdm import tqdm
+
+    return levels, tqdm(levels, desc=desc, unit="mesh")
+
+
 def significant(K: np.ndarray, rel: float = 1e-6) -> np.ndarray:
     """Mask of the entries of K that are not round-off (|K_ij| > rel √(K_ii K_jj))."""
     d = np.sqrt(np.abs(np.outer(np.diag(K), np.diag(K))))
@@ -89,14 +102,7 @@ def run_study(material: Material | None = None, size=(0.224, 0.13, 0.02), levels
     from .mesh import box_mesh
 
     material = material or Material()
-    levels = [int(k) for k in levels]
-    if len(levels) < 2 or sorted(levels) != levels or len(set(levels)) != len(levels):
-        raise ValueError(f"levels must be ≥ 2 strictly increasing integers, got {levels!r}")
-    it = levels
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(levels, desc="K6 convergence", unit="mesh")
+    levels, it = refinement_levels(levels, progress, "K6 convergence")
     divs, nodes, Ks, times = [], [], [], []
     for k in it:
         d = family_divisions(k, size, aspect)

@@ -199,16 +199,9 @@ def run_outline_study(outline: Outline, thickness: float = DEFAULT_SIZE[2], mate
     module docstring: returns a ``sole_fem.convergence.ConvergenceStudy`` whose
     ``divisions`` are (h in mm, layers) per level and whose changes are
     :func:`scaled_change`."""
-    from .convergence import ConvergenceStudy
+    from .convergence import ConvergenceStudy, refinement_levels
 
-    levels = [int(k) for k in levels]
-    if len(levels) < 2 or sorted(levels) != levels or len(set(levels)) != len(levels):
-        raise ValueError(f"levels must be ≥ 2 strictly increasing integers, got {levels!r}")
-    it = levels
-    if progress:
-        from tqdm import tqdm
-
-        it = tqdm(levels, desc="K6 convergence (outline)", unit="mesh")
+    levels, it = refinement_levels(levels, progress, "K6 convergence (outline)")
     divs, nodes, Ks, times = [], [], [], []
     for k in it:
         h, nz = level_mesh(k, thickness, aspect)
