@@ -45,6 +45,7 @@ from .contact_result import ContactResult, ContactSolveError
 from .geometry import rotation, rotation_minus_identity, skew
 from .ground import FlatGround, Ground
 from .hyperelastic import HexFE, law_for
+from .linear import rigid_map
 from .material import Material
 from .model import wrench_of_mu
 
@@ -174,13 +175,7 @@ class SoleContact:
         """(3 nt, 6): d(top positions)/d(t, spin)."""
         Xt = self.X[self.top]
         r = Xt if self.model == "linear" else Xt @ rotation(q[3:]).T
-        nt = len(Xt)
-        T = np.zeros((nt, 3, 6))
-        T[:, 0, 0] = T[:, 1, 1] = T[:, 2, 2] = 1.0
-        T[:, 0, 4], T[:, 0, 5] = r[:, 2], -r[:, 1]
-        T[:, 1, 3], T[:, 1, 5] = -r[:, 2], r[:, 0]
-        T[:, 2, 3], T[:, 2, 4] = r[:, 1], -r[:, 0]
-        return T.reshape(3 * nt, 6)
+        return rigid_map(r.T)  # the arms r from the plate origin p
 
     def _frame_R(self, q):
         return rotation(q[3:])

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .checks import positive
+from .checks import floats, positive
 from .material import Material
 from .model import GRAVITY, SoleModel
 
@@ -114,15 +114,8 @@ DEFAULT_JACOBIAN_METHOD = "contact_neo_hookean"
 
 
 def _check_size(size):
-    try:
-        vals = [float(v) for v in size]
-    except (TypeError, ValueError):
-        raise ValueError(f"size must be three lengths L W H in m, got {size!r}") from None
-    if len(vals) != 3:
-        raise ValueError(f"size must be three lengths L W H in m, got {size!r}")
-    for name, v in zip("LWH", vals):
-        if not np.isfinite(v) or v <= 0:
-            raise ValueError(f"size {name} must be a positive finite length in m, got {v!r}")
+    vals = [positive(f"size {name}", v, "m")
+            for name, v in zip("LWH", floats("size", size, 3, "three lengths L W H in m"))]
     if vals[2] >= min(vals[0], vals[1]):
         raise ValueError(f"sole thickness H = {vals[2]} m must be smaller than its length and width")
     return tuple(vals)

@@ -215,13 +215,7 @@ class WalkingPattern:
 
     def sample(self, t: float) -> PatternSample:
         """All references at time t (s); before 0 and after ``duration`` they hold."""
-        try:
-            t = float(t)
-        except (TypeError, ValueError):
-            raise ValueError(f"t must be a number (s), got {t!r}") from None
-        if not math.isfinite(t):
-            raise ValueError(f"t must be finite (s), got {t!r}")
-        t = min(max(t, 0.0), self.duration)
+        t = min(max(number("t", t), 0.0), self.duration)
         k = min(int(t / self.dt + 1e-9), len(self.t) - 1)
         s = t - k * self.dt
         # exact cubic of the held jerk between samples
