@@ -13,16 +13,23 @@ import numpy as np
 __all__ = ["positive", "number", "time_step", "floats", "floats6", "vec2", "pose3"]
 
 
+def _as_float(name: str, value, what: str) -> float:
+    """``value`` as a float, else ``ValueError`` "<name> must be <what>" (booleans are
+    refused: ``True`` is not a number here)."""
+    if isinstance(value, bool):
+        raise ValueError(f"{name} must be {what}, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {what}, got {value!r}") from None
+    return v
+
+
 def positive(name: str, value, unit: str | None = None) -> float:
     """``value`` as a positive finite float (booleans are refused); ``unit`` (e.g.
     ``"metres"``, ``"kg"``) is named in the message."""
     of = f" of {unit}" if unit else ""
-    if isinstance(value, bool):
-        raise ValueError(f"{name} must be a positive number{of}, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number{of}, got {value!r}") from None
+    v = _as_float(name, value, f"a positive number{of}")
     if not math.isfinite(v) or v <= 0:
         raise ValueError(f"{name} must be a positive finite number{of}, got {value!r}")
     return v
@@ -30,12 +37,7 @@ def positive(name: str, value, unit: str | None = None) -> float:
 
 def number(name: str, v, positive: bool = False, nonneg: bool = False) -> float:
     """``v`` as a finite float (booleans are refused); optionally > 0 or >= 0."""
-    if isinstance(v, bool):
-        raise ValueError(f"{name} must be a number, got {v!r}")
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {v!r}") from None
+    x = _as_float(name, v, "a number")
     if not math.isfinite(x):
         raise ValueError(f"{name} must be finite, got {v!r}")
     if positive and x <= 0:
@@ -46,11 +48,8 @@ def number(name: str, v, positive: bool = False, nonneg: bool = False) -> float:
 
 
 def time_step(dt, name: str = "dt") -> float:
-    """A time step in s: a positive finite float."""
-    try:
-        v = float(dt)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number (s), got {dt!r}") from None
+    """A time step in s: a positive finite float (booleans are refused)."""
+    v = _as_float(name, dt, "a positive number (s)")
     if not (math.isfinite(v) and v > 0):
         raise ValueError(f"{name} must be a positive finite number (s), got {dt!r}")
     return v
