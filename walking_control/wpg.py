@@ -112,12 +112,9 @@ class WalkingPattern:
     def __init__(self, plan: FootstepPlan, config: WpgConfig | None = None):
         self.plan = plan
         self.config = config or WpgConfig()
-        cfg = self.config
-        self.dt = number("dt", cfg.dt, positive=True)
-        number("preview_time", cfg.preview_time, positive=True)
-        number("q_e", cfg.q_e, positive=True)
-        number("r", cfg.r, positive=True)
-        self.gravity = number("gravity", cfg.gravity, positive=True)
+        cfg = self.config  # checked by WpgConfig itself
+        self.dt = float(cfg.dt)
+        self.gravity = float(cfg.gravity)
         self.com_height = plan.com_height
         self.duration = plan.duration
         self._build_segments()
