@@ -30,8 +30,8 @@ to its anchor) unless its trial force exceeds μ F_n, then it slides with μ F_n
 along the frozen trial direction; the terrain is the tangent plane at the patch. The
 sole's force is then ``Q0 − K (q − q0) − D (q̇ − q̇0)``, handed to Exudyn as the
 stiffness, damping and force vector of a plain ``ObjectGenericODE2`` (no Python in
-the Newton loop). Switching happens between steps only, as in ``cosim.soles`` for
-the point soles. (A scheme that evaluated the nonlinear law inside every Newton
+the Newton loop). Switching happens between steps only, as in ``cosim.point_contact``
+for the point soles. (A scheme that evaluated the nonlinear law inside every Newton
 iteration stalled when a walking foot unloaded — patches switching between stick,
 slip and lift-off within the iteration — and was removed.)
 
