@@ -16,7 +16,7 @@ by ``R[:, 0]``, ``R[:, 1]``, its outward normal is ``-R[:, 2]``; world axes, z u
 - ``d`` at a point ``x`` of the patch is measured normal to the terrain's local
   tangent plane, ``d = (h(x, y) - x_z) n_z`` with ``h`` the terrain height and ``n``
   its unit upward normal at ``(x, y)`` (the law of the point contacts in
-  ``cosim.soles``; for a single sub-point it *is* that law);
+  ``cosim.point_contact``; for a single sub-point it *is* that law);
 - the patch force is ``F = k ∫ max(0, d) n dA / A``, acting on the patch.
 
 Quadrature: the midpoint (tensor-product) rule on ``n_x × n_y`` equal sub-cells,
@@ -45,7 +45,8 @@ API:
   other linearizations;
 - :func:`sample_grid` (numba-compiled when numba is present): height and normal of a
   ``cosim.terrain.GridHeightField`` at one point, for compiled contact kernels
-  (``cosim.soles`` uses it).
+  (``cosim.ffrf_sole.kernels`` uses it; ``cosim.point_contact_kernel`` inlines the same
+  bilinear interpolation).
 
 Numpy (plus numba when installed); no Exudyn.
 """

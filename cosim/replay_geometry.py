@@ -73,7 +73,7 @@ def sole_points(kind: str, sole_model):
 
 
 def compression(ground, sole, R: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """(F, N) penetration d = (h - p_z) n_z >= 0 of the sole points (cosim.soles' law)."""
+    """(F, N) penetration d = (h - p_z) n_z >= 0 of the sole points (the law of cosim.point_contact)."""
     pts = p[:, None, :] + np.einsum("fij,nj->fni", R, sole.p_normal)
     d = np.zeros(pts.shape[:-1])
     near = pts[..., 2] < terrain_top(ground)  # points above the highest terrain touch nothing

@@ -27,7 +27,8 @@ Physics
   0.1-0.6 mm in COM and stop converging: the sticking tangential springs lock in
   slightly different shear states (friction makes the state path dependent). Newton: modified Newton, relative tolerance 1e-4
   (against 1e-6: COM within 0.2 µm, forces within 1 mN), absolute 1e-7 (see below).
-- Contact formulation: per-point sole contact (``cosim.soles``) against the terrain
+- Contact formulation: per-point sole contact (``cosim.soles``' points,
+  ``cosim.point_contact``'s law) against the terrain
   height field (``cosim.terrain``), over the 2 × 84 (bed; each patch's contact
   integrated over its cell at 5 × 5 sub-points) or 2 × 104 (rigid) points,
   **linearly implicit**: at the start of every step

@@ -3,7 +3,7 @@
 The terrain shapes themselves come from ``sole_fem.ground`` (``FlatGround``,
 ``GravelGround(seed, ...)`` with stones of 10-20 mm, ``PlankToGravel``); this module
 does not generate a second kind of gravel. It turns any of them into a
-:class:`HeightField` that the per-point sole contact (``cosim.soles``) can query
+:class:`HeightField` that the per-point sole contact (``cosim.point_contact``) can query
 hundreds of times per simulated second at a few microseconds per call:
 
 - flat ground: the exact plane (height ``z``, normal ``+z``);

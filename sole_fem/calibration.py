@@ -22,7 +22,7 @@ gets a quadratic weight profile,
 
 solved from the linear equations Σk_t = (K_xx + K_yy)/2, Σ k_t r² = K_rzrz, and
 Σ k_n = K_zz, Σ k_n x² = K_ryry − H² Σ k_t, Σ k_n y² = K_rxrx − H² Σ k_t. When each point
-stands for a patch whose contact is integrated over its area (``cosim.soles``,
+stands for a patch whose contact is integrated over its area (``cosim.point_contact``,
 ``cosim.patch_quadrature``: sub-points at offsets o within the patch), a bed in full
 contact gains the patch's own second moments σ_x² = Σ w o_x², σ_y² = Σ w o_y² in roll
 and pitch; ``patch_moments = (σ_x², σ_y²)`` puts them in the moment equations,
