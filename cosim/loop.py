@@ -137,22 +137,22 @@ def run_scenario(
 
     from tqdm import tqdm
 
-    from cosim.simulation import DEFAULT_STEP, Simulation, _patch_grid
+    from cosim.sim_flexible import patch_grid
+    from cosim.simulation import DEFAULT_STEP, Simulation
     from walking_control.controller import Controller
     from walking_control.robot_model import half_sitting_joints
 
     if ffrf_patches is not None:
         if sole != "ffrf":
             raise InputError(f"ffrf_patches is for sole='ffrf', not {sole!r}")
-        ffrf_patches = _patch_grid(ffrf_patches)
+        ffrf_patches = patch_grid(ffrf_patches)
     plan = sc.build_plan()
     terrain = sc.build_terrain()
     sole_model = sc.build_sole_model()
     noise = sc.build_noise()
     servo_gains = sc.build_servo_gains()
-    from walking_control.config import controller_preset
-
     from cosim.faults import FaultInjector
+    from walking_control.config import controller_preset
 
     cfg, controller_name = controller_preset(controller if controller_config is None else controller_config)
     cfg = pert.controller_config(cfg)  # T_p scaled when the perturbation says so

@@ -6,11 +6,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from cosim.exudyn_robot import GRAVITY, N_BASE, angular_rate_map, quaternion_zyx, rotation_zyx, zyx_from_rotation
+from cosim.exudyn_robot import (
+    GRAVITY,
+    N_BASE,
+    angular_rate_map,
+    quaternion_zyx,
+    rotation_zyx,
+    zyx_from_rotation,
+)
 
-__all__ = ["SimKinematics", "FOOT_BODIES"]
+__all__ = ["SimKinematics", "FOOT_BODIES", "SOLE_FRAMES"]
 
 FOOT_BODIES = ("r_foot", "l_foot")
+SOLE_FRAMES = ("r_sole", "l_sole")
 
 
 class SimKinematics:

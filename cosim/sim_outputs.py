@@ -5,41 +5,18 @@ cached per time).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from cosim.exudyn_robot import N_BASE
 from sole_fem.gait import SIDES
 
-__all__ = ["SimOutputs", "FlexibleContact", "FEET"]
+__all__ = ["SimOutputs", "FEET"]
 
 FEET = SIDES  # sole_fem.gait: the one list of sides
 
 
-@dataclass
-class FlexibleContact:
-    """The flexible soles' contact of both feet (the fields of
-    ``cosim.point_contact.PointContactResult`` the outputs read): wrench (2, 6) at the
-    sole-frame origin, world axes; cop (2, 3); active (2, P) patches in contact."""
-
-    wrench: np.ndarray
-    cop: np.ndarray
-    active: np.ndarray
-
-
 class SimOutputs:
     """Sensor readings and ground truth of the simulated robot (module docstring)."""
-
-    def _ffrf_contact(self, R, p):
-        """The flexible soles' contact now (``FlexibleContact``)."""
-        W = np.empty((2, 6))
-        cop = np.empty((2, 3))
-        active = []
-        for k, sole in enumerate(self.ffrf_soles):
-            W[k], cop[k], act = sole.ground_contact(p[k], self.mbs)
-            active.append(act)
-        return FlexibleContact(wrench=W, cop=cop, active=np.array(active))
 
     def _evaluate_now(self):
         """Kinematics and exact contact at the current state (cached per time)."""

@@ -2,8 +2,9 @@
 
 This module assembles the model and steps it; the class's other jobs are in
 ``cosim.sim_kinematics`` (placement, sole-frame kinematics), ``cosim.sim_worker`` (the
-Exudyn worker thread), ``cosim.sim_outputs`` (sensor readings, ground truth) and
-``cosim.generalized_contact`` (the contact in generalized coordinates).
+Exudyn worker thread), ``cosim.sim_outputs`` (sensor readings, ground truth),
+``cosim.sim_flexible`` (the ffrf / modal soles) and ``cosim.generalized_contact`` (the
+contact in generalized coordinates).
 
 ``Simulation(sole="bed"|"rigid"|"ffrf"|"modal", terrain="flat"|<sole_fem.ground object>, ...)``;
 ``reset(q_joints)`` places the robot; then, every control tick,
@@ -89,7 +90,8 @@ from cosim.exudyn_robot import GRAVITY, N_JOINTS, ExudynRobot, ServoGains, Servo
 from cosim.generalized_contact import generalized_contact
 from cosim.point_contact import PointSoleContact
 from cosim.sensors_sim import SensorNoise, SimulatedSensors
-from cosim.sim_kinematics import FOOT_BODIES, SimKinematics
+from cosim.sim_flexible import FlexibleSoles, flexible_sole_model
+from cosim.sim_kinematics import FOOT_BODIES, SOLE_FRAMES, SimKinematics
 from cosim.sim_outputs import FEET, SimOutputs
 from cosim.sim_worker import WorkerThread
 from cosim.soles import SOLE_BUILDERS, build_sole
@@ -112,23 +114,10 @@ FFRF_MIN_STEP = 1.0e-4
 FLEXIBLE_SOLES = ("ffrf", "modal")
 #: steps after which a contact swap of the Newton matrix recomputes it in full
 SWAP_MAX_AGE = 100
-SOLE_FRAMES = ("r_sole", "l_sole")
 FT_FRAMES = ("r_ankle_ft", "l_ankle_ft")
 
 
-def _patch_grid(value) -> tuple:
-    try:
-        px, py = (int(v) for v in value)
-        ok = all(float(v) == int(v) for v in value) and px >= 1 and py >= 1
-    except (TypeError, ValueError):
-        ok = False
-    if not ok:
-        raise ValueError(f"ffrf_patches must be two integers >= 1 (patches along x and y), "
-                         f"got {value!r}")
-    return px, py
-
-
-class Simulation(SimKinematics, SimOutputs, WorkerThread):
+class Simulation(SimKinematics, SimOutputs, FlexibleSoles, WorkerThread):
     """The simulated HRP-4-class robot on soft (``bed``) or rigid soles.
 
     Args:
@@ -204,23 +193,7 @@ class Simulation(SimKinematics, SimOutputs, WorkerThread):
         self.terrain = as_height_field(terrain)
         self.ffrf = None
         if sole in FLEXIBLE_SOLES:
-            from cosim.ffrf_sole import FFRFSoleConfig, build_modes
-
-            cfg = FFRFSoleConfig()
-            if ffrf_patches is not None:
-                px, py = _patch_grid(ffrf_patches)
-                pitch = max(cfg.length / px, cfg.width / py)
-                if pitch > cfg.max_pitch and not self.terrain.flat:
-                    raise ValueError(
-                        f"ffrf_patches {px} x {py} has a {pitch * 1e3:.1f} mm pitch, coarser than "
-                        f"{cfg.max_pitch * 1e3:.0f} mm: allowed on flat ground only (on rough "
-                        "terrain a stone could fall between contact points)")
-                cfg = FFRFSoleConfig(patches=(px, py), max_pitch=max(cfg.max_pitch, pitch))
-            if stiffness_scale != 1.0:
-                from dataclasses import replace
-
-                cfg = replace(cfg, E=cfg.E * stiffness_scale)
-            self.ffrf = (cfg, build_modes(cfg))  # one mode basis for both feet
+            self.ffrf = flexible_sole_model(self.terrain, ffrf_patches, stiffness_scale)
             self.sole = None
             self.contact = None
         else:
@@ -348,42 +321,6 @@ class Simulation(SimKinematics, SimOutputs, WorkerThread):
         self._pushing = self._push_load is not None
         self.targets.t0 = -1.0  # hold q_joints
         self.stats = {"steps": 0, "pre_step_s": 0.0, "solver_s": 0.0}
-
-    def _add_ffrf_soles(self, mbs, q0: np.ndarray) -> None:
-        """One flexible sole per foot at the foot's sole frame, bonded to the foot link
-        by a rigid joint (an FFRF body, or the modal sole's own rigid body)."""
-        import exudyn.itemInterface as eii
-
-        from cosim.ffrf_sole import sole_class
-
-        r = self.robot
-        r.kinematics(q0)
-        cfg, modes = self.ffrf
-        frames = {f.name: f for f in r.table.frames}
-        self.ffrf_soles = []
-        for k, (foot, frame) in enumerate(zip(FEET, SOLE_FRAMES)):
-            M = r.data.oMf[self._sole_fids[k]]
-            sole = sole_class(self.sole_kind)(cfg, modes=modes, ground=self.terrain, name=f"{foot}_sole")
-            sole.add_to(mbs, np.array(M.translation), np.array(M.rotation))
-            fr = frames[frame]
-            marker = mbs.AddMarker(eii.MarkerKinematicTreeRigid(
-                objectNumber=r.object, linkNumber=r.link_of_body[fr.body],
-                localPosition=[float(v) for v in fr.origin]))
-            sole.attach(mbs, marker)
-            self.ffrf_soles.append(sole)
-
-    def write_sole_vtk(self, folder, index: int) -> list:
-        """Write each FFRF sole's deformed mesh now as ``<folder>/<foot>_sole_<index>.vtu``
-        (world coordinates; point data: displacement in the sole frame and in world
-        axes), atomically. Returns the paths. Only with ``sole="ffrf"`` or ``"modal"``."""
-        import os
-
-        if self.ffrf is None or not self.ffrf_soles:
-            raise ValueError("write_sole_vtk needs sole='ffrf' or 'modal' and a reset() simulation")
-        os.makedirs(folder, exist_ok=True)
-        return [sole.write_vtk(os.path.join(os.fspath(folder), f"{foot}_sole_{int(index):06d}.vtu"),
-                               self.mbs)
-                for foot, sole in zip(FEET, self.ffrf_soles)]
 
     # ------------------------------------------------------------------ stepping
     def _pre_step(self, mbs, t):
