@@ -109,7 +109,7 @@ class PointSoleContact:
         # terrain parameters of the compiled kernel (flat plane or 1-mm grid)
         from cosim.terrain import GridHeightField
 
-        self._kflat = bool(getattr(terrain, "flat", False))
+        self._kflat = bool(terrain.flat)
         # reach of a patch's sub-points from its centre, in the patch plane [m]
         self._reach = float(np.max(np.hypot(self.Ox, self.Oy))) if S > 1 else 0.0
         if self._kflat:

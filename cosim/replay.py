@@ -255,10 +255,12 @@ def build_replay(source, terrain=None, sole_model=None, hz: float = REPLAY_HZ) -
 def write_replay(source, path=None, terrain=None, sole_model=None, hz: float = REPLAY_HZ) -> Path:
     """Build the replay of ``source`` (a run folder or a ``RunResult``) and write it
     atomically to ``path`` (default ``<run folder>/replay.html``). Returns the path."""
+    from cosim.run_result import RunResult
+
     if path is None:
         if isinstance(source, (str, Path)):
             path = Path(source) / "replay.html"
-        elif getattr(source, "out_dir", None) is not None:
+        elif isinstance(source, RunResult) and source.out_dir is not None:
             path = Path(source.out_dir) / "replay.html"
         else:
             raise ValueError("path: a RunResult without out_dir needs an explicit path")

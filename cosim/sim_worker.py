@@ -69,6 +69,9 @@ def _work(ho: _Handover, mbs, ss) -> None:
 class WorkerThread:
     """The worker-thread methods of ``cosim.simulation.Simulation`` (module docstring)."""
 
+    _worker = None  # the thread, once started
+    _blas_limit = None  # threadpoolctl's BLAS limit while the flexible soles run
+
     def _start_worker(self):
         import threading
         import weakref
@@ -104,13 +107,13 @@ class WorkerThread:
 
     def close(self) -> None:
         """Stop the worker thread (also done by reset() and when garbage collected)."""
-        w = getattr(self, "_worker", None)
+        w = self._worker
         if w is not None and w.is_alive():
             self._ho.stop = True
             self._ho.go.set()
             w.join(timeout=10.0)
         self._worker = None
-        lim = getattr(self, "_blas_limit", None)
+        lim = self._blas_limit
         if lim is not None:
             lim.restore_original_limits()
             self._blas_limit = None

@@ -87,9 +87,9 @@ class PatchContact:
     def __init__(self, modes: SoleModes, cfg: FFRFSoleConfig, ground):
         from sole_fem.ground import Ground
 
-        from cosim.terrain import as_height_field
+        from cosim.terrain import GridHeightField, HeightField, as_height_field
 
-        if not (isinstance(ground, Ground) or hasattr(ground, "height_normal")):
+        if not isinstance(ground, (Ground, HeightField)):
             raise ValueError("ground must be a sole_fem.ground.Ground or a cosim.terrain.HeightField, "
                              f"got {type(ground).__name__}")
         ground = as_height_field(ground)  # one terrain for the law, its reference and the sensors
@@ -97,8 +97,8 @@ class PatchContact:
         self.modes = modes
         self.cfg = cfg
         self.ground = ground
-        self.flat = type(ground).__name__ == "FlatGround" or bool(getattr(ground, "flat", False))
-        self.z_flat = float(getattr(ground, "z", getattr(ground, "z0", 0.0))) if self.flat else 0.0
+        self.flat = bool(ground.flat)
+        self.z_flat = float(ground.z0) if self.flat else 0.0
         EH = cfg.E / cfg.thickness
         A = modes.patch_area
         self.kn = cfg.penalty * EH * A
@@ -121,10 +121,10 @@ class PatchContact:
         self.offsets = np.ascontiguousarray(np.stack([r.offsets for r in self.rules]))
         self.weights = np.ascontiguousarray(self.rules[0].weights)
         self.centre = np.argmin((self.offsets ** 2).sum(axis=2), axis=1)  # sub-point nearest each patch point
-        grid = getattr(ground, "z", None)
         if self.flat:
             self._terrain = (0, self.z_flat, np.zeros((2, 2)), 0.0, 0.0, 1.0)
-        elif type(ground).__name__ == "GridHeightField" and isinstance(grid, np.ndarray):
+        elif isinstance(ground, GridHeightField):
+            grid = ground.z
             from scipy.ndimage import maximum_filter
 
             self._terrain = (1, 0.0, np.ascontiguousarray(grid, dtype=float), float(ground.x0),

@@ -89,7 +89,15 @@ class SoleRig:
     block, ramped in over ``ramp`` s.
 
     The unloaded sole starts just touching the terrain (as in ``sole_fem.contact``).
+    The solver settings below are class attributes (set them on an instance to change
+    them for its run).
     """
+
+    spectral_radius: float = 0.8
+    modified_newton: bool = True
+    newton_tol: float = 1e-8
+    verbose: int = 0
+    show_timers: bool = False
 
     def __init__(self, cfg: FFRFSoleConfig | None = None, modes: SoleModes | None = None,
                  ground=None, block_mass: float | None = None, load=None, ramp: float = 0.2,
@@ -196,13 +204,13 @@ class SoleRig:
         ss = exu.SimulationSettings()
         ss.timeIntegration.numberOfSteps = steps
         ss.timeIntegration.endTime = steps * h
-        ss.timeIntegration.generalizedAlpha.spectralRadius = float(getattr(self, "spectral_radius", 0.8))
-        ss.timeIntegration.newton.useModifiedNewton = bool(getattr(self, "modified_newton", True))
-        ss.timeIntegration.newton.relativeTolerance = float(getattr(self, "newton_tol", 1e-8))
-        ss.timeIntegration.verboseMode = int(getattr(self, "verbose", 0))
+        ss.timeIntegration.generalizedAlpha.spectralRadius = float(self.spectral_radius)
+        ss.timeIntegration.newton.useModifiedNewton = bool(self.modified_newton)
+        ss.timeIntegration.newton.relativeTolerance = float(self.newton_tol)
+        ss.timeIntegration.verboseMode = int(self.verbose)
         ss.solution.file.write = False
-        ss.show.computationTime = bool(getattr(self, "show_timers", False))
-        ss.show.statistics = bool(getattr(self, "show_timers", False))
+        ss.show.computationTime = bool(self.show_timers)
+        ss.show.statistics = bool(self.show_timers)
         t0 = time.perf_counter()
         solver = exu.MainSolverImplicitSecondOrder()
         if swap is not None:
