@@ -46,7 +46,7 @@ from sole_fem.gait import PHASES, Phase
 
 #: duration of the pelvis push [s]
 PUSH_DURATION = 0.1
-PUSH_PHASES = PHASES  # sole_fem.gait.PHASES: "dsp", "ssp"
+PUSH_PHASES = PHASES  # sole_fem.gait.PHASES: "ssp", "dsp"
 
 # field -> (low, high, low inclusive, unit); all floats
 _BOUNDS = {

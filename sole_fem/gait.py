@@ -14,7 +14,7 @@ __all__ = ["Side", "Phase", "SIDES", "PHASES", "check_side", "check_phase", "oth
 Side = Literal["right", "left"]
 Phase = Literal["dsp", "ssp"]
 SIDES: tuple[Side, ...] = ("right", "left")
-PHASES: tuple[Phase, ...] = ("dsp", "ssp")
+PHASES: tuple[Phase, ...] = ("ssp", "dsp")
 
 
 def check_side(name: str, value) -> Side:
