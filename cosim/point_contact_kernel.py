@@ -1,7 +1,7 @@
 """The compiled contact kernel of ``cosim.point_contact.PointSoleContact``.
 
 The same contact law as ``PointSoleContact.evaluate`` (numpy), written as loops for
-numba: one call per integration step instead of ~60 numpy calls (``tests/test_soles.py``
+numba: one call per integration step instead of ~60 numpy calls (``tests/test_point_contact.py``
 compares the two). ``kernel`` is None when numba cannot be imported.
 """
 from __future__ import annotations

@@ -52,7 +52,7 @@ RIGID_DAMPING_RATIO = 0.5
 RIGID_GRID = (13, 8)
 #: Sub-points per bed patch (``cosim.patch_quadrature``): 5 × 5 on the default 18.7 ×
 #: 18.6 mm cells, 3.7 mm apart. Chosen by the convergence check of
-#: ``tests/test_soles.py``: on gravel at the nominal load, per-foot force, moment and
+#: ``tests/test_point_contact.py``: on gravel at the nominal load, per-foot force, moment and
 #: CoP within 2 % / 1 mm of 10 × 10 (4 × 4 misses it: up to 2.8 % and 1.1 mm).
 BED_SUBDIVISIONS = (5, 5)
 

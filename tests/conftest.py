@@ -20,3 +20,19 @@ def ffrf_modes(ffrf_cfg):
     from cosim.ffrf_sole import build_modes
 
     return build_modes(ffrf_cfg)
+
+
+@pytest.fixture(scope="module")
+def sole_model():
+    """The default SoleModel (data/soles)."""
+    from sole_fem.model import SoleModel
+
+    return SoleModel.default()
+
+
+@pytest.fixture(scope="module")
+def bed(sole_model):
+    """The default bed sole (cosim.soles.bed_sole) calibrated to ``sole_model``."""
+    from cosim.soles import bed_sole
+
+    return bed_sole(sole_model)
