@@ -1,18 +1,14 @@
-"""Walking pattern generator: ZMP tracking of the preview COM, swing boundary
-conditions, plan validation (leg reach), file round trip."""
-import json
-import math
+"""walking_control.wpg: ZMP tracking of the preview COM, exact sampling between ticks,
+feet, phases and contacts, the DSP stance rule (the plan: test_footsteps.py; the swing:
+test_swing.py; the figure: test_pattern_plot.py)."""
 
 import numpy as np
 import pytest
 
 from walking_control.wpg import (
-    MAX_STEP,
-    Footstep,
     FootstepPlan,
     WalkingPattern,
     WpgConfig,
-    swing_trajectory,
 )
 
 W2 = 9.81 / 0.78
@@ -21,17 +17,6 @@ W2 = 9.81 / 0.78
 @pytest.fixture(scope="module")
 def paper_pattern():
     return WalkingPattern.generate(FootstepPlan.paper())
-
-
-def test_paper_plan():
-    p = FootstepPlan.paper()
-    assert [s.side for s in p.steps] == ["right", "left", "right", "left"]
-    np.testing.assert_allclose([s.x for s in p.steps], [0.2 / 3, 0.4 / 3, 0.2, 0.2], atol=1e-12)
-    np.testing.assert_allclose([s.y for s in p.steps], [-0.085, 0.085, -0.085, 0.085], atol=1e-12)
-    assert (p.ssp, p.dsp, p.com_height) == (1.0, 2.0, 0.78)
-    assert p.initial_right == (0.0, -0.085, 0.0) and p.initial_left == (0.0, 0.085, 0.0)
-    assert p.duration == pytest.approx(1 + 2 + 4 * 1 + 3 * 2 + 2 + 1)
-    np.testing.assert_allclose(p.final_com(), [0.2, 0.0], atol=1e-12)
 
 
 def test_zmp_of_the_com_follows_the_reference_within_5mm(paper_pattern):
@@ -76,29 +61,6 @@ def test_a_short_preview_tracks_worse():
         wp = WalkingPattern(plan, WpgConfig(preview_time=horizon))
         err[horizon] = np.abs(wp.zmp_model - wp.zmp_ref).max()
     assert err[1.6] < 0.005 < err[0.3]
-
-
-def test_swing_boundary_conditions():
-    start, end, h, T = (0.0, -0.085, 0.1), (0.2, -0.1, -0.1), 0.05, 1.0
-    for t, where in ((0.0, start), (T, end)):
-        pos, vel, acc = swing_trajectory(start, end, h, T, t)
-        np.testing.assert_allclose(pos, [where[0], where[1], 0.0, where[2]], atol=1e-15)
-        np.testing.assert_allclose(vel, 0.0, atol=1e-15)
-        np.testing.assert_allclose(acc, 0.0, atol=1e-15)
-    pos, vel, _ = swing_trajectory(start, end, h, T, T / 2)
-    assert pos[2] == pytest.approx(h, rel=1e-12)  # apex at mid-swing
-    assert vel[2] == pytest.approx(0.0, abs=1e-12)
-    # velocity and acceleration are the derivatives of the position
-    for t in (0.1, 0.37, 0.8):
-        e = 1e-6
-        p1, v1, a1 = swing_trajectory(start, end, h, T, t)
-        p0, v0, _ = swing_trajectory(start, end, h, T, t - e)
-        p2, v2, _ = swing_trajectory(start, end, h, T, t + e)
-        np.testing.assert_allclose((p2 - p0) / (2 * e), v1, atol=1e-7)
-        np.testing.assert_allclose((v2 - v0) / (2 * e), a1, atol=1e-5)
-    # yaw takes the short way round
-    pos, *_ = swing_trajectory((0, 0, 3.1), (0, 0, -3.1), h, T, T / 2)
-    assert abs(abs(pos[3]) - math.pi) < 1e-9
 
 
 def test_pattern_feet_phases_and_contacts(paper_pattern):
@@ -147,71 +109,6 @@ def test_turning_walk():
     assert np.abs(wp.zmp_model - wp.zmp_ref).max() < 0.005
     # the yaw of a swinging foot moves monotonically to its footstep
     np.testing.assert_allclose(wp.foot_left[-1, 3], 0.75, atol=1e-12)
-
-
-@pytest.mark.parametrize(
-    "kwargs,match",
-    [
-        (dict(n_steps=3, step_length=0.40), f"leg reach of {MAX_STEP} m"),
-        (dict(n_steps=3, step_length=0.1, step_width=0.05), r"width must be in \[0.1, 0.35\] m"),
-        (dict(n_steps=3, step_length=0.1, step_width=0.40), r"width must be in \[0.1, 0.35\] m"),
-        (dict(n_steps=3, step_length=0.05, turn=0.8), "0.6 rad"),
-        (dict(n_steps=0), "n_steps must be an integer >= 1"),
-        (dict(n_steps=3, ssp=0.0), "ssp must be > 0"),
-        (dict(n_steps=3, dsp=float("nan")), "dsp must be finite"),
-        (dict(n_steps=3, step_height=0.5), "step_height"),
-        (dict(n_steps=3, first_side="middle"), "first_side"),
-    ],
-)
-def test_plan_errors(kwargs, match):
-    with pytest.raises(ValueError, match=match):
-        FootstepPlan.from_steps(**kwargs)
-
-
-def test_explicit_plan_errors():
-    with pytest.raises(ValueError, match="alternate"):
-        FootstepPlan([Footstep("right", 0.1, -0.085), Footstep("right", 0.2, -0.085)])
-    with pytest.raises(ValueError, match="leg reach"):
-        FootstepPlan([Footstep("left", 0.5, 0.085)])
-    with pytest.raises(ValueError, match="side must be one of"):
-        FootstepPlan([{"side": "up", "x": 0.1, "y": 0.085}])
-    with pytest.raises(ValueError, match="at least one footstep"):
-        FootstepPlan([])
-    # the right foot crossing to the left of the left foot
-    with pytest.raises(ValueError, match="width"):
-        FootstepPlan([Footstep("right", 0.1, 0.2)])
-
-
-@pytest.mark.parametrize("suffix", [".toml", ".json"])
-def test_file_round_trip(tmp_path, suffix):
-    plan = FootstepPlan.from_steps(5, 0.06, turn=0.1, ssp=0.8, dsp=1.5, step_height=0.03)
-    path = plan.save(tmp_path / f"plan{suffix}")
-    back = FootstepPlan.load(path)
-    assert back == plan
-    assert not list(tmp_path.glob("*.tmp"))  # atomic write leaves no temp file
-
-
-def test_file_layouts_and_errors(tmp_path):
-    (tmp_path / "a.toml").write_text('[plan]\nn_steps = 4\nstep_length = 0.0666666666666666667\n')
-    assert FootstepPlan.load(tmp_path / "a.toml").steps[-1].x == pytest.approx(0.2)
-    (tmp_path / "b.json").write_text(json.dumps({"preset": "paper"}))
-    assert FootstepPlan.load(tmp_path / "b.json") == FootstepPlan.paper()
-    (tmp_path / "c.toml").write_text("ssp = 1.0\nbogus = 2\n[[steps]]\nside='left'\nx=0.1\ny=0.085\n")
-    with pytest.raises(ValueError, match="unknown plan keys.*bogus"):
-        FootstepPlan.load(tmp_path / "c.toml")
-    (tmp_path / "d.toml").write_text("ssp = [")
-    with pytest.raises(ValueError, match="not a valid TOML"):
-        FootstepPlan.load(tmp_path / "d.toml")
-    with pytest.raises(ValueError, match=".toml or .json"):
-        FootstepPlan.load(tmp_path / "e.yaml")
-    with pytest.raises(ValueError, match="cannot read"):
-        FootstepPlan.load(tmp_path / "missing.toml")
-
-
-def test_plot_writes_a_png(tmp_path):
-    wp = WalkingPattern(FootstepPlan.from_steps(2, 0.05, initial_dsp=1.0, final_dsp=1.0))
-    out = wp.plot(tmp_path / "pattern.png")
-    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_dsp_stance_is_the_nearer_foot_with_a_stated_tie_rule(paper_pattern):
