@@ -16,7 +16,7 @@ by ``R[:, 0]``, ``R[:, 1]``, its outward normal is ``-R[:, 2]``; world axes, z u
 - ``d`` at a point ``x`` of the patch is measured normal to the terrain's local
   tangent plane, ``d = (h(x, y) - x_z) n_z`` with ``h`` the terrain height and ``n``
   its unit upward normal at ``(x, y)`` (the law of the point contacts in
-  ``cosim.soles``; for a single sub-point it *is* that law);
+  ``cosim.point_contact``; for a single sub-point it *is* that law);
 - the patch force is ``F = k ∫ max(0, d) n dA / A``, acting on the patch.
 
 Quadrature: the midpoint (tensor-product) rule on ``n_x × n_y`` equal sub-cells,
@@ -45,7 +45,8 @@ API:
   other linearizations;
 - :func:`sample_grid` (numba-compiled when numba is present): height and normal of a
   ``cosim.terrain.GridHeightField`` at one point, for compiled contact kernels
-  (``cosim.soles`` uses it).
+  (``cosim.ffrf_sole.kernels`` uses it; ``cosim.point_contact_kernel`` inlines the same
+  bilinear interpolation).
 
 Numpy (plus numba when installed); no Exudyn.
 """
@@ -54,6 +55,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from sole_fem.checks import positive
 
 __all__ = ["PatchRule", "PatchIntegral", "midpoint_rule", "subdivisions_for", "integrate",
            "sample_grid"]
@@ -151,12 +154,7 @@ def subdivisions_for(size, spacing: float) -> tuple[int, int]:
     """The smallest (n_x, n_y) whose sub-cells of a patch of ``size`` (a, b) [m] are
     at most ``spacing`` [m] on a side."""
     a, b = _positive_pair("size", size)
-    try:
-        s = float(spacing)
-    except (TypeError, ValueError):
-        raise ValueError(f"spacing must be a positive length (m), got {spacing!r}") from None
-    if not (np.isfinite(s) and s > 0):
-        raise ValueError(f"spacing must be a positive length (m), got {spacing!r}")
+    s = positive("spacing", spacing, "m")
     return max(1, int(np.ceil(a / s - 1e-9))), max(1, int(np.ceil(b / s - 1e-9)))
 
 

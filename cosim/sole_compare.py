@@ -31,7 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
-FEET = ("right", "left")
+from sole_fem.gait import SIDES
+
+FEET = SIDES  # sole_fem.gait: the one list of sides
 #: A foot carrying less than this (N) in either run has no CoP to compare.
 MIN_FZ = 20.0
 
@@ -117,7 +119,6 @@ def plot_comparison(log_a: dict, log_b: dict, labels, path, title: str = "") -> 
         fig.suptitle(title)
     fig.tight_layout()
     p = save_figure(fig, path, dpi=110)
-    plt.close(fig)
     return p
 
 

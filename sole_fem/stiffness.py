@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .checks import floats, positive
 from .material import Material
 from .model import GRAVITY, SoleModel
 
@@ -113,15 +114,8 @@ DEFAULT_JACOBIAN_METHOD = "contact_neo_hookean"
 
 
 def _check_size(size):
-    try:
-        vals = [float(v) for v in size]
-    except (TypeError, ValueError):
-        raise ValueError(f"size must be three lengths L W H in m, got {size!r}") from None
-    if len(vals) != 3:
-        raise ValueError(f"size must be three lengths L W H in m, got {size!r}")
-    for name, v in zip("LWH", vals):
-        if not np.isfinite(v) or v <= 0:
-            raise ValueError(f"size {name} must be a positive finite length in m, got {v!r}")
+    vals = [positive(f"size {name}", v, "m")
+            for name, v in zip("LWH", floats("size", size, 3, "three lengths L W H in m"))]
     if vals[2] >= min(vals[0], vals[1]):
         raise ValueError(f"sole thickness H = {vals[2]} m must be smaller than its length and width")
     return tuple(vals)
@@ -145,12 +139,7 @@ def compute_stiffness(material: Material | None = None, size=DEFAULT_SIZE, mass:
     t0 = time.perf_counter()
     material = material or Material()
     size = _check_size(size)
-    try:
-        mass = float(mass)
-    except (TypeError, ValueError):
-        raise ValueError(f"mass must be a positive number of kg, got {mass!r}") from None
-    if not np.isfinite(mass) or mass <= 0:
-        raise ValueError(f"mass must be a positive finite number of kg, got {mass!r}")
+    mass = positive("mass", mass, "kg")
     try:
         divs = tuple(int(n) for n in mesh)
     except (TypeError, ValueError):

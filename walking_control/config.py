@@ -32,12 +32,8 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-try:  # Python >= 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover
-    import tomli as tomllib
-
 from sole_fem.atomic import write_text
+from sole_fem.toml_file import read_toml
 from walking_control.admittance import AdmittanceConfig
 from walking_control.distribution import DistributionConfig
 from walking_control.observer import ObserverConfig
@@ -83,7 +79,7 @@ class ControllerOptions:
     reach_margin: float = 0.01
     reach_check_period: float = 0.05
 
-    def validate(self) -> None:
+    def __post_init__(self) -> None:
         if not (math.isfinite(self.dt) and self.dt > 0):
             raise ValueError(f"controller.dt must be a positive time step in s, got {self.dt!r}")
         if self.kf_law not in KF_LAWS:
@@ -129,12 +125,18 @@ class ControllerConfig:
 
     # ----------------------------------------------------------------- checks
     def validate(self) -> None:
-        """Validate every block and the constants they share; raise ``ValueError``."""
+        """Validate every block and the constants they share; raise ``ValueError``.
+
+        Each block checks its own fields on construction (``__post_init__``); they are
+        checked again here, as a field may have been set since. The blocks of
+        ``walking_control.{zmp_com, distribution, admittance, observer, odometry,
+        tp_estimator, wbc}`` still check in a ``validate()`` method.
+        """
         for name in _section_types():
             block = getattr(self, name)
-            check = getattr(block, "validate", None)
-            if callable(check):
-                check()
+            dataclasses.replace(block)  # re-runs the block's __post_init__, if it has one
+            if hasattr(block, "validate"):
+                block.validate()
         dt = self.controller.dt
         for where, v in (("zmp_com.dt", self.zmp_com.dt), ("observer.dt", self.observer.dt),
                          ("wbc.dt", self.wbc.dt)):
@@ -183,15 +185,7 @@ class ControllerConfig:
     @classmethod
     def load(cls, path) -> "ControllerConfig":
         """Read a TOML file (any subset of sections/keys)."""
-        path = Path(path)
-        try:
-            with open(path, "rb") as fh:
-                data = tomllib.load(fh)
-        except FileNotFoundError:
-            raise ValueError(f"controller configuration file not found: {path}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"{path} is not valid TOML: {exc}") from None
-        return cls.from_dict(data)
+        return cls.from_dict(read_toml(path, what="controller configuration file"))
 
     def save(self, path) -> Path:
         """Write all sections to a TOML file, atomically."""

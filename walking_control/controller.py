@@ -61,7 +61,7 @@ import numpy as np
 from walking_control.admittance import AdmittanceController, wrench_from_mu
 from walking_control.command_world import CommandWorld, foot_target
 from walking_control.config import MODES, ControllerConfig
-from walking_control.reach import LegReach
+from walking_control.leg_reach import LegReach
 from walking_control.controller_log import BLOCKS, LOG_KEYS, TickLog
 from walking_control.distribution import ForceDistributor
 from walking_control.observer import Observer

@@ -43,19 +43,13 @@ import math
 
 import numpy as np
 
-from walking_control.wpg import (
-    SIDES,
-    FootstepPlan,
-    PatternSample,
-    WalkingPattern,
-    WpgConfig,
-    _bump,
-    _other,
-    _quintic,
-    _wrap,
-    build_schedule,
-    cart_table,
-)
+from sole_fem.gait import SIDES, Side, check_side, other_side
+from walking_control.footsteps import FootstepPlan
+from walking_control.preview import WpgConfig, cart_table
+from walking_control.reach import wrap_angle
+from walking_control.schedule import build_schedule, stance_at
+from walking_control.swing import bump, quintic
+from walking_control.wpg import PatternSample, WalkingPattern
 
 __all__ = ["OnlinePattern"]
 
@@ -250,7 +244,7 @@ class OnlinePattern:
         self.replans += 1
 
     # ------------------------------------------------------------------ events
-    def touchdown(self, t: float, side: str, feet: dict, com=None, comd=None, forced: bool = False) -> dict:
+    def touchdown(self, t: float, side: Side, feet: dict, com=None, comd=None, forced: bool = False) -> dict:
         """A foot has landed at tick time t: rebuild the rest of the walk from now.
 
         feet: side -> (x, y, z, yaw) of both feet on the ground now (the odometry's
@@ -258,6 +252,7 @@ class OnlinePattern:
         the preview restarts from (None, or ``replan_from_estimate`` False: keep the
         pattern's own). Returns the event (planned step, timing, delay).
         """
+        check_side("side", side)
         self._advance_to(t)
         seg = self.segment
         if seg.phase != "ssp" or seg.swing != side:
@@ -274,7 +269,7 @@ class OnlinePattern:
         if self._stop_requested and not self._stopped:
             self._stopped = True
             self.events.append({"t": t, "event": "safe_stop"})
-        lead = (np.array([feet[_other(side)][0], feet[_other(side)][1]], dtype=float), side)
+        lead = (np.array([feet[other_side(side)][0], feet[other_side(side)][1]], dtype=float), side)
         x_keep = self._x.copy()
         self._rebuild(t, feet, rest, lead)
         self._x = x_keep
@@ -305,7 +300,7 @@ class OnlinePattern:
             feet = {s: (*seg.feet[s][:2], (seg.heights or {}).get(s, 0.0), seg.feet[s][2]) for s in SIDES}
         zmp_now = self._ref[min(self._i, len(self._ref) - 1)].copy()
         x_keep = self._x.copy()
-        self._rebuild(t, feet, [], (zmp_now, _other(seg.stance)))
+        self._rebuild(t, feet, [], (zmp_now, other_side(seg.stance)))
         self._stopped = True
         self._x = x_keep
         self._err_before = np.zeros(2)  # the caller computes this tick's jerk
@@ -329,14 +324,9 @@ class OnlinePattern:
         comdd = np.array((a0 + s * j0, a1 + s * j1))
         tau = self._tau() + (0.0 if self._wait_from is not None else s)
         tau_seg = min(tau, seg.t1) if seg.phase == "ssp" else tau
-        zmp = seg.zmp_from + _quintic((tau_seg - seg.t0) / (seg.t1 - seg.t0))[0] * (seg.zmp_to - seg.zmp_from)
+        zmp = seg.zmp_from + quintic((tau_seg - seg.t0) / (seg.t1 - seg.t0))[0] * (seg.zmp_to - seg.zmp_from)
         pR, pL, vR, vL, cR, cL = self._feet(seg, tau_seg, t)
-        if seg.phase == "ssp":
-            stance = seg.stance
-        else:
-            dR = (zmp[0] - pR[0]) ** 2 + (zmp[1] - pR[1]) ** 2
-            dL = (zmp[0] - pL[0]) ** 2 + (zmp[1] - pL[1]) ** 2
-            stance = seg.stance if abs(dL - dR) <= 1e-12 else ("left" if dL < dR else "right")
+        stance = stance_at(seg, zmp, pR, pL)
         return PatternSample(t, seg.phase, stance, cR, cL, pR, pL, vR, vL, com, comd, comdd, zmp,
                              self.com_height)
 
@@ -349,10 +339,10 @@ class OnlinePattern:
                 f0, f1 = seg.feet[side], seg.swing_to
                 T = seg.t1 - seg.t0
                 tau_s = (tau - seg.t0) / T
-                s_, ds, _ = _quintic(tau_s)
-                b, db, _ = _bump(tau_s)
+                s_, ds, _ = quintic(tau_s)
+                b, db, _ = bump(tau_s)
                 z0 = h[side]  # the swing ends level with the stance foot
-                d = np.array([f1[0] - f0[0], f1[1] - f0[1], h[seg.stance] - z0, _wrap(f1[2] - f0[2])])
+                d = np.array([f1[0] - f0[0], f1[1] - f0[1], h[seg.stance] - z0, wrap_angle(f1[2] - f0[2])])
                 pos = np.array([f0[0], f0[1], z0, f0[2]]) + s_ * d
                 vel = ds / T * d
                 pos[2] += self.plan.step_height * b

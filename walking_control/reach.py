@@ -1,62 +1,49 @@
-"""Leg reach of a walking plan: whether every foot reference stays within thigh + shank
-of its hip (``LegReach.check``).
+"""Leg-reach limits of a footstep (``walking_control.footsteps.FootstepPlan`` checks
+every footstep with them).
 
-The hip-pitch joint is placed from the COM reference (at the plan's COM height) and
-the half-sitting hip/COM offset, yawed with the feet's mean yaw; the ankle sits
-``ankle_above_sole`` above the sole reference. The plan is rejected (``ValueError``)
-when an ankle is farther than thigh + shank − ``margin`` from its hip at any of the
-samples ``period`` apart.
+The swing foot is checked against the stance foot, in the stance-foot frame: it
+travels at most ``MAX_STEP`` = 0.35 m, lands at most 0.35 m ahead of/behind the
+stance foot, at a lateral distance in [``MIN_WIDTH``, ``MAX_WIDTH``] = [0.10, 0.35] m
+on its own side, and within ``MAX_RELATIVE_YAW`` = 0.6 rad of the stance foot's yaw.
 """
 from __future__ import annotations
 
 import math
 
-import numpy as np
+__all__ = ["MAX_STEP", "MIN_WIDTH", "MAX_WIDTH", "MAX_RELATIVE_YAW", "wrap_angle", "check_reach"]
 
-from walking_control.wbc import mean_yaw, rot_z
+MAX_STEP = 0.35  # m
+MIN_WIDTH = 0.10  # m
+MAX_WIDTH = 0.35  # m
+MAX_RELATIVE_YAW = 0.6  # rad
 
-__all__ = ["LegReach"]
+
+def wrap_angle(a: float) -> float:
+    """``a`` (rad) wrapped to [-π, π)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-class LegReach:
-    """Leg lengths and hip offsets of a Pinocchio model (frames ``R_HIP_P`` … ``l_sole``);
-    q_hs: the half-sitting configuration; margin (m), period (s): see the module docstring."""
-
-    def __init__(self, model, q_hs, margin: float, period: float):
-        import pinocchio as pin
-
-        self.margin, self.period = float(margin), float(period)
-        m = model
-        d = m.createData()
-        pin.framesForwardKinematics(m, d, pin.neutral(m))
-        P = lambda n: d.oMf[m.getFrameId(n)].translation.copy()
-        self.leg_length = {}
-        self.ankle_above_sole = {}
-        for side, s in (("right", "R"), ("left", "L")):
-            hip, knee, ankle = P(f"{s}_HIP_P"), P(f"{s}_KNEE_P"), P(f"{s}_ANKLE_P")
-            self.leg_length[side] = float(np.linalg.norm(hip - knee) + np.linalg.norm(knee - ankle))
-            self.ankle_above_sole[side] = float(ankle[2] - P(f"{s[0].lower()}_sole")[2])
-        pin.framesForwardKinematics(m, d, q_hs)
-        com = pin.centerOfMass(m, d, q_hs)
-        self.hip_from_com = {side: P(f"{s}_HIP_P") - com for side, s in (("right", "R"), ("left", "L"))}
-
-    def check(self, pattern, duration: float, com_height: float) -> None:
-        """Raise ``ValueError`` if the pattern (``sample(t)`` with ``com``, ``foot_right``,
-        ``foot_left``) asks a leg to reach farther than it can over [0, duration] s."""
-        n = int(math.ceil(duration / self.period)) + 1
-        for k in range(n):
-            t = min(k * self.period, duration)
-            s = pattern.sample(t)
-            yaw = mean_yaw(s.foot_right[3], s.foot_left[3])
-            Rz = rot_z(yaw)
-            com = np.array([s.com[0], s.com[1], com_height])
-            for side, foot in (("right", s.foot_right), ("left", s.foot_left)):
-                hip = com + Rz @ self.hip_from_com[side]
-                ankle = np.array([foot[0], foot[1], foot[2] + self.ankle_above_sole[side]])
-                dist = float(np.linalg.norm(hip - ankle))
-                reach = self.leg_length[side] - self.margin
-                if dist > reach:
-                    raise ValueError(
-                        f"the plan is beyond leg reach: at t = {t:.2f} s the {side} ankle would be "
-                        f"{dist:.3f} m from its hip, more than thigh + shank - margin = {reach:.3f} m "
-                        "(shorten the steps or lower the COM height)")
+def check_reach(label: str, side: str, new, old, stance) -> None:
+    """Leg-reach limits for a foot of ``side`` landing at ``new`` from ``old`` while the
+    other foot stands at ``stance`` (poses (x, y, yaw))."""
+    travel = math.hypot(new[0] - old[0], new[1] - old[1])
+    if travel > MAX_STEP + 1e-12:
+        raise ValueError(f"{label} moves the {side} foot {travel:.3f} m: beyond the leg reach of {MAX_STEP} m")
+    c, s = math.cos(stance[2]), math.sin(stance[2])
+    dx, dy = new[0] - stance[0], new[1] - stance[1]
+    fwd, lat = c * dx + s * dy, -s * dx + c * dy
+    if abs(fwd) > MAX_STEP + 1e-12:
+        raise ValueError(
+            f"{label} puts the {side} foot {fwd:+.3f} m ahead of the stance foot: beyond the leg reach of ±{MAX_STEP} m"
+        )
+    width = lat if side == "left" else -lat
+    if not (MIN_WIDTH - 1e-12 <= width <= MAX_WIDTH + 1e-12):
+        raise ValueError(
+            f"{label}: the {side} foot is {width:.3f} m to its side of the stance foot; the foot-to-foot width "
+            f"must be in [{MIN_WIDTH}, {MAX_WIDTH}] m"
+        )
+    dyaw = abs(wrap_angle(new[2] - stance[2]))
+    if dyaw > MAX_RELATIVE_YAW + 1e-12:
+        raise ValueError(
+            f"{label}: the feet would be {dyaw:.3f} rad apart in yaw; at most {MAX_RELATIVE_YAW} rad is allowed"
+        )
