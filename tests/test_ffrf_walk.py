@@ -234,14 +234,10 @@ def whole_walk(request):
                            for sole in ("modal", "bed")}
 
 
-#: |COM RMS (modal) - COM RMS (bed)| allowed, m. The aim is 5 mm on both terrains. It
-#: holds on flat ground (1.31 cm against 0.92 cm, data/results/compare_soles_modal.md);
-#: on gravel the flexible soles (modal and ffrf alike) measure 1.62 cm against the bed
-#: sole's 0.49 cm: their feet land short of the plan, more with each step, and the
-#: observer, which anchors the feet at their planned footsteps, carries the difference
-#: into the COM (see the README). The gravel bound guards the measured 11 mm against
-#: growing.
-COM_RMS_TOLERANCE = {"paper_flat": 0.005, "paper_gravel": 0.015}
+#: |COM RMS (modal) - COM RMS (bed)| allowed, m: the aim, 5 mm, on both terrains. With the
+#: default controller (feet anchored where they land) the difference measures 0.3 mm on
+#: flat ground and 1.2 mm on gravel (data/results/compare_soles_modal.md).
+COM_RMS_TOLERANCE = {"paper_flat": 0.005, "paper_gravel": 0.005}
 
 
 def test_modal_walks_like_the_bed_sole(whole_walk):
