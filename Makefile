@@ -1,5 +1,6 @@
 # softsole — two commands: `make demo` (the main job) and `make test` (the suite).
-# Both create .venv with python3 -m venv and install the package with its test
+# `make lint` runs ruff and mypy (and `make test` runs it first).
+# All create .venv with python3 -m venv and install the package with its test
 # extras on first use; nothing else needs to be installed by hand.
 
 PYTHON ?= python3
@@ -8,7 +9,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.softsole-installed
 export MPLBACKEND := Agg
 
-.PHONY: demo test bench clean
+.PHONY: demo lint test bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -19,7 +20,14 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/softsole demo --out out --overwrite
 
-test: $(STAMP)
+# ruff (lint rules and format) and mypy, configured in pyproject.toml; `test` runs them first so a
+# lint or type error fails the suite before pytest starts.
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
+
+test: $(STAMP) lint
 	$(PY) -m pytest -q
 
 bench: $(STAMP)
