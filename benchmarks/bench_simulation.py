@@ -52,7 +52,7 @@ def run(sim: Simulation, seconds: float, moving: bool) -> dict:
     split = {"sensors+truth": 0.0, "advance": 0.0}
     w0 = time.perf_counter()
     n = int(round(seconds / DT))
-    for k in range(n):
+    for _k in range(n):
         c0 = time.perf_counter()
         sim.read_sensors()
         sim.ground_truth()
@@ -74,9 +74,9 @@ def contact_cost() -> None:
     """One contact evaluation of both feet (update + tangent, as the pre-step does),
     bed sole, each foot at the nominal load on gravel and on flat ground: CPU time per
     call, best of 15 x 400 calls."""
+    from cosim.exudyn_robot import rotation_zyx
     from cosim.point_contact import PointSoleContact
     from cosim.soles import BED_SUBDIVISIONS, bed_sole
-    from cosim.exudyn_robot import rotation_zyx
     from cosim.terrain import as_height_field
 
     fz0 = 39.0 * 9.81 / 2

@@ -6,6 +6,7 @@ time and peak memory (tracemalloc, Python allocations incl. numpy) of each.  Pla
 script: prints its figures."""
 from __future__ import annotations
 
+import functools
 import time
 import tracemalloc
 
@@ -18,7 +19,6 @@ from sole_fem.material import Material
 from sole_fem.mesh import box_mesh
 from sole_fem.model import SoleModel
 from sole_fem.stiffness import DEFAULT_MESH, compute_stiffness
-
 
 LAST_CPU = 0.0
 
@@ -56,7 +56,7 @@ def main():
     sc = SoleContact(mesh, Material(), model="neo_hookean")
     u = np.random.default_rng(0).normal(0, 1e-5, sc.fe.ndof)
     for name, fn in (("compiled", sc.fe.force_and_tangent), ("numpy", sc.fe.force_and_tangent_numpy)):
-        _, dt, mem = measure(lambda: fn(u, sc.law), repeat=5)
+        _, dt, mem = measure(functools.partial(fn, u, sc.law), repeat=5)
         print(f"neo-Hookean force + tangent assembly ({name}), {len(sc.fe.conn)} hexes: "
               f"{dt * 1e3:.1f} ms wall ({LAST_CPU * 1e3:.1f} ms CPU), peak {mem:.1f} MiB")
     mu0 = sole.mu0

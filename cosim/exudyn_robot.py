@@ -193,7 +193,6 @@ class ExudynRobot:
 
     def __init__(self, table: RobotTable | None = None, gains: ServoGains | None = None,
                  payload: float = 0.0, payload_body: str = "torso"):
-        import pinocchio as pin
 
         self.table = table or load_robot_table()
         self.gains = gains or ServoGains()

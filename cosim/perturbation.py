@@ -133,7 +133,7 @@ class Perturbation:
             object.__setattr__(self, f.name, check_value(f.name, v))
 
     @classmethod
-    def from_dict(cls, values: dict) -> "Perturbation":
+    def from_dict(cls, values: dict) -> Perturbation:
         bad = sorted(set(values) - set(FIELDS))
         if bad:
             raise ValueError(f"perturbation {bad[0]!r} is unknown; allowed: {', '.join(FIELDS)}")

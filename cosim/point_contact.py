@@ -77,7 +77,7 @@ class PointSoleContact:
     state. ``step_size``: the integration step h [s] between ``update=True`` calls
     (the Maxwell branch's update uses it)."""
 
-    def __init__(self, sole: "PointSole", terrain, n_feet: int = 2, compiled: bool | None = None,
+    def __init__(self, sole: PointSole, terrain, n_feet: int = 2, compiled: bool | None = None,
                  step_size: float = 1.0e-3):
         if not (np.isfinite(step_size) and step_size > 0):
             raise ValueError(f"step_size must be a positive time in s, got {step_size!r}")

@@ -70,7 +70,7 @@ STATUSES = ("running", "complete", "interrupted", "error")
 _LEGACY_FILES = ("log.npz", "log.csv", "summary.json")
 _LEGACY_DIRS = ("vtk",)
 
-_OPEN: list["RunFolder"] = []  # folders this process created and has not finished
+_OPEN: list[RunFolder] = []  # folders this process created and has not finished
 #: The command line recorded in new manifests (``cosim.cli.main`` sets it; default sys.argv).
 COMMAND: list[str] | None = None
 
@@ -216,7 +216,7 @@ class RunFolder:
 
     @classmethod
     def create(cls, path, kind: str, overwrite: bool = False, inputs: dict | None = None,
-               command=None, what: str = "--out") -> "RunFolder":
+               command=None, what: str = "--out") -> RunFolder:
         """Check, clear (with ``overwrite``) and open ``path`` for a new run of ``kind``.
 
         Raises ``InputError`` (naming ``what``, the option that gave the folder) if it
@@ -283,7 +283,7 @@ class RunFolder:
             self._write()
 
     def child(self, name: str, kind: str, overwrite: bool = False, inputs: dict | None = None,
-              what: str | None = None) -> "RunFolder":
+              what: str | None = None) -> RunFolder:
         """Open the child run folder ``name`` (e.g. one walk of an ablation). A run
         folder that this process creates directly inside an open one (e.g.
         ``run_scenario(out_dir=<ablation>/<walk>)``) is registered as its child too."""
@@ -395,7 +395,7 @@ class StopSignals:
             raise KeyboardInterrupt
         raise SystemExit(self.exit_status)
 
-    def __enter__(self) -> "StopSignals":
+    def __enter__(self) -> StopSignals:
         if threading.current_thread() is threading.main_thread():
             for s in self.signals:
                 self._old[s] = signal.signal(s, self._handle)

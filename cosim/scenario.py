@@ -155,7 +155,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     return scenario_from_dict(read_toml(path), path=path)
 
 
-def check_run_timing(sc: "Scenario", controller_dt: float, physics_step: float, plan_duration: float) -> int:
+def check_run_timing(sc: Scenario, controller_dt: float, physics_step: float, plan_duration: float) -> int:
     """The checks of ``sc`` that need the controller and the simulator; returns the
     number of control ticks the walk will take.
 

@@ -110,7 +110,7 @@ class Scenario:
         """The gravel's packing seed (None on flat ground)."""
         return None if self.terrain_kind == "flat" else int(self.terrain.get("seed", 0))
 
-    def with_terrain_seed(self, seed: int) -> "Scenario":
+    def with_terrain_seed(self, seed: int) -> Scenario:
         """A copy whose ``[terrain] seed`` is ``seed``: other stones, nothing else."""
         if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
             raise ValueError(f"terrain seed {seed!r} is invalid; allowed: an integer >= 0")
@@ -127,7 +127,7 @@ class Scenario:
         d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "path"}
         return hashlib.sha256(json.dumps(d, sort_keys=True, default=repr).encode()).hexdigest()
 
-    def with_overrides(self, **changes) -> "Scenario":
+    def with_overrides(self, **changes) -> Scenario:
         """A copy with some fields replaced (e.g. ``sole="rigid"``), validated."""
         if "sole" in changes and changes["sole"] not in SOLE_KINDS:
             raise ValueError(f"sole {changes['sole']!r} is unknown; allowed: {', '.join(SOLE_KINDS)}")

@@ -33,7 +33,6 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 
 from sole_fem.geometry import rotvec_matrix
-
 from walking_control.sensors import SensorReadings
 
 
@@ -78,7 +77,7 @@ class SensorNoise:
                 setattr(self, f.name, _vec3(f"noise {f.name}", v))
 
     @classmethod
-    def none(cls) -> "SensorNoise":
+    def none(cls) -> SensorNoise:
         """No noise, no bias."""
         return cls(**{f.name: (0.0 if f.name.endswith("_std") or f.name == "encoder_bias"
                                else (0.0, 0.0, 0.0)) for f in fields(cls)})

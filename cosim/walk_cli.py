@@ -183,11 +183,10 @@ def walk_perturbation(settings: list):
 
 
 def cmd_walk(args) -> int:
+    from cosim.faults import parse_fault
     from cosim.loop import run_scenario
     from cosim.run_folder import RunFolder, StopSignals
     from cosim.scenario import load_scenario
-
-    from cosim.faults import parse_fault
     from walking_control.config import controller_preset
 
     sc = load_scenario(args.scenario)

@@ -20,7 +20,6 @@ import secrets
 import tempfile
 from pathlib import Path
 
-
 _TMP_TRIES = 100
 
 

@@ -22,7 +22,6 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import save_figure, write_text
-
 from .model import SoleModel
 
 
@@ -67,7 +66,7 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
         surrogate = SurrogateEstimator.load()
     except ValueError:
         surrogate = None
-    J34, J43 = sole.J[3, 4], sole.J[4, 3]
+    J34 = sole.J[3, 4]
 
     def kf(fz, kind):
         return 1.0 if kind == "const" else sole.kf(fz, {"paper": "dsp", "fitted": "fitted"}[kind])
@@ -251,7 +250,7 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
         lines.append(f"| {q} (rms / max) | " + " | ".join(cells) + " |")
     lines += ["", "FEM k_f = (∂x_CoP/∂θ_y)(F_z) / (∂x_CoP/∂θ_y)(F_z0) at F_z/F_z0 = "
               + ", ".join(f"{r:g}: {k:.3f}" for r, k in zip(k_ratios, rot[:, 0] / J34)),
-              f"(paper: k_f = F_z/F_z0). Torque stiffness |∂τ_y/∂θ_y| (flat): "
+              "(paper: k_f = F_z/F_z0). Torque stiffness |∂τ_y/∂θ_y| (flat): "
               + ", ".join(f"{-v:.0f}" for v in rot[:, 2]) + " N·m/rad.",
               "",
               "On gravel: k_f(FEM) = " + ", ".join(

@@ -24,7 +24,6 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import save_figure, write_text
-
 from .material import Material
 
 LABELS = ("k_x", "k_y", "k_z", "k_rx", "k_ry", "k_rz")

@@ -38,7 +38,6 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import atomic_path
-
 from .model import SoleModel
 
 DEFAULT_SURROGATE = Path(__file__).resolve().parent.parent / "data" / "soles" / "surrogate_default.npz"
@@ -190,7 +189,7 @@ class SurrogateEstimator:
                      meta=np.array(json.dumps(self.meta)))
 
     @classmethod
-    def load(cls, path=DEFAULT_SURROGATE) -> "SurrogateEstimator":
+    def load(cls, path=DEFAULT_SURROGATE) -> SurrogateEstimator:
         path = Path(path)
         if not path.exists():
             raise ValueError(f"surrogate file not found: {path} (build it: python -m sole_fem.estimator)")

@@ -27,7 +27,6 @@ import numpy as np
 import skfem
 
 from .atomic import atomic_path
-
 from .linear import SoleMatrices, scalar_basis
 from .material import Material
 

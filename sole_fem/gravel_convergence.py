@@ -22,8 +22,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 from .atomic import save_figure, write_text
 
 RATIOS = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0)

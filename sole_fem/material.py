@@ -85,7 +85,7 @@ class Material:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict) -> "Material":
+    def from_dict(cls, data: dict) -> Material:
         allowed = {"E", "nu", "density", "model"}
         unknown = set(data) - allowed
         if unknown:

@@ -104,7 +104,7 @@ class Outline:
     # ------------------------------------------------------------ building
     @classmethod
     def from_rings(cls, rings, where: str = "outline", units: str = "m", open_curves=(),
-                   shell_index: int | None = None) -> "Outline":
+                   shell_index: int | None = None) -> Outline:
         """Check closed rings (each (n, 2), in ``units``) and sort them into the outline
         (ring ``shell_index``; default the ring of largest area) and its holes.
         ``open_curves``: curves of the source that do not close (each (n, 2)), reported
@@ -201,7 +201,7 @@ class Outline:
         b = self.bounds
         return float(b[2] - b[0]), float(b[3] - b[1])
 
-    def translated(self, dx: float, dy: float) -> "Outline":
+    def translated(self, dx: float, dy: float) -> Outline:
         """The same outline moved by (dx, dy) m (normal form kept)."""
         d = np.array([dx, dy], float)
         return Outline(shell=_normal_ring(self.shell + d), holes=tuple(_normal_ring(h + d) for h in self.holes),

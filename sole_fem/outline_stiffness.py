@@ -38,8 +38,14 @@ from .checks import positive
 from .material import Material
 from .model import GRAVITY, SoleModel
 from .outline import Outline
-from .stiffness import (DEFAULT_JACOBIAN_METHOD, DEFAULT_MASS, DEFAULT_SIZE, JACOBIAN_METHODS,
-                        StiffnessContext, StiffnessResult)
+from .stiffness import (
+    DEFAULT_JACOBIAN_METHOD,
+    DEFAULT_MASS,
+    DEFAULT_SIZE,
+    JACOBIAN_METHODS,
+    StiffnessContext,
+    StiffnessResult,
+)
 
 #: Layers through the thickness of the default outline mesh (level 4 of the family).
 DEFAULT_LAYERS = 4

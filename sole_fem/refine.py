@@ -115,14 +115,14 @@ class ColumnMesh:
         zs = np.linspace(-H, 0.0, nz + 1)
         p = np.vstack([np.tile(xy.T, (1, nz + 1)), np.repeat(zs, n2)[None, :]])
         t = []
-        for lv, i, j, k in cells:
+        for _lv, i, j, k in cells:
             for layer in range(nz):
                 t.append([corners[(i * k + bx * k, j * k + by * k)] + (layer + bz) * n2
                           for bx, by, bz in _HEX_CORNERS])
         self.mesh = skfem.MeshHex(p, np.ascontiguousarray(np.array(t, dtype=np.int64).T))
         # hanging lattice points: the midpoint of a leaf edge used as another leaf's corner
         hang2 = {}
-        for lv, i, j, k in cells:
+        for _lv, i, j, k in cells:
             if k < 2:
                 continue
             x0, y0 = i * k, j * k
@@ -201,7 +201,7 @@ def face_penetration(cm: ColumnMesh, sc, res) -> np.ndarray:
     P = cm.mesh.p.T
     o = (np.arange(4) + 0.5) / 4
     out = np.empty(len(cm.cells))
-    for c, (lv, i, j, k) in enumerate(cm.cells):
+    for c, (_lv, i, j, k) in enumerate(cm.cells):
         x0, x1, y0, y1 = cm.leaf_rect(c)
         ids = [cm._corners[(i * k + a * k, j * k + b * k)] for a in (0, 1) for b in (0, 1)]
         z = P[ids, 2] + U[ids, 2]  # deformed bottom-face corners, order (a, b)

@@ -6,11 +6,11 @@ import pytest
 
 from sole_fem.model import SoleModel
 from walking_control.admittance import (
-    cop_loop_radius,
-    critical_gain,
     AdmittanceConfig,
     AdmittanceController,
     FootAdmittance,
+    cop_loop_radius,
+    critical_gain,
     mu_from_wrench,
     wrench_from_mu,
 )

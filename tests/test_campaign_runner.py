@@ -106,10 +106,10 @@ def test_rows_of_another_design_are_refused(tmp_path, interrupted):
     _, result, _ = interrupted
     shutil.copy(result.out_dir / "runs.parquet", tmp_path / "runs.parquet")
     other = tmp_path / "other.toml"
-    other.write_text((load_spec("smoke").path.read_text()
+    other.write_text(load_spec("smoke").path.read_text()
                       .replace('name = "smoke"', 'name = "other"')
                       .replace('scenario = "scenarios/', f'scenario = "{load_spec("smoke").path.parent}/scenarios/')
-                      .replace("levels = [1.0]", "levels = [2.0]")))
+                      .replace("levels = [1.0]", "levels = [2.0]"))
     with pytest.raises(ValueError, match="holds 4 runs that are not in campaign 'other'"):
         run_campaign(other, tmp_path, workers=0, progress=False)
     with pytest.raises(ValueError, match="workers = -1 is invalid"):

@@ -4,8 +4,8 @@ from __future__ import annotations
 import pytest
 
 from cosim import cli
-from walking_control.config import PRESETS_DIR as CONTROLLERS
 from cosim.campaign.spec import MAX_RUNS, list_campaigns, load_spec, n_runs, spec_from_dict
+from walking_control.config import PRESETS_DIR as CONTROLLERS
 
 GOOD = '''name = "{name}"
 scenario = "paper_gravel"
@@ -126,9 +126,9 @@ def test_grid_needs_levels_and_no_samples(tmp_path):
     with pytest.raises(ValueError, match="samples and seed are for design = \"lhs\""):
         load_spec(_write(tmp_path, GOOD.format(name="case").replace('design = "lhs"', 'design = "grid"')))
     big = text.replace("terrain_seed = { range = [0, 1000], integer = true }",
-                       "terrain_seed = { levels = [%s] }" % ", ".join(str(i) for i in range(400)))
+                       "terrain_seed = {{ levels = [{}] }}".format(", ".join(str(i) for i in range(400))))
     big = big.replace("noise_seed = { levels = [0, 1, 2] }",
-                      "noise_seed = { levels = [%s] }" % ", ".join(str(i) for i in range(400)))
+                      "noise_seed = {{ levels = [{}] }}".format(", ".join(str(i) for i in range(400))))
     with pytest.raises(ValueError, match=f"the design has 320000 runs; allowed: at most {MAX_RUNS}"):
         load_spec(_write(tmp_path, big))
 

@@ -1,8 +1,6 @@
 """``softsole bench``: runs through the CLI, prints the documented JSON, rejects bad input."""
 import json
 
-import pytest
-
 from cosim.cli import main
 
 

@@ -6,7 +6,7 @@ from sole_fem.ground import GravelGround
 from sole_fem.linear import assemble, condense_plate
 from sole_fem.material import Material
 from sole_fem.mesh import box_mesh
-from sole_fem.model import FZ0_DEFAULT, mu_of_wrench
+from sole_fem.model import FZ0_DEFAULT
 
 MESH = box_mesh(0.224, 0.13, 0.02, 10, 6, 2)
 

@@ -70,13 +70,13 @@ def test_split_minimizes_sum_of_squared_ankle_torques_against_a_numeric_qp():
         # (2 each): a convex QP, solved numerically
         def cons(v):
             fL, mR, mL = v[0], v[1:3], v[3:5]
-            return (1 - fL) * p_R + mR + fL * p_L + mL - zmp  # the ZMP equation / T
+            return (1 - fL) * p_R + mR + fL * p_L + mL - zmp  # the ZMP equation / T  # noqa: B023 (called within the iteration that defines it)
         res = minimize(
             lambda v: v[1:] @ v[1:],
             np.r_[0.5, 0, 0, 0, 0],
             jac=lambda v: np.r_[0.0, 2 * v[1:]],
             hess=lambda v: np.diag([0.0, 2, 2, 2, 2]),
-            constraints=[NonlinearConstraint(cons, 0.0, 0.0, jac=lambda v: np.column_stack([p_L - p_R, np.eye(2), np.eye(2)]), hess=lambda v, w: np.zeros((5, 5)))],
+            constraints=[NonlinearConstraint(cons, 0.0, 0.0, jac=lambda v: np.column_stack([p_L - p_R, np.eye(2), np.eye(2)]), hess=lambda v, w: np.zeros((5, 5)))],  # noqa: B023 (called within the iteration that defines it)
             method="trust-constr",
             options={"gtol": 1e-12, "xtol": 1e-14, "maxiter": 2000},
         )
@@ -181,7 +181,7 @@ def test_distributor_keeps_zmp_equation_and_cops_on_their_feet():
         assert r.fz.sum() == pytest.approx(M * g, rel=1e-12)
         assert np.all(r.fz >= 0)
         np.testing.assert_allclose(r.fz[0] * (r.cop_R - r.zmp) + r.fz[1] * (r.cop_L - r.zmp), 0, atol=1e-9)
-        for cop, pose, fz in ((r.cop_R, pose_R, r.fz[0]), (r.cop_L, pose_L, r.fz[1])):
+        for cop, pose, _fz in ((r.cop_R, pose_R, r.fz[0]), (r.cop_L, pose_L, r.fz[1])):
             loc = _rot(-pose[2]) @ (cop - pose[:2])
             assert abs(loc[0]) <= L / 2 + 1e-9 and abs(loc[1]) <= W / 2 + 1e-9
         # tangential forces: same ratio as the vertical ones, summing to the LIPM force
@@ -229,8 +229,10 @@ def test_translating_and_yawing_the_scene_rotates_the_result():
         zmp, com = rng.uniform(-0.1, 0.15, 2), rng.uniform(-0.05, 0.1, 2)
         a, tr = rng.uniform(-math.pi, math.pi), rng.uniform(-2, 2, 2)
         Rm = _rot(a)
-        move = lambda p: tr + Rm @ p
-        movepose = lambda P: np.array([*move(P[:2]), P[2] + a])
+        def move(p):
+            return tr + Rm @ p  # noqa: B023 (called within the iteration that defines it)
+        def movepose(P):
+            return np.array([*move(P[:2]), P[2] + a])  # noqa: B023 (called within the iteration that defines it)
         r0 = dist.distribute(zmp, com, "dsp", None, pose_R, pose_L)
         r1 = dist.distribute(move(zmp), move(com), "dsp", None, movepose(pose_R), movepose(pose_L))
         np.testing.assert_allclose(r1.fz, r0.fz, rtol=1e-9)

@@ -1,8 +1,7 @@
 import numpy as np
 import pytest
 
-from sole_fem.estimator import (DEFAULT_SURROGATE, LinearEstimator, SurrogateEstimator, build_table,
-                                sample_envelope)
+from sole_fem.estimator import DEFAULT_SURROGATE, LinearEstimator, SurrogateEstimator, build_table, sample_envelope
 from sole_fem.model import SoleModel
 
 

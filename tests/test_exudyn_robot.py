@@ -99,7 +99,7 @@ def test_frames_mass_and_com_agree_with_pinocchio(robot):
     import pinocchio as pin
 
     rng = np.random.default_rng(0)
-    for trial in range(4):
+    for _trial in range(4):
         q_e = _random_config(robot, rng)
         mbs, obj, sensors, com_sensors = _exudyn_system(robot, q_e)
         q = robot.to_pinocchio(q_e)

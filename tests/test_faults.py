@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from cosim.faults import Fault, FaultInjector, parse_fault
+from cosim.faults import FaultInjector, parse_fault
 from walking_control.robot_model import JOINT_NAMES
 from walking_control.sensors import SensorReadings
 

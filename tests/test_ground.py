@@ -54,7 +54,7 @@ def test_gravel_seeded_reproducible_and_stone_sizes():
 def test_gravel_normal_and_trimesh():
     g = GravelGround(seed=3, extent=(-0.05, 0.05, -0.05, 0.05))
     k = 0
-    c, (a, b, cc) = g.centers[k], g.semi_axes[k]
+    c, cc = g.centers[k], g.semi_axes[k][2]
     # at the top of a stone that is not covered, the normal is vertical
     p = c[:2]
     if np.isclose(g.height(p[0], p[1]), c[2] + cc):

@@ -22,7 +22,8 @@ def model():
 def _frames(model, q):
     d = model.createData()
     pin.framesForwardKinematics(model, d, q)
-    get = lambda n: d.oMf[model.getFrameId(n)]
+    def get(n):
+        return d.oMf[model.getFrameId(n)]
     return {n: get(n) for n in ("r_sole", "l_sole", "r_ankle_ft", "l_ankle_ft", "pelvis_imu")}, d
 
 
@@ -164,7 +165,8 @@ def test_kinematic_com_velocity_matches_the_motion_with_the_stance_foot_fixed(mo
     qdot[:14] = rng.normal(scale=0.3, size=14)  # legs and chest move
     qdot[14:] = rng.normal(scale=0.1, size=20)
     t, h = 0.4, 1e-6
-    qj = lambda tt: q0[7:] + qdot * tt
+    def qj(tt):
+        return q0[7:] + qdot * tt
     qs = {tt: _stance_scene(model, qj(tt), X_W_sole) for tt in (t - h, t, t + h)}
     com = {tt: pin.centerOfMass(model, model.createData(), q) for tt, q in qs.items()}
     v_true = (com[t + h] - com[t - h]) / (2 * h)

@@ -4,15 +4,14 @@ import json
 
 import numpy as np
 import pytest
+from test_outline import FOOT_MM, HOLE_MM, write_csv, write_dxf, write_svg
 
 from cosim.cli import main
 from sole_fem.linear import plate_stiffness
 from sole_fem.material import Material
 from sole_fem.mesh import box_mesh, rounded_rectangle
 from sole_fem.outline import Outline
-from sole_fem.outline_stiffness import (compute_outline_stiffness, outline_K6, run_outline_study,
-                                        scaled_change)
-from test_outline import FOOT_MM, HOLE_MM, write_csv, write_dxf, write_svg
+from sole_fem.outline_stiffness import compute_outline_stiffness, outline_K6, run_outline_study, scaled_change
 
 COARSE = ["--element-size", "0.02", "--layers", "2", "--jacobian", "linear_chain_rule"]
 

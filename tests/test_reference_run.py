@@ -17,7 +17,6 @@ the admittance rates (λ_a J⁻¹ times a wrench error) by 2.3e-9; they are comp
 """
 import numpy as np
 import pytest
-
 import reference_run
 
 #: signal -> absolute tolerance replacing the default (see the module docstring)

@@ -125,7 +125,8 @@ def test_discrete_closed_loop_is_stable_and_near_exp_lambda_dt():
     # with a 10x faster loop the shift shrinks (consistency of the discretization)
     z_fast = np.linalg.eigvals(discrete_closed_loop(k_r, k_i, OMEGA, TP, dt / 10))
     lam_fast = np.log(z_fast.astype(complex)) / (dt / 10)
-    shift = lambda L: max(np.min(np.abs(np.array(PAPER_POLES) - l)) for l in L)
+    def shift(L):
+        return max(np.min(np.abs(np.array(PAPER_POLES) - l)) for l in L)
     assert shift(lam_fast) < 0.5 * shift(lam)
 
 
@@ -146,10 +147,11 @@ def _simulate(tracker, x0, y0, t_end, dt=0.005, substeps=5):
     X = np.array([x0, y0], dtype=float)  # rows: axis, cols: [c, cd, z]
     zero = np.zeros(2)
     hist = []
-    for k in range(int(round(t_end / dt))):
+    for _k in range(int(round(t_end / dt))):
         cmd = tracker.update(zero, zero, zero, X[:, 0], X[:, 1], X[:, 2], dt)
         h = dt / substeps
-        f = lambda S: S @ A.T + np.outer(cmd, B)
+        def f(S):
+            return S @ A.T + np.outer(cmd, B)  # noqa: B023 (called within the iteration that defines it)
         for _ in range(substeps):
             k1 = f(X)
             k2 = f(X + 0.5 * h * k1)

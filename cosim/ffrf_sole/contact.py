@@ -46,8 +46,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.ffrf_sole.config import FFRFSoleConfig
-from cosim.ffrf_sole.kernels import (DAMPING_RAMP, frozen_patch_forces, linearize_patches, patch_integrals,
-                                     patch_kinematics)
+from cosim.ffrf_sole.kernels import (
+    DAMPING_RAMP,
+    frozen_patch_forces,
+    linearize_patches,
+    patch_integrals,
+    patch_kinematics,
+)
 from cosim.ffrf_sole.kinematics import cross_rows
 from cosim.ffrf_sole.modes import SoleModes
 from cosim.patch_quadrature import integrate, midpoint_rule
@@ -85,9 +90,8 @@ class PatchContact:
     """
 
     def __init__(self, modes: SoleModes, cfg: FFRFSoleConfig, ground):
-        from sole_fem.ground import Ground
-
         from cosim.terrain import GridHeightField, HeightField, as_height_field
+        from sole_fem.ground import Ground
 
         if not isinstance(ground, (Ground, HeightField)):
             raise ValueError("ground must be a sole_fem.ground.Ground or a cosim.terrain.HeightField, "

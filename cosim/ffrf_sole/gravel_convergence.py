@@ -61,7 +61,7 @@ def static_wrench(contact: PatchContact, frame, tol: float = 1e-7, max_iter: int
     contact.anchor = None
     contact.kinematics(q, qt)
     contact.anchor = contact.kinematics(q, qt)[3].copy()  # stick where the undeformed sole touches
-    for it in range(max_iter):
+    for it in range(max_iter):  # noqa: B007 (it counts the iterations, read after the loop)
         Q0, K, _ = contact.linearize(q, qt, 0.0)
         step = np.linalg.solve(np.diag(w2) + K[7:, 7:], Q0[7:] - w2 * q[7:])
         q[7:] += step
@@ -110,9 +110,8 @@ def study(seeds=(0, 1, 2, 3, 4), poses=POSES, cfg=None, modes=None) -> list[dict
     with the default sampling and with one twice as fine (each at its own frame
     height), and the force the one-point-per-patch contact carries at the default's
     frame."""
-    from sole_fem.ground import GravelGround
-
     from cosim.ffrf_sole.modes import build_modes
+    from sole_fem.ground import GravelGround
 
     cfg = cfg or FFRFSoleConfig()
     modes = modes if modes is not None else build_modes(cfg)
@@ -169,7 +168,7 @@ def write_results(rows, out_dir, command: str = "") -> tuple:
              f"({d0} sub-points per patch) and one twice as fine ({f0}), each at its own height: "
              "force (|ΔF| / |F|), CoP (mm), moment at the sole-frame origin (|ΔM| / (F_z L/2)). Last "
              f"column: the force one point per patch (the patch centre) carries at the {d0} sole's pose.",
-             "", f"| bed | pose | patches touching | force | CoP (mm) | moment | 1 point per patch: F_z (N) |",
+             "", "| bed | pose | patches touching | force | CoP (mm) | moment | 1 point per patch: F_z (N) |",
              "|---|---|---|---|---|---|---|"]
     for r in rows:
         d = differences(r)

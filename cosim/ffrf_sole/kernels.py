@@ -25,7 +25,6 @@ def _patch_kinematics(q, q_t, C, P2):
     (np, 3), in the world x = p + R r, and their velocities v = ṗ + R (ω × r + Φ̄ η̇)
     with ω = G ė (sole frame)."""
     npch = C.shape[0]
-    m = P2.shape[1]
     e0, e1, e2, e3 = q[3], q[4], q[5], q[6]
     R = np.empty((3, 3))
     R[0, 0] = 1 - 2 * (e2 * e2 + e3 * e3)

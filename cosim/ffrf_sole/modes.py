@@ -9,6 +9,7 @@ import numpy as np
 
 from cosim.ffrf_sole.config import FFRFSoleConfig
 
+
 @dataclass
 class SoleModes:
     """Reduced basis of one sole and its contact patches.
@@ -147,7 +148,6 @@ def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None,
     from exudyn.FEM import HCBstaticModeSelection
 
     from sole_fem.export import to_fem_interface
-
     from sole_fem.linear import assemble
     from sole_fem.mesh import box_mesh
 

@@ -157,9 +157,9 @@ class SoleRig:
             return s * s * (3 - 2 * s)
 
         # force and moment about the sole origin ↦ force at the block bottom marker
-        lf = mbs.AddLoad(eii.LoadForceVector(markerNumber=m_block_bottom, loadVector=[0, 0, 0],
+        mbs.AddLoad(eii.LoadForceVector(markerNumber=m_block_bottom, loadVector=[0, 0, 0],
                                              loadVectorUserFunction=lambda mbs_, t, l: list(ramp_of(t) * load[:3])))
-        lt = mbs.AddLoad(eii.LoadTorqueVector(markerNumber=m_block_bottom, loadVector=[0, 0, 0],
+        mbs.AddLoad(eii.LoadTorqueVector(markerNumber=m_block_bottom, loadVector=[0, 0, 0],
                                               loadVectorUserFunction=lambda mbs_, t, l: list(ramp_of(t) * load[3:])))
         mbs.Assemble()
         swap = ContactSwapJacobian(mbs, [sole], cfg.contact_damping) if self.jacobian == "swap" else None
