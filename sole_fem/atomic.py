@@ -18,7 +18,9 @@ import contextlib
 import os
 import secrets
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
+from typing import IO, Any
 
 _TMP_TRIES = 100
 
@@ -48,7 +50,7 @@ def _fsync_file(path: str) -> None:
 
 
 @contextlib.contextmanager
-def atomic_path(path, suffix: str | None = None):
+def atomic_path(path: str | os.PathLike[str], suffix: str | None = None) -> Iterator[str]:
     """Yield a temporary file name next to ``path``; on success it is flushed to disk
     (``fsync``) and replaces ``path``.
 
@@ -56,13 +58,13 @@ def atomic_path(path, suffix: str | None = None):
     format from the extension (``savefig``, ``np.savez``, meshio) work unchanged. The
     parent folder is created; on an exception the temporary file is removed.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _create_temp(path.parent, f".{path.name}.", path.suffix if suffix is None else suffix)
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = _create_temp(target.parent, f".{target.name}.", target.suffix if suffix is None else suffix)
     try:
         yield tmp
         _fsync_file(tmp)
-        os.replace(tmp, path)
+        os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
@@ -70,15 +72,16 @@ def atomic_path(path, suffix: str | None = None):
 
 
 @contextlib.contextmanager
-def atomic_open(path, mode: str = "wb"):
+def atomic_open(path: str | os.PathLike[str], mode: str = "wb") -> Iterator[IO[Any]]:
     """Open a temporary file next to ``path`` for writing (``mode`` "w" or "wb"; text is
     UTF-8 with untranslated newlines); on success it replaces ``path`` (``atomic_path``)."""
     with atomic_path(path, suffix=".tmp") as tmp:
-        with open(tmp, mode, **({} if "b" in mode else {"newline": "", "encoding": "utf-8"})) as fh:
+        text: dict[str, Any] = {} if "b" in mode else {"newline": "", "encoding": "utf-8"}
+        with open(tmp, mode, **text) as fh:
             yield fh
 
 
-def write_text(path, text: str) -> Path:
+def write_text(path: str | os.PathLike[str], text: str) -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically; returns the path."""
     with atomic_path(path) as tmp:
         with open(tmp, "w", encoding="utf-8") as fh:
@@ -86,7 +89,7 @@ def write_text(path, text: str) -> Path:
     return Path(path)
 
 
-def save_figure(fig, path, close: bool = True, **savefig_kwargs) -> Path:
+def save_figure(fig: Any, path: str | os.PathLike[str], close: bool = True, **savefig_kwargs: Any) -> Path:
     """``fig.savefig`` to ``path`` atomically; returns the path. ``close``: close the
     figure afterwards (pyplot's ``close``), also when saving fails."""
     try:
@@ -100,7 +103,7 @@ def save_figure(fig, path, close: bool = True, **savefig_kwargs) -> Path:
     return Path(path)
 
 
-def _unwritable(what: str, path: Path, exc: OSError):
+def _unwritable(what: str, path: Path, exc: OSError) -> Exception:
     from .errors import InputError
 
     reason = exc.strerror or str(exc)
@@ -108,7 +111,7 @@ def _unwritable(what: str, path: Path, exc: OSError):
                       "allowed: a path where you may write")
 
 
-def check_output_dir(path, what: str = "--out") -> Path:
+def check_output_dir(path: str | os.PathLike[str] | None, what: str = "--out") -> Path:
     """Make sure the folder ``path`` exists (created if needed) and is writable, before
     any computation. Raises ``sole_fem.errors.InputError`` naming ``what`` otherwise
     (an empty path, an existing file, a folder that cannot be created or written)."""
@@ -129,7 +132,7 @@ def check_output_dir(path, what: str = "--out") -> Path:
     return p
 
 
-def check_output_file(path, what: str = "--out") -> Path:
+def check_output_file(path: str | os.PathLike[str] | None, what: str = "--out") -> Path:
     """Make sure the file ``path`` can be written (its folder is created if needed),
     before any computation. Raises ``sole_fem.errors.InputError`` naming ``what``
     otherwise (an empty path, an existing folder, a folder that cannot be written)."""

@@ -7,13 +7,16 @@ only ``sole_fem.model``) and ``cosim`` can use them.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["positive", "number", "time_step", "floats", "floats6", "vec2", "pose3"]
 
 
-def _as_float(name: str, value, what: str) -> float:
+def _as_float(name: str, value: Any, what: str) -> float:
     """``value`` as a float, else ``ValueError`` "<name> must be <what>" (booleans are
     refused: ``True`` is not a number here)."""
     if isinstance(value, bool):
@@ -25,7 +28,7 @@ def _as_float(name: str, value, what: str) -> float:
     return v
 
 
-def positive(name: str, value, unit: str | None = None) -> float:
+def positive(name: str, value: object, unit: str | None = None) -> float:
     """``value`` as a positive finite float (booleans are refused); ``unit`` (e.g.
     ``"metres"``, ``"kg"``) is named in the message."""
     of = f" of {unit}" if unit else ""
@@ -35,7 +38,7 @@ def positive(name: str, value, unit: str | None = None) -> float:
     return v
 
 
-def number(name: str, v, positive: bool = False, nonneg: bool = False) -> float:
+def number(name: str, v: object, positive: bool = False, nonneg: bool = False) -> float:
     """``v`` as a finite float (booleans are refused); optionally > 0 or >= 0."""
     x = _as_float(name, v, "a number")
     if not math.isfinite(x):
@@ -47,7 +50,7 @@ def number(name: str, v, positive: bool = False, nonneg: bool = False) -> float:
     return x
 
 
-def time_step(dt, name: str = "dt") -> float:
+def time_step(dt: object, name: str = "dt") -> float:
     """A time step in s: a positive finite float (booleans are refused)."""
     v = _as_float(name, dt, "a positive number (s)")
     if not (math.isfinite(v) and v > 0):
@@ -55,7 +58,7 @@ def time_step(dt, name: str = "dt") -> float:
     return v
 
 
-def floats(name: str, v, n: int, what: str) -> tuple:
+def floats(name: str, v: Iterable[Any], n: int, what: str) -> tuple[float, ...]:
     """``v`` as a tuple of ``n`` finite floats; ``what`` says what they are."""
     try:
         vals = tuple(float(x) for x in v)
@@ -68,11 +71,11 @@ def floats(name: str, v, n: int, what: str) -> tuple:
     return vals
 
 
-def floats6(name: str, v) -> list:
+def floats6(name: str, v: Iterable[Any]) -> list[float]:
     """``v`` as a list of 6 finite floats (a wrench or twist)."""
     try:
         if type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (6,):
-            vals = v.tolist()  # fast path (same floats)
+            vals: list[float] = v.tolist()  # fast path (same floats)
         else:
             vals = [float(x) for x in v]
     except (TypeError, ValueError):
@@ -84,7 +87,7 @@ def floats6(name: str, v) -> list:
     return vals
 
 
-def vec2(name: str, v) -> np.ndarray:
+def vec2(name: str, v: ArrayLike) -> np.ndarray:
     """``v`` as a finite (2,) array, a point (x, y) in m."""
     a = np.asarray(v, dtype=float)
     if a.shape != (2,):
@@ -94,7 +97,7 @@ def vec2(name: str, v) -> np.ndarray:
     return a
 
 
-def pose3(name: str, v) -> tuple:
+def pose3(name: str, v: Iterable[Any]) -> tuple[float, ...]:
     """``v`` as a planar pose (x, y, yaw) in m, m, rad: a tuple of 3 finite floats."""
     try:
         vals = list(v)

@@ -17,14 +17,14 @@ SIDES: tuple[Side, ...] = ("right", "left")
 PHASES: tuple[Phase, ...] = ("ssp", "dsp")
 
 
-def check_side(name: str, value) -> Side:
+def check_side(name: str, value: object) -> Side:
     """``value`` if it is a side, else ``ValueError`` naming ``name``."""
     if value not in SIDES:
         raise ValueError(f"{name} must be one of {SIDES}, got {value!r}")
     return value
 
 
-def check_phase(name: str, value) -> Phase:
+def check_phase(name: str, value: object) -> Phase:
     """``value`` if it is a support phase, else ``ValueError`` naming ``name``."""
     if value not in PHASES:
         raise ValueError(f"{name} must be one of {PHASES}, got {value!r}")

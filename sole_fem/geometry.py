@@ -8,19 +8,21 @@ same map written without cancellation for tiny angles (the contact FEM's plate).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["skew", "skew_rows", "rot_z", "rotvec_matrix", "rotation", "rotation_minus_identity"]
 
 
-def skew(v) -> np.ndarray:
+def skew(v: np.ndarray | Sequence[float]) -> np.ndarray:
     """[v]× (3, 3): ``skew(v) @ u = v × u``."""
     x, y, z = v
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
-def skew_rows(v) -> np.ndarray:
+def skew_rows(v: np.ndarray) -> np.ndarray:
     """(m, 3, 3) skew matrices of the rows of v (m, 3)."""
     S = np.zeros((len(v), 3, 3))
     S[:, 0, 1], S[:, 0, 2] = -v[:, 2], v[:, 1]
@@ -35,7 +37,7 @@ def rot_z(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def rotvec_matrix(r) -> np.ndarray:
+def rotvec_matrix(r: ArrayLike) -> np.ndarray:
     """R = exp([r]×) of the rotation vector ``r`` (rad), Rodrigues' formula; the
     identity for ``|r| < 1e-15``."""
     th = float(np.linalg.norm(r))
@@ -45,17 +47,17 @@ def rotvec_matrix(r) -> np.ndarray:
     return np.eye(3) + np.sin(th) * K + (1 - np.cos(th)) * (K @ K)
 
 
-def rotation(theta) -> np.ndarray:
+def rotation(theta: ArrayLike) -> np.ndarray:
     """R = exp([θ]×) (Rodrigues), θ rotation vector (rad)."""
     return np.eye(3) + rotation_minus_identity(theta)
 
 
-def rotation_minus_identity(theta) -> np.ndarray:
+def rotation_minus_identity(theta: ArrayLike) -> np.ndarray:
     """R − I for R = exp([θ]×), computed without forming R (no cancellation for the
     tiny rotations of a stiff or lightly loaded sole)."""
-    theta = np.asarray(theta, float)
-    a = float(np.linalg.norm(theta))
-    S = skew(theta)
+    th = np.asarray(theta, float)
+    a = float(np.linalg.norm(th))
+    S = skew(th)
     if a < 1e-8:
         return S + 0.5 * S @ S
     return np.sin(a) / a * S + 2.0 * (np.sin(0.5 * a) / a) ** 2 * S @ S
