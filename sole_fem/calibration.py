@@ -136,7 +136,7 @@ class GridSole:
     K6_target: np.ndarray
     tau: float
     damping_ratio: float
-    k_m: np.ndarray = None
+    k_m: np.ndarray = None  # type: ignore[assignment]  # None: zeros, set in __post_init__
     tau_m: float = DEFAULT_MAXWELL_TIME
     patch_moments: tuple = (0.0, 0.0)
 
@@ -216,7 +216,7 @@ def calibrate_grid(sole, nx: int = DEFAULT_GRID[0], ny: int = DEFAULT_GRID[1], *
         K6 = np.array(sole, dtype=float)
         if K6.shape != (6, 6) or not np.all(np.isfinite(K6)):
             raise ValueError("sole must be a SoleModel or a finite 6×6 K6 array")
-        if None in (length, width, thickness):
+        if length is None or width is None or thickness is None:
             raise ValueError("with a raw K6, give length, width and thickness (m)")
         L, W, H = float(length), float(width), float(thickness)
         m_ref = reference_mass if reference_mass is not None else 39.0 / 2

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import threading
+from typing import Any
 
 import numpy as np
 
@@ -85,7 +86,7 @@ def _mesh_counts(values) -> tuple[int, int, int]:
             why = " (the contact solve needs at least 3 x 3 bottom nodes)" if lo == 2 else ""
             raise ValueError(f"--mesh {name} must be an integer >= {lo}{why}, got {v:g}")
         out.append(int(v))
-    return tuple(out)
+    return out[0], out[1], out[2]
 
 
 #: Peak memory of ``softsole stiffness`` (MB above the ~80 MB interpreter) at
@@ -249,7 +250,7 @@ def run_outline_stiffness(args) -> int:
     result = compute_outline_stiffness(outline, thickness=thickness, material=material, mass=args.mass,
                                        element_size=args.element_size, layers=layers,
                                        jacobian_method=args.jacobian, origin=args.origin)
-    conv = None
+    conv: dict[str, Any] | None = None
     if args.check_convergence:
         h2, n2 = result.element_size * layers / (layers + 1), layers + 1
         K_fine, nodes_fine = outline_K6(outline, thickness, h2, n2, material, args.origin)
@@ -265,6 +266,7 @@ def run_outline_stiffness(args) -> int:
         print(json.dumps(d))
         return 0
     o = result.outline
+    assert o is not None  # compute_outline_stiffness always sets it
     L, W = o.size
     print(f"foam sole of outline {args.outline}: {L:.4g} x {W:.4g} m (bounding box), area {o.area:.5g} m^2, "
           f"{len(o.holes)} hole(s), H = {thickness:g} m, E = {material.E:g} Pa, nu = {material.nu:g}; "

@@ -82,44 +82,44 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
         return np.array([estimators[kind]([0, 0, fz, x, 0, 0])[4] for x in np.atleast_1d(xs)])
 
     # 1. force–compression
-    dz_fem = []
+    dz_fem_list: list[float] = []
     for r in fz_ratios:
-        dz_fem.append(flat.solve(mu=[0, 0, r * fz0, 0, 0, 0]).delta[2])
+        dz_fem_list.append(flat.solve(mu=[0, 0, r * fz0, 0, 0, 0]).delta[2])
         bar.update()
-    dz_fem = np.array(dz_fem)
+    dz_fem = np.array(dz_fem_list)
     dz_lin = np.array([estimators["const"]([0, 0, r * fz0, 0, 0, 0])[2] for r in fz_ratios])
     dz_sur = (np.array([surrogate([0, 0, r * fz0, 0, 0, 0])[2] for r in fz_ratios])
               if surrogate else None)
 
     # 2. CoP–tilt (θ_y against x_CoP)
-    tilt = {}
+    tilt: dict[str, np.ndarray] = {}
     for ground_name, sc, loads in (("flat", flat, cop_loads), ("gravel", gravel, [1.0])):
         for r in loads:
-            th = []
+            th_list: list[float] = []
             prev = None
             for x in cops:
                 prev = sc.solve(mu=[0, 0, r * fz0, x, 0, 0], init=prev)  # warm start along the sweep
-                th.append(prev.delta[4])
+                th_list.append(prev.delta[4])
                 bar.update()
-            tilt[f"{ground_name}@{r:g}Fz0"] = np.array(th)
+            tilt[f"{ground_name}@{r:g}Fz0"] = np.array(th_list)
 
     # 3. rotational stiffness against F_z
-    rot = []
+    rot_rows: list[list[float]] = []
     for r in k_ratios:
         res = flat.solve(mu=[0, 0, r * fz0, 0, 0, 0])
         Jw = wrench_jacobian(flat, res)
         Jm = dmu_dwrench(res.wrench) @ Jw
-        rot.append([Jm[3, 4], Jm[4, 3], Jw[4, 4], Jw[3, 3]])
+        rot_rows.append([Jm[3, 4], Jm[4, 3], Jw[4, 4], Jw[3, 3]])
         bar.update()
-    rot = np.array(rot)
-    rot_g = []
+    rot = np.array(rot_rows)
+    rot_g_rows: list[list[float]] = []
     for r in k_ratios:
         res = gravel.solve(mu=[0, 0, r * fz0, 0, 0, 0])
         Jw = wrench_jacobian(gravel, res)
         Jm = dmu_dwrench(res.wrench) @ Jw
-        rot_g.append([Jm[3, 4], Jm[4, 3], Jw[4, 4], Jw[3, 3], res.contact_fraction])
+        rot_g_rows.append([Jm[3, 4], Jm[4, 3], Jw[4, 4], Jw[3, 3], res.contact_fraction])
         bar.update()
-    rot_g = np.array(rot_g)
+    rot_g = np.array(rot_g_rows)
 
     # 4. gravel patch at nominal load
     g_res = gravel.solve(mu=[0, 0, fz0, 0, 0, 0])
@@ -132,11 +132,14 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
         return {"rms": float(np.sqrt(np.mean(e**2))), "max": float(np.max(np.abs(e)))}
 
     inner = np.abs(cops) <= 0.41 * L / 2
-    errors = {"compression_mm": {}, "tilt_flat_mrad": {}, "tilt_flat_inner_mrad": {},
+    errors: dict[str, dict[str, dict[str, float]]] = {"compression_mm": {}, "tilt_flat_mrad": {}, "tilt_flat_inner_mrad": {},
               "tilt_gravel_mrad": {}, "dcop_dtheta_rel": {}, "dcop_dtheta_gravel_rel": {}}
     for kind in models:
         errors["compression_mm"][kind] = stats(dz_lin, dz_fem, 1e3)  # k_f only scales rotations
-        pf, rf, pg, rg = [], [], [], []
+        pf: list[np.ndarray] = []
+        rf: list[np.ndarray] = []
+        pg: list[np.ndarray] = []
+        rg: list[np.ndarray] = []
         for key, th in tilt.items():
             r = float(key.split("@")[1][:-3])
             pred = tilt_model(kind, r * fz0, cops)
@@ -152,7 +155,8 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     if surrogate:
         errors["compression_mm"]["surrogate"] = stats(dz_sur, dz_fem, 1e3)
         for gname in ("flat", "gravel"):
-            pr, rf = [], []
+            pr: list[list[float]] = []
+            rf = []
             for key, th in tilt.items():
                 if key.startswith(gname):
                     r = float(key.split("@")[1][:-3])
@@ -168,7 +172,7 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(-dz_fem * 1e3, fz_ratios * fz0, "ko-", label="FEM (neo-Hookean, contact)")
     ax.plot(-dz_lin * 1e3, fz_ratios * fz0, "b--", label="J(μ0) (all linear models)")
-    if surrogate:
+    if dz_sur is not None:
         ax.plot(-dz_sur * 1e3, fz_ratios * fz0, "g:", label="surrogate")
     ax.set_xlabel("compression −δ_z (mm)")
     ax.set_ylabel("F_z (N)")

@@ -84,7 +84,7 @@ class SoleContact:
             mesh = self.column_mesh.mesh
             self.T = self.column_mesh.constraints()
             self.node_ids = self.column_mesh.independent()
-            self.fe = ConstrainedFE(HexFE(mesh), self.T)
+            self.fe: ConstrainedFE | HexFE = ConstrainedFE(HexFE(mesh), self.T)
         else:
             self.T = None
             self.node_ids = np.arange(mesh.p.shape[1])

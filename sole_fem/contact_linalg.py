@@ -85,7 +85,7 @@ def plate_tangent(sc: SoleContact, res: ContactResult) -> np.ndarray:
     Kft = K[free][:, sc.top_dofs] @ T
     Ktt = T.T @ (K[sc.top_dofs][:, sc.top_dofs] @ T)
     Kff = K[free][:, free]
-    if lu_prev is not None and np.array_equal(free, free_prev):
+    if lu_prev is not None and free_prev is not None and np.array_equal(free, free_prev):
         X = refined_solve(Kff, lu_prev, Kft)
     else:
         X = None

@@ -59,6 +59,7 @@ def newton_solve(sc: SoleContact, target, force_mode, n_steps, tol, max_iter, in
         q_goal = None if force_mode else q_start + s * (target - q_start)
         w_goal = s * target if force_mode else None
         if not force_mode:
+            assert q_goal is not None
             q = q_goal.copy()
         changed = True
         k_step = 0
@@ -91,8 +92,8 @@ def newton_solve(sc: SoleContact, target, force_mode, n_steps, tol, max_iter, in
             r_f = f[free]
             # residual relative to the reactions (or the applied force), whatever
             # the units and size of the problem
-            scale = max(np.linalg.norm(f[fixed]), f_applied, 1e-300)
-            res = max(np.linalg.norm(r_f), np.linalg.norm(r_q)) / scale
+            scale = max(float(np.linalg.norm(f[fixed])), f_applied, 1e-300)
+            res = max(float(np.linalg.norm(r_f)), float(np.linalg.norm(r_q))) / scale
             if res < tol and not changed:
                 break
             if force_mode and act.size < 3:

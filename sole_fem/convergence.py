@@ -18,6 +18,7 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -39,7 +40,7 @@ def family_divisions(level: int, size, aspect: float = 2.0) -> tuple[int, int, i
     return (max(1, round(level * L / (aspect * H))), max(1, round(level * W / (aspect * H))), int(level))
 
 
-def refinement_levels(levels, progress: bool, desc: str) -> tuple[list, object]:
+def refinement_levels(levels: Iterable[int], progress: bool, desc: str) -> tuple[list[int], Iterable[int]]:
     """``levels`` checked (≥ 2 strictly increasing integers) and the iterable to loop
     over them (a tqdm bar named ``desc`` when ``progress``)."""
     levels = [int(k) for k in levels]
@@ -94,7 +95,8 @@ class ConvergenceStudy:
         }
 
 
-def run_study(material: Material | None = None, size=(0.224, 0.13, 0.02), levels=range(1, 6),
+def run_study(material: Material | None = None, size: tuple[float, float, float] = (0.224, 0.13, 0.02),
+              levels: Iterable[int] = range(1, 6),
               aspect: float = 2.0, tol: float = 0.01, progress: bool = False) -> ConvergenceStudy:
     """K6 on each level of the mesh family (see module docstring)."""
     from .linear import plate_stiffness

@@ -314,10 +314,10 @@ class PlankToGravel(Ground):
     """A flat plank (top at ``plank_top``, m) covering ``x < x_end`` (m) over the
     whole width, then the gravel ``gravel`` (a :class:`GravelGround`)."""
 
-    gravel: GravelGround = None
+    gravel: GravelGround | None = None
     x_end: float = 0.0
     plank_top: float = 0.0
-    extent: tuple = None
+    extent: tuple[float, float, float, float] = None  # type: ignore[assignment]  # None: the gravel's, set below
 
     def __post_init__(self):
         if self.gravel is None:

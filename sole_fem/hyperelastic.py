@@ -391,8 +391,8 @@ try:  # numba is a declared dependency; without it the numpy contraction is used
     _fe_kernel = _numba.njit(cache=True, nogil=True)(_fe_kernel_py)
     _detf_kernel = _numba.njit(cache=True, nogil=True)(_detf_kernel_py)
 except Exception:  # pragma: no cover
-    _fe_kernel = None
-    _detf_kernel = None
+    _fe_kernel = None  # type: ignore[assignment]  # numba absent: the numpy contraction is used
+    _detf_kernel = None  # type: ignore[assignment]
 
 
 def skfem_forms(mu: float, lam: float):
@@ -456,8 +456,8 @@ def solve_dirichlet(fe: HexFE, law, fixed_dofs, fixed_values, n_steps: int = 1, 
         u[fixed_dofs] = fixed_values * step / n_steps
         for _ in range(max_iter):
             f, K = fe.force_and_tangent(u, law)
-            scale = max(np.linalg.norm(f[fixed_dofs]), 1e-12)
-            res = np.linalg.norm(f[free]) / scale
+            scale = max(float(np.linalg.norm(f[fixed_dofs])), 1e-12)
+            res = float(np.linalg.norm(f[free])) / scale
             if res < tol:
                 break
             du = spla.splu(K[free][:, free].tocsc()).solve(-f[free])

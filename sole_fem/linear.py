@@ -93,8 +93,8 @@ class SoleMatrices:
         bottom: node indices of the bottom face (bonded to the ground).
     """
 
-    mesh: object
-    basis: object
+    mesh: skfem.Mesh
+    basis: skfem.CellBasis
     K: sp.csr_matrix
     M: sp.csr_matrix | None
     top: np.ndarray

@@ -79,12 +79,12 @@ def rounded_rectangle(length: float, width: float, radius: float, n_arc: int = 6
     for cx, cy, a0 in centres:
         for a in np.linspace(a0, a0 + np.pi / 2, n_arc + 1):
             pts.append((cx + radius * np.cos(a), cy + radius * np.sin(a)))
-    pts = np.array(pts)
+    arr = np.array(pts)
     # drop duplicate consecutive points
-    keep = np.ones(len(pts), bool)
-    d = np.linalg.norm(np.diff(np.vstack([pts, pts[:1]]), axis=0), axis=1)
+    keep = np.ones(len(arr), bool)
+    d = np.linalg.norm(np.diff(np.vstack([arr, arr[:1]]), axis=0), axis=1)
     keep[1:] = d[:-1] > 1e-12
-    return pts[keep]
+    return arr[keep]
 
 
 def _rings_of(outline, holes):
@@ -119,7 +119,8 @@ def _triangulate(sole, edge: float):
     import triangle
     from shapely.geometry import Polygon
 
-    verts, segs = [], []
+    verts: list[np.ndarray] = []
+    segs: list[tuple[int, int]] = []
     for ring in (sole.shell, *sole.holes):
         pts = []
         for a, b in zip(ring, np.roll(ring, -1, axis=0)):

@@ -259,7 +259,8 @@ def read_outline(path, units: str = "mm") -> Outline:
 
 
 def _read_csv(path: Path, where: str):
-    rings, cur = [], []
+    rings: list[np.ndarray] = []
+    cur: list[tuple[float, float]] = []
     try:
         text = path.read_text()
     except UnicodeDecodeError:
@@ -279,7 +280,7 @@ def _read_csv(path: Path, where: str):
         if len(parts) != 2:
             raise ValueError(f"{where}: line {n} has {len(parts)} values; allowed: two numbers x, y per line")
         try:
-            cur.append([float(parts[0]), float(parts[1])])
+            cur.append((float(parts[0]), float(parts[1])))
         except ValueError:
             if not rings and not cur and not header_seen:
                 header_seen = True  # a header such as "x,y"

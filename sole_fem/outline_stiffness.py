@@ -109,6 +109,7 @@ class OutlineStiffnessResult(StiffnessResult):
         d["mesh"] = {"nodes": self.n_nodes, "elements": self.n_elements, "type": "hex",
                      "element_size_m": self.element_size, "layers": self.layers}
         o = self.outline
+        assert o is not None  # set by compute_outline_stiffness
         d["outline"] = {"source": o.source, "area_m2": o.area, "bounds_m": o.bounds.tolist(),
                         "n_holes": len(o.holes), "origin_in_file_m": list(self.origin_in_file)}
         d["reference_point"] = "the outline's reference point (sole frame origin) on the top face, x forward, z up"

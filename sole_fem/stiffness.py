@@ -19,13 +19,20 @@ contact solve — one assembly and one factorization for both.
 from __future__ import annotations
 
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .checks import floats, positive
 from .material import Material
 from .model import GRAVITY, SoleModel
+
+if TYPE_CHECKING:
+    import skfem
+
+    from .contact import SoleContact
 
 #: Default sole size (L, W, H), m.
 DEFAULT_SIZE = (0.224, 0.13, 0.02)
@@ -44,10 +51,10 @@ class StiffnessContext:
     first Newton step of the preloaded solve). ``K6``: the bonded plate stiffness."""
 
     material: Material
-    size: tuple
+    size: tuple[float, float, float]
     fz0: float
-    mesh: object
-    contact: object
+    mesh: skfem.MeshHex
+    contact: SoleContact
     K6: np.ndarray
 
 
@@ -113,12 +120,12 @@ JACOBIAN_METHODS = {"linear_chain_rule": _linear_chain_rule, "contact_neo_hookea
 DEFAULT_JACOBIAN_METHOD = "contact_neo_hookean"
 
 
-def _check_size(size):
+def _check_size(size: Iterable[float]) -> tuple[float, float, float]:
     vals = [positive(f"size {name}", v, "m")
             for name, v in zip("LWH", floats("size", size, 3, "three lengths L W H in m"))]
     if vals[2] >= min(vals[0], vals[1]):
         raise ValueError(f"sole thickness H = {vals[2]} m must be smaller than its length and width")
-    return tuple(vals)
+    return vals[0], vals[1], vals[2]
 
 
 def compute_stiffness(material: Material | None = None, size=DEFAULT_SIZE, mass: float = DEFAULT_MASS,
@@ -152,7 +159,7 @@ def compute_stiffness(material: Material | None = None, size=DEFAULT_SIZE, mass:
     if method not in JACOBIAN_METHODS:
         raise ValueError(f"unknown jacobian method {method!r}; known: {sorted(JACOBIAN_METHODS)}")
     fz0 = mass * GRAVITY / 2.0
-    m = box_mesh(*size, *divs)
+    m = box_mesh(size[0], size[1], size[2], divs[0], divs[1], divs[2])
     n_nodes, n_elements = int(m.p.shape[1]), int(m.t.shape[1])
     # one assembly and one factorization of the rest tangent (= the linear-elastic K,
     # the neo-Hookean law's tangent at F = I) give K6 and the preloaded solve's first

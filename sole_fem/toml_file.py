@@ -1,11 +1,12 @@
 """Reading a TOML input file with one-line errors that name it."""
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
-try:  # Python >= 3.11
+if sys.version_info >= (3, 11):
     import tomllib
-except ModuleNotFoundError:  # Python 3.10: the tomli backport (a declared dependency)
+else:  # Python 3.10: the tomli backport (a declared dependency)
     import tomli as tomllib
 
 from .errors import InputError
