@@ -19,6 +19,7 @@ differs, the robot's motion does not). ``ablation_rows`` /
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
 from cosim.scenario import MODES
@@ -53,7 +54,7 @@ ROW_KEYS = (
 def ablation_row(summary: dict) -> dict:
     """One ablation row from a run summary (``RunResult.summary()``)."""
     terrain = summary.get("terrain")
-    table = PAPER_OUTCOME_RIGID_FEET if summary.get("sole") == "rigid" else PAPER_OUTCOME
+    table: Mapping[tuple, bool | None] = PAPER_OUTCOME_RIGID_FEET if summary.get("sole") == "rigid" else PAPER_OUTCOME
     paper = table.get((terrain, summary["mode"]))
     row = {k: summary.get(k) for k in ROW_KEYS}
     row["paper_success"] = paper

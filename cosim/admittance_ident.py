@@ -74,6 +74,8 @@ def fit_fopdt(response, dt: float, max_delay: int = 6) -> tuple:
             res = float(np.sum((y - r * basis) ** 2))
             if best is None or res < best[0]:
                 best = (res, r, d, float(tau))
+    if best is None:
+        raise ValueError("the step response is empty; allowed: at least one sample")
     return best[1], best[2], best[3]
 
 

@@ -65,8 +65,9 @@ from __future__ import annotations
 
 import math
 import sys
+from typing import Any
 
-sys.exudynFast = True  # the fast module (no range checks): 1.6-1.8x faster (measured, 2 cores)
+sys.exudynFast = True  # type: ignore[attr-defined]  # a flag exudyn reads from sys; the fast module (no range checks): 1.6-1.8x faster (measured, 2 cores)
 
 from dataclasses import dataclass  # noqa: E402
 
@@ -220,14 +221,18 @@ class ExudynRobot:
             raise ValueError("the robot table's first body must be the root (pelvis)")
         for k, b in enumerate(bodies):
             self.link_of_body[b.name] = N_BASE - 1 + k
-        self.effort = np.array([b.limits.effort for b in bodies[1:]])
+        efforts = []
+        for b in bodies[1:]:
+            assert b.limits is not None  # the robot table gives every non-root body a joint, an axis and limits
+            efforts.append(b.limits.effort)
+        self.effort = np.array(efforts)
         # gains: Kp from the torque limits, Kd critically damped on the inertia the
         # joint moves (leg joints: the larger of the foot side and the body side)
         self.kp = self.effort / self.gains.full_torque_error
         self.joint_inertia = self._joint_inertias(half_sitting_joints(self.table))
         self.kd = 2.0 * self.gains.damping_ratio * np.sqrt(self.kp * self.joint_inertia)
         self._frame_ids = {f.name: self.model.getFrameId(f.name) for f in self.model.frames}
-        self.mbs = None
+        self.mbs: Any = None  # the exudyn MainSystem, once added
         self.node = None
         self.object = None
         self._saturated = np.zeros(N_JOINTS, dtype=bool)
@@ -262,12 +267,13 @@ class ExudynRobot:
 
         out = np.empty(N_JOINTS)
         for j, b in enumerate(bodies[1:]):
+            assert b.axis is not None and b.joint is not None  # the robot table gives every non-root body a joint, an axis and limits
             M = pose[b.name]
             a = M.rotation[:, unit[b.axis]]
             o = M.translation
             sub = set()
             for n in names:
-                k = n
+                k: str | None = n
                 while k is not None and k != b.name:
                     k = parent[k]
                 if k == b.name:
@@ -300,6 +306,7 @@ class ExudynRobot:
         inertias = [np.zeros((3, 3))] * (N_BASE - 1)
         for b in self.loaded_table.bodies:
             if b.parent is not None:
+                assert b.axis is not None  # the robot table gives every non-root body a joint, an axis and limits
                 jtypes.append(revolute[b.axis])
                 parents.append(self.link_of_body[b.parent])
                 offsets.append([float(v) for v in b.origin])

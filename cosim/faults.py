@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -100,7 +101,7 @@ class FaultInjector:
         if not self.faults:
             return s
         t = float(s.t)
-        changes = {}
+        changes: dict[str, Any] = {}
         for f in self.faults:
             if not f.active(t):
                 continue

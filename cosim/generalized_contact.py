@@ -55,4 +55,4 @@ try:  # compiled with numba when available (a declared dependency)
 
     generalized_contact = _numba.njit(cache=True)(_generalized_contact_py)
 except Exception:  # pragma: no cover
-    generalized_contact = _generalized_contact_py
+    generalized_contact = _generalized_contact_py  # type: ignore[assignment]  # numba absent: the plain function

@@ -254,6 +254,7 @@ def run_scenario(
     if vtk_entries:
         from cosim.ffrf_sole import write_pvd
 
+        assert vtk_dir is not None  # entries are written only with a vtk folder
         write_pvd(vtk_dir / "soles.pvd", vtk_entries)
 
     truth = stack_rows(truth_rows)
@@ -320,6 +321,7 @@ def run_scenario(
                        exception=exception)
     if out_dir is not None:
         write_outputs(result, out_dir, terrain=terrain, plots=plots and not interrupted)
+        assert folder is not None  # created with out_dir
         folder.finish(result.status, error=error)
     if own_stop is not None and own_stop():
         own_stop.reraise()

@@ -244,4 +244,4 @@ try:  # pragma: no cover - exercised when numba is installed (a declared depende
 
     sample_grid = _numba.njit(cache=True, fastmath=False, nogil=True)(_sample_grid_py)
 except Exception:  # pragma: no cover
-    sample_grid = _sample_grid_py
+    sample_grid = _sample_grid_py  # type: ignore[assignment]  # numba absent: the plain function

@@ -63,8 +63,8 @@ class PointContactResult:
     """
 
     wrench: np.ndarray
-    K: np.ndarray
-    D: np.ndarray
+    K: np.ndarray | None  # None unless linearized
+    D: np.ndarray | None
     points: np.ndarray
     forces: np.ndarray
     active: np.ndarray
@@ -112,6 +112,7 @@ class PointSoleContact:
         self._kflat = bool(terrain.flat)
         # reach of a patch's sub-points from its centre, in the patch plane [m]
         self._reach = float(np.max(np.hypot(self.Ox, self.Oy))) if S > 1 else 0.0
+        self._kgrid: np.ndarray | None
         if self._kflat:
             self._kgrid, self._kx0, self._ky0, self._kdx = np.zeros((2, 2)), 0.0, 0.0, 1.0
             self._kz0 = float(terrain.z0)

@@ -19,7 +19,7 @@ try:  # pragma: no cover - exercised when numba is installed (a declared depende
 
     _njit = _numba.njit(cache=True, fastmath=False, nogil=True)
 except Exception:  # pragma: no cover
-    _njit = None
+    _njit = None  # type: ignore[assignment]  # numba absent: no compiled kernel
 
 def _kernel_py(R, p, v, w, Pn, Pt, Ox, Oy, Ws, kn, kt, dn, dt, mu, anchors, maxwell, ma, mb,
                sm, dprev, update, linearize, flat, z0, grid, x0, y0, dxg, zmax, reach,

@@ -166,17 +166,17 @@ def _clear(path: Path, manifest: dict | None) -> None:
             with contextlib.suppress(OSError):
                 c.rmdir()  # kept if something else lives there
     for d in manifest.get("subdirs", []):
-        p = _inside(path, d)
-        if p is not None:
-            _remove(p)
+        sub = _inside(path, d)
+        if sub is not None:
+            _remove(sub)
     keep = set(manifest.get("preexisting", []))
     for p in path.iterdir():
         if p.name not in keep and (p.is_file() or p.is_symlink()):
             _remove(p)
     for n in manifest.get("files", []):
-        p = _inside(path, n)
-        if p is not None and p.name not in keep and not p.is_dir():
-            _remove(p)
+        f = _inside(path, n)
+        if f is not None and f.name not in keep and not f.is_dir():
+            _remove(f)
 
 
 class RunFolder:
@@ -401,8 +401,7 @@ class StopSignals:
                 self._old[s] = signal.signal(s, self._handle)
         return self
 
-    def __exit__(self, *exc) -> bool:
+    def __exit__(self, *exc) -> None:
         for s, h in self._old.items():
             signal.signal(s, h)
         self._old.clear()
-        return False

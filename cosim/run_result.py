@@ -90,7 +90,7 @@ def write_outputs(result: RunResult, out_dir, terrain=None, plots: bool = True) 
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    split = {"truth": {}, "ctrl": {}, "sensors": {}}
+    split: dict[str, dict[str, np.ndarray]] = {"truth": {}, "ctrl": {}, "sensors": {}}
     for k, v in result.log.items():
         prefix, name = k.split(".", 1)
         split[prefix][name] = v

@@ -29,6 +29,7 @@ F/T torque             0.02 N·m    per axis
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields, replace
+from typing import Any
 
 import numpy as np
 
@@ -79,8 +80,9 @@ class SensorNoise:
     @classmethod
     def none(cls) -> SensorNoise:
         """No noise, no bias."""
-        return cls(**{f.name: (0.0 if f.name.endswith("_std") or f.name == "encoder_bias"
-                               else (0.0, 0.0, 0.0)) for f in fields(cls)})
+        zero: dict[str, Any] = {f.name: (0.0 if f.name.endswith("_std") or f.name == "encoder_bias"
+                                         else (0.0, 0.0, 0.0)) for f in fields(cls)}
+        return cls(**zero)
 
 
 def make_noise(preset: str = "default", **overrides) -> SensorNoise:

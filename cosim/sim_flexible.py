@@ -6,11 +6,16 @@ deformed meshes as VTK files (a base class of the Simulation).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from cosim.sim_kinematics import SOLE_FRAMES
 from sole_fem.gait import SIDES as FEET
+
+if TYPE_CHECKING:
+    from cosim.exudyn_robot import ExudynRobot
+    from cosim.terrain import HeightField
 
 __all__ = ["FlexibleSoles", "FlexibleContact", "flexible_sole_model", "patch_grid"]
 
@@ -64,6 +69,14 @@ def flexible_sole_model(terrain, ffrf_patches, stiffness_scale: float) -> tuple:
 
 class FlexibleSoles:
     """The flexible-sole methods of the Simulation (module docstring)."""
+
+    # set by cosim.simulation.Simulation.__init__
+    robot: ExudynRobot
+    terrain: HeightField
+    ffrf: Any  # (FFRFSoleConfig, modes), see flexible_sole_model
+    sole_kind: str
+    mbs: Any  # the exudyn MainSystem
+    _sole_fids: list[int]
 
     def _add_ffrf_soles(self, mbs, q0: np.ndarray) -> None:
         """One flexible sole per foot at the foot's sole frame, bonded to the foot link

@@ -4,16 +4,23 @@ twists and Jacobians (``_feet``), the non-foot bodies' boxes (``_make_body_boxes
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from cosim.exudyn_robot import (
     GRAVITY,
     N_BASE,
+    ExudynRobot,
     angular_rate_map,
     quaternion_zyx,
     rotation_zyx,
     zyx_from_rotation,
 )
+
+if TYPE_CHECKING:
+    from cosim.soles import PointSole
+    from cosim.terrain import HeightField
 
 __all__ = ["SimKinematics", "FOOT_BODIES", "SOLE_FRAMES"]
 
@@ -23,6 +30,16 @@ SOLE_FRAMES = ("r_sole", "l_sole")
 
 class SimKinematics:
     """Placement and sole-frame kinematics of the simulated robot (module docstring)."""
+
+    # set by cosim.simulation.Simulation.__init__
+    robot: ExudynRobot
+    terrain: HeightField
+    ffrf: Any  # (FFRFSoleConfig, modes) of the flexible soles, or None
+    sole: PointSole | None
+    mass: float
+    _sole_fids: list[int]
+    _qp: np.ndarray
+    _vp: np.ndarray
 
     def _make_body_boxes(self):
         """Corners (8 per body) of every body's box, body frame, except the feet."""
@@ -46,7 +63,8 @@ class SimKinematics:
         R_base = rotation_zyx(yaw, 0.0, 0.0) @ R_sole.T
         q_e[3:6] = zyx_from_rotation(R_base)
         r.kinematics(q_e)
-        mid = 0.5 * sum(r.data.oMf[f].translation for f in self._sole_fids)
+        f_r, f_l = self._sole_fids
+        mid = 0.5 * (r.data.oMf[f_r].translation + r.data.oMf[f_l].translation)
         q_e[0:3] = [x0 - mid[0], y0 - mid[1], -mid[2]]
         r.kinematics(q_e)
         # lift so that the highest terrain under any contact point is just touched
@@ -55,6 +73,7 @@ class SimKinematics:
             p_sole = modes.nodes[modes.bottom]
             compression = 0.0
         else:
+            assert self.sole is not None  # point soles when there are no flexible ones
             p_sole = self.sole.sub_points().reshape(-1, 3)  # every patch's sub-points
             compression = 0.5 * self.mass * GRAVITY / float(self.sole.k_n.sum())
         lift = -np.inf

@@ -5,10 +5,16 @@ cached per time).
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from cosim.exudyn_robot import N_BASE
 from sole_fem.gait import SIDES
+
+if TYPE_CHECKING:
+    from cosim.exudyn_robot import ExudynRobot
+    from cosim.terrain import HeightField
 
 __all__ = ["SimOutputs", "FEET"]
 
@@ -17,6 +23,15 @@ FEET = SIDES  # sole_fem.gait: the one list of sides
 
 class SimOutputs:
     """Sensor readings and ground truth of the simulated robot (module docstring)."""
+
+    # set by cosim.simulation.Simulation.__init__
+    robot: ExudynRobot
+    terrain: HeightField
+    mbs: Any  # the exudyn MainSystem, None before the first reset
+    t: float
+    _qp: np.ndarray
+    _pelvis_fid: int
+    _body_boxes: tuple[list[str], list[int], np.ndarray]
 
     def _evaluate_now(self):
         """Kinematics and exact contact at the current state (cached per time)."""

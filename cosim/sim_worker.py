@@ -69,6 +69,7 @@ def _work(ho: _Handover, mbs, ss) -> None:
 class WorkerThread:
     """The worker-thread methods of ``cosim.simulation.Simulation`` (module docstring)."""
 
+    stats: dict[str, float]  # set by cosim.simulation.Simulation
     _worker = None  # the thread, once started
     _blas_limit = None  # threadpoolctl's BLAS limit while the flexible soles run
 

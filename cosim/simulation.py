@@ -260,6 +260,7 @@ class Simulation(SimKinematics, SimOutputs, FlexibleSoles, WorkerThread):
                 nodeNumbers=[self.robot.node], massMatrix=np.zeros((n, n)),
                 stiffnessMatrix=np.zeros((n, n)), dampingMatrix=np.zeros((n, n)),
                 forceVector=[0.0] * n, visualization=eii.VObjectGenericODE2(show=False)))
+            assert self.contact is not None  # point soles when there are no flexible ones
             self.contact.reset()
         self._push_load = None
         self._pushing = False  # not while settling

@@ -28,6 +28,7 @@ import json
 import math
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -63,7 +64,7 @@ def compare_logs(log_a: dict, log_b: dict, min_fz: float = MIN_FZ) -> dict:
         if missing:
             raise ValueError(f"the {name} run log lacks {', '.join(missing)}: is it a "
                              "softsole walk log.npz?")
-    out = {"min_fz_N": float(min_fz), "feet": {}}
+    out: dict[str, Any] = {"min_fz_N": float(min_fz), "feet": {}}
     for foot in FEET:
         ta, fa, ca = _trace(log_a, foot)
         tb, fb, cb = _trace(log_b, foot)

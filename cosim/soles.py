@@ -41,6 +41,7 @@ kernel): ``cosim.point_contact.PointSoleContact``.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -86,7 +87,7 @@ class PointSole:
     width: float
     thickness: float
     meta: dict = field(default_factory=dict)
-    k_m: np.ndarray = 0.0
+    k_m: np.ndarray = 0.0  # type: ignore[assignment]  # a number is broadcast to (N,) in __post_init__
     tau_m: float = 0.1
     patch: tuple | None = None
     n_sub: tuple = (1, 1)
@@ -229,14 +230,15 @@ def rigid_sole(length: float = 0.224, width: float = 0.13, nx: int = RIGID_GRID[
     k = stiffness / n
     omega = np.sqrt(stiffness / reference_mass)
     tau = 2.0 * damping_ratio / omega
-    return PointSole("rigid", P, P.copy(), k, 0.5 * k, tau * k, tau * 0.5 * k, mu, length,
+    kv = np.full(n, k)
+    return PointSole("rigid", P, P.copy(), kv, 0.5 * kv, tau * kv, tau * 0.5 * kv, mu, length,
                      width, 0.0, meta={"nx": int(nx), "ny": int(ny),
                                        "pitch": (length / (nx - 1), width / (ny - 1)),
                                        "tau": tau, "damping_ratio": damping_ratio})
 
 
 #: Sole kinds by name: ``builder(sole_model=...) -> PointSole``.
-SOLE_BUILDERS = {"bed": bed_sole, "rigid": rigid_sole}
+SOLE_BUILDERS: dict[str, Callable[..., PointSole]] = {"bed": bed_sole, "rigid": rigid_sole}
 
 
 def build_sole(kind: str, sole_model=None, **options) -> PointSole:

@@ -20,6 +20,8 @@ Exudyn's own contact should one want it; the co-simulation does not use Exudyn's
 """
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 DEFAULT_RESOLUTION = 0.001  # m
@@ -35,7 +37,7 @@ class HeightField:
 
     flat: bool = False
     #: the ``sole_fem.ground`` object the field stands for (None: none kept)
-    ground = None
+    ground: Any = None
 
     def height_normal(self, x, y):  # pragma: no cover - interface
         raise NotImplementedError

@@ -237,7 +237,8 @@ def cmd_ablation(args) -> int:
     print(f"wrote {args.out}/ablation.md and {args.out}/ablation.json")
     from cosim.run_folder import read_manifest
 
-    if read_manifest(args.out)["status"] == "interrupted":
+    manifest = read_manifest(args.out)
+    if manifest is not None and manifest["status"] == "interrupted":
         print(f"softsole ablation: interrupted after {len(rows)} run(s); {args.out} is marked "
               "interrupted", file=sys.stderr)
         return stop.exit_status or 130

@@ -55,11 +55,14 @@ def _lhs_unit(d: int, n: int, seed: int):
 
 def samples(spec: CampaignSpec) -> list[dict]:
     """The factor values of every sample, in order."""
-    if not spec.factors:
-        return [{}] if spec.design == "grid" else [{} for _ in range(spec.samples)]
     if spec.design == "grid":
+        if not spec.factors:
+            return [{}]
         names = [f.name for f in spec.factors]
         return [dict(zip(names, combo)) for combo in itertools.product(*(f.levels for f in spec.factors))]
+    assert spec.samples is not None  # load_spec requires samples for lhs
+    if not spec.factors:
+        return [{} for _ in range(spec.samples)]
     u = _lhs_unit(len(spec.factors), spec.samples, spec.seed)
     out = []
     for row in u:

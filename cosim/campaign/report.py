@@ -175,7 +175,7 @@ def _factor_sections(spec, rows, out: Path, files: list) -> list[str]:
         lines += [f"## Success rate per `{f.name}`" + (f" [{unit}]" if unit else ""), "",
                   "| " + f.name + " | " + " | ".join(_cell_name(c) for c in cells) + " |",
                   "|---|" + "---|" * len(cells)]
-        rates = {c: [] for c in cells}
+        rates: dict[tuple, list[tuple[int, int]]] = {c: [] for c in cells}
         for label, pred in bins:
             cols = []
             for c in cells:
@@ -236,14 +236,14 @@ def _modes_section(spec, rows) -> list[str]:
              "p: exact McNemar test on the samples where exactly one of the two modes walks.", "",
              "| scenario | sole | A | B | both walk | only A | only B | neither | p |",
              "|---|---|---|---|---|---|---|---|---|"]
-    by = defaultdict(dict)
+    by: defaultdict[tuple, dict[str, bool]] = defaultdict(dict)
     for r in rows:
         by[(r["scenario"], r["sole"], r["sample"])][r["mode"]] = ok(r)
     groups = sorted({(k[0], k[1]) for k in by}, key=str)
     for sc, sole in groups:
         for i, a in enumerate(spec.modes):
             for b in spec.modes[i + 1:]:
-                t = Counter()
+                t: Counter[tuple[bool, bool]] = Counter()
                 for key, res in by.items():
                     if key[:2] == (sc, sole) and a in res and b in res:
                         t[(res[a], res[b])] += 1

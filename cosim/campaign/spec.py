@@ -38,6 +38,7 @@ import math
 import numbers
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from cosim.campaign import factors as fx
 
@@ -62,6 +63,7 @@ class FactorSpec:
     def to_dict(self) -> dict:
         if self.levels is not None:
             return {"levels": list(self.levels)}
+        assert self.range is not None  # a factor has levels or a range (load_spec)
         return {"range": list(self.range), "integer": self.integer}
 
 
@@ -109,7 +111,7 @@ class CampaignSpec:
 
     def to_dict(self) -> dict:
         """The spec as a TOML-ready dict (what a copy of the file would say)."""
-        d = {"name": self.name, "description": self.description, "scenarios": list(self.scenarios),
+        d: dict[str, Any] = {"name": self.name, "description": self.description, "scenarios": list(self.scenarios),
              "modes": list(self.modes), "soles": list(self.soles), "controller": self.controller,
              "design": self.design}
         if self.design == "lhs":
@@ -288,6 +290,7 @@ def spec_from_dict(data: dict, path: Path | None = None) -> CampaignSpec:
 
 def n_samples(spec: CampaignSpec) -> int:
     if spec.design == "lhs":
+        assert spec.samples is not None  # load_spec requires samples for lhs
         return spec.samples
     n = 1
     for f in spec.factors:

@@ -64,7 +64,7 @@ creep; the modal sole matches the FFRF body there to ~1e-4. With the robot
 """
 import sys as _sys
 
-_sys.exudynFast = True  # (1.6-1.8x faster Exudyn; set before exudyn is first imported)
+_sys.exudynFast = True  # type: ignore[attr-defined]  # a flag exudyn reads from sys (1.6-1.8x faster Exudyn; set before exudyn is first imported)
 
 from cosim.ffrf_sole.base import FlexibleSole  # noqa: E402
 from cosim.ffrf_sole.body import FFRFSole  # noqa: E402

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import os
 import time
+from typing import Any
 
 import numpy as np
 
@@ -37,6 +38,9 @@ class FlexibleSole:
 
     #: the ``--sole`` name of the kind
     kind = ""
+    #: the exudyn nodes of the sole (set by the kind's ``add_to``)
+    node_rigid: int
+    node_modal: int
 
     def __init__(self, cfg: FFRFSoleConfig | None = None, modes: SoleModes | None = None,
                  ground=None, name: str = "sole"):
@@ -46,12 +50,12 @@ class FlexibleSole:
         self.modes = modes if modes is not None else build_modes(self.cfg)
         self.ground = ground if ground is not None else FlatGround()
         self.name = str(name)
-        self.contact = None
-        self.mbs = None
+        self.contact: PatchContact = None  # type: ignore[assignment]  # built by add_to (_add_contact_object)
+        self.mbs: Any = None  # the exudyn MainSystem, once added
         self.t_pre_step = 0.0  # wall time in pre_step, s
         self.step_size = 1e-3  # s, the step the linearized contact predicts over
         self.n_set_changes = 0  # steps whose contact set (active / slipping) changed
-        self._last_set = None
+        self._last_set: np.ndarray | None = None
         self.set_changed = False  # did the last pre_step change the contact set?
 
     # ------------------------------------------------------------- building
@@ -142,12 +146,14 @@ class FlexibleSole:
         mbs.SetObjectParameter(obj, "forceVector", f)
         self._note_contact_set()
         self.t_pre_step += time.perf_counter() - t0
+        assert self.contact.frozen is not None  # the step just linearized
         return self.contact.frozen["start"]
 
     def _note_contact_set(self) -> None:
         """Record whether this step's contact set (active / slipping patches) differs
         from the last step's (``set_changed``, ``n_set_changes``)."""
         fr = self.contact.frozen
+        assert fr is not None  # called after a step
         pattern = np.where(fr["active"], np.where(fr["slipping"], 2, 1), 0).astype(np.int8)
         self.set_changed = self._last_set is None or not np.array_equal(pattern, self._last_set)
         if self.set_changed:

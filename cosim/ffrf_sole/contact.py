@@ -42,6 +42,7 @@ reference the tests hold the linearization to.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -114,17 +115,18 @@ class PatchContact:
         self.P = modes.patch_modes
         self.P2 = np.ascontiguousarray(modes.patch_modes.reshape(-1, modes.n_modes))  # (3 np, m)
         self.m = modes.n_modes
-        self.anchor = None  # (np, 3) world
-        self.frozen = None  # the linearized step's patch law (see step)
+        self.anchor: np.ndarray | None = None  # (np, 3) world
+        self.frozen: dict[str, Any] | None = None  # the linearized step's patch law (see step)
         self.n_steps = 0
-        self._gram = None  # running Σ k_t Φ̄_pᵀ Φ̄_p over the active patches (_modal_block)
-        self._gram_active = None
+        self._gram: np.ndarray | None = None  # running Σ k_t Φ̄_pᵀ Φ̄_p over the active patches (_modal_block)
+        self._gram_active: np.ndarray | None = None
         # the patch rules (cosim.patch_quadrature): sub-point offsets (np, S, 2) in the
         # sole frame from each patch point over its own tributary rectangle
         self.rules = [midpoint_rule(tuple(sz), cfg.subsamples) for sz in modes.patch_size]
         self.offsets = np.ascontiguousarray(np.stack([r.offsets for r in self.rules]))
         self.weights = np.ascontiguousarray(self.rules[0].weights)
         self.centre = np.argmin((self.offsets ** 2).sum(axis=2), axis=1)  # sub-point nearest each patch point
+        self._terrain: tuple | None
         if self.flat:
             self._terrain = (0, self.z_flat, np.zeros((2, 2)), 0.0, 0.0, 1.0)
         elif isinstance(ground, GridHeightField):
@@ -275,6 +277,7 @@ class PatchContact:
         spring = self.kt * np.linalg.norm(s_t, axis=1)
         lim = self.mu * st.fn
         a = self.anchor
+        assert a is not None  # set by the first step
         off = ~st.active
         a[off] = x[off]
         sl = st.active & (spring > lim)
@@ -352,6 +355,7 @@ class PatchContact:
         elif prev is None or np.count_nonzero(act ^ prev) > np.count_nonzero(act):
             self._gram = self._gram_of(act)
         else:
+            assert self._gram is not None  # kept since the last step
             on, off = act & ~prev, prev & ~act
             if on.any():
                 self._gram += self._gram_of(on)

@@ -121,7 +121,7 @@ def measure_walk(scenario: str = "paper_flat", max_time: float | None = None, se
     sc = load_scenario(scenario)
     if max_time is not None:
         sc = replace(sc, max_time=float(max_time))
-    rows = {"t": [], "right": [], "left": []}
+    rows: dict[str, list] = {"t": [], "right": [], "left": []}
     probe = {}
 
     def on_tick(sim, k):

@@ -65,11 +65,12 @@ def static_wrench(contact: PatchContact, frame, tol: float = 1e-7, max_iter: int
         Q0, K, _ = contact.linearize(q, qt, 0.0)
         step = np.linalg.solve(np.diag(w2) + K[7:, 7:], Q0[7:] - w2 * q[7:])
         q[7:] += step
-        if np.linalg.norm(step) <= tol * max(np.linalg.norm(q[7:]), 1e-30):
+        if np.linalg.norm(step) <= tol * max(float(np.linalg.norm(q[7:])), 1e-30):
             break
     else:
         raise RuntimeError("the static contact solve did not converge")
     contact.linearize(q, qt, 0.0)
+    assert contact.frozen is not None  # set by linearize
     st = contact.frozen["start"]
     F = st.force.sum(axis=0)
     tau = cross_rows(st.x - q[:3], st.force).sum(axis=0)

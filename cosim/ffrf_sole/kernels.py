@@ -375,9 +375,9 @@ try:
     patch_integrals = _numba.njit(cache=True)(_patch_integrals)
     resultant = _numba.njit(cache=True)(_resultant)
 except Exception:  # pragma: no cover - numba is a declared dependency
-    linearize_patches = _linearize_patches
-    patch_kinematics = _patch_kinematics
-    frozen_patch_forces = _frozen_patch_forces
-    resultant = _resultant
-    _sample_grid = _sample_grid_py
-    patch_integrals = _patch_integrals
+    linearize_patches = _linearize_patches  # type: ignore[assignment]  # numba absent: the plain functions
+    patch_kinematics = _patch_kinematics  # type: ignore[assignment]
+    frozen_patch_forces = _frozen_patch_forces  # type: ignore[assignment]
+    resultant = _resultant  # type: ignore[assignment]
+    _sample_grid = _sample_grid_py  # type: ignore[assignment]
+    patch_integrals = _patch_integrals  # type: ignore[assignment]

@@ -4,10 +4,17 @@ docstring, :mod:`cosim.ffrf_sole`), and the foam's rigid-body mass properties.""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from cosim.ffrf_sole.config import FFRFSoleConfig
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
+    import skfem
+
+    from sole_fem.linear import SoleMatrices
 
 
 @dataclass
@@ -31,9 +38,9 @@ class SoleModes:
         n_eig, patches: how the basis was built; timings: dict of seconds.
     """
 
-    mesh: object
-    K: object
-    M: object
+    mesh: skfem.MeshHex
+    K: sp.csr_matrix
+    M: sp.csr_matrix
     Phi: np.ndarray
     omega2: np.ndarray
     top: np.ndarray
@@ -46,8 +53,8 @@ class SoleModes:
     n_eig: int
     patches: tuple
     timings: dict = field(default_factory=dict)
-    mats: object = None  # the sole_fem.linear.SoleMatrices the basis was built from
-    patch_size: np.ndarray = None  # (np, 2) x, y extent of each patch's tributary area, m
+    mats: SoleMatrices | None = None  # the sole_fem.linear.SoleMatrices the basis was built from
+    patch_size: np.ndarray = None  # type: ignore[assignment]  # set by build_modes; (np, 2) x, y extent of each patch's tributary area, m
 
     @property
     def n_modes(self) -> int:
@@ -158,6 +165,7 @@ def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None,
     t0 = time.perf_counter()
     mesh = box_mesh(cfg.length, cfg.width, cfg.thickness, *cfg.mesh)
     mats = assemble(mesh, cfg.material)
+    assert mats.M is not None  # assemble builds the mass matrix unless asked not to
     K, M = mats.K.tocsr(), mats.M.tocsr()
     X = mesh.p.T
     n = X.shape[0]

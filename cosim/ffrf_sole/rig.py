@@ -165,7 +165,7 @@ class SoleRig:
         swap = ContactSwapJacobian(mbs, [sole], cfg.contact_damping) if self.jacobian == "swap" else None
         self.swap = swap
         steps = int(round(t_end / h))
-        rec = {k: [] for k in ("t", "frame", "force", "cop", "pen", "act", "slip")}
+        rec: dict[str, list] = {k: [] for k in ("t", "frame", "force", "cop", "pen", "act", "slip")}
         counter = {"k": 0}
         bar = None
         if progress:
