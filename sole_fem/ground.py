@@ -314,7 +314,7 @@ class PlankToGravel(Ground):
     """A flat plank (top at ``plank_top``, m) covering ``x < x_end`` (m) over the
     whole width, then the gravel ``gravel`` (a :class:`GravelGround`)."""
 
-    gravel: GravelGround | None = None
+    gravel: GravelGround = None  # type: ignore[assignment]  # None: a GravelGround(), set below
     x_end: float = 0.0
     plank_top: float = 0.0
     extent: tuple[float, float, float, float] = None  # type: ignore[assignment]  # None: the gravel's, set below
