@@ -8,7 +8,7 @@ Aim: median <= 150 us, p99 <= 400 us.
 import argparse
 import json
 
-from walking_control.cli import bench_controller, format_report
+from walking_control.bench_cli import bench_controller, format_report
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__)

@@ -32,7 +32,7 @@ from sole_fem.errors import InputError, SolverError
 # ``func`` (a callable taking the parsed args, returning an exit status).
 REGISTRARS = [
     "walking_control.robot_cli",
-    "walking_control.cli",
+    "walking_control.bench_cli",
     "cosim.walk_cli",
     "cosim.sole_compare",
     "cosim.replay_cli",
