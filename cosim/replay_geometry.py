@@ -170,8 +170,8 @@ def ground_object(terrain):
 
 
 def rot_from_quat(x, y, z, w) -> np.ndarray:
-    """The rotation matrix of the unit quaternion (x, y, z, w)."""
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    """The rotation matrix of the unit quaternion (x, y, z, w) (the inverse of
+    ``quat_xyzw``)."""
+    import pinocchio as pin
+
+    return np.asarray(pin.Quaternion(np.array([x, y, z, w], float)).toRotationMatrix())
