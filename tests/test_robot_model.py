@@ -180,5 +180,5 @@ def test_malformed_table_errors(edit, message):
 
 
 def test_missing_file_is_a_clear_error(tmp_path):
-    with pytest.raises(rm.RobotTableError, match="does not exist"):
+    with pytest.raises(rm.RobotTableError, match="robot table not found: .*nope.toml"):
         rm.load_robot_table(tmp_path / "nope.toml")

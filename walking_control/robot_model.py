@@ -31,11 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from sole_fem.atomic import write_text
-
-try:  # Python >= 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover
-    import tomli as tomllib
+from sole_fem.toml_file import read_toml
 
 DATA_DIR = Path(__file__).resolve().parent.parent / "data" / "robots"
 DEFAULT_TABLE = DATA_DIR / "hrp4_class.toml"
@@ -292,12 +288,9 @@ def load_robot_table(path: str | os.PathLike | None = None) -> RobotTable:
     """Read, validate and expand the parameter table (default: the HRP-4-class one)."""
     path = Path(path) if path is not None else DEFAULT_TABLE
     try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise RobotTableError(f"robot table {path} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise RobotTableError(f"robot table {path} is not valid TOML: {exc}") from None
+        data = read_toml(path, "robot table")
+    except ValueError as exc:  # missing, unreadable or not TOML: the message names the file
+        raise RobotTableError(str(exc)) from None
     return parse_robot_table(data, path)
 
 
