@@ -2,7 +2,7 @@
 import numpy as np
 import pinocchio as pin
 
-from walking_control.command_world import CommandWorld, foot_target, quintic_s
+from walking_control.command_world import CommandWorld, foot_target
 
 
 def test_foot_target_composes_reference_and_offset_in_the_sole_frame():
@@ -16,12 +16,6 @@ def test_foot_target_composes_reference_and_offset_in_the_sole_frame():
     np.testing.assert_allclose(X.translation, [0.3, -0.09, 0.018], atol=1e-15)
     np.testing.assert_allclose(X.rotation[:, 2], [np.sin(0.1), 0.0, np.cos(0.1)], atol=1e-15)
     np.testing.assert_allclose(X.rotation[:, 0], [0.0, 1.0, 0.0], atol=1e-15)
-
-
-def test_quintic_blend_is_clamped_and_smooth():
-    assert quintic_s(None) == 0.0 and quintic_s(-0.1) == 0.0 and quintic_s(1.3) == 1.0
-    assert quintic_s(0.5) == 0.5
-    assert abs(quintic_s(0.25) - 0.103515625) < 1e-15  # 10/64 − 15/256 + 6/1024
 
 
 def test_touchdown_keeps_the_landed_foot_command_and_a_swing_moves_toward_the_body_offset():

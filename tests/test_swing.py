@@ -4,7 +4,14 @@ import math
 import numpy as np
 import pytest
 
-from walking_control.swing import swing_trajectory
+from walking_control.swing import quintic, swing_trajectory
+
+
+def test_quintic_is_clamped_and_exact_at_quarter_and_half():
+    assert quintic(-0.1) == (0.0, 0.0, 0.0) and quintic(1.3) == (1.0, 0.0, 0.0)
+    s, ds, dds = quintic(0.5)
+    assert s == 0.5 and ds == 1.875 and dds == 0.0  # 30/16, and the inflection at τ = 1/2
+    assert abs(quintic(0.25)[0] - 0.103515625) < 1e-15  # 10/64 − 15/256 + 6/1024
 
 
 def test_swing_boundary_conditions():

@@ -20,18 +20,10 @@ import math
 
 import numpy as np
 
-from walking_control.wbc import rot_z
+from sole_fem.geometry import rot_z
+from walking_control.swing import quintic
 
-__all__ = ["CommandWorld", "foot_target", "quintic_s"]
-
-
-def quintic_s(tau) -> float:
-    """10τ³ − 15τ⁴ + 6τ⁵ clamped to [0, 1]."""
-    if tau is None or tau <= 0.0:
-        return 0.0
-    if tau >= 1.0:
-        return 1.0
-    return tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+__all__ = ["CommandWorld", "foot_target"]
 
 
 def foot_target(pin, foot, offset):
@@ -91,7 +83,7 @@ class CommandWorld:
             self._swinging[i] = swinging
             if swinging:
                 M = self._M if self._M is not None else pin.SE3.Identity()
-                s = quintic_s(progress)
+                s = quintic(progress)[0] if progress is not None else 0.0
                 H0 = self._H_liftoff[i]
                 self._H[i] = H0 * pin.exp6(s * pin.log6(H0.inverse() * M))
                 self._H_identity[i] = False
