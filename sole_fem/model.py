@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import write_text
-from .checks import positive
+from .checks import number, positive
 
 #: M g / 2 with M = 39 kg, g = 9.81 m/s²: the nominal vertical force per foot, N.
 ROBOT_MASS = 39.0
@@ -244,12 +244,7 @@ class SoleModel:
         """
         if phase not in PHASES:
             raise ValueError(f"phase must be one of {PHASES}, got {phase!r}")
-        try:
-            fz = float(fz)
-        except (TypeError, ValueError):
-            raise ValueError(f"fz must be a number (N), got {fz!r}") from None
-        if not math.isfinite(fz):
-            raise ValueError(f"fz must be finite (N), got {fz!r}")
+        fz = number("fz (N)", fz)
         paper = self.fz_law["paper"]
         if phase == "ssp":
             return float(paper["kf_ssp"])

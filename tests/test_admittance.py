@@ -218,7 +218,7 @@ def test_state_jacobian_is_dead_beat_on_a_linear_sole_at_any_load():
         r1, r2, r3 = (np.max(np.abs(errs[k]) / scale) for k in (1, 2, 3))
         assert r1 < 0.15 and r2 < 2 * r1**2 + 1e-9 and r3 < 1e-4
     with pytest.raises(ValueError, match="jacobian"):
-        AdmittanceConfig(jacobian="exact").validate()
+        AdmittanceConfig(jacobian="exact")
 
 
 def test_loop_radius_matches_the_closed_forms():

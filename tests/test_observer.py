@@ -5,11 +5,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from sole_fem.geometry import rot_z
 from sole_fem.model import mu_of_wrench
 from walking_control.observer import Observer, ObserverConfig
 from walking_control.robot_model import build_pinocchio_model, half_sitting_q
 from walking_control.sensors import SensorReadings
-from walking_control.wbc import rot_z
 
 H = 0.02  # sole thickness (ground plane below the sole frame)
 

@@ -44,7 +44,7 @@ def test_anchors_start_at_the_plan_and_hold_what_is_set():
 ])
 def test_bad_odometry_config(kwargs, match):
     with pytest.raises(ValueError, match=match):
-        OdometryConfig(**kwargs).validate()
+        OdometryConfig(**kwargs)
 
 
 def _walk_with_a_landing_error(preset, offset=(0.0, -0.02)):

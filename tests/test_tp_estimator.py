@@ -43,9 +43,9 @@ def test_prior_until_enough_samples_and_skips_what_it_must():
     est.update((0.1, 0.0), (0.05, 0.0), False)  # no foot in contact
     assert est.samples == 0 and est.tp == 0.11
     with pytest.raises(ValueError, match="tp_min"):
-        TpEstimatorConfig(tp_min=0.5, tp_max=0.2).validate()
+        TpEstimatorConfig(tp_min=0.5, tp_max=0.2)
     with pytest.raises(ValueError, match="memory"):
-        TpEstimatorConfig(memory=0.0).validate()
+        TpEstimatorConfig(memory=0.0)
 
 
 @pytest.mark.parametrize("tp_true", [0.2, 0.06])

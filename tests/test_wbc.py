@@ -3,8 +3,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from sole_fem.geometry import rot_z
 from walking_control.robot_model import build_pinocchio_model, half_sitting_q
-from walking_control.wbc import WbcConfig, WholeBodyQP, rot_z
+from walking_control.wbc import WbcConfig, WholeBodyQP
 
 
 @pytest.fixture(scope="module")
@@ -157,9 +158,9 @@ def test_non_finite_target_is_a_clear_error_and_keeps_the_command(model):
 
 def test_bad_configuration_is_rejected(model):
     with pytest.raises(ValueError, match="per-tick gain"):
-        WbcConfig(k_com=1.5).validate()
-    with pytest.raises(ValueError, match="positive time step"):
-        WholeBodyQP(model, half_sitting_q(model), WbcConfig(dt=0.0))
+        WbcConfig(k_com=1.5)
+    with pytest.raises(ValueError, match=r"wbc.dt must be a positive finite number \(s\), got 0.0"):
+        WbcConfig(dt=0.0)
     with pytest.raises(ValueError, match="frame 'nope'"):
         WholeBodyQP(model, half_sitting_q(model), WbcConfig(torso_frame="nope"))
     with pytest.raises(ValueError, match="configuration"):

@@ -63,6 +63,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sole_fem.checks import floats6, time_step
 from sole_fem.model import dmu_dwrench
 from walking_control.admittance_kernels import admittance_step
 
@@ -93,7 +94,7 @@ class AdmittanceConfig:
     fz_min: float = 10.0
     jacobian: str = "nominal"
 
-    def validate(self) -> None:
+    def __post_init__(self) -> None:
         if not (math.isfinite(self.lambda_a) and self.lambda_a < 0):
             raise ValueError(f"lambda_a must be a negative number (1/s), got {self.lambda_a!r}")
         for name in ("rate_limit", "offset_limit"):
@@ -108,23 +109,8 @@ class AdmittanceConfig:
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
 
 
-def _floats6(name: str, v) -> list:
-    try:
-        if type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (6,):
-            vals = v.tolist()  # fast path (same floats)
-        else:
-            vals = [float(x) for x in v]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a 6-vector of numbers, got {v!r}") from None
-    if len(vals) != 6:
-        raise ValueError(f"{name} must be a 6-vector, got {len(vals)} values")
-    if not all(map(math.isfinite, vals)):
-        raise ValueError(f"{name} must be finite, got {vals}")
-    return vals
-
-
 def _mu_list(wrench, fz_min: float) -> tuple[list, bool]:
-    fx, fy, fz, tx, ty, tz = _floats6("wrench", wrench)
+    fx, fy, fz, tx, ty, tz = floats6("wrench", wrench)
     if fz < fz_min:
         return [fx, fy, fz, 0.0, 0.0, tz], False
     x, y = -ty / fz, tx / fz
@@ -143,7 +129,7 @@ def mu_from_wrench(wrench, fz_min: float = 10.0) -> tuple[np.ndarray, bool]:
 
 def wrench_from_mu(mu) -> np.ndarray:
     """Inverse of ``mu_from_wrench`` (for F_z ≥ fz_min): [f, τ] at the sole centre."""
-    fx, fy, fz, x, y, gz = _floats6("mu", mu)
+    fx, fy, fz, x, y, gz = floats6("mu", mu)
     return np.array([fx, fy, fz, y * fz, -x * fz, gz + x * fy - y * fx])
 
 
@@ -197,7 +183,6 @@ class FootAdmittance:
 
     def __init__(self, sole, config: AdmittanceConfig | None = None):
         self.config = config or AdmittanceConfig()
-        self.config.validate()
         self.sole = sole
         J = np.asarray(sole.J, dtype=float)
         if J.shape != (6, 6) or not np.all(np.isfinite(J)):
@@ -249,12 +234,7 @@ class FootAdmittance:
         in_contact: whether the foot is a support foot now (False: swing, leak);
         phase: the k_f law ("dsp", "ssp", "fitted"); dt: tick (s).
         """
-        try:
-            dt = float(dt)
-        except (TypeError, ValueError):
-            raise ValueError(f"dt must be a positive number (s), got {dt!r}") from None
-        if not (math.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a positive finite number (s), got {dt!r}")
+        dt = time_step(dt)
         cfg = self.config
         tau = cfg.leak_time_constant
         g = -cfg.lambda_a
@@ -265,7 +245,7 @@ class FootAdmittance:
             self.error = np.zeros(6)
             self.cop_tracked = False
         else:
-            target = _floats6("mu_target", mu_target)
+            target = floats6("mu_target", mu_target)
             mu, valid = _mu_list(wrench, cfg.fz_min)
             self.mu = np.array(mu)
             track_cop = valid and target[2] >= cfg.fz_min
@@ -302,7 +282,7 @@ class FootAdmittance:
 
     @offset.setter
     def offset(self, value) -> None:
-        self._off = np.array(_floats6("offset", value))
+        self._off = np.array(floats6("offset", value))
 
 
 class AdmittanceController:

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from sole_fem.atomic import write_text
+from sole_fem.checks import time_step
 from sole_fem.toml_file import read_toml
 from walking_control.admittance import AdmittanceConfig
 from walking_control.distribution import DistributionConfig
@@ -80,8 +81,7 @@ class ControllerOptions:
     reach_check_period: float = 0.05
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.dt) and self.dt > 0):
-            raise ValueError(f"controller.dt must be a positive time step in s, got {self.dt!r}")
+        time_step(self.dt, "controller.dt")
         if self.kf_law not in KF_LAWS:
             raise ValueError(f"controller.kf_law must be one of {KF_LAWS}, got {self.kf_law!r}")
         if not (math.isfinite(self.startup_blend_time) and self.startup_blend_time >= 0):
@@ -128,15 +128,10 @@ class ControllerConfig:
         """Validate every block and the constants they share; raise ``ValueError``.
 
         Each block checks its own fields on construction (``__post_init__``); they are
-        checked again here, as a field may have been set since. The blocks of
-        ``walking_control.{zmp_com, distribution, admittance, observer, odometry,
-        tp_estimator, wbc}`` still check in a ``validate()`` method.
+        checked again here, as a field may have been set since.
         """
         for name in _section_types():
-            block = getattr(self, name)
-            dataclasses.replace(block)  # re-runs the block's __post_init__, if it has one
-            if hasattr(block, "validate"):
-                block.validate()
+            dataclasses.replace(getattr(self, name))  # re-runs the block's __post_init__
         dt = self.controller.dt
         for where, v in (("zmp_com.dt", self.zmp_com.dt), ("observer.dt", self.observer.dt),
                          ("wbc.dt", self.wbc.dt)):

@@ -58,6 +58,7 @@ import time
 
 import numpy as np
 
+from sole_fem.geometry import rot_z
 from walking_control.admittance import AdmittanceController, wrench_from_mu
 from walking_control.command_world import CommandWorld, foot_target
 from walking_control.config import MODES, ControllerConfig
@@ -71,7 +72,7 @@ from walking_control.online_wpg import OnlinePattern
 from walking_control.safety import FLAGS, MODES as FALLBACK_MODES, SensorGuard, Supervisor
 from walking_control.sensors import SensorReadings
 from walking_control.tp_estimator import TpEstimator
-from walking_control.wbc import WholeBodyQP, mean_yaw, rot_z
+from walking_control.wbc import WholeBodyQP, mean_yaw
 from walking_control.wpg import FootstepPlan, WalkingPattern
 from walking_control.zmp_com import ZmpComTracker
 

@@ -55,8 +55,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-SIDES = ("right", "left")
-PHASES = ("dsp", "ssp")
+from sole_fem.checks import floats, number, pose3, vec2
+from sole_fem.gait import PHASES, SIDES
+from sole_fem.geometry import rot_z
 
 
 @dataclass
@@ -81,28 +82,12 @@ class DistributionConfig:
     margin: float = 0.0
     min_feet_distance: float = 0.05
 
-
-def _vec2(name: str, v) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
-    if a.shape != (2,):
-        raise ValueError(f"{name} must be a 2-vector (x, y) in m, got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite, got {a.tolist()}")
-    return a
-
-
-def _pose(name: str, v) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
-    if a.shape != (3,):
-        raise ValueError(f"{name} must be a foot pose (x, y, yaw) in m, m, rad, got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite, got {a.tolist()}")
-    return a
-
-
-def _rot(yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s], [s, c]])
+    def __post_init__(self) -> None:
+        for name in ("mass", "gravity", "com_height", "foot_length", "foot_width", "min_feet_distance"):
+            number(f"DistributionConfig.{name}", getattr(self, name), positive=True)
+        half = min(self.foot_length, self.foot_width) / 2
+        if not (math.isfinite(self.margin) and 0 <= self.margin < half):
+            raise ValueError(f"DistributionConfig.margin must be in [0, {half}) m, got {self.margin!r}")
 
 
 def split_double_support(zmp, p_R, p_L, total_fz: float):
@@ -113,7 +98,7 @@ def split_double_support(zmp, p_R, p_L, total_fz: float):
     is applied: a ZMP beyond (R)/(L) gives a negative force on the far foot. A foot
     with zero force gets its CoP at its sole centre.
     """
-    zmp, p_R, p_L = _vec2("zmp", zmp), _vec2("p_R", p_R), _vec2("p_L", p_L)
+    zmp, p_R, p_L = vec2("zmp", zmp), vec2("p_R", p_R), vec2("p_L", p_L)
     total_fz = float(total_fz)
     if not math.isfinite(total_fz) or total_fz < 0:
         raise ValueError(f"total_fz must be a finite force >= 0 N (the ground only pushes), got {total_fz!r}")
@@ -136,13 +121,13 @@ def split_double_support(zmp, p_R, p_L, total_fz: float):
 def foot_polygon(center, yaw: float, length: float, width: float, margin: float = 0.0) -> np.ndarray:
     """(4, 2) corners of the rectangular footprint, counter-clockwise from the rear
     right, world frame (m). ``margin`` (m) shrinks it on every side."""
-    center = _vec2("center", center)
+    center = vec2("center", center)
     a = length / 2.0 - margin
     b = width / 2.0 - margin
     if a <= 0 or b <= 0:
         raise ValueError(f"margin {margin} m leaves no support area on a {length} x {width} m foot")
     local = np.array([[-a, -b], [a, -b], [a, b], [-a, b]])
-    return center + local @ _rot(yaw).T
+    return center + local @ rot_z(yaw)[:2, :2].T
 
 
 def _ccw(poly: np.ndarray) -> np.ndarray:
@@ -181,7 +166,7 @@ def _closest_xy(px: float, py: float, verts) -> tuple:
 def closest_point_in_polygon(p, poly) -> np.ndarray:
     """The point of the convex polygon ``poly`` (k, 2) closest to p: p itself when
     inside (boundary included), else the nearest point of the boundary."""
-    p = _vec2("point", p)
+    p = vec2("point", p)
     poly = _ccw(np.asarray(poly, dtype=float))
     qx, qy, _ = _closest_xy(float(p[0]), float(p[1]), [tuple(v) for v in poly.tolist()])
     return np.array([qx, qy])
@@ -191,7 +176,7 @@ def line_segment_in_polygon(point, direction, poly):
     """(P1, P2): the chord of the convex polygon on the line point + s·direction,
     P1 at the smaller s (Cyrus–Beck clipping). Raises ``ValueError`` if the line
     misses the polygon."""
-    point, direction = _vec2("point", point), _vec2("direction", direction)
+    point, direction = vec2("point", point), vec2("direction", direction)
     poly = _ccw(np.asarray(poly, dtype=float))
     lo, hi = -math.inf, math.inf
     for i in range(len(poly)):
@@ -282,7 +267,7 @@ def _perpendicular_segments(pose_R, pose_L, length, width, margin, min_dist=1e-6
 def reduced_support_hull(pose_R, pose_L, length: float, width: float, margin: float = 0.0) -> np.ndarray:
     """(4, 2) CCW polygon P1_R P2_R P2_L P1_L (world, m): the DSP region of the ZMP for
     which each CoP can stay on its perpendicular (R)/(L) inside its foot."""
-    pose_R, pose_L = _pose("pose_R", pose_R), _pose("pose_L", pose_L)
+    pose_R, pose_L = pose3("pose_R", pose_R), pose3("pose_L", pose_L)
     seg_R, seg_L = _perpendicular_segments(pose_R, pose_L, length, width, margin)
     return _ccw(np.array([seg_R[0], seg_R[1], seg_L[1], seg_L[0]]))
 
@@ -318,11 +303,11 @@ def project_zmp(zmp, phase: str, stance, pose_R, pose_L, length: float, width: f
     (zmp_s (2,), support) with support "both", "right" or "left" (who carries the
     weight). Poses (x, y, yaw) in m, m, rad; sizes in m.
     """
-    zmp = _vec2("zmp", zmp)
-    pose_R, pose_L = _pose("pose_R", pose_R), _pose("pose_L", pose_L)
+    zmp = vec2("zmp", zmp)
+    pose_R, pose_L = pose3("pose_R", pose_R), pose3("pose_L", pose_L)
     a, b = _half_sizes(length, width, margin)
-    qx, qy, support, _ = _project(float(zmp[0]), float(zmp[1]), phase, stance, tuple(pose_R.tolist()),
-                                  tuple(pose_L.tolist()), a, b, min_feet_distance)
+    qx, qy, support, _ = _project(float(zmp[0]), float(zmp[1]), phase, stance, pose_R, pose_L, a, b,
+                                  min_feet_distance)
     return np.array([qx, qy]), support
 
 
@@ -361,51 +346,28 @@ def _mu_in_sole(fx: float, fy: float, fz: float, cx: float, cy: float, pose) -> 
     return np.array([c * fx + s * fy, -s * fx + c * fy, fz, c * dx + s * dy, -s * dx + c * dy, 0.0])
 
 
-def _floats(name: str, v, n: int, what: str) -> tuple:
-    try:
-        if type(v) is np.ndarray and v.dtype == np.float64 and v.ndim == 1:
-            vals = tuple(v.tolist())  # fast path (the same floats)
-        else:
-            vals = tuple(float(x) for x in v)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be {what}, got {v!r}") from None
-    if len(vals) != n:
-        raise ValueError(f"{name} must be {what}, got {len(vals)} values")
-    if not all(map(math.isfinite, vals)):
-        raise ValueError(f"{name} must be finite, got {list(vals)}")
-    return vals
-
-
 class ForceDistributor:
     """Projection + ankle-torque-minimizing split + per-foot targets (module docstring)."""
 
     def __init__(self, config: DistributionConfig | None = None):
         self.config = config or DistributionConfig()
         c = self.config
-        for name in ("mass", "gravity", "com_height", "foot_length", "foot_width", "min_feet_distance"):
-            v = getattr(c, name)
-            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"DistributionConfig.{name} must be a positive number, got {v!r}")
-        if not (math.isfinite(c.margin) and 0 <= c.margin < min(c.foot_length, c.foot_width) / 2):
-            raise ValueError(
-                f"DistributionConfig.margin must be in [0, {min(c.foot_length, c.foot_width) / 2}) m, got {c.margin!r}"
-            )
         self.omega2 = c.gravity / c.com_height
         self._a, self._b = _half_sizes(c.foot_length, c.foot_width, c.margin)
 
     def net_force(self, com, zmp) -> np.ndarray:
         """F = M (ω²(c − z), g) (3,) N, the LIPM ground reaction for COM c and ZMP z (m)."""
         c = self.config
-        return c.mass * np.array([*(self.omega2 * (_vec2("com", com) - _vec2("zmp", zmp))), c.gravity])
+        return c.mass * np.array([*(self.omega2 * (vec2("com", com) - vec2("zmp", zmp))), c.gravity])
 
     def distribute(self, zmp_cmd, com, phase: str, stance, pose_R, pose_L) -> DistributionResult:
         """zmp_cmd, com: world 2-vectors (m); phase "dsp"/"ssp"; stance "right"/"left"
         (used in SSP); pose_R, pose_L: (x, y, yaw) of the sole centres (m, m, rad)."""
         c = self.config
-        zx, zy = _floats("zmp_cmd", zmp_cmd, 2, "a 2-vector (x, y) in m")
-        cx, cy = _floats("com", com, 2, "a 2-vector (x, y) in m")
-        pR = _floats("pose_R", pose_R, 3, "a foot pose (x, y, yaw) in m, m, rad")
-        pL = _floats("pose_L", pose_L, 3, "a foot pose (x, y, yaw) in m, m, rad")
+        zx, zy = floats("zmp_cmd", zmp_cmd, 2, "a 2-vector (x, y) in m")
+        cx, cy = floats("com", com, 2, "a 2-vector (x, y) in m")
+        pR = floats("pose_R", pose_R, 3, "a foot pose (x, y, yaw) in m, m, rad")
+        pL = floats("pose_L", pose_L, 3, "a foot pose (x, y, yaw) in m, m, rad")
         degenerate = phase == "dsp" and math.hypot(pL[0] - pR[0], pL[1] - pR[1]) < c.min_feet_distance
         if degenerate:  # no feet line to split along: everything on the stance foot
             phase = "ssp"

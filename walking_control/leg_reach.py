@@ -13,7 +13,8 @@ import math
 
 import numpy as np
 
-from walking_control.wbc import mean_yaw, rot_z
+from sole_fem.geometry import rot_z
+from walking_control.wbc import mean_yaw
 
 __all__ = ["LegReach"]
 

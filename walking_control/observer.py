@@ -58,6 +58,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sole_fem.checks import time_step
 from walking_control.observer_kernels import ROW, estimate, sole_wrench
 from walking_control.sensors import SensorReadings
 
@@ -86,9 +87,8 @@ class ObserverConfig:
     sole_thickness: float = 0.02
     sole_deflection: bool = True
 
-    def validate(self) -> None:
-        if not (math.isfinite(self.dt) and self.dt > 0):
-            raise ValueError(f"observer.dt must be a positive time step in s, got {self.dt!r}")
+    def __post_init__(self) -> None:
+        time_step(self.dt, "observer.dt")
         if not (math.isfinite(self.velocity_cutoff_hz) and self.velocity_cutoff_hz > 0):
             raise ValueError("observer.velocity_cutoff_hz must be a positive frequency in Hz, "
                              f"got {self.velocity_cutoff_hz!r}")
@@ -135,7 +135,6 @@ class Observer:
 
         self._pin = pin
         self.config = config or ObserverConfig()
-        self.config.validate()
         self.model = model
         self.data = model.createData()
         self.nj = model.nv - 6

@@ -70,7 +70,7 @@ class OdometryConfig:
     anchors: str = "measured"
     swing_target: str = "body"
 
-    def validate(self) -> None:
+    def __post_init__(self) -> None:
         if self.anchors not in ANCHORS:
             raise ValueError(f"odometry.anchors must be one of {ANCHORS}, got {self.anchors!r}")
         for name in ("fz_on", "fz_off"):
@@ -136,7 +136,6 @@ class LegOdometry:
     landings: list = field(default_factory=list)
 
     def __post_init__(self) -> None:
-        self.config.validate()
         r, l = self.initial_right, self.initial_left
         self._anchor = {"right": [float(r[0]), float(r[1]), 0.0, float(r[2])],
                         "left": [float(l[0]), float(l[1]), 0.0, float(l[2])]}

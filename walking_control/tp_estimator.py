@@ -62,7 +62,7 @@ class TpEstimatorConfig:
     tp_max: float = 1.0
     min_samples: int = 50
 
-    def validate(self) -> None:
+    def __post_init__(self) -> None:
         for name in ("memory", "band_hz", "min_excitation", "max_command_step", "tp_min", "tp_max"):
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -83,7 +83,6 @@ class TpEstimator:
 
     def __init__(self, config: TpEstimatorConfig | None, tp0: float, dt: float):
         self.config = config or TpEstimatorConfig()
-        self.config.validate()
         self.dt = float(dt)
         self.tp0 = float(tp0)
         self._lam = math.exp(-self.dt / self.config.memory)

@@ -47,9 +47,10 @@ import math
 
 import numpy as np
 
+from sole_fem.checks import time_step
 from walking_control.wbc_kernels import assemble_and_solve, task_norms
 
-__all__ = ["WbcConfig", "WholeBodyQP", "yaw_of", "rot_z", "mean_yaw"]
+__all__ = ["WbcConfig", "WholeBodyQP", "yaw_of", "mean_yaw"]
 
 
 @dataclass
@@ -86,10 +87,9 @@ class WbcConfig:
     held_joint_prefixes: tuple = ("R_SHOULDER", "R_ELBOW", "R_WRIST", "R_HAND", "L_SHOULDER",
                                   "L_ELBOW", "L_WRIST", "L_HAND", "NECK")
 
-    def validate(self) -> None:
+    def __post_init__(self) -> None:
         """Raise ``ValueError`` on a non-physical setting."""
-        if not (np.isfinite(self.dt) and self.dt > 0):
-            raise ValueError(f"wbc.dt must be a positive time step in s, got {self.dt!r}")
+        time_step(self.dt, "wbc.dt")
         for name in ("w_com", "w_foot", "w_pelvis", "w_torso", "w_posture", "w_damping"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
@@ -109,12 +109,6 @@ class WbcConfig:
             raise ValueError("wbc.held_joint_prefixes must be a list of non-empty joint-name prefixes")
         if not (self.eps_abs > 0 and self.max_iter >= 1):
             raise ValueError("wbc.eps_abs must be > 0 and wbc.max_iter >= 1")
-
-
-def rot_z(yaw: float) -> np.ndarray:
-    """Rotation matrix about z by ``yaw`` rad."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def mean_yaw(yaw_a: float, yaw_b: float) -> float:
@@ -160,7 +154,6 @@ class WholeBodyQP:
 
         self._pin = pin
         self.config = config or WbcConfig()
-        self.config.validate()
         cfg = self.config
         self.model = model
         self.data = model.createData()

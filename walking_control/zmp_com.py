@@ -56,6 +56,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sole_fem.checks import positive, time_step
+
 
 @dataclass
 class ZmpComConfig:
@@ -90,10 +92,16 @@ class ZmpComConfig:
     discrete_gains: bool = False
     adapt_gains: bool = False
 
+    def __post_init__(self) -> None:
+        for name in ("tp", "com_height", "gravity", "window", "zmp_cmd_offset_limit"):
+            positive(name, getattr(self, name))
+        time_step(self.dt)
+        _validate_poles(self.all_poles())
+
     def omega(self) -> float:
         """ω = sqrt(g / z_c) (1/s)."""
-        _check_positive("com_height", self.com_height)
-        _check_positive("gravity", self.gravity)
+        positive("com_height", self.com_height)
+        positive("gravity", self.gravity)
         return math.sqrt(self.gravity / self.com_height)
 
     def all_poles(self) -> tuple:
@@ -110,20 +118,10 @@ class ZmpComConfig:
         return poles
 
 
-def _check_positive(name: str, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number, got {value!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-    return v
-
-
 def state_matrices(omega: float, tp: float) -> tuple[np.ndarray, np.ndarray]:
     """(A (3,3), B (3,)) of the LIPM with ZMP lag, state [x_c, ẋ_c, x_z]."""
-    omega = _check_positive("omega", omega)
-    tp = _check_positive("tp", tp)
+    omega = positive("omega", omega)
+    tp = positive("tp", tp)
     w2 = omega * omega
     A = np.array([[0.0, 1.0, 0.0], [w2, 0.0, -w2], [0.0, 0.0, -1.0 / tp]])
     B = np.array([0.0, 0.0, 1.0 / tp])
@@ -189,8 +187,8 @@ def pole_placement_gains(poles, omega: float, tp: float) -> tuple[np.ndarray, fl
     k_i (1/s)).
     """
     p = _validate_poles(poles)
-    omega = _check_positive("omega", omega)
-    tp = _check_positive("tp", tp)
+    omega = positive("omega", omega)
+    tp = positive("tp", tp)
     w2 = omega * omega
     with np.errstate(over="ignore", invalid="ignore"):
         e1, e2, e3, e4 = (complex(e).real for e in _elementary_symmetric(p))
@@ -236,7 +234,7 @@ def discrete_closed_loop(k_r, k_i: float, omega: float, tp: float, dt: float) ->
     u_k = −K_r x_k − k_i v_k with v_k = v_{k−1} + dt x_c,k, then
     x_{k+1} = A_d x_k + B_d u_k. Returns the (4,4) matrix with s_{k+1} = M s_k.
     """
-    dt = _check_positive("dt", dt)
+    dt = positive("dt", dt)
     Ad, Bd = _discrete_plant(omega, tp, dt)
     k_r = np.asarray(k_r, dtype=float)
     C = np.array([1.0, 0.0, 0.0])
@@ -271,9 +269,9 @@ def discrete_pole_placement_gains(poles, omega: float, tp: float, dt: float) -> 
     introduce. poles (1/s), omega (1/s), tp (s), dt (s).
     """
     p = _validate_poles(poles)
-    omega = _check_positive("omega", omega)
-    tp = _check_positive("tp", tp)
-    dt = _check_positive("dt", dt)
+    omega = positive("omega", omega)
+    tp = positive("tp", tp)
+    dt = positive("dt", dt)
     Ad, Bd = _discrete_plant(omega, tp, dt)
     C = np.array([1.0, 0.0, 0.0])
     Phi = np.zeros((4, 4))
@@ -301,7 +299,7 @@ class SlidingIntegral:
     """
 
     def __init__(self, window: float, dim: int = 2):
-        self.window = _check_positive("window", window)
+        self.window = positive("window", window)
         self.dim = int(dim)
         self.reset()
 
@@ -364,9 +362,7 @@ class ZmpComTracker:
         self.config = config or ZmpComConfig()
         cfg = self.config
         self.omega = cfg.omega()
-        self.tp = _check_positive("tp", cfg.tp)
-        _check_positive("dt", cfg.dt)
-        _check_positive("zmp_cmd_offset_limit", cfg.zmp_cmd_offset_limit)
+        self.tp = float(cfg.tp)
         if cfg.discrete_gains:
             self.k_r, self.k_i = discrete_pole_placement_gains(cfg.all_poles(), self.omega, self.tp, cfg.dt)
         else:
@@ -383,7 +379,7 @@ class ZmpComTracker:
 
     def set_tp(self, tp: float) -> None:
         """Re-place the poles for a new ZMP lag T_p (s) (the online estimate)."""
-        tp = _check_positive("tp", tp)
+        tp = positive("tp", tp)
         cfg = self.config
         if cfg.discrete_gains:
             k_r, k_i = discrete_pole_placement_gains(cfg.all_poles(), self.omega, tp, cfg.dt)
@@ -405,12 +401,7 @@ class ZmpComTracker:
             X = None
         if X is None or X.shape != (6, 2) or not np.isfinite(X).all():
             self._explain_bad_input(com_ref, comd_ref, zmp_ref, com_meas, comd_meas, zmp_meas)
-        try:
-            dt = float(dt)
-        except (TypeError, ValueError):
-            raise ValueError(f"dt must be a positive number (s), got {dt!r}") from None
-        if not (math.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a positive finite number (s), got {dt!r}")
+        dt = time_step(dt)
         (crx, cry), (cdrx, cdry), (zrx, zry), (cmx, cmy), (cdmx, cdmy), (zmx, zmy) = X.tolist()
         self._t += dt
         ex, ey = cmx - crx, cmy - cry
