@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from sole_fem.gait import SIDES
 from sole_fem.geometry import rot_z
 from walking_control.swing import quintic
 
@@ -73,7 +74,7 @@ class CommandWorld:
                        else self._M * pin.exp6(self._m_alpha * pin.log6(self._M.inverse() * M_now)))
         else:
             self._M = None  # restarts at the next lift-off
-        for i, name in enumerate(("right", "left")):
+        for i, name in enumerate(SIDES):
             swinging = side == name
             if touchdown == i + 1 and self._X_cmd[i] is not None:
                 self._H[i] = self._X_cmd[i] * X[i].inverse()

@@ -58,6 +58,7 @@ import time
 
 import numpy as np
 
+from sole_fem.gait import SIDES
 from sole_fem.geometry import rot_z
 from walking_control.admittance import AdmittanceController, wrench_from_mu
 from walking_control.command_world import CommandWorld, foot_target
@@ -251,7 +252,7 @@ class Controller:
             feet = self.landings_tracker.feet_now() if self.odometry is not None else None
             if feet is None:
                 seg = self.live.segment
-                feet = {s_: (seg.feet[s_][0], seg.feet[s_][1], 0.0, seg.feet[s_][2]) for s_ in ("right", "left")}
+                feet = {s_: (seg.feet[s_][0], seg.feet[s_][1], 0.0, seg.feet[s_][2]) for s_ in SIDES}
             self.live.stop(t, feet)
         T1 = time.perf_counter()
 

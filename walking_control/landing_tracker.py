@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 
+from sole_fem.gait import SIDES
 from walking_control.odometry import Landing
 from walking_control.sensors import SensorReadings
 
@@ -74,7 +75,7 @@ class LandingTracker:
         if lands:
             relocate = 0 if side == "right" else 1
         elif not self.online:
-            for i, name in enumerate(("right", "left")):
+            for i, name in enumerate(SIDES):
                 if onset[i] and name != side and not onset[1 - i] and contact[1 - i]:
                     relocate = i
         aR, aL = odo.anchors
@@ -83,8 +84,8 @@ class LandingTracker:
         if relocate is not None:
             i = relocate
             rel = obs.R_sole[1 - i].T @ obs.R_sole[i]
-            yaw = odo.anchor(("right", "left")[1 - i])[3] + math.atan2(rel[1, 0], rel[0, 0])
-            odo.set_anchor(("right", "left")[i],
+            yaw = odo.anchor(SIDES[1 - i])[3] + math.atan2(rel[1, 0], rel[0, 0])
+            odo.set_anchor(SIDES[i],
                            (*obs.anchors[i].tolist(), (yaw + math.pi) % (2.0 * math.pi) - math.pi))
         code = 0
         if lands:

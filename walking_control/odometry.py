@@ -39,9 +39,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from sole_fem.gait import SIDES
+
 __all__ = ["OdometryConfig", "Landing", "LegOdometry"]
 
-SIDES = ("right", "left")
 ANCHORS = ("measured", "plan")
 
 

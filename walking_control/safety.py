@@ -47,7 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sole_fem.geometry import skew
+from sole_fem.geometry import rotvec_matrix
 
 from walking_control.sensors import SensorReadings
 
@@ -98,15 +98,6 @@ class SafetyConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"safety.{name} must be an integer >= 1, got {v!r}")
-
-
-def _rodrigues(w, dt: float) -> np.ndarray:
-    th = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) * dt
-    if th < 1e-12:
-        return np.eye(3)
-    k = np.asarray(w, dtype=float) * dt / th
-    K = skew(k)
-    return np.eye(3) + math.sin(th) * K + (1.0 - math.cos(th)) * (K @ K)
 
 
 def _finite6(v) -> bool:
@@ -292,7 +283,7 @@ class SensorGuard:
         if not ok and self._R is not None:
             flags |= FLAGS["imu"]
             reasons.append("IMU orientation rejected")
-            R = self._R @ _rodrigues(gyro, dt)
+            R = self._R @ rotvec_matrix(gyro * dt)  # the gyro integrated over the tick
         elif not ok:  # nothing to bridge with yet: the first reading must be sound
             flags |= FLAGS["imu"]
             reasons.append("IMU orientation rejected (no previous reading: identity)")
