@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sole_fem.geometry import rotvec_matrix
+from walking_control.safety_kernels import readings_clean
 
 from walking_control.sensors import SensorReadings
 
@@ -57,6 +58,7 @@ __all__ = ["SafetyConfig", "SensorGuard", "Supervisor", "FLAGS", "MODES"]
 FLAGS = {"time": 1, "encoders": 2, "joint_rates": 4, "imu": 8, "gyro": 16, "ft_right": 32, "ft_left": 64}
 #: controller modes, in order of severity (their index is the logged code)
 MODES = ("nominal", "degraded", "safe_stop")
+_F8 = np.dtype(np.float64)
 
 
 @dataclass
@@ -140,8 +142,11 @@ class SensorGuard:
         self.reasons: list[str] = []
 
     def _clean(self, sensors, q_cmd_prev):
-        """The readings themselves if every check passes (the common case, in few numpy
-        calls); None if any check fails or cannot be run (then ``check`` looks closer)."""
+        """The readings themselves if every check passes (the common case, one compiled
+        kernel: ``walking_control.safety_kernels.readings_clean``; a stuck encoder drifts
+        away from its command, so every joint within ``stuck_motion`` of its command
+        cannot be one, else the full check keeps the stuck counters); None if any check
+        fails or cannot be run (then ``check`` looks closer)."""
         prev_t, prev_q, prev_R = self._t, self._q, self._R
         if prev_q is None or prev_R is None:
             return None
@@ -151,40 +156,23 @@ class SensorGuard:
             R = sensors.imu_rotation
             g = sensors.imu_gyro
             fR, fL = sensors.ft_right, sensors.ft_left
-            if not (type(q) is np.ndarray and q.shape == (self.nj,) and type(R) is np.ndarray
-                    and R.shape == (3, 3) and type(fR) is np.ndarray and fR.shape == (6,)
-                    and type(fL) is np.ndarray and fL.shape == (6,) and type(g) is np.ndarray
-                    and g.shape == (3,) and type(sensors.dq) is np.ndarray and sensors.dq.shape == (self.nj,)):
+            dq, qc = sensors.dq, q_cmd_prev
+            # float64 arrays of the right shapes only (the kernel indexes them unchecked)
+            if not (type(q) is np.ndarray and q.shape == (self.nj,) and q.dtype == _F8
+                    and type(dq) is np.ndarray and dq.shape == (self.nj,) and dq.dtype == _F8
+                    and type(qc) is np.ndarray and qc.shape == (self.nj,) and qc.dtype == _F8
+                    and type(R) is np.ndarray and R.shape == (3, 3) and R.dtype == _F8
+                    and type(g) is np.ndarray and g.shape == (3,) and g.dtype == _F8
+                    and type(fR) is np.ndarray and fR.shape == (6,) and fR.dtype == _F8
+                    and type(fL) is np.ndarray and fL.shape == (6,) and fL.dtype == _F8):
                 return None
         except (TypeError, ValueError, AttributeError):
             return None
-        if not t > prev_t:  # also False for NaN
-            return None
         cfg = self.config
-        # finite + within limits (NaN fails every comparison): |x − centre| ≤ half range
-        qd = np.concatenate((q, sensors.dq))
-        qd -= self._mid
-        if not (np.abs(qd, out=qd) <= self._half).all():
+        if not readings_clean(t, prev_t, q, dq, self._mid, self._half, qc, cfg.stuck_motion, g,
+                              cfg.gyro_max, R, prev_R, self.dt, cfg.imu_jump, fR, fL, self._fmax,
+                              cfg.pull_max):
             return None
-        # a stuck encoder drifts away from its command: every joint within stuck_motion of
-        # its command cannot be one (else the full check keeps the stuck counters)
-        if not (np.abs(q - q_cmd_prev) < cfg.stuck_motion).all():
-            return None
-        gx, gy, gz = g.tolist()
-        wn = math.sqrt(gx * gx + gy * gy + gz * gz)
-        if not wn <= cfg.gyro_max:
-            return None
-        # a rotation has ‖R‖²_F = 3 (a cheap stand-in for RᵀR = I; the full check tests that)
-        if not abs(float(np.vdot(R, R)) - 3.0) <= 1e-3:
-            return None
-        c = (float(np.vdot(prev_R, R)) - 1.0) / 2.0  # trace(R_prevᵀ R)
-        if not math.acos(min(1.0, max(-1.0, c))) <= wn * self.dt + cfg.imu_jump:
-            return None
-        for w in (fR, fL):
-            a, b, cz = w[0], w[1], w[2]
-            if not (math.sqrt(a * a + b * b + cz * cz) <= self._fmax and cz >= -cfg.pull_max
-                    and math.isfinite(w[3] + w[4] + w[5])):
-                return None
         self._t, self._q, self._R, self._gyro = t, q.copy(), R.copy(), g.copy()
         self._ft = [fR.copy(), fL.copy()]
         self._same[:] = 0

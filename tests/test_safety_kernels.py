@@ -1,0 +1,56 @@
+"""walking_control.safety_kernels: the clean-readings test passes sound readings and
+fails each check on its own, NaN included."""
+import math
+
+import numpy as np
+import pytest
+
+from sole_fem.geometry import rot_z
+from walking_control.safety_kernels import _readings_clean, readings_clean
+
+NJ = 4
+LO, HI, VMAX = -np.ones(NJ), np.ones(NJ), 2.0 * np.ones(NJ)
+MID = np.concatenate((0.5 * (LO + HI), np.zeros(NJ)))
+HALF = np.concatenate((0.5 * (HI - LO), VMAX))
+DT = 0.005
+
+
+def _args(**over):
+    a = {"t": 1.0, "prev_t": 0.995, "q": np.full(NJ, 0.2), "dq": np.full(NJ, 0.5), "mid": MID,
+         "half": HALF, "q_cmd": np.full(NJ, 0.21), "stuck_motion": 0.02,
+         "gyro": np.array([0.0, 0.0, 2.0]), "gyro_max": 10.0, "R": rot_z(0.009), "prev_R": np.eye(3),
+         "dt": DT, "imu_jump": 0.0, "f_right": np.array([5.0, 0.0, 200.0, 1.0, 2.0, 0.0]),
+         "f_left": np.array([0.0, 5.0, 180.0, 0.0, 0.0, 0.1]), "fmax": 500.0, "pull_max": 5.0}
+    a.update(over)
+    return a
+
+
+def _bad(name, i, v):
+    a = _args()
+    x = a[name].copy()
+    x[i] = v
+    return {name: x}
+
+
+CASES = [
+    ({}, True),
+    ({"t": 0.995}, False),  # time does not advance
+    ({"t": math.nan}, False),
+    (_bad("q", 2, 1.01), False),  # beyond the upper limit
+    (_bad("q", 1, math.nan), False),
+    (_bad("dq", 0, -2.01), False),  # beyond the speed limit
+    (_bad("q_cmd", 3, 0.23), False),  # 0.03 rad from its command: the full check decides
+    ({"gyro": np.array([0.0, 0.0, 10.5])}, False),
+    ({"R": 1.01 * rot_z(0.009)}, False),  # not a rotation: ‖R‖²_F = 3.06
+    ({"R": rot_z(0.0101)}, False),  # turned 10.1 mrad, the gyro allows 2 rad/s · 5 ms = 10 mrad
+    (_bad("f_right", 2, 600.0), False),  # |f| beyond fmax
+    (_bad("f_left", 2, -6.0), False),  # pulls on the ground
+    (_bad("f_left", 4, math.inf), False),  # a torque not finite
+]
+
+
+@pytest.mark.parametrize(("over", "clean"), CASES)
+def test_each_check_fails_on_its_own_and_compiled_equals_python(over, clean):
+    a = _args(**over)
+    assert readings_clean(*a.values()) is clean
+    assert _readings_clean(*a.values()) is clean
