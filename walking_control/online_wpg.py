@@ -45,6 +45,7 @@ import numpy as np
 
 from sole_fem.gait import SIDES, Side, check_side, other_side
 from walking_control.footsteps import FootstepPlan
+from walking_control.online_wpg_kernels import cart_step, preview_jerk
 from walking_control.preview import WpgConfig, cart_table
 from walking_control.reach import wrap_angle
 from walking_control.schedule import build_schedule, stance_at
@@ -179,19 +180,13 @@ class OnlinePattern:
             n0 = len(self._ref)
             n1 = min(n0 + _CHUNK, self._ref_end)
             self._ref = np.vstack([self._ref, _zmp_samples(self._segs, self._t0 + np.arange(n0, n1) * self.dt)])
-        ref = self._ref
-        i = min(self._i, len(ref) - 1)
-        self._err = self._err_before + (self._C @ self._x - ref[i])
-        j0, j1 = i + 1, i + 1 + self._npv
-        if j1 <= len(ref):
-            win = ref[j0:j1]
-        else:
-            win = np.vstack([ref[min(j0, len(ref)):], np.repeat(ref[-1:], j1 - max(j0, len(ref)), axis=0)])
-        self._u = -self._G_i * self._err - self._G_x @ self._x - self._G_p @ win
+        i = min(self._i, len(self._ref) - 1)
+        self._err, self._u = preview_jerk(self._x, self._err_before, self._C, self._ref, i, self._G_i,
+                                          self._G_x, self._G_p)
 
     def _next_tick(self) -> None:
         """Advance the state by one tick of real time."""
-        self._x = self._A @ self._x + np.outer(self._B, self._u)
+        self._x = cart_step(self._A, self._B, self._x, self._u)
         self._t_tick += self.dt
         self._err_before = self._err
         seg = self.segment
@@ -324,9 +319,12 @@ class OnlinePattern:
         comdd = np.array((a0 + s * j0, a1 + s * j1))
         tau = self._tau() + (0.0 if self._wait_from is not None else s)
         tau_seg = min(tau, seg.t1) if seg.phase == "ssp" else tau
-        zmp = seg.zmp_from + quintic((tau_seg - seg.t0) / (seg.t1 - seg.t0))[0] * (seg.zmp_to - seg.zmp_from)
+        q = quintic((tau_seg - seg.t0) / (seg.t1 - seg.t0))[0]
+        (f0, f1), (g0, g1) = seg.zmp_from.tolist(), seg.zmp_to.tolist()
+        z = (f0 + q * (g0 - f0), f1 + q * (g1 - f1))  # scalar math, the same floats as numpy's
+        zmp = np.array(z)
         pR, pL, vR, vL, cR, cL = self._feet(seg, tau_seg, t)
-        stance = stance_at(seg, zmp, pR, pL)
+        stance = stance_at(seg, z, pR, pL)
         return PatternSample(t, seg.phase, stance, cR, cL, pR, pL, vR, vL, com, comd, comdd, zmp,
                              self.com_height)
 
@@ -342,11 +340,10 @@ class OnlinePattern:
                 s_, ds, _ = quintic(tau_s)
                 b, db, _ = bump(tau_s)
                 z0 = h[side]  # the swing ends level with the stance foot
-                d = np.array([f1[0] - f0[0], f1[1] - f0[1], h[seg.stance] - z0, wrap_angle(f1[2] - f0[2])])
-                pos = np.array([f0[0], f0[1], z0, f0[2]]) + s_ * d
-                vel = ds / T * d
-                pos[2] += self.plan.step_height * b
-                vel[2] += self.plan.step_height * db / T
+                d0, d1, d2, d3 = f1[0] - f0[0], f1[1] - f0[1], h[seg.stance] - z0, wrap_angle(f1[2] - f0[2])
+                hs, r = self.plan.step_height, ds / T
+                pos = np.array((f0[0] + s_ * d0, f0[1] + s_ * d1, (z0 + s_ * d2) + hs * b, f0[2] + s_ * d3))
+                vel = np.array((r * d0, r * d1, r * d2 + hs * db / T, r * d3))
                 if self._wait_from is not None:  # look for the ground below the plan
                     cfg = self.config
                     dz = min(cfg.search_speed * (t - self._wait_from + self.dt), cfg.search_depth)

@@ -49,7 +49,6 @@ import numpy as np
 
 from sole_fem.geometry import rotvec_matrix
 from walking_control.safety_kernels import readings_clean
-
 from walking_control.sensors import SensorReadings
 
 __all__ = ["SafetyConfig", "SensorGuard", "Supervisor", "FLAGS", "MODES"]

@@ -1,0 +1,31 @@
+"""walking_control.online_wpg_kernels: the compiled preview tick equals the numpy
+formulas of the preview law, the reference held at its last row beyond its end."""
+import numpy as np
+import pytest
+
+from walking_control.online_wpg_kernels import cart_step, preview_jerk
+from walking_control.preview import cart_table, preview_gains
+
+DT, ZC, G = 0.005, 0.78, 9.81
+A, B, C = cart_table(DT, ZC, G)
+G_I, G_X, G_P = preview_gains(DT, ZC, G, 320, 1.0, 1e-6)
+RNG = np.random.default_rng(7)
+REF = np.cumsum(RNG.normal(0.0, 1e-3, (400, 2)), axis=0)
+X = RNG.normal(0.0, 0.1, (3, 2))
+U = np.array([0.3, -0.2])
+E0 = np.array([0.01, -0.004])
+
+
+def test_cart_step_is_a_x_plus_b_u():
+    np.testing.assert_allclose(cart_step(A, B, X, U), A @ X + np.outer(B, U), rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("i", [0, 50, 79, 200, 399])  # from i = 80 the window passes the end
+def test_preview_jerk_is_the_preview_law(i):
+    win = np.array([REF[min(i + 1 + k, len(REF) - 1)] for k in range(len(G_P))])
+    err = E0 + (C @ X - REF[i])
+    u = -G_I * err - G_X @ X - G_P @ win
+    e_k, u_k = preview_jerk(X, E0, C, REF, i, G_I, G_X, G_P)
+    np.testing.assert_allclose(e_k, err, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(u_k, u, rtol=1e-12, atol=1e-12)
+    assert abs(u[0]) > 1e-3  # a jerk that would show a wrong window

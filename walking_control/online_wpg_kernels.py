@@ -1,0 +1,44 @@
+"""Compiled kernels of the online pattern's tick (``walking_control.online_wpg``; numba,
+``walking_control.jit``): both axes of the cart-table preview law of
+``walking_control.preview`` (Kajita et al., ICRA 2003), state x = [c, ċ, c̈] (3, 2).
+
+``cart_step``: x_{k+1} = A x_k + B u_k, the jerk u_k (2,) held over the tick.
+``preview_jerk``: the ZMP error e_k = e_{k−1} + C x_k − p^ref_k and the jerk
+u_k = −G_i e_k − G_x x_k − Σ_{j=1}^{N} G_p[j−1] p^ref_{k+j}, the reference held at its
+last sample beyond its end.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from walking_control.jit import compiled
+
+__all__ = ["cart_step", "preview_jerk"]
+
+
+def _cart_step(A, B, x, u):
+    """A x + B uᵀ (3, 2): A (3, 3), B (3,), x (3, 2), u (2,)."""
+    out = np.empty((3, 2))
+    for r in range(3):
+        for a in range(2):
+            out[r, a] = (A[r, 0] * x[0, a] + A[r, 1] * x[1, a] + A[r, 2] * x[2, a]) + B[r] * u[a]
+    return out
+
+
+def _preview_jerk(x, err_before, C, ref, i, G_i, G_x, G_p):
+    """(e_k (2,), u_k (2,)) at reference row i of ref (n, 2) (module docstring)."""
+    n = ref.shape[0]
+    err = np.empty(2)
+    u = np.empty(2)
+    for a in range(2):
+        e = err_before[a] + ((C[0] * x[0, a] + C[1] * x[1, a] + C[2] * x[2, a]) - ref[i, a])
+        s = 0.0
+        for k in range(G_p.shape[0]):
+            s += G_p[k] * ref[min(i + 1 + k, n - 1), a]
+        err[a] = e
+        u[a] = -G_i * e - (G_x[0] * x[0, a] + G_x[1] * x[1, a] + G_x[2] * x[2, a]) - s
+    return err, u
+
+
+cart_step = compiled(_cart_step)
+preview_jerk = compiled(_preview_jerk)
