@@ -346,6 +346,11 @@ def _mu_in_sole(fx: float, fy: float, fz: float, cx: float, cy: float, pose) -> 
     return np.array([c * fx + s * fy, -s * fx + c * fy, fz, c * dx + s * dy, -s * dx + c * dy, 0.0])
 
 
+def _listed(v):
+    """An array as a list of Python floats (``checks.floats`` then reads it fastest)."""
+    return v.tolist() if type(v) is np.ndarray else v
+
+
 class ForceDistributor:
     """Projection + ankle-torque-minimizing split + per-foot targets (module docstring)."""
 
@@ -364,10 +369,10 @@ class ForceDistributor:
         """zmp_cmd, com: world 2-vectors (m); phase "dsp"/"ssp"; stance "right"/"left"
         (used in SSP); pose_R, pose_L: (x, y, yaw) of the sole centres (m, m, rad)."""
         c = self.config
-        zx, zy = floats("zmp_cmd", zmp_cmd, 2, "a 2-vector (x, y) in m")
-        cx, cy = floats("com", com, 2, "a 2-vector (x, y) in m")
-        pR = floats("pose_R", pose_R, 3, "a foot pose (x, y, yaw) in m, m, rad")
-        pL = floats("pose_L", pose_L, 3, "a foot pose (x, y, yaw) in m, m, rad")
+        zx, zy = floats("zmp_cmd", _listed(zmp_cmd), 2, "a 2-vector (x, y) in m")
+        cx, cy = floats("com", _listed(com), 2, "a 2-vector (x, y) in m")
+        pR = floats("pose_R", _listed(pose_R), 3, "a foot pose (x, y, yaw) in m, m, rad")
+        pL = floats("pose_L", _listed(pose_L), 3, "a foot pose (x, y, yaw) in m, m, rad")
         degenerate = phase == "dsp" and math.hypot(pL[0] - pR[0], pL[1] - pR[1]) < c.min_feet_distance
         if degenerate:  # no feet line to split along: everything on the stance foot
             phase = "ssp"
