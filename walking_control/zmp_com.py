@@ -56,7 +56,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sole_fem.checks import positive, time_step
+from sole_fem.checks import positive, time_step, vec2
 
 
 @dataclass
@@ -426,8 +426,5 @@ class ZmpComTracker:
                 a = np.asarray(v, dtype=float)
             except (TypeError, ValueError):
                 raise ValueError(f"{name} must be a 2-vector (x, y) of numbers, got {v!r}") from None
-            if a.shape != (2,):
-                raise ValueError(f"{name} must be a 2-vector (x, y), got shape {a.shape}")
-            if not np.all(np.isfinite(a)):
-                raise ValueError(f"{name} must be finite, got {a.tolist()}")
+            vec2(name, a)
         raise ValueError("the ZMP-COM tracker inputs must be six finite 2-vectors")
