@@ -60,7 +60,8 @@ class CliError(InputError):
 def version() -> str:
     """The installed softsole version ("unknown" when run from an uninstalled tree)."""
     try:
-        from importlib.metadata import PackageNotFoundError, version as _v
+        from importlib.metadata import PackageNotFoundError
+        from importlib.metadata import version as _v
     except ImportError:  # pragma: no cover
         return "unknown"
     try:

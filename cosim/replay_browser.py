@@ -62,27 +62,41 @@ def open_replay(path, width: int = 1100, height: int = 720, timeout_s: float = 6
             viewport={"width": int(width), "height": int(height)}, offline=True)
         try:
             page = ctx.new_page()
-            page.replay_errors = []
-            page.replay_requests = []
-            page.on("console", lambda m: page.replay_errors.append(f"console: {m.text}")
-                    if m.type == "error" else None)
-            page.on("pageerror", lambda e: page.replay_errors.append(f"pageerror: {e}"))
+            errors: list[str] = []
+            requests: list[str] = []
+            # the page carries its error and blocked-request logs to the caller
+            page.replay_errors = errors  # type: ignore[attr-defined]
+            page.replay_requests = requests  # type: ignore[attr-defined]
+
+            def on_console(m) -> None:
+                if m.type == "error":
+                    errors.append(f"console: {m.text}")
+
+            def on_pageerror(e) -> None:
+                errors.append(f"pageerror: {e}")
+
+            def on_request(r) -> None:
+                if not _local(r.url):
+                    requests.append(r.url)
+
+            page.on("console", on_console)
+            page.on("pageerror", on_pageerror)
 
             def guard(route):
                 if _local(route.request.url):
                     route.continue_()
                 else:
-                    page.replay_requests.append(route.request.url)
+                    requests.append(route.request.url)
                     route.abort()
 
             page.route("**/*", guard)
-            page.on("request", lambda r: None if _local(r.url) else page.replay_requests.append(r.url))
+            page.on("request", on_request)
             page.goto(path.as_uri())
             page.wait_for_function("window.replay && window.replay.ready || "
                                    "document.getElementById('error').style.display === 'block'",
                                    timeout=timeout_s * 1000)
             if not page.evaluate("!!(window.replay && window.replay.ready)"):
-                raise RuntimeError("the replay page failed: " + "; ".join(page.replay_errors))
+                raise RuntimeError("the replay page failed: " + "; ".join(errors))
             yield page
         finally:
             ctx.close()

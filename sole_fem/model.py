@@ -287,7 +287,7 @@ class SoleModel:
         delta0=None,
         fz_law: dict | None = None,
         meta: dict | None = None,
-    ) -> "SoleModel":
+    ) -> SoleModel:
         """Build J from the plate stiffness K6 and the preload by the chain rule.
 
         A linear sole exerts on the foot w(δ) = w0 − K6 (δ − δ0), with w0 the nominal
@@ -332,7 +332,7 @@ class SoleModel:
         }
 
     @classmethod
-    def from_dict(cls, data: dict) -> "SoleModel":
+    def from_dict(cls, data: dict) -> SoleModel:
         if not isinstance(data, dict):
             raise ValueError("a sole model must be a JSON object")
         required = ("length", "width", "thickness", "fz0", "K6", "J", "delta0")
@@ -355,7 +355,7 @@ class SoleModel:
         write_text(path, json.dumps(self.to_dict(), indent=2) + "\n")
 
     @classmethod
-    def from_json(cls, path) -> "SoleModel":
+    def from_json(cls, path) -> SoleModel:
         """Read a sole model file; every error (``sole_fem.errors.InputError``, a
         ``ValueError``) names the file."""
         from .errors import InputError
@@ -378,6 +378,6 @@ class SoleModel:
             raise InputError(f"sole model file {path}: {exc}") from None
 
     @classmethod
-    def default(cls) -> "SoleModel":
+    def default(cls) -> SoleModel:
         """The project's default sole (``data/soles/default.json``)."""
         return cls.from_json(DEFAULT_JSON)

@@ -160,7 +160,7 @@ class ControllerConfig:
         return out
 
     @classmethod
-    def from_dict(cls, data: dict) -> "ControllerConfig":
+    def from_dict(cls, data: dict) -> ControllerConfig:
         if not isinstance(data, dict):
             raise ValueError("a controller configuration must be a table of sections")
         types = _section_types()
@@ -178,7 +178,7 @@ class ControllerConfig:
         return cfg
 
     @classmethod
-    def load(cls, path) -> "ControllerConfig":
+    def load(cls, path) -> ControllerConfig:
         """Read a TOML file (any subset of sections/keys)."""
         return cls.from_dict(read_toml(path, what="controller configuration file"))
 

@@ -63,14 +63,15 @@ from sole_fem.geometry import rot_z
 from walking_control.admittance import AdmittanceController, wrench_from_mu
 from walking_control.command_world import CommandWorld, foot_target
 from walking_control.config import MODES, ControllerConfig
-from walking_control.leg_reach import LegReach
 from walking_control.controller_log import BLOCKS, LOG_KEYS, TickLog
 from walking_control.distribution import ForceDistributor
-from walking_control.observer import Observer
 from walking_control.landing_tracker import LandingTracker
+from walking_control.leg_reach import LegReach
+from walking_control.observer import Observer
 from walking_control.odometry import LegOdometry
 from walking_control.online_wpg import OnlinePattern
-from walking_control.safety import FLAGS, MODES as FALLBACK_MODES, SensorGuard, Supervisor
+from walking_control.safety import FLAGS, SensorGuard, Supervisor
+from walking_control.safety import MODES as FALLBACK_MODES
 from walking_control.sensors import SensorReadings
 from walking_control.tp_estimator import TpEstimator
 from walking_control.wbc import WholeBodyQP, mean_yaw
@@ -170,7 +171,7 @@ class Controller:
         self.command_world = CommandWorld(self.dt, cfg.odometry.swing_target)
         self.landings_tracker = LandingTracker(self.plan, self.live, self.observer, self.odometry,
                                                self.online, self.dt)
-        self._t_first = None
+        self._t_first: float | None = None
         self._SE3 = pin.SE3
         self._pin = pin
         self._log = TickLog(int(math.ceil(self.duration / self.dt)) + 400)
@@ -249,11 +250,11 @@ class Controller:
         mode_now = sup.update(t, flags, self._qp_ok, self.guard.reasons)
         degraded = mode_now != "nominal"
         if mode_now == "safe_stop" and not self.live.stopped:
-            feet = self.landings_tracker.feet_now() if self.odometry is not None else None
-            if feet is None:
+            now = self.landings_tracker.feet_now() if self.odometry is not None else None
+            if now is None:
                 seg = self.live.segment
-                feet = {s_: (seg.feet[s_][0], seg.feet[s_][1], 0.0, seg.feet[s_][2]) for s_ in SIDES}
-            self.live.stop(t, feet)
+                now = {s_: (seg.feet[s_][0], seg.feet[s_][1], 0.0, seg.feet[s_][2]) for s_ in SIDES}
+            self.live.stop(t, now)
         T1 = time.perf_counter()
 
         obs, ref, touchdown = self.landings_tracker.observe(sensors, t, degraded)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -151,7 +152,7 @@ class FootstepPlan:
         final_hold: float = 1.0,
         first_side: Side = "right",
         start: tuple = (0.0, 0.0, 0.0),
-    ) -> "FootstepPlan":
+    ) -> FootstepPlan:
         """A walk of ``n_steps`` footsteps along a path of constant curvature.
 
         The path's centre pose advances by ``step_length`` (m) and turns by ``turn``
@@ -176,7 +177,7 @@ class FootstepPlan:
         init = {s: foot(s, x, y, th) for s in SIDES}
         steps = []
         side = first_side
-        for k in range(1, n_steps):
+        for _k in range(1, n_steps):
             heading = th + turn / 2.0
             x, y, th = x + step_length * math.cos(heading), y + step_length * math.sin(heading), th + turn
             steps.append(Footstep(side, *foot(side, x, y, th)))
@@ -197,7 +198,7 @@ class FootstepPlan:
         )
 
     @classmethod
-    def paper(cls) -> "FootstepPlan":
+    def paper(cls) -> FootstepPlan:
         """The paper's plan: 4 footsteps over 0.20 m (R 0.0667, L 0.1333, R 0.20, L 0.20),
         feet 0.17 m apart, SSP 1 s, DSP 2 s (also the first and last transfers),
         COM height 0.78 m, 1 s standing before and after. Duration 16 s."""
@@ -220,7 +221,7 @@ class FootstepPlan:
         }
 
     @classmethod
-    def from_dict(cls, data: dict) -> "FootstepPlan":
+    def from_dict(cls, data: dict) -> FootstepPlan:
         """From ``to_dict``'s layout (explicit ``steps``), or from the keyword arguments
         of ``from_steps`` (``n_steps`` ...), or {"preset": "paper"}."""
         if not isinstance(data, dict):
@@ -258,7 +259,7 @@ class FootstepPlan:
         return write_text(path, text)
 
     @classmethod
-    def load(cls, path) -> "FootstepPlan":
+    def load(cls, path) -> FootstepPlan:
         """Read a .toml or .json plan file (layouts of ``from_dict``)."""
         path = Path(path)
         if path.suffix not in (".toml", ".json"):
@@ -269,9 +270,9 @@ class FootstepPlan:
             raise ValueError(f"cannot read plan file {path}: {exc.strerror}") from None
         try:
             if path.suffix == ".toml":
-                try:  # Python >= 3.11
+                if sys.version_info >= (3, 11):
                     import tomllib
-                except ModuleNotFoundError:  # Python 3.10: the tomli backport
+                else:  # Python 3.10: the tomli backport
                     import tomli as tomllib
 
                 data = tomllib.loads(raw.decode())

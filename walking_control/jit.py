@@ -11,7 +11,7 @@ __all__ = ["compiled"]
 try:
     import numba as _numba
 except Exception:  # pragma: no cover - numba is a declared dependency
-    _numba = None
+    _numba = None  # type: ignore[assignment]  # numba absent: compiled() returns the function
 
 
 def compiled(fn):

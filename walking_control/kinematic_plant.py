@@ -133,7 +133,7 @@ class KinematicPlant:
         self._airborne = {"r": True, "l": True}
         self._full_offset = {"r": (0.0, 0.0), "l": (0.0, 0.0)}
         self._logged = {"r": False, "l": False}
-        self._offset = {}          # foot -> (dx, dy) while it is deflected
+        self._offset: dict[str, tuple[float, float]] = {}  # foot -> (dx, dy) while it is deflected
         self.landings: list = []   # (foot, t, x, y) of every footprint
         self._zmp_lagged = None
 

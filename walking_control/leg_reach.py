@@ -30,7 +30,8 @@ class LegReach:
         m = model
         d = m.createData()
         pin.framesForwardKinematics(m, d, pin.neutral(m))
-        P = lambda n: d.oMf[m.getFrameId(n)].translation.copy()
+        def P(n):
+            return d.oMf[m.getFrameId(n)].translation.copy()
         self.leg_length = {}
         self.ankle_above_sole = {}
         for side, s in (("right", "R"), ("left", "L")):

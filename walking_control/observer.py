@@ -168,12 +168,12 @@ class Observer:
 
     def reset(self) -> None:
         """Forget the filter state (next tick starts at rest)."""
-        self._t_prev = None
+        self._t_prev: float | None = None
         self._com_prev = None
         self._comd = np.zeros(3)
         self._comd_list = [0.0, 0.0, 0.0]
         self._w_right = 0.5
-        self._zmp = None
+        self._zmp: np.ndarray | None = None
 
     # ------------------------------------------------------------------ wrenches
     def foot_forces(self, ft_right, ft_left) -> tuple:

@@ -39,8 +39,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from sole_fem.gait import SIDES
-
 __all__ = ["OdometryConfig", "Landing", "LegOdometry"]
 
 ANCHORS = ("measured", "plan")

@@ -107,7 +107,7 @@ class OnlinePattern:
         self._next_step = 0
         self._stop_requested = False
         self._stopped = False
-        self._wait_from = None
+        self._wait_from: float | None = None
         self.replans = 0
         self.events: list[dict] = []
 

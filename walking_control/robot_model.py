@@ -313,6 +313,7 @@ def build_pinocchio_model(table: RobotTable | None = None):
             parent_frame = 0
         else:
             lim = b.limits
+            assert lim is not None and b.axis is not None  # the table gives every non-root body limits and an axis (_make_body)
             jid = model.addJoint(
                 joint_id[b.parent], jmodels[b.axis](), pin.SE3(np.eye(3), b.origin), b.joint,
                 np.array([lim.effort]), np.array([lim.velocity]),
@@ -388,6 +389,7 @@ def urdf_string(table: RobotTable | None = None) -> str:
         ]
         if b.parent is not None:
             lim = b.limits
+            assert lim is not None and b.axis is not None  # the table gives every non-root body limits and an axis (_make_body)
             lines += [
                 f'  <joint name="{b.joint}" type="revolute">',
                 f'    <parent link="{b.parent}"/>',

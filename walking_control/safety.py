@@ -131,13 +131,13 @@ class SensorGuard:
         self.reset()
 
     def reset(self) -> None:
-        self._t = None
-        self._q = None
-        self._R = None
+        self._t: float | None = None
+        self._q: np.ndarray | None = None
+        self._R: np.ndarray | None = None
         self._gyro = np.zeros(3)
         self._ft = [np.zeros(6), np.zeros(6)]
         self._same = np.zeros(self.nj, dtype=int)
-        self._cmd_at_freeze = None
+        self._cmd_at_freeze: np.ndarray | None = None
         self.reasons: list[str] = []
 
     def _clean(self, sensors, q_cmd_prev):
@@ -304,9 +304,9 @@ class Supervisor:
         self.dt = float(dt)
         self.mode = "nominal"
         self.events: list[dict] = []
-        self._bridged_since = {}
-        self._clean_since = None
-        self._degraded_since = None
+        self._bridged_since: dict[str, float] = {}
+        self._clean_since: float | None = None
+        self._degraded_since: float | None = None
         self._qp_fail = 0
         self._last_flags = 0
 
@@ -340,7 +340,7 @@ class Supervisor:
                 self._clean_since = t
             if self._clean_since is not None and t - self._clean_since >= cfg.recover_time - 1e-9:
                 self._enter(t, "nominal", f"clean readings for {cfg.recover_time} s")
-            elif t - self._degraded_since >= cfg.degraded_time - 1e-9:
+            elif self._degraded_since is not None and t - self._degraded_since >= cfg.degraded_time - 1e-9:
                 self._enter(t, "safe_stop", f"degraded for {cfg.degraded_time} s")
         return self.mode
 

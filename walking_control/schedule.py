@@ -51,7 +51,7 @@ def _xy(pose) -> np.ndarray:
     return np.array(pose[:2], dtype=float)
 
 
-def build_schedule(plan: "FootstepPlan", t: float, feet: dict, steps, lead=None, heights=None):
+def build_schedule(plan: FootstepPlan, t: float, feet: dict, steps, lead=None, heights=None):
     """The phase segments of a walk from time ``t`` (s): feet on the ground at ``feet``
     (side -> (x, y, yaw)), ``steps`` (footsteps) still to take. Returns (segments,
     final feet).
@@ -92,7 +92,7 @@ def build_schedule(plan: "FootstepPlan", t: float, feet: dict, steps, lead=None,
     return segs, feet
 
 
-def _transfer(segs: list, plan: "FootstepPlan", t: float, feet: dict, z: dict, zmp_from, landed: str,
+def _transfer(segs: list, plan: FootstepPlan, t: float, feet: dict, z: dict, zmp_from, landed: Side,
               last: bool) -> float:
     """Append the double support after ``landed`` touched down (the final one and the
     final hold when ``last``); return the time after it."""

@@ -93,9 +93,9 @@ class TpEstimator:
     def reset(self) -> None:
         self._a = math.exp(-self.dt / self.tp0)
         self._P = 1e12  # a vague prior on a: the filtered signals are ~1e-5 m per tick
-        self._raw = None  # (u, y) of the previous tick, 4 floats
+        self._raw: tuple[float, float, float, float] | None = None  # (u, y) of the previous tick
         self._filt = [0.0, 0.0, 0.0, 0.0]  # filtered Δu, Δy per axis: ux, uy, yx, yy
-        self._prev_filt = None
+        self._prev_filt: list[float] | None = None
         self._quiet = 0  # ticks to wait after a command jump
         self.samples = 0
 

@@ -41,9 +41,8 @@ active.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -247,7 +246,7 @@ class WholeBodyQP:
         self._q_post_act = self.q_posture[self._qj_idx].copy()
         self.dq = np.zeros(self.nv)
         self._stepped = False
-        self._norms = None
+        self._norms: tuple[np.ndarray, np.ndarray] | None = None
         self._iter = 0
         #: whether the last tick's unconstrained minimizer left the box (ProxSuite solved it)
         self.box_active = False

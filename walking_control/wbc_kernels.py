@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from walking_control.jit import compiled
 
 __all__ = ["assemble_and_solve", "task_norms"]

@@ -123,7 +123,7 @@ class WalkingPattern:
         self._fill_arrays()
 
     @classmethod
-    def generate(cls, plan: FootstepPlan, config: WpgConfig | None = None) -> "WalkingPattern":
+    def generate(cls, plan: FootstepPlan, config: WpgConfig | None = None) -> WalkingPattern:
         return cls(plan, config)
 
     # -------------------------------------------------------------- schedule
@@ -154,6 +154,7 @@ class WalkingPattern:
                 out[side] = (pos, vel, False)
             else:
                 f = seg.feet[side] if not (seg.phase == "ssp" and side == seg.swing) else seg.swing_to
+                assert f is not None  # an SSP segment has its swing target
                 out[side] = (np.array((f[0], f[1], 0.0, f[2])), np.zeros(4), True)
         return out["right"][0], out["left"][0], out["right"][1], out["left"][1], out["right"][2], out["left"][2], seg
 

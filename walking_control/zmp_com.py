@@ -391,7 +391,7 @@ class ZmpComTracker:
     def reset(self) -> None:
         self._integral.reset()
         self._t = 0.0
-        self.last_cmd = None
+        self.last_cmd: np.ndarray | None = None
         self.integral = np.zeros(2)
 
     def update(self, com_ref, comd_ref, zmp_ref, com_meas, comd_meas, zmp_meas, dt: float) -> np.ndarray:
@@ -401,6 +401,7 @@ class ZmpComTracker:
             X = None
         if X is None or X.shape != (6, 2) or not np.isfinite(X).all():
             self._explain_bad_input(com_ref, comd_ref, zmp_ref, com_meas, comd_meas, zmp_meas)
+        assert X is not None  # _explain_bad_input raised otherwise
         dt = time_step(dt)
         (crx, cry), (cdrx, cdry), (zrx, zry), (cmx, cmy), (cdmx, cdmy), (zmx, zmy) = X.tolist()
         self._t += dt
