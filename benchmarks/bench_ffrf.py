@@ -18,6 +18,7 @@ and the modal sole (``modal``), each against the bed sole in the same run.
 BLAS is limited to one thread (OPENBLAS_NUM_THREADS=1; Simulation does the same with
 threadpoolctl): on these small matrices a multithreaded BLAS is several times slower.
 """
+
 import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -53,8 +54,10 @@ def _jacobian_ms(mbs, n=3) -> float:
 
 def rig_table():
     print(f"1. rig: one sole standing on flat ground, h = 1 ms, {RIG_TIME} s simulated")
-    print(f"{'kind':>6} {'patches':>8} {'modes':>5} {'RTF':>6} {'ms/step':>8} {'contact':>8} "
-          f"{'exudyn':>7} {'Newton matrix ms':>17}")
+    print(
+        f"{'kind':>6} {'patches':>8} {'modes':>5} {'RTF':>6} {'ms/step':>8} {'contact':>8} "
+        f"{'exudyn':>7} {'Newton matrix ms':>17}"
+    )
     for grid in GRIDS:
         cfg = FFRFSoleConfig(patches=grid, max_pitch=1.0)
         modes = build_modes(cfg)
@@ -64,8 +67,10 @@ def rig_table():
             ms = 1e3 * res.wall_time_s / res.steps
             pre = 1e3 * rig.sole.t_pre_step / res.steps
             jac = _jacobian_ms(rig.mbs)
-            print(f"{kind:>6} {grid[0]:>4}x{grid[1]:<3} {modes.n_modes:>5} {res.rtf:6.3f} {ms:8.2f} "
-                  f"{pre:8.2f} {ms - pre:7.2f} {jac:17.2f}")
+            print(
+                f"{kind:>6} {grid[0]:>4}x{grid[1]:<3} {modes.n_modes:>5} {res.rtf:6.3f} {ms:8.2f} "
+                f"{pre:8.2f} {ms - pre:7.2f} {jac:17.2f}"
+            )
 
 
 class _Meter:
@@ -114,9 +119,16 @@ class _Meter:
         cpu = a["m1"][2] - a["m0"][2]
         worker = a["w1"] - a["w0"]
         it = np.subtract(a["it1"], a["it0"])
-        return {"sim_s": sim_t, "rtf_wall": sim_t / wall, "rtf_cpu": sim_t / cpu,
-                "main_ms": 1e3 * main / n, "pre_ms": 1e3 * a["pre"] / n,
-                "exudyn_ms": 1e3 * (worker - a["pre"]) / n, "newton": it[0] / n, "jac100": 100 * it[1] / n}
+        return {
+            "sim_s": sim_t,
+            "rtf_wall": sim_t / wall,
+            "rtf_cpu": sim_t / cpu,
+            "main_ms": 1e3 * main / n,
+            "pre_ms": 1e3 * a["pre"] / n,
+            "exudyn_ms": 1e3 * (worker - a["pre"]) / n,
+            "newton": it[0] / n,
+            "jac100": 100 * it[1] / n,
+        }
 
 
 def walk(scenario, sole, seconds, patches=None) -> dict:
@@ -128,8 +140,7 @@ def walk(scenario, sole, seconds, patches=None) -> dict:
     if seconds is not None:
         sc = replace(sc, max_time=seconds)
     with _Meter(sim_mod) as meter:
-        res = run_scenario(sc, sole=sole, progress=False, plots=False,
-                           ffrf_patches=patches if sole != "bed" else None)
+        res = run_scenario(sc, sole=sole, progress=False, plots=False, ffrf_patches=patches if sole != "bed" else None)
     out = meter.report()
     out["error"] = res.error
     return out
@@ -137,10 +148,14 @@ def walk(scenario, sole, seconds, patches=None) -> dict:
 
 def walk_table(seconds):
     span = "whole walks" if seconds is None else f"first {seconds:g} s"
-    print(f"\n2. robot, closed loop, {span}; CPU ms per 1 ms step: main thread / soles' PreStep / "
-          "Exudyn; ratio = RTF / the bed sole's RTF in this run")
-    print(f"{'scenario':>13} {'sole':>6} {'patches':>7} {'RTF wall':>8} {'RTF cpu':>8} {'ratio':>6} "
-          f"{'main':>6} {'PreStep':>7} {'Exudyn':>7} {'Newton':>7} {'Jac/100':>7}  error")
+    print(
+        f"\n2. robot, closed loop, {span}; CPU ms per 1 ms step: main thread / soles' PreStep / "
+        "Exudyn; ratio = RTF / the bed sole's RTF in this run"
+    )
+    print(
+        f"{'scenario':>13} {'sole':>6} {'patches':>7} {'RTF wall':>8} {'RTF cpu':>8} {'ratio':>6} "
+        f"{'main':>6} {'PreStep':>7} {'Exudyn':>7} {'Newton':>7} {'Jac/100':>7}  error"
+    )
     cases = [("paper_flat", (12, 7)), ("paper_flat", (8, 5)), ("paper_gravel", (12, 7))]
     bed = {}
     for scenario, grid in cases:
@@ -153,9 +168,12 @@ def walk_table(seconds):
 
 def _row(scenario, sole, grid, r, bed):
     g = "x".join(map(str, grid)) if grid else "-"
-    print(f"{scenario:>13} {sole:>6} {g:>7} {r['rtf_wall']:8.3f} {r['rtf_cpu']:8.3f} "
-          f"{r['rtf_cpu'] / bed['rtf_cpu']:6.3f} {r['main_ms']:6.3f} {r['pre_ms']:7.3f} {r['exudyn_ms']:7.3f} "
-          f"{r['newton']:7.2f} {r['jac100']:7.1f}  {r['error'] or '-'}", flush=True)
+    print(
+        f"{scenario:>13} {sole:>6} {g:>7} {r['rtf_wall']:8.3f} {r['rtf_cpu']:8.3f} "
+        f"{r['rtf_cpu'] / bed['rtf_cpu']:6.3f} {r['main_ms']:6.3f} {r['pre_ms']:7.3f} {r['exudyn_ms']:7.3f} "
+        f"{r['newton']:7.2f} {r['jac100']:7.1f}  {r['error'] or '-'}",
+        flush=True,
+    )
 
 
 def main(argv=None):

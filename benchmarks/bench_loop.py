@@ -8,6 +8,7 @@ Whole walks' RTFs are in each run's summary.json (``softsole walk``/``ablation``
 
 Run: ``.venv/bin/python benchmarks/bench_loop.py`` (about a minute).
 """
+
 from __future__ import annotations
 
 import time
@@ -30,8 +31,10 @@ def main() -> None:
         split = res.info["wall_split_s"]
         total = sum(split.values()) or 1.0
         parts = ", ".join(f"{k} {100 * v / total:.0f}%" for k, v in split.items())
-        print(f"{name:14s} {sole:6s} {res.metrics.rtf:6.2f} {res.metrics.wall_time_s:7.2f}  {parts}"
-              f"  (set-up {setup:.1f} s, physics step {res.info.get('physics_step_s')})")
+        print(
+            f"{name:14s} {sole:6s} {res.metrics.rtf:6.2f} {res.metrics.wall_time_s:7.2f}  {parts}"
+            f"  (set-up {setup:.1f} s, physics step {res.info.get('physics_step_s')})"
+        )
 
 
 if __name__ == "__main__":

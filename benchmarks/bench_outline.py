@@ -5,6 +5,7 @@ computation with the contact J(μ0).
 
 Plain script (``make bench`` runs it); prints its figures, asserts nothing about time.
 """
+
 from __future__ import annotations
 
 import time
@@ -21,8 +22,10 @@ FOOT = Path(__file__).resolve().parent.parent / "examples" / "data" / "foot_righ
 def main() -> None:
     outline = read_outline(FOOT)
     H = 0.02
-    print(f"outline {FOOT.name}: {outline.size[0] * 1e3:.0f} x {outline.size[1] * 1e3:.0f} mm, "
-          f"{len(outline.holes)} hole(s), H = {H} m")
+    print(
+        f"outline {FOOT.name}: {outline.size[0] * 1e3:.0f} x {outline.size[1] * 1e3:.0f} mm, "
+        f"{len(outline.holes)} hole(s), H = {H} m"
+    )
     prev = None
     for level in range(2, 7):
         h, nz = level_mesh(level, H)
@@ -32,8 +35,10 @@ def main() -> None:
         K = plate_stiffness(Material(), mesh)
         t2 = time.perf_counter()
         change = "" if prev is None else f", change from level {level - 1}: {100 * scaled_change(prev, K):.2f} %"
-        print(f"level {level}: h = {h * 1e3:.2f} mm, {nz} layers, {mesh.p.shape[1]} nodes, "
-              f"mesh {t1 - t0:.3f} s, K6 {t2 - t1:.3f} s{change}")
+        print(
+            f"level {level}: h = {h * 1e3:.2f} mm, {nz} layers, {mesh.p.shape[1]} nodes, "
+            f"mesh {t1 - t0:.3f} s, K6 {t2 - t1:.3f} s{change}"
+        )
         prev = K
     t0 = time.perf_counter()
     res = compute_outline_stiffness(outline, thickness=H)

@@ -7,6 +7,7 @@ data. The issue's bound: an 18 s walk in <= 10 MB at <= 50 frames per second.
 
 Run: ``.venv/bin/python benchmarks/bench_replay.py`` (about a minute).
 """
+
 from __future__ import annotations
 
 import statistics
@@ -39,8 +40,10 @@ def main() -> None:
                 write_replay(res, path, terrain=terrain)
                 times.append(time.perf_counter() - t0)
             n = len(range(0, res.n_ticks, round(1 / (REPLAY_HZ * res.info["control_period_s"]))))
-            print(f"{name:14s} {res.metrics.sim_time_s:6.1f} {n:7d} "
-                  f"{path.stat().st_size / 1e6:6.2f} {statistics.median(times):8.2f}")
+            print(
+                f"{name:14s} {res.metrics.sim_time_s:6.1f} {n:7d} "
+                f"{path.stat().st_size / 1e6:6.2f} {statistics.median(times):8.2f}"
+            )
 
 
 if __name__ == "__main__":

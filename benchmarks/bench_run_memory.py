@@ -14,6 +14,7 @@ Each case runs in a fresh process and reports that process's peak resident memor
 Run: ``.venv/bin/python benchmarks/bench_run_memory.py`` (a few minutes; add
 ``--big`` for the 60 x 36 x 10 mesh, ~4 min and 2.5 GB more).
 """
+
 from __future__ import annotations
 
 import json
@@ -38,8 +39,9 @@ print(json.dumps({"ticks": res.n_ticks, "maxrss_kB": resource.getrusage(resource
 
 
 def _walk(seconds: float, out: Path) -> dict:
-    r = subprocess.run([sys.executable, "-c", CHILD, str(seconds), str(out)], capture_output=True, text=True,
-                       check=True)
+    r = subprocess.run(
+        [sys.executable, "-c", CHILD, str(seconds), str(out)], capture_output=True, text=True, check=True
+    )
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
@@ -53,8 +55,9 @@ print(code, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 
 
 def _stiffness(mesh, method: str) -> float:
-    r = subprocess.run([sys.executable, "-c", STIFFNESS, method, *map(str, mesh)], capture_output=True,
-                       text=True, check=True)
+    r = subprocess.run(
+        [sys.executable, "-c", STIFFNESS, method, *map(str, mesh)], capture_output=True, text=True, check=True
+    )
     code, kb = r.stdout.split()[-2:]
     if code != "0":
         raise RuntimeError(f"softsole stiffness --mesh {mesh} exited {code}: {r.stderr.strip()}")
@@ -68,16 +71,20 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         a, b = (_walk(s, Path(tmp) / f"w{i}") for i, s in enumerate(WALK_SECONDS))
     per_tick = (b["maxrss_kB"] - a["maxrss_kB"]) * 1024.0 / (b["ticks"] - a["ticks"])
-    print(f"walk paper_flat (bed): {a['ticks']} ticks -> {a['maxrss_kB'] / 1024:.0f} MB peak, "
-          f"{b['ticks']} ticks -> {b['maxrss_kB'] / 1024:.0f} MB peak: {per_tick / 1000:.1f} kB per tick "
-          f"(run_scenario plans for {RUN_BYTES_PER_TICK / 1000:.0f} kB)")
+    print(
+        f"walk paper_flat (bed): {a['ticks']} ticks -> {a['maxrss_kB'] / 1024:.0f} MB peak, "
+        f"{b['ticks']} ticks -> {b['maxrss_kB'] / 1024:.0f} MB peak: {per_tick / 1000:.1f} kB per tick "
+        f"(run_scenario plans for {RUN_BYTES_PER_TICK / 1000:.0f} kB)"
+    )
     meshes = MESHES + ([BIG] if "--big" in sys.argv else [])
     print(f"{'mesh':>12s} {'unknowns':>9s} {'method':>20s} {'peak MB':>8s} {'estimate MB':>12s}")
     for method in ("linear_chain_rule", "contact_neo_hookean"):
         for mesh in meshes:
             peak = _stiffness(mesh, method)
-            print(f"{'x'.join(map(str, mesh)):>12s} {n_unknowns(mesh):9d} {method:>20s} {peak / 2**20:8.0f} "
-                  f"{memory_estimate(mesh, method) / 2**20:12.0f}")
+            print(
+                f"{'x'.join(map(str, mesh)):>12s} {n_unknowns(mesh):9d} {method:>20s} {peak / 2**20:8.0f} "
+                f"{memory_estimate(mesh, method) / 2**20:12.0f}"
+            )
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ Plain script (``make bench`` runs it); prints its figures. About a minute.
 RTF = simulated time / wall time, for the same per-tick work as ``cosim.loop``
 (read_sensors + ground_truth + advance every 5 ms; no controller).
 """
+
 from __future__ import annotations
 
 import cProfile
@@ -63,11 +64,17 @@ def run(sim: Simulation, seconds: float, moving: bool) -> dict:
     wall = time.perf_counter() - w0
     steps = sim.stats["steps"] - st0["steps"]
     pre = sim.stats["pre_step_s"] - st0["pre_step_s"]
-    return {"rtf": seconds / wall, "wall": wall, "steps": steps,
-            "newton_per_step": (it.newtonStepsCount - n0) / max(steps, 1),
-            "jacobians": it.newtonJacobiCount - j0, "pre_step_us": pre / max(steps, 1) * 1e6,
-            "python_pre_step_s": pre, "exudyn_s": split["advance"] - pre,
-            "sensors_truth_s": split["sensors+truth"]}
+    return {
+        "rtf": seconds / wall,
+        "wall": wall,
+        "steps": steps,
+        "newton_per_step": (it.newtonStepsCount - n0) / max(steps, 1),
+        "jacobians": it.newtonJacobiCount - j0,
+        "pre_step_us": pre / max(steps, 1) * 1e6,
+        "python_pre_step_s": pre,
+        "exudyn_s": split["advance"] - pre,
+        "sensors_truth_s": split["sensors+truth"],
+    }
 
 
 def contact_cost() -> None:
@@ -117,19 +124,23 @@ def main() -> None:
     print(f"machine: {os.cpu_count()} cores, load average {load:.1f} (timings scale with load)")
     print(f"each case: reset (1.5 s settle, not timed) + {seconds} s timed; 5 ms ticks, h = 1 ms\n")
     gravel = GravelGround(seed=0)
-    print(f"{'sole':6s} {'terrain':7s} {'motion':8s} {'RTF':>6s} {'Newton/step':>11s} {'Jac':>4s} "
-          f"{'pre-step':>9s} {'split python/exudyn/sensors [s]':>32s}")
+    print(
+        f"{'sole':6s} {'terrain':7s} {'motion':8s} {'RTF':>6s} {'Newton/step':>11s} {'Jac':>4s} "
+        f"{'pre-step':>9s} {'split python/exudyn/sensors [s]':>32s}"
+    )
     for sole in ("bed", "rigid"):
         for terrain_name, terrain in (("flat", "flat"), ("gravel", gravel)):
             sim = Simulation(sole=sole, terrain=terrain)
             sim.reset(Q0)
             for moving in (False, True):
                 r = run(sim, seconds, moving)
-                print(f"{sole:6s} {terrain_name:7s} {'moving' if moving else 'standing':8s} "
-                      f"{r['rtf']:6.2f} {r['newton_per_step']:11.2f} {r['jacobians']:4d} "
-                      f"{r['pre_step_us']:7.0f}us "
-                      f"{r['python_pre_step_s']:10.2f} / {r['exudyn_s']:5.2f} / "
-                      f"{r['sensors_truth_s']:5.2f}")
+                print(
+                    f"{sole:6s} {terrain_name:7s} {'moving' if moving else 'standing':8s} "
+                    f"{r['rtf']:6.2f} {r['newton_per_step']:11.2f} {r['jacobians']:4d} "
+                    f"{r['pre_step_us']:7.0f}us "
+                    f"{r['python_pre_step_s']:10.2f} / {r['exudyn_s']:5.2f} / "
+                    f"{r['sensors_truth_s']:5.2f}"
+                )
             sim.close()
 
     print("\nprofile: bed sole, flat, moving targets, 1 s (cProfile, top by own time;")
@@ -151,16 +162,20 @@ def main() -> None:
     r = run(sim, 1.0, True)
     main_prof.disable()
     sim.close()
-    print(f"wall {r['wall']:.2f} s = Exudyn C++ {r['exudyn_s']:.2f} s + Python pre-step "
-          f"{r['python_pre_step_s']:.2f} s + sensors/ground truth {r['sensors_truth_s']:.2f} s")
-    for title, prof in (("worker thread (pre-step, once per 1 ms step)", step_prof),
-                        ("main thread (read_sensors, ground_truth, advance)", main_prof)):
+    print(
+        f"wall {r['wall']:.2f} s = Exudyn C++ {r['exudyn_s']:.2f} s + Python pre-step "
+        f"{r['python_pre_step_s']:.2f} s + sensors/ground truth {r['sensors_truth_s']:.2f} s"
+    )
+    for title, prof in (
+        ("worker thread (pre-step, once per 1 ms step)", step_prof),
+        ("main thread (read_sensors, ground_truth, advance)", main_prof),
+    ):
         buf = io.StringIO()
         pstats.Stats(prof, stream=buf).sort_stats("tottime").print_stats(8)
         lines = [ln for ln in buf.getvalue().splitlines() if ln.strip()]
         start = next(i for i, ln in enumerate(lines) if "ncalls" in ln)
         print(f"-- {title}")
-        print("\n".join(lines[start:start + 9]))
+        print("\n".join(lines[start : start + 9]))
 
     print("\nstep size: bed sole, flat, moving targets from the placement (no settle), 0.6 s;")
     print("differences against h = 0.25 ms")
@@ -180,8 +195,10 @@ def main() -> None:
     for h in (1e-3, 5e-4):
         dcom = np.abs(out[h][0] - ref[0]).max()
         dfz = np.abs(out[h][1] - ref[1]).max()
-        print(f"h = {h * 1e3:.1f} ms: max |COM - COM_ref| = {dcom * 1e3:.3f} mm, "
-              f"max |F_z - F_z,ref| = {dfz:.1f} N (F_z spans {np.ptp(ref[1]):.0f} N)")
+        print(
+            f"h = {h * 1e3:.1f} ms: max |COM - COM_ref| = {dcom * 1e3:.3f} mm, "
+            f"max |F_z - F_z,ref| = {dfz:.1f} N (F_z spans {np.ptp(ref[1]):.0f} N)"
+        )
 
     walk_step_size()
 
@@ -193,8 +210,14 @@ def _walk_contacts(h: float, seconds: float) -> tuple[np.ndarray, float]:
     from walking_control.controller import Controller
 
     sc = load_scenario("paper_flat")
-    sim = Simulation(sole="bed", terrain=sc.build_terrain(), sole_model=sc.build_sole_model(),
-                     noise=None, servo_gains=sc.build_servo_gains(), step_size=h)
+    sim = Simulation(
+        sole="bed",
+        terrain=sc.build_terrain(),
+        sole_model=sc.build_sole_model(),
+        noise=None,
+        servo_gains=sc.build_servo_gains(),
+        step_size=h,
+    )
     ctrl = Controller(sc.build_plan(), sc.build_sole_model(), "closed_loop", None)
     sim.reset(Q0)
     rows = []
@@ -205,8 +228,7 @@ def _walk_contacts(h: float, seconds: float) -> tuple[np.ndarray, float]:
         row = []
         for foot in ("right", "left"):
             W, p = gt[foot]["wrench"], gt[foot]["sole_pos"]
-            row += [W[2], p[0] - W[4] / W[2] if W[2] > 1 else np.nan,
-                    p[1] + W[3] / W[2] if W[2] > 1 else np.nan]
+            row += [W[2], p[0] - W[4] / W[2] if W[2] > 1 else np.nan, p[1] + W[3] / W[2] if W[2] > 1 else np.nan]
         rows.append(row)
         sim.advance(np.asarray(ctrl.step(s, s.t), float), DT)
     wall = time.perf_counter() - w0
@@ -218,9 +240,11 @@ def walk_step_size(seconds: float = 6.0) -> None:
     """The F_z and CoP the controller samples, h = 1 / 0.5 ms against 0.25 ms, over
     the first `seconds` of paper_flat (weight shift, right foot's lift-off, swing,
     touchdown)."""
-    print(f"\nstep size on a walk: paper_flat, closed loop, bed sole, noise-free, first "
-          f"{seconds:g} s; per foot RMS of F_z at the 5 ms ticks against h = 0.25 ms (% of the "
-          "foot's mean load) and of the CoP where both carry > F_z0/4")
+    print(
+        f"\nstep size on a walk: paper_flat, closed loop, bed sole, noise-free, first "
+        f"{seconds:g} s; per foot RMS of F_z at the 5 ms ticks against h = 0.25 ms (% of the "
+        "foot's mean load) and of the CoP where both carry > F_z0/4"
+    )
     res = {h: _walk_contacts(h, seconds) for h in (1e-3, 5e-4, 2.5e-4)}
     ref = res[2.5e-4][0]
     for h, (a, wall) in res.items():
@@ -228,9 +252,11 @@ def walk_step_size(seconds: float = 6.0) -> None:
         for k, foot in enumerate(("right", "left")):
             fz, fr = a[:, 3 * k], ref[:, 3 * k]
             loaded = (fr > 191.3 / 4) & (fz > 191.3 / 4)
-            dc = np.hypot(*(a[loaded, 3 * k + 1:3 * k + 3] - ref[loaded, 3 * k + 1:3 * k + 3]).T)
-            line += (f"  {foot}: F_z {100 * np.sqrt(np.mean((fz - fr) ** 2)) / fr.mean():.2f} %, "
-                     f"max {np.abs(fz - fr).max():.1f} N; CoP {1e3 * np.sqrt(np.mean(dc ** 2)):.2f} mm")
+            dc = np.hypot(*(a[loaded, 3 * k + 1 : 3 * k + 3] - ref[loaded, 3 * k + 1 : 3 * k + 3]).T)
+            line += (
+                f"  {foot}: F_z {100 * np.sqrt(np.mean((fz - fr) ** 2)) / fr.mean():.2f} %, "
+                f"max {np.abs(fz - fr).max():.1f} N; CoP {1e3 * np.sqrt(np.mean(dc**2)):.2f} mm"
+            )
         print(line)
 
 

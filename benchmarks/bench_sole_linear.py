@@ -2,6 +2,7 @@
 
 Plain script (``make bench`` runs it); prints its figures, asserts nothing about time.
 """
+
 from __future__ import annotations
 
 import resource
@@ -38,8 +39,7 @@ def peak_mib(fn):
 def main() -> None:
     mat = Material()
     mesh = box_mesh(*DEFAULT_SIZE, *DEFAULT_MESH)
-    print(f"default mesh {DEFAULT_MESH}: {mesh.p.shape[1]} nodes, {mesh.t.shape[1]} hexes, "
-          f"{3 * mesh.p.shape[1]} DOFs")
+    print(f"default mesh {DEFAULT_MESH}: {mesh.p.shape[1]} nodes, {mesh.t.shape[1]} hexes, {3 * mesh.p.shape[1]} DOFs")
     compute_stiffness(jacobian_method="linear_chain_rule")  # warm-up (imports)
 
     t_asm, m_asm, mats = best_of(lambda: assemble(mesh, mat, with_mass=False))
@@ -49,19 +49,24 @@ def main() -> None:
     print(f"assemble K and M:           best {t_mass * 1e3:7.1f} ms")
     print(f"plate condensation (K6):    best {t_con * 1e3:7.1f} ms, median {m_con * 1e3:7.1f} ms")
     t_all, m_all, res = best_of(lambda: compute_stiffness(jacobian_method="linear_chain_rule"))
-    print(f"K6 + J(mu0) + delta0, linear chain rule (compute_stiffness): best {t_all:.3f} s, "
-          f"median {m_all:.3f} s  (aim <= 0.5 s)")
+    print(
+        f"K6 + J(mu0) + delta0, linear chain rule (compute_stiffness): best {t_all:.3f} s, "
+        f"median {m_all:.3f} s  (aim <= 0.5 s)"
+    )
     t_def, m_def, res_def = best_of(lambda: compute_stiffness(), n=2)
-    print(f"K6 + J(mu0) + delta0, default method {res_def.jacobian_method!r}: best {t_def:.3f} s, "
-          f"median {m_def:.3f} s")
-    print(f"peak traced memory, linear K6 + J:   {peak_mib(lambda: compute_stiffness(jacobian_method='linear_chain_rule')):.1f} MiB")
+    print(f"K6 + J(mu0) + delta0, default method {res_def.jacobian_method!r}: best {t_def:.3f} s, median {m_def:.3f} s")
+    print(
+        f"peak traced memory, linear K6 + J:   {peak_mib(lambda: compute_stiffness(jacobian_method='linear_chain_rule')):.1f} MiB"
+    )
     print(f"peak traced memory, default method:  {peak_mib(lambda: compute_stiffness()):.1f} MiB")
 
     sole = SoleModel.default()
     t_cal, _, grid = best_of(lambda: calibrate_grid(sole), n=20)
     err = grid.diagonal_errors()
-    print(f"grid-of-contacts calibration 12x7: {t_cal * 1e3:.2f} ms, diagonal errors % "
-          + " ".join(f"{100 * e:+.3f}" for e in err))
+    print(
+        f"grid-of-contacts calibration 12x7: {t_cal * 1e3:.2f} ms, diagonal errors % "
+        + " ".join(f"{100 * e:+.3f}" for e in err)
+    )
     print("K6 diagonal (N/m, N m/rad): " + " ".join(f"{v:.6g}" for v in np.diag(res.K6)))
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"process max RSS: {rss:.0f} MiB")

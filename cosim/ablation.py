@@ -17,6 +17,7 @@ paper's controller exactly. Both only differ in ``closed_loop``: ``open_loop`` a
 differs, the robot's motion does not). ``ablation_rows`` /
 ``ablation_markdown`` / ``write_ablation`` format given rows (no simulation).
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -42,12 +43,38 @@ PAPER_OUTCOME = {
 PAPER_OUTCOME_RIGID_FEET = {("gravel", "rigid"): False}
 
 ROW_KEYS = (
-    "scenario", "terrain", "mode", "sole", "controller", "seed", "success", "paper_success",
-    "agrees_with_paper", "fell", "plan_completed", "non_sole_contact", "com_rms_error_m", "zmp_rms_error_m",
-    "max_zmp_outside_support_m", "min_zmp_margin_m", "final_com_error_m", "observer_com_rms_error_m",
-    "max_landing_error_m", "final_feet_drift_m", "final_com_error_feet_m", "tilt_clamp_fraction",
-    "tilt_clamp_fraction_low_load", "fallback_events", "tp_estimate_s",
-    "min_pelvis_height_m", "sim_time_s", "wall_time_s", "rtf", "status", "failure", "error",
+    "scenario",
+    "terrain",
+    "mode",
+    "sole",
+    "controller",
+    "seed",
+    "success",
+    "paper_success",
+    "agrees_with_paper",
+    "fell",
+    "plan_completed",
+    "non_sole_contact",
+    "com_rms_error_m",
+    "zmp_rms_error_m",
+    "max_zmp_outside_support_m",
+    "min_zmp_margin_m",
+    "final_com_error_m",
+    "observer_com_rms_error_m",
+    "max_landing_error_m",
+    "final_feet_drift_m",
+    "final_com_error_feet_m",
+    "tilt_clamp_fraction",
+    "tilt_clamp_fraction_low_load",
+    "fallback_events",
+    "tp_estimate_s",
+    "min_pelvis_height_m",
+    "sim_time_s",
+    "wall_time_s",
+    "rtf",
+    "status",
+    "failure",
+    "error",
 )
 
 
@@ -128,13 +155,26 @@ def write_ablation(rows: list[dict], out_dir, command: str | None = None) -> dic
     from sole_fem.atomic import write_text
 
     out = Path(out_dir)
-    return {"json": write_json(out / "ablation.json", {"command": command, "rows": rows}),
-            "md": write_text(out / "ablation.md", ablation_markdown(rows, command))}
+    return {
+        "json": write_json(out / "ablation.json", {"command": command, "rows": rows}),
+        "md": write_text(out / "ablation.md", ablation_markdown(rows, command)),
+    }
 
 
-def run_ablation(out_dir, scenarios=DEFAULT_SCENARIOS, modes=MODES, soles=("bed",), seed: int = 0,
-                 progress: bool = True, plots: bool = True, echo=None, ffrf_patches=None,
-                 overwrite: bool = False, stop=None, controllers=("default", "paper")) -> list[dict]:
+def run_ablation(
+    out_dir,
+    scenarios=DEFAULT_SCENARIOS,
+    modes=MODES,
+    soles=("bed",),
+    seed: int = 0,
+    progress: bool = True,
+    plots: bool = True,
+    echo=None,
+    ffrf_patches=None,
+    overwrite: bool = False,
+    stop=None,
+    controllers=("default", "paper"),
+) -> list[dict]:
     """Run every (scenario, mode, sole, controller preset), write the tables, return the rows.
 
     ``out_dir`` is a run folder (``cosim.run_folder``) whose child runs are the walks;
@@ -157,20 +197,40 @@ def run_ablation(out_dir, scenarios=DEFAULT_SCENARIOS, modes=MODES, soles=("bed"
             raise ValueError(f"controller {c!r} is unknown; allowed: {', '.join(PRESETS)}")
     loaded = [load_scenario(s) for s in scenarios]  # fail early on a bad name
     out = Path(out_dir)
-    folder = RunFolder.create(out, "ablation", overwrite=overwrite, inputs={
-        "scenarios": [sc.name for sc in loaded], "modes": list(modes), "soles": list(soles), "seed": seed,
-        "controllers": list(controllers)})
-    command = (f"softsole ablation --scenarios {' '.join(sc.name for sc in loaded)} --modes {' '.join(modes)} "
-               f"--soles {' '.join(soles)} --controllers {' '.join(controllers)} --seed {seed}")
+    folder = RunFolder.create(
+        out,
+        "ablation",
+        overwrite=overwrite,
+        inputs={
+            "scenarios": [sc.name for sc in loaded],
+            "modes": list(modes),
+            "soles": list(soles),
+            "seed": seed,
+            "controllers": list(controllers),
+        },
+    )
+    command = (
+        f"softsole ablation --scenarios {' '.join(sc.name for sc in loaded)} --modes {' '.join(modes)} "
+        f"--soles {' '.join(soles)} --controllers {' '.join(controllers)} --seed {seed}"
+    )
     rows = []
     for sc in loaded:
         for sole in soles:
             for mode in modes:
                 for ctl in controllers:
-                    res = run_scenario(sc, mode=mode, sole=sole, seed=seed,
-                                       out_dir=out / f"{sc.name}-{mode}-{sole}-{ctl}", progress=progress,
-                                       plots=plots, ffrf_patches=ffrf_patches if sole in ("ffrf", "modal") else None,
-                                       overwrite=overwrite, stop=stop, controller=ctl)
+                    res = run_scenario(
+                        sc,
+                        mode=mode,
+                        sole=sole,
+                        seed=seed,
+                        out_dir=out / f"{sc.name}-{mode}-{sole}-{ctl}",
+                        progress=progress,
+                        plots=plots,
+                        ffrf_patches=ffrf_patches if sole in ("ffrf", "modal") else None,
+                        overwrite=overwrite,
+                        stop=stop,
+                        controller=ctl,
+                    )
                     row = ablation_row({**res.summary(), "status": res.status})
                     rows.append(row)
                     if echo is not None:
@@ -179,6 +239,8 @@ def run_ablation(out_dir, scenarios=DEFAULT_SCENARIOS, modes=MODES, soles=("bed"
                     if res.status == "interrupted":
                         folder.finish("interrupted")
                         return rows
-    folder.finish("error" if any(r.get("error") for r in rows) else "complete",
-                  error="; ".join(r["error"] for r in rows if r.get("error")))
+    folder.finish(
+        "error" if any(r.get("error") for r in rows) else "complete",
+        error="; ".join(r["error"] for r in rows if r.get("error")),
+    )
     return rows

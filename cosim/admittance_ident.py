@@ -26,6 +26,7 @@ scale) than identified before the loop goes unstable.
 Public API: ``identify(scenario, steps=None, noise="none") -> Identification``,
 ``fit_fopdt(response, dt)``, ``margins(identification, lambda_a)``.
 """
+
 from __future__ import annotations
 
 import math
@@ -39,8 +40,12 @@ __all__ = ["Identification", "identify", "fit_fopdt", "margins", "DEFAULT_STEPS"
 #: (row 4), p_z → F_z (row 2); the DSP steps on the right foot, the SSP ones on the left
 #: (stance) foot while the right foot swings in place.
 DEFAULT_STEPS = (
-    ("dsp", 0, 4, 1e-3, 3), ("dsp", 0, 3, 1e-3, 4), ("dsp", 0, 2, -2e-4, 2),
-    ("ssp", 1, 4, 1e-3, 3), ("ssp", 1, 3, 1e-3, 4), ("ssp", 1, 2, -2e-4, 2),
+    ("dsp", 0, 4, 1e-3, 3),
+    ("dsp", 0, 3, 1e-3, 4),
+    ("dsp", 0, 2, -2e-4, 2),
+    ("ssp", 1, 4, 1e-3, 3),
+    ("ssp", 1, 3, 1e-3, 4),
+    ("ssp", 1, 2, -2e-4, 2),
 )
 ROWS = {2: "F_z", 3: "x_CoP", 4: "y_CoP"}
 
@@ -54,8 +59,10 @@ class Identification:
     steps: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
-        return {"dt": self.dt, "steps": [{k: (v.tolist() if isinstance(v, np.ndarray) else v)
-                                          for k, v in s.items()} for s in self.steps]}
+        return {
+            "dt": self.dt,
+            "steps": [{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in s.items()} for s in self.steps],
+        }
 
 
 def fit_fopdt(response, dt: float, max_delay: int = 6) -> tuple:
@@ -79,8 +86,15 @@ def fit_fopdt(response, dt: float, max_delay: int = 6) -> tuple:
     return best[1], best[2], best[3]
 
 
-def identify(scenario: str = "paper_flat", steps=DEFAULT_STEPS, hold: float = 0.3, rest: float = 0.5,
-             noise: str = "none", fit_window: float = 0.1, progress: bool = False) -> Identification:
+def identify(
+    scenario: str = "paper_flat",
+    steps=DEFAULT_STEPS,
+    hold: float = 0.3,
+    rest: float = 0.5,
+    noise: str = "none",
+    fit_window: float = 0.1,
+    progress: bool = False,
+) -> Identification:
     """Measure the normalized step responses of the module docstring on ``scenario``'s
     terrain and sole (bed by default). ``hold``: how long each step lasts (s); ``rest``:
     the time between steps (s)."""
@@ -97,8 +111,9 @@ def identify(scenario: str = "paper_flat", steps=DEFAULT_STEPS, hold: float = 0.
     ssp = [s for s in steps if s[0] == "ssp"]
     t_dsp0 = 2.0  # after the start-up blend
     t_ssp_len = len(ssp) * (hold + rest) + 1.0
-    plan = FootstepPlan.from_steps(1, 0.0, ssp=max(t_ssp_len, 1.0), dsp=2.0,
-                                   initial_hold=t_dsp0 + len(dsp) * (hold + rest), final_hold=0.2)
+    plan = FootstepPlan.from_steps(
+        1, 0.0, ssp=max(t_ssp_len, 1.0), dsp=2.0, initial_hold=t_dsp0 + len(dsp) * (hold + rest), final_hold=0.2
+    )
     schedule = []
     t = t_dsp0
     for s in dsp:
@@ -111,8 +126,14 @@ def identify(scenario: str = "paper_flat", steps=DEFAULT_STEPS, hold: float = 0.
         t += hold + rest
     t_end = t + 0.1
 
-    sim = Simulation(sole=sc.sole, terrain=sc.build_terrain(), sole_model=sole, noise=make_noise(noise),
-                     seed=0, servo_gains=sc.build_servo_gains())
+    sim = Simulation(
+        sole=sc.sole,
+        terrain=sc.build_terrain(),
+        sole_model=sole,
+        noise=make_noise(noise),
+        seed=0,
+        servo_gains=sc.build_servo_gains(),
+    )
     ctrl = Controller(plan, sole, "closed_loop", _fixed_timing_config())
     sim.reset(half_sitting_joints())
     clock = [0.0]
@@ -142,14 +163,23 @@ def identify(scenario: str = "paper_flat", steps=DEFAULT_STEPS, hold: float = 0.
         side = ("right", "left")[foot]
         mu = log[f"mu_meas_{side}"]
         k0 = int(round(t0 / dt))
-        base = mu[k0 - 20:k0, row].mean()
+        base = mu[k0 - 20 : k0, row].mean()
         model = J[row, comp] * size
-        resp = (mu[k0 + 1:k0 + 1 + n_fit, row] - base) / model
+        resp = (mu[k0 + 1 : k0 + 1 + n_fit, row] - base) / model
         r, d, tau = fit_fopdt(resp, dt)
-        out.steps.append({"phase": phase, "foot": side, "row": ROWS[row],
-                          "fz": float(mu[k0 - 20:k0, 2].mean()), "response": resp,
-                          "r": r, "delay_ticks": d, "lag_s": tau,
-                          "peak": float(np.max(resp)) if r > 0 else float(np.min(resp))})
+        out.steps.append(
+            {
+                "phase": phase,
+                "foot": side,
+                "row": ROWS[row],
+                "fz": float(mu[k0 - 20 : k0, 2].mean()),
+                "response": resp,
+                "r": r,
+                "delay_ticks": d,
+                "lag_s": tau,
+                "peak": float(np.max(resp)) if r > 0 else float(np.min(resp)),
+            }
+        )
     return out
 
 

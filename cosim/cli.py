@@ -16,6 +16,7 @@ raises (``sole_fem.errors``):
   walk stopped by one): one line, ``--debug`` prints the traceback;
 - 130 / 143: stopped by SIGINT / SIGTERM (the run folder is marked ``interrupted``).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -84,18 +85,23 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"softsole {version()}")
-    parser.add_argument("--debug", action="store_true",
-                        help="on an internal or solver failure, print the traceback")
+    parser.add_argument("--debug", action="store_true", help="on an internal or solver failure, print the traceback")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in REGISTRARS:
         importlib.import_module(name).register(sub)
     for p in sub.choices.values():  # --debug also after the command name
         if not any("--debug" in a.option_strings for a in p._actions):
-            p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
-                           help="on an internal or solver failure, print the traceback")
+            p.add_argument(
+                "--debug",
+                action="store_true",
+                default=argparse.SUPPRESS,
+                help="on an internal or solver failure, print the traceback",
+            )
         if p.epilog is None:
-            p.epilog = "exit status: 0 done, 1 walk failed, 2 bad input, 3 internal/solver failure, " \
-                       "130/143 interrupted (softsole --help)"
+            p.epilog = (
+                "exit status: 0 done, 1 walk failed, 2 bad input, 3 internal/solver failure, "
+                "130/143 interrupted (softsole --help)"
+            )
     return parser
 
 
@@ -160,8 +166,11 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # a solver or internal failure: one line, exit 3
         _close_folders("error", f"{type(exc).__name__}: {_one_line(exc)}")
         what = "solver failed" if isinstance(exc, SolverError) else f"internal error: {type(exc).__name__}"
-        print(f"{name}: {what}: {_one_line(exc)}"
-              + ("" if getattr(args, "debug", False) else " (--debug for the traceback)"), file=sys.stderr)
+        print(
+            f"{name}: {what}: {_one_line(exc)}"
+            + ("" if getattr(args, "debug", False) else " (--debug for the traceback)"),
+            file=sys.stderr,
+        )
         if getattr(args, "debug", False):
             traceback.print_exc()
         return EXIT_INTERNAL

@@ -61,6 +61,7 @@ first: with the stiff leg servos it chattered and the feet hammered the ground.)
 The commanded targets are interpolated linearly over each control period (see
 :class:`ServoTargets`), with the matching velocity feed-forward.
 """
+
 from __future__ import annotations
 
 import math
@@ -106,11 +107,9 @@ class ServoGains:
 
     def __post_init__(self):
         if not (np.isfinite(self.full_torque_error) and self.full_torque_error > 0):
-            raise ValueError(
-                f"full_torque_error must be a positive angle in rad, got {self.full_torque_error!r}")
+            raise ValueError(f"full_torque_error must be a positive angle in rad, got {self.full_torque_error!r}")
         if not (np.isfinite(self.damping_ratio) and self.damping_ratio >= 0):
-            raise ValueError(
-                f"damping_ratio must be a non-negative number, got {self.damping_ratio!r}")
+            raise ValueError(f"damping_ratio must be a non-negative number, got {self.damping_ratio!r}")
 
 
 def rotation_zyx(yaw: float, pitch: float, roll: float) -> np.ndarray:
@@ -118,17 +117,26 @@ def rotation_zyx(yaw: float, pitch: float, roll: float) -> np.ndarray:
     cz, sz = math.cos(yaw), math.sin(yaw)
     cy, sy = math.cos(pitch), math.sin(pitch)
     cx, sx = math.cos(roll), math.sin(roll)
-    return np.array([
-        cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx,
-        sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx,
-        -sy, cy * sx, cy * cx]).reshape(3, 3)
+    return np.array(
+        [
+            cz * cy,
+            cz * sy * sx - sz * cx,
+            cz * sy * cx + sz * sx,
+            sz * cy,
+            sz * sy * sx + cz * cx,
+            sz * sy * cx - cz * sx,
+            -sy,
+            cy * sx,
+            cy * cx,
+        ]
+    ).reshape(3, 3)
 
 
 def zyx_from_rotation(R: np.ndarray) -> np.ndarray:
     """Inverse of :func:`rotation_zyx`: ``(yaw, pitch, roll)`` [rad]."""
-    return np.array([np.arctan2(R[1, 0], R[0, 0]),
-                     -np.arcsin(np.clip(R[2, 0], -1.0, 1.0)),
-                     np.arctan2(R[2, 1], R[2, 2])])
+    return np.array(
+        [np.arctan2(R[1, 0], R[0, 0]), -np.arcsin(np.clip(R[2, 0], -1.0, 1.0)), np.arctan2(R[2, 1], R[2, 2])]
+    )
 
 
 def quaternion_zyx(yaw: float, pitch: float, roll: float) -> list:
@@ -136,8 +144,12 @@ def quaternion_zyx(yaw: float, pitch: float, roll: float) -> list:
     cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
     cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
     cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
-    return [sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy]
+    return [
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    ]
 
 
 def angular_rate_map(yaw: float, pitch: float) -> np.ndarray:
@@ -192,8 +204,13 @@ class ExudynRobot:
     of the ``table`` without it; the controller's own model never sees it.
     """
 
-    def __init__(self, table: RobotTable | None = None, gains: ServoGains | None = None,
-                 payload: float = 0.0, payload_body: str = "torso"):
+    def __init__(
+        self,
+        table: RobotTable | None = None,
+        gains: ServoGains | None = None,
+        payload: float = 0.0,
+        payload_body: str = "torso",
+    ):
 
         self.table = table or load_robot_table()
         self.gains = gains or ServoGains()
@@ -207,9 +224,12 @@ class ExudynRobot:
         if self.payload:
             from dataclasses import replace
 
-            self.loaded_table = replace(self.table, bodies=[
-                replace(b, mass=b.mass + self.payload) if b.name == payload_body else b
-                for b in self.table.bodies])
+            self.loaded_table = replace(
+                self.table,
+                bodies=[
+                    replace(b, mass=b.mass + self.payload) if b.name == payload_body else b for b in self.table.bodies
+                ],
+            )
         self.model = build_pinocchio_model(self.loaded_table)
         self.data = self.model.createData()
         self.n = N_COORDS
@@ -267,7 +287,9 @@ class ExudynRobot:
 
         out = np.empty(N_JOINTS)
         for j, b in enumerate(bodies[1:]):
-            assert b.axis is not None and b.joint is not None  # the robot table gives every non-root body a joint, an axis and limits
+            assert (
+                b.axis is not None and b.joint is not None
+            )  # the robot table gives every non-root body a joint, an axis and limits
             M = pose[b.name]
             a = M.rotation[:, unit[b.axis]]
             o = M.translation
@@ -297,8 +319,7 @@ class ExudynRobot:
             raise ValueError(f"initial coordinates must have shape ({self.n},)")
         JT = exu.JointType
         revolute = {"x": JT.RevoluteX, "y": JT.RevoluteY, "z": JT.RevoluteZ}
-        jtypes = [JT.PrismaticX, JT.PrismaticY, JT.PrismaticZ,
-                  JT.RevoluteZ, JT.RevoluteY, JT.RevoluteX]
+        jtypes = [JT.PrismaticX, JT.PrismaticY, JT.PrismaticZ, JT.RevoluteZ, JT.RevoluteY, JT.RevoluteX]
         parents = [-1, 0, 1, 2, 3, 4]
         offsets = [[0.0, 0.0, 0.0]] * N_BASE
         masses = [0.0] * (N_BASE - 1)
@@ -313,28 +334,41 @@ class ExudynRobot:
             masses.append(float(b.mass))
             coms.append([float(v) for v in b.com])
             inertias.append(np.asarray(b.inertia, dtype=float))
-        self.node = mbs.AddNode(eii.NodeGenericODE2(
-            referenceCoordinates=[0.0] * self.n, initialCoordinates=q0.tolist(),
-            initialCoordinates_t=v0.tolist(), numberOfODE2Coordinates=self.n))
+        self.node = mbs.AddNode(
+            eii.NodeGenericODE2(
+                referenceCoordinates=[0.0] * self.n,
+                initialCoordinates=q0.tolist(),
+                initialCoordinates_t=v0.tolist(),
+                numberOfODE2Coordinates=self.n,
+            )
+        )
         kp = np.r_[np.zeros(N_BASE), self.kp]
         kd = np.r_[np.zeros(N_BASE), self.kd]
-        self.object = mbs.AddObject(eii.ObjectKinematicTree(
-            nodeNumber=self.node, jointTypes=jtypes, linkParents=parents,
-            jointTransformations=exu.Matrix3DList([np.eye(3)] * self.n),
-            jointOffsets=exu.Vector3DList(offsets),
-            linkInertiasCOM=exu.Matrix3DList(inertias), linkCOMs=exu.Vector3DList(coms),
-            linkMasses=masses, gravity=[0.0, 0.0, -GRAVITY],
-            jointForceVector=[0.0] * self.n,
-            jointPControlVector=kp.tolist(), jointDControlVector=kd.tolist(),
-            jointPositionOffsetVector=q0.tolist(), jointVelocityOffsetVector=[0.0] * self.n,
-            visualization=eii.VObjectKinematicTree(show=False)))
+        self.object = mbs.AddObject(
+            eii.ObjectKinematicTree(
+                nodeNumber=self.node,
+                jointTypes=jtypes,
+                linkParents=parents,
+                jointTransformations=exu.Matrix3DList([np.eye(3)] * self.n),
+                jointOffsets=exu.Vector3DList(offsets),
+                linkInertiasCOM=exu.Matrix3DList(inertias),
+                linkCOMs=exu.Vector3DList(coms),
+                linkMasses=masses,
+                gravity=[0.0, 0.0, -GRAVITY],
+                jointForceVector=[0.0] * self.n,
+                jointPControlVector=kp.tolist(),
+                jointDControlVector=kd.tolist(),
+                jointPositionOffsetVector=q0.tolist(),
+                jointVelocityOffsetVector=[0.0] * self.n,
+                visualization=eii.VObjectKinematicTree(show=False),
+            )
+        )
         self.mbs = mbs
         self._saturated[:] = False
         self._any_saturated = False
         return self.object
 
-    def servo_step(self, q_e: np.ndarray, v_e: np.ndarray, q_ref: np.ndarray,
-                   dq_ref: np.ndarray) -> None:
+    def servo_step(self, q_e: np.ndarray, v_e: np.ndarray, q_ref: np.ndarray, dq_ref: np.ndarray) -> None:
         """Set the servo targets for the coming step and apply the torque limits
         (see module docstring). ``q_e``, ``v_e``: current Exudyn state (40,);
         ``q_ref``, ``dq_ref``: joint references (34,)."""
@@ -426,8 +460,7 @@ class ExudynRobot:
         except KeyError:
             raise ValueError(f"no frame named {name!r} in the robot model") from None
 
-    def frame_jacobian_exudyn(self, q_pin: np.ndarray, fid: int, RT: np.ndarray,
-                              RTE: np.ndarray) -> np.ndarray:
+    def frame_jacobian_exudyn(self, q_pin: np.ndarray, fid: int, RT: np.ndarray, RTE: np.ndarray) -> np.ndarray:
         """Jacobian (6, 40) of frame ``fid``'s world twist ``[v_origin; omega]``
         (both in world axes) with respect to the Exudyn velocities. Needs a prior
         ``pinocchio.forwardKinematics`` / ``computeJointJacobians`` at ``q_pin``."""
@@ -464,7 +497,8 @@ class ExudynRobot:
         """Exudyn coordinates for given joints (34,), base position [m] and Z-Y-X angles."""
         q_joints = np.asarray(q_joints, dtype=float)
         if q_joints.shape != (N_JOINTS,) or not np.all(np.isfinite(q_joints)):
-            raise ValueError(f"q_joints must be {N_JOINTS} finite joint angles in rad "
-                             f"(JOINT_NAMES order), got shape {q_joints.shape}")
-        return np.r_[np.asarray(base_xyz, dtype=float), np.asarray(base_yaw_pitch_roll, float),
-                     q_joints]
+            raise ValueError(
+                f"q_joints must be {N_JOINTS} finite joint angles in rad "
+                f"(JOINT_NAMES order), got shape {q_joints.shape}"
+            )
+        return np.r_[np.asarray(base_xyz, dtype=float), np.asarray(base_yaw_pitch_roll, float), q_joints]

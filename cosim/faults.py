@@ -13,6 +13,7 @@ A ``Fault`` corrupts what the controller *reads* (``SensorReadings``), never the
 ``parse_fault("KIND:T:DURATION[:TARGET[:MAGNITUDE]]")`` reads the command-line form
 (``softsole walk --fault ...``); ``FaultInjector(faults).apply(readings)`` applies them.
 """
+
 from __future__ import annotations
 
 import math
@@ -53,8 +54,9 @@ class Fault:
         if self.kind == "ft_dropout" and self.target not in SIDES:
             raise ValueError(f"an ft_dropout needs target right or left, got {self.target!r}")
         if self.kind == "encoder_stuck" and self.target not in JOINT_NAMES:
-            raise ValueError(f"an encoder_stuck needs a joint name as target, got {self.target!r}; "
-                             f"allowed: {', '.join(JOINT_NAMES)}")
+            raise ValueError(
+                f"an encoder_stuck needs a joint name as target, got {self.target!r}; allowed: {', '.join(JOINT_NAMES)}"
+            )
         if self.kind == "imu_glitch" and not (math.isfinite(self.magnitude) and self.magnitude != 0):
             raise ValueError(f"an imu_glitch needs a non-zero finite magnitude in rad, got {self.magnitude!r}")
 
@@ -72,8 +74,10 @@ def parse_fault(text: str) -> Fault:
     """``KIND:T:DURATION[:TARGET[:MAGNITUDE]]`` → ``Fault`` (ValueError if malformed)."""
     parts = str(text).split(":")
     if len(parts) < 3 or len(parts) > 5:
-        raise ValueError(f"--fault {text!r}: expected KIND:T:DURATION[:TARGET[:MAGNITUDE]], "
-                         f"e.g. ft_dropout:5.2:0.05:right or imu_glitch:6.0:0.02::0.1")
+        raise ValueError(
+            f"--fault {text!r}: expected KIND:T:DURATION[:TARGET[:MAGNITUDE]], "
+            f"e.g. ft_dropout:5.2:0.05:right or imu_glitch:6.0:0.02::0.1"
+        )
     try:
         t, duration = float(parts[1]), float(parts[2])
         magnitude = float(parts[4]) if len(parts) > 4 and parts[4] else 0.0

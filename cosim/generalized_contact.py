@@ -3,6 +3,7 @@ linearly implicit contact of ``cosim.simulation`` (its module docstring): with t
 frames' Jacobians J, ``K = Σ Jᵀ K6 J``, ``D = Σ Jᵀ D6 J`` and the force vector of the
 ``ObjectGenericODE2``. Compiled with numba when it can be imported.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -34,9 +35,20 @@ def _generalized_contact_py(J, W, K6, D6, q, v):
                 A[i, b] = sa
                 B[i, b] = sb
         for i in range(n):
-            if A[i, 0] == 0.0 and A[i, 1] == 0.0 and A[i, 2] == 0.0 and A[i, 3] == 0.0 \
-                    and A[i, 4] == 0.0 and A[i, 5] == 0.0 and B[i, 0] == 0.0 and B[i, 1] == 0.0 \
-                    and B[i, 2] == 0.0 and B[i, 3] == 0.0 and B[i, 4] == 0.0 and B[i, 5] == 0.0:
+            if (
+                A[i, 0] == 0.0
+                and A[i, 1] == 0.0
+                and A[i, 2] == 0.0
+                and A[i, 3] == 0.0
+                and A[i, 4] == 0.0
+                and A[i, 5] == 0.0
+                and B[i, 0] == 0.0
+                and B[i, 1] == 0.0
+                and B[i, 2] == 0.0
+                and B[i, 3] == 0.0
+                and B[i, 4] == 0.0
+                and B[i, 5] == 0.0
+            ):
                 continue
             for j in range(n):
                 sk = 0.0

@@ -19,6 +19,7 @@ file.
 Public API: ``atomic_write``, ``write_npz``, ``read_npz``, ``write_csv``,
 ``read_csv``, ``write_json``, ``write_run_logs``, ``stack_rows``.
 """
+
 from __future__ import annotations
 
 import csv
@@ -151,8 +152,7 @@ def stack_rows(rows: list[dict]) -> dict:
     return out
 
 
-def write_run_logs(out_dir, ctrl: dict, truth: dict, sensors: dict | None = None,
-                   summary: dict | None = None) -> dict:
+def write_run_logs(out_dir, ctrl: dict, truth: dict, sensors: dict | None = None, summary: dict | None = None) -> dict:
     """Write ``log.npz``, ``log.csv`` (and ``summary.json``) into ``out_dir``.
 
     Controller signals whose length differs from the ground truth's (e.g. a log

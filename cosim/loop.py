@@ -43,6 +43,7 @@ Row alignment: row k of every logged signal is tick k — the sensors read at
 t_k, the ground truth at t_k (same instant), and the controller's output for
 that tick.
 """
+
 from __future__ import annotations
 
 import math
@@ -125,8 +126,10 @@ def run_scenario(
     if isinstance(vtk_every, bool) or not isinstance(vtk_every, (int, np.integer)) or vtk_every < 0:
         raise ValueError(f"vtk_every {vtk_every!r} is invalid; allowed: an integer >= 0 (ticks)")
     if vtk_every and (sole not in ("ffrf", "modal") or out_dir is None):
-        raise ValueError("vtk_every needs sole='ffrf' or 'modal' (only the flexible soles have a "
-                         "deforming mesh) and an out_dir to write to")
+        raise ValueError(
+            "vtk_every needs sole='ffrf' or 'modal' (only the flexible soles have a "
+            "deforming mesh) and an out_dir to write to"
+        )
     vtk_dir = Path(out_dir) / "vtk" if vtk_every else None
     vtk_entries = []
     vtk_time = 0.0
@@ -161,23 +164,47 @@ def run_scenario(
     # checks take every allowed wait into account
     slack = len(plan.steps) * cfg.wpg.max_wait + 1.0 if (cfg.wpg.online and mode == "closed_loop") else 0.0
     ticks = check_run_timing(sc, cfg.controller.dt, DEFAULT_STEP, float(plan.duration) + slack)
-    check_memory(ticks * RUN_BYTES_PER_TICK, f"{sc._where()}: a walk of {ticks} ticks",
-                 "fewer or shorter steps, or [run] max_time")
+    check_memory(
+        ticks * RUN_BYTES_PER_TICK,
+        f"{sc._where()}: a walk of {ticks} ticks",
+        "fewer or shorter steps, or [run] max_time",
+    )
     ctrl = Controller(plan, sole_model, mode, cfg)  # refuses a plan beyond reach
     _check_fall_height(sc, ctrl)
-    sim = Simulation(sole=sole, terrain=terrain, sole_model=sole_model, noise=noise, seed=seed,
-                     servo_gains=servo_gains, ffrf_patches=ffrf_patches,  # checks; no physics step yet
-                     push=pert.push(plan), payload=pert.payload,
-                     sole_stiffness_scale=pert.sole_stiffness_scale)
+    sim = Simulation(
+        sole=sole,
+        terrain=terrain,
+        sole_model=sole_model,
+        noise=noise,
+        seed=seed,
+        servo_gains=servo_gains,
+        ffrf_patches=ffrf_patches,  # checks; no physics step yet
+        push=pert.push(plan),
+        payload=pert.payload,
+        sole_stiffness_scale=pert.sole_stiffness_scale,
+    )
     folder = None
     if out_dir is not None:
-        folder = RunFolder.create(out_dir, "walk", overwrite=overwrite, inputs={
-            "scenario": sc.name, "scenario_path": str(sc.path) if sc.path else None,
-            "scenario_digest": sc.digest(), "mode": mode, "sole": sole, "seed": seed,
-            "controller": controller_name, "faults": [f.to_dict() for f in injector.faults],
-            "control_period_s": sc.control_period, "vtk_every": vtk_every,
-            "ffrf_patches": list(ffrf_patches) if ffrf_patches is not None else None,
-            "terrain_seed": sc.terrain_seed, "perturbation": pert.changes()})
+        folder = RunFolder.create(
+            out_dir,
+            "walk",
+            overwrite=overwrite,
+            inputs={
+                "scenario": sc.name,
+                "scenario_path": str(sc.path) if sc.path else None,
+                "scenario_digest": sc.digest(),
+                "mode": mode,
+                "sole": sole,
+                "seed": seed,
+                "controller": controller_name,
+                "faults": [f.to_dict() for f in injector.faults],
+                "control_period_s": sc.control_period,
+                "vtk_every": vtk_every,
+                "ffrf_patches": list(ffrf_patches) if ffrf_patches is not None else None,
+                "terrain_seed": sc.terrain_seed,
+                "perturbation": pert.changes(),
+            },
+        )
         if vtk_dir is not None:
             folder.subdir("vtk")
     sim.reset(half_sitting_joints())
@@ -201,8 +228,9 @@ def run_scenario(
     fell_early = False
     t0_sim = None
     wall0 = time.perf_counter()
-    bar = tqdm(total=n_ticks, unit="tick", disable=not progress, leave=False,
-               desc=f"{sc.name} {mode} {sole}", mininterval=0.5)
+    bar = tqdm(
+        total=n_ticks, unit="tick", disable=not progress, leave=False, desc=f"{sc.name} {mode} {sole}", mininterval=0.5
+    )
     split = {"sensors": 0.0, "ground_truth": 0.0, "controller": 0.0, "physics": 0.0}
     clock = time.perf_counter
     if own_stop is not None:
@@ -274,12 +302,18 @@ def run_scenario(
     safe_stop = bool(ctrl.live.stopped)
     plan_completed = (not error) and reached_end and ctrl.finished(t_final) and not safe_stop
     m = metrics_mod.compute_metrics(
-        truth, clog, final_com_ref=np.asarray(ctrl.final_com_ref, float), plan_completed=plan_completed,
-        wall_time_s=wall, fall_height=sc.fall_height, final_com_tolerance=sc.final_com_tolerance,
+        truth,
+        clog,
+        final_com_ref=np.asarray(ctrl.final_com_ref, float),
+        plan_completed=plan_completed,
+        wall_time_s=wall,
+        fall_height=sc.fall_height,
+        final_com_tolerance=sc.final_com_tolerance,
         sim_time_s=sim_time,
     )
-    for key, value in metrics_mod.walk_metrics(truth, clog, plan, ctrl.events, dt=dt,
-                                               fz0=float(sole_model.fz0)).items():
+    for key, value in metrics_mod.walk_metrics(
+        truth, clog, plan, ctrl.events, dt=dt, fz0=float(sole_model.fz0)
+    ).items():
         setattr(m, key, value)
     if safe_stop and "safe stop" not in m.failure:
         m.failure = "; ".join(x for x in (m.failure, "safe stop") if x)
@@ -316,9 +350,19 @@ def run_scenario(
     if interrupted:
         m.failure = "; ".join(x for x in ("interrupted", m.failure) if x)
         m.success = False
-    result = RunResult(sc.name, mode, sole, seed, m, log, error=error, n_ticks=n, info=info,
-                       status="error" if error else ("interrupted" if interrupted else "complete"),
-                       exception=exception)
+    result = RunResult(
+        sc.name,
+        mode,
+        sole,
+        seed,
+        m,
+        log,
+        error=error,
+        n_ticks=n,
+        info=info,
+        status="error" if error else ("interrupted" if interrupted else "complete"),
+        exception=exception,
+    )
     if out_dir is not None:
         write_outputs(result, out_dir, terrain=terrain, plots=plots and not interrupted)
         assert folder is not None  # created with out_dir
@@ -338,6 +382,8 @@ def _check_fall_height(sc: Scenario, ctrl: Controller) -> None:
     """``[run] fall_height`` must lie below the pelvis in the starting posture."""
     z0 = float(np.asarray(ctrl.q0)[2]) + float(ctrl.h_sole)
     if sc.fall_height >= z0 - 0.05:
-        raise InputError(f"{sc._where()}: [run] fall_height = {sc.fall_height:g} m is not below the "
-                         f"pelvis height in half-sitting ({z0:.3f} m) by 5 cm; allowed: at most "
-                         f"{z0 - 0.05:.3f} m (else the walk counts as fallen at once)")
+        raise InputError(
+            f"{sc._where()}: [run] fall_height = {sc.fall_height:g} m is not below the "
+            f"pelvis height in half-sitting ({z0:.3f} m) by 5 cm; allowed: at most "
+            f"{z0 - 0.05:.3f} m (else the walk counts as fallen at once)"
+        )

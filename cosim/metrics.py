@@ -69,6 +69,7 @@ said otherwise:
 Public API: ``compute_metrics(...) -> Metrics``, ``measured_zmp``,
 ``footprint_corners``, ``convex_hull``, ``distance_outside``, ``support_margin``.
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
@@ -251,8 +252,7 @@ def compute_metrics(
     com_ref = np.asarray(ctrl["com_ref"], float)[:, :2]
     zmp_ref = np.asarray(ctrl["zmp_ref"], float)[:, :2]
     com_err = np.linalg.norm(com - com_ref, axis=1)
-    zmp = measured_zmp(truth["right.force"], truth["right.cop"], truth["left.force"],
-                       truth["left.cop"], min_total_fz)
+    zmp = measured_zmp(truth["right.force"], truth["right.cop"], truth["left.force"], truth["left.cop"], min_total_fz)
     zmp_err = np.linalg.norm(zmp - zmp_ref, axis=1)
 
     zmp_seen = zmp
@@ -330,8 +330,9 @@ def _landings(fz: np.ndarray, fz_on: float) -> list:
     return out
 
 
-def walk_metrics(truth: dict, ctrl: dict, plan, events=(), landing_fz: float = 25.0,
-                 dt: float = 0.005, fz0: float = 191.3) -> dict:
+def walk_metrics(
+    truth: dict, ctrl: dict, plan, events=(), landing_fz: float = 25.0, dt: float = 0.005, fz0: float = 191.3
+) -> dict:
     """The stabilizer metrics of the module docstring (a dict of ``Metrics`` fields).
 
     plan: the run's ``FootstepPlan``; events: the controller's event list; fz0: half the
@@ -390,7 +391,7 @@ def walk_metrics(truth: dict, ctrl: dict, plan, events=(), landing_fz: float = 2
         tp = np.asarray(ctrl["tp_est"], float)
         tp = tp[np.isfinite(tp)]
         if tp.size and np.ptp(tp) > 0:
-            moved = tp[np.argmax(tp != tp[0]):]
+            moved = tp[np.argmax(tp != tp[0]) :]
             q1, q2, q3 = np.percentile(moved, [25, 50, 75])
             out["tp_estimate_s"] = float(q2)
             out["tp_estimate_iqr_s"] = float(q3 - q1)

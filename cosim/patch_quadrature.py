@@ -50,6 +50,7 @@ API:
 
 Numpy (plus numba when installed); no Exudyn.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -58,8 +59,7 @@ import numpy as np
 
 from sole_fem.checks import positive
 
-__all__ = ["PatchRule", "PatchIntegral", "midpoint_rule", "subdivisions_for", "integrate",
-           "sample_grid"]
+__all__ = ["PatchRule", "PatchIntegral", "midpoint_rule", "subdivisions_for", "integrate", "sample_grid"]
 
 
 def _positive_pair(name: str, value) -> tuple[float, float]:
@@ -75,13 +75,11 @@ def _positive_pair(name: str, value) -> tuple[float, float]:
 def _count_pair(name: str, value) -> tuple[int, int]:
     try:
         vals = tuple(value)
-        ok = len(vals) == 2 and all(
-            not isinstance(v, bool) and float(v) == int(v) and int(v) >= 1 for v in vals)
+        ok = len(vals) == 2 and all(not isinstance(v, bool) and float(v) == int(v) and int(v) >= 1 for v in vals)
     except (TypeError, ValueError):
         ok = False
     if not ok:
-        raise ValueError(f"{name} must be two integers >= 1 (sub-points along x and y), "
-                         f"got {value!r}")
+        raise ValueError(f"{name} must be two integers >= 1 (sub-points along x and y), got {value!r}")
     return int(vals[0]), int(vals[1])
 
 
@@ -114,8 +112,7 @@ class PatchRule:
         """(Σ w_s o_x², Σ w_s o_y²) [m²]: the rule's second moments of area about the
         patch centre per unit area, ``a² (1 - 1/n_x²) / 12`` and the same in y
         (0 for one sub-point; ``a²/12``, the exact rectangle's, as n → ∞)."""
-        return (float(self.weights @ self.offsets[:, 0] ** 2),
-                float(self.weights @ self.offsets[:, 1] ** 2))
+        return (float(self.weights @ self.offsets[:, 0] ** 2), float(self.weights @ self.offsets[:, 1] ** 2))
 
     def points(self, centres, R) -> np.ndarray:
         """World sub-points (P, S, 3) of patches centred at ``centres`` (P, 3) [m]
@@ -127,8 +124,7 @@ class PatchRule:
             raise ValueError(f"centres must have shape (P, 3) in m, got {c.shape}")
         if R.shape == (3, 3):
             ex, ey = R[:, 0], R[:, 1]
-            return (c[:, None, :] + self.offsets[None, :, 0:1] * ex
-                    + self.offsets[None, :, 1:2] * ey)
+            return c[:, None, :] + self.offsets[None, :, 0:1] * ex + self.offsets[None, :, 1:2] * ey
         if R.shape != (len(c), 3, 3):
             raise ValueError(f"R must have shape (3, 3) or ({len(c)}, 3, 3), got {R.shape}")
         ex, ey = R[:, None, :, 0], R[:, None, :, 1]

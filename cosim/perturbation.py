@@ -35,6 +35,7 @@ field has a neutral default (no push, scale 1, no payload, no bias), so
 
 A bad value raises a one-line ``ValueError`` naming the field and what is allowed.
 """
+
 from __future__ import annotations
 
 import math
@@ -142,8 +143,7 @@ class Perturbation:
     def changes(self) -> dict:
         """The fields that differ from the nominal walk (for summaries)."""
         nominal = Perturbation()
-        out = {f.name: getattr(self, f.name) for f in fields(self)
-               if getattr(self, f.name) != getattr(nominal, f.name)}
+        out = {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) != getattr(nominal, f.name)}
         if self.push_impulse:  # a push has a direction and a phase
             out["push_direction"] = self.push_direction
             out["push_phase"] = self.push_phase
@@ -162,8 +162,10 @@ class Perturbation:
                 raise ValueError(f"stone_max needs a gravel terrain; {where} is flat")
             lo = sc.terrain.get("stone_min", 0.010)
             if self.stone_max < lo:
-                raise ValueError(f"stone_max = {self.stone_max} m is below the scenario's stone_min = "
-                                 f"{lo} m; allowed: stone_max >= stone_min")
+                raise ValueError(
+                    f"stone_max = {self.stone_max} m is below the scenario's stone_min = "
+                    f"{lo} m; allowed: stone_max >= stone_min"
+                )
             changes["terrain"] = {**sc.terrain, "stone_max": self.stone_max}
         if self.ft_bias:
             noise = dict(sc.noise)
@@ -193,8 +195,9 @@ class Perturbation:
         t_mid = push_time(plan, self.push_phase)
         a = math.radians(self.push_direction)
         f = self.push_impulse / PUSH_DURATION
-        return PelvisPush(t_start=t_mid - 0.5 * PUSH_DURATION, duration=PUSH_DURATION,
-                          force=(f * math.cos(a), f * math.sin(a), 0.0))
+        return PelvisPush(
+            t_start=t_mid - 0.5 * PUSH_DURATION, duration=PUSH_DURATION, force=(f * math.cos(a), f * math.sin(a), 0.0)
+        )
 
 
 FIELDS = tuple(f.name for f in fields(Perturbation))
@@ -225,5 +228,9 @@ def scaled_sole_model(sole_model, scale: float):
     the nominal deformation divided by it)."""
     if scale == 1.0:
         return sole_model
-    return replace(sole_model, K6=np.asarray(sole_model.K6) * scale, J=np.asarray(sole_model.J) * scale,
-                   delta0=np.asarray(sole_model.delta0) / scale)
+    return replace(
+        sole_model,
+        K6=np.asarray(sole_model.K6) * scale,
+        J=np.asarray(sole_model.J) * scale,
+        delta0=np.asarray(sole_model.delta0) / scale,
+    )

@@ -27,6 +27,7 @@ Public API: ``plot_run(log, out_dir, title="") -> list[Path]``,
 ``plot_fig8(...)``, ``plot_snapshots(...)``, ``plot_stabilizer(...)``. PNGs are written
 atomically.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -100,7 +101,9 @@ def plot_fig8(log: dict, out_dir, title: str = "") -> list[Path]:
         _line(ax, t, _get(log, "ctrl.zmp_meas"), axis, color="tab:blue", lw=1.4, label="ZMP measured")
         _line(ax, t, _get(log, "ctrl.com_ref"), axis, color="tab:red", ls="--", label="COM reference")
         _line(ax, t, _get(log, "ctrl.com_meas"), axis, color="tab:red", lw=1.4, label="COM measured (observer)")
-        _line(ax, t, zmp_true, axis, color="0.45", lw=0.6, ls=":", alpha=0.7, zorder=1, label="ZMP true (contact forces)")
+        _line(
+            ax, t, zmp_true, axis, color="0.45", lw=0.6, ls=":", alpha=0.7, zorder=1, label="ZMP true (contact forces)"
+        )
         _line(ax, t, _get(log, "truth.com"), axis, color="0.2", lw=0.7, ls="-.", zorder=1, label="COM true")
         ax.set_xlabel("time (s)")
         ax.set_ylabel(f"{name} (m)")
@@ -116,7 +119,9 @@ def plot_fig8(log: dict, out_dir, title: str = "") -> list[Path]:
         _line(ax, t, foot_signal(log, "fz_cmd", foot), 0, color="tab:green", lw=0.8, alpha=0.6, label="control")
         _line(ax, t, foot_signal(log, "fz_meas", foot), 0, color="tab:green", lw=1.4, label="measured (F/T sensor)")
         f_true = _get(log, f"truth.{foot}.force")
-        _line(ax, t, None if f_true is None else f_true[:, 2], 0, color="0.3", lw=0.7, ls=":", label="true contact force")
+        _line(
+            ax, t, None if f_true is None else f_true[:, 2], 0, color="0.3", lw=0.7, ls=":", label="true contact force"
+        )
         ax.set_ylabel(f"{foot} foot F_z (N)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="best")
@@ -157,8 +162,7 @@ def _base_q(pos, R, joints):
     return np.concatenate([pos, quat.coeffs(), joints])  # coeffs = (x, y, z, w)
 
 
-def plot_snapshots(log: dict, out_dir, n: int = 6, title: str = "", terrain=None,
-                   model=None) -> Path | None:
+def plot_snapshots(log: dict, out_dir, n: int = 6, title: str = "", terrain=None, model=None) -> Path | None:
     """Stick-figure snapshots (side x-z and front y-z views) at ``n`` evenly spaced ticks.
 
     Needs ``truth.q`` (T, 34), ``truth.pelvis_pos`` (T, 3), ``truth.pelvis_R`` (T, 3, 3);
@@ -202,8 +206,7 @@ def plot_snapshots(log: dict, out_dir, n: int = 6, title: str = "", terrain=None
                 p = model.parents[i]
                 if p == 0:
                     continue
-                ax.plot([pts[p, h] + shift, pts[i, h] + shift], [pts[p, 2], pts[i, 2]], "-",
-                        color=seg_color[i], lw=1.4)
+                ax.plot([pts[p, h] + shift, pts[i, h] + shift], [pts[p, 2], pts[i, 2]], "-", color=seg_color[i], lw=1.4)
             for sf, color in zip(soles, ("tab:red", "tab:blue")):
                 half = np.array([0.112, 0.0, 0.0]) if h == 0 else np.array([0.0, 0.065, 0.0])
                 a, b = sf.act(-half), sf.act(half)
@@ -219,8 +222,9 @@ def plot_snapshots(log: dict, out_dir, n: int = 6, title: str = "", terrain=None
                     ax.plot(xs + shift, z, color="0.5", lw=0.7)
             label = f"t = {t[k]:.1f} s" + (f"\npelvis x = {pts[1, 0]:.3f} m" if h == 0 else "")
             ax.text(j * gap, 1.45, label, ha="center", va="top", fontsize=8)
-    for ax, view in zip(axes, ("side view (x shifted per snapshot, centred on the pelvis)",
-                               "front view (y, shifted per snapshot)")):
+    for ax, view in zip(
+        axes, ("side view (x shifted per snapshot, centred on the pelvis)", "front view (y, shifted per snapshot)")
+    ):
         ax.set_aspect("equal")
         ax.set_ylim(-0.05, 1.55)
         ax.set_xlim(-0.4, (n - 1) * gap + 0.4)
@@ -246,8 +250,9 @@ def plot_stabilizer(log: dict, out_dir, title: str = "") -> Path | None:
     t = _time(log)
     n = len(t)
     fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
-    err = np.linalg.norm(np.asarray(log["ctrl.com_meas"], float)[:n, :2] - np.asarray(log["truth.com"], float)[:n, :2],
-                         axis=1)
+    err = np.linalg.norm(
+        np.asarray(log["ctrl.com_meas"], float)[:n, :2] - np.asarray(log["truth.com"], float)[:n, :2], axis=1
+    )
     ax = axes[0]
     ax.plot(t, 100 * err, color="tab:red", lw=1.0, label="|COM estimate − true| (horizontal)")
     td = np.asarray(log.get("ctrl.touchdown", np.zeros(n)), float)[:n]

@@ -33,6 +33,7 @@ vectorized over both feet (numpy; and a numba kernel, the default, that skips th
 patches no terrain can reach: a max-filtered copy of the terrain grid bounds the
 height under each patch).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -77,8 +78,9 @@ class PointSoleContact:
     state. ``step_size``: the integration step h [s] between ``update=True`` calls
     (the Maxwell branch's update uses it)."""
 
-    def __init__(self, sole: PointSole, terrain, n_feet: int = 2, compiled: bool | None = None,
-                 step_size: float = 1.0e-3):
+    def __init__(
+        self, sole: PointSole, terrain, n_feet: int = 2, compiled: bool | None = None, step_size: float = 1.0e-3
+    ):
         if not (np.isfinite(step_size) and step_size > 0):
             raise ValueError(f"step_size must be a positive time in s, got {step_size!r}")
         self.sole = sole
@@ -133,8 +135,9 @@ class PointSoleContact:
         self.branch[:] = 0.0
         self.depth_prev[:] = np.nan
 
-    def evaluate(self, R: np.ndarray, p: np.ndarray, v: np.ndarray, w: np.ndarray,
-                 update: bool = False, linearize: bool = True) -> PointContactResult:
+    def evaluate(
+        self, R: np.ndarray, p: np.ndarray, v: np.ndarray, w: np.ndarray, update: bool = False, linearize: bool = True
+    ) -> PointContactResult:
         """Contact of the feet whose sole frames have rotations ``R`` (F, 3, 3),
         origins ``p`` (F, 3), origin velocities ``v`` (F, 3) and angular velocities
         ``w`` (F, 3), all in world axes. ``update``: advance the friction anchors
@@ -238,8 +241,7 @@ class PointSoleContact:
             cop[~loaded] = np.nan
         K = D = None
         if linearize:
-            K, D = self._tangent(rs, rt, nrm, nbar, act_s, active & ~slip,
-                                 kn_s if kn_eff is None else kn_eff, dn_s)
+            K, D = self._tangent(rs, rt, nrm, nbar, act_s, active & ~slip, kn_s if kn_eff is None else kn_eff, dn_s)
         return PointContactResult(wrench, K, D, pn, forces, active, cop)
 
     def _evaluate_compiled(self, R, p, v, w, update, linearize):
@@ -251,13 +253,45 @@ class PointSoleContact:
         forces = np.empty((F, 3, N))
         active = np.empty((F, N), dtype=np.bool_)
         cop = np.empty((F, 3))
-        _kernel(np.ascontiguousarray(R, dtype=float), np.ascontiguousarray(p, dtype=float),
-                np.ascontiguousarray(v, dtype=float), np.ascontiguousarray(w, dtype=float),
-                self.Pn, self.Pt, self.Ox, self.Oy, self.Ws, self.kn, self.kt, self.dn, self.dt,
-                float(self.sole.mu), self.anchors, self.maxwell, self._ma, self._mb, self.branch,
-                self.depth_prev, bool(update), bool(linearize), self._kflat, self._kz0,
-                self._kgrid, self._kx0, self._ky0, self._kdx, self._kzmax, self._reach,
-                wrench, K, D, pn, forces, active, cop)
+        _kernel(
+            np.ascontiguousarray(R, dtype=float),
+            np.ascontiguousarray(p, dtype=float),
+            np.ascontiguousarray(v, dtype=float),
+            np.ascontiguousarray(w, dtype=float),
+            self.Pn,
+            self.Pt,
+            self.Ox,
+            self.Oy,
+            self.Ws,
+            self.kn,
+            self.kt,
+            self.dn,
+            self.dt,
+            float(self.sole.mu),
+            self.anchors,
+            self.maxwell,
+            self._ma,
+            self._mb,
+            self.branch,
+            self.depth_prev,
+            bool(update),
+            bool(linearize),
+            self._kflat,
+            self._kz0,
+            self._kgrid,
+            self._kx0,
+            self._ky0,
+            self._kdx,
+            self._kzmax,
+            self._reach,
+            wrench,
+            K,
+            D,
+            pn,
+            forces,
+            active,
+            cop,
+        )
         if not linearize:
             K = D = None
         return PointContactResult(wrench, K, D, pn, forces, active, cop)

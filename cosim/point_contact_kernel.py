@@ -4,6 +4,7 @@ The same contact law as ``PointSoleContact.evaluate`` (numpy), written as loops 
 numba: one call per integration step instead of ~60 numpy calls (``tests/test_point_contact.py``
 compares the two). ``kernel`` is None when numba cannot be imported.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -21,9 +22,46 @@ try:  # pragma: no cover - exercised when numba is installed (a declared depende
 except Exception:  # pragma: no cover
     _njit = None  # type: ignore[assignment]  # numba absent: no compiled kernel
 
-def _kernel_py(R, p, v, w, Pn, Pt, Ox, Oy, Ws, kn, kt, dn, dt, mu, anchors, maxwell, ma, mb,
-               sm, dprev, update, linearize, flat, z0, grid, x0, y0, dxg, zmax, reach,
-               wrench, K, D, pn_out, forces, active, cop):
+
+def _kernel_py(
+    R,
+    p,
+    v,
+    w,
+    Pn,
+    Pt,
+    Ox,
+    Oy,
+    Ws,
+    kn,
+    kt,
+    dn,
+    dt,
+    mu,
+    anchors,
+    maxwell,
+    ma,
+    mb,
+    sm,
+    dprev,
+    update,
+    linearize,
+    flat,
+    z0,
+    grid,
+    x0,
+    y0,
+    dxg,
+    zmax,
+    reach,
+    wrench,
+    K,
+    D,
+    pn_out,
+    forces,
+    active,
+    cop,
+):
     F = R.shape[0]
     N = Pn.shape[1]
     S = Ws.shape[0]

@@ -41,6 +41,7 @@ Modules: ``cosim.replay_source`` (the run folder or ``RunResult``),
 Public API: ``build_replay``, ``write_replay``, ``replay_html``, ``load_run``,
 ``REPLAY_HZ``, ``THREE_VERSION``.
 """
+
 from __future__ import annotations
 
 import math
@@ -69,9 +70,19 @@ __all__ = ["build_replay", "write_replay", "replay_html", "load_run", "REPLAY_HZ
 
 REPLAY_HZ = 50.0  # frames per second, and the most allowed
 FORCE_SCALE = 0.001  # m of arrow per N
-REQUIRED = ("truth.t", "truth.pelvis_pos", "truth.pelvis_R", "truth.q", "truth.com",
-            "truth.right.force", "truth.right.cop", "truth.right.n_contacts",
-            "truth.left.force", "truth.left.cop", "truth.left.n_contacts")
+REQUIRED = (
+    "truth.t",
+    "truth.pelvis_pos",
+    "truth.pelvis_R",
+    "truth.q",
+    "truth.com",
+    "truth.right.force",
+    "truth.right.cop",
+    "truth.right.n_contacts",
+    "truth.left.force",
+    "truth.left.cop",
+    "truth.left.n_contacts",
+)
 METRIC_ROWS = (  # (summary key, label, scale, unit)
     ("com_rms_error_m", "COM RMS error", 100.0, "cm"),
     ("zmp_rms_error_m", "ZMP RMS error", 100.0, "cm"),
@@ -114,8 +125,13 @@ def _verdict(summary: dict, fall: dict | None) -> dict:
         v = _num(summary.get(key))
         if v is not None:
             rows.append([label, f"{v * scale:.2f} {unit}".strip()])
-    return {"text": text, "kind": kind, "failure": str(summary.get("failure") or ""),
-            "error": str(summary.get("error") or ""), "metrics": rows}
+    return {
+        "text": text,
+        "kind": kind,
+        "failure": str(summary.get("failure") or ""),
+        "error": str(summary.get("error") or ""),
+        "metrics": rows,
+    }
 
 
 def _fall(log: dict, summary: dict) -> dict | None:
@@ -129,8 +145,7 @@ def _fall(log: dict, summary: dict) -> dict | None:
     below = np.flatnonzero(z < fh)
     k = int(below[0]) if len(below) else int(np.argmin(z))
     pel = np.asarray(log["truth.pelvis_pos"], float)[k]
-    return {"t": float(log["truth.t"][k]), "tick": k, "xy": [float(pel[0]), float(pel[1])],
-            "fall_height_m": fh}
+    return {"t": float(log["truth.t"][k]), "tick": k, "xy": [float(pel[0]), float(pel[1])], "fall_height_m": fh}
 
 
 def _labels(values) -> tuple[list, np.ndarray]:
@@ -152,8 +167,10 @@ def build_replay(source, terrain=None, sole_model=None, hz: float = REPLAY_HZ) -
     log, summary = run_source(source)
     missing = [k for k in REQUIRED if k not in log]
     if missing:
-        raise ValueError(f"the run log lacks {', '.join(missing)} (written by cosim.loop: "
-                         "truth.pelvis_pos, truth.pelvis_R and truth.q pose the robot)")
+        raise ValueError(
+            f"the run log lacks {', '.join(missing)} (written by cosim.loop: "
+            "truth.pelvis_pos, truth.pelvis_R and truth.q pose the robot)"
+        )
     if len(log["truth.t"]) == 0:
         raise ValueError("the run log has no ticks: nothing to replay")
     ground = ground_object(resolve_terrain(summary, terrain))
@@ -209,18 +226,29 @@ def build_replay(source, terrain=None, sole_model=None, hz: float = REPLAY_HZ) -
             markers[name] = pack(a)
     phases = None
     if "ctrl.phase" in log and "ctrl.stance" in log:
-        ph = np.char.add(np.char.add(np.asarray(log["ctrl.phase"]).astype(str)[idx], " / stance "),
-                         np.asarray(log["ctrl.stance"]).astype(str)[idx])
+        ph = np.char.add(
+            np.char.add(np.asarray(log["ctrl.phase"]).astype(str)[idx], " / stance "),
+            np.asarray(log["ctrl.stance"]).astype(str)[idx],
+        )
         names_ph, codes = _labels(ph)
         phases = {"names": names_ph, "codes": pack(codes, "u1")}
     fall = _fall(log, summary)
     nsc = np.flatnonzero(np.asarray(log.get("truth.non_sole_contact", np.zeros(len(t))), bool))
     com_all = np.asarray(log["truth.com"], float)
     xy = np.vstack([ps[:, :, :2].reshape(-1, 2), com_all[:, :2]])
-    xy_range = ((float(np.nanmin(xy[:, 0])), float(np.nanmax(xy[:, 0]))),
-                (float(np.nanmin(xy[:, 1])), float(np.nanmax(xy[:, 1]))))
-    bodies = [{"name": b.name, "box": [float(v) for v in b.box],
-               "center": [float(v) for v in b.com], "side": body_side(b.name)} for b in table.bodies]
+    xy_range = (
+        (float(np.nanmin(xy[:, 0])), float(np.nanmax(xy[:, 0]))),
+        (float(np.nanmin(xy[:, 1])), float(np.nanmax(xy[:, 1]))),
+    )
+    bodies = [
+        {
+            "name": b.name,
+            "box": [float(v) for v in b.box],
+            "center": [float(v) for v in b.com],
+            "side": body_side(b.name),
+        }
+        for b in table.bodies
+    ]
     return {
         "format": "softsole-replay/1",
         "three": THREE_VERSION,
@@ -236,17 +264,27 @@ def build_replay(source, terrain=None, sole_model=None, hz: float = REPLAY_HZ) -
         "frames_names": names,
         "pos": pack(pos),
         "quat": pack(quat),
-        "sole": {"kind": sole_kind, "note": sole_note, "length": float(sole.length),
-                 "width": float(sole.width), "thickness": float(sole.thickness),
-                 "points": pack(sole.p_normal), "compression": pack(comp_q, "u1"),
-                 "compression_max_m": c_max, "compression_scale_m": c_scale,
-                 "pitch": [float(sole.length / max(1, len(set(np.round(sole.p_normal[:, 0], 6))))),
-                           float(sole.width / max(1, len(set(np.round(sole.p_normal[:, 1], 6)))))]},
+        "sole": {
+            "kind": sole_kind,
+            "note": sole_note,
+            "length": float(sole.length),
+            "width": float(sole.width),
+            "thickness": float(sole.thickness),
+            "points": pack(sole.p_normal),
+            "compression": pack(comp_q, "u1"),
+            "compression_max_m": c_max,
+            "compression_scale_m": c_scale,
+            "pitch": [
+                float(sole.length / max(1, len(set(np.round(sole.p_normal[:, 0], 6))))),
+                float(sole.width / max(1, len(set(np.round(sole.p_normal[:, 1], 6))))),
+            ],
+        },
         "markers": markers,
         "force_scale_m_per_n": FORCE_SCALE,
-        "paths": {"com": pack(com_all[idx]),
-                  **({"com_ref": pack(np.asarray(log["ctrl.com_ref"], float)[idx, :3])}
-                     if "ctrl.com_ref" in log else {})},
+        "paths": {
+            "com": pack(com_all[idx]),
+            **({"com_ref": pack(np.asarray(log["ctrl.com_ref"], float)[idx, :3])} if "ctrl.com_ref" in log else {}),
+        },
         "phases": phases,
         "terrain": terrain_scene(ground, xy_range),
     }

@@ -12,6 +12,7 @@ console error and page error collected in ``page.replay_errors`` and every reque
 that would leave the machine in ``page.replay_requests`` (all are aborted: the
 browser context is offline).
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -21,9 +22,15 @@ import tempfile
 from pathlib import Path
 
 #: Chromium flags that work headless as root in a container
-CHROMIUM_FLAGS = ("--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update",
-                  "--disable-sync")
+CHROMIUM_FLAGS = (
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+)
 CHROMIUM_CANDIDATES = ("/usr/bin/chromium", "/usr/bin/chromium-browser")
 VIEWS = ("three_quarter", "side", "front", "top")
 
@@ -49,17 +56,22 @@ def open_replay(path, width: int = 1100, height: int = 720, timeout_s: float = 6
         raise ValueError(f"replay {str(path)!r} does not exist")
     exe = find_chromium()
     if exe is None:
-        raise ValueError("no Chromium found (install Debian's chromium package, or set "
-                         "SOFTSOLE_CHROMIUM to its executable)")
+        raise ValueError(
+            "no Chromium found (install Debian's chromium package, or set SOFTSOLE_CHROMIUM to its executable)"
+        )
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
-        raise ValueError("the Python package playwright is needed (pip install "
-                         "'softsole[test]')") from None
+        raise ValueError("the Python package playwright is needed (pip install 'softsole[test]')") from None
     with sync_playwright() as pw, tempfile.TemporaryDirectory(prefix="softsole-chromium-") as ud:
         ctx = pw.chromium.launch_persistent_context(
-            ud, executable_path=exe, headless=True, args=list(CHROMIUM_FLAGS),
-            viewport={"width": int(width), "height": int(height)}, offline=True)
+            ud,
+            executable_path=exe,
+            headless=True,
+            args=list(CHROMIUM_FLAGS),
+            viewport={"width": int(width), "height": int(height)},
+            offline=True,
+        )
         try:
             page = ctx.new_page()
             errors: list[str] = []
@@ -92,9 +104,10 @@ def open_replay(path, width: int = 1100, height: int = 720, timeout_s: float = 6
             page.route("**/*", guard)
             page.on("request", on_request)
             page.goto(path.as_uri())
-            page.wait_for_function("window.replay && window.replay.ready || "
-                                   "document.getElementById('error').style.display === 'block'",
-                                   timeout=timeout_s * 1000)
+            page.wait_for_function(
+                "window.replay && window.replay.ready || document.getElementById('error').style.display === 'block'",
+                timeout=timeout_s * 1000,
+            )
             if not page.evaluate("!!(window.replay && window.replay.ready)"):
                 raise RuntimeError("the replay page failed: " + "; ".join(errors))
             yield page
@@ -102,8 +115,9 @@ def open_replay(path, width: int = 1100, height: int = 720, timeout_s: float = 6
             ctx.close()
 
 
-def screenshot(path, png, t: float | None = None, view: str = "three_quarter",
-               width: int = 1100, height: int = 720) -> Path:
+def screenshot(
+    path, png, t: float | None = None, view: str = "three_quarter", width: int = 1100, height: int = 720
+) -> Path:
     """Save a PNG of the replay ``path`` at time ``t`` (s; default: mid-run) seen
     from ``view`` (one of :data:`VIEWS`)."""
     if view not in VIEWS:

@@ -6,6 +6,7 @@ default browser; ``--serve`` serves ``DIR`` on localhost instead (for a remote
 machine: forward the port, e.g. ``ssh -L 8765:localhost:8765 host``, then open the
 printed URL); ``--screenshot PNG`` saves a picture through headless Chromium.
 """
+
 from __future__ import annotations
 
 import functools
@@ -16,20 +17,20 @@ DEFAULT_PORT = 8765
 
 
 def register(sub) -> None:
-    p = sub.add_parser("replay", help="open a run's 3-D replay (replay.html) in the browser",
-                       description=__doc__.split("\n\n", 1)[1])
+    p = sub.add_parser(
+        "replay", help="open a run's 3-D replay (replay.html) in the browser", description=__doc__.split("\n\n", 1)[1]
+    )
     p.add_argument("run_dir", metavar="DIR", help="a run folder (softsole walk --out DIR)")
-    p.add_argument("--rebuild", action="store_true",
-                   help="rebuild replay.html from log.npz and summary.json")
+    p.add_argument("--rebuild", action="store_true", help="rebuild replay.html from log.npz and summary.json")
     p.add_argument("--no-open", action="store_true", help="only print the path")
     p.add_argument("--serve", action="store_true", help="serve DIR on localhost (Ctrl-C stops)")
-    p.add_argument("--port", type=int, default=DEFAULT_PORT,
-                   help=f"port for --serve (default {DEFAULT_PORT}; 0 picks a free one)")
+    p.add_argument(
+        "--port", type=int, default=DEFAULT_PORT, help=f"port for --serve (default {DEFAULT_PORT}; 0 picks a free one)"
+    )
     p.add_argument("--host", default="127.0.0.1", help="address for --serve (default 127.0.0.1)")
     p.add_argument("--screenshot", metavar="PNG", help="save a screenshot (headless Chromium)")
     p.add_argument("--time", type=float, default=None, help="time of the screenshot [s]")
-    p.add_argument("--view", default="three_quarter",
-                   help="camera of the screenshot: three_quarter, side, front, top")
+    p.add_argument("--view", default="three_quarter", help="camera of the screenshot: three_quarter, side, front, top")
     p.set_defaults(func=run)
 
 
@@ -37,8 +38,7 @@ def ensure_replay(run_dir, rebuild: bool = False) -> Path:
     """``DIR/replay.html``, built from the run's logs if missing (or ``rebuild``)."""
     d = Path(run_dir)
     if not d.is_dir():
-        raise ValueError(f"DIR {str(d)!r} is not a folder (expected a run folder written by "
-                         "softsole walk --out DIR)")
+        raise ValueError(f"DIR {str(d)!r} is not a folder (expected a run folder written by softsole walk --out DIR)")
     path = d / "replay.html"
     if rebuild or not path.is_file():
         from cosim.replay import write_replay

@@ -1,6 +1,7 @@
 """The geometry of a replay (``cosim.replay``): the robot's body poses by forward
 kinematics of the logged configuration, the soles' points and their compression, the
 support polygon, and the terrain as the page draws it."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -9,8 +10,19 @@ from cosim.metrics import convex_hull
 from cosim.replay_page import pack
 from sole_fem.gait import SIDES as FEET
 
-__all__ = ["SOLE_FRAMES", "body_poses", "body_side", "sole_points", "compression", "terrain_top",
-           "support", "terrain_scene", "ground_object", "quat_xyzw", "rot_from_quat"]
+__all__ = [
+    "SOLE_FRAMES",
+    "body_poses",
+    "body_side",
+    "sole_points",
+    "compression",
+    "terrain_top",
+    "support",
+    "terrain_scene",
+    "ground_object",
+    "quat_xyzw",
+    "rot_from_quat",
+]
 
 SOLE_FRAMES = ("r_sole", "l_sole")
 
@@ -56,7 +68,7 @@ def body_poses(log: dict, idx: np.ndarray, table=None):
 
 
 def body_side(name: str) -> str:
-    """"right", "left" or "centre": the side of the robot a body is on (its name's prefix)."""
+    """ "right", "left" or "centre": the side of the robot a body is on (its name's prefix)."""
     return "right" if name.startswith("r_") else "left" if name.startswith("l_") else "centre"
 
 
@@ -66,9 +78,10 @@ def sole_points(kind: str, sole_model):
     if kind == "rigid":
         return build_sole("rigid"), "penetration of the rigid foot's contact points"
     if kind in ("ffrf", "modal"):
-        return (build_sole("bed", sole_model=sole_model),
-                "interference of the undeformed foam with the terrain (the flexible sole's "
-                "deformed surface is not logged)")
+        return (
+            build_sole("bed", sole_model=sole_model),
+            "interference of the undeformed foam with the terrain (the flexible sole's deformed surface is not logged)",
+        )
     return build_sole("bed", sole_model=sole_model), "compression of the bed sole's points"
 
 
@@ -108,8 +121,7 @@ def support(log: dict, idx: np.ndarray, R: np.ndarray, p: np.ndarray, sole):
     count = np.zeros(len(idx), np.uint8)
     out = np.zeros((len(idx), 8, 3))  # unused slots repeat the first vertex (no NaN)
     for i, k in enumerate(idx):
-        cw = [p[i, f] + corners @ R[i, f].T for f, foot in enumerate(FEET)
-              if log[f"truth.{foot}.n_contacts"][k] > 0]
+        cw = [p[i, f] + corners @ R[i, f].T for f, foot in enumerate(FEET) if log[f"truth.{foot}.n_contacts"][k] > 0]
         if not cw:
             continue
         c = np.vstack(cw)
@@ -117,7 +129,7 @@ def support(log: dict, idx: np.ndarray, R: np.ndarray, p: np.ndarray, sole):
         z = float(c[:, 2].mean()) + 0.001
         count[i] = len(hull)
         out[i, :, :2] = hull[0]
-        out[i, :len(hull), :2] = hull
+        out[i, : len(hull), :2] = hull
         out[i, :, 2] = z
     return count, out
 
@@ -130,9 +142,14 @@ def terrain_scene(ground, xy_range) -> dict:
     area = [x0 - 0.8, x1 + 0.8, y0 - 0.6, y1 + 0.6]
 
     def gravel(g: GravelGround) -> dict:
-        return {"bed_z": float(g.bed_z), "extent": [float(v) for v in g.extent],
-                "n_stones": g.n_stones, "centers": pack(g.centers), "semi_axes": pack(g.semi_axes),
-                "yaw": pack(g.yaw)}
+        return {
+            "bed_z": float(g.bed_z),
+            "extent": [float(v) for v in g.extent],
+            "n_stones": g.n_stones,
+            "centers": pack(g.centers),
+            "semi_axes": pack(g.semi_axes),
+            "yaw": pack(g.yaw),
+        }
 
     if isinstance(ground, FlatGround):
         return {"kind": "flat", "z": float(ground.z), "area": area}
@@ -140,12 +157,22 @@ def terrain_scene(ground, xy_range) -> dict:
         return {"kind": "gravel", "z": float(ground.bed_z), "area": area, "gravel": gravel(ground)}
     if isinstance(ground, PlankToGravel):
         ex = ground.extent
-        return {"kind": "plank_to_gravel", "z": float(ground.gravel.bed_z), "area": area,
-                "plank": {"x_start": float(ex[0]), "x_end": float(ground.x_end),
-                          "top": float(ground.plank_top), "y": [float(ex[2]), float(ex[3])]},
-                "gravel": gravel(ground.gravel)}
-    raise ValueError(f"terrain {type(ground).__name__} cannot be drawn; allowed: FlatGround, "
-                     "GravelGround, PlankToGravel (sole_fem.ground)")
+        return {
+            "kind": "plank_to_gravel",
+            "z": float(ground.gravel.bed_z),
+            "area": area,
+            "plank": {
+                "x_start": float(ex[0]),
+                "x_end": float(ground.x_end),
+                "top": float(ground.plank_top),
+                "y": [float(ex[2]), float(ex[3])],
+            },
+            "gravel": gravel(ground.gravel),
+        }
+    raise ValueError(
+        f"terrain {type(ground).__name__} cannot be drawn; allowed: FlatGround, "
+        "GravelGround, PlankToGravel (sole_fem.ground)"
+    )
 
 
 def ground_object(terrain):
@@ -156,8 +183,7 @@ def ground_object(terrain):
 
     if isinstance(terrain, str):
         if terrain != "flat":
-            raise ValueError(f"terrain {terrain!r} is unknown; allowed: 'flat' or a "
-                             "sole_fem.ground object")
+            raise ValueError(f"terrain {terrain!r} is unknown; allowed: 'flat' or a sole_fem.ground object")
         return FlatGround()
     if isinstance(terrain, HeightField):
         g = terrain.ground

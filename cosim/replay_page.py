@@ -1,6 +1,7 @@
 """The replay page (``cosim.replay``): arrays packed as gzip + base64, three.js
 (vendored, ``cosim/replay_assets/three/SOURCE.md``) inlined, and the HTML template
 filled in."""
+
 from __future__ import annotations
 
 import base64
@@ -39,8 +40,9 @@ def _libs() -> dict:
     for key, name in THREE_FILES.items():
         p = ASSETS / "three" / name
         if not p.is_file():
-            raise ValueError(f"the replay needs {p} (three.js {THREE_VERSION}, shipped with "
-                             "softsole); reinstall the package")
+            raise ValueError(
+                f"the replay needs {p} (three.js {THREE_VERSION}, shipped with softsole); reinstall the package"
+            )
         out[key] = pack_text(p.read_text(encoding="utf-8"))
     return out
 

@@ -1,5 +1,6 @@
 """Where a replay's data come from (``cosim.replay``): a finished run folder or a
 ``RunResult``, and the run's scenario (to rebuild its terrain and sole model)."""
+
 from __future__ import annotations
 
 import json
@@ -14,12 +15,10 @@ def load_run(run_dir) -> tuple[dict, dict]:
 
     d = Path(run_dir)
     if not d.is_dir():
-        raise ValueError(f"run folder {str(d)!r} does not exist (expected a folder written by "
-                         "softsole walk --out DIR)")
+        raise ValueError(f"run folder {str(d)!r} does not exist (expected a folder written by softsole walk --out DIR)")
     for name in ("log.npz", "summary.json"):
         if not (d / name).is_file():
-            raise ValueError(f"run folder {str(d)!r} has no {name} (a finished run writes "
-                             "log.npz and summary.json)")
+            raise ValueError(f"run folder {str(d)!r} has no {name} (a finished run writes log.npz and summary.json)")
     try:
         summary = json.loads((d / "summary.json").read_text(encoding="utf-8"))
     except json.JSONDecodeError as exc:
@@ -55,6 +54,8 @@ def resolve_terrain(summary: dict, terrain):
         return terrain
     sc = scenario_of_run(summary)
     if sc is None:
-        raise ValueError(f"terrain: the run's scenario {summary.get('scenario')!r} cannot be "
-                         "loaded to rebuild its terrain; pass terrain= (a sole_fem.ground object)")
+        raise ValueError(
+            f"terrain: the run's scenario {summary.get('scenario')!r} cannot be "
+            "loaded to rebuild its terrain; pass terrain= (a sole_fem.ground object)"
+        )
     return sc.build_terrain()

@@ -45,6 +45,7 @@ SIGINT, 143 for SIGTERM). A second signal stops at once (``KeyboardInterrupt``).
 Public API: ``RunFolder``, ``read_manifest``, ``require_complete``,
 ``close_open_folders``, ``StopSignals``, ``MANIFEST``, ``STATUSES``.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -60,8 +61,16 @@ from pathlib import Path
 from sole_fem.atomic import check_output_dir, write_text
 from sole_fem.errors import InputError
 
-__all__ = ["RunFolder", "read_manifest", "require_complete", "close_open_folders", "StopSignals",
-           "MANIFEST", "STATUSES", "FORMAT"]
+__all__ = [
+    "RunFolder",
+    "read_manifest",
+    "require_complete",
+    "close_open_folders",
+    "StopSignals",
+    "MANIFEST",
+    "STATUSES",
+    "FORMAT",
+]
 
 MANIFEST = "run.json"
 FORMAT = 1
@@ -124,8 +133,9 @@ def _legacy_run(path: Path) -> bool:
 def _describe(path: Path, manifest: dict | None) -> str:
     if manifest is None:
         return "a run written by an older softsole (no run.json)"
-    return (f"a {manifest.get('kind', '?')} run (status {manifest.get('status')}, "
-            f"started {manifest.get('started', '?')})")
+    return (
+        f"a {manifest.get('kind', '?')} run (status {manifest.get('status')}, started {manifest.get('started', '?')})"
+    )
 
 
 def _remove(p: Path) -> None:
@@ -138,7 +148,7 @@ def _remove(p: Path) -> None:
 
 def _inside(folder: Path, name: str) -> Path | None:
     """``folder / name`` if it stays inside ``folder`` (manifest names are relative)."""
-    p = (folder / name)
+    p = folder / name
     try:
         p.resolve().relative_to(folder.resolve())
     except ValueError:
@@ -207,16 +217,19 @@ class RunFolder:
                 raise InputError(
                     f"{what} {str(p)!r} is in use: a {old.get('kind', '?')} run started "
                     f"{old.get('started', '?')} is still running (pid {old.get('pid')}); allowed: "
-                    "another folder (--overwrite does not remove a live run)")
+                    "another folder (--overwrite does not remove a live run)"
+                )
             if (old is not None or _legacy_run(p)) and not overwrite:
                 raise InputError(
                     f"{what} {str(p)!r} holds {_describe(p, old)}; allowed: a new or empty folder, "
-                    "or --overwrite to replace that run (its files are removed first)")
+                    "or --overwrite to replace that run (its files are removed first)"
+                )
         return check_output_dir(p, what=what)
 
     @classmethod
-    def create(cls, path, kind: str, overwrite: bool = False, inputs: dict | None = None,
-               command=None, what: str = "--out") -> RunFolder:
+    def create(
+        cls, path, kind: str, overwrite: bool = False, inputs: dict | None = None, command=None, what: str = "--out"
+    ) -> RunFolder:
         """Check, clear (with ``overwrite``) and open ``path`` for a new run of ``kind``.
 
         Raises ``InputError`` (naming ``what``, the option that gave the folder) if it
@@ -282,15 +295,17 @@ class RunFolder:
             self.manifest["children"].append(name)
             self._write()
 
-    def child(self, name: str, kind: str, overwrite: bool = False, inputs: dict | None = None,
-              what: str | None = None) -> RunFolder:
+    def child(
+        self, name: str, kind: str, overwrite: bool = False, inputs: dict | None = None, what: str | None = None
+    ) -> RunFolder:
         """Open the child run folder ``name`` (e.g. one walk of an ablation). A run
         folder that this process creates directly inside an open one (e.g.
         ``run_scenario(out_dir=<ablation>/<walk>)``) is registered as its child too."""
         p = self.file(name)
         self._add_child(name)
-        return RunFolder.create(p, kind, overwrite=overwrite, inputs=inputs,
-                                command=self.manifest["command"], what=what or "run folder")
+        return RunFolder.create(
+            p, kind, overwrite=overwrite, inputs=inputs, command=self.manifest["command"], what=what or "run folder"
+        )
 
     def update_inputs(self, **inputs) -> None:
         """Record more of the run's inputs in the manifest."""
@@ -305,8 +320,8 @@ class RunFolder:
         keep = set(self.manifest["preexisting"]) | {MANIFEST}
         with contextlib.suppress(OSError):
             self.manifest["files"] = sorted(
-                e.name for e in self.path.iterdir()
-                if e.name not in keep and e.is_file() and not e.name.startswith("."))
+                e.name for e in self.path.iterdir() if e.name not in keep and e.is_file() and not e.name.startswith(".")
+            )
         self.manifest.update(status=status, finished=_now(), error=str(error or ""))
         self._write()
         with contextlib.suppress(ValueError):
@@ -343,9 +358,11 @@ def require_complete(path, kind: str = "walk", what: str = "run folder") -> dict
     if m.get("kind") != kind:
         raise InputError(f"{what} {str(p)!r} holds a {m.get('kind')!r} run; allowed: a {kind} run")
     if m["status"] != "complete":
-        why = {"running": "incomplete (still running, or it died without finishing)",
-               "interrupted": "interrupted (its log stops early)",
-               "error": f"stopped by an error ({m.get('error', '')})"}[m["status"]]
+        why = {
+            "running": "incomplete (still running, or it died without finishing)",
+            "interrupted": "interrupted (its log stops early)",
+            "error": f"stopped by an error ({m.get('error', '')})",
+        }[m["status"]]
         raise InputError(f"{what} {str(p)!r} is {why}; allowed: a complete run")
     return m
 
@@ -382,9 +399,12 @@ class StopSignals:
             raise KeyboardInterrupt(f"second {signal.Signals(signum).name}: stopping now")
         self.signum = signum
         if self.announce:
-            print(f"softsole: {signal.Signals(signum).name} received: stopping after the current "
-                  "step, writing what was computed (send it again to stop at once)",
-                  file=sys.stderr, flush=True)
+            print(
+                f"softsole: {signal.Signals(signum).name} received: stopping after the current "
+                "step, writing what was computed (send it again to stop at once)",
+                file=sys.stderr,
+                flush=True,
+            )
 
     def reraise(self) -> None:
         """Raise what the signal would have done: ``KeyboardInterrupt`` for SIGINT,

@@ -2,6 +2,7 @@
 from, and writing it to a run folder (``write_outputs``). ``cosim.loop`` runs the walk
 and re-exports these names.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field

@@ -86,6 +86,7 @@ hash of its contents (two runs of the same scenario have the same digest). The b
 ``Scenario.build_noise()`` import walking_control / sole_fem / cosim physics
 lazily, so loading a scenario stays cheap.
 """
+
 from __future__ import annotations
 
 import math
@@ -118,9 +119,21 @@ from cosim.scenario_schema import (
 from sole_fem.errors import InputError
 from sole_fem.toml_file import read_toml
 
-__all__ = ["Scenario", "load_scenario", "list_scenarios", "scenario_path", "scenario_from_dict",
-           "check_run_timing", "SCENARIO_DIR", "MODES", "SOLE_KINDS", "TERRAIN_KINDS", "NOISE_PRESETS",
-           "MAX_SIM_TIME", "MAX_TERRAIN_AREA"]
+__all__ = [
+    "Scenario",
+    "load_scenario",
+    "list_scenarios",
+    "scenario_path",
+    "scenario_from_dict",
+    "check_run_timing",
+    "SCENARIO_DIR",
+    "MODES",
+    "SOLE_KINDS",
+    "TERRAIN_KINDS",
+    "NOISE_PRESETS",
+    "MAX_SIM_TIME",
+    "MAX_TERRAIN_AREA",
+]
 
 SCENARIO_DIR = Path(__file__).resolve().parents[1] / "data" / "scenarios"
 
@@ -166,20 +179,26 @@ def check_run_timing(sc: Scenario, controller_dt: float, physics_step: float, pl
     """
     where, dt = sc._where(), sc.control_period
     if abs(dt - controller_dt) > 1e-12:
-        raise InputError(f"{where}: [run] control_period = {dt:g} s differs from the controller's tick "
-                         f"controller.dt = {controller_dt:g} s; allowed: {controller_dt:g} s (the "
-                         "controller's gains and walking pattern are built for its tick)")
+        raise InputError(
+            f"{where}: [run] control_period = {dt:g} s differs from the controller's tick "
+            f"controller.dt = {controller_dt:g} s; allowed: {controller_dt:g} s (the "
+            "controller's gains and walking pattern are built for its tick)"
+        )
     n = round(dt / physics_step)
     if n < 1 or abs(n * physics_step - dt) > 1e-9:
-        raise InputError(f"{where}: [run] control_period = {dt:g} s is not a multiple of the simulator's "
-                         f"step {physics_step:g} s; allowed: a whole number of steps")
+        raise InputError(
+            f"{where}: [run] control_period = {dt:g} s is not a multiple of the simulator's "
+            f"step {physics_step:g} s; allowed: a whole number of steps"
+        )
     t_stop = plan_duration + sc.settle_time
     if sc.max_time is not None:
         t_stop = min(t_stop, sc.max_time)
     if t_stop > MAX_SIM_TIME:
-        raise InputError(f"{where}: the walk lasts {t_stop:g} s ([plan] {plan_duration:g} s + [run] "
-                         f"settle_time); allowed: at most {MAX_SIM_TIME:g} s of simulated time "
-                         "(fewer or shorter steps, or [run] max_time)")
+        raise InputError(
+            f"{where}: the walk lasts {t_stop:g} s ([plan] {plan_duration:g} s + [run] "
+            f"settle_time); allowed: at most {MAX_SIM_TIME:g} s of simulated time "
+            "(fewer or shorter steps, or [run] max_time)"
+        )
     return int(math.ceil(t_stop / dt - 1e-9))
 
 
@@ -190,9 +209,7 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
         raise ValueError(f"{where}: a scenario must be a TOML table")
     for key in data:
         if key not in TOP_KEYS:
-            raise ValueError(
-                f"{where}: top-level key {key!r} is unknown; allowed keys: {', '.join(sorted(TOP_KEYS))}"
-            )
+            raise ValueError(f"{where}: top-level key {key!r} is unknown; allowed keys: {', '.join(sorted(TOP_KEYS))}")
     for key in ("name", "plan", "terrain"):
         if key not in data:
             raise ValueError(f"{where}: missing required key {key!r}")
@@ -220,15 +237,14 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
     else:
         plan = check_table(where, "plan", plan_t, PLAN_STEP_KEYS)
         if "n_steps" not in plan:
-            raise ValueError(f"{where}: [plan] needs either preset = \"paper\" or n_steps (and step_length, ...)")
+            raise ValueError(f'{where}: [plan] needs either preset = "paper" or n_steps (and step_length, ...)')
 
     # terrain
     terr_t = data["terrain"]
     if not isinstance(terr_t, dict):
         raise ValueError(f"{where}: [terrain] must be a table")
     kind = check_choice(where, "terrain", "kind", terr_t.get("kind"), TERRAIN_KINDS)
-    terrain = check_table(where, "terrain", {k: v for k, v in terr_t.items() if k != "kind"},
-                           TERRAIN_KEYS[kind])
+    terrain = check_table(where, "terrain", {k: v for k, v in terr_t.items() if k != "kind"}, TERRAIN_KEYS[kind])
     lo, hi = terrain.get("stone_min"), terrain.get("stone_max")
     if lo is not None and hi is not None and lo > hi:
         raise ValueError(f"{where}: [terrain] stone_min = {lo} must not exceed stone_max = {hi}")
@@ -247,7 +263,7 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
     sole = check_choice(where, "sole", "kind", sole_t.get("kind", "bed"), SOLE_KINDS)
     sole_model = sole_t.get("model", "default")
     if not isinstance(sole_model, str) or not sole_model:
-        raise ValueError(f"{where}: [sole] model must be \"default\" or a path to a SoleModel JSON file")
+        raise ValueError(f'{where}: [sole] model must be "default" or a path to a SoleModel JSON file')
 
     # noise
     noise_t = data.get("noise", {})
@@ -260,13 +276,18 @@ def scenario_from_dict(data: dict, path: Path | None = None) -> Scenario:
             continue
         limit, unit = NOISE_LIMITS.get(key, (math.inf, ""))
         if isinstance(value, list):
-            if len(value) != 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                                          and math.isfinite(v) for v in value):
-                raise ValueError(f"{where}: [noise] {key} = {value!r} is invalid; allowed: a number "
-                                 "(standard deviation >= 0) or 3 numbers (a bias vector)")
+            if len(value) != 3 or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value
+            ):
+                raise ValueError(
+                    f"{where}: [noise] {key} = {value!r} is invalid; allowed: a number "
+                    "(standard deviation >= 0) or 3 numbers (a bias vector)"
+                )
             if any(abs(v) > limit for v in value):
-                raise InputError(f"{where}: [noise] {key} = {value!r} is invalid; allowed: 3 numbers "
-                                 f"of at most {limit:g} {unit} each")
+                raise InputError(
+                    f"{where}: [noise] {key} = {value!r} is invalid; allowed: 3 numbers "
+                    f"of at most {limit:g} {unit} each"
+                )
             noise[key] = tuple(float(v) for v in value)
         else:
             spec = ANY_NUMBER if key.endswith("_bias") else NONNEG

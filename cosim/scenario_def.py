@@ -3,6 +3,7 @@ the plan, terrain, sole model, sensor noise and servo gains of a walk. The build
 import walking_control / sole_fem / cosim physics lazily, so loading a scenario stays
 cheap.
 """
+
 from __future__ import annotations
 
 import numbers
@@ -78,8 +79,10 @@ class Scenario:
         if not path.exists():
             raise ValueError(f"{self._where()}: [sole] model file {str(path)!r} does not exist")
         if not path.is_file():
-            raise InputError(f"{self._where()}: [sole] model = {self.sole_model!r} is a folder; allowed: "
-                             "\"default\" or a SoleModel JSON file (softsole stiffness --out FILE)")
+            raise InputError(
+                f"{self._where()}: [sole] model = {self.sole_model!r} is a folder; allowed: "
+                '"default" or a SoleModel JSON file (softsole stiffness --out FILE)'
+            )
         try:
             return SoleModel.from_json(path)
         except ValueError as exc:

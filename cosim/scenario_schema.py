@@ -2,6 +2,7 @@
 section, the physical range of each value, and the checks that apply them with a
 one-line error naming the file, the ``[section] key`` and what is allowed.
 """
+
 from __future__ import annotations
 
 import math
@@ -29,8 +30,11 @@ def within(lo: float | None, hi: float, unit: str, base=POSITIVE):
     """``base`` (> 0, >= 0 or any number) further bounded to [lo, hi] (``unit``)."""
     typ, check, text = base
     lo_text = f"from {lo:g} to {hi:g}" if lo is not None else f"at most {hi:g}"
-    return (typ, lambda v: check(v) and (lo is None or v >= lo) and v <= hi,
-            f"{text}, {lo_text}{' ' + unit if unit else ''}")
+    return (
+        typ,
+        lambda v: check(v) and (lo is None or v >= lo) and v <= hi,
+        f"{text}, {lo_text}{' ' + unit if unit else ''}",
+    )
 
 
 #: Simulated time of one walk at most (s): the loop keeps its log in memory.
@@ -68,18 +72,28 @@ GRAVEL_KEYS = {
 TERRAIN_KEYS = {
     "flat": {"z": within(-1.0, 1.0, "m", ANY_NUMBER)},
     "gravel": {**GRAVEL_KEYS, "y_min": COORD, "y_max": COORD},
-    "plank_to_gravel": {**GRAVEL_KEYS, "plank_length": within(None, 10.0, "m"),
-                        "plank_height": within(-1.0, 1.0, "m", ANY_NUMBER), "width": within(None, 4.0, "m")},
+    "plank_to_gravel": {
+        **GRAVEL_KEYS,
+        "plank_length": within(None, 10.0, "m"),
+        "plank_height": within(-1.0, 1.0, "m", ANY_NUMBER),
+        "width": within(None, 4.0, "m"),
+    },
 }
 
 #: Upper bounds of the [noise] keys (fields of cosim.sensors_sim.SensorNoise): a
 #: standard deviation (>= 0) or the size of a bias (either sign; each component).
 NOISE_LIMITS = {
-    "encoder_std": (0.1, "rad"), "encoder_velocity_std": (10.0, "rad/s"),
-    "imu_orientation_std": (0.5, "rad"), "imu_gyro_std": (10.0, "rad/s"),
-    "ft_force_std": (100.0, "N"), "ft_torque_std": (10.0, "N·m"),
-    "encoder_bias": (0.1, "rad"), "imu_orientation_bias": (0.5, "rad"),
-    "imu_gyro_bias": (1.0, "rad/s"), "ft_force_bias": (200.0, "N"), "ft_torque_bias": (20.0, "N·m"),
+    "encoder_std": (0.1, "rad"),
+    "encoder_velocity_std": (10.0, "rad/s"),
+    "imu_orientation_std": (0.5, "rad"),
+    "imu_gyro_std": (10.0, "rad/s"),
+    "ft_force_std": (100.0, "N"),
+    "ft_torque_std": (10.0, "N·m"),
+    "encoder_bias": (0.1, "rad"),
+    "imu_orientation_bias": (0.5, "rad"),
+    "imu_gyro_bias": (1.0, "rad/s"),
+    "ft_force_bias": (200.0, "N"),
+    "ft_torque_bias": (20.0, "N·m"),
 }
 
 #: [servo] keys: fields of cosim.exudyn_robot.ServoGains (number or bool).
@@ -105,8 +119,14 @@ RUN_DEFAULTS = {
 }
 
 
-STONE_KEYS = {"stone_min": "d_min", "stone_max": "d_max", "packing": "packing",
-               "relief": "relief", "z": "z", "seed": "seed"}
+STONE_KEYS = {
+    "stone_min": "d_min",
+    "stone_max": "d_max",
+    "packing": "packing",
+    "relief": "relief",
+    "z": "z",
+    "seed": "seed",
+}
 
 
 def gravel_kwargs(p: dict) -> dict:
@@ -128,8 +148,13 @@ def plank_kwargs(p: dict) -> dict:
             f"x_max = {x_max} m leaves no gravel after the plank (x_min + plank_length = "
             f"{x_start + plank_length} m); allowed: x_max > x_min + plank_length"
         )
-    kw.update(plank_length=plank_length, plank_top=p.get("plank_height", 0.0), x_start=x_start,
-              gravel_length=x_max - x_start - plank_length, width=p.get("width", 0.6))
+    kw.update(
+        plank_length=plank_length,
+        plank_top=p.get("plank_height", 0.0),
+        x_start=x_start,
+        gravel_length=x_max - x_start - plank_length,
+        width=p.get("width", 0.6),
+    )
     return kw
 
 
@@ -157,18 +182,14 @@ def check_table(where: str, section: str, table: Any, specs: dict, extra_ok=()) 
             continue
         if key not in specs:
             allowed = sorted(set(specs) | set(extra_ok))
-            raise ValueError(
-                f"{where}: [{section}] key {key!r} is unknown; allowed keys: {', '.join(allowed)}"
-            )
+            raise ValueError(f"{where}: [{section}] key {key!r} is unknown; allowed keys: {', '.join(allowed)}")
         out[key] = check_value(where, section, key, value, specs[key])
     return out
 
 
 def check_choice(where: str, section: str, key: str, value: Any, choices) -> str:
     if value not in choices:
-        raise ValueError(
-            f"{where}: [{section}] {key} = {value!r} is invalid; allowed: {', '.join(choices)}"
-        )
+        raise ValueError(f"{where}: [{section}] {key} = {value!r} is invalid; allowed: {', '.join(choices)}")
     return value
 
 
@@ -185,5 +206,7 @@ def check_terrain_area(where: str, kind: str, terrain: dict) -> None:
         what = "(x_max - x_min) * width"
     area = (x1 - x0) * (y1 - y0)
     if area > MAX_TERRAIN_AREA:
-        raise InputError(f"{where}: [terrain] covers {what} = {area:.3g} m²; allowed: at most "
-                         f"{MAX_TERRAIN_AREA:g} m² (the simulator samples it on a 1 mm grid)")
+        raise InputError(
+            f"{where}: [terrain] covers {what} = {area:.3g} m²; allowed: at most "
+            f"{MAX_TERRAIN_AREA:g} m² (the simulator samples it on a 1 mm grid)"
+        )

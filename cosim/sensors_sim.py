@@ -26,6 +26,7 @@ F/T torque             0.02 N·m    per axis
 ``SensorNoise.none()`` turns everything off; ``make_noise("default" | "none",
 **overrides)`` builds one by name.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields, replace
@@ -80,8 +81,10 @@ class SensorNoise:
     @classmethod
     def none(cls) -> SensorNoise:
         """No noise, no bias."""
-        zero: dict[str, Any] = {f.name: (0.0 if f.name.endswith("_std") or f.name == "encoder_bias"
-                                         else (0.0, 0.0, 0.0)) for f in fields(cls)}
+        zero: dict[str, Any] = {
+            f.name: (0.0 if f.name.endswith("_std") or f.name == "encoder_bias" else (0.0, 0.0, 0.0))
+            for f in fields(cls)
+        }
         return cls(**zero)
 
 
@@ -118,9 +121,17 @@ class SimulatedSensors:
             raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
         self.rng = np.random.default_rng(int(self.seed))
 
-    def read(self, t: float, q: np.ndarray, dq: np.ndarray, R_W_imu: np.ndarray,
-             omega_W_imu: np.ndarray, ft_frames: list, sole_frames: list,
-             sole_wrenches: np.ndarray) -> SensorReadings:
+    def read(
+        self,
+        t: float,
+        q: np.ndarray,
+        dq: np.ndarray,
+        R_W_imu: np.ndarray,
+        omega_W_imu: np.ndarray,
+        ft_frames: list,
+        sole_frames: list,
+        sole_wrenches: np.ndarray,
+    ) -> SensorReadings:
         """One reading.
 
         q, dq: true joint angles / velocities (34,); R_W_imu (3, 3); omega_W_imu (3,)
@@ -133,8 +144,9 @@ class SimulatedSensors:
         for (R_s, p_s), (_, p_sole), w in zip(ft_frames, sole_frames, sole_wrenches):
             fx, fy, fz = w[0], w[1], w[2]
             dx, dy, dz = (p_sole - p_s).tolist()
-            wt = np.array([fx, fy, fz, w[3] + dy * fz - dz * fy, w[4] + dz * fx - dx * fz,
-                           w[5] + dx * fy - dy * fx]).reshape(2, 3)
+            wt = np.array(
+                [fx, fy, fz, w[3] + dy * fz - dz * fy, w[4] + dz * fx - dx * fz, w[5] + dx * fy - dy * fx]
+            ).reshape(2, 3)
             ft.append((wt @ R_s).ravel())  # rows: R_s^T f, R_s^T tau
         R_imu = np.array(R_W_imu, dtype=float)
         gyro = R_imu.T @ np.asarray(omega_W_imu, dtype=float)
@@ -145,12 +157,10 @@ class SimulatedSensors:
             g = self.rng.standard_normal
             q += nz.encoder_bias + nz.encoder_std * g(q.shape)
             dq += nz.encoder_velocity_std * g(dq.shape)
-            dR = rotvec_matrix(np.asarray(nz.imu_orientation_bias)
-                                + nz.imu_orientation_std * g(3))
+            dR = rotvec_matrix(np.asarray(nz.imu_orientation_bias) + nz.imu_orientation_std * g(3))
             R_imu = dR @ R_imu
             gyro = gyro + np.asarray(nz.imu_gyro_bias) + nz.imu_gyro_std * g(3)
             bias = np.concatenate([nz.ft_force_bias, nz.ft_torque_bias])
             std = np.repeat([nz.ft_force_std, nz.ft_torque_std], 3)
             ft = [w + bias + std * g(6) for w in ft]
-        return SensorReadings(t=float(t), q=q, dq=dq, imu_rotation=R_imu, imu_gyro=gyro,
-                              ft_right=ft[0], ft_left=ft[1])
+        return SensorReadings(t=float(t), q=q, dq=dq, imu_rotation=R_imu, imu_gyro=gyro, ft_right=ft[0], ft_left=ft[1])

@@ -3,6 +3,7 @@
 bonded to the foot link, their contact for the sensors and ground truth, and their
 deformed meshes as VTK files (a base class of the Simulation).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -28,8 +29,7 @@ def patch_grid(value) -> tuple:
     except (TypeError, ValueError):
         ok = False
     if not ok:
-        raise ValueError(f"ffrf_patches must be two integers >= 1 (patches along x and y), "
-                         f"got {value!r}")
+        raise ValueError(f"ffrf_patches must be two integers >= 1 (patches along x and y), got {value!r}")
     return px, py
 
 
@@ -58,7 +58,8 @@ def flexible_sole_model(terrain, ffrf_patches, stiffness_scale: float) -> tuple:
             raise ValueError(
                 f"ffrf_patches {px} x {py} has a {pitch * 1e3:.1f} mm pitch, coarser than "
                 f"{cfg.max_pitch * 1e3:.0f} mm: allowed on flat ground only (on rough "
-                "terrain a stone could fall between contact points)")
+                "terrain a stone could fall between contact points)"
+            )
         cfg = FFRFSoleConfig(patches=(px, py), max_pitch=max(cfg.max_pitch, pitch))
     if stiffness_scale != 1.0:
         from dataclasses import replace
@@ -95,9 +96,13 @@ class FlexibleSoles:
             sole = sole_class(self.sole_kind)(cfg, modes=modes, ground=self.terrain, name=f"{foot}_sole")
             sole.add_to(mbs, np.array(M.translation), np.array(M.rotation))
             fr = frames[frame]
-            marker = mbs.AddMarker(eii.MarkerKinematicTreeRigid(
-                objectNumber=r.object, linkNumber=r.link_of_body[fr.body],
-                localPosition=[float(v) for v in fr.origin]))
+            marker = mbs.AddMarker(
+                eii.MarkerKinematicTreeRigid(
+                    objectNumber=r.object,
+                    linkNumber=r.link_of_body[fr.body],
+                    localPosition=[float(v) for v in fr.origin],
+                )
+            )
             sole.attach(mbs, marker)
             self.ffrf_soles.append(sole)
 
@@ -120,6 +125,7 @@ class FlexibleSoles:
         if self.ffrf is None or not self.ffrf_soles:
             raise ValueError("write_sole_vtk needs sole='ffrf' or 'modal' and a reset() simulation")
         os.makedirs(folder, exist_ok=True)
-        return [sole.write_vtk(os.path.join(os.fspath(folder), f"{foot}_sole_{int(index):06d}.vtu"),
-                               self.mbs)
-                for foot, sole in zip(FEET, self.ffrf_soles)]
+        return [
+            sole.write_vtk(os.path.join(os.fspath(folder), f"{foot}_sole_{int(index):06d}.vtu"), self.mbs)
+            for foot, sole in zip(FEET, self.ffrf_soles)
+        ]

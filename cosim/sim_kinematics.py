@@ -2,6 +2,7 @@
 on the terrain (``_placement``, the module docstring's "Reset"), the sole frames' poses,
 twists and Jacobians (``_feet``), the non-foot bodies' boxes (``_make_body_boxes``).
 """
+
 from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any

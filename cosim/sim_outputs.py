@@ -3,6 +3,7 @@ the controller sees (``read_sensors``) and the ground truth for metrics and logs
 (``ground_truth``), both from the exact contact at the current state (``_evaluate_now``,
 cached per time).
 """
+
 from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
@@ -92,15 +93,23 @@ class SimOutputs:
         hb = self.terrain.height(cw[..., 0], cw[..., 1])
         below = (cw[..., 2] < hb).any(axis=1)
         out = {
-            "t": self.t, "com": com, "pelvis_pos": np.array(pel.translation),
-            "pelvis_R": np.array(pel.rotation), "q": q[N_BASE:].copy(), "dq": v[N_BASE:].copy(),
+            "t": self.t,
+            "com": com,
+            "pelvis_pos": np.array(pel.translation),
+            "pelvis_R": np.array(pel.rotation),
+            "q": q[N_BASE:].copy(),
+            "dq": v[N_BASE:].copy(),
             "non_sole_contact": bool(below.any()),
             "non_sole_bodies": [nm for nm, bb in zip(names, below) if bb],
             "servo_saturated": int(self.robot.saturated.sum()),
         }
         for k, foot in enumerate(FEET):
-            out[foot] = {"sole_pos": p[k].copy(), "sole_R": R[k].copy(),
-                         "force": res.wrench[k, 0:3].copy(), "cop": res.cop[k].copy(),
-                         "wrench": res.wrench[k].copy(),
-                         "n_contacts": int(res.active[k].sum())}
+            out[foot] = {
+                "sole_pos": p[k].copy(),
+                "sole_R": R[k].copy(),
+                "force": res.wrench[k, 0:3].copy(),
+                "cop": res.cop[k].copy(),
+                "wrench": res.wrench[k].copy(),
+                "n_contacts": int(res.active[k].sum()),
+            }
         return out

@@ -12,6 +12,7 @@ collected and its worker stopped.
 ``_run_until``, ``close``; it reads ``solver``, ``mbs``, ``ss``, ``_t_offset``,
 ``stats`` and calls ``_pre_step`` of the Simulation.
 """
+
 from __future__ import annotations
 
 import time
@@ -57,8 +58,7 @@ def _work(ho: _Handover, mbs, ss) -> None:
     try:
         ho.solver.SolveSteps(mbs, ss)
         if not ho.stop:
-            ho.error = RuntimeError("the Exudyn solver stopped (Newton failed to converge "
-                                    "even with reduced steps)")
+            ho.error = RuntimeError("the Exudyn solver stopped (Newton failed to converge even with reduced steps)")
     except BaseException as exc:  # handed over to the caller
         ho.error = exc
     finally:
@@ -80,8 +80,7 @@ class WorkerThread:
         ho = _Handover(self.solver)
         self._ho = ho
         self.mbs.SetPreStepUserFunction(_make_pre_step(ho, weakref.ref(self)))
-        self._worker = threading.Thread(target=_work, args=(ho, self.mbs, self.ss),
-                                        name="softsole-exudyn", daemon=True)
+        self._worker = threading.Thread(target=_work, args=(ho, self.mbs, self.ss), name="softsole-exudyn", daemon=True)
         self._worker.start()
         self._wait_done()
 

@@ -80,6 +80,7 @@ sole's static compression under half the weight; then the robot settles for
 ankles and soles at ~1.3 Hz, has decayed by then) with the servos holding ``q_joints``. The clock is
 then reset: ``t = 0`` after settling.
 """
+
 from __future__ import annotations
 
 import time
@@ -97,8 +98,7 @@ from cosim.sim_worker import WorkerThread
 from cosim.soles import SOLE_BUILDERS, build_sole
 from cosim.terrain import as_height_field
 
-__all__ = ["Simulation", "DEFAULT_STEP", "FLEXIBLE_SOLES", "FEET", "SOLE_FRAMES", "FT_FRAMES", "FOOT_BODIES",
-           "GRAVITY"]
+__all__ = ["Simulation", "DEFAULT_STEP", "FLEXIBLE_SOLES", "FEET", "SOLE_FRAMES", "FT_FRAMES", "FOOT_BODIES", "GRAVITY"]
 
 DEFAULT_STEP = 1.0e-3  # s
 RUN_HORIZON = 1.0e5  # s, end time handed to Exudyn (the caller decides when to stop)
@@ -155,11 +155,22 @@ class Simulation(SimKinematics, SimOutputs, FlexibleSoles, WorkerThread):
     ``ffrf`` (the flexible soles' ``(FFRFSoleConfig, modes)``, None for bed / rigid).
     """
 
-    def __init__(self, sole: str = "bed", terrain="flat", sole_model=None,
-                 noise: SensorNoise | None = None, seed: int = 0,
-                 step_size: float | None = None, servo_gains: ServoGains | None = None,
-                 settle_time: float = 1.5, encoders: str = "link", ffrf_patches=None,
-                 push=None, payload: float = 0.0, sole_stiffness_scale: float = 1.0):
+    def __init__(
+        self,
+        sole: str = "bed",
+        terrain="flat",
+        sole_model=None,
+        noise: SensorNoise | None = None,
+        seed: int = 0,
+        step_size: float | None = None,
+        servo_gains: ServoGains | None = None,
+        settle_time: float = 1.5,
+        encoders: str = "link",
+        ffrf_patches=None,
+        push=None,
+        payload: float = 0.0,
+        sole_stiffness_scale: float = 1.0,
+    ):
         if sole not in SOLE_BUILDERS and sole not in FLEXIBLE_SOLES:
             allowed = ", ".join(sorted(SOLE_BUILDERS) + list(FLEXIBLE_SOLES))
             raise ValueError(f"sole {sole!r} is unknown; allowed: {allowed}")
@@ -234,12 +245,13 @@ class Simulation(SimKinematics, SimOutputs, FlexibleSoles, WorkerThread):
 
         q_joints = np.asarray(q_joints, dtype=float)
         if q_joints.shape != (N_JOINTS,) or not np.all(np.isfinite(q_joints)):
-            raise ValueError(f"q_joints must be {N_JOINTS} finite joint angles (rad) in "
-                             f"JOINT_NAMES order, got shape {q_joints.shape}")
+            raise ValueError(
+                f"q_joints must be {N_JOINTS} finite joint angles (rad) in "
+                f"JOINT_NAMES order, got shape {q_joints.shape}"
+            )
         b = np.asarray(base_xy_yaw, dtype=float)
         if b.shape != (3,) or not np.all(np.isfinite(b)):
-            raise ValueError(f"base_xy_yaw must be 3 finite numbers (x [m], y [m], yaw [rad]), "
-                             f"got {base_xy_yaw!r}")
+            raise ValueError(f"base_xy_yaw must be 3 finite numbers (x [m], y [m], yaw [rad]), got {base_xy_yaw!r}")
         self.close()
         q0 = self._placement(q_joints, b)
         self.sc = exu.SystemContainer()
@@ -256,10 +268,16 @@ class Simulation(SimKinematics, SimOutputs, FlexibleSoles, WorkerThread):
             self._blas_limit = threadpool_limits(limits=1, user_api="blas")
             self._add_ffrf_soles(mbs, q0)
         else:
-            self._contact_obj = mbs.AddObject(eii.ObjectGenericODE2(
-                nodeNumbers=[self.robot.node], massMatrix=np.zeros((n, n)),
-                stiffnessMatrix=np.zeros((n, n)), dampingMatrix=np.zeros((n, n)),
-                forceVector=[0.0] * n, visualization=eii.VObjectGenericODE2(show=False)))
+            self._contact_obj = mbs.AddObject(
+                eii.ObjectGenericODE2(
+                    nodeNumbers=[self.robot.node],
+                    massMatrix=np.zeros((n, n)),
+                    stiffnessMatrix=np.zeros((n, n)),
+                    dampingMatrix=np.zeros((n, n)),
+                    forceVector=[0.0] * n,
+                    visualization=eii.VObjectGenericODE2(show=False),
+                )
+            )
             assert self.contact is not None  # point soles when there are no flexible ones
             self.contact.reset()
         self._push_load = None
@@ -267,11 +285,14 @@ class Simulation(SimKinematics, SimOutputs, FlexibleSoles, WorkerThread):
         self.push_impulse_applied = np.zeros(3)
         if self.push is not None:
             pelvis = self.robot.table.bodies[0]
-            marker = mbs.AddMarker(eii.MarkerKinematicTreeRigid(
-                objectNumber=self.robot.object, linkNumber=self.robot.link_of_body[pelvis.name],
-                localPosition=[float(v) for v in pelvis.com]))
-            self._push_load = mbs.AddLoad(eii.LoadForceVector(markerNumber=marker,
-                                                               loadVector=[0.0, 0.0, 0.0]))
+            marker = mbs.AddMarker(
+                eii.MarkerKinematicTreeRigid(
+                    objectNumber=self.robot.object,
+                    linkNumber=self.robot.link_of_body[pelvis.name],
+                    localPosition=[float(v) for v in pelvis.com],
+                )
+            )
+            self._push_load = mbs.AddLoad(eii.LoadForceVector(markerNumber=marker, loadVector=[0.0, 0.0, 0.0]))
         mbs.SetPreStepUserFunction(lambda mbs_, t_: True)  # replaced in _start_worker
         mbs.Assemble()
         ss = exu.SimulationSettings()
@@ -307,8 +328,7 @@ class Simulation(SimKinematics, SimOutputs, FlexibleSoles, WorkerThread):
         if self.ffrf is not None and self.newton_jacobian == "swap":
             from cosim.ffrf_sole.jacobian import ContactSwapJacobian
 
-            self._swap = ContactSwapJacobian(mbs, self.ffrf_soles, self.ffrf[0].contact_damping,
-                                             max_age=SWAP_MAX_AGE)
+            self._swap = ContactSwapJacobian(mbs, self.ffrf_soles, self.ffrf[0].contact_damping, max_age=SWAP_MAX_AGE)
             self.solver.SetUserFunctionComputeNewtonJacobian(mbs, self._swap)
         self._t_exu = 0.0
         self._t_offset = 0.0
@@ -375,13 +395,11 @@ class Simulation(SimKinematics, SimOutputs, FlexibleSoles, WorkerThread):
             raise ValueError("call reset(q_joints) before advance()")
         q_cmd = np.asarray(q_cmd, dtype=float)
         if q_cmd.shape != (N_JOINTS,) or not np.all(np.isfinite(q_cmd)):
-            raise ValueError(f"q_cmd must be {N_JOINTS} finite joint angles (rad), got shape "
-                             f"{q_cmd.shape}")
+            raise ValueError(f"q_cmd must be {N_JOINTS} finite joint angles (rad), got shape {q_cmd.shape}")
         if not (np.isfinite(duration) and duration > 0):
             raise ValueError(f"duration must be a positive time in s, got {duration!r}")
         n = int(round(duration / self.step_size))
         if n < 1 or abs(n * self.step_size - duration) > 1e-9:
-            raise ValueError(f"duration {duration} s must be a multiple of the step size "
-                             f"{self.step_size} s")
+            raise ValueError(f"duration {duration} s must be a multiple of the step size {self.step_size} s")
         self.targets.command(q_cmd, self.t, duration)
         self._run_until(self._t_exu + n * self.step_size)

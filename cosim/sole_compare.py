@@ -22,6 +22,7 @@ mode, seed and control period; anything else is refused (exit status 2) before a
 computation. Exit status 0 when the comparison is written, 3 if a walk stopped on a
 solver failure, 130 / 143 when interrupted.
 """
+
 from __future__ import annotations
 
 import json
@@ -38,8 +39,7 @@ FEET = SIDES  # sole_fem.gait: the one list of sides
 #: A foot carrying less than this (N) in either run has no CoP to compare.
 MIN_FZ = 20.0
 
-__all__ = ["compare_logs", "plot_comparison", "compare_runs", "check_runs", "register", "MIN_FZ",
-           "MATCH_KEYS"]
+__all__ = ["compare_logs", "plot_comparison", "compare_runs", "check_runs", "register", "MIN_FZ", "MATCH_KEYS"]
 
 
 def _trace(log: dict, foot: str):
@@ -47,8 +47,9 @@ def _trace(log: dict, foot: str):
     f = np.asarray(log[f"truth.{foot}.force"], float)
     c = np.asarray(log[f"truth.{foot}.cop"], float)
     if f.ndim != 2 or f.shape[1] < 3 or c.ndim != 2 or c.shape[1] < 2 or len(f) != len(t):
-        raise ValueError(f"log signal truth.{foot}.force / .cop has an unexpected shape "
-                         f"{f.shape} / {c.shape}; expected (T, 3)")
+        raise ValueError(
+            f"log signal truth.{foot}.force / .cop has an unexpected shape {f.shape} / {c.shape}; expected (T, 3)"
+        )
     return t, f[:, 2], c[:, :2]
 
 
@@ -59,11 +60,13 @@ def compare_logs(log_a: dict, log_b: dict, min_fz: float = MIN_FZ) -> dict:
     if not (math.isfinite(min_fz) and min_fz >= 0):
         raise ValueError(f"min_fz must be a finite force >= 0 N, got {min_fz!r}")
     for name, log in (("first", log_a), ("second", log_b)):
-        missing = [k for k in ("truth.t", "truth.right.force", "truth.right.cop",
-                               "truth.left.force", "truth.left.cop") if k not in log]
+        missing = [
+            k
+            for k in ("truth.t", "truth.right.force", "truth.right.cop", "truth.left.force", "truth.left.cop")
+            if k not in log
+        ]
         if missing:
-            raise ValueError(f"the {name} run log lacks {', '.join(missing)}: is it a "
-                             "softsole walk log.npz?")
+            raise ValueError(f"the {name} run log lacks {', '.join(missing)}: is it a softsole walk log.npz?")
     out: dict[str, Any] = {"min_fz_N": float(min_fz), "feet": {}}
     for foot in FEET:
         ta, fa, ca = _trace(log_a, foot)
@@ -72,16 +75,23 @@ def compare_logs(log_a: dict, log_b: dict, min_fz: float = MIN_FZ) -> dict:
         if n == 0:
             raise ValueError("a run log has no ticks")
         if not np.allclose(ta[:n], tb[:n], atol=1e-6):
-            raise ValueError("the two runs' ticks are not at the same times (different control "
-                             "period or start): they cannot be compared tick by tick")
+            raise ValueError(
+                "the two runs' ticks are not at the same times (different control "
+                "period or start): they cannot be compared tick by tick"
+            )
         dfz = fa[:n] - fb[:n]
-        loaded = (fa[:n] > min_fz) & (fb[:n] > min_fz) & np.all(np.isfinite(ca[:n]), axis=1) \
+        loaded = (
+            (fa[:n] > min_fz)
+            & (fb[:n] > min_fz)
+            & np.all(np.isfinite(ca[:n]), axis=1)
             & np.all(np.isfinite(cb[:n]), axis=1)
+        )
         dc = (ca[:n] - cb[:n])[loaded]
-        rms = lambda v: float(np.sqrt(np.mean(v ** 2))) if len(v) else float("nan")  # noqa: E731
+        rms = lambda v: float(np.sqrt(np.mean(v**2))) if len(v) else float("nan")  # noqa: E731
         amax = lambda v: float(np.max(np.abs(v))) if len(v) else float("nan")  # noqa: E731
         out["feet"][foot] = {
-            "fz_rms_N": rms(dfz), "fz_max_N": amax(dfz),
+            "fz_rms_N": rms(dfz),
+            "fz_max_N": amax(dfz),
             "fz_mean_N": [float(np.mean(fa[:n])), float(np.mean(fb[:n]))],
             "cop_x_rms_m": rms(dc[:, 0]) if len(dc) else float("nan"),
             "cop_y_rms_m": rms(dc[:, 1]) if len(dc) else float("nan"),
@@ -148,13 +158,23 @@ def check_runs(runs) -> list[dict]:
             raise InputError(
                 f"--runs {runs[0]} and {runs[1]} differ in {what} ({a.get('scenario') if key == 'scenario_digest' else a.get(key)!r} "
                 f"vs {b.get('scenario') if key == 'scenario_digest' else b.get(key)!r}); allowed: two walks of the same scenario, "
-                "mode, seed and control period (only the sole may differ)")
+                "mode, seed and control period (only the sole may differ)"
+            )
     return manifests
 
 
-def compare_runs(scenario: str = "paper_flat", soles=("ffrf", "bed"), mode: str = "closed_loop",
-                 seed: int = 0, out_dir="out/compare_soles", runs=None, progress: bool = True,
-                 min_fz: float = MIN_FZ, overwrite: bool = False, stop=None) -> dict:
+def compare_runs(
+    scenario: str = "paper_flat",
+    soles=("ffrf", "bed"),
+    mode: str = "closed_loop",
+    seed: int = 0,
+    out_dir="out/compare_soles",
+    runs=None,
+    progress: bool = True,
+    min_fz: float = MIN_FZ,
+    overwrite: bool = False,
+    stop=None,
+) -> dict:
     """Run (or read, ``runs`` = two run folders) the two soles' walks and write the
     comparison into ``out_dir``. Returns the comparison dict (see module docstring);
     ``cmp["status"]`` is ``complete`` or, when ``stop`` ended a walk, ``interrupted``.
@@ -176,8 +196,9 @@ def compare_runs(scenario: str = "paper_flat", soles=("ffrf", "bed"), mode: str 
         runs = [Path(r) for r in runs]
         if out_dir is not None and any(Path(out_dir).resolve() == r.resolve() for r in runs):
             raise InputError(f"--out {str(out_dir)!r} is one of the --runs folders; allowed: another folder")
-        folder = RunFolder.create(out_dir, "compare-soles", overwrite=overwrite,
-                                  inputs={"runs": [str(r) for r in runs]})
+        folder = RunFolder.create(
+            out_dir, "compare-soles", overwrite=overwrite, inputs={"runs": [str(r) for r in runs]}
+        )
         logs = []
         for r in runs:
             logs.append(read_npz(r / "log.npz"))
@@ -194,12 +215,17 @@ def compare_runs(scenario: str = "paper_flat", soles=("ffrf", "bed"), mode: str 
             raise ValueError(f"mode {mode!r} is unknown; allowed: {', '.join(MODES)}")
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise ValueError(f"seed {seed!r} is invalid; allowed: an integer >= 0")
-        folder = RunFolder.create(out_dir, "compare-soles", overwrite=overwrite, inputs={
-            "scenario": sc.name, "soles": list(soles), "mode": mode, "seed": seed})
+        folder = RunFolder.create(
+            out_dir,
+            "compare-soles",
+            overwrite=overwrite,
+            inputs={"scenario": sc.name, "soles": list(soles), "mode": mode, "seed": seed},
+        )
         logs, labels = [], list(soles)
         for sole in soles:
-            res = run_scenario(sc, mode=mode, sole=sole, seed=seed,
-                               out_dir=out_dir / f"{sole}", progress=progress, stop=stop)
+            res = run_scenario(
+                sc, mode=mode, sole=sole, seed=seed, out_dir=out_dir / f"{sole}", progress=progress, stop=stop
+            )
             if res.status == "interrupted":
                 folder.finish("interrupted")
                 return {"status": "interrupted", "runs": [res.summary()]}
@@ -209,14 +235,32 @@ def compare_runs(scenario: str = "paper_flat", soles=("ffrf", "bed"), mode: str 
             logs.append(res.log)
             summaries.append(res.summary())
     cmp = compare_logs(logs[0], logs[1], min_fz=min_fz)
-    keep = ("scenario", "mode", "sole", "success", "fell", "failure", "rtf", "sim_time_s",
-            "wall_time_s", "com_rms_error_m", "zmp_rms_error_m", "out_dir")
+    keep = (
+        "scenario",
+        "mode",
+        "sole",
+        "success",
+        "fell",
+        "failure",
+        "rtf",
+        "sim_time_s",
+        "wall_time_s",
+        "com_rms_error_m",
+        "zmp_rms_error_m",
+        "out_dir",
+    )
     cmp["runs"] = [{k: s.get(k) for k in keep if k in s} for s in summaries]
     cmp["labels"] = labels
     name = summaries[0].get("scenario", scenario)
-    cmp["plot"] = str(plot_comparison(
-        logs[0], logs[1], labels, out_dir / "compare_soles.png",
-        title=f"{name}: {labels[0]} (solid) against {labels[1]} (dashed) — ground-truth contact"))
+    cmp["plot"] = str(
+        plot_comparison(
+            logs[0],
+            logs[1],
+            labels,
+            out_dir / "compare_soles.png",
+            title=f"{name}: {labels[0]} (solid) against {labels[1]} (dashed) — ground-truth contact",
+        )
+    )
     cmp["status"] = "complete"
     write_json(out_dir / "compare.json", cmp)
     folder.finish("complete")
@@ -225,13 +269,17 @@ def compare_runs(scenario: str = "paper_flat", soles=("ffrf", "bed"), mode: str 
 
 def comparison_lines(cmp: dict) -> list[str]:
     a, b = cmp["labels"]
-    lines = [f"{a} vs {b}, t = {cmp['t_start_s']:.2f}..{cmp['t_end_s']:.2f} s ({cmp['ticks']} ticks; "
-             f"CoP where both feet carry > {cmp['min_fz_N']:.0f} N)",
-             f"  {'foot':6s} {'Fz rms':>9s} {'Fz max':>9s} {'CoPx rms':>9s} {'CoPy rms':>9s} {'CoP max':>9s}"]
+    lines = [
+        f"{a} vs {b}, t = {cmp['t_start_s']:.2f}..{cmp['t_end_s']:.2f} s ({cmp['ticks']} ticks; "
+        f"CoP where both feet carry > {cmp['min_fz_N']:.0f} N)",
+        f"  {'foot':6s} {'Fz rms':>9s} {'Fz max':>9s} {'CoPx rms':>9s} {'CoPy rms':>9s} {'CoP max':>9s}",
+    ]
     for foot, d in cmp["feet"].items():
-        lines.append(f"  {foot:6s} {d['fz_rms_N']:7.1f} N {d['fz_max_N']:7.1f} N "
-                     f"{d['cop_x_rms_m'] * 1e3:6.1f} mm {d['cop_y_rms_m'] * 1e3:6.1f} mm "
-                     f"{d['cop_max_m'] * 1e3:6.1f} mm")
+        lines.append(
+            f"  {foot:6s} {d['fz_rms_N']:7.1f} N {d['fz_max_N']:7.1f} N "
+            f"{d['cop_x_rms_m'] * 1e3:6.1f} mm {d['cop_y_rms_m'] * 1e3:6.1f} mm "
+            f"{d['cop_max_m'] * 1e3:6.1f} mm"
+        )
     for r in cmp.get("runs", []):
         ok = "walks" if r.get("success") else f"fails ({r.get('failure', '')})"
         lines.append(f"  {r.get('sole', '?')}: {ok}; RTF {r.get('rtf', float('nan')):.3g}")
@@ -243,20 +291,35 @@ def register(subparsers) -> None:
     from cosim.walk_cli import _seed
 
     p = subparsers.add_parser(
-        "compare-soles", help="run one walk with two soles (default ffrf and bed) and compare "
-                              "their per-foot force and CoP traces",
-        description=__doc__.split("\n\n")[0])
+        "compare-soles",
+        help="run one walk with two soles (default ffrf and bed) and compare their per-foot force and CoP traces",
+        description=__doc__.split("\n\n")[0],
+    )
     p.add_argument("--scenario", default="paper_flat", help="scenario name or .toml (default paper_flat)")
-    p.add_argument("--soles", nargs=2, default=["ffrf", "bed"], choices=SOLE_KINDS, metavar=("A", "B"),
-                   help="the two soles (default ffrf bed)")
+    p.add_argument(
+        "--soles",
+        nargs=2,
+        default=["ffrf", "bed"],
+        choices=SOLE_KINDS,
+        metavar=("A", "B"),
+        help="the two soles (default ffrf bed)",
+    )
     p.add_argument("--mode", default="closed_loop", choices=MODES, help="controller mode (default closed_loop)")
     p.add_argument("--seed", type=_seed, default=0, help="sensor-noise seed (default 0)")
-    p.add_argument("--runs", nargs=2, default=None, metavar=("DIR_A", "DIR_B"),
-                   help="compare two finished softsole walk folders instead of running")
+    p.add_argument(
+        "--runs",
+        nargs=2,
+        default=None,
+        metavar=("DIR_A", "DIR_B"),
+        help="compare two finished softsole walk folders instead of running",
+    )
     p.add_argument("--out", default=None, help="output folder (default out/compare_soles/<scenario>)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace a comparison already in the output folder (its files are removed first)")
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace a comparison already in the output folder (its files are removed first)",
+    )
     p.set_defaults(func=_cmd)
 
 
@@ -268,9 +331,17 @@ def _cmd(args) -> int:
         check_runs(args.runs)
     RunFolder.check(out, overwrite=args.overwrite)
     with StopSignals() as stop:
-        cmp = compare_runs(args.scenario, soles=args.soles, mode=args.mode, seed=args.seed,
-                           out_dir=out, runs=args.runs, progress=not args.no_progress,
-                           overwrite=args.overwrite, stop=stop)
+        cmp = compare_runs(
+            args.scenario,
+            soles=args.soles,
+            mode=args.mode,
+            seed=args.seed,
+            out_dir=out,
+            runs=args.runs,
+            progress=not args.no_progress,
+            overwrite=args.overwrite,
+            stop=stop,
+        )
     if cmp.get("status") == "interrupted":
         print(f"softsole compare-soles: interrupted; {out} is marked interrupted", file=sys.stderr)
         return stop.exit_status or 130

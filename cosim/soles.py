@@ -39,6 +39,7 @@ the bed still matches the FEM's K6 in full contact.
 The contact of these points with the terrain (the law, its state, the compiled
 kernel): ``cosim.point_contact.PointSoleContact``.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -111,8 +112,9 @@ class PointSole:
 
         if self.patch is None:
             if tuple(self.n_sub) != (1, 1):
-                raise ValueError(f"n_sub {self.n_sub!r} needs a patch size (a, b) in m; "
-                                 "point contacts have n_sub = (1, 1)")
+                raise ValueError(
+                    f"n_sub {self.n_sub!r} needs a patch size (a, b) in m; point contacts have n_sub = (1, 1)"
+                )
             self.rule = PatchRule((0.0, 0.0), (1, 1), np.zeros((1, 2)), np.ones(1))
         else:
             self.rule = midpoint_rule(self.patch, self.n_sub)
@@ -140,13 +142,11 @@ class PointSole:
     def stiffness6(self) -> np.ndarray:
         """6×6 stiffness at the sole-frame origin, every sub-point in sticking contact
         with flat ground (order x, y, z, rx, ry, rz; N/m, N/rad, N·m/rad)."""
-        return _grid6(self.sub_points().reshape(-1, 3), self.p_tangent,
-                      self._sub_weights(self.k_n), self.k_t)
+        return _grid6(self.sub_points().reshape(-1, 3), self.p_tangent, self._sub_weights(self.k_n), self.k_t)
 
     def damping6(self) -> np.ndarray:
         """6×6 damping at the sole-frame origin (same conditions)."""
-        return _grid6(self.sub_points().reshape(-1, 3), self.p_tangent,
-                      self._sub_weights(self.d_n), self.d_t)
+        return _grid6(self.sub_points().reshape(-1, 3), self.p_tangent, self._sub_weights(self.d_n), self.d_t)
 
 
 def _grid6(pn, pt, wn, wt) -> np.ndarray:
@@ -163,10 +163,16 @@ def _grid6(pn, pt, wn, wt) -> np.ndarray:
 
 
 # --------------------------------------------------------------------- builders
-def bed_sole(sole_model=None, nx: int | None = None, ny: int | None = None,
-             damping_ratio: float | None = None, mu: float = DEFAULT_FRICTION,
-             maxwell_ratio: float | None = None, maxwell_time: float | None = None,
-             n_sub=None) -> PointSole:
+def bed_sole(
+    sole_model=None,
+    nx: int | None = None,
+    ny: int | None = None,
+    damping_ratio: float | None = None,
+    mu: float = DEFAULT_FRICTION,
+    maxwell_ratio: float | None = None,
+    maxwell_time: float | None = None,
+    n_sub=None,
+) -> PointSole:
     """The foam sole as a calibrated bed of contact patches (see module docstring);
     ``maxwell_ratio`` / ``maxwell_time``: the normal springs' Maxwell branch
     (default ``sole_fem.calibration``'s; ratio 0 removes it); ``n_sub``: sub-points
@@ -187,37 +193,71 @@ def bed_sole(sole_model=None, nx: int | None = None, ny: int | None = None,
     # shear centre height from the FEM's x/pitch and y/roll couplings (both ≈ -H/2)
     z_t = 0.5 * (K6[0, 4] / K6[0, 0] - K6[1, 3] / K6[1, 1])
     if not (-sm.thickness <= z_t < 0):
-        raise ValueError(f"the sole's K6 gives a shear-centre height {z_t:.4g} m outside "
-                         f"[-{sm.thickness}, 0) m")
+        raise ValueError(f"the sole's K6 gives a shear-centre height {z_t:.4g} m outside [-{sm.thickness}, 0) m")
     n_sub = BED_SUBDIVISIONS if n_sub is None else n_sub
     nx, ny = calibration.grid_count("nx", nx), calibration.grid_count("ny", ny)
     rule = midpoint_rule((sm.length / nx, sm.width / ny), n_sub)
     # calibrate_grid corrects roll/pitch for the tangential springs' lever "thickness":
     # give it the shear-centre depth, then put the normal contacts at the foam bottom.
-    grid = calibration.calibrate_grid(K6, nx, ny, length=sm.length, width=sm.width,
-                                      thickness=-z_t, damping_ratio=zeta,
-                                      reference_mass=sm.fz0 / GRAVITY, maxwell_ratio=beta,
-                                      maxwell_time=tau_m, patch_moments=rule.second_moments())
+    grid = calibration.calibrate_grid(
+        K6,
+        nx,
+        ny,
+        length=sm.length,
+        width=sm.width,
+        thickness=-z_t,
+        damping_ratio=zeta,
+        reference_mass=sm.fz0 / GRAVITY,
+        maxwell_ratio=beta,
+        maxwell_time=tau_m,
+        patch_moments=rule.second_moments(),
+    )
     pt = grid.points.copy()
     pn = grid.points.copy()
     pn[:, 2] = -sm.thickness
-    return PointSole("bed", pn, pt, grid.k_n, grid.k_t, grid.d_n, grid.d_t, mu, sm.length,
-                     sm.width, sm.thickness,
-                     meta={"nx": grid.nx, "ny": grid.ny, "pitch": grid.pitch, "z_t": z_t,
-                           "tau": grid.tau, "damping_ratio": grid.damping_ratio,
-                           "K6_target": np.array(K6)},
-                     k_m=grid.k_m, tau_m=grid.tau_m, patch=grid.pitch, n_sub=rule.n_sub)
+    return PointSole(
+        "bed",
+        pn,
+        pt,
+        grid.k_n,
+        grid.k_t,
+        grid.d_n,
+        grid.d_t,
+        mu,
+        sm.length,
+        sm.width,
+        sm.thickness,
+        meta={
+            "nx": grid.nx,
+            "ny": grid.ny,
+            "pitch": grid.pitch,
+            "z_t": z_t,
+            "tau": grid.tau,
+            "damping_ratio": grid.damping_ratio,
+            "K6_target": np.array(K6),
+        },
+        k_m=grid.k_m,
+        tau_m=grid.tau_m,
+        patch=grid.pitch,
+        n_sub=rule.n_sub,
+    )
 
 
-def rigid_sole(length: float = 0.224, width: float = 0.13, nx: int = RIGID_GRID[0],
-               ny: int = RIGID_GRID[1], stiffness: float = RIGID_STIFFNESS,
-               damping_ratio: float = RIGID_DAMPING_RATIO, mu: float = DEFAULT_FRICTION,
-               reference_mass: float = 39.0 / 2, sole_model=None) -> PointSole:
+def rigid_sole(
+    length: float = 0.224,
+    width: float = 0.13,
+    nx: int = RIGID_GRID[0],
+    ny: int = RIGID_GRID[1],
+    stiffness: float = RIGID_STIFFNESS,
+    damping_ratio: float = RIGID_DAMPING_RATIO,
+    mu: float = DEFAULT_FRICTION,
+    reference_mass: float = 39.0 / 2,
+    sole_model=None,
+) -> PointSole:
     """A rigid foot: stiff points on a grid including the edges, at z = 0."""
     if sole_model is not None:
         length, width = sole_model.length, sole_model.width
-    for name, v in (("length", length), ("width", width), ("stiffness", stiffness),
-                    ("reference_mass", reference_mass)):
+    for name, v in (("length", length), ("width", width), ("stiffness", stiffness), ("reference_mass", reference_mass)):
         if not (np.isfinite(v) and v > 0):
             raise ValueError(f"{name} must be a positive number, got {v!r}")
     if int(nx) < 2 or int(ny) < 2:
@@ -231,10 +271,26 @@ def rigid_sole(length: float = 0.224, width: float = 0.13, nx: int = RIGID_GRID[
     omega = np.sqrt(stiffness / reference_mass)
     tau = 2.0 * damping_ratio / omega
     kv = np.full(n, k)
-    return PointSole("rigid", P, P.copy(), kv, 0.5 * kv, tau * kv, tau * 0.5 * kv, mu, length,
-                     width, 0.0, meta={"nx": int(nx), "ny": int(ny),
-                                       "pitch": (length / (nx - 1), width / (ny - 1)),
-                                       "tau": tau, "damping_ratio": damping_ratio})
+    return PointSole(
+        "rigid",
+        P,
+        P.copy(),
+        kv,
+        0.5 * kv,
+        tau * kv,
+        tau * 0.5 * kv,
+        mu,
+        length,
+        width,
+        0.0,
+        meta={
+            "nx": int(nx),
+            "ny": int(ny),
+            "pitch": (length / (nx - 1), width / (ny - 1)),
+            "tau": tau,
+            "damping_ratio": damping_ratio,
+        },
+    )
 
 
 #: Sole kinds by name: ``builder(sole_model=...) -> PointSole``.
@@ -246,6 +302,5 @@ def build_sole(kind: str, sole_model=None, **options) -> PointSole:
     try:
         builder = SOLE_BUILDERS[kind]
     except (KeyError, TypeError):
-        raise ValueError(f"sole kind {kind!r} is unknown; allowed: "
-                         f"{', '.join(sorted(SOLE_BUILDERS))}") from None
+        raise ValueError(f"sole kind {kind!r} is unknown; allowed: {', '.join(sorted(SOLE_BUILDERS))}") from None
     return builder(sole_model=sole_model, **options)

@@ -18,6 +18,7 @@ hundreds of times per simulated second at a few microseconds per call:
 Exudyn's own contact should one want it; the co-simulation does not use Exudyn's
 ``GeneralContact`` because of its per-marker cost, see ``cosim.simulation``).
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -67,15 +68,15 @@ class FlatHeightField(HeightField):
     def to_trimesh(self, extent=(-1.0, 1.0, -1.0, 1.0)):
         from sole_fem.ground import FlatGround
 
-        return FlatGround(z=self.z0, extent=extent).to_trimesh(resolution=max(
-            extent[1] - extent[0], extent[3] - extent[2]) / 4)
+        return FlatGround(z=self.z0, extent=extent).to_trimesh(
+            resolution=max(extent[1] - extent[0], extent[3] - extent[2]) / 4
+        )
 
 
 class GridHeightField(HeightField):
     """Bilinear interpolation of ``ground.height`` sampled on a regular grid."""
 
-    def __init__(self, ground, resolution: float = DEFAULT_RESOLUTION,
-                 margin: float = DEFAULT_MARGIN, extent=None):
+    def __init__(self, ground, resolution: float = DEFAULT_RESOLUTION, margin: float = DEFAULT_MARGIN, extent=None):
         if not (np.isfinite(resolution) and resolution > 0):
             raise ValueError(f"resolution must be a positive length in m, got {resolution!r}")
         if not (np.isfinite(margin) and margin >= 0):
@@ -88,7 +89,8 @@ class GridHeightField(HeightField):
         if nx * ny > 8_000_000:
             raise ValueError(
                 f"a {resolution} m grid over this terrain needs {nx * ny} samples (limit 8e6): "
-                "use a coarser resolution or a smaller extent")
+                "use a coarser resolution or a smaller extent"
+            )
         self.ground = ground
         self.x0, self.y0, self.dx = float(xmin), float(ymin), float(resolution)
         self.nx, self.ny = nx, ny
@@ -102,8 +104,7 @@ class GridHeightField(HeightField):
 
     @property
     def extent(self):
-        return (self.x0, self.x0 + (self.nx - 1) * self.dx,
-                self.y0, self.y0 + (self.ny - 1) * self.dx)
+        return (self.x0, self.x0 + (self.nx - 1) * self.dx, self.y0, self.y0 + (self.ny - 1) * self.dx)
 
     def height_normal(self, x, y):
         x = np.asarray(x, dtype=float)
@@ -146,13 +147,14 @@ def as_height_field(terrain="flat", resolution: float = DEFAULT_RESOLUTION) -> H
     if isinstance(terrain, str):
         if terrain == "flat":
             return FlatHeightField(0.0)
-        raise ValueError(f"terrain {terrain!r} is unknown; allowed: 'flat' or a "
-                         "sole_fem.ground object (FlatGround, GravelGround, PlankToGravel)")
+        raise ValueError(
+            f"terrain {terrain!r} is unknown; allowed: 'flat' or a "
+            "sole_fem.ground object (FlatGround, GravelGround, PlankToGravel)"
+        )
     from sole_fem.ground import FlatGround, Ground
 
     if isinstance(terrain, FlatGround):
         return FlatHeightField(terrain.z, ground=terrain)
     if isinstance(terrain, Ground) or hasattr(terrain, "height"):
         return GridHeightField(terrain, resolution=resolution)
-    raise ValueError(f"terrain must be 'flat', a sole_fem.ground object or a HeightField, "
-                     f"got {type(terrain).__name__}")
+    raise ValueError(f"terrain must be 'flat', a sole_fem.ground object or a HeightField, got {type(terrain).__name__}")

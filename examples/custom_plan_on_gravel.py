@@ -20,6 +20,7 @@ with its COM within 5 cm of the plan's final COM, and every figure was written.
 
 ``--short`` (or SOFTSOLE_EXAMPLE_SHORT=1): two steps with short phases, for the tests.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -41,8 +42,7 @@ def make_plan(short: bool):
 
     if short:
         steps = [Footstep("right", 0.05, -0.085), Footstep("left", 0.05, 0.085)]
-        return FootstepPlan(steps, ssp=0.8, dsp=1.0, initial_dsp=1.0, final_dsp=1.0,
-                            initial_hold=0.5, final_hold=0.5)
+        return FootstepPlan(steps, ssp=0.8, dsp=1.0, initial_dsp=1.0, final_dsp=1.0, initial_hold=0.5, final_hold=0.5)
     steps, yaw, x, y = [], 0.0, 0.0, 0.0
     for k in range(6):
         side = "right" if k % 2 == 0 else "left"
@@ -82,7 +82,7 @@ def main(argv=None) -> int:
     truth, fell = [], False
     wall0 = time.perf_counter()
     for _ in range(n_ticks):
-        s = sim.read_sensors()            # what the robot measures: all the controller gets
+        s = sim.read_sensors()  # what the robot measures: all the controller gets
         truth.append(truth_row(sim.ground_truth()))  # what really happens: for logs only
         q_cmd = ctrl.step(s, s.t)
         sim.advance(np.asarray(q_cmd, float), dt)
@@ -93,15 +93,17 @@ def main(argv=None) -> int:
     sim.close()
 
     T = {k: np.asarray([r[k] for r in truth]) for k in truth[0]}
-    C = {k: np.asarray(v)[:len(truth)] for k, v in ctrl.log.items()}
+    C = {k: np.asarray(v)[: len(truth)] for k, v in ctrl.log.items()}
     m = compute_metrics(T, C, final_com_ref=plan.final_com(), plan_completed=not fell, wall_time_s=wall)
     log = {**{f"truth.{k}": v for k, v in T.items()}, **{f"ctrl.{k}": v for k, v in C.items()}}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     files = plot_fig8(log, out, title="custom plan on gravel, closed loop")
     (out / "metrics.json").write_text(json.dumps(m.to_dict(), indent=2, default=float))
-    print(f"{len(truth)} ticks ({len(truth) * dt:.1f} s simulated) in {wall:.1f} s: success {m.success}, "
-          f"COM RMS {100 * m.com_rms_error_m:.2f} cm, ZMP RMS {100 * m.zmp_rms_error_m:.2f} cm")
+    print(
+        f"{len(truth)} ticks ({len(truth) * dt:.1f} s simulated) in {wall:.1f} s: success {m.success}, "
+        f"COM RMS {100 * m.com_rms_error_m:.2f} cm, ZMP RMS {100 * m.zmp_rms_error_m:.2f} cm"
+    )
     print("wrote", ", ".join(p.name for p in files), "and metrics.json in", out)
 
     errors = []

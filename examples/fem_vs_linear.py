@@ -17,6 +17,7 @@ FEM tilts more than the linear model once the CoP is far enough out for the heel
 
 ``--short`` (or SOFTSOLE_EXAMPLE_SHORT=1): a coarse mesh and fewer points.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -53,8 +54,9 @@ def main(argv=None) -> int:
     mesh = outline_hex_mesh(outline, thickness, h, layers)
     fem = SoleContact(mesh, foam, model="neo_hookean")
     # the linear model from the *same* mesh (so the comparison measures the model, not the mesh)
-    res = compute_outline_stiffness(outline, thickness=thickness, material=foam, element_size=h, layers=layers,
-                                    jacobian_method="linear_chain_rule")
+    res = compute_outline_stiffness(
+        outline, thickness=thickness, material=foam, element_size=h, layers=layers, jacobian_method="linear_chain_rule"
+    )
     lin = linearize(fem, fz0=res.fz0)
     sole = res.sole_model
     sole.J, sole.delta0 = lin.J, lin.delta0  # J(mu0), delta0 of the preloaded contact sole
@@ -79,15 +81,29 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     _plot(c, t, fz0, out / "fem_vs_linear.png")
-    (out / "fem_vs_linear.json").write_text(json.dumps({
-        "fz_over_fz0": c[:, 0].tolist(), "compression_fem_m": c[:, 1].tolist(), "compression_linear_m": c[:, 2].tolist(),
-        "x_cop_m": t[:, 0].tolist(), "theta_y_fem_rad": t[:, 1].tolist(), "theta_y_linear_rad": t[:, 2].tolist(),
-        "contact_fraction": t[:, 3].tolist()}, indent=2))
+    (out / "fem_vs_linear.json").write_text(
+        json.dumps(
+            {
+                "fz_over_fz0": c[:, 0].tolist(),
+                "compression_fem_m": c[:, 1].tolist(),
+                "compression_linear_m": c[:, 2].tolist(),
+                "x_cop_m": t[:, 0].tolist(),
+                "theta_y_fem_rad": t[:, 1].tolist(),
+                "theta_y_linear_rad": t[:, 2].tolist(),
+                "contact_fraction": t[:, 3].tolist(),
+            },
+            indent=2,
+        )
+    )
     for r, a, b in c:
-        print(f"F_z = {r:4.2f} F_z0: compression FEM {a * 1e3:.4f} mm, linear {b * 1e3:.4f} mm ({100 * (b / a - 1):+.1f} %)")
+        print(
+            f"F_z = {r:4.2f} F_z0: compression FEM {a * 1e3:.4f} mm, linear {b * 1e3:.4f} mm ({100 * (b / a - 1):+.1f} %)"
+        )
     for x, a, b, cf in t:
-        print(f"x_CoP = {x * 1e3:+6.1f} mm: theta_y FEM {a * 1e3:+7.3f} mrad, linear {b * 1e3:+7.3f} mrad, "
-              f"{100 * cf:.0f} % of the bottom in contact")
+        print(
+            f"x_CoP = {x * 1e3:+6.1f} mm: theta_y FEM {a * 1e3:+7.3f} mrad, linear {b * 1e3:+7.3f} mrad, "
+            f"{100 * cf:.0f} % of the bottom in contact"
+        )
 
     errors = []
     comp_err = np.abs(c[:, 2] / c[:, 1] - 1)
@@ -105,8 +121,10 @@ def main(argv=None) -> int:
     for e in errors:
         print("CHECK FAILED:", e, file=sys.stderr)
     if not errors:
-        print("checks passed: linear within 5 % in compression and 10 % in tilt near the centre; "
-              "the FEM tilts more once the sole lifts off")
+        print(
+            "checks passed: linear within 5 % in compression and 10 % in tilt near the centre; "
+            "the FEM tilts more once the sole lifts off"
+        )
     print(f"wrote {out / 'fem_vs_linear.png'}")
     return 1 if errors else 0
 

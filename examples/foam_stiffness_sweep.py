@@ -15,6 +15,7 @@ falls as 1/E (within 5 %), as a linear-elastic sole's must.
 ``--short`` (or SOFTSOLE_EXAMPLE_SHORT=1): two values of E, a coarse sole mesh, and a
 two-step plan instead of the scenario's.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -44,24 +45,45 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     sc = load_scenario(args.scenario)
     if args.short:  # a short plan (the scenario's [plan] table takes FootstepPlan.from_steps' arguments)
-        sc = sc.with_overrides(plan={"n_steps": 2, "step_length": 0.05, "ssp": 0.8, "dsp": 1.0,
-                                     "initial_dsp": 1.0, "final_dsp": 1.0, "initial_hold": 0.5,
-                                     "final_hold": 0.5}, settle_time=1.0)
+        sc = sc.with_overrides(
+            plan={
+                "n_steps": 2,
+                "step_length": 0.05,
+                "ssp": 0.8,
+                "dsp": 1.0,
+                "initial_dsp": 1.0,
+                "final_dsp": 1.0,
+                "initial_hold": 0.5,
+                "final_hold": 0.5,
+            },
+            settle_time=1.0,
+        )
 
     rows = []
     for E in E_values:
         res = compute_stiffness(material=Material(E=E, nu=0.31), mesh=mesh)
         model_path = (out / f"sole_E{E / 1e6:.2f}MPa.json").resolve()
         res.sole_model.to_json(model_path)
-        run = run_scenario(sc.with_overrides(sole_model=str(model_path)), mode="closed_loop", sole="bed",
-                           seed=0, progress=False)
+        run = run_scenario(
+            sc.with_overrides(sole_model=str(model_path)), mode="closed_loop", sole="bed", seed=0, progress=False
+        )
         m = run.metrics
-        rows.append({"E_Pa": E, "compression_m": float(-res.delta0[2]), "k_z_N_per_m": float(res.K6[2, 2]),
-                     "success": bool(m.success), "com_rms_error_m": m.com_rms_error_m,
-                     "zmp_rms_error_m": m.zmp_rms_error_m, "failure": m.failure})
-        print(f"E = {E / 1e6:.2f} MPa: compression {1e3 * rows[-1]['compression_m']:.3f} mm, walk "
-              f"{'succeeded' if m.success else 'FAILED: ' + m.failure}, COM RMS {100 * m.com_rms_error_m:.2f} cm, "
-              f"ZMP RMS {100 * m.zmp_rms_error_m:.2f} cm")
+        rows.append(
+            {
+                "E_Pa": E,
+                "compression_m": float(-res.delta0[2]),
+                "k_z_N_per_m": float(res.K6[2, 2]),
+                "success": bool(m.success),
+                "com_rms_error_m": m.com_rms_error_m,
+                "zmp_rms_error_m": m.zmp_rms_error_m,
+                "failure": m.failure,
+            }
+        )
+        print(
+            f"E = {E / 1e6:.2f} MPa: compression {1e3 * rows[-1]['compression_m']:.3f} mm, walk "
+            f"{'succeeded' if m.success else 'FAILED: ' + m.failure}, COM RMS {100 * m.com_rms_error_m:.2f} cm, "
+            f"ZMP RMS {100 * m.zmp_rms_error_m:.2f} cm"
+        )
     (out / "sweep.json").write_text(json.dumps({"scenario": sc.name, "mesh": list(mesh), "rows": rows}, indent=2))
     _plot(rows, out / "sweep.png", sc.name)
     print(f"wrote {out / 'sweep.json'} and {out / 'sweep.png'}")

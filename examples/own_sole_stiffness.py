@@ -17,6 +17,7 @@ What it does:
 The same from the command line:  softsole stiffness --outline data/foot_right.svg --thickness 0.025 \\
     --young 0.5e6 --poisson 0.3 --out sole.json
 """
+
 from __future__ import annotations
 
 import argparse
@@ -44,13 +45,15 @@ def main(argv=None) -> int:
 
     # --- your sole: the foam and its thickness (SI units) ------------------------------
     foam = Material(E=0.5e6, nu=0.3)  # a firmer foam than the paper's 0.32 MPa
-    thickness = 0.025                 # m
-    mass = 39.0                       # robot mass, kg: the nominal load per foot is M g / 2
+    thickness = 0.025  # m
+    mass = 39.0  # robot mass, kg: the nominal load per foot is M g / 2
 
     outline = read_outline(args.outline, units=args.units)
     L, W = outline.size
-    print(f"outline {Path(args.outline).name}: {L * 1e3:.0f} x {W * 1e3:.0f} mm, area {outline.area * 1e4:.1f} cm^2, "
-          f"{len(outline.holes)} hole(s)")
+    print(
+        f"outline {Path(args.outline).name}: {L * 1e3:.0f} x {W * 1e3:.0f} mm, area {outline.area * 1e4:.1f} cm^2, "
+        f"{len(outline.holes)} hole(s)"
+    )
 
     # the default mesh is the converged one (element edge H/2, 4 layers); --short: coarse
     mesh = dict(element_size=thickness, layers=2) if args.short else {}
@@ -59,8 +62,10 @@ def main(argv=None) -> int:
     np.set_printoptions(precision=4, suppress=False, linewidth=110)
     print(f"mesh: {res.n_nodes} nodes, {res.n_elements} hexahedra; wall time {res.wall_time_s:.1f} s")
     print("K6 diagonal (k_x, k_y, k_z in N/m; k_rx, k_ry, k_rz in N m/rad):", np.diag(K6))
-    print(f"J(mu0): dF_z/dz = {J[2, 2]:.4g} N/m, dx_CoP/dtheta_y = {J[3, 4]:.4g} m/rad, "
-          f"dy_CoP/dtheta_x = {J[4, 3]:.4g} m/rad")
+    print(
+        f"J(mu0): dF_z/dz = {J[2, 2]:.4g} N/m, dx_CoP/dtheta_y = {J[3, 4]:.4g} m/rad, "
+        f"dy_CoP/dtheta_x = {J[4, 3]:.4g} m/rad"
+    )
     print(f"compression under F_z0 = {res.fz0:.1f} N: {-d0[2] * 1e3:.3f} mm")
 
     out = Path(args.out)

@@ -12,6 +12,7 @@ that every package — including ``walking_control``, which otherwise imports on
 ``check_output_dir`` / ``check_output_file`` say, before any computation, whether an
 output path can be created and written (``sole_fem.errors.InputError`` if not).
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -107,8 +108,9 @@ def _unwritable(what: str, path: Path, exc: OSError) -> Exception:
     from .errors import InputError
 
     reason = exc.strerror or str(exc)
-    return InputError(f"{what} {str(path)!r} cannot be created or written ({reason}); "
-                      "allowed: a path where you may write")
+    return InputError(
+        f"{what} {str(path)!r} cannot be created or written ({reason}); allowed: a path where you may write"
+    )
 
 
 def check_output_dir(path: str | os.PathLike[str] | None, what: str = "--out") -> Path:

@@ -57,6 +57,7 @@ quoted above for polymer foams — not a measurement of this foam. The tangentia
 springs keep the viscous damper only (the rocking modes load the normal springs).
 ``maxwell_ratio = 0`` removes the branch.
 """
+
 from __future__ import annotations
 
 import math
@@ -167,10 +168,19 @@ class GridSole:
 
     def to_dict(self) -> dict:
         return {
-            "points": self.points.tolist(), "k_n": self.k_n.tolist(), "k_t": self.k_t.tolist(),
-            "d_n": self.d_n.tolist(), "d_t": self.d_t.tolist(), "nx": self.nx, "ny": self.ny,
-            "pitch": list(self.pitch), "K6_target": self.K6_target.tolist(), "tau": self.tau,
-            "damping_ratio": self.damping_ratio, "k_m": self.k_m.tolist(), "tau_m": self.tau_m,
+            "points": self.points.tolist(),
+            "k_n": self.k_n.tolist(),
+            "k_t": self.k_t.tolist(),
+            "d_n": self.d_n.tolist(),
+            "d_t": self.d_t.tolist(),
+            "nx": self.nx,
+            "ny": self.ny,
+            "pitch": list(self.pitch),
+            "K6_target": self.K6_target.tolist(),
+            "tau": self.tau,
+            "damping_ratio": self.damping_ratio,
+            "k_m": self.k_m.tolist(),
+            "tau_m": self.tau_m,
             "patch_moments": list(self.patch_moments),
         }
 
@@ -185,13 +195,20 @@ def grid_count(name, n) -> int:
     return int(n)
 
 
-def calibrate_grid(sole, nx: int = DEFAULT_GRID[0], ny: int = DEFAULT_GRID[1], *,
-                   length: float | None = None, width: float | None = None,
-                   thickness: float | None = None, damping_ratio: float = DEFAULT_DAMPING_RATIO,
-                   reference_mass: float | None = None,
-                   maxwell_ratio: float = DEFAULT_MAXWELL_RATIO,
-                   maxwell_time: float = DEFAULT_MAXWELL_TIME,
-                   patch_moments=(0.0, 0.0)) -> GridSole:
+def calibrate_grid(
+    sole,
+    nx: int = DEFAULT_GRID[0],
+    ny: int = DEFAULT_GRID[1],
+    *,
+    length: float | None = None,
+    width: float | None = None,
+    thickness: float | None = None,
+    damping_ratio: float = DEFAULT_DAMPING_RATIO,
+    reference_mass: float | None = None,
+    maxwell_ratio: float = DEFAULT_MAXWELL_RATIO,
+    maxwell_time: float = DEFAULT_MAXWELL_TIME,
+    patch_moments=(0.0, 0.0),
+) -> GridSole:
     """Calibrate an nx × ny grid of contacts to a sole's K6.
 
     Args:
@@ -235,8 +252,7 @@ def calibrate_grid(sole, nx: int = DEFAULT_GRID[0], ny: int = DEFAULT_GRID[1], *
     try:
         sx2, sy2 = (float(v) for v in patch_moments)
     except (TypeError, ValueError):
-        raise ValueError(f"patch_moments must be two second moments >= 0 (m²), "
-                         f"got {patch_moments!r}") from None
+        raise ValueError(f"patch_moments must be two second moments >= 0 (m²), got {patch_moments!r}") from None
     if not (math.isfinite(sx2) and math.isfinite(sy2) and sx2 >= 0 and sy2 >= 0):
         raise ValueError(f"patch_moments must be two second moments >= 0 (m²), got {patch_moments!r}")
 
@@ -262,7 +278,19 @@ def calibrate_grid(sole, nx: int = DEFAULT_GRID[0], ny: int = DEFAULT_GRID[1], *
         )
     omega_ref = math.sqrt(K6[2, 2] / m_ref)
     tau = 2.0 * damping_ratio / omega_ref
-    return GridSole(points=P, k_n=k_n, k_t=k_t, d_n=tau * k_n, d_t=tau * k_t, nx=nx, ny=ny,
-                    pitch=(L / nx, W / ny), K6_target=np.array(K6), tau=tau,
-                    damping_ratio=float(damping_ratio), k_m=float(maxwell_ratio) * k_n,
-                    tau_m=float(maxwell_time), patch_moments=(sx2, sy2))
+    return GridSole(
+        points=P,
+        k_n=k_n,
+        k_t=k_t,
+        d_n=tau * k_n,
+        d_t=tau * k_t,
+        nx=nx,
+        ny=ny,
+        pitch=(L / nx, W / ny),
+        K6_target=np.array(K6),
+        tau=tau,
+        damping_ratio=float(damping_ratio),
+        k_m=float(maxwell_ratio) * k_n,
+        tau_m=float(maxwell_time),
+        patch_moments=(sx2, sy2),
+    )

@@ -4,6 +4,7 @@
 Standard library and numpy only, so that ``walking_control`` (which otherwise imports
 only ``sole_fem.model``) and ``cosim`` can use them.
 """
+
 from __future__ import annotations
 
 import math

@@ -1,4 +1,5 @@
 """Argument types shared by the ``softsole`` subcommands (``argparse`` ``type=``)."""
+
 from __future__ import annotations
 
 import argparse

@@ -14,6 +14,7 @@ surrogate estimator.  J(μ0) and δ0 are recomputed on the sweep mesh so that th
 comparison measures the models, not the mesh.  Writes PNGs, ``compare.json`` and
 ``compare.md`` (atomically) in the output folder.
 """
+
 from __future__ import annotations
 
 import json
@@ -49,8 +50,9 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     mesh_div = (8, 5, 2) if quick else tuple(DEFAULT_MESH)
     mesh = box_mesh(L, W, H, *mesh_div)
     flat = SoleContact(mesh, Material(), model="neo_hookean")
-    gravel = SoleContact(mesh, Material(), model="neo_hookean",
-                         ground=GravelGround(seed=gravel_seed, extent=(-0.15, 0.15, -0.1, 0.1)))
+    gravel = SoleContact(
+        mesh, Material(), model="neo_hookean", ground=GravelGround(seed=gravel_seed, extent=(-0.15, 0.15, -0.1, 0.1))
+    )
     fz_ratios = np.array([0.1, 0.5, 1.0, 2.0] if quick else [0.1, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0])
     cops = np.linspace(-0.8, 0.8, 3 if quick else 9) * L / 2
     cop_loads = [1.0] if quick else [0.5, 1.0, 1.5]
@@ -60,8 +62,9 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
 
     lin = linearize(flat, fz0=fz0)
     bar.update()
-    sole = SoleModel(length=L, width=W, thickness=H, fz0=fz0, K6=base.K6, J=lin.J, delta0=lin.delta0,
-                     fz_law=base.fz_law)
+    sole = SoleModel(
+        length=L, width=W, thickness=H, fz0=fz0, K6=base.K6, J=lin.J, delta0=lin.delta0, fz_law=base.fz_law
+    )
     try:
         surrogate = SurrogateEstimator.load()
     except ValueError:
@@ -74,8 +77,9 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     models = ("const", "paper", "fitted")
     from .estimator import LinearEstimator
 
-    estimators = {kind: LinearEstimator(sole, {"const": "const", "paper": "dsp", "fitted": "fitted"}[kind])
-                  for kind in models}
+    estimators = {
+        kind: LinearEstimator(sole, {"const": "const", "paper": "dsp", "fitted": "fitted"}[kind]) for kind in models
+    }
 
     def tilt_model(kind, fz, xs):
         """θ_y (rad) of the linear model ``kind`` under F_z (N) and x_CoP = xs (m)."""
@@ -88,8 +92,7 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
         bar.update()
     dz_fem = np.array(dz_fem_list)
     dz_lin = np.array([estimators["const"]([0, 0, r * fz0, 0, 0, 0])[2] for r in fz_ratios])
-    dz_sur = (np.array([surrogate([0, 0, r * fz0, 0, 0, 0])[2] for r in fz_ratios])
-              if surrogate else None)
+    dz_sur = np.array([surrogate([0, 0, r * fz0, 0, 0, 0])[2] for r in fz_ratios]) if surrogate else None
 
     # 2. CoP–tilt (θ_y against x_CoP)
     tilt: dict[str, np.ndarray] = {}
@@ -132,8 +135,14 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
         return {"rms": float(np.sqrt(np.mean(e**2))), "max": float(np.max(np.abs(e)))}
 
     inner = np.abs(cops) <= 0.41 * L / 2
-    errors: dict[str, dict[str, dict[str, float]]] = {"compression_mm": {}, "tilt_flat_mrad": {}, "tilt_flat_inner_mrad": {},
-              "tilt_gravel_mrad": {}, "dcop_dtheta_rel": {}, "dcop_dtheta_gravel_rel": {}}
+    errors: dict[str, dict[str, dict[str, float]]] = {
+        "compression_mm": {},
+        "tilt_flat_mrad": {},
+        "tilt_flat_inner_mrad": {},
+        "tilt_gravel_mrad": {},
+        "dcop_dtheta_rel": {},
+        "dcop_dtheta_gravel_rel": {},
+    }
     for kind in models:
         errors["compression_mm"][kind] = stats(dz_lin, dz_fem, 1e3)  # k_f only scales rotations
         pf: list[np.ndarray] = []
@@ -146,8 +155,9 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
             (pg if key.startswith("gravel") else pf).append(pred)
             (rg if key.startswith("gravel") else rf).append(th)
         errors["tilt_flat_mrad"][kind] = stats(np.concatenate(pf), np.concatenate(rf), 1e3)
-        errors["tilt_flat_inner_mrad"][kind] = stats(np.concatenate([v[inner] for v in pf]),
-                                                     np.concatenate([v[inner] for v in rf]), 1e3)
+        errors["tilt_flat_inner_mrad"][kind] = stats(
+            np.concatenate([v[inner] for v in pf]), np.concatenate([v[inner] for v in rf]), 1e3
+        )
         errors["tilt_gravel_mrad"][kind] = stats(np.concatenate(pg), np.concatenate(rg), 1e3)
         pred_k = np.array([kf(r * fz0, kind) * J34 for r in k_ratios])
         errors["dcop_dtheta_rel"][kind] = stats(pred_k / rot[:, 0] - 1, 0 * pred_k, 1.0)
@@ -165,8 +175,8 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
             errors[f"tilt_{gname}_mrad"]["surrogate"] = stats(np.concatenate(pr), np.concatenate(rf), 1e3)
             if gname == "flat":
                 errors["tilt_flat_inner_mrad"]["surrogate"] = stats(
-                    np.concatenate([v[inner] for v in np.array(pr)]),
-                    np.concatenate([v[inner] for v in rf]), 1e3)
+                    np.concatenate([v[inner] for v in np.array(pr)]), np.concatenate([v[inner] for v in rf]), 1e3
+                )
 
     # ---- plots
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -187,8 +197,13 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
         r = float(key.split("@")[1][:-3])
         ax.plot(cops * 1e3, th * 1e3, "o-", label=f"FEM {key}")
         for kind in models:
-            ax.plot(cops * 1e3, tilt_model(kind, r * fz0, cops) * 1e3, colors[kind] + "--", lw=0.8,
-                    label=f"{kind} @{r:g}Fz0" if key.startswith("flat") else None)
+            ax.plot(
+                cops * 1e3,
+                tilt_model(kind, r * fz0, cops) * 1e3,
+                colors[kind] + "--",
+                lw=0.8,
+                label=f"{kind} @{r:g}Fz0" if key.startswith("flat") else None,
+            )
     ax.set_xlabel("x_CoP (mm)")
     ax.set_ylabel("θ_y (mrad)")
     ax.legend(fontsize=6, ncol=2)
@@ -222,47 +237,79 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     save_figure(fig, out / "gravel_pressure.png", dpi=110)
 
     result = {
-        "command": "softsole compare --out DIR" + (" --quick" if quick else "")
-                   + (f" --seed {gravel_seed}" if gravel_seed else ""),
+        "command": "softsole compare --out DIR"
+        + (" --quick" if quick else "")
+        + (f" --seed {gravel_seed}" if gravel_seed else ""),
         "quick": bool(quick),
-        "mesh": list(mesh_div), "fz0": fz0, "J_mu0": sole.J.tolist(), "delta0": sole.delta0.tolist(),
-        "fz_ratios": fz_ratios.tolist(), "compression_fem_m": dz_fem.tolist(),
-        "cops_m": cops.tolist(), "tilt_fem_rad": {k: v.tolist() for k, v in tilt.items()},
+        "mesh": list(mesh_div),
+        "fz0": fz0,
+        "J_mu0": sole.J.tolist(),
+        "delta0": sole.delta0.tolist(),
+        "fz_ratios": fz_ratios.tolist(),
+        "compression_fem_m": dz_fem.tolist(),
+        "cops_m": cops.tolist(),
+        "tilt_fem_rad": {k: v.tolist() for k, v in tilt.items()},
         "k_ratios": k_ratios.tolist(),
-        "rot_fem": {"dxcop_dthy": rot[:, 0].tolist(), "dycop_dthx": rot[:, 1].tolist(),
-                    "dtauy_dthy": rot[:, 2].tolist(), "dtaux_dthx": rot[:, 3].tolist()},
+        "rot_fem": {
+            "dxcop_dthy": rot[:, 0].tolist(),
+            "dycop_dthx": rot[:, 1].tolist(),
+            "dtauy_dthy": rot[:, 2].tolist(),
+            "dtaux_dthx": rot[:, 3].tolist(),
+        },
         "kf_fem": (rot[:, 0] / J34).tolist(),
-        "rot_fem_gravel": {"dxcop_dthy": rot_g[:, 0].tolist(), "dycop_dthx": rot_g[:, 1].tolist(),
-                           "dtauy_dthy": rot_g[:, 2].tolist(), "dtaux_dthx": rot_g[:, 3].tolist(),
-                           "contact_fraction": rot_g[:, 4].tolist()},
+        "rot_fem_gravel": {
+            "dxcop_dthy": rot_g[:, 0].tolist(),
+            "dycop_dthx": rot_g[:, 1].tolist(),
+            "dtauy_dthy": rot_g[:, 2].tolist(),
+            "dtaux_dthx": rot_g[:, 3].tolist(),
+            "contact_fraction": rot_g[:, 4].tolist(),
+        },
         "kf_fem_gravel": (rot_g[:, 0] / rot_g[np.argmin(abs(k_ratios - 1)), 0]).tolist(),
-        "gravel": {"contact_fraction": g_res.contact_fraction, "delta": g_res.delta.tolist(),
-                   "max_pressure_Pa": float(g_res.pressure.max())},
+        "gravel": {
+            "contact_fraction": g_res.contact_fraction,
+            "delta": g_res.delta.tolist(),
+            "max_pressure_Pa": float(g_res.pressure.max()),
+        },
         "errors": errors,
     }
     write_text(out / "compare.json", json.dumps(result, indent=2) + "\n")
-    lines = ["# softsole compare: nonlinear FEM vs linear sole models", "",
-             f"Made by `{result['command']}`" + (" (quick: coarse mesh, few points)" if quick else "")
-             + ".", "",
-             f"Mesh {mesh_div}, F_z0 = {fz0:.2f} N. Errors against the neo-Hookean contact FEM.", "",
-             *(["**Quick run** (`--quick`: coarse mesh, few points, for tests): not the converged "
-                "numbers.", ""] if quick else []),
-             "| quantity | " + " | ".join(errors["compression_mm"].keys()) + " |",
-             "|---|" + "---|" * len(errors["compression_mm"])]
+    lines = [
+        "# softsole compare: nonlinear FEM vs linear sole models",
+        "",
+        f"Made by `{result['command']}`" + (" (quick: coarse mesh, few points)" if quick else "") + ".",
+        "",
+        f"Mesh {mesh_div}, F_z0 = {fz0:.2f} N. Errors against the neo-Hookean contact FEM.",
+        "",
+        *(
+            ["**Quick run** (`--quick`: coarse mesh, few points, for tests): not the converged numbers.", ""]
+            if quick
+            else []
+        ),
+        "| quantity | " + " | ".join(errors["compression_mm"].keys()) + " |",
+        "|---|" + "---|" * len(errors["compression_mm"]),
+    ]
     for q, d in errors.items():
         cells = [f"{d[k]['rms']:.3g} / {d[k]['max']:.3g}" if k in d else "–" for k in errors["compression_mm"]]
         lines.append(f"| {q} (rms / max) | " + " | ".join(cells) + " |")
-    lines += ["", "FEM k_f = (∂x_CoP/∂θ_y)(F_z) / (∂x_CoP/∂θ_y)(F_z0) at F_z/F_z0 = "
-              + ", ".join(f"{r:g}: {k:.3f}" for r, k in zip(k_ratios, rot[:, 0] / J34)),
-              "(paper: k_f = F_z/F_z0). Torque stiffness |∂τ_y/∂θ_y| (flat): "
-              + ", ".join(f"{-v:.0f}" for v in rot[:, 2]) + " N·m/rad.",
-              "",
-              "On gravel: k_f(FEM) = " + ", ".join(
-                  f"{r:g}: {k:.3f}" for r, k in zip(k_ratios, rot_g[:, 0] / rot_g[np.argmin(abs(k_ratios - 1)), 0]))
-              + "; |∂τ_y/∂θ_y| = " + ", ".join(f"{-v:.0f}" for v in rot_g[:, 2]) + " N·m/rad; contact "
-              + ", ".join(f"{100 * c:.0f} %" for c in rot_g[:, 4]) + " of the bottom nodes.",
-              "",
-              "Rows: compression (mm), θ_y over the CoP sweeps (mrad; 'inner': |x_CoP| ≤ 0.4 L/2), "
-              "relative error of ∂x_CoP/∂θ_y against the FEM tangent at each F_z.", ""]
+    lines += [
+        "",
+        "FEM k_f = (∂x_CoP/∂θ_y)(F_z) / (∂x_CoP/∂θ_y)(F_z0) at F_z/F_z0 = "
+        + ", ".join(f"{r:g}: {k:.3f}" for r, k in zip(k_ratios, rot[:, 0] / J34)),
+        "(paper: k_f = F_z/F_z0). Torque stiffness |∂τ_y/∂θ_y| (flat): "
+        + ", ".join(f"{-v:.0f}" for v in rot[:, 2])
+        + " N·m/rad.",
+        "",
+        "On gravel: k_f(FEM) = "
+        + ", ".join(f"{r:g}: {k:.3f}" for r, k in zip(k_ratios, rot_g[:, 0] / rot_g[np.argmin(abs(k_ratios - 1)), 0]))
+        + "; |∂τ_y/∂θ_y| = "
+        + ", ".join(f"{-v:.0f}" for v in rot_g[:, 2])
+        + " N·m/rad; contact "
+        + ", ".join(f"{100 * c:.0f} %" for c in rot_g[:, 4])
+        + " of the bottom nodes.",
+        "",
+        "Rows: compression (mm), θ_y over the CoP sweeps (mrad; 'inner': |x_CoP| ≤ 0.4 L/2), "
+        "relative error of ∂x_CoP/∂θ_y against the FEM tangent at each F_z.",
+        "",
+    ]
     write_text(out / "compare.md", "\n".join(lines))
     return result

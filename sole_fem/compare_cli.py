@@ -5,12 +5,15 @@ computation. ``--quick`` (coarse 8 x 5 x 2 mesh, few load and CoP points; for te
 says so in its output, in ``compare.json`` (``"quick": true``) and in ``compare.md``:
 its numbers are not the converged ones of the README.
 """
+
 from __future__ import annotations
 
 from .cli_args import nonneg_int
 
-QUICK_NOTE = ("quick run: coarse 8 x 5 x 2 mesh and few points, for tests; not the converged "
-              "numbers (run without --quick for those)")
+QUICK_NOTE = (
+    "quick run: coarse 8 x 5 x 2 mesh and few points, for tests; not the converged "
+    "numbers (run without --quick for those)"
+)
 
 
 _seed = nonneg_int("seed")

@@ -35,6 +35,7 @@ inputs and retries), ``sole_fem.contact_newton`` (the Newton / active-set solve)
 ``plate_tangent``), ``sole_fem.contact_result`` (``ContactResult``,
 ``ContactSolveError``); this one re-exports their public names.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -49,8 +50,15 @@ from .linear import rigid_map
 from .material import Material
 from .model import wrench_of_mu
 
-__all__ = ["SoleContact", "ContactResult", "ContactSolveError", "plate_tangent", "rotation",
-           "rotation_minus_identity", "skew"]
+__all__ = [
+    "SoleContact",
+    "ContactResult",
+    "ContactSolveError",
+    "plate_tangent",
+    "rotation",
+    "rotation_minus_identity",
+    "skew",
+]
 
 
 class SoleContact:
@@ -66,8 +74,7 @@ class SoleContact:
             rest frame; shifted vertically so the unloaded sole just touches it.
     """
 
-    def __init__(self, mesh, material: Material | None = None, model: str | None = None,
-                 ground: Ground | None = None):
+    def __init__(self, mesh, material: Material | None = None, model: str | None = None, ground: Ground | None = None):
         from .mesh import bottom_nodes, thickness_of, top_nodes
 
         material = material or Material()
@@ -99,17 +106,18 @@ class SoleContact:
         self.bottom = pos[bottom_nodes(mesh)]
         self.bottom = self.bottom[self.bottom >= 0]
         self.top_dofs = (3 * self.top[:, None] + np.arange(3)).ravel()
-        self.bot_dofs = (3 * self.bottom[:, None] + np.arange(3))  # (nb, 3)
+        self.bot_dofs = 3 * self.bottom[:, None] + np.arange(3)  # (nb, 3)
         Xb = self.X[self.bottom]
         self.ground_shift = -self.H - float(np.max(self.ground.height(Xb[:, 0], Xb[:, 1])))
         if not isinstance(self.ground, FlatGround):
             # the unloaded sole touches the highest ground point under its footprint,
             # whether or not a node sits there (sampled at 0.5 mm: mesh independent)
             L, W = np.ptp(self.X[:, 0]), np.ptp(self.X[:, 1])
-            gx, gy = np.meshgrid(np.linspace(-L / 2, L / 2, int(np.ceil(L / 5e-4)) + 1),
-                                 np.linspace(-W / 2, W / 2, int(np.ceil(W / 5e-4)) + 1))
-            self.ground_shift = min(self.ground_shift,
-                                    -self.H - float(np.max(self.ground.height(gx, gy))))
+            gx, gy = np.meshgrid(
+                np.linspace(-L / 2, L / 2, int(np.ceil(L / 5e-4)) + 1),
+                np.linspace(-W / 2, W / 2, int(np.ceil(W / 5e-4)) + 1),
+            )
+            self.ground_shift = min(self.ground_shift, -self.H - float(np.max(self.ground.height(gx, gy))))
         self.area = self._tributary_areas()
         self._rest_cache = None
 
@@ -196,8 +204,16 @@ class SoleContact:
         return np.concatenate([R @ w_foot[:3], R @ w_foot[3:]])
 
     # ------------------------------------------------------------------ solve
-    def solve(self, delta=None, wrench=None, mu=None, n_steps: int = 1, tol: float = 1e-11,
-              max_iter: int = 60, init: ContactResult | None = None) -> ContactResult:
+    def solve(
+        self,
+        delta=None,
+        wrench=None,
+        mu=None,
+        n_steps: int = 1,
+        tol: float = 1e-11,
+        max_iter: int = 60,
+        init: ContactResult | None = None,
+    ) -> ContactResult:
         """Static equilibrium.  Give exactly one of
 
         - ``delta`` (6,): plate pose [p, θ] (m, rad) → the wrench;
@@ -233,8 +249,7 @@ class SoleContact:
             cx, cy = -target[4] / target[2], target[3] / target[2]
             if abs(cx) >= L or abs(cy) >= W:
                 raise ValueError(
-                    f"CoP ({cx:.4f}, {cy:.4f}) m is outside the footprint |x| < {L}, |y| < {W}: "
-                    "no static equilibrium"
+                    f"CoP ({cx:.4f}, {cy:.4f}) m is outside the footprint |x| < {L}, |y| < {W}: no static equilibrium"
                 )
         steps = [n_steps] if n_steps > 1 else [1, 4, 16]
         last = None
@@ -257,15 +272,22 @@ class SoleContact:
     def _failure_message(self, target, force_mode, steps, exc) -> str:
         """What failed, for which input, and what to try."""
         m = self.material
-        what = (f"F = ({target[0]:.4g}, {target[1]:.4g}, {target[2]:.4g}) N, "
-                f"tau = ({target[3]:.4g}, {target[4]:.4g}, {target[5]:.4g}) N m" if force_mode else
-                f"delta = {np.array2string(target, precision=4)} (m, rad)")
-        head = (f"contact solve failed for {what} on a {np.ptp(self.X[:, 0]):.4g} x "
-                f"{np.ptp(self.X[:, 1]):.4g} x {self.H:.4g} m sole, E = {m.E:.4g} Pa, "
-                f"nu = {m.nu:.4g} ({self.model}; {'/'.join(map(str, steps))} load steps tried): {exc}")
+        what = (
+            f"F = ({target[0]:.4g}, {target[1]:.4g}, {target[2]:.4g}) N, "
+            f"tau = ({target[3]:.4g}, {target[4]:.4g}, {target[5]:.4g}) N m"
+            if force_mode
+            else f"delta = {np.array2string(target, precision=4)} (m, rad)"
+        )
+        head = (
+            f"contact solve failed for {what} on a {np.ptp(self.X[:, 0]):.4g} x "
+            f"{np.ptp(self.X[:, 1]):.4g} x {self.H:.4g} m sole, E = {m.E:.4g} Pa, "
+            f"nu = {m.nu:.4g} ({self.model}; {'/'.join(map(str, steps))} load steps tried): {exc}"
+        )
         if isinstance(exc, FloatingPointError) or "invert" in str(exc):
-            hint = ("the load compresses the foam so far that an element would invert: use a "
-                    "smaller load (mass), a stiffer foam (larger E) or a thicker sole")
+            hint = (
+                "the load compresses the foam so far that an element would invert: use a "
+                "smaller load (mass), a stiffer foam (larger E) or a thicker sole"
+            )
         else:
             hint = "try more load steps (n_steps), a finer mesh, or a load nearer F_z0"
         return f"{head}; {hint}"

@@ -1,6 +1,7 @@
 """The linear algebra of the contact FEM (``sole_fem.contact``): the sparse LU of the
 free-DOF tangent, the refined solve on a nearby factorization, the FE seen through
 hanging-node constraints, and the plate's 6×6 tangent at a converged state."""
+
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
@@ -21,8 +22,7 @@ __all__ = ["factorize", "refined_solve", "ConstrainedFE", "plate_tangent"]
 def factorize(A):
     """Sparse LU of the (symmetric) free-DOF tangent ``A`` (SuperLU, minimum-degree
     ordering on A + Aᵀ, diagonal pivots)."""
-    return spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                     options=dict(SymmetricMode=True))
+    return spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
 
 
 def refined_solve(A, lu, B, rtol: float = 1e-14, max_iter: int = 12):

@@ -1,6 +1,7 @@
 """The Newton / active-set solve of ``sole_fem.contact.SoleContact`` (its module
 docstring: the plate DoF eliminated by a Schur complement, the active set updated
 after every Newton iteration)."""
+
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
@@ -35,6 +36,7 @@ def initial_state(sc: SoleContact, force_mode):
         pre = newton_solve(sc, np.array([0, 0, -g, 0, 0, 0.0]), False, 4, 1e-6, 60)
         return pre.u.copy(), pre.delta.copy(), pre.active.copy(), stick
     return u, q, active, stick
+
 
 def newton_solve(sc: SoleContact, target, force_mode, n_steps, tol, max_iter, init=None) -> ContactResult:
     """The static equilibrium of ``sc`` driven to ``target`` (a plate pose, or a
@@ -97,8 +99,10 @@ def newton_solve(sc: SoleContact, target, force_mode, n_steps, tol, max_iter, in
             if res < tol and not changed:
                 break
             if force_mode and act.size < 3:
-                raise ValueError("the sole lost contact with the ground (fewer than 3 nodes touch): "
-                                 "F_z too small or the CoP outside the support")
+                raise ValueError(
+                    "the sole lost contact with the ground (fewer than 3 nodes touch): "
+                    "F_z too small or the CoP outside the support"
+                )
             Kft = K[free][:, sc.top_dofs] @ T  # (nf, 6)
             if lu is None:
                 lu = factorize(K[free][:, free])
@@ -152,10 +156,13 @@ def newton_solve(sc: SoleContact, target, force_mode, n_steps, tol, max_iter, in
             if k_step > 12 and n_changes > 1:
                 # safeguard against active-set cycling within a load step: only the
                 # most violated half of the changes (at least one)
-                viol = np.concatenate([np.where(release, -Rz / scale, -np.inf),
-                                       np.where(add, -gap / max(float(np.abs(u).max()), 1e-300),
-                                                -np.inf)])
-                keep = np.argsort(-viol)[:max(1, n_changes // 2)]
+                viol = np.concatenate(
+                    [
+                        np.where(release, -Rz / scale, -np.inf),
+                        np.where(add, -gap / max(float(np.abs(u).max()), 1e-300), -np.inf),
+                    ]
+                )
+                keep = np.argsort(-viol)[: max(1, n_changes // 2)]
                 sel = np.zeros(2 * nb, bool)
                 sel[keep] = True
                 release &= sel[:nb]
@@ -180,12 +187,24 @@ def newton_solve(sc: SoleContact, target, force_mode, n_steps, tol, max_iter, in
     except ValueError:
         mu = np.concatenate([wrench[:3], [np.nan, np.nan, np.nan]])
     return ContactResult(
-        delta=q.copy(), wrench=wrench, wrench_world=w_world, mu=mu, u=u, bottom=sc.bottom,
-        bottom_xy=sc.X[sc.bottom][:, :2], active=active.copy(), reaction=R, pressure=pressure,
-        contact_points=sc.X[sc.bottom] + u[sc.bot_dofs], iterations=it, residual=float(res),
-        info={"n_steps": n_steps, "model": sc.model,
-              "max_penetration_m": float(max(0.0, -np.min(
-                  (sc.X[sc.bottom] + u[sc.bot_dofs])[:, 2] - stick[:, 2]))),
-              "max_tension_N": float(max(0.0, -np.min(R[:, 2])))},
+        delta=q.copy(),
+        wrench=wrench,
+        wrench_world=w_world,
+        mu=mu,
+        u=u,
+        bottom=sc.bottom,
+        bottom_xy=sc.X[sc.bottom][:, :2],
+        active=active.copy(),
+        reaction=R,
+        pressure=pressure,
+        contact_points=sc.X[sc.bottom] + u[sc.bot_dofs],
+        iterations=it,
+        residual=float(res),
+        info={
+            "n_steps": n_steps,
+            "model": sc.model,
+            "max_penetration_m": float(max(0.0, -np.min((sc.X[sc.bottom] + u[sc.bot_dofs])[:, 2] - stick[:, 2]))),
+            "max_tension_N": float(max(0.0, -np.min(R[:, 2]))),
+        },
         _state=(f, K, free_last, lu_last),
     )

@@ -1,5 +1,6 @@
 """The result of a static contact solve of ``sole_fem.contact.SoleContact``, and the
 error of a solve that failed."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field

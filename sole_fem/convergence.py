@@ -12,6 +12,7 @@ bonded edges carry a stress singularity, so K6 converges only about linearly in 
 ``python -m sole_fem.convergence --out DIR`` runs the study and writes
 ``DIR/k6_convergence.png`` and ``DIR/k6_convergence.json``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -95,9 +96,14 @@ class ConvergenceStudy:
         }
 
 
-def run_study(material: Material | None = None, size: tuple[float, float, float] = (0.224, 0.13, 0.02),
-              levels: Iterable[int] = range(1, 6),
-              aspect: float = 2.0, tol: float = 0.01, progress: bool = False) -> ConvergenceStudy:
+def run_study(
+    material: Material | None = None,
+    size: tuple[float, float, float] = (0.224, 0.13, 0.02),
+    levels: Iterable[int] = range(1, 6),
+    aspect: float = 2.0,
+    tol: float = 0.01,
+    progress: bool = False,
+) -> ConvergenceStudy:
     """K6 on each level of the mesh family (see module docstring)."""
     from .linear import plate_stiffness
     from .mesh import box_mesh
@@ -138,13 +144,13 @@ def plot_study(study: ConvergenceStudy, path) -> Path:
     a1.grid(True, which="both", alpha=0.3)
     a1.legend(fontsize=8)
     a2.loglog(study.nodes[:-1], [100 * c for c in study.change_to_next], "s-", label="to next level")
-    a2.loglog(study.nodes[:-1], [100 * c for c in study.change_to_finest[:-1]], "^-",
-              label="to finest level")
+    a2.loglog(study.nodes[:-1], [100 * c for c in study.change_to_finest[:-1]], "^-", label="to finest level")
     a2.axhline(100 * study.tol, color="r", ls="--", label=f"{100 * study.tol:g} % criterion")
     if study.chosen is not None:
         i = study.levels.index(study.chosen)
-        a2.plot(study.nodes[i], 100 * study.change_to_next[i], "r*", ms=14,
-                label=f"default {tuple(study.divisions[i])}")
+        a2.plot(
+            study.nodes[i], 100 * study.change_to_next[i], "r*", ms=14, label=f"default {tuple(study.divisions[i])}"
+        )
     a2.set_xlabel("nodes")
     a2.set_ylabel("max relative change, %")
     a2.set_title("significant 6×6 entries")
@@ -156,8 +162,9 @@ def plot_study(study: ConvergenceStudy, path) -> Path:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m sole_fem.convergence",
-                                     description="K6 mesh convergence study (writes a PNG and a JSON)")
+    parser = argparse.ArgumentParser(
+        prog="python -m sole_fem.convergence", description="K6 mesh convergence study (writes a PNG and a JSON)"
+    )
     parser.add_argument("--out", default="out/sole_fem", help="output directory")
     parser.add_argument("--max-level", type=int, default=6, help="finest refinement level (≥ 2)")
     args = parser.parse_args(argv)
@@ -165,10 +172,19 @@ def main(argv=None) -> int:
     out = Path(args.out)
     png = plot_study(study, out / "k6_convergence.png")
     write_text(out / "k6_convergence.json", json.dumps(study.to_dict(), indent=2))
-    for k, d, n, c, f, t in zip(study.levels, study.divisions, study.nodes,
-                                study.change_to_next + [None], study.change_to_finest, study.wall_time_s):
-        print(f"level {k}: mesh {d}, {n} nodes, {t:.2f} s, change to next: "
-              + ("-" if c is None else f"{100 * c:.2f} %") + f", to finest: {100 * f:.2f} %")
+    for k, d, n, c, f, t in zip(
+        study.levels,
+        study.divisions,
+        study.nodes,
+        study.change_to_next + [None],
+        study.change_to_finest,
+        study.wall_time_s,
+    ):
+        print(
+            f"level {k}: mesh {d}, {n} nodes, {t:.2f} s, change to next: "
+            + ("-" if c is None else f"{100 * c:.2f} %")
+            + f", to finest: {100 * f:.2f} %"
+        )
     print(f"chosen level {study.chosen}; wrote {png}")
     return 0
 

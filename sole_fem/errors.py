@@ -14,6 +14,7 @@ command line (``cosim.cli``) maps them once to its exit status:
 
 A plain ``ValueError`` raised by existing validation code counts as bad input too.
 """
+
 from __future__ import annotations
 
 __all__ = ["SoftsoleError", "InputError", "SolverError"]

@@ -29,6 +29,7 @@ its unloaded rest pose.
 
 ``python -m sole_fem.estimator`` rebuilds the stored surrogate (about 300 FEM solves, 5-15 min on 2 cores).
 """
+
 from __future__ import annotations
 
 import json
@@ -68,8 +69,7 @@ class LinearEstimator:
         self._d0 = sole.delta0.copy()
         self._mu0 = sole.mu0
         paper = sole.fz_law["paper"]
-        self._kmin, self._kmax, self._kssp = (float(paper["kf_min"]), float(paper["kf_max"]),
-                                              float(paper["kf_ssp"]))
+        self._kmin, self._kmax, self._kssp = (float(paper["kf_min"]), float(paper["kf_max"]), float(paper["kf_ssp"]))
 
     def _kf(self, fz: float) -> float:
         if self.phase == "dsp":
@@ -109,6 +109,8 @@ def _edge_weight(ax, ay):
     smooth up to the edges although δ itself grows like 1/(distance to the edge)² once
     the sole lifts off (a rigid plate on a tensionless elastic bed)."""
     return ((1.0 - ax) * (1.0 - ay)) ** 2
+
+
 #: Mirror signs of δ = [p, θ] under x → −x and y → −y (θ is a pseudovector).
 _MX = np.array([-1, 1, 1, 1, -1, -1.0])
 _MY = np.array([1, -1, 1, -1, 1, -1.0])
@@ -132,16 +134,18 @@ class SurrogateEstimator:
             raise ValueError(f"surrogate table must have shape {shape}, got {self.table.shape}")
         if not np.all(np.isfinite(self.table)):
             raise ValueError("surrogate table must be finite")
-        self.length, self.width, self.thickness, self.fz0 = (float(length), float(width),
-                                                             float(thickness), float(fz0))
+        self.length, self.width, self.thickness, self.fz0 = (float(length), float(width), float(thickness), float(fz0))
         self.meta = dict(meta or {})
         self._flat = self.table.reshape(-1, 24)
         nx, ny, nf = shape[:3]
         self._masks = (np.ones(6), _MX, _MY, _MX * _MY)
         # per grid cell, the 8 corner rows stacked: one view per evaluation
         c8 = np.array([a * ny * nf + b * nf + c for a in (0, 1) for b in (0, 1) for c in (0, 1)])
-        base = (np.arange(nx - 1)[:, None, None] * ny * nf + np.arange(ny - 1)[None, :, None] * nf
-                + np.arange(nf - 1)[None, None, :])
+        base = (
+            np.arange(nx - 1)[:, None, None] * ny * nf
+            + np.arange(ny - 1)[None, :, None] * nf
+            + np.arange(nf - 1)[None, None, :]
+        )
         self._cells = np.ascontiguousarray(self._flat[base[..., None] + c8])  # (nx-1, ny-1, nf-1, 8, 24)
         self._corners = np.array([a * ny * nf + b * nf + c for a in (0, 1) for b in (0, 1) for c in (0, 1)])
         self._hi = (float(self.grid[0][-1]), float(self.grid[1][-1]), float(self.grid[2][-1]))
@@ -176,17 +180,33 @@ class SurrogateEstimator:
         m = 1.0 / ((1.0 - ax) * (1.0 - ay)) ** 2
         ux, uy, uf = (1.0 - tx) * m, 1.0 - ty, 1.0 - tf
         tx *= m
-        w = np.array([ux * uy * uf, ux * uy * tf, ux * ty * uf, ux * ty * tf,
-                      tx * uy * uf, tx * uy * tf, tx * ty * uf, tx * ty * tf])
+        w = np.array(
+            [
+                ux * uy * uf,
+                ux * uy * tf,
+                ux * ty * uf,
+                ux * ty * tf,
+                tx * uy * uf,
+                tx * uy * tf,
+                tx * ty * uf,
+                tx * ty * tf,
+            ]
+        )
         v = w @ self._cells[i, j, k]
         d = v.reshape(6, 4) @ np.array([fz, sx * fx, sy * fy, sx * sy * gz])
         return d * self._masks[(sx < 0) + 2 * (sy < 0)]
 
     def save(self, path=DEFAULT_SURROGATE):
         with atomic_path(path, suffix=".npz") as tmp:
-            np.savez(tmp, table=self.table, gx=self.grid[0], gy=self.grid[1], gf=self.grid[2],
-                     dims=np.array([self.length, self.width, self.thickness, self.fz0]),
-                     meta=np.array(json.dumps(self.meta)))
+            np.savez(
+                tmp,
+                table=self.table,
+                gx=self.grid[0],
+                gy=self.grid[1],
+                gf=self.grid[2],
+                dims=np.array([self.length, self.width, self.thickness, self.fz0]),
+                meta=np.array(json.dumps(self.meta)),
+            )
 
     @classmethod
     def load(cls, path=DEFAULT_SURROGATE) -> SurrogateEstimator:
@@ -198,8 +218,9 @@ class SurrogateEstimator:
             L, W, H, fz0 = d["dims"]
             table, grid, meta = d["table"], (d["gx"], d["gy"], d["gf"]), json.loads(str(d["meta"]))
         except (KeyError, ValueError, OSError) as exc:
-            raise ValueError(f"{path} is not a surrogate table file ({exc}); rebuild it: "
-                             "python -m sole_fem.estimator") from None
+            raise ValueError(
+                f"{path} is not a surrogate table file ({exc}); rebuild it: python -m sole_fem.estimator"
+            ) from None
         return cls(table, L, W, H, fz0, grid=grid, meta=meta)
 
 
@@ -252,8 +273,9 @@ def build_table(sc, length, width, thickness, fz0, grid=(GRID_X, GRID_Y, GRID_F)
         prev = res
         Jm = dmu_dwrench(res.wrench) @ wrench_jacobian(sc, res)
         Dinv = np.linalg.inv(Jm)  # ∂δ/∂μ at constant top CoP
-        S = np.column_stack([Dinv[:, 0] + Dinv[:, 3] * thickness / fz,
-                             Dinv[:, 1] + Dinv[:, 4] * thickness / fz, Dinv[:, 5]])
+        S = np.column_stack(
+            [Dinv[:, 0] + Dinv[:, 3] * thickness / fz, Dinv[:, 1] + Dinv[:, 4] * thickness / fz, Dinv[:, 5]]
+        )
         m = _edge_weight(gx[i], gy[j])
         table[i, j, k] = (m * np.column_stack([res.delta / fz, S])).ravel()
     return SurrogateEstimator(table, length, width, thickness, fz0, grid=(gx, gy, gf))
@@ -265,8 +287,11 @@ def surrogate_errors(est, mus, deltas):
     pred = np.array([est(m) for m in mus])
     err = pred - deltas
     rng = np.ptp(deltas, axis=0) + 1e-300
-    return {"max_abs": np.abs(err).max(axis=0).tolist(), "rms": np.sqrt((err**2).mean(axis=0)).tolist(),
-            "max_rel_range": (np.abs(err).max(axis=0) / rng).tolist()}
+    return {
+        "max_abs": np.abs(err).max(axis=0).tolist(),
+        "rms": np.sqrt((err**2).mean(axis=0)).tolist(),
+        "max_rel_range": (np.abs(err).max(axis=0) / rng).tolist(),
+    }
 
 
 def build_default(n_test=30, mesh=None, seed=0, out=DEFAULT_SURROGATE, progress=True):
@@ -288,11 +313,20 @@ def build_default(n_test=30, mesh=None, seed=0, out=DEFAULT_SURROGATE, progress=
     for phase in ("const", "dsp", "fitted"):
         e = LinearEstimator(sole, phase)
         lin[phase] = np.abs(np.array([e(m) for m in mus]) - d).max(axis=0).tolist()
-    est.meta = {"mesh": list(mesh), "n_test": n_test, "seed": seed, "held_out": errs,
-                "linear_max_abs": lin,
-                "envelope": {"fz_N": [0.05 * 2 * sole.fz0, 2 * sole.fz0], "cop_fraction": COP_FRACTION,
-                             "shear_ratio": SHEAR_RATIO, "yaw_arm_m": YAW_ARM,
-                             "note": "CoP and ground CoP within cop_fraction of the half length/width"}}
+    est.meta = {
+        "mesh": list(mesh),
+        "n_test": n_test,
+        "seed": seed,
+        "held_out": errs,
+        "linear_max_abs": lin,
+        "envelope": {
+            "fz_N": [0.05 * 2 * sole.fz0, 2 * sole.fz0],
+            "cop_fraction": COP_FRACTION,
+            "shear_ratio": SHEAR_RATIO,
+            "yaw_arm_m": YAW_ARM,
+            "note": "CoP and ground CoP within cop_fraction of the half length/width",
+        },
+    }
     est.save(out)
     return est, errs, lin
 

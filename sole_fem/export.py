@@ -19,6 +19,7 @@
 
 All quantities SI, in the sole frame (top-face centre origin, z up).
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -32,8 +33,7 @@ from .material import Material
 
 #: Abaqus C3D8 / VTK_HEXAHEDRON corner order: bottom face 0-1-2-3 counter-clockwise
 #: seen from above, then the top face 4-5-6-7, as (sx, sy, sz) ∈ {0, 1}³ offsets.
-HEX8_CORNERS = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
-                         [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]])
+HEX8_CORNERS = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]])
 #: Our wedge (bottom triangle counter-clockwise seen from above, then the top one) →
 #: VTK_WEDGE, whose first triangle's right-hand normal points away from the second.
 WEDGE_TO_VTK = np.array([0, 2, 1, 3, 5, 4])
@@ -176,8 +176,9 @@ def von_mises(stress6: np.ndarray) -> np.ndarray:
     return np.sqrt(0.5 * ((xx - yy) ** 2 + (yy - zz) ** 2 + (zz - xx) ** 2) + 3 * (yz**2 + xz**2 + xy**2))
 
 
-def write_vtk(path, mesh, u=None, material: Material | None = None, deformed: bool = True,
-              point_data: dict | None = None) -> Path:
+def write_vtk(
+    path, mesh, u=None, material: Material | None = None, deformed: bool = True, point_data: dict | None = None
+) -> Path:
     """Write the sole mesh to VTK XML (``.vtu``) atomically.
 
     ``u`` (3n,) nodal displacements, m: written as point data ``displacement``; with

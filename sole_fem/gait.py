@@ -5,6 +5,7 @@ support) are ``Literal`` types; ``check_side`` / ``check_phase`` check a value g
 a boundary (a scenario, a CLI option, an API argument) and raise a one-line
 ``ValueError`` naming it otherwise. Standard library only.
 """
+
 from __future__ import annotations
 
 from typing import Literal

@@ -5,6 +5,7 @@
 simulated sensors' noise uses it); ``rotation`` / ``rotation_minus_identity``: the
 same map written without cancellation for tiny angles (the contact FEM's plate).
 """
+
 from __future__ import annotations
 
 import math

@@ -14,6 +14,7 @@ the flat-ground torque stiffness at F_z0 on the same mesh (the gravel/flat ratio
 ``python -m sole_fem.gravel_convergence --out DIR [--meshes 22,13,4 44,26,4 ...]``
 writes ``DIR/gravel_convergence.json``, ``.md`` and ``.png`` (atomically).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -48,28 +49,47 @@ def study_mesh(mesh, seed: int = 0, ratios=RATIOS, progress=None) -> dict:
         res = sc.solve(mu=[0, 0, r * FZ0_DEFAULT, 0, 0, 0])
         Jw = wrench_jacobian(sc, res)
         Jm = dmu_dwrench(res.wrench) @ Jw
-        rows.append({"fz_over_fz0": r, "compression_m": float(-res.delta[2]),
-                     "torque_stiffness_y": float(-Jw[4, 4]), "torque_stiffness_x": float(-Jw[3, 3]),
-                     "dxcop_dthy": float(Jm[3, 4]),
-                     "contact_area_fraction": float(sc.area[res.active].sum() / sc.area.sum()),
-                     "max_penetration_between_nodes_m": float(face_penetration(cm, sc, res).max()),
-                     "cpu_s": time.process_time() - c0})
+        rows.append(
+            {
+                "fz_over_fz0": r,
+                "compression_m": float(-res.delta[2]),
+                "torque_stiffness_y": float(-Jw[4, 4]),
+                "torque_stiffness_x": float(-Jw[3, 3]),
+                "dxcop_dthy": float(Jm[3, 4]),
+                "contact_area_fraction": float(sc.area[res.active].sum() / sc.area.sum()),
+                "max_penetration_between_nodes_m": float(face_penetration(cm, sc, res).max()),
+                "cpu_s": time.process_time() - c0,
+            }
+        )
         if progress:
             progress(mesh, rows[-1])
     flat = SoleContact(box_mesh(*size, *mesh), Material(), model="neo_hookean")
     Jw = wrench_jacobian(flat, flat.solve(mu=[0, 0, FZ0_DEFAULT, 0, 0, 0]))
-    return {"mesh": list(mesh), "nodes": int(cm.n_nodes), "seed": seed, "rows": rows,
-            "flat_torque_stiffness_y": float(-Jw[4, 4]), "flat_torque_stiffness_x": float(-Jw[3, 3])}
+    return {
+        "mesh": list(mesh),
+        "nodes": int(cm.n_nodes),
+        "seed": seed,
+        "rows": rows,
+        "flat_torque_stiffness_y": float(-Jw[4, 4]),
+        "flat_torque_stiffness_x": float(-Jw[3, 3]),
+    }
 
 
 def markdown(results: list[dict], command: str) -> str:
-    lines = ["# Sole FEM on gravel: mesh convergence", "", f"Made by `{command}`.", "",
-             "Neo-Hookean sole (0.224 × 0.13 × 0.02 m, E = 0.32 MPa, ν = 0.31) on the gravel "
-             "of `softsole compare` (seed 0, 10-20 mm stones), centred CoP, refined in x-y at "
-             "4 layers.", "",
-             "| mesh | nodes | F_z/F_z0 | compression (mm) | \\|∂τ_y/∂θ_y\\| (N·m/rad) | "
-             "\\|∂τ_x/∂θ_x\\| | ∂x_CoP/∂θ_y (m/rad) | contact area | stones through the "
-             "bottom between nodes (mm) |", "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "# Sole FEM on gravel: mesh convergence",
+        "",
+        f"Made by `{command}`.",
+        "",
+        "Neo-Hookean sole (0.224 × 0.13 × 0.02 m, E = 0.32 MPa, ν = 0.31) on the gravel "
+        "of `softsole compare` (seed 0, 10-20 mm stones), centred CoP, refined in x-y at "
+        "4 layers.",
+        "",
+        "| mesh | nodes | F_z/F_z0 | compression (mm) | \\|∂τ_y/∂θ_y\\| (N·m/rad) | "
+        "\\|∂τ_x/∂θ_x\\| | ∂x_CoP/∂θ_y (m/rad) | contact area | stones through the "
+        "bottom between nodes (mm) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for res in results:
         for row in res["rows"]:
             lines.append(
@@ -77,18 +97,25 @@ def markdown(results: list[dict], command: str) -> str:
                 f"{1e3 * row['compression_m']:.3f} | {row['torque_stiffness_y']:.0f} | "
                 f"{row['torque_stiffness_x']:.0f} | {row['dxcop_dthy']:.3f} | "
                 f"{100 * row['contact_area_fraction']:.1f} % | "
-                f"{1e3 * row['max_penetration_between_nodes_m']:.2f} |")
-    lines += ["", "Flat ground, F_z0, same meshes: |∂τ_y/∂θ_y| = " + ", ".join(
-        f"{r['flat_torque_stiffness_y']:.0f} ({'x'.join(map(str, r['mesh']))})" for r in results)
-        + " N·m/rad; flat / gravel at F_z0: " + ", ".join(
-        f"{r['flat_torque_stiffness_y'] / _at(r, 1.0)['torque_stiffness_y']:.2f}" for r in results)
-        + ".", ""]
+                f"{1e3 * row['max_penetration_between_nodes_m']:.2f} |"
+            )
+    lines += [
+        "",
+        "Flat ground, F_z0, same meshes: |∂τ_y/∂θ_y| = "
+        + ", ".join(f"{r['flat_torque_stiffness_y']:.0f} ({'x'.join(map(str, r['mesh']))})" for r in results)
+        + " N·m/rad; flat / gravel at F_z0: "
+        + ", ".join(f"{r['flat_torque_stiffness_y'] / _at(r, 1.0)['torque_stiffness_y']:.2f}" for r in results)
+        + ".",
+        "",
+    ]
     if len(results) > 1:
         a, b = results[-2], results[-1]
-        ch = max(abs(_at(b, x)["torque_stiffness_y"] / _at(a, x)["torque_stiffness_y"] - 1)
-                 for x in RATIOS)
-        lines += [f"Largest change of |∂τ_y/∂θ_y| from {'x'.join(map(str, a['mesh']))} to "
-                  f"{'x'.join(map(str, b['mesh']))}: {100 * ch:.1f} %.", ""]
+        ch = max(abs(_at(b, x)["torque_stiffness_y"] / _at(a, x)["torque_stiffness_y"] - 1) for x in RATIOS)
+        lines += [
+            f"Largest change of |∂τ_y/∂θ_y| from {'x'.join(map(str, a['mesh']))} to "
+            f"{'x'.join(map(str, b['mesh']))}: {100 * ch:.1f} %.",
+            "",
+        ]
     return "\n".join(lines)
 
 
@@ -120,11 +147,16 @@ def plot(results: list[dict], path) -> Path:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m sole_fem.gravel_convergence",
-                                     description="Mesh convergence of the sole FEM on gravel.")
+    parser = argparse.ArgumentParser(
+        prog="python -m sole_fem.gravel_convergence", description="Mesh convergence of the sole FEM on gravel."
+    )
     parser.add_argument("--out", required=True, help="output folder")
-    parser.add_argument("--meshes", nargs="+", default=[",".join(map(str, m)) for m in DEFAULT_MESHES],
-                        help="meshes NX,NY,NZ (default %(default)s)")
+    parser.add_argument(
+        "--meshes",
+        nargs="+",
+        default=[",".join(map(str, m)) for m in DEFAULT_MESHES],
+        help="meshes NX,NY,NZ (default %(default)s)",
+    )
     args = parser.parse_args(argv)
     try:
         meshes = [tuple(int(v) for v in m.split(",")) for m in args.meshes]
@@ -137,11 +169,19 @@ def main(argv=None) -> int:
     command = "python -m sole_fem.gravel_convergence --out DIR --meshes " + " ".join(args.meshes)
     results = []
     for m in meshes:
-        results.append(study_mesh(m, progress=lambda mesh, row: print(
-            f"mesh {mesh} F_z/F_z0 {row['fz_over_fz0']:g}: |dtau_y/dtheta_y| "
-            f"{row['torque_stiffness_y']:.0f} N m/rad ({row['cpu_s']:.0f} s)", flush=True)))
-        write_text(out / "gravel_convergence.json", json.dumps(
-            {"command": command, "results": results}, indent=2) + "\n")
+        results.append(
+            study_mesh(
+                m,
+                progress=lambda mesh, row: print(
+                    f"mesh {mesh} F_z/F_z0 {row['fz_over_fz0']:g}: |dtau_y/dtheta_y| "
+                    f"{row['torque_stiffness_y']:.0f} N m/rad ({row['cpu_s']:.0f} s)",
+                    flush=True,
+                ),
+            )
+        )
+        write_text(
+            out / "gravel_convergence.json", json.dumps({"command": command, "results": results}, indent=2) + "\n"
+        )
         write_text(out / "gravel_convergence.md", markdown(results, command))
         plot(results, out / "gravel_convergence.png")
     return 0

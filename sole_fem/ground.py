@@ -14,6 +14,7 @@ Everything is vectorised numpy; ``to_trimesh`` triangulates a height map on a
 regular grid (for Exudyn's contact and for plotting).  Randomness only through
 the explicit ``seed``.  This module imports numpy and trimesh only.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -27,13 +28,10 @@ def _check_extent(extent) -> tuple[float, float, float, float]:
     try:
         xmin, xmax, ymin, ymax = (float(v) for v in extent)
     except (TypeError, ValueError):
-        raise ValueError(
-            f"extent must be four numbers (xmin, xmax, ymin, ymax) in m, got {extent!r}"
-        ) from None
+        raise ValueError(f"extent must be four numbers (xmin, xmax, ymin, ymax) in m, got {extent!r}") from None
     if not (np.isfinite([xmin, xmax, ymin, ymax]).all() and xmax > xmin and ymax > ymin):
         raise ValueError(
-            f"extent (xmin, xmax, ymin, ymax) must be finite with xmax > xmin and "
-            f"ymax > ymin, got {extent!r}"
+            f"extent (xmin, xmax, ymin, ymax) must be finite with xmax > xmin and ymax > ymin, got {extent!r}"
         )
     return xmin, xmax, ymin, ymax
 
@@ -161,8 +159,7 @@ class GravelGround(Ground):
             raise ValueError(f"z must be a finite height in m, got {self.z!r}")
         if not (0 < self.d_min <= self.d_max <= 0.2):
             raise ValueError(
-                f"stone diameters need 0 < d_min <= d_max <= 0.2 m, got "
-                f"d_min={self.d_min!r}, d_max={self.d_max!r}"
+                f"stone diameters need 0 < d_min <= d_max <= 0.2 m, got d_min={self.d_min!r}, d_max={self.d_max!r}"
             )
         if not (0.05 <= self.packing <= 0.8):
             raise ValueError(f"packing must be in [0.05, 0.8], got {self.packing!r}")
@@ -216,8 +213,7 @@ class GravelGround(Ground):
                 fails += 1
                 if fails > max_fails:
                     raise ValueError(
-                        f"could not reach packing {self.packing} (reached "
-                        f"{covered / area:.2f}); use a lower packing"
+                        f"could not reach packing {self.packing} (reached {covered / area:.2f}); use a lower packing"
                     )
                 continue
             fails = 0
@@ -272,8 +268,7 @@ class GravelGround(Ground):
     def coverage(self) -> float:
         """Sum of stone footprint areas over the patch area."""
         xmin, xmax, ymin, ymax = self.extent
-        return float(np.pi * np.sum(self.semi_axes[:, 0] * self.semi_axes[:, 1])
-                     / ((xmax - xmin) * (ymax - ymin)))
+        return float(np.pi * np.sum(self.semi_axes[:, 0] * self.semi_axes[:, 1]) / ((xmax - xmin) * (ymax - ymin)))
 
     # -- evaluation --------------------------------------------------------
     def _candidates(self, x, y):
@@ -297,7 +292,7 @@ class GravelGround(Ground):
         out = np.full(xf.shape, self.bed_z)
         chunk = 50_000
         for s in range(0, xf.size, chunk):
-            xs, ys = xf[s:s + chunk], yf[s:s + chunk]
+            xs, ys = xf[s : s + chunk], yf[s : s + chunk]
             k = self._candidates(xs, ys)
             dx = xs[:, None] - self._sx[k]
             dy = ys[:, None] - self._sy[k]
@@ -305,7 +300,7 @@ class GravelGround(Ground):
             v = -self._sin[k] * dx + self._cos[k] * dy
             q = 1.0 - u * u * self._ia2[k] - v * v * self._ib2[k]
             top = np.where(q > 0, self._sz[k] + self._sc[k] * np.sqrt(np.maximum(q, 0)), -np.inf)
-            out[s:s + chunk] = np.maximum(out[s:s + chunk], top.max(axis=1))
+            out[s : s + chunk] = np.maximum(out[s : s + chunk], top.max(axis=1))
         return out.reshape(shape)
 
 
@@ -327,15 +322,20 @@ class PlankToGravel(Ground):
         if not (np.isfinite(self.x_end) and np.isfinite(self.plank_top)):
             raise ValueError("x_end and plank_top must be finite numbers in m")
         if self.plank_top < self.gravel.bed_z:
-            raise ValueError(
-                f"plank_top {self.plank_top} m lies below the gravel bed "
-                f"({self.gravel.bed_z:.4f} m)"
-            )
+            raise ValueError(f"plank_top {self.plank_top} m lies below the gravel bed ({self.gravel.bed_z:.4f} m)")
         self.extent = _check_extent(self.gravel.extent if self.extent is None else self.extent)
 
     @classmethod
-    def make(cls, plank_length: float, plank_top: float = 0.0, x_start: float = -0.5,
-             gravel_length: float = 1.0, width: float = 0.6, seed: int = 0, **gravel_kw):
+    def make(
+        cls,
+        plank_length: float,
+        plank_top: float = 0.0,
+        x_start: float = -0.5,
+        gravel_length: float = 1.0,
+        width: float = 0.6,
+        seed: int = 0,
+        **gravel_kw,
+    ):
         """A plank of ``plank_length`` (m) from ``x_start`` followed by
         ``gravel_length`` of gravel whose highest stones are at ``plank_top``
         unless ``z`` is given."""
@@ -343,10 +343,10 @@ class PlankToGravel(Ground):
             raise ValueError("plank_length, gravel_length and width must be positive (m)")
         x_end = x_start + plank_length
         gravel_kw.setdefault("z", plank_top)
-        g = GravelGround(seed=seed, extent=(x_end, x_end + gravel_length, -width / 2, width / 2),
-                         **gravel_kw)
-        return cls(gravel=g, x_end=x_end, plank_top=plank_top,
-                   extent=(x_start, x_end + gravel_length, -width / 2, width / 2))
+        g = GravelGround(seed=seed, extent=(x_end, x_end + gravel_length, -width / 2, width / 2), **gravel_kw)
+        return cls(
+            gravel=g, x_end=x_end, plank_top=plank_top, extent=(x_start, x_end + gravel_length, -width / 2, width / 2)
+        )
 
     def height(self, x, y):
         x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))

@@ -28,6 +28,7 @@ y, z per node.
 displacements (used by the tests and as a building block); the sole-on-ground
 problem is in :mod:`sole_fem.contact`.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -52,8 +53,9 @@ class LinearElastic:
     def __init__(self, mu: float, lam: float):
         self.mu, self.lam = float(mu), float(lam)
         d = _I3
-        self.C = (self.lam * np.einsum("ij,kl->ijkl", d, d)
-                  + self.mu * (np.einsum("ik,jl->ijkl", d, d) + np.einsum("il,jk->ijkl", d, d)))
+        self.C = self.lam * np.einsum("ij,kl->ijkl", d, d) + self.mu * (
+            np.einsum("ik,jl->ijkl", d, d) + np.einsum("il,jk->ijkl", d, d)
+        )
 
     def energy(self, F):
         eps = 0.5 * (F + np.swapaxes(F, -1, -2)) - _I3
@@ -93,9 +95,11 @@ class NeoHookean:
         FiT = np.swapaxes(Fi, -1, -2)  # F⁻ᵀ_iJ
         P = self.mu * (F - FiT) + (self.lam * lnJ)[..., None, None] * FiT
         mu, lam = self.mu, self.lam
-        A = (mu * np.einsum("ik,JL->iJkL", _I3, _I3)[None]
-             + (mu - lam * lnJ)[..., None, None, None, None] * np.einsum("...Li,...Jk->...iJkL", Fi, Fi)
-             + lam * np.einsum("...Ji,...Lk->...iJkL", Fi, Fi))
+        A = (
+            mu * np.einsum("ik,JL->iJkL", _I3, _I3)[None]
+            + (mu - lam * lnJ)[..., None, None, None, None] * np.einsum("...Li,...Jk->...iJkL", Fi, Fi)
+            + lam * np.einsum("...Ji,...Lk->...iJkL", Fi, Fi)
+        )
         return P, A
 
 
@@ -161,8 +165,7 @@ class HexFE:
 
     def _matrix(self, Ke) -> sp.csr_matrix:
         data = np.bincount(self._slot, weights=Ke.reshape(-1), minlength=self._nnz)
-        return sp.csr_matrix((data, self._pattern.indices, self._pattern.indptr),
-                             shape=(self.ndof, self.ndof))
+        return sp.csr_matrix((data, self._pattern.indices, self._pattern.indptr), shape=(self.ndof, self.ndof))
 
     def deformation_gradient(self, u) -> np.ndarray:
         """F (nel, nq, 3, 3) of the nodal displacement vector u (3n,)."""
@@ -232,19 +235,25 @@ def _csr_pattern(conn: np.ndarray, n_nodes: int):
     rows_start = (9 * nptr[:-1, None] + 3 * i3[None, :] * deg[:, None]).ravel()  # (3 n,)
     indptr = np.append(rows_start, 9 * nptr[-1])
     rank = np.arange(ukeys.size) - nptr[ua]
-    pos = (9 * nptr[ua][:, None, None] + 3 * i3[None, :, None] * deg[ua][:, None, None]
-           + 3 * rank[:, None, None] + i3[None, None, :])  # (pairs, i, k)
+    pos = (
+        9 * nptr[ua][:, None, None]
+        + 3 * i3[None, :, None] * deg[ua][:, None, None]
+        + 3 * rank[:, None, None]
+        + i3[None, None, :]
+    )  # (pairs, i, k)
     indices = np.empty(9 * ukeys.size, dtype=np.int64)
-    indices[pos.ravel()] = np.broadcast_to(3 * ub[:, None, None] + i3[None, None, :],
-                                           pos.shape).ravel()
+    indices[pos.ravel()] = np.broadcast_to(3 * ub[:, None, None] + i3[None, None, :], pos.shape).ravel()
     ndof = 3 * n_nodes
     pattern = sp.csr_matrix((np.zeros(indices.size), indices, indptr), shape=(ndof, ndof))
     # element entries (e, a, i, b, k): 9 nptr[A] + 3 i deg(A) + 3 rank(A, B) + k
     ea = rank[nslot].reshape(nel, nloc, nloc)  # rank of node b of e in the row of node a
     An = conn.astype(np.int64)  # (e, a)
-    slot = ((9 * nptr[An])[:, :, None, None, None]
-            + 3 * i3[None, None, :, None, None] * deg[An][:, :, None, None, None]
-            + 3 * ea[:, :, None, :, None] + i3[None, None, None, None, :])
+    slot = (
+        (9 * nptr[An])[:, :, None, None, None]
+        + 3 * i3[None, None, :, None, None] * deg[An][:, :, None, None, None]
+        + 3 * ea[:, :, None, :, None]
+        + i3[None, None, None, None, :]
+    )
     return pattern, slot.reshape(-1)
 
 
@@ -292,9 +301,11 @@ def _fe_kernel_py(U, conn, dN, w, model, mu, lam, want_K, fe_out, Ke_out):
                 for i in range(3):
                     for J in range(3):
                         trH2 += Hd[i, J] * Hd[J, i]
-                detH = (Hd[0, 0] * (Hd[1, 1] * Hd[2, 2] - Hd[1, 2] * Hd[2, 1])
-                        - Hd[0, 1] * (Hd[1, 0] * Hd[2, 2] - Hd[1, 2] * Hd[2, 0])
-                        + Hd[0, 2] * (Hd[1, 0] * Hd[2, 1] - Hd[1, 1] * Hd[2, 0]))
+                detH = (
+                    Hd[0, 0] * (Hd[1, 1] * Hd[2, 2] - Hd[1, 2] * Hd[2, 1])
+                    - Hd[0, 1] * (Hd[1, 0] * Hd[2, 2] - Hd[1, 2] * Hd[2, 0])
+                    + Hd[0, 2] * (Hd[1, 0] * Hd[2, 1] - Hd[1, 1] * Hd[2, 0])
+                )
                 jm1 = trH + 0.5 * (trH * trH - trH2) + detH
                 d = 1.0 + jm1
                 if not d > 0.0:
@@ -377,9 +388,11 @@ def _detf_kernel_py(U, conn, dN):
                     for a in range(8):
                         s += U[conn[e, a], i] * dN[e, q, a, J]
                     F[i, J] = s
-            d = (F[0, 0] * (F[1, 1] * F[2, 2] - F[1, 2] * F[2, 1])
-                 - F[0, 1] * (F[1, 0] * F[2, 2] - F[1, 2] * F[2, 0])
-                 + F[0, 2] * (F[1, 0] * F[2, 1] - F[1, 1] * F[2, 0]))
+            d = (
+                F[0, 0] * (F[1, 1] * F[2, 2] - F[1, 2] * F[2, 1])
+                - F[0, 1] * (F[1, 0] * F[2, 2] - F[1, 2] * F[2, 0])
+                + F[0, 2] * (F[1, 0] * F[2, 1] - F[1, 1] * F[2, 0])
+            )
             if d < out:
                 out = d
     return out
@@ -437,8 +450,9 @@ class NewtonResult:
     residual: float
 
 
-def solve_dirichlet(fe: HexFE, law, fixed_dofs, fixed_values, n_steps: int = 1, tol: float = 1e-10,
-                    max_iter: int = 30) -> NewtonResult:
+def solve_dirichlet(
+    fe: HexFE, law, fixed_dofs, fixed_values, n_steps: int = 1, tol: float = 1e-10, max_iter: int = 30
+) -> NewtonResult:
     """Newton with load stepping: find u with u[fixed] = fixed_values (m) and zero
     internal force on every other DOF.  ``tol``: relative residual (to the reaction
     norm).  Raises ``ValueError`` on bad input, ``RuntimeError`` if Newton fails."""

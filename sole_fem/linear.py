@@ -14,6 +14,7 @@ reference point (default: the centre of the top face, the sole-frame origin), pe
 plate displacement q = [t_x, t_y, t_z, θ_x, θ_y, θ_z] (m, rad); a top node at r moves by
 t + θ × (r − r_ref).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -156,8 +157,9 @@ def elasticity_matrices(mesh, material: Material, with_mass: bool = True, intord
     return K, M
 
 
-def assemble(mesh, material: Material | None = None, with_mass: bool = True,
-             intorder: int | None = None) -> SoleMatrices:
+def assemble(
+    mesh, material: Material | None = None, with_mass: bool = True, intorder: int | None = None
+) -> SoleMatrices:
     """Assemble K (and M) of the linear-elastic sole (SI units)."""
     material = material or Material()
     if not isinstance(material, Material):

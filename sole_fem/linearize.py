@@ -22,6 +22,7 @@ moving foot frame:
 :func:`finite_difference_J` recomputes J by central differences of full nonlinear
 contact solves (displacement driven) — the check.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -68,8 +69,15 @@ def linearize(sc: SoleContact, fz0: float = FZ0_DEFAULT, mu0=None) -> Linearizat
     S = plate_tangent(sc, res)
     Jw = wrench_jacobian(sc, res, S)
     J = dmu_dwrench(res.wrench) @ Jw
-    return Linearization(J=J, J_wrench=Jw, K6_t=S, delta0=res.delta.copy(),
-                         mu0=mu_of_wrench(res.wrench), wrench0=res.wrench.copy(), state=res)
+    return Linearization(
+        J=J,
+        J_wrench=Jw,
+        K6_t=S,
+        delta0=res.delta.copy(),
+        mu0=mu_of_wrench(res.wrench),
+        wrench0=res.wrench.copy(),
+        state=res,
+    )
 
 
 def finite_difference_J(sc: SoleContact, delta0, h=(2e-6, 2e-6, 2e-6, 2e-5, 2e-5, 2e-5)):
@@ -111,8 +119,12 @@ def fit_fz_law(sc: SoleContact, fz0: float = FZ0_DEFAULT, ratios=(0.25, 0.5, 0.7
     a = np.array(rows)
     i0 = int(np.argmin(abs(ratios - 1.0)))
     kf = 0.5 * (a[:, 0] / a[i0, 0] + a[:, 1] / a[i0, 1])
-    law = {"kind": "loglog_table", "fz_over_fz0": ratios.tolist(), "kf": kf.tolist(),
-           "source": "sole_fem.linearize.fit_fz_law: mean over roll/pitch of dCoP/dtheta(F_z) / "
-                     "dCoP/dtheta(F_z0), nonlinear contact FEM on flat ground; interpolated "
-                     "log-log (held-out error in tests/test_linearize.py)"}
+    law = {
+        "kind": "loglog_table",
+        "fz_over_fz0": ratios.tolist(),
+        "kf": kf.tolist(),
+        "source": "sole_fem.linearize.fit_fz_law: mean over roll/pitch of dCoP/dtheta(F_z) / "
+        "dCoP/dtheta(F_z0), nonlinear contact FEM on flat ground; interpolated "
+        "log-log (held-out error in tests/test_linearize.py)",
+    }
     return law, a

@@ -13,6 +13,7 @@ Two constitutive models share these parameters:
 - ``"neo_hookean"``: compressible neo-Hookean (large deformation), with the same
   small-strain limit (shear modulus μ, Lamé λ). Solved by ``sole_fem`` part 2.
 """
+
 from __future__ import annotations
 
 import math
@@ -47,9 +48,7 @@ class Material:
         if self.E <= 0:
             raise ValueError(f"Young's modulus E must be > 0 Pa, got {self.E!r}")
         if not (-1.0 < self.nu < 0.5):
-            raise ValueError(
-                f"Poisson's ratio nu must lie in the open interval (-1, 0.5), got {self.nu!r}"
-            )
+            raise ValueError(f"Poisson's ratio nu must lie in the open interval (-1, 0.5), got {self.nu!r}")
         if self.density <= 0:
             raise ValueError(f"density must be > 0 kg/m^3, got {self.density!r}")
         if self.model not in MODELS:

@@ -11,6 +11,7 @@ face z = 0 is bonded to the rigid foot, the bottom face z = −H rests on the gr
   extruded to wedges (``skfem.MeshWedge1``) or hexahedra (``skfem.MeshHex``).
 - :func:`top_nodes` / :func:`bottom_nodes`: node indices of the two bonded faces.
 """
+
 from __future__ import annotations
 
 import math
@@ -22,8 +23,11 @@ from .checks import positive
 
 
 def _check_dims(length, width, thickness) -> tuple[float, float, float]:
-    return (positive("sole length", length, "metres"), positive("sole width", width, "metres"),
-            positive("sole thickness", thickness, "metres"))
+    return (
+        positive("sole length", length, "metres"),
+        positive("sole width", width, "metres"),
+        positive("sole thickness", thickness, "metres"),
+    )
 
 
 def _check_count(name, n) -> int:
@@ -74,8 +78,12 @@ def rounded_rectangle(length: float, width: float, radius: float, n_arc: int = 6
     if radius == 0.0:
         return np.array([[-L / 2, -W / 2], [L / 2, -W / 2], [L / 2, W / 2], [-L / 2, W / 2]])
     pts = []
-    centres = [(L / 2 - radius, -W / 2 + radius, -np.pi / 2), (L / 2 - radius, W / 2 - radius, 0.0),
-               (-L / 2 + radius, W / 2 - radius, np.pi / 2), (-L / 2 + radius, -W / 2 + radius, np.pi)]
+    centres = [
+        (L / 2 - radius, -W / 2 + radius, -np.pi / 2),
+        (L / 2 - radius, W / 2 - radius, 0.0),
+        (-L / 2 + radius, W / 2 - radius, np.pi / 2),
+        (-L / 2 + radius, -W / 2 + radius, np.pi),
+    ]
     for cx, cy, a0 in centres:
         for a in np.linspace(a0, a0 + np.pi / 2, n_arc + 1):
             pts.append((cx + radius * np.cos(a), cy + radius * np.sin(a)))
@@ -138,7 +146,9 @@ def _triangulate(sole, edge: float):
     out = triangle.triangulate(data, f"pq30a{area}Q")
     p, t = np.asarray(out["vertices"], float), np.asarray(out["triangles"], np.int64)
     a = p[t]
-    signed = (a[:, 1, 0] - a[:, 0, 0]) * (a[:, 2, 1] - a[:, 0, 1]) - (a[:, 2, 0] - a[:, 0, 0]) * (a[:, 1, 1] - a[:, 0, 1])
+    signed = (a[:, 1, 0] - a[:, 0, 0]) * (a[:, 2, 1] - a[:, 0, 1]) - (a[:, 2, 0] - a[:, 0, 0]) * (
+        a[:, 1, 1] - a[:, 0, 1]
+    )
     t[signed < 0] = t[signed < 0][:, [0, 2, 1]]
     used = np.unique(t)
     remap = -np.ones(len(p), np.int64)
@@ -189,9 +199,13 @@ def _split_triangles(p: np.ndarray, t: np.ndarray):
     P = np.vstack([p, p[uniq].mean(axis=1), p[t].mean(axis=1)])
     m = n0 + inv
     g = n0 + len(uniq) + np.arange(nt)
-    Q = np.vstack([np.column_stack([t[:, 0], m[:, 0], g, m[:, 2]]),
-                   np.column_stack([t[:, 1], m[:, 1], g, m[:, 0]]),
-                   np.column_stack([t[:, 2], m[:, 2], g, m[:, 1]])])
+    Q = np.vstack(
+        [
+            np.column_stack([t[:, 0], m[:, 0], g, m[:, 2]]),
+            np.column_stack([t[:, 1], m[:, 1], g, m[:, 0]]),
+            np.column_stack([t[:, 2], m[:, 2], g, m[:, 1]]),
+        ]
+    )
     return P, Q
 
 
@@ -223,9 +237,10 @@ def outline_mesh(outline, thickness: float, holes=(), h: float = 0.01, nz: int =
         from scipy.sparse.csgraph import reverse_cuthill_mckee
 
         nv = m2.t.shape[0]
-        adj = csr_matrix((np.ones(nv * nv * m2.t.shape[1]),
-                          (np.repeat(m2.t, nv, axis=0).ravel(), np.tile(m2.t, (nv, 1)).ravel())),
-                         shape=(n2, n2))
+        adj = csr_matrix(
+            (np.ones(nv * nv * m2.t.shape[1]), (np.repeat(m2.t, nv, axis=0).ravel(), np.tile(m2.t, (nv, 1)).ravel())),
+            shape=(n2, n2),
+        )
         perm = np.asarray(reverse_cuthill_mckee(adj, symmetric_mode=True))
         rank = np.empty(n2, np.int64)
         rank[perm] = np.arange(n2)
@@ -234,6 +249,7 @@ def outline_mesh(outline, thickness: float, holes=(), h: float = 0.01, nz: int =
 
         def node(i, k):
             return i * (nz + 1) + k
+
     t = []
     for k in range(nz):
         lo, hi = node(m2.t, k), node(m2.t, k + 1)

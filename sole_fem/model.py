@@ -21,6 +21,7 @@ Frames, points and signs (see ``docs/sole_model.md``):
   ∂y_CoP/∂θ_x < 0.
 - ``delta0``: δ under μ0 (δ0_z < 0, the foam is compressed).
 """
+
 from __future__ import annotations
 
 import json
@@ -112,9 +113,7 @@ def _validate_fz_law(fz_law) -> dict:
             raise ValueError(f"fz_law['paper'] is missing {key!r}")
         positive(f"fz_law['paper'][{key!r}]", paper[key])
     if paper["kf_min"] > paper["kf_max"]:
-        raise ValueError(
-            f"fz_law['paper']: kf_min ({paper['kf_min']}) must not exceed kf_max ({paper['kf_max']})"
-        )
+        raise ValueError(f"fz_law['paper']: kf_min ({paper['kf_min']}) must not exceed kf_max ({paper['kf_max']})")
     fitted = fz_law.get("fitted")
     if fitted is not None:
         _validate_fitted(fitted)
@@ -126,8 +125,9 @@ def _validate_fitted(fitted: dict) -> None:
         raise ValueError("fz_law['fitted'] must be a dict")
     kind = fitted.get("kind")
     if kind in ("table", "loglog_table"):
-        r = _as_matrix("fz_law['fitted']['fz_over_fz0']", fitted.get("fz_over_fz0"),
-                       (len(fitted.get("fz_over_fz0", [])),))
+        r = _as_matrix(
+            "fz_law['fitted']['fz_over_fz0']", fitted.get("fz_over_fz0"), (len(fitted.get("fz_over_fz0", [])),)
+        )
         k = _as_matrix("fz_law['fitted']['kf']", fitted.get("kf"), r.shape)
         if r.size < 2 or np.any(np.diff(r) <= 0):
             raise ValueError("fz_law['fitted']['fz_over_fz0'] must have ≥ 2 strictly increasing values")
@@ -143,9 +143,7 @@ def _validate_fitted(fitted: dict) -> None:
         positive("fz_law['fitted']['kf_min']", fitted["kf_min"])
         positive("fz_law['fitted']['kf_max']", fitted["kf_max"])
     else:
-        raise ValueError(
-            f"fz_law['fitted']['kind'] must be 'table', 'loglog_table' or 'power', got {kind!r}"
-        )
+        raise ValueError(f"fz_law['fitted']['kind'] must be 'table', 'loglog_table' or 'power', got {kind!r}")
 
 
 def _interp(x: float, xs, ys, loglog: bool) -> float:
@@ -213,7 +211,9 @@ class SoleModel:
         if not self.J[2, 2] < 0:
             raise ValueError(f"J[2,2] = dF_z/dδ_z must be < 0 (pushing down raises F_z), got {self.J[2, 2]:.6g}")
         if not self.J[3, 4] > 0:
-            raise ValueError(f"J[3,4] = dx_CoP/dθ_y must be > 0 (toe down moves the CoP forward), got {self.J[3, 4]:.6g}")
+            raise ValueError(
+                f"J[3,4] = dx_CoP/dθ_y must be > 0 (toe down moves the CoP forward), got {self.J[3, 4]:.6g}"
+            )
         if not self.J[4, 3] < 0:
             raise ValueError(f"J[4,3] = dy_CoP/dθ_x must be < 0, got {self.J[4, 3]:.6g}")
         if not self.delta0[2] < 0:
@@ -254,8 +254,7 @@ class SoleModel:
         fitted = self.fz_law.get("fitted")
         if fitted is None:
             raise ValueError(
-                "this sole model has no fitted F_z law (it was built from the linear FEM); "
-                "use phase 'dsp' or 'ssp'"
+                "this sole model has no fitted F_z law (it was built from the linear FEM); use phase 'dsp' or 'ssp'"
             )
         if fitted["kind"] == "table":
             return _interp(ratio, fitted["fz_over_fz0"], fitted["kf"], False)
@@ -366,8 +365,9 @@ class SoleModel:
         except FileNotFoundError:
             raise InputError(f"sole model file not found: {path}") from None
         except (OSError, UnicodeDecodeError) as exc:
-            raise InputError(f"sole model file {path} cannot be read: "
-                             f"{getattr(exc, 'strerror', None) or exc}") from None
+            raise InputError(
+                f"sole model file {path} cannot be read: {getattr(exc, 'strerror', None) or exc}"
+            ) from None
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:

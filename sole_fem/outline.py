@@ -33,6 +33,7 @@ Public API: :class:`Outline` (``shell``, ``holes``, ``area``, ``centroid``, ``bo
 ``size``, ``translated``, ``to_dict``), :func:`read_outline`, :func:`write_outline_csv`,
 :func:`write_outline_svg`, :data:`UNITS`.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -46,8 +47,12 @@ from .atomic import write_text
 UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "in": 0.0254}
 
 #: trimesh's unit names (from DXF $INSUNITS) for the units above.
-_TRIMESH_UNITS = {"m": ("meters", "m"), "cm": ("centimeters", "cm"), "mm": ("millimeters", "mm"),
-                  "in": ("inches", "in")}
+_TRIMESH_UNITS = {
+    "m": ("meters", "m"),
+    "cm": ("centimeters", "cm"),
+    "mm": ("millimeters", "mm"),
+    "in": ("inches", "in"),
+}
 
 #: Coordinates are rounded to this grid, m (1 pm: far below any CAD tolerance, far above
 #: the round-off of a unit conversion).
@@ -103,8 +108,9 @@ class Outline:
 
     # ------------------------------------------------------------ building
     @classmethod
-    def from_rings(cls, rings, where: str = "outline", units: str = "m", open_curves=(),
-                   shell_index: int | None = None) -> Outline:
+    def from_rings(
+        cls, rings, where: str = "outline", units: str = "m", open_curves=(), shell_index: int | None = None
+    ) -> Outline:
         """Check closed rings (each (n, 2), in ``units``) and sort them into the outline
         (ring ``shell_index``; default the ring of largest area) and its holes.
         ``open_curves``: curves of the source that do not close (each (n, 2)), reported
@@ -119,7 +125,8 @@ class Outline:
             c = np.asarray(open_curves[0], float)
             raise ValueError(
                 f"{where}: {len(open_curves)} open curve(s), the first from {_fmt_pt(c[0])} to "
-                f"{_fmt_pt(c[-1])} {u}; the outline and its holes must be closed curves")
+                f"{_fmt_pt(c[-1])} {u}; the outline and its holes must be closed curves"
+            )
         rings = list(rings)
         if not rings:
             raise ValueError(f"{where}: no closed curve found; allowed: one closed outline with optional holes")
@@ -139,8 +146,9 @@ class Outline:
             ext = float(np.max(np.ptp(r, axis=0)))
             spread = np.linalg.svd(r - r.mean(axis=0), compute_uv=False)
             if spread[-1] <= 1e-9 * max(ext, 1e-300):
-                raise ValueError(f"{where}: ring {i} has zero area (its points are collinear); "
-                                 "a sole outline must enclose an area")
+                raise ValueError(
+                    f"{where}: ring {i} has zero area (its points are collinear); a sole outline must enclose an area"
+                )
             if not LinearRing(r).is_simple:
                 loc = _where_in(explain_validity(Polygon(r)), scale)
                 raise ValueError(f"{where}: ring {i} crosses itself{loc}; allowed: simple closed curves")
@@ -159,15 +167,18 @@ class Outline:
                 raise ValueError(
                     f"{where}: ring {i} is not inside the outline (ring {k}"
                     f"{', the largest' if shell_index is None else ''}); "
-                    "allowed: holes strictly inside the sole's outline, one sole per file")
+                    "allowed: holes strictly inside the sole's outline, one sole per file"
+                )
             holes.append(_normal_ring(r, ccw=True))
         holes.sort(key=lambda h: (h[0, 0], h[0, 1]))
         poly = Polygon(shell, [h[::-1] for h in holes])
         if not poly.is_valid:
             why = explain_validity(poly)
-            raise ValueError(f"{where}: the holes overlap each other, touch the outline or lie in "
-                             f"another hole ({_clean(why, scale)}); allowed: disjoint holes strictly "
-                             "inside the outline")
+            raise ValueError(
+                f"{where}: the holes overlap each other, touch the outline or lie in "
+                f"another hole ({_clean(why, scale)}); allowed: disjoint holes strictly "
+                "inside the outline"
+            )
         if shapely.area(poly) <= 0:  # pragma: no cover - caught above
             raise ValueError(f"{where}: the sole has zero area")
         return cls(shell=shell, holes=tuple(holes), source=where, units=units)
@@ -204,8 +215,13 @@ class Outline:
     def translated(self, dx: float, dy: float) -> Outline:
         """The same outline moved by (dx, dy) m (normal form kept)."""
         d = np.array([dx, dy], float)
-        return Outline(shell=_normal_ring(self.shell + d), holes=tuple(_normal_ring(h + d) for h in self.holes),
-                       source=self.source, units=self.units, meta=dict(self.meta))
+        return Outline(
+            shell=_normal_ring(self.shell + d),
+            holes=tuple(_normal_ring(h + d) for h in self.holes),
+            source=self.source,
+            units=self.units,
+            meta=dict(self.meta),
+        )
 
     def contains(self, point) -> bool:
         """Whether the point (x, y) (m) is inside the convex hull of the outline."""
@@ -215,9 +231,16 @@ class Outline:
 
     def to_dict(self) -> dict:
         """JSON-ready description (m): source, area, bounds, the rings."""
-        return {"source": self.source, "file_units": self.units, "area_m2": self.area,
-                "bounds_m": self.bounds.tolist(), "n_holes": len(self.holes),
-                "shell": self.shell.tolist(), "holes": [h.tolist() for h in self.holes], **self.meta}
+        return {
+            "source": self.source,
+            "file_units": self.units,
+            "area_m2": self.area,
+            "bounds_m": self.bounds.tolist(),
+            "n_holes": len(self.holes),
+            "shell": self.shell.tolist(),
+            "holes": [h.tolist() for h in self.holes],
+            **self.meta,
+        }
 
 
 def _where_in(why: str, scale: float) -> str:
@@ -233,9 +256,11 @@ def _where_in(why: str, scale: float) -> str:
 def _clean(why: str, scale: float) -> str:
     import re
 
-    return re.sub(r"\[([-+0-9.eE]+) ([-+0-9.eE]+)\]",
-                  lambda m: f" near ({float(m.group(1)) / scale:.6g}, {float(m.group(2)) / scale:.6g}) in file units",
-                  why).replace("\n", " ")
+    return re.sub(
+        r"\[([-+0-9.eE]+) ([-+0-9.eE]+)\]",
+        lambda m: f" near ({float(m.group(1)) / scale:.6g}, {float(m.group(2)) / scale:.6g}) in file units",
+        why,
+    ).replace("\n", " ")
 
 
 # ---------------------------------------------------------------- readers
@@ -307,8 +332,10 @@ def _read_path(path: Path, where: str, units: str, flip_y: bool):
         raise ValueError(f"{where}: no curves found; allowed: one closed outline with optional holes")
     declared = getattr(p, "units", None)
     if declared and declared.lower() not in _TRIMESH_UNITS[units]:
-        raise ValueError(f"{where}: the file declares units {declared!r} but the outline units are "
-                         f"{units!r}; pass the file's units (allowed: {', '.join(UNITS)})")
+        raise ValueError(
+            f"{where}: the file declares units {declared!r} but the outline units are "
+            f"{units!r}; pass the file's units (allowed: {', '.join(UNITS)})"
+        )
     if getattr(p, "vertices", np.zeros((0, 2))).shape[1] != 2:
         raise ValueError(f"{where}: the drawing is not planar (3-D curves); allowed: a 2-D outline")
     rings = [np.asarray(d, float) for d in p.discrete]
@@ -344,6 +371,8 @@ def write_outline_svg(path, outline: Outline, units: str = "mm") -> Path:
     b = outline.bounds / scale
     pad = 0.05 * max(b[2] - b[0], b[3] - b[1])
     vb = f"{b[0] - pad!r} {-b[3] - pad!r} {b[2] - b[0] + 2 * pad!r} {b[3] - b[1] + 2 * pad!r}"
-    svg = (f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="{vb}">\n'
-           f'  <path fill="none" stroke="black" d="{" ".join(parts)}"/>\n</svg>\n')
+    svg = (
+        f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="{vb}">\n'
+        f'  <path fill="none" stroke="black" d="{" ".join(parts)}"/>\n</svg>\n'
+    )
     return write_text(path, svg)

@@ -27,6 +27,7 @@ The ``SoleModel``'s ``length`` and ``width`` are the outline's bounding box (wha
 rectangular consumers — the controller's support polygons, the simulated ``bed``
 sole — see); ``meta["outline"]`` keeps the polygon itself in the sole frame.
 """
+
 from __future__ import annotations
 
 import time
@@ -69,8 +70,10 @@ def reference_point(outline: Outline, origin: str = "centroid") -> np.ndarray:
         raise ValueError(f"origin must be one of {ORIGINS}, got {origin!r}")
     ref = outline.centroid if origin == "centroid" else np.zeros(2)
     if not outline.contains(ref):
-        raise ValueError(f"{outline.source or 'outline'}: the reference point (the file's origin) is outside "
-                         "the outline's convex hull; allowed: a point the sole can stand on (or origin 'centroid')")
+        raise ValueError(
+            f"{outline.source or 'outline'}: the reference point (the file's origin) is outside "
+            "the outline's convex hull; allowed: a point the sole can stand on (or origin 'centroid')"
+        )
     return ref
 
 
@@ -79,8 +82,7 @@ def place_outline(outline: Outline, origin: str = "centroid") -> Outline:
     return outline.translated(*(-reference_point(outline, origin)))
 
 
-def outline_hex_mesh(outline: Outline, thickness: float, element_size: float, layers: int,
-                     origin: str = "centroid"):
+def outline_hex_mesh(outline: Outline, thickness: float, element_size: float, layers: int, origin: str = "centroid"):
     """The hexahedral sole mesh of an outline (see :func:`sole_fem.mesh.outline_mesh`), in
     the sole frame. The mesh is made in the outline's own frame and then moved, so the
     choice of reference point does not change the mesh."""
@@ -106,21 +108,36 @@ class OutlineStiffnessResult(StiffnessResult):
 
     def to_json_dict(self) -> dict:
         d = super().to_json_dict()
-        d["mesh"] = {"nodes": self.n_nodes, "elements": self.n_elements, "type": "hex",
-                     "element_size_m": self.element_size, "layers": self.layers}
+        d["mesh"] = {
+            "nodes": self.n_nodes,
+            "elements": self.n_elements,
+            "type": "hex",
+            "element_size_m": self.element_size,
+            "layers": self.layers,
+        }
         o = self.outline
         assert o is not None  # set by compute_outline_stiffness
-        d["outline"] = {"source": o.source, "area_m2": o.area, "bounds_m": o.bounds.tolist(),
-                        "n_holes": len(o.holes), "origin_in_file_m": list(self.origin_in_file)}
+        d["outline"] = {
+            "source": o.source,
+            "area_m2": o.area,
+            "bounds_m": o.bounds.tolist(),
+            "n_holes": len(o.holes),
+            "origin_in_file_m": list(self.origin_in_file),
+        }
         d["reference_point"] = "the outline's reference point (sole frame origin) on the top face, x forward, z up"
         return d
 
 
-def compute_outline_stiffness(outline: Outline, thickness: float = DEFAULT_SIZE[2],
-                              material: Material | None = None, mass: float = DEFAULT_MASS,
-                              element_size: float | None = None, layers: int = DEFAULT_LAYERS,
-                              jacobian_method: str | None = None,
-                              origin: str = "centroid") -> OutlineStiffnessResult:
+def compute_outline_stiffness(
+    outline: Outline,
+    thickness: float = DEFAULT_SIZE[2],
+    material: Material | None = None,
+    mass: float = DEFAULT_MASS,
+    element_size: float | None = None,
+    layers: int = DEFAULT_LAYERS,
+    jacobian_method: str | None = None,
+    origin: str = "centroid",
+) -> OutlineStiffnessResult:
     """K6, J(μ0), δ0 of a sole of the given outline.
 
     Args:
@@ -142,8 +159,9 @@ def compute_outline_stiffness(outline: Outline, thickness: float = DEFAULT_SIZE[
     placed = place_outline(outline, origin)
     L, W = placed.size
     if H >= min(L, W):
-        raise ValueError(f"sole thickness H = {H} m must be smaller than the outline's length {L:.4g} m "
-                         f"and width {W:.4g} m")
+        raise ValueError(
+            f"sole thickness H = {H} m must be smaller than the outline's length {L:.4g} m and width {W:.4g} m"
+        )
     h = H / 2 if element_size is None else positive("element_size", element_size)
     if isinstance(layers, bool) or int(layers) != layers or layers < 1:
         raise ValueError(f"layers must be an integer ≥ 1, got {layers!r}")
@@ -153,8 +171,10 @@ def compute_outline_stiffness(outline: Outline, thickness: float = DEFAULT_SIZE[
         raise ValueError(f"unknown jacobian method {method!r}; known: {sorted(JACOBIAN_METHODS)}")
     mesh = outline_hex_mesh(outline, H, h, layers, origin)
     if mesh.t.shape[1] > 200_000:
-        raise ValueError(f"the mesh has {mesh.t.shape[1]} elements; at most 200000 are allowed "
-                         "(a larger element size or fewer layers)")
+        raise ValueError(
+            f"the mesh has {mesh.t.shape[1]} elements; at most 200000 are allowed "
+            "(a larger element size or fewer layers)"
+        )
     fz0 = mass * GRAVITY / 2.0
     # as compute_stiffness: one assembly and factorization of the rest tangent give K6
     # and the preloaded contact solve's first Newton step
@@ -165,11 +185,16 @@ def compute_outline_stiffness(outline: Outline, thickness: float = DEFAULT_SIZE[
     n_nodes, n_elements = int(mesh.p.shape[1]), int(mesh.t.shape[1])
     shift = outline.centroid if origin == "centroid" else np.zeros(2)
     sole = SoleModel(
-        length=L, width=W, thickness=H, fz0=fz0, K6=K6, J=J, delta0=delta0,
+        length=L,
+        width=W,
+        thickness=H,
+        fz0=fz0,
+        K6=K6,
+        J=J,
+        delta0=delta0,
         meta={
             "material": material.to_dict(),
-            "mesh": {"type": "hex", "element_size": h, "layers": layers, "nodes": n_nodes,
-                     "elements": n_elements},
+            "mesh": {"type": "hex", "element_size": h, "layers": layers, "nodes": n_nodes, "elements": n_elements},
             "jacobian_method": method,
             "reference_point": f"the outline's {origin} on the sole's top face",
             "outline": {**placed.to_dict(), "origin": origin, "origin_in_file_m": shift.tolist()},
@@ -177,14 +202,31 @@ def compute_outline_stiffness(outline: Outline, thickness: float = DEFAULT_SIZE[
         },
     )
     return OutlineStiffnessResult(
-        K6=K6, J=J, delta0=np.asarray(delta0, float), fz0=fz0, n_nodes=n_nodes,
-        n_elements=n_elements, mesh_divisions=(layers,), jacobian_method=method,
-        wall_time_s=time.perf_counter() - t0, sole_model=sole, element_size=h, layers=layers,
-        outline=placed, origin_in_file=tuple(float(v) for v in shift))
+        K6=K6,
+        J=J,
+        delta0=np.asarray(delta0, float),
+        fz0=fz0,
+        n_nodes=n_nodes,
+        n_elements=n_elements,
+        mesh_divisions=(layers,),
+        jacobian_method=method,
+        wall_time_s=time.perf_counter() - t0,
+        sole_model=sole,
+        element_size=h,
+        layers=layers,
+        outline=placed,
+        origin_in_file=tuple(float(v) for v in shift),
+    )
 
 
-def outline_K6(outline: Outline, thickness: float, element_size: float, layers: int,
-               material: Material | None = None, origin: str = "centroid") -> tuple[np.ndarray, int]:
+def outline_K6(
+    outline: Outline,
+    thickness: float,
+    element_size: float,
+    layers: int,
+    material: Material | None = None,
+    origin: str = "centroid",
+) -> tuple[np.ndarray, int]:
     """(K6 (6, 6), nodes) of the linear bonded sole on one outline mesh (no contact solve)."""
     from .linear import plate_stiffness
 
@@ -199,9 +241,16 @@ def scaled_change(K_coarse: np.ndarray, K_fine: np.ndarray) -> float:
     return float(np.max(np.abs(K_coarse - K_fine) / np.outer(d, d)))
 
 
-def run_outline_study(outline: Outline, thickness: float = DEFAULT_SIZE[2], material: Material | None = None,
-                      levels=range(2, 6), aspect: float = ASPECT, tol: float = 0.01, origin: str = "centroid",
-                      progress: bool = False):
+def run_outline_study(
+    outline: Outline,
+    thickness: float = DEFAULT_SIZE[2],
+    material: Material | None = None,
+    levels=range(2, 6),
+    aspect: float = ASPECT,
+    tol: float = 0.01,
+    origin: str = "centroid",
+    progress: bool = False,
+):
     """K6 on each level of the outline mesh family and the convergence criterion of the
     module docstring: returns a ``sole_fem.convergence.ConvergenceStudy`` whose
     ``divisions`` are (h in mm, layers) per level and whose changes are

@@ -9,6 +9,7 @@ neo-Hookean sole in unilateral contact with flat ground (``sole_fem.linearize``,
 (:func:`sole_fem.linearize.fit_fz_law`).  ``stiffness=`` may replace the computation by
 any function with the signature of :func:`sole_fem.stiffness.compute_stiffness`.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -39,8 +40,7 @@ def build_default_sole_model(stiffness=None, **kwargs) -> SoleModel:
 
         material = Material.from_dict(model.meta["material"])
         divs = model.meta["mesh"]["divisions"]
-        sc = SoleContact(box_mesh(model.length, model.width, model.thickness, *divs), material,
-                         model="neo_hookean")
+        sc = SoleContact(box_mesh(model.length, model.width, model.thickness, *divs), material, model="neo_hookean")
         law, _ = fit_fz_law(sc, fz0=model.fz0)
         model.fz_law = {"paper": dict(model.fz_law["paper"]), "fitted": law}
         model.__post_init__()
@@ -48,14 +48,17 @@ def build_default_sole_model(stiffness=None, **kwargs) -> SoleModel:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m sole_fem.presets",
-                                     description="Write the default sole model JSON.")
+    parser = argparse.ArgumentParser(
+        prog="python -m sole_fem.presets", description="Write the default sole model JSON."
+    )
     parser.add_argument("--out", default=str(DEFAULT_JSON), help="output file (default: %(default)s)")
     args = parser.parse_args(argv)
     model = build_default_sole_model()
     model.to_json(args.out)
-    print(f"wrote {args.out}: K6 diag = {[round(float(v), 3) for v in model.K6.diagonal()]}, "
-          f"F_z0 = {model.fz0:.3f} N, delta0_z = {model.delta0[2] * 1e3:.3f} mm")
+    print(
+        f"wrote {args.out}: K6 diag = {[round(float(v), 3) for v in model.K6.diagonal()]}, "
+        f"F_z0 = {model.fz0:.3f} N, delta0_z = {model.delta0[2] * 1e3:.3f} mm"
+    )
     return 0
 
 

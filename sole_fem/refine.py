@@ -22,6 +22,7 @@ whose bottom face holds a node in contact, or under which the ground, sampled at
 points per face, comes within ``margin`` of the deformed face (contact detection finer
 than the nodes), plus the leaves next to those, and balances.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -49,8 +50,7 @@ class ColumnMesh:
         self.size = tuple(float(v) for v in size)
         self.base = tuple(int(v) for v in base)
         nx, ny, _ = self.base
-        self.leaves = set(leaves) if leaves is not None else {(0, i, j) for i in range(nx)
-                                                             for j in range(ny)}
+        self.leaves = set(leaves) if leaves is not None else {(0, i, j) for i in range(nx) for j in range(ny)}
         self._balance()
         self._build()
 
@@ -70,7 +70,7 @@ class ColumnMesh:
         changed = True
         while changed:
             changed = False
-            for (lv, i, j) in sorted(self.leaves, key=lambda t: -t[0]):
+            for lv, i, j in sorted(self.leaves, key=lambda t: -t[0]):
                 if lv < 2:
                     continue
                 for di, dj in ((-1, 0), (1, 0), (0, -1), (0, 1)):
@@ -117,8 +117,7 @@ class ColumnMesh:
         t = []
         for _lv, i, j, k in cells:
             for layer in range(nz):
-                t.append([corners[(i * k + bx * k, j * k + by * k)] + (layer + bz) * n2
-                          for bx, by, bz in _HEX_CORNERS])
+                t.append([corners[(i * k + bx * k, j * k + by * k)] + (layer + bz) * n2 for bx, by, bz in _HEX_CORNERS])
         self.mesh = skfem.MeshHex(p, np.ascontiguousarray(np.array(t, dtype=np.int64).T))
         # hanging lattice points: the midpoint of a leaf edge used as another leaf's corner
         hang2 = {}
@@ -126,13 +125,20 @@ class ColumnMesh:
             if k < 2:
                 continue
             x0, y0 = i * k, j * k
-            for a, b in (((x0, y0), (x0 + k, y0)), ((x0, y0 + k), (x0 + k, y0 + k)),
-                         ((x0, y0), (x0, y0 + k)), ((x0 + k, y0), (x0 + k, y0 + k))):
+            for a, b in (
+                ((x0, y0), (x0 + k, y0)),
+                ((x0, y0 + k), (x0 + k, y0 + k)),
+                ((x0, y0), (x0, y0 + k)),
+                ((x0 + k, y0), (x0 + k, y0 + k)),
+            ):
                 m = ((a[0] + b[0]) // 2, (a[1] + b[1]) // 2)
                 if m in corners:
                     hang2[corners[m]] = (corners[a], corners[b])
-        self.hanging = {h + layer * n2: (pa + layer * n2, pb + layer * n2)
-                        for h, (pa, pb) in hang2.items() for layer in range(nz + 1)}
+        self.hanging = {
+            h + layer * n2: (pa + layer * n2, pb + layer * n2)
+            for h, (pa, pb) in hang2.items()
+            for layer in range(nz + 1)
+        }
         self.cells = cells
         self._corners = corners
         self._n2 = n2
@@ -188,8 +194,7 @@ class ColumnMesh:
         lv, i, j, k = self.cells[c]
         s = self._scale
         dx, dy = L / (nx * s), W / (ny * s)
-        return (-L / 2 + i * k * dx, -L / 2 + (i + 1) * k * dx, -W / 2 + j * k * dy,
-                -W / 2 + (j + 1) * k * dy)
+        return (-L / 2 + i * k * dx, -L / 2 + (i + 1) * k * dx, -W / 2 + j * k * dy, -W / 2 + (j + 1) * k * dy)
 
 
 def face_penetration(cm: ColumnMesh, sc, res) -> np.ndarray:
@@ -207,8 +212,7 @@ def face_penetration(cm: ColumnMesh, sc, res) -> np.ndarray:
         z = P[ids, 2] + U[ids, 2]  # deformed bottom-face corners, order (a, b)
         X, Y = np.meshgrid(x0 + o * (x1 - x0), y0 + o * (y1 - y0), indexing="ij")
         fu, fv = (X - x0) / (x1 - x0), (Y - y0) / (y1 - y0)
-        zf = (z[0] * (1 - fu) * (1 - fv) + z[1] * (1 - fu) * fv + z[2] * fu * (1 - fv)
-              + z[3] * fu * fv)
+        zf = z[0] * (1 - fu) * (1 - fv) + z[1] * (1 - fu) * fv + z[2] * fu * (1 - fv) + z[3] * fu * fv
         out[c] = float(np.max(sc.ground_height(X, Y) - zf))
     return out
 
@@ -231,7 +235,7 @@ def refine_where_touching(cm: ColumnMesh, sc, res, margin: float = 0.0, ring: bo
     todo = set(marked)
     if ring:
         nx, ny, _ = cm.base
-        for (lv, i, j) in marked:
+        for lv, i, j in marked:
             for di in (-1, 0, 1):
                 for dj in (-1, 0, 1):
                     a, b = i + di, j + dj

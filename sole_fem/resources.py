@@ -6,6 +6,7 @@ hint)`` raises ``sole_fem.errors.InputError`` before any computation when an est
 exceeds ``MEMORY_FRACTION`` of it, saying how much was estimated, how much is free,
 and what to change.
 """
+
 from __future__ import annotations
 
 import os
@@ -51,6 +52,8 @@ def check_memory(estimate: float, what: str, hint: str, available: int | None = 
     if free is None:
         return
     if estimate > MEMORY_FRACTION * free:
-        raise InputError(f"{what} needs about {format_bytes(estimate)} of memory and "
-                         f"{format_bytes(free)} is free; allowed: at most "
-                         f"{format_bytes(MEMORY_FRACTION * free)} ({hint})")
+        raise InputError(
+            f"{what} needs about {format_bytes(estimate)} of memory and "
+            f"{format_bytes(free)} is free; allowed: at most "
+            f"{format_bytes(MEMORY_FRACTION * free)} ({hint})"
+        )

@@ -16,6 +16,7 @@ tangent (the neo-Hookean law's tangent at F = I is the linear-elastic stiffness)
 factorization the default method reuses for the first Newton step of its preloaded
 contact solve — one assembly and one factorization for both.
 """
+
 from __future__ import annotations
 
 import time
@@ -93,8 +94,7 @@ class StiffnessResult:
             "J": self.J.tolist(),
             "delta0": self.delta0.tolist(),
             "fz0": self.fz0,
-            "mesh": {"nodes": self.n_nodes, "elements": self.n_elements,
-                     "divisions": list(self.mesh_divisions)},
+            "mesh": {"nodes": self.n_nodes, "elements": self.n_elements, "divisions": list(self.mesh_divisions)},
             "jacobian_method": self.jacobian_method,
             "wall_time_s": self.wall_time_s,
         }
@@ -121,15 +121,21 @@ DEFAULT_JACOBIAN_METHOD = "contact_neo_hookean"
 
 
 def _check_size(size: Iterable[float]) -> tuple[float, float, float]:
-    vals = [positive(f"size {name}", v, "m")
-            for name, v in zip("LWH", floats("size", size, 3, "three lengths L W H in m"))]
+    vals = [
+        positive(f"size {name}", v, "m") for name, v in zip("LWH", floats("size", size, 3, "three lengths L W H in m"))
+    ]
     if vals[2] >= min(vals[0], vals[1]):
         raise ValueError(f"sole thickness H = {vals[2]} m must be smaller than its length and width")
     return vals[0], vals[1], vals[2]
 
 
-def compute_stiffness(material: Material | None = None, size=DEFAULT_SIZE, mass: float = DEFAULT_MASS,
-                      mesh=DEFAULT_MESH, jacobian_method: str | None = None) -> StiffnessResult:
+def compute_stiffness(
+    material: Material | None = None,
+    size=DEFAULT_SIZE,
+    mass: float = DEFAULT_MASS,
+    mesh=DEFAULT_MESH,
+    jacobian_method: str | None = None,
+) -> StiffnessResult:
     """K6, J(μ0), δ0 of a rectangular sole.
 
     Args:
@@ -169,17 +175,31 @@ def compute_stiffness(material: Material | None = None, size=DEFAULT_SIZE, mass:
     ctx = StiffnessContext(material, size, fz0, m, sc, K6)
     J, delta0 = JACOBIAN_METHODS[method](ctx)
     sole = SoleModel(
-        length=size[0], width=size[1], thickness=size[2], fz0=fz0, K6=K6, J=J, delta0=delta0,
+        length=size[0],
+        width=size[1],
+        thickness=size[2],
+        fz0=fz0,
+        K6=K6,
+        J=J,
+        delta0=delta0,
         meta={
             "material": material.to_dict(),
-            "mesh": {"type": "hex", "divisions": list(divs), "nodes": n_nodes,
-                     "elements": n_elements},
+            "mesh": {"type": "hex", "divisions": list(divs), "nodes": n_nodes, "elements": n_elements},
             "jacobian_method": method,
             "reference_point": "centre of the sole's top face",
             "generator": "sole_fem.stiffness.compute_stiffness",
         },
     )
     wall = time.perf_counter() - t0
-    return StiffnessResult(K6=K6, J=J, delta0=np.asarray(delta0, float), fz0=fz0,
-                           n_nodes=n_nodes, n_elements=n_elements, mesh_divisions=divs,
-                           jacobian_method=method, wall_time_s=wall, sole_model=sole)
+    return StiffnessResult(
+        K6=K6,
+        J=J,
+        delta0=np.asarray(delta0, float),
+        fz0=fz0,
+        n_nodes=n_nodes,
+        n_elements=n_elements,
+        mesh_divisions=divs,
+        jacobian_method=method,
+        wall_time_s=wall,
+        sole_model=sole,
+    )

@@ -1,4 +1,5 @@
 """Reading a TOML input file with one-line errors that name it."""
+
 from __future__ import annotations
 
 import sys
@@ -30,5 +31,6 @@ def read_toml(path, what: str | None = None) -> dict:
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: not valid TOML: {exc}") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot be read as a TOML text file "
-                         f"({getattr(exc, 'strerror', None) or exc})") from None
+        raise InputError(
+            f"{path}: cannot be read as a TOML text file ({getattr(exc, 'strerror', None) or exc})"
+        ) from None

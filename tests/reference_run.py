@@ -18,6 +18,7 @@ Write the file (``tests/data/controller_reference.npz``)::
 
 ``tests/test_reference_run.py`` reruns the controller and compares.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -39,17 +40,53 @@ PRESETS = {"default": 0, "paper": 340}
 #: the reference QP tolerance (ProxSuite eps_abs)
 EPS_ABS = 1e-12
 SIGNALS = (
-    "q_cmd", "com_ref", "comd_ref", "com_target", "com_meas", "comd_meas", "com_cmd",
-    "zmp_ref", "zmp_cmd", "zmp_dist", "zmp_meas", "zmp_integral",
-    "fz_ref_right", "fz_ref_left", "fz_meas_right", "fz_meas_left",
-    "cop_ref_right", "cop_ref_left", "cop_meas_right", "cop_meas_left",
-    "mu_ref_right", "mu_ref_left", "mu_meas_right", "mu_meas_left",
-    "offset_right", "offset_left", "adm_rate_right", "adm_rate_left",
-    "adm_clamp_right", "adm_clamp_left",
-    "foot_ref_right", "foot_ref_left", "foot_target_right", "foot_target_left",
-    "qp_com_err", "qp_right_err", "qp_left_err",
-    "qp_res_com", "qp_res_right", "qp_res_left", "qp_res_upright", "qp_status",
-    "anchor_weight_right", "anchor_right", "anchor_left", "touchdown", "tp_est",
+    "q_cmd",
+    "com_ref",
+    "comd_ref",
+    "com_target",
+    "com_meas",
+    "comd_meas",
+    "com_cmd",
+    "zmp_ref",
+    "zmp_cmd",
+    "zmp_dist",
+    "zmp_meas",
+    "zmp_integral",
+    "fz_ref_right",
+    "fz_ref_left",
+    "fz_meas_right",
+    "fz_meas_left",
+    "cop_ref_right",
+    "cop_ref_left",
+    "cop_meas_right",
+    "cop_meas_left",
+    "mu_ref_right",
+    "mu_ref_left",
+    "mu_meas_right",
+    "mu_meas_left",
+    "offset_right",
+    "offset_left",
+    "adm_rate_right",
+    "adm_rate_left",
+    "adm_clamp_right",
+    "adm_clamp_left",
+    "foot_ref_right",
+    "foot_ref_left",
+    "foot_target_right",
+    "foot_target_left",
+    "qp_com_err",
+    "qp_right_err",
+    "qp_left_err",
+    "qp_res_com",
+    "qp_res_right",
+    "qp_res_left",
+    "qp_res_upright",
+    "qp_status",
+    "anchor_weight_right",
+    "anchor_right",
+    "anchor_left",
+    "touchdown",
+    "tp_est",
 )
 
 

@@ -1,4 +1,5 @@
 """Ablation table: rows, paper comparison and files (from given run summaries)."""
+
 from __future__ import annotations
 
 import json
@@ -9,12 +10,28 @@ from cosim.ablation import PAPER_OUTCOME, ablation_markdown, ablation_row, write
 
 
 def _summary(scenario, terrain, mode, success, **kw):
-    base = dict(scenario=scenario, terrain=terrain, mode=mode, sole="bed", seed=0, success=success,
-                fell=not success, plan_completed=True, non_sole_contact=False, com_rms_error_m=0.012,
-                zmp_rms_error_m=0.021, max_zmp_outside_support_m=0.0, final_com_error_m=0.01,
-                observer_com_rms_error_m=0.02, min_pelvis_height_m=0.6, sim_time_s=15.0,
-                wall_time_s=10.0, rtf=1.5, failure="" if success else "fell (pelvis 0.3 m < 0.5 m)",
-                error="")
+    base = dict(
+        scenario=scenario,
+        terrain=terrain,
+        mode=mode,
+        sole="bed",
+        seed=0,
+        success=success,
+        fell=not success,
+        plan_completed=True,
+        non_sole_contact=False,
+        com_rms_error_m=0.012,
+        zmp_rms_error_m=0.021,
+        max_zmp_outside_support_m=0.0,
+        final_com_error_m=0.01,
+        observer_com_rms_error_m=0.02,
+        min_pelvis_height_m=0.6,
+        sim_time_s=15.0,
+        wall_time_s=10.0,
+        rtf=1.5,
+        failure="" if success else "fell (pelvis 0.3 m < 0.5 m)",
+        error="",
+    )
     base.update(kw)
     return base
 
@@ -47,9 +64,11 @@ def test_rows_compare_with_the_paper(tmp_path):
 def test_rigid_feet_are_scored_only_where_the_paper_reports_them():
     """With rigid feet the paper reports one outcome: rigid mode fails on gravel. A
     rigid-foot row of any other (terrain, mode) is not credited as agreeing."""
-    rows = [ablation_row(_summary(sc, terrain, mode, ok, sole="rigid"))
-            for sc, terrain in (("paper_flat", "flat"), ("paper_gravel", "gravel"))
-            for mode, ok in (("closed_loop", True), ("open_loop", terrain == "flat"), ("rigid", False))]
+    rows = [
+        ablation_row(_summary(sc, terrain, mode, ok, sole="rigid"))
+        for sc, terrain in (("paper_flat", "flat"), ("paper_gravel", "gravel"))
+        for mode, ok in (("closed_loop", True), ("open_loop", terrain == "flat"), ("rigid", False))
+    ]
     assert [r["paper_success"] for r in rows] == [None, None, None, None, None, False]
     assert [r["agrees_with_paper"] for r in rows] == [None] * 5 + [True]
     assert "Agreement with the paper: 1 of 1 reported outcomes." in ablation_markdown(rows)
@@ -72,8 +91,17 @@ def test_bad_mode_and_scenario(tmp_path):
 
 
 def test_rows_say_which_controller_preset_ran():
-    r = ablation_row(_summary("paper_flat", "flat", "closed_loop", True, controller="paper",
-                              tilt_clamp_fraction_low_load=0.42, max_landing_error_m=0.021))
+    r = ablation_row(
+        _summary(
+            "paper_flat",
+            "flat",
+            "closed_loop",
+            True,
+            controller="paper",
+            tilt_clamp_fraction_low_load=0.42,
+            max_landing_error_m=0.021,
+        )
+    )
     line = [x for x in ablation_markdown([r]).splitlines() if x.startswith("| paper_")][0]
     assert line.split("|")[4].strip() == "paper"
     assert "| 2.1 |" in line and "| 42 % |" in line

@@ -1,4 +1,5 @@
 """Admittance control on the linear sole plant μ̇ = J δ̇: rate λ_a, clamps, leak-back."""
+
 import math
 
 import numpy as np
@@ -127,7 +128,9 @@ def test_leak_respects_the_rate_limit():
     adm = FootAdmittance(_sole(), cfg)
     adm.offset = np.array(cfg.offset_limit)
     adm.update(None, None, False, "ssp", 0.005)
-    np.testing.assert_allclose(np.abs(adm.rate), np.minimum(cfg.rate_limit, np.array(cfg.offset_limit) / cfg.leak_time_constant))
+    np.testing.assert_allclose(
+        np.abs(adm.rate), np.minimum(cfg.rate_limit, np.array(cfg.offset_limit) / cfg.leak_time_constant)
+    )
 
 
 def test_cop_not_tracked_under_low_normal_force():
@@ -203,8 +206,10 @@ def test_state_jacobian_is_dead_beat_on_a_linear_sole_at_any_load():
     K6 = np.diag([2.0e5, 2.0e5, 1.6e6, 1.2e3, 3.5e3, 0.6e3])
     K6[0, 4] = K6[4, 0] = -2.0e3
     K6[1, 3] = K6[3, 1] = 2.0e3
-    law = {"paper": {"kf_min": 0.5, "kf_max": 1.5, "kf_ssp": 0.9},
-           "fitted": {"kind": "power", "exponent": -1.0, "kf_min": 1e-3, "kf_max": 1e3}}
+    law = {
+        "paper": {"kf_min": 0.5, "kf_max": 1.5, "kf_ssp": 0.9},
+        "fitted": {"kind": "power", "exponent": -1.0, "kf_min": 1e-3, "kf_max": 1e3},
+    }
     sole = SoleModel.from_K6(K6, FZ0, 0.224, 0.13, 0.02, fz_law=law)  # k_f = F_z0/F_z: k_τ = 1
     cfg = AdmittanceConfig(lambda_a=PAPER, jacobian="state", rate_limit=(10.0,) * 6, offset_limit=(1.0,) * 6)
     for fz in (30.0, 80.0, FZ0, 350.0):

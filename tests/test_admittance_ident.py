@@ -1,5 +1,6 @@
 """The co-simulated robot's answer to foot-offset steps, and the admittance margins the
 default pole keeps on it (what the default λ_a = −50 s⁻¹ is chosen from)."""
+
 import numpy as np
 import pytest
 

@@ -1,4 +1,5 @@
 """Atomic file output."""
+
 import os
 
 import pytest
@@ -47,9 +48,12 @@ def test_output_paths_are_checked_before_any_work(tmp_path):
     assert check_output_dir(tmp_path / "new" / "dir") == tmp_path / "new" / "dir"
     assert (tmp_path / "new" / "dir").is_dir() and os.listdir(tmp_path / "new" / "dir") == []  # no probe left
     (tmp_path / "file").write_text("x")
-    for bad, word in (("", "--out is empty"), (tmp_path / "file", "is an existing file"),
-                      (tmp_path / "file" / "x", r"cannot be created or written \(Not a directory\)"),
-                      ("/proc/softsole-nope", "cannot be created or written")):
+    for bad, word in (
+        ("", "--out is empty"),
+        (tmp_path / "file", "is an existing file"),
+        (tmp_path / "file" / "x", r"cannot be created or written \(Not a directory\)"),
+        ("/proc/softsole-nope", "cannot be created or written"),
+    ):
         with pytest.raises(InputError, match=word):
             check_output_dir(bad)
     assert check_output_file(tmp_path / "a" / "sole.json") == tmp_path / "a" / "sole.json"

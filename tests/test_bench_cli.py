@@ -1,4 +1,5 @@
 """``softsole bench``: runs through the CLI, prints the documented JSON, rejects bad input."""
+
 import json
 
 from cosim.cli import main

@@ -1,4 +1,5 @@
 """`softsole campaign`: registered, its options, --max-runs / --report-only, exit codes."""
+
 from __future__ import annotations
 
 import pytest
@@ -7,15 +8,38 @@ from cosim import cli
 
 
 def test_registered_with_its_options():
-    args = cli.build_parser().parse_args(["campaign", "--spec", "smoke", "--out", "o", "--scheduler",
-                                          "tcp://127.0.0.1:8786", "--max-runs", "3", "--retry-errors"])
+    args = cli.build_parser().parse_args(
+        [
+            "campaign",
+            "--spec",
+            "smoke",
+            "--out",
+            "o",
+            "--scheduler",
+            "tcp://127.0.0.1:8786",
+            "--max-runs",
+            "3",
+            "--retry-errors",
+        ]
+    )
     assert (args.spec, args.out, args.scheduler, args.max_runs, args.retry_errors) == (
-        "smoke", "o", "tcp://127.0.0.1:8786", 3, True)
+        "smoke",
+        "o",
+        "tcp://127.0.0.1:8786",
+        3,
+        True,
+    )
     assert cli.build_parser().parse_args(["campaign", "--spec", "smoke", "--workers", "0"]).workers == 0
 
 
-@pytest.mark.parametrize("argv", [["campaign"], ["campaign", "--spec", "smoke", "--workers", "-2"],
-                                  ["campaign", "--spec", "smoke", "--max-runs", "x"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["campaign"],
+        ["campaign", "--spec", "smoke", "--workers", "-2"],
+        ["campaign", "--spec", "smoke", "--max-runs", "x"],
+    ],
+)
 def test_bad_options_exit_2(argv, capsys):
     with pytest.raises(SystemExit) as info:
         cli.main(argv)

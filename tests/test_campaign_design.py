@@ -1,4 +1,5 @@
 """cosim.campaign.design: grid and Latin-hypercube samples, runs, run ids."""
+
 from __future__ import annotations
 
 from collections import Counter
@@ -12,8 +13,16 @@ from cosim.scenario import load_scenario
 from walking_control.config import PRESETS_DIR
 
 
-def _spec(tmp_path, factors: dict, design="lhs", samples_=12, seed=0, scenarios=("paper_gravel",),
-          modes=("closed_loop",), name="case"):
+def _spec(
+    tmp_path,
+    factors: dict,
+    design="lhs",
+    samples_=12,
+    seed=0,
+    scenarios=("paper_gravel",),
+    modes=("closed_loop",),
+    name="case",
+):
     d = {"name": name, "scenarios": list(scenarios), "modes": list(modes), "design": design, "factors": factors}
     if design == "lhs":
         d.update(samples=samples_, seed=seed)
@@ -21,8 +30,9 @@ def _spec(tmp_path, factors: dict, design="lhs", samples_=12, seed=0, scenarios=
 
 
 def test_grid_is_every_combination_in_order(tmp_path):
-    spec = _spec(tmp_path, {"payload": {"levels": [0.0, 2.0]}, "push_phase": {"levels": ["ssp", "dsp", 0.25]}},
-                 design="grid")
+    spec = _spec(
+        tmp_path, {"payload": {"levels": [0.0, 2.0]}, "push_phase": {"levels": ["ssp", "dsp", 0.25]}}, design="grid"
+    )
     got = samples(spec)
     assert got == [{"payload": p, "push_phase": ph} for p in (0.0, 2.0) for ph in ("ssp", "dsp", 0.25)]
 
@@ -31,8 +41,12 @@ def test_lhs_strata_bounds_and_seed(tmp_path):
     """Each factor: one draw per 1/n stratum of its range; integer ranges include both
     ends; levels drawn equally often; the sampler's seed fixes the samples."""
     n = 40
-    f = {"payload": {"range": [0.0, 4.0]}, "terrain_seed": {"range": [10, 19]},
-         "push_direction": {"levels": [0.0, 90.0, 180.0, 270.0]}, "push_impulse": {"range": [1.0, 5.0]}}
+    f = {
+        "payload": {"range": [0.0, 4.0]},
+        "terrain_seed": {"range": [10, 19]},
+        "push_direction": {"levels": [0.0, 90.0, 180.0, 270.0]},
+        "push_impulse": {"range": [1.0, 5.0]},
+    }
     s = samples(_spec(tmp_path, f, samples_=n, seed=5))
     assert len(s) == n
     u = np.array([x["payload"] for x in s]) / 4.0
@@ -49,8 +63,13 @@ def test_lhs_strata_bounds_and_seed(tmp_path):
 
 
 def test_runs_cross_samples_with_scenarios_modes_soles(tmp_path):
-    spec = _spec(tmp_path, {"noise_seed": {"range": [0, 1000]}, "terrain_seed": {"range": [0, 1000]}},
-                 samples_=5, scenarios=("paper_flat", "paper_gravel"), modes=("closed_loop", "rigid"))
+    spec = _spec(
+        tmp_path,
+        {"noise_seed": {"range": [0, 1000]}, "terrain_seed": {"range": [0, 1000]}},
+        samples_=5,
+        scenarios=("paper_flat", "paper_gravel"),
+        modes=("closed_loop", "rigid"),
+    )
     rs = runs(spec)
     assert len(rs) == 5 * 2 * 2
     assert [r.sample for r in rs] == sorted(r.sample for r in rs)  # whole samples first
@@ -62,8 +81,12 @@ def test_runs_cross_samples_with_scenarios_modes_soles(tmp_path):
 
 def test_flat_walks_that_repeat_are_run_once(tmp_path):
     """On flat ground a terrain seed changes nothing: two samples differing only there are one walk."""
-    spec = _spec(tmp_path, {"terrain_seed": {"levels": [1, 2]}, "noise_seed": {"levels": [0]}}, design="grid",
-                 scenarios=("paper_flat", "paper_gravel"))
+    spec = _spec(
+        tmp_path,
+        {"terrain_seed": {"levels": [1, 2]}, "noise_seed": {"levels": [0]}},
+        design="grid",
+        scenarios=("paper_flat", "paper_gravel"),
+    )
     rs = runs(spec)
     assert Counter(r.scenario for r in rs) == {"paper_flat": 1, "paper_gravel": 2}
 

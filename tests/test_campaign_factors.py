@@ -1,4 +1,5 @@
 """cosim.campaign.factors: checked values, walk arguments, and commands that repeat a run."""
+
 from __future__ import annotations
 
 import shlex
@@ -10,9 +11,19 @@ from cosim.campaign import factors as fx
 from cosim.perturbation import Perturbation
 from cosim.scenario import load_scenario
 
-ALL = {"terrain_seed": 912345, "noise_seed": 17, "stone_max": 0.0173, "push_impulse": 7.123456789012345,
-       "push_direction": 135.0, "push_phase": 0.3141592653589793, "sole_stiffness_scale": 0.61,
-       "tp_scale": 1.4142135623730951, "payload": 2.5, "joint_stiffness_scale": 1.75, "ft_bias": -3.25}
+ALL = {
+    "terrain_seed": 912345,
+    "noise_seed": 17,
+    "stone_max": 0.0173,
+    "push_impulse": 7.123456789012345,
+    "push_direction": 135.0,
+    "push_phase": 0.3141592653589793,
+    "sole_stiffness_scale": 0.61,
+    "tp_scale": 1.4142135623730951,
+    "payload": 2.5,
+    "joint_stiffness_scale": 1.75,
+    "ft_bias": -3.25,
+}
 
 
 def test_every_perturbation_field_is_a_factor():
@@ -21,12 +32,15 @@ def test_every_perturbation_field_is_a_factor():
     assert set(FIELDS) | {"terrain_seed", "noise_seed"} == set(fx.NAMES)
 
 
-@pytest.mark.parametrize("name, value, msg", [
-    ("noise_seed", -1, "noise_seed = -1 is invalid; allowed: an integer in [0, 2^63 - 1]"),
-    ("terrain_seed", 1.5, "terrain_seed = 1.5 is invalid; allowed: an integer"),
-    ("payload", 30, "payload = 30 is invalid; allowed: a number in [0, 20] kg"),
-    ("gravity", 1.0, "factor 'gravity' is unknown; allowed factors: terrain_seed, noise_seed"),
-])
+@pytest.mark.parametrize(
+    "name, value, msg",
+    [
+        ("noise_seed", -1, "noise_seed = -1 is invalid; allowed: an integer in [0, 2^63 - 1]"),
+        ("terrain_seed", 1.5, "terrain_seed = 1.5 is invalid; allowed: an integer"),
+        ("payload", 30, "payload = 30 is invalid; allowed: a number in [0, 20] kg"),
+        ("gravity", 1.0, "factor 'gravity' is unknown; allowed factors: terrain_seed, noise_seed"),
+    ],
+)
 def test_bad_values(name, value, msg):
     with pytest.raises(ValueError) as info:
         fx.check_value(name, value, "here")
@@ -67,8 +81,9 @@ def test_walk_command_repeats_the_run_exactly(scenario):
     assert args.seed == want["seed"] and args.terrain_seed == want["terrain_seed"]
     assert walk_perturbation(args.factors) == want["perturbation"]
     assert args.controller in (None, "default")
-    args = cli.build_parser().parse_args(shlex.split(fx.walk_command(scenario, "closed_loop", "bed", ALL, sc,
-                                                                      "paper"))[1:])
+    args = cli.build_parser().parse_args(
+        shlex.split(fx.walk_command(scenario, "closed_loop", "bed", ALL, sc, "paper"))[1:]
+    )
     assert args.controller == "paper"
 
 
@@ -76,8 +91,11 @@ def test_parse_set():
     assert fx.parse_set("push_phase=ssp") == ("push_phase", "ssp")
     assert fx.parse_set(" payload = 1.5 ") == ("payload", 1.5)
     assert fx.parse_set("tp_scale=" + fx.format_value(0.1 + 0.2)) == ("tp_scale", 0.1 + 0.2)
-    for bad, msg in (("payload=heavy", "payload = 'heavy' is invalid; allowed: a number"),
-                     ("push_phase=swing", "allowed: a number or ssp or dsp"),
-                     ("=3", "NAME=VALUE"), ("tp_scale=inf", "allowed: a finite number")):
+    for bad, msg in (
+        ("payload=heavy", "payload = 'heavy' is invalid; allowed: a number"),
+        ("push_phase=swing", "allowed: a number or ssp or dsp"),
+        ("=3", "NAME=VALUE"),
+        ("tp_scale=inf", "allowed: a finite number"),
+    ):
         with pytest.raises(ValueError, match=msg):
             fx.parse_set(bad)

@@ -1,4 +1,5 @@
 """cosim.campaign.report: Wilson intervals, envelopes, paired modes, failures — from given rows."""
+
 from __future__ import annotations
 
 import pytest
@@ -26,36 +27,62 @@ def test_mcnemar():
 def test_failure_modes():
     assert failure_mode({"outcome": "failed", "fell": True, "failure": "plan not completed; fell"}) == "fell"
     assert failure_mode({"outcome": "failed", "fell": False, "failure": "final COM 6.0 cm"}) == "final COM off target"
-    assert failure_mode({"outcome": "error", "error": "RuntimeError: simulation failed"}) == "internal error: RuntimeError"
+    assert (
+        failure_mode({"outcome": "error", "error": "RuntimeError: simulation failed"}) == "internal error: RuntimeError"
+    )
     assert failure_mode({"outcome": "bad_input", "error": "ValueError: x"}) == "bad input"
 
 
 def _push_rows():
     """Closed loop survives up to 4 N·s forward and 2 N·s sideways; open loop 2 and none."""
-    survive = {("closed_loop", 0.0): 4.0, ("closed_loop", 90.0): 2.0, ("open_loop", 0.0): 2.0,
-               ("open_loop", 90.0): 0.0}
+    survive = {("closed_loop", 0.0): 4.0, ("closed_loop", 90.0): 2.0, ("open_loop", 0.0): 2.0, ("open_loop", 90.0): 0.0}
     rows = []
     for d in (0.0, 90.0):
         for imp in (2.0, 4.0, 6.0):
             for mode in ("closed_loop", "open_loop"):
                 good = imp <= survive[(mode, d)]
-                rows.append({"run_id": f"r{d}-{imp}-{mode}", "sample": 0, "scenario": "paper_flat", "mode": mode,
-                             "sole": "bed", "push_direction": d, "push_phase": "ssp", "push_impulse": imp,
-                             "outcome": "success" if good else "failed", "success": good, "fell": not good,
-                             "failure": "" if good else "plan not completed; fell (pelvis 0.4 m < 0.5 m)",
-                             "error": "", "sim_time_s": 18.0 if good else 7.25, "terrain": "flat",
-                             "run_wall_s": 12.0, "command": f"softsole walk --scenario paper_flat --mode {mode} "
-                             f"--sole bed --seed 0 --set push_impulse={imp!r} --set push_direction={d!r}"})
+                rows.append(
+                    {
+                        "run_id": f"r{d}-{imp}-{mode}",
+                        "sample": 0,
+                        "scenario": "paper_flat",
+                        "mode": mode,
+                        "sole": "bed",
+                        "push_direction": d,
+                        "push_phase": "ssp",
+                        "push_impulse": imp,
+                        "outcome": "success" if good else "failed",
+                        "success": good,
+                        "fell": not good,
+                        "failure": "" if good else "plan not completed; fell (pelvis 0.4 m < 0.5 m)",
+                        "error": "",
+                        "sim_time_s": 18.0 if good else 7.25,
+                        "terrain": "flat",
+                        "run_wall_s": 12.0,
+                        "command": f"softsole walk --scenario paper_flat --mode {mode} "
+                        f"--sole bed --seed 0 --set push_impulse={imp!r} --set push_direction={d!r}",
+                    }
+                )
     for k, r in enumerate(rows):  # one sample per (direction, impulse)
         r["sample"] = k // 2
     return rows
 
 
 def test_push_report(tmp_path):
-    spec = spec_from_dict({"name": "push", "scenario": "paper_flat", "modes": ["closed_loop", "open_loop"],
-                           "design": "grid", "factors": {
-                               "push_direction": {"levels": [0.0, 90.0]}, "push_phase": {"levels": ["ssp"]},
-                               "push_impulse": {"levels": [2.0, 4.0, 6.0]}}}, path=tmp_path / "push.toml")
+    spec = spec_from_dict(
+        {
+            "name": "push",
+            "scenario": "paper_flat",
+            "modes": ["closed_loop", "open_loop"],
+            "design": "grid",
+            "factors": {
+                "push_direction": {"levels": [0.0, 90.0]},
+                "push_phase": {"levels": ["ssp"]},
+                "push_impulse": {"levels": [2.0, 4.0, 6.0]},
+            },
+        },
+        path=tmp_path / "push.toml",
+    )
     rows = _push_rows()
     files = write_report(spec, rows, tmp_path, n_total=12)
     md = (tmp_path / "campaign.md").read_text()
@@ -79,17 +106,38 @@ def test_push_report(tmp_path):
 
 
 def test_mismatch_envelope(tmp_path):
-    spec = spec_from_dict({"name": "mis", "scenario": "paper_gravel", "design": "lhs", "samples": 6,
-                           "factors": {"payload": {"range": [0.0, 4.0]}, "tp_scale": {"range": [0.5, 1.5]}}},
-                          path=tmp_path / "mis.toml")
+    spec = spec_from_dict(
+        {
+            "name": "mis",
+            "scenario": "paper_gravel",
+            "design": "lhs",
+            "samples": 6,
+            "factors": {"payload": {"range": [0.0, 4.0]}, "tp_scale": {"range": [0.5, 1.5]}},
+        },
+        path=tmp_path / "mis.toml",
+    )
     values = [(0.0, 1.2), (1.0, 0.6), (2.5, 1.0), (3.1, 0.9), (3.6, 1.4), (0.4, 0.55)]
     rows = []
     for i, (p, tp) in enumerate(values):
         good = p < 3.0 and tp > 0.58
-        rows.append({"run_id": f"m{i}", "sample": i, "scenario": "paper_gravel", "mode": "closed_loop",
-                     "sole": "bed", "payload": p, "tp_scale": tp, "outcome": "success" if good else "failed",
-                     "success": good, "fell": not good, "failure": "" if good else "fell", "error": "",
-                     "terrain": "gravel", "command": f"softsole walk ... {i}"})
+        rows.append(
+            {
+                "run_id": f"m{i}",
+                "sample": i,
+                "scenario": "paper_gravel",
+                "mode": "closed_loop",
+                "sole": "bed",
+                "payload": p,
+                "tp_scale": tp,
+                "outcome": "success" if good else "failed",
+                "success": good,
+                "fell": not good,
+                "failure": "" if good else "fell",
+                "error": "",
+                "terrain": "gravel",
+                "command": f"softsole walk ... {i}",
+            }
+        )
     write_report(spec, rows, tmp_path, n_total=6)
     md = (tmp_path / "campaign.md").read_text()
     assert "| `payload` | paper_gravel | closed_loop | bed | [0, 0.4) | 0 … 2.5 |" in md

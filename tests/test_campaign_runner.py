@@ -1,5 +1,6 @@
 """cosim.campaign.runner: the smoke campaign serially, interrupted and resumed, and on a
 2-worker LocalCluster — one row per run, the same table bit for bit."""
+
 from __future__ import annotations
 
 import os
@@ -30,9 +31,24 @@ def interrupted(tmp_path_factory):
     out = tmp_path_factory.mktemp("smoke_serial")
     table = out / "runs.parquet"
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "campaign", "--spec", "smoke", "--out", str(out),
-                             "--workers", "0", "--no-progress"], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "cosim.cli",
+            "campaign",
+            "--spec",
+            "smoke",
+            "--out",
+            str(out),
+            "--workers",
+            "0",
+            "--no-progress",
+        ],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     try:
         deadline = time.monotonic() + 300
         while _n_rows(table) < 2:
@@ -68,8 +84,9 @@ def test_interrupted_campaign_resumes_without_redoing_runs(interrupted):
     assert "runs: 4 of 4 done" in md
     for r in after:
         assert r["outcome"] in OUTCOMES and r["exit_code"] == OUTCOMES[r["outcome"]]
-        assert r["command"].startswith("softsole walk --scenario data/campaigns/scenarios/smoke_step.toml") or \
-            r["command"].startswith("softsole walk --scenario ")
+        assert r["command"].startswith("softsole walk --scenario data/campaigns/scenarios/smoke_step.toml") or r[
+            "command"
+        ].startswith("softsole walk --scenario ")
         assert f"--terrain-seed {r['terrain_seed']}" in r["command"]
         if r["outcome"] != "success":
             assert r["run_id"] in md and r["command"] in md  # every failure listed with its command
@@ -92,9 +109,17 @@ def test_smoke_on_a_2_worker_cluster_is_the_serial_table(interrupted, tmp_path):
 def test_a_run_that_raises_is_a_row(tmp_path):
     spec = load_spec("smoke")
     sc = spec.load_scenarios()[0]
-    task = {"run_id": "x", "campaign": "smoke", "sample": 0, "scenario": "smoke_step",
-            "scenario_ref": spec.scenario_refs()[0], "mode": "closed_loop", "sole": "bed",
-            "params": {"stone_max": 0.005}, "factor_names": ["stone_max"]}
+    task = {
+        "run_id": "x",
+        "campaign": "smoke",
+        "sample": 0,
+        "scenario": "smoke_step",
+        "scenario_ref": spec.scenario_refs()[0],
+        "mode": "closed_loop",
+        "sole": "bed",
+        "params": {"stone_max": 0.005},
+        "factor_names": ["stone_max"],
+    }
     row = execute_run(task, sc)
     assert row["outcome"] == "bad_input" and row["exit_code"] == 2 and row["success"] is False
     assert "stone_max = 0.005 m is below the scenario's stone_min" in row["error"]
@@ -106,10 +131,13 @@ def test_rows_of_another_design_are_refused(tmp_path, interrupted):
     _, result, _ = interrupted
     shutil.copy(result.out_dir / "runs.parquet", tmp_path / "runs.parquet")
     other = tmp_path / "other.toml"
-    other.write_text(load_spec("smoke").path.read_text()
-                      .replace('name = "smoke"', 'name = "other"')
-                      .replace('scenario = "scenarios/', f'scenario = "{load_spec("smoke").path.parent}/scenarios/')
-                      .replace("levels = [1.0]", "levels = [2.0]"))
+    other.write_text(
+        load_spec("smoke")
+        .path.read_text()
+        .replace('name = "smoke"', 'name = "other"')
+        .replace('scenario = "scenarios/', f'scenario = "{load_spec("smoke").path.parent}/scenarios/')
+        .replace("levels = [1.0]", "levels = [2.0]")
+    )
     with pytest.raises(ValueError, match="holds 4 runs that are not in campaign 'other'"):
         run_campaign(other, tmp_path, workers=0, progress=False)
     with pytest.raises(ValueError, match="workers = -1 is invalid"):
@@ -123,12 +151,19 @@ def test_an_existing_cluster_by_its_address(interrupted, tmp_path):
 
     _, _, serial = interrupted
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
-        result = run_campaign("smoke", tmp_path, scheduler=cluster.scheduler_address, progress=False,
-                              max_runs=1, report=False)
+        result = run_campaign(
+            "smoke", tmp_path, scheduler=cluster.scheduler_address, progress=False, max_runs=1, report=False
+        )
         assert len(cluster.scheduler_info["workers"]) == 1  # the campaign left the cluster running
     assert result.executed == 1 and len(result.rows) == 1
     row = result.rows[0]
-    assert same_rows([r for r in serial if r["run_id"] == row["run_id"]], read_rows(tmp_path / "runs.parquet"),
-                     ignore=is_volatile) == []
+    assert (
+        same_rows(
+            [r for r in serial if r["run_id"] == row["run_id"]],
+            read_rows(tmp_path / "runs.parquet"),
+            ignore=is_volatile,
+        )
+        == []
+    )
     with pytest.raises(ValueError, match="give either a scheduler address"):
         run_campaign("smoke", tmp_path, scheduler=cluster.scheduler_address, workers=2)

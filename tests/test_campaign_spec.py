@@ -1,4 +1,5 @@
 """cosim.campaign.spec: the shipped campaigns load; every mistake is a clear one-line error."""
+
 from __future__ import annotations
 
 import pytest
@@ -7,7 +8,7 @@ from cosim import cli
 from cosim.campaign.spec import MAX_RUNS, list_campaigns, load_spec, n_runs, spec_from_dict
 from walking_control.config import PRESETS_DIR as CONTROLLERS
 
-GOOD = '''name = "{name}"
+GOOD = """name = "{name}"
 scenario = "paper_gravel"
 modes = ["closed_loop", "open_loop"]
 soles = ["bed"]
@@ -18,7 +19,7 @@ seed = 3
 [factors]
 terrain_seed = {{ range = [0, 1000], integer = true }}
 noise_seed = {{ levels = [0, 1, 2] }}
-'''
+"""
 
 
 def _write(tmp_path, text, name="case"):
@@ -58,32 +59,47 @@ def test_good_spec(tmp_path):
     assert again == spec
 
 
-@pytest.mark.parametrize("change, message", [
-    (("seed = 3", 'seed = 3\nsampler = "sobol"'), "key 'sampler' is unknown; allowed keys: name, description"),
-    (("noise_seed =", "gravity ="), "[factors]: factor 'gravity' is unknown; allowed factors: terrain_seed"),
-    (("[0, 1000]", "[1000, 0]"), "[factors] terrain_seed: range = [1000, 0] is reversed or empty; allowed: "
-                                 "[lo, hi] with lo < hi"),
-    (("[0, 1000]", "[5, 5]"), "is reversed or empty"),
-    (("[0, 1000], integer = true", "[0.5, 10.0]"), "terrain_seed = 0.5 is invalid; allowed: an integer"),
-    (("levels = [0, 1, 2]", "levels = [0, -1]"), "[factors] noise_seed: noise_seed = -1 is invalid"),
-    (("levels = [0, 1, 2]", "levels = [0, 0]"), "levels lists a value twice"),
-    (("levels = [0, 1, 2]", "levels = [0], range = [0, 1]"), "needs exactly one of levels"),
-    (("levels = [0, 1, 2]", "levels = [0], step = 1"), "key 'step' is unknown; allowed keys: levels, range, integer"),
-    (("integer = true", "integer = false"), "integer = false is invalid; terrain_seed takes integers only"),
-    (('design = "lhs"', 'design = "sobol"'), "design = 'sobol' is invalid; allowed: grid, lhs"),
-    (("samples = 10", "samples = 0"), "samples = 0 is invalid; allowed: an integer >= 1"),
-    (('modes = ["closed_loop", "open_loop"]', 'modes = ["fast"]'), "modes: 'fast' is unknown; allowed: closed_loop"),
-    (('soles = ["bed"]', 'soles = ["jelly"]'), "soles: 'jelly' is unknown; allowed: bed, rigid, ffrf"),
-    (('scenario = "paper_gravel"', 'scenario = "moon_base"'), "scenario: scenario 'moon_base' is unknown"),
-    (('scenario = "paper_gravel"', 'scenario = "paper_flat"'), "[factors] terrain_seed applies to gravel only"),
-    (("noise_seed = {{ levels = [0, 1, 2] }}", "stone_max = {{ levels = [0.005, 0.02] }}"),
-     "[factors] stone_max: stone_max = 0.005 m is below the scenario's stone_min = 0.01 m"),
-    (('scenario = "paper_gravel"', 'scenario = "paper_gravel"\nscenarios = ["paper_flat"]'),
-     "give exactly one of scenario"),
-    (("seed = 3", 'seed = 3\ncontroller = "stiff"'), "controller 'stiff' is unknown: give one of default, paper"),
-    (("seed = 3", 'seed = 3\ncontroller = "missing.toml"'), "controller"),
-    (("seed = 3", "seed = 3\ncontroller = 2"), "controller must be a preset name or a .toml file, got 2"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (("seed = 3", 'seed = 3\nsampler = "sobol"'), "key 'sampler' is unknown; allowed keys: name, description"),
+        (("noise_seed =", "gravity ="), "[factors]: factor 'gravity' is unknown; allowed factors: terrain_seed"),
+        (
+            ("[0, 1000]", "[1000, 0]"),
+            "[factors] terrain_seed: range = [1000, 0] is reversed or empty; allowed: [lo, hi] with lo < hi",
+        ),
+        (("[0, 1000]", "[5, 5]"), "is reversed or empty"),
+        (("[0, 1000], integer = true", "[0.5, 10.0]"), "terrain_seed = 0.5 is invalid; allowed: an integer"),
+        (("levels = [0, 1, 2]", "levels = [0, -1]"), "[factors] noise_seed: noise_seed = -1 is invalid"),
+        (("levels = [0, 1, 2]", "levels = [0, 0]"), "levels lists a value twice"),
+        (("levels = [0, 1, 2]", "levels = [0], range = [0, 1]"), "needs exactly one of levels"),
+        (
+            ("levels = [0, 1, 2]", "levels = [0], step = 1"),
+            "key 'step' is unknown; allowed keys: levels, range, integer",
+        ),
+        (("integer = true", "integer = false"), "integer = false is invalid; terrain_seed takes integers only"),
+        (('design = "lhs"', 'design = "sobol"'), "design = 'sobol' is invalid; allowed: grid, lhs"),
+        (("samples = 10", "samples = 0"), "samples = 0 is invalid; allowed: an integer >= 1"),
+        (
+            ('modes = ["closed_loop", "open_loop"]', 'modes = ["fast"]'),
+            "modes: 'fast' is unknown; allowed: closed_loop",
+        ),
+        (('soles = ["bed"]', 'soles = ["jelly"]'), "soles: 'jelly' is unknown; allowed: bed, rigid, ffrf"),
+        (('scenario = "paper_gravel"', 'scenario = "moon_base"'), "scenario: scenario 'moon_base' is unknown"),
+        (('scenario = "paper_gravel"', 'scenario = "paper_flat"'), "[factors] terrain_seed applies to gravel only"),
+        (
+            ("noise_seed = {{ levels = [0, 1, 2] }}", "stone_max = {{ levels = [0.005, 0.02] }}"),
+            "[factors] stone_max: stone_max = 0.005 m is below the scenario's stone_min = 0.01 m",
+        ),
+        (
+            ('scenario = "paper_gravel"', 'scenario = "paper_gravel"\nscenarios = ["paper_flat"]'),
+            "give exactly one of scenario",
+        ),
+        (("seed = 3", 'seed = 3\ncontroller = "stiff"'), "controller 'stiff' is unknown: give one of default, paper"),
+        (("seed = 3", 'seed = 3\ncontroller = "missing.toml"'), "controller"),
+        (("seed = 3", "seed = 3\ncontroller = 2"), "controller must be a preset name or a .toml file, got 2"),
+    ],
+)
 def test_bad_specs_are_one_line_errors(tmp_path, change, message):
     old, new = change
     assert old in GOOD
@@ -107,8 +123,13 @@ def test_controller_preset_and_file(tmp_path):
     for name in ("gravel_seeds", "ablation"):
         a, b = load_spec(name), load_spec(name + "_paper")
         assert a.controller == "default" and b.controller == "paper"
-        assert (a.design, a.samples, a.seed, a.factors, a.scenarios) == \
-            (b.design, b.samples, b.seed, b.factors, b.scenarios)
+        assert (a.design, a.samples, a.seed, a.factors, a.scenarios) == (
+            b.design,
+            b.samples,
+            b.seed,
+            b.factors,
+            b.scenarios,
+        )
         assert b.modes == ("closed_loop",)
 
 
@@ -123,19 +144,25 @@ def test_grid_needs_levels_and_no_samples(tmp_path):
     text = GOOD.format(name="case").replace('design = "lhs"', 'design = "grid"').replace("samples = 10\nseed = 3\n", "")
     with pytest.raises(ValueError, match="terrain_seed: a grid needs levels"):
         load_spec(_write(tmp_path, text))
-    with pytest.raises(ValueError, match="samples and seed are for design = \"lhs\""):
+    with pytest.raises(ValueError, match='samples and seed are for design = "lhs"'):
         load_spec(_write(tmp_path, GOOD.format(name="case").replace('design = "lhs"', 'design = "grid"')))
-    big = text.replace("terrain_seed = { range = [0, 1000], integer = true }",
-                       "terrain_seed = {{ levels = [{}] }}".format(", ".join(str(i) for i in range(400))))
-    big = big.replace("noise_seed = { levels = [0, 1, 2] }",
-                      "noise_seed = {{ levels = [{}] }}".format(", ".join(str(i) for i in range(400))))
+    big = text.replace(
+        "terrain_seed = { range = [0, 1000], integer = true }",
+        "terrain_seed = {{ levels = [{}] }}".format(", ".join(str(i) for i in range(400))),
+    )
+    big = big.replace(
+        "noise_seed = { levels = [0, 1, 2] }",
+        "noise_seed = {{ levels = [{}] }}".format(", ".join(str(i) for i in range(400))),
+    )
     with pytest.raises(ValueError, match=f"the design has 320000 runs; allowed: at most {MAX_RUNS}"):
         load_spec(_write(tmp_path, big))
 
 
 def test_rigid_sole_with_sole_stiffness(tmp_path):
-    text = GOOD.format(name="case").replace('soles = ["bed"]', 'soles = ["bed", "rigid"]') + \
-        "sole_stiffness_scale = { range = [0.5, 1.5] }\n"
+    text = (
+        GOOD.format(name="case").replace('soles = ["bed"]', 'soles = ["bed", "rigid"]')
+        + "sole_stiffness_scale = { range = [0.5, 1.5] }\n"
+    )
     with pytest.raises(ValueError, match="sole_stiffness_scale scales a foam sole; soles must not include rigid"):
         load_spec(_write(tmp_path, text))
 

@@ -1,4 +1,5 @@
 """cosim.campaign.store: runs.parquet round trip, one row per run, atomic rewrites."""
+
 from __future__ import annotations
 
 import math
@@ -9,14 +10,25 @@ from cosim.campaign.store import RunStore, read_rows, same_rows, to_table
 
 
 def _row(i, **kw):
-    return {"run_id": f"r{i}", "sample": i, "success": i % 2 == 0, "com_rms_error_m": 0.01 * i,
-            "failure": "" if i % 2 == 0 else "fell", "n_ticks": 100 + i, "ffrf_patches": None, **kw}
+    return {
+        "run_id": f"r{i}",
+        "sample": i,
+        "success": i % 2 == 0,
+        "com_rms_error_m": 0.01 * i,
+        "failure": "" if i % 2 == 0 else "fell",
+        "n_ticks": 100 + i,
+        "ffrf_patches": None,
+        **kw,
+    }
 
 
 def test_round_trip_keeps_values_and_types(tmp_path):
     store = RunStore(tmp_path / "runs.parquet")
-    rows = [_row(0, push_phase="ssp", payload=1.5), _row(1, push_phase=0.25, payload=2),
-            _row(2, push_phase="dsp", payload=float("nan"), extra="only here")]
+    rows = [
+        _row(0, push_phase="ssp", payload=1.5),
+        _row(1, push_phase=0.25, payload=2),
+        _row(2, push_phase="dsp", payload=float("nan"), extra="only here"),
+    ]
     for r in rows:
         store.add(r)
     back = read_rows(tmp_path / "runs.parquet")

@@ -1,4 +1,5 @@
 """The shared input checks: values through, bad input a one-line ValueError naming it."""
+
 import math
 
 import numpy as np

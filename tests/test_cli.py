@@ -1,4 +1,5 @@
 """The softsole entry point: --version, exit codes documented and mapped once."""
+
 from __future__ import annotations
 
 import subprocess
@@ -36,18 +37,28 @@ def test_version_and_help_document_the_exit_codes(capsys):
 def _raising(exc):
     def handler(args):
         raise exc
+
     return handler
 
 
-@pytest.mark.parametrize("exc, code, line", [
-    (InputError("--foo must be > 0, got -1"), 2, "softsole walk: error: --foo must be > 0, got -1"),
-    (ValueError("bad\nvalue"), 2, "softsole walk: error: bad value"),
-    (SolverError("contact solve failed: try a finer mesh"), 3,
-     "softsole walk: solver failed: contact solve failed: try a finer mesh (--debug for the traceback)"),
-    (ZeroDivisionError("division by zero"), 3,
-     "softsole walk: internal error: ZeroDivisionError: division by zero (--debug for the traceback)"),
-    (KeyboardInterrupt(), 130, "softsole walk: interrupted"),
-])
+@pytest.mark.parametrize(
+    "exc, code, line",
+    [
+        (InputError("--foo must be > 0, got -1"), 2, "softsole walk: error: --foo must be > 0, got -1"),
+        (ValueError("bad\nvalue"), 2, "softsole walk: error: bad value"),
+        (
+            SolverError("contact solve failed: try a finer mesh"),
+            3,
+            "softsole walk: solver failed: contact solve failed: try a finer mesh (--debug for the traceback)",
+        ),
+        (
+            ZeroDivisionError("division by zero"),
+            3,
+            "softsole walk: internal error: ZeroDivisionError: division by zero (--debug for the traceback)",
+        ),
+        (KeyboardInterrupt(), 130, "softsole walk: interrupted"),
+    ],
+)
 def test_exceptions_map_to_one_line_and_an_exit_code(monkeypatch, capsys, exc, code, line):
     from cosim import walk_cli
 
@@ -82,9 +93,23 @@ def test_a_signal_stops_any_command_with_one_line(tmp_path, sig, code, word):
     import time
 
     # a FEM that takes ~30 s, stopped after the imports
-    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "stiffness", "--mesh", "44", "26", "8",
-                             "--out", str(tmp_path / "sole.json")], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "cosim.cli",
+            "stiffness",
+            "--mesh",
+            "44",
+            "26",
+            "8",
+            "--out",
+            str(tmp_path / "sole.json"),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         time.sleep(4.0)
         proc.send_signal(getattr(signal, sig))

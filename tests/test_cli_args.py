@@ -1,4 +1,5 @@
 """The shared argparse types."""
+
 import argparse
 
 import pytest

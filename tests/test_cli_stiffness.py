@@ -74,20 +74,46 @@ def test_bad_values_give_one_line_error_and_status_2(argv, word, capsys):
 
 
 def test_json_states_units_and_echoes_the_inputs(capsys):
-    argv = ["stiffness", "--json", "--mesh", "8", "5", "2", "--jacobian", "linear_chain_rule",
-            "--young", "4e5", "--poisson", "0.3", "--size", "0.2", "0.1", "0.02", "--mass", "50"]
+    argv = [
+        "stiffness",
+        "--json",
+        "--mesh",
+        "8",
+        "5",
+        "2",
+        "--jacobian",
+        "linear_chain_rule",
+        "--young",
+        "4e5",
+        "--poisson",
+        "0.3",
+        "--size",
+        "0.2",
+        "0.1",
+        "0.02",
+        "--mass",
+        "50",
+    ]
     assert main(argv) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["inputs"] == {"young": 4e5, "poisson": 0.3, "size": [0.2, 0.1, 0.02], "mass": 50.0,
-                              "mesh": [8, 5, 2], "jacobian_method": "linear_chain_rule"}
+    assert data["inputs"] == {
+        "young": 4e5,
+        "poisson": 0.3,
+        "size": [0.2, 0.1, 0.02],
+        "mass": 50.0,
+        "mesh": [8, 5, 2],
+        "jacobian_method": "linear_chain_rule",
+    }
     for key in ("K6", "J", "delta0", "fz0", "young", "size", "mass"):
         assert key in data["units"]
     assert "N/m" in data["units"]["K6"] and "N·m/rad" in data["units"]["K6"]
     assert data["fz0"] == pytest.approx(50 * 9.81 / 2)
 
 
-@pytest.mark.parametrize("mesh, word", [(["1", "1", "1"], "--mesh NX must be an integer >= 2"),
-                                        (["3", "1", "2"], "--mesh NY must be an integer >= 2")])
+@pytest.mark.parametrize(
+    "mesh, word",
+    [(["1", "1", "1"], "--mesh NX must be an integer >= 2"), (["3", "1", "2"], "--mesh NY must be an integer >= 2")],
+)
 def test_meshes_the_contact_solve_cannot_use_are_refused(mesh, word, capsys):
     assert main(["stiffness", "--mesh", *mesh]) == 2
     err = capsys.readouterr().err.strip()
@@ -109,8 +135,10 @@ def test_a_mesh_that_would_not_fit_in_memory_is_refused_before_any_work(monkeypa
     monkeypatch.setattr(res, "available_memory", lambda: 2 * 2**30)
     assert main(["stiffness", "--mesh", "60", "36", "10"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith("softsole stiffness: error: --mesh 60 36 10 (74481 unknowns) needs about 2.44 GB "
-                          "of memory and 2 GB is free; allowed: at most 1.6 GB"), err
+    assert err.startswith(
+        "softsole stiffness: error: --mesh 60 36 10 (74481 unknowns) needs about 2.44 GB "
+        "of memory and 2 GB is free; allowed: at most 1.6 GB"
+    ), err
     assert not calls
 
 

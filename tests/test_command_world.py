@@ -1,4 +1,5 @@
 """Feet targets: reference ∘ sole offset, and the command-world offsets of the online pattern."""
+
 import numpy as np
 import pinocchio as pin
 

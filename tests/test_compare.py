@@ -13,8 +13,14 @@ def test_compare_quick_writes_results_and_measures_the_models(tmp_path, capsys):
     assert "quick run: coarse 8 x 5 x 2 mesh" in capsys.readouterr().out
     assert json.loads((out / "compare.json").read_text())["quick"] is True
     assert "**Quick run**" in (out / "compare.md").read_text()
-    for name in ("compare.json", "compare.md", "force_compression.png", "cop_tilt.png",
-                 "rotational_stiffness.png", "gravel_pressure.png"):
+    for name in (
+        "compare.json",
+        "compare.md",
+        "force_compression.png",
+        "cop_tilt.png",
+        "rotational_stiffness.png",
+        "gravel_pressure.png",
+    ):
         assert (out / name).stat().st_size > 100
     res = json.loads((out / "compare.json").read_text())
     err = res["errors"]

@@ -1,4 +1,5 @@
 """ControllerConfig: TOML round trip, partial files, unknown keys and bad values."""
+
 import dataclasses
 
 import pytest
@@ -22,11 +23,20 @@ def test_the_default_preset_differs_from_the_paper_only_where_documented():
     default, name = controller_preset(None)
     assert name == "default" and default == ControllerConfig()
     paper, _ = controller_preset("paper")
-    differ = {(sec, key) for sec, table in default.to_dict().items() for key, v in table.items()
-              if paper.to_dict()[sec][key] != v}
-    assert differ == {("controller", "kf_law"), ("wpg", "online"), ("odometry", "anchors"),
-                      ("observer", "sole_deflection"), ("admittance", "lambda_a"),
-                      ("tp_estimator", "enabled")}
+    differ = {
+        (sec, key)
+        for sec, table in default.to_dict().items()
+        for key, v in table.items()
+        if paper.to_dict()[sec][key] != v
+    }
+    assert differ == {
+        ("controller", "kf_law"),
+        ("wpg", "online"),
+        ("odometry", "anchors"),
+        ("observer", "sole_deflection"),
+        ("admittance", "lambda_a"),
+        ("tp_estimator", "enabled"),
+    }
     assert default.admittance.lambda_a == -50.0 and default.controller.kf_law == "fitted"
     # the gains of the paper stay the default's
     assert tuple(default.zmp_com.poles) == (-4.0, -4.0, -3.0) and default.zmp_com.tp == 0.11
@@ -67,18 +77,21 @@ def test_partial_file_keeps_defaults(tmp_path):
     assert c.admittance == ControllerConfig().admittance
 
 
-@pytest.mark.parametrize("text, match", [
-    ("[wbc]\nw_fot = 1.0\n", r"unknown key\(s\) \['w_fot'\] in \[wbc\]; allowed"),
-    ("[wbcc]\nw_foot = 1.0\n", r"unknown configuration section\(s\) \['wbcc'\]"),
-    ("[wbc]\nw_foot = 'heavy'\n", r"wbc.w_foot must be a number"),
-    ("[wbc]\nmax_iter = 2.5\n", r"wbc.max_iter must be an integer"),
-    ("[controller]\nkf_law = 'magic'\n", r"controller.kf_law must be one of"),
-    ("[observer]\ndt = 0.01\n", r"observer.dt = 0.01 s differs from controller.dt"),
-    ("[zmp_com]\ncom_height = 0.7\n", r"com_height .* differs"),
-    ("[admittance]\nlambda_a = 5.0\n", r"lambda_a must be a negative"),
-    ("wbc = 3\n", r"\[wbc\] must be a table"),
-    ("[wbc\n", r"not valid TOML"),
-])
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("[wbc]\nw_fot = 1.0\n", r"unknown key\(s\) \['w_fot'\] in \[wbc\]; allowed"),
+        ("[wbcc]\nw_foot = 1.0\n", r"unknown configuration section\(s\) \['wbcc'\]"),
+        ("[wbc]\nw_foot = 'heavy'\n", r"wbc.w_foot must be a number"),
+        ("[wbc]\nmax_iter = 2.5\n", r"wbc.max_iter must be an integer"),
+        ("[controller]\nkf_law = 'magic'\n", r"controller.kf_law must be one of"),
+        ("[observer]\ndt = 0.01\n", r"observer.dt = 0.01 s differs from controller.dt"),
+        ("[zmp_com]\ncom_height = 0.7\n", r"com_height .* differs"),
+        ("[admittance]\nlambda_a = 5.0\n", r"lambda_a must be a negative"),
+        ("wbc = 3\n", r"\[wbc\] must be a table"),
+        ("[wbc\n", r"not valid TOML"),
+    ],
+)
 def test_bad_files_are_clear_errors(tmp_path, text, match):
     p = tmp_path / "bad.toml"
     p.write_text(text)

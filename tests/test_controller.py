@@ -1,5 +1,6 @@
 """Controller: the three modes on the paper's plan with the kinematic spring-sole plant,
 the log, and bad input (NaN sensor, footstep beyond leg reach, bad mode)."""
+
 import numpy as np
 import pytest
 
@@ -59,8 +60,9 @@ def test_force_feedback_and_offline_compensation_beat_rigid_tracking(runs):
     err = {}
     for mode, (c, _, _) in runs.items():
         L = c.log
-        err[mode] = np.mean(np.abs(L["fz_meas_right"] - L["fz_ref_right"])
-                            + np.abs(L["fz_meas_left"] - L["fz_ref_left"]))
+        err[mode] = np.mean(
+            np.abs(L["fz_meas_right"] - L["fz_ref_right"]) + np.abs(L["fz_meas_left"] - L["fz_ref_left"])
+        )
     assert err["closed_loop"] < 0.5 * err["rigid"]
     assert err["open_loop"] < 0.5 * err["rigid"]
 
@@ -149,6 +151,5 @@ def test_yawing_the_plan_leaves_joint_commands_unchanged(sole, mode, ticks):
         plan = FootstepPlan.from_steps(4, 0.2 / 3, start=start)
         c = Controller(plan, sole, mode)
         plant = KinematicPlant(c.model, sole)
-        cmds.append(np.array([c.step(plant.sensors(c.q_command, k * c.dt), k * c.dt)
-                              for k in range(ticks)]))
+        cmds.append(np.array([c.step(plant.sensors(c.q_command, k * c.dt), k * c.dt) for k in range(ticks)]))
     np.testing.assert_allclose(cmds[1], cmds[0], atol=1e-6)

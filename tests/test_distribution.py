@@ -1,4 +1,5 @@
 """ZMP-force distribution: split identities, optimality, projections, yawed feet."""
+
 import math
 
 import numpy as np
@@ -66,17 +67,27 @@ def test_split_minimizes_sum_of_squared_ankle_torques_against_a_numeric_qp():
     for _ in range(25):
         zmp, p_R, p_L = _random_scene(rng)
         T = 39 * 9.81
+
         # variables (scaled by T): F_L, and the ankle moments m_i = F_i (CoP_i - P_i)
         # (2 each): a convex QP, solved numerically
         def cons(v):
             fL, mR, mL = v[0], v[1:3], v[3:5]
-            return (1 - fL) * p_R + mR + fL * p_L + mL - zmp  # the ZMP equation / T  # noqa: B023 (called within the iteration that defines it)
+            return (1 - fL) * p_R + mR + fL * p_L + mL - zmp  # noqa: B023 (used in this iteration): the ZMP equation / T
+
         res = minimize(
             lambda v: v[1:] @ v[1:],
             np.r_[0.5, 0, 0, 0, 0],
             jac=lambda v: np.r_[0.0, 2 * v[1:]],
             hess=lambda v: np.diag([0.0, 2, 2, 2, 2]),
-            constraints=[NonlinearConstraint(cons, 0.0, 0.0, jac=lambda v: np.column_stack([p_L - p_R, np.eye(2), np.eye(2)]), hess=lambda v, w: np.zeros((5, 5)))],  # noqa: B023 (called within the iteration that defines it)
+            constraints=[
+                NonlinearConstraint(
+                    cons,
+                    0.0,
+                    0.0,
+                    jac=lambda v: np.column_stack([p_L - p_R, np.eye(2), np.eye(2)]),  # noqa: B023 (used in this iteration)
+                    hess=lambda v, w: np.zeros((5, 5)),
+                )
+            ],
             method="trust-constr",
             options={"gtol": 1e-12, "xtol": 1e-14, "maxiter": 2000},
         )
@@ -148,7 +159,9 @@ def test_dsp_projection_inside_hull_unchanged_and_outside_to_nearest_hull_point(
             assert support == "both"
             dmin = np.min(np.linalg.norm(_boundary_samples(hull) - z, axis=1))
             inside = all(
-                (hull[(i + 1) % 4] - hull[i])[0] * (z - hull[i])[1] - (hull[(i + 1) % 4] - hull[i])[1] * (z - hull[i])[0] >= 0
+                (hull[(i + 1) % 4] - hull[i])[0] * (z - hull[i])[1]
+                - (hull[(i + 1) % 4] - hull[i])[1] * (z - hull[i])[0]
+                >= 0
                 for i in range(4)
             )
             if inside:
@@ -174,7 +187,9 @@ def test_distributor_keeps_zmp_equation_and_cops_on_their_feet():
     M, g, w2 = 39.0, 9.81, 9.81 / 0.78
     for _ in range(300):
         pose_R = np.array([*rng.uniform(-0.1, 0.1, 2), rng.uniform(-0.4, 0.4)])
-        pose_L = pose_R + np.array([*(_rot(pose_R[2]) @ [rng.uniform(-0.2, 0.2), rng.uniform(0.12, 0.3)]), rng.uniform(-0.3, 0.3)])
+        pose_L = pose_R + np.array(
+            [*(_rot(pose_R[2]) @ [rng.uniform(-0.2, 0.2), rng.uniform(0.12, 0.3)]), rng.uniform(-0.3, 0.3)]
+        )
         zmp_cmd = pose_R[:2] + rng.uniform(-0.3, 0.4, 2)
         com = zmp_cmd + rng.uniform(-0.05, 0.05, 2)
         r = dist.distribute(zmp_cmd, com, "dsp", None, pose_R, pose_L)
@@ -229,10 +244,13 @@ def test_translating_and_yawing_the_scene_rotates_the_result():
         zmp, com = rng.uniform(-0.1, 0.15, 2), rng.uniform(-0.05, 0.1, 2)
         a, tr = rng.uniform(-math.pi, math.pi), rng.uniform(-2, 2, 2)
         Rm = _rot(a)
+
         def move(p):
             return tr + Rm @ p  # noqa: B023 (called within the iteration that defines it)
+
         def movepose(P):
             return np.array([*move(P[:2]), P[2] + a])  # noqa: B023 (called within the iteration that defines it)
+
         r0 = dist.distribute(zmp, com, "dsp", None, pose_R, pose_L)
         r1 = dist.distribute(move(zmp), move(com), "dsp", None, movepose(pose_R), movepose(pose_L))
         np.testing.assert_allclose(r1.fz, r0.fz, rtol=1e-9)
@@ -263,7 +281,12 @@ def test_fast_rectangle_chords_match_generic_clipping():
     rng = np.random.default_rng(7)
     for _ in range(50):
         pose_R = np.array([*rng.uniform(-1, 1, 2), rng.uniform(-math.pi, math.pi)])
-        pose_L = np.array([*(pose_R[:2] + rng.uniform(0.1, 0.3) * np.array([math.cos(a := rng.uniform(-3, 3)), math.sin(a)])), rng.uniform(-math.pi, math.pi)])
+        pose_L = np.array(
+            [
+                *(pose_R[:2] + rng.uniform(0.1, 0.3) * np.array([math.cos(a := rng.uniform(-3, 3)), math.sin(a)])),
+                rng.uniform(-math.pi, math.pi),
+            ]
+        )
         n = pose_L[:2] - pose_R[:2]
         n = np.array([-n[1], n[0]]) / np.linalg.norm(n)
         seg_R, seg_L = _perpendicular_segments(pose_R, pose_L, L, W, 0.01)
@@ -275,7 +298,9 @@ def test_fast_rectangle_chords_match_generic_clipping():
 
 def test_a_negative_total_force_is_refused():
     # the ground only pushes: a negative total F_z would give negative forces on both feet
-    with pytest.raises(ValueError, match=r"total_fz must be a finite force >= 0 N \(the ground only pushes\), got -380.0"):
+    with pytest.raises(
+        ValueError, match=r"total_fz must be a finite force >= 0 N \(the ground only pushes\), got -380.0"
+    ):
         split_double_support([0, 0], [0, -0.085], [0, 0.085], -380.0)
     fz_R, fz_L, _, _ = split_double_support([0, 0], [0, -0.085], [0, 0.085], 0.0)
     assert fz_R == fz_L == 0.0

@@ -1,19 +1,26 @@
 """docs/: the project cites only itself — no file points to a document outside the
 repository — and every docs/ page and relative link it names exists."""
+
 import re
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-SOURCES = [p for d in ("sole_fem", "walking_control", "cosim", "benchmarks", "examples", "docs", "tests",
-                       "data/scenarios")
-           for p in sorted((ROOT / d).rglob("*")) if p.suffix in (".py", ".md", ".toml")]
+SOURCES = [
+    p
+    for d in ("sole_fem", "walking_control", "cosim", "benchmarks", "examples", "docs", "tests", "data/scenarios")
+    for p in sorted((ROOT / d).rglob("*"))
+    if p.suffix in (".py", ".md", ".toml")
+]
 SOURCES += [ROOT / "README.md", ROOT / "pyproject.toml", ROOT / "Makefile"]
 
 #: references to documents that are not in the repository
-OUTSIDE = re.compile(r"shared/design|/work/shared|\.\./shared|(?<![\w/])method[._]md|architecture\.md|"
-                     r"field[- ]notes|H\d+ report|issue notes?\b|\(issue \d+\)|style\.md", re.IGNORECASE)
+OUTSIDE = re.compile(
+    r"shared/design|/work/shared|\.\./shared|(?<![\w/])method[._]md|architecture\.md|"
+    r"field[- ]notes|H\d+ report|issue notes?\b|\(issue \d+\)|style\.md",
+    re.IGNORECASE,
+)
 
 
 def test_no_file_cites_a_document_outside_the_repository():
@@ -36,8 +43,11 @@ def test_every_docs_page_named_exists():
     assert not missing, missing
 
 
-@pytest.mark.parametrize("page", [ROOT / "README.md", ROOT / "examples" / "README.md",
-                                  *sorted((ROOT / "docs").glob("*.md"))], ids=lambda p: p.name)
+@pytest.mark.parametrize(
+    "page",
+    [ROOT / "README.md", ROOT / "examples" / "README.md", *sorted((ROOT / "docs").glob("*.md"))],
+    ids=lambda p: p.name,
+)
 def test_relative_links_resolve(page):
     text = page.read_text(encoding="utf-8")
     for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text):

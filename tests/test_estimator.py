@@ -35,8 +35,7 @@ def test_table_is_exact_at_its_nodes_mirrored_and_first_order_in_shear():
     from sole_fem.mesh import box_mesh
 
     sc = SoleContact(box_mesh(0.224, 0.13, 0.02, 6, 4, 2), Material(), model="neo_hookean")
-    est = build_table(sc, 0.224, 0.13, 0.02, 191.3, grid=((0, 0.3, 0.6), (0, 0.4), (0.5, 1.0)),
-                      progress=False)
+    est = build_table(sc, 0.224, 0.13, 0.02, 191.3, grid=((0, 0.3, 0.6), (0, 0.4), (0.5, 1.0)), progress=False)
     for sx, sy, f in ((1, 1, 1.0), (-1, 1, 0.5), (-1, -1, 1.0)):
         mu = [0, 0, 191.3 * f, sx * 0.6 * 0.112, sy * 0.4 * 0.065, 0]
         d = sc.solve(mu=mu).delta
@@ -66,8 +65,7 @@ def test_stored_surrogate_against_fresh_fem_solves(sole):
     est = SurrogateEstimator.load(DEFAULT_SURROGATE)
     meta = est.meta
     assert meta["seed"] != 12345
-    sc = SoleContact(box_mesh(sole.length, sole.width, sole.thickness, *meta["mesh"]), Material(),
-                     model="neo_hookean")
+    sc = SoleContact(box_mesh(sole.length, sole.width, sole.thickness, *meta["mesh"]), Material(), model="neo_hookean")
     mus = sample_envelope(8, 12345, sole.length, sole.width, 2 * sole.fz0)
     d_fem = np.array([sc.solve(mu=mu).delta for mu in mus])
     err = np.abs(np.array([est(mu) for mu in mus]) - d_fem).max(axis=0)

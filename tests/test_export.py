@@ -70,7 +70,8 @@ def test_fem_interface_fields_and_rigid_body_modes(small):
     fem = to_fem_interface(small)
     assert fem.NumberOfNodes() == n
     np.testing.assert_allclose(
-        fem.GetNodeWeightsFromSurfaceAreas(small.top, normalizeWeights=False).sum(), SOLE[0] * SOLE[1])
+        fem.GetNodeWeightsFromSurfaceAreas(small.top, normalizeWeights=False).sum(), SOLE[0] * SOLE[1]
+    )
     fem.ComputeEigenmodes(4, excludeRigidBodyModes=6, useSparseSolver=False)
     ev = np.sort(np.abs(fem.eigenValues))
     # exactly six rigid-body modes of the free-free sole, then elastic ones
@@ -122,9 +123,12 @@ def test_exudyn_craig_bampton_static_modes_reproduce_K6(small):
 
     K6 = condense_plate(small).K6
     fem = to_fem_interface(small)
-    fem.ComputeHurtyCraigBamptonModes(boundaryNodesList=[small.bottom, small.top], nEigenModes=2,
-                                      useSparseSolver=True,
-                                      computationMode=HCBstaticModeSelection.RBE2)
+    fem.ComputeHurtyCraigBamptonModes(
+        boundaryNodesList=[small.bottom, small.top],
+        nEigenModes=2,
+        useSparseSolver=True,
+        computationMode=HCBstaticModeSelection.RBE2,
+    )
     Phi = fem.modeBasis["matrix"][:, :6]
     K_red = Phi.T @ (small.K @ Phi)
     S = np.diag([1.0, 1, 1, -1, -1, -1])

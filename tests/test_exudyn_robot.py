@@ -1,4 +1,5 @@
 """The Exudyn kinematic tree and the Pinocchio model are the same robot."""
+
 import numpy as np
 import pytest
 
@@ -50,14 +51,32 @@ def _exudyn_system(robot, q_e):
         else:
             tf = next(x for x in tb.frames if x.name == f.name)
             link, local = robot.link_of_body[tf.body], tf.origin
-        sensors[f.name] = [mbs.AddSensor(eii.SensorKinematicTree(
-            objectNumber=obj, linkNumber=link, localPosition=[float(v) for v in local],
-            outputVariableType=ovt, storeInternal=False, writeToFile=False))
-            for ovt in (exu.OutputVariableType.Position, exu.OutputVariableType.RotationMatrix)]
-    com_sensors = {b.name: mbs.AddSensor(eii.SensorKinematicTree(
-        objectNumber=obj, linkNumber=robot.link_of_body[b.name],
-        localPosition=[float(v) for v in b.com], outputVariableType=exu.OutputVariableType.Position,
-        storeInternal=False, writeToFile=False)) for b in robot.table.bodies}
+        sensors[f.name] = [
+            mbs.AddSensor(
+                eii.SensorKinematicTree(
+                    objectNumber=obj,
+                    linkNumber=link,
+                    localPosition=[float(v) for v in local],
+                    outputVariableType=ovt,
+                    storeInternal=False,
+                    writeToFile=False,
+                )
+            )
+            for ovt in (exu.OutputVariableType.Position, exu.OutputVariableType.RotationMatrix)
+        ]
+    com_sensors = {
+        b.name: mbs.AddSensor(
+            eii.SensorKinematicTree(
+                objectNumber=obj,
+                linkNumber=robot.link_of_body[b.name],
+                localPosition=[float(v) for v in b.com],
+                outputVariableType=exu.OutputVariableType.Position,
+                storeInternal=False,
+                writeToFile=False,
+            )
+        )
+        for b in robot.table.bodies
+    }
     mbs.Assemble()
     return mbs, obj, sensors, com_sensors
 
@@ -119,8 +138,7 @@ def test_frames_mass_and_com_agree_with_pinocchio(robot):
         assert masses.sum() == pytest.approx(pin.computeTotalMass(robot.model), rel=1e-12)
         com = np.zeros(3)
         for b in robot.table.bodies:
-            com += masses[robot.link_of_body[b.name]] * np.array(
-                mbs.GetSensorValues(com_sensors[b.name]))
+            com += masses[robot.link_of_body[b.name]] * np.array(mbs.GetSensorValues(com_sensors[b.name]))
         com /= masses.sum()
         np.testing.assert_allclose(com, pin.centerOfMass(robot.model, robot.data, q), atol=1e-10)
         np.testing.assert_allclose(robot.com(q_e), com, atol=1e-10)

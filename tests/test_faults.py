@@ -1,4 +1,5 @@
 """Injected sensor faults: the command-line form, what each fault does to a reading."""
+
 import math
 
 import numpy as np
@@ -11,13 +12,19 @@ from walking_control.sensors import SensorReadings
 
 def _s(t, q=None):
     q = np.arange(34, dtype=float) * 0.01 if q is None else q
-    return SensorReadings(t=t, q=q, dq=np.zeros(34), imu_rotation=np.eye(3), imu_gyro=np.zeros(3),
-                          ft_right=np.ones(6), ft_left=np.ones(6))
+    return SensorReadings(
+        t=t, q=q, dq=np.zeros(34), imu_rotation=np.eye(3), imu_gyro=np.zeros(3), ft_right=np.ones(6), ft_left=np.ones(6)
+    )
 
 
 def test_parse_and_apply():
-    inj = FaultInjector([parse_fault("ft_dropout:1.0:0.05:right"), parse_fault("imu_glitch:2.0:0.01::0.1"),
-                         parse_fault(f"encoder_stuck:3.0:inf:{JOINT_NAMES[9]}")])
+    inj = FaultInjector(
+        [
+            parse_fault("ft_dropout:1.0:0.05:right"),
+            parse_fault("imu_glitch:2.0:0.01::0.1"),
+            parse_fault(f"encoder_stuck:3.0:inf:{JOINT_NAMES[9]}"),
+        ]
+    )
     assert np.all(np.isnan(inj.apply(_s(1.02)).ft_right)) and np.all(inj.apply(_s(1.02)).ft_left == 1)
     assert np.all(inj.apply(_s(1.05)).ft_right == 1)  # over after 50 ms
     R = inj.apply(_s(2.005)).imu_rotation
@@ -28,11 +35,18 @@ def test_parse_and_apply():
     assert inj.faults[2].to_dict()["duration"] is None
 
 
-@pytest.mark.parametrize("text, match", [("ft_dropout:1.0", "expected KIND"), ("melt:1:1", "unknown"),
-                                         ("ft_dropout:1:0.1:middle", "right or left"),
-                                         ("encoder_stuck:1:1:KNEE", "joint name"),
-                                         ("imu_glitch:1:0.1", "magnitude"), ("ft_dropout:x:1:right", "numbers"),
-                                         ("ft_dropout:-1:1:right", "time >= 0")])
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("ft_dropout:1.0", "expected KIND"),
+        ("melt:1:1", "unknown"),
+        ("ft_dropout:1:0.1:middle", "right or left"),
+        ("encoder_stuck:1:1:KNEE", "joint name"),
+        ("imu_glitch:1:0.1", "magnitude"),
+        ("ft_dropout:x:1:right", "numbers"),
+        ("ft_dropout:-1:1:right", "time >= 0"),
+    ],
+)
 def test_bad_faults_are_one_line_errors(text, match):
     with pytest.raises(ValueError, match=match):
         parse_fault(text)

@@ -1,5 +1,6 @@
 """cosim.ffrf_sole.contact and .kernels: the patch law, its per-step linearization
 (compiled) and the running Gram sum of its modal block."""
+
 import math
 
 import numpy as np

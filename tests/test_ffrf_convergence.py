@@ -1,4 +1,5 @@
 """cosim.ffrf_sole.convergence: the mode-convergence study and its files."""
+
 from cosim.ffrf_sole import FFRFSoleConfig
 
 

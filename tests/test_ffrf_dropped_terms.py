@@ -1,5 +1,6 @@
 """cosim.ffrf_sole.dropped_terms: the probe measures exactly the FFRF terms the modal
 sole leaves out, checked against their closed forms; along a walk they are small."""
+
 import numpy as np
 import pytest
 

@@ -1,6 +1,7 @@
 """cosim.ffrf_sole.gravel_convergence: on a stone bed, the flexible sole's contact at
 the default sampling is converged (within 2 % / 1 mm of a sampling twice as fine),
 where one point per patch misses most of the stones."""
+
 import numpy as np
 import pytest
 

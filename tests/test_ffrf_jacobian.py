@@ -1,5 +1,6 @@
 """cosim.ffrf_sole.jacobian: the Newton matrix built from Exudyn's pieces is Exudyn's,
 and swapping the contact's share gives the matrix a full computation would."""
+
 import numpy as np
 import pytest
 
@@ -43,8 +44,7 @@ def _solver_at_end(rig, solver_type):
 @pytest.mark.parametrize("solver_type", ["EXUdense", "EigenSparse"])
 def test_full_matrix_is_exudyns(coarse, kind, solver_type):
     cfg, modes = coarse
-    rig = SoleRig(cfg, modes=modes, kind=kind, jacobian="exudyn",
-                  load=[0, 0, 0, 0.01 * FZ, 0.02 * FZ, 0], ramp=0.05)
+    rig = SoleRig(cfg, modes=modes, kind=kind, jacobian="exudyn", load=[0, 0, 0, 0.01 * FZ, 0.02 * FZ, 0], ramp=0.05)
     rig.run(t_end=0.08)
     mbs, ss, solver = _solver_at_end(rig, solver_type)
     q, _ = rig.sole.coordinates(mbs)
@@ -62,8 +62,7 @@ def test_swapping_the_contact_share_is_the_full_matrix(coarse):
     """A new contact K at the same state: the swapped matrix equals the recomputed one
     (the contact share is the only part that changed), and is what the solver holds."""
     cfg, modes = coarse
-    rig = SoleRig(cfg, modes=modes, kind="ffrf", jacobian="exudyn",
-                  load=[0, 0, 0, 0, 0.02 * FZ, 0], ramp=0.05)
+    rig = SoleRig(cfg, modes=modes, kind="ffrf", jacobian="exudyn", load=[0, 0, 0, 0, 0.02 * FZ, 0], ramp=0.05)
     rig.run(t_end=0.08)
     mbs, ss, solver = _solver_at_end(rig, "EigenSparse")
     sole = rig.sole
@@ -103,8 +102,9 @@ def test_rig_with_the_swap_matches_exudyns_jacobian(coarse):
         rig = SoleRig(cfg, modes=modes, kind="ffrf", jacobian=jac, load=[0, 0, 0, 0, 0.02 * FZ, 0], ramp=0.1)
         out[jac] = rig.run(t_end=0.25).final(0.05)
     for key in ("frame", "force"):
-        np.testing.assert_allclose(out["swap"][key], out["exudyn"][key], rtol=1e-5,
-                                   atol=1e-7 * np.abs(out["exudyn"][key]).max())
+        np.testing.assert_allclose(
+            out["swap"][key], out["exudyn"][key], rtol=1e-5, atol=1e-7 * np.abs(out["exudyn"][key]).max()
+        )
 
 
 def test_bad_jacobian_mode_is_refused(coarse):

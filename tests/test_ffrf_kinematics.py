@@ -1,4 +1,5 @@
 """cosim.ffrf_sole.kinematics: Euler parameters."""
+
 import math
 
 import numpy as np

@@ -1,5 +1,6 @@
 """cosim.ffrf_sole.modal: the modal sole (rigid body + linear modal coordinates)
 against the exact FFRF body on the one-sole rig: same compression, tilt and forces."""
+
 import numpy as np
 import pytest
 
@@ -17,8 +18,7 @@ def rigs(ffrf_cfg, ffrf_modes):
         for kind in ("ffrf", "modal"):
             # 0.8 s: the block's ~10 Hz rocking on the sole, excited by the ramp, has
             # decayed below 0.1 % of the load by then
-            r = SoleRig(ffrf_cfg, modes=ffrf_modes, kind=kind, load=load, ramp=0.1).run(t_end=0.8,
-                                                                                      sample_every=20)
+            r = SoleRig(ffrf_cfg, modes=ffrf_modes, kind=kind, load=load, ramp=0.1).run(t_end=0.8, sample_every=20)
             out[name, kind] = (r, r.final(0.05))
     return out
 
@@ -65,6 +65,7 @@ def test_gravity_loads_the_modes(ffrf_cfg, ffrf_modes):
     f = sole._extra_force(q)
     g_local = R.T @ np.array([0.0, 0.0, -9.81])
     nodal = np.tile(g_local, ffrf_modes.nodes.shape[0])
-    np.testing.assert_allclose(f[7:], ffrf_modes.Phi.T @ (ffrf_modes.M @ nodal), rtol=1e-10,
-                               atol=1e-12 * np.abs(f).max())
+    np.testing.assert_allclose(
+        f[7:], ffrf_modes.Phi.T @ (ffrf_modes.M @ nodal), rtol=1e-10, atol=1e-12 * np.abs(f).max()
+    )
     assert np.all(f[:7] == 0.0)

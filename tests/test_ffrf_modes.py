@@ -1,4 +1,5 @@
 """cosim.ffrf_sole.modes: the reduced basis of the sole and its mass properties."""
+
 import math
 
 import numpy as np
@@ -69,9 +70,13 @@ def test_rigid_mass_properties_are_the_box_and_exudyns(modes, cfg):
     assert math.isclose(mass, m_box, rel_tol=1e-12)
     np.testing.assert_allclose(com, [0.0, 0.0, -H / 2], atol=1e-15)
     # box about its top-face centre: J_xx = m (W² + H²)/12 + m (H/2)², ...
-    Jb = np.diag([m_box * (W * W + H * H) / 12 + m_box * H * H / 4,
-                  m_box * (L * L + H * H) / 12 + m_box * H * H / 4,
-                  m_box * (L * L + W * W) / 12])
+    Jb = np.diag(
+        [
+            m_box * (W * W + H * H) / 12 + m_box * H * H / 4,
+            m_box * (L * L + H * H) / 12 + m_box * H * H / 4,
+            m_box * (L * L + W * W) / 12,
+        ]
+    )
     np.testing.assert_allclose(J, Jb, rtol=1e-12, atol=1e-15)
     fem = to_fem_interface(modes.mats)
     fem.modeBasis = {"matrix": modes.Phi, "type": "HCBmodes"}
@@ -79,5 +84,6 @@ def test_rigid_mass_properties_are_the_box_and_exudyns(modes, cfg):
     assert math.isclose(cms.totalMass, mass, rel_tol=1e-12)
     np.testing.assert_allclose(cms.chiU, com, atol=1e-15)
     np.testing.assert_allclose(cms.inertiaLocal, J, rtol=1e-10, atol=1e-15)
-    np.testing.assert_allclose(modes.translation_participation(), cms.mPhitTPsi,
-                               rtol=1e-10, atol=1e-12 * np.abs(cms.mPhitTPsi).max())
+    np.testing.assert_allclose(
+        modes.translation_participation(), cms.mPhitTPsi, rtol=1e-10, atol=1e-12 * np.abs(cms.mPhitTPsi).max()
+    )

@@ -4,6 +4,7 @@ Reference solutions: sole_fem.linear (bonded K6) and sole_fem.contact (neo-Hooke
 sole on flat ground, sticking unilateral contact) under the standing load
 F_z = 39 kg · g / 2 (+ the foam's own weight).
 """
+
 import meshio
 import numpy as np
 import pytest
@@ -32,12 +33,15 @@ def nonlinear():
     from sole_fem.mesh import box_mesh
 
     c = FFRFSoleConfig()
-    sc = SoleContact(box_mesh(c.length, c.width, c.thickness, *c.mesh), Material(),
-                     model="neo_hookean", ground=FlatGround())
+    sc = SoleContact(
+        box_mesh(c.length, c.width, c.thickness, *c.mesh), Material(), model="neo_hookean", ground=FlatGround()
+    )
     fz = FZ_BLOCK + 0.02 * 0.224 * 0.13 * 200.0 * 9.81  # block + foam weight
-    return {"fz": fz,
-            "flat": sc.solve(mu=np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0])).delta,
-            "pitch": sc.solve(mu=np.array([0.0, 0.0, fz, 0.02, 0.0, 0.0])).delta}
+    return {
+        "fz": fz,
+        "flat": sc.solve(mu=np.array([0.0, 0.0, fz, 0.0, 0.0, 0.0])).delta,
+        "pitch": sc.solve(mu=np.array([0.0, 0.0, fz, 0.02, 0.0, 0.0])).delta,
+    }
 
 
 def test_bad_rig_inputs(modes, cfg):
@@ -94,8 +98,9 @@ def test_rig_holds_a_small_shear_without_drift(tmp_path):
     c = FFRFSoleConfig(patches=(6, 4), max_pitch=0.04)
     m = build_modes(c)
     shear = 0.1 * FZ_BLOCK
-    res = SoleRig(c, modes=m, load=[shear, 0, 0, 0, 0, 0], ramp=0.2,
-                  vtk_dir=tmp_path, vtk_every=2000).run(t_end=5.0, h=2e-3, sample_every=25)
+    res = SoleRig(c, modes=m, load=[shear, 0, 0, 0, 0, 0], ramp=0.2, vtk_dir=tmp_path, vtk_every=2000).run(
+        t_end=5.0, h=2e-3, sample_every=25
+    )
     x = res.frame[:, 0]
     after = res.t >= 0.5
     assert np.ptp(x[after]) < 1e-3

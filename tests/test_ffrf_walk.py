@@ -1,6 +1,7 @@
 """The flexible soles in the walking co-simulation (``Simulation(sole="ffrf")`` and
 ``sole="modal"``): the robot standing and walking on two FEM foam bodies, the modal
 sole cross-validated against the exact FFRF body and the bed sole."""
+
 import numpy as np
 import pytest
 
@@ -197,11 +198,14 @@ def test_ffrf_stands_on_gravel():
         sim.close()
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"sole": "ffrf", "ffrf_patches": (8, 0)}, "two integers >= 1"),
-    ({"sole": "ffrf", "ffrf_patches": (2.5, 3)}, "two integers >= 1"),
-    ({"sole": "bed", "ffrf_patches": (8, 5)}, "is for sole='ffrf'"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"sole": "ffrf", "ffrf_patches": (8, 0)}, "two integers >= 1"),
+        ({"sole": "ffrf", "ffrf_patches": (2.5, 3)}, "two integers >= 1"),
+        ({"sole": "bed", "ffrf_patches": (8, 5)}, "is for sole='ffrf'"),
+    ],
+)
 def test_ffrf_patch_grid_is_validated(kwargs, match):
     with pytest.raises(ValueError, match=match):
         Simulation(**kwargs)
@@ -230,8 +234,9 @@ def test_unknown_sole_lists_ffrf():
 def whole_walk(request):
     from cosim.loop import run_scenario
 
-    return request.param, {sole: run_scenario(request.param, sole=sole, progress=False, plots=False)
-                           for sole in ("modal", "bed")}
+    return request.param, {
+        sole: run_scenario(request.param, sole=sole, progress=False, plots=False) for sole in ("modal", "bed")
+    }
 
 
 #: |COM RMS (modal) - COM RMS (bed)| allowed, m. The aim is 5 mm on both terrains. It

@@ -1,5 +1,6 @@
 """walking_control.footsteps: the paper's plan, plan validation (sides, leg reach,
 durations), file round trip and layouts."""
+
 import json
 
 import numpy as np
@@ -63,7 +64,7 @@ def test_file_round_trip(tmp_path, suffix):
 
 
 def test_file_layouts_and_errors(tmp_path):
-    (tmp_path / "a.toml").write_text('[plan]\nn_steps = 4\nstep_length = 0.0666666666666666667\n')
+    (tmp_path / "a.toml").write_text("[plan]\nn_steps = 4\nstep_length = 0.0666666666666666667\n")
     assert FootstepPlan.load(tmp_path / "a.toml").steps[-1].x == pytest.approx(0.2)
     (tmp_path / "b.json").write_text(json.dumps({"preset": "paper"}))
     assert FootstepPlan.load(tmp_path / "b.json") == FootstepPlan.paper()

@@ -1,4 +1,5 @@
 """Sides and phases are checked at the boundary with a one-line error."""
+
 import pytest
 
 from sole_fem.gait import PHASES, SIDES, check_phase, check_side, other_side

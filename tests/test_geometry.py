@@ -1,4 +1,5 @@
 """The shared rotation helpers against their definitions."""
+
 import math
 
 import numpy as np

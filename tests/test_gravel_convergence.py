@@ -1,4 +1,5 @@
 """The FEM-on-gravel mesh study: its quantities and files (coarse meshes)."""
+
 import json
 
 import pytest

@@ -66,8 +66,7 @@ def test_gravel_normal_and_trimesh():
 
 
 def test_plank_to_gravel():
-    p = PlankToGravel.make(plank_length=0.3, plank_top=0.002, x_start=-0.5, gravel_length=0.4,
-                           seed=1)
+    p = PlankToGravel.make(plank_length=0.3, plank_top=0.002, x_start=-0.5, gravel_length=0.4, seed=1)
     x = np.linspace(-0.49, 0.19, 300)
     h = p.height(x, np.zeros_like(x))
     assert np.all(h[x < -0.2] == 0.002)
@@ -77,8 +76,14 @@ def test_plank_to_gravel():
 
 @pytest.mark.parametrize(
     "kw",
-    [dict(extent=(0, -1, 0, 1)), dict(d_min=0.02, d_max=0.01), dict(packing=0.95),
-     dict(seed=1.5), dict(relief=-0.001), dict(extent=(0, 1, 0))],
+    [
+        dict(extent=(0, -1, 0, 1)),
+        dict(d_min=0.02, d_max=0.01),
+        dict(packing=0.95),
+        dict(seed=1.5),
+        dict(relief=-0.001),
+        dict(extent=(0, 1, 0)),
+    ],
 )
 def test_gravel_bad_input(kw):
     with pytest.raises(ValueError):

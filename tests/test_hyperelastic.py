@@ -43,7 +43,7 @@ def _compress(model, strain):
     H = 0.02
     fixed = np.concatenate([(3 * bot[:, None] + np.arange(3)).ravel(), (3 * top[:, None] + np.arange(3)).ravel()])
     vals = np.zeros(fixed.size)
-    vals[len(bot) * 3 + 2::3] = -strain * H
+    vals[len(bot) * 3 + 2 :: 3] = -strain * H
     r = solve_dirichlet(fe, law, fixed, vals, n_steps=2)
     f = fe.internal_force(r.u, law)
     return -f[3 * top + 2].sum(), r

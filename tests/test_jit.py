@@ -1,4 +1,5 @@
 """numba compilation of the controller's kernels: compiled, and the same as plain Python."""
+
 import numpy as np
 
 from walking_control.jit import compiled

@@ -1,4 +1,5 @@
 """Kinematic spring-sole test plant: static balance, load sharing, unilateral contact."""
+
 import numpy as np
 import pinocchio as pin
 import pytest

@@ -1,4 +1,5 @@
 """Touchdowns and anchors of a tick: the planned landing clock and the anchored observer."""
+
 import numpy as np
 import pytest
 

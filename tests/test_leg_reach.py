@@ -1,4 +1,5 @@
 """Leg reach of a plan: the ankle-to-hip distance against thigh + shank − margin."""
+
 from types import SimpleNamespace
 
 import numpy as np

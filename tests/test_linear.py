@@ -21,8 +21,12 @@ def _distorted_box(seed=1):
     m = box_mesh(0.1, 0.06, 0.02, 5, 3, 3)
     rng = np.random.default_rng(seed)
     p = m.p.copy()
-    inner = (np.abs(np.abs(p[0]) - 0.05) > 1e-12) & (np.abs(np.abs(p[1]) - 0.03) > 1e-12) \
-        & (p[2] < -1e-12) & (p[2] > -0.02 + 1e-12)
+    inner = (
+        (np.abs(np.abs(p[0]) - 0.05) > 1e-12)
+        & (np.abs(np.abs(p[1]) - 0.03) > 1e-12)
+        & (p[2] < -1e-12)
+        & (p[2] > -0.02 + 1e-12)
+    )
     h = np.array([0.02, 0.02, 0.0066])[:, None]
     p[:, inner] += 0.25 * h * rng.uniform(-1, 1, size=(3, inner.sum()))
     return skfem.MeshHex(p, m.t), inner
@@ -53,8 +57,10 @@ def test_patch_test_uniform_strain_is_reproduced_exactly(kind):
 
 
 def test_fast_assembly_equals_scikit_fem_forms():
-    for mesh in (box_mesh(0.1, 0.05, 0.02, 4, 3, 2),
-                 outline_mesh(rounded_rectangle(0.1, 0.05, 0.01), 0.02, h=0.01, nz=2)):
+    for mesh in (
+        box_mesh(0.1, 0.05, 0.02, 4, 3, 2),
+        outline_mesh(rounded_rectangle(0.1, 0.05, 0.01), 0.02, h=0.01, nz=2),
+    ):
         mat = Material(E=0.5e6, nu=0.3, density=180.0)
         mats = assemble(mesh, mat)
         _, K2, M2 = assemble_skfem(mesh, mat)
@@ -90,8 +96,7 @@ def test_thin_pad_shear_and_torsion_match_thin_layer_values():
 
     def errors(H, divs):
         K6 = plate_stiffness(mat, box_mesh(L, W, H, *divs))
-        return np.array([K6[0, 0] / (G * A / H) - 1, K6[1, 1] / (G * A / H) - 1,
-                         K6[5, 5] / (G * Ip / H) - 1])
+        return np.array([K6[0, 0] / (G * A / H) - 1, K6[1, 1] / (G * A / H) - 1, K6[5, 5] / (G * Ip / H) - 1])
 
     e4 = errors(0.004, (25, 20, 2))
     assert np.all(np.abs(e4) < 0.01), e4
@@ -139,8 +144,7 @@ def test_rigid_map_moves_points_rigidly():
 
 def test_wedge_outline_agrees_with_hex_box_for_a_rectangle():
     K_hex = plate_stiffness(Material(), box_mesh(*SOLE, *DEFAULT_DIVS))
-    K_wedge = plate_stiffness(Material(), outline_mesh(rounded_rectangle(0.224, 0.13, 0.0), 0.02,
-                                                       h=0.01, nz=4))
+    K_wedge = plate_stiffness(Material(), outline_mesh(rounded_rectangle(0.224, 0.13, 0.0), 0.02, h=0.01, nz=4))
     np.testing.assert_allclose(np.diag(K_wedge), np.diag(K_hex), rtol=0.02)
 
 

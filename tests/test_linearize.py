@@ -62,8 +62,7 @@ def test_stored_fitted_law_at_held_out_loads():
     s = SoleModel.default()
     law = s.fz_law["fitted"]
     assert law["kind"] == "loglog_table"
-    sc = SoleContact(box_mesh(s.length, s.width, s.thickness, *DEFAULT_MESH), Material(),
-                     model="neo_hookean")
+    sc = SoleContact(box_mesh(s.length, s.width, s.thickness, *DEFAULT_MESH), Material(), model="neo_hookean")
     r0 = rotational_stiffness(sc, s.fz0)
     worst, worst_linear = 0.0, 0.0
     for ratio in (0.3, 0.375, 0.625, 1.125, 1.75):

@@ -1,4 +1,5 @@
 """Run logs: files written, readable, atomic."""
+
 from __future__ import annotations
 
 import json
@@ -27,11 +28,19 @@ def _sample(n=7):
 
 def test_npz_and_csv_round_trip(tmp_path):
     ctrl, truth = _sample()
-    paths = logs.write_run_logs(tmp_path / "run", ctrl, truth, sensors={"q": np.ones((7, 34))},
-                                summary={"success": True, "rtf": float("nan")})
+    paths = logs.write_run_logs(
+        tmp_path / "run", ctrl, truth, sensors={"q": np.ones((7, 34))}, summary={"success": True, "rtf": float("nan")}
+    )
     data = logs.read_npz(paths["npz"])
-    assert set(data) == {"ctrl.t", "ctrl.com_ref", "ctrl.phase", "truth.t", "truth.right.sole_R",
-                         "truth.non_sole_contact", "sensors.q"}
+    assert set(data) == {
+        "ctrl.t",
+        "ctrl.com_ref",
+        "ctrl.phase",
+        "truth.t",
+        "truth.right.sole_R",
+        "truth.non_sole_contact",
+        "sensors.q",
+    }
     np.testing.assert_array_equal(data["truth.right.sole_R"], truth["right.sole_R"])
     assert list(data["ctrl.phase"]) == ctrl["phase"]
     header, rows = logs.read_csv(paths["csv"])

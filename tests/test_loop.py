@@ -1,4 +1,5 @@
 """End to end: the paper's plan on flat ground, closed loop, bed sole, co-simulated."""
+
 from __future__ import annotations
 
 import json
@@ -50,11 +51,27 @@ def test_run_log_is_consistent(flat_run):
 def test_outputs_written(flat_run):
     out = flat_run.out_dir
     names = {p.name for p in out.iterdir()}
-    assert {"log.npz", "log.csv", "summary.json", "fig8_zmp_com_x.png", "fig8_zmp_com_y.png",
-            "fig8_grf.png", "fig8_cop.png", "snapshots.png"} <= names
+    assert {
+        "log.npz",
+        "log.csv",
+        "summary.json",
+        "fig8_zmp_com_x.png",
+        "fig8_zmp_com_y.png",
+        "fig8_grf.png",
+        "fig8_cop.png",
+        "snapshots.png",
+    } <= names
     summary = json.loads((out / "summary.json").read_text())
-    for key in ("success", "fell", "com_rms_error_m", "zmp_rms_error_m", "max_zmp_outside_support_m",
-                "sim_time_s", "wall_time_s", "rtf"):
+    for key in (
+        "success",
+        "fell",
+        "com_rms_error_m",
+        "zmp_rms_error_m",
+        "max_zmp_outside_support_m",
+        "sim_time_s",
+        "wall_time_s",
+        "rtf",
+    ):
         assert key in summary
     assert summary["success"] is True
 

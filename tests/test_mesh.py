@@ -32,8 +32,14 @@ def test_box_mesh_bounds_and_faces():
 
 @pytest.mark.parametrize(
     "args",
-    [(0.0, 0.13, 0.02, 2, 2, 2), (0.2, -0.1, 0.02, 2, 2, 2), (0.2, 0.1, np.nan, 2, 2, 2),
-     (0.2, 0.1, 0.02, 0, 2, 2), (0.2, 0.1, 0.02, 2, 2.5, 2), (0.2, 0.1, 0.02, 2, 2, True)],
+    [
+        (0.0, 0.13, 0.02, 2, 2, 2),
+        (0.2, -0.1, 0.02, 2, 2, 2),
+        (0.2, 0.1, np.nan, 2, 2, 2),
+        (0.2, 0.1, 0.02, 0, 2, 2),
+        (0.2, 0.1, 0.02, 2, 2.5, 2),
+        (0.2, 0.1, 0.02, 2, 2, True),
+    ],
 )
 def test_box_mesh_rejects_degenerate_geometry(args):
     with pytest.raises(ValueError):

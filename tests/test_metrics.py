@@ -1,4 +1,5 @@
 """Metrics on hand-made logs whose answers are known."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -47,8 +48,9 @@ def standing_logs(n=100, dt=0.005):
 
 def test_standing_known_errors_and_success():
     truth, ctrl = standing_logs()
-    m = compute_metrics(truth, ctrl, final_com_ref=[0.0, 0.0, 0.78], plan_completed=True,
-                        wall_time_s=0.25, sim_time_s=0.5)
+    m = compute_metrics(
+        truth, ctrl, final_com_ref=[0.0, 0.0, 0.78], plan_completed=True, wall_time_s=0.25, sim_time_s=0.5
+    )
     assert m.com_rms_error_m == pytest.approx(0.02, abs=1e-12)
     assert m.zmp_rms_error_m == pytest.approx(0.01, abs=1e-12)
     assert m.observer_com_rms_error_m == pytest.approx(0.02, abs=1e-12)

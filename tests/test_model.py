@@ -61,8 +61,7 @@ def test_mu_wrench_round_trip_and_jacobian():
     mu = mu_of_wrench(w)
     assert mu[3] == pytest.approx(6.0 / 150.0) and mu[4] == pytest.approx(4.0 / 150.0)
     D = dmu_dwrench(w)
-    D_fd = np.column_stack([(mu_of_wrench(w + h) - mu_of_wrench(w - h)) / 2e-6
-                            for h in np.eye(6) * 1e-6])
+    D_fd = np.column_stack([(mu_of_wrench(w + h) - mu_of_wrench(w - h)) / 2e-6 for h in np.eye(6) * 1e-6])
     np.testing.assert_allclose(D, D_fd, rtol=1e-6, atol=1e-9)
     with pytest.raises(ValueError, match="positive normal force"):
         mu_of_wrench([0, 0, -1.0, 0, 0, 0])
@@ -137,8 +136,10 @@ def test_bad_inputs(tmp_path):
 
 
 def test_importing_model_does_not_import_scikit_fem():
-    code = ("import sys; import sole_fem.model as m; m.SoleModel.default(); "
-            "print('skfem' in sys.modules, 'scipy' in sys.modules)")
+    code = (
+        "import sys; import sole_fem.model as m; m.SoleModel.default(); "
+        "print('skfem' in sys.modules, 'scipy' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
 

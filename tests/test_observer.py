@@ -1,4 +1,5 @@
 """Observer: anchored base, COM, velocity filter, per-foot CoP/μ and ZMP from F/T sensors."""
+
 import math
 
 import numpy as np
@@ -22,8 +23,10 @@ def model():
 def _frames(model, q):
     d = model.createData()
     pin.framesForwardKinematics(model, d, q)
+
     def get(n):
         return d.oMf[model.getFrameId(n)]
+
     return {n: get(n) for n in ("r_sole", "l_sole", "r_ankle_ft", "l_ankle_ft", "pelvis_imu")}, d
 
 
@@ -43,8 +46,15 @@ def _sensors(model, q, t, contacts):
             ft[s] = _ft(fr[f"{s}_ankle_ft"], *contacts[s])
         else:
             ft[s] = np.zeros(6)
-    return SensorReadings(t=t, q=q[7:].copy(), dq=np.zeros(34), imu_rotation=fr["pelvis_imu"].rotation.copy(),
-                          imu_gyro=np.zeros(3), ft_right=ft["r"], ft_left=ft["l"])
+    return SensorReadings(
+        t=t,
+        q=q[7:].copy(),
+        dq=np.zeros(34),
+        imu_rotation=fr["pelvis_imu"].rotation.copy(),
+        imu_gyro=np.zeros(3),
+        ft_right=ft["r"],
+        ft_left=ft["l"],
+    )
 
 
 def _scene(model, yaw=0.0, shift=(0.0, 0.0, 0.0), bend=0.05):
@@ -95,8 +105,9 @@ def test_zmp_on_flat_ground_is_the_force_weighted_cop_mean(model):
     gR = fr["r_sole"].act(np.array([0.05, 0.02, -H]))
     gL = fr["l_sole"].act(np.array([-0.04, -0.01, -H]))
     fR, fL = np.array([10.0, 3.0, 100.0]), np.array([-10.0, 2.0, 300.0])
-    obs = Observer(model).update(_sensors(model, q, 0.0, {"r": (gR, fR), "l": (gL, fL)}),
-                                 fr["r_sole"].translation, fr["l_sole"].translation)
+    obs = Observer(model).update(
+        _sensors(model, q, 0.0, {"r": (gR, fR), "l": (gL, fL)}), fr["r_sole"].translation, fr["l_sole"].translation
+    )
     zmp = (fR[2] * gR[:2] + fL[2] * gL[:2]) / (fR[2] + fL[2])
     np.testing.assert_allclose(obs.zmp, zmp, atol=1e-10)
     # the sole-frame CoP of μ is on the top face: shear moves it by H·F_t/F_z
@@ -138,10 +149,15 @@ def test_velocity_low_pass_has_the_stated_cutoff(model):
         shift = v * 0.005 * k
         qk = q.copy()
         qk[:3] += shift
-        s = _sensors(model, qk, 0.005 * k, {"r": (fr["r_sole"].act(np.array([0, 0, -H])) + shift,
-                                                  np.array([0, 0, 190.0])),
-                                            "l": (fr["l_sole"].act(np.array([0, 0, -H])) + shift,
-                                                  np.array([0, 0, 190.0]))})
+        s = _sensors(
+            model,
+            qk,
+            0.005 * k,
+            {
+                "r": (fr["r_sole"].act(np.array([0, 0, -H])) + shift, np.array([0, 0, 190.0])),
+                "l": (fr["l_sole"].act(np.array([0, 0, -H])) + shift, np.array([0, 0, 190.0])),
+            },
+        )
         obs = ob.update(s, fr["r_sole"].translation + shift, fr["l_sole"].translation + shift)
         np.testing.assert_allclose(obs.comd, v * (1 - (1 - alpha) ** k), atol=1e-9)
 
@@ -165,8 +181,10 @@ def test_kinematic_com_velocity_matches_the_motion_with_the_stance_foot_fixed(mo
     qdot[:14] = rng.normal(scale=0.3, size=14)  # legs and chest move
     qdot[14:] = rng.normal(scale=0.1, size=20)
     t, h = 0.4, 1e-6
+
     def qj(tt):
         return q0[7:] + qdot * tt
+
     qs = {tt: _stance_scene(model, qj(tt), X_W_sole) for tt in (t - h, t, t + h)}
     com = {tt: pin.centerOfMass(model, model.createData(), q) for tt, q in qs.items()}
     v_true = (com[t + h] - com[t - h]) / (2 * h)
@@ -199,8 +217,9 @@ def test_unloaded_feet_keep_the_last_zmp_and_report_no_contact(model):
     fr, _ = _frames(model, q)
     ob = Observer(model)
     g = fr["r_sole"].act(np.array([0.02, 0.0, -H]))
-    o1 = ob.update(_sensors(model, q, 0.0, {"r": (g, np.array([0, 0, 380.0]))}),
-                   fr["r_sole"].translation, fr["l_sole"].translation)
+    o1 = ob.update(
+        _sensors(model, q, 0.0, {"r": (g, np.array([0, 0, 380.0]))}), fr["r_sole"].translation, fr["l_sole"].translation
+    )
     assert o1.contact.tolist() == [True, False] and o1.zmp_valid
     np.testing.assert_allclose(o1.mu[1], 0.0)
     o2 = ob.update(_sensors(model, q, 0.005, {}), fr["r_sole"].translation, fr["l_sole"].translation)

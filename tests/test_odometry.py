@@ -1,6 +1,7 @@
 """Leg odometry: contact hysteresis, touchdown gating, anchors; and on the kinematic
 plant, a foot that lands 2 cm off its plan is anchored where it is and the walk returns
 to its plan at the next footsteps."""
+
 import numpy as np
 import pytest
 
@@ -14,15 +15,15 @@ from walking_control.wpg import FootstepPlan
 
 def test_contact_hysteresis_and_touchdown_window():
     odo = LegOdometry(OdometryConfig(fz_on=25.0, fz_off=10.0, touchdown_window=0.5), (0, -0.085, 0), (0, 0.085, 0))
-    assert odo.contact(380.0, 0.0) == (True, False)   # starts in contact, left drops below 10 N
+    assert odo.contact(380.0, 0.0) == (True, False)  # starts in contact, left drops below 10 N
     assert odo.contact(380.0, 20.0) == (True, False)  # 20 N < fz_on: not back yet
     assert odo.contact(380.0, 26.0) == (True, True)
-    assert odo.contact(380.0, 12.0) == (True, True)   # hysteresis: still on above fz_off
+    assert odo.contact(380.0, 12.0) == (True, True)  # hysteresis: still on above fz_off
     assert odo.contact(380.0, float("nan")) == (True, True)  # a bad reading changes nothing
     assert odo.touchdown("left", "left", 0.6)
-    assert not odo.touchdown("left", "left", 0.3)     # a bump early in the swing
-    assert not odo.touchdown("left", "right", 0.9)    # not the swing foot
-    assert not odo.touchdown("left", None, None)      # double support
+    assert not odo.touchdown("left", "left", 0.3)  # a bump early in the swing
+    assert not odo.touchdown("left", "right", 0.9)  # not the swing foot
+    assert not odo.touchdown("left", None, None)  # double support
 
 
 def test_anchors_start_at_the_plan_and_hold_what_is_set():
@@ -37,11 +38,16 @@ def test_anchors_start_at_the_plan_and_hold_what_is_set():
     assert ld.to_dict()["error_yaw_rad"] == pytest.approx(0.02)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"fz_on": 5.0, "fz_off": 10.0}, "hysteresis"), ({"fz_on": -1.0}, "fz_on"),
-    ({"touchdown_window": 1.0}, "touchdown_window"), ({"anchors": "gps"}, "anchors"),
-    ({"swing_target": "stance"}, "swing_target"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"fz_on": 5.0, "fz_off": 10.0}, "hysteresis"),
+        ({"fz_on": -1.0}, "fz_on"),
+        ({"touchdown_window": 1.0}, "touchdown_window"),
+        ({"anchors": "gps"}, "anchors"),
+        ({"swing_target": "stance"}, "swing_target"),
+    ],
+)
 def test_bad_odometry_config(kwargs, match):
     with pytest.raises(ValueError, match=match):
         OdometryConfig(**kwargs)

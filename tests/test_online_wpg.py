@@ -1,5 +1,6 @@
 """OnlinePattern: the offline pattern until something happens; replanning at touchdown
 (timing shifts, measured feet, planned world poses kept), waiting for the ground, safe stop."""
+
 import numpy as np
 import pytest
 
@@ -48,8 +49,12 @@ def test_offline_mode_reproduces_the_offline_pattern(plan):
         a, b = p.sample(off.t[k]), off.sample(off.t[k])
         for name in ("com", "comd", "comdd", "zmp", "foot_right", "foot_left"):
             np.testing.assert_allclose(getattr(a, name), getattr(b, name), atol=1e-12, err_msg=name)
-        assert (a.phase, a.stance, a.contact_right, a.contact_left) == (b.phase, b.stance, b.contact_right,
-                                                                        b.contact_left)
+        assert (a.phase, a.stance, a.contact_right, a.contact_left) == (
+            b.phase,
+            b.stance,
+            b.contact_right,
+            b.contact_left,
+        )
     assert p.duration == off.duration and p.replans == 0
 
 

@@ -1,5 +1,6 @@
 """walking_control.online_wpg_kernels: the compiled preview tick equals the numpy
 formulas of the preview law, the reference held at its last row beyond its end."""
+
 import numpy as np
 import pytest
 

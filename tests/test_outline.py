@@ -1,13 +1,33 @@
 """sole_fem.outline: reading SVG / DXF / CSV outlines, their checks and normal form."""
+
 import numpy as np
 import pytest
 
 from sole_fem.outline import Outline, read_outline, write_outline_csv, write_outline_svg
 
 # a right foot seen from above, toe at +x, with the instep (arch) on the medial (+y) side: non-convex
-FOOT_MM = [(-112, -5), (-108, -25), (-95, -38), (-70, -42), (-30, -48), (20, -58), (60, -63), (90, -58),
-           (108, -40), (112, -15), (110, 10), (100, 35), (80, 55), (55, 65), (30, 62), (5, 40), (-25, 25),
-           (-60, 30), (-90, 33), (-105, 22)]
+FOOT_MM = [
+    (-112, -5),
+    (-108, -25),
+    (-95, -38),
+    (-70, -42),
+    (-30, -48),
+    (20, -58),
+    (60, -63),
+    (90, -58),
+    (108, -40),
+    (112, -15),
+    (110, 10),
+    (100, 35),
+    (80, 55),
+    (55, 65),
+    (30, 62),
+    (5, 40),
+    (-25, 25),
+    (-60, 30),
+    (-90, 33),
+    (-105, 22),
+]
 HOLE_MM = [(-85, -15), (-55, -15), (-55, 5), (-85, 5)]
 
 
@@ -32,8 +52,9 @@ def write_svg(path, rings, closed=True):
     for r in rings:
         d = "M " + " L ".join(f"{x} {-y}" for x, y in r) + (" Z" if closed else "")
         paths.append(f'<path d="{d}" fill="none" stroke="black"/>')
-    path.write_text('<svg xmlns="http://www.w3.org/2000/svg" viewBox="-150 -100 300 200">\n'
-                    + "\n".join(paths) + "\n</svg>\n")
+    path.write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg" viewBox="-150 -100 300 200">\n' + "\n".join(paths) + "\n</svg>\n"
+    )
     return path
 
 
@@ -87,16 +108,18 @@ def test_arcs_are_sampled_into_the_polygon(tmp_path):
 
     doc = ezdxf.new("R2010")
     doc.header["$INSUNITS"] = 4
-    doc.modelspace().add_lwpolyline([(0, 0, 0, 0, 0), (150, 0, 0, 0, 1), (150, 100, 0, 0, 0), (0, 100, 0, 0, 0)],
-                                    format="xyseb", close=True)
+    doc.modelspace().add_lwpolyline(
+        [(0, 0, 0, 0, 0), (150, 0, 0, 0, 1), (150, 100, 0, 0, 0), (0, 100, 0, 0, 0)], format="xyseb", close=True
+    )
     doc.saveas(tmp_path / "toe.dxf")
     o = read_outline(tmp_path / "toe.dxf")
     assert o.size == pytest.approx((0.2, 0.1), rel=1e-3)  # the arc is sampled (chords)
     assert o.area == pytest.approx(0.15 * 0.1 + np.pi * 0.05**2 / 2, rel=2e-3)
 
 
-@pytest.mark.parametrize("kind", ["open", "self_intersecting", "zero_area", "hole_outside", "overlapping_holes",
-                                  "two_soles_in_file"])
+@pytest.mark.parametrize(
+    "kind", ["open", "self_intersecting", "zero_area", "hole_outside", "overlapping_holes", "two_soles_in_file"]
+)
 @pytest.mark.parametrize("fmt", ["csv", "svg", "dxf"])
 def test_bad_outlines_are_one_line_errors(tmp_path, kind, fmt):
     square = [(0, 0), (100, 0), (100, 50), (0, 50)]
@@ -105,12 +128,20 @@ def test_bad_outlines_are_one_line_errors(tmp_path, kind, fmt):
         "self_intersecting": ([[(0, 0), (100, 50), (100, 0), (0, 50)]], True),
         "zero_area": ([[(0, 0), (50, 0), (100, 0)]], True),
         "hole_outside": ([square, [(150, 10), (160, 10), (160, 20), (150, 20)]], True),
-        "overlapping_holes": ([square, [(10, 10), (40, 10), (40, 40), (10, 40)],
-                               [(30, 20), (60, 20), (60, 30), (30, 30)]], True),
+        "overlapping_holes": (
+            [square, [(10, 10), (40, 10), (40, 40), (10, 40)], [(30, 20), (60, 20), (60, 30), (30, 30)]],
+            True,
+        ),
         "two_soles_in_file": ([square, [(200, 0), (300, 0), (300, 50), (200, 50)]], True),
     }[kind]
-    words = {"open": "open", "self_intersecting": "crosses itself", "zero_area": "zero area",
-             "hole_outside": "not inside", "overlapping_holes": "overlap", "two_soles_in_file": "not inside"}[kind]
+    words = {
+        "open": "open",
+        "self_intersecting": "crosses itself",
+        "zero_area": "zero area",
+        "hole_outside": "not inside",
+        "overlapping_holes": "overlap",
+        "two_soles_in_file": "not inside",
+    }[kind]
     path = tmp_path / f"bad.{fmt}"
     if fmt == "csv":
         if closed:

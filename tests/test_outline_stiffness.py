@@ -1,5 +1,6 @@
 """sole_fem.outline_stiffness and ``softsole stiffness --outline``: K6 of a sole of any
 outline, its convergence, its limit the box, and the CLI."""
+
 import json
 
 import numpy as np
@@ -22,9 +23,11 @@ def _foot(hole=False):
 
 
 def test_svg_dxf_and_csv_of_one_shape_give_the_same_K6(tmp_path, capsys):
-    files = [write_svg(tmp_path / "foot.svg", [FOOT_MM, HOLE_MM]),
-             write_dxf(tmp_path / "foot.dxf", [FOOT_MM, HOLE_MM]),
-             write_csv(tmp_path / "foot.csv", [FOOT_MM[::-1], HOLE_MM], scale=1e-3)]
+    files = [
+        write_svg(tmp_path / "foot.svg", [FOOT_MM, HOLE_MM]),
+        write_dxf(tmp_path / "foot.dxf", [FOOT_MM, HOLE_MM]),
+        write_csv(tmp_path / "foot.csv", [FOOT_MM[::-1], HOLE_MM], scale=1e-3),
+    ]
     K = []
     for f in files:
         units = ["--outline-units", "m"] if f.suffix == ".csv" else []
@@ -63,8 +66,12 @@ def test_a_hole_softens_the_sole_by_about_its_area():
 def test_rounded_rectangle_tends_to_the_box_as_the_radius_vanishes():
     K_box = plate_stiffness(Material(), box_mesh(0.224, 0.13, 0.02, 22, 13, 4))
     radii = (0.04, 0.02, 0.01, 0.0)
-    d = [scaled_change(outline_K6(Outline.from_rings([rounded_rectangle(0.224, 0.13, r, n_arc=6)]),
-                                  0.02, 0.01, 4)[0], K_box) for r in radii]
+    d = [
+        scaled_change(
+            outline_K6(Outline.from_rings([rounded_rectangle(0.224, 0.13, r, n_arc=6)]), 0.02, 0.01, 4)[0], K_box
+        )
+        for r in radii
+    ]
     assert d[0] > d[1] > d[2] > d[3]
     # the corners' lost area goes as r^2: halving r divides the difference by ~4 while it is large
     assert 2.5 < d[0] / d[1] < 5.5
@@ -74,8 +81,7 @@ def test_rounded_rectangle_tends_to_the_box_as_the_radius_vanishes():
 def test_reference_point_moves_K6_as_a_rigid_body_transform():
     o = _foot(False)
     a = compute_outline_stiffness(o, element_size=0.02, layers=2, jacobian_method="linear_chain_rule")
-    b = compute_outline_stiffness(o, element_size=0.02, layers=2, jacobian_method="linear_chain_rule",
-                                  origin="file")
+    b = compute_outline_stiffness(o, element_size=0.02, layers=2, jacobian_method="linear_chain_rule", origin="file")
     r = np.array([*(-o.centroid), 0.0])  # the file's origin in the centroid frame
     A = np.eye(6)
     A[0:3, 3:6] = [[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]]  # t_0 = t_r + r × θ
@@ -113,14 +119,17 @@ def test_cli_text_output_and_convergence_check(tmp_path, capsys):
     assert c["next_mesh"]["layers"] == 3 and 0 < c["max_scaled_change"] < 0.1
 
 
-@pytest.mark.parametrize("argv, word", [
-    (["--size", "0.2", "0.1", "0.02"], "--size does not apply"),
-    (["--mesh", "4", "4", "2"], "--mesh does not apply"),
-    (["--layers", "2.5"], "--layers must be an integer"),
-    (["--thickness", "0.3"], "thickness H = 0.3"),
-    (["--element-size", "-1"], "element_size"),
-    (["--outline-units", "in"], "units"),
-])
+@pytest.mark.parametrize(
+    "argv, word",
+    [
+        (["--size", "0.2", "0.1", "0.02"], "--size does not apply"),
+        (["--mesh", "4", "4", "2"], "--mesh does not apply"),
+        (["--layers", "2.5"], "--layers must be an integer"),
+        (["--thickness", "0.3"], "thickness H = 0.3"),
+        (["--element-size", "-1"], "element_size"),
+        (["--outline-units", "in"], "units"),
+    ],
+)
 def test_cli_bad_values_are_one_line_errors(tmp_path, capsys, argv, word):
     f = write_dxf(tmp_path / "foot.dxf", [FOOT_MM])
     assert main(["stiffness", "--outline", str(f), *argv]) == 2

@@ -1,4 +1,5 @@
 """Patch quadrature: exact on planes, convergent on a stone (analytic spherical cap)."""
+
 import numpy as np
 import pytest
 
@@ -85,13 +86,12 @@ def test_planes_are_integrated_exactly(n):
 def test_one_sub_point_is_the_point_contact():
     g = GravelGround(seed=4, extent=(-0.1, 0.1, -0.1, 0.1))
     hf = GridHeightField(g)
-    c = np.column_stack([np.linspace(-0.05, 0.05, 9), np.linspace(0.04, -0.03, 9),
-                         np.full(9, g.z - 0.002)])
+    c = np.column_stack([np.linspace(-0.05, 0.05, 9), np.linspace(0.04, -0.03, 9), np.full(9, g.z - 0.002)])
     res = integrate(hf, c, np.eye(3), midpoint_rule((0.02, 0.02)))
     h, n = hf.height_normal(c[:, 0], c[:, 1])
     np.testing.assert_allclose(res.depth, np.maximum((h - c[:, 2]) * n[2], 0), rtol=1e-14)
     # the compiled lookup agrees with GridHeightField
-    for (x, y) in c[:, :2]:
+    for x, y in c[:, :2]:
         hh, n0, n1, n2 = sample_grid(hf.z, hf.x0, hf.y0, hf.dx, x, y)
         h1, nn = hf.height_normal(np.array(x), np.array(y))
         np.testing.assert_allclose([hh, n0, n1, n2], [h1, *nn], rtol=1e-13, atol=1e-16)

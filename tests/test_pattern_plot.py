@@ -1,4 +1,5 @@
 """walking_control.pattern_plot: the pattern's figure is a PNG, written atomically."""
+
 import os
 
 from walking_control.footsteps import FootstepPlan

@@ -1,4 +1,5 @@
 """cosim.perturbation: bounds, push timing and impulse, and what each factor does to a walk."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -17,16 +18,19 @@ from cosim.scenario import load_scenario
 G = 9.81
 
 
-@pytest.mark.parametrize("field, value, allowed", [
-    ("payload", -1.0, "[0, 20] kg"),
-    ("push_impulse", 101.0, "[0, 100] N·s"),
-    ("sole_stiffness_scale", 0.0, "(0, 10]"),
-    ("tp_scale", float("nan"), "(0, 10]"),
-    ("joint_stiffness_scale", True, "(0, 10]"),
-    ("stone_max", 0.2, "(0, 0.05] m"),
-    ("push_phase", 1.5, '"ssp" or "dsp"'),
-    ("push_phase", "swing", '"ssp" or "dsp"'),
-])
+@pytest.mark.parametrize(
+    "field, value, allowed",
+    [
+        ("payload", -1.0, "[0, 20] kg"),
+        ("push_impulse", 101.0, "[0, 100] N·s"),
+        ("sole_stiffness_scale", 0.0, "(0, 10]"),
+        ("tp_scale", float("nan"), "(0, 10]"),
+        ("joint_stiffness_scale", True, "(0, 10]"),
+        ("stone_max", 0.2, "(0, 0.05] m"),
+        ("push_phase", 1.5, '"ssp" or "dsp"'),
+        ("push_phase", "swing", '"ssp" or "dsp"'),
+    ],
+)
 def test_bad_values_are_one_line_errors(field, value, allowed):
     with pytest.raises(ValueError) as info:
         Perturbation(**{field: value})
@@ -84,7 +88,11 @@ def test_scenario_changes_of_terrain_sensors_servos():
     assert out.build_noise().ft_force_bias == (0.0, 0.0, -7.5)
     assert out.servo["full_torque_error"] == pytest.approx(0.02)  # half as stiff: 0.02 rad to full torque
     assert out.build_servo_gains().velocity_feedforward is False  # the scenario's other servo keys kept
-    d = out.build_terrain().gravel.diameters if hasattr(out.build_terrain(), "gravel") else out.build_terrain().diameters
+    d = (
+        out.build_terrain().gravel.diameters
+        if hasattr(out.build_terrain(), "gravel")
+        else out.build_terrain().diameters
+    )
     assert d.max() <= 0.015 + 1e-12
     with pytest.raises(ValueError, match="stone_max needs a gravel terrain; .*paper_flat.toml is flat"):
         p.apply_to_scenario(load_scenario("paper_flat"))

@@ -1,4 +1,5 @@
 """Figures: every PNG is written, readable, and nothing half-written is left."""
+
 from __future__ import annotations
 
 import os
@@ -29,9 +30,12 @@ def _log(n=40):
         "ctrl.zmp_ref": np.c_[0.02 * s, 0.05 * s],
         "ctrl.zmp_cmd": np.c_[0.025 * s, 0.06 * s],
         "ctrl.zmp_meas": np.c_[0.022 * s, 0.055 * s],
-        "ctrl.fz_ref_right": MG / 2 * (1 + s), "ctrl.fz_ref_left": MG / 2 * (1 - s),
-        "ctrl.fz_meas_right": MG / 2 * (1 + 0.9 * s), "ctrl.fz_meas_left": MG / 2 * (1 - 0.9 * s),
-        "ctrl.cop_ref_right": np.c_[0.01 * s, -0.085 + 0 * s], "ctrl.cop_ref_left": np.c_[0.01 * s, 0.085 + 0 * s],
+        "ctrl.fz_ref_right": MG / 2 * (1 + s),
+        "ctrl.fz_ref_left": MG / 2 * (1 - s),
+        "ctrl.fz_meas_right": MG / 2 * (1 + 0.9 * s),
+        "ctrl.fz_meas_left": MG / 2 * (1 - 0.9 * s),
+        "ctrl.cop_ref_right": np.c_[0.01 * s, -0.085 + 0 * s],
+        "ctrl.cop_ref_left": np.c_[0.01 * s, 0.085 + 0 * s],
         "ctrl.cop_meas_right": np.c_[0.012 * s, -0.085 + 0 * s],
         "ctrl.cop_meas_left": np.c_[0.012 * s, 0.085 + 0 * s],
         "truth.t": t,
@@ -59,11 +63,9 @@ def test_plot_run_writes_all_figures(tmp_path):
     log = _log()
     # Redraw from the npz, as `plot_run(read_npz(...))` is meant to be used.
     write_npz(tmp_path / "log.npz", log)
-    paths = plots.plot_run(read_npz(tmp_path / "log.npz"), tmp_path / "fig", title="test",
-                           terrain=FlatGround())
+    paths = plots.plot_run(read_npz(tmp_path / "log.npz"), tmp_path / "fig", title="test", terrain=FlatGround())
     names = sorted(p.name for p in paths)
-    assert names == ["fig8_cop.png", "fig8_grf.png", "fig8_zmp_com_x.png", "fig8_zmp_com_y.png",
-                     "snapshots.png"]
+    assert names == ["fig8_cop.png", "fig8_grf.png", "fig8_zmp_com_x.png", "fig8_zmp_com_y.png", "snapshots.png"]
     for p in paths:
         assert _is_png(p)
         img = mpimg.imread(p)

@@ -1,5 +1,6 @@
 """cosim.point_contact (and its compiled kernel): the contact law of the point soles,
 its tangents, friction, the Maxwell branch and the terrain sampling."""
+
 import dataclasses
 
 import numpy as np
@@ -25,8 +26,7 @@ def test_static_compression_and_tilt(bed, sole_model, compiled):
     H = sole_model.thickness
     R, p = _pose([0, 0, H - 1e-3, 0, 0, 0])
     r = c.evaluate(R, p, z, z, update=True)
-    np.testing.assert_allclose(r.wrench[0], [0, 0, sole_model.K6[2, 2] * 1e-3, 0, 0, 0],
-                               atol=1e-6)
+    np.testing.assert_allclose(r.wrench[0], [0, 0, sole_model.K6[2, 2] * 1e-3, 0, 0, 0], atol=1e-6)
     np.testing.assert_allclose(r.cop[0], [0, 0, -1e-3], atol=1e-9)
     c.reset()
     th = 2e-3  # rad, small enough that no point lifts off at 1 mm compression
@@ -35,8 +35,7 @@ def test_static_compression_and_tilt(bed, sole_model, compiled):
     assert r.active.all()
     # restoring pitch moment of the normal springs ≈ -(K_ryry - lever part) θ
     K = bed.stiffness6()
-    assert r.wrench[0, 4] == pytest.approx(-(K[4, 4] - bed.meta["z_t"] ** 2 * K[0, 0]) * th,
-                                           rel=0.02)
+    assert r.wrench[0, 4] == pytest.approx(-(K[4, 4] - bed.meta["z_t"] ** 2 * K[0, 0]) * th, rel=0.02)
 
 
 @pytest.mark.parametrize("terrain", ["flat", "gravel"])
@@ -64,8 +63,9 @@ def test_tangent_matches_finite_differences(bed, terrain, compiled):
     def wrench_at(dx, dv):
         # rotation perturbation about world axes: R = exp(dθ) R1
         Rr = rotation_zyx(dx[5], dx[4], dx[3]) @ _pose(x1)[0][0]
-        return c.evaluate(Rr[None], _pose(x1)[1] + dx[None, :3], v0 + dv[None, :3],
-                          w0 + dv[None, 3:], update=False, linearize=False).wrench[0]
+        return c.evaluate(
+            Rr[None], _pose(x1)[1] + dx[None, :3], v0 + dv[None, :3], w0 + dv[None, 3:], update=False, linearize=False
+        ).wrench[0]
 
     Kfd = np.zeros((6, 6))
     Dfd = np.zeros((6, 6))
@@ -119,8 +119,7 @@ def test_compiled_kernel_equals_numpy(bed, terrain):
         a = PointSoleContact(sole, hf, compiled=False)
         b = PointSoleContact(sole, hf, compiled=True)
         R = np.stack([rotation_zyx(*rng.normal(0, 0.02, 3)) for _ in range(2)])
-        p = np.array([[0.01, -0.08, sole.thickness - 0.002 + dz],
-                      [0.0, 0.09, sole.thickness - 0.0005 + dz]])
+        p = np.array([[0.01, -0.08, sole.thickness - 0.002 + dz], [0.0, 0.09, sole.thickness - 0.0005 + dz]])
         v = rng.normal(0, 0.01, (2, 3))
         w = rng.normal(0, 0.05, (2, 3))
         for k in range(3):
@@ -132,8 +131,7 @@ def test_compiled_kernel_equals_numpy(bed, terrain):
             np.testing.assert_array_equal(ra.active, rb.active)
             for name in ("wrench", "K", "D", "points", "forces", "cop"):
                 x, y = getattr(ra, name), getattr(rb, name)
-                np.testing.assert_allclose(x, y, rtol=1e-10, atol=1e-10 * np.nanmax(np.abs(x)),
-                                           err_msg=name)
+                np.testing.assert_allclose(x, y, rtol=1e-10, atol=1e-10 * np.nanmax(np.abs(x)), err_msg=name)
             np.testing.assert_allclose(a.anchors, b.anchors, atol=1e-14)
             np.testing.assert_allclose(a.branch, b.branch, rtol=1e-12, atol=1e-12)
             np.testing.assert_array_equal(np.isnan(a.depth_prev), np.isnan(b.depth_prev))
@@ -246,8 +244,12 @@ def test_gravel_contact_converges_in_the_terrain_sampling(sole_model, seed):
     rng = np.random.default_rng(seed)
     worst = {k: np.zeros(3) for k in (1, n)}
     for xy0 in rng.uniform(-0.1, 0.1, (2, 2)):
-        for shift, ang in (((0, 0), (0, 0, 0)), ((0, 0), (0, 0.02, 0)), ((0, 0), (0, 0, 0.02)),
-                           ((dx / 2, dy / 2), (0, 0, 0))):
+        for shift, ang in (
+            ((0, 0), (0, 0, 0)),
+            ((0, 0), (0, 0.02, 0)),
+            ((0, 0), (0, 0, 0.02)),
+            ((dx / 2, dy / 2), (0, 0, 0)),
+        ):
             R = rotation_zyx(*ang)
             xy = xy0 + np.array(shift)
             h = _height_for_load(cs[2 * n], R, xy, fz0, g.z - 0.01, g.z + 0.03)
@@ -262,9 +264,11 @@ def test_gravel_contact_converges_in_the_terrain_sampling(sole_model, seed):
             for k, (j, kk) in ((1, (1, 2)), (n, (n, 2 * n))):
                 wa, ca = res[j]
                 wb, cb = res[kk]
-                e = (np.linalg.norm(wa[:3] - wb[:3]) / np.linalg.norm(wb[:3]),
-                     np.linalg.norm(wa[3:] - wb[3:]) / (wb[2] * L / 2),
-                     np.linalg.norm(ca[:2] - cb[:2]))
+                e = (
+                    np.linalg.norm(wa[:3] - wb[:3]) / np.linalg.norm(wb[:3]),
+                    np.linalg.norm(wa[3:] - wb[3:]) / (wb[2] * L / 2),
+                    np.linalg.norm(ca[:2] - cb[:2]),
+                )
                 worst[k] = np.maximum(worst[k], e)
     assert worst[n][0] < 0.02 and worst[n][1] < 0.02 and worst[n][2] < 1e-3, worst[n]
     assert worst[1][0] > 0.05 and worst[1][2] > 5e-3, worst[1]  # one point per patch

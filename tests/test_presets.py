@@ -27,8 +27,7 @@ def test_stored_controller_numbers_are_not_stale():
     s = SoleModel.default()
     fresh = build_default_sole_model()
     np.testing.assert_allclose(s.J, fresh.J, rtol=1e-9, atol=1e-9 * np.abs(fresh.J).max())
-    np.testing.assert_allclose(s.delta0, fresh.delta0, rtol=1e-9,
-                               atol=1e-9 * np.abs(fresh.delta0).max())
+    np.testing.assert_allclose(s.delta0, fresh.delta0, rtol=1e-9, atol=1e-9 * np.abs(fresh.delta0).max())
     assert s.fz0 == fresh.fz0
     a, b = s.fz_law["fitted"], fresh.fz_law["fitted"]
     assert a["kind"] == b["kind"] and a["fz_over_fz0"] == b["fz_over_fz0"]

@@ -1,4 +1,5 @@
 """walking_control.reach: the leg-reach limits of one footstep."""
+
 import math
 
 import pytest

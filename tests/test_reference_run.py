@@ -15,6 +15,7 @@ reference with ProxSuite's eps_abs = 1e-13 instead of 1e-12 (the minimizer moves
 the admittance rates (λ_a J⁻¹ times a wrench error) by 2.3e-9; they are compared to
 1e-6 s and 1e-7 (rad/s, m/s) respectively — still far below their physical resolution.
 """
+
 import numpy as np
 import pytest
 import reference_run

@@ -1,4 +1,5 @@
 """Sole meshes refined by a quadtree of columns: hanging nodes, contact on gravel."""
+
 import numpy as np
 import pytest
 

@@ -5,6 +5,7 @@ One short walk (``paper_flat`` through the middle of the first single support,
 Browser tests open it through Playwright in Debian's Chromium (skipped, with the
 reason, when Chromium or playwright is missing; ``.ci/run`` installs Chromium).
 """
+
 from __future__ import annotations
 
 import json
@@ -177,8 +178,7 @@ def test_cli_prints_the_path_and_serves_it(run_dir, capsys):
 
 # ----------------------------------------------------------------------------- in Chromium
 
-needs_browser = pytest.mark.skipif(find_chromium() is None,
-                                   reason="no Chromium found (apt-get install chromium)")
+needs_browser = pytest.mark.skipif(find_chromium() is None, reason="no Chromium found (apt-get install chromium)")
 
 
 @pytest.fixture
@@ -196,8 +196,7 @@ def test_page_loads_offline_without_errors(page):
     the page still builds its scene (three.js inlined), with no console error."""
     assert page.evaluate("replay.ready") is True
     assert page.evaluate("document.getElementById('error').style.display") != "block"
-    n_meshes = page.evaluate("(() => { let n = 0; replay.scene.traverse(o => { if (o.isMesh) n++; });"
-                             " return n; })()")
+    n_meshes = page.evaluate("(() => { let n = 0; replay.scene.traverse(o => { if (o.isMesh) n++; }); return n; })()")
     assert n_meshes > 40  # 35 links + soles + markers + ground
     page.evaluate("replay.setTime(replay.duration / 2)")
     page.evaluate("replay.play()")
@@ -232,10 +231,8 @@ def _shot(page, t):
     page.evaluate(f"replay.setView('front', 3.0); replay.setTime({t!r})")
     img = np.asarray(Image.open(BytesIO(page.screenshot())).convert("RGB")).astype(int)
     names = page.evaluate("replay.bodyNames.concat(['r_sole', 'l_sole'])")
-    marks = ["com", "com_ref", "zmp_meas", "zmp_ref", "cop_right", "cop_left", "force_right",
-             "force_left", "support"]
-    rects = page.evaluate("(n) => Object.fromEntries(n.map(x => [x, replay.screenRect(x)]))",
-                          names + marks)
+    marks = ["com", "com_ref", "zmp_meas", "zmp_ref", "cop_right", "cop_left", "force_right", "force_left", "support"]
+    rects = page.evaluate("(n) => Object.fromEntries(n.map(x => [x, replay.screenRect(x)]))", names + marks)
     return img, rects, names, marks
 
 
@@ -244,7 +241,7 @@ def _mask(shape, rects, pad=3):
     for r in rects:
         x0, y0 = int(np.floor(r["x0"] - pad)), int(np.floor(r["y0"] - pad))
         x1, y1 = int(np.ceil(r["x1"] + pad)), int(np.ceil(r["y1"] + pad))
-        m[max(0, y0):max(0, y1), max(0, x0):max(0, x1)] = True
+        m[max(0, y0) : max(0, y1), max(0, x0) : max(0, x1)] = True
     return m
 
 
@@ -263,14 +260,17 @@ def test_mid_swing_differs_from_t0_where_the_swing_leg_is(page, log):
     img0b, _, _, _ = _shot(page, 0.0)
     assert np.array_equal(img0, img0b)  # the same time draws the same picture
     shape = img0.shape[:2]
-    hud = page.evaluate("['info', 'legend', 'controls', 'soles'].map(i => { const r = document."
-                        "getElementById(i).getBoundingClientRect(); return {x0: r.left, "
-                        "y0: r.top, x1: r.right, y1: r.bottom}; })")
+    hud = page.evaluate(
+        "['info', 'legend', 'controls', 'soles'].map(i => { const r = document."
+        "getElementById(i).getBoundingClientRect(); return {x0: r.left, "
+        "y0: r.top, x1: r.right, y1: r.bottom}; })"
+    )
     changed = (np.abs(img0 - img1).max(axis=2) > 30) & ~_mask(shape, hud, pad=1)
     robot = _mask(shape, [r[n] for r in (r0, r1) for n in names + marks], pad=6)
     markers = _mask(shape, [r[n] for r in (r0, r1) for n in marks])
-    swing_leg = _mask(shape, [r[f"{sw}_{n}"] for r in (r0, r1)
-                              for n in ("thigh", "shank", "ankle_pitch_link", "foot", "sole")])
+    swing_leg = _mask(
+        shape, [r[f"{sw}_{n}"] for r in (r0, r1) for n in ("thigh", "shank", "ankle_pitch_link", "foot", "sole")]
+    )
     # the robot is on screen and the swing leg moved a lot
     assert robot.mean() > 0.03
     swing_foot = _mask(shape, [r1[f"{sw}_foot"], r1[f"{sw}_sole"]], pad=0)
@@ -280,7 +280,7 @@ def test_mid_swing_differs_from_t0_where_the_swing_leg_is(page, log):
     # in the rows of the feet, changes are in the swing leg's boxes
     feet = [r[f"{s}_{n}"] for r in (r0, r1) for s in "rl" for n in ("foot", "sole")]
     band = np.zeros(shape, bool)
-    band[int(min(r["y0"] for r in feet)) - 3:int(max(r["y1"] for r in feet)) + 3, :] = True
+    band[int(min(r["y0"] for r in feet)) - 3 : int(max(r["y1"] for r in feet)) + 3, :] = True
     in_band = changed & band & ~markers
     assert in_band.sum() > 200
     assert (in_band & swing_leg).sum() / in_band.sum() > 0.8

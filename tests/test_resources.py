@@ -1,4 +1,5 @@
 """Free memory and the refusal of work that would not fit."""
+
 import pytest
 
 from sole_fem.errors import InputError
@@ -13,8 +14,11 @@ def test_available_memory_is_a_plausible_number_of_bytes():
 def test_check_memory_refuses_above_the_allowed_fraction():
     free = 10 * 2**30
     check_memory(MEMORY_FRACTION * free - 1, "--mesh 1 2 3", "a coarser mesh", available=free)
-    with pytest.raises(InputError, match=r"^--mesh 1 2 3 needs about 9 GB of memory and 10 GB is free; "
-                                         r"allowed: at most 8 GB \(a coarser mesh\)$"):
+    with pytest.raises(
+        InputError,
+        match=r"^--mesh 1 2 3 needs about 9 GB of memory and 10 GB is free; "
+        r"allowed: at most 8 GB \(a coarser mesh\)$",
+    ):
         check_memory(9 * 2**30, "--mesh 1 2 3", "a coarser mesh", available=free)
 
 

@@ -1,4 +1,5 @@
 """``softsole model``."""
+
 import json
 
 from cosim.cli import main

@@ -1,4 +1,5 @@
 """The HRP-4-class robot model generated from its parameter table."""
+
 import copy
 
 import numpy as np
@@ -35,12 +36,9 @@ def test_mass_split_matches_comparable_humanoids(table):
 
     leg = ("hip", "thigh", "shank", "ankle", "foot")
     assert share(lambda n: n == "pelvis") == pytest.approx(0.16, abs=0.01)
-    assert share(lambda n: n in ("chest_pitch_link", "torso", "neck_yaw_link", "head")) == \
-        pytest.approx(0.24, abs=0.01)
-    assert share(lambda n: n.startswith("r_") and any(k in n for k in leg)) == \
-        pytest.approx(0.17, abs=0.01)
-    assert share(lambda n: n.startswith("l_") and not any(k in n for k in leg)) == \
-        pytest.approx(0.13, abs=0.01)
+    assert share(lambda n: n in ("chest_pitch_link", "torso", "neck_yaw_link", "head")) == pytest.approx(0.24, abs=0.01)
+    assert share(lambda n: n.startswith("r_") and any(k in n for k in leg)) == pytest.approx(0.17, abs=0.01)
+    assert share(lambda n: n.startswith("l_") and not any(k in n for k in leg)) == pytest.approx(0.13, abs=0.01)
 
 
 def test_com_height_in_half_sitting(model, table):
@@ -116,9 +114,9 @@ def test_frames_and_limits(model):
 
 
 def test_urdf_committed_equals_generated(table):
-    assert rm.DEFAULT_URDF.read_text() == rm.urdf_string(table), \
-        "data/robots/hrp4_class.urdf is stale: run `softsole model --write-urdf " \
-        "data/robots/hrp4_class.urdf`"
+    assert rm.DEFAULT_URDF.read_text() == rm.urdf_string(table), (
+        "data/robots/hrp4_class.urdf is stale: run `softsole model --write-urdf data/robots/hrp4_class.urdf`"
+    )
 
 
 def test_urdf_loads_with_same_mass_com_and_frames(model):
@@ -133,12 +131,10 @@ def test_urdf_loads_with_same_mass_com_and_frames(model):
         q2[:7] = q[:7]
         for name in rm.JOINT_NAMES:
             q2[urdf.joints[urdf.getJointId(name)].idx_q] = q[model.joints[model.getJointId(name)].idx_q]
-        np.testing.assert_allclose(pin.centerOfMass(urdf, d2, q2),
-                                   pin.centerOfMass(model, d1, q), atol=1e-10)
+        np.testing.assert_allclose(pin.centerOfMass(urdf, d2, q2), pin.centerOfMass(model, d1, q), atol=1e-10)
         pin.framesForwardKinematics(model, d1, q)
         pin.framesForwardKinematics(urdf, d2, q2)
-        names = [f.name for f in model.frames if f.type in (pin.FrameType.BODY,
-                                                             pin.FrameType.OP_FRAME)]
+        names = [f.name for f in model.frames if f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)]
         assert len(names) == 35 + 5  # every body and every operational frame
         for name in names:
             a, b = d1.oMf[model.getFrameId(name)], d2.oMf[urdf.getFrameId(name)]
@@ -164,14 +160,17 @@ def test_missing_segment_is_a_clear_error():
         rm.parse_robot_table(data)
 
 
-@pytest.mark.parametrize("edit, message", [
-    (lambda d: d["chain"][1]["segment"][0].update(axis="w"), "'axis' must be"),
-    (lambda d: d["chain"][1]["segment"][3]["limits"].update(lower=3.0), "lower < upper"),
-    (lambda d: d["chain"][1]["segment"][0].update(parent="nowhere"), "not defined before"),
-    (lambda d: d["foot"].update(length=0.0), "'length' must be a positive"),
-    (lambda d: d["chain"][1]["segment"][1].update(box=[0.1, 0.1]), "'box' must be 3"),
-    (lambda d: d.pop("sole"), r"missing section \[sole\]"),
-])
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda d: d["chain"][1]["segment"][0].update(axis="w"), "'axis' must be"),
+        (lambda d: d["chain"][1]["segment"][3]["limits"].update(lower=3.0), "lower < upper"),
+        (lambda d: d["chain"][1]["segment"][0].update(parent="nowhere"), "not defined before"),
+        (lambda d: d["foot"].update(length=0.0), "'length' must be a positive"),
+        (lambda d: d["chain"][1]["segment"][1].update(box=[0.1, 0.1]), "'box' must be 3"),
+        (lambda d: d.pop("sole"), r"missing section \[sole\]"),
+    ],
+)
 def test_malformed_table_errors(edit, message):
     data = copy.deepcopy(_raw())
     edit(data)

@@ -1,6 +1,7 @@
 """Run folders: written first as running, completed or marked at the end, reruns refused
 unless --overwrite (which removes the old run's files first), SIGINT / SIGTERM on a
 real ``softsole walk`` leave a folder marked interrupted with the log up to that tick."""
+
 from __future__ import annotations
 
 import json
@@ -84,8 +85,14 @@ def test_a_folder_written_by_an_older_softsole_counts_as_a_run(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.txt", "run.json"]
 
 
-@pytest.mark.parametrize("status, word", [("running", "incomplete"), ("interrupted", "interrupted"),
-                                          ("error", r"stopped by an error \(SolverError: Newton")])
+@pytest.mark.parametrize(
+    "status, word",
+    [
+        ("running", "incomplete"),
+        ("interrupted", "interrupted"),
+        ("error", r"stopped by an error \(SolverError: Newton"),
+    ],
+)
 def test_require_complete_refuses_unfinished_runs(tmp_path, status, word):
     f = RunFolder.create(tmp_path, "walk")
     if status != "running":
@@ -118,8 +125,11 @@ def test_close_open_folders_marks_what_this_process_left_running(tmp_path):
 
 def test_bad_output_paths_are_refused(tmp_path):
     (tmp_path / "file").write_text("x")
-    for path, word in (("", "is empty"), (tmp_path / "file", "is an existing file"),
-                       (tmp_path / "file" / "sub", "cannot be created or written")):
+    for path, word in (
+        ("", "is empty"),
+        (tmp_path / "file", "is an existing file"),
+        (tmp_path / "file" / "sub", "cannot be created or written"),
+    ):
         with pytest.raises(InputError, match=word):
             RunFolder.create(path, "walk")
     with pytest.raises(InputError, match="must lie inside the run folder"):
@@ -146,8 +156,11 @@ def _short_scenario(tmp_path, seconds: float, name: str = "short_flat") -> Path:
 
     src = (SCENARIO_DIR / "paper_flat.toml").read_text()
     p = tmp_path / f"{name}.toml"
-    p.write_text(src.replace('name = "paper_flat"', f'name = "{name}"')
-                 .replace("settle_time = 2.0", f"settle_time = 2.0\nmax_time = {seconds}"))
+    p.write_text(
+        src.replace('name = "paper_flat"', f'name = "{name}"').replace(
+            "settle_time = 2.0", f"settle_time = 2.0\nmax_time = {seconds}"
+        )
+    )
     return p
 
 
@@ -163,8 +176,13 @@ def test_a_signal_mid_walk_leaves_a_folder_marked_interrupted_with_the_log_so_fa
     scenario = _short_scenario(tmp_path, 30.0)
     out = tmp_path / "run"
     env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
-    proc = subprocess.Popen([*_softsole(), "walk", "--scenario", str(scenario), "--out", str(out), "--json"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    proc = subprocess.Popen(
+        [*_softsole(), "walk", "--scenario", str(scenario), "--out", str(out), "--json"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
     try:
         t0 = time.monotonic()
         while not (out / "run.json").exists() and time.monotonic() - t0 < 60:
@@ -222,8 +240,9 @@ def test_run_scenario_stops_at_the_tick_its_stop_asks_and_writes_the_log_to_ther
     from cosim.loop import run_scenario
 
     ticks = []
-    res = run_scenario("paper_flat", out_dir=tmp_path / "run", progress=False,
-                       stop=lambda: ticks.append(1) or len(ticks) >= 7)
+    res = run_scenario(
+        "paper_flat", out_dir=tmp_path / "run", progress=False, stop=lambda: ticks.append(1) or len(ticks) >= 7
+    )
     assert res.status == "interrupted" and res.n_ticks == 7 and not res.metrics.success
     assert read_manifest(tmp_path / "run")["status"] == "interrupted"
     log = read_npz(tmp_path / "run" / "log.npz")

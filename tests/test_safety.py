@@ -1,5 +1,6 @@
 """Sensor guard (each failure class rejected and bridged) and the fallback supervisor
 (nominal → degraded → recovered, degraded → safe stop, QP failures)."""
+
 import math
 
 import numpy as np
@@ -18,9 +19,15 @@ def model():
 
 
 def _reading(t, q, R=None, ft=(0.0, 0.0, 190.0, 0.0, 0.0, 0.0), gyro=(0.0, 0.0, 0.0)):
-    return SensorReadings(t=t, q=np.array(q, float), dq=np.zeros(len(q)),
-                          imu_rotation=np.eye(3) if R is None else R, imu_gyro=np.array(gyro, float),
-                          ft_right=np.array(ft, float), ft_left=np.array(ft, float))
+    return SensorReadings(
+        t=t,
+        q=np.array(q, float),
+        dq=np.zeros(len(q)),
+        imu_rotation=np.eye(3) if R is None else R,
+        imu_gyro=np.array(gyro, float),
+        ft_right=np.array(ft, float),
+        ft_left=np.array(ft, float),
+    )
 
 
 def _rx(a):
@@ -82,7 +89,7 @@ def test_a_stuck_encoder_is_caught_when_its_command_moves(model):
         cmd = q.copy()
         cmd[10] += 0.002 * k  # the knee is commanded to move ...
         meas = cmd.copy()
-        meas[10] = q[10]       # ... its encoder does not
+        meas[10] = q[10]  # ... its encoder does not
         s, flags = g.check(_reading(k * DT, meas), cmd)
         flags_seen.append(flags)
     assert flags_seen[3] == 0 and flags_seen[-1] == FLAGS["encoders"]
@@ -127,8 +134,14 @@ def test_supervisor_degrades_recovers_and_stops():
     assert sup.mode == "safe_stop" and "QP" in sup.events[-1]["reason"]
 
 
-@pytest.mark.parametrize("kwargs, match", [({"hold_time": 0.0}, "hold_time"), ({"stuck_ticks": 0}, "stuck_ticks"),
-                                           ({"force_factor": float("nan")}, "force_factor")])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"hold_time": 0.0}, "hold_time"),
+        ({"stuck_ticks": 0}, "stuck_ticks"),
+        ({"force_factor": float("nan")}, "force_factor"),
+    ],
+)
 def test_bad_safety_config(kwargs, match):
     with pytest.raises(ValueError, match=match):
         SafetyConfig(**kwargs)

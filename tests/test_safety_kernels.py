@@ -1,5 +1,6 @@
 """walking_control.safety_kernels: the clean-readings test passes sound readings and
 fails each check on its own, NaN included."""
+
 import math
 
 import numpy as np
@@ -16,11 +17,26 @@ DT = 0.005
 
 
 def _args(**over):
-    a = {"t": 1.0, "prev_t": 0.995, "q": np.full(NJ, 0.2), "dq": np.full(NJ, 0.5), "mid": MID,
-         "half": HALF, "q_cmd": np.full(NJ, 0.21), "stuck_motion": 0.02,
-         "gyro": np.array([0.0, 0.0, 2.0]), "gyro_max": 10.0, "R": rot_z(0.009), "prev_R": np.eye(3),
-         "dt": DT, "imu_jump": 0.0, "f_right": np.array([5.0, 0.0, 200.0, 1.0, 2.0, 0.0]),
-         "f_left": np.array([0.0, 5.0, 180.0, 0.0, 0.0, 0.1]), "fmax": 500.0, "pull_max": 5.0}
+    a = {
+        "t": 1.0,
+        "prev_t": 0.995,
+        "q": np.full(NJ, 0.2),
+        "dq": np.full(NJ, 0.5),
+        "mid": MID,
+        "half": HALF,
+        "q_cmd": np.full(NJ, 0.21),
+        "stuck_motion": 0.02,
+        "gyro": np.array([0.0, 0.0, 2.0]),
+        "gyro_max": 10.0,
+        "R": rot_z(0.009),
+        "prev_R": np.eye(3),
+        "dt": DT,
+        "imu_jump": 0.0,
+        "f_right": np.array([5.0, 0.0, 200.0, 1.0, 2.0, 0.0]),
+        "f_left": np.array([0.0, 5.0, 180.0, 0.0, 0.0, 0.1]),
+        "fmax": 500.0,
+        "pull_max": 5.0,
+    }
     a.update(over)
     return a
 

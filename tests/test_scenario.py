@@ -1,4 +1,5 @@
 """Scenario files: every shipped one loads; bad values give clear errors."""
+
 from __future__ import annotations
 
 import re
@@ -73,7 +74,11 @@ def test_good_file_loads(tmp_path):
     [
         ("settle_time = 1.5", "settle_time = -1.0", r"\[run\] settle_time = -1.0 is invalid; allowed: a number >= 0"),
         ("settle_time = 1.5", "settle_tme = 1.0", r"\[run\] key 'settle_tme' is unknown; allowed keys: .*settle_time"),
-        ('kind = "gravel"', 'kind = "lava"', r"\[terrain\] kind = 'lava' is invalid; allowed: flat, gravel, plank_to_gravel"),
+        (
+            'kind = "gravel"',
+            'kind = "lava"',
+            r"\[terrain\] kind = 'lava' is invalid; allowed: flat, gravel, plank_to_gravel",
+        ),
         ("seed = 3", "seed = -2", r"\[terrain\] seed = -2 is invalid; allowed: an integer >= 0"),
         ("seed = 3", "seed = 1.5", r"\[terrain\] seed = 1.5 is invalid"),
         ("stone_min = 0.010", "stone_min = 0.030", r"stone_min = 0.03 must not exceed stone_max = 0.02"),
@@ -82,26 +87,82 @@ def test_good_file_loads(tmp_path):
         ('preset = "paper"', "n_steps = 4\nssp = -1.0", r"\[plan\] ssp = -1.0 is invalid; allowed: a number > 0"),
         ('preset = "paper"', "n_steps = 0", r"\[plan\] n_steps = 0 is invalid"),
         ('preset = "paper"', 'preset = "paper"\nn_steps = 3', r"takes no other keys"),
-        ("[run]", "[sole]\nkind = \"ffrf2\"\n[run]", r"\[sole\] kind = 'ffrf2' is invalid; allowed: bed, rigid"),
+        ("[run]", '[sole]\nkind = "ffrf2"\n[run]', r"\[sole\] kind = 'ffrf2' is invalid; allowed: bed, rigid"),
         ("[run]", "[colour]\nred = 1\n[run]", r"top-level key 'colour' is unknown"),
         ("[run]", "[noise]\nimu_std = -0.1\n[run]", r"\[noise\] imu_std = -0.1 is invalid"),
         ("settle_time = 1.5", "max_time = -3", r"\[run\] max_time = -3 is invalid; allowed: a number > 0"),
         ("settle_time = 1.5", "control_period = 0", r"\[run\] control_period = 0 is invalid; allowed: a number > 0"),
         # physical ranges
-        ('preset = "paper"', "n_steps = 4\nssp = 1e-9", r"\[plan\] ssp = 1e-09 is invalid; allowed: a number > 0, from 0.2 to 10 s"),
-        ('preset = "paper"', "n_steps = 4\ndsp = 0.01", r"\[plan\] dsp = 0.01 is invalid; allowed: a number > 0, from 0.1 to 10 s"),
-        ('preset = "paper"', "n_steps = 100000000", r"\[plan\] n_steps = 100000000 is invalid; allowed: an integer >= 1, at most 1000"),
-        ('preset = "paper"', "n_steps = 4\nturn = 6.3", r"\[plan\] turn = 6.3 is invalid; allowed: a number, from -0.785 to 0.785 rad"),
-        ('preset = "paper"', "n_steps = 4\nfinal_hold = 1e6", r"\[plan\] final_hold = 1000000.0 is invalid; allowed: a number >= 0, at most 60 s"),
-        ("settle_time = 1.5", "control_period = 0.5", r"\[run\] control_period = 0.5 is invalid; allowed: a number > 0, from 0.001 to 0.05 s"),
-        ("settle_time = 1.5", "max_time = 1e5", r"\[run\] max_time = 100000.0 is invalid; allowed: a number > 0, at most 3600 s"),
-        ("settle_time = 1.5", "fall_height = 3.0", r"\[run\] fall_height = 3.0 is invalid; allowed: a number > 0, at most 1.5 m"),
-        ("seed = 3", "seed = 3\npacking = 0.95", r"\[terrain\] packing = 0.95 is invalid; allowed: a number > 0, from 0.05 to 0.8"),
-        ("seed = 3", "seed = 3\nx_min = -50.0", r"\[terrain\] x_min = -50.0 is invalid; allowed: a number, from -5 to 5 m"),
-        ("seed = 3", "seed = 3\nx_min = -4.0\nx_max = 4.0", r"\[terrain\] covers \(x_max - x_min\) \* \(y_max - y_min\) = 4.8 m²; allowed: at most 4 m²"),
-        ("[run]", "[noise]\nft_force_std = 1e4\n[run]", r"\[noise\] ft_force_std = 10000.0 is invalid; allowed: a number >= 0, at most 100 N"),
-        ("[run]", "[noise]\nft_force_bias = [0.0, 0.0, 1e4]\n[run]", r"\[noise\] ft_force_bias = .* allowed: 3 numbers of at most 200 N each"),
-        ("[run]", "[servo]\ndamping_ratio = 1e3\n[run]", r"\[servo\] damping_ratio = 1000.0 is invalid; allowed: a number >= 0, at most 10"),
+        (
+            'preset = "paper"',
+            "n_steps = 4\nssp = 1e-9",
+            r"\[plan\] ssp = 1e-09 is invalid; allowed: a number > 0, from 0.2 to 10 s",
+        ),
+        (
+            'preset = "paper"',
+            "n_steps = 4\ndsp = 0.01",
+            r"\[plan\] dsp = 0.01 is invalid; allowed: a number > 0, from 0.1 to 10 s",
+        ),
+        (
+            'preset = "paper"',
+            "n_steps = 100000000",
+            r"\[plan\] n_steps = 100000000 is invalid; allowed: an integer >= 1, at most 1000",
+        ),
+        (
+            'preset = "paper"',
+            "n_steps = 4\nturn = 6.3",
+            r"\[plan\] turn = 6.3 is invalid; allowed: a number, from -0.785 to 0.785 rad",
+        ),
+        (
+            'preset = "paper"',
+            "n_steps = 4\nfinal_hold = 1e6",
+            r"\[plan\] final_hold = 1000000.0 is invalid; allowed: a number >= 0, at most 60 s",
+        ),
+        (
+            "settle_time = 1.5",
+            "control_period = 0.5",
+            r"\[run\] control_period = 0.5 is invalid; allowed: a number > 0, from 0.001 to 0.05 s",
+        ),
+        (
+            "settle_time = 1.5",
+            "max_time = 1e5",
+            r"\[run\] max_time = 100000.0 is invalid; allowed: a number > 0, at most 3600 s",
+        ),
+        (
+            "settle_time = 1.5",
+            "fall_height = 3.0",
+            r"\[run\] fall_height = 3.0 is invalid; allowed: a number > 0, at most 1.5 m",
+        ),
+        (
+            "seed = 3",
+            "seed = 3\npacking = 0.95",
+            r"\[terrain\] packing = 0.95 is invalid; allowed: a number > 0, from 0.05 to 0.8",
+        ),
+        (
+            "seed = 3",
+            "seed = 3\nx_min = -50.0",
+            r"\[terrain\] x_min = -50.0 is invalid; allowed: a number, from -5 to 5 m",
+        ),
+        (
+            "seed = 3",
+            "seed = 3\nx_min = -4.0\nx_max = 4.0",
+            r"\[terrain\] covers \(x_max - x_min\) \* \(y_max - y_min\) = 4.8 m²; allowed: at most 4 m²",
+        ),
+        (
+            "[run]",
+            "[noise]\nft_force_std = 1e4\n[run]",
+            r"\[noise\] ft_force_std = 10000.0 is invalid; allowed: a number >= 0, at most 100 N",
+        ),
+        (
+            "[run]",
+            "[noise]\nft_force_bias = [0.0, 0.0, 1e4]\n[run]",
+            r"\[noise\] ft_force_bias = .* allowed: 3 numbers of at most 200 N each",
+        ),
+        (
+            "[run]",
+            "[servo]\ndamping_ratio = 1e3\n[run]",
+            r"\[servo\] damping_ratio = 1000.0 is invalid; allowed: a number >= 0, at most 10",
+        ),
     ],
 )
 def test_bad_values_give_clear_errors(tmp_path, old, new, pattern):
@@ -181,7 +242,7 @@ def test_plan_errors_name_the_file(tmp_path):
 
 
 def test_noise_options(tmp_path):
-    text = GOOD.replace("[run]", "[noise]\npreset = \"none\"\nft_force_std = 0.3\nft_force_bias = [0.0, 0.0, 2.0]\n[run]")
+    text = GOOD.replace("[run]", '[noise]\npreset = "none"\nft_force_std = 0.3\nft_force_bias = [0.0, 0.0, 2.0]\n[run]')
     noise = load_scenario(_write(tmp_path, text)).build_noise()
     assert noise.ft_force_std == 0.3 and noise.ft_force_bias == (0.0, 0.0, 2.0)
     assert noise.encoder_std == 0.0  # the "none" preset
@@ -224,11 +285,17 @@ def test_run_timing_needs_the_controller_tick_and_whole_simulator_steps(tmp_path
 
     sc = load_scenario("paper_flat")
     assert check_run_timing(sc, 0.005, 0.001, 16.0) == 3600  # 16 s plan + 2 s settling at 5 ms
-    with pytest.raises(ValueError, match=r"control_period = 0.005 s differs from the controller's tick "
-                                         r"controller.dt = 0.004 s"):
+    with pytest.raises(
+        ValueError,
+        match=r"control_period = 0.005 s differs from the controller's tick "
+        r"controller.dt = 0.004 s",
+    ):
         check_run_timing(sc, 0.004, 0.001, 16.0)
-    with pytest.raises(ValueError, match=r"control_period = 0.005 s is not a multiple of the simulator's "
-                                         r"step 0.002 s"):
+    with pytest.raises(
+        ValueError,
+        match=r"control_period = 0.005 s is not a multiple of the simulator's "
+        r"step 0.002 s",
+    ):
         check_run_timing(sc, 0.005, 0.002, 16.0)
     with pytest.raises(ValueError, match=r"the walk lasts 4002 s .*at most 3600 s"):
         check_run_timing(sc, 0.005, 0.001, 4000.0)

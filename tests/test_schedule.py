@@ -1,4 +1,5 @@
 """The phase schedule of a plan, and which foot stands at a sample."""
+
 import numpy as np
 import pytest
 

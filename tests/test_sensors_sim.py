@@ -1,4 +1,5 @@
 """Simulated sensors: the F/T sensors report the sole's contact wrench; seeded noise."""
+
 import numpy as np
 import pytest
 
@@ -19,8 +20,16 @@ def test_ft_transform_against_hand_computation():
     p_ft = p_sole + R @ np.array([0.0, 0.0, 0.093])
     w = rng.normal(size=6) * [5, 5, 200, 3, 3, 1]
     s = SimulatedSensors(None, 0)
-    out = s.read(0.0, np.zeros(34), np.zeros(34), np.eye(3), np.zeros(3),
-                 [(R, p_ft), (R, p_ft)], [(R, p_sole), (R, p_sole)], np.stack([w, w]))
+    out = s.read(
+        0.0,
+        np.zeros(34),
+        np.zeros(34),
+        np.eye(3),
+        np.zeros(3),
+        [(R, p_ft), (R, p_ft)],
+        [(R, p_sole), (R, p_sole)],
+        np.stack([w, w]),
+    )
     f_w, tau_sole = w[:3], w[3:]
     tau_ft = tau_sole + _cross(p_sole - p_ft, f_w)
     np.testing.assert_allclose(out.ft_right, np.r_[R.T @ f_w, R.T @ tau_ft], atol=1e-12)
@@ -35,9 +44,16 @@ def test_ft_transform_against_hand_computation():
 def _reading(noise, seed):
     s = SimulatedSensors(noise, seed)
     R = np.eye(3)
-    return s.read(0.1, np.full(34, 0.2), np.zeros(34), R, np.zeros(3),
-                  [(R, np.array([0, 0, 0.093]))] * 2, [(R, np.zeros(3))] * 2,
-                  np.array([[0, 0, 190.0, 0, 0, 0]] * 2))
+    return s.read(
+        0.1,
+        np.full(34, 0.2),
+        np.zeros(34),
+        R,
+        np.zeros(3),
+        [(R, np.array([0, 0, 0.093]))] * 2,
+        [(R, np.zeros(3))] * 2,
+        np.array([[0, 0, 190.0, 0, 0, 0]] * 2),
+    )
 
 
 def test_noise_is_seeded():
@@ -61,8 +77,16 @@ def test_noise_statistics_and_bias():
     R = np.eye(3)
     qs, fts = [], []
     for _ in range(2000):
-        r = s.read(0.0, np.zeros(34), np.zeros(34), R, np.zeros(3),
-                   [(R, np.zeros(3))] * 2, [(R, np.zeros(3))] * 2, np.zeros((2, 6)))
+        r = s.read(
+            0.0,
+            np.zeros(34),
+            np.zeros(34),
+            R,
+            np.zeros(3),
+            [(R, np.zeros(3))] * 2,
+            [(R, np.zeros(3))] * 2,
+            np.zeros((2, 6)),
+        )
         qs.append(r.q)
         fts.append(r.ft_right)
     qs, fts = np.array(qs), np.array(fts)
@@ -119,8 +143,12 @@ def test_ft_sensors_report_the_contact_wrench(standing):
         np.testing.assert_allclose(np.r_[f_w, tau_sole], gt[foot]["wrench"], atol=1e-9)
         # CoP on the ground plane z = 0 from the F/T reading alone
         dz = M.translation[2]
-        cop = np.array([M.translation[0] - (tau_ft_w[1] + dz * f_w[0]) / f_w[2],
-                        M.translation[1] - (dz * f_w[1] - tau_ft_w[0]) / f_w[2]])
+        cop = np.array(
+            [
+                M.translation[0] - (tau_ft_w[1] + dz * f_w[0]) / f_w[2],
+                M.translation[1] - (dz * f_w[1] - tau_ft_w[0]) / f_w[2],
+            ]
+        )
         np.testing.assert_allclose(cop, gt[foot]["cop"][:2], atol=2e-4)
         zmp_num += f_w[2] * cop
         fz_total += f_w[2]

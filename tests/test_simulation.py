@@ -1,4 +1,5 @@
 """The co-simulated robot standing and moving: end-to-end physics checks."""
+
 import numpy as np
 import pytest
 
@@ -26,14 +27,28 @@ def _stand(sole, seconds=5.0):
     for _ in range(int(round(seconds / 0.005))):
         s = sim.read_sensors()
         gt = sim.ground_truth()
-        rows.append((gt["t"], gt["com"], _measured_fz(sim, s), gt["non_sole_contact"],
-                     gt["pelvis_pos"][2], gt["servo_saturated"]))
+        rows.append(
+            (
+                gt["t"],
+                gt["com"],
+                _measured_fz(sim, s),
+                gt["non_sole_contact"],
+                gt["pelvis_pos"][2],
+                gt["servo_saturated"],
+            )
+        )
         sim.advance(q0, 0.005)
     sim.close()
     t = np.array([r[0] for r in rows])
-    return dict(sim=sim, t=t, com=np.array([r[1] for r in rows]),
-                fz=np.array([r[2] for r in rows]), other=np.array([r[3] for r in rows]),
-                pelvis_z=np.array([r[4] for r in rows]), sat=np.array([r[5] for r in rows]))
+    return dict(
+        sim=sim,
+        t=t,
+        com=np.array([r[1] for r in rows]),
+        fz=np.array([r[2] for r in rows]),
+        other=np.array([r[3] for r in rows]),
+        pelvis_z=np.array([r[4] for r in rows]),
+        sat=np.array([r[5] for r in rows]),
+    )
 
 
 @pytest.fixture(scope="module", params=["bed", "rigid"])
@@ -105,8 +120,7 @@ def moving():
         q[i_f] = 0.5
         sim.advance(q, 0.005)
         gt = sim.ground_truth()
-        log.append((q.copy(), gt["q"].copy(), sim.robot.last_servo_torque.copy(),
-                    sim.robot.saturated.copy()))
+        log.append((q.copy(), gt["q"].copy(), sim.robot.last_servo_torque.copy(), sim.robot.saturated.copy()))
     yield sim, log, i_sh, i_f
     sim.close()
 
@@ -144,8 +158,7 @@ def test_servos_track_and_respect_torque_limits(moving):
 def test_standing_on_gravel_bed_sole():
     from sole_fem.ground import GravelGround
 
-    sim = Simulation(sole="bed", terrain=GravelGround(seed=2, extent=(-0.3, 0.3, -0.25, 0.25)),
-                     settle_time=1.0)
+    sim = Simulation(sole="bed", terrain=GravelGround(seed=2, extent=(-0.3, 0.3, -0.25, 0.25)), settle_time=1.0)
     q0 = half_sitting_joints()
     sim.reset(q0)
     fz = []
@@ -197,8 +210,14 @@ def _walk_contacts(h, seconds):
     from walking_control.controller import Controller
 
     sc = load_scenario("paper_flat")
-    sim = Simulation(sole="bed", terrain=sc.build_terrain(), sole_model=sc.build_sole_model(),
-                     noise=None, servo_gains=sc.build_servo_gains(), step_size=h)
+    sim = Simulation(
+        sole="bed",
+        terrain=sc.build_terrain(),
+        sole_model=sc.build_sole_model(),
+        noise=None,
+        servo_gains=sc.build_servo_gains(),
+        step_size=h,
+    )
     ctrl = Controller(sc.build_plan(), sc.build_sole_model(), "closed_loop", None)
     sim.reset(half_sitting_joints())
     rows = []
@@ -230,8 +249,8 @@ def test_contact_forces_the_controller_samples_converge_in_the_step_size():
             fz, fr = a[:, 3 * k], ref[:, 3 * k]
             rms[h, k] = np.sqrt(np.mean((fz - fr) ** 2)) / fr.mean()
             loaded = (fr > 191.3 / 4) & (fz > 191.3 / 4)
-            dc = np.hypot(*(a[loaded, 3 * k + 1:3 * k + 3] - ref[loaded, 3 * k + 1:3 * k + 3]).T)
-            assert np.sqrt(np.mean(dc ** 2)) < 0.02 * 0.224, (h, k)
+            dc = np.hypot(*(a[loaded, 3 * k + 1 : 3 * k + 3] - ref[loaded, 3 * k + 1 : 3 * k + 3]).T)
+            assert np.sqrt(np.mean(dc**2)) < 0.02 * 0.224, (h, k)
     for k in range(2):
         assert rms[1e-3, k] < 0.02, rms
         assert rms[5e-4, k] < rms[1e-3, k], rms

@@ -1,4 +1,5 @@
 """Tests of cosim.sole_compare: the per-foot force / CoP comparison of two runs."""
+
 import json
 import math
 
@@ -13,15 +14,20 @@ def _log(n=400, dfz=0.0, dcop=0.0, lift_right=(100, 200)):
     t = np.arange(n) * 0.005
     fz_r = np.full(n, 190.0) + dfz * np.sin(2 * np.pi * t)
     fz_l = np.full(n, 190.0)
-    fz_r[lift_right[0]:lift_right[1]] = 0.0
+    fz_r[lift_right[0] : lift_right[1]] = 0.0
     cop_r = np.zeros((n, 3))
     cop_r[:, 0] = 0.01 + dcop
-    cop_r[lift_right[0]:lift_right[1]] = np.nan
+    cop_r[lift_right[0] : lift_right[1]] = np.nan
     cop_l = np.zeros((n, 3))
     cop_l[:, 1] = 0.09 + dcop
     f = lambda fz: np.column_stack([np.zeros(n), np.zeros(n), fz])  # noqa: E731
-    return {"truth.t": t, "truth.right.force": f(fz_r), "truth.left.force": f(fz_l),
-            "truth.right.cop": cop_r, "truth.left.cop": cop_l}
+    return {
+        "truth.t": t,
+        "truth.right.force": f(fz_r),
+        "truth.left.force": f(fz_l),
+        "truth.right.cop": cop_r,
+        "truth.left.cop": cop_l,
+    }
 
 
 def test_rms_of_known_differences():
@@ -59,8 +65,13 @@ def test_bad_inputs_are_clear_errors():
         compare_logs(a, a, min_fz=float("nan"))
 
 
-WALK_INPUTS = {"scenario": "paper_flat", "scenario_digest": "abc", "mode": "closed_loop", "seed": 0,
-               "control_period_s": 0.005}
+WALK_INPUTS = {
+    "scenario": "paper_flat",
+    "scenario_digest": "abc",
+    "mode": "closed_loop",
+    "seed": 0,
+    "control_period_s": 0.005,
+}
 
 
 def _run_folder(d, log, sole, status="complete", **inputs):
@@ -69,8 +80,7 @@ def _run_folder(d, log, sole, status="complete", **inputs):
 
     f = RunFolder.create(d, "walk", inputs={**WALK_INPUTS, "sole": sole, **inputs})
     write_npz(d / "log.npz", log)
-    (d / "summary.json").write_text(json.dumps({"sole": sole, "success": True, "rtf": 1.0,
-                                                "status": status}))
+    (d / "summary.json").write_text(json.dumps({"sole": sole, "success": True, "rtf": 1.0, "status": status}))
     if status != "running":
         f.finish(status)
     return d
@@ -89,8 +99,9 @@ def test_compare_finished_runs_writes_json_and_plot(tmp_path):
         compare_runs(runs=[tmp_path / "ffrf", tmp_path / "nope"], out_dir=out)
 
 
-@pytest.mark.parametrize("status, word", [("running", "incomplete"), ("interrupted", "interrupted"),
-                                          ("error", "stopped by an error")])
+@pytest.mark.parametrize(
+    "status, word", [("running", "incomplete"), ("interrupted", "interrupted"), ("error", "stopped by an error")]
+)
 def test_runs_must_be_complete(tmp_path, status, word):
     from cosim.cli import main
 
@@ -113,9 +124,12 @@ def test_runs_of_an_older_softsole_or_of_different_walks_are_refused(tmp_path, c
     (old / "summary.json").write_text(json.dumps({"sole": "bed", "success": True}))
     with pytest.raises(ValueError, match="has no run.json: .*older softsole: rerun it"):
         compare_runs(runs=[a, old], out_dir=tmp_path / "cmp")
-    for key, value, word in (("seed", 1, "seed"), ("mode", "open_loop", "mode"),
-                             ("scenario_digest", "other", "scenario contents"),
-                             ("control_period_s", 0.01, "control_period_s")):
+    for key, value, word in (
+        ("seed", 1, "seed"),
+        ("mode", "open_loop", "mode"),
+        ("scenario_digest", "other", "scenario contents"),
+        ("control_period_s", 0.01, "control_period_s"),
+    ):
         b = _run_folder(tmp_path / f"b_{key}", _log(), "bed", **{key: value})
         with pytest.raises(ValueError, match=f"differ in {word} .*allowed: two walks of the same scenario"):
             compare_runs(runs=[a, b], out_dir=tmp_path / "cmp")

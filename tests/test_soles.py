@@ -1,5 +1,6 @@
 """cosim.soles: the bed matches the FEM's K6, the rigid sole, the registry (the contact law and
 its tangents: tests/test_point_contact.py)."""
+
 import numpy as np
 import pytest
 

@@ -1,6 +1,7 @@
 """End to end, co-simulated: the default stabilizer (leg odometry, online pattern, robust
 admittance) on stone beds it was never run on, its admittance clamp statistics on the
 paper's plan against the paper's controller, and walks with injected sensor faults."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -52,8 +53,9 @@ def test_walks_on_unseen_stone_beds_and_knows_where_it_is(run, request):
     assert len(r.info["landings"]) == n and all(e is not None for e in m.landing_errors_m)
 
 
-def test_admittance_clamp_rarely_binds_with_the_default_and_often_with_the_papers(paper_gravel,
-                                                                                   paper_flat_paper_preset):
+def test_admittance_clamp_rarely_binds_with_the_default_and_often_with_the_papers(
+    paper_gravel, paper_flat_paper_preset
+):
     m = paper_gravel.metrics
     assert m.tilt_clamp_fraction < 0.03 and m.tilt_clamp_fraction_low_load < 0.10
     p = paper_flat_paper_preset.metrics
@@ -67,7 +69,7 @@ def test_tp_estimate_is_reported_and_plausible(paper_gravel):
 
 
 FAULTS = {
-    "ft_dropout": Fault("ft_dropout", 3.5, 0.05, "left"),     # single support on the left foot
+    "ft_dropout": Fault("ft_dropout", 3.5, 0.05, "left"),  # single support on the left foot
     "imu_glitch": Fault("imu_glitch", 5.0, 0.02, "", 0.2),
     "encoder_stuck": Fault("encoder_stuck", 6.0, math.inf, "R_KNEE_P"),
 }

@@ -12,8 +12,9 @@ COARSE = (8, 5, 2)
 
 def test_linear_chain_rule_result_is_consistent():
     mat = Material(E=0.4e6, nu=0.3)
-    r = compute_stiffness(material=mat, size=(0.2, 0.1, 0.02), mass=40.0, mesh=COARSE,
-                          jacobian_method="linear_chain_rule")
+    r = compute_stiffness(
+        material=mat, size=(0.2, 0.1, 0.02), mass=40.0, mesh=COARSE, jacobian_method="linear_chain_rule"
+    )
     # K6 from the rest tangent of the contact solver = the linear FEM's, to round-off
     # (entries that are zero by symmetry compared at the matrix's scale)
     K_lin = plate_stiffness(mat, box_mesh(0.2, 0.1, 0.02, *COARSE))
@@ -74,8 +75,7 @@ def test_nonlinear_solves_converge_or_fail_clearly_across_the_parameter_range():
                     mass = 39.0 * load
                     pressure = mass * 9.81 / 2 / (size[0] * size[1])
                     try:
-                        r = compute_stiffness(material=Material(E=E, nu=nu), size=size, mass=mass,
-                                              mesh=(4, 3, 2))
+                        r = compute_stiffness(material=Material(E=E, nu=nu), size=size, mass=mass, mesh=(4, 3, 2))
                     except ContactSolveError as exc:
                         msg = str(exc)
                         assert pressure > E, f"E={E} nu={nu} size={size} load={load}: {msg}"

@@ -1,4 +1,5 @@
 """walking_control.swing: the swing trajectory's boundary conditions and derivatives."""
+
 import math
 
 import numpy as np

@@ -1,4 +1,5 @@
 """The contact model's terrain: exact plane, and gridded sole_fem.ground surfaces."""
+
 import numpy as np
 import pytest
 
@@ -32,7 +33,7 @@ def test_gravel_grid_follows_the_ground(gravel):
     h, n = hf.height_normal(x, y)
     err = h - gravel.height(x, y)
     # 1 mm grid on 10-20 mm stones: sub-millimetre except at steep stone edges
-    assert np.sqrt(np.mean(err ** 2)) < 5e-4
+    assert np.sqrt(np.mean(err**2)) < 5e-4
     assert np.percentile(np.abs(err), 95) < 1e-3
     np.testing.assert_allclose(np.linalg.norm(n, axis=0), 1.0, atol=1e-12)
     assert np.all(n[2] > 0)

@@ -1,4 +1,5 @@
 """A TOML input file: its table, or a one-line error naming it."""
+
 import pytest
 
 from sole_fem.errors import InputError

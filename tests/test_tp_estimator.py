@@ -1,5 +1,6 @@
 """Online T_p estimate: exact on a sampled first-order lag, robust to the samples it must
 skip, and within 10 % in 2 s of walking on the kinematic plant with a known ZMP lag."""
+
 import math
 
 import numpy as np
@@ -38,7 +39,7 @@ def test_prior_until_enough_samples_and_skips_what_it_must():
     assert est.tp == 0.11
     est.update((0.0, 0.0), (0.0, 0.0), True)
     est.update((0.0, 0.0), (1e-5, 0.0), True)  # below the excitation threshold
-    est.update((0.1, 0.0), (0.0, 0.0), True)   # a command jump (support switch)
+    est.update((0.1, 0.0), (0.0, 0.0), True)  # a command jump (support switch)
     est.update((0.1, 0.0), (float("nan"), 0.0), True)
     est.update((0.1, 0.0), (0.05, 0.0), False)  # no foot in contact
     assert est.samples == 0 and est.tp == 0.11

@@ -1,4 +1,5 @@
 """`softsole walk/ablation/demo`: registered, parse their options, clear errors."""
+
 from __future__ import annotations
 
 import pytest
@@ -8,10 +9,30 @@ from cosim import cli
 
 def test_commands_are_registered():
     parser = cli.build_parser()
-    args = parser.parse_args(["walk", "--scenario", "paper_flat", "--mode", "open_loop", "--sole", "rigid",
-                              "--seed", "3", "--out", "x", "--json"])
+    args = parser.parse_args(
+        [
+            "walk",
+            "--scenario",
+            "paper_flat",
+            "--mode",
+            "open_loop",
+            "--sole",
+            "rigid",
+            "--seed",
+            "3",
+            "--out",
+            "x",
+            "--json",
+        ]
+    )
     assert (args.scenario, args.mode, args.sole, args.seed, args.out, args.json) == (
-        "paper_flat", "open_loop", "rigid", 3, "x", True)
+        "paper_flat",
+        "open_loop",
+        "rigid",
+        3,
+        "x",
+        True,
+    )
     args = parser.parse_args(["ablation", "--scenarios", "paper_flat", "--modes", "rigid"])
     assert args.scenarios == ["paper_flat"] and args.modes == ["rigid"] and args.soles == ["bed"]
     assert args.out == "out/ablation"
@@ -19,12 +40,15 @@ def test_commands_are_registered():
     assert args.out == "out" and args.seed == 0
 
 
-@pytest.mark.parametrize("argv", [
-    ["walk", "--scenario", "paper_flat", "--mode", "fast"],
-    ["walk", "--scenario", "paper_flat", "--sole", "jelly"],
-    ["walk", "--scenario", "paper_flat", "--seed", "-1"],
-    ["walk"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["walk", "--scenario", "paper_flat", "--mode", "fast"],
+        ["walk", "--scenario", "paper_flat", "--sole", "jelly"],
+        ["walk", "--scenario", "paper_flat", "--seed", "-1"],
+        ["walk"],
+    ],
+)
 def test_bad_options_exit_2(argv, capsys):
     with pytest.raises(SystemExit) as info:
         cli.main(argv)
@@ -63,17 +87,27 @@ def test_walk_json_prints_one_object(tmp_path, capsys):
 
     src = (cli_dir() / "paper_flat.toml").read_text()
     short = tmp_path / "short_flat.toml"
-    short.write_text(src.replace('name = "paper_flat"', 'name = "short_flat"')
-                     .replace("settle_time = 2.0", "settle_time = 2.0\nmax_time = 0.1"))
+    short.write_text(
+        src.replace('name = "paper_flat"', 'name = "short_flat"').replace(
+            "settle_time = 2.0", "settle_time = 2.0\nmax_time = 0.1"
+        )
+    )
     out = tmp_path / "out"
-    code = cli.main(["walk", "--scenario", str(short), "--out", str(out), "--json", "--no-progress",
-                     "--no-plots"])
+    code = cli.main(["walk", "--scenario", str(short), "--out", str(out), "--json", "--no-progress", "--no-plots"])
     captured = capsys.readouterr()
     data = json.loads(captured.out)  # stdout is exactly one JSON object
     assert code == 1 and data["success"] is False and data["plan_completed"] is False
     assert data["sim_time_s"] == 0.1 and data["n_ticks"] == 20
-    for key in ("success", "fell", "com_rms_error_m", "zmp_rms_error_m", "max_zmp_outside_support_m",
-                "sim_time_s", "wall_time_s", "rtf"):
+    for key in (
+        "success",
+        "fell",
+        "com_rms_error_m",
+        "zmp_rms_error_m",
+        "max_zmp_outside_support_m",
+        "sim_time_s",
+        "wall_time_s",
+        "rtf",
+    ):
         assert key in data
     assert json.loads((out / "summary.json").read_text())["n_ticks"] == 20
     assert (out / "log.npz").exists() and (out / "log.csv").exists()
@@ -86,7 +120,7 @@ def cli_dir():
 
 
 # ------------------------------------------- bad input: exit 2 before any physics step
-STEPS = 'n_steps = 4\nstep_length = 0.05\nssp = 1.0\ndsp = 2.0'
+STEPS = "n_steps = 4\nstep_length = 0.05\nssp = 1.0\ndsp = 2.0"
 
 
 def _scenario(tmp_path, replace=(), name="case"):
@@ -114,25 +148,42 @@ def no_physics(monkeypatch):
     return built
 
 
-@pytest.mark.parametrize("replace, pattern", [
-    ([('preset = "paper"', STEPS.replace("ssp = 1.0", "ssp = 1e-9"))],
-     r"\[plan\] ssp = 1e-09 is invalid; allowed: a number > 0, from 0.2 to 10 s"),
-    ([('preset = "paper"', STEPS.replace("n_steps = 4", "n_steps = 100000000"))],
-     r"\[plan\] n_steps = 100000000 is invalid; allowed: an integer >= 1, at most 1000"),
-    ([('preset = "paper"', STEPS.replace("n_steps = 4", "n_steps = 1000").replace("ssp = 1.0", "ssp = 5.0"))],
-     r"the walk lasts 7\d\d\d s .*allowed: at most 3600 s of simulated time"),
-    ([('preset = "paper"', STEPS.replace("step_length = 0.05", "step_length = 0.5"))],
-     r"\[plan\] .*beyond the leg reach"),
-    ([("control_period = 0.005", "control_period = 0.5")],
-     r"\[run\] control_period = 0.5 is invalid; allowed: a number > 0, from 0.001 to 0.05 s"),
-    ([("control_period = 0.005", "control_period = 0.0025")],
-     r"\[run\] control_period = 0.0025 s differs from the controller's tick controller.dt = 0.005 s"),
-    ([("fall_height = 0.5", "fall_height = 0.95")],
-     r"\[run\] fall_height = 0.95 m is not below the pelvis height in half-sitting \(0.8\d\d m\)"),
-    ([('model = "default"', 'model = "."')], r"\[sole\] model = '.' is a folder"),
-    ([('model = "default"', 'model = "broken.json"')], r"\[sole\] model: sole model file .*broken.json"),
-    ([('kind = "flat"', 'kind = "gravel"\nx_min = -5.0\nx_max = 5.0')], r"\[terrain\] covers .* = 6 m²"),
-])
+@pytest.mark.parametrize(
+    "replace, pattern",
+    [
+        (
+            [('preset = "paper"', STEPS.replace("ssp = 1.0", "ssp = 1e-9"))],
+            r"\[plan\] ssp = 1e-09 is invalid; allowed: a number > 0, from 0.2 to 10 s",
+        ),
+        (
+            [('preset = "paper"', STEPS.replace("n_steps = 4", "n_steps = 100000000"))],
+            r"\[plan\] n_steps = 100000000 is invalid; allowed: an integer >= 1, at most 1000",
+        ),
+        (
+            [('preset = "paper"', STEPS.replace("n_steps = 4", "n_steps = 1000").replace("ssp = 1.0", "ssp = 5.0"))],
+            r"the walk lasts 7\d\d\d s .*allowed: at most 3600 s of simulated time",
+        ),
+        (
+            [('preset = "paper"', STEPS.replace("step_length = 0.05", "step_length = 0.5"))],
+            r"\[plan\] .*beyond the leg reach",
+        ),
+        (
+            [("control_period = 0.005", "control_period = 0.5")],
+            r"\[run\] control_period = 0.5 is invalid; allowed: a number > 0, from 0.001 to 0.05 s",
+        ),
+        (
+            [("control_period = 0.005", "control_period = 0.0025")],
+            r"\[run\] control_period = 0.0025 s differs from the controller's tick controller.dt = 0.005 s",
+        ),
+        (
+            [("fall_height = 0.5", "fall_height = 0.95")],
+            r"\[run\] fall_height = 0.95 m is not below the pelvis height in half-sitting \(0.8\d\d m\)",
+        ),
+        ([('model = "default"', 'model = "."')], r"\[sole\] model = '.' is a folder"),
+        ([('model = "default"', 'model = "broken.json"')], r"\[sole\] model: sole model file .*broken.json"),
+        ([('kind = "flat"', 'kind = "gravel"\nx_min = -5.0\nx_max = 5.0')], r"\[terrain\] covers .* = 6 m²"),
+    ],
+)
 def test_bad_scenario_values_exit_2_before_any_physics(tmp_path, capsys, no_physics, replace, pattern):
     (tmp_path / "broken.json").write_text('{"length": 0.2, "width": 0.1}')
     sc = _scenario(tmp_path, replace)
@@ -150,10 +201,17 @@ def test_bad_scenario_values_exit_2_before_any_physics(tmp_path, capsys, no_phys
 
 def test_bad_output_folders_exit_2_before_any_physics(tmp_path, capsys, no_physics):
     (tmp_path / "file").write_text("x")
-    for out, word in (("", "--out is empty"), (tmp_path / "file", "is an existing file"),
-                      (tmp_path / "file" / "sub", "cannot be created or written (Not a directory)")):
-        for command in (["walk", "--scenario", "paper_flat"], ["demo"], ["ablation", "--modes", "rigid"],
-                        ["compare-soles"]):
+    for out, word in (
+        ("", "--out is empty"),
+        (tmp_path / "file", "is an existing file"),
+        (tmp_path / "file" / "sub", "cannot be created or written (Not a directory)"),
+    ):
+        for command in (
+            ["walk", "--scenario", "paper_flat"],
+            ["demo"],
+            ["ablation", "--modes", "rigid"],
+            ["compare-soles"],
+        ):
             assert cli.main([*command, "--out", str(out), "--no-progress"]) == 2, command
             err = capsys.readouterr().err.strip()
             assert len(err.splitlines()) == 1 and word in err, (command, err)
@@ -176,12 +234,22 @@ def test_a_walk_that_would_not_fit_in_memory_is_refused(tmp_path, capsys, no_phy
 def test_a_fall_exits_1(tmp_path, capsys):
     import json
 
-    sc = _scenario(tmp_path, [('kind = "flat"', 'kind = "gravel"\nx_min = -0.35\nx_max = 0.55\n'
-                               'y_min = -0.30\ny_max = 0.30\nstone_min = 0.010\nstone_max = 0.020'),
-                              ("settle_time = 2.0", "settle_time = 2.0\nmax_time = 7.0")], name="gravel_fall")
+    sc = _scenario(
+        tmp_path,
+        [
+            (
+                'kind = "flat"',
+                'kind = "gravel"\nx_min = -0.35\nx_max = 0.55\n'
+                "y_min = -0.30\ny_max = 0.30\nstone_min = 0.010\nstone_max = 0.020",
+            ),
+            ("settle_time = 2.0", "settle_time = 2.0\nmax_time = 7.0"),
+        ],
+        name="gravel_fall",
+    )
     out = tmp_path / "out"
-    code = cli.main(["walk", "--scenario", str(sc), "--mode", "rigid", "--out", str(out), "--no-progress",
-                     "--no-plots", "--json"])
+    code = cli.main(
+        ["walk", "--scenario", str(sc), "--mode", "rigid", "--out", str(out), "--no-progress", "--no-plots", "--json"]
+    )
     data = json.loads(capsys.readouterr().out)
     assert code == 1
     assert data["fell"] is True and data["success"] is False and data["status"] == "complete"
@@ -209,8 +277,10 @@ def test_a_solver_failure_exits_3_with_one_line_and_keeps_the_log(tmp_path, caps
     argv = ["walk", "--scenario", "paper_flat", "--out", str(out), "--no-progress", "--no-plots"]
     assert cli.main(argv) == 3
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == [f"softsole walk: solver failed: SolverError: Newton did not converge (forced by the test) "
-                   f"(the log up to t = 0.055 s is in {out}/) (--debug for the traceback)"]
+    assert err == [
+        f"softsole walk: solver failed: SolverError: Newton did not converge (forced by the test) "
+        f"(the log up to t = 0.055 s is in {out}/) (--debug for the traceback)"
+    ]
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "error" and "forced by the test" in summary["error"]
     assert json.loads((out / "run.json").read_text())["status"] == "error"
@@ -231,8 +301,20 @@ def test_an_interrupted_ablation_is_marked_and_overwrite_replaces_its_walks(tmp_
 
     sc = _scenario(tmp_path, [("settle_time = 2.0", "settle_time = 2.0\nmax_time = 0.05")], name="tiny")
     out = tmp_path / "abl"
-    argv = ["ablation", "--scenarios", str(sc), "--modes", "rigid", "closed_loop", "--out", str(out),
-            "--controllers", "default", "--no-progress", "--no-plots"]
+    argv = [
+        "ablation",
+        "--scenarios",
+        str(sc),
+        "--modes",
+        "rigid",
+        "closed_loop",
+        "--out",
+        str(out),
+        "--controllers",
+        "default",
+        "--no-progress",
+        "--no-plots",
+    ]
     real = simulation.Simulation.advance
     calls = []
 
@@ -264,7 +346,9 @@ def test_walk_terrain_seed_is_the_scenario_file_with_that_seed(tmp_path, capsys)
 
     import numpy as np
 
-    src = (cli_dir() / "paper_gravel.toml").read_text().replace("settle_time = 2.0", "settle_time = 2.0\nmax_time = 0.1")
+    src = (
+        (cli_dir() / "paper_gravel.toml").read_text().replace("settle_time = 2.0", "settle_time = 2.0\nmax_time = 0.1")
+    )
     assert "seed = 0 " in src
     base = tmp_path / "short_gravel.toml"
     base.write_text(src.replace('name = "paper_gravel"', 'name = "short_gravel"'))
@@ -288,11 +372,13 @@ def test_walk_terrain_seed_is_the_scenario_file_with_that_seed(tmp_path, capsys)
 
 
 def test_walk_set_options_are_checked(tmp_path, capsys):
-    for argv, msg in ((["--set", "payload=-1"], "payload = -1.0 is invalid; allowed: a number in [0, 20] kg"),
-                      (["--set", "mass=1"], "factor 'mass' is unknown; allowed factors: terrain_seed"),
-                      (["--set", "payload"], "--set 'payload' is invalid; allowed: NAME=VALUE"),
-                      (["--set", "noise_seed=2"], "--set noise_seed: give the seed with --seed"),
-                      (["--set", "payload=1", "--set", "payload=2"], "--set payload is given twice")):
+    for argv, msg in (
+        (["--set", "payload=-1"], "payload = -1.0 is invalid; allowed: a number in [0, 20] kg"),
+        (["--set", "mass=1"], "factor 'mass' is unknown; allowed factors: terrain_seed"),
+        (["--set", "payload"], "--set 'payload' is invalid; allowed: NAME=VALUE"),
+        (["--set", "noise_seed=2"], "--set noise_seed: give the seed with --seed"),
+        (["--set", "payload=1", "--set", "payload=2"], "--set payload is given twice"),
+    ):
         assert cli.main(["walk", "--scenario", "paper_flat", "--out", str(tmp_path), *argv]) == 2
         err = capsys.readouterr().err.strip()
         assert msg in err and "\n" not in err, err

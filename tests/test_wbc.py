@@ -1,4 +1,5 @@
 """Whole-body QP: reaches CoM and feet targets within joint limits; scene invariance."""
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -81,7 +82,6 @@ def test_position_limits_hold_when_the_target_needs_more():
     np.testing.assert_allclose(qj[knees], 0.80, atol=1e-6)  # the bound is active
     assert qp.kinematics()["com"][2] > com[2] + 0.01  # so the CoM target is not reached
     assert np.all(np.isfinite(qp.q))
-
 
 
 def _proxsuite_minimizer(qp):

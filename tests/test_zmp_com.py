@@ -1,4 +1,5 @@
 """ZMP-COM tracking: closed-form gains, static relations, sliding window, discretization."""
+
 import numpy as np
 import pytest
 from scipy.signal import place_poles
@@ -125,8 +126,10 @@ def test_discrete_closed_loop_is_stable_and_near_exp_lambda_dt():
     # with a 10x faster loop the shift shrinks (consistency of the discretization)
     z_fast = np.linalg.eigvals(discrete_closed_loop(k_r, k_i, OMEGA, TP, dt / 10))
     lam_fast = np.log(z_fast.astype(complex)) / (dt / 10)
+
     def shift(L):
         return max(np.min(np.abs(np.array(PAPER_POLES) - l)) for l in L)
+
     assert shift(lam_fast) < 0.5 * shift(lam)
 
 
@@ -150,8 +153,10 @@ def _simulate(tracker, x0, y0, t_end, dt=0.005, substeps=5):
     for _k in range(int(round(t_end / dt))):
         cmd = tracker.update(zero, zero, zero, X[:, 0], X[:, 1], X[:, 2], dt)
         h = dt / substeps
+
         def f(S):
             return S @ A.T + np.outer(cmd, B)  # noqa: B023 (called within the iteration that defines it)
+
         for _ in range(substeps):
             k1 = f(X)
             k2 = f(X + 0.5 * h * k1)

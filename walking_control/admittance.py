@@ -56,6 +56,7 @@ Public API
   contact_R, contact_L, phase, dt) -> (offset_R, offset_L)``; phase is the k_f law's
   ("dsp", "ssp" or "fitted").
 """
+
 from __future__ import annotations
 
 import math
@@ -100,7 +101,9 @@ class AdmittanceConfig:
         for name in ("rate_limit", "offset_limit"):
             v = np.asarray(getattr(self, name), dtype=float)
             if v.shape != (6,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
-                raise ValueError(f"{name} must be 6 positive numbers (3 translations, 3 rotations), got {getattr(self, name)!r}")
+                raise ValueError(
+                    f"{name} must be 6 positive numbers (3 translations, 3 rotations), got {getattr(self, name)!r}"
+                )
         if self.jacobian not in JACOBIANS:
             raise ValueError(f"jacobian must be one of {JACOBIANS}, got {self.jacobian!r}")
         for name in ("leak_time_constant", "fz_min"):
@@ -133,8 +136,7 @@ def wrench_from_mu(mu) -> np.ndarray:
     return np.array([fx, fy, fz, y * fz, -x * fz, gz + x * fy - y * fx])
 
 
-def cop_loop_radius(gain: float, ratio: float, delay_ticks: int = 0, lag_s: float = 0.0,
-                    dt: float = 0.005) -> float:
+def cop_loop_radius(gain: float, ratio: float, delay_ticks: int = 0, lag_s: float = 0.0, dt: float = 0.005) -> float:
     """Spectral radius of one μ row's sampled admittance loop (docs/stabilizer.md §4).
 
     Controller: δ_{k+1} = δ_k + g J_m⁻¹ (μ^c − μ_k), g = −λ_a dt (``gain``). Plant: the
@@ -262,9 +264,23 @@ class FootAdmittance:
             if cfg.jacobian == "state":
                 rate_in = g * np.linalg.solve(self.J_state(wrench, k), self.error)
         off, rate = np.empty(6), np.empty(6)
-        self.clamped = admittance_step(self._off, self.error, rate_in, cfg.jacobian == "state",
-                                       bool(in_contact), track_cop, g, k, self._J_inv, tau,
-                                       self._rl, self._ol, dt, off, rate)
+        self.clamped = admittance_step(
+            self._off,
+            self.error,
+            rate_in,
+            cfg.jacobian == "state",
+            bool(in_contact),
+            track_cop,
+            g,
+            k,
+            self._J_inv,
+            tau,
+            self._rl,
+            self._ol,
+            dt,
+            off,
+            rate,
+        )
         self._off = off
         self.rate = rate
         return off.copy()

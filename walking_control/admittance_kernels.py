@@ -5,6 +5,7 @@
 Jacobian, or a given rate), the leaks, and the clamps of ``AdmittanceConfig`` — the
 formulas of the admittance's module docstring.
 """
+
 from __future__ import annotations
 
 from walking_control.jit import compiled
@@ -12,8 +13,9 @@ from walking_control.jit import compiled
 __all__ = ["admittance_step"]
 
 
-def _admittance_step(off, err, rate_in, use_rate_in, in_contact, track_cop, g, k, J_inv,
-                     tau, rl, ol, dt, out_off, out_rate) -> int:
+def _admittance_step(
+    off, err, rate_in, use_rate_in, in_contact, track_cop, g, k, J_inv, tau, rl, ol, dt, out_off, out_rate
+) -> int:
     """New offset and rate into out_off, out_rate; returns the clamp bit mask
     (bit i: rate component i clipped; bit 6 + i: offset component i clipped).
 

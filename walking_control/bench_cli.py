@@ -15,6 +15,7 @@ QP's box was active (ProxSuite called; otherwise the step is the Cholesky minimi
 .toml configuration. ``--json`` prints one JSON object with at least
 ``{"controller_step_us": {"median", "p99"}, "blocks_us": {...}}``.
 """
+
 from __future__ import annotations
 
 import json
@@ -24,16 +25,26 @@ BENCH_PLANT = "kinematic spring-sole test plant (walking_control.kinematic_plant
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "bench", help="time the controller step (all blocks, QP included) on the paper's plan",
+        "bench",
+        help="time the controller step (all blocks, QP included) on the paper's plan",
         description="Run the walking controller on the paper's footstep plan against the "
         "kinematic spring-sole test plant and report the wall time per controller step "
-        "(median, p99) and per block.")
-    p.add_argument("--ticks", type=int, default=0,
-                   help="number of 5 ms ticks to time (default 0 = the whole plan, 3201 ticks)")
-    p.add_argument("--mode", default="closed_loop", choices=("closed_loop", "open_loop", "rigid"),
-                   help="controller mode (default closed_loop, the paper's)")
-    p.add_argument("--controller", default="default",
-                   help="controller preset (default, paper) or a .toml configuration (default: default)")
+        "(median, p99) and per block.",
+    )
+    p.add_argument(
+        "--ticks", type=int, default=0, help="number of 5 ms ticks to time (default 0 = the whole plan, 3201 ticks)"
+    )
+    p.add_argument(
+        "--mode",
+        default="closed_loop",
+        choices=("closed_loop", "open_loop", "rigid"),
+        help="controller mode (default closed_loop, the paper's)",
+    )
+    p.add_argument(
+        "--controller",
+        default="default",
+        help="controller preset (default, paper) or a .toml configuration (default: default)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_run)
 
@@ -42,12 +53,15 @@ def _stats(values) -> dict:
     import numpy as np
 
     a = np.asarray(values, dtype=float)
-    return {"median": float(np.median(a)), "p99": float(np.percentile(a, 99)),
-            "mean": float(a.mean()), "max": float(a.max())}
+    return {
+        "median": float(np.median(a)),
+        "p99": float(np.percentile(a, 99)),
+        "mean": float(a.mean()),
+        "max": float(a.max()),
+    }
 
 
-def bench_controller(ticks: int = 0, mode: str = "closed_loop", progress: bool = False,
-                     controller="default") -> dict:
+def bench_controller(ticks: int = 0, mode: str = "closed_loop", progress: bool = False, controller="default") -> dict:
     """Run the bench (see module docstring); returns the figures as a dict.
     controller: a preset name, a .toml path or a ``ControllerConfig``
     (``walking_control.config.controller_preset``)."""
@@ -112,12 +126,15 @@ def format_report(r: dict) -> str:
     for b, v in r["blocks_us"].items():
         lines.append(f"  {b:13s} {v['median']:8.1f} / {v['p99']:8.1f}")
     q = r["qp_iterations"]
-    lines.append(f"QP: box active (ProxSuite called) at {r['qp_box_active_ticks']} of {r['ticks']} "
-                 f"ticks, iterations there max {q['max']:.0f} (elsewhere the Cholesky minimizer)")
+    lines.append(
+        f"QP: box active (ProxSuite called) at {r['qp_box_active_ticks']} of {r['ticks']} "
+        f"ticks, iterations there max {q['max']:.0f} (elsewhere the Cholesky minimizer)"
+    )
     if r.get("replan_step_us"):
         p = r["replan_step_us"]
-        lines.append(f"ticks with a replan (touchdown): {r['replans']}, median {p['median']:.1f} us, "
-                     f"max {p['max']:.1f} us")
+        lines.append(
+            f"ticks with a replan (touchdown): {r['replans']}, median {p['median']:.1f} us, max {p['max']:.1f} us"
+        )
     return "\n".join(lines)
 
 

@@ -14,6 +14,7 @@ low-passed over 50 ms), so that the swing leg — which follows its command —
 puts the foot at its planned *world* pose relative to where the body really is
 (``odometry.swing_target = "body"``; "world" ends the swing at H = identity).
 """
+
 from __future__ import annotations
 
 import math
@@ -70,8 +71,9 @@ class CommandWorld:
             # command world against the estimated world at the body: M = B_cmd · B_act⁻¹,
             # low-passed over the swing (the IMU's orientation noise would shake the foot)
             M_now = pin.XYZQUATToSE3(base_cmd) * pin.XYZQUATToSE3(base_est).inverse()
-            self._M = (M_now if self._M is None
-                       else self._M * pin.exp6(self._m_alpha * pin.log6(self._M.inverse() * M_now)))
+            self._M = (
+                M_now if self._M is None else self._M * pin.exp6(self._m_alpha * pin.log6(self._M.inverse() * M_now))
+            )
         else:
             self._M = None  # restarts at the next lift-off
         for i, name in enumerate(SIDES):

@@ -25,6 +25,7 @@ Shared physical constants must agree between blocks: ``validate`` checks that th
 (``zmp_com.com_height``, ``distribution.com_height``) and gravity agree, and raises
 ``ValueError`` otherwise instead of silently using one of them.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -107,7 +108,6 @@ def _section_types() -> dict:
     }
 
 
-
 @dataclass
 class ControllerConfig:
     """Every block's configuration (see module docstring)."""
@@ -133,21 +133,21 @@ class ControllerConfig:
         for name in _section_types():
             dataclasses.replace(getattr(self, name))  # re-runs the block's __post_init__
         dt = self.controller.dt
-        for where, v in (("zmp_com.dt", self.zmp_com.dt), ("observer.dt", self.observer.dt),
-                         ("wbc.dt", self.wbc.dt)):
+        for where, v in (("zmp_com.dt", self.zmp_com.dt), ("observer.dt", self.observer.dt), ("wbc.dt", self.wbc.dt)):
             if abs(v - dt) > 1e-12:
-                raise ValueError(f"{where} = {v} s differs from controller.dt = {dt} s: "
-                                 "every block must run at the control period")
+                raise ValueError(
+                    f"{where} = {v} s differs from controller.dt = {dt} s: every block must run at the control period"
+                )
         if abs(self.zmp_com.com_height - self.distribution.com_height) > 1e-9:
             raise ValueError(
                 f"zmp_com.com_height = {self.zmp_com.com_height} m differs from "
-                f"distribution.com_height = {self.distribution.com_height} m")
+                f"distribution.com_height = {self.distribution.com_height} m"
+            )
         if abs(self.zmp_com.gravity - self.distribution.gravity) > 1e-9:
             raise ValueError("zmp_com.gravity and distribution.gravity differ")
         for key, ref in (("dt", dt), ("gravity", self.zmp_com.gravity)):
             if abs(float(getattr(self.wpg, key)) - ref) > 1e-9:
-                raise ValueError(f"wpg.{key} = {getattr(self.wpg, key)} differs from the "
-                                 f"controller's {key} = {ref}")
+                raise ValueError(f"wpg.{key} = {getattr(self.wpg, key)} differs from the controller's {key} = {ref}")
 
     # ----------------------------------------------------------------- dict / TOML
     def to_dict(self) -> dict:
@@ -258,5 +258,6 @@ def controller_preset(spec=None) -> tuple:
     path = Path(spec)
     if path.suffix == ".toml" and path.is_file():
         return ControllerConfig.load(path), str(path)
-    raise ValueError(f"controller {spec!r} is unknown: give one of {', '.join(PRESETS)} or a .toml "
-                     "configuration file that exists")
+    raise ValueError(
+        f"controller {spec!r} is unknown: give one of {', '.join(PRESETS)} or a .toml configuration file that exists"
+    )

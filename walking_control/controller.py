@@ -50,6 +50,7 @@ Parts in their own modules: the log's layout and buffer (``controller_log``), to
 and foot anchors (``landing_tracker``), the feet targets and their command-world offsets
 (``command_world``), the plan's leg-reach check (``reach``).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -80,6 +81,7 @@ from walking_control.zmp_com import ZmpComTracker
 
 __all__ = ["Controller", "LOG_KEYS", "BLOCKS"]
 
+
 class Controller:
     """The paper's stabilizer around a whole-body QP (see module docstring).
 
@@ -88,8 +90,7 @@ class Controller:
     config: ``ControllerConfig``; model: Pinocchio model (default: the HRP-4-class one).
     """
 
-    def __init__(self, plan, sole, mode: str = "closed_loop", config: ControllerConfig | None = None,
-                 model=None):
+    def __init__(self, plan, sole, mode: str = "closed_loop", config: ControllerConfig | None = None, model=None):
         import pinocchio as pin
 
         from walking_control.robot_model import build_pinocchio_model, half_sitting_q, load_robot_table
@@ -111,8 +112,7 @@ class Controller:
             raise ValueError(f"the controller drives 34 joints; the model has {self.model.nv - 6}")
         mass = float(pin.computeTotalMass(self.model))
         if abs(mass - cfg.distribution.mass) > 1e-3 * mass:
-            raise ValueError(f"distribution.mass = {cfg.distribution.mass} kg but the robot model "
-                             f"weighs {mass:.3f} kg")
+            raise ValueError(f"distribution.mass = {cfg.distribution.mass} kg but the robot model weighs {mass:.3f} kg")
         # the online pattern replans only in closed loop: open_loop and rigid are the
         # paper's feed-forward baselines and keep its offline pattern whatever the preset
         self.online = bool(cfg.wpg.online) and mode == "closed_loop"
@@ -125,18 +125,22 @@ class Controller:
         self.live = OnlinePattern(plan, wpg_cfg)
         self.pattern = self.live.offline
         if abs(self.plan.com_height - cfg.zmp_com.com_height) > 1e-9:
-            raise ValueError(f"the plan's COM height {self.plan.com_height} m differs from "
-                             f"zmp_com.com_height = {cfg.zmp_com.com_height} m")
+            raise ValueError(
+                f"the plan's COM height {self.plan.com_height} m differs from "
+                f"zmp_com.com_height = {cfg.zmp_com.com_height} m"
+            )
         if abs(self.pattern.dt - cfg.controller.dt) > 1e-12:
-            raise ValueError(f"the pattern is sampled at {self.pattern.dt} s, the controller runs at "
-                             f"{cfg.controller.dt} s")
+            raise ValueError(
+                f"the pattern is sampled at {self.pattern.dt} s, the controller runs at {cfg.controller.dt} s"
+            )
         fc = self.pattern.final_com
         self.final_com_ref = np.array([fc[0], fc[1], self.plan.com_height])
         self.dt = cfg.controller.dt
         self.h_sole = float(cfg.observer.sole_thickness)
         if abs(self.h_sole - float(sole.thickness)) > 1e-9:
-            raise ValueError(f"observer.sole_thickness = {self.h_sole} m differs from the sole "
-                             f"model's thickness {sole.thickness} m")
+            raise ValueError(
+                f"observer.sole_thickness = {self.h_sole} m differs from the sole model's thickness {sole.thickness} m"
+            )
 
         table = load_robot_table()
         q_hs = half_sitting_q(self.model, table)
@@ -144,8 +148,7 @@ class Controller:
         self.reach = LegReach(self.model, q_hs, cc.reach_margin, cc.reach_check_period)
         # start-up: half-sitting, placed on the plan's initial stance (midpoint, mean yaw)
         r0, l0 = self.plan.initial_right, self.plan.initial_left
-        X0 = pin.SE3(rot_z(mean_yaw(r0[2], l0[2])),
-                     np.array([0.5 * (r0[0] + l0[0]), 0.5 * (r0[1] + l0[1]), 0.0]))
+        X0 = pin.SE3(rot_z(mean_yaw(r0[2], l0[2])), np.array([0.5 * (r0[0] + l0[0]), 0.5 * (r0[1] + l0[1]), 0.0]))
         self.q0 = q_hs.copy()
         self.q0[:7] = pin.SE3ToXYZQUAT(X0 * pin.XYZQUATToSE3(q_hs[:7]))
         self.check_reach()
@@ -160,8 +163,11 @@ class Controller:
         self.com0 = np.array(pin.centerOfMass(self.model, d, self.q0))
         self._kf_law = cfg.controller.kf_law
         self._has_offsets = mode != "rigid"
-        self.odometry = (LegOdometry(cfg.odometry, self.plan.initial_right, self.plan.initial_left)
-                         if cfg.odometry.anchors == "measured" else None)
+        self.odometry = (
+            LegOdometry(cfg.odometry, self.plan.initial_right, self.plan.initial_left)
+            if cfg.odometry.anchors == "measured"
+            else None
+        )
         self.tp_estimator = TpEstimator(cfg.tp_estimator, cfg.zmp_com.tp, self.dt)
         self.guard = SensorGuard(self.model, cfg.safety, mass, self.dt, cfg.zmp_com.gravity)
         self.supervisor = Supervisor(cfg.safety, self.dt)
@@ -169,8 +175,7 @@ class Controller:
         self._contact_prev = (True, True)
         # command-world offsets of the feet targets (online pattern)
         self.command_world = CommandWorld(self.dt, cfg.odometry.swing_target)
-        self.landings_tracker = LandingTracker(self.plan, self.live, self.observer, self.odometry,
-                                               self.online, self.dt)
+        self.landings_tracker = LandingTracker(self.plan, self.live, self.observer, self.odometry, self.online, self.dt)
         self._t_first: float | None = None
         self._SE3 = pin.SE3
         self._pin = pin
@@ -264,8 +269,7 @@ class Controller:
 
         closed = self.mode == "closed_loop" and not degraded
         if closed:
-            zmp_cmd = self.tracker.update(ref.com, ref.comd, ref.zmp, obs.com[:2], obs.comd[:2],
-                                          obs.zmp, self.dt)
+            zmp_cmd = self.tracker.update(ref.com, ref.comd, ref.zmp, obs.com[:2], obs.comd[:2], obs.zmp, self.dt)
             com_for_force = obs.com[:2]
         else:
             if self.mode == "closed_loop":
@@ -293,8 +297,10 @@ class Controller:
         adm = self.admittance
         if self.mode == "closed_loop":
             phase = "fitted" if self._kf_law == "fitted" else ref.phase
-            feet = ((adm.right, mu_c_R, obs.wrench_sole[0], support_R, FLAGS["ft_right"]),
-                    (adm.left, mu_c_L, obs.wrench_sole[1], support_L, FLAGS["ft_left"]))
+            feet = (
+                (adm.right, mu_c_R, obs.wrench_sole[0], support_R, FLAGS["ft_right"]),
+                (adm.left, mu_c_L, obs.wrench_sole[1], support_L, FLAGS["ft_left"]),
+            )
             offs = []
             for foot, mu_c, wrench, support, bit in feet:
                 if degraded:  # rigid tracking: the offsets leak back to the references
@@ -315,8 +321,7 @@ class Controller:
         X_L = foot_target(self._pin, fL, off_L if self._has_offsets else None)
         if self.online:
             side, progress = self.live.swing()
-            X_R, X_L = self.command_world.targets(X_R, X_L, side, progress, self.wbc.q[:7],
-                                                  obs.q[:7], touchdown)
+            X_R, X_L = self.command_world.targets(X_R, X_L, side, progress, self.wbc.q[:7], obs.q[:7], touchdown)
         p_R, p_L = X_R.translation.tolist(), X_L.translation.tolist()
         com_target = np.array([ref.com[0], ref.com[1], z_c])
         tb = cfg.controller.startup_blend_time
@@ -372,13 +377,20 @@ class Controller:
             row += list(self.odometry.anchor("right")) + list(self.odometry.anchor("left"))
         else:
             row += [fR[0], fR[1], fR[2], fR[3], fL[0], fL[1], fL[2], fL[3]]
-        row += [float(touchdown), float(self.live.waiting),
-                tp if cfg.tp_estimator.enabled else math.nan]
+        row += [float(touchdown), float(self.live.waiting), tp if cfg.tp_estimator.enabled else math.nan]
         row += adm.right.rate.tolist() + adm.left.rate.tolist()
         row += [float(adm.right.clamped), float(adm.left.clamped)]
         row += [float(FALLBACK_MODES.index(sup.mode)), float(flags), float(self._qp_ok)]
         T7 = time.perf_counter()
-        row += [(T1 - T0) * 1e6, (T2 - T1) * 1e6, (T3 - T2) * 1e6, (T4 - T3) * 1e6,
-                (T5 - T4) * 1e6, (T6 - T5) * 1e6, (T7 - T6) * 1e6, (T7 - T0) * 1e6]
+        row += [
+            (T1 - T0) * 1e6,
+            (T2 - T1) * 1e6,
+            (T3 - T2) * 1e6,
+            (T4 - T3) * 1e6,
+            (T5 - T4) * 1e6,
+            (T6 - T5) * 1e6,
+            (T7 - T6) * 1e6,
+            (T7 - T0) * 1e6,
+        ]
         self._log.append(row)
         return q_cmd

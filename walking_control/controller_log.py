@@ -6,6 +6,7 @@ blocks being ``BLOCKS``); ``TickLog`` stores the rows in a growing preallocated 
 and returns them as a dict of arrays, the string signals (``phase``, ``stance``)
 decoded and the contact flags as booleans.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -17,34 +18,64 @@ BLOCKS = ("safety", "observer_wpg", "zmp_com", "distribution", "admittance", "wb
 #: name -> row shape (per tick) of the logged signals
 LOG_KEYS = {
     "t": (),
-    "phase": (),            # "dsp" / "ssp"
-    "stance": (),           # "right" / "left"
-    "com_ref": (3,), "comd_ref": (3,), "com_target": (3,),
-    "com_meas": (3,), "comd_meas": (3,), "com_cmd": (3,),
-    "zmp_ref": (2,), "zmp_cmd": (2,), "zmp_dist": (2,), "zmp_meas": (2,), "zmp_integral": (2,),
-    "fz_ref_right": (), "fz_ref_left": (), "fz_meas_right": (), "fz_meas_left": (),
-    "cop_ref_right": (2,), "cop_ref_left": (2,), "cop_meas_right": (2,), "cop_meas_left": (2,),
-    "mu_ref_right": (6,), "mu_ref_left": (6,), "mu_meas_right": (6,), "mu_meas_left": (6,),
-    "offset_right": (6,), "offset_left": (6,),
-    "contact_ref_right": (), "contact_ref_left": (),
-    "contact_meas_right": (), "contact_meas_left": (),
-    "foot_ref_right": (4,), "foot_ref_left": (4,),
-    "foot_target_right": (3,), "foot_target_left": (3,),
-    "qp_com_err": (), "qp_right_err": (), "qp_left_err": (),
-    "qp_res_com": (), "qp_res_right": (), "qp_res_left": (), "qp_res_upright": (),
-    "qp_iter": (),          # ProxSuite's iterations (0 when the Cholesky step was inside the box)
-    "qp_box_active": (),    # 1 if the unconstrained step left the box (ProxSuite solved the QP)
+    "phase": (),  # "dsp" / "ssp"
+    "stance": (),  # "right" / "left"
+    "com_ref": (3,),
+    "comd_ref": (3,),
+    "com_target": (3,),
+    "com_meas": (3,),
+    "comd_meas": (3,),
+    "com_cmd": (3,),
+    "zmp_ref": (2,),
+    "zmp_cmd": (2,),
+    "zmp_dist": (2,),
+    "zmp_meas": (2,),
+    "zmp_integral": (2,),
+    "fz_ref_right": (),
+    "fz_ref_left": (),
+    "fz_meas_right": (),
+    "fz_meas_left": (),
+    "cop_ref_right": (2,),
+    "cop_ref_left": (2,),
+    "cop_meas_right": (2,),
+    "cop_meas_left": (2,),
+    "mu_ref_right": (6,),
+    "mu_ref_left": (6,),
+    "mu_meas_right": (6,),
+    "mu_meas_left": (6,),
+    "offset_right": (6,),
+    "offset_left": (6,),
+    "contact_ref_right": (),
+    "contact_ref_left": (),
+    "contact_meas_right": (),
+    "contact_meas_left": (),
+    "foot_ref_right": (4,),
+    "foot_ref_left": (4,),
+    "foot_target_right": (3,),
+    "foot_target_left": (3,),
+    "qp_com_err": (),
+    "qp_right_err": (),
+    "qp_left_err": (),
+    "qp_res_com": (),
+    "qp_res_right": (),
+    "qp_res_left": (),
+    "qp_res_upright": (),
+    "qp_iter": (),  # ProxSuite's iterations (0 when the Cholesky step was inside the box)
+    "qp_box_active": (),  # 1 if the unconstrained step left the box (ProxSuite solved the QP)
     "q_cmd": (34,),
     "anchor_weight_right": (),
-    "anchor_right": (4,), "anchor_left": (4,),   # odometry anchors (x, y, z, yaw)
-    "touchdown": (),        # 0 none, 1 right, 2 left landed this tick
-    "waiting": (),          # 1 while a swing foot looks for the ground
-    "tp_est": (),           # online T_p estimate (s)
-    "adm_rate_right": (6,), "adm_rate_left": (6,),
-    "adm_clamp_right": (), "adm_clamp_left": (),  # FootAdmittance.clamped bit masks
-    "mode_code": (),        # index in walking_control.safety.MODES
-    "sensor_flags": (),     # walking_control.safety.FLAGS mask of the bridged channels
-    "qp_status": (),        # 1 if the whole-body QP step was solved, else 0 (command held)
+    "anchor_right": (4,),
+    "anchor_left": (4,),  # odometry anchors (x, y, z, yaw)
+    "touchdown": (),  # 0 none, 1 right, 2 left landed this tick
+    "waiting": (),  # 1 while a swing foot looks for the ground
+    "tp_est": (),  # online T_p estimate (s)
+    "adm_rate_right": (6,),
+    "adm_rate_left": (6,),
+    "adm_clamp_right": (),
+    "adm_clamp_left": (),  # FootAdmittance.clamped bit masks
+    "mode_code": (),  # index in walking_control.safety.MODES
+    "sensor_flags": (),  # walking_control.safety.FLAGS mask of the bridged channels
+    "qp_status": (),  # 1 if the whole-body QP step was solved, else 0 (command held)
     **{f"time_{b}_us": () for b in BLOCKS},
     "time_step_us": (),
 }
@@ -60,8 +91,6 @@ _ROW = _w
 #: floats per row
 ROW = _ROW
 del _k, _shape, _size, _w
-
-
 
 
 class TickLog:

@@ -48,6 +48,7 @@ Public API
 - ``ForceDistributor(config).distribute(zmp_cmd, com, phase, stance, pose_R, pose_L)
   -> DistributionResult``
 """
+
 from __future__ import annotations
 
 import math
@@ -224,9 +225,7 @@ class _Geometry:
         dx, dy = self.lx - self.rx, self.ly - self.ry
         dist = math.hypot(dx, dy)
         if dist < min_dist:
-            raise ValueError(
-                f"the sole centres are {dist:.3f} m apart: double support needs at least {min_dist} m"
-            )
+            raise ValueError(f"the sole centres are {dist:.3f} m apart: double support needs at least {min_dist} m")
         self.dist = dist
         self.ux, self.uy = dx / dist, dy / dist
         self.nx, self.ny = -self.uy, self.ux
@@ -294,8 +293,17 @@ def _project(zx, zy, phase, stance, pose_R, pose_L, a, b, min_dist):
     return qx, qy, "both", g
 
 
-def project_zmp(zmp, phase: str, stance, pose_R, pose_L, length: float, width: float, margin: float = 0.0,
-                min_feet_distance: float = 1e-6):
+def project_zmp(
+    zmp,
+    phase: str,
+    stance,
+    pose_R,
+    pose_L,
+    length: float,
+    width: float,
+    margin: float = 0.0,
+    min_feet_distance: float = 1e-6,
+):
     """Support-area projection of the commanded ZMP (paper §IV-B).
 
     phase "ssp": onto the stance foot (``stance`` "right"/"left"); "dsp": onto the
@@ -306,8 +314,7 @@ def project_zmp(zmp, phase: str, stance, pose_R, pose_L, length: float, width: f
     zmp = vec2("zmp", zmp)
     pose_R, pose_L = pose3("pose_R", pose_R), pose3("pose_L", pose_L)
     a, b = _half_sizes(length, width, margin)
-    qx, qy, support, _ = _project(float(zmp[0]), float(zmp[1]), phase, stance, pose_R, pose_L, a, b,
-                                  min_feet_distance)
+    qx, qy, support, _ = _project(float(zmp[0]), float(zmp[1]), phase, stance, pose_R, pose_L, a, b, min_feet_distance)
     return np.array([qx, qy]), support
 
 

@@ -12,6 +12,7 @@ validated on construction (sides alternate; every footstep within the leg reach 
 ``final_feet()``, ``final_com()``. The timeline a plan gives is described in
 ``walking_control.wpg``.
 """
+
 from __future__ import annotations
 
 import json
@@ -47,8 +48,19 @@ class Footstep:
         return (self.x, self.y, self.yaw)
 
 
-_PLAN_KEYS = ("steps", "initial_right", "initial_left", "ssp", "dsp", "initial_dsp", "final_dsp", "com_height",
-              "step_height", "initial_hold", "final_hold")
+_PLAN_KEYS = (
+    "steps",
+    "initial_right",
+    "initial_left",
+    "ssp",
+    "dsp",
+    "initial_dsp",
+    "final_dsp",
+    "com_height",
+    "step_height",
+    "initial_hold",
+    "final_hold",
+)
 
 
 @dataclass
@@ -99,8 +111,12 @@ class FootstepPlan:
                 raise ValueError(f"footstep {i + 1} must be a Footstep or a dict, got {type(s).__name__}")
             check_side(f"footstep {i + 1}: side", s.side)
             steps.append(
-                Footstep(s.side, number(f"footstep {i + 1} x", s.x), number(f"footstep {i + 1} y", s.y),
-                         number(f"footstep {i + 1} yaw", s.yaw))
+                Footstep(
+                    s.side,
+                    number(f"footstep {i + 1} x", s.x),
+                    number(f"footstep {i + 1} y", s.y),
+                    number(f"footstep {i + 1} yaw", s.yaw),
+                )
             )
         if not steps:
             raise ValueError("a footstep plan needs at least one footstep")
@@ -120,7 +136,9 @@ class FootstepPlan:
     def duration(self) -> float:
         """Total time of the plan (s)."""
         n = len(self.steps)
-        return self.initial_hold + self.initial_dsp + n * self.ssp + (n - 1) * self.dsp + self.final_dsp + self.final_hold
+        return (
+            self.initial_hold + self.initial_dsp + n * self.ssp + (n - 1) * self.dsp + self.final_dsp + self.final_hold
+        )
 
     def final_feet(self) -> tuple:
         """(pose_R, pose_L) at the end of the plan, each (x, y, yaw)."""

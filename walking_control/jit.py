@@ -4,6 +4,7 @@
 cached next to the module — or ``fn`` itself, plain Python with the same results, if
 numba cannot be imported.
 """
+
 from __future__ import annotations
 
 __all__ = ["compiled"]

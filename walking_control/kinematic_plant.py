@@ -54,6 +54,7 @@ the displacement is first order. This plant checks the wiring, signs and converg
 the controller and gives a realistic tick sequence for timing, not stabilization on
 gravel — that is the co-simulation's job.
 """
+
 from __future__ import annotations
 
 import math
@@ -74,10 +75,20 @@ class KinematicPlant:
     ground_z: height of the ground (foam bottom) in W (m); contact_height (m); dt (s).
     """
 
-    def __init__(self, model, sole=None, mass: float | None = None, ground_z: float = -0.02,
-                 contact_height: float = 0.005, dt: float = 0.005, gravity: float = 9.81,
-                 accel_cutoff_hz: float = 20.0, settle_time: float = 0.05, landing_offsets=None,
-                 zmp_lag: float | None = None):
+    def __init__(
+        self,
+        model,
+        sole=None,
+        mass: float | None = None,
+        ground_z: float = -0.02,
+        contact_height: float = 0.005,
+        dt: float = 0.005,
+        gravity: float = 9.81,
+        accel_cutoff_hz: float = 20.0,
+        settle_time: float = 0.05,
+        landing_offsets=None,
+        zmp_lag: float | None = None,
+    ):
         import pinocchio as pin
 
         if sole is None:
@@ -109,9 +120,16 @@ class KinematicPlant:
         from walking_control.robot_model import JOINT_NAMES
 
         legs = {"r": "R_", "l": "L_"}
-        self._leg_v = {k: np.array([6 + i for i, n in enumerate(JOINT_NAMES)
-                                    if n.startswith(p) and ("HIP" in n or "KNEE" in n or "ANKLE" in n)])
-                       for k, p in legs.items()}
+        self._leg_v = {
+            k: np.array(
+                [
+                    6 + i
+                    for i, n in enumerate(JOINT_NAMES)
+                    if n.startswith(p) and ("HIP" in n or "KNEE" in n or "ANKLE" in n)
+                ]
+            )
+            for k, p in legs.items()
+        }
         self._X_s_ft = {}
         for key in ("r", "l"):
             Fs, Ff = model.frames[f[f"{key}_sole"]], model.frames[f[f"{key}_ankle_ft"]]
@@ -134,7 +152,7 @@ class KinematicPlant:
         self._full_offset = {"r": (0.0, 0.0), "l": (0.0, 0.0)}
         self._logged = {"r": False, "l": False}
         self._offset: dict[str, tuple[float, float]] = {}  # foot -> (dx, dy) while it is deflected
-        self.landings: list = []   # (foot, t, x, y) of every footprint
+        self.landings: list = []  # (foot, t, x, y) of every footprint
         self._zmp_lagged = None
 
     # ------------------------------------------------------------------ statics
@@ -290,5 +308,6 @@ class KinematicPlant:
         self._q_prev = q.copy()
         self._R_imu_prev = R_imu
         self.com = com + eps[:3] + np.cross(eps[3:], com - O)
-        return SensorReadings(t=float(t), q=q[7:].copy(), dq=dq, imu_rotation=R_imu,
-                              imu_gyro=gyro, ft_right=ft["r"], ft_left=ft["l"])
+        return SensorReadings(
+            t=float(t), q=q[7:].copy(), dq=dq, imu_rotation=R_imu, imu_gyro=gyro, ft_right=ft["r"], ft_left=ft["l"]
+        )

@@ -10,6 +10,7 @@ kinematics put it, and a foot on the ground that lost its contact and found it a
 anchored anew where it came down. Each landing is recorded (``odometry.Landing``) with
 its timing against the plan.
 """
+
 from __future__ import annotations
 
 import math
@@ -30,7 +31,7 @@ class LandingTracker:
         self.plan, self.live, self.observer, self.odometry = plan, live, observer, odometry
         self.online, self.dt = bool(online), float(dt)
         self._pending = None  # a swing not yet felt landing (offline pattern)
-        self._landed = 0      # footsteps landed so far
+        self._landed = 0  # footsteps landed so far
         self._landed_segment = None  # the swing segment whose touchdown was handled
         self._contact_odo = (True, True)  # the odometry's contact states at the last tick
 
@@ -57,8 +58,11 @@ class LandingTracker:
         forced = live.wait_expired(t)
         # online, a swing ends at its detected touchdown; on the plan's clock the foot moves
         # on to its planned end, so it is anchored where it is when the swing ends (below)
-        lands = self.online and side is not None and (odo.touchdown(side, side, progress) or forced
-                                                      or (degraded and progress >= 1.0))
+        lands = (
+            self.online
+            and side is not None
+            and (odo.touchdown(side, side, progress) or forced or (degraded and progress >= 1.0))
+        )
         if side is None and self._pending is not None:
             # the plan's clock (offline pattern) ended the swing before the foot was felt:
             # anchor it now, where the kinematics put it
@@ -85,8 +89,7 @@ class LandingTracker:
             i = relocate
             rel = obs.R_sole[1 - i].T @ obs.R_sole[i]
             yaw = odo.anchor(SIDES[1 - i])[3] + math.atan2(rel[1, 0], rel[0, 0])
-            odo.set_anchor(SIDES[i],
-                           (*obs.anchors[i].tolist(), (yaw + math.pi) % (2.0 * math.pi) - math.pi))
+            odo.set_anchor(SIDES[i], (*obs.anchors[i].tolist(), (yaw + math.pi) % (2.0 * math.pi) - math.pi))
         code = 0
         if lands:
             pose = odo.anchor(side)

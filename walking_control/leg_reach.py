@@ -7,6 +7,7 @@ the half-sitting hip/COM offset, yawed with the feet's mean yaw; the ankle sits
 when an ankle is farther than thigh + shank − ``margin`` from its hip at any of the
 samples ``period`` apart.
 """
+
 from __future__ import annotations
 
 import math
@@ -30,8 +31,10 @@ class LegReach:
         m = model
         d = m.createData()
         pin.framesForwardKinematics(m, d, pin.neutral(m))
+
         def P(n):
             return d.oMf[m.getFrameId(n)].translation.copy()
+
         self.leg_length = {}
         self.ankle_above_sole = {}
         for side, s in (("right", "R"), ("left", "L")):
@@ -61,4 +64,5 @@ class LegReach:
                     raise ValueError(
                         f"the plan is beyond leg reach: at t = {t:.2f} s the {side} ankle would be "
                         f"{dist:.3f} m from its hip, more than thigh + shank - margin = {reach:.3f} m "
-                        "(shorten the steps or lower the COM height)")
+                        "(shorten the steps or lower the COM height)"
+                    )

@@ -51,6 +51,7 @@ its last value (and ``zmp_valid`` is False).
 Non-finite or malformed sensor values raise ``ValueError`` (``SensorReadings.validate``);
 nothing non-finite ever leaves the observer.
 """
+
 from __future__ import annotations
 
 import math
@@ -90,14 +91,15 @@ class ObserverConfig:
     def __post_init__(self) -> None:
         time_step(self.dt, "observer.dt")
         if not (math.isfinite(self.velocity_cutoff_hz) and self.velocity_cutoff_hz > 0):
-            raise ValueError("observer.velocity_cutoff_hz must be a positive frequency in Hz, "
-                             f"got {self.velocity_cutoff_hz!r}")
+            raise ValueError(
+                f"observer.velocity_cutoff_hz must be a positive frequency in Hz, got {self.velocity_cutoff_hz!r}"
+            )
         if self.velocity_source not in ("kinematic", "difference"):
-            raise ValueError("observer.velocity_source must be 'kinematic' or 'difference', "
-                             f"got {self.velocity_source!r}")
+            raise ValueError(
+                f"observer.velocity_source must be 'kinematic' or 'difference', got {self.velocity_source!r}"
+            )
         if not (math.isfinite(self.contact_fz_min) and self.contact_fz_min > 0):
-            raise ValueError(f"observer.contact_fz_min must be a positive force in N, "
-                             f"got {self.contact_fz_min!r}")
+            raise ValueError(f"observer.contact_fz_min must be a positive force in N, got {self.contact_fz_min!r}")
         if not (math.isfinite(self.sole_thickness) and self.sole_thickness >= 0):
             raise ValueError(f"observer.sole_thickness must be >= 0 m, got {self.sole_thickness!r}")
 
@@ -110,21 +112,21 @@ class Observation:
     """
 
     t: float
-    q: np.ndarray            # (nq,) estimated configuration (anchored floating base)
-    com: np.ndarray          # (3,)
-    comd: np.ndarray         # (3,) low-passed
-    comd_raw: np.ndarray     # (3,) before the low-pass
-    zmp: np.ndarray          # (2,) x, y on the ground plane
+    q: np.ndarray  # (nq,) estimated configuration (anchored floating base)
+    com: np.ndarray  # (3,)
+    comd: np.ndarray  # (3,) low-passed
+    comd_raw: np.ndarray  # (3,) before the low-pass
+    zmp: np.ndarray  # (2,) x, y on the ground plane
     zmp_valid: bool
-    fz: np.ndarray           # (2,) vertical force in each sole frame
-    contact: np.ndarray      # (2,) bool
-    mu: np.ndarray           # (2, 6) [F, x_CoP, y_CoP, Γ_z] in each sole frame
-    cop_world: np.ndarray    # (2, 2) ground CoP x, y in W
+    fz: np.ndarray  # (2,) vertical force in each sole frame
+    contact: np.ndarray  # (2,) bool
+    mu: np.ndarray  # (2, 6) [F, x_CoP, y_CoP, Γ_z] in each sole frame
+    cop_world: np.ndarray  # (2, 2) ground CoP x, y in W
     wrench_sole: np.ndarray  # (2, 6) [f, τ] at each sole-frame origin, sole frame (N, N·m)
-    p_sole: np.ndarray       # (2, 3) sole-frame origins in W
-    R_sole: np.ndarray       # (2, 3, 3) sole-frame orientations in W
-    weight_right: float      # anchor weight of the right foot in [0, 1]
-    anchors: np.ndarray      # (2, 3) the sole anchors used this tick (after ``relocate``)
+    p_sole: np.ndarray  # (2, 3) sole-frame origins in W
+    R_sole: np.ndarray  # (2, 3, 3) sole-frame orientations in W
+    weight_right: float  # anchor weight of the right foot in [0, 1]
+    anchors: np.ndarray  # (2, 3) the sole anchors used this tick (after ``relocate``)
 
 
 class Observer:
@@ -182,7 +184,7 @@ class Observer:
         w = np.empty(12)
         for i, ft in enumerate((ft_right, ft_left)):
             R, p = self._X_s_ft[i]
-            sole_wrench(R, p, np.asarray(ft, dtype=float), w[6 * i: 6 * i + 6])
+            sole_wrench(R, p, np.asarray(ft, dtype=float), w[6 * i : 6 * i + 6])
         return float(w[2]), float(w[8])
 
     def _check(self, sensors: SensorReadings) -> tuple:
@@ -195,10 +197,16 @@ class Observer:
             ftL = np.asarray(sensors.ft_left, dtype=float)
             dq = np.asarray(sensors.dq, dtype=float)
             gyro = np.asarray(sensors.imu_gyro, dtype=float)
-            ok = (q.shape == (self.nj,) and R.shape == (3, 3) and ftR.shape == (6,)
-                  and ftL.shape == (6,) and dq.shape == (self.nj,) and gyro.shape == (3,)
-                  and math.isfinite(sensors.t)
-                  and np.isfinite(np.concatenate([q, R.ravel(), ftR, ftL, dq, gyro])).all())
+            ok = (
+                q.shape == (self.nj,)
+                and R.shape == (3, 3)
+                and ftR.shape == (6,)
+                and ftL.shape == (6,)
+                and dq.shape == (self.nj,)
+                and gyro.shape == (3,)
+                and math.isfinite(sensors.t)
+                and np.isfinite(np.concatenate([q, R.ravel(), ftR, ftL, dq, gyro])).all()
+            )
         except (TypeError, ValueError):
             ok = False
         if not ok:
@@ -206,8 +214,9 @@ class Observer:
             raise ValueError("malformed sensor readings")  # pragma: no cover
         return q, R, ftR, ftL, dq, gyro
 
-    def update(self, sensors: SensorReadings, anchor_right, anchor_left, relocate: int | None = None,
-               anchored=(True, True)) -> Observation:
+    def update(
+        self, sensors: SensorReadings, anchor_right, anchor_left, relocate: int | None = None, anchored=(True, True)
+    ) -> Observation:
         """Estimate the state at this tick.
 
         sensors: the tick's readings (validated here). anchor_right / anchor_left: (3,)
@@ -236,7 +245,7 @@ class Observer:
         row = np.empty(ROW)  # this tick's estimates (``observer_kernels.SLOTS``)
         for i, ft in ((0, ftR), (1, ftL)):
             Rs, ps = self._X_s_ft[i]
-            sole_wrench(Rs, ps, ft, row[42 + 6 * i: 48 + 6 * i])
+            sole_wrench(Rs, ps, ft, row[42 + 6 * i : 48 + 6 * i])
         fzR, fzL = float(row[44]), float(row[50])
         gR = max(fzR, 0.0) if anchored[0] else 0.0
         gL = max(fzL, 0.0) if anchored[1] else 0.0
@@ -268,9 +277,28 @@ class Observer:
         pin.updateFramePlacements(model, data)
         MR, ML = data.oMf[self._fs[0]], data.oMf[self._fs[1]]
         RR, RL = MR.rotation, ML.rotation
-        estimate(row, MR.translation, ML.translation, RR, RL, aR, aL, self._compliance,
-                 self._use_compliance, -1 if relocate is None else int(relocate), w, data.com[0],
-                 Jc, JR, JL, dq_j, om, kinematic, fz_min, cfg.sole_thickness)
+        estimate(
+            row,
+            MR.translation,
+            ML.translation,
+            RR,
+            RL,
+            aR,
+            aL,
+            self._compliance,
+            self._use_compliance,
+            -1 if relocate is None else int(relocate),
+            w,
+            data.com[0],
+            Jc,
+            JR,
+            JL,
+            dq_j,
+            om,
+            kinematic,
+            fz_min,
+            cfg.sole_thickness,
+        )
         q[0:3] = row[12:15]
         com = row[0:3]
 
@@ -306,9 +334,20 @@ class Observer:
         self._zmp = zmp
 
         return Observation(
-            t=t, q=q, com=com, comd=self._comd, comd_raw=np.array(self._comd_raw),
-            zmp=zmp, zmp_valid=zmp_valid, fz=row[[44, 50]], contact=row[40:42] != 0.0,
-            mu=row[21:33].reshape(2, 6), cop_world=row[33:37].reshape(2, 2),
-            wrench_sole=row[42:54].reshape(2, 6), p_sole=row[6:12].reshape(2, 3),
-            R_sole=row[54:72].reshape(2, 3, 3), weight_right=w, anchors=row[15:21].reshape(2, 3),
+            t=t,
+            q=q,
+            com=com,
+            comd=self._comd,
+            comd_raw=np.array(self._comd_raw),
+            zmp=zmp,
+            zmp_valid=zmp_valid,
+            fz=row[[44, 50]],
+            contact=row[40:42] != 0.0,
+            mu=row[21:33].reshape(2, 6),
+            cop_world=row[33:37].reshape(2, 2),
+            wrench_sole=row[42:54].reshape(2, 6),
+            p_sole=row[6:12].reshape(2, 3),
+            R_sole=row[54:72].reshape(2, 3, 3),
+            weight_right=w,
+            anchors=row[15:21].reshape(2, 3),
         )

@@ -6,6 +6,7 @@ observer's small vector work of one tick after the forward kinematics (anchoring
 kinematic COM velocity, per-foot μ, ground CoPs, ZMP) into one output row, laid out by
 ``SLOTS``. The formulas are those of the observer's module docstring.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -16,9 +17,18 @@ __all__ = ["SLOTS", "ROW", "sole_wrench", "estimate"]
 
 #: name -> (start, stop) in the row ``estimate`` writes
 SLOTS = {
-    "com": (0, 3), "comd_raw": (3, 6), "p_sole": (6, 12), "base": (12, 15),
-    "anchors": (15, 21), "mu": (21, 33), "cop_world": (33, 37), "zmp": (37, 39),
-    "zmp_valid": (39, 40), "contact": (40, 42), "wrench_sole": (42, 54), "R_sole": (54, 72),
+    "com": (0, 3),
+    "comd_raw": (3, 6),
+    "p_sole": (6, 12),
+    "base": (12, 15),
+    "anchors": (15, 21),
+    "mu": (21, 33),
+    "cop_world": (33, 37),
+    "zmp": (37, 39),
+    "zmp_valid": (39, 40),
+    "contact": (40, 42),
+    "wrench_sole": (42, 54),
+    "R_sole": (54, 72),
 }
 ROW = 72
 
@@ -37,8 +47,9 @@ def _sole_wrench(R, p, ft, out) -> None:
     out[5] = R[2, 0] * tx + R[2, 1] * ty + R[2, 2] * tz + p[0] * f1 - p[1] * f0
 
 
-def _estimate(out, oR, oL, RR, RL, aR, aL, C, use_C, relocate, w, com0, Jc, JR, JL, dq, om,
-              kinematic, fz_min, h) -> None:
+def _estimate(
+    out, oR, oL, RR, RL, aR, aL, C, use_C, relocate, w, com0, Jc, JR, JL, dq, om, kinematic, fz_min, h
+) -> None:
     """One tick of the observer after the kinematics (base at the origin, IMU orientation).
 
     out: the row (``SLOTS``), its ``wrench_sole`` slots already holding the two sole-frame
@@ -53,7 +64,7 @@ def _estimate(out, oR, oL, RR, RL, aR, aL, C, use_C, relocate, w, com0, Jc, JR, 
     dR = np.zeros(3)
     dL = np.zeros(3)
     for i in range(2):
-        wr = out[42 + 6 * i: 48 + 6 * i]
+        wr = out[42 + 6 * i : 48 + 6 * i]
         if use_C and wr[2] >= fz_min:
             Rm = RR if i == 0 else RL
             d = dR if i == 0 else dL
@@ -84,8 +95,8 @@ def _estimate(out, oR, oL, RR, RL, aR, aL, C, use_C, relocate, w, com0, Jc, JR, 
         out[k] = com0[k] + b
         out[6 + k] = oR[k] + b
         out[9 + k] = oL[k] + b
-        out[54 + k * 3: 57 + k * 3] = RR[k]
-        out[63 + k * 3: 66 + k * 3] = RL[k]
+        out[54 + k * 3 : 57 + k * 3] = RR[k]
+        out[63 + k * 3 : 66 + k * 3] = RL[k]
     if kinematic:
         nj = dq.shape[0]
         vj = np.zeros(3)
@@ -104,11 +115,11 @@ def _estimate(out, oR, oL, RR, RL, aR, aL, C, use_C, relocate, w, com0, Jc, JR, 
     g = np.empty((2, 3))
     fw = np.empty((2, 3))
     for i in range(2):
-        wr = out[42 + 6 * i: 48 + 6 * i]
+        wr = out[42 + 6 * i : 48 + 6 * i]
         fx, fy, fz, tx, ty, tz = wr[0], wr[1], wr[2], wr[3], wr[4], wr[5]
         Rm = RR if i == 0 else RL
-        p = out[6 + 3 * i: 9 + 3 * i]
-        mu = out[21 + 6 * i: 27 + 6 * i]
+        p = out[6 + 3 * i : 9 + 3 * i]
+        mu = out[21 + 6 * i : 27 + 6 * i]
         on = fz >= fz_min
         out[40 + i] = 1.0 if on else 0.0
         if on:

@@ -34,6 +34,7 @@ Public API
   ``touchdown(side, fz, swing_side, swing_progress)``, ``set_anchor``, ``anchors``,
   ``anchor(side)``, ``landings``.
 """
+
 from __future__ import annotations
 
 import math
@@ -77,8 +78,10 @@ class OdometryConfig:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"odometry.{name} must be a positive force in N, got {v!r}")
         if not self.fz_off < self.fz_on:
-            raise ValueError(f"odometry.fz_off ({self.fz_off} N) must be below odometry.fz_on "
-                             f"({self.fz_on} N): that is the hysteresis")
+            raise ValueError(
+                f"odometry.fz_off ({self.fz_off} N) must be below odometry.fz_on "
+                f"({self.fz_on} N): that is the hysteresis"
+            )
         w = self.touchdown_window
         if not (isinstance(w, (int, float)) and math.isfinite(w) and 0.0 <= w < 1.0):
             raise ValueError(f"odometry.touchdown_window must be in [0, 1), got {w!r}")
@@ -116,9 +119,17 @@ class Landing:
         return (d + math.pi) % (2.0 * math.pi) - math.pi
 
     def to_dict(self) -> dict:
-        return {"side": self.side, "t": self.t, "step": self.step, "measured": list(self.measured),
-                "planned": list(self.planned), "timing": self.timing, "delay_s": self.delay,
-                "error_xy_m": self.error_xy, "error_yaw_rad": self.error_yaw}
+        return {
+            "side": self.side,
+            "t": self.t,
+            "step": self.step,
+            "measured": list(self.measured),
+            "planned": list(self.planned),
+            "timing": self.timing,
+            "delay_s": self.delay,
+            "error_xy_m": self.error_xy,
+            "error_yaw_rad": self.error_yaw,
+        }
 
 
 @dataclass
@@ -136,8 +147,10 @@ class LegOdometry:
 
     def __post_init__(self) -> None:
         r, l = self.initial_right, self.initial_left
-        self._anchor = {"right": [float(r[0]), float(r[1]), 0.0, float(r[2])],
-                        "left": [float(l[0]), float(l[1]), 0.0, float(l[2])]}
+        self._anchor = {
+            "right": [float(r[0]), float(r[1]), 0.0, float(r[2])],
+            "left": [float(l[0]), float(l[1]), 0.0, float(l[2])],
+        }
         self._contact = {"right": True, "left": True}
 
     # ------------------------------------------------------------ contact
@@ -162,8 +175,12 @@ class LegOdometry:
         """Whether ``side`` lands now: it is the plan's swing foot, its swing is at least
         ``touchdown_window`` done (``swing_progress`` ≥ it; > 1 while waiting for the
         ground) and its contact state (``contact``) is on."""
-        return (swing_side == side and swing_progress is not None
-                and swing_progress >= self.config.touchdown_window and self._contact[side])
+        return (
+            swing_side == side
+            and swing_progress is not None
+            and swing_progress >= self.config.touchdown_window
+            and self._contact[side]
+        )
 
     # ------------------------------------------------------------ anchors
     def anchor(self, side: str) -> tuple:

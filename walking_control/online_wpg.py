@@ -37,6 +37,7 @@ Public API: ``OnlinePattern``: ``sample(t)``, ``swing()``, ``planned_touchdown()
 ``final_feet``, ``next_step``, ``replans``, ``waiting``, ``stopped``, ``events``, and
 ``offline`` (the ``WalkingPattern`` of the initial plan, for reach checks and plots).
 """
+
 from __future__ import annotations
 
 import math
@@ -96,9 +97,9 @@ class OnlinePattern:
         n_ref = len(off.t) + self._npv + 2
         self._ref = np.vstack([off.zmp_ref, np.repeat(off.zmp_ref[-1:], n_ref - len(off.t), axis=0)])
         self._ref_end = n_ref
-        self._t0 = 0.0              # real time of ref[0] (and of the schedule's start)
-        self._i = 0                 # ref index of the current tick
-        self._t_tick = 0.0          # real time of the current tick
+        self._t0 = 0.0  # real time of ref[0] (and of the schedule's start)
+        self._i = 0  # ref index of the current tick
+        self._t_tick = 0.0  # real time of the current tick
         self._x = np.array(off._poly[0, :3])
         self._err_before = np.zeros(2)  # Σ of the ZMP error up to the previous tick
         self._err = np.zeros(2)
@@ -181,8 +182,9 @@ class OnlinePattern:
             n1 = min(n0 + _CHUNK, self._ref_end)
             self._ref = np.vstack([self._ref, _zmp_samples(self._segs, self._t0 + np.arange(n0, n1) * self.dt)])
         i = min(self._i, len(self._ref) - 1)
-        self._err, self._u = preview_jerk(self._x, self._err_before, self._C, self._ref, i, self._G_i,
-                                          self._G_x, self._G_p)
+        self._err, self._u = preview_jerk(
+            self._x, self._err_before, self._C, self._ref, i, self._G_i, self._G_x, self._G_p
+        )
 
     def _next_tick(self) -> None:
         """Advance the state by one tick of real time."""
@@ -194,8 +196,9 @@ class OnlinePattern:
         if self._online and seg.phase == "ssp" and tau_next > seg.t1 + _EPS:
             if self._wait_from is None:  # the swing is over and has not landed
                 self._wait_from = self._t_tick
-                self.events.append({"t": self._t_tick, "event": "wait_for_ground", "side": seg.swing,
-                                    "step": self._next_step})
+                self.events.append(
+                    {"t": self._t_tick, "event": "wait_for_ground", "side": seg.swing, "step": self._next_step}
+                )
         else:
             self._i += 1
             self._update_segment()
@@ -251,16 +254,22 @@ class OnlinePattern:
         self._advance_to(t)
         seg = self.segment
         if seg.phase != "ssp" or seg.swing != side:
-            raise ValueError(f"touchdown of the {side} foot at t = {t:.3f} s, but the pattern has no "
-                             f"{side} swing now")
+            raise ValueError(f"touchdown of the {side} foot at t = {t:.3f} s, but the pattern has no {side} swing now")
         k = self._next_step
         delay = t - seg.t1 if self._wait_from is None else t - self._wait_from + self.dt
-        timing = ("early" if delay < -0.5 * self.dt else "late" if delay > 0.5 * self.dt else "on_time")
-        event = {"t": t, "event": "touchdown_forced" if forced else "touchdown", "side": side, "step": k,
-                 "timing": timing, "delay_s": delay, "planned_t": seg.t1}
+        timing = "early" if delay < -0.5 * self.dt else "late" if delay > 0.5 * self.dt else "on_time"
+        event = {
+            "t": t,
+            "event": "touchdown_forced" if forced else "touchdown",
+            "side": side,
+            "step": k,
+            "timing": timing,
+            "delay_s": delay,
+            "planned_t": seg.t1,
+        }
         self.events.append(event)
         self._next_step = k + 1
-        rest = [] if self._stop_requested else list(self.plan.steps[k + 1:])
+        rest = [] if self._stop_requested else list(self.plan.steps[k + 1 :])
         if self._stop_requested and not self._stopped:
             self._stopped = True
             self.events.append({"t": t, "event": "safe_stop"})
@@ -325,8 +334,7 @@ class OnlinePattern:
         zmp = np.array(z)
         pR, pL, vR, vL, cR, cL = self._feet(seg, tau_seg, t)
         stance = stance_at(seg, z, pR, pL)
-        return PatternSample(t, seg.phase, stance, cR, cL, pR, pL, vR, vL, com, comd, comdd, zmp,
-                             self.com_height)
+        return PatternSample(t, seg.phase, stance, cR, cL, pR, pL, vR, vL, com, comd, comdd, zmp, self.com_height)
 
     def _feet(self, seg, tau: float, t: float):
         """(pose_R, pose_L, vel_R, vel_L, contact_R, contact_L); poses (x, y, z, yaw)."""

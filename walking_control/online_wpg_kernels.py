@@ -7,6 +7,7 @@
 u_k = −G_i e_k − G_x x_k − Σ_{j=1}^{N} G_p[j−1] p^ref_{k+j}, the reference held at its
 last sample beyond its end.
 """
+
 from __future__ import annotations
 
 import numpy as np

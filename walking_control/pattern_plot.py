@@ -1,5 +1,6 @@
 """The figure of a walking pattern (``WalkingPattern.plot``): ZMP reference, model ZMP
 and COM on x and y over time, and the footprints seen from above."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -31,7 +32,9 @@ def plot_pattern(pattern, path) -> Path:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
     ax = axes[2]
-    feet = [("right", pattern.plan.initial_right), ("left", pattern.plan.initial_left)] + [(s.side, s.pose) for s in pattern.plan.steps]
+    feet = [("right", pattern.plan.initial_right), ("left", pattern.plan.initial_left)] + [
+        (s.side, s.pose) for s in pattern.plan.steps
+    ]
     for side, pose in feet:
         poly = foot_polygon(pose[:2], pose[2], 0.224, 0.13)
         ax.fill(poly[:, 0], poly[:, 1], alpha=0.25, color="tab:red" if side == "right" else "tab:blue")

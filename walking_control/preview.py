@@ -6,6 +6,7 @@ Both axes independently: state x = [c, ċ, c̈], ZMP p = c − (z_c/g) c̈, samp
 discrete LQ with integral action (weights Q_e on the ZMP error, R on the jerk) and a
 preview of ``preview_time`` of the future ZMP reference (1.6 s at 5 ms = 320 samples).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -6,6 +6,7 @@ travels at most ``MAX_STEP`` = 0.35 m, lands at most 0.35 m ahead of/behind the
 stance foot, at a lateral distance in [``MIN_WIDTH``, ``MAX_WIDTH``] = [0.10, 0.35] m
 on its own side, and within ``MAX_RELATIVE_YAW`` = 0.6 rad of the stance foot's yaw.
 """
+
 from __future__ import annotations
 
 import math

@@ -22,6 +22,7 @@ bottom face of each rigid foot (where the foam sole's top face is bonded),
 ``r_ankle_ft``/``l_ankle_ft`` (ankle force/torque sensor, ``ankle_height`` above the
 sole frame) and ``pelvis_imu``.
 """
+
 from __future__ import annotations
 
 import os
@@ -38,13 +39,14 @@ DEFAULT_TABLE = DATA_DIR / "hrp4_class.toml"
 DEFAULT_URDF = DATA_DIR / "hrp4_class.urdf"
 
 _LEG = ["HIP_Y", "HIP_R", "HIP_P", "KNEE_P", "ANKLE_P", "ANKLE_R"]
-_ARM = ["SHOULDER_P", "SHOULDER_R", "SHOULDER_Y", "ELBOW_P", "WRIST_Y", "WRIST_P", "WRIST_R",
-        "HAND_J0", "HAND_J1"]
+_ARM = ["SHOULDER_P", "SHOULDER_R", "SHOULDER_Y", "ELBOW_P", "WRIST_Y", "WRIST_P", "WRIST_R", "HAND_J0", "HAND_J1"]
 #: The 34 actuated joints in Pinocchio order (q[7:], v[6:]).
 JOINT_NAMES: tuple[str, ...] = tuple(
-    [f"R_{j}" for j in _LEG] + [f"L_{j}" for j in _LEG]
+    [f"R_{j}" for j in _LEG]
+    + [f"L_{j}" for j in _LEG]
     + ["CHEST_P", "CHEST_Y", "NECK_Y", "NECK_P"]
-    + [f"R_{j}" for j in _ARM] + [f"L_{j}" for j in _ARM]
+    + [f"R_{j}" for j in _ARM]
+    + [f"L_{j}" for j in _ARM]
 )
 #: Bodies a complete humanoid table must contain.
 REQUIRED_BODIES = ("pelvis", "torso", "head") + tuple(
@@ -123,8 +125,7 @@ class RobotTable:
     @property
     def foot(self) -> dict:
         """Rigid-foot sizes [m]: length (x), width (y), ankle_height."""
-        return {"length": self.foot_length, "width": self.foot_width,
-                "ankle_height": self.ankle_height}
+        return {"length": self.foot_length, "width": self.foot_width, "ankle_height": self.ankle_height}
 
     @property
     def total_mass(self) -> float:
@@ -220,8 +221,7 @@ def _make_body(seg: dict, side: str | None, where: str) -> Body:
     if mirror:
         flip = np.array([1.0, -1.0, 1.0])
         origin, com = origin * flip, com * flip
-    return Body(name, parent, joint, axis, origin, mass, com, _box_inertia(mass, box), box,
-                limits, half)
+    return Body(name, parent, joint, axis, origin, mass, com, _box_inertia(mass, box), box, limits, half)
 
 
 def parse_robot_table(data: dict, source: Path | None = None) -> RobotTable:
@@ -240,8 +240,7 @@ def parse_robot_table(data: dict, source: Path | None = None) -> RobotTable:
             raise RobotTableError(f"{where0}: chain {chain.get('name', ci)!r} has no segments")
         for side in sides:
             for si, seg in enumerate(segs):
-                bodies.append(_make_body(seg, side, f"{where0}: chain {chain.get('name', ci)!r} "
-                                                    f"segment {si}"))
+                bodies.append(_make_body(seg, side, f"{where0}: chain {chain.get('name', ci)!r} segment {si}"))
     names = [b.name for b in bodies]
     dup = {n for n in names if names.count(n) > 1}
     if dup:
@@ -254,16 +253,19 @@ def parse_robot_table(data: dict, source: Path | None = None) -> RobotTable:
         if b.parent is not None and b.parent not in seen:
             raise RobotTableError(
                 f"{where0}: segment {b.name!r} has parent {b.parent!r}, which is not defined "
-                "before it (parents must come first)")
+                "before it (parents must come first)"
+            )
         seen.add(b.name)
     missing = [n for n in REQUIRED_BODIES if n not in seen]
     if missing:
-        raise RobotTableError(f"{where0}: missing segments {missing} (a complete HRP-4-class "
-                              f"table needs {list(REQUIRED_BODIES)})")
+        raise RobotTableError(
+            f"{where0}: missing segments {missing} (a complete HRP-4-class table needs {list(REQUIRED_BODIES)})"
+        )
     joints = tuple(b.joint for b in bodies if b.joint is not None)
     if joints != JOINT_NAMES:
-        raise RobotTableError(f"{where0}: joints must be the 34 HRP-4 joints in order "
-                              f"{list(JOINT_NAMES)}, got {list(joints)}")
+        raise RobotTableError(
+            f"{where0}: joints must be the 34 HRP-4 joints in order {list(JOINT_NAMES)}, got {list(joints)}"
+        )
     where = f"{where0}: [foot]"
     length, width = _positive(foot, "length", where), _positive(foot, "width", where)
     ankle = _positive(foot, "ankle_height", where)
@@ -280,8 +282,17 @@ def parse_robot_table(data: dict, source: Path | None = None) -> RobotTable:
         Frame(IMU_FRAME, imu["body"], _vec3(imu, "origin", f"{where0}: [imu]")),
     ]
     robot = data.get("robot", {})
-    return RobotTable(robot.get("name", "robot"), float(robot.get("height", np.nan)), bodies,
-                      frames, length, width, ankle, thickness, source)
+    return RobotTable(
+        robot.get("name", "robot"),
+        float(robot.get("height", np.nan)),
+        bodies,
+        frames,
+        length,
+        width,
+        ankle,
+        thickness,
+        source,
+    )
 
 
 def load_robot_table(path: str | os.PathLike | None = None) -> RobotTable:
@@ -313,19 +324,28 @@ def build_pinocchio_model(table: RobotTable | None = None):
             parent_frame = 0
         else:
             lim = b.limits
-            assert lim is not None and b.axis is not None  # the table gives every non-root body limits and an axis (_make_body)
+            assert (
+                lim is not None and b.axis is not None
+            )  # the table gives every non-root body limits and an axis (_make_body)
             jid = model.addJoint(
-                joint_id[b.parent], jmodels[b.axis](), pin.SE3(np.eye(3), b.origin), b.joint,
-                np.array([lim.effort]), np.array([lim.velocity]),
-                np.array([lim.lower]), np.array([lim.upper]))
+                joint_id[b.parent],
+                jmodels[b.axis](),
+                pin.SE3(np.eye(3), b.origin),
+                b.joint,
+                np.array([lim.effort]),
+                np.array([lim.velocity]),
+                np.array([lim.lower]),
+                np.array([lim.upper]),
+            )
             parent_frame = frame_id[b.parent]
         joint_frame = model.addJointFrame(jid, parent_frame)
         model.appendBodyToJoint(jid, pin.Inertia(b.mass, b.com, b.inertia), pin.SE3.Identity())
         frame_id[b.name] = model.addBodyFrame(b.name, jid, pin.SE3.Identity(), joint_frame)
         joint_id[b.name] = jid
     for f in table.frames:
-        model.addFrame(pin.Frame(f.name, joint_id[f.body], frame_id[f.body],
-                                 pin.SE3(np.eye(3), f.origin), pin.FrameType.OP_FRAME))
+        model.addFrame(
+            pin.Frame(f.name, joint_id[f.body], frame_id[f.body], pin.SE3(np.eye(3), f.origin), pin.FrameType.OP_FRAME)
+        )
     # the free flyer: no position limits (its quaternion part is normalized anyway)
     model.lowerPositionLimit[:7] = -1e10
     model.upperPositionLimit[:7] = 1e10
@@ -367,10 +387,12 @@ def urdf_string(table: RobotTable | None = None) -> str:
     """The URDF of the table (root link ``pelvis``; add a free flyer when loading)."""
     table = table or load_robot_table()
     axis = {"x": "1 0 0", "y": "0 1 0", "z": "0 0 1"}
-    lines = ['<?xml version="1.0"?>',
-             f"<!-- generated by walking_control.robot_model from "
-             f"data/robots/{table.source.name if table.source else 'table'}; do not edit -->",
-             f'<robot name="{table.name}">']
+    lines = [
+        '<?xml version="1.0"?>',
+        f"<!-- generated by walking_control.robot_model from "
+        f"data/robots/{table.source.name if table.source else 'table'}; do not edit -->",
+        f'<robot name="{table.name}">',
+    ]
     for b in table.bodies:
         I = b.inertia
         lines += [
@@ -389,7 +411,9 @@ def urdf_string(table: RobotTable | None = None) -> str:
         ]
         if b.parent is not None:
             lim = b.limits
-            assert lim is not None and b.axis is not None  # the table gives every non-root body limits and an axis (_make_body)
+            assert (
+                lim is not None and b.axis is not None
+            )  # the table gives every non-root body limits and an axis (_make_body)
             lines += [
                 f'  <joint name="{b.joint}" type="revolute">',
                 f'    <parent link="{b.parent}"/>',
@@ -434,10 +458,11 @@ def robot_summary(table: RobotTable | None = None) -> dict:
 
     def placement(name):
         frame = model.frames[model.getFrameId(name)]
-        return {"body": model.frames[frame.parentFrame].name,
-                "origin_in_body_m": [round(float(x), 6) for x in frame.placement.translation],
-                "half_sitting_world_m": [round(float(x), 6)
-                                         for x in data.oMf[model.getFrameId(name)].translation]}
+        return {
+            "body": model.frames[frame.parentFrame].name,
+            "origin_in_body_m": [round(float(x), 6) for x in frame.placement.translation],
+            "half_sitting_world_m": [round(float(x), 6) for x in data.oMf[model.getFrameId(name)].translation],
+        }
 
     return {
         "name": table.name,
@@ -451,6 +476,5 @@ def robot_summary(table: RobotTable | None = None) -> dict:
         "foot_size_m": {"length": table.foot_length, "width": table.foot_width},
         "ankle_height_m": table.ankle_height,
         "sole_thickness_m": table.sole_thickness,
-        "frames": {name: placement(name) for name in
-                   ("r_sole", "l_sole", "r_ankle_ft", "l_ankle_ft", IMU_FRAME)},
+        "frames": {name: placement(name) for name in ("r_sole", "l_sole", "r_ankle_ft", "l_ankle_ft", IMU_FRAME)},
     }

@@ -40,6 +40,7 @@ Public API: ``SafetyConfig``, ``SensorGuard(model, config, mass, dt)``:
 ``Supervisor(config, dt)``: ``update(t, bridged, qp_ok) -> mode``, ``mode``, ``events``,
 ``MODES``.
 """
+
 from __future__ import annotations
 
 import math
@@ -90,8 +91,17 @@ class SafetyConfig:
     qp_failures: int = 5
 
     def __post_init__(self) -> None:
-        for name in ("force_factor", "pull_max", "imu_jump", "gyro_max", "encoder_margin", "stuck_motion",
-                     "hold_time", "recover_time", "degraded_time"):
+        for name in (
+            "force_factor",
+            "pull_max",
+            "imu_jump",
+            "gyro_max",
+            "encoder_margin",
+            "stuck_motion",
+            "hold_time",
+            "recover_time",
+            "degraded_time",
+        ):
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"safety.{name} must be a positive number, got {v!r}")
@@ -116,8 +126,9 @@ class SensorGuard:
     dt: control period (s).
     """
 
-    def __init__(self, model, config: SafetyConfig | None = None, mass: float = 39.0, dt: float = 0.005,
-                 gravity: float = 9.81):
+    def __init__(
+        self, model, config: SafetyConfig | None = None, mass: float = 39.0, dt: float = 0.005, gravity: float = 9.81
+    ):
         self.config = config or SafetyConfig()
         self.nj = model.nv - 6
         self.dt = float(dt)
@@ -157,20 +168,53 @@ class SensorGuard:
             fR, fL = sensors.ft_right, sensors.ft_left
             dq, qc = sensors.dq, q_cmd_prev
             # float64 arrays of the right shapes only (the kernel indexes them unchecked)
-            if not (type(q) is np.ndarray and q.shape == (self.nj,) and q.dtype == _F8
-                    and type(dq) is np.ndarray and dq.shape == (self.nj,) and dq.dtype == _F8
-                    and type(qc) is np.ndarray and qc.shape == (self.nj,) and qc.dtype == _F8
-                    and type(R) is np.ndarray and R.shape == (3, 3) and R.dtype == _F8
-                    and type(g) is np.ndarray and g.shape == (3,) and g.dtype == _F8
-                    and type(fR) is np.ndarray and fR.shape == (6,) and fR.dtype == _F8
-                    and type(fL) is np.ndarray and fL.shape == (6,) and fL.dtype == _F8):
+            if not (
+                type(q) is np.ndarray
+                and q.shape == (self.nj,)
+                and q.dtype == _F8
+                and type(dq) is np.ndarray
+                and dq.shape == (self.nj,)
+                and dq.dtype == _F8
+                and type(qc) is np.ndarray
+                and qc.shape == (self.nj,)
+                and qc.dtype == _F8
+                and type(R) is np.ndarray
+                and R.shape == (3, 3)
+                and R.dtype == _F8
+                and type(g) is np.ndarray
+                and g.shape == (3,)
+                and g.dtype == _F8
+                and type(fR) is np.ndarray
+                and fR.shape == (6,)
+                and fR.dtype == _F8
+                and type(fL) is np.ndarray
+                and fL.shape == (6,)
+                and fL.dtype == _F8
+            ):
                 return None
         except (TypeError, ValueError, AttributeError):
             return None
         cfg = self.config
-        if not readings_clean(t, prev_t, q, dq, self._mid, self._half, qc, cfg.stuck_motion, g,
-                              cfg.gyro_max, R, prev_R, self.dt, cfg.imu_jump, fR, fL, self._fmax,
-                              cfg.pull_max):
+        if not readings_clean(
+            t,
+            prev_t,
+            q,
+            dq,
+            self._mid,
+            self._half,
+            qc,
+            cfg.stuck_motion,
+            g,
+            cfg.gyro_max,
+            R,
+            prev_R,
+            self.dt,
+            cfg.imu_jump,
+            fR,
+            fL,
+            self._fmax,
+            cfg.pull_max,
+        ):
             return None
         self._t, self._q, self._R, self._gyro = t, q.copy(), R.copy(), g.copy()
         self._ft = [fR.copy(), fL.copy()]
@@ -179,8 +223,14 @@ class SensorGuard:
         return sensors
 
     def _shape_error(self, sensors) -> str | None:
-        for name, shape in (("q", (self.nj,)), ("dq", (self.nj,)), ("imu_rotation", (3, 3)),
-                            ("imu_gyro", (3,)), ("ft_right", (6,)), ("ft_left", (6,))):
+        for name, shape in (
+            ("q", (self.nj,)),
+            ("dq", (self.nj,)),
+            ("imu_rotation", (3, 3)),
+            ("imu_gyro", (3,)),
+            ("ft_right", (6,)),
+            ("ft_left", (6,)),
+        ):
             try:
                 a = np.asarray(getattr(sensors, name), dtype=float)
             except (TypeError, ValueError, AttributeError):
@@ -292,8 +342,7 @@ class SensorGuard:
 
         self._t = t
         self.reasons = reasons
-        return SensorReadings(t=t, q=q, dq=dq, imu_rotation=R, imu_gyro=gyro, ft_right=fts[0],
-                              ft_left=fts[1]), flags
+        return SensorReadings(t=t, q=q, dq=dq, imu_rotation=R, imu_gyro=gyro, ft_right=fts[0], ft_left=fts[1]), flags
 
 
 class Supervisor:
@@ -315,8 +364,14 @@ class Supervisor:
         QP solve's status; returns the mode."""
         cfg = self.config
         if flags != self._last_flags and flags:
-            self.events.append({"t": t, "event": "sensor_rejected", "mode": self.mode,
-                                "reason": "; ".join(reasons) or f"flags {flags}"})
+            self.events.append(
+                {
+                    "t": t,
+                    "event": "sensor_rejected",
+                    "mode": self.mode,
+                    "reason": "; ".join(reasons) or f"flags {flags}",
+                }
+            )
         self._last_flags = flags
         for name, bit in FLAGS.items():
             if flags & bit:

@@ -9,6 +9,7 @@ orientation a rotation (‖R‖²_F = 3 to 1e-3) that turned no more than the gy
 plus ``imu_jump``; both wrenches finite, |f| ≤ ``fmax`` and f_z ≥ −``pull_max``. NaN
 fails every comparison, so a non-finite value is never clean.
 """
+
 from __future__ import annotations
 
 import math
@@ -18,8 +19,26 @@ from walking_control.jit import compiled
 __all__ = ["readings_clean"]
 
 
-def _readings_clean(t, prev_t, q, dq, mid, half, q_cmd, stuck_motion, gyro, gyro_max, R, prev_R,
-                    dt, imu_jump, f_right, f_left, fmax, pull_max) -> bool:
+def _readings_clean(
+    t,
+    prev_t,
+    q,
+    dq,
+    mid,
+    half,
+    q_cmd,
+    stuck_motion,
+    gyro,
+    gyro_max,
+    R,
+    prev_R,
+    dt,
+    imu_jump,
+    f_right,
+    f_left,
+    fmax,
+    pull_max,
+) -> bool:
     """True if the readings pass every check (module docstring); units as in
     ``SafetyConfig`` (s, rad, rad/s, N)."""
     if not t > prev_t:
@@ -49,8 +68,7 @@ def _readings_clean(t, prev_t, q, dq, mid, half, q_cmd, stuck_motion, gyro, gyro
         return False
     for w in (f_right, f_left):
         a, b, cz = w[0], w[1], w[2]
-        if not (math.sqrt(a * a + b * b + cz * cz) <= fmax and cz >= -pull_max
-                and math.isfinite(w[3] + w[4] + w[5])):
+        if not (math.sqrt(a * a + b * b + cz * cz) <= fmax and cz >= -pull_max and math.isfinite(w[3] + w[4] + w[5])):
             return False
     return True
 

@@ -4,6 +4,7 @@ module docstring has the timeline). Used by the offline pattern
 (``walking_control.wpg``) and, rebuilt at every touchdown, by the online one
 (``walking_control.online_wpg``).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -72,11 +73,24 @@ def build_schedule(plan: FootstepPlan, t: float, feet: dict, steps, lead=None, h
         first_stance = other_side(steps[0].side)
         mid = 0.5 * (_xy(feet["right"]) + _xy(feet["left"]))
         if plan.initial_hold > 0:
-            segs.append(Segment(t, t + plan.initial_hold, "dsp", first_stance, None, mid, mid, dict(feet), None,
-                                 dict(z)))
+            segs.append(
+                Segment(t, t + plan.initial_hold, "dsp", first_stance, None, mid, mid, dict(feet), None, dict(z))
+            )
             t += plan.initial_hold
-        segs.append(Segment(t, t + plan.initial_dsp, "dsp", first_stance, None, mid, _xy(feet[first_stance]),
-                             dict(feet), None, dict(z)))
+        segs.append(
+            Segment(
+                t,
+                t + plan.initial_dsp,
+                "dsp",
+                first_stance,
+                None,
+                mid,
+                _xy(feet[first_stance]),
+                dict(feet),
+                None,
+                dict(z),
+            )
+        )
         t += plan.initial_dsp
     else:
         zmp_from, landed = lead
@@ -92,13 +106,15 @@ def build_schedule(plan: FootstepPlan, t: float, feet: dict, steps, lead=None, h
     return segs, feet
 
 
-def _transfer(segs: list, plan: FootstepPlan, t: float, feet: dict, z: dict, zmp_from, landed: Side,
-              last: bool) -> float:
+def _transfer(
+    segs: list, plan: FootstepPlan, t: float, feet: dict, z: dict, zmp_from, landed: Side, last: bool
+) -> float:
     """Append the double support after ``landed`` touched down (the final one and the
     final hold when ``last``); return the time after it."""
     if not last:
-        segs.append(Segment(t, t + plan.dsp, "dsp", landed, None, zmp_from, _xy(feet[landed]), dict(feet), None,
-                             dict(z)))
+        segs.append(
+            Segment(t, t + plan.dsp, "dsp", landed, None, zmp_from, _xy(feet[landed]), dict(feet), None, dict(z))
+        )
         return t + plan.dsp
     end = 0.5 * (_xy(feet["right"]) + _xy(feet["left"]))
     stance = other_side(landed)

@@ -15,6 +15,7 @@ Conventions (see ``docs/layout.md``):
   origin of the ankle force/torque-sensor frame (``r_ankle_ft`` / ``l_ankle_ft``)
   and expressed in that frame (which is aligned with the foot).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

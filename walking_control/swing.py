@@ -5,6 +5,7 @@ ZMP transfers and the horizontal swing motion use the quintic s(τ) = 10τ³ −
 h · 64 τ³ (1 − τ)³ (peak h at mid-swing, zero velocity and acceleration at lift-off and
 touch-down); the yaw follows s(τ) along the shortest angle.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -21,7 +22,11 @@ def quintic(tau: float):
     if tau >= 1.0:
         return 1.0, 0.0, 0.0
     t2 = tau * tau
-    return (t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2), 30.0 * t2 * (1.0 - tau) ** 2, 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau))
+    return (
+        t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2),
+        30.0 * t2 * (1.0 - tau) ** 2,
+        60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau),
+    )
 
 
 def bump(tau: float):

@@ -31,6 +31,7 @@ pole-placement gains from the estimate (``ZmpComTracker.set_tp``).
 Public API: ``TpEstimatorConfig``, ``TpEstimator(config, tp0, dt)``: ``update(u, y,
 valid) -> T_p``, ``tp``, ``samples``, ``reset()``.
 """
+
 from __future__ import annotations
 
 import math
@@ -135,8 +136,8 @@ class TpEstimator:
             return self.tp
         a, P, lam = self._a, self._P, self._lam
         for ax in (0, 1):
-            phi = pf[2 + ax] - pf[ax]       # ỹ_k − ũ_k
-            target = f[2 + ax] - pf[ax]     # ỹ_{k+1} − ũ_k
+            phi = pf[2 + ax] - pf[ax]  # ỹ_k − ũ_k
+            target = f[2 + ax] - pf[ax]  # ỹ_{k+1} − ũ_k
             if abs(phi) < cfg.min_excitation:
                 continue
             k = P * phi / (lam + phi * P * phi)

@@ -39,6 +39,7 @@ otherwise (a joint at its velocity or position bound) ProxSuite (dense, warm sta
 solves the box QP with the same ``H``, ``g``. On the paper's plan the box is never
 active.
 """
+
 from __future__ import annotations
 
 import math
@@ -83,8 +84,17 @@ class WbcConfig:
     torso_frame: str = "torso"
     right_foot_frame: str = "r_sole"
     left_foot_frame: str = "l_sole"
-    held_joint_prefixes: tuple = ("R_SHOULDER", "R_ELBOW", "R_WRIST", "R_HAND", "L_SHOULDER",
-                                  "L_ELBOW", "L_WRIST", "L_HAND", "NECK")
+    held_joint_prefixes: tuple = (
+        "R_SHOULDER",
+        "R_ELBOW",
+        "R_WRIST",
+        "R_HAND",
+        "L_SHOULDER",
+        "L_ELBOW",
+        "L_WRIST",
+        "L_HAND",
+        "NECK",
+    )
 
     def __post_init__(self) -> None:
         """Raise ``ValueError`` on a non-physical setting."""
@@ -94,8 +104,9 @@ class WbcConfig:
             if not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"wbc.{name} must be a finite weight >= 0, got {v!r}")
         if not self.w_damping > 0 and not self.w_posture > 0:
-            raise ValueError("wbc: at least one of w_posture, w_damping must be > 0 "
-                             "(the QP Hessian must be positive definite)")
+            raise ValueError(
+                "wbc: at least one of w_posture, w_damping must be > 0 (the QP Hessian must be positive definite)"
+            )
         for name in ("k_com", "k_foot", "k_orientation", "k_posture"):
             v = getattr(self, name)
             if not (np.isfinite(v) and 0 <= v <= 1):
@@ -181,10 +192,16 @@ class WholeBodyQP:
         self.q_lo = np.asarray(model.lowerPositionLimit[7:], dtype=float).copy()
         self.q_hi = np.asarray(model.upperPositionLimit[7:], dtype=float).copy()
         self.v_max = np.asarray(model.velocityLimit[6:], dtype=float).copy()
-        if not (np.isfinite(self.q_lo).all() and np.isfinite(self.q_hi).all()
-                and np.isfinite(self.v_max).all() and (self.v_max > 0).all()):
-            raise ValueError("the model must give finite joint position limits and positive "
-                             "finite velocity limits for every actuated joint")
+        if not (
+            np.isfinite(self.q_lo).all()
+            and np.isfinite(self.q_hi).all()
+            and np.isfinite(self.v_max).all()
+            and (self.v_max > 0).all()
+        ):
+            raise ValueError(
+                "the model must give finite joint position limits and positive "
+                "finite velocity limits for every actuated joint"
+            )
 
         # QP variables: the free flyer and the joints that are not held
         held = tuple(cfg.held_joint_prefixes)
@@ -208,10 +225,13 @@ class WholeBodyQP:
         # the QP's kinematics: the model reduced to its variables, the held joints locked
         # at their commanded angles (pinocchio.buildReducedModel; rebuilt by ``reset`` if
         # those angles change)
-        self._locked = [jid for jid in range(2, model.njoints)
-                        if held and model.names[jid].startswith(held)]
-        self._frame_names = {"right": cfg.right_foot_frame, "left": cfg.left_foot_frame,
-                             "pelvis": cfg.pelvis_frame, "torso": cfg.torso_frame}
+        self._locked = [jid for jid in range(2, model.njoints) if held and model.names[jid].startswith(held)]
+        self._frame_names = {
+            "right": cfg.right_foot_frame,
+            "left": cfg.left_foot_frame,
+            "pelvis": cfg.pelvis_frame,
+            "torso": cfg.torso_frame,
+        }
         self._build_reduced(self.q)
 
         # preallocated assembly buffers: rows = com 3, feet 12, pelvis 3, torso 3
@@ -263,8 +283,7 @@ class WholeBodyQP:
         self._q_hi_m = self.q_hi - cfg.position_margin
         if np.any(self._q_lo_m > self._q_hi_m):
             raise ValueError("wbc.position_margin leaves no range for some joint")
-        self._k_rows = np.concatenate([np.full(3, cfg.k_com), np.full(12, cfg.k_foot),
-                                       np.full(6, cfg.k_orientation)])
+        self._k_rows = np.concatenate([np.full(3, cfg.k_com), np.full(12, cfg.k_foot), np.full(6, cfg.k_orientation)])
         self._scale_e = bool(np.any(self._k_rows != 1.0))
 
     # ------------------------------------------------------------------ helpers
@@ -312,8 +331,7 @@ class WholeBodyQP:
         return out
 
     # ------------------------------------------------------------------ the tick
-    def step(self, com_ref, X_W_right, X_W_left, yaw_ref: float | None = None,
-             foot_weights=(1.0, 1.0)) -> np.ndarray:
+    def step(self, com_ref, X_W_right, X_W_left, yaw_ref: float | None = None, foot_weights=(1.0, 1.0)) -> np.ndarray:
         """One QP tick toward the targets; returns the new commanded joints (nj,), rad.
 
         com_ref: (3,) CoM target in W, m. X_W_right / X_W_left: target poses of the sole
@@ -373,9 +391,25 @@ class WholeBodyQP:
         # (lo ≤ hi always: a joint beyond a limit is driven back at most at full speed);
         # the minimizer without the box (Cholesky); ProxSuite only if it leaves the box
         H, g, x = self._H, self._g, self._x
-        inside = assemble_and_solve(A, sw, e, self._diag, self._wk_post, self._q_post_act, q,
-                                    self._qj_idx, self._q_lo_m, self._q_hi_m, self._vdt,
-                                    self._lb, self._ub, H, g, self._L, x)
+        inside = assemble_and_solve(
+            A,
+            sw,
+            e,
+            self._diag,
+            self._wk_post,
+            self._q_post_act,
+            q,
+            self._qj_idx,
+            self._q_lo_m,
+            self._q_hi_m,
+            self._vdt,
+            self._lb,
+            self._ub,
+            H,
+            g,
+            self._L,
+            x,
+        )
         self.box_active = not inside
         if inside:
             self._iter = 0
@@ -425,9 +459,14 @@ class WholeBodyQP:
             return {}
         e, r = self._task_norms()
         return {
-            "com": float(r[0]), "right": float(r[1]), "left": float(r[2]), "upright": float(r[3]),
-            "com_err": float(e[0]), "right_err": float(e[1]),
-            "left_err": float(e[2]), "upright_err": float(e[3]),
+            "com": float(r[0]),
+            "right": float(r[1]),
+            "left": float(r[2]),
+            "upright": float(r[3]),
+            "com_err": float(e[0]),
+            "right_err": float(e[1]),
+            "left_err": float(e[2]),
+            "upright_err": float(e[3]),
             "qp_iter": float(self._iter),
             "qp_pri_res": float(self._qp.results.info.pri_res) if self.box_active else 0.0,
         }

@@ -11,6 +11,7 @@ caller hand the same (H, g, box) to ProxSuite.
 ``task_norms`` gives the per-task norms of the errors and of the linearized residuals
 ``A x − e`` (the log's ``qp_*_err`` / ``qp_res_*``), computed only when asked.
 """
+
 from __future__ import annotations
 
 import math
@@ -20,8 +21,7 @@ from walking_control.jit import compiled
 __all__ = ["assemble_and_solve", "task_norms"]
 
 
-def _assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, vdt,
-                        lb, ub, H, g, L, x) -> bool:
+def _assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, vdt, lb, ub, H, g, L, x) -> bool:
     """H = (W A)ᵀ(W A) + diag(diag), g = −(W A)ᵀ W e − [0, post] (W = diag(sw)) with the
     posture term post = wk_post (q_post − q_j), q_j = q[qj_idx], written into H, g; the
     joints' box lb, ub (from index 6) = clip(q_lo − q_j, −vdt, vdt), clip(q_hi − q_j, −vdt,

@@ -44,6 +44,7 @@ Modules (this one re-exports their public names)
   arrays ``t, com, comd, comdd, zmp_ref, zmp_model, foot_right, foot_left`` (over the
   grid), ``sample(t) -> PatternSample``, ``duration``, ``final_com``, ``plot(path)``.
 """
+
 from __future__ import annotations
 
 import bisect
@@ -61,9 +62,25 @@ from walking_control.reach import MAX_RELATIVE_YAW, MAX_STEP, MAX_WIDTH, MIN_WID
 from walking_control.schedule import Segment, build_schedule, stance_at
 from walking_control.swing import quintic, swing_trajectory
 
-__all__ = ["SIDES", "MAX_STEP", "MIN_WIDTH", "MAX_WIDTH", "MAX_RELATIVE_YAW", "MAX_STEP_HEIGHT",
-           "HIP_SPACING", "Footstep", "FootstepPlan", "WpgConfig", "cart_table", "preview_gains",
-           "swing_trajectory", "build_schedule", "PatternSample", "WalkingPattern", "generate_pattern"]
+__all__ = [
+    "SIDES",
+    "MAX_STEP",
+    "MIN_WIDTH",
+    "MAX_WIDTH",
+    "MAX_RELATIVE_YAW",
+    "MAX_STEP_HEIGHT",
+    "HIP_SPACING",
+    "Footstep",
+    "FootstepPlan",
+    "WpgConfig",
+    "cart_table",
+    "preview_gains",
+    "swing_trajectory",
+    "build_schedule",
+    "PatternSample",
+    "WalkingPattern",
+    "generate_pattern",
+]
 
 
 @dataclass
@@ -149,8 +166,9 @@ class WalkingPattern:
         out = {}
         for side in SIDES:
             if seg.phase == "ssp" and side == seg.swing and t <= seg.t1:
-                pos, vel, _ = swing_trajectory(seg.feet[side], seg.swing_to, self.plan.step_height,
-                                               seg.t1 - seg.t0, max(t - seg.t0, 0.0))
+                pos, vel, _ = swing_trajectory(
+                    seg.feet[side], seg.swing_to, self.plan.step_height, seg.t1 - seg.t0, max(t - seg.t0, 0.0)
+                )
                 out[side] = (pos, vel, False)
             else:
                 f = seg.feet[side] if not (seg.phase == "ssp" and side == seg.swing) else seg.swing_to

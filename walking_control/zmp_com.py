@@ -48,6 +48,7 @@ Public API
 - ``ZmpComTracker(config)``: ``update(com_ref, comd_ref, zmp_ref, com_meas, comd_meas,
   zmp_meas, dt) -> zmp_cmd (2,)``, ``reset()``, ``k_r``, ``k_i``, ``omega``.
 """
+
 from __future__ import annotations
 
 import math
@@ -109,9 +110,7 @@ class ZmpComConfig:
         poles = tuple(self.poles)
         if self.omega_pole:
             if len(poles) != 3:
-                raise ValueError(
-                    f"with omega_pole = True give 3 poles (the 4th is −ω), got {len(poles)}"
-                )
+                raise ValueError(f"with omega_pole = True give 3 poles (the 4th is −ω), got {len(poles)}")
             return poles + (-self.omega(),)
         if len(poles) != 4:
             raise ValueError(f"with omega_pole = False give 4 poles, got {len(poles)}")
@@ -167,9 +166,11 @@ def _validate_poles(poles) -> np.ndarray:
 
 def _finite_gains(k_r: np.ndarray, k_i: float, poles):
     if not (np.all(np.isfinite(k_r)) and np.isfinite(k_i)):
-        raise ValueError(f"poles {poles!r} give non-finite gains (k_r = {k_r.tolist()}, k_i = {k_i}); "
-                         "allowed: poles small enough for finite gains (a few times the control "
-                         "rate at most)")
+        raise ValueError(
+            f"poles {poles!r} give non-finite gains (k_r = {k_r.tolist()}, k_i = {k_i}); "
+            "allowed: poles small enough for finite gains (a few times the control "
+            "rate at most)"
+        )
     return k_r, k_i
 
 

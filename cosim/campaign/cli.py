@@ -18,6 +18,7 @@ internal error (their rows say which; rerun with ``--retry-errors`` to redo them
 130 / 143 when interrupted by SIGINT / SIGTERM (the finished runs are kept: rerun
 to resume).
 """
+
 from __future__ import annotations
 
 import sys
@@ -29,17 +30,33 @@ _workers = nonneg_int("workers")
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "campaign", help="a robustness campaign of many walks on Dask (resumable)",
+        "campaign",
+        help="a robustness campaign of many walks on Dask (resumable)",
         description="Run or resume a campaign of walks (data/campaigns/ or a TOML path) on a Dask "
-        "LocalCluster or an existing cluster; writes runs.parquet, campaign.md and PNGs.")
+        "LocalCluster or an existing cluster; writes runs.parquet, campaign.md and PNGs.",
+    )
     p.add_argument("--spec", required=True, help="shipped campaign name (see data/campaigns) or a .toml path")
     p.add_argument("--out", default=None, help="output folder (default out/campaign/<name>)")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="address of an existing Dask scheduler (default: start a LocalCluster)")
-    p.add_argument("--workers", type=_workers, default=None, metavar="N",
-                   help="LocalCluster worker processes (default: one per core; 0: serial, in this process)")
-    p.add_argument("--max-runs", type=_workers, default=None, metavar="N",
-                   help="run at most N of the pending runs now (a rerun goes on from there)")
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="address of an existing Dask scheduler (default: start a LocalCluster)",
+    )
+    p.add_argument(
+        "--workers",
+        type=_workers,
+        default=None,
+        metavar="N",
+        help="LocalCluster worker processes (default: one per core; 0: serial, in this process)",
+    )
+    p.add_argument(
+        "--max-runs",
+        type=_workers,
+        default=None,
+        metavar="N",
+        help="run at most N of the pending runs now (a rerun goes on from there)",
+    )
     p.add_argument("--retry-errors", action="store_true", help="also redo runs that ended in an internal error")
     p.add_argument("--report-only", action="store_true", help="rewrite the report from runs.parquet, run nothing")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -70,16 +87,26 @@ def cmd_campaign(args) -> int:
     from cosim.campaign.runner import run_campaign
 
     try:
-        res = run_campaign(spec, out, scheduler=args.scheduler, workers=args.workers,
-                           progress=not args.no_progress, retry_errors=args.retry_errors,
-                           max_runs=args.max_runs)
+        res = run_campaign(
+            spec,
+            out,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            progress=not args.no_progress,
+            retry_errors=args.retry_errors,
+            max_runs=args.max_runs,
+        )
     except KeyboardInterrupt:  # SIGINT, or SIGTERM (cosim.cli): it maps the exit status
-        print(f"softsole campaign: the finished runs are in {out / 'runs.parquet'}: rerun the same "
-              "command to resume", file=sys.stderr)
+        print(
+            f"softsole campaign: the finished runs are in {out / 'runs.parquet'}: rerun the same command to resume",
+            file=sys.stderr,
+        )
         raise
     c = res.counts
-    print(f"{spec.name}: {len(res.rows)} of {res.total} runs ({res.executed} now, {res.skipped} from before): "
-          f"success {c['success']}, failed {c['failed']}, bad input {c['bad_input']}, error {c['error']}; "
-          f"{res.wall_s:.0f} s")
+    print(
+        f"{spec.name}: {len(res.rows)} of {res.total} runs ({res.executed} now, {res.skipped} from before): "
+        f"success {c['success']}, failed {c['failed']}, bad input {c['bad_input']}, error {c['error']}; "
+        f"{res.wall_s:.0f} s"
+    )
     print(f"wrote {out / 'runs.parquet'} and {out / 'campaign.md'}")
     return EXIT_INTERNAL if c["error"] else EXIT_OK

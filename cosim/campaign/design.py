@@ -14,6 +14,7 @@ samples"). A run's id is a hash of what the run computes — the scenario's cont
 mode, sole and factor values — so the same run has the same id in any campaign,
 and an edited scenario file makes new runs.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -92,8 +93,12 @@ def run_id(scenario, mode: str, sole: str, params: dict, controller: str = "defa
     """The id of a run: a hash of its scenario's content, mode, sole, controller preset
     and the factor values that apply to it."""
     applied = {k: v for k, v in params.items() if fx.applies(k, scenario)}
-    key = {"scenario": scenario_digest(scenario), "mode": mode, "sole": sole,
-           "params": {k: fx.check_value(k, v) for k, v in sorted(applied.items())}}
+    key = {
+        "scenario": scenario_digest(scenario),
+        "mode": mode,
+        "sole": sole,
+        "params": {k: fx.check_value(k, v) for k, v in sorted(applied.items())},
+    }
     if controller != "default":  # the default preset keeps the ids it always had
         key["controller"] = _controller_key(controller)
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:20]

@@ -16,6 +16,7 @@ Factors (see ``cosim.perturbation`` for the units and what each one does):
 apply, and :func:`walk_arguments` leaves them out (the same sample then walks the
 flat ground once per noise seed).
 """
+
 from __future__ import annotations
 
 import math
@@ -40,20 +41,22 @@ class Factor:
     terrain_only: bool = False
 
 
-FACTORS = {f.name: f for f in (
-    Factor("terrain_seed", "", True, "gravel packing seed", terrain_only=True),
-    Factor("noise_seed", "", True, "sensor-noise seed"),
-    Factor("stone_max", "m", False, "largest stone diameter", terrain_only=True),
-    Factor("push_impulse", "N·s", False, "push on the pelvis over 0.1 s"),
-    Factor("push_direction", "deg", False, "push direction, 0 = forward, 90 = left"),
-    Factor("push_phase", "", False, "push time: fraction of the gait cycle, or ssp / dsp",
-           choices=pt.PUSH_PHASES),
-    Factor("sole_stiffness_scale", "", False, "simulated sole's E / the controller model's"),
-    Factor("tp_scale", "", False, "controller's T_p / its configured value"),
-    Factor("payload", "kg", False, "mass added to the simulated torso"),
-    Factor("joint_stiffness_scale", "", False, "simulated servos' stiffness / nominal"),
-    Factor("ft_bias", "N", False, "vertical force bias of both F/T sensors"),
-)}
+FACTORS = {
+    f.name: f
+    for f in (
+        Factor("terrain_seed", "", True, "gravel packing seed", terrain_only=True),
+        Factor("noise_seed", "", True, "sensor-noise seed"),
+        Factor("stone_max", "m", False, "largest stone diameter", terrain_only=True),
+        Factor("push_impulse", "N·s", False, "push on the pelvis over 0.1 s"),
+        Factor("push_direction", "deg", False, "push direction, 0 = forward, 90 = left"),
+        Factor("push_phase", "", False, "push time: fraction of the gait cycle, or ssp / dsp", choices=pt.PUSH_PHASES),
+        Factor("sole_stiffness_scale", "", False, "simulated sole's E / the controller model's"),
+        Factor("tp_scale", "", False, "controller's T_p / its configured value"),
+        Factor("payload", "kg", False, "mass added to the simulated torso"),
+        Factor("joint_stiffness_scale", "", False, "simulated servos' stiffness / nominal"),
+        Factor("ft_bias", "N", False, "vertical force bias of both F/T sensors"),
+    )
+}
 NAMES = tuple(FACTORS)
 
 
@@ -98,8 +101,7 @@ def walk_arguments(params: dict, scenario) -> dict:
     values = {k: check_value(k, v) for k, v in params.items() if applies(k, scenario)}
     seed = values.pop("noise_seed", 0)
     terrain_seed = values.pop("terrain_seed", None)
-    return {"seed": seed, "terrain_seed": terrain_seed,
-            "perturbation": pt.Perturbation.from_dict(values)}
+    return {"seed": seed, "terrain_seed": terrain_seed, "perturbation": pt.Perturbation.from_dict(values)}
 
 
 def format_value(value) -> str:
@@ -119,8 +121,7 @@ def parse_value(name: str, text: str):
     try:
         value = int(text) if f.integer else float(text)
     except ValueError:
-        allowed = "an integer" if f.integer else "a number" + (
-            f" or {' or '.join(f.choices)}" if f.choices else "")
+        allowed = "an integer" if f.integer else "a number" + (f" or {' or '.join(f.choices)}" if f.choices else "")
         raise ValueError(f"{name} = {text!r} is invalid; allowed: {allowed}") from None
     if not f.integer and not math.isfinite(value):
         raise ValueError(f"{name} = {text!r} is invalid; allowed: a finite number")
@@ -136,13 +137,22 @@ def parse_set(text: str) -> tuple[str, object]:
     return name, parse_value(name, value.strip())
 
 
-def walk_command(scenario_ref: str, mode: str, sole: str, params: dict, scenario,
-                 controller: str = "default") -> str:
+def walk_command(scenario_ref: str, mode: str, sole: str, params: dict, scenario, controller: str = "default") -> str:
     """The ``softsole walk`` command line that repeats the run (same seeds, same
     perturbation, same controller preset; nothing written but the usual run folder)."""
     args = walk_arguments(params, scenario)
-    parts = ["softsole", "walk", "--scenario", scenario_ref, "--mode", mode, "--sole", sole,
-             "--seed", str(args["seed"])]
+    parts = [
+        "softsole",
+        "walk",
+        "--scenario",
+        scenario_ref,
+        "--mode",
+        mode,
+        "--sole",
+        sole,
+        "--seed",
+        str(args["seed"]),
+    ]
     if controller != "default":
         parts += ["--controller", controller]
     if args["terrain_seed"] is not None:

@@ -16,6 +16,7 @@
   off target / internal error / bad input) and every failure with its factor values
   and the ``softsole walk`` command that repeats it.
 """
+
 from __future__ import annotations
 
 import math
@@ -26,8 +27,14 @@ from cosim.campaign import factors as fx
 
 N_BINS = 5
 #: model-error factors and their nominal value (the envelope is grown around it)
-MISMATCH_NOMINAL = {"sole_stiffness_scale": 1.0, "tp_scale": 1.0, "payload": 0.0,
-                    "joint_stiffness_scale": 1.0, "ft_bias": 0.0, "stone_max": None}
+MISMATCH_NOMINAL = {
+    "sole_stiffness_scale": 1.0,
+    "tp_scale": 1.0,
+    "payload": 0.0,
+    "joint_stiffness_scale": 1.0,
+    "ft_bias": 0.0,
+    "stone_max": None,
+}
 CELL_KEYS = ("scenario", "mode", "sole")
 
 
@@ -107,8 +114,7 @@ def _fmt(v) -> str:
 def _bins(spec_factor, values):
     """(label, predicate) per level or bin of a factor."""
     if spec_factor.levels is not None:
-        return [(_fmt(lv), (lambda v, lv=lv: v == lv)) for lv in spec_factor.levels], \
-            list(spec_factor.levels)
+        return [(_fmt(lv), (lambda v, lv=lv: v == lv)) for lv in spec_factor.levels], list(spec_factor.levels)
     lo, hi = (float(x) for x in spec_factor.range)
     if spec_factor.integer and hi - lo + 1 <= N_BINS:
         levels = list(range(int(lo), int(hi) + 1))
@@ -118,8 +124,12 @@ def _bins(spec_factor, values):
     for i in range(N_BINS):
         a, b = edges[i], edges[i + 1]
         last = i == N_BINS - 1
-        out.append((f"[{a:.4g}, {b:.4g}{']' if last else ')'}",
-                    (lambda v, a=a, b=b, last=last: v is not None and a <= v and (v <= b if last else v < b))))
+        out.append(
+            (
+                f"[{a:.4g}, {b:.4g}{']' if last else ')'}",
+                (lambda v, a=a, b=b, last=last: v is not None and a <= v and (v <= b if last else v < b)),
+            )
+        )
         centres.append(0.5 * (a + b))
     return out, centres
 
@@ -130,13 +140,21 @@ def _summary_section(spec, rows, n_total) -> list[str]:
     lines = [f"# Campaign `{spec.name}`", ""]
     if spec.description:
         lines += [spec.description, ""]
-    design = (f"Latin hypercube of {spec.samples} samples (seed {spec.seed})" if spec.design == "lhs"
-              else "full grid of the levels")
+    design = (
+        f"Latin hypercube of {spec.samples} samples (seed {spec.seed})"
+        if spec.design == "lhs"
+        else "full grid of the levels"
+    )
     lines += [
         f"- spec: `{spec.path}`" if spec.path else f"- spec: {spec.name}",
         f"- design: {design}; factors: "
-        + (", ".join(f"`{f.name}` " + (f"levels {list(f.levels)}" if f.levels is not None
-                                       else f"range {list(f.range)}") for f in spec.factors) or "none"),
+        + (
+            ", ".join(
+                f"`{f.name}` " + (f"levels {list(f.levels)}" if f.levels is not None else f"range {list(f.range)}")
+                for f in spec.factors
+            )
+            or "none"
+        ),
         f"- scenarios: {', '.join(spec.scenarios)}; modes: {', '.join(spec.modes)}; soles: {', '.join(spec.soles)}; "
         f"controller: {spec.controller}",
         f"- runs: {len(rows)} of {n_total} done"
@@ -145,17 +163,26 @@ def _summary_section(spec, rows, n_total) -> list[str]:
     ]
     codes = Counter(r.get("code") or "unknown" for r in rows)
     if len(codes) > 1:
-        lines.append("- **rows from several code versions**: "
-                     + ", ".join(f"`{c}` ({n})" for c, n in codes.most_common()))
+        lines.append(
+            "- **rows from several code versions**: " + ", ".join(f"`{c}` ({n})" for c, n in codes.most_common())
+        )
     elif codes:
         lines.append(f"- code: `{next(iter(codes))}`")
-    walls = sorted(r["run_wall_s"] for r in rows if isinstance(r.get("run_wall_s"), float)
-                   and math.isfinite(r["run_wall_s"]))
+    walls = sorted(
+        r["run_wall_s"] for r in rows if isinstance(r.get("run_wall_s"), float) and math.isfinite(r["run_wall_s"])
+    )
     if walls:
-        lines.append(f"- wall time per run: median {walls[len(walls) // 2]:.1f} s, "
-                     f"total {sum(walls) / 60:.1f} min of worker time")
-    lines += ["", "## Success rate (95 % Wilson interval)", "",
-              "| scenario | mode | sole | runs | success rate |", "|---|---|---|---|---|"]
+        lines.append(
+            f"- wall time per run: median {walls[len(walls) // 2]:.1f} s, "
+            f"total {sum(walls) / 60:.1f} min of worker time"
+        )
+    lines += [
+        "",
+        "## Success rate (95 % Wilson interval)",
+        "",
+        "| scenario | mode | sole | runs | success rate |",
+        "|---|---|---|---|---|",
+    ]
     for c in _cells(rows):
         cr = [r for r in rows if _cell(r) == c]
         lines.append(f"| {c[0]} | {c[1]} | {c[2]} | {len(cr)} | {_rate_text(sum(map(ok, cr)), len(cr))} |")
@@ -172,9 +199,12 @@ def _factor_sections(spec, rows, out: Path, files: list) -> list[str]:
             continue  # seeds drawn from a range have no order: bins of them mean nothing
         bins, xs = _bins(f, [r.get(f.name) for r in rows])
         unit = fx.FACTORS[f.name].unit
-        lines += [f"## Success rate per `{f.name}`" + (f" [{unit}]" if unit else ""), "",
-                  "| " + f.name + " | " + " | ".join(_cell_name(c) for c in cells) + " |",
-                  "|---|" + "---|" * len(cells)]
+        lines += [
+            f"## Success rate per `{f.name}`" + (f" [{unit}]" if unit else ""),
+            "",
+            "| " + f.name + " | " + " | ".join(_cell_name(c) for c in cells) + " |",
+            "|---|" + "---|" * len(cells),
+        ]
         rates: dict[tuple, list[tuple[int, int]]] = {c: [] for c in cells}
         for label, pred in bins:
             cols = []
@@ -231,27 +261,33 @@ def _plot_factor(path, name, unit, bins, xs, numeric, rates):
 def _modes_section(spec, rows) -> list[str]:
     if len(spec.modes) < 2:
         return []
-    lines = ["## Modes compared on the same samples", "",
-             "Each sample (factor values) is walked by every mode; pairs by sample. "
-             "p: exact McNemar test on the samples where exactly one of the two modes walks.", "",
-             "| scenario | sole | A | B | both walk | only A | only B | neither | p |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "## Modes compared on the same samples",
+        "",
+        "Each sample (factor values) is walked by every mode; pairs by sample. "
+        "p: exact McNemar test on the samples where exactly one of the two modes walks.",
+        "",
+        "| scenario | sole | A | B | both walk | only A | only B | neither | p |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     by: defaultdict[tuple, dict[str, bool]] = defaultdict(dict)
     for r in rows:
         by[(r["scenario"], r["sole"], r["sample"])][r["mode"]] = ok(r)
     groups = sorted({(k[0], k[1]) for k in by}, key=str)
     for sc, sole in groups:
         for i, a in enumerate(spec.modes):
-            for b in spec.modes[i + 1:]:
+            for b in spec.modes[i + 1 :]:
                 t: Counter[tuple[bool, bool]] = Counter()
                 for key, res in by.items():
                     if key[:2] == (sc, sole) and a in res and b in res:
                         t[(res[a], res[b])] += 1
                 if not t:
                     continue
-                lines.append(f"| {sc} | {sole} | {a} | {b} | {t[(True, True)]} | {t[(True, False)]} | "
-                             f"{t[(False, True)]} | {t[(False, False)]} | "
-                             f"{mcnemar_p(t[(True, False)], t[(False, True)]):.3g} |")
+                lines.append(
+                    f"| {sc} | {sole} | {a} | {b} | {t[(True, True)]} | {t[(True, False)]} | "
+                    f"{t[(False, True)]} | {t[(False, False)]} | "
+                    f"{mcnemar_p(t[(True, False)], t[(False, True)]):.3g} |"
+                )
     return lines + [""]
 
 
@@ -262,18 +298,22 @@ def _push_section(spec, rows, out: Path, files: list) -> list[str]:
     dir_f, phase_f = names.get("push_direction"), names.get("push_phase")
     dir_bins = _bins(dir_f, [])[0] if dir_f else [("0 (nominal)", lambda v: True)]
     phase_bins = _bins(phase_f, [])[0] if phase_f else [("ssp (nominal)", lambda v: True)]
-    lines = ["## Push envelope", "",
-             "Largest push impulse survived and smallest one that made the robot fail, per "
-             "direction (deg, 0 = forward, 90 = left) and phase. A survived push larger than a "
-             "failed one means the boundary is not sharp there (other factors matter).", "",
-             "| scenario | mode | sole | direction | phase | largest survived [N·s] | smallest failed [N·s] "
-             "| success rate |", "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "## Push envelope",
+        "",
+        "Largest push impulse survived and smallest one that made the robot fail, per "
+        "direction (deg, 0 = forward, 90 = left) and phase. A survived push larger than a "
+        "failed one means the boundary is not sharp there (other factors matter).",
+        "",
+        "| scenario | mode | sole | direction | phase | largest survived [N·s] | smallest failed [N·s] "
+        "| success rate |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     env = {}
     for c in _cells(rows):
         for dl, dp in dir_bins:
             for pl, pp in phase_bins:
-                sel = [r for r in rows if _cell(r) == c and dp(r.get("push_direction"))
-                       and pp(r.get("push_phase"))]
+                sel = [r for r in rows if _cell(r) == c and dp(r.get("push_direction")) and pp(r.get("push_phase"))]
                 if not sel:
                     continue
                 good = [r["push_impulse"] for r in sel if ok(r)]
@@ -281,13 +321,18 @@ def _push_section(spec, rows, out: Path, files: list) -> list[str]:
                 big = max(good) if good else None
                 small = min(bad) if bad else None
                 env[(c, dl, pl)] = (big, small)
-                lines.append(f"| {c[0]} | {c[1]} | {c[2]} | {dl} | {pl} | {_fmt(big) if big is not None else '—'} "
-                             f"| {_fmt(small) if small is not None else 'none failed'} | "
-                             f"{_rate_text(len(good), len(sel))} |")
+                lines.append(
+                    f"| {c[0]} | {c[1]} | {c[2]} | {dl} | {pl} | {_fmt(big) if big is not None else '—'} "
+                    f"| {_fmt(small) if small is not None else 'none failed'} | "
+                    f"{_rate_text(len(good), len(sel))} |"
+                )
     lines.append("")
     if env:
-        files.append(_plot_push(out / "push_envelope.png", env, [d for d, _ in dir_bins],
-                                [p for p, _ in phase_bins], _cells(rows)))
+        files.append(
+            _plot_push(
+                out / "push_envelope.png", env, [d for d, _ in dir_bins], [p for p, _ in phase_bins], _cells(rows)
+            )
+        )
         lines += ["![push envelope](push_envelope.png)", ""]
     return lines
 
@@ -312,10 +357,23 @@ def _plot_push(path, env, dirs, phases, cells):
             big = [env.get((c, d, ph), (None, None))[0] for d in dirs]
             small = [env.get((c, d, ph), (None, None))[1] for d in dirs]
             color = colors[j % len(colors)]
-            ax.bar(x, [0.0 if b is None else b for b in big], width=0.9 * width, color=color, alpha=0.7,
-                   label=f"{_cell_name(c)}: survived")
-            ax.plot(x, [float("nan") if v is None else v for v in small], "x", color=color, markersize=9,
-                    markeredgewidth=2, label=f"{_cell_name(c)}: failed")
+            ax.bar(
+                x,
+                [0.0 if b is None else b for b in big],
+                width=0.9 * width,
+                color=color,
+                alpha=0.7,
+                label=f"{_cell_name(c)}: survived",
+            )
+            ax.plot(
+                x,
+                [float("nan") if v is None else v for v in small],
+                "x",
+                color=color,
+                markersize=9,
+                markeredgewidth=2,
+                label=f"{_cell_name(c)}: failed",
+            )
         ax.set_xticks(range(len(dirs)), dirs, fontsize=8)
         ax.set_title(f"phase {ph}", fontsize=9)
         ax.set_xlabel("push direction [deg] (0 forward, 90 left)")
@@ -331,20 +389,29 @@ def _plot_push(path, env, dirs, phases, cells):
 
 
 def _mismatch_section(spec, rows, out: Path, files: list) -> list[str]:
-    mism = [f for f in spec.factors if f.name in MISMATCH_NOMINAL
-            and not (f.levels is not None and len(f.levels) == 1)]
+    mism = [f for f in spec.factors if f.name in MISMATCH_NOMINAL and not (f.levels is not None and len(f.levels) == 1)]
     if not mism:
         return []
-    lines = ["## Mismatch envelope", "",
-             "Per model-error factor and cell: the widest interval around the nominal value in "
-             "which no run failed (over all values of the other factors, so it is conservative), "
-             "and the span of the values that walked.", "",
-             "| factor | scenario | mode | sole | no failure within | walked from … to | success rate |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        "## Mismatch envelope",
+        "",
+        "Per model-error factor and cell: the widest interval around the nominal value in "
+        "which no run failed (over all values of the other factors, so it is conservative), "
+        "and the span of the values that walked.",
+        "",
+        "| factor | scenario | mode | sole | no failure within | walked from … to | success rate |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for f in mism:
         for c in _cells(rows):
-            sel = [r for r in rows if _cell(r) == c and r.get(f.name) is not None
-                   and fx.applies_row(f.name, r) and r.get("outcome") in ("success", "failed")]
+            sel = [
+                r
+                for r in rows
+                if _cell(r) == c
+                and r.get(f.name) is not None
+                and fx.applies_row(f.name, r)
+                and r.get("outcome") in ("success", "failed")
+            ]
             if not sel:
                 continue
             nominal = MISMATCH_NOMINAL[f.name]
@@ -365,8 +432,9 @@ def _mismatch_section(spec, rows, out: Path, files: list) -> list[str]:
                 hi_txt = f"{_fmt(hi)})" if hi is not None else f"{_fmt(vals[-1])}]"
                 window = f"{lo_txt}, {hi_txt}"
             span = f"{_fmt(min(good))} … {_fmt(max(good))}" if good else "—"
-            lines.append(f"| `{f.name}` | {c[0]} | {c[1]} | {c[2]} | {window} | {span} | "
-                         f"{_rate_text(len(good), len(sel))} |")
+            lines.append(
+                f"| `{f.name}` | {c[0]} | {c[1]} | {c[2]} | {window} | {span} | {_rate_text(len(good), len(sel))} |"
+            )
     lines.append("")
     files.append(_plot_mismatch(out / "mismatch.png", mism, rows))
     return lines + ["![mismatch](mismatch.png)", ""]
@@ -386,8 +454,10 @@ def _plot_mismatch(path, mism, rows):
     nrow = math.ceil(len(pairs) / cols)
     fig, axes = plt.subplots(nrow, cols, figsize=(4.0 * cols, 3.4 * nrow), squeeze=False)
     for ax, (a, b) in zip(axes.ravel(), pairs):
-        for good, style in ((True, dict(marker="o", color="tab:green", label="walks")),
-                            (False, dict(marker="x", color="tab:red", label="fails"))):
+        for good, style in (
+            (True, dict(marker="o", color="tab:green", label="walks")),
+            (False, dict(marker="x", color="tab:red", label="fails")),
+        ):
             sel = [r for r in rows if ok(r) == good and r.get("outcome") in ("success", "failed")]
             xs = [r.get(a.name) for r in sel]
             ys = [r.get(b.name) for r in sel] if b is not None else [int(good)] * len(sel)
@@ -395,7 +465,7 @@ def _plot_mismatch(path, mism, rows):
         ax.set_xlabel(a.name, fontsize=8)
         ax.set_ylabel(b.name if b is not None else "walks", fontsize=8)
         ax.grid(alpha=0.3)
-    for ax in axes.ravel()[len(pairs):]:
+    for ax in axes.ravel()[len(pairs) :]:
         ax.axis("off")
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
@@ -411,17 +481,18 @@ def _failure_sections(spec, rows) -> list[str]:
     modes = Counter(failure_mode(r) for r in bad)
     lines += ["| failure mode | runs |", "|---|---|"]
     lines += [f"| {m} | {n} |" for m, n in modes.most_common()]
-    lines += ["", "## Every failure", "",
-              "Each command repeats the run alone (same seeds, same perturbation).", ""]
+    lines += ["", "## Every failure", "", "Each command repeats the run alone (same seeds, same perturbation).", ""]
     names = [f.name for f in spec.factors]
     for r in bad:
         params = ", ".join(f"{n} = {_fmt(r.get(n))}" for n in names if r.get(n) is not None)
         why = r.get("error") if r.get("outcome") in ("error", "bad_input") else r.get("failure")
         t = r.get("sim_time_s")
         at = f" at {t:.2f} s" if r.get("fell") and isinstance(t, float) else ""
-        lines += [f"- `{r['run_id']}` {r['scenario']} / {r['mode']} / {r['sole']}, sample {r['sample']}"
-                  f" ({params or 'nominal'}): **{failure_mode(r)}{at}** — {why}",
-                  f"  `{r['command']}`"]
+        lines += [
+            f"- `{r['run_id']}` {r['scenario']} / {r['mode']} / {r['sole']}, sample {r['sample']}"
+            f" ({params or 'nominal'}): **{failure_mode(r)}{at}** — {why}",
+            f"  `{r['command']}`",
+        ]
     return lines + [""]
 
 

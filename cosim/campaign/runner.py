@@ -30,6 +30,7 @@ stopped short, ended off target), ``bad_input`` (2, its parameters were refused)
 ``error`` (3, an internal failure: the simulator or controller raised, or the
 worker died).
 """
+
 from __future__ import annotations
 
 import datetime as _dt
@@ -81,14 +82,26 @@ def _display_ref(ref: str) -> str:
 def base_row(task: dict, scenario) -> dict:
     """The identity part of a run's row: ids, scenario, mode, sole, factor values,
     the reproducing command."""
-    row = {"run_id": task["run_id"], "campaign": task["campaign"], "sample": task["sample"],
-           "scenario": scenario.name, "mode": task["mode"], "sole": task["sole"],
-           "controller": task.get("controller", "default"), "code": task.get("code", "")}
+    row = {
+        "run_id": task["run_id"],
+        "campaign": task["campaign"],
+        "sample": task["sample"],
+        "scenario": scenario.name,
+        "mode": task["mode"],
+        "sole": task["sole"],
+        "controller": task.get("controller", "default"),
+        "code": task.get("code", ""),
+    }
     for name in task["factor_names"]:
         row[name] = task["params"].get(name)
     row["command"] = task.get("command") or fx.walk_command(
-        _display_ref(task["scenario_ref"]), task["mode"], task["sole"], task["params"], scenario,
-        task.get("controller", "default"))
+        _display_ref(task["scenario_ref"]),
+        task["mode"],
+        task["sole"],
+        task["params"],
+        scenario,
+        task.get("controller", "default"),
+    )
     return row
 
 
@@ -105,9 +118,16 @@ def execute_run(task: dict, scenario) -> dict:
             from cosim.loop import run_scenario
 
             args = fx.walk_arguments(task["params"], scenario)
-            res = run_scenario(scenario, mode=task["mode"], sole=task["sole"], out_dir=None,
-                               progress=False, plots=False, controller=task.get("controller", "default"),
-                               **args)
+            res = run_scenario(
+                scenario,
+                mode=task["mode"],
+                sole=task["sole"],
+                out_dir=None,
+                progress=False,
+                plots=False,
+                controller=task.get("controller", "default"),
+                **args,
+            )
         summary = res.summary()
         for k, v in summary.items():
             if k not in _SUMMARY_SKIP and k not in row:  # a factor column keeps the sample's value
@@ -135,9 +155,15 @@ def execute_run(task: dict, scenario) -> dict:
 def lost_run_row(task: dict, scenario, exc: BaseException) -> dict:
     """The row of a run whose worker failed to return it (e.g. the worker died)."""
     row = base_row(task, scenario)
-    row.update(success=False, error=f"{type(exc).__name__}: {exc}", outcome="error",
-               exit_code=OUTCOMES["error"], run_wall_s=float("nan"), worker="",
-               finished_at=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"))
+    row.update(
+        success=False,
+        error=f"{type(exc).__name__}: {exc}",
+        outcome="error",
+        exit_code=OUTCOMES["error"],
+        run_wall_s=float("nan"),
+        worker="",
+        finished_at=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+    )
     return row
 
 
@@ -172,8 +198,9 @@ class _Progress:
 
         self.ok = sum(1 for r in done_rows if r.get("outcome") == "success")
         self.n = len(done_rows)
-        self.bar = tqdm(total=total, initial=self.n, unit="run", desc=name, disable=not enabled,
-                        dynamic_ncols=True, smoothing=0.1)
+        self.bar = tqdm(
+            total=total, initial=self.n, unit="run", desc=name, disable=not enabled, dynamic_ncols=True, smoothing=0.1
+        )
         self._postfix()
 
     def _postfix(self):
@@ -196,8 +223,14 @@ def _task_dict(spec: CampaignSpec, t: design_mod.RunTask, scenario, code: str = 
     d["factor_names"] = [f.name for f in spec.factors]
     d["code"] = code  # the submitting checkout's version, recorded in the row
     # the command as the user can type it here (a worker elsewhere has another folder)
-    d["command"] = fx.walk_command(_display_ref(t.scenario_ref), t.mode, t.sole, t.params, scenario,
-                                   _display_ref(t.controller) if t.controller.endswith(".toml") else t.controller)
+    d["command"] = fx.walk_command(
+        _display_ref(t.scenario_ref),
+        t.mode,
+        t.sole,
+        t.params,
+        scenario,
+        _display_ref(t.controller) if t.controller.endswith(".toml") else t.controller,
+    )
     return d
 
 
@@ -207,14 +240,23 @@ def _make_client(scheduler: str | None, workers: int | None):
     if scheduler:
         return Client(scheduler), None
     n = workers if workers else (os.cpu_count() or 1)
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                           env=dict(BLAS_ENV))
+    cluster = LocalCluster(
+        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", env=dict(BLAS_ENV)
+    )
     return Client(cluster), cluster
 
 
-def run_campaign(spec, out_dir=None, scheduler: str | None = None, workers: int | None = None,
-                 progress: bool = True, retry_errors: bool = False, report: bool = True,
-                 max_runs: int | None = None, on_row=None) -> CampaignResult:
+def run_campaign(
+    spec,
+    out_dir=None,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+    retry_errors: bool = False,
+    report: bool = True,
+    max_runs: int | None = None,
+    on_row=None,
+) -> CampaignResult:
     """Run (or resume) a campaign; see the module docstring. ``spec``: a
     ``CampaignSpec``, a shipped name or a path; ``out_dir`` default
     ``out/campaign/<name>``; ``max_runs``: run at most that many of the pending
@@ -236,20 +278,22 @@ def run_campaign(spec, out_dir=None, scheduler: str | None = None, workers: int 
     store = RunStore(out / "runs.parquet")
     foreign = [rid for rid in store.run_ids() if rid not in ids]
     if foreign:
-        raise ValueError(f"{out / 'runs.parquet'} holds {len(foreign)} runs that are not in campaign "
-                         f"{spec.name!r} as it is now (another spec, or an edited spec or scenario); "
-                         "give another --out or remove that folder")
+        raise ValueError(
+            f"{out / 'runs.parquet'} holds {len(foreign)} runs that are not in campaign "
+            f"{spec.name!r} as it is now (another spec, or an edited spec or scenario); "
+            "give another --out or remove that folder"
+        )
     code = _code_version()
     _write_meta(out, spec, len(tasks), code)
     done = store.rows_by_id()
-    pending = [t for t in tasks if t.run_id not in done
-               or (retry_errors and done[t.run_id].get("outcome") == "error")]
+    pending = [t for t in tasks if t.run_id not in done or (retry_errors and done[t.run_id].get("outcome") == "error")]
     skipped = len(tasks) - len(pending)
     if max_runs is not None:
         pending = pending[:max_runs]
     redo = {t.run_id for t in pending}
-    bar = _Progress(len(tasks), [done[t.run_id] for t in tasks if t.run_id in done and t.run_id not in redo],
-                    progress, spec.name)
+    bar = _Progress(
+        len(tasks), [done[t.run_id] for t in tasks if t.run_id in done and t.run_id not in redo], progress, spec.name
+    )
 
     def store_row(row):
         store.add(row)
@@ -270,8 +314,7 @@ def run_campaign(spec, out_dir=None, scheduler: str | None = None, workers: int 
         bar.close()
     rows_by_id = store.rows_by_id()
     rows = [rows_by_id[t.run_id] for t in tasks if t.run_id in rows_by_id]
-    result = CampaignResult(spec, out, len(tasks), skipped, executed, rows,
-                            files=[out / "runs.parquet"])
+    result = CampaignResult(spec, out, len(tasks), skipped, executed, rows, files=[out / "runs.parquet"])
     if report:
         from cosim.campaign.report import write_report
 
@@ -289,8 +332,9 @@ def _run_on_dask(spec, pending, by_ref, scheduler, workers, store_row, code: str
     try:
         for t in pending:
             task = _task_dict(spec, t, by_ref[t.scenario_ref], code)
-            fut = client.submit(execute_run, task, by_ref[t.scenario_ref],
-                                key=f"softsole-run-{spec.name}-{t.run_id}", pure=False)
+            fut = client.submit(
+                execute_run, task, by_ref[t.scenario_ref], key=f"softsole-run-{spec.name}-{t.run_id}", pure=False
+            )
             futures[fut.key] = (fut, task)
         for fut in as_completed([f for f, _ in futures.values()]):
             task = futures[fut.key][1]
@@ -315,10 +359,15 @@ def _code_version() -> str:
 
     here = Path(__file__).resolve().parents[2]
     try:
-        rev = subprocess.run(["git", "-C", str(here), "rev-parse", "--short", "HEAD"], capture_output=True,
-                             text=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10).stdout.strip()
+        rev = subprocess.run(
+            ["git", "-C", str(here), "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=10
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.strip()
         if rev:
             return rev + ("+dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
@@ -336,5 +385,6 @@ def _write_meta(out: Path, spec: CampaignSpec, n_runs: int, code: str) -> None:
     of this invocation (each row also records the version that ran it)."""
     from cosim.logs import write_json
 
-    write_json(out / "campaign.json", {"spec": spec.to_dict(), "spec_file": str(spec.path or ""),
-                                       "runs": n_runs, "code": code})
+    write_json(
+        out / "campaign.json", {"spec": spec.to_dict(), "spec_file": str(spec.path or ""), "runs": n_runs, "code": code}
+    )

@@ -32,6 +32,7 @@ allowed: an unknown key or factor, a reversed range, a value out of the factor's
 bounds, a name that is not the file name, a factor that applies to none of the
 scenarios, an unknown scenario, mode or sole.
 """
+
 from __future__ import annotations
 
 import math
@@ -46,8 +47,19 @@ CAMPAIGN_DIR = Path(__file__).resolve().parents[2] / "data" / "campaigns"
 DESIGNS = ("grid", "lhs")
 #: larger campaigns are refused (a typo in a grid should not mean a year of walks)
 MAX_RUNS = 100_000
-_TOP_KEYS = ("name", "description", "scenario", "scenarios", "modes", "soles", "controller", "design",
-             "samples", "seed", "factors")
+_TOP_KEYS = (
+    "name",
+    "description",
+    "scenario",
+    "scenarios",
+    "modes",
+    "soles",
+    "controller",
+    "design",
+    "samples",
+    "seed",
+    "factors",
+)
 _FACTOR_KEYS = ("levels", "range", "integer")
 
 
@@ -111,9 +123,15 @@ class CampaignSpec:
 
     def to_dict(self) -> dict:
         """The spec as a TOML-ready dict (what a copy of the file would say)."""
-        d: dict[str, Any] = {"name": self.name, "description": self.description, "scenarios": list(self.scenarios),
-             "modes": list(self.modes), "soles": list(self.soles), "controller": self.controller,
-             "design": self.design}
+        d: dict[str, Any] = {
+            "name": self.name,
+            "description": self.description,
+            "scenarios": list(self.scenarios),
+            "modes": list(self.modes),
+            "soles": list(self.soles),
+            "controller": self.controller,
+            "design": self.design,
+        }
         if self.design == "lhs":
             d["samples"] = self.samples
             d["seed"] = self.seed
@@ -150,8 +168,10 @@ def spec_path(name: str) -> Path:
         return p
     p = CAMPAIGN_DIR / f"{name}.toml"
     if not p.exists():
-        raise ValueError(f"campaign {name!r} is unknown; shipped campaigns: "
-                         f"{', '.join(list_campaigns()) or '(none)'} (or give a path to a .toml file)")
+        raise ValueError(
+            f"campaign {name!r} is unknown; shipped campaigns: "
+            f"{', '.join(list_campaigns()) or '(none)'} (or give a path to a .toml file)"
+        )
     return p
 
 
@@ -209,8 +229,11 @@ def _factor(where: str, name: str, table) -> FactorSpec:
             raise ValueError(f"{where}: {at}: levels lists a value twice: {levels!r}")
         return FactorSpec(name, levels=values)
     rng = table["range"]
-    if not (isinstance(rng, list) and len(rng) == 2 and all(
-            isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) for v in rng)):
+    if not (
+        isinstance(rng, list)
+        and len(rng) == 2
+        and all(isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) for v in rng)
+    ):
         raise ValueError(f"{where}: {at}: range = {rng!r} is invalid; allowed: [lo, hi], two numbers")
     lo, hi = (fx.check_value(name, v, f"{where}: {at}") for v in rng)
     if isinstance(lo, str) or isinstance(hi, str):
@@ -242,7 +265,7 @@ def spec_from_dict(data: dict, path: Path | None = None) -> CampaignSpec:
     if not isinstance(description, str):
         raise ValueError(f"{where}: description must be a string")
     if ("scenario" in data) == ("scenarios" in data):
-        raise ValueError(f"{where}: give exactly one of scenario = \"NAME\" or scenarios = [...]")
+        raise ValueError(f'{where}: give exactly one of scenario = "NAME" or scenarios = [...]')
     key = "scenario" if "scenario" in data else "scenarios"
     if key == "scenario" and not isinstance(data[key], str):
         raise ValueError(f"{where}: scenario must be a scenario name or path (or use scenarios = [...])")
@@ -258,11 +281,12 @@ def spec_from_dict(data: dict, path: Path | None = None) -> CampaignSpec:
     samples = None
     if design == "lhs":
         if "samples" not in data:
-            raise ValueError(f"{where}: design = \"lhs\" needs samples = N (an integer >= 1)")
+            raise ValueError(f'{where}: design = "lhs" needs samples = N (an integer >= 1)')
         samples = _int(where, "samples", data["samples"], 1)
     elif "samples" in data or "seed" in data:
-        raise ValueError(f"{where}: samples and seed are for design = \"lhs\"; a grid runs every "
-                         "combination of the levels")
+        raise ValueError(
+            f'{where}: samples and seed are for design = "lhs"; a grid runs every combination of the levels'
+        )
     seed = _int(where, "seed", data.get("seed", 0), 0)
     table = data.get("factors", {})
     if not isinstance(table, dict):
@@ -272,9 +296,19 @@ def spec_from_dict(data: dict, path: Path | None = None) -> CampaignSpec:
         for f in factors:
             if f.levels is None:
                 raise ValueError(f"{where}: [factors] {f.name}: a grid needs levels = [...], not a range")
-    spec = CampaignSpec(name=name, description=description, scenarios=scenarios, modes=modes,
-                        soles=soles, design=design, samples=samples, seed=seed, factors=factors,
-                        path=Path(path) if path is not None else None, controller=controller)
+    spec = CampaignSpec(
+        name=name,
+        description=description,
+        scenarios=scenarios,
+        modes=modes,
+        soles=soles,
+        design=design,
+        samples=samples,
+        seed=seed,
+        factors=factors,
+        path=Path(path) if path is not None else None,
+        controller=controller,
+    )
     from walking_control.config import controller_preset
 
     try:
@@ -306,10 +340,11 @@ def _check_against_scenarios(spec: CampaignSpec, where: str) -> None:
     scenarios = spec.load_scenarios()
     for f in spec.factors:
         if not any(fx.applies(f.name, sc) for sc in scenarios):
-            raise ValueError(f"{where}: [factors] {f.name} applies to gravel only, and every scenario "
-                             "of this campaign is flat")
+            raise ValueError(
+                f"{where}: [factors] {f.name} applies to gravel only, and every scenario of this campaign is flat"
+            )
     for f in spec.factors:  # each level / range end on each scenario (e.g. stone_max >= stone_min)
-        for value in (f.levels if f.levels is not None else f.range):
+        for value in f.levels if f.levels is not None else f.range:
             for sc in scenarios:
                 if fx.applies(f.name, sc):
                     try:
@@ -318,5 +353,4 @@ def _check_against_scenarios(spec: CampaignSpec, where: str) -> None:
                         raise ValueError(f"{where}: [factors] {f.name}: {exc}") from None
     names = {f.name for f in spec.factors}
     if "sole_stiffness_scale" in names and "rigid" in spec.soles:
-        raise ValueError(f"{where}: [factors] sole_stiffness_scale scales a foam sole; soles "
-                         "must not include rigid")
+        raise ValueError(f"{where}: [factors] sole_stiffness_scale scales a foam sole; soles must not include rigid")

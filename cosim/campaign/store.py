@@ -12,6 +12,7 @@ Column types are inferred over all rows: booleans, integers (int64), numbers
 ``0.25`` and ``"ssp"``) is stored as text, and the factor columns are read back
 as the values they were (``cosim.campaign.factors.parse_value``).
 """
+
 from __future__ import annotations
 
 import json
@@ -110,8 +111,10 @@ class RunStore:
             try:
                 rows = read_rows(self.path)
             except Exception as exc:  # pyarrow raises several kinds for a bad file
-                raise ValueError(f"{self.path} is not a readable runs table ({type(exc).__name__}: "
-                                 f"{exc}); move it away to start the campaign afresh") from None
+                raise ValueError(
+                    f"{self.path} is not a readable runs table ({type(exc).__name__}: "
+                    f"{exc}); move it away to start the campaign afresh"
+                ) from None
             self._rows = {r["run_id"]: r for r in rows}
 
     def run_ids(self) -> list[str]:

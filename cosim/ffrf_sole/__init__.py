@@ -62,6 +62,7 @@ creep; the modal sole matches the FFRF body there to ~1e-4. With the robot
 (``cosim.simulation``, ``sole="ffrf"`` or ``"modal"``) ``paper_flat`` and
 ``paper_gravel`` walk in closed loop.
 """
+
 import sys as _sys
 
 _sys.exudynFast = True  # type: ignore[attr-defined]  # a flag exudyn reads from sys (1.6-1.8x faster Exudyn; set before exudyn is first imported)

@@ -1,4 +1,5 @@
 """``python -m cosim.ffrf_sole [--out DIR]``: the mode-convergence study."""
+
 import sys
 
 from cosim.ffrf_sole.convergence import main

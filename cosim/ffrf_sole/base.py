@@ -13,6 +13,7 @@ numerically (2 (7 + m) evaluations of a dense (7 + m)² product per Jacobian). I
 mass matrix is stored sparse (the FFRF body carries its own mass; the modal sole's
 modal mass sits in a separate constant object).
 """
+
 from __future__ import annotations
 
 import os
@@ -42,8 +43,9 @@ class FlexibleSole:
     node_rigid: int
     node_modal: int
 
-    def __init__(self, cfg: FFRFSoleConfig | None = None, modes: SoleModes | None = None,
-                 ground=None, name: str = "sole"):
+    def __init__(
+        self, cfg: FFRFSoleConfig | None = None, modes: SoleModes | None = None, ground=None, name: str = "sole"
+    ):
         from sole_fem.ground import FlatGround
 
         self.cfg = cfg or FFRFSoleConfig()
@@ -94,10 +96,18 @@ class FlexibleSole:
         triplets = [[int(i), int(i), float(md[i])] for i in nz] or [[0, 0, 0.0]]
         M = exu.MatrixContainer()
         M.SetWithSparseMatrix(triplets, nq, nq, useDenseMatrix=False)
-        self.contact_object = mbs.AddObject(eii.ObjectGenericODE2(
-            name=f"{self.name}_contact", nodeNumbers=[self.node_rigid, self.node_modal],
-            massMatrix=M, stiffnessMatrix=Z, dampingMatrix=Z, forceVector=[0.0] * nq,
-            jacobianUserFunction=uf_jacobian, visualization=eii.VObjectGenericODE2(show=False)))
+        self.contact_object = mbs.AddObject(
+            eii.ObjectGenericODE2(
+                name=f"{self.name}_contact",
+                nodeNumbers=[self.node_rigid, self.node_modal],
+                massMatrix=M,
+                stiffnessMatrix=Z,
+                dampingMatrix=Z,
+                forceVector=[0.0] * nq,
+                jacobianUserFunction=uf_jacobian,
+                visualization=eii.VObjectGenericODE2(show=False),
+            )
+        )
         self.marker = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=self.node_rigid))
         self.mbs = mbs
 
@@ -110,9 +120,13 @@ class FlexibleSole:
 
         if self.mbs is None:
             raise ValueError("add the sole to the system (add_to) before attaching it")
-        self.joint = mbs.AddObject(eii.ObjectJointGeneric(
-            markerNumbers=[foot_marker, self.marker], constrainedAxes=[1] * 6,
-            visualization=eii.VObjectJointGeneric(show=False)))
+        self.joint = mbs.AddObject(
+            eii.ObjectJointGeneric(
+                markerNumbers=[foot_marker, self.marker],
+                constrainedAxes=[1] * 6,
+                visualization=eii.VObjectJointGeneric(show=False),
+            )
+        )
         return self.joint
 
     @property

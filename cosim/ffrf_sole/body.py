@@ -10,6 +10,7 @@ Jacobian for it and differentiates it numerically: 2 (7 + m) evaluations of its
 O(m²) equations, ~34 ms per sole at 93 modes; :mod:`cosim.ffrf_sole.jacobian`
 keeps that part and swaps only the contact's share when the contact set changes.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -35,16 +36,20 @@ class FFRFSole(FlexibleSole):
         position, R0 = self._check_pose(position, rotation)
         m = self.modes
         if m.mats is None:
-            raise ValueError("the mode basis lacks its assembled FEM (SoleModes.mats): build it "
-                             "with build_modes")
+            raise ValueError("the mode basis lacks its assembled FEM (SoleModes.mats): build it with build_modes")
         fem = to_fem_interface(m.mats)  # nodes, hexahedra, surface, M, K, node sets
         fem.modeBasis = {"matrix": m.Phi, "type": "HCBmodes"}
         fem.eigenValues = m.omega2
         cms = ObjectFFRFreducedOrderInterface(fem)
         cms.AddObjectFFRFreducedOrder(
-            mbs, positionRef=list(position), rotationMatrixRef=R0.tolist(),
+            mbs,
+            positionRef=list(position),
+            rotationMatrixRef=R0.tolist(),
             stiffnessProportionalDamping=self.cfg.stiffness_damping,
-            gravity=list(gravity), color=[0.2, 0.4, 0.9, 1.0], name=self.name)
+            gravity=list(gravity),
+            color=[0.2, 0.4, 0.9, 1.0],
+            name=self.name,
+        )
         self.cms = cms
         self.node_rigid = cms.nRigidBody
         self.node_modal = cms.nGenericODE2

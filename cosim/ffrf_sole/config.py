@@ -1,4 +1,5 @@
 """Parameters of the flexible sole (both kinds: ``ffrf`` and ``modal``)."""
+
 from __future__ import annotations
 
 import math
@@ -57,8 +58,7 @@ class FFRFSoleConfig:
     subsamples: tuple = (8, 8)
 
     def __post_init__(self):
-        for name in ("length", "width", "thickness", "E", "density", "penalty",
-                     "tangential_penalty", "max_pitch"):
+        for name in ("length", "width", "thickness", "E", "density", "penalty", "tangential_penalty", "max_pitch"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise ValueError(f"FFRF sole {name} must be a positive finite number, got {v!r}")
@@ -70,8 +70,9 @@ class FFRFSoleConfig:
             raise ValueError(f"Poisson's ratio nu must be in (-1, 0.5), got {self.nu!r}")
         for name, n in (("mesh", 3), ("patches", 2), ("subsamples", 2)):
             v = tuple(getattr(self, name))
-            if len(v) != n or not all(isinstance(k, (int, np.integer)) and not isinstance(k, bool)
-                                      and k >= 1 for k in v):
+            if len(v) != n or not all(
+                isinstance(k, (int, np.integer)) and not isinstance(k, bool) and k >= 1 for k in v
+            ):
                 raise ValueError(f"FFRF sole {name} must be {n} integers ≥ 1, got {v!r}")
             setattr(self, name, tuple(int(k) for k in v))
         if isinstance(self.n_eig, bool) or not isinstance(self.n_eig, (int, np.integer)) or self.n_eig < 0:
@@ -84,7 +85,8 @@ class FFRFSoleConfig:
         if max(pitch) > self.max_pitch * (1 + 1e-9):
             raise ValueError(
                 f"patch pitch {pitch[0] * 1e3:.1f} x {pitch[1] * 1e3:.1f} mm is coarser than "
-                f"max_pitch = {self.max_pitch * 1e3:.1f} mm: use more patches")
+                f"max_pitch = {self.max_pitch * 1e3:.1f} mm: use more patches"
+            )
 
     @property
     def material(self):

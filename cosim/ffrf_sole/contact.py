@@ -39,6 +39,7 @@ The per-patch work of a step is one compiled kernel (:mod:`cosim.ffrf_sole.kerne
 numba); :meth:`PatchContact.evaluate` keeps the nonlinear law in numpy, the
 reference the tests hold the linearization to.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -95,8 +96,9 @@ class PatchContact:
         from sole_fem.ground import Ground
 
         if not isinstance(ground, (Ground, HeightField)):
-            raise ValueError("ground must be a sole_fem.ground.Ground or a cosim.terrain.HeightField, "
-                             f"got {type(ground).__name__}")
+            raise ValueError(
+                f"ground must be a sole_fem.ground.Ground or a cosim.terrain.HeightField, got {type(ground).__name__}"
+            )
         ground = as_height_field(ground)  # one terrain for the law, its reference and the sensors
         self.height_field = True
         self.modes = modes
@@ -125,7 +127,7 @@ class PatchContact:
         self.rules = [midpoint_rule(tuple(sz), cfg.subsamples) for sz in modes.patch_size]
         self.offsets = np.ascontiguousarray(np.stack([r.offsets for r in self.rules]))
         self.weights = np.ascontiguousarray(self.rules[0].weights)
-        self.centre = np.argmin((self.offsets ** 2).sum(axis=2), axis=1)  # sub-point nearest each patch point
+        self.centre = np.argmin((self.offsets**2).sum(axis=2), axis=1)  # sub-point nearest each patch point
         self._terrain: tuple | None
         if self.flat:
             self._terrain = (0, self.z_flat, np.zeros((2, 2)), 0.0, 0.0, 1.0)
@@ -133,8 +135,14 @@ class PatchContact:
             grid = ground.z
             from scipy.ndimage import maximum_filter
 
-            self._terrain = (1, 0.0, np.ascontiguousarray(grid, dtype=float), float(ground.x0),
-                             float(ground.y0), float(ground.dx))
+            self._terrain = (
+                1,
+                0.0,
+                np.ascontiguousarray(grid, dtype=float),
+                float(ground.x0),
+                float(ground.y0),
+                float(ground.dx),
+            )
             # the grid's maximum over a square of the largest patch's half diagonal
             # (+ 2 cells) around each node: a bound of the terrain under a patch whose
             # point is at that node (patch_law skips the patches above it)
@@ -181,8 +189,9 @@ class PatchContact:
             hs = np.ascontiguousarray(h.reshape(X.shape[:2]), dtype=float)
             ns = np.ascontiguousarray(n.reshape(X.shape))
             mode, z0, grid, x0, y0, dx = 2, 0.0, np.zeros((2, 2)), 0.0, 0.0, 1.0
-        return patch_integrals(x, v, R, self.offsets, self.weights, self.centre, float(step), mode, z0,
-                               grid, x0, y0, dx, hs, ns, hmax)
+        return patch_integrals(
+            x, v, R, self.offsets, self.weights, self.centre, float(step), mode, z0, grid, x0, y0, dx, hs, ns, hmax
+        )
 
     def reference_patch_law(self, x, R) -> tuple:
         """The same integral as :meth:`patch_law` at step 0 (no landing prediction),
@@ -214,8 +223,9 @@ class PatchContact:
     def kinematics(self, q, q_t):
         """(R, G, r, x, v): rotation, Euler-parameter map, patch points in the sole
         frame (np, 3) and in the world (np, 3), their world velocities (np, 3)."""
-        return patch_kinematics(np.ascontiguousarray(q, dtype=float),
-                                np.ascontiguousarray(q_t, dtype=float), self.C, self.P2)
+        return patch_kinematics(
+            np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(q_t, dtype=float), self.C, self.P2
+        )
 
     def patch_jacobian(self, R, G, r, P) -> np.ndarray:
         """B (k, 3, 7 + m): ∂x/∂[p, e, η] of the patch points with local positions r
@@ -324,8 +334,26 @@ class PatchContact:
             self.anchor = x.copy()
         pe, n, mv, inside = self.patch_law(x, v, R, h)
         Q0, f0, Kp, Kl, nl, dl, ml, pen, act, slip, Br, KBr, KtBr = linearize_patches(
-            R, G, r, x, v, pe, n, mv, inside, self.anchor, self.kn, self.kt, self.dn, self.dt, self.mu,
-            float(h), DAMPING_RAMP, self.P2, bool(update_anchors))
+            R,
+            G,
+            r,
+            x,
+            v,
+            pe,
+            n,
+            mv,
+            inside,
+            self.anchor,
+            self.kn,
+            self.kt,
+            self.dn,
+            self.dt,
+            self.mu,
+            float(h),
+            DAMPING_RAMP,
+            self.P2,
+            bool(update_anchors),
+        )
         # K = Σ_p B̄_pᵀ K_l,p B̄_p over the patches in contact (zero rows elsewhere)
         nq = 7 + self.m
         K = np.empty((nq, nq))
@@ -335,10 +363,19 @@ class PatchContact:
         K[7:, 7:] = self._modal_block(act, slip, nl, dl, ml)
         c = self.cfg.contact_damping
         self.n_steps += 1
-        self.frozen = {"x": x, "v": v, "f": f0, "K": Kp, "D": c * Kp, "active": act,
-                       "slipping": slip, "normal": n, "gradient": mv, "penetration": pen,
-                       "start": ContactState(x, v, n, pen, f0, (f0 * n).sum(axis=1), act.copy(),
-                                             slip.copy())}
+        self.frozen = {
+            "x": x,
+            "v": v,
+            "f": f0,
+            "K": Kp,
+            "D": c * Kp,
+            "active": act,
+            "slipping": slip,
+            "normal": n,
+            "gradient": mv,
+            "penetration": pen,
+            "start": ContactState(x, v, n, pen, f0, (f0 * n).sum(axis=1), act.copy(), slip.copy()),
+        }
         return Q0, K, c * K
 
     def _modal_block(self, act, slip, nl, dl, ml) -> np.ndarray:
@@ -392,6 +429,7 @@ class PatchContact:
         R, G, r, x, v = self.kinematics(q, q_t)
         n, m = fr["normal"], fr["gradient"]
         pen = fr["penetration"] - ((x - fr["x"]) * m).sum(axis=1) / (m * n).sum(axis=1)
-        f, fn = frozen_patch_forces(x, v, n, fr["x"], fr["v"], fr["f"], fr["K"],
-                                    float(self.cfg.contact_damping), fr["active"])
+        f, fn = frozen_patch_forces(
+            x, v, n, fr["x"], fr["v"], fr["f"], fr["K"], float(self.cfg.contact_damping), fr["active"]
+        )
         return ContactState(x, v, n, pen, f, fn, fr["active"].copy(), fr["slipping"].copy())

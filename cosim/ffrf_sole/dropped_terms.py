@@ -24,6 +24,7 @@ gravity on the frame and on the modes (Ψᵀ Rᵀ g).
 Command line: ``python -m cosim.ffrf_sole.dropped_terms [--scenario paper_flat]
 [--out DIR]`` writes ``modal_dropped_terms.json`` and ``.png``.
 """
+
 from __future__ import annotations
 
 import json
@@ -92,8 +93,8 @@ class InertiaProbe:
         self.solver.ComputeMassMatrix(self.mbs)
         M = np.asarray(self.solver.GetSystemMassMatrix())
         self.solver.ComputeODE2RHS(self.mbs)
-        rhs = np.asarray(self.solver.GetSystemResidual())[:self.n]
-        r = M[:self.n, :self.n] @ a - rhs
+        rhs = np.asarray(self.solver.GetSystemResidual())[: self.n]
+        r = M[: self.n, : self.n] @ a - rhs
         return r[self.idx["ffrf"]], r[self.idx["modal"]]
 
     def dropped(self, q, q_t, q_tt) -> dict:
@@ -104,12 +105,17 @@ class InertiaProbe:
         d = rf - rm
         e = np.asarray(q[3:7], float)
         tau_local = 0.25 * ep_glocal(e) @ d[3:7]  # G ė = ω: the EP constraint direction drops out
-        return {"modal": d[7:], "force": d[:3], "moment": ep_rotation(e) @ tau_local,
-                "elastic": np.asarray(self.ffrf.modes.omega2) * np.asarray(q[7:], float)}
+        return {
+            "modal": d[7:],
+            "force": d[:3],
+            "moment": ep_rotation(e) @ tau_local,
+            "elastic": np.asarray(self.ffrf.modes.omega2) * np.asarray(q[7:], float),
+        }
 
 
-def measure_walk(scenario: str = "paper_flat", max_time: float | None = None, seed: int = 0,
-                 progress: bool = True) -> dict:
+def measure_walk(
+    scenario: str = "paper_flat", max_time: float | None = None, seed: int = 0, progress: bool = True
+) -> dict:
     """Walk ``scenario`` (closed loop) on the modal sole and measure the dropped terms
     after every tick (see the module docstring). Returns the per-tick series and a
     summary (``summary``: per foot, over the ticks the foot carries > MIN_FZ)."""
@@ -134,22 +140,37 @@ def measure_walk(scenario: str = "paper_flat", max_time: float | None = None, se
             q, q_t = sole.coordinates(sim.mbs)
             d = p.dropped(q, q_t, sole.accelerations(sim.mbs))
             F = sole.contact_state(sim.mbs).force.sum(axis=0)
-            rows[foot].append([np.linalg.norm(d["modal"]), np.linalg.norm(d["elastic"]),
-                               np.linalg.norm(d["force"]), np.linalg.norm(d["moment"]),
-                               float(F[2]), float(np.linalg.norm(F))])
+            rows[foot].append(
+                [
+                    np.linalg.norm(d["modal"]),
+                    np.linalg.norm(d["elastic"]),
+                    np.linalg.norm(d["force"]),
+                    np.linalg.norm(d["moment"]),
+                    float(F[2]),
+                    float(np.linalg.norm(F)),
+                ]
+            )
 
     res = run_scenario(sc, sole="modal", seed=seed, progress=progress, plots=False, on_tick=on_tick)
-    out = {"scenario": sc.name, "sole": "modal", "seed": seed, "sim_time_s": res.summary()["sim_time_s"],
-           "walk_success": bool(res.metrics.success), "min_fz_N": MIN_FZ,
-           "t": np.asarray(rows["t"]), "summary": {}}
+    out = {
+        "scenario": sc.name,
+        "sole": "modal",
+        "seed": seed,
+        "sim_time_s": res.summary()["sim_time_s"],
+        "walk_success": bool(res.metrics.success),
+        "min_fz_N": MIN_FZ,
+        "t": np.asarray(rows["t"]),
+        "summary": {},
+    }
     for foot in ("right", "left"):
         a = np.asarray(rows[foot])
         out[foot] = a
         loaded = a[:, 4] > MIN_FZ
         ratio = a[loaded, 0] / np.maximum(a[loaded, 1], 1e-12)
         out["summary"][foot] = {
-            "loaded_ticks": int(loaded.sum()), "ticks": int(len(a)),
-            "modal_dropped_over_elastic_rms": float(np.sqrt(np.mean(ratio ** 2))),
+            "loaded_ticks": int(loaded.sum()),
+            "ticks": int(len(a)),
+            "modal_dropped_over_elastic_rms": float(np.sqrt(np.mean(ratio**2))),
             "modal_dropped_over_elastic_max": float(ratio.max()),
             "modal_dropped_rms": float(np.sqrt(np.mean(a[loaded, 0] ** 2))),
             "modal_elastic_rms": float(np.sqrt(np.mean(a[loaded, 1] ** 2))),
@@ -174,8 +195,7 @@ def write_results(out: dict, out_dir, command: str = "") -> tuple:
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    keep = {k: out[k] for k in ("scenario", "sole", "seed", "sim_time_s", "walk_success", "min_fz_N",
-                                "summary")}
+    keep = {k: out[k] for k in ("scenario", "sole", "seed", "sim_time_s", "walk_success", "min_fz_N", "summary")}
     keep["command"] = command
     js = out_dir / "modal_dropped_terms.json"
     write_text(js, json.dumps(keep, indent=2) + "\n")
@@ -197,8 +217,10 @@ def write_results(out: dict, out_dir, command: str = "") -> tuple:
 def main(argv=None) -> int:
     import argparse
 
-    ap = argparse.ArgumentParser(prog="python -m cosim.ffrf_sole.dropped_terms",
-                                 description="Measure the FFRF terms the modal sole drops along a walk.")
+    ap = argparse.ArgumentParser(
+        prog="python -m cosim.ffrf_sole.dropped_terms",
+        description="Measure the FFRF terms the modal sole drops along a walk.",
+    )
     ap.add_argument("--scenario", default="paper_flat")
     ap.add_argument("--max-time", type=float, default=None, help="cap on the simulated time, s")
     ap.add_argument("--out", default="out/modal_dropped_terms")
@@ -208,10 +230,12 @@ def main(argv=None) -> int:
     cmd = "python -m cosim.ffrf_sole.dropped_terms " + " ".join(argv if argv is not None else sys.argv[1:])
     js, png = write_results(out, args.out, cmd.strip())
     for foot, s in out["summary"].items():
-        print(f"{foot}: dropped/elastic modal force rms {s['modal_dropped_over_elastic_rms']:.2e}, max "
-              f"{s['modal_dropped_over_elastic_max']:.2e} over {s['loaded_ticks']} loaded ticks; frame "
-              f"force up to {s['frame_force_dropped_max_N']:.3f} N, moment up to "
-              f"{s['frame_moment_dropped_max_Nm']:.4f} N m")
+        print(
+            f"{foot}: dropped/elastic modal force rms {s['modal_dropped_over_elastic_rms']:.2e}, max "
+            f"{s['modal_dropped_over_elastic_max']:.2e} over {s['loaded_ticks']} loaded ticks; frame "
+            f"force up to {s['frame_force_dropped_max_N']:.3f} N, moment up to "
+            f"{s['frame_moment_dropped_max_Nm']:.4f} N m"
+        )
     print(f"wrote {js} and {png}")
     return 0
 

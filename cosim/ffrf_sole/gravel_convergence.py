@@ -22,6 +22,7 @@ The frame height for the load: the secant method.
 Command line: ``python -m cosim.ffrf_sole.gravel_convergence [--seeds 0 1 2 3 4]
 [--out DIR]`` writes ``ffrf_gravel_convergence.json`` and ``.md``.
 """
+
 from __future__ import annotations
 
 import json
@@ -38,8 +39,12 @@ from cosim.ffrf_sole.kinematics import cross_rows
 #: the nominal load of one foot, N
 LOAD = 39.0 * GRAVITY / 2
 #: the poses: (name, roll rad, pitch rad, shift along x m as a fraction of a patch)
-POSES = (("level", 0.0, 0.0, 0.0), ("pitch 20 mrad", 0.0, 0.02, 0.0), ("roll 20 mrad", 0.02, 0.0, 0.0),
-         ("shifted half a patch", 0.0, 0.0, 0.5))
+POSES = (
+    ("level", 0.0, 0.0, 0.0),
+    ("pitch 20 mrad", 0.0, 0.02, 0.0),
+    ("roll 20 mrad", 0.02, 0.0, 0.0),
+    ("shifted half a patch", 0.0, 0.0, 0.5),
+)
 
 
 def _euler(roll: float, pitch: float) -> np.ndarray:
@@ -76,8 +81,14 @@ def static_wrench(contact: PatchContact, frame, tol: float = 1e-7, max_iter: int
     tau = cross_rows(st.x - q[:3], st.force).sum(axis=0)
     fn = np.where(st.active, st.fn, 0.0)
     cop = (fn @ st.x) / fn.sum() if fn.sum() > 0 else np.full(3, np.nan)
-    return {"eta": q[7:].copy(), "force": F, "moment": tau, "cop": cop, "iterations": it + 1,
-            "active": int(st.active.sum())}
+    return {
+        "eta": q[7:].copy(),
+        "force": F,
+        "moment": tau,
+        "cop": cop,
+        "iterations": it + 1,
+        "active": int(st.active.sum()),
+    }
 
 
 def frame_for_load(contact: PatchContact, xy, e, load: float = LOAD) -> np.ndarray:
@@ -130,13 +141,22 @@ def study(seeds=(0, 1, 2, 3, 4), poses=POSES, cfg=None, modes=None) -> list[dict
             for s in (default, fine):
                 frame = frame_for_load(c[s], xy, e)
                 w = static_wrench(c[s], frame)
-                wrench["x".join(map(str, s))] = {"frame_z_m": float(frame[2]), **{
-                    k: np.asarray(w[k]).tolist() for k in ("force", "moment", "cop", "active")}}
+                wrench["x".join(map(str, s))] = {
+                    "frame_z_m": float(frame[2]),
+                    **{k: np.asarray(w[k]).tolist() for k in ("force", "moment", "cop", "active")},
+                }
                 if s == default:
                     point = static_wrench(c[(1, 1)], frame)
-            rows.append({"seed": int(seed), "pose": name, "default": "x".join(map(str, default)),
-                         "fine": "x".join(map(str, fine)), "wrench": wrench,
-                         "point_contact_fz_N": float(point["force"][2])})
+            rows.append(
+                {
+                    "seed": int(seed),
+                    "pose": name,
+                    "default": "x".join(map(str, default)),
+                    "fine": "x".join(map(str, fine)),
+                    "wrench": wrench,
+                    "point_contact_fz_N": float(point["force"][2]),
+                }
+            )
     return rows
 
 
@@ -147,9 +167,11 @@ def differences(row: dict) -> dict:
     Fa, Fb = np.array(wa["force"]), np.array(wb["force"])
     Ma, Mb = np.array(wa["moment"]), np.array(wb["moment"])
     scale = abs(Fb[2]) * 0.224 / 2
-    return {"force_rel": float(np.linalg.norm(Fa - Fb) / np.linalg.norm(Fb)),
-            "cop_m": float(np.linalg.norm(np.array(wa["cop"])[:2] - np.array(wb["cop"])[:2])),
-            "moment_rel": float(np.linalg.norm(Ma - Mb) / scale)}
+    return {
+        "force_rel": float(np.linalg.norm(Fa - Fb) / np.linalg.norm(Fb)),
+        "cop_m": float(np.linalg.norm(np.array(wa["cop"])[:2] - np.array(wb["cop"])[:2])),
+        "moment_rel": float(np.linalg.norm(Ma - Mb) / scale),
+    }
 
 
 def write_results(rows, out_dir, command: str = "") -> tuple:
@@ -158,27 +180,42 @@ def write_results(rows, out_dir, command: str = "") -> tuple:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     js = out_dir / "ffrf_gravel_convergence.json"
-    write_text(js, json.dumps({"command": command, "load_N": LOAD, "rows": rows,
-                               "differences": [differences(r) for r in rows]}, indent=1) + "\n")
+    write_text(
+        js,
+        json.dumps(
+            {"command": command, "load_N": LOAD, "rows": rows, "differences": [differences(r) for r in rows]}, indent=1
+        )
+        + "\n",
+    )
     d0, f0 = rows[0]["default"], rows[0]["fine"]
-    lines = ["# Flexible sole on gravel: contact convergence in the terrain sampling", "",
-             f"Command: `{command}`", "",
-             f"The sole (12 x 7 patches, 93 modes) on a 10/20 mm stone bed at a fixed orientation and "
-             f"position, pressed down until the ground carries F_z0 = {LOAD:.1f} N, the modes' static "
-             "equilibrium solved (cosim.ffrf_sole.gravel_convergence), with the default sampling "
-             f"({d0} sub-points per patch) and one twice as fine ({f0}), each at its own height: "
-             "force (|ΔF| / |F|), CoP (mm), moment at the sole-frame origin (|ΔM| / (F_z L/2)). Last "
-             f"column: the force one point per patch (the patch centre) carries at the {d0} sole's pose.",
-             "", "| bed | pose | patches touching | force | CoP (mm) | moment | 1 point per patch: F_z (N) |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        "# Flexible sole on gravel: contact convergence in the terrain sampling",
+        "",
+        f"Command: `{command}`",
+        "",
+        f"The sole (12 x 7 patches, 93 modes) on a 10/20 mm stone bed at a fixed orientation and "
+        f"position, pressed down until the ground carries F_z0 = {LOAD:.1f} N, the modes' static "
+        "equilibrium solved (cosim.ffrf_sole.gravel_convergence), with the default sampling "
+        f"({d0} sub-points per patch) and one twice as fine ({f0}), each at its own height: "
+        "force (|ΔF| / |F|), CoP (mm), moment at the sole-frame origin (|ΔM| / (F_z L/2)). Last "
+        f"column: the force one point per patch (the patch centre) carries at the {d0} sole's pose.",
+        "",
+        "| bed | pose | patches touching | force | CoP (mm) | moment | 1 point per patch: F_z (N) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         d = differences(r)
-        lines.append(f"| {r['seed']} | {r['pose']} | {r['wrench'][d0]['active']} | "
-                     f"{100 * d['force_rel']:.2f} % | {1e3 * d['cop_m']:.2f} | {100 * d['moment_rel']:.2f} % | "
-                     f"{r['point_contact_fz_N']:.1f} |")
+        lines.append(
+            f"| {r['seed']} | {r['pose']} | {r['wrench'][d0]['active']} | "
+            f"{100 * d['force_rel']:.2f} % | {1e3 * d['cop_m']:.2f} | {100 * d['moment_rel']:.2f} % | "
+            f"{r['point_contact_fz_N']:.1f} |"
+        )
     worst = {k: max(differences(r)[k] for r in rows) for k in ("force_rel", "cop_m", "moment_rel")}
-    lines += ["", f"Worst over the table: force {100 * worst['force_rel']:.2f} %, CoP "
-              f"{1e3 * worst['cop_m']:.2f} mm, moment {100 * worst['moment_rel']:.2f} %."]
+    lines += [
+        "",
+        f"Worst over the table: force {100 * worst['force_rel']:.2f} %, CoP "
+        f"{1e3 * worst['cop_m']:.2f} mm, moment {100 * worst['moment_rel']:.2f} %.",
+    ]
     md = out_dir / "ffrf_gravel_convergence.md"
     write_text(md, "\n".join(lines) + "\n")
     return js, md
@@ -187,8 +224,10 @@ def write_results(rows, out_dir, command: str = "") -> tuple:
 def main(argv=None) -> int:
     import argparse
 
-    ap = argparse.ArgumentParser(prog="python -m cosim.ffrf_sole.gravel_convergence",
-                                 description="Convergence of the flexible sole's gravel contact in the sampling.")
+    ap = argparse.ArgumentParser(
+        prog="python -m cosim.ffrf_sole.gravel_convergence",
+        description="Convergence of the flexible sole's gravel contact in the sampling.",
+    )
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="stone beds")
     ap.add_argument("--out", default="out/ffrf_gravel_convergence")
     args = ap.parse_args(argv)

@@ -25,6 +25,7 @@ returns ``J_base + the new contact share`` without recomputing the rest. A secon
 request within the same step (the swap was not enough), a request without a
 contact change (the rest went stale) or a new step size gets the full computation.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -88,8 +89,13 @@ class ContactSwapJacobian:
         h = solver.it.currentStepSize
         step = solver.it.currentStepIndex
         fresh = self.max_age is None or step - self.base_index <= self.max_age
-        if self.base is not None and self.contact_changed and h == self.base_step \
-                and self.swapped_in_step != step and fresh:
+        if (
+            self.base is not None
+            and self.contact_changed
+            and h == self.base_step
+            and self.swapped_in_step != step
+            and fresh
+        ):
             J = self.base + self.contact_share(solver, self.base.shape[0])
             solver.SetSystemJacobian(J)
             self.swapped_in_step = step

@@ -10,6 +10,7 @@ patch stiffness in the sole frame) it returns the frame columns of B̄ and of
 K_l B̄ and K_lᵀ B̄; the caller forms the products with BLAS and the modal block from
 cached patch Gram matrices (:class:`cosim.ffrf_sole.contact.PatchContact`).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -63,8 +64,9 @@ def _patch_kinematics(q, q_t, C, P2):
     return R, G, r, x, v
 
 
-def _linearize_patches(R, G, r, x, v, pen_in, n, mv, inside, anchor, kn, kt, dn, dt, mu, step,
-                       ramp_len, P2, update_anchors):
+def _linearize_patches(
+    R, G, r, x, v, pen_in, n, mv, inside, anchor, kn, kt, dn, dt, mu, step, ramp_len, P2, update_anchors
+):
     npch = x.shape[0]
     m = P2.shape[1]
     nr = 3 + G.shape[1]  # frame columns: translation + rotation parameters

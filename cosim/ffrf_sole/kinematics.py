@@ -1,5 +1,6 @@
 """Rigid-body kinematics of the sole frame: Euler parameters and row-wise vector
 algebra on (k, 3) arrays."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -24,15 +25,16 @@ def skew_rows(r: np.ndarray) -> np.ndarray:
 def ep_rotation(ep: np.ndarray) -> np.ndarray:
     """Rotation matrix of Euler parameters (e0, e1, e2, e3) (not renormalised)."""
     e0, e1, e2, e3 = ep
-    return np.array([
-        [1 - 2 * (e2 * e2 + e3 * e3), 2 * (e1 * e2 - e0 * e3), 2 * (e1 * e3 + e0 * e2)],
-        [2 * (e1 * e2 + e0 * e3), 1 - 2 * (e1 * e1 + e3 * e3), 2 * (e2 * e3 - e0 * e1)],
-        [2 * (e1 * e3 - e0 * e2), 2 * (e2 * e3 + e0 * e1), 1 - 2 * (e1 * e1 + e2 * e2)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (e2 * e2 + e3 * e3), 2 * (e1 * e2 - e0 * e3), 2 * (e1 * e3 + e0 * e2)],
+            [2 * (e1 * e2 + e0 * e3), 1 - 2 * (e1 * e1 + e3 * e3), 2 * (e2 * e3 - e0 * e1)],
+            [2 * (e1 * e3 - e0 * e2), 2 * (e2 * e3 + e0 * e1), 1 - 2 * (e1 * e1 + e2 * e2)],
+        ]
+    )
 
 
 def ep_glocal(ep: np.ndarray) -> np.ndarray:
     """G_local (3×4): body-frame angular velocity ω_local = G_local · ė."""
     e0, e1, e2, e3 = ep
     return 2.0 * np.array([[-e1, e0, e3, -e2], [-e2, -e3, e0, e1], [-e3, e2, -e1, e0]])
-

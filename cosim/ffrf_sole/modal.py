@@ -49,6 +49,7 @@ separate sparse ``ObjectGenericODE2``), so the Newton matrix costs about what th
 robot's does (no numerical differentiation of an FFRF body: ~30 ms per sole at 93
 modes; ``benchmarks/bench_ffrf.py``).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -86,9 +87,13 @@ class ModalSole(FlexibleSole):
         # as the FFRF body's frame node has
         self.body = mbs.CreateRigidBody(
             inertia=RigidBodyInertia(mass=mass, inertiaTensor=J, com=com),
-            nodeType=exu.NodeType.RotationEulerParameters, referencePosition=list(position),
-            referenceRotationMatrix=R0.tolist(), gravity=list(self.gravity), name=f"{self.name}_body",
-            show=False)
+            nodeType=exu.NodeType.RotationEulerParameters,
+            referencePosition=list(position),
+            referenceRotationMatrix=R0.tolist(),
+            gravity=list(self.gravity),
+            name=f"{self.name}_body",
+            show=False,
+        )
         self.node_rigid = int(mbs.GetObject(self.body)["nodeNumber"])
         self._add_modes(mbs)
         self._add_contact_object(mbs, np.zeros(7 + self.modes.n_modes))
@@ -102,21 +107,32 @@ class ModalSole(FlexibleSole):
 
         m = self.modes
         nm = m.n_modes
-        self.node_modal = mbs.AddNode(eii.NodeGenericODE2(
-            name=f"{self.name}_modes", referenceCoordinates=[0.0] * nm, initialCoordinates=[0.0] * nm,
-            initialCoordinates_t=[0.0] * nm, numberOfODE2Coordinates=nm))
+        self.node_modal = mbs.AddNode(
+            eii.NodeGenericODE2(
+                name=f"{self.name}_modes",
+                referenceCoordinates=[0.0] * nm,
+                initialCoordinates=[0.0] * nm,
+                initialCoordinates_t=[0.0] * nm,
+                numberOfODE2Coordinates=nm,
+            )
+        )
 
         def diag(values):
             mc = exu.MatrixContainer()
-            mc.SetWithSparseMatrix([[i, i, float(v)] for i, v in enumerate(values)], nm, nm,
-                                   useDenseMatrix=False)
+            mc.SetWithSparseMatrix([[i, i, float(v)] for i, v in enumerate(values)], nm, nm, useDenseMatrix=False)
             return mc
 
         w2 = np.asarray(m.omega2, float)
-        self.modal_object = mbs.AddObject(eii.ObjectGenericODE2(
-            name=f"{self.name}_modal", nodeNumbers=[self.node_modal], massMatrix=diag(np.ones(nm)),
-            stiffnessMatrix=diag(w2), dampingMatrix=diag(self.cfg.stiffness_damping * w2),
-            visualization=eii.VObjectGenericODE2(show=False)))
+        self.modal_object = mbs.AddObject(
+            eii.ObjectGenericODE2(
+                name=f"{self.name}_modal",
+                nodeNumbers=[self.node_modal],
+                massMatrix=diag(np.ones(nm)),
+                stiffnessMatrix=diag(w2),
+                dampingMatrix=diag(self.cfg.stiffness_damping * w2),
+                visualization=eii.VObjectGenericODE2(show=False),
+            )
+        )
 
     # ------------------------------------------------------------ per step
     def _extra_force(self, q) -> np.ndarray:

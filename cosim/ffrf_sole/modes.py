@@ -1,6 +1,7 @@
 """The sole's reduced basis: Hurty–Craig–Bampton interface modes plus static
 attachment modes of the bottom patches, Ritz-orthogonalised (see the package
 docstring, :mod:`cosim.ffrf_sole`), and the foam's rigid-body mass properties."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -142,8 +143,7 @@ def patch_index(xy: np.ndarray, length: float, width: float, px: int, py: int) -
     return ix * py + iy
 
 
-def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None,
-                static_modes: bool = True) -> SoleModes:
+def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None, static_modes: bool = True) -> SoleModes:
     """Assemble the linear FEM of the sole (``sole_fem.linear``) and build the reduced
     basis described in the :mod:`cosim.ffrf_sole` docstring. ``patches`` / ``n_eig`` override ``cfg``;
     ``static_modes=False`` keeps the HCB interface modes only (for the study showing
@@ -178,8 +178,7 @@ def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None,
     E_modes = np.zeros((nd, 0))
     if n_eig > 0:
         fem = to_fem_interface(mats)
-        fem.ComputeHurtyCraigBamptonModes([list(map(int, top))], n_eig,
-                                          computationMode=HCBstaticModeSelection.RBE2)
+        fem.ComputeHurtyCraigBamptonModes([list(map(int, top))], n_eig, computationMode=HCBstaticModeSelection.RBE2)
         E_modes = np.asarray(fem.modeBasis["matrix"])
     timings["hcb_s"] = time.perf_counter() - t0
 
@@ -234,11 +233,25 @@ def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None,
     centre = Wm @ xb
     Pb = Phi[(3 * bot[:, None] + np.arange(3)).ravel()].reshape(len(bot), 3, -1)
     patch_modes = np.einsum("pb,bdm->pdm", Wm, Pb)
-    return SoleModes(mesh=mesh, K=K, M=M, Phi=Phi, omega2=w2, top=top, bottom=bot,
-                     bottom_area=area, patch_of_bottom=pid, patch_area=patch_area,
-                     patch_centre=centre, patch_modes=patch_modes, n_eig=n_eig,
-                     patches=(px, py), timings=timings, mats=mats,
-                     patch_size=patch_extents(X, bot, pid, npch))
+    return SoleModes(
+        mesh=mesh,
+        K=K,
+        M=M,
+        Phi=Phi,
+        omega2=w2,
+        top=top,
+        bottom=bot,
+        bottom_area=area,
+        patch_of_bottom=pid,
+        patch_area=patch_area,
+        patch_centre=centre,
+        patch_modes=patch_modes,
+        n_eig=n_eig,
+        patches=(px, py),
+        timings=timings,
+        mats=mats,
+        patch_size=patch_extents(X, bot, pid, npch),
+    )
 
 
 def _rigid_rows(points: np.ndarray) -> np.ndarray:
@@ -270,4 +283,3 @@ def reduced_plate_stiffness(modes: SoleModes, cfg: FFRFSoleConfig | None = None)
     Kpp = np.einsum("pdj,pd,pdk->jk", T, kd, T)
     K6 = Kpp - C.T @ np.linalg.solve(S, C)
     return 0.5 * (K6 + K6.T)
-

@@ -1,5 +1,6 @@
 """Files of the flexible sole's deformed shape: one VTK unstructured grid per
 instant, and the ParaView collection that plays them as a time series."""
+
 from __future__ import annotations
 
 import os
@@ -23,9 +24,9 @@ def write_deformed_mesh(path, modes, q) -> str:
     u_local = (modes.Phi @ q[7:]).reshape(-1, 3)
     x = q[:3] + (modes.nodes + u_local) @ R.T
     mm = to_meshio(modes.mesh)
-    out = meshio.Mesh(points=x, cells=mm.cells,
-                      point_data={"displacement_sole_frame": u_local,
-                                  "displacement_world": u_local @ R.T})
+    out = meshio.Mesh(
+        points=x, cells=mm.cells, point_data={"displacement_sole_frame": u_local, "displacement_world": u_local @ R.T}
+    )
     path = os.fspath(path)
     with atomic_path(path, suffix=os.path.splitext(path)[1] or ".vtu") as tmp:
         meshio.write(tmp, out)
@@ -40,9 +41,12 @@ def write_pvd(path, entries) -> str:
 
     from sole_fem.atomic import write_text
 
-    rows = "\n".join(f'    <DataSet timestep="{float(t):.6f}" part="{int(k)}" file={quoteattr(os.fspath(f))}/>'
-                     for t, f, k in entries)
-    text = ('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
-            f"{rows}\n  </Collection>\n</VTKFile>\n")
+    rows = "\n".join(
+        f'    <DataSet timestep="{float(t):.6f}" part="{int(k)}" file={quoteattr(os.fspath(f))}/>'
+        for t, f, k in entries
+    )
+    text = (
+        '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
+        f"{rows}\n  </Collection>\n</VTKFile>\n"
+    )
     return str(write_text(path, text))
-

@@ -1,4 +1,5 @@
 """A standalone test rig: one flexible sole (either kind) under a rigid block."""
+
 from __future__ import annotations
 
 import math
@@ -77,8 +78,11 @@ class RigResult:
     def final(self, window: float = 0.1) -> dict:
         """Means over the last ``window`` s."""
         sel = self.t >= self.t[-1] - window
-        return {"frame": self.frame[sel].mean(axis=0), "force": self.force[sel].mean(axis=0),
-                "cop": self.cop[sel].mean(axis=0)}
+        return {
+            "frame": self.frame[sel].mean(axis=0),
+            "force": self.force[sel].mean(axis=0),
+            "cop": self.cop[sel].mean(axis=0),
+        }
 
 
 class SoleRig:
@@ -99,9 +103,19 @@ class SoleRig:
     verbose: int = 0
     show_timers: bool = False
 
-    def __init__(self, cfg: FFRFSoleConfig | None = None, modes: SoleModes | None = None,
-                 ground=None, block_mass: float | None = None, load=None, ramp: float = 0.2,
-                 vtk_dir=None, vtk_every: int = 0, kind: str = "ffrf", jacobian: str = "swap"):
+    def __init__(
+        self,
+        cfg: FFRFSoleConfig | None = None,
+        modes: SoleModes | None = None,
+        ground=None,
+        block_mass: float | None = None,
+        load=None,
+        ramp: float = 0.2,
+        vtk_dir=None,
+        vtk_every: int = 0,
+        kind: str = "ffrf",
+        jacobian: str = "swap",
+    ):
         self.cfg = cfg or FFRFSoleConfig()
         self.sole = sole_class(kind)(self.cfg, modes=modes, ground=ground, name="rig_sole")
         self.kind = kind
@@ -121,8 +135,7 @@ class SoleRig:
             raise ValueError(f"vtk_every must be an integer ≥ 0 (steps), got {vtk_every!r}")
         self.vtk_dir, self.vtk_every = vtk_dir, int(vtk_every)
 
-    def run(self, t_end: float = 1.0, h: float = 1e-3, sample_every: int = 10,
-            progress: bool = False) -> RigResult:
+    def run(self, t_end: float = 1.0, h: float = 1e-3, sample_every: int = 10, progress: bool = False) -> RigResult:
         import time
 
         import exudyn as exu
@@ -136,8 +149,11 @@ class SoleRig:
         mbs = SC.AddSystem()
         Hs = cfg.thickness
         xb = sole.modes.nodes[sole.modes.bottom]
-        gh = sole.ground.height_normal(xb[:, 0], xb[:, 1])[0] if hasattr(sole.ground, "height_normal") \
+        gh = (
+            sole.ground.height_normal(xb[:, 0], xb[:, 1])[0]
+            if hasattr(sole.ground, "height_normal")
             else sole.ground.height(xb[:, 0], xb[:, 1])
+        )
         hmax = float(np.max(gh))
         p0 = np.array([0.0, 0.0, hmax + Hs])
         g = [0.0, 0.0, -GRAVITY]
@@ -157,10 +173,20 @@ class SoleRig:
             return s * s * (3 - 2 * s)
 
         # force and moment about the sole origin ↦ force at the block bottom marker
-        mbs.AddLoad(eii.LoadForceVector(markerNumber=m_block_bottom, loadVector=[0, 0, 0],
-                                             loadVectorUserFunction=lambda mbs_, t, l: list(ramp_of(t) * load[:3])))
-        mbs.AddLoad(eii.LoadTorqueVector(markerNumber=m_block_bottom, loadVector=[0, 0, 0],
-                                              loadVectorUserFunction=lambda mbs_, t, l: list(ramp_of(t) * load[3:])))
+        mbs.AddLoad(
+            eii.LoadForceVector(
+                markerNumber=m_block_bottom,
+                loadVector=[0, 0, 0],
+                loadVectorUserFunction=lambda mbs_, t, l: list(ramp_of(t) * load[:3]),
+            )
+        )
+        mbs.AddLoad(
+            eii.LoadTorqueVector(
+                markerNumber=m_block_bottom,
+                loadVector=[0, 0, 0],
+                loadVectorUserFunction=lambda mbs_, t, l: list(ramp_of(t) * load[3:]),
+            )
+        )
         mbs.Assemble()
         swap = ContactSwapJacobian(mbs, [sole], cfg.contact_damping) if self.jacobian == "swap" else None
         self.swap = swap
@@ -224,11 +250,22 @@ class SoleRig:
         expected = self.block_mass * GRAVITY + sole.mass * GRAVITY - float(self.load[2])
         self.mbs, self.SC = mbs, SC
         return RigResult(
-            t=np.array(rec["t"]), frame=np.array(rec["frame"]), force=np.array(rec["force"]),
-            cop=np.array(rec["cop"]), max_penetration=np.array(rec["pen"]),
-            n_active=np.array(rec["act"]), n_slipping=np.array(rec["slip"]), load=self.load.copy(),
-            expected_fz=expected, wall_time_s=wall, sim_time_s=steps * h, steps=steps,
-            n_modes=sole.modes.n_modes, n_patches=sole.modes.n_patches,
-            kind=self.kind, newton_iterations=int(solver.it.newtonStepsCount),
-            jacobian_updates=int(solver.it.newtonJacobiCount), set_changes=sole.n_set_changes)
-
+            t=np.array(rec["t"]),
+            frame=np.array(rec["frame"]),
+            force=np.array(rec["force"]),
+            cop=np.array(rec["cop"]),
+            max_penetration=np.array(rec["pen"]),
+            n_active=np.array(rec["act"]),
+            n_slipping=np.array(rec["slip"]),
+            load=self.load.copy(),
+            expected_fz=expected,
+            wall_time_s=wall,
+            sim_time_s=steps * h,
+            steps=steps,
+            n_modes=sole.modes.n_modes,
+            n_patches=sole.modes.n_patches,
+            kind=self.kind,
+            newton_iterations=int(solver.it.newtonStepsCount),
+            jacobian_updates=int(solver.it.newtonJacobiCount),
+            set_changes=sole.n_set_changes,
+        )
