@@ -2,6 +2,7 @@
 from, and writing it to a run folder (``write_outputs``). ``cosim.loop`` runs the walk
 and re-exports these names.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -90,7 +91,7 @@ def write_outputs(result: RunResult, out_dir, terrain=None, plots: bool = True) 
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    split = {"truth": {}, "ctrl": {}, "sensors": {}}
+    split: dict[str, dict[str, np.ndarray]] = {"truth": {}, "ctrl": {}, "sensors": {}}
     for k, v in result.log.items():
         prefix, name = k.split(".", 1)
         split[prefix][name] = v

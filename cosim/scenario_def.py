@@ -3,6 +3,7 @@ the plan, terrain, sole model, sensor noise and servo gains of a walk. The build
 import walking_control / sole_fem / cosim physics lazily, so loading a scenario stays
 cheap.
 """
+
 from __future__ import annotations
 
 import numbers
@@ -78,8 +79,10 @@ class Scenario:
         if not path.exists():
             raise ValueError(f"{self._where()}: [sole] model file {str(path)!r} does not exist")
         if not path.is_file():
-            raise InputError(f"{self._where()}: [sole] model = {self.sole_model!r} is a folder; allowed: "
-                             "\"default\" or a SoleModel JSON file (softsole stiffness --out FILE)")
+            raise InputError(
+                f"{self._where()}: [sole] model = {self.sole_model!r} is a folder; allowed: "
+                '"default" or a SoleModel JSON file (softsole stiffness --out FILE)'
+            )
         try:
             return SoleModel.from_json(path)
         except ValueError as exc:
@@ -110,7 +113,7 @@ class Scenario:
         """The gravel's packing seed (None on flat ground)."""
         return None if self.terrain_kind == "flat" else int(self.terrain.get("seed", 0))
 
-    def with_terrain_seed(self, seed: int) -> "Scenario":
+    def with_terrain_seed(self, seed: int) -> Scenario:
         """A copy whose ``[terrain] seed`` is ``seed``: other stones, nothing else."""
         if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
             raise ValueError(f"terrain seed {seed!r} is invalid; allowed: an integer >= 0")
@@ -127,7 +130,7 @@ class Scenario:
         d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "path"}
         return hashlib.sha256(json.dumps(d, sort_keys=True, default=repr).encode()).hexdigest()
 
-    def with_overrides(self, **changes) -> "Scenario":
+    def with_overrides(self, **changes) -> Scenario:
         """A copy with some fields replaced (e.g. ``sole="rigid"``), validated."""
         if "sole" in changes and changes["sole"] not in SOLE_KINDS:
             raise ValueError(f"sole {changes['sole']!r} is unknown; allowed: {', '.join(SOLE_KINDS)}")

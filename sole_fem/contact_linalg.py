@@ -1,6 +1,7 @@
 """The linear algebra of the contact FEM (``sole_fem.contact``): the sparse LU of the
 free-DOF tangent, the refined solve on a nearby factorization, the FE seen through
 hanging-node constraints, and the plate's 6×6 tangent at a converged state."""
+
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
@@ -21,8 +22,7 @@ __all__ = ["factorize", "refined_solve", "ConstrainedFE", "plate_tangent"]
 def factorize(A):
     """Sparse LU of the (symmetric) free-DOF tangent ``A`` (SuperLU, minimum-degree
     ordering on A + Aᵀ, diagonal pivots)."""
-    return spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                     options=dict(SymmetricMode=True))
+    return spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
 
 
 def refined_solve(A, lu, B, rtol: float = 1e-14, max_iter: int = 12):
@@ -85,7 +85,7 @@ def plate_tangent(sc: SoleContact, res: ContactResult) -> np.ndarray:
     Kft = K[free][:, sc.top_dofs] @ T
     Ktt = T.T @ (K[sc.top_dofs][:, sc.top_dofs] @ T)
     Kff = K[free][:, free]
-    if lu_prev is not None and np.array_equal(free, free_prev):
+    if lu_prev is not None and free_prev is not None and np.array_equal(free, free_prev):
         X = refined_solve(Kff, lu_prev, Kft)
     else:
         X = None

@@ -21,6 +21,7 @@ Frames, points and signs (see ``docs/sole_model.md``):
   ∂y_CoP/∂θ_x < 0.
 - ``delta0``: δ under μ0 (δ0_z < 0, the foam is compressed).
 """
+
 from __future__ import annotations
 
 import json
@@ -31,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import write_text
-from .checks import positive
+from .checks import number, positive
 
 #: M g / 2 with M = 39 kg, g = 9.81 m/s²: the nominal vertical force per foot, N.
 ROBOT_MASS = 39.0
@@ -112,9 +113,7 @@ def _validate_fz_law(fz_law) -> dict:
             raise ValueError(f"fz_law['paper'] is missing {key!r}")
         positive(f"fz_law['paper'][{key!r}]", paper[key])
     if paper["kf_min"] > paper["kf_max"]:
-        raise ValueError(
-            f"fz_law['paper']: kf_min ({paper['kf_min']}) must not exceed kf_max ({paper['kf_max']})"
-        )
+        raise ValueError(f"fz_law['paper']: kf_min ({paper['kf_min']}) must not exceed kf_max ({paper['kf_max']})")
     fitted = fz_law.get("fitted")
     if fitted is not None:
         _validate_fitted(fitted)
@@ -126,8 +125,9 @@ def _validate_fitted(fitted: dict) -> None:
         raise ValueError("fz_law['fitted'] must be a dict")
     kind = fitted.get("kind")
     if kind in ("table", "loglog_table"):
-        r = _as_matrix("fz_law['fitted']['fz_over_fz0']", fitted.get("fz_over_fz0"),
-                       (len(fitted.get("fz_over_fz0", [])),))
+        r = _as_matrix(
+            "fz_law['fitted']['fz_over_fz0']", fitted.get("fz_over_fz0"), (len(fitted.get("fz_over_fz0", [])),)
+        )
         k = _as_matrix("fz_law['fitted']['kf']", fitted.get("kf"), r.shape)
         if r.size < 2 or np.any(np.diff(r) <= 0):
             raise ValueError("fz_law['fitted']['fz_over_fz0'] must have ≥ 2 strictly increasing values")
@@ -143,9 +143,7 @@ def _validate_fitted(fitted: dict) -> None:
         positive("fz_law['fitted']['kf_min']", fitted["kf_min"])
         positive("fz_law['fitted']['kf_max']", fitted["kf_max"])
     else:
-        raise ValueError(
-            f"fz_law['fitted']['kind'] must be 'table', 'loglog_table' or 'power', got {kind!r}"
-        )
+        raise ValueError(f"fz_law['fitted']['kind'] must be 'table', 'loglog_table' or 'power', got {kind!r}")
 
 
 def _interp(x: float, xs, ys, loglog: bool) -> float:
@@ -213,7 +211,9 @@ class SoleModel:
         if not self.J[2, 2] < 0:
             raise ValueError(f"J[2,2] = dF_z/dδ_z must be < 0 (pushing down raises F_z), got {self.J[2, 2]:.6g}")
         if not self.J[3, 4] > 0:
-            raise ValueError(f"J[3,4] = dx_CoP/dθ_y must be > 0 (toe down moves the CoP forward), got {self.J[3, 4]:.6g}")
+            raise ValueError(
+                f"J[3,4] = dx_CoP/dθ_y must be > 0 (toe down moves the CoP forward), got {self.J[3, 4]:.6g}"
+            )
         if not self.J[4, 3] < 0:
             raise ValueError(f"J[4,3] = dy_CoP/dθ_x must be < 0, got {self.J[4, 3]:.6g}")
         if not self.delta0[2] < 0:
@@ -244,12 +244,7 @@ class SoleModel:
         """
         if phase not in PHASES:
             raise ValueError(f"phase must be one of {PHASES}, got {phase!r}")
-        try:
-            fz = float(fz)
-        except (TypeError, ValueError):
-            raise ValueError(f"fz must be a number (N), got {fz!r}") from None
-        if not math.isfinite(fz):
-            raise ValueError(f"fz must be finite (N), got {fz!r}")
+        fz = number("fz (N)", fz)
         paper = self.fz_law["paper"]
         if phase == "ssp":
             return float(paper["kf_ssp"])
@@ -259,8 +254,7 @@ class SoleModel:
         fitted = self.fz_law.get("fitted")
         if fitted is None:
             raise ValueError(
-                "this sole model has no fitted F_z law (it was built from the linear FEM); "
-                "use phase 'dsp' or 'ssp'"
+                "this sole model has no fitted F_z law (it was built from the linear FEM); use phase 'dsp' or 'ssp'"
             )
         if fitted["kind"] == "table":
             return _interp(ratio, fitted["fz_over_fz0"], fitted["kf"], False)
@@ -292,7 +286,7 @@ class SoleModel:
         delta0=None,
         fz_law: dict | None = None,
         meta: dict | None = None,
-    ) -> "SoleModel":
+    ) -> SoleModel:
         """Build J from the plate stiffness K6 and the preload by the chain rule.
 
         A linear sole exerts on the foot w(δ) = w0 − K6 (δ − δ0), with w0 the nominal
@@ -337,7 +331,7 @@ class SoleModel:
         }
 
     @classmethod
-    def from_dict(cls, data: dict) -> "SoleModel":
+    def from_dict(cls, data: dict) -> SoleModel:
         if not isinstance(data, dict):
             raise ValueError("a sole model must be a JSON object")
         required = ("length", "width", "thickness", "fz0", "K6", "J", "delta0")
@@ -360,7 +354,7 @@ class SoleModel:
         write_text(path, json.dumps(self.to_dict(), indent=2) + "\n")
 
     @classmethod
-    def from_json(cls, path) -> "SoleModel":
+    def from_json(cls, path) -> SoleModel:
         """Read a sole model file; every error (``sole_fem.errors.InputError``, a
         ``ValueError``) names the file."""
         from .errors import InputError
@@ -371,8 +365,9 @@ class SoleModel:
         except FileNotFoundError:
             raise InputError(f"sole model file not found: {path}") from None
         except (OSError, UnicodeDecodeError) as exc:
-            raise InputError(f"sole model file {path} cannot be read: "
-                             f"{getattr(exc, 'strerror', None) or exc}") from None
+            raise InputError(
+                f"sole model file {path} cannot be read: {getattr(exc, 'strerror', None) or exc}"
+            ) from None
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
@@ -383,6 +378,6 @@ class SoleModel:
             raise InputError(f"sole model file {path}: {exc}") from None
 
     @classmethod
-    def default(cls) -> "SoleModel":
+    def default(cls) -> SoleModel:
         """The project's default sole (``data/soles/default.json``)."""
         return cls.from_json(DEFAULT_JSON)

@@ -1,11 +1,13 @@
 """Reading a TOML input file with one-line errors that name it."""
+
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
-try:  # Python >= 3.11
+if sys.version_info >= (3, 11):
     import tomllib
-except ModuleNotFoundError:  # Python 3.10: the tomli backport (a declared dependency)
+else:  # Python 3.10: the tomli backport (a declared dependency)
     import tomli as tomllib
 
 from .errors import InputError
@@ -29,5 +31,6 @@ def read_toml(path, what: str | None = None) -> dict:
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: not valid TOML: {exc}") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot be read as a TOML text file "
-                         f"({getattr(exc, 'strerror', None) or exc})") from None
+        raise InputError(
+            f"{path}: cannot be read as a TOML text file ({getattr(exc, 'strerror', None) or exc})"
+        ) from None

@@ -14,24 +14,18 @@ low-passed over 50 ms), so that the swing leg — which follows its command —
 puts the foot at its planned *world* pose relative to where the body really is
 (``odometry.swing_target = "body"``; "world" ends the swing at H = identity).
 """
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
-from walking_control.wbc import rot_z
+from sole_fem.gait import SIDES
+from sole_fem.geometry import rot_z
+from walking_control.swing import quintic
 
-__all__ = ["CommandWorld", "foot_target", "quintic_s"]
-
-
-def quintic_s(tau) -> float:
-    """10τ³ − 15τ⁴ + 6τ⁵ clamped to [0, 1]."""
-    if tau is None or tau <= 0.0:
-        return 0.0
-    if tau >= 1.0:
-        return 1.0
-    return tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+__all__ = ["CommandWorld", "foot_target"]
 
 
 def foot_target(pin, foot, offset):
@@ -77,11 +71,12 @@ class CommandWorld:
             # command world against the estimated world at the body: M = B_cmd · B_act⁻¹,
             # low-passed over the swing (the IMU's orientation noise would shake the foot)
             M_now = pin.XYZQUATToSE3(base_cmd) * pin.XYZQUATToSE3(base_est).inverse()
-            self._M = (M_now if self._M is None
-                       else self._M * pin.exp6(self._m_alpha * pin.log6(self._M.inverse() * M_now)))
+            self._M = (
+                M_now if self._M is None else self._M * pin.exp6(self._m_alpha * pin.log6(self._M.inverse() * M_now))
+            )
         else:
             self._M = None  # restarts at the next lift-off
-        for i, name in enumerate(("right", "left")):
+        for i, name in enumerate(SIDES):
             swinging = side == name
             if touchdown == i + 1 and self._X_cmd[i] is not None:
                 self._H[i] = self._X_cmd[i] * X[i].inverse()
@@ -91,7 +86,7 @@ class CommandWorld:
             self._swinging[i] = swinging
             if swinging:
                 M = self._M if self._M is not None else pin.SE3.Identity()
-                s = quintic_s(progress)
+                s = quintic(progress)[0] if progress is not None else 0.0
                 H0 = self._H_liftoff[i]
                 self._H[i] = H0 * pin.exp6(s * pin.log6(H0.inverse() * M))
                 self._H_identity[i] = False

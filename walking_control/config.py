@@ -25,6 +25,7 @@ Shared physical constants must agree between blocks: ``validate`` checks that th
 (``zmp_com.com_height``, ``distribution.com_height``) and gravity agree, and raises
 ``ValueError`` otherwise instead of silently using one of them.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -33,6 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from sole_fem.atomic import write_text
+from sole_fem.checks import time_step
 from sole_fem.toml_file import read_toml
 from walking_control.admittance import AdmittanceConfig
 from walking_control.distribution import DistributionConfig
@@ -80,8 +82,7 @@ class ControllerOptions:
     reach_check_period: float = 0.05
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.dt) and self.dt > 0):
-            raise ValueError(f"controller.dt must be a positive time step in s, got {self.dt!r}")
+        time_step(self.dt, "controller.dt")
         if self.kf_law not in KF_LAWS:
             raise ValueError(f"controller.kf_law must be one of {KF_LAWS}, got {self.kf_law!r}")
         if not (math.isfinite(self.startup_blend_time) and self.startup_blend_time >= 0):
@@ -107,7 +108,6 @@ def _section_types() -> dict:
     }
 
 
-
 @dataclass
 class ControllerConfig:
     """Every block's configuration (see module docstring)."""
@@ -128,31 +128,26 @@ class ControllerConfig:
         """Validate every block and the constants they share; raise ``ValueError``.
 
         Each block checks its own fields on construction (``__post_init__``); they are
-        checked again here, as a field may have been set since. The blocks of
-        ``walking_control.{zmp_com, distribution, admittance, observer, odometry,
-        tp_estimator, wbc}`` still check in a ``validate()`` method.
+        checked again here, as a field may have been set since.
         """
         for name in _section_types():
-            block = getattr(self, name)
-            dataclasses.replace(block)  # re-runs the block's __post_init__, if it has one
-            if hasattr(block, "validate"):
-                block.validate()
+            dataclasses.replace(getattr(self, name))  # re-runs the block's __post_init__
         dt = self.controller.dt
-        for where, v in (("zmp_com.dt", self.zmp_com.dt), ("observer.dt", self.observer.dt),
-                         ("wbc.dt", self.wbc.dt)):
+        for where, v in (("zmp_com.dt", self.zmp_com.dt), ("observer.dt", self.observer.dt), ("wbc.dt", self.wbc.dt)):
             if abs(v - dt) > 1e-12:
-                raise ValueError(f"{where} = {v} s differs from controller.dt = {dt} s: "
-                                 "every block must run at the control period")
+                raise ValueError(
+                    f"{where} = {v} s differs from controller.dt = {dt} s: every block must run at the control period"
+                )
         if abs(self.zmp_com.com_height - self.distribution.com_height) > 1e-9:
             raise ValueError(
                 f"zmp_com.com_height = {self.zmp_com.com_height} m differs from "
-                f"distribution.com_height = {self.distribution.com_height} m")
+                f"distribution.com_height = {self.distribution.com_height} m"
+            )
         if abs(self.zmp_com.gravity - self.distribution.gravity) > 1e-9:
             raise ValueError("zmp_com.gravity and distribution.gravity differ")
         for key, ref in (("dt", dt), ("gravity", self.zmp_com.gravity)):
             if abs(float(getattr(self.wpg, key)) - ref) > 1e-9:
-                raise ValueError(f"wpg.{key} = {getattr(self.wpg, key)} differs from the "
-                                 f"controller's {key} = {ref}")
+                raise ValueError(f"wpg.{key} = {getattr(self.wpg, key)} differs from the controller's {key} = {ref}")
 
     # ----------------------------------------------------------------- dict / TOML
     def to_dict(self) -> dict:
@@ -165,7 +160,7 @@ class ControllerConfig:
         return out
 
     @classmethod
-    def from_dict(cls, data: dict) -> "ControllerConfig":
+    def from_dict(cls, data: dict) -> ControllerConfig:
         if not isinstance(data, dict):
             raise ValueError("a controller configuration must be a table of sections")
         types = _section_types()
@@ -183,7 +178,7 @@ class ControllerConfig:
         return cfg
 
     @classmethod
-    def load(cls, path) -> "ControllerConfig":
+    def load(cls, path) -> ControllerConfig:
         """Read a TOML file (any subset of sections/keys)."""
         return cls.from_dict(read_toml(path, what="controller configuration file"))
 
@@ -263,5 +258,6 @@ def controller_preset(spec=None) -> tuple:
     path = Path(spec)
     if path.suffix == ".toml" and path.is_file():
         return ControllerConfig.load(path), str(path)
-    raise ValueError(f"controller {spec!r} is unknown: give one of {', '.join(PRESETS)} or a .toml "
-                     "configuration file that exists")
+    raise ValueError(
+        f"controller {spec!r} is unknown: give one of {', '.join(PRESETS)} or a .toml configuration file that exists"
+    )

@@ -4,6 +4,7 @@
 cached next to the module — or ``fn`` itself, plain Python with the same results, if
 numba cannot be imported.
 """
+
 from __future__ import annotations
 
 __all__ = ["compiled"]
@@ -11,7 +12,7 @@ __all__ = ["compiled"]
 try:
     import numba as _numba
 except Exception:  # pragma: no cover - numba is a declared dependency
-    _numba = None
+    _numba = None  # type: ignore[assignment]  # numba absent: compiled() returns the function
 
 
 def compiled(fn):

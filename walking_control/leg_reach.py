@@ -7,13 +7,15 @@ the half-sitting hip/COM offset, yawed with the feet's mean yaw; the ankle sits
 when an ankle is farther than thigh + shank − ``margin`` from its hip at any of the
 samples ``period`` apart.
 """
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
-from walking_control.wbc import mean_yaw, rot_z
+from sole_fem.geometry import rot_z
+from walking_control.wbc import mean_yaw
 
 __all__ = ["LegReach"]
 
@@ -29,7 +31,10 @@ class LegReach:
         m = model
         d = m.createData()
         pin.framesForwardKinematics(m, d, pin.neutral(m))
-        P = lambda n: d.oMf[m.getFrameId(n)].translation.copy()
+
+        def P(n):
+            return d.oMf[m.getFrameId(n)].translation.copy()
+
         self.leg_length = {}
         self.ankle_above_sole = {}
         for side, s in (("right", "R"), ("left", "L")):
@@ -59,4 +64,5 @@ class LegReach:
                     raise ValueError(
                         f"the plan is beyond leg reach: at t = {t:.2f} s the {side} ankle would be "
                         f"{dist:.3f} m from its hip, more than thigh + shank - margin = {reach:.3f} m "
-                        "(shorten the steps or lower the COM height)")
+                        "(shorten the steps or lower the COM height)"
+                    )

@@ -31,6 +31,7 @@ pole-placement gains from the estimate (``ZmpComTracker.set_tp``).
 Public API: ``TpEstimatorConfig``, ``TpEstimator(config, tp0, dt)``: ``update(u, y,
 valid) -> T_p``, ``tp``, ``samples``, ``reset()``.
 """
+
 from __future__ import annotations
 
 import math
@@ -62,7 +63,7 @@ class TpEstimatorConfig:
     tp_max: float = 1.0
     min_samples: int = 50
 
-    def validate(self) -> None:
+    def __post_init__(self) -> None:
         for name in ("memory", "band_hz", "min_excitation", "max_command_step", "tp_min", "tp_max"):
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -83,7 +84,6 @@ class TpEstimator:
 
     def __init__(self, config: TpEstimatorConfig | None, tp0: float, dt: float):
         self.config = config or TpEstimatorConfig()
-        self.config.validate()
         self.dt = float(dt)
         self.tp0 = float(tp0)
         self._lam = math.exp(-self.dt / self.config.memory)
@@ -94,9 +94,9 @@ class TpEstimator:
     def reset(self) -> None:
         self._a = math.exp(-self.dt / self.tp0)
         self._P = 1e12  # a vague prior on a: the filtered signals are ~1e-5 m per tick
-        self._raw = None  # (u, y) of the previous tick, 4 floats
+        self._raw: tuple[float, float, float, float] | None = None  # (u, y) of the previous tick
         self._filt = [0.0, 0.0, 0.0, 0.0]  # filtered Δu, Δy per axis: ux, uy, yx, yy
-        self._prev_filt = None
+        self._prev_filt: list[float] | None = None
         self._quiet = 0  # ticks to wait after a command jump
         self.samples = 0
 
@@ -136,8 +136,8 @@ class TpEstimator:
             return self.tp
         a, P, lam = self._a, self._P, self._lam
         for ax in (0, 1):
-            phi = pf[2 + ax] - pf[ax]       # ỹ_k − ũ_k
-            target = f[2 + ax] - pf[ax]     # ỹ_{k+1} − ũ_k
+            phi = pf[2 + ax] - pf[ax]  # ỹ_k − ũ_k
+            target = f[2 + ax] - pf[ax]  # ỹ_{k+1} − ũ_k
             if abs(phi) < cfg.min_excitation:
                 continue
             k = P * phi / (lam + phi * P * phi)

@@ -13,10 +13,12 @@ numerically (2 (7 + m) evaluations of a dense (7 + m)² product per Jacobian). I
 mass matrix is stored sparse (the FFRF body carries its own mass; the modal sole's
 modal mass sits in a separate constant object).
 """
+
 from __future__ import annotations
 
 import os
 import time
+from typing import Any
 
 import numpy as np
 
@@ -37,21 +39,25 @@ class FlexibleSole:
 
     #: the ``--sole`` name of the kind
     kind = ""
+    #: the exudyn nodes of the sole (set by the kind's ``add_to``)
+    node_rigid: int
+    node_modal: int
 
-    def __init__(self, cfg: FFRFSoleConfig | None = None, modes: SoleModes | None = None,
-                 ground=None, name: str = "sole"):
+    def __init__(
+        self, cfg: FFRFSoleConfig | None = None, modes: SoleModes | None = None, ground=None, name: str = "sole"
+    ):
         from sole_fem.ground import FlatGround
 
         self.cfg = cfg or FFRFSoleConfig()
         self.modes = modes if modes is not None else build_modes(self.cfg)
         self.ground = ground if ground is not None else FlatGround()
         self.name = str(name)
-        self.contact = None
-        self.mbs = None
+        self.contact: PatchContact = None  # type: ignore[assignment]  # built by add_to (_add_contact_object)
+        self.mbs: Any = None  # the exudyn MainSystem, once added
         self.t_pre_step = 0.0  # wall time in pre_step, s
         self.step_size = 1e-3  # s, the step the linearized contact predicts over
         self.n_set_changes = 0  # steps whose contact set (active / slipping) changed
-        self._last_set = None
+        self._last_set: np.ndarray | None = None
         self.set_changed = False  # did the last pre_step change the contact set?
 
     # ------------------------------------------------------------- building
@@ -90,10 +96,18 @@ class FlexibleSole:
         triplets = [[int(i), int(i), float(md[i])] for i in nz] or [[0, 0, 0.0]]
         M = exu.MatrixContainer()
         M.SetWithSparseMatrix(triplets, nq, nq, useDenseMatrix=False)
-        self.contact_object = mbs.AddObject(eii.ObjectGenericODE2(
-            name=f"{self.name}_contact", nodeNumbers=[self.node_rigid, self.node_modal],
-            massMatrix=M, stiffnessMatrix=Z, dampingMatrix=Z, forceVector=[0.0] * nq,
-            jacobianUserFunction=uf_jacobian, visualization=eii.VObjectGenericODE2(show=False)))
+        self.contact_object = mbs.AddObject(
+            eii.ObjectGenericODE2(
+                name=f"{self.name}_contact",
+                nodeNumbers=[self.node_rigid, self.node_modal],
+                massMatrix=M,
+                stiffnessMatrix=Z,
+                dampingMatrix=Z,
+                forceVector=[0.0] * nq,
+                jacobianUserFunction=uf_jacobian,
+                visualization=eii.VObjectGenericODE2(show=False),
+            )
+        )
         self.marker = mbs.AddMarker(eii.MarkerNodeRigid(nodeNumber=self.node_rigid))
         self.mbs = mbs
 
@@ -106,9 +120,13 @@ class FlexibleSole:
 
         if self.mbs is None:
             raise ValueError("add the sole to the system (add_to) before attaching it")
-        self.joint = mbs.AddObject(eii.ObjectJointGeneric(
-            markerNumbers=[foot_marker, self.marker], constrainedAxes=[1] * 6,
-            visualization=eii.VObjectJointGeneric(show=False)))
+        self.joint = mbs.AddObject(
+            eii.ObjectJointGeneric(
+                markerNumbers=[foot_marker, self.marker],
+                constrainedAxes=[1] * 6,
+                visualization=eii.VObjectJointGeneric(show=False),
+            )
+        )
         return self.joint
 
     @property
@@ -142,12 +160,14 @@ class FlexibleSole:
         mbs.SetObjectParameter(obj, "forceVector", f)
         self._note_contact_set()
         self.t_pre_step += time.perf_counter() - t0
+        assert self.contact.frozen is not None  # the step just linearized
         return self.contact.frozen["start"]
 
     def _note_contact_set(self) -> None:
         """Record whether this step's contact set (active / slipping patches) differs
         from the last step's (``set_changed``, ``n_set_changes``)."""
         fr = self.contact.frozen
+        assert fr is not None  # called after a step
         pattern = np.where(fr["active"], np.where(fr["slipping"], 2, 1), 0).astype(np.int8)
         self.set_changed = self._last_set is None or not np.array_equal(pattern, self._last_set)
         if self.set_changed:

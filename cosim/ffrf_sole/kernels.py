@@ -10,6 +10,7 @@ patch stiffness in the sole frame) it returns the frame columns of B̄ and of
 K_l B̄ and K_lᵀ B̄; the caller forms the products with BLAS and the modal block from
 cached patch Gram matrices (:class:`cosim.ffrf_sole.contact.PatchContact`).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -25,7 +26,6 @@ def _patch_kinematics(q, q_t, C, P2):
     (np, 3), in the world x = p + R r, and their velocities v = ṗ + R (ω × r + Φ̄ η̇)
     with ω = G ė (sole frame)."""
     npch = C.shape[0]
-    m = P2.shape[1]
     e0, e1, e2, e3 = q[3], q[4], q[5], q[6]
     R = np.empty((3, 3))
     R[0, 0] = 1 - 2 * (e2 * e2 + e3 * e3)
@@ -64,8 +64,9 @@ def _patch_kinematics(q, q_t, C, P2):
     return R, G, r, x, v
 
 
-def _linearize_patches(R, G, r, x, v, pen_in, n, mv, inside, anchor, kn, kt, dn, dt, mu, step,
-                       ramp_len, P2, update_anchors):
+def _linearize_patches(
+    R, G, r, x, v, pen_in, n, mv, inside, anchor, kn, kt, dn, dt, mu, step, ramp_len, P2, update_anchors
+):
     npch = x.shape[0]
     m = P2.shape[1]
     nr = 3 + G.shape[1]  # frame columns: translation + rotation parameters
@@ -376,9 +377,9 @@ try:
     patch_integrals = _numba.njit(cache=True)(_patch_integrals)
     resultant = _numba.njit(cache=True)(_resultant)
 except Exception:  # pragma: no cover - numba is a declared dependency
-    linearize_patches = _linearize_patches
-    patch_kinematics = _patch_kinematics
-    frozen_patch_forces = _frozen_patch_forces
-    resultant = _resultant
-    _sample_grid = _sample_grid_py
-    patch_integrals = _patch_integrals
+    linearize_patches = _linearize_patches  # type: ignore[assignment]  # numba absent: the plain functions
+    patch_kinematics = _patch_kinematics  # type: ignore[assignment]
+    frozen_patch_forces = _frozen_patch_forces  # type: ignore[assignment]
+    resultant = _resultant  # type: ignore[assignment]
+    _sample_grid = _sample_grid_py  # type: ignore[assignment]
+    patch_integrals = _patch_integrals  # type: ignore[assignment]

@@ -1,13 +1,22 @@
 """The sole's reduced basis: Hurty–Craig–Bampton interface modes plus static
 attachment modes of the bottom patches, Ritz-orthogonalised (see the package
 docstring, :mod:`cosim.ffrf_sole`), and the foam's rigid-body mass properties."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from cosim.ffrf_sole.config import FFRFSoleConfig
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
+    import skfem
+
+    from sole_fem.linear import SoleMatrices
+
 
 @dataclass
 class SoleModes:
@@ -30,9 +39,9 @@ class SoleModes:
         n_eig, patches: how the basis was built; timings: dict of seconds.
     """
 
-    mesh: object
-    K: object
-    M: object
+    mesh: skfem.MeshHex
+    K: sp.csr_matrix
+    M: sp.csr_matrix
     Phi: np.ndarray
     omega2: np.ndarray
     top: np.ndarray
@@ -45,8 +54,8 @@ class SoleModes:
     n_eig: int
     patches: tuple
     timings: dict = field(default_factory=dict)
-    mats: object = None  # the sole_fem.linear.SoleMatrices the basis was built from
-    patch_size: np.ndarray = None  # (np, 2) x, y extent of each patch's tributary area, m
+    mats: SoleMatrices | None = None  # the sole_fem.linear.SoleMatrices the basis was built from
+    patch_size: np.ndarray = None  # type: ignore[assignment]  # set by build_modes; (np, 2) x, y extent of each patch's tributary area, m
 
     @property
     def n_modes(self) -> int:
@@ -134,8 +143,7 @@ def patch_index(xy: np.ndarray, length: float, width: float, px: int, py: int) -
     return ix * py + iy
 
 
-def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None,
-                static_modes: bool = True) -> SoleModes:
+def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None, static_modes: bool = True) -> SoleModes:
     """Assemble the linear FEM of the sole (``sole_fem.linear``) and build the reduced
     basis described in the :mod:`cosim.ffrf_sole` docstring. ``patches`` / ``n_eig`` override ``cfg``;
     ``static_modes=False`` keeps the HCB interface modes only (for the study showing
@@ -147,7 +155,6 @@ def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None,
     from exudyn.FEM import HCBstaticModeSelection
 
     from sole_fem.export import to_fem_interface
-
     from sole_fem.linear import assemble
     from sole_fem.mesh import box_mesh
 
@@ -158,6 +165,7 @@ def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None,
     t0 = time.perf_counter()
     mesh = box_mesh(cfg.length, cfg.width, cfg.thickness, *cfg.mesh)
     mats = assemble(mesh, cfg.material)
+    assert mats.M is not None  # assemble builds the mass matrix unless asked not to
     K, M = mats.K.tocsr(), mats.M.tocsr()
     X = mesh.p.T
     n = X.shape[0]
@@ -170,8 +178,7 @@ def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None,
     E_modes = np.zeros((nd, 0))
     if n_eig > 0:
         fem = to_fem_interface(mats)
-        fem.ComputeHurtyCraigBamptonModes([list(map(int, top))], n_eig,
-                                          computationMode=HCBstaticModeSelection.RBE2)
+        fem.ComputeHurtyCraigBamptonModes([list(map(int, top))], n_eig, computationMode=HCBstaticModeSelection.RBE2)
         E_modes = np.asarray(fem.modeBasis["matrix"])
     timings["hcb_s"] = time.perf_counter() - t0
 
@@ -226,11 +233,25 @@ def build_modes(cfg: FFRFSoleConfig | None = None, patches=None, n_eig=None,
     centre = Wm @ xb
     Pb = Phi[(3 * bot[:, None] + np.arange(3)).ravel()].reshape(len(bot), 3, -1)
     patch_modes = np.einsum("pb,bdm->pdm", Wm, Pb)
-    return SoleModes(mesh=mesh, K=K, M=M, Phi=Phi, omega2=w2, top=top, bottom=bot,
-                     bottom_area=area, patch_of_bottom=pid, patch_area=patch_area,
-                     patch_centre=centre, patch_modes=patch_modes, n_eig=n_eig,
-                     patches=(px, py), timings=timings, mats=mats,
-                     patch_size=patch_extents(X, bot, pid, npch))
+    return SoleModes(
+        mesh=mesh,
+        K=K,
+        M=M,
+        Phi=Phi,
+        omega2=w2,
+        top=top,
+        bottom=bot,
+        bottom_area=area,
+        patch_of_bottom=pid,
+        patch_area=patch_area,
+        patch_centre=centre,
+        patch_modes=patch_modes,
+        n_eig=n_eig,
+        patches=(px, py),
+        timings=timings,
+        mats=mats,
+        patch_size=patch_extents(X, bot, pid, npch),
+    )
 
 
 def _rigid_rows(points: np.ndarray) -> np.ndarray:
@@ -262,4 +283,3 @@ def reduced_plate_stiffness(modes: SoleModes, cfg: FFRFSoleConfig | None = None)
     Kpp = np.einsum("pdj,pd,pdk->jk", T, kd, T)
     K6 = Kpp - C.T @ np.linalg.solve(S, C)
     return 0.5 * (K6 + K6.T)
-
