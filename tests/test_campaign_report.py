@@ -145,3 +145,21 @@ def test_mismatch_envelope(tmp_path):
     assert "| `tp_scale` | paper_gravel | closed_loop | bed | (0.9, 1.4) | 0.6 … 1.2 |" in md
     assert (tmp_path / "mismatch.png").exists()
     assert "[0, 0.8)" in md  # payload bins: 5 equal bins over the range
+
+
+def test_shipped_spec_shown_relative_to_the_repo(tmp_path):
+    """A shipped spec's report names it data/campaigns/NAME.toml, the same on every
+    machine; a spec elsewhere keeps its path."""
+    from cosim.campaign.spec import load_spec
+
+    spec = load_spec("smoke")
+    write_report(spec, [], tmp_path, n_total=4)
+    md = (tmp_path / "campaign.md").read_text()
+    assert "- spec: `data/campaigns/smoke.toml`" in md
+    assert str(spec.path) not in md
+    own = spec_from_dict(
+        {"name": "own", "scenario": "paper_flat", "design": "grid", "factors": {"noise_seed": {"levels": [0]}}},
+        path=tmp_path / "own.toml",
+    )
+    write_report(own, [], tmp_path, n_total=1)
+    assert f"- spec: `{tmp_path / 'own.toml'}`" in (tmp_path / "campaign.md").read_text()

@@ -135,6 +135,20 @@ def _bins(spec_factor, values):
 
 
 # ------------------------------------------------------------------------ sections
+
+
+def _shown_path(path: Path | str) -> str:
+    """A shipped spec as ``data/campaigns/NAME.toml`` (the report reads the same on every
+    machine); any other spec as given."""
+    from cosim.campaign.spec import CAMPAIGN_DIR
+
+    p = Path(path)
+    try:
+        return str(Path("data", "campaigns") / p.resolve().relative_to(CAMPAIGN_DIR))
+    except ValueError:
+        return str(path)
+
+
 def _summary_section(spec, rows, n_total) -> list[str]:
     counts = Counter(r["outcome"] for r in rows)
     lines = [f"# Campaign `{spec.name}`", ""]
@@ -146,7 +160,7 @@ def _summary_section(spec, rows, n_total) -> list[str]:
         else "full grid of the levels"
     )
     lines += [
-        f"- spec: `{spec.path}`" if spec.path else f"- spec: {spec.name}",
+        f"- spec: `{_shown_path(spec.path)}`" if spec.path else f"- spec: {spec.name}",
         f"- design: {design}; factors: "
         + (
             ", ".join(
