@@ -163,3 +163,48 @@ def test_shipped_spec_shown_relative_to_the_repo(tmp_path):
     )
     write_report(own, [], tmp_path, n_total=1)
     assert f"- spec: `{tmp_path / 'own.toml'}`" in (tmp_path / "campaign.md").read_text()
+
+
+def test_metrics_of_the_walks_that_succeeded(tmp_path):
+    """Median / 95th percentile / max per cell, over the successful runs only (a fall's
+    errors are left out), in the units shown."""
+    spec = spec_from_dict(
+        {"name": "m", "scenario": "paper_flat", "design": "grid", "factors": {"noise_seed": {"levels": [0]}}},
+        path=tmp_path / "m.toml",
+    )
+    rows = []
+    for k in range(5):  # final COM errors 1..5 mm; the falls' 80 cm must not count
+        rows.append(
+            {
+                "run_id": f"s{k}",
+                "sample": k,
+                "scenario": "paper_flat",
+                "mode": "closed_loop",
+                "sole": "bed",
+                "outcome": "success",
+                "success": True,
+                "final_com_error_m": 0.001 * (k + 1),
+                "tilt_clamp_fraction": 0.01,
+            }
+        )
+    rows.append(
+        {
+            "run_id": "f",
+            "sample": 5,
+            "scenario": "paper_flat",
+            "mode": "closed_loop",
+            "sole": "bed",
+            "outcome": "failed",
+            "success": False,
+            "final_com_error_m": 0.8,
+            "failure": "fell",
+            "command": "softsole walk",
+        }
+    )
+    write_report(spec, rows, tmp_path, n_total=6)
+    md = (tmp_path / "campaign.md").read_text()
+    line = next(x for x in md.splitlines() if x.startswith("| paper_flat | closed_loop | bed | 5 | 0.30"))
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert cells[4] == "0.30 / 0.48 / 0.50"  # cm: median 3 mm, p95 4.8 mm, max 5 mm
+    assert cells[5] == "—"  # no COM RMS in these rows
+    assert cells[8] == "1.00 / 1.00 / 1.00"  # % of loaded ticks

@@ -137,7 +137,7 @@ def _bins(spec_factor, values):
 # ------------------------------------------------------------------------ sections
 
 
-def _shown_path(path: Path | str) -> str:
+def shown_path(path: Path | str) -> str:
     """A shipped spec as ``data/campaigns/NAME.toml`` (the report reads the same on every
     machine); any other spec as given."""
     from cosim.campaign.spec import CAMPAIGN_DIR
@@ -160,7 +160,7 @@ def _summary_section(spec, rows, n_total) -> list[str]:
         else "full grid of the levels"
     )
     lines += [
-        f"- spec: `{_shown_path(spec.path)}`" if spec.path else f"- spec: {spec.name}",
+        f"- spec: `{shown_path(spec.path)}`" if spec.path else f"- spec: {spec.name}",
         f"- design: {design}; factors: "
         + (
             ", ".join(
@@ -200,6 +200,40 @@ def _summary_section(spec, rows, n_total) -> list[str]:
     for c in _cells(rows):
         cr = [r for r in rows if _cell(r) == c]
         lines.append(f"| {c[0]} | {c[1]} | {c[2]} | {len(cr)} | {_rate_text(sum(map(ok, cr)), len(cr))} |")
+    return lines + [""]
+
+
+#: The metrics tabulated per cell (runs.parquet column, label, scale to the unit shown).
+METRICS = (
+    ("final_com_error_m", "final COM error (cm)", 100.0),
+    ("com_rms_error_m", "COM RMS error (cm)", 100.0),
+    ("observer_com_rms_error_m", "observer COM RMS error (cm)", 100.0),
+    ("max_landing_error_m", "largest landing error (cm)", 100.0),
+    ("tilt_clamp_fraction", "tilt clamp binding (% of loaded ticks)", 100.0),
+)
+
+
+def _metrics_section(rows) -> list[str]:
+    """Median / 95th percentile / max of each of METRICS over the runs of each cell that
+    walked to the end (a fall's errors measure the fall, not the walk)."""
+    import numpy as np
+
+    lines = [
+        "## Metrics of the walks that succeeded (median / 95th percentile / max)",
+        "",
+        "| scenario | mode | sole | runs | " + " | ".join(label for _, label, _ in METRICS) + " |",
+        "|---|---|---|---|" + "---|" * len(METRICS),
+    ]
+    for c in _cells(rows):
+        cr = [r for r in rows if _cell(r) == c and ok(r)]
+        if not cr:
+            continue
+        cols = []
+        for key, _, scale in METRICS:
+            v = np.array([r.get(key) for r in cr if isinstance(r.get(key), (int, float))], float) * scale
+            v = v[np.isfinite(v)]
+            cols.append(f"{np.median(v):.2f} / {np.percentile(v, 95):.2f} / {v.max():.2f}" if v.size else "—")
+        lines.append(f"| {c[0]} | {c[1]} | {c[2]} | {len(cr)} | " + " | ".join(cols) + " |")
     return lines + [""]
 
 
@@ -521,6 +555,7 @@ def write_report(spec, rows: list[dict], out_dir, n_total: int | None = None) ->
     files: list[Path] = []
     lines = _summary_section(spec, rows, total)
     if rows:
+        lines += _metrics_section(rows)
         lines += _factor_sections(spec, rows, out, files)
         lines += _modes_section(spec, rows)
         lines += _push_section(spec, rows, out, files)

@@ -383,8 +383,8 @@ def _code_version() -> str:
 def _write_meta(out: Path, spec: CampaignSpec, n_runs: int, code: str) -> None:
     """``out/campaign.json``: the spec as run, the number of runs, the code version
     of this invocation (each row also records the version that ran it)."""
+    from cosim.campaign.report import shown_path
     from cosim.logs import write_json
 
-    write_json(
-        out / "campaign.json", {"spec": spec.to_dict(), "spec_file": str(spec.path or ""), "runs": n_runs, "code": code}
-    )
+    spec_file = shown_path(spec.path) if spec.path else ""
+    write_json(out / "campaign.json", {"spec": spec.to_dict(), "spec_file": spec_file, "runs": n_runs, "code": code})
