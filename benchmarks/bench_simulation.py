@@ -22,6 +22,7 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from cosim.simulation import Simulation  # noqa: E402
+from cosim.step_convergence import walk_contacts  # noqa: E402
 from sole_fem.ground import GravelGround  # noqa: E402
 from walking_control.robot_model import JOINT_NAMES, half_sitting_joints  # noqa: E402
 
@@ -203,39 +204,6 @@ def main() -> None:
     walk_step_size()
 
 
-def _walk_contacts(h: float, seconds: float) -> tuple[np.ndarray, float]:
-    """paper_flat, closed loop, bed sole, noise-free sensors at physics step h: each
-    foot's F_z and CoP at the 5 ms ticks; and the wall time."""
-    from cosim.scenario import load_scenario
-    from walking_control.controller import Controller
-
-    sc = load_scenario("paper_flat")
-    sim = Simulation(
-        sole="bed",
-        terrain=sc.build_terrain(),
-        sole_model=sc.build_sole_model(),
-        noise=None,
-        servo_gains=sc.build_servo_gains(),
-        step_size=h,
-    )
-    ctrl = Controller(sc.build_plan(), sc.build_sole_model(), "closed_loop", None)
-    sim.reset(Q0)
-    rows = []
-    w0 = time.perf_counter()
-    for _ in range(int(round(seconds / DT))):
-        s = sim.read_sensors()
-        gt = sim.ground_truth()
-        row = []
-        for foot in ("right", "left"):
-            W, p = gt[foot]["wrench"], gt[foot]["sole_pos"]
-            row += [W[2], p[0] - W[4] / W[2] if W[2] > 1 else np.nan, p[1] + W[3] / W[2] if W[2] > 1 else np.nan]
-        rows.append(row)
-        sim.advance(np.asarray(ctrl.step(s, s.t), float), DT)
-    wall = time.perf_counter() - w0
-    sim.close()
-    return np.array(rows), wall
-
-
 def walk_step_size(seconds: float = 6.0) -> None:
     """The F_z and CoP the controller samples, h = 1 / 0.5 ms against 0.25 ms, over
     the first `seconds` of paper_flat (weight shift, right foot's lift-off, swing,
@@ -245,7 +213,7 @@ def walk_step_size(seconds: float = 6.0) -> None:
         f"{seconds:g} s; per foot RMS of F_z at the 5 ms ticks against h = 0.25 ms (% of the "
         "foot's mean load) and of the CoP where both carry > F_z0/4"
     )
-    res = {h: _walk_contacts(h, seconds) for h in (1e-3, 5e-4, 2.5e-4)}
+    res = {h: walk_contacts(h, seconds) for h in (1e-3, 5e-4, 2.5e-4)}
     ref = res[2.5e-4][0]
     for h, (a, wall) in res.items():
         line = f"h = {h * 1e3:.2f} ms (RTF {seconds / wall:.2f}):"
