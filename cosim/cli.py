@@ -116,15 +116,20 @@ def _terminate(signum, frame):
 @contextlib.contextmanager
 def _sigterm_stops():
     """SIGTERM ends a command like Ctrl-C does (temporaries removed, open run folders
-    marked) with exit status 143; runs that poll a stop (``StopSignals``) override it."""
+    marked) with exit status 143; runs that poll a stop (``StopSignals``) override it.
+    SIGINT raises ``KeyboardInterrupt`` (exit 130) even when the process inherited it
+    ignored — a shell's background job does — as the runs' own ``StopSignals`` do, so
+    every command stops the same way on both signals."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     old = signal.signal(signal.SIGTERM, _terminate)
+    old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, old)
+        signal.signal(signal.SIGINT, old_int)
 
 
 def _one_line(exc: BaseException) -> str:

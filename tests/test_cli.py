@@ -92,7 +92,8 @@ def test_a_signal_stops_any_command_with_one_line(tmp_path, sig, code, word):
     import signal
     import time
 
-    # a FEM that takes ~30 s, stopped after the imports
+    # a FEM that takes ~30 s, stopped after the imports; started with SIGINT ignored, as a
+    # shell's background job is: softsole stops on it all the same
     proc = subprocess.Popen(
         [
             sys.executable,
@@ -109,6 +110,7 @@ def test_a_signal_stops_any_command_with_one_line(tmp_path, sig, code, word):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
     )
     try:
         time.sleep(4.0)
