@@ -109,8 +109,20 @@ class Terminated(KeyboardInterrupt):
     """SIGTERM outside a run that stops cleanly on it (exit status 143)."""
 
 
+# the stop signal this command received, if any: a library that swallows the
+# KeyboardInterrupt raised in its callback (numba's compiler does) then fails with an
+# error of its own, which is reported as the interruption it is
+_RECEIVED: list[int] = []
+
+
 def _terminate(signum, frame):
+    _RECEIVED.append(signal.SIGTERM)
     raise Terminated("SIGTERM")
+
+
+def _interrupt(signum, frame):
+    _RECEIVED.append(signal.SIGINT)
+    raise KeyboardInterrupt
 
 
 @contextlib.contextmanager
@@ -123,8 +135,9 @@ def _sigterm_stops():
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    _RECEIVED.clear()
     old = signal.signal(signal.SIGTERM, _terminate)
-    old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
+    old_int = signal.signal(signal.SIGINT, _interrupt)
     try:
         yield
     finally:
@@ -158,27 +171,39 @@ def main(argv: list[str] | None = None) -> int:
         with _sigterm_stops():
             return int(args.func(args) or 0)
     except (InputError, ValueError) as exc:
+        if _RECEIVED:
+            return _stopped(name, _RECEIVED[0] == signal.SIGTERM)
         _close_folders("error", f"bad input: {_one_line(exc)}")
         print(f"{name}: error: {_one_line(exc)}", file=sys.stderr)
         if getattr(args, "debug", False):
             traceback.print_exc()
         return EXIT_BAD_INPUT
+    except Exception as exc:
+        if not _RECEIVED:
+            return _failed(name, args, exc)
+        return _stopped(name, _RECEIVED[0] == signal.SIGTERM)
     except KeyboardInterrupt as exc:
-        term = isinstance(exc, Terminated)
-        _close_folders("interrupted", "SIGTERM" if term else "KeyboardInterrupt")
-        print(f"{name}: {'terminated (SIGTERM)' if term else 'interrupted'}", file=sys.stderr)
-        return EXIT_SIGTERM if term else EXIT_SIGINT
-    except Exception as exc:  # a solver or internal failure: one line, exit 3
-        _close_folders("error", f"{type(exc).__name__}: {_one_line(exc)}")
-        what = "solver failed" if isinstance(exc, SolverError) else f"internal error: {type(exc).__name__}"
-        print(
-            f"{name}: {what}: {_one_line(exc)}"
-            + ("" if getattr(args, "debug", False) else " (--debug for the traceback)"),
-            file=sys.stderr,
-        )
-        if getattr(args, "debug", False):
-            traceback.print_exc()
-        return EXIT_INTERNAL
+        return _stopped(name, isinstance(exc, Terminated))
+
+
+def _stopped(name: str, term: bool) -> int:
+    """A command stopped by SIGINT / SIGTERM: open run folders marked, one line, 130 / 143."""
+    _close_folders("interrupted", "SIGTERM" if term else "KeyboardInterrupt")
+    print(f"{name}: {'terminated (SIGTERM)' if term else 'interrupted'}", file=sys.stderr)
+    return EXIT_SIGTERM if term else EXIT_SIGINT
+
+
+def _failed(name: str, args: argparse.Namespace, exc: Exception) -> int:
+    """A solver or internal failure: one line (the traceback with --debug), exit 3."""
+    _close_folders("error", f"{type(exc).__name__}: {_one_line(exc)}")
+    what = "solver failed" if isinstance(exc, SolverError) else f"internal error: {type(exc).__name__}"
+    print(
+        f"{name}: {what}: {_one_line(exc)}" + ("" if getattr(args, "debug", False) else " (--debug for the traceback)"),
+        file=sys.stderr,
+    )
+    if getattr(args, "debug", False):
+        traceback.print_exc()
+    return EXIT_INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -121,3 +121,29 @@ def test_a_signal_stops_any_command_with_one_line(tmp_path, sig, code, word):
     assert proc.returncode == code, err
     assert err.strip().splitlines()[-1] == f"softsole stiffness: {word}"
     assert list(tmp_path.iterdir()) == []  # nothing half-written
+
+
+@pytest.mark.parametrize("sig, code, line", [("SIGINT", 130, "interrupted"), ("SIGTERM", 143, "terminated (SIGTERM)")])
+def test_a_signal_a_library_swallowed_is_still_reported_as_the_stop(monkeypatch, capsys, sig, code, line):
+    # numba's compiler swallows a KeyboardInterrupt raised in its callback and then fails
+    # with a RuntimeError of its own: the command still ends as interrupted, not as a crash
+    import os
+    import signal
+
+    from cosim import walk_cli
+
+    def swallowing(args):
+        try:
+            os.kill(os.getpid(), getattr(signal, sig))
+            for _ in range(1000):  # the handler runs between bytecodes
+                pass
+        except KeyboardInterrupt:
+            pass
+        raise RuntimeError("no compiled object yet")
+
+    monkeypatch.setattr(walk_cli, "cmd_walk", swallowing)
+    assert cli.main(["walk", "--scenario", "paper_flat"]) == code
+    assert capsys.readouterr().err.splitlines() == [f"softsole walk: {line}"]
+    # the next command in the same process starts with no stop on record
+    monkeypatch.setattr(walk_cli, "cmd_walk", _raising(ZeroDivisionError("x")))
+    assert cli.main(["walk", "--scenario", "paper_flat"]) == 3
