@@ -1,36 +1,9 @@
-"""cosim.campaign.report: Wilson intervals, envelopes, paired modes, failures — from given rows."""
+"""cosim.campaign.report: the tables, envelopes, paired modes and failures of campaign.md, from given rows."""
 
 from __future__ import annotations
 
-import pytest
-
-from cosim.campaign.report import failure_mode, mcnemar_p, wilson, write_report
+from cosim.campaign.report import write_report
 from cosim.campaign.spec import spec_from_dict
-
-
-def test_wilson_interval_known_values():
-    """Wilson score interval, z = 1.96: 5/10 -> 0.5 ± 0.2634; 0/10 -> [0, z²/(n + z²)]."""
-    lo, hi = wilson(5, 10)
-    assert lo == pytest.approx(0.2366, abs=1e-4) and hi == pytest.approx(0.7634, abs=1e-4)
-    lo, hi = wilson(0, 10)
-    assert lo == pytest.approx(0.0, abs=1e-12) and hi == pytest.approx(1.95996**2 / (10 + 1.95996**2), abs=1e-4)
-    lo, hi = wilson(100, 100)
-    assert hi == pytest.approx(1.0) and lo == pytest.approx(0.963, abs=1e-3)  # "100 %" is at least 96 %
-
-
-def test_mcnemar():
-    assert mcnemar_p(0, 0) == 1.0
-    assert mcnemar_p(6, 0) == pytest.approx(2 * 0.5**6)  # two-sided exact binomial
-    assert mcnemar_p(3, 3) == pytest.approx(1.0)
-
-
-def test_failure_modes():
-    assert failure_mode({"outcome": "failed", "fell": True, "failure": "plan not completed; fell"}) == "fell"
-    assert failure_mode({"outcome": "failed", "fell": False, "failure": "final COM 6.0 cm"}) == "final COM off target"
-    assert (
-        failure_mode({"outcome": "error", "error": "RuntimeError: simulation failed"}) == "internal error: RuntimeError"
-    )
-    assert failure_mode({"outcome": "bad_input", "error": "ValueError: x"}) == "bad input"
 
 
 def _push_rows():

@@ -24,8 +24,23 @@ from collections import Counter, defaultdict
 from pathlib import Path
 
 from cosim.campaign import factors as fx
+from cosim.campaign import stats as st
+from cosim.campaign.report_plots import plot_factor, plot_mismatch, plot_push
+from cosim.campaign.stats import CELL_KEYS, N_BINS, failure_mode, mcnemar_p, ok, wilson
 
-N_BINS = 5
+__all__ = [
+    "CELL_KEYS",
+    "MISMATCH_NOMINAL",
+    "METRICS",
+    "N_BINS",
+    "failure_mode",
+    "mcnemar_p",
+    "ok",
+    "shown_path",
+    "wilson",
+    "write_report",
+]
+
 #: model-error factors and their nominal value (the envelope is grown around it)
 MISMATCH_NOMINAL = {
     "sole_stiffness_scale": 1.0,
@@ -35,104 +50,6 @@ MISMATCH_NOMINAL = {
     "ft_bias": 0.0,
     "stone_max": None,
 }
-CELL_KEYS = ("scenario", "mode", "sole")
-
-
-def wilson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of k successes in n trials (NaN, NaN for n = 0)."""
-    if n == 0:
-        return float("nan"), float("nan")
-    from scipy.stats import binomtest
-
-    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
-    return float(ci.low), float(ci.high)
-
-
-def mcnemar_p(only_a: int, only_b: int) -> float:
-    """Exact two-sided McNemar p-value of the discordant pairs (1 when there are none)."""
-    if only_a + only_b == 0:
-        return 1.0
-    from scipy.stats import binomtest
-
-    return float(binomtest(min(only_a, only_b), only_a + only_b, 0.5).pvalue)
-
-
-def ok(row) -> bool:
-    return row.get("outcome") == "success"
-
-
-def failure_mode(row) -> str:
-    """The failure mode of a row that did not succeed (first matching reason)."""
-    outcome = row.get("outcome")
-    if outcome == "bad_input":
-        return "bad input"
-    if outcome == "error":
-        err = str(row.get("error") or "")
-        return "internal error: " + (err.split(":", 1)[0] or "unknown")
-    text = str(row.get("failure") or "")
-    if row.get("fell") or "fell" in text:
-        return "fell"
-    if "other than the soles" in text:
-        return "another body touched the ground"
-    if "plan not completed" in text:
-        return "stopped short"
-    if "final COM" in text:
-        return "final COM off target"
-    return "other"
-
-
-def _cell(row) -> tuple:
-    return tuple(row.get(k) for k in CELL_KEYS)
-
-
-def _cells(rows) -> list[tuple]:
-    out = []
-    for r in rows:
-        c = _cell(r)
-        if c not in out:
-            out.append(c)
-    return out
-
-
-def _cell_name(c) -> str:
-    return " / ".join(str(x) for x in c)
-
-
-def _rate_text(k: int, n: int) -> str:
-    if n == 0:
-        return "—"
-    lo, hi = wilson(k, n)
-    return f"{100 * k / n:.0f} % [{100 * lo:.0f}, {100 * hi:.0f}] ({k}/{n})"
-
-
-def _fmt(v) -> str:
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    return str(v)
-
-
-def _bins(spec_factor, values):
-    """(label, predicate) per level or bin of a factor."""
-    if spec_factor.levels is not None:
-        return [(_fmt(lv), (lambda v, lv=lv: v == lv)) for lv in spec_factor.levels], list(spec_factor.levels)
-    lo, hi = (float(x) for x in spec_factor.range)
-    if spec_factor.integer and hi - lo + 1 <= N_BINS:
-        levels = list(range(int(lo), int(hi) + 1))
-        return [(str(lv), (lambda v, lv=lv: v == lv)) for lv in levels], levels
-    edges = [lo + (hi - lo) * i / N_BINS for i in range(N_BINS + 1)]
-    out, centres = [], []
-    for i in range(N_BINS):
-        a, b = edges[i], edges[i + 1]
-        last = i == N_BINS - 1
-        out.append(
-            (
-                f"[{a:.4g}, {b:.4g}{']' if last else ')'}",
-                (lambda v, a=a, b=b, last=last: v is not None and a <= v and (v <= b if last else v < b)),
-            )
-        )
-        centres.append(0.5 * (a + b))
-    return out, centres
-
 
 # ------------------------------------------------------------------------ sections
 
@@ -197,9 +114,9 @@ def _summary_section(spec, rows, n_total) -> list[str]:
         "| scenario | mode | sole | runs | success rate |",
         "|---|---|---|---|---|",
     ]
-    for c in _cells(rows):
-        cr = [r for r in rows if _cell(r) == c]
-        lines.append(f"| {c[0]} | {c[1]} | {c[2]} | {len(cr)} | {_rate_text(sum(map(ok, cr)), len(cr))} |")
+    for c in st.cells(rows):
+        cr = [r for r in rows if st.cell(r) == c]
+        lines.append(f"| {c[0]} | {c[1]} | {c[2]} | {len(cr)} | {st.rate_text(sum(map(ok, cr)), len(cr))} |")
     return lines + [""]
 
 
@@ -224,8 +141,8 @@ def _metrics_section(rows) -> list[str]:
         "| scenario | mode | sole | runs | " + " | ".join(label for _, label, _ in METRICS) + " |",
         "|---|---|---|---|" + "---|" * len(METRICS),
     ]
-    for c in _cells(rows):
-        cr = [r for r in rows if _cell(r) == c and ok(r)]
+    for c in st.cells(rows):
+        cr = [r for r in rows if st.cell(r) == c and ok(r)]
         if not cr:
             continue
         cols = []
@@ -239,71 +156,34 @@ def _metrics_section(rows) -> list[str]:
 
 def _factor_sections(spec, rows, out: Path, files: list) -> list[str]:
     lines = []
-    cells = _cells(rows)
+    cells = st.cells(rows)
     for f in spec.factors:
         if f.levels is not None and len(f.levels) == 1:
             continue  # held fixed: stated in the summary
         if fx.FACTORS[f.name].integer and f.range is not None:
             continue  # seeds drawn from a range have no order: bins of them mean nothing
-        bins, xs = _bins(f, [r.get(f.name) for r in rows])
+        bins, xs = st.bins(f, [r.get(f.name) for r in rows])
         unit = fx.FACTORS[f.name].unit
         lines += [
             f"## Success rate per `{f.name}`" + (f" [{unit}]" if unit else ""),
             "",
-            "| " + f.name + " | " + " | ".join(_cell_name(c) for c in cells) + " |",
+            "| " + f.name + " | " + " | ".join(st.cell_name(c) for c in cells) + " |",
             "|---|" + "---|" * len(cells),
         ]
         rates: dict[tuple, list[tuple[int, int]]] = {c: [] for c in cells}
         for label, pred in bins:
             cols = []
             for c in cells:
-                sel = [r for r in rows if _cell(r) == c and fx.applies_row(f.name, r) and pred(r.get(f.name))]
+                sel = [r for r in rows if st.cell(r) == c and fx.applies_row(f.name, r) and pred(r.get(f.name))]
                 k, n = sum(map(ok, sel)), len(sel)
-                cols.append(_rate_text(k, n))
+                cols.append(st.rate_text(k, n))
                 rates[c].append((k, n))
             lines.append(f"| {label} | " + " | ".join(cols) + " |")
         lines.append("")
         numeric = all(isinstance(x, (int, float)) for x in xs)
-        files.append(_plot_factor(out / f"success_{f.name}.png", f.name, unit, bins, xs, numeric, rates))
+        files.append(plot_factor(out / f"success_{f.name}.png", f.name, unit, bins, xs, numeric, rates))
         lines += [f"![success per {f.name}](success_{f.name}.png)", ""]
     return lines
-
-
-def _plot_factor(path, name, unit, bins, xs, numeric, rates):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from sole_fem.atomic import save_figure
-
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    pos = list(xs) if numeric else list(range(len(bins)))
-    for j, (c, kn) in enumerate(rates.items()):
-        px, py, lo, hi = [], [], [], []
-        for x, (k, n) in zip(pos, kn):
-            if n == 0:
-                continue
-            a, b = wilson(k, n)
-            px.append(x)
-            py.append(k / n)
-            lo.append(k / n - a)
-            hi.append(b - k / n)
-        shift = 0.0
-        if len(pos) > 1 and len(rates) > 1:
-            span = (max(pos) - min(pos)) / max(len(pos) - 1, 1)
-            shift = (j - (len(rates) - 1) / 2) * 0.06 * span
-        ax.errorbar([x + shift for x in px], py, yerr=[lo, hi], marker="o", capsize=3, label=_cell_name(c))
-    if not numeric:
-        ax.set_xticks(pos, [b[0] for b in bins])
-    ax.set_ylim(-0.05, 1.05)
-    ax.set_xlabel(name + (f" [{unit}]" if unit else ""))
-    ax.set_ylabel("success rate (95 % Wilson)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=110)
-    return Path(path)
 
 
 def _modes_section(spec, rows) -> list[str]:
@@ -344,8 +224,8 @@ def _push_section(spec, rows, out: Path, files: list) -> list[str]:
     if "push_impulse" not in names:
         return []
     dir_f, phase_f = names.get("push_direction"), names.get("push_phase")
-    dir_bins = _bins(dir_f, [])[0] if dir_f else [("0 (nominal)", lambda v: True)]
-    phase_bins = _bins(phase_f, [])[0] if phase_f else [("ssp (nominal)", lambda v: True)]
+    dir_bins = st.bins(dir_f, [])[0] if dir_f else [("0 (nominal)", lambda v: True)]
+    phase_bins = st.bins(phase_f, [])[0] if phase_f else [("ssp (nominal)", lambda v: True)]
     lines = [
         "## Push envelope",
         "",
@@ -358,10 +238,10 @@ def _push_section(spec, rows, out: Path, files: list) -> list[str]:
         "|---|---|---|---|---|---|---|---|",
     ]
     env = {}
-    for c in _cells(rows):
+    for c in st.cells(rows):
         for dl, dp in dir_bins:
             for pl, pp in phase_bins:
-                sel = [r for r in rows if _cell(r) == c and dp(r.get("push_direction")) and pp(r.get("push_phase"))]
+                sel = [r for r in rows if st.cell(r) == c and dp(r.get("push_direction")) and pp(r.get("push_phase"))]
                 if not sel:
                     continue
                 good = [r["push_impulse"] for r in sel if ok(r)]
@@ -370,70 +250,19 @@ def _push_section(spec, rows, out: Path, files: list) -> list[str]:
                 small = min(bad) if bad else None
                 env[(c, dl, pl)] = (big, small)
                 lines.append(
-                    f"| {c[0]} | {c[1]} | {c[2]} | {dl} | {pl} | {_fmt(big) if big is not None else '—'} "
-                    f"| {_fmt(small) if small is not None else 'none failed'} | "
-                    f"{_rate_text(len(good), len(sel))} |"
+                    f"| {c[0]} | {c[1]} | {c[2]} | {dl} | {pl} | {st.fmt(big) if big is not None else '—'} "
+                    f"| {st.fmt(small) if small is not None else 'none failed'} | "
+                    f"{st.rate_text(len(good), len(sel))} |"
                 )
     lines.append("")
     if env:
         files.append(
-            _plot_push(
-                out / "push_envelope.png", env, [d for d, _ in dir_bins], [p for p, _ in phase_bins], _cells(rows)
+            plot_push(
+                out / "push_envelope.png", env, [d for d, _ in dir_bins], [p for p, _ in phase_bins], st.cells(rows)
             )
         )
         lines += ["![push envelope](push_envelope.png)", ""]
     return lines
-
-
-def _plot_push(path, env, dirs, phases, cells):
-    """Per phase: for each direction, a bar per cell up to the largest push survived
-    and an x at the smallest push that failed."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from sole_fem.atomic import save_figure
-
-    panel = max(5.0, 0.45 * len(dirs) * len(cells) + 2.0)
-    fig, axes = plt.subplots(1, len(phases), figsize=(panel * len(phases), 4.4), squeeze=False, sharey=True)
-    width = 0.8 / max(len(cells), 1)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for ax, ph in zip(axes[0], phases):
-        for j, c in enumerate(cells):
-            x = [i - 0.4 + width * (j + 0.5) for i in range(len(dirs))]
-            big = [env.get((c, d, ph), (None, None))[0] for d in dirs]
-            small = [env.get((c, d, ph), (None, None))[1] for d in dirs]
-            color = colors[j % len(colors)]
-            ax.bar(
-                x,
-                [0.0 if b is None else b for b in big],
-                width=0.9 * width,
-                color=color,
-                alpha=0.7,
-                label=f"{_cell_name(c)}: survived",
-            )
-            ax.plot(
-                x,
-                [float("nan") if v is None else v for v in small],
-                "x",
-                color=color,
-                markersize=9,
-                markeredgewidth=2,
-                label=f"{_cell_name(c)}: failed",
-            )
-        ax.set_xticks(range(len(dirs)), dirs, fontsize=8)
-        ax.set_title(f"phase {ph}", fontsize=9)
-        ax.set_xlabel("push direction [deg] (0 forward, 90 left)")
-        ax.grid(alpha=0.3, axis="y")
-    axes[0][0].set_ylabel("push impulse [N·s]")
-    top = axes[0][0].get_ylim()[1]
-    axes[0][0].set_ylim(0.0, 1.35 * top)  # room for the legend
-    axes[0][-1].legend(fontsize=7, loc="upper right", ncol=2)
-    fig.suptitle("largest push survived (bars) and smallest push failed (x)", fontsize=9)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=110)
-    return Path(path)
 
 
 def _mismatch_section(spec, rows, out: Path, files: list) -> list[str]:
@@ -451,11 +280,11 @@ def _mismatch_section(spec, rows, out: Path, files: list) -> list[str]:
         "|---|---|---|---|---|---|---|",
     ]
     for f in mism:
-        for c in _cells(rows):
+        for c in st.cells(rows):
             sel = [
                 r
                 for r in rows
-                if _cell(r) == c
+                if st.cell(r) == c
                 and r.get(f.name) is not None
                 and fx.applies_row(f.name, r)
                 and r.get("outcome") in ("success", "failed")
@@ -472,53 +301,20 @@ def _mismatch_section(spec, rows, out: Path, files: list) -> list[str]:
             at = [v for v in fails if v == nominal]
             good = [r[f.name] for r in sel if ok(r)]
             if at:
-                window = f"none (fails at {_fmt(nominal)})"
+                window = f"none (fails at {st.fmt(nominal)})"
             else:
                 lo = max(below) if below else None
                 hi = min(above) if above else None
-                lo_txt = f"({_fmt(lo)}" if lo is not None else f"[{_fmt(vals[0])}"
-                hi_txt = f"{_fmt(hi)})" if hi is not None else f"{_fmt(vals[-1])}]"
+                lo_txt = f"({st.fmt(lo)}" if lo is not None else f"[{st.fmt(vals[0])}"
+                hi_txt = f"{st.fmt(hi)})" if hi is not None else f"{st.fmt(vals[-1])}]"
                 window = f"{lo_txt}, {hi_txt}"
-            span = f"{_fmt(min(good))} … {_fmt(max(good))}" if good else "—"
+            span = f"{st.fmt(min(good))} … {st.fmt(max(good))}" if good else "—"
             lines.append(
-                f"| `{f.name}` | {c[0]} | {c[1]} | {c[2]} | {window} | {span} | {_rate_text(len(good), len(sel))} |"
+                f"| `{f.name}` | {c[0]} | {c[1]} | {c[2]} | {window} | {span} | {st.rate_text(len(good), len(sel))} |"
             )
     lines.append("")
-    files.append(_plot_mismatch(out / "mismatch.png", mism, rows))
+    files.append(plot_mismatch(out / "mismatch.png", mism, rows))
     return lines + ["![mismatch](mismatch.png)", ""]
-
-
-def _plot_mismatch(path, mism, rows):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from sole_fem.atomic import save_figure
-
-    n = len(mism)
-    pairs = [(mism[i], mism[j]) for i in range(n) for j in range(i + 1, n)] or [(mism[0], None)]
-    cols = min(3, len(pairs))
-    nrow = math.ceil(len(pairs) / cols)
-    fig, axes = plt.subplots(nrow, cols, figsize=(4.0 * cols, 3.4 * nrow), squeeze=False)
-    for ax, (a, b) in zip(axes.ravel(), pairs):
-        for good, style in (
-            (True, dict(marker="o", color="tab:green", label="walks")),
-            (False, dict(marker="x", color="tab:red", label="fails")),
-        ):
-            sel = [r for r in rows if ok(r) == good and r.get("outcome") in ("success", "failed")]
-            xs = [r.get(a.name) for r in sel]
-            ys = [r.get(b.name) for r in sel] if b is not None else [int(good)] * len(sel)
-            ax.scatter(xs, ys, s=14, alpha=0.7, linestyle="none", **style)
-        ax.set_xlabel(a.name, fontsize=8)
-        ax.set_ylabel(b.name if b is not None else "walks", fontsize=8)
-        ax.grid(alpha=0.3)
-    for ax in axes.ravel()[len(pairs) :]:
-        ax.axis("off")
-    axes[0][0].legend(fontsize=7)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=110)
-    return Path(path)
 
 
 def _failure_sections(spec, rows) -> list[str]:
@@ -532,7 +328,7 @@ def _failure_sections(spec, rows) -> list[str]:
     lines += ["", "## Every failure", "", "Each command repeats the run alone (same seeds, same perturbation).", ""]
     names = [f.name for f in spec.factors]
     for r in bad:
-        params = ", ".join(f"{n} = {_fmt(r.get(n))}" for n in names if r.get(n) is not None)
+        params = ", ".join(f"{n} = {st.fmt(r.get(n))}" for n in names if r.get(n) is not None)
         why = r.get("error") if r.get("outcome") in ("error", "bad_input") else r.get("failure")
         t = r.get("sim_time_s")
         at = f" at {t:.2f} s" if r.get("fell") and isinstance(t, float) else ""
