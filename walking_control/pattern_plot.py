@@ -18,7 +18,7 @@ def plot_pattern(pattern, path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from walking_control.distribution import foot_polygon
+    from walking_control.support_area import foot_polygon
 
     path = Path(path)
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
