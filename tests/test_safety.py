@@ -1,5 +1,5 @@
-"""Sensor guard (each failure class rejected and bridged) and the fallback supervisor
-(nominal → degraded → recovered, degraded → safe stop, QP failures)."""
+"""Sensor guard: each failure class rejected and bridged, malformed readings refused, the
+config checked."""
 
 import math
 
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from walking_control.robot_model import build_pinocchio_model, half_sitting_joints
-from walking_control.safety import FLAGS, SafetyConfig, SensorGuard, Supervisor
+from walking_control.safety import FLAGS, SafetyConfig, SensorGuard
 from walking_control.sensors import SensorReadings
 
 DT = 0.005
@@ -104,34 +104,6 @@ def test_malformed_readings_are_a_wiring_error(model):
     s = _reading(0.0, half_sitting_joints()[:10])
     with pytest.raises(ValueError, match="shape"):
         g.check(s, half_sitting_joints())
-
-
-def test_supervisor_degrades_recovers_and_stops():
-    cfg = SafetyConfig(hold_time=0.05, recover_time=0.1, degraded_time=0.5, qp_failures=3)
-    sup = Supervisor(cfg, DT)
-    t = 0.0
-    for _ in range(8):  # 40 ms bridged: still nominal
-        assert sup.update(t, FLAGS["ft_right"]) == "nominal"
-        t += DT
-    for _ in range(4):
-        sup.update(t, FLAGS["ft_right"])
-        t += DT
-    assert sup.mode == "degraded"
-    for _ in range(25):
-        sup.update(t, 0)
-        t += DT
-    assert sup.mode == "nominal"
-    modes = [e["mode"] for e in sup.events if e["event"] == "mode"]
-    assert modes == ["degraded", "nominal"]
-    while t < 2.0 and sup.mode != "safe_stop":
-        sup.update(t, FLAGS["imu"])
-        t += DT
-    assert sup.mode == "safe_stop"
-    assert sup.update(t + 1.0, 0) == "safe_stop"  # latched
-    sup = Supervisor(cfg, DT)
-    for k in range(3):
-        sup.update(k * DT, 0, qp_ok=False)
-    assert sup.mode == "safe_stop" and "QP" in sup.events[-1]["reason"]
 
 
 @pytest.mark.parametrize(

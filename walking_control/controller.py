@@ -71,9 +71,10 @@ from walking_control.leg_reach import LegReach
 from walking_control.observer import Observer
 from walking_control.odometry import LegOdometry
 from walking_control.online_wpg import OnlinePattern
-from walking_control.safety import FLAGS, SensorGuard, Supervisor
-from walking_control.safety import MODES as FALLBACK_MODES
+from walking_control.safety import FLAGS, SensorGuard
 from walking_control.sensors import SensorReadings
+from walking_control.supervisor import MODES as FALLBACK_MODES
+from walking_control.supervisor import Supervisor
 from walking_control.tp_estimator import TpEstimator
 from walking_control.wbc import WholeBodyQP, mean_yaw
 from walking_control.wpg import FootstepPlan, WalkingPattern

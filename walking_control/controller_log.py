@@ -73,7 +73,7 @@ LOG_KEYS = {
     "adm_rate_left": (6,),
     "adm_clamp_right": (),
     "adm_clamp_left": (),  # FootAdmittance.clamped bit masks
-    "mode_code": (),  # index in walking_control.safety.MODES
+    "mode_code": (),  # index in walking_control.supervisor.MODES
     "sensor_flags": (),  # walking_control.safety.FLAGS mask of the bridged channels
     "qp_status": (),  # 1 if the whole-body QP step was solved, else 0 (command held)
     **{f"time_{b}_us": () for b in BLOCKS},

@@ -36,9 +36,9 @@ Every mode change and rejected channel is recorded in ``Supervisor.events`` with
 time and reason.
 
 Public API: ``SafetyConfig``, ``SensorGuard(model, config, mass, dt)``:
-``check(sensors, q_cmd_prev) -> (SensorReadings, flags)``, ``FLAGS``;
-``Supervisor(config, dt)``: ``update(t, bridged, qp_ok) -> mode``, ``mode``, ``events``,
-``MODES``.
+``check(sensors, q_cmd_prev) -> (SensorReadings, flags)``, ``FLAGS``; the modes'
+``Supervisor`` and ``MODES`` are in ``walking_control.supervisor`` (also importable
+from here).
 """
 
 from __future__ import annotations
@@ -52,12 +52,10 @@ from sole_fem.geometry import rotvec_matrix
 from walking_control.safety_kernels import readings_clean
 from walking_control.sensors import SensorReadings
 
-__all__ = ["SafetyConfig", "SensorGuard", "Supervisor", "FLAGS", "MODES"]
+__all__ = ["SafetyConfig", "SensorGuard", "FLAGS"]
 
 #: bit of each channel in the per-tick ``flags`` mask
 FLAGS = {"time": 1, "encoders": 2, "joint_rates": 4, "imu": 8, "gyro": 16, "ft_right": 32, "ft_left": 64}
-#: controller modes, in order of severity (their index is the logged code)
-MODES = ("nominal", "degraded", "safe_stop")
 _F8 = np.dtype(np.float64)
 
 
@@ -345,64 +343,11 @@ class SensorGuard:
         return SensorReadings(t=t, q=q, dq=dq, imu_rotation=R, imu_gyro=gyro, ft_right=fts[0], ft_left=fts[1]), flags
 
 
-class Supervisor:
-    """Nominal → degraded → safe stop (see module docstring)."""
+def __getattr__(name: str):
+    """``Supervisor`` and ``MODES`` live in ``walking_control.supervisor`` (which imports
+    this module); reached from here on first use."""
+    if name in ("Supervisor", "MODES"):
+        from walking_control import supervisor
 
-    def __init__(self, config: SafetyConfig | None = None, dt: float = 0.005):
-        self.config = config or SafetyConfig()
-        self.dt = float(dt)
-        self.mode = "nominal"
-        self.events: list[dict] = []
-        self._bridged_since: dict[str, float] = {}
-        self._clean_since: float | None = None
-        self._degraded_since: float | None = None
-        self._qp_fail = 0
-        self._last_flags = 0
-
-    def update(self, t: float, flags: int, qp_ok: bool = True, reasons=(), force_stop: str | None = None) -> str:
-        """Advance with this tick's sensor ``flags`` (``FLAGS`` mask) and the previous
-        QP solve's status; returns the mode."""
-        cfg = self.config
-        if flags != self._last_flags and flags:
-            self.events.append(
-                {
-                    "t": t,
-                    "event": "sensor_rejected",
-                    "mode": self.mode,
-                    "reason": "; ".join(reasons) or f"flags {flags}",
-                }
-            )
-        self._last_flags = flags
-        for name, bit in FLAGS.items():
-            if flags & bit:
-                self._bridged_since.setdefault(name, t)
-            else:
-                self._bridged_since.pop(name, None)
-        self._qp_fail = 0 if qp_ok else self._qp_fail + 1
-        if self.mode == "safe_stop":
-            return self.mode
-        if force_stop:
-            return self._enter(t, "safe_stop", force_stop)
-        if self._qp_fail >= cfg.qp_failures:
-            return self._enter(t, "safe_stop", f"{self._qp_fail} whole-body QP failures in a row")
-        long = [n for n, t0 in self._bridged_since.items() if t - t0 >= cfg.hold_time - 1e-9]
-        if self.mode == "nominal" and long:
-            self._enter(t, "degraded", f"{', '.join(long)} bridged for more than {cfg.hold_time} s")
-        if self.mode == "degraded":
-            if flags:
-                self._clean_since = None
-            elif self._clean_since is None:
-                self._clean_since = t
-            if self._clean_since is not None and t - self._clean_since >= cfg.recover_time - 1e-9:
-                self._enter(t, "nominal", f"clean readings for {cfg.recover_time} s")
-            elif self._degraded_since is not None and t - self._degraded_since >= cfg.degraded_time - 1e-9:
-                self._enter(t, "safe_stop", f"degraded for {cfg.degraded_time} s")
-        return self.mode
-
-    def _enter(self, t: float, mode: str, reason: str) -> str:
-        if mode != self.mode:
-            self.events.append({"t": t, "event": "mode", "mode": mode, "reason": reason})
-            self.mode = mode
-            self._degraded_since = t if mode == "degraded" else None
-            self._clean_since = None
-        return mode
+        return getattr(supervisor, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
