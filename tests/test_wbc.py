@@ -157,10 +157,6 @@ def test_non_finite_target_is_a_clear_error_and_keeps_the_command(model):
 
 
 def test_bad_configuration_is_rejected(model):
-    with pytest.raises(ValueError, match="per-tick gain"):
-        WbcConfig(k_com=1.5)
-    with pytest.raises(ValueError, match=r"wbc.dt must be a positive finite number \(s\), got 0.0"):
-        WbcConfig(dt=0.0)
     with pytest.raises(ValueError, match="frame 'nope'"):
         WholeBodyQP(model, half_sitting_q(model), WbcConfig(torso_frame="nope"))
     with pytest.raises(ValueError, match="configuration"):

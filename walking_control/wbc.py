@@ -43,82 +43,13 @@ active.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from sole_fem.checks import time_step
+from walking_control.wbc_config import WbcConfig, qp_variables
 from walking_control.wbc_kernels import assemble_and_solve, task_norms
 
 __all__ = ["WbcConfig", "WholeBodyQP", "yaw_of", "mean_yaw"]
-
-
-@dataclass
-class WbcConfig:
-    """Weights, per-tick gains and limits of the whole-body QP (dimensionless unless stated).
-
-    dt: tick, s. The weights multiply squared errors in m² (CoM, feet positions) or
-    rad² (orientations, posture).
-    held_joint_prefixes: joints whose name starts with one of these are not QP variables:
-    they hold their commanded angle (half-sitting) — by default the arms, hands and neck,
-    which no task needs (the legs, the two chest joints and the free flyer remain:
-    20 variables instead of 40, which roughly halves the QP's cost). ``()`` = every joint.
-    """
-
-    dt: float = 0.005
-    w_com: float = 100.0
-    w_foot: float = 1000.0
-    w_pelvis: float = 10.0
-    w_torso: float = 10.0
-    w_posture: float = 1e-3
-    w_damping: float = 1e-6
-    k_com: float = 1.0
-    k_foot: float = 1.0
-    k_orientation: float = 1.0
-    k_posture: float = 0.05
-    velocity_scale: float = 1.0
-    position_margin: float = 0.005
-    eps_abs: float = 1e-9
-    max_iter: int = 200
-    pelvis_frame: str = "pelvis"
-    torso_frame: str = "torso"
-    right_foot_frame: str = "r_sole"
-    left_foot_frame: str = "l_sole"
-    held_joint_prefixes: tuple = (
-        "R_SHOULDER",
-        "R_ELBOW",
-        "R_WRIST",
-        "R_HAND",
-        "L_SHOULDER",
-        "L_ELBOW",
-        "L_WRIST",
-        "L_HAND",
-        "NECK",
-    )
-
-    def __post_init__(self) -> None:
-        """Raise ``ValueError`` on a non-physical setting."""
-        time_step(self.dt, "wbc.dt")
-        for name in ("w_com", "w_foot", "w_pelvis", "w_torso", "w_posture", "w_damping"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0):
-                raise ValueError(f"wbc.{name} must be a finite weight >= 0, got {v!r}")
-        if not self.w_damping > 0 and not self.w_posture > 0:
-            raise ValueError(
-                "wbc: at least one of w_posture, w_damping must be > 0 (the QP Hessian must be positive definite)"
-            )
-        for name in ("k_com", "k_foot", "k_orientation", "k_posture"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and 0 <= v <= 1):
-                raise ValueError(f"wbc.{name} is a per-tick gain in [0, 1], got {v!r}")
-        if not (0 < self.velocity_scale <= 1):
-            raise ValueError(f"wbc.velocity_scale must be in (0, 1], got {self.velocity_scale!r}")
-        if not (0 <= self.position_margin < 0.2):
-            raise ValueError(f"wbc.position_margin must be in [0, 0.2) rad, got {self.position_margin!r}")
-        if not all(isinstance(x, str) and x for x in self.held_joint_prefixes):
-            raise ValueError("wbc.held_joint_prefixes must be a list of non-empty joint-name prefixes")
-        if not (self.eps_abs > 0 and self.max_iter >= 1):
-            raise ValueError("wbc.eps_abs must be > 0 and wbc.max_iter >= 1")
 
 
 def mean_yaw(yaw_a: float, yaw_b: float) -> float:
@@ -168,8 +99,6 @@ class WholeBodyQP:
         self.model = model
         self.data = model.createData()
         nq, nv = model.nq, model.nv
-        if model.joints[1].shortname() != "JointModelFreeFlyer":
-            raise ValueError("WholeBodyQP needs a free-flyer root joint (pinocchio.JointModelFreeFlyer)")
         q0 = np.asarray(q0, dtype=float)
         if q0.shape != (nq,) or not np.isfinite(q0).all():
             raise ValueError(f"q0 must be a finite ({nq},) configuration, got shape {q0.shape}")
@@ -188,44 +117,18 @@ class WholeBodyQP:
             "pelvis": fid(cfg.pelvis_frame),
             "torso": fid(cfg.torso_frame),
         }
-        # joint limits (joints only: indices 7.. in q, 6.. in v)
-        self.q_lo = np.asarray(model.lowerPositionLimit[7:], dtype=float).copy()
-        self.q_hi = np.asarray(model.upperPositionLimit[7:], dtype=float).copy()
-        self.v_max = np.asarray(model.velocityLimit[6:], dtype=float).copy()
-        if not (
-            np.isfinite(self.q_lo).all()
-            and np.isfinite(self.q_hi).all()
-            and np.isfinite(self.v_max).all()
-            and (self.v_max > 0).all()
-        ):
-            raise ValueError(
-                "the model must give finite joint position limits and positive "
-                "finite velocity limits for every actuated joint"
-            )
-
-        # QP variables: the free flyer and the joints that are not held
-        held = tuple(cfg.held_joint_prefixes)
-        act = list(range(6))
-        self.active_joints = []
-        for jid in range(2, model.njoints):
-            name = model.names[jid]
-            if held and name.startswith(held):
-                continue
-            iv = model.joints[jid].idx_v
-            act += list(range(iv, iv + model.joints[jid].nv))
-            self.active_joints.append(name)
-        self._act = np.array(act)
+        # QP variables (the free flyer and the joints that are not held) and their limits
+        var = qp_variables(model, cfg)
+        self.active_joints = var.active_joints
+        self._act = var.indices
         self._actj = self._act[6:] - 6  # indices into the joint vectors
-        na = len(act)
-        self.n_var = na
-        self.q_lo = self.q_lo[self._actj]
-        self.q_hi = self.q_hi[self._actj]
-        self.v_max = self.v_max[self._actj]
+        na = self.n_var = len(self._act)
+        self.q_lo, self.q_hi, self.v_max = var.q_lo, var.q_hi, var.v_max
 
         # the QP's kinematics: the model reduced to its variables, the held joints locked
         # at their commanded angles (pinocchio.buildReducedModel; rebuilt by ``reset`` if
         # those angles change)
-        self._locked = [jid for jid in range(2, model.njoints) if held and model.names[jid].startswith(held)]
+        self._locked = var.locked
         self._frame_names = {
             "right": cfg.right_foot_frame,
             "left": cfg.left_foot_frame,
