@@ -82,10 +82,10 @@ def contact_cost() -> None:
     """One contact evaluation of both feet (update + tangent, as the pre-step does),
     bed sole, each foot at the nominal load on gravel and on flat ground: CPU time per
     call, best of 15 x 400 calls."""
-    from cosim.exudyn_robot import rotation_zyx
     from cosim.point_contact import PointSoleContact
     from cosim.soles import BED_SUBDIVISIONS, bed_sole
     from cosim.terrain import as_height_field
+    from cosim.zyx_angles import rotation_zyx
 
     fz0 = 39.0 * 9.81 / 2
     g = GravelGround(seed=0)

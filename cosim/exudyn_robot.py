@@ -15,38 +15,10 @@ The five virtual base links are massless; the pelvis is the sixth link. All body
 frames are aligned with their parent in the zero configuration (no constant joint
 rotations), exactly as in the table.
 
-Servos (HRP-4 is position controlled). Each actuated joint is a stiff PD servo
-computed in C++ by the kinematic tree (``jointPControlVector``,
-``jointDControlVector``, targets in ``jointPositionOffsetVector`` /
-``jointVelocityOffsetVector``):
-
-    tau_i = Kp_i (q_ref_i - q_i) + Kd_i (dq_ref_i - dq_i)
-
-with, by default (:class:`ServoGains`),
-
-- ``Kp_i = effort_i / full_torque_error`` with ``full_torque_error = 0.01 rad``:
-  the servo reaches its torque limit at a 0.01 rad (0.57 deg) tracking error. This
-  ``Kp`` is also the robot's finite joint stiffness (servo + harmonic drive
-  flexibility lumped into one spring); e.g. knee 15000 N·m/rad, hip roll
-  10000 N·m/rad, ankle roll 6000 N·m/rad. Where the number comes from (an
-  estimate, not HRP-4 data): a stiff position servo behind a harmonic drive is
-  about as stiff as the drive itself, and harmonic-drive component sets of the
-  sizes a 39 kg humanoid's legs use (14–25) have torsional stiffnesses of roughly
-  5e3–3e4 N·m/rad. The walks are sensitive to it: with ``0.05 rad`` (knee
-  3000 N·m/rad, the first default) the ankle-roll servos deflect ~24 mrad as the
-  weight moves in double support and the ``open_loop`` mode falls on flat ground
-  with the bed sole; it walks from ``0.01 rad`` on and falls at ``0.02 rad``
-  (measured with ``paper_flat``, see ``docs/cosim.md``). The value was chosen from
-  the drive stiffness above, and the sensitivity is reported, not hidden;
-- ``Kd_i = 2 * damping_ratio * sqrt(Kp_i * I_i)``, ``damping_ratio = 1``, with
-  ``I_i`` the inertia about the joint axis (half-sitting) of what the joint moves:
-  its subtree for the upper body, and for hip, knee and ankle joints the larger of
-  the foot side and the body side (in stance the ankle moves the whole robot,
-  ~23 kg·m²). Critically damped on that load (e.g. knee Kd = 340, ankle pitch
-  430 N·m·s/rad): with the foot-side inertia only, the body's sway on the
-  compliant ankles and foam (~1.3 Hz) was left with a damping ratio of ~0.005.
-  Such a servo follows a commanded velocity within ~30 ms: commands should be
-  continuous (a 200 Hz controller's are).
+Servos (HRP-4 is position controlled): each actuated joint is a stiff PD servo
+computed in C++ by the kinematic tree; its gains and its targets interpolated over
+each control period are in :mod:`cosim.servos` (:class:`~cosim.servos.ServoGains`,
+:class:`~cosim.servos.ServoTargets`).
 
 Torque limits (the table's ``effort``) are applied per joint and per integration
 step by :meth:`ExudynRobot.servo_step`: at the start of every step the PD torque is
@@ -57,9 +29,6 @@ inside the step, so saturation cannot destabilize it; within one 1 ms step the
 torque departs from the limit only by ``Kp dq + Kd d(dq/dt)`` of that step.
 (Switching the gains off and applying the limit as an explicit torque was tried
 first: with the stiff leg servos it chattered and the feet hammered the ground.)
-
-The commanded targets are interpolated linearly over each control period (see
-:class:`ServoTargets`), with the matching velocity feed-forward.
 """
 
 from __future__ import annotations
@@ -70,10 +39,10 @@ from typing import Any
 
 sys.exudynFast = True  # type: ignore[attr-defined]  # a flag exudyn reads from sys; the fast module (no range checks): 1.6-1.8x faster (measured, 2 cores)
 
-from dataclasses import dataclass  # noqa: E402
-
 import numpy as np  # noqa: E402
 
+from cosim.servos import ServoGains, ServoTargets, joint_axis_inertias  # noqa: E402
+from cosim.zyx_angles import angular_rate_map, quaternion_zyx, rotation_zyx, zyx_from_rotation  # noqa: E402
 from walking_control.robot_model import (  # noqa: E402
     JOINT_NAMES,
     RobotTable,
@@ -82,112 +51,24 @@ from walking_control.robot_model import (  # noqa: E402
     load_robot_table,
 )
 
+__all__ = [
+    "ExudynRobot",
+    "N_BASE",
+    "N_JOINTS",
+    "N_COORDS",
+    "GRAVITY",
+    "ServoGains",
+    "ServoTargets",
+    "rotation_zyx",
+    "zyx_from_rotation",
+    "quaternion_zyx",
+    "angular_rate_map",
+]
+
 N_BASE = 6
 N_JOINTS = len(JOINT_NAMES)
 N_COORDS = N_BASE + N_JOINTS
 GRAVITY = 9.81
-
-
-@dataclass
-class ServoGains:
-    """PD servo gains (see module docstring for the formulas).
-
-    full_torque_error: joint error [rad] at which a servo's P term reaches the
-        joint's torque limit; ``Kp = effort / full_torque_error``.
-    damping_ratio: ``Kd = 2 * damping_ratio * sqrt(Kp * M_ii)`` (dimensionless).
-    torque_limits: apply the table's effort limits (per-step clamp).
-    velocity_feedforward: feed the target velocity (from the interpolated targets)
-        to the D term; otherwise the D term damps towards zero velocity.
-    """
-
-    full_torque_error: float = 0.01
-    damping_ratio: float = 1.0
-    torque_limits: bool = True
-    velocity_feedforward: bool = True
-
-    def __post_init__(self):
-        if not (np.isfinite(self.full_torque_error) and self.full_torque_error > 0):
-            raise ValueError(f"full_torque_error must be a positive angle in rad, got {self.full_torque_error!r}")
-        if not (np.isfinite(self.damping_ratio) and self.damping_ratio >= 0):
-            raise ValueError(f"damping_ratio must be a non-negative number, got {self.damping_ratio!r}")
-
-
-def rotation_zyx(yaw: float, pitch: float, roll: float) -> np.ndarray:
-    """``Rz(yaw) Ry(pitch) Rx(roll)`` (3, 3)."""
-    cz, sz = math.cos(yaw), math.sin(yaw)
-    cy, sy = math.cos(pitch), math.sin(pitch)
-    cx, sx = math.cos(roll), math.sin(roll)
-    return np.array(
-        [
-            cz * cy,
-            cz * sy * sx - sz * cx,
-            cz * sy * cx + sz * sx,
-            sz * cy,
-            sz * sy * sx + cz * cx,
-            sz * sy * cx - cz * sx,
-            -sy,
-            cy * sx,
-            cy * cx,
-        ]
-    ).reshape(3, 3)
-
-
-def zyx_from_rotation(R: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`rotation_zyx`: ``(yaw, pitch, roll)`` [rad]."""
-    return np.array(
-        [np.arctan2(R[1, 0], R[0, 0]), -np.arcsin(np.clip(R[2, 0], -1.0, 1.0)), np.arctan2(R[2, 1], R[2, 2])]
-    )
-
-
-def quaternion_zyx(yaw: float, pitch: float, roll: float) -> list:
-    """Unit quaternion ``[x, y, z, w]`` of ``Rz(yaw) Ry(pitch) Rx(roll)``."""
-    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
-    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
-    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
-    return [
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-        cr * cp * cy + sr * sp * sy,
-    ]
-
-
-def angular_rate_map(yaw: float, pitch: float) -> np.ndarray:
-    """``E`` with ``omega_W = E @ (dyaw, dpitch, droll)`` for Z-Y-X angles (3, 3)."""
-    cz, sz = math.cos(yaw), math.sin(yaw)
-    cy, sy = math.cos(pitch), math.sin(pitch)
-    return np.array([0.0, -sz, cz * cy, 0.0, cz, sz * cy, 1.0, 0.0, -sy]).reshape(3, 3)
-
-
-class ServoTargets:
-    """Servo references between two controller ticks.
-
-    A new command ``q_cmd`` given at time ``t0`` for a control period ``T`` is
-    reached linearly at ``t0 + T`` starting from the previous command (one period of
-    delay, as a motor driver that interpolates its 200 Hz set-points); the velocity
-    reference is the slope ``(q_cmd - q_prev) / T``.
-    """
-
-    def __init__(self, q0: np.ndarray):
-        self.q_prev = np.array(q0, dtype=float)
-        self.q_cmd = np.array(q0, dtype=float)
-        self.t0 = 0.0
-        self.period = 1.0
-
-    def command(self, q_cmd: np.ndarray, t0: float, period: float) -> None:
-        self.q_prev = self.reference(t0)[0]
-        self.q_cmd = np.array(q_cmd, dtype=float)
-        self.t0 = float(t0)
-        self.period = float(period)
-
-    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """(q_ref, dq_ref) at time t [rad, rad/s]."""
-        s = (t - self.t0) / self.period
-        if s >= 1.0:
-            return self.q_cmd.copy(), np.zeros_like(self.q_cmd)
-        s = max(s, 0.0)
-        dq = (self.q_cmd - self.q_prev) / self.period
-        return self.q_prev + s * (self.q_cmd - self.q_prev), dq
 
 
 class ExudynRobot:
@@ -249,7 +130,7 @@ class ExudynRobot:
         # gains: Kp from the torque limits, Kd critically damped on the inertia the
         # joint moves (leg joints: the larger of the foot side and the body side)
         self.kp = self.effort / self.gains.full_torque_error
-        self.joint_inertia = self._joint_inertias(half_sitting_joints(self.table))
+        self.joint_inertia = joint_axis_inertias(self.model, self.data, self.table, half_sitting_joints(self.table))
         self.kd = 2.0 * self.gains.damping_ratio * np.sqrt(self.kp * self.joint_inertia)
         self._frame_ids = {f.name: self.model.getFrameId(f.name) for f in self.model.frames}
         self.mbs: Any = None  # the exudyn MainSystem, once added
@@ -261,50 +142,6 @@ class ExudynRobot:
         self._pos = np.zeros(self.n)
         self._vel = np.zeros(self.n)
         self._zeros_j = np.zeros(N_JOINTS)
-
-    def _joint_inertias(self, q_joints: np.ndarray) -> np.ndarray:
-        """Inertia [kg·m²] about each joint axis in posture ``q_joints``: of the
-        bodies the joint moves relative to the pelvis (its subtree); for the leg
-        joints (hip, knee, ankle) the larger of that and the rest of the robot,
-        which the joint moves when its foot stands on the ground."""
-        import pinocchio as pin
-
-        q = pin.neutral(self.model)
-        q[7:] = q_joints
-        pin.framesForwardKinematics(self.model, self.data, q)
-        bodies = self.table.bodies
-        names = [b.name for b in bodies]
-        parent = {b.name: b.parent for b in bodies}
-        unit = {"x": 0, "y": 1, "z": 2}
-        pose = {b.name: self.data.oMf[self.model.getFrameId(b.name)] for b in bodies}
-
-        def about_axis(b, o, a):
-            M = pose[b.name]
-            c = M.translation + M.rotation @ b.com
-            d = c - o
-            d_perp = d - (d @ a) * a
-            return b.mass * (d_perp @ d_perp) + a @ (M.rotation @ b.inertia @ M.rotation.T) @ a
-
-        out = np.empty(N_JOINTS)
-        for j, b in enumerate(bodies[1:]):
-            assert (
-                b.axis is not None and b.joint is not None
-            )  # the robot table gives every non-root body a joint, an axis and limits
-            M = pose[b.name]
-            a = M.rotation[:, unit[b.axis]]
-            o = M.translation
-            sub = set()
-            for n in names:
-                k: str | None = n
-                while k is not None and k != b.name:
-                    k = parent[k]
-                if k == b.name:
-                    sub.add(n)
-            inside = sum(about_axis(x, o, a) for x in bodies if x.name in sub)
-            outside = sum(about_axis(x, o, a) for x in bodies if x.name not in sub)
-            leg = any(t in b.joint for t in ("HIP", "KNEE", "ANKLE"))
-            out[j] = max(inside, outside) if leg else inside
-        return out
 
     # ------------------------------------------------------------------ Exudyn model
     def add_to(self, mbs, q0: np.ndarray, v0: np.ndarray | None = None):

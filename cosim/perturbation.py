@@ -173,7 +173,7 @@ class Perturbation:
             noise["ft_force_bias"] = (float(bias[0]), float(bias[1]), float(bias[2]) + self.ft_bias)
             changes["noise"] = noise
         if self.joint_stiffness_scale != 1.0:
-            from cosim.exudyn_robot import ServoGains
+            from cosim.servos import ServoGains
 
             fte = sc.servo.get("full_torque_error", ServoGains().full_torque_error)
             changes["servo"] = {**sc.servo, "full_torque_error": fte / self.joint_stiffness_scale}

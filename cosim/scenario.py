@@ -51,7 +51,7 @@ brackets)::
     # (cosim.sensors_sim.SensorNoise): standard deviations >= 0, biases a number or
     # 3 numbers; NOISE_LIMITS bounds each (e.g. ft_force_std <= 100 N)
 
-    [servo]                            # joint servos (cosim.exudyn_robot.ServoGains)
+    [servo]                            # joint servos (cosim.servos.ServoGains)
     velocity_feedforward = false       # feed the target velocity to the D term
     torque_limits = true               # effort limits of the robot table
     full_torque_error = 0.01           # [rad] error at which P reaches the limit, in (0, 0.5]

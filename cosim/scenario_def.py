@@ -98,10 +98,10 @@ class Scenario:
             raise ValueError(f"{self._where()}: [noise] {exc}") from exc
 
     def build_servo_gains(self):
-        """``cosim.exudyn_robot.ServoGains`` from the [servo] table (None: simulator defaults)."""
+        """``cosim.servos.ServoGains`` from the [servo] table (None: simulator defaults)."""
         if not self.servo:
             return None
-        from cosim.exudyn_robot import ServoGains
+        from cosim.servos import ServoGains
 
         try:
             return ServoGains(**self.servo)

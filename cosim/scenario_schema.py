@@ -96,7 +96,7 @@ NOISE_LIMITS = {
     "ft_torque_bias": (20.0, "N·m"),
 }
 
-#: [servo] keys: fields of cosim.exudyn_robot.ServoGains (number or bool).
+#: [servo] keys: fields of cosim.servos.ServoGains (number or bool).
 SERVO_KEYS = {
     "full_torque_error": within(None, 0.5, "rad"),
     "damping_ratio": within(None, 10.0, "", NONNEG),

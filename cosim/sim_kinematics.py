@@ -9,15 +9,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cosim.exudyn_robot import (
-    GRAVITY,
-    N_BASE,
-    ExudynRobot,
-    angular_rate_map,
-    quaternion_zyx,
-    rotation_zyx,
-    zyx_from_rotation,
-)
+from cosim.exudyn_robot import GRAVITY, N_BASE, ExudynRobot
+from cosim.zyx_angles import angular_rate_map, quaternion_zyx, rotation_zyx, zyx_from_rotation
 
 if TYPE_CHECKING:
     from cosim.soles import PointSole

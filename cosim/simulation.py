@@ -87,10 +87,11 @@ import time
 
 import numpy as np
 
-from cosim.exudyn_robot import GRAVITY, N_JOINTS, ExudynRobot, ServoGains, ServoTargets
+from cosim.exudyn_robot import GRAVITY, N_JOINTS, ExudynRobot
 from cosim.generalized_contact import generalized_contact
 from cosim.point_contact import PointSoleContact
 from cosim.sensors_sim import SensorNoise, SimulatedSensors
+from cosim.servos import ServoGains, ServoTargets
 from cosim.sim_flexible import FlexibleSoles, flexible_sole_model
 from cosim.sim_kinematics import FOOT_BODIES, SOLE_FRAMES, SimKinematics
 from cosim.sim_outputs import FEET, SimOutputs
@@ -131,7 +132,7 @@ class Simulation(SimKinematics, SimOutputs, FlexibleSoles, WorkerThread):
         noise: ``cosim.sensors_sim.SensorNoise`` or None (noise-free sensors).
         seed: seed of the sensor noise.
         step_size: integration step [s] (default 1 ms).
-        servo_gains: ``cosim.exudyn_robot.ServoGains``.
+        servo_gains: ``cosim.servos.ServoGains``.
         settle_time: simulated settling after ``reset`` [s].
         encoders: where the joint encoders sit. "link" (default): they read the
             joint angle itself. "motor": before the joint's flexibility (the servo

@@ -3,15 +3,7 @@
 import numpy as np
 import pytest
 
-from cosim.exudyn_robot import (
-    N_BASE,
-    ExudynRobot,
-    ServoGains,
-    ServoTargets,
-    angular_rate_map,
-    rotation_zyx,
-    zyx_from_rotation,
-)
+from cosim.exudyn_robot import N_BASE, ExudynRobot
 
 
 @pytest.fixture(scope="module")
@@ -86,22 +78,6 @@ def test_mass_matches_table(robot):
     assert robot.n == 40 and len(robot.joint_names) == 34
 
 
-def test_zyx_round_trip():
-    rng = np.random.default_rng(3)
-    for _ in range(20):
-        a = rng.uniform([-3, -1.4, -3], [3, 1.4, 3])
-        R = rotation_zyx(*a)
-        np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
-        np.testing.assert_allclose(zyx_from_rotation(R), a, atol=1e-10)
-        # omega = E @ rates, checked by finite differences of R
-        rates = rng.normal(size=3)
-        h = 1e-6
-        dR = (rotation_zyx(*(a + h * rates)) - rotation_zyx(*(a - h * rates))) / (2 * h)
-        W = dR @ R.T
-        omega = np.array([W[2, 1], W[0, 2], W[1, 0]])
-        np.testing.assert_allclose(omega, angular_rate_map(a[0], a[1]) @ rates, atol=1e-6)
-
-
 def test_pinocchio_round_trip(robot):
     rng = np.random.default_rng(1)
     q_e = _random_config(robot, rng)
@@ -150,19 +126,3 @@ def test_gains_from_limits_and_inertia(robot):
     np.testing.assert_allclose(robot.kp, eff / 0.01)  # the default full_torque_error
     assert np.all(robot.kd > 0)
     np.testing.assert_allclose(robot.kd, 2 * np.sqrt(robot.kp * robot.joint_inertia))
-    with pytest.raises(ValueError, match="full_torque_error"):
-        ServoGains(full_torque_error=0.0)
-
-
-def test_servo_targets_interpolate_over_the_period():
-    st = ServoTargets(np.zeros(3))
-    st.command(np.array([1.0, -2.0, 0.5]), t0=1.0, period=0.005)
-    q, dq = st.reference(1.0025)
-    np.testing.assert_allclose(q, [0.5, -1.0, 0.25])
-    np.testing.assert_allclose(dq, np.array([1.0, -2.0, 0.5]) / 0.005)
-    q, dq = st.reference(1.01)
-    np.testing.assert_allclose(q, [1.0, -2.0, 0.5])
-    np.testing.assert_allclose(dq, 0.0)
-    # a new command mid-way starts from where the reference is
-    st.command(np.zeros(3), t0=1.0025, period=0.005)
-    np.testing.assert_allclose(st.q_prev, [0.5, -1.0, 0.25])

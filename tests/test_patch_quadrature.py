@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from cosim.exudyn_robot import rotation_zyx
 from cosim.patch_quadrature import integrate, midpoint_rule, sample_grid, subdivisions_for
 from cosim.terrain import FlatHeightField, GridHeightField, HeightField
+from cosim.zyx_angles import rotation_zyx
 from sole_fem.ground import GravelGround
 
 

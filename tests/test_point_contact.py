@@ -6,10 +6,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from cosim.exudyn_robot import rotation_zyx
 from cosim.point_contact import PointSoleContact
 from cosim.soles import bed_sole, rigid_sole
 from cosim.terrain import as_height_field
+from cosim.zyx_angles import rotation_zyx
 from sole_fem.ground import GravelGround
 
 

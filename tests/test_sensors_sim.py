@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from cosim.exudyn_robot import rotation_zyx
 from cosim.sensors_sim import SensorNoise, SimulatedSensors, make_noise
+from cosim.zyx_angles import rotation_zyx
 from walking_control.robot_model import half_sitting_joints
 
 
