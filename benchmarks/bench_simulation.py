@@ -24,7 +24,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 from cosim.simulation import Simulation  # noqa: E402
 from cosim.step_convergence import walk_contacts  # noqa: E402
 from sole_fem.ground import GravelGround  # noqa: E402
-from walking_control.robot_model import JOINT_NAMES, half_sitting_joints  # noqa: E402
+from walking_control.robot_model import half_sitting_joints  # noqa: E402
+from walking_control.robot_table import JOINT_NAMES  # noqa: E402
 
 DT = 0.005
 Q0 = half_sitting_joints()

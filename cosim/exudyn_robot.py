@@ -1,7 +1,7 @@
 """The HRP-4-class robot as an Exudyn ``ObjectKinematicTree`` with a floating base.
 
 Built from the same parameter table as the controller's Pinocchio model
-(``walking_control.robot_model.load_robot_table``), so both see one robot.
+(``walking_control.robot_table.load_robot_table``), so both see one robot.
 
 Coordinates (``n = 40``, all minimal):
 
@@ -43,13 +43,8 @@ import numpy as np  # noqa: E402
 
 from cosim.servos import ServoGains, ServoTargets, joint_axis_inertias  # noqa: E402
 from cosim.zyx_angles import angular_rate_map, quaternion_zyx, rotation_zyx, zyx_from_rotation  # noqa: E402
-from walking_control.robot_model import (  # noqa: E402
-    JOINT_NAMES,
-    RobotTable,
-    build_pinocchio_model,
-    half_sitting_joints,
-    load_robot_table,
-)
+from walking_control.robot_model import build_pinocchio_model, half_sitting_joints  # noqa: E402
+from walking_control.robot_table import JOINT_NAMES, RobotTable, load_robot_table  # noqa: E402
 
 __all__ = [
     "ExudynRobot",

@@ -7,7 +7,7 @@ A ``Fault`` corrupts what the controller *reads* (``SensorReadings``), never the
 - ``imu_glitch``: the IMU orientation is turned by ``magnitude`` rad about the world x
   axis from ``t`` for ``duration`` s (an attitude-filter reset or a bit flip);
 - ``encoder_stuck``: the encoder of joint ``target`` (a name of
-  ``walking_control.robot_model.JOINT_NAMES``) repeats its value at ``t`` from then on
+  ``walking_control.robot_table.JOINT_NAMES``) repeats its value at ``t`` from then on
   for ``duration`` s (``inf``: to the end).
 
 ``parse_fault("KIND:T:DURATION[:TARGET[:MAGNITUDE]]")`` reads the command-line form
@@ -41,7 +41,7 @@ class Fault:
     magnitude: float = 0.0
 
     def __post_init__(self) -> None:
-        from walking_control.robot_model import JOINT_NAMES
+        from walking_control.robot_table import JOINT_NAMES
 
         if self.kind not in KINDS:
             raise ValueError(f"fault kind {self.kind!r} is unknown; allowed: {', '.join(KINDS)}")
@@ -97,7 +97,7 @@ class FaultInjector:
         self.faults = faults
         self._stuck: dict = {}
         if any(f.kind == "encoder_stuck" for f in faults):
-            from walking_control.robot_model import JOINT_NAMES
+            from walking_control.robot_table import JOINT_NAMES
 
             self._joint = {n: i for i, n in enumerate(JOINT_NAMES)}
 

@@ -40,7 +40,8 @@ def body_poses(log: dict, idx: np.ndarray, table=None):
     ``(names, pos (F, B, 3), quat (F, B, 4) as x, y, z, w, table)``."""
     import pinocchio as pin
 
-    from walking_control.robot_model import build_pinocchio_model, load_robot_table
+    from walking_control.robot_model import build_pinocchio_model
+    from walking_control.robot_table import load_robot_table
 
     table = table or load_robot_table()
     model = build_pinocchio_model(table)

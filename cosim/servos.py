@@ -47,7 +47,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from walking_control.robot_model import RobotTable
+    from walking_control.robot_table import RobotTable
 
 __all__ = ["ServoGains", "ServoTargets", "joint_axis_inertias"]
 

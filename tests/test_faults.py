@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from cosim.faults import FaultInjector, parse_fault
-from walking_control.robot_model import JOINT_NAMES
+from walking_control.robot_table import JOINT_NAMES
 from walking_control.sensors import SensorReadings
 
 

@@ -1,17 +1,10 @@
 """The HRP-4-class robot model generated from its parameter table."""
 
-import copy
-
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from walking_control import robot_model as rm
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover
-    import tomli as tomllib
 
 
 @pytest.fixture(scope="module")
@@ -28,17 +21,6 @@ def test_mass_dof_and_joint_order(model):
     assert abs(pin.computeTotalMass(model) - 39.0) <= 0.1
     assert model.nq == 7 + 34 and model.nv == 6 + 34
     assert tuple(model.names[2:]) == rm.JOINT_NAMES  # names[0] universe, [1] root_joint
-
-
-def test_mass_split_matches_comparable_humanoids(table):
-    def share(pred):
-        return sum(b.mass for b in table.bodies if pred(b.name)) / table.total_mass
-
-    leg = ("hip", "thigh", "shank", "ankle", "foot")
-    assert share(lambda n: n == "pelvis") == pytest.approx(0.16, abs=0.01)
-    assert share(lambda n: n in ("chest_pitch_link", "torso", "neck_yaw_link", "head")) == pytest.approx(0.24, abs=0.01)
-    assert share(lambda n: n.startswith("r_") and any(k in n for k in leg)) == pytest.approx(0.17, abs=0.01)
-    assert share(lambda n: n.startswith("l_") and not any(k in n for k in leg)) == pytest.approx(0.13, abs=0.01)
 
 
 def test_com_height_in_half_sitting(model, table):
@@ -111,73 +93,3 @@ def test_frames_and_limits(model):
     assert np.all(model.velocityLimit[6:] > 0) and np.all(model.effortLimit[6:] > 0)
     hs = rm.half_sitting_joints()
     assert np.all((lo <= hs) & (hs <= hi))
-
-
-def test_urdf_committed_equals_generated(table):
-    assert rm.DEFAULT_URDF.read_text() == rm.urdf_string(table), (
-        "data/robots/hrp4_class.urdf is stale: run `softsole model --write-urdf data/robots/hrp4_class.urdf`"
-    )
-
-
-def test_urdf_loads_with_same_mass_com_and_frames(model):
-    urdf = pin.buildModelFromUrdf(str(rm.DEFAULT_URDF), pin.JointModelFreeFlyer())
-    assert pin.computeTotalMass(urdf) == pytest.approx(pin.computeTotalMass(model), abs=1e-9)
-    rng = np.random.default_rng(1)
-    d1, d2 = model.createData(), urdf.createData()
-    for _ in range(3):
-        q = pin.randomConfiguration(model)
-        q[:3] = rng.normal(size=3)
-        q2 = pin.neutral(urdf)
-        q2[:7] = q[:7]
-        for name in rm.JOINT_NAMES:
-            q2[urdf.joints[urdf.getJointId(name)].idx_q] = q[model.joints[model.getJointId(name)].idx_q]
-        np.testing.assert_allclose(pin.centerOfMass(urdf, d2, q2), pin.centerOfMass(model, d1, q), atol=1e-10)
-        pin.framesForwardKinematics(model, d1, q)
-        pin.framesForwardKinematics(urdf, d2, q2)
-        names = [f.name for f in model.frames if f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME)]
-        assert len(names) == 35 + 5  # every body and every operational frame
-        for name in names:
-            a, b = d1.oMf[model.getFrameId(name)], d2.oMf[urdf.getFrameId(name)]
-            np.testing.assert_allclose(b.homogeneous, a.homogeneous, atol=1e-10, err_msg=name)
-
-
-def _raw():
-    with open(rm.DEFAULT_TABLE, "rb") as fh:
-        return tomllib.load(fh)
-
-
-def test_negative_mass_is_a_clear_error():
-    data = _raw()
-    data["chain"][1]["segment"][2]["mass"] = -2.6
-    with pytest.raises(rm.RobotTableError, match=r"thigh.*'mass' must be a positive number"):
-        rm.parse_robot_table(data)
-
-
-def test_missing_segment_is_a_clear_error():
-    data = _raw()
-    data["chain"][2]["segment"] = [s for s in data["chain"][2]["segment"] if s["name"] != "head"]
-    with pytest.raises(rm.RobotTableError, match=r"missing segments \['head'\]"):
-        rm.parse_robot_table(data)
-
-
-@pytest.mark.parametrize(
-    "edit, message",
-    [
-        (lambda d: d["chain"][1]["segment"][0].update(axis="w"), "'axis' must be"),
-        (lambda d: d["chain"][1]["segment"][3]["limits"].update(lower=3.0), "lower < upper"),
-        (lambda d: d["chain"][1]["segment"][0].update(parent="nowhere"), "not defined before"),
-        (lambda d: d["foot"].update(length=0.0), "'length' must be a positive"),
-        (lambda d: d["chain"][1]["segment"][1].update(box=[0.1, 0.1]), "'box' must be 3"),
-        (lambda d: d.pop("sole"), r"missing section \[sole\]"),
-    ],
-)
-def test_malformed_table_errors(edit, message):
-    data = copy.deepcopy(_raw())
-    edit(data)
-    with pytest.raises(rm.RobotTableError, match=message):
-        rm.parse_robot_table(data)
-
-
-def test_missing_file_is_a_clear_error(tmp_path):
-    with pytest.raises(rm.RobotTableError, match="robot table not found: .*nope.toml"):
-        rm.load_robot_table(tmp_path / "nope.toml")

@@ -117,7 +117,7 @@ class KinematicPlant:
             raise ValueError(f"zmp_lag must be a positive time constant in s, got {zmp_lag!r}")
         self._lag_a = None if zmp_lag is None else math.exp(-self.dt / zmp_lag)
         self._push_height = 3.0 * self.contact_height  # a landing offset grows below this
-        from walking_control.robot_model import JOINT_NAMES
+        from walking_control.robot_table import JOINT_NAMES
 
         legs = {"r": "R_", "l": "L_"}
         self._leg_v = {

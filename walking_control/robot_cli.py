@@ -22,16 +22,18 @@ def register(subparsers) -> None:
 
 
 def _run(args) -> int:
-    from walking_control import robot_model as rm
+    from walking_control.robot_model import robot_summary
+    from walking_control.robot_table import load_robot_table
+    from walking_control.robot_urdf import write_urdf
 
     if args.write_urdf is not None:
         from sole_fem.atomic import check_output_file
 
         check_output_file(args.write_urdf, what="--write-urdf")
-    table = rm.load_robot_table(args.table)
-    summary = rm.robot_summary(table)
+    table = load_robot_table(args.table)
+    summary = robot_summary(table)
     if args.write_urdf:
-        rm.write_urdf(args.write_urdf, table)
+        write_urdf(args.write_urdf, table)
     if args.json:
         print(json.dumps(summary, indent=2))
         return 0

@@ -6,7 +6,7 @@ This is the only channel from the (real or simulated) robot into
 Conventions (see ``docs/layout.md``):
 
 - Joint vectors are in the Pinocchio model's joint order
-  (``walking_control.robot_model.JOINT_NAMES``), radians and rad/s.
+  (``walking_control.robot_table.JOINT_NAMES``), radians and rad/s.
 - ``imu_rotation`` is ``R_W_imu``: the orientation of the pelvis IMU frame in the
   world frame W (z up). ``imu_gyro`` is the angular velocity of that frame,
   expressed in the IMU frame, rad/s.
