@@ -27,7 +27,7 @@ memory the log will need (``RUN_BYTES_PER_TICK``) and the output folder
 ``complete``, ``interrupted`` or ``error`` at the end; ``summary.json`` carries the
 same ``status``.
 
-Stopping: ``stop`` (a callable, e.g. a ``cosim.run_folder.StopSignals``) is polled
+Stopping: ``stop`` (a callable, e.g. a ``cosim.stop_signals.StopSignals``) is polled
 after every tick; when it returns True the walk stops there, the log and metrics up
 to that tick are written (no figures) and the status is ``interrupted``. Without a
 ``stop``, ``run_scenario`` itself turns SIGINT / SIGTERM into that stop (main thread
@@ -133,7 +133,8 @@ def run_scenario(
     vtk_dir = Path(out_dir) / "vtk" if vtk_every else None
     vtk_entries = []
     vtk_time = 0.0
-    from cosim.run_folder import RunFolder, StopSignals
+    from cosim.run_folder import RunFolder
+    from cosim.stop_signals import StopSignals
 
     if out_dir is not None:
         RunFolder.check(out_dir, overwrite=overwrite)

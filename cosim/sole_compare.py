@@ -324,7 +324,8 @@ def register(subparsers) -> None:
 
 
 def _cmd(args) -> int:
-    from cosim.run_folder import RunFolder, StopSignals
+    from cosim.run_folder import RunFolder
+    from cosim.stop_signals import StopSignals
 
     out = args.out if args.out is not None else f"out/compare_soles/{Path(args.scenario).stem}"
     if args.runs is not None:

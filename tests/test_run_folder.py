@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from cosim import run_folder as rf
-from cosim.run_folder import RunFolder, StopSignals, read_manifest, require_complete
+from cosim.run_folder import RunFolder, read_manifest, require_complete
 from sole_fem.errors import InputError
 
 
@@ -134,20 +134,6 @@ def test_bad_output_paths_are_refused(tmp_path):
             RunFolder.create(path, "walk")
     with pytest.raises(InputError, match="must lie inside the run folder"):
         RunFolder.create(tmp_path / "ok", "walk").file("../escape")
-
-
-def test_stop_signals_turn_sigint_into_a_request_then_a_keyboard_interrupt():
-    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
-    with StopSignals(announce=False) as stop:
-        assert not stop() and stop.exit_status is None
-        os.kill(os.getpid(), signal.SIGTERM)
-        assert stop() and stop.exit_status == 143 and stop.name == "SIGTERM"
-        with pytest.raises(KeyboardInterrupt):
-            os.kill(os.getpid(), signal.SIGINT)
-    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before  # restored
-    with pytest.raises(SystemExit) as info:
-        stop.reraise()
-    assert info.value.code == 143
 
 
 # ------------------------------------------------------------------ real walks
