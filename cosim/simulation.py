@@ -3,8 +3,9 @@
 This module assembles the model and steps it; the class's other jobs are in
 ``cosim.sim_kinematics`` (placement, sole-frame kinematics), ``cosim.sim_worker`` (the
 Exudyn worker thread), ``cosim.sim_outputs`` (sensor readings, ground truth),
-``cosim.sim_flexible`` (the ffrf / modal soles) and ``cosim.generalized_contact`` (the
-contact in generalized coordinates).
+``cosim.sim_flexible`` (the ffrf / modal soles), ``cosim.generalized_contact`` (the
+contact in generalized coordinates) and ``cosim.sim_solver`` (Exudyn's time-integration
+settings).
 
 ``Simulation(sole="bed"|"rigid"|"ffrf"|"modal", terrain="flat"|<sole_fem.ground object>, ...)``;
 ``reset(q_joints)`` places the robot; then, every control tick,
@@ -16,18 +17,8 @@ Physics
 - Robot: ``cosim.exudyn_robot.ExudynRobot`` (kinematic tree, 40 minimal
   coordinates, PD servos in C++ with per-step torque limits).
 - Integrator: Exudyn's implicit generalized-α (spectral radius 0.8, modified
-  Newton), **step h = 1 ms** by default. Why: the stiffest dynamics are the servos
-  on the light hand/finger links (up to ~1000 rad/s) and the contact (foam sole
-  ~170 rad/s, rigid sole ~700 rad/s vertical modes); the implicit scheme is stable
-  there with ω h ≤ 1 and damps the unresolved finger modes numerically, while the
-  foam mode is resolved with ~37 steps per period. Prototypes found explicit
-  schemes unstable above 1e-4 s. The step-size study in ``benchmarks/
-  bench_simulation.py`` (squatting from the placement, against h = 0.25 ms): COM
-  within 1.5 mm at 1 ms and 0.6 mm at 0.5 ms, i.e. first order, as expected from the
-  linearly implicit contact below. After settling, runs at different h differ by
-  0.1-0.6 mm in COM and stop converging: the sticking tangential springs lock in
-  slightly different shear states (friction makes the state path dependent). Newton: modified Newton, relative tolerance 1e-4
-  (against 1e-6: COM within 0.2 µm, forces within 1 mN), absolute 1e-7 (see below).
+  Newton), **step h = 1 ms** by default; why, and the step-size study, in
+  ``cosim.sim_solver``.
 - Contact formulation: per-point sole contact (``cosim.soles``' points,
   ``cosim.point_contact``'s law) against the terrain
   height field (``cosim.terrain``), over the 2 × 84 (bed; each patch's contact
@@ -95,6 +86,7 @@ from cosim.servos import ServoGains, ServoTargets
 from cosim.sim_flexible import FlexibleSoles, flexible_sole_model
 from cosim.sim_kinematics import FOOT_BODIES, SOLE_FRAMES, SimKinematics
 from cosim.sim_outputs import FEET, SimOutputs
+from cosim.sim_solver import simulation_settings
 from cosim.sim_worker import WorkerThread
 from cosim.soles import SOLE_BUILDERS, build_sole
 from cosim.terrain import as_height_field
@@ -102,15 +94,6 @@ from cosim.terrain import as_height_field
 __all__ = ["Simulation", "DEFAULT_STEP", "FLEXIBLE_SOLES", "FEET", "SOLE_FRAMES", "FT_FRAMES", "FOOT_BODIES", "GRAVITY"]
 
 DEFAULT_STEP = 1.0e-3  # s
-RUN_HORIZON = 1.0e5  # s, end time handed to Exudyn (the caller decides when to stop)
-SPECTRAL_RADIUS = 0.8
-NEWTON_RELATIVE_TOLERANCE = 1e-4  # measured: COM within 0.2 µm, forces within 1 mN of 1e-6
-# residual units are N and N·m; the contact object's K q - f cancels terms of up to
-# ~1e7 N (rigid sole) with round-off ~1e-9 N, so Exudyn's default 1e-10 is below
-# the noise floor and made Newton fail when standing still
-NEWTON_ABSOLUTE_TOLERANCE = 1e-7
-#: smallest adaptive step with the FFRF soles, s (below it the run stops with an error)
-FFRF_MIN_STEP = 1.0e-4
 #: the flexible soles (cosim.ffrf_sole): the exact FFRF body and the modal sole
 FLEXIBLE_SOLES = ("ffrf", "modal")
 #: steps after which a contact swap of the Newton matrix recomputes it in full
@@ -296,32 +279,7 @@ class Simulation(SimKinematics, SimOutputs, FlexibleSoles, WorkerThread):
             self._push_load = mbs.AddLoad(eii.LoadForceVector(markerNumber=marker, loadVector=[0.0, 0.0, 0.0]))
         mbs.SetPreStepUserFunction(lambda mbs_, t_: True)  # replaced in _start_worker
         mbs.Assemble()
-        ss = exu.SimulationSettings()
-        ti = ss.timeIntegration
-        # one SolveSteps call runs the whole simulation in a worker thread (below)
-        ti.endTime = RUN_HORIZON
-        ti.numberOfSteps = int(round(RUN_HORIZON / self.step_size))
-        ti.verboseMode = 0
-        ti.generalizedAlpha.spectralRadius = SPECTRAL_RADIUS
-        ti.newton.useModifiedNewton = True
-        ti.newton.relativeTolerance = NEWTON_RELATIVE_TOLERANCE
-        ti.newton.absoluteTolerance = NEWTON_ABSOLUTE_TOLERANCE
-        ti.adaptiveStep = True
-        if self.ffrf is not None:
-            # a flexible-sole run whose Newton fails stops with an error instead of
-            # crawling at tiny steps
-            ti.minimumStepSize = FFRF_MIN_STEP
-            # 40 + 2 (7 + m) coordinates in blocks: Exudyn's own dense LU took 7.5 ms per
-            # factorization at m = 93, the sparse LU ~0.9 ms (its solver timers on
-            # paper_flat, non-"fast" build)
-            if hasattr(ss, "linearSolver"):  # Exudyn >= 1.12 (linearSolverType is deprecated)
-                ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
-            else:  # pragma: no cover
-                ss.linearSolverType = exu.LinearSolverType.EigenSparse
-        ss.solution.file.write = False
-        ss.solution.sensors.writePeriod = 1e10
-        ss.show.computationTime = False
-        ss.show.statistics = False
+        ss = simulation_settings(self.step_size, flexible=self.ffrf is not None)
         self.ss = ss
         self.solver = exu.MainSolverImplicitSecondOrder()
         self.solver.InitializeSolver(mbs, ss)
