@@ -10,17 +10,12 @@ from walking_control import robot_urdf as ru
 
 
 @pytest.fixture(scope="module")
-def table():
-    return rm.load_robot_table()
+def model():
+    return rm.build_pinocchio_model(rm.load_robot_table())
 
 
-@pytest.fixture(scope="module")
-def model(table):
-    return rm.build_pinocchio_model(table)
-
-
-def test_urdf_committed_equals_generated(table):
-    assert ru.DEFAULT_URDF.read_text() == ru.urdf_string(table), (
+def test_urdf_committed_equals_generated():
+    assert ru.DEFAULT_URDF.read_text() == ru.urdf_string(rm.load_robot_table()), (
         "data/robots/hrp4_class.urdf is stale: run `softsole model --write-urdf data/robots/hrp4_class.urdf`"
     )
 
