@@ -22,6 +22,25 @@ def ffrf_modes(ffrf_cfg):
     return build_modes(ffrf_cfg)
 
 
+@pytest.fixture(scope="session")
+def ffrf_state():
+    """``state(modes, z)``: a flexible sole's coordinates (q, q_t) at height z [m],
+    slightly tilted, with small random modal coordinates, at rest."""
+    import numpy as np
+
+    def state(modes, z=0.0199):
+        rng = np.random.default_rng(3)
+        q = np.zeros(7 + modes.n_modes)
+        q[:3] = [0.001, -0.002, z]
+        e = np.array([1.0, 0.01, -0.02, 0.005])
+        q[3:7] = e / np.linalg.norm(e)
+        q[7:] = 1e-6 * rng.standard_normal(modes.n_modes)
+        qt = np.zeros_like(q)
+        return q, qt
+
+    return state
+
+
 @pytest.fixture(scope="module")
 def sole_model():
     """The default SoleModel (data/soles)."""

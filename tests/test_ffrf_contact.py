@@ -1,5 +1,6 @@
 """cosim.ffrf_sole.contact and .kernels: the patch law, its per-step linearization
-(compiled) and the running Gram sum of its modal block."""
+(compiled) and the running Gram sum of its modal block (the patch-integrated terrain
+law is tested in tests/test_ffrf_patch_terrain.py)."""
 
 import math
 
@@ -20,17 +21,6 @@ def modes(ffrf_modes):
     return ffrf_modes
 
 
-def _state(modes, z=0.0199):
-    rng = np.random.default_rng(3)
-    q = np.zeros(7 + modes.n_modes)
-    q[:3] = [0.001, -0.002, z]
-    e = np.array([1.0, 0.01, -0.02, 0.005])
-    q[3:7] = e / np.linalg.norm(e)
-    q[7:] = 1e-6 * rng.standard_normal(modes.n_modes)
-    qt = np.zeros_like(q)
-    return q, qt
-
-
 def _tangent(q, dq):
     """Keep δe tangent to the unit sphere of Euler parameters (Exudyn holds |e| = 1)."""
     e = q[3:7]
@@ -38,9 +28,9 @@ def _tangent(q, dq):
     return dq
 
 
-def test_generalized_force_does_the_virtual_work_of_the_patch_forces(modes, cfg):
+def test_generalized_force_does_the_virtual_work_of_the_patch_forces(modes, cfg, ffrf_state):
     c = PatchContact(modes, cfg, FlatGround())
-    q, qt = _state(modes)
+    q, qt = ffrf_state(modes)
     st, R, G, r = c.evaluate(q, qt)
     assert st.active.sum() > 10
     Q = c.generalized_force(q, qt)
@@ -53,21 +43,21 @@ def test_generalized_force_does_the_virtual_work_of_the_patch_forces(modes, cfg)
         assert math.isclose(Q @ dq, work, rel_tol=1e-5, abs_tol=1e-12)
 
 
-def test_no_force_off_the_ground_and_unilateral(modes, cfg):
+def test_no_force_off_the_ground_and_unilateral(modes, cfg, ffrf_state):
     c = PatchContact(modes, cfg, FlatGround())
-    q, qt = _state(modes, z=0.03)  # bottom ≥ 3 mm above the ground despite the tilt
+    q, qt = ffrf_state(modes, z=0.03)  # bottom ≥ 3 mm above the ground despite the tilt
     assert np.all(c.generalized_force(q, qt) == 0.0)
-    q, qt = _state(modes, z=0.0199)
+    q, qt = ffrf_state(modes, z=0.0199)
     qt[2] = 10.0  # leaving fast: damping must not pull
     st = c.evaluate(q, qt)[0]
     assert np.all(st.fn >= 0.0)
 
 
-def test_linearized_step_force_equals_the_law_and_its_tangent(modes, cfg):
+def test_linearized_step_force_equals_the_law_and_its_tangent(modes, cfg, ffrf_state):
     """In stick, the linearized step force is the nonlinear law at the step start,
     and its K, D predict the law's change to first order."""
     c = PatchContact(modes, cfg, FlatGround())
-    q, qt = _state(modes)
+    q, qt = ffrf_state(modes)
     c.update_anchors(q, qt)  # anchors at the current points: every patch sticks
     Q0, K, D = c.linearize(q, qt, 1e-3)
     st = c.evaluate(q, qt)[0]
@@ -89,10 +79,10 @@ def test_linearized_step_force_equals_the_law_and_its_tangent(modes, cfg):
     np.testing.assert_allclose(c.frozen["start"].fn, fr.fn, rtol=1e-12, atol=1e-12)
 
 
-def test_linearized_step_predicts_landing_and_slides_at_the_cap(modes, cfg):
+def test_linearized_step_predicts_landing_and_slides_at_the_cap(modes, cfg, ffrf_state):
     c = PatchContact(modes, cfg, FlatGround())
     # 5 µm above the ground, falling at 10 mm/s: lands within a 1 ms step
-    q, qt = _state(modes, z=0.02 + 5e-6)
+    q, qt = ffrf_state(modes, z=0.02 + 5e-6)
     q[3:7], q[7:] = [1.0, 0.0, 0.0, 0.0], 0.0
     qt[2] = -0.01
     c.update_anchors(q, qt)
@@ -103,7 +93,7 @@ def test_linearized_step_predicts_landing_and_slides_at_the_cap(modes, cfg):
     assert not c.frozen["active"].any()
     # pressed 3 µm in and dragged sideways 1 mm from the anchors: every patch slides
     # with the Coulomb force μ F_n against the drag
-    q, qt = _state(modes, z=0.02 - 3e-6)
+    q, qt = ffrf_state(modes, z=0.02 - 3e-6)
     q[3:7], q[7:] = [1.0, 0.0, 0.0, 0.0], 0.0
     c.anchor = None
     c.update_anchors(q, qt)
@@ -115,12 +105,12 @@ def test_linearized_step_predicts_landing_and_slides_at_the_cap(modes, cfg):
     assert Q0[2] == pytest.approx(st.fn.sum(), rel=1e-12)
 
 
-def test_step_is_the_anchor_update_then_the_linearization(modes, cfg):
+def test_step_is_the_anchor_update_then_the_linearization(modes, cfg, ffrf_state):
     """PatchContact.step (one compiled pass) = update_anchors + linearize (numpy
     nonlinear law for the anchors, then the kernel), also with sliding patches."""
     rng = np.random.default_rng(21)
     a, b = PatchContact(modes, cfg, FlatGround()), PatchContact(modes, cfg, FlatGround())
-    q, qt = _state(modes)
+    q, qt = ffrf_state(modes)
     qt = rng.standard_normal(q.size) * 1e-2
     a.evaluate(q, qt)
     a.anchor += rng.normal(0.0, 3e-5, a.anchor.shape)  # some patches beyond the cone
@@ -135,7 +125,7 @@ def test_step_is_the_anchor_update_then_the_linearization(modes, cfg):
     np.testing.assert_allclose(Db, Da, rtol=1e-12, atol=1e-12 * np.abs(Da).max())
 
 
-def test_modal_block_running_sum_equals_a_fresh_one(modes, cfg):
+def test_modal_block_running_sum_equals_a_fresh_one(modes, cfg, ffrf_state):
     """The k_t Gram sum kept across steps (patches landing and lifting off, one step
     with none in contact) equals the stiffness of a contact with no history, with
     normal and tangential penalties equal and unequal."""
@@ -145,7 +135,7 @@ def test_modal_block_running_sum_equals_a_fresh_one(modes, cfg):
         run = PatchContact(modes, c2, FlatGround())
         counts = []
         for z in (0.0199, 0.01995, 0.025, 0.0199, 0.01993, 0.01998):
-            q, qt = _state(modes, z=z)
+            q, qt = ffrf_state(modes, z=z)
             q[3:7] = [1.0, rng.normal(0, 0.01), rng.normal(0, 0.01), 0.0]
             q[3:7] /= np.linalg.norm(q[3:7])
             run.anchor = None
@@ -159,13 +149,13 @@ def test_modal_block_running_sum_equals_a_fresh_one(modes, cfg):
         assert min(counts) == 0 and max(counts) > 40 and len(set(counts)) > 3, counts
 
 
-def test_compiled_kinematics_match_the_formula(modes, cfg):
+def test_compiled_kinematics_match_the_formula(modes, cfg, ffrf_state):
     """x = p + R (c + Φ̄ η), v = ṗ + R (ω × r + Φ̄ η̇), ω = G ė (sole frame)."""
     from cosim.ffrf_sole import ep_glocal, ep_rotation
 
     rng = np.random.default_rng(9)
     c = PatchContact(modes, cfg, FlatGround())
-    q, _ = _state(modes)
+    q, _ = ffrf_state(modes)
     qt = rng.standard_normal(q.size)
     R, G, r, x, v = c.kinematics(q, qt)
     R0, G0 = ep_rotation(q[3:7]), ep_glocal(q[3:7])
@@ -179,12 +169,12 @@ def test_compiled_kinematics_match_the_formula(modes, cfg):
     np.testing.assert_allclose(v, v0, rtol=1e-12, atol=1e-12)
 
 
-def test_frozen_law_is_linear_within_the_step(modes, cfg):
+def test_frozen_law_is_linear_within_the_step(modes, cfg, ffrf_state):
     """Away from the step start the patches get f0 − K_p Δx − c K_p Δv (the step's
     linear law, compiled), zero on the patches not in contact."""
     rng = np.random.default_rng(17)
     c = PatchContact(modes, cfg, FlatGround())
-    q, qt = _state(modes)
+    q, qt = ffrf_state(modes)
     c.update_anchors(q, qt)
     c.linearize(q, qt, 1e-3)
     fr = c.frozen
@@ -198,43 +188,3 @@ def test_frozen_law_is_linear_within_the_step(modes, cfg):
     assert 0 < fr["active"].sum() < modes.n_patches
     np.testing.assert_allclose(st.force, f, rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(st.fn, (f * st.normal).sum(axis=1), rtol=1e-12, atol=1e-9)
-
-
-@pytest.mark.parametrize("sub", [(1, 1), (4, 4), (8, 8)])
-def test_patch_integral_compiled_equals_its_numpy_reference(modes, cfg, sub):
-    """The compiled sub-point integral (with its terrain-bound skip) against the numpy
-    one through cosim.patch_quadrature.integrate, on gravel and flat ground."""
-    from dataclasses import replace
-
-    from sole_fem.ground import GravelGround
-
-    rng = np.random.default_rng(2)
-    for ground in (GravelGround(seed=0), FlatGround()):
-        c = PatchContact(modes, replace(cfg, subsamples=sub), ground)
-        for _ in range(6):
-            q, _ = _state(modes, z=0.0195 + rng.normal(0, 5e-4) - (0.0 if c.flat else 1e-3))
-            q[:2] = rng.normal(0, 0.02, 2)
-            R, G, r, x, v = c.kinematics(q, np.zeros_like(q))
-            a, b = c.patch_law(x, v, R), c.reference_patch_law(x, R)
-            assert np.array_equal(a[3], b[3])
-            for u, w in zip(a[:3], b[:3]):
-                np.testing.assert_allclose(u, w, rtol=1e-10, atol=1e-13)
-        assert 0 < a[3].sum() < modes.n_patches
-
-
-def test_patch_integral_is_exact_on_a_plane(modes, cfg):
-    """A tilted sole on flat ground, every sub-point of a patch touching: the integral
-    is the penetration at the patch point and the law the one-point law's."""
-    from dataclasses import replace
-
-    q, qt = _state(modes, z=0.0196)
-    out = {}
-    for sub in ((1, 1), (8, 8)):
-        c = PatchContact(modes, replace(cfg, subsamples=sub), FlatGround())
-        R, G, r, x, v = c.kinematics(q, qt)
-        out[sub] = c.patch_law(x, v, R)
-    full = out[(8, 8)][3] & (out[(1, 1)][0] > 1e-3)  # well inside: no sub-point lifts off
-    assert full.sum() > 20
-    np.testing.assert_allclose(out[(8, 8)][0][full], out[(1, 1)][0][full], rtol=1e-12)
-    np.testing.assert_allclose(out[(8, 8)][1][full], np.tile([0.0, 0.0, 1.0], (full.sum(), 1)), atol=1e-15)
-    np.testing.assert_allclose(out[(8, 8)][2][full], np.tile([0.0, 0.0, 1.0], (full.sum(), 1)), atol=1e-12)

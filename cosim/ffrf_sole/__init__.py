@@ -40,13 +40,14 @@ The basis is Ritz-orthogonalised (reduced M = I, K diagonal).
 
 Contact (:mod:`.contact`, compiled per-patch work in :mod:`.kernels`): one contact
 point per bottom patch, the patch's penetration integrated over its area (the shared
-``cosim.patch_quadrature`` rule), penalty normal law and stick-anchor Coulomb
-friction, linearized once per time step and handed to Exudyn as the K, D and force
-vector of an ``ObjectGenericODE2`` (:mod:`.base`). The Newton matrix with the FFRF
+``cosim.patch_quadrature`` rule; the terrain under the patches: :mod:`.patch_terrain`),
+penalty normal law and stick-anchor Coulomb friction, linearized once per time step
+and handed to Exudyn as the K, D and force vector of an ``ObjectGenericODE2``
+(:mod:`.base`). The Newton matrix with the FFRF
 body: :mod:`.jacobian`.
 
 Modules: :mod:`.config` (parameters), :mod:`.modes` (basis, mass properties, reduced
-plate stiffness), :mod:`.kinematics` (Euler parameters), :mod:`.contact`,
+plate stiffness), :mod:`.kinematics` (Euler parameters), :mod:`.contact`, :mod:`.patch_terrain`,
 :mod:`.kernels`, :mod:`.base` (what both kinds share in Exudyn), :mod:`.body`
 (ffrf), :mod:`.modal` (modal), :mod:`.jacobian` (the contact-swap Newton matrix),
 :mod:`.output` (VTK / PVD), :mod:`.rig` (a one-sole rig), and three studies with a
