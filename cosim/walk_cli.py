@@ -253,9 +253,8 @@ def walk_perturbation(settings: list):
 def cmd_walk(args) -> int:
     from cosim.faults import parse_fault
     from cosim.loop import run_scenario
-    from cosim.run_folder import RunFolder
+    from cosim.run_folder import RunFolder, StopSignals
     from cosim.scenario import load_scenario
-    from cosim.stop_signals import StopSignals
     from walking_control.config import controller_preset
 
     sc = load_scenario(args.scenario)
@@ -299,8 +298,7 @@ def cmd_walk(args) -> int:
 
 def cmd_ablation(args) -> int:
     from cosim.ablation import run_ablation
-    from cosim.run_folder import RunFolder
-    from cosim.stop_signals import StopSignals
+    from cosim.run_folder import RunFolder, StopSignals
 
     def echo(row):
         verdict = "success" if row["success"] else "failed"
@@ -374,8 +372,7 @@ def sole_stiffness_lines(sole_model) -> list[str]:
 
 def cmd_demo(args) -> int:
     from cosim.loop import run_scenario
-    from cosim.run_folder import RunFolder
-    from cosim.stop_signals import StopSignals
+    from cosim.run_folder import RunFolder, StopSignals
     from sole_fem.model import SoleModel
 
     RunFolder.check(args.out, overwrite=args.overwrite)
