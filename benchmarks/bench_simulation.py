@@ -24,7 +24,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 from cosim.simulation import Simulation  # noqa: E402
 from cosim.step_convergence import walk_contacts  # noqa: E402
 from sole_fem.ground import GravelGround  # noqa: E402
-from walking_control.robot_model import JOINT_NAMES, half_sitting_joints  # noqa: E402
+from walking_control.robot_model import half_sitting_joints  # noqa: E402
+from walking_control.robot_table import JOINT_NAMES  # noqa: E402
 
 DT = 0.005
 Q0 = half_sitting_joints()
@@ -82,10 +83,10 @@ def contact_cost() -> None:
     """One contact evaluation of both feet (update + tangent, as the pre-step does),
     bed sole, each foot at the nominal load on gravel and on flat ground: CPU time per
     call, best of 15 x 400 calls."""
-    from cosim.exudyn_robot import rotation_zyx
     from cosim.point_contact import PointSoleContact
     from cosim.soles import BED_SUBDIVISIONS, bed_sole
     from cosim.terrain import as_height_field
+    from cosim.zyx_angles import rotation_zyx
 
     fz0 = 39.0 * 9.81 / 2
     g = GravelGround(seed=0)
