@@ -60,7 +60,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sole_fem.checks import time_step
-from walking_control.observer_kernels import ROW, estimate, sole_wrench
+from walking_control.observer_kernels import ROW, estimate, prepare, sole_wrench
 from walking_control.sensors import SensorReadings
 
 __all__ = ["ObserverConfig", "Observation", "Observer"]
@@ -157,6 +157,7 @@ class Observer:
                 raise ValueError(f"{s} and {f} must be on the same body")
             X = Fs.placement.actInv(Ff.placement)
             self._X_s_ft.append((X.rotation.copy(), X.translation.copy()))
+        self._X_ft = np.ascontiguousarray([np.column_stack(X) for X in self._X_s_ft])  # (2, 3, 4)
         self._imu_is_base = bool(np.allclose(self._R_imu_base, np.eye(3), atol=0.0, rtol=0.0))
         self._alpha = 1.0 - math.exp(-2.0 * math.pi * self.config.velocity_cutoff_hz * self.config.dt)
         self._kinematic_velocity = self.config.velocity_source == "kinematic"
@@ -171,9 +172,8 @@ class Observer:
     def reset(self) -> None:
         """Forget the filter state (next tick starts at rest)."""
         self._t_prev: float | None = None
-        self._com_prev = None
+        self._vel = np.zeros(7)  # the velocity filter: [started, COM velocity, COM]
         self._comd = np.zeros(3)
-        self._comd_list = [0.0, 0.0, 0.0]
         self._w_right = 0.5
         self._zmp: np.ndarray | None = None
 
@@ -187,9 +187,10 @@ class Observer:
             sole_wrench(R, p, np.asarray(ft, dtype=float), w[6 * i : 6 * i + 6])
         return float(w[2]), float(w[8])
 
-    def _check(self, sensors: SensorReadings) -> tuple:
-        """Fast path of ``SensorReadings.validate``: one finiteness test over all fields;
-        on any problem the full validation runs and raises its detailed ``ValueError``."""
+    def _readings(self, sensors: SensorReadings) -> tuple:
+        """The readings as float arrays of the right shapes (finiteness is tested by
+        ``observer_kernels.prepare``); on any problem the full validation runs and raises
+        its detailed ``ValueError``."""
         try:
             q = np.asarray(sensors.q, dtype=float)
             R = np.asarray(sensors.imu_rotation, dtype=float)
@@ -205,14 +206,17 @@ class Observer:
                 and dq.shape == (self.nj,)
                 and gyro.shape == (3,)
                 and math.isfinite(sensors.t)
-                and np.isfinite(np.concatenate([q, R.ravel(), ftR, ftL, dq, gyro])).all()
             )
         except (TypeError, ValueError):
             ok = False
         if not ok:
-            sensors.validate(self.nj)  # raises with the field and index
-            raise ValueError("malformed sensor readings")  # pragma: no cover
+            self._invalid(sensors)
         return q, R, ftR, ftL, dq, gyro
+
+    def _invalid(self, sensors: SensorReadings) -> None:
+        """Raise the detailed ``ValueError`` of readings that failed the fast checks."""
+        sensors.validate(self.nj)  # raises with the field and index
+        raise ValueError("malformed sensor readings")  # pragma: no cover
 
     def update(
         self, sensors: SensorReadings, anchor_right, anchor_left, relocate: int | None = None, anchored=(True, True)
@@ -230,38 +234,46 @@ class Observer:
         """
         pin = self._pin
         cfg = self.config
-        qj, R_W_imu, ftR, ftL, dq_j, gyro = self._check(sensors)
+        qj, R_W_imu, ftR, ftL, dq_j, gyro = self._readings(sensors)
         aR = np.asarray(anchor_right, dtype=float)
         aL = np.asarray(anchor_left, dtype=float)
         if aR.shape != (3,) or aL.shape != (3,):
             raise ValueError("observer anchors must be finite (3,) world positions in m")
-        if not (math.isfinite(float(aR.sum())) and math.isfinite(float(aL.sum()))):
-            raise ValueError("observer anchors must be finite (3,) world positions in m")
         t = float(sensors.t)
         model, data = self.model, self.data
 
-        # --- forces first: they decide the anchor weight
+        # --- forces first (they decide the anchor weight), the base orientation
         fz_min = cfg.contact_fz_min
         row = np.empty(ROW)  # this tick's estimates (``observer_kernels.SLOTS``)
-        for i, ft in ((0, ftR), (1, ftL)):
-            Rs, ps = self._X_s_ft[i]
-            sole_wrench(Rs, ps, ft, row[42 + 6 * i : 48 + 6 * i])
-        fzR, fzL = float(row[44]), float(row[50])
-        gR = max(fzR, 0.0) if anchored[0] else 0.0
-        gL = max(fzL, 0.0) if anchored[1] else 0.0
-        total = gR + gL
-        if total >= 2.0 * fz_min:
-            self._w_right = gR / total
-        elif anchored[0] != anchored[1]:
-            self._w_right = 1.0 if anchored[0] else 0.0
-        w = self._w_right
+        q = np.empty(self._nq)
+        om = np.empty(3)
+        R_W_base = R_W_imu if self._imu_is_base else R_W_imu @ self._R_imu_base
+        code, w = prepare(
+            row,
+            q,
+            qj,
+            R_W_imu,
+            R_W_base,
+            ftR,
+            ftL,
+            dq_j,
+            gyro,
+            aR,
+            aL,
+            self._X_ft,
+            bool(anchored[0]),
+            bool(anchored[1]),
+            self._w_right,
+            fz_min,
+            om,
+        )
+        if code == 1:
+            self._invalid(sensors)
+        if code == 2:
+            raise ValueError("observer anchors must be finite (3,) world positions in m")
+        self._w_right = w
 
         # --- kinematics with the base at the origin, IMU orientation
-        R_W_base = R_W_imu if self._imu_is_base else R_W_imu @ self._R_imu_base
-        q = np.empty(self._nq)
-        q[0:3] = 0.0
-        q[3:7] = pin.Quaternion(R_W_base).coeffs()
-        q[7:] = qj
         kinematic = self._kinematic_velocity
         if kinematic:
             pin.computeJointJacobians(model, data, q)
@@ -269,20 +281,23 @@ class Observer:
             LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
             JR = pin.getFrameJacobian(model, data, self._fs[0], LWA)[:3]
             JL = pin.getFrameJacobian(model, data, self._fs[1], LWA)[:3] if w != 1.0 else JR
-            om = R_W_imu @ gyro
         else:
             pin.centerOfMass(model, data, q, False)
             Jc = JR = JL = self._no_jacobian
-            om = self._no_vector
-        pin.updateFramePlacements(model, data)
-        MR, ML = data.oMf[self._fs[0]], data.oMf[self._fs[1]]
-        RR, RL = MR.rotation, ML.rotation
+        MR = pin.updateFramePlacement(model, data, self._fs[0])
+        ML = pin.updateFramePlacement(model, data, self._fs[1])
+        vel = self._vel
+        dt = cfg.dt
+        if self._t_prev is not None and not kinematic:
+            dt = t - self._t_prev
+            if not dt > 0:
+                dt = cfg.dt
         estimate(
             row,
             MR.translation,
             ML.translation,
-            RR,
-            RL,
+            MR.rotation,
+            ML.rotation,
             aR,
             aL,
             self._compliance,
@@ -298,32 +313,13 @@ class Observer:
             kinematic,
             fz_min,
             cfg.sole_thickness,
+            vel,
+            self._alpha,
+            dt,
         )
         q[0:3] = row[12:15]
         com = row[0:3]
-
-        # --- COM velocity (raw), then the first-order low-pass
-        if kinematic:
-            raw = row[3:6].tolist()
-        elif self._com_prev is None:
-            raw = None
-        else:
-            dt = t - self._t_prev
-            if not dt > 0:
-                dt = cfg.dt
-            cp = self._com_prev
-            raw = [(com[k] - cp[k]) / dt for k in range(3)]
-        if raw is None:
-            comd = [0.0, 0.0, 0.0]
-        elif self._com_prev is None:
-            comd = raw
-        else:
-            a_, v = self._alpha, self._comd_list
-            comd = [v[k] + a_ * (raw[k] - v[k]) for k in range(3)]
-        self._comd_raw = raw if raw is not None else [0.0, 0.0, 0.0]
-        self._comd_list = comd
-        self._comd = np.array(comd)
-        self._com_prev = com.tolist()
+        self._comd = row[72:75]
         self._t_prev = t
 
         zmp_valid = bool(row[39])
@@ -338,10 +334,10 @@ class Observer:
             q=q,
             com=com,
             comd=self._comd,
-            comd_raw=np.array(self._comd_raw),
+            comd_raw=row[3:6],
             zmp=zmp,
             zmp_valid=zmp_valid,
-            fz=row[[44, 50]],
+            fz=row[75:77],
             contact=row[40:42] != 0.0,
             mu=row[21:33].reshape(2, 6),
             cop_world=row[33:37].reshape(2, 2),

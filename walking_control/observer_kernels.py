@@ -1,19 +1,24 @@
 """Compiled kernels of the state observer (``walking_control.observer``); numba,
 ``walking_control.jit``.
 
-``sole_wrench`` moves an ankle F/T reading to the sole frame; ``estimate`` does all the
-observer's small vector work of one tick after the forward kinematics (anchoring, COM,
-kinematic COM velocity, per-foot μ, ground CoPs, ZMP) into one output row, laid out by
-``SLOTS``. The formulas are those of the observer's module docstring.
+``sole_wrench`` moves an ankle F/T reading to the sole frame. One tick of the observer
+is two kernels around Pinocchio's forward kinematics: ``prepare`` (the finiteness test
+of the readings and anchors, both sole-frame wrenches, the anchor weight, the base
+orientation's quaternion and the pelvis angular velocity) and ``estimate`` (anchoring,
+COM, COM velocity and its low-pass, per-foot μ, ground CoPs, ZMP), both writing one
+output row laid out by ``SLOTS``. The formulas are those of the observer's module
+docstring.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from walking_control.jit import compiled
 
-__all__ = ["SLOTS", "ROW", "sole_wrench", "estimate"]
+__all__ = ["SLOTS", "ROW", "sole_wrench", "prepare", "estimate"]
 
 #: name -> (start, stop) in the row ``estimate`` writes
 SLOTS = {
@@ -29,8 +34,10 @@ SLOTS = {
     "contact": (40, 42),
     "wrench_sole": (42, 54),
     "R_sole": (54, 72),
+    "comd": (72, 75),
+    "fz": (75, 77),
 }
-ROW = 72
+ROW = 77
 
 
 def _sole_wrench(R, p, ft, out) -> None:
@@ -47,8 +54,78 @@ def _sole_wrench(R, p, ft, out) -> None:
     out[5] = R[2, 0] * tx + R[2, 1] * ty + R[2, 2] * tz + p[0] * f1 - p[1] * f0
 
 
+def _finite(a) -> bool:
+    """Whether every entry of the 1-D array a is finite."""
+    for i in range(a.shape[0]):
+        if not math.isfinite(a[i]):
+            return False
+    return True
+
+
+def _prepare(out, q, qj, R_imu, R_base, ftR, ftL, dq, gyro, aR, aL, X_ft, anchored_R, anchored_L, w, fz_min, om):
+    """The work of one tick before the kinematics. Returns (code, w): code 0 if every
+    reading (qj, R_imu, ftR, ftL, dq, gyro) and anchor (aR, aL) is finite, 1 if some
+    reading is not, 2 if only an anchor is not (then nothing else is meaningful).
+
+    Writes the two sole-frame wrenches and F_z into ``out`` (X_ft: (2, 3, 4), each foot's
+    sole ← sensor rotation and translation); the configuration q (nq,) with the base at
+    the origin, oriented by R_base (its quaternion x, y, z, w, Eigen's rotation-matrix
+    conversion), joints qj; om = R_imu gyro (pelvis angular velocity, world). w: the
+    right foot's anchor weight so far, returned updated: F_z,R / (F_z,R + F_z,L) over the
+    anchored feet once they carry 2 fz_min, else all on the one foot anchored, else kept."""
+    for r in range(3):
+        for c in range(3):
+            if not math.isfinite(R_imu[r, c]):
+                return 1, w
+    if not (finite(qj) and finite(ftR) and finite(ftL) and finite(dq) and finite(gyro)):
+        return 1, w
+    if not (finite(aR) and finite(aL)):
+        return 2, w
+    sole_wrench(X_ft[0, :, 0:3], X_ft[0, :, 3], ftR, out[42:48])
+    sole_wrench(X_ft[1, :, 0:3], X_ft[1, :, 3], ftL, out[48:54])
+    fzR, fzL = out[44], out[50]
+    out[75] = fzR
+    out[76] = fzL
+    gR = max(fzR, 0.0) if anchored_R else 0.0
+    gL = max(fzL, 0.0) if anchored_L else 0.0
+    total = gR + gL
+    if total >= 2.0 * fz_min:
+        w = gR / total
+    elif anchored_R != anchored_L:
+        w = 1.0 if anchored_R else 0.0
+    m = R_base
+    t = m[0, 0] + m[1, 1] + m[2, 2]
+    q[0] = q[1] = q[2] = 0.0
+    if t > 0.0:
+        t = math.sqrt(t + 1.0)
+        q[6] = 0.5 * t
+        t = 0.5 / t
+        q[3] = (m[2, 1] - m[1, 2]) * t
+        q[4] = (m[0, 2] - m[2, 0]) * t
+        q[5] = (m[1, 0] - m[0, 1]) * t
+    else:
+        i = 0
+        if m[1, 1] > m[0, 0]:
+            i = 1
+        if m[2, 2] > m[i, i]:
+            i = 2
+        j = (i + 1) % 3
+        k = (j + 1) % 3
+        t = math.sqrt(m[i, i] - m[j, j] - m[k, k] + 1.0)
+        q[3 + i] = 0.5 * t
+        t = 0.5 / t
+        q[6] = (m[k, j] - m[j, k]) * t
+        q[3 + j] = (m[j, i] + m[i, j]) * t
+        q[3 + k] = (m[k, i] + m[i, k]) * t
+    for i in range(qj.shape[0]):
+        q[7 + i] = qj[i]
+    for r in range(3):
+        om[r] = R_imu[r, 0] * gyro[0] + R_imu[r, 1] * gyro[1] + R_imu[r, 2] * gyro[2]
+    return 0, w
+
+
 def _estimate(
-    out, oR, oL, RR, RL, aR, aL, C, use_C, relocate, w, com0, Jc, JR, JL, dq, om, kinematic, fz_min, h
+    out, oR, oL, RR, RL, aR, aL, C, use_C, relocate, w, com0, Jc, JR, JL, dq, om, kinematic, fz_min, h, vel, alpha, dt
 ) -> None:
     """One tick of the observer after the kinematics (base at the origin, IMU orientation).
 
@@ -57,7 +134,10 @@ def _estimate(
     deflection rows −(K6⁻¹)[:3] (used when ``use_C``); relocate: −1, 0 or 1; w: the right
     foot's anchor weight; com0: the COM; Jc, JR, JL: COM and sole translation Jacobians
     (world axes, 3 × nv), dq: joint velocities, om: pelvis angular velocity (world), used
-    when ``kinematic``."""
+    when ``kinematic``. vel: the velocity filter's state [started, ċ (3), c (3)] of the
+    last tick, updated: the raw velocity is the kinematic one, or (c − c_prev) / dt
+    (zero at the first tick), then ċ ← ċ + alpha (raw − ċ) (the raw value at the first
+    tick)."""
     w1 = 1.0 - w
     sR = np.empty(3)
     sL = np.empty(3)
@@ -111,6 +191,21 @@ def _estimate(
         out[3] = om[1] * r2 - om[2] * r1 + vj[0]
         out[4] = om[2] * r0 - om[0] * r2 + vj[1]
         out[5] = om[0] * r1 - om[1] * r0 + vj[2]
+    elif vel[0] != 0.0:
+        for k in range(3):
+            out[3 + k] = (out[k] - vel[4 + k]) / dt
+    # COM velocity low-pass (the raw value at the first tick; zero if differenced)
+    for k in range(3):
+        if vel[0] == 0.0:
+            v = out[3 + k] if kinematic else 0.0
+            if not kinematic:
+                out[3 + k] = 0.0
+        else:
+            v = vel[1 + k] + alpha * (out[3 + k] - vel[1 + k])
+        out[72 + k] = v
+        vel[1 + k] = v
+        vel[4 + k] = out[k]
+    vel[0] = 1.0
     # per-foot μ (sole frame, top face), ground CoP and world force
     g = np.empty((2, 3))
     fw = np.empty((2, 3))
@@ -164,4 +259,6 @@ def _estimate(
 
 
 sole_wrench = compiled(_sole_wrench)
+finite = compiled(_finite)
+prepare = compiled(_prepare)
 estimate = compiled(_estimate)
