@@ -22,21 +22,26 @@ import math
 import numpy as np
 
 from sole_fem.gait import SIDES
-from sole_fem.geometry import rot_z
+from walking_control.pose_kernels import foot_pose
 from walking_control.swing import quintic
 
 __all__ = ["CommandWorld", "foot_target"]
 
+_NO_OFFSET = np.zeros(6)
+
 
 def foot_target(pin, foot, offset):
     """Sole-frame target: reference (x, y, z, yaw) composed with a sole-frame offset
-    δ = [p, θ] (m, rad): X = (R_z(yaw), p_ref) · (exp(θ), p), i.e. p_W = p_ref + R_z(yaw) p,
-    R_W = R_z(yaw) exp(θ). ``pin``: the pinocchio module; returns a ``pinocchio.SE3``."""
-    X = pin.SE3(rot_z(foot[3]), np.asarray(foot[:3], dtype=float))
-    if offset is None:
-        return X
-    offset = np.asarray(offset, dtype=float)
-    return X * pin.SE3(pin.exp3(offset[3:]), offset[:3])
+    δ = [p, θ] (m, rad; None: no offset): X = (R_z(yaw), p_ref) · (exp(θ), p), i.e.
+    p_W = p_ref + R_z(yaw) p, R_W = R_z(yaw) exp(θ) (``pose_kernels.foot_pose``).
+    ``pin``: the pinocchio module; returns a ``pinocchio.SE3``."""
+    f = np.asarray(foot, dtype=float)
+    d = _NO_OFFSET if offset is None else np.asarray(offset, dtype=float)
+    if f.shape != (4,) or d.shape != (6,):
+        raise ValueError(f"foot_target needs a (4,) foot pose and a (6,) offset, got {f.shape} and {d.shape}")
+    out = np.empty((3, 4))
+    foot_pose(f, d, out)
+    return pin.SE3(out[:, :3], out[:, 3])
 
 
 class CommandWorld:
