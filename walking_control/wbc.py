@@ -250,7 +250,6 @@ class WholeBodyQP:
         q = self.q
         q_r = q[self._q_r_idx]
         pin.computeJointJacobians(model, data, q_r)
-        pin.updateFramePlacements(model, data)
         A, e, sw = self._A, self._e, self._sw
         Af = A
         Af[0:3] = pin.jacobianCenterOfMass(model, data, False)
@@ -258,12 +257,12 @@ class WholeBodyQP:
         self._com_before = com
         np.subtract(com_ref, com, out=e[0:3])
         # feet: 6D error in the sole frame (LOCAL), e = log6(X_W_sole⁻¹ X_W_target)
-        oMf, fid, LOCAL = data.oMf, self._rfid, pin.ReferenceFrame.LOCAL
+        fid, LOCAL, place = self._rfid, pin.ReferenceFrame.LOCAL, pin.updateFramePlacement
         fR, fL, fP, fT = fid["right"], fid["left"], fid["pelvis"], fid["torso"]
         Af[3:9] = pin.getFrameJacobian(model, data, fR, LOCAL)
-        e[3:9] = pin.log6(oMf[fR].actInv(S_R)).vector
+        e[3:9] = pin.log6(place(model, data, fR).actInv(S_R)).vector
         Af[9:15] = pin.getFrameJacobian(model, data, fL, LOCAL)
-        e[9:15] = pin.log6(oMf[fL].actInv(S_L)).vector
+        e[9:15] = pin.log6(place(model, data, fL).actInv(S_L)).vector
 
         # upright pelvis and torso, yaw following the feet
         if yaw_ref is None:
@@ -277,13 +276,11 @@ class WholeBodyQP:
             R_up[1, 1] = c
             self._yaw_up = yaw_ref
         Af[15:18] = pin.getFrameJacobian(model, data, fP, LOCAL)[3:6]
-        e[15:18] = pin.log3(oMf[fP].rotation.T @ R_up)
+        e[15:18] = pin.log3(place(model, data, fP).rotation.T @ R_up)
         Af[18:21] = pin.getFrameJacobian(model, data, fT, LOCAL)[3:6]
-        e[18:21] = pin.log3(oMf[fT].rotation.T @ R_up)
+        e[18:21] = pin.log3(place(model, data, fT).rotation.T @ R_up)
         if self._scale_e:
             e *= self._k_rows
-        if not math.isfinite(float(e.sum())):
-            raise ValueError("WholeBodyQP.step: non-finite target (CoM, foot pose or yaw)")
 
         if foot_weights[0] != self._fw[0] or foot_weights[1] != self._fw[1]:
             self._fw = (float(foot_weights[0]), float(foot_weights[1]))
@@ -294,7 +291,7 @@ class WholeBodyQP:
         # (lo ≤ hi always: a joint beyond a limit is driven back at most at full speed);
         # the minimizer without the box (Cholesky); ProxSuite only if it leaves the box
         H, g, x = self._H, self._g, self._x
-        inside = assemble_and_solve(
+        code = assemble_and_solve(
             A,
             sw,
             e,
@@ -313,6 +310,9 @@ class WholeBodyQP:
             self._L,
             x,
         )
+        if code < 0:
+            raise ValueError("WholeBodyQP.step: non-finite target (CoM, foot pose or yaw)")
+        inside = code == 1
         self.box_active = not inside
         if inside:
             self._iter = 0
@@ -331,8 +331,8 @@ class WholeBodyQP:
                 x[:] = math.nan
         dq = np.zeros(self.nv)
         # integrate only a finite step (solved); otherwise hold the command
-        # (x·0 is NaN iff some x is not finite)
-        self.solved = math.isfinite(float(x @ self._zeros_var))
+        # (inside the box x is finite; else x·0 is NaN iff some x is not finite)
+        self.solved = inside or math.isfinite(float(x @ self._zeros_var))
         if self.solved:
             dq[self._act] = x
         else:

@@ -3,7 +3,7 @@
 
 ``assemble_and_solve`` builds the QP of one tick from the weighted task rows and solves
 it *without* its box constraints by Cholesky; it reports whether that minimizer lies
-inside the box. The QP is strictly convex (the damping/posture diagonal is > 0), so a
+inside the box (or that a task error is not finite). The QP is strictly convex (the damping/posture diagonal is > 0), so a
 minimizer of the unconstrained problem that satisfies the bounds is the constrained
 minimizer too (its KKT conditions hold with zero multipliers); only otherwise does the
 caller hand the same (H, g, box) to ProxSuite.
@@ -21,12 +21,16 @@ from walking_control.jit import compiled
 __all__ = ["assemble_and_solve", "task_norms"]
 
 
-def _assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, vdt, lb, ub, H, g, L, x) -> bool:
+def _assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, vdt, lb, ub, H, g, L, x) -> int:
     """H = (W A)ᵀ(W A) + diag(diag), g = −(W A)ᵀ W e − [0, post] (W = diag(sw)) with the
     posture term post = wk_post (q_post − q_j), q_j = q[qj_idx], written into H, g; the
     joints' box lb, ub (from index 6) = clip(q_lo − q_j, −vdt, vdt), clip(q_hi − q_j, −vdt,
-    vdt); x = −H⁻¹ g by Cholesky (L: workspace). Returns lb ≤ x ≤ ub."""
+    vdt); x = −H⁻¹ g by Cholesky (L: workspace). Returns −1 if some task error e is not
+    finite (nothing done), else 1 if lb ≤ x ≤ ub (then x is finite), else 0."""
     m, n = A.shape
+    for k in range(m):
+        if not math.isfinite(e[k]):
+            return -1
     n_post = qj_idx.shape[0]
     for i in range(n_post):
         qj = q[qj_idx[i]]
@@ -54,7 +58,7 @@ def _assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, 
         for k in range(j):
             s -= L[j, k] * L[j, k]
         if not s > 0.0:
-            return False  # not positive definite (non-finite input): let the solver decide
+            return 0  # not positive definite (non-finite input): let the solver decide
         d = math.sqrt(s)
         L[j, j] = d
         for i in range(j + 1, n):
@@ -72,11 +76,10 @@ def _assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, 
         for k in range(i + 1, n):
             s -= L[k, i] * x[k]
         x[i] = s / L[i, i]
-    inside = True
     for i in range(n):
         if not (lb[i] <= x[i] <= ub[i]):
-            inside = False
-    return inside
+            return 0
+    return 1
 
 
 def _task_norms(A, x, e, starts, err, res) -> None:
