@@ -66,7 +66,7 @@ import numpy as np
 
 from sole_fem.checks import floats6, time_step
 from sole_fem.model import dmu_dwrench
-from walking_control.admittance_kernels import admittance_step
+from walking_control.admittance_kernels import admittance_step, sole_mu, tracking_error
 
 JACOBIANS = ("nominal", "state")
 
@@ -112,22 +112,15 @@ class AdmittanceConfig:
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
 
 
-def _mu_list(wrench, fz_min: float) -> tuple[list, bool]:
-    fx, fy, fz, tx, ty, tz = floats6("wrench", wrench)
-    if fz < fz_min:
-        return [fx, fy, fz, 0.0, 0.0, tz], False
-    x, y = -ty / fz, tx / fz
-    return [fx, fy, fz, x, y, tz - x * fy + y * fx], True
-
-
 def mu_from_wrench(wrench, fz_min: float = 10.0) -> tuple[np.ndarray, bool]:
     """μ from the wrench [f (N), τ (N·m)] at the sole centre, sole frame.
 
     Returns (μ (6,), cop_valid); when F_z < fz_min (N) the CoP is reported at the sole
     centre (0, 0), Γ_z = τ_z, and cop_valid is False.
     """
-    mu, valid = _mu_list(wrench, fz_min)
-    return np.array(mu), valid
+    mu = np.empty(6)
+    valid = sole_mu(np.array(floats6("wrench", wrench)), float(fz_min), mu)
+    return mu, bool(valid)
 
 
 def wrench_from_mu(mu) -> np.ndarray:
@@ -247,14 +240,19 @@ class FootAdmittance:
             self.error = np.zeros(6)
             self.cop_tracked = False
         else:
-            target = floats6("mu_target", mu_target)
-            mu, valid = _mu_list(wrench, cfg.fz_min)
-            self.mu = np.array(mu)
-            track_cop = valid and target[2] >= cfg.fz_min
-            err = [a - b for a, b in zip(target, mu)]
-            if not track_cop:
-                err[3] = err[4] = 0.0
-            self.error = np.array(err)
+            mu, err = np.empty(6), np.empty(6)
+            try:
+                t_a, w_a = np.asarray(mu_target, dtype=float), np.asarray(wrench, dtype=float)
+                code = tracking_error(t_a, w_a, cfg.fz_min, mu, err) if t_a.shape == w_a.shape == (6,) else -1
+            except (TypeError, ValueError):
+                code = -1
+            if code < 0:  # raise the detailed error
+                floats6("mu_target", mu_target)
+                floats6("wrench", wrench)
+                raise ValueError("mu_target and wrench must be finite 6-vectors")  # pragma: no cover
+            self.mu = mu
+            track_cop = code >= 2
+            self.error = err
             self.cop_tracked = track_cop
             if phase == "fitted" and not self._has_fitted:
                 # a sole model from the linear FEM: its own law, ∂CoP/∂θ = k_θ/F_z

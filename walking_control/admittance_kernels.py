@@ -1,16 +1,58 @@
 """Compiled kernel of the foot admittance (``walking_control.admittance``; numba,
 ``walking_control.jit``).
 
-``admittance_step``: one explicit-Euler tick of δ̇ = −λ_a J(F_z)⁻¹ (μ^c − μ) (nominal
+``sole_mu``: μ = [f, x_CoP, y_CoP, Γ_z] of a wrench at the sole centre;
+``tracking_error``: the measured μ and the error μ^c − μ a support foot's admittance
+tracks; ``admittance_step``: one explicit-Euler tick of δ̇ = −λ_a J(F_z)⁻¹ (μ^c − μ) (nominal
 Jacobian, or a given rate), the leaks, and the clamps of ``AdmittanceConfig`` — the
 formulas of the admittance's module docstring.
 """
 
 from __future__ import annotations
 
+import math
+
 from walking_control.jit import compiled
 
-__all__ = ["admittance_step"]
+__all__ = ["sole_mu", "tracking_error", "admittance_step"]
+
+
+def _sole_mu(wrench, fz_min, out) -> bool:
+    """out = μ of the wrench [f, τ] (sole centre, sole frame): [f, −τ_y/F_z, τ_x/F_z,
+    τ_z − x f_y + y f_x]; below fz_min the CoP is put at the centre and Γ_z = τ_z.
+    Returns whether the CoP is valid (F_z ≥ fz_min)."""
+    fx, fy, fz, tx, ty, tz = wrench[0], wrench[1], wrench[2], wrench[3], wrench[4], wrench[5]
+    out[0] = fx
+    out[1] = fy
+    out[2] = fz
+    if fz < fz_min:
+        out[3] = 0.0
+        out[4] = 0.0
+        out[5] = tz
+        return False
+    x, y = -ty / fz, tx / fz
+    out[3] = x
+    out[4] = y
+    out[5] = tz - x * fy + y * fx
+    return True
+
+
+def _tracking_error(target, wrench, fz_min, mu, err) -> int:
+    """mu = μ of the measured wrench, err = target − mu with the CoP rows zeroed unless
+    the CoP is tracked (valid and the target's F_z ≥ fz_min). Returns −1 if target or
+    wrench has a non-finite entry (nothing written), else bit 0: CoP valid, bit 1: CoP
+    tracked."""
+    for i in range(6):
+        if not (math.isfinite(target[i]) and math.isfinite(wrench[i])):
+            return -1
+    valid = sole_mu(wrench, fz_min, mu)
+    track = valid and target[2] >= fz_min
+    for i in range(6):
+        err[i] = target[i] - mu[i]
+    if not track:
+        err[3] = 0.0
+        err[4] = 0.0
+    return (1 if valid else 0) | (2 if track else 0)
 
 
 def _admittance_step(
@@ -55,4 +97,6 @@ def _admittance_step(
     return clamped
 
 
+sole_mu = compiled(_sole_mu)
+tracking_error = compiled(_tracking_error)
 admittance_step = compiled(_admittance_step)
