@@ -24,6 +24,7 @@ Frames, points and signs (see ``docs/sole_model.md``):
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import dataclass, field
@@ -146,13 +147,18 @@ def _validate_fitted(fitted: dict) -> None:
         raise ValueError(f"fz_law['fitted']['kind'] must be 'table', 'loglog_table' or 'power', got {kind!r}")
 
 
+@functools.lru_cache(maxsize=32)
+def _log_table(xs: tuple, ys: tuple) -> tuple:
+    """The logarithms of a loglog table's nodes (computed once per table)."""
+    return [math.log(v) for v in xs], [math.log(v) for v in ys]
+
+
 def _interp(x: float, xs, ys, loglog: bool) -> float:
     """The k_f table law at x = F_z/F_z0: ``numpy.interp`` (constant beyond the ends) of
     ys against xs, or of log ys against log xs when ``loglog`` (then exp), in scalar math."""
     if loglog:
         x = math.log(x)
-        xs = [math.log(v) for v in xs]
-        ys = [math.log(v) for v in ys]
+        xs, ys = _log_table(tuple(xs), tuple(ys))
     n = len(xs)
     if x <= xs[0]:
         y = float(ys[0])
