@@ -59,16 +59,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from sole_fem.checks import floats, number, vec2
+from sole_fem.gait import PHASES, SIDES
+from walking_control.distribution_kernels import ROW, distribute
 from walking_control.support_area import (
-    DspGeometry,
     closest_point_in_polygon,
     foot_polygon,
     half_sizes,
     line_segment_in_polygon,
-    project_floats,
     project_zmp,
     reduced_support_hull,
 )
+from walking_control.support_kernels import GEO, SUPPORT
 
 __all__ = [
     "DistributionConfig",
@@ -169,13 +170,6 @@ class DistributionResult:
     degenerate: bool = False
 
 
-def _mu_in_sole(fx: float, fy: float, fz: float, cx: float, cy: float, pose) -> np.ndarray:
-    x, y, yaw = pose
-    c, s = math.cos(yaw), math.sin(yaw)
-    dx, dy = cx - x, cy - y
-    return np.array([c * fx + s * fy, -s * fx + c * fy, fz, c * dx + s * dy, -s * dx + c * dy, 0.0])
-
-
 def _listed(v):
     """An array as a list of Python floats (``checks.floats`` then reads it fastest)."""
     return v.tolist() if type(v) is np.ndarray else v
@@ -197,55 +191,48 @@ class ForceDistributor:
 
     def distribute(self, zmp_cmd, com, phase: str, stance, pose_R, pose_L) -> DistributionResult:
         """zmp_cmd, com: world 2-vectors (m); phase "dsp"/"ssp"; stance "right"/"left"
-        (used in SSP); pose_R, pose_L: (x, y, yaw) of the sole centres (m, m, rad)."""
+        (used in SSP); pose_R, pose_L: (x, y, yaw) of the sole centres (m, m, rad).
+        One compiled kernel (``walking_control.distribution_kernels.distribute``)."""
         c = self.config
         zx, zy = floats("zmp_cmd", _listed(zmp_cmd), 2, "a 2-vector (x, y) in m")
         cx, cy = floats("com", _listed(com), 2, "a 2-vector (x, y) in m")
         pR = floats("pose_R", _listed(pose_R), 3, "a foot pose (x, y, yaw) in m, m, rad")
         pL = floats("pose_L", _listed(pose_L), 3, "a foot pose (x, y, yaw) in m, m, rad")
-        degenerate = phase == "dsp" and math.hypot(pL[0] - pR[0], pL[1] - pR[1]) < c.min_feet_distance
-        if degenerate:  # no feet line to split along: everything on the stance foot
-            phase = "ssp"
-        qx, qy, support, g = project_floats(zx, zy, phase, stance, pR, pL, self._a, self._b, c.min_feet_distance)
-        total = c.mass * c.gravity
-        Fx, Fy = c.mass * self.omega2 * (cx - qx), c.mass * self.omega2 * (cy - qy)
-        if support == "right":
-            fz_R, fz_L, cop_R, cop_L = total, 0.0, (qx, qy), (pL[0], pL[1])
-        elif support == "left":
-            fz_R, fz_L, cop_R, cop_L = 0.0, total, (pR[0], pR[1]), (qx, qy)
-        else:
-            fz_R, fz_L, cop_R, cop_L = self._bounded_split(qx, qy, g, total)
-        rR, rL = fz_R / total, fz_L / total
-        force_R = np.array([rR * Fx, rR * Fy, fz_R])
-        force_L = np.array([rL * Fx, rL * Fy, fz_L])
-        return DistributionResult(
-            zmp=np.array([qx, qy]),
-            projected=math.hypot(qx - zx, qy - zy) > 1e-12,
-            support=support,
-            fz=np.array([fz_R, fz_L]),
-            cop_R=np.array(cop_R),
-            cop_L=np.array(cop_L),
-            force_R=force_R,
-            force_L=force_L,
-            mu_R=_mu_in_sole(rR * Fx, rR * Fy, fz_R, cop_R[0], cop_R[1], pR),
-            mu_L=_mu_in_sole(rL * Fx, rL * Fy, fz_L, cop_L[0], cop_L[1], pL),
-            loaded_R=fz_R > 0.0,
-            loaded_L=fz_L > 0.0,
-            degenerate=degenerate,
+        if phase not in PHASES:
+            raise ValueError(f"phase must be one of {PHASES}, got {phase!r}")
+        out = np.empty(ROW)
+        support = distribute(
+            zx,
+            zy,
+            cx,
+            cy,
+            phase == "ssp",
+            SIDES.index(stance) if stance in SIDES else -1,
+            np.array(pR),
+            np.array(pL),
+            self._a,
+            self._b,
+            c.min_feet_distance,
+            c.mass,
+            self.omega2,
+            c.gravity,
+            np.empty(len(GEO)),
+            out,
         )
-
-    @staticmethod
-    def _bounded_split(qx: float, qy: float, g: DspGeometry, total: float):
-        """Equal-moment split with each CoP kept on its segment [P1_i P2_i]."""
-        t, h = g.t_h(qx, qy)
-        t = min(1.0, max(0.0, t))
-        fz_L = total * t
-        fz_R = total - fz_L
-        M = total * h  # total moment about the feet line, N·m
-        m_lo = max(-fz_R * g.hR, M - fz_L * g.hL)
-        m_hi = min(fz_R * g.hR, M + fz_L * g.hL)
-        m_R = min(max(0.5 * M, m_lo), m_hi) if m_lo <= m_hi else 0.5 * (m_lo + m_hi)
-        m_L = M - m_R
-        a_R = m_R / fz_R if fz_R > 1e-9 * total else 0.0
-        a_L = m_L / fz_L if fz_L > 1e-9 * total else 0.0
-        return (fz_R, fz_L, (g.rx + a_R * g.nx, g.ry + a_R * g.ny), (g.lx + a_L * g.nx, g.ly + a_L * g.ny))
+        if support < 0:
+            raise ValueError(f"in SSP the stance foot must be one of {SIDES}, got {stance!r}")
+        return DistributionResult(
+            zmp=out[0:2],
+            projected=bool(out[26]),
+            support=SUPPORT[support],
+            fz=out[2:4],
+            cop_R=out[4:6],
+            cop_L=out[6:8],
+            force_R=out[8:11],
+            force_L=out[11:14],
+            mu_R=out[14:20],
+            mu_L=out[20:26],
+            loaded_R=bool(out[2] > 0.0),
+            loaded_L=bool(out[3] > 0.0),
+            degenerate=bool(out[27]),
+        )

@@ -19,8 +19,8 @@ Public API
 - ``reduced_support_hull(pose_R, pose_L, length, width, margin=0) -> (4, 2)``
 - ``project_zmp(zmp, phase, stance, pose_R, pose_L, length, width, margin=0)
   -> (zmp_s, support)`` with support in {"both", "right", "left"}
-- ``DspGeometry``, ``half_sizes``, ``project_floats``: the float core the force
-  distributor runs every tick.
+- ``dsp_geometry``, ``half_sizes``, ``project_floats``: the float core the force
+  distributor runs every tick (compiled: ``walking_control.support_kernels``).
 """
 
 from __future__ import annotations
@@ -32,6 +32,8 @@ import numpy as np
 from sole_fem.checks import pose3, vec2
 from sole_fem.gait import PHASES, SIDES
 from sole_fem.geometry import rot_z
+from walking_control.support_kernels import GEO, SUPPORT, closest_xy, project
+from walking_control.support_kernels import dsp_geometry as dsp_geometry_kernel
 
 
 def foot_polygon(center, yaw: float, length: float, width: float, margin: float = 0.0) -> np.ndarray:
@@ -52,39 +54,12 @@ def _ccw(poly: np.ndarray) -> np.ndarray:
     return poly if area2 >= 0 else poly[::-1].copy()
 
 
-def _closest_xy(px: float, py: float, verts) -> tuple:
-    """Closest point of a convex CCW polygon (list of (x, y)) to (px, py): (qx, qy, inside)."""
-    n = len(verts)
-    inside = True
-    for i in range(n):
-        ax, ay = verts[i]
-        bx, by = verts[(i + 1) % n]
-        if (bx - ax) * (py - ay) - (by - ay) * (px - ax) < 0.0:
-            inside = False
-            break
-    if inside:
-        return px, py, True
-    best = (px, py)
-    best_d = math.inf
-    for i in range(n):
-        ax, ay = verts[i]
-        bx, by = verts[(i + 1) % n]
-        ex, ey = bx - ax, by - ay
-        L2 = ex * ex + ey * ey
-        s = 0.0 if L2 == 0.0 else min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) / L2))
-        qx, qy = ax + s * ex, ay + s * ey
-        d = (qx - px) ** 2 + (qy - py) ** 2
-        if d < best_d:
-            best, best_d = (qx, qy), d
-    return best[0], best[1], False
-
-
 def closest_point_in_polygon(p, poly) -> np.ndarray:
     """The point of the convex polygon ``poly`` (k, 2) closest to p: p itself when
     inside (boundary included), else the nearest point of the boundary."""
     p = vec2("point", p)
     poly = _ccw(np.asarray(poly, dtype=float))
-    qx, qy, _ = _closest_xy(float(p[0]), float(p[1]), [tuple(v) for v in poly.tolist()])
+    qx, qy, _ = closest_xy(float(p[0]), float(p[1]), np.ascontiguousarray(poly))
     return np.array([qx, qy])
 
 
@@ -115,52 +90,14 @@ def line_segment_in_polygon(point, direction, poly):
     return point + lo * direction, point + hi * direction
 
 
-def _rect_verts(cx: float, cy: float, yaw: float, a: float, b: float) -> list:
-    """CCW corners of the half-sizes a × b rectangle at (cx, cy), rotated by yaw."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    return [(cx + c * x - s * y, cy + s * x + c * y) for x, y in ((-a, -b), (a, -b), (a, b), (-a, b))]
-
-
-def _rect_chord(yaw: float, nx: float, ny: float, a: float, b: float) -> float:
-    """Half-length of the chord through the centre of a rectangle (half-sizes a, b,
-    rotated by yaw) along the unit direction (nx, ny)."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    lx, ly = abs(c * nx + s * ny), abs(-s * nx + c * ny)
-    return min(a / lx if lx > 1e-15 else math.inf, b / ly if ly > 1e-15 else math.inf)
-
-
-class DspGeometry:
-    """Feet line, perpendiculars and chords of one DSP configuration."""
-
-    __slots__ = ("rx", "ry", "lx", "ly", "ux", "uy", "nx", "ny", "dist", "hR", "hL")
-
-    def __init__(self, pose_R, pose_L, a: float, b: float, min_dist: float):
-        self.rx, self.ry, yaw_R = pose_R
-        self.lx, self.ly, yaw_L = pose_L
-        dx, dy = self.lx - self.rx, self.ly - self.ry
-        dist = math.hypot(dx, dy)
-        if dist < min_dist:
-            raise ValueError(f"the sole centres are {dist:.3f} m apart: double support needs at least {min_dist} m")
-        self.dist = dist
-        self.ux, self.uy = dx / dist, dy / dist
-        self.nx, self.ny = -self.uy, self.ux
-        self.hR = _rect_chord(yaw_R, self.nx, self.ny, a, b)
-        self.hL = _rect_chord(yaw_L, self.nx, self.ny, a, b)
-
-    def t_h(self, zx: float, zy: float) -> tuple:
-        """(t, h): position of a point along R→L (0 at P_R, 1 at P_L) and its offset (m)."""
-        rx, ry = zx - self.rx, zy - self.ry
-        return (rx * self.ux + ry * self.uy) / self.dist, rx * self.nx + ry * self.ny
-
-    def hull(self) -> list:
-        """Reduced hull P1_R P2_R P2_L P1_L as (P_R + h_R n, P_R − h_R n, P_L − h_L n,
-        P_L + h_L n): counter-clockwise since n is u turned left."""
-        return [
-            (self.rx + self.hR * self.nx, self.ry + self.hR * self.ny),
-            (self.rx - self.hR * self.nx, self.ry - self.hR * self.ny),
-            (self.lx - self.hL * self.nx, self.ly - self.hL * self.ny),
-            (self.lx + self.hL * self.nx, self.ly + self.hL * self.ny),
-        ]
+def dsp_geometry(pose_R, pose_L, a: float, b: float, min_dist: float) -> np.ndarray:
+    """The DSP geometry of two feet poses (x, y, yaw) (``support_kernels.GEO``, (11,));
+    ``ValueError`` if the sole centres are closer than min_dist (m)."""
+    g = np.empty(len(GEO))
+    dist = dsp_geometry_kernel(np.asarray(pose_R, dtype=float), np.asarray(pose_L, dtype=float), a, b, g)
+    if not dist >= min_dist:
+        raise ValueError(f"the sole centres are {dist:.3f} m apart: double support needs at least {min_dist} m")
+    return g
 
 
 def half_sizes(length: float, width: float, margin: float) -> tuple:
@@ -172,10 +109,10 @@ def half_sizes(length: float, width: float, margin: float) -> tuple:
 
 def perpendicular_segments(pose_R, pose_L, length, width, margin, min_dist=1e-6):
     a, b = half_sizes(length, width, margin)
-    g = DspGeometry(tuple(map(float, pose_R)), tuple(map(float, pose_L)), a, b, min_dist)
-    n = np.array([g.nx, g.ny])
-    p_R, p_L = np.array([g.rx, g.ry]), np.array([g.lx, g.ly])
-    return (p_R - g.hR * n, p_R + g.hR * n), (p_L - g.hL * n, p_L + g.hL * n)
+    rx, ry, lx, ly, _, _, nx, ny, _, hR, hL = dsp_geometry(pose_R, pose_L, a, b, min_dist).tolist()
+    n = np.array([nx, ny])
+    p_R, p_L = np.array([rx, ry]), np.array([lx, ly])
+    return (p_R - hR * n, p_R + hR * n), (p_L - hL * n, p_L + hL * n)
 
 
 def reduced_support_hull(pose_R, pose_L, length: float, width: float, margin: float = 0.0) -> np.ndarray:
@@ -187,25 +124,20 @@ def reduced_support_hull(pose_R, pose_L, length: float, width: float, margin: fl
 
 
 def project_floats(zx, zy, phase, stance, pose_R, pose_L, a, b, min_dist):
-    """Float core of ``project_zmp`` (poses as float tuples, half-sizes a, b): (qx, qy, support, geometry or None)."""
-    if phase == "ssp":
+    """Float core of ``project_zmp`` (poses (x, y, yaw), half-sizes a, b; the kernel
+    ``support_kernels.project``): (qx, qy, support, DSP geometry ``GEO`` or None)."""
+    ssp = phase == "ssp"
+    if ssp:
         if stance not in SIDES:
             raise ValueError(f"in SSP the stance foot must be one of {SIDES}, got {stance!r}")
-        x, y, yaw = pose_R if stance == "right" else pose_L
-        qx, qy, _ = _closest_xy(zx, zy, _rect_verts(x, y, yaw, a, b))
-        return qx, qy, stance, None
-    if phase != "dsp":
+    elif phase != "dsp":
         raise ValueError(f"phase must be one of {PHASES}, got {phase!r}")
-    g = DspGeometry(pose_R, pose_L, a, b, min_dist)
-    t, _ = g.t_h(zx, zy)
-    if t < 0.0:
-        qx, qy, _ = _closest_xy(zx, zy, _rect_verts(*pose_R, a, b))
-        return qx, qy, "right", g
-    if t > 1.0:
-        qx, qy, _ = _closest_xy(zx, zy, _rect_verts(*pose_L, a, b))
-        return qx, qy, "left", g
-    qx, qy, _ = _closest_xy(zx, zy, g.hull())
-    return qx, qy, "both", g
+    g = np.empty(len(GEO))
+    pR, pL = np.asarray(pose_R, dtype=float), np.asarray(pose_L, dtype=float)
+    qx, qy, code = project(zx, zy, ssp, stance == "right", pR, pL, a, b, min_dist, g)
+    if code < 0:
+        dsp_geometry(pR, pL, a, b, min_dist)  # raises: the feet are too close
+    return qx, qy, SUPPORT[code], None if ssp else g
 
 
 def project_zmp(
