@@ -6,7 +6,7 @@ import pinocchio as pin
 import pytest
 
 from sole_fem.geometry import rot_z
-from walking_control.pose_kernels import _foot_pose, foot_pose
+from walking_control.pose_kernels import _foot_pose, _log3, _log6, foot_pose, log3, log6
 
 
 @pytest.mark.parametrize("kernel", [foot_pose, _foot_pose])
@@ -28,3 +28,27 @@ def test_no_offset_is_the_reference_pose_exactly():
     foot_pose(foot, np.zeros(6), out)
     assert np.array_equal(out[:, :3], rot_z(0.7))
     assert np.array_equal(out[:, 3], foot[:3])
+
+
+@pytest.mark.parametrize("kernels", [(log3, log6), (_log3, _log6)])
+def test_logarithms_equal_pinocchio_up_to_a_quarter_turn(kernels):
+    k3, k6 = kernels
+    rng = np.random.default_rng(3)
+    for scale in (0.0, 1e-7, 1e-3, 0.3, 0.8):
+        for _ in range(40):
+            R, p = pin.exp3(rng.normal(size=3) * scale), rng.normal(size=3)
+            if np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1)) > np.pi / 2:
+                continue
+            w, v = np.empty(3), np.empty(6)
+            ok, theta = k3(R, w)
+            assert ok and theta <= np.pi / 2
+            np.testing.assert_allclose(w, pin.log3(R), rtol=0.0, atol=1e-15)
+            assert k6(R, p, v)
+            np.testing.assert_allclose(v, pin.log6(pin.SE3(R, p)).vector, rtol=0.0, atol=1e-14)
+
+
+def test_logarithms_leave_rotations_beyond_a_quarter_turn_to_pinocchio():
+    R = pin.exp3(np.array([0.0, 2.0, 0.0]))
+    w, v = np.full(3, 7.0), np.full(6, 7.0)
+    assert not log3(R, w)[0] and not log6(R, np.ones(3), v)
+    assert (w == 7.0).all() and (v == 7.0).all()

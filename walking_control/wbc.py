@@ -32,7 +32,7 @@ Every task is written in the world frame with the free-flyer's tangent in the ba
 and yawing the whole scene (robot and targets) leaves the joint commands unchanged.
 
 Solve (``walking_control.wbc_kernels``, measured in ``benchmarks/bench_controller.py``):
-the dense task rows are written into one preallocated ``(m, nv)`` array; a compiled
+the dense task rows (their errors from the kernel ``task_errors``) go into one ``(m, nv)`` array; a compiled
 kernel forms ``H``, ``g`` and the minimizer without the box by Cholesky. The QP is
 strictly convex, so when that minimizer is inside the box it is the QP's solution;
 otherwise (a joint at its velocity or position bound) ProxSuite (dense, warm started)
@@ -47,7 +47,7 @@ import math
 import numpy as np
 
 from walking_control.wbc_config import WbcConfig, qp_variables
-from walking_control.wbc_kernels import assemble_and_solve, task_norms
+from walking_control.wbc_kernels import assemble_and_solve, task_errors, task_norms
 
 __all__ = ["WbcConfig", "WholeBodyQP", "yaw_of", "mean_yaw"]
 
@@ -61,21 +61,6 @@ def mean_yaw(yaw_a: float, yaw_b: float) -> float:
 def yaw_of(R: np.ndarray) -> float:
     """Yaw (rad) of the x axis of rotation ``R`` projected on the ground plane."""
     return float(np.arctan2(R[1, 0], R[0, 0]))
-
-
-def _log3(R: np.ndarray) -> np.ndarray:
-    """Rotation vector of ``R`` (rad), robust near 0 and π."""
-    cos_t = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
-    cos_t = min(1.0, max(-1.0, cos_t))
-    t = np.arccos(cos_t)
-    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if t < 1e-6:
-        return 0.5 * w
-    if t > np.pi - 1e-6:
-        import pinocchio as pin
-
-        return np.asarray(pin.log3(R))
-    return (0.5 * t / np.sin(t)) * w
 
 
 class WholeBodyQP:
@@ -255,16 +240,14 @@ class WholeBodyQP:
         Af[0:3] = pin.jacobianCenterOfMass(model, data, False)
         com = data.com[0]
         self._com_before = com
-        np.subtract(com_ref, com, out=e[0:3])
-        # feet: 6D error in the sole frame (LOCAL), e = log6(X_W_sole⁻¹ X_W_target)
+        # feet: 6D error in the sole frame (LOCAL), e = log6(X_W_sole⁻¹ X_W_target);
+        # upright pelvis and torso, yaw following the feet: log3(R_frameᵀ R_up)
         fid, LOCAL, place = self._rfid, pin.ReferenceFrame.LOCAL, pin.updateFramePlacement
         fR, fL, fP, fT = fid["right"], fid["left"], fid["pelvis"], fid["torso"]
         Af[3:9] = pin.getFrameJacobian(model, data, fR, LOCAL)
-        e[3:9] = pin.log6(place(model, data, fR).actInv(S_R)).vector
         Af[9:15] = pin.getFrameJacobian(model, data, fL, LOCAL)
-        e[9:15] = pin.log6(place(model, data, fL).actInv(S_L)).vector
-
-        # upright pelvis and torso, yaw following the feet
+        Af[15:18] = pin.getFrameJacobian(model, data, fP, LOCAL)[3:6]
+        Af[18:21] = pin.getFrameJacobian(model, data, fT, LOCAL)[3:6]
         if yaw_ref is None:
             yaw_ref = mean_yaw(yaw_of(S_R.rotation), yaw_of(S_L.rotation))
         R_up = self._R_up
@@ -275,10 +258,27 @@ class WholeBodyQP:
             R_up[1, 0] = s_
             R_up[1, 1] = c
             self._yaw_up = yaw_ref
-        Af[15:18] = pin.getFrameJacobian(model, data, fP, LOCAL)[3:6]
-        e[15:18] = pin.log3(place(model, data, fP).rotation.T @ R_up)
-        Af[18:21] = pin.getFrameJacobian(model, data, fT, LOCAL)[3:6]
-        e[18:21] = pin.log3(place(model, data, fT).rotation.T @ R_up)
+        c_ref = np.asarray(com_ref, dtype=float)
+        if c_ref.shape != (3,):
+            raise ValueError(f"WholeBodyQP.step: com_ref must be a (3,) position in m, got shape {c_ref.shape}")
+        X = [place(model, data, f) for f in (fR, fL, fP, fT)]
+        missed = task_errors(
+            e,
+            c_ref,
+            com,
+            X[0].homogeneous,
+            S_R.homogeneous,
+            X[1].homogeneous,
+            S_L.homogeneous,
+            X[2].homogeneous,
+            X[3].homogeneous,
+            R_up,
+        )
+        if missed:  # a rotation beyond π/2 (pose_kernels): Pinocchio's logarithms
+            e[3:9] = pin.log6(X[0].actInv(S_R)).vector
+            e[9:15] = pin.log6(X[1].actInv(S_L)).vector
+            e[15:18] = pin.log3(X[2].rotation.T @ R_up)
+            e[18:21] = pin.log3(X[3].rotation.T @ R_up)
         if self._scale_e:
             e *= self._k_rows
 

@@ -8,6 +8,10 @@ minimizer of the unconstrained problem that satisfies the bounds is the constrai
 minimizer too (its KKT conditions hold with zero multipliers); only otherwise does the
 caller hand the same (H, g, box) to ProxSuite.
 
+``task_errors`` writes the task errors of one tick (CoM; each foot's log6 in its sole
+frame; the pelvis' and the torso's log3 to the upright target), the logarithms from
+``walking_control.pose_kernels``.
+
 ``task_norms`` gives the per-task norms of the errors and of the linearized residuals
 ``A x − e`` (the log's ``qp_*_err`` / ``qp_res_*``), computed only when asked.
 """
@@ -16,9 +20,43 @@ from __future__ import annotations
 
 import math
 
-from walking_control.jit import compiled
+import numpy as np
 
-__all__ = ["assemble_and_solve", "task_norms"]
+from walking_control.jit import compiled
+from walking_control.pose_kernels import log3, log6
+
+__all__ = ["task_errors", "assemble_and_solve", "task_norms"]
+
+
+def _task_errors(e, com_ref, com, MR, SR, ML, SL, MP, MT, R_up) -> int:
+    """e[0:3] = com_ref − com; e[3:9], e[9:15] = log6(X_sole⁻¹ X_target) of the right and
+    left foot; e[15:18], e[18:21] = log3(R_frameᵀ R_up) of the pelvis and the torso.
+    MR, SR, ML, SL, MP, MT (4, 4): the homogeneous poses (world) of the right sole, its
+    target, the left sole, its target, the pelvis and the torso. Returns a bit mask of the tasks left
+    unwritten because their rotation is beyond π/2 (bit 0: right, 1: left, 2: pelvis,
+    3: torso; ``pose_kernels``)."""
+    for k in range(3):
+        e[k] = com_ref[k] - com[k]
+    missed = 0
+    R = np.empty((3, 3))
+    p = np.empty(3)
+    for f in range(2):
+        M, S = (MR, SR) if f == 0 else (ML, SL)
+        for i in range(3):  # M⁻¹ S = (Rᵀ R_S, Rᵀ (p_S − p))
+            for j in range(3):
+                R[i, j] = M[0, i] * S[0, j] + M[1, i] * S[1, j] + M[2, i] * S[2, j]
+            p[i] = M[0, i] * (S[0, 3] - M[0, 3]) + M[1, i] * (S[1, 3] - M[1, 3]) + M[2, i] * (S[2, 3] - M[2, 3])
+        if not log6(R, p, e[3 + 6 * f : 9 + 6 * f]):
+            missed |= 1 << f
+    for f in range(2):
+        M = MP if f == 0 else MT
+        for i in range(3):
+            for j in range(3):
+                R[i, j] = M[0, i] * R_up[0, j] + M[1, i] * R_up[1, j] + M[2, i] * R_up[2, j]
+        ok, _ = log3(R, e[15 + 3 * f : 18 + 3 * f])
+        if not ok:
+            missed |= 1 << (2 + f)
+    return missed
 
 
 def _assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, vdt, lb, ub, H, g, L, x) -> int:
@@ -103,5 +141,6 @@ def _task_norms(A, x, e, starts, err, res) -> None:
         res[b] = math.sqrt(res[b])
 
 
+task_errors = compiled(_task_errors)
 assemble_and_solve = compiled(_assemble_and_solve)
 task_norms = compiled(_task_norms)

@@ -1,0 +1,45 @@
+"""walking_control.wbc_kernels: the task errors equal Pinocchio's logarithms (and
+rotations beyond a quarter turn are flagged); the box-free minimizer solves H x = −g
+and refuses non-finite errors."""
+
+import numpy as np
+import pinocchio as pin
+
+from walking_control.wbc_kernels import assemble_and_solve, task_errors
+
+
+def test_task_errors_equal_pinocchio():
+    rng = np.random.default_rng(5)
+    X = [pin.SE3(pin.exp3(rng.normal(size=3) * 0.2), rng.normal(size=3)) for _ in range(6)]
+    R_up = pin.exp3(np.array([0.0, 0.0, 0.4]))
+    e = np.empty(21)
+    com_ref, com = np.array([0.1, 0.0, 0.8]), np.array([0.0, 0.02, 0.79])
+    assert task_errors(e, com_ref, com, *(x.homogeneous for x in X), R_up) == 0
+    np.testing.assert_allclose(e[0:3], com_ref - com, rtol=0.0, atol=1e-16)
+    np.testing.assert_allclose(e[3:9], pin.log6(X[0].actInv(X[1])).vector, rtol=0.0, atol=1e-14)
+    np.testing.assert_allclose(e[9:15], pin.log6(X[2].actInv(X[3])).vector, rtol=0.0, atol=1e-14)
+    np.testing.assert_allclose(e[15:18], pin.log3(X[4].rotation.T @ R_up), rtol=0.0, atol=1e-15)
+    np.testing.assert_allclose(e[18:21], pin.log3(X[5].rotation.T @ R_up), rtol=0.0, atol=1e-15)
+    upside_down = pin.SE3(pin.exp3(np.array([3.0, 0.0, 0.0])), np.zeros(3))
+    hs = [x.homogeneous for x in X]
+    hs[5] = upside_down.homogeneous
+    assert task_errors(e, com_ref, com, *hs, R_up) == 8  # the torso: bit 3
+
+
+def test_minimizer_solves_the_normal_equations_and_refuses_nan():
+    rng = np.random.default_rng(2)
+    m, n = 21, 8
+    A, sw, e = rng.normal(size=(m, n)), np.full(m, 2.0), rng.normal(size=m) * 1e-3
+    diag = np.full(n, 1e-3)
+    q = np.zeros(7 + n - 6)
+    qj_idx = np.arange(7, 7 + n - 6)
+    lim = np.ones(n - 6)
+    lb, ub = np.full(n, -1e3), np.full(n, 1e3)
+    H, g, L, x = np.zeros((n, n)), np.zeros(n), np.zeros((n, n)), np.zeros(n)
+    args = (diag, 0.0, np.zeros(n - 6), q, qj_idx, -lim, lim, lim * 10, lb, ub, H, g, L, x)
+    assert assemble_and_solve(A, sw, e, *args) == 1
+    W = np.diag(sw)
+    np.testing.assert_allclose(H, (W @ A).T @ (W @ A) + np.diag(diag), rtol=1e-12)
+    np.testing.assert_allclose(H @ x, -g, rtol=1e-9, atol=1e-15)
+    e[4] = np.nan
+    assert assemble_and_solve(A, sw, e, *args) == -1
