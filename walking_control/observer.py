@@ -21,7 +21,8 @@ COM velocity (``velocity_source``). ``"kinematic"`` (default): from the joint-ve
 encoders and the gyro, with the same anchors held still:
 ``ċ_raw = ω × (c − p_a) + (J_c − J_a) q̇_j``, where ω = R_W_imu ω_imu is the pelvis angular
 velocity in W, p_a = w p_R + (1 − w) p_L the weighted anchor point and J_c, J_a the
-joint columns of the COM and anchor-sole translation Jacobians (world axes). This avoids
+joint columns of the COM and anchor-sole translation Jacobians (world axes; the products
+J q̇_j come from one velocity pass of Pinocchio with the base at rest). This avoids
 differentiating the IMU *orientation*, whose noise (1 mrad ≈ 0.8 mm of COM per tick)
 becomes ~0.2 m/s once differentiated. ``"difference"``: backward difference of the COM
 estimate. Either is then low-passed, ``v ← v + α (v_raw − v)``,
@@ -165,7 +166,7 @@ class Observer:
         self._compliance = np.zeros((3, 6))
         if self._use_compliance:  # δ_p = −(K6⁻¹ w)[:3], rows of 6
             self._compliance = np.ascontiguousarray(-np.linalg.inv(np.asarray(sole_K6, dtype=float))[:3])
-        self._no_jacobian = np.zeros((3, model.nv))
+        self._v = np.zeros(model.nv)  # the velocity pass: base at rest, joints at q̇_j
         self._no_vector = np.zeros(3)
         self.reset()
 
@@ -275,15 +276,17 @@ class Observer:
 
         # --- kinematics with the base at the origin, IMU orientation
         kinematic = self._kinematic_velocity
-        if kinematic:
-            pin.computeJointJacobians(model, data, q)
-            Jc = pin.jacobianCenterOfMass(model, data, False)
+        if kinematic:  # J q̇_j of the COM and the soles: one velocity pass, base at rest
+            v = self._v
+            v[6:] = dq_j
+            pin.centerOfMass(model, data, q, v, False)
+            vc = data.vcom[0]
             LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-            JR = pin.getFrameJacobian(model, data, self._fs[0], LWA)[:3]
-            JL = pin.getFrameJacobian(model, data, self._fs[1], LWA)[:3] if w != 1.0 else JR
+            vR = pin.getFrameVelocity(model, data, self._fs[0], LWA).linear
+            vL = pin.getFrameVelocity(model, data, self._fs[1], LWA).linear if w != 1.0 else vR
         else:
             pin.centerOfMass(model, data, q, False)
-            Jc = JR = JL = self._no_jacobian
+            vc = vR = vL = self._no_vector
         MR = pin.updateFramePlacement(model, data, self._fs[0])
         ML = pin.updateFramePlacement(model, data, self._fs[1])
         vel = self._vel
@@ -305,10 +308,9 @@ class Observer:
             -1 if relocate is None else int(relocate),
             w,
             data.com[0],
-            Jc,
-            JR,
-            JL,
-            dq_j,
+            vc,
+            vR,
+            vL,
             om,
             kinematic,
             fz_min,

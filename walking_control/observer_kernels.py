@@ -125,16 +125,16 @@ def _prepare(out, q, qj, R_imu, R_base, ftR, ftL, dq, gyro, aR, aL, X_ft, anchor
 
 
 def _estimate(
-    out, oR, oL, RR, RL, aR, aL, C, use_C, relocate, w, com0, Jc, JR, JL, dq, om, kinematic, fz_min, h, vel, alpha, dt
+    out, oR, oL, RR, RL, aR, aL, C, use_C, relocate, w, com0, vc, vR, vL, om, kinematic, fz_min, h, vel, alpha, dt
 ) -> None:
     """One tick of the observer after the kinematics (base at the origin, IMU orientation).
 
     out: the row (``SLOTS``), its ``wrench_sole`` slots already holding the two sole-frame
     wrenches. oR, oL / RR, RL: sole positions / orientations; aR, aL: anchors; C: the
     deflection rows −(K6⁻¹)[:3] (used when ``use_C``); relocate: −1, 0 or 1; w: the right
-    foot's anchor weight; com0: the COM; Jc, JR, JL: COM and sole translation Jacobians
-    (world axes, 3 × nv), dq: joint velocities, om: pelvis angular velocity (world), used
-    when ``kinematic``. vel: the velocity filter's state [started, ċ (3), c (3)] of the
+    foot's anchor weight; com0: the COM; vc, vR, vL: the velocities (world axes) of the
+    COM and of both sole frames from the joint velocities alone (base at rest: J q̇_j),
+    om: pelvis angular velocity (world), used when ``kinematic``. vel: the velocity filter's state [started, ċ (3), c (3)] of the
     last tick, updated: the raw velocity is the kinematic one, or (c − c_prev) / dt
     (zero at the first tick), then ċ ← ċ + alpha (raw − ċ) (the raw value at the first
     tick)."""
@@ -178,13 +178,9 @@ def _estimate(
         out[54 + k * 3 : 57 + k * 3] = RR[k]
         out[63 + k * 3 : 66 + k * 3] = RL[k]
     if kinematic:
-        nj = dq.shape[0]
-        vj = np.zeros(3)
+        vj = np.empty(3)
         for r in range(3):
-            s = 0.0
-            for j in range(nj):
-                s += (Jc[r, 6 + j] - (w * JR[r, 6 + j] + w1 * JL[r, 6 + j])) * dq[j]
-            vj[r] = s
+            vj[r] = vc[r] - (w * vR[r] + w1 * vL[r])
         r0 = out[0] - w * out[6] - w1 * out[9]
         r1 = out[1] - w * out[7] - w1 * out[10]
         r2 = out[2] - w * out[8] - w1 * out[11]
