@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from walking_control.observer_kernels import ROW, SLOTS, prepare
+from walking_control.observer_kernels import ROW, SLOTS, foot_forces, prepare
 
 
 def _args(R, ftR=None, ftL=None, aR=None, anchored=(True, True), w=0.5):
@@ -56,3 +56,12 @@ def test_non_finite_readings_and_anchors_are_flagged():
     R = np.eye(3)
     R[1, 2] = np.nan
     assert prepare(*_args(R)[0])[0] == 1
+
+
+def test_foot_forces_are_the_sole_frame_normal_forces():
+    X_ft = np.zeros((2, 3, 4))
+    X_ft[0, :, :3] = np.eye(3)
+    X_ft[1, :, :3] = pin.exp3(np.array([0.0, 0.3, 0.0]))  # a tilted sensor
+    ft = np.array([10.0, 0.0, 200.0, 1.0, 0.0, 0.0])
+    fz_R, fz_L = foot_forces(X_ft, ft, ft)
+    assert fz_R == 200.0 and fz_L == pytest.approx((X_ft[1, :, :3] @ ft[:3])[2])

@@ -61,7 +61,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sole_fem.checks import time_step
-from walking_control.observer_kernels import ROW, estimate, prepare, sole_wrench
+from walking_control.observer_kernels import ROW, estimate, foot_forces, prepare
 from walking_control.sensors import SensorReadings
 
 __all__ = ["ObserverConfig", "Observation", "Observer"]
@@ -182,11 +182,10 @@ class Observer:
     def foot_forces(self, ft_right, ft_left) -> tuple:
         """(F_z right, F_z left) (N): the normal forces of two ankle F/T readings in the
         sole frames (what decides contact)."""
-        w = np.empty(12)
-        for i, ft in enumerate((ft_right, ft_left)):
-            R, p = self._X_s_ft[i]
-            sole_wrench(R, p, np.asarray(ft, dtype=float), w[6 * i : 6 * i + 6])
-        return float(w[2]), float(w[8])
+        ftR, ftL = np.asarray(ft_right, dtype=float), np.asarray(ft_left, dtype=float)
+        if ftR.shape != (6,) or ftL.shape != (6,):
+            raise ValueError(f"F/T readings must be (6,) wrenches, got shapes {ftR.shape} and {ftL.shape}")
+        return foot_forces(self._X_ft, ftR, ftL)
 
     def _readings(self, sensors: SensorReadings) -> tuple:
         """The readings as float arrays of the right shapes (finiteness is tested by

@@ -1,7 +1,8 @@
 """Compiled kernels of the state observer (``walking_control.observer``); numba,
 ``walking_control.jit``.
 
-``sole_wrench`` moves an ankle F/T reading to the sole frame. One tick of the observer
+``sole_wrench`` moves an ankle F/T reading to the sole frame (``foot_forces``: the normal
+forces of both feet, for the contact detection). One tick of the observer
 is two kernels around Pinocchio's forward kinematics: ``prepare`` (the finiteness test
 of the readings and anchors, both sole-frame wrenches, the anchor weight, the base
 orientation's quaternion and the pelvis angular velocity) and ``estimate`` (anchoring,
@@ -18,7 +19,7 @@ import numpy as np
 
 from walking_control.jit import compiled
 
-__all__ = ["SLOTS", "ROW", "sole_wrench", "prepare", "estimate"]
+__all__ = ["SLOTS", "ROW", "sole_wrench", "foot_forces", "prepare", "estimate"]
 
 #: name -> (start, stop) in the row ``estimate`` writes
 SLOTS = {
@@ -52,6 +53,16 @@ def _sole_wrench(R, p, ft, out) -> None:
     out[3] = R[0, 0] * tx + R[0, 1] * ty + R[0, 2] * tz + p[1] * f2 - p[2] * f1
     out[4] = R[1, 0] * tx + R[1, 1] * ty + R[1, 2] * tz + p[2] * f0 - p[0] * f2
     out[5] = R[2, 0] * tx + R[2, 1] * ty + R[2, 2] * tz + p[0] * f1 - p[1] * f0
+
+
+def _foot_forces(X_ft, ftR, ftL):
+    """(F_z right, F_z left) of two ankle F/T readings in the sole frames (X_ft: as in
+    ``prepare``)."""
+    w = np.empty(6)
+    sole_wrench(X_ft[0, :, 0:3], X_ft[0, :, 3], ftR, w)
+    fz_R = w[2]
+    sole_wrench(X_ft[1, :, 0:3], X_ft[1, :, 3], ftL, w)
+    return fz_R, w[2]
 
 
 def _finite(a) -> bool:
@@ -255,6 +266,7 @@ def _estimate(
 
 
 sole_wrench = compiled(_sole_wrench)
+foot_forces = compiled(_foot_forces)
 finite = compiled(_finite)
 prepare = compiled(_prepare)
 estimate = compiled(_estimate)

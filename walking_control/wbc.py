@@ -155,6 +155,7 @@ class WholeBodyQP:
         self.dq = np.zeros(self.nv)
         self._stepped = False
         self._norms: tuple[np.ndarray, np.ndarray] | None = None
+        self._ax = np.zeros(self._m)  # A x of the last tick (with the norms)
         self._iter = 0
         #: whether the last tick's unconstrained minimizer left the box (ProxSuite solved it)
         self.box_active = False
@@ -253,10 +254,7 @@ class WholeBodyQP:
         R_up = self._R_up
         if yaw_ref != self._yaw_up:
             c, s_ = math.cos(yaw_ref), math.sin(yaw_ref)
-            R_up[0, 0] = c
-            R_up[0, 1] = -s_
-            R_up[1, 0] = s_
-            R_up[1, 1] = c
+            R_up[0, 0], R_up[0, 1], R_up[1, 0], R_up[1, 1] = c, -s_, s_, c
             self._yaw_up = yaw_ref
         c_ref = np.asarray(com_ref, dtype=float)
         if c_ref.shape != (3,):
@@ -349,7 +347,7 @@ class WholeBodyQP:
         """(errors (4,), residuals (4,)) of the last tick, computed once when asked."""
         if self._norms is None:
             err, res = np.empty(4), np.empty(4)
-            task_norms(self._A, self._x, self._e, self._blocks, err, res)
+            task_norms(self._A, self._x, self._e, self._blocks, err, res, self._ax)
             self._norms = (err, res)
         return self._norms
 
@@ -379,7 +377,8 @@ class WholeBodyQP:
         """(3,) CoM of the new command to first order, c + J_c Δq (m, world)."""
         if not self._stepped:
             return np.full(3, np.nan)
-        return self._com_before + self._A[0:3] @ self._x
+        self._task_norms()  # A x
+        return self._com_before + self._ax[0:3]
 
     @property
     def qp_iterations(self) -> int:

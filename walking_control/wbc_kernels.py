@@ -13,7 +13,8 @@ frame; the pelvis' and the torso's log3 to the upright target), the logarithms f
 ``walking_control.pose_kernels``.
 
 ``task_norms`` gives the per-task norms of the errors and of the linearized residuals
-``A x − e`` (the log's ``qp_*_err`` / ``qp_res_*``), computed only when asked.
+``A x − e`` (the log's ``qp_*_err`` / ``qp_res_*``) and ``A x`` (the CoM's first-order
+prediction), computed only when asked.
 """
 
 from __future__ import annotations
@@ -120,8 +121,9 @@ def _assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, 
     return 1
 
 
-def _task_norms(A, x, e, starts, err, res) -> None:
-    """err[b] = ‖e_b‖, res[b] = ‖(A x − e)_b‖ over the row blocks starting at ``starts``."""
+def _task_norms(A, x, e, starts, err, res, ax) -> None:
+    """err[b] = ‖e_b‖, res[b] = ‖(A x − e)_b‖ over the row blocks starting at ``starts``;
+    ax (m,) = A x."""
     m, n = A.shape
     nb = starts.shape[0]
     for b in range(nb):
@@ -131,9 +133,11 @@ def _task_norms(A, x, e, starts, err, res) -> None:
     for k in range(m):
         while b + 1 < nb and k >= starts[b + 1]:
             b += 1
-        r = -e[k]
+        a = 0.0
         for i in range(n):
-            r += A[k, i] * x[i]
+            a += A[k, i] * x[i]
+        ax[k] = a
+        r = a - e[k]
         err[b] += e[k] * e[k]
         res[b] += r * r
     for b in range(nb):
