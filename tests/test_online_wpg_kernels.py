@@ -4,7 +4,7 @@ formulas of the preview law, the reference held at its last row beyond its end."
 import numpy as np
 import pytest
 
-from walking_control.online_wpg_kernels import cart_step, preview_jerk
+from walking_control.online_wpg_kernels import cart_step, preview_jerk, preview_tick
 from walking_control.preview import cart_table, preview_gains
 
 DT, ZC, G = 0.005, 0.78, 9.81
@@ -30,3 +30,11 @@ def test_preview_jerk_is_the_preview_law(i):
     np.testing.assert_allclose(e_k, err, rtol=0, atol=1e-15)
     np.testing.assert_allclose(u_k, u, rtol=1e-12, atol=1e-12)
     assert abs(u[0]) > 1e-3  # a jerk that would show a wrong window
+
+
+def test_preview_tick_is_the_cart_step_then_the_jerk():
+    x1, e1, u1 = preview_tick(A, B, X, U, E0, C, REF, 120, G_I, G_X, G_P)
+    x_want = cart_step(A, B, X, U)
+    e_want, u_want = preview_jerk(x_want, E0, C, REF, 120, G_I, G_X, G_P)
+    assert np.array_equal(x1, x_want) and np.array_equal(e1, e_want) and np.array_equal(u1, u_want)
+    assert not np.array_equal(x1, X)

@@ -46,7 +46,7 @@ import numpy as np
 
 from sole_fem.gait import SIDES, Side, check_side, other_side
 from walking_control.footsteps import FootstepPlan
-from walking_control.online_wpg_kernels import cart_step, preview_jerk
+from walking_control.online_wpg_kernels import preview_jerk, preview_tick
 from walking_control.preview import WpgConfig, cart_table
 from walking_control.reach import wrap_angle
 from walking_control.schedule import build_schedule, stance_at
@@ -175,20 +175,24 @@ class OnlinePattern:
         return self._wait_from is not None and t - self._wait_from >= self.config.max_wait - _EPS
 
     # ------------------------------------------------------------------ preview
-    def _control(self) -> None:
-        """Jerk of the current tick: the preview law of ``WalkingPattern``, one tick."""
+    def _ref_row(self) -> int:
+        """The reference row of the current tick (the samples extended as needed)."""
         if self._i + self._npv + 2 > len(self._ref) and len(self._ref) < self._ref_end:
             n0 = len(self._ref)
             n1 = min(n0 + _CHUNK, self._ref_end)
             self._ref = np.vstack([self._ref, _zmp_samples(self._segs, self._t0 + np.arange(n0, n1) * self.dt)])
-        i = min(self._i, len(self._ref) - 1)
+        return min(self._i, len(self._ref) - 1)
+
+    def _control(self) -> None:
+        """Jerk of the current tick: the preview law of ``WalkingPattern``, one tick."""
+        i = self._ref_row()
         self._err, self._u = preview_jerk(
             self._x, self._err_before, self._C, self._ref, i, self._G_i, self._G_x, self._G_p
         )
 
     def _next_tick(self) -> None:
-        """Advance the state by one tick of real time."""
-        self._x = cart_step(self._A, self._B, self._x, self._u)
+        """Advance the state by one tick of real time (cart step and jerk: one kernel)."""
+        x, u = self._x, self._u
         self._t_tick += self.dt
         self._err_before = self._err
         seg = self.segment
@@ -202,7 +206,10 @@ class OnlinePattern:
         else:
             self._i += 1
             self._update_segment()
-        self._control()
+        i = self._ref_row()
+        self._x, self._err, self._u = preview_tick(
+            self._A, self._B, x, u, self._err_before, self._C, self._ref, i, self._G_i, self._G_x, self._G_p
+        )
 
     def _update_segment(self) -> None:
         tau = self._tau()

@@ -5,7 +5,7 @@
 ``cart_step``: x_{k+1} = A x_k + B u_k, the jerk u_k (2,) held over the tick.
 ``preview_jerk``: the ZMP error e_k = e_{k−1} + C x_k − p^ref_k and the jerk
 u_k = −G_i e_k − G_x x_k − Σ_{j=1}^{N} G_p[j−1] p^ref_{k+j}, the reference held at its
-last sample beyond its end.
+last sample beyond its end. ``preview_tick``: both, one tick on.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import numpy as np
 
 from walking_control.jit import compiled
 
-__all__ = ["cart_step", "preview_jerk"]
+__all__ = ["cart_step", "preview_jerk", "preview_tick"]
 
 
 def _cart_step(A, B, x, u):
@@ -41,5 +41,14 @@ def _preview_jerk(x, err_before, C, ref, i, G_i, G_x, G_p):
     return err, u
 
 
+def _preview_tick(A, B, x, u, err_before, C, ref, i, G_i, G_x, G_p):
+    """(x_{k+1}, e_{k+1}, u_{k+1}): ``cart_step`` of (x, u), then ``preview_jerk`` at
+    reference row i."""
+    x1 = cart_step(A, B, x, u)
+    err, u1 = preview_jerk(x1, err_before, C, ref, i, G_i, G_x, G_p)
+    return x1, err, u1
+
+
 cart_step = compiled(_cart_step)
 preview_jerk = compiled(_preview_jerk)
+preview_tick = compiled(_preview_tick)
