@@ -176,6 +176,9 @@ def test_bad_input_gives_clear_errors():
     dist = ForceDistributor()
     with pytest.raises(ValueError, match="zmp_cmd must be finite"):
         dist.distribute([np.nan, 0], [0, 0], "dsp", None, [0, -0.1, 0], [0, 0.1, 0])
+    arrays = [np.zeros(2), np.zeros(2), np.array([0, -0.1, 0]), np.array([0, 0.1, np.inf])]
+    with pytest.raises(ValueError, match="pose_L must be finite"):  # float arrays: the kernel's test
+        dist.distribute(arrays[0], arrays[1], "dsp", None, arrays[2], arrays[3])
     with pytest.raises(ValueError, match="phase"):
         dist.distribute([0, 0], [0, 0], "flight", None, [0, -0.1, 0], [0, 0.1, 0])
     # feet 1 cm apart are handled as single support on the stance foot, which must be named

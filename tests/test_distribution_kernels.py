@@ -15,9 +15,9 @@ M, G, OM2 = 39.0, 9.81, 9.81 / 0.78
 
 def _run(zmp, com, ssp, stance, pR, pL, min_dist=0.05):
     out = np.empty(ROW)
-    code = distribute(
-        *zmp, *com, ssp, stance, np.array(pR), np.array(pL), A, B, min_dist, M, OM2, G, np.empty(len(GEO)), out
-    )
+    arrays = (np.array(zmp, dtype=float), np.array(com, dtype=float), np.array(pR), np.array(pL))
+    consts = (A, B, min_dist, M, OM2, G, np.empty(len(GEO)), out)
+    code = distribute(arrays[0], arrays[1], ssp, stance, arrays[2], arrays[3], *consts)
     return code, {k: out[a:b] for k, (a, b) in SLOTS.items()}
 
 
@@ -39,6 +39,8 @@ def test_ssp_projection_degenerate_feet_and_unknown_stance():
     code, r = _run((0.0, 0.0), (0.0, 0.0), False, 1, (0.0, -0.01, 0.0), (0.0, 0.01, 0.0))
     assert code == 2 and r["degenerate"][0] == 1.0
     assert _run((0.0, 0.0), (0.0, 0.0), True, -1, (0.0, -0.1, 0.0), (0.0, 0.1, 0.0))[0] == -2
+    assert _run((0.0, np.nan), (0.0, 0.0), True, 0, (0.0, -0.1, 0.0), (0.0, 0.1, 0.0))[0] == -3
+    assert _run((0.0, 0.0), (0.0, 0.0), True, 0, (0.0, -0.1, 0.0), (0.0, 0.1, np.inf))[0] == -3
 
 
 @pytest.mark.parametrize("fn", [mu_in_sole, _mu_in_sole])

@@ -170,6 +170,10 @@ class DistributionResult:
     degenerate: bool = False
 
 
+_F8 = np.dtype(np.float64)
+_SHAPES = ((2,), (2,), (3,), (3,))  # zmp_cmd, com, pose_R, pose_L
+
+
 def _listed(v):
     """An array as a list of Python floats (``checks.floats`` then reads it fastest)."""
     return v.tolist() if type(v) is np.ndarray else v
@@ -189,36 +193,32 @@ class ForceDistributor:
         c = self.config
         return c.mass * np.array([*(self.omega2 * (vec2("com", com) - vec2("zmp", zmp))), c.gravity])
 
+    @staticmethod
+    def _checked(zmp_cmd, com, pose_R, pose_L) -> tuple:
+        """The four inputs validated (``ValueError`` naming the bad one) as float arrays."""
+        return (
+            np.array(floats("zmp_cmd", _listed(zmp_cmd), 2, "a 2-vector (x, y) in m")),
+            np.array(floats("com", _listed(com), 2, "a 2-vector (x, y) in m")),
+            np.array(floats("pose_R", _listed(pose_R), 3, "a foot pose (x, y, yaw) in m, m, rad")),
+            np.array(floats("pose_L", _listed(pose_L), 3, "a foot pose (x, y, yaw) in m, m, rad")),
+        )
+
     def distribute(self, zmp_cmd, com, phase: str, stance, pose_R, pose_L) -> DistributionResult:
         """zmp_cmd, com: world 2-vectors (m); phase "dsp"/"ssp"; stance "right"/"left"
         (used in SSP); pose_R, pose_L: (x, y, yaw) of the sole centres (m, m, rad).
         One compiled kernel (``walking_control.distribution_kernels.distribute``)."""
         c = self.config
-        zx, zy = floats("zmp_cmd", _listed(zmp_cmd), 2, "a 2-vector (x, y) in m")
-        cx, cy = floats("com", _listed(com), 2, "a 2-vector (x, y) in m")
-        pR = floats("pose_R", _listed(pose_R), 3, "a foot pose (x, y, yaw) in m, m, rad")
-        pL = floats("pose_L", _listed(pose_L), 3, "a foot pose (x, y, yaw) in m, m, rad")
+        vs = (zmp_cmd, com, pose_R, pose_L)
+        if not all(type(v) is np.ndarray and v.dtype == _F8 and v.shape == n for v, n in zip(vs, _SHAPES)):
+            vs = self._checked(*vs)  # validated and converted; else the kernel tests finiteness
+        out = np.empty(ROW)
+        args = (phase == "ssp", SIDES.index(stance) if stance in SIDES else -1)
+        consts = (self._a, self._b, c.min_feet_distance, c.mass, self.omega2, c.gravity, np.empty(len(GEO)), out)
+        support = distribute(vs[0], vs[1], *args, vs[2], vs[3], *consts)
+        if support == -3:  # not finite: the detailed error
+            self._checked(*vs)
         if phase not in PHASES:
             raise ValueError(f"phase must be one of {PHASES}, got {phase!r}")
-        out = np.empty(ROW)
-        support = distribute(
-            zx,
-            zy,
-            cx,
-            cy,
-            phase == "ssp",
-            SIDES.index(stance) if stance in SIDES else -1,
-            np.array(pR),
-            np.array(pL),
-            self._a,
-            self._b,
-            c.min_feet_distance,
-            c.mass,
-            self.omega2,
-            c.gravity,
-            np.empty(len(GEO)),
-            out,
-        )
         if support < 0:
             raise ValueError(f"in SSP the stance foot must be one of {SIDES}, got {stance!r}")
         return DistributionResult(

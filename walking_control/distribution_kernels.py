@@ -68,13 +68,17 @@ def _mu_in_sole(fx, fy, fz, cx, cy, pose, out) -> None:
     out[5] = 0.0
 
 
-def _distribute(zx, zy, cx, cy, ssp, stance, pR, pL, a, b, min_dist, mass, omega2, gravity, g, out) -> int:
-    """One distribution (module docstring) into out (``SLOTS``): ZMP command (zx, zy),
-    COM (cx, cy), SSP or DSP, stance 0 (right), 1 (left) or −1 (unknown), feet poses pR,
+def _distribute(zmp, com, ssp, stance, pR, pL, a, b, min_dist, mass, omega2, gravity, g, out) -> int:
+    """One distribution (module docstring) into out (``SLOTS``): ZMP command zmp (2,),
+    COM com (2,), SSP or DSP, stance 0 (right), 1 (left) or −1 (unknown), feet poses pR,
     pL (x, y, yaw), foot half-sizes a, b, min_dist: the DSP feet distance below which all
     goes on the stance foot (``degenerate``); g: workspace of the DSP geometry.
-    Returns the support (``support_kernels.SUPPORT`` index), or −2 if the stance foot is
-    needed and unknown."""
+    Returns the support (``support_kernels.SUPPORT`` index), −2 if the stance foot is
+    needed and unknown, −3 if an input is not finite (nothing written)."""
+    for k in range(3):
+        if not (math.isfinite(pR[k]) and math.isfinite(pL[k]) and math.isfinite(zmp[k % 2] + com[k % 2])):
+            return -3
+    zx, zy, cx, cy = zmp[0], zmp[1], com[0], com[1]
     degenerate = not ssp and math.hypot(pL[0] - pR[0], pL[1] - pR[1]) < min_dist
     if ssp or degenerate:
         if stance < 0:
