@@ -3,30 +3,73 @@
 
 ``assemble_and_solve`` builds the QP of one tick from the weighted task rows and solves
 it *without* its box constraints by Cholesky; it reports whether that minimizer lies
-inside the box. The QP is strictly convex (the damping/posture diagonal is > 0), so a
+inside the box (or that a task error is not finite). The QP is strictly convex (the damping/posture diagonal is > 0), so a
 minimizer of the unconstrained problem that satisfies the bounds is the constrained
 minimizer too (its KKT conditions hold with zero multipliers); only otherwise does the
 caller hand the same (H, g, box) to ProxSuite.
 
+``task_errors`` writes the task errors of one tick (CoM; each foot's log6 in its sole
+frame; the pelvis' and the torso's log3 to the upright target), the logarithms from
+``walking_control.pose_kernels``.
+
 ``task_norms`` gives the per-task norms of the errors and of the linearized residuals
-``A x − e`` (the log's ``qp_*_err`` / ``qp_res_*``), computed only when asked.
+``A x − e`` (the log's ``qp_*_err`` / ``qp_res_*``) and ``A x`` (the CoM's first-order
+prediction), computed only when asked.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from walking_control.jit import compiled
+from walking_control.pose_kernels import log3, log6
 
-__all__ = ["assemble_and_solve", "task_norms"]
+__all__ = ["task_errors", "assemble_and_solve", "task_norms"]
 
 
-def _assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, vdt, lb, ub, H, g, L, x) -> bool:
+def _task_errors(e, com_ref, com, MR, SR, ML, SL, MP, MT, R_up) -> int:
+    """e[0:3] = com_ref − com; e[3:9], e[9:15] = log6(X_sole⁻¹ X_target) of the right and
+    left foot; e[15:18], e[18:21] = log3(R_frameᵀ R_up) of the pelvis and the torso.
+    MR, SR, ML, SL, MP, MT (4, 4): the homogeneous poses (world) of the right sole, its
+    target, the left sole, its target, the pelvis and the torso. Returns a bit mask of the tasks left
+    unwritten because their rotation is beyond π/2 (bit 0: right, 1: left, 2: pelvis,
+    3: torso; ``pose_kernels``)."""
+    for k in range(3):
+        e[k] = com_ref[k] - com[k]
+    missed = 0
+    R = np.empty((3, 3))
+    p = np.empty(3)
+    for f in range(2):
+        M, S = (MR, SR) if f == 0 else (ML, SL)
+        for i in range(3):  # M⁻¹ S = (Rᵀ R_S, Rᵀ (p_S − p))
+            for j in range(3):
+                R[i, j] = M[0, i] * S[0, j] + M[1, i] * S[1, j] + M[2, i] * S[2, j]
+            p[i] = M[0, i] * (S[0, 3] - M[0, 3]) + M[1, i] * (S[1, 3] - M[1, 3]) + M[2, i] * (S[2, 3] - M[2, 3])
+        if not log6(R, p, e[3 + 6 * f : 9 + 6 * f]):
+            missed |= 1 << f
+    for f in range(2):
+        M = MP if f == 0 else MT
+        for i in range(3):
+            for j in range(3):
+                R[i, j] = M[0, i] * R_up[0, j] + M[1, i] * R_up[1, j] + M[2, i] * R_up[2, j]
+        ok, _ = log3(R, e[15 + 3 * f : 18 + 3 * f])
+        if not ok:
+            missed |= 1 << (2 + f)
+    return missed
+
+
+def _assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, vdt, lb, ub, H, g, L, x) -> int:
     """H = (W A)ᵀ(W A) + diag(diag), g = −(W A)ᵀ W e − [0, post] (W = diag(sw)) with the
     posture term post = wk_post (q_post − q_j), q_j = q[qj_idx], written into H, g; the
     joints' box lb, ub (from index 6) = clip(q_lo − q_j, −vdt, vdt), clip(q_hi − q_j, −vdt,
-    vdt); x = −H⁻¹ g by Cholesky (L: workspace). Returns lb ≤ x ≤ ub."""
+    vdt); x = −H⁻¹ g by Cholesky (L: workspace). Returns −1 if some task error e is not
+    finite (nothing done), else 1 if lb ≤ x ≤ ub (then x is finite), else 0."""
     m, n = A.shape
+    for k in range(m):
+        if not math.isfinite(e[k]):
+            return -1
     n_post = qj_idx.shape[0]
     for i in range(n_post):
         qj = q[qj_idx[i]]
@@ -54,7 +97,7 @@ def _assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, 
         for k in range(j):
             s -= L[j, k] * L[j, k]
         if not s > 0.0:
-            return False  # not positive definite (non-finite input): let the solver decide
+            return 0  # not positive definite (non-finite input): let the solver decide
         d = math.sqrt(s)
         L[j, j] = d
         for i in range(j + 1, n):
@@ -72,15 +115,15 @@ def _assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, 
         for k in range(i + 1, n):
             s -= L[k, i] * x[k]
         x[i] = s / L[i, i]
-    inside = True
     for i in range(n):
         if not (lb[i] <= x[i] <= ub[i]):
-            inside = False
-    return inside
+            return 0
+    return 1
 
 
-def _task_norms(A, x, e, starts, err, res) -> None:
-    """err[b] = ‖e_b‖, res[b] = ‖(A x − e)_b‖ over the row blocks starting at ``starts``."""
+def _task_norms(A, x, e, starts, err, res, ax) -> None:
+    """err[b] = ‖e_b‖, res[b] = ‖(A x − e)_b‖ over the row blocks starting at ``starts``;
+    ax (m,) = A x."""
     m, n = A.shape
     nb = starts.shape[0]
     for b in range(nb):
@@ -90,9 +133,11 @@ def _task_norms(A, x, e, starts, err, res) -> None:
     for k in range(m):
         while b + 1 < nb and k >= starts[b + 1]:
             b += 1
-        r = -e[k]
+        a = 0.0
         for i in range(n):
-            r += A[k, i] * x[i]
+            a += A[k, i] * x[i]
+        ax[k] = a
+        r = a - e[k]
         err[b] += e[k] * e[k]
         res[b] += r * r
     for b in range(nb):
@@ -100,5 +145,6 @@ def _task_norms(A, x, e, starts, err, res) -> None:
         res[b] = math.sqrt(res[b])
 
 
+task_errors = compiled(_task_errors)
 assemble_and_solve = compiled(_assemble_and_solve)
 task_norms = compiled(_task_norms)
