@@ -92,7 +92,7 @@ def test_a_signal_stops_any_command_with_one_line(tmp_path, sig, code, word):
     import signal
     import time
 
-    # a FEM that takes ~30 s, stopped after the imports; started with SIGINT ignored, as a
+    # a FEM that takes ~15-30 s, stopped in its solve; started with SIGINT ignored, as a
     # shell's background job is: softsole stops on it all the same
     proc = subprocess.Popen(
         [
@@ -113,7 +113,13 @@ def test_a_signal_stops_any_command_with_one_line(tmp_path, sig, code, word):
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
     )
     try:
-        time.sleep(4.0)
+        # signalled once the command has announced its solve (its handlers are in place
+        # by then), not after a fixed sleep that a loaded machine may not honour
+        assert proc.stderr is not None
+        for line in proc.stderr:
+            if "this may take minutes" in line:
+                break
+        time.sleep(1.0)
         proc.send_signal(getattr(signal, sig))
         _, err = proc.communicate(timeout=60)
     finally:
