@@ -3,7 +3,7 @@
 Runs ``paper_flat`` and ``paper_gravel`` in closed loop (16 s plan + 2 s settle =
 18 s, 3600 ticks, no figures), then times ``write_replay`` on each result (median
 of 3 builds) and prints the file size and how it splits into three.js and the run's
-data. The issue's bound: an 18 s walk in <= 10 MB at <= 50 frames per second.
+data. The replay's size budget (cosim.replay samples at <= 50 frames per second): an 18 s walk in <= 10 MB.
 
 Run: ``.venv/bin/python benchmarks/bench_replay.py`` (about a minute).
 """

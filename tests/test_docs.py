@@ -18,7 +18,7 @@ SOURCES += [ROOT / "README.md", ROOT / "pyproject.toml", ROOT / "Makefile"]
 #: references to documents that are not in the repository
 OUTSIDE = re.compile(
     r"shared/design|/work/shared|\.\./shared|(?<![\w/])method[._]md|architecture\.md|"
-    r"field[- ]notes|H\d+ report|issue notes?\b|\(issue \d+\)|style\.md",
+    r"field[- ]notes|H\d+ report|issue notes?\b|\bissues? #?\d+|\bthe issue\b|\bissue's\b|style\.md",
     re.IGNORECASE,
 )
 
