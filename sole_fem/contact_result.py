@@ -7,12 +7,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .errors import SolverError
+
 __all__ = ["ContactResult", "ContactSolveError"]
 
 
-class ContactSolveError(RuntimeError):
+class ContactSolveError(SolverError):
     """The nonlinear contact solve failed (a numerical failure for a valid input); the
-    message says what failed and what to try."""
+    message says what failed and what to try. A ``SolverError`` (exit status 3, reported
+    as "solver failed"), and still a ``RuntimeError``."""
 
 
 @dataclass

@@ -161,3 +161,15 @@ def test_memory_estimate_is_anchored_on_measured_peaks():
     assert memory_estimate((60, 36, 10), "linear_chain_rule") / 2**20 == pytest.approx(1563, rel=0.01)
     small, big = (memory_estimate(m, "contact_neo_hookean") for m in ((8, 5, 2), (100, 60, 20)))
     assert small < 100 * 2**20 and big > 20 * 2**30
+
+
+def test_a_load_the_foam_cannot_carry_is_a_solver_failure_exit_3(tmp_path, capsys):
+    """Valid input the contact solve cannot converge on (a 1e4 Pa foam under 3.9 t): one
+    line saying the solver failed and what to try, exit 3, nothing written."""
+    out = tmp_path / "sole.json"
+    argv = ["stiffness", "--young", "1e4", "--mass", "3900", "--mesh", "4", "3", "2", "--out", str(out)]
+    assert main(argv) == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("softsole stiffness: solver failed: contact solve failed")
+    assert "use a smaller load" in err[0]
+    assert not out.exists()

@@ -85,8 +85,16 @@ def test_ffrf_standing_compression_matches_the_fem(standing):
         # the FEM's delta0 is under F_z0 = 39 kg g / 2; scale to this foot's load
         expected = fem * float(g["force"][2]) / sm.fz0
         assert compression == pytest.approx(expected, rel=0.10), foot
-        # the sole stays level (the CoP sits within the foot)
-        assert abs(g["cop"][0] - g["sole_pos"][0]) < 0.5 * sm.length
+        # the sole stays level: no roll (the CoP is on the sole's midline), and the pitch
+        # the FEM's K6 gives for this foot's load at its CoP offset (measured: 0.785
+        # against 0.762 mrad for a CoP 10 mm ahead of the sole's centre)
+        dx = float(g["cop"][0] - g["sole_pos"][0])
+        assert abs(g["cop"][1] - g["sole_pos"][1]) < 1e-3 and abs(dx) < 0.25 * sm.length
+        fz = float(g["force"][2])
+        pitch_fem = np.linalg.solve(np.asarray(sm.K6), [0, 0, fz, 0, fz * dx, 0])[4]
+        R = np.asarray(g["sole_R"])
+        assert abs(R[1, 2]) < 1e-4, foot  # roll < 0.1 mrad
+        assert abs(float(np.arcsin(R[0, 2]))) == pytest.approx(abs(pitch_fem), rel=0.10), foot
         assert g["n_contacts"] > 0
 
 

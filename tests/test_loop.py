@@ -23,11 +23,14 @@ def test_paper_flat_closed_loop_succeeds(flat_run):
     assert flat_run.error == ""
     assert m.success, m.failure
     assert m.plan_completed and not m.fell and not m.non_sole_contact
-    assert m.final_com_error_m < 0.05
+    # measured (data/results/ablation_bed.md, default controller): final COM 0.4 cm, COM
+    # RMS 0.3 cm, ZMP RMS 0.6 cm; the bounds are ~3x that (the paper's controller, whose
+    # anchors are the planned footsteps, gives 1.4 / 1.0 / 1.1 cm and would fail them)
+    assert m.final_com_error_m < 0.012
     assert m.min_pelvis_height_m > 0.5
-    # Tracking: the true COM follows the WPG within a few cm, the ZMP stays in support.
-    assert m.com_rms_error_m < 0.03
-    assert m.zmp_rms_error_m < 0.05
+    # Tracking: the true COM follows the WPG within millimetres, the ZMP stays in support.
+    assert m.com_rms_error_m < 0.008
+    assert m.zmp_rms_error_m < 0.015
     assert m.max_zmp_outside_support_m < 0.02
     assert m.sim_time_s == pytest.approx(flat_run.n_ticks * 0.005)
     assert m.rtf > 0

@@ -200,8 +200,8 @@ def test_page_loads_offline_without_errors(page):
     assert n_meshes > 40  # 35 links + soles + markers + ground
     page.evaluate("replay.setTime(replay.duration / 2)")
     page.evaluate("replay.play()")
-    page.wait_for_timeout(300)
-    assert page.evaluate("replay.time") > page.evaluate("replay.duration / 2")
+    # playing moves the time on (polled up to 10 s: a loaded machine renders slowly)
+    page.wait_for_function("replay.time > replay.duration / 2", timeout=10_000)
     page.evaluate("replay.pause()")
     assert page.replay_requests == []
     assert page.replay_errors == []

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -174,9 +175,17 @@ def test_a_signal_mid_walk_leaves_a_folder_marked_interrupted_with_the_log_so_fa
         while not (out / "run.json").exists() and time.monotonic() - t0 < 60:
             time.sleep(0.05)
         assert read_manifest(out)["status"] == "running"  # written first, before any physics
-        time.sleep(4.0)  # set-up (~2 s) and some ticks
+        # signalled once the progress bar shows ticks done (a fixed sleep may end before the
+        # first tick on a loaded machine); what was read of stderr is kept for the checks
+        assert proc.stderr is not None
+        head = []
+        for line in proc.stderr:  # tqdm's carriage returns end lines in text mode
+            head.append(line)
+            if re.search(r"\| *[1-9]\d*/\d+ \[", line):
+                break
         proc.send_signal(sig)
         stdout, stderr = proc.communicate(timeout=120)
+        stderr = "".join(head) + stderr
     finally:
         proc.kill()
     assert proc.returncode == code, stderr[-2000:]
