@@ -1,5 +1,5 @@
 """The contact the controller samples, as a function of the physics step: the walk that
-the time-step convergence test (``tests/test_simulation.py``) and its benchmark
+the time-step convergence test (``tests/test_step_convergence.py``) and its benchmark
 (``benchmarks/bench_simulation.py``) both run."""
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ A campaign is a TOML file (shipped ones in ``data/campaigns/``, or any path)::
                                        # (relative to this file); or a list:
     # scenarios = ["paper_flat", "paper_gravel"]
     modes = ["closed_loop"]            # controller modes, compared on the same samples
-    soles = ["bed"]                    # simulated soles (bed, rigid, ffrf)
+    soles = ["bed"]                    # simulated soles (bed, rigid, ffrf, modal)
     controller = "default"             # controller preset (default, paper) or a .toml
                                        # configuration (relative to this file)
     design = "lhs"                     # "grid": every combination of the levels;
