@@ -26,6 +26,7 @@ from cosim.ffrf_sole.config import FFRFSoleConfig
 from cosim.ffrf_sole.contact import ContactState, PatchContact
 from cosim.ffrf_sole.kinematics import cross_rows, ep_rotation
 from cosim.ffrf_sole.modes import SoleModes, build_modes
+from cosim.ffrf_sole.output import deformed_nodes
 
 
 class FlexibleSole:
@@ -226,9 +227,7 @@ class FlexibleSole:
     def deformed_nodes(self, mbs=None) -> np.ndarray:
         """(n, 3) current world positions of all mesh nodes, m."""
         q, _ = self.coordinates(mbs)
-        R = ep_rotation(q[3:7])
-        u = (self.modes.Phi @ q[7:]).reshape(-1, 3)
-        return q[:3] + (self.modes.nodes + u) @ R.T
+        return deformed_nodes(self.modes, q[:3], ep_rotation(q[3:7]), q[7:])[0]
 
     def bottom_penetration(self, mbs=None) -> np.ndarray:
         """(nb,) penetration of every bottom node into the terrain, m (> 0 = inside)."""

@@ -1,5 +1,7 @@
-"""Files of the flexible sole's deformed shape: one VTK unstructured grid per
-instant, and the ParaView collection that plays them as a time series."""
+"""The flexible sole's deformed shape: the one computation of its nodes' displacements
+and positions (:func:`deformed_nodes`, used by the VTK files, the sole's state access
+and the 3-D replay), one VTK unstructured grid per instant, and the ParaView
+collection that plays them as a time series."""
 
 from __future__ import annotations
 
@@ -8,6 +10,22 @@ import os
 import numpy as np
 
 from cosim.ffrf_sole.kinematics import ep_rotation
+
+
+def mode_rows(modes, nodes=None) -> np.ndarray:
+    """(n, 3, m) rows of the mode basis ``modes.Phi`` for the mesh nodes ``nodes``
+    (default: all): node i's displacement in the sole frame is ``rows[i] @ eta``."""
+    rows = modes.Phi.reshape(-1, 3, modes.Phi.shape[1])
+    return rows if nodes is None else rows[np.asarray(nodes)]
+
+
+def deformed_nodes(modes, p, R, eta, nodes=None) -> tuple[np.ndarray, np.ndarray]:
+    """``(x, u)``: world positions (n, 3) and displacements in the sole frame (n, 3),
+    m, of the mesh nodes ``nodes`` (default: all) of the sole with frame origin ``p``,
+    rotation ``R`` (sole to world) and modal coordinates ``eta``."""
+    X = modes.nodes if nodes is None else modes.nodes[np.asarray(nodes)]
+    u = mode_rows(modes, nodes) @ np.asarray(eta, float)
+    return np.asarray(p, float) + (X + u) @ np.asarray(R, float).T, u
 
 
 def write_deformed_mesh(path, modes, q) -> str:
@@ -21,8 +39,7 @@ def write_deformed_mesh(path, modes, q) -> str:
 
     q = np.asarray(q, float)
     R = ep_rotation(q[3:7])
-    u_local = (modes.Phi @ q[7:]).reshape(-1, 3)
-    x = q[:3] + (modes.nodes + u_local) @ R.T
+    x, u_local = deformed_nodes(modes, q[:3], R, q[7:])
     mm = to_meshio(modes.mesh)
     out = meshio.Mesh(
         points=x, cells=mm.cells, point_data={"displacement_sole_frame": u_local, "displacement_world": u_local @ R.T}
