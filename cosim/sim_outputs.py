@@ -33,6 +33,8 @@ class SimOutputs:
     _qp: np.ndarray
     _pelvis_fid: int
     _body_boxes: tuple[list[str], list[int], np.ndarray]
+    ffrf: Any  # (FFRFSoleConfig, modes) of the flexible soles, else None
+    ffrf_soles: list  # their cosim.ffrf_sole.FlexibleSole per foot
 
     def _evaluate_now(self):
         """Kinematics and exact contact at the current state (cached per time)."""
@@ -77,7 +79,9 @@ class SimOutputs:
         torque-limited joints), and per foot ``right`` / ``left``: ``sole_pos`` (3,),
         ``sole_R`` (3,3) sole frame pose, ``force`` (3,) total contact force (world),
         ``cop`` (3,) centre of pressure on the terrain (NaN when unloaded),
-        ``wrench`` (6,) at the sole frame origin (world), ``n_contacts``."""
+        ``wrench`` (6,) at the sole frame origin (world), ``n_contacts``; with the
+        flexible soles (``ffrf``, ``modal``) also ``sole_modal`` (m,): the sole's modal
+        coordinates η (its deformed shape: ``cosim.ffrf_sole.output.deformed_nodes``)."""
         if self.mbs is None:
             raise ValueError("call reset(q_joints) before ground_truth()")
         import pinocchio as pin
@@ -112,4 +116,6 @@ class SimOutputs:
                 "wrench": res.wrench[k].copy(),
                 "n_contacts": int(res.active[k].sum()),
             }
+            if self.ffrf is not None:
+                out[foot]["sole_modal"] = self.ffrf_soles[k].coordinates(self.mbs)[0][7:].copy()
         return out

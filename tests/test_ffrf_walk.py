@@ -72,6 +72,24 @@ def test_ffrf_standing_carries_the_weight(standing):
     assert abs(g["right"]["force"][1] + g["left"]["force"][1]) < 0.01 * weight
 
 
+def test_ground_truth_has_each_soles_modal_coordinates(standing_modal):
+    """``ground_truth()[foot]["sole_modal"]`` is the sole's η now: with the sole's pose
+    it gives the sole's deformed nodes (cosim.ffrf_sole.output.deformed_nodes), and
+    the standing robot compresses each foam by a fraction of a mm."""
+    from cosim.ffrf_sole import ep_rotation
+    from cosim.ffrf_sole.output import deformed_nodes
+
+    sim, g = standing_modal["sim"], standing_modal["g1"]
+    for k, foot in enumerate(("right", "left")):
+        sole = sim.ffrf_soles[k]
+        q, _ = sole.coordinates(sim.mbs)
+        eta = g[foot]["sole_modal"]
+        assert eta.shape == (sole.modes.n_modes,) and np.array_equal(eta, q[7:])
+        x, u = deformed_nodes(sole.modes, q[:3], ep_rotation(q[3:7]), eta)
+        assert np.allclose(x, sole.deformed_nodes(sim.mbs), rtol=0, atol=1e-12)
+        assert 1e-4 < u[sole.modes.bottom, 2].mean() < 1e-3, foot
+
+
 def test_ffrf_standing_compression_matches_the_fem(standing):
     from sole_fem.model import SoleModel
 
