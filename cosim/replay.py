@@ -13,13 +13,15 @@ What the page shows (``cosim/replay_assets/replay.js`` draws it with three.js):
   model the simulation ran;
 - the terrain: the ground plane, the plank, and every stone of the gravel bed as the
   ellipsoid ``sole_fem.ground.GravelGround`` defines (centre, semi-axes, yaw);
-- each sole: its foam block and contact points (``cosim.soles``: 12 x 7 for the bed
-  sole, 13 x 8 for the rigid foot) coloured by compression. For ``bed`` / ``rigid``
-  the compression is the contact model's own penetration ``d = (h - p_z) n_z`` of
-  each point against the terrain, computed from the logged sole pose. The FFRF
-  sole's deformed surface is not in the log (only ``--vtk-every`` writes it): for
-  ``ffrf`` and ``modal`` the points are the 12 x 7 grid of the foam bottom and the colour is the
-  *undeformed* sole's interference with the terrain, and the page says so;
+- each sole: for ``bed`` / ``rigid`` its foam block and contact points
+  (``cosim.soles``: 12 x 7 for the bed sole, 13 x 8 for the rigid foot) coloured by
+  compression, the contact model's own penetration ``d = (h - p_z) n_z`` of each point
+  against the terrain, computed from the logged sole pose. For ``ffrf`` and ``modal``
+  the *deformed* foam (``cosim.replay_flexible``): its FEM boundary surface moved by
+  the logged modal coordinates (``truth.<foot>.sole_modal``) at every frame, the
+  bottom face's 24 x 14 nodes coloured by the foam's compression there (a log without
+  modal coordinates, from before they were logged, gets the undeformed 12 x 7 grid
+  and its interference with the terrain, and the page says so);
 - per foot the true contact force as an arrow at its CoP (1 mm per N), the true
   COM and the controller's COM reference, the measured ZMP (the controller's, from
   the F/T sensors) and its reference, the support polygon (convex hull of the
@@ -36,6 +38,7 @@ same way and unpacked by the browser's ``DecompressionStream``.
 
 Modules: ``cosim.replay_source`` (the run folder or ``RunResult``),
 ``cosim.replay_geometry`` (poses, soles, support polygon, terrain),
+``cosim.replay_flexible`` (the flexible soles' deformed foam),
 ``cosim.replay_page`` (packing, three.js, the HTML); this one builds the scene.
 
 Public API: ``build_replay``, ``write_replay``, ``replay_html``, ``load_run``,
@@ -49,6 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cosim.replay_flexible import flexible_sole
 from cosim.replay_geometry import (
     SOLE_FRAMES,
     body_poses,
@@ -70,6 +74,7 @@ __all__ = ["build_replay", "write_replay", "replay_html", "load_run", "REPLAY_HZ
 
 REPLAY_HZ = 50.0  # frames per second, and the most allowed
 FORCE_SCALE = 0.001  # m of arrow per N
+FLEXIBLE_NOTE = "compression of the deformed foam at its bottom nodes (the FEM mesh's)"
 REQUIRED = (
     "truth.t",
     "truth.pelvis_pos",
@@ -188,7 +193,12 @@ def build_replay(source, terrain=None, sole_model=None, hz: float = REPLAY_HZ) -
     if sole_kind not in SOLE_KINDS:
         raise ValueError(f"summary sole {sole_kind!r} is unknown; allowed: {', '.join(SOLE_KINDS)}")
     sole, sole_note = sole_points(sole_kind, sole_model)
-    comp = np.stack([compression(ground, sole, Rs[:, f], ps[:, f]) for f in range(2)], axis=1)
+    flex = flexible_sole(log, summary, idx) if sole_kind in ("ffrf", "modal") else None
+    if flex is not None:  # the deformed foam: its bottom nodes are the points
+        points, comp, sole_note = flex["points"], flex["compression"], FLEXIBLE_NOTE
+    else:
+        points = sole.p_normal
+        comp = np.stack([compression(ground, sole, Rs[:, f], ps[:, f]) for f in range(2)], axis=1)
     # colour scale: the 99.5th percentile of the points in contact (one stone under one
     # point would otherwise wash out the rest); deeper points saturate at red
     pos_c = comp[comp > 0]
@@ -270,14 +280,15 @@ def build_replay(source, terrain=None, sole_model=None, hz: float = REPLAY_HZ) -
             "length": float(sole.length),
             "width": float(sole.width),
             "thickness": float(sole.thickness),
-            "points": pack(sole.p_normal),
+            "points": pack(points),
             "compression": pack(comp_q, "u1"),
             "compression_max_m": c_max,
             "compression_scale_m": c_scale,
             "pitch": [
-                float(sole.length / max(1, len(set(np.round(sole.p_normal[:, 0], 6))))),
-                float(sole.width / max(1, len(set(np.round(sole.p_normal[:, 1], 6))))),
+                float(sole.length / max(1, len(set(np.round(points[:, 0], 6))))),
+                float(sole.width / max(1, len(set(np.round(points[:, 1], 6))))),
             ],
+            **({"surface": flex["surface"]} if flex is not None else {}),
         },
         "markers": markers,
         "force_scale_m_per_n": FORCE_SCALE,

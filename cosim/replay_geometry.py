@@ -81,7 +81,8 @@ def sole_points(kind: str, sole_model):
     if kind in ("ffrf", "modal"):
         return (
             build_sole("bed", sole_model=sole_model),
-            "interference of the undeformed foam with the terrain (the flexible sole's deformed surface is not logged)",
+            "interference of the undeformed foam with the terrain (this log has no modal "
+            "coordinates: the flexible sole's deformed surface is not logged)",
         )
     return build_sole("bed", sole_model=sole_model), "compression of the bed sole's points"
 

@@ -15,6 +15,7 @@ __all__ = ["THREE_VERSION", "ASSETS", "pack", "pack_text", "replay_html"]
 
 THREE_VERSION = "0.187.0"
 ASSETS = Path(__file__).resolve().parent / "replay_assets"
+APP_FILES = ("replay_flexible.js", "replay.js")  # the page's script, in this order
 THREE_FILES = {"core": "three.core.js", "module": "three.module.js", "orbit": "OrbitControls.js"}
 
 
@@ -50,7 +51,7 @@ def _libs() -> dict:
 def replay_html(scene: dict) -> str:
     """The self-contained page for ``scene`` (from :func:`build_replay`)."""
     template = (ASSETS / "replay.html").read_text(encoding="utf-8")
-    app = (ASSETS / "replay.js").read_text(encoding="utf-8")
+    app = "\n".join((ASSETS / name).read_text(encoding="utf-8") for name in APP_FILES)
     title = " ".join(str(scene["run"].get(k)) for k in ("scenario", "mode", "sole"))
     parts = {
         "{{TITLE}}": f"softsole replay: {title}".replace("<", "&lt;"),

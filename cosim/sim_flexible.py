@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     from cosim.exudyn_robot import ExudynRobot
     from cosim.terrain import HeightField
 
-__all__ = ["FlexibleSoles", "FlexibleContact", "flexible_sole_model", "patch_grid"]
+__all__ = ["FlexibleSoles", "FlexibleContact", "flexible_sole_config", "flexible_sole_model", "patch_grid"]
 
 
 def patch_grid(value) -> tuple:
@@ -44,17 +44,17 @@ class FlexibleContact:
     active: np.ndarray
 
 
-def flexible_sole_model(terrain, ffrf_patches, stiffness_scale: float) -> tuple:
-    """``(FFRFSoleConfig, modes)`` of the flexible soles: one mode basis for both feet,
-    on ``ffrf_patches`` (px, py) patches (coarser than ``max_pitch`` on flat ground
-    only), the foam's modulus scaled by ``stiffness_scale``."""
-    from cosim.ffrf_sole import FFRFSoleConfig, build_modes
+def flexible_sole_config(ffrf_patches, stiffness_scale: float, flat: bool = True):
+    """The flexible soles' ``FFRFSoleConfig``: on ``ffrf_patches`` (px, py) patches
+    (coarser than ``max_pitch`` on ``flat`` ground only; None: the default grid), the
+    foam's modulus scaled by ``stiffness_scale``."""
+    from cosim.ffrf_sole import FFRFSoleConfig
 
     cfg = FFRFSoleConfig()
     if ffrf_patches is not None:
         px, py = patch_grid(ffrf_patches)
         pitch = max(cfg.length / px, cfg.width / py)
-        if pitch > cfg.max_pitch and not terrain.flat:
+        if pitch > cfg.max_pitch and not flat:
             raise ValueError(
                 f"ffrf_patches {px} x {py} has a {pitch * 1e3:.1f} mm pitch, coarser than "
                 f"{cfg.max_pitch * 1e3:.0f} mm: allowed on flat ground only (on rough "
@@ -65,6 +65,15 @@ def flexible_sole_model(terrain, ffrf_patches, stiffness_scale: float) -> tuple:
         from dataclasses import replace
 
         cfg = replace(cfg, E=cfg.E * stiffness_scale)
+    return cfg
+
+
+def flexible_sole_model(terrain, ffrf_patches, stiffness_scale: float) -> tuple:
+    """``(FFRFSoleConfig, modes)`` of the flexible soles on ``terrain``
+    (:func:`flexible_sole_config`): one mode basis for both feet."""
+    from cosim.ffrf_sole import build_modes
+
+    cfg = flexible_sole_config(ffrf_patches, stiffness_scale, flat=terrain.flat)
     return cfg, build_modes(cfg)  # one mode basis for both feet
 
 

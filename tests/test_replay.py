@@ -112,6 +112,7 @@ def test_sole_compression_and_contact_markers(run_dir, log):
     n = _unpack(scene["markers"]["support_count"])
     assert n[0] >= 4 and n[i] == 4  # both footprints, then the stance footprint (a rectangle)
     assert scene["terrain"]["kind"] == "flat" and scene["fall"] is None
+    assert "surface" not in scene["sole"]  # the bed sole: points, no deforming mesh
 
 
 def test_terrain_has_every_stone(run_dir):

@@ -67,6 +67,11 @@ async function main() {
   const COMP = await unpack(S.sole.compression);
   const PTS = await unpack(S.sole.points);
   const NP = PTS.length / 3;
+  const SS = S.sole.surface;  // the flexible soles' deformed foam (replay_flexible.js)
+  const SURF = SS ? {
+    X: await unpack(SS.nodes), SH: await unpack(SS.shape), Q: await unpack(SS.eta),
+    bottom: await unpack(SS.bottom), foam: await unpack(SS.foam), NB: SS.n_bottom, NM: SS.shape.shape[2],
+  } : null;
   const PH = S.phases ? await unpack(S.phases.codes) : null;
 
   // ------------------------------------------------------------------ renderer
@@ -156,12 +161,16 @@ async function main() {
     scene.add(grp);
     frames.push(grp);
   }
-  // soles: foam block + contact points on the sole frames
+  // soles: foam block + contact points on the sole frames (flexible soles: the deformed foam)
   const sole = S.sole;
   const soleMeshes = [];
   const pitch = sole.pitch;
   for (const [f, frameName] of [[0, 'r_sole'], [1, 'l_sole']]) {
     const grp = frames[S.frames_names.indexOf(frameName)];
+    if (SURF) {
+      soleMeshes.push(makeFlexibleSole(THREE, SURF, grp, frameName));
+      continue;
+    }
     if (sole.thickness > 0) {
       const foam = new THREE.Mesh(new THREE.BoxGeometry(sole.length, sole.width, sole.thickness),
         new THREE.MeshLambertMaterial({ color: 0x3a3f47, transparent: true, opacity: 0.28, depthWrite: false }));
@@ -307,6 +316,11 @@ async function main() {
     }
     for (let f = 0; f < 2; f++) {
       const pts = soleMeshes[f];
+      if (SURF) {
+        deformFlexibleSole(SURF, pts, f, i, j, a, (ff, p, out) =>
+          ramp((COMP[(i * 2 + ff) * NP + p] * (1 - a) + COMP[(j * 2 + ff) * NP + p] * a) / 255, out));
+        continue;
+      }
       for (let p = 0; p < NP; p++) {
         const c = (COMP[(i * 2 + f) * NP + p] * (1 - a) + COMP[(j * 2 + f) * NP + p] * a) / 255;
         ramp(c, rgb);
