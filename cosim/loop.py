@@ -375,7 +375,8 @@ def run_scenario(
 
 #: Memory one control tick of a walk needs until its outputs are written (log rows,
 #: stacked arrays, the CSV text), bytes: 34 kB measured on paper_flat with the bed sole
-#: (``benchmarks/bench_run_memory.py``), planned with some margin.
+#: (``benchmarks/bench_run_memory.py``), 38 kB with the modal sole (its walk the same way,
+#: 2 s against 10 s: the log's 2 x 93 modal coordinates per tick), planned with some margin.
 RUN_BYTES_PER_TICK = 40_000
 
 
