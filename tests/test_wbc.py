@@ -178,3 +178,26 @@ def test_reduced_model_follows_a_reset_of_the_held_joints(model):
     assert abs(qp.q[model.joints[jid].idx_q] - q1[model.joints[jid].idx_q]) == 0.0  # held
     # and the arm's mass really moved the COM (the test could fail)
     assert np.linalg.norm(k["com"] - WholeBodyQP(model, q0).kinematics()["com"]) > 1e-3
+
+
+def test_task_summary_and_step_are_the_last_ticks(model):
+    """task_summary: zeros / NaN before a step; then the residual dict's norms, the
+    predicted CoM c + J_c Δq (near the new CoM), and dq the integrated step."""
+    q0 = half_sitting_q(model)
+    qp = WholeBodyQP(model, q0)
+    e, r, c = qp.task_summary()
+    assert not e.any() and not r.any() and np.isnan(c).all()
+    assert not qp.dq.any()
+    com, XR, XL = _targets(qp)
+    com_before = qp.kinematics()["com"]
+    qp.step(com, XR, XL)
+    e, r, c = qp.task_summary()
+    res = qp.residuals
+    np.testing.assert_array_equal(e, [res["com_err"], res["right_err"], res["left_err"], res["upright_err"]])
+    np.testing.assert_array_equal(r, [res["com"], res["right"], res["left"], res["upright"]])
+    assert abs(e[0] - np.linalg.norm(com - com_before)) < 1e-12
+    moved = np.linalg.norm(c - com_before)  # first order: a small part of the move is left
+    assert moved > 1e-3 and np.linalg.norm(c - qp.kinematics()["com"]) < 0.05 * moved
+    np.testing.assert_allclose(pin.integrate(model, q0, qp.dq), qp.q, rtol=0.0, atol=1e-12)
+    e[:] = 1.0  # copies: the next summary is unchanged
+    assert qp.task_summary()[0][0] == res["com_err"]

@@ -4,6 +4,7 @@ and refuses non-finite errors."""
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
 from walking_control.wbc_kernels import assemble_and_solve, task_errors
 
@@ -43,3 +44,27 @@ def test_minimizer_solves_the_normal_equations_and_refuses_nan():
     np.testing.assert_allclose(H @ x, -g, rtol=1e-9, atol=1e-15)
     e[4] = np.nan
     assert assemble_and_solve(A, sw, e, *args) == -1
+
+
+@pytest.mark.parametrize("n", [1, 4, 7, 20, 23])
+def test_minimizer_equals_numpy_on_random_problems(n):
+    """Every size (the four-entry blocks of H and their remainder): H, g equal the numpy
+    normal equations to rounding, x solves them, and the box is reported."""
+    rng = np.random.default_rng(n)
+    m = 21
+    A, sw, e = rng.normal(size=(m, n)), rng.uniform(0.1, 30.0, m), rng.normal(size=m) * 1e-2
+    diag = rng.uniform(1e-4, 1e-2, n)
+    nj = max(n - 6, 0)
+    q, qj_idx = rng.normal(size=7 + nj) * 0.1, np.arange(7, 7 + nj)
+    q_post, wk = rng.normal(size=nj) * 0.1, 0.7
+    lo, hi = np.full(nj, -1.0), np.full(nj, 1.0)
+    lb, ub = np.full(n, -1e3), np.full(n, 1e3)
+    H, g, L, x = np.zeros((n, n)), np.zeros(n), np.zeros((n, n)), np.zeros(n)
+    code = assemble_and_solve(A, sw, e, diag, wk, q_post, q, qj_idx, lo, hi, np.full(nj, 1e3), lb, ub, H, g, L, x)
+    WA = sw[:, None] * A
+    g_ref = -(WA.T @ (sw * e))
+    g_ref[n - nj :] -= wk * (q_post - q[qj_idx])
+    np.testing.assert_allclose(H, WA.T @ WA + np.diag(diag), rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(g, g_ref, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(x, np.linalg.solve(H, -g), rtol=1e-8, atol=1e-12)
+    assert code == (1 if np.all((lb <= x) & (x <= ub)) else 0)

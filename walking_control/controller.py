@@ -338,8 +338,7 @@ class Controller:
         T6 = time.perf_counter()
 
         # ---- log: one packed row, in LOG_KEYS order
-        r = self.wbc.residual_vector()
-        e = self.wbc.error_vector()
+        e, r, com_predicted = self.wbc.task_summary()
         row = [t, 0.0 if ref.phase == "dsp" else 1.0, 0.0 if ref.stance == "right" else 1.0]
         row += ref.com.tolist()
         row.append(z_c)
@@ -348,7 +347,7 @@ class Controller:
         row += com_target.tolist()
         row += obs.com.tolist()
         row += obs.comd.tolist()
-        row += self.wbc.com_predicted.tolist()
+        row += com_predicted.tolist()
         row += ref.zmp.tolist()
         row += zmp_cmd.tolist()
         row += dist.zmp.tolist()

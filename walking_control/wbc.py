@@ -152,9 +152,8 @@ class WholeBodyQP:
         self.solved = True
         self._qj_idx = 7 + self._actj  # active joints in q
         self._q_post_act = self.q_posture[self._qj_idx].copy()
-        self.dq = np.zeros(self.nv)
         self._stepped = False
-        self._norms: tuple[np.ndarray, np.ndarray] | None = None
+        self._norms: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._ax = np.zeros(self._m)  # A x of the last tick (with the norms)
         self._iter = 0
         #: whether the last tick's unconstrained minimizer left the box (ProxSuite solved it)
@@ -327,15 +326,11 @@ class WholeBodyQP:
                 x[:] = qp.results.x
             else:
                 x[:] = math.nan
-        dq = np.zeros(self.nv)
         # integrate only a finite step (solved); otherwise hold the command
         # (inside the box x is finite; else x·0 is NaN iff some x is not finite)
         self.solved = inside or math.isfinite(float(x @ self._zeros_var))
-        if self.solved:
-            dq[self._act] = x
-        else:
+        if not self.solved:
             x[:] = 0.0
-        self.dq = dq
         self._norms = None
         self._stepped = True
         q_new = q.copy()
@@ -343,12 +338,22 @@ class WholeBodyQP:
         self.q = q_new
         return q_new[7:].copy()
 
+    @property
+    def dq(self) -> np.ndarray:
+        """(nv,) the last tick's configuration step (zero outside the QP's variables, and
+        when the step was not solved)."""
+        dq = np.zeros(self.nv)
+        if self._stepped:
+            dq[self._act] = self._x
+        return dq
+
     def _task_norms(self) -> tuple:
-        """(errors (4,), residuals (4,)) of the last tick, computed once when asked."""
+        """(errors (4,), residuals (4,), predicted CoM (3,)) of the last tick, computed
+        once when asked."""
         if self._norms is None:
             err, res = np.empty(4), np.empty(4)
             task_norms(self._A, self._x, self._e, self._blocks, err, res, self._ax)
-            self._norms = (err, res)
+            self._norms = (err, res, self._com_before + self._ax[0:3])
         return self._norms
 
     @property
@@ -358,7 +363,7 @@ class WholeBodyQP:
         ProxSuite iteration count and primal residual."""
         if not self._stepped:
             return {}
-        e, r = self._task_norms()
+        e, r, _ = self._task_norms()
         return {
             "com": float(r[0]),
             "right": float(r[1]),
@@ -373,27 +378,17 @@ class WholeBodyQP:
         }
 
     @property
-    def com_predicted(self) -> np.ndarray:
-        """(3,) CoM of the new command to first order, c + J_c Δq (m, world)."""
-        if not self._stepped:
-            return np.full(3, np.nan)
-        self._task_norms()  # A x
-        return self._com_before + self._ax[0:3]
-
-    @property
     def qp_iterations(self) -> int:
         """ProxSuite iterations of the last solve (0: the Cholesky minimizer was inside the box)."""
         return self._iter
 
-    def error_vector(self) -> np.ndarray:
-        """(4,) task error norms [com, right, left, upright] before the last step (m / rad,
-        6D norms mix m and rad)."""
+    def task_summary(self) -> tuple:
+        """The last tick's (errors (4,), residuals (4,), predicted CoM (3,)), copies:
+        the task error norms [com, right, left, upright] before the step (m / rad, 6D
+        norms mix m and rad), the linearized residual norms after it, and the CoM of the
+        new command to first order c + J_c Δq (m, world). Before the first step: zeros,
+        zeros and NaN."""
         if not self._stepped:
-            return np.zeros(4)
-        return self._task_norms()[0].copy()
-
-    def residual_vector(self) -> np.ndarray:
-        """(4,) linearized residual norms [com, right, left, upright] of the last tick."""
-        if not self._stepped:
-            return np.zeros(4)
-        return self._task_norms()[1].copy()
+            return np.zeros(4), np.zeros(4), np.full(3, np.nan)
+        e, r, c = self._task_norms()
+        return e.copy(), r.copy(), c.copy()

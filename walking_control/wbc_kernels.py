@@ -6,7 +6,9 @@ it *without* its box constraints by Cholesky; it reports whether that minimizer 
 inside the box (or that a task error is not finite). The QP is strictly convex (the damping/posture diagonal is > 0), so a
 minimizer of the unconstrained problem that satisfies the bounds is the constrained
 minimizer too (its KKT conditions hold with zero multipliers); only otherwise does the
-caller hand the same (H, g, box) to ProxSuite.
+caller hand the same (H, g, box) to ProxSuite. H is summed four entries at a time
+(independent sums, each in the order of its products), so it is the same floats as one
+entry at a time.
 
 ``task_errors`` writes the task errors of one tick (CoM; each foot's log6 in its sole
 frame; the pelvis' and the torso's log3 to the upright target), the logarithms from
@@ -77,17 +79,40 @@ def _assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, 
         hi = q_hi[i] - qj
         lb[6 + i] = min(max(lo, -vdt[i]), vdt[i])
         ub[6 + i] = min(max(hi, -vdt[i]), vdt[i])
+    # the weighted rows, transposed so that each sum runs along a contiguous row: the
+    # same products in the same order as (A[k, i] sw[k]) (A[k, j] sw[k]) summed over k
+    WT = np.empty((n, m))
+    we = np.empty(m)
+    for k in range(m):
+        we[k] = e[k] * sw[k]
+        for i in range(n):
+            WT[i, k] = A[k, i] * sw[k]
     for i in range(n):
         gi = 0.0
         for k in range(m):
-            gi += A[k, i] * sw[k] * (e[k] * sw[k])
+            gi += WT[i, k] * we[k]
         g[i] = -gi
-        for j in range(i + 1):
+        # four entries of row i at a time: four independent sums, each in k order
+        j = 0
+        while j + 3 <= i:
+            s0 = s1 = s2 = s3 = 0.0
+            for k in range(m):
+                w = WT[i, k]
+                s0 += w * WT[j, k]
+                s1 += w * WT[j + 1, k]
+                s2 += w * WT[j + 2, k]
+                s3 += w * WT[j + 3, k]
+            H[i, j] = H[j, i] = s0
+            H[i, j + 1] = H[j + 1, i] = s1
+            H[i, j + 2] = H[j + 2, i] = s2
+            H[i, j + 3] = H[j + 3, i] = s3
+            j += 4
+        while j <= i:
             s = 0.0
             for k in range(m):
-                s += (A[k, i] * sw[k]) * (A[k, j] * sw[k])
-            H[i, j] = s
-            H[j, i] = s
+                s += WT[i, k] * WT[j, k]
+            H[i, j] = H[j, i] = s
+            j += 1
         H[i, i] += diag[i]
     for i in range(n_post):
         g[n - n_post + i] -= wk_post * (q_post[i] - q[qj_idx[i]])
