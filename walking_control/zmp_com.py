@@ -16,9 +16,11 @@ i.e. ``zmp_cmd = zmp_ref − K_r (x − x^d) − k_i v``. ``pole_placement_gains
 requested poles (the paper: (−4, −4, −3, −ω), T_p = 0.11 s).
 
 Anti-windup: the integral v is taken over a sliding window of the last 400 ms only
-(``SlidingIntegral``: a queue of the time-stamped samples e·dt, each one forgotten
-once it is ``window`` old — round(window/dt) samples at a constant dt — and the sum
-re-added exactly every 4096 removals so that rounding does not accumulate). Note that a windowed integral has
+(``SlidingIntegral``: a ring buffer of the time-stamped samples e·dt, each one
+forgotten once it is ``window`` old — round(window/dt) samples at a constant dt — and
+the sum re-added exactly (``math.fsum``) at the first sample after 4096 removals so that
+rounding does not accumulate; one tick of the tracker is one compiled kernel,
+``walking_control.zmp_com_kernels.track``). Note that a windowed integral has
 a finite DC gain W: a constant error e gives v = W e, so a static bias b of the
 measured COM is not removed but reduced, to e = b (1 + k_r3)/(1 + k_r3 + k_r1 + k_i W)
 = −0.71 b for the paper's gains (−0.96 b without the integral term; tested).
@@ -49,7 +51,6 @@ Public API
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,6 +67,9 @@ from walking_control.pole_placement import (
     static_gain,
     validate_poles,
 )
+from walking_control.zmp_com_kernels import track, window_add
+
+_F8 = np.dtype(np.float64)
 
 __all__ = [
     "SlidingIntegral",
@@ -93,7 +97,7 @@ class ZmpComConfig:
     com_height: COM height z_c above the soles (m), ω = sqrt(g / z_c).
     gravity: g (m/s²).
     window: length of the sliding integration window (s), the paper's anti-windup.
-    dt: nominal control period (s); sizes the integration ring buffer.
+    dt: nominal control period (s), the sampling of ``discrete_gains``.
     zmp_cmd_offset_limit: clamp on |zmp_cmd − zmp_ref| per axis (m); the support-area
         projection of the distribution layer bounds the command anyway, this only
         keeps a wild measurement from producing a huge command.
@@ -145,7 +149,9 @@ class SlidingIntegral:
     Each ``add(e, dt, t)`` stores the sample e·dt with its time stamp t (s); samples with
     t_now − t_sample ≥ window are dropped (the sample of the current tick always counts).
     With a constant dt the window holds round(window/dt) samples: 80 at 400 ms / 5 ms.
-    ``dim``: size of e (2 for the x and y axes). Units: value in (unit of e)·s.
+    ``dim``: size of e (2 for the x and y axes). Units: value in (unit of e)·s. The
+    samples live in a ring buffer that doubles when full
+    (``walking_control.zmp_com_kernels.window_add``).
     """
 
     def __init__(self, window: float, dim: int = 2):
@@ -154,46 +160,58 @@ class SlidingIntegral:
         self.reset()
 
     def reset(self) -> None:
-        self._buf: deque = deque()
-        self._sum = [0.0] * self.dim
-        self._pops = 0
+        # the ring buffer of ``zmp_com_kernels.window_add`` (it doubles when full)
+        self._times = np.empty(128)
+        self._samples = np.empty((128, self.dim))
+        self._ring = np.zeros(3, dtype=np.int64)  # oldest, count, removals since the re-sum
+        self._sum = np.zeros(self.dim)
 
     @property
     def value(self) -> np.ndarray:
         """Current windowed integral (dim,)."""
-        return np.array(self._sum)
+        return self._sum.copy()
 
     def __len__(self) -> int:
-        return len(self._buf)
+        return int(self._ring[1])
 
     def add(self, e, dt: float, t: float) -> np.ndarray:
         """Add sample e (dim,) over dt (s) at time t (s); return the windowed integral."""
         try:
-            vals = [float(x) for x in np.ravel(e)]
+            vals = np.array([float(x) for x in np.ravel(e)])
         except (TypeError, ValueError):
             raise ValueError(f"SlidingIntegral.add needs {self.dim} numbers, got {e!r}") from None
         if len(vals) != self.dim:
             raise ValueError(f"SlidingIntegral.add needs {self.dim} numbers, got {len(vals)}")
-        return np.array(self._add(vals, float(dt), float(t)))
+        self._resum_if_due()
+        dt, t = float(dt), float(t)
+        while self._check(window_add(self._times, self._samples, self._ring, self._sum, vals, dt, t, self.window), t):
+            pass
+        return self._sum.copy()
 
-    def _add(self, vals: list, dt: float, t: float) -> list:
-        buf = self._buf
-        if buf and t < buf[-1][0]:
-            raise ValueError(f"time went backwards in SlidingIntegral ({t} < {buf[-1][0]} s)")
-        inc = [v * dt for v in vals]
-        buf.append((t, inc))
-        total = [a + b for a, b in zip(self._sum, inc)]
-        # tolerance: a sample exactly `window` old (up to rounding of t) is forgotten
-        horizon = self.window - 1e-9 * max(1.0, abs(t))
-        while buf and t - buf[0][0] >= horizon:
-            _, old = buf.popleft()
-            total = [a - b for a, b in zip(total, old)]
-            self._pops += 1
-        if self._pops >= 4096:  # re-sum now and then so rounding cannot accumulate
-            total = [math.fsum(sample[i] for _, sample in buf) for i in range(self.dim)]
-            self._pops = 0
-        self._sum = total
-        return total
+    def _resum_if_due(self) -> None:
+        """Re-add the samples exactly (``math.fsum``) once 4096 have been forgotten, so
+        that the running sum's rounding cannot accumulate."""
+        if self._ring[2] >= 4096:
+            head, count, cap = int(self._ring[0]), int(self._ring[1]), len(self._times)
+            rows = self._samples[(head + np.arange(count)) % cap]
+            self._sum[:] = [math.fsum(rows[:, i].tolist()) for i in range(self.dim)]
+            self._ring[2] = 0
+
+    def _check(self, code: int, t: float) -> bool:
+        """Act on a ``window_add`` code: True to retry (the buffer was full and has
+        doubled), False when added; time going backwards raises ``ValueError``."""
+        if code == -2:
+            last = self._times[(self._ring[0] + self._ring[1] - 1) % len(self._times)]
+            raise ValueError(f"time went backwards in SlidingIntegral ({t} < {last} s)")
+        if code != -3:
+            return False
+        head, count, cap = int(self._ring[0]), int(self._ring[1]), len(self._times)
+        order = (head + np.arange(count)) % cap
+        times, samples = np.empty(2 * cap), np.empty((2 * cap, self.dim))
+        times[:count], samples[:count] = self._times[order], self._samples[order]
+        self._times, self._samples = times, samples
+        self._ring[0] = 0
+        return True
 
 
 class ZmpComTracker:
@@ -217,15 +235,16 @@ class ZmpComTracker:
             self.k_r, self.k_i = discrete_pole_placement_gains(cfg.all_poles(), self.omega, self.tp, cfg.dt)
         else:
             self.k_r, self.k_i = pole_placement_gains(cfg.all_poles(), self.omega, self.tp)
-        self._set_gains(self.k_r, self.k_i)
         self._lim = float(cfg.zmp_cmd_offset_limit)
+        self._set_gains(self.k_r, self.k_i)
         self._integral = SlidingIntegral(cfg.window, dim=2)
+        self._e = np.empty(2)  # the COM error of the tick (``zmp_com_kernels.track``)
         self.reset()
 
     def _set_gains(self, k_r, k_i) -> None:
         self.k_r, self.k_i = np.asarray(k_r, dtype=float), float(k_i)
         self.k_l = static_gain(self.k_r)
-        self._k = tuple(float(k) for k in self.k_r)
+        self._gains = np.array([*(float(k) for k in self.k_r), self.k_i, self._lim])
 
     def set_tp(self, tp: float) -> None:
         """Re-place the poles for a new ZMP lag T_p (s) (the online estimate)."""
@@ -245,29 +264,34 @@ class ZmpComTracker:
         self.integral = np.zeros(2)
 
     def update(self, com_ref, comd_ref, zmp_ref, com_meas, comd_meas, zmp_meas, dt: float) -> np.ndarray:
-        try:
-            X = np.array((com_ref, comd_ref, zmp_ref, com_meas, comd_meas, zmp_meas), dtype=float)
-        except (TypeError, ValueError):
-            X = None
-        if X is None or X.shape != (6, 2) or not np.isfinite(X).all():
-            self._explain_bad_input(com_ref, comd_ref, zmp_ref, com_meas, comd_meas, zmp_meas)
-        assert X is not None  # _explain_bad_input raised otherwise
-        dt = time_step(dt)
-        (crx, cry), (cdrx, cdry), (zrx, zry), (cmx, cmy), (cdmx, cdmy), (zmx, zmy) = X.tolist()
-        self._t += dt
-        ex, ey = cmx - crx, cmy - cry
-        vx, vy = self._integral._add([ex, ey], dt, self._t)
-        self.integral = np.array((vx, vy))
-        k1, k2, k3 = self._k
-        ki = self.k_i
-        lim = self._lim
-        ox = -(k1 * ex + k2 * (cdmx - cdrx) + k3 * (zmx - zrx)) - ki * vx
-        oy = -(k1 * ey + k2 * (cdmy - cdry) + k3 * (zmy - zry)) - ki * vy
-        ox = min(max(ox, -lim), lim)
-        oy = min(max(oy, -lim), lim)
-        cmd = np.array((zrx + ox, zry + oy))
-        self.last_cmd = cmd
-        return cmd.copy()
+        """One tick (``zmp_com_kernels.track``): the commanded ZMP (2,), m."""
+        vecs = (com_ref, comd_ref, zmp_ref, com_meas, comd_meas, zmp_meas)
+        if not all(type(v) is np.ndarray and v.ndim == 1 and v.dtype == _F8 for v in vecs):
+            try:
+                X = np.array(vecs, dtype=float)
+            except (TypeError, ValueError):
+                X = None
+            if X is None or X.shape != (6, 2):
+                self._explain_bad_input(*vecs)
+            assert X is not None  # _explain_bad_input raised otherwise
+            vecs = tuple(X)
+        if type(dt) is not float:
+            dt = time_step(dt)
+        integ, out = self._integral, np.empty(4)
+        integ._resum_if_due()
+        t = self._t + dt
+        while True:
+            code = track(*vecs, dt, t, integ.window, self._gains, integ._times, integ._samples, integ._ring,
+                         integ._sum, self._e, out)  # fmt: skip
+            if code == -1:
+                time_step(dt)
+                self._explain_bad_input(*vecs)
+            if not integ._check(code, t):
+                break
+        self._t = t
+        self.integral = out[2:4]
+        self.last_cmd = out[0:2]
+        return out[0:2].copy()
 
     @staticmethod
     def _explain_bad_input(*vectors) -> None:
