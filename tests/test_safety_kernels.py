@@ -36,6 +36,10 @@ def _args(**over):
         "f_left": np.array([0.0, 5.0, 180.0, 0.0, 0.0, 0.1]),
         "fmax": 500.0,
         "pull_max": 5.0,
+        "keep_q": np.zeros(NJ),
+        "keep_gyro": np.zeros(3),
+        "keep_ft": np.zeros((2, 6)),
+        "same": np.full(NJ, 3),
     }
     a.update(over)
     return a
@@ -67,6 +71,18 @@ CASES = [
 
 @pytest.mark.parametrize(("over", "clean"), CASES)
 def test_each_check_fails_on_its_own_and_compiled_equals_python(over, clean):
-    a = _args(**over)
-    assert readings_clean(*a.values()) is clean
-    assert _readings_clean(*a.values()) is clean
+    for fn in (readings_clean, _readings_clean):
+        a = _args(**over)
+        prev_R = a["prev_R"].copy()
+        assert fn(*a.values()) is clean
+        # clean readings are kept for the next tick, others leave every buffer as it was
+        if clean:
+            np.testing.assert_array_equal(a["keep_q"], a["q"])
+            np.testing.assert_array_equal(a["prev_R"], a["R"])
+            np.testing.assert_array_equal(a["keep_gyro"], a["gyro"])
+            np.testing.assert_array_equal(a["keep_ft"], [a["f_right"], a["f_left"]])
+            assert not a["same"].any()
+        else:
+            assert not a["keep_q"].any() and not a["keep_gyro"].any() and not a["keep_ft"].any()
+            np.testing.assert_array_equal(a["prev_R"], prev_R)
+            assert (a["same"] == 3).all()

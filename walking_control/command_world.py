@@ -41,7 +41,10 @@ def foot_target(pin, foot, offset):
         raise ValueError(f"foot_target needs a (4,) foot pose and a (6,) offset, got {f.shape} and {d.shape}")
     out = np.empty((3, 4))
     foot_pose(f, d, out)
-    return pin.SE3(out[:, :3], out[:, 3])
+    X = pin.SE3.Identity()  # and two assignments: half the cost of SE3(R, p)
+    X.rotation = out[:, :3]
+    X.translation = out[:, 3]
+    return X
 
 
 class CommandWorld:

@@ -339,7 +339,7 @@ class Observer:
             zmp=zmp,
             zmp_valid=zmp_valid,
             fz=row[75:77],
-            contact=row[40:42] != 0.0,
+            contact=row[40:42].astype(bool),  # the kernel writes 0.0 / 1.0
             mu=row[21:33].reshape(2, 6),
             cop_world=row[33:37].reshape(2, 2),
             wrench_sole=row[42:54].reshape(2, 6),

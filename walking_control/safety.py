@@ -144,7 +144,8 @@ class SensorGuard:
         self._q: np.ndarray | None = None
         self._R: np.ndarray | None = None
         self._gyro = np.zeros(3)
-        self._ft = [np.zeros(6), np.zeros(6)]
+        # the last accepted wrenches (right, left); the clean kernel writes its rows
+        self._ft = np.zeros((2, 6))
         self._same = np.zeros(self.nj, dtype=int)
         self._cmd_at_freeze: np.ndarray | None = None
         self.reasons: list[str] = []
@@ -212,11 +213,13 @@ class SensorGuard:
             fL,
             self._fmax,
             cfg.pull_max,
+            prev_q,
+            self._gyro,
+            self._ft,
+            self._same,
         ):
             return None
-        self._t, self._q, self._R, self._gyro = t, q.copy(), R.copy(), g.copy()
-        self._ft = [fR.copy(), fL.copy()]
-        self._same[:] = 0
+        self._t = t
         self.reasons = []
         return sensors
 
@@ -305,7 +308,7 @@ class SensorGuard:
             flags |= FLAGS["gyro"]
             reasons.append("gyro rejected")
             gyro = self._gyro.copy()
-        self._gyro = gyro
+        self._gyro = gyro.copy()  # private: the clean kernel writes into it
 
         R = np.array(sensors.imu_rotation, dtype=float)
         ok = bool(np.isfinite(R).all()) and not stale
@@ -323,7 +326,7 @@ class SensorGuard:
             flags |= FLAGS["imu"]
             reasons.append("IMU orientation rejected (no previous reading: identity)")
             R = np.eye(3)
-        self._R = R
+        self._R = R.copy()  # private: the clean kernel writes into it
 
         fts = []
         for i, name in enumerate(("ft_right", "ft_left")):

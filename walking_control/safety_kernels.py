@@ -7,7 +7,10 @@ within their limits (|x − centre| ≤ half range); every encoder within ``stuc
 of its command (so none can be stuck); the gyro within ``gyro_max``; the IMU
 orientation a rotation (‖R‖²_F = 3 to 1e-3) that turned no more than the gyro allows
 plus ``imu_jump``; both wrenches finite, |f| ≤ ``fmax`` and f_z ≥ −``pull_max``. NaN
-fails every comparison, so a non-finite value is never clean.
+fails every comparison, so a non-finite value is never clean. Clean readings are also
+kept for the next tick's checks: q, R, the gyro and both wrenches copied into
+``keep_q``, ``prev_R``, ``keep_gyro``, ``keep_ft`` (2, 6), and the stuck-encoder
+counters ``same`` zeroed; otherwise nothing is written.
 """
 
 from __future__ import annotations
@@ -38,9 +41,13 @@ def _readings_clean(
     f_left,
     fmax,
     pull_max,
+    keep_q,
+    keep_gyro,
+    keep_ft,
+    same,
 ) -> bool:
-    """True if the readings pass every check (module docstring); units as in
-    ``SafetyConfig`` (s, rad, rad/s, N)."""
+    """True if the readings pass every check (module docstring; then they are kept);
+    units as in ``SafetyConfig`` (s, rad, rad/s, N)."""
     if not t > prev_t:
         return False
     nj = q.shape[0]
@@ -70,6 +77,16 @@ def _readings_clean(
         a, b, cz = w[0], w[1], w[2]
         if not (math.sqrt(a * a + b * b + cz * cz) <= fmax and cz >= -pull_max and math.isfinite(w[3] + w[4] + w[5])):
             return False
+    for j in range(nj):
+        keep_q[j] = q[j]
+        same[j] = 0
+    for i in range(3):
+        keep_gyro[i] = gyro[i]
+        for k in range(3):
+            prev_R[i, k] = R[i, k]
+    for k in range(6):
+        keep_ft[0, k] = f_right[k]
+        keep_ft[1, k] = f_left[k]
     return True
 
 
