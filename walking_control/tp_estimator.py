@@ -37,6 +37,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
+from walking_control.tp_estimator_kernels import PARAMS, STATE, STATE_SIZE, tp_of, tp_update
+
+_F8 = np.dtype(np.float64)
+
 __all__ = ["TpEstimatorConfig", "TpEstimator"]
 
 
@@ -79,71 +85,55 @@ class TpEstimatorConfig:
 class TpEstimator:
     """Recursive least squares on the sampled first-order ZMP lag (module docstring).
 
-    tp0: the prior T_p (s) (the tracker's configured one); dt: control period (s).
+    tp0: the prior T_p (s) (the tracker's configured one); dt: control period (s). The
+    configuration is read here, once (``tp_estimator_kernels.PARAMS``).
     """
 
     def __init__(self, config: TpEstimatorConfig | None, tp0: float, dt: float):
         self.config = config or TpEstimatorConfig()
         self.dt = float(dt)
         self.tp0 = float(tp0)
-        self._lam = math.exp(-self.dt / self.config.memory)
-        self._a_lo = math.exp(-self.dt / self.config.tp_min)
-        self._a_hi = math.exp(-self.dt / self.config.tp_max)
+        cfg = self.config
+        # the fixed parameters of ``tp_estimator_kernels.tp_update`` (read here, once)
+        params = {
+            "enabled": float(cfg.enabled),
+            "max_command_step": cfg.max_command_step,
+            "quiet_ticks": int(math.ceil(1.0 / (cfg.band_hz * self.dt))),  # ticks paused after a jump
+            "beta": 1.0 - math.exp(-2.0 * math.pi * cfg.band_hz * self.dt),
+            "min_excitation": cfg.min_excitation,
+            "lam": math.exp(-self.dt / cfg.memory),
+            "a_lo": math.exp(-self.dt / cfg.tp_min),
+            "a_hi": math.exp(-self.dt / cfg.tp_max),
+            "tp0": self.tp0,
+            "min_samples": cfg.min_samples,
+            "dt": self.dt,
+        }
+        self._params = np.array([float(params[k]) for k in PARAMS])
         self.reset()
 
     def reset(self) -> None:
-        self._a = math.exp(-self.dt / self.tp0)
-        self._P = 1e12  # a vague prior on a: the filtered signals are ~1e-5 m per tick
-        self._raw: tuple[float, float, float, float] | None = None  # (u, y) of the previous tick
-        self._filt = [0.0, 0.0, 0.0, 0.0]  # filtered Δu, Δy per axis: ux, uy, yx, yy
-        self._prev_filt: list[float] | None = None
-        self._quiet = 0  # ticks to wait after a command jump
-        self.samples = 0
+        self._s = np.zeros(STATE_SIZE)  # no previous sample, filters at rest, not quiet
+        self._s[STATE["a"]] = math.exp(-self.dt / self.tp0)
+        self._s[STATE["P"]] = 1e12  # a vague prior on a: the filtered signals are ~1e-5 m per tick
+
+    @property
+    def samples(self) -> int:
+        """Updates of the estimate so far."""
+        return int(self._s[STATE["samples"]])
 
     @property
     def tp(self) -> float:
         """The current estimate of T_p (s); the prior until ``min_samples`` updates."""
-        if self.samples < self.config.min_samples:
-            return self.tp0
-        return -self.dt / math.log(self._a)
+        return float(tp_of(self._s, self._params))
 
     def update(self, u, y, valid: bool, switch: bool = False) -> float:
         """One tick: u = commanded ZMP (2,) applied over this tick, y = measured ZMP (2,)
         now (m); valid: whether y is a measurement (a foot in contact); switch: a foot
         touched down or lifted off this tick (the updates pause as after a command jump).
-        Returns T_p (s)."""
-        cfg = self.config
-        raw = (float(u[0]), float(u[1]), float(y[0]), float(y[1]))
-        if not (valid and cfg.enabled and all(map(math.isfinite, raw))):
-            self._raw = self._prev_filt = None  # restart the filters at the next sample
-            return self.tp
-        prev = self._raw
-        self._raw = raw
-        if prev is None:
-            return self.tp
-        if switch or max(abs(raw[0] - prev[0]), abs(raw[1] - prev[1])) > cfg.max_command_step:
-            self._quiet = int(math.ceil(1.0 / (cfg.band_hz * self.dt)))
-        beta = 1.0 - math.exp(-2.0 * math.pi * cfg.band_hz * self.dt)
-        f = self._filt
-        for i in range(4):
-            f[i] += beta * ((raw[i] - prev[i]) - f[i])
-        pf = self._prev_filt
-        self._prev_filt = list(f)
-        if pf is None:
-            return self.tp
-        if self._quiet > 0:
-            self._quiet -= 1
-            return self.tp
-        a, P, lam = self._a, self._P, self._lam
-        for ax in (0, 1):
-            phi = pf[2 + ax] - pf[ax]  # ỹ_k − ũ_k
-            target = f[2 + ax] - pf[ax]  # ỹ_{k+1} − ũ_k
-            if abs(phi) < cfg.min_excitation:
-                continue
-            k = P * phi / (lam + phi * P * phi)
-            a += k * (target - phi * a)
-            P = (P - k * phi * P) / lam
-            self.samples += 1
-        self._a = min(max(a, self._a_lo), self._a_hi)
-        self._P = min(P, 1e14)
-        return self.tp
+        Returns T_p (s) (one kernel: ``tp_estimator_kernels.tp_update``)."""
+        if type(u) is not np.ndarray or type(y) is not np.ndarray or u.dtype != _F8 or y.dtype != _F8:
+            u, y = np.asarray(u, dtype=float).ravel(), np.asarray(y, dtype=float).ravel()
+        tp = tp_update(self._s, self._params, u, y, bool(valid), bool(switch))
+        if math.isnan(tp):
+            raise ValueError(f"TpEstimator.update needs (2,) ZMPs, got {u!r} and {y!r}")
+        return tp
