@@ -278,13 +278,13 @@ class Observer:
         if kinematic:  # J q̇_j of the COM and the soles: one velocity pass, base at rest
             v = self._v
             v[6:] = dq_j
-            pin.centerOfMass(model, data, q, v, False)
+            com0 = pin.centerOfMass(model, data, q, v, False)  # data.com[0], cheaper as returned
             vc = data.vcom[0]
             LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
             vR = pin.getFrameVelocity(model, data, self._fs[0], LWA).linear
             vL = pin.getFrameVelocity(model, data, self._fs[1], LWA).linear if w != 1.0 else vR
         else:
-            pin.centerOfMass(model, data, q, False)
+            com0 = pin.centerOfMass(model, data, q, False)
             vc = vR = vL = self._no_vector
         MR = pin.updateFramePlacement(model, data, self._fs[0])
         ML = pin.updateFramePlacement(model, data, self._fs[1])
@@ -296,17 +296,15 @@ class Observer:
                 dt = cfg.dt
         estimate(
             row,
-            MR.translation,
-            ML.translation,
-            MR.rotation,
-            ML.rotation,
+            MR.homogeneous,
+            ML.homogeneous,
             aR,
             aL,
             self._compliance,
             self._use_compliance,
             -1 if relocate is None else int(relocate),
             w,
-            data.com[0],
+            com0,
             vc,
             vR,
             vL,

@@ -136,12 +136,12 @@ def _prepare(out, q, qj, R_imu, R_base, ftR, ftL, dq, gyro, aR, aL, X_ft, anchor
 
 
 def _estimate(
-    out, oR, oL, RR, RL, aR, aL, C, use_C, relocate, w, com0, vc, vR, vL, om, kinematic, fz_min, h, vel, alpha, dt
+    out, MR, ML, aR, aL, C, use_C, relocate, w, com0, vc, vR, vL, om, kinematic, fz_min, h, vel, alpha, dt
 ) -> None:
     """One tick of the observer after the kinematics (base at the origin, IMU orientation).
 
     out: the row (``SLOTS``), its ``wrench_sole`` slots already holding the two sole-frame
-    wrenches. oR, oL / RR, RL: sole positions / orientations; aR, aL: anchors; C: the
+    wrenches. MR, ML: the (4, 4) sole poses (positions oR, oL, orientations RR, RL); aR, aL: anchors; C: the
     deflection rows −(K6⁻¹)[:3] (used when ``use_C``); relocate: −1, 0 or 1; w: the right
     foot's anchor weight; com0: the COM; vc, vR, vL: the velocities (world axes) of the
     COM and of both sole frames from the joint velocities alone (base at rest: J q̇_j),
@@ -149,6 +149,7 @@ def _estimate(
     last tick, updated: the raw velocity is the kinematic one, or (c − c_prev) / dt
     (zero at the first tick), then ċ ← ċ + alpha (raw − ċ) (the raw value at the first
     tick)."""
+    oR, RR, oL, RL = MR[0:3, 3], MR[0:3, 0:3], ML[0:3, 3], ML[0:3, 0:3]
     w1 = 1.0 - w
     sR = np.empty(3)
     sL = np.empty(3)
