@@ -228,11 +228,11 @@ class Controller:
     def _mu_top(self, mu) -> np.ndarray:
         """Move a target μ's CoP from the ground plane (distribution) to the foam's top
         face (SoleModel/admittance): x_top = x_g + h F_x/F_z, y_top = y_g + h F_y/F_z."""
-        out = np.array(mu, dtype=float)
-        if out[2] > 1e-9:
-            out[3] += self.h_sole * out[0] / out[2]
-            out[4] += self.h_sole * out[1] / out[2]
-        return out
+        f0, f1, f2, x, y, g = np.asarray(mu, dtype=float).tolist()  # scalar math: the same floats
+        if f2 > 1e-9:
+            x += self.h_sole * f0 / f2
+            y += self.h_sole * f1 / f2
+        return np.array((f0, f1, f2, x, y, g))
 
     def _compensation(self, mu_top) -> np.ndarray:
         """Static sole deformation under the wrench w the sole exerts on the foot:

@@ -62,6 +62,8 @@ from walking_control.reach import MAX_RELATIVE_YAW, MAX_STEP, MAX_WIDTH, MIN_WID
 from walking_control.schedule import Segment, build_schedule, stance_at
 from walking_control.swing import quintic, swing_trajectory
 
+_XY_YAW = np.array([0, 1, 3])  # (x, y, yaw) of a pose (x, y, z, yaw)
+
 __all__ = [
     "SIDES",
     "MAX_STEP",
@@ -113,7 +115,7 @@ class PatternSample:
     def pose(self, side: Side) -> np.ndarray:
         """(x, y, yaw) of a foot's sole centre, for the distribution layer."""
         f = self.foot_right if side == "right" else self.foot_left
-        return np.array([f[0], f[1], f[3]])
+        return np.asarray(f, dtype=float)[_XY_YAW]
 
 
 class WalkingPattern:
