@@ -153,7 +153,6 @@ class WholeBodyQP:
         self._qj_idx = 7 + self._actj  # active joints in q
         self._q_post_act = self.q_posture[self._qj_idx].copy()
         self._stepped = False
-        self._norms: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._ax = np.zeros(self._m)  # A x of the last tick (with the norms)
         self._iter = 0
         #: whether the last tick's unconstrained minimizer left the box (ProxSuite solved it)
@@ -331,7 +330,6 @@ class WholeBodyQP:
         self.solved = inside or math.isfinite(float(x @ self._zeros_var))
         if not self.solved:
             x[:] = 0.0
-        self._norms = None
         self._stepped = True
         q_new = q.copy()
         q_new[self._q_r_idx] = pin.integrate(model, q_r, x)
@@ -347,15 +345,6 @@ class WholeBodyQP:
             dq[self._act] = self._x
         return dq
 
-    def _task_norms(self) -> tuple:
-        """(errors (4,), residuals (4,), predicted CoM (3,)) of the last tick, computed
-        once when asked."""
-        if self._norms is None:
-            err, res = np.empty(4), np.empty(4)
-            task_norms(self._A, self._x, self._e, self._blocks, err, res, self._ax)
-            self._norms = (err, res, self._com_before + self._ax[0:3])
-        return self._norms
-
     @property
     def residuals(self) -> dict:
         """Last tick: task errors before the step (``*_err``) and the linearized
@@ -363,7 +352,7 @@ class WholeBodyQP:
         ProxSuite iteration count and primal residual."""
         if not self._stepped:
             return {}
-        e, r, _ = self._task_norms()
+        e, r, _ = self.task_summary()
         return {
             "com": float(r[0]),
             "right": float(r[1]),
@@ -383,12 +372,13 @@ class WholeBodyQP:
         return self._iter
 
     def task_summary(self) -> tuple:
-        """The last tick's (errors (4,), residuals (4,), predicted CoM (3,)), copies:
-        the task error norms [com, right, left, upright] before the step (m / rad, 6D
-        norms mix m and rad), the linearized residual norms after it, and the CoM of the
-        new command to first order c + J_c Δq (m, world). Before the first step: zeros,
-        zeros and NaN."""
+        """The last tick's (errors (4,), residuals (4,), predicted CoM (3,)), new arrays
+        computed when asked (``wbc_kernels.task_norms``): the task error norms [com,
+        right, left, upright] before the step (m / rad, 6D norms mix m and rad), the
+        linearized residual norms after it, and the CoM of the new command to first order
+        c + J_c Δq (m, world). Before the first step: zeros, zeros and NaN."""
         if not self._stepped:
             return np.zeros(4), np.zeros(4), np.full(3, np.nan)
-        e, r, c = self._task_norms()
-        return e.copy(), r.copy(), c.copy()
+        err, res = np.empty(4), np.empty(4)
+        task_norms(self._A, self._x, self._e, self._blocks, err, res, self._ax)
+        return err, res, self._com_before + self._ax[0:3]
