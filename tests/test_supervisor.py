@@ -56,3 +56,17 @@ def test_the_old_import_path_gives_the_same_objects():
     assert safety.Supervisor is supervisor.Supervisor and safety.MODES is supervisor.MODES
     with pytest.raises(AttributeError, match="no attribute 'Nope'"):
         _ = safety.Nope
+
+
+def test_clean_ticks_reset_the_failure_count_and_the_rejection_memory():
+    """A clean, solved tick between QP failures breaks the run ("in a row"), and a
+    channel rejected again after clean ticks is recorded again."""
+    sup = Supervisor(SafetyConfig(qp_failures=2), DT)
+    for k, ok in enumerate((False, True, False, True, False)):
+        assert sup.update(k * DT, 0, qp_ok=ok) == "nominal"
+    assert sup.update(5 * DT, 0, qp_ok=False) == "safe_stop"  # two in a row
+    sup = Supervisor(SafetyConfig(), DT)
+    for k, flags in enumerate((FLAGS["gyro"], 0, 0, FLAGS["gyro"])):
+        sup.update(k * DT, flags)
+    assert [e["event"] for e in sup.events] == ["sensor_rejected", "sensor_rejected"]
+    assert sup._bridged_since == {"gyro": 3 * DT}  # bridged anew since its second rejection

@@ -73,12 +73,12 @@ class LandingTracker:
         # down. Not with the online pattern: measured on gravel, it halves the observer's
         # error but lands the next footsteps 1.8 cm off the plan instead of 0.6 cm (the
         # held command and the moved anchor disagree; docs/stabilizer.md §1)
-        onset = [c and not p for c, p in zip(contact, self._contact_odo)]
-        self._contact_odo = contact
+        prev_contact, self._contact_odo = self._contact_odo, contact
         relocate = None
         if lands:
             relocate = 0 if side == "right" else 1
         elif not self.online:
+            onset = [c and not p for c, p in zip(contact, prev_contact)]
             for i, name in enumerate(SIDES):
                 if onset[i] and name != side and not onset[1 - i] and contact[1 - i]:
                     relocate = i

@@ -37,6 +37,11 @@ class Supervisor:
     def update(self, t: float, flags: int, qp_ok: bool = True, reasons=(), force_stop: str | None = None) -> str:
         """Advance with this tick's sensor ``flags`` (``FLAGS`` mask) and the previous
         QP solve's status; returns the mode."""
+        if not flags and qp_ok and not force_stop and self.mode == "nominal" and not self._bridged_since:
+            # the common tick: nothing bridged, nothing to count, nothing to switch to
+            self._last_flags = 0
+            self._qp_fail = 0
+            return self.mode
         cfg = self.config
         if flags != self._last_flags and flags:
             self.events.append(
