@@ -228,11 +228,11 @@ class Controller:
     def _mu_top(self, mu) -> np.ndarray:
         """Move a target μ's CoP from the ground plane (distribution) to the foam's top
         face (SoleModel/admittance): x_top = x_g + h F_x/F_z, y_top = y_g + h F_y/F_z."""
-        out = np.array(mu, dtype=float)
-        if out[2] > 1e-9:
-            out[3] += self.h_sole * out[0] / out[2]
-            out[4] += self.h_sole * out[1] / out[2]
-        return out
+        f0, f1, f2, x, y, g = np.asarray(mu, dtype=float).tolist()  # scalar math: the same floats
+        if f2 > 1e-9:
+            x += self.h_sole * f0 / f2
+            y += self.h_sole * f1 / f2
+        return np.array((f0, f1, f2, x, y, g))
 
     def _compensation(self, mu_top) -> np.ndarray:
         """Static sole deformation under the wrench w the sole exerts on the foot:
@@ -338,8 +338,7 @@ class Controller:
         T6 = time.perf_counter()
 
         # ---- log: one packed row, in LOG_KEYS order
-        r = self.wbc.residual_vector()
-        e = self.wbc.error_vector()
+        e, r, com_predicted = self.wbc.task_summary()
         row = [t, 0.0 if ref.phase == "dsp" else 1.0, 0.0 if ref.stance == "right" else 1.0]
         row += ref.com.tolist()
         row.append(z_c)
@@ -348,7 +347,7 @@ class Controller:
         row += com_target.tolist()
         row += obs.com.tolist()
         row += obs.comd.tolist()
-        row += self.wbc.com_predicted.tolist()
+        row += com_predicted.tolist()
         row += ref.zmp.tolist()
         row += zmp_cmd.tolist()
         row += dist.zmp.tolist()
