@@ -37,16 +37,9 @@ import numpy as np
 
 from .checks import positive
 from .material import Material
-from .model import GRAVITY, SoleModel
+from .model import GRAVITY
 from .outline import Outline
-from .stiffness import (
-    DEFAULT_JACOBIAN_METHOD,
-    DEFAULT_MASS,
-    DEFAULT_SIZE,
-    JACOBIAN_METHODS,
-    StiffnessContext,
-    StiffnessResult,
-)
+from .stiffness import DEFAULT_MASS, DEFAULT_SIZE, StiffnessResult, check_jacobian_method, solve_stiffness
 
 #: Layers through the thickness of the default outline mesh (level 4 of the family).
 DEFAULT_LAYERS = 4
@@ -150,8 +143,6 @@ def compute_outline_stiffness(
         jacobian_method: a key of ``sole_fem.stiffness.JACOBIAN_METHODS``.
         origin: the reference point, ``"centroid"`` or ``"file"`` (module docstring).
     """
-    from .contact import SoleContact
-
     t0 = time.perf_counter()
     material = material or Material()
     H = positive("thickness", thickness)
@@ -166,9 +157,7 @@ def compute_outline_stiffness(
     if isinstance(layers, bool) or int(layers) != layers or layers < 1:
         raise ValueError(f"layers must be an integer ≥ 1, got {layers!r}")
     layers = int(layers)
-    method = jacobian_method or DEFAULT_JACOBIAN_METHOD
-    if method not in JACOBIAN_METHODS:
-        raise ValueError(f"unknown jacobian method {method!r}; known: {sorted(JACOBIAN_METHODS)}")
+    method = check_jacobian_method(jacobian_method)
     mesh = outline_hex_mesh(outline, H, h, layers, origin)
     if mesh.t.shape[1] > 200_000:
         raise ValueError(
@@ -176,42 +165,22 @@ def compute_outline_stiffness(
             "(a larger element size or fewer layers)"
         )
     fz0 = mass * GRAVITY / 2.0
-    # as compute_stiffness: one assembly and factorization of the rest tangent give K6
-    # and the preloaded contact solve's first Newton step
-    sc = SoleContact(mesh, material, model="neo_hookean")
-    K6 = sc.bonded_plate_stiffness()
-    ctx = StiffnessContext(material, (L, W, H), fz0, mesh, sc, K6)
-    J, delta0 = JACOBIAN_METHODS[method](ctx)
-    n_nodes, n_elements = int(mesh.p.shape[1]), int(mesh.t.shape[1])
     shift = outline.centroid if origin == "centroid" else np.zeros(2)
-    sole = SoleModel(
-        length=L,
-        width=W,
-        thickness=H,
-        fz0=fz0,
-        K6=K6,
-        J=J,
-        delta0=delta0,
+    return solve_stiffness(
+        OutlineStiffnessResult,
+        mesh,
+        material,
+        (L, W, H),
+        fz0,
+        method,
+        t0,
+        mesh_meta={"element_size": h, "layers": layers},
         meta={
-            "material": material.to_dict(),
-            "mesh": {"type": "hex", "element_size": h, "layers": layers, "nodes": n_nodes, "elements": n_elements},
-            "jacobian_method": method,
             "reference_point": f"the outline's {origin} on the sole's top face",
             "outline": {**placed.to_dict(), "origin": origin, "origin_in_file_m": shift.tolist()},
             "generator": "sole_fem.outline_stiffness.compute_outline_stiffness",
         },
-    )
-    return OutlineStiffnessResult(
-        K6=K6,
-        J=J,
-        delta0=np.asarray(delta0, float),
-        fz0=fz0,
-        n_nodes=n_nodes,
-        n_elements=n_elements,
         mesh_divisions=(layers,),
-        jacobian_method=method,
-        wall_time_s=time.perf_counter() - t0,
-        sole_model=sole,
         element_size=h,
         layers=layers,
         outline=placed,

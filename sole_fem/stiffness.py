@@ -146,7 +146,6 @@ def compute_stiffness(
         jacobian_method: a key of :data:`JACOBIAN_METHODS` (default
             :data:`DEFAULT_JACOBIAN_METHOD`).
     """
-    from .contact import SoleContact
     from .mesh import box_mesh
 
     t0 = time.perf_counter()
@@ -161,19 +160,46 @@ def compute_stiffness(
         raise ValueError(f"mesh must be three integers NX NY NZ ≥ 1, got {mesh!r}")
     if np.prod(divs) > 200_000:
         raise ValueError(f"mesh {divs} has {np.prod(divs)} elements; at most 200000 are allowed")
+    method = check_jacobian_method(jacobian_method)
+    fz0 = mass * GRAVITY / 2.0
+    m = box_mesh(size[0], size[1], size[2], divs[0], divs[1], divs[2])
+    return solve_stiffness(
+        StiffnessResult,
+        m,
+        material,
+        size,
+        fz0,
+        method,
+        t0,
+        mesh_meta={"divisions": list(divs)},
+        meta={"reference_point": "centre of the sole's top face", "generator": "sole_fem.stiffness.compute_stiffness"},
+        mesh_divisions=divs,
+    )
+
+
+def check_jacobian_method(jacobian_method: str | None) -> str:
+    """The J(μ0) method's name: ``jacobian_method``, or the default when None."""
     method = jacobian_method or DEFAULT_JACOBIAN_METHOD
     if method not in JACOBIAN_METHODS:
         raise ValueError(f"unknown jacobian method {method!r}; known: {sorted(JACOBIAN_METHODS)}")
-    fz0 = mass * GRAVITY / 2.0
-    m = box_mesh(size[0], size[1], size[2], divs[0], divs[1], divs[2])
-    n_nodes, n_elements = int(m.p.shape[1]), int(m.t.shape[1])
+    return method
+
+
+def solve_stiffness(cls, mesh, material, size, fz0, method, t0, mesh_meta, meta, mesh_divisions, **extra):
+    """K6, J(μ0), δ0 of the sole meshed by ``mesh`` (size (L, W, H), m; nominal load
+    ``fz0``, N), as a ``cls`` result (:class:`StiffnessResult` or a subclass, whose own
+    fields are ``extra``) holding its :class:`SoleModel`; ``mesh_meta`` and ``meta`` go
+    into the model's ``meta`` (``mesh`` and top level), ``t0`` is when the call began."""
+    from .contact import SoleContact
+
     # one assembly and one factorization of the rest tangent (= the linear-elastic K,
     # the neo-Hookean law's tangent at F = I) give K6 and the preloaded solve's first
     # Newton step (the linear solution: a warm start for the nonlinear one)
-    sc = SoleContact(m, material, model="neo_hookean")
+    sc = SoleContact(mesh, material, model="neo_hookean")
     K6 = sc.bonded_plate_stiffness()
-    ctx = StiffnessContext(material, size, fz0, m, sc, K6)
+    ctx = StiffnessContext(material, size, fz0, mesh, sc, K6)
     J, delta0 = JACOBIAN_METHODS[method](ctx)
+    n_nodes, n_elements = int(mesh.p.shape[1]), int(mesh.t.shape[1])
     sole = SoleModel(
         length=size[0],
         width=size[1],
@@ -184,22 +210,21 @@ def compute_stiffness(
         delta0=delta0,
         meta={
             "material": material.to_dict(),
-            "mesh": {"type": "hex", "divisions": list(divs), "nodes": n_nodes, "elements": n_elements},
+            "mesh": {"type": "hex", **mesh_meta, "nodes": n_nodes, "elements": n_elements},
             "jacobian_method": method,
-            "reference_point": "centre of the sole's top face",
-            "generator": "sole_fem.stiffness.compute_stiffness",
+            **meta,
         },
     )
-    wall = time.perf_counter() - t0
-    return StiffnessResult(
+    return cls(
         K6=K6,
         J=J,
         delta0=np.asarray(delta0, float),
         fz0=fz0,
         n_nodes=n_nodes,
         n_elements=n_elements,
-        mesh_divisions=divs,
+        mesh_divisions=mesh_divisions,
         jacobian_method=method,
-        wall_time_s=wall,
+        wall_time_s=time.perf_counter() - t0,
         sole_model=sole,
+        **extra,
     )
