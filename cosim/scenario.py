@@ -117,7 +117,7 @@ from cosim.scenario_schema import (
     within,
 )
 from sole_fem.errors import InputError
-from sole_fem.toml_file import read_toml
+from sole_fem.toml_file import read_toml, shipped_names, shipped_toml
 
 __all__ = [
     "Scenario",
@@ -141,25 +141,12 @@ SCENARIO_DIR = Path(__file__).resolve().parents[1] / "data" / "scenarios"
 # ------------------------------------------------------------------- loading
 def scenario_path(name: str) -> Path:
     """Path of a shipped scenario by name, or of a file given by path."""
-    p = Path(name)
-    if p.suffix == ".toml" or p.exists() or "/" in name:
-        if not p.exists():
-            raise ValueError(f"scenario file {name!r} does not exist")
-        if not p.is_file():
-            raise InputError(f"scenario {name!r} is a folder; allowed: a shipped scenario name or a .toml file")
-        return p
-    p = SCENARIO_DIR / f"{name}.toml"
-    if not p.exists():
-        raise ValueError(
-            f"scenario {name!r} is unknown; shipped scenarios: {', '.join(list_scenarios()) or '(none)'}"
-            " (or give a path to a .toml file)"
-        )
-    return p
+    return shipped_toml(name, SCENARIO_DIR, "scenario")
 
 
 def list_scenarios() -> list[str]:
     """Names of the scenarios shipped in ``data/scenarios/``."""
-    return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+    return shipped_names(SCENARIO_DIR)
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:

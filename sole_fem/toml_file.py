@@ -12,7 +12,7 @@ else:  # Python 3.10: the tomli backport (a declared dependency)
 
 from .errors import InputError
 
-__all__ = ["read_toml"]
+__all__ = ["read_toml", "shipped_names", "shipped_toml"]
 
 
 def read_toml(path, what: str | None = None) -> dict:
@@ -34,3 +34,29 @@ def read_toml(path, what: str | None = None) -> dict:
         raise InputError(
             f"{path}: cannot be read as a TOML text file ({getattr(exc, 'strerror', None) or exc})"
         ) from None
+
+
+def shipped_names(folder: Path) -> list[str]:
+    """Names (stems) of the TOML files shipped in ``folder``, sorted."""
+    return sorted(p.stem for p in Path(folder).glob("*.toml"))
+
+
+def shipped_toml(name: str, folder: Path, what: str) -> Path:
+    """Path of the TOML input ``name``: a file given by path (``name`` ends in .toml, has
+    a "/" or exists), or the ``what`` (e.g. "scenario") shipped in ``folder`` by that
+    name. A missing file or unknown name raises ``ValueError`` (listing the shipped
+    names), a folder ``InputError``."""
+    p = Path(name)
+    if p.suffix == ".toml" or p.exists() or "/" in name:
+        if not p.exists():
+            raise ValueError(f"{what} file {name!r} does not exist")
+        if not p.is_file():
+            raise InputError(f"{what} {name!r} is a folder; allowed: a shipped {what} name or a .toml file")
+        return p
+    p = Path(folder) / f"{name}.toml"
+    if not p.exists():
+        raise ValueError(
+            f"{what} {name!r} is unknown; shipped {what}s: {', '.join(shipped_names(folder)) or '(none)'}"
+            " (or give a path to a .toml file)"
+        )
+    return p

@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from cosim.campaign import factors as fx
+from sole_fem.toml_file import read_toml, shipped_names, shipped_toml
 
 CAMPAIGN_DIR = Path(__file__).resolve().parents[2] / "data" / "campaigns"
 DESIGNS = ("grid", "lhs")
@@ -156,29 +157,16 @@ def resolve_scenario_ref(ref: str, spec_path: Path | None) -> str:
 
 def list_campaigns() -> list[str]:
     """Names of the campaigns shipped in ``data/campaigns/``."""
-    return sorted(p.stem for p in CAMPAIGN_DIR.glob("*.toml"))
+    return shipped_names(CAMPAIGN_DIR)
 
 
 def spec_path(name: str) -> Path:
     """Path of a shipped campaign by name, or of a file given by path."""
-    p = Path(name)
-    if p.suffix == ".toml" or "/" in name or p.exists():
-        if not p.exists():
-            raise ValueError(f"campaign file {name!r} does not exist")
-        return p
-    p = CAMPAIGN_DIR / f"{name}.toml"
-    if not p.exists():
-        raise ValueError(
-            f"campaign {name!r} is unknown; shipped campaigns: "
-            f"{', '.join(list_campaigns()) or '(none)'} (or give a path to a .toml file)"
-        )
-    return p
+    return shipped_toml(name, CAMPAIGN_DIR, "campaign")
 
 
 def load_spec(name_or_path) -> CampaignSpec:
     """Load and validate a campaign by shipped name or by path."""
-    from sole_fem.toml_file import read_toml
-
     path = spec_path(str(name_or_path))
     return spec_from_dict(read_toml(path), path=path)
 
