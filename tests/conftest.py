@@ -41,6 +41,21 @@ def ffrf_state():
     return state
 
 
+@pytest.fixture(scope="session")
+def summary_keys():
+    """Keys every walk's summary (summary.json, ``softsole walk --json``) holds."""
+    return (
+        "success",
+        "fell",
+        "com_rms_error_m",
+        "zmp_rms_error_m",
+        "max_zmp_outside_support_m",
+        "sim_time_s",
+        "wall_time_s",
+        "rtf",
+    )
+
+
 @pytest.fixture(scope="module")
 def sole_model():
     """The default SoleModel (data/soles)."""

@@ -51,7 +51,7 @@ def test_run_log_is_consistent(flat_run):
     assert log["truth.com"][-1, 0] - log["truth.com"][0, 0] == pytest.approx(0.20, abs=0.05)
 
 
-def test_outputs_written(flat_run):
+def test_outputs_written(flat_run, summary_keys):
     out = flat_run.out_dir
     names = {p.name for p in out.iterdir()}
     assert {
@@ -65,16 +65,7 @@ def test_outputs_written(flat_run):
         "snapshots.png",
     } <= names
     summary = json.loads((out / "summary.json").read_text())
-    for key in (
-        "success",
-        "fell",
-        "com_rms_error_m",
-        "zmp_rms_error_m",
-        "max_zmp_outside_support_m",
-        "sim_time_s",
-        "wall_time_s",
-        "rtf",
-    ):
+    for key in summary_keys:
         assert key in summary
     assert summary["success"] is True
 

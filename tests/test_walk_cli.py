@@ -82,7 +82,7 @@ def test_sole_stiffness_lines():
     assert "J(μ0)" in text and "δ0" in text
 
 
-def test_walk_json_prints_one_object(tmp_path, capsys):
+def test_walk_json_prints_one_object(tmp_path, capsys, summary_keys):
     import json
 
     src = (cli_dir() / "paper_flat.toml").read_text()
@@ -98,16 +98,7 @@ def test_walk_json_prints_one_object(tmp_path, capsys):
     data = json.loads(captured.out)  # stdout is exactly one JSON object
     assert code == 1 and data["success"] is False and data["plan_completed"] is False
     assert data["sim_time_s"] == 0.1 and data["n_ticks"] == 20
-    for key in (
-        "success",
-        "fell",
-        "com_rms_error_m",
-        "zmp_rms_error_m",
-        "max_zmp_outside_support_m",
-        "sim_time_s",
-        "wall_time_s",
-        "rtf",
-    ):
+    for key in summary_keys:
         assert key in data
     assert json.loads((out / "summary.json").read_text())["n_ticks"] == 20
     assert (out / "log.npz").exists() and (out / "log.csv").exists()
