@@ -176,3 +176,11 @@ def test_cli_bad_spec_exits_2_with_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert "campaign 'no_such_campaign' is unknown; shipped campaigns: ablation" in err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_folder_or_a_missing_file_is_not_a_campaign(tmp_path):
+    (tmp_path / "dir").mkdir()
+    with pytest.raises(ValueError, match="is a folder; allowed: a shipped campaign name or a .toml file"):
+        load_spec(tmp_path / "dir")
+    with pytest.raises(ValueError, match=r"campaign file '.*nope\.toml' does not exist"):
+        load_spec(tmp_path / "nope.toml")
