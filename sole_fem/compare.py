@@ -26,6 +26,18 @@ from .atomic import save_figure, write_text
 from .model import SoleModel
 
 
+def _save_plot(fig, ax, path: Path, xlabel: str, ylabel: str, title: str, legend: bool = True, **legend_kw) -> None:
+    """Label ``ax``, give it a legend (``legend_kw``: its keyword arguments), lay
+    ``fig`` out and save it to ``path`` (110 dpi)."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if legend:
+        ax.legend(**legend_kw)
+    ax.set_title(title)
+    fig.tight_layout()
+    save_figure(fig, path, dpi=110)
+
+
 def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     import matplotlib
 
@@ -184,12 +196,9 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     ax.plot(-dz_lin * 1e3, fz_ratios * fz0, "b--", label="J(μ0) (all linear models)")
     if dz_sur is not None:
         ax.plot(-dz_sur * 1e3, fz_ratios * fz0, "g:", label="surrogate")
-    ax.set_xlabel("compression −δ_z (mm)")
-    ax.set_ylabel("F_z (N)")
-    ax.legend()
-    ax.set_title("force–compression, flat ground")
-    fig.tight_layout()
-    save_figure(fig, out / "force_compression.png", dpi=110)
+    _save_plot(
+        fig, ax, out / "force_compression.png", "compression −δ_z (mm)", "F_z (N)", "force–compression, flat ground"
+    )
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     colors = {"const": "b", "paper": "r", "fitted": "m"}
@@ -204,12 +213,7 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
                 lw=0.8,
                 label=f"{kind} @{r:g}Fz0" if key.startswith("flat") else None,
             )
-    ax.set_xlabel("x_CoP (mm)")
-    ax.set_ylabel("θ_y (mrad)")
-    ax.legend(fontsize=6, ncol=2)
-    ax.set_title("CoP–tilt")
-    fig.tight_layout()
-    save_figure(fig, out / "cop_tilt.png", dpi=110)
+    _save_plot(fig, ax, out / "cop_tilt.png", "x_CoP (mm)", "θ_y (mrad)", "CoP–tilt", fontsize=6, ncol=2)
 
     fig, ax = plt.subplots(figsize=(6, 4))
     fz_k = k_ratios * fz0
@@ -217,12 +221,8 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     ax.plot(fz_k, rot_g[:, 0], "ks:", label="FEM ∂x_CoP/∂θ_y, gravel")
     for kind in models:
         ax.plot(fz_k, [kf(f, kind) * J34 for f in fz_k], colors[kind] + "--", label=kind)
-    ax.set_xlabel("F_z (N)")
-    ax.set_ylabel("∂x_CoP/∂θ_y (m/rad)")
-    ax.legend()
-    ax.set_title("rotational stiffness (CoP coordinates) vs F_z")
-    fig.tight_layout()
-    save_figure(fig, out / "rotational_stiffness.png", dpi=110)
+    title = "rotational stiffness (CoP coordinates) vs F_z"
+    _save_plot(fig, ax, out / "rotational_stiffness.png", "F_z (N)", "∂x_CoP/∂θ_y (m/rad)", title)
 
     fig, ax = plt.subplots(figsize=(6, 4))
     xy = g_res.bottom_xy
@@ -230,11 +230,8 @@ def run_compare(out, quick=False, gravel_seed=0, progress=True) -> dict:
     ax.scatter(xy[~g_res.active, 0] * 1e3, xy[~g_res.active, 1] * 1e3, c="w", edgecolors="k", s=12)
     fig.colorbar(sc_, ax=ax, label="contact pressure (kPa)")
     ax.set_aspect("equal")
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("y (mm)")
-    ax.set_title(f"gravel contact patch at F_z0 ({100 * g_res.contact_fraction:.0f} % of nodes)")
-    fig.tight_layout()
-    save_figure(fig, out / "gravel_pressure.png", dpi=110)
+    title = f"gravel contact patch at F_z0 ({100 * g_res.contact_fraction:.0f} % of nodes)"
+    _save_plot(fig, ax, out / "gravel_pressure.png", "x (mm)", "y (mm)", title, legend=False)
 
     result = {
         "command": "softsole compare --out DIR"
