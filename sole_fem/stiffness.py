@@ -22,7 +22,7 @@ from __future__ import annotations
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 
@@ -129,6 +129,9 @@ def _check_size(size: Iterable[float]) -> tuple[float, float, float]:
     return vals[0], vals[1], vals[2]
 
 
+R = TypeVar("R", bound=StiffnessResult)
+
+
 def compute_stiffness(
     material: Material | None = None,
     size=DEFAULT_SIZE,
@@ -185,7 +188,19 @@ def check_jacobian_method(jacobian_method: str | None) -> str:
     return method
 
 
-def solve_stiffness(cls, mesh, material, size, fz0, method, t0, mesh_meta, meta, mesh_divisions, **extra):
+def solve_stiffness(
+    cls: type[R],
+    mesh: skfem.MeshHex,
+    material: Material,
+    size: tuple[float, float, float],
+    fz0: float,
+    method: str,
+    t0: float,
+    mesh_meta: dict,
+    meta: dict,
+    mesh_divisions: tuple,
+    **extra,
+) -> R:
     """K6, J(μ0), δ0 of the sole meshed by ``mesh`` (size (L, W, H), m; nominal load
     ``fz0``, N), as a ``cls`` result (:class:`StiffnessResult` or a subclass, whose own
     fields are ``extra``) holding its :class:`SoleModel`; ``mesh_meta`` and ``meta`` go
