@@ -142,13 +142,13 @@ def run_scenario(
     from tqdm import tqdm
 
     from cosim.sim_flexible import patch_grid
-    from cosim.simulation import DEFAULT_STEP, Simulation
+    from cosim.simulation import DEFAULT_STEP, FLEXIBLE_SOLES, Simulation
     from walking_control.controller import Controller
     from walking_control.robot_model import half_sitting_joints
 
     if ffrf_patches is not None:
-        if sole != "ffrf":
-            raise InputError(f"ffrf_patches is for sole='ffrf', not {sole!r}")
+        if sole not in FLEXIBLE_SOLES:
+            raise InputError(f"ffrf_patches is for sole='ffrf' or 'modal', not {sole!r}")
         ffrf_patches = patch_grid(ffrf_patches)
     plan = sc.build_plan()
     terrain = sc.build_terrain()
