@@ -45,7 +45,7 @@ API:
   other linearizations;
 - :func:`sample_grid` (numba-compiled when numba is present): height and normal of a
   ``cosim.terrain.GridHeightField`` at one point, for compiled contact kernels
-  (``cosim.ffrf_sole.kernels`` uses it; ``cosim.point_contact_kernel`` inlines the same
+  (``cosim.ffrf_sole.patch_kernel`` inlines it; ``cosim.point_contact_kernel`` inlines the same
   bilinear interpolation).
 
 Numpy (plus numba when installed); no Exudyn.
@@ -238,6 +238,8 @@ def _sample_grid_py(grid, x0, y0, dxg, px, py):
 try:  # pragma: no cover - exercised when numba is installed (a declared dependency)
     import numba as _numba
 
-    sample_grid = _numba.njit(cache=True, fastmath=False, nogil=True)(_sample_grid_py)
+    # inlined into the compiled callers (cosim.ffrf_sole.patch_kernel): a call per
+    # sub-point cost a third of that kernel's time
+    sample_grid = _numba.njit(cache=True, fastmath=False, nogil=True, inline="always")(_sample_grid_py)
 except Exception:  # pragma: no cover
     sample_grid = _sample_grid_py  # type: ignore[assignment]  # numba absent: the plain function

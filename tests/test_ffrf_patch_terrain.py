@@ -31,6 +31,39 @@ def test_patch_integral_compiled_equals_its_numpy_reference(ffrf_modes, ffrf_cfg
         assert 0 < a[3].sum() < modes.n_patches
 
 
+def test_landing_prediction_compiled_equals_its_numpy_reference(ffrf_modes, ffrf_cfg, ffrf_state):
+    """A sole coming down fast onto gravel: the patches not touching now get the law
+    of their sub-points predicted to touch by the step's end, compiled (the second
+    pass over the first pass's sub-point values) as in numpy; and the terrain-bound
+    skip changes nothing."""
+    from sole_fem.ground import GravelGround
+
+    modes, cfg = ffrf_modes, ffrf_cfg
+    c = PatchContact(modes, cfg, GravelGround(seed=0))
+    rng = np.random.default_rng(4)
+    h = 1e-3
+    predicted = 0
+    for _ in range(8):
+        q, _ = ffrf_state(modes, z=0.0195 + rng.normal(0, 5e-4))
+        q[:2] = rng.normal(0, 0.02, 2)
+        R, G, r, x, v = c.kinematics(q, np.zeros_like(q))
+        v = rng.normal(0, 0.1, v.shape)
+        v[:, 2] = -np.abs(rng.normal(0.8, 0.3, len(v)))  # landing at ~0.8 m/s: up to ~1 mm per step
+        a, b = c.patch_law(x, v, R, h), c.reference_patch_law(x, R, v, h)
+        assert np.array_equal(a[3], b[3])
+        for u, w in zip(a[:3], b[:3]):
+            np.testing.assert_allclose(u, w, rtol=1e-10, atol=1e-13)
+        c_far = c._hmax_grid
+        c._hmax_grid = np.full_like(c_far, np.inf)  # no patch skipped
+        full = c.patch_law(x, v, R, h)
+        c._hmax_grid = c_far
+        for u, w in zip(a, full):
+            assert np.array_equal(u, w)
+        touching_soon = (~a[3]) & ~np.all(np.isclose(a[1], a[2]), axis=1)
+        predicted += int(touching_soon.sum())
+    assert predicted > 20  # the prediction was exercised
+
+
 def test_patch_integral_is_exact_on_a_plane(ffrf_modes, ffrf_cfg, ffrf_state):
     """A tilted sole on flat ground, every sub-point of a patch touching: the integral
     is the penetration at the patch point and the law the one-point law's."""

@@ -38,7 +38,8 @@ carries the rigid motion and the top stays bonded to the foot):
 
 The basis is Ritz-orthogonalised (reduced M = I, K diagonal).
 
-Contact (:mod:`.contact`, compiled per-patch work in :mod:`.kernels`): one contact
+Contact (:mod:`.contact`, compiled per-patch work in :mod:`.kernels` and
+:mod:`.patch_kernel`): one contact
 point per bottom patch, the patch's penetration integrated over its area (the shared
 ``cosim.patch_quadrature`` rule; the terrain under the patches: :mod:`.patch_terrain`),
 penalty normal law and stick-anchor Coulomb friction, linearized once per time step
@@ -48,7 +49,7 @@ body: :mod:`.jacobian`.
 
 Modules: :mod:`.config` (parameters), :mod:`.modes` (basis, mass properties, reduced
 plate stiffness), :mod:`.kinematics` (Euler parameters), :mod:`.contact`, :mod:`.patch_terrain`,
-:mod:`.kernels`, :mod:`.base` (what both kinds share in Exudyn), :mod:`.body`
+:mod:`.kernels`, :mod:`.patch_kernel` (the patch-area integral), :mod:`.base` (what both kinds share in Exudyn), :mod:`.body`
 (ffrf), :mod:`.modal` (modal), :mod:`.jacobian` (the contact-swap Newton matrix),
 :mod:`.output` (VTK / PVD), :mod:`.rig` (a one-sole rig), and three studies with a
 command line each: :mod:`.convergence` (modes against the full FEM, ``python -m

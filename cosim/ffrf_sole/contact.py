@@ -8,7 +8,7 @@ a stiff penalty does not lock). Normal: unilateral penalty + damping, pressure-s
 the patch (the midpoint rule of ``cosim.patch_quadrature``, default 8 × 8), the
 patch pushes ``k_n Σ w max(0, d_s)`` along the depth-weighted terrain normal, with
 stiffness ``k_n n̄ mᵀ`` (m the depth gradient; see
-:func:`cosim.ffrf_sole.kernels.patch_integrals`), so a stone between patch centres
+:func:`cosim.ffrf_sole.patch_kernel.patch_integrals`), so a stone between patch centres
 is felt and the contact converges as the sampling is refined (with the same Exudyn
 coordinates: ``cosim.ffrf_sole.gravel_convergence``). The force acts at the patch
 point: the basis has one translation per patch, so a pressure gradient inside a

@@ -4,7 +4,7 @@ each patch's area (the base of ``cosim.ffrf_sole.contact.PatchContact``).
 Each patch's penetration is integrated over its area: the terrain is sampled at
 ``subsamples`` sub-points of the patch (the midpoint rule of ``cosim.patch_quadrature``,
 default 8 × 8, over the patch's own tributary rectangle) by one compiled call
-(:func:`cosim.ffrf_sole.kernels.patch_integrals`): on flat ground exactly, on a grid
+(:func:`cosim.ffrf_sole.patch_kernel.patch_integrals`): on flat ground exactly, on a grid
 height field with a bound of the terrain under each patch (the grid's maximum around
 it; a patch above it is skipped), elsewhere from heights and normals sampled in numpy.
 :meth:`PatchTerrain.reference_patch_law` is the same integral in numpy through
@@ -17,13 +17,14 @@ from __future__ import annotations
 import numpy as np
 
 from cosim.ffrf_sole.config import FFRFSoleConfig
-from cosim.ffrf_sole.kernels import patch_integrals
 from cosim.ffrf_sole.modes import SoleModes
+from cosim.ffrf_sole.patch_kernel import patch_integrals
 from cosim.patch_quadrature import integrate, midpoint_rule
 
 __all__ = ["PatchTerrain"]
 
 _NO_SAMPLES = (np.zeros((1, 1)), np.zeros((1, 1, 3)))
+_NO_GRID = np.zeros((2, 2))
 
 
 class PatchTerrain:
@@ -54,8 +55,9 @@ class PatchTerrain:
         self.weights = np.ascontiguousarray(self.rules[0].weights)
         self.centre = np.argmin((self.offsets**2).sum(axis=2), axis=1)  # sub-point nearest each patch point
         self._terrain: tuple | None
+        self._hmax_grid = _NO_GRID  # a grid's bound of the terrain under each patch (below)
         if self.flat:
-            self._terrain = (0, self.z_flat, np.zeros((2, 2)), 0.0, 0.0, 1.0)
+            self._terrain = (0, self.z_flat, _NO_GRID, 0.0, 0.0, 1.0)
         elif isinstance(ground, GridHeightField):
             grid = ground.z
             from scipy.ndimage import maximum_filter
@@ -70,13 +72,12 @@ class PatchTerrain:
             )
             # the grid's maximum over a square of the largest patch's half diagonal
             # (+ 2 cells) around each node: a bound of the terrain under a patch whose
-            # point is at that node (patch_law skips the patches above it)
+            # point is nearest that node (the compiled law skips the patches above it)
             half = 0.5 * float(np.hypot(*modes.patch_size.max(axis=0)))
             cells = 2 * int(np.ceil(half / ground.dx)) + 5
             self._hmax_grid = np.ascontiguousarray(maximum_filter(grid, size=cells, mode="nearest"))
         else:  # sub-point heights and normals in numpy
             self._terrain = None
-        self._no_bound = np.full(modes.n_patches, np.inf)
 
     def height_normal(self, x):
         """Terrain height (np,) and unit normal (np, 3) under the points x (np, 3)."""
@@ -96,31 +97,43 @@ class PatchTerrain:
 
     def patch_law(self, x, v, R, step: float = 0.0) -> tuple:
         """Each patch's contact integrated over its area (compiled; see
-        :func:`cosim.ffrf_sole.kernels.patch_integrals`): (pe, n̄, m, inside) — the
+        :func:`cosim.ffrf_sole.patch_kernel.patch_integrals`): (pe, n̄, m, inside) — the
         effective penetration along n̄ (np,), the force direction (np, 3), the depth
         gradient m (np, 3; the patch's stiffness is k_n n̄ mᵀ), touching now (np,)."""
-        hmax = self._no_bound
         if self._terrain is not None:
             mode, z0, grid, x0, y0, dx = self._terrain
             hs, ns = _NO_SAMPLES
-            if mode == 1:
-                i = np.clip(np.rint((x[:, 0] - x0) / dx).astype(np.intp), 0, grid.shape[0] - 1)
-                j = np.clip(np.rint((x[:, 1] - y0) / dx).astype(np.intp), 0, grid.shape[1] - 1)
-                hmax = self._hmax_grid[i, j]
         else:
             X = self.sub_points(x, R)
             h, n = self.height_normal(X.reshape(-1, 3))
             hs = np.ascontiguousarray(h.reshape(X.shape[:2]), dtype=float)
             ns = np.ascontiguousarray(n.reshape(X.shape))
-            mode, z0, grid, x0, y0, dx = 2, 0.0, np.zeros((2, 2)), 0.0, 0.0, 1.0
+            mode, z0, grid, x0, y0, dx = 2, 0.0, _NO_GRID, 0.0, 0.0, 1.0
         return patch_integrals(
-            x, v, R, self.offsets, self.weights, self.centre, float(step), mode, z0, grid, x0, y0, dx, hs, ns, hmax
+            x,
+            v,
+            R,
+            self.offsets,
+            self.weights,
+            self.centre,
+            float(step),
+            mode,
+            z0,
+            grid,
+            x0,
+            y0,
+            dx,
+            hs,
+            ns,
+            self._hmax_grid,
         )
 
-    def reference_patch_law(self, x, R) -> tuple:
-        """The same integral as :meth:`patch_law` at step 0 (no landing prediction),
-        in numpy through :func:`cosim.patch_quadrature.integrate` (the patch rules
-        grouped by size): the reference the compiled law is tested against."""
+    def reference_patch_law(self, x, R, v=None, step: float = 0.0) -> tuple:
+        """The same integral as :meth:`patch_law`, in numpy through
+        :func:`cosim.patch_quadrature.integrate` (the patch rules grouped by size),
+        with the landing prediction of a patch not touching now when the patch
+        points' velocities ``v`` (np, 3) and the ``step`` are given: the reference
+        the compiled law is tested against."""
         npch = len(x)
         pe, nb, mv, inside = np.empty(npch), np.empty((npch, 3)), np.empty((npch, 3)), np.zeros(npch, bool)
         sizes = np.round(self.modes.patch_size, 12)
@@ -129,11 +142,19 @@ class PatchTerrain:
             rule = self.rules[sel[0]]
             pi = integrate(self.ground, x[sel], R, rule)
             for j, p in enumerate(sel):
+                d_end = pi.d[j] - (pi.normals[j] @ (np.zeros(3) if v is None else v[p])) * step
                 if pi.depth[j] > 0:
                     n = pi.force_dir[j] / np.linalg.norm(pi.force_dir[j])
                     touch = pi.d[j] > 0
                     mv[p] = rule.weights[touch] @ pi.normals[j][touch]
                     pe[p], nb[p], inside[p] = pi.depth[j] / (mv[p] @ n), n, True
+                elif np.any(d_end > 0):  # predicted to touch by the step's end
+                    touch = d_end > 0
+                    n = (rule.weights[touch] * d_end[touch]) @ pi.normals[j][touch]
+                    nb[p] = n / np.linalg.norm(n)
+                    mv[p] = rule.weights[touch] @ pi.normals[j][touch]
+                    vm = 0.0 if v is None else v[p] @ mv[p]
+                    pe[p] = (rule.weights[touch] @ d_end[touch] + vm * step) / (mv[p] @ nb[p])
                 else:
                     k = self.centre[p]
                     pe[p], nb[p], mv[p] = pi.d[j, k], pi.normals[j, k], pi.normals[j, k]
