@@ -188,3 +188,36 @@ def test_frozen_law_is_linear_within_the_step(modes, cfg, ffrf_state):
     assert 0 < fr["active"].sum() < modes.n_patches
     np.testing.assert_allclose(st.force, f, rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(st.fn, (f * st.normal).sum(axis=1), rtol=1e-12, atol=1e-9)
+
+
+def test_modal_rank_rows_compiled_equals_numpy(modes):
+    """The compiled rows of the modal block's per-step part (kernels.modal_rank_rows)
+    against numpy: Σ_p Φ̄_pᵀ (K_l,p − k_t I) Φ̄_p over the patches in contact, the
+    patches whose normal correction vanishes (flat, fully in contact, k_n = k_t)
+    left out, the sliding ones with their μ k_n d mᵀ."""
+    from cosim.ffrf_sole.kernels import modal_rank_rows
+
+    rng = np.random.default_rng(7)
+    npch, m = modes.n_patches, modes.n_modes
+    P = modes.patch_modes
+    P2 = np.ascontiguousarray(P.reshape(-1, m))
+    unit = lambda a: a / np.linalg.norm(a, axis=1)[:, None]  # noqa: E731
+    nl = unit(np.array([0.0, 0.0, 1.0]) + 0.2 * rng.standard_normal((npch, 3)))
+    dl = unit(rng.standard_normal((npch, 3)))
+    ml = nl * rng.uniform(0.3, 1.0, (npch, 1)) + 0.05 * rng.standard_normal((npch, 3))
+    kn = rng.uniform(1e4, 3e4, npch)
+    kt = kn * rng.uniform(0.5, 1.0, npch)
+    flat = rng.random(npch) < 0.3
+    ml[flat], kt[flat] = nl[flat], kn[flat]  # no normal correction there
+    act = rng.random(npch) < 0.7
+    slip = act & (rng.random(npch) < 0.4)
+    mu = 0.8
+    U, W, V, Z = modal_rank_rows(P2, act, slip, nl, dl, ml, kn, kt, mu)
+    sel = act & ~flat
+    assert len(U) == sel.sum() and len(V) == slip.sum() > 5
+    expect = np.zeros((m, m))
+    for p in np.flatnonzero(act):
+        Kl = np.outer(nl[p], kn[p] * ml[p] - kt[p] * nl[p]) + slip[p] * mu * kn[p] * np.outer(dl[p], ml[p])
+        expect += P[p].T @ Kl @ P[p]
+    got = U.T @ W + V.T @ Z
+    np.testing.assert_allclose(got, expect, rtol=1e-10, atol=1e-10 * np.abs(expect).max())

@@ -57,7 +57,7 @@ class FlexibleSole:
         self.t_pre_step = 0.0  # wall time in pre_step, s
         self.step_size = 1e-3  # s, the step the linearized contact predicts over
         self.n_set_changes = 0  # steps whose contact set (active / slipping) changed
-        self._last_set: np.ndarray | None = None
+        self._last_set: tuple[np.ndarray, np.ndarray] | None = None  # (active, slipping)
         self.set_changed = False  # did the last pre_step change the contact set?
 
     # ------------------------------------------------------------- building
@@ -168,11 +168,14 @@ class FlexibleSole:
         from the last step's (``set_changed``, ``n_set_changes``)."""
         fr = self.contact.frozen
         assert fr is not None  # called after a step
-        pattern = np.where(fr["active"], np.where(fr["slipping"], 2, 1), 0).astype(np.int8)
-        self.set_changed = self._last_set is None or not np.array_equal(pattern, self._last_set)
+        # fresh arrays each step; a patch slips only while active, so the two arrays
+        # are the pattern (off / stick / slip) of every patch
+        now = (fr["active"], fr["slipping"])
+        last = self._last_set
+        self.set_changed = last is None or not (np.array_equal(now[0], last[0]) and np.array_equal(now[1], last[1]))
         if self.set_changed:
             self.n_set_changes += 1
-        self._last_set = pattern
+        self._last_set = now
 
     # ---------------------------------------------------------- state access
     def coordinates(self, mbs=None):

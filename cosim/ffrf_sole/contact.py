@@ -52,6 +52,7 @@ from cosim.ffrf_sole.kernels import (
     DAMPING_RAMP,
     frozen_patch_forces,
     linearize_patches,
+    modal_rank_rows,
     patch_kinematics,
 )
 from cosim.ffrf_sole.kinematics import cross_rows
@@ -290,18 +291,12 @@ class PatchContact(PatchTerrain):
                 self._gram -= self._gram_of(off)
         self._gram_active = act.copy()
         S = self._gram.copy()
-        P = self.P
-        # normal correction k_n n mᵀ − k_t n nᵀ, where it does not vanish
-        corr = self.kn[:, None] * ml - self.kt[:, None] * nl
-        sel = act & (np.abs(corr).max(axis=1) > 1e-12 * self.kt)
-        if sel.any():
-            U = np.einsum("pim,pi->pm", P[sel], nl[sel])
-            W = np.einsum("pim,pi->pm", P[sel], corr[sel])
-            S += U.T @ W
-        if slip.any():
-            W = np.einsum("pim,pi->pm", P[slip], ml[slip])
-            V = np.einsum("pim,pi->pm", P[slip], dl[slip]) * (self.mu * self.kn[slip])[:, None]
-            S += V.T @ W
+        if act.any():
+            U, W, V, Z = modal_rank_rows(self.P2, act, slip, nl, dl, ml, self.kn, self.kt, self.mu)
+            if len(U):
+                S += U.T @ W
+            if len(V):
+                S += V.T @ Z
         return S
 
     def _gram_of(self, sel) -> np.ndarray:

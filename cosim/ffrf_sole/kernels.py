@@ -209,6 +209,57 @@ def _linearize_patches(
     return Q0, f0, Kp, Kl, nl, dl, ml, pen, act, slip, Br, KBr, KtBr
 
 
+def _modal_rank_rows(P2, act, slip, nl, dl, ml, kn, kt, mu):
+    """The modal block's per-step part beyond the k_t Gram sum (see
+    ``PatchContact._modal_block``) as rows: Σ_p Φ̄_pᵀ (K_l,p − k_t,p I) Φ̄_p =
+    Uᵀ W + Vᵀ Z over the patches in contact, with K_l,p − k_t I = n (k_n m − k_t n)ᵀ
+    (+ μ k_n d mᵀ sliding; sole frame: n the normal, m the depth gradient, d the
+    sliding direction). Row of U, W: Φ̄_pᵀ n and Φ̄_pᵀ (k_n m − k_t n), for the
+    patches where the normal correction does not vanish (> 1e-12 k_t; zero on flat
+    ground fully in contact when k_n = k_t); of V, Z: μ k_n Φ̄_pᵀ d and Φ̄_pᵀ m for
+    the sliding ones. Returns (U, W, V, Z), each (rows, m)."""
+    npch = act.shape[0]
+    m = P2.shape[1]
+    corr = np.empty((npch, 3))
+    row = np.zeros(npch, dtype=np.bool_)  # the normal correction does not vanish
+    nu = 0
+    nv = 0
+    for p in range(npch):
+        if not act[p]:
+            continue
+        big = 0.0
+        for i in range(3):
+            corr[p, i] = kn[p] * ml[p, i] - kt[p] * nl[p, i]
+            big = max(big, abs(corr[p, i]))
+        if big > 1e-12 * kt[p]:
+            row[p] = True
+            nu += 1
+        if slip[p]:
+            nv += 1
+    U = np.empty((nu, m))
+    W = np.empty((nu, m))
+    V = np.empty((nv, m))
+    Z = np.empty((nv, m))
+    a = 0
+    b = 0
+    for p in range(npch):
+        if not act[p]:
+            continue
+        r0, r1, r2 = 3 * p, 3 * p + 1, 3 * p + 2
+        if row[p]:
+            for j in range(m):
+                U[a, j] = P2[r0, j] * nl[p, 0] + P2[r1, j] * nl[p, 1] + P2[r2, j] * nl[p, 2]
+                W[a, j] = P2[r0, j] * corr[p, 0] + P2[r1, j] * corr[p, 1] + P2[r2, j] * corr[p, 2]
+            a += 1
+        if slip[p]:
+            s = mu * kn[p]
+            for j in range(m):
+                V[b, j] = (P2[r0, j] * dl[p, 0] + P2[r1, j] * dl[p, 1] + P2[r2, j] * dl[p, 2]) * s
+                Z[b, j] = P2[r0, j] * ml[p, 0] + P2[r1, j] * ml[p, 1] + P2[r2, j] * ml[p, 2]
+            b += 1
+    return U, W, V, Z
+
+
 def _frozen_patch_forces(x, v, n, x0, v0, f0, K, c, act):
     """The linearized step's patch forces at (x, v): f = f0 − K (x − x0) − c K (v − v0)
     on the active patches (0 elsewhere) and their parts along the normals n."""
@@ -259,9 +310,11 @@ try:
     linearize_patches = _numba.njit(cache=True)(_linearize_patches)
     patch_kinematics = _numba.njit(cache=True)(_patch_kinematics)
     frozen_patch_forces = _numba.njit(cache=True)(_frozen_patch_forces)
+    modal_rank_rows = _numba.njit(cache=True)(_modal_rank_rows)
     resultant = _numba.njit(cache=True)(_resultant)
 except Exception:  # pragma: no cover - numba is a declared dependency
     linearize_patches = _linearize_patches  # type: ignore[assignment]  # numba absent: the plain functions
     patch_kinematics = _patch_kinematics  # type: ignore[assignment]
     frozen_patch_forces = _frozen_patch_forces  # type: ignore[assignment]
+    modal_rank_rows = _modal_rank_rows  # type: ignore[assignment]
     resultant = _resultant  # type: ignore[assignment]
