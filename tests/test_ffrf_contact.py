@@ -221,3 +221,23 @@ def test_modal_rank_rows_compiled_equals_numpy(modes):
         expect += P[p].T @ Kl @ P[p]
     got = U.T @ W + V.T @ Z
     np.testing.assert_allclose(got, expect, rtol=1e-10, atol=1e-10 * np.abs(expect).max())
+
+
+def test_frame_blocks_compiled_equal_the_products(modes):
+    """kernels.frame_blocks against the BLAS products it replaced: K's frame rows and
+    columns Br̄ᵀ K_l Br̄, Φ̄ᵀ K_l Br̄ and (Φ̄ᵀ K_lᵀ Br̄)ᵀ, the rows of the patches not
+    in contact being zero; the modal block is left as it was."""
+    from cosim.ffrf_sole.kernels import frame_blocks
+
+    rng = np.random.default_rng(8)
+    npch, m = modes.n_patches, modes.n_modes
+    P2 = np.ascontiguousarray(modes.patch_modes.reshape(-1, m))
+    act = rng.random(npch) < 0.6
+    rows = np.repeat(act, 3)[:, None]
+    Br, KBr, KtBr = (rng.standard_normal((3 * npch, 7)) * rows for _ in range(3))
+    K = np.full((7 + m, 7 + m), 3.0)
+    frame_blocks(P2, act, Br, KBr, KtBr, K)
+    np.testing.assert_allclose(K[:7, :7], Br.T @ KBr, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(K[7:, :7], P2.T @ KBr, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(K[:7, 7:], (P2.T @ KtBr).T, rtol=1e-12, atol=1e-12)
+    assert np.all(K[7:, 7:] == 3.0)

@@ -50,6 +50,7 @@ import numpy as np
 from cosim.ffrf_sole.config import FFRFSoleConfig
 from cosim.ffrf_sole.kernels import (
     DAMPING_RAMP,
+    frame_blocks,
     frozen_patch_forces,
     linearize_patches,
     modal_rank_rows,
@@ -248,9 +249,7 @@ class PatchContact(PatchTerrain):
         # K = Σ_p B̄_pᵀ K_l,p B̄_p over the patches in contact (zero rows elsewhere)
         nq = 7 + self.m
         K = np.empty((nq, nq))
-        K[:7, :7] = Br.T @ KBr
-        K[7:, :7] = self.P2.T @ KBr
-        K[:7, 7:] = (self.P2.T @ KtBr).T
+        frame_blocks(self.P2, act, Br, KBr, KtBr, K)
         K[7:, 7:] = self._modal_block(act, slip, nl, dl, ml)
         c = self.cfg.contact_damping
         self.n_steps += 1

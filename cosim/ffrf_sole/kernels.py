@@ -8,8 +8,10 @@ patch force at the step start and its tangent stiffness, and the generalized for
 on the sole's coordinates [p, e, η]. For the stiffness ``K = Σ_p B̄_pᵀ K_l,p B̄_p``
 (B̄_p = [Rᵀ, −r̃_p G, Φ̄_p] the patch-point Jacobian in the sole frame, K_l,p the
 patch stiffness in the sole frame) it returns the frame columns of B̄ and of
-K_l B̄ and K_lᵀ B̄; the caller forms the products with BLAS and the modal block from
-cached patch Gram matrices (:class:`cosim.ffrf_sole.contact.PatchContact`).
+K_l B̄ and K_lᵀ B̄; :func:`frame_blocks` forms the frame rows and columns of K from
+them (over the patches in contact only; BLAS over all 3 np rows took twice as long),
+and the caller the modal block from cached patch Gram matrices plus the rank terms
+of :func:`modal_rank_rows` (:class:`cosim.ffrf_sole.contact.PatchContact`).
 """
 
 from __future__ import annotations
@@ -209,6 +211,36 @@ def _linearize_patches(
     return Q0, f0, Kp, Kl, nl, dl, ml, pen, act, slip, Br, KBr, KtBr
 
 
+def _frame_blocks(P2, act, Br, KBr, KtBr, K):
+    """The frame rows and columns of K = Σ_p B̄_pᵀ K_l,p B̄_p, written into K (nq, nq)
+    from the frame columns of :func:`linearize_patches` (rows of the patches not in
+    contact are zero and skipped): K[:nr, :nr] = B̄_rᵀ K_l B̄_r, K[nr:, :nr] = Φ̄ᵀ K_l B̄_r,
+    K[:nr, nr:] = (Φ̄ᵀ K_lᵀ B̄_r)ᵀ, with Φ̄ = P2 (3 np, m) and nr frame coordinates."""
+    nr = Br.shape[1]
+    m = P2.shape[1]
+    ff = np.zeros((nr, nr))
+    mf = np.zeros((nr, m))  # (Φ̄ᵀ K_l B̄_r)ᵀ
+    fm = np.zeros((nr, m))  # (Φ̄ᵀ K_lᵀ B̄_r)ᵀ
+    for p in range(act.shape[0]):
+        if not act[p]:
+            continue
+        for row in range(3 * p, 3 * p + 3):
+            for c in range(nr):
+                a = KBr[row, c]
+                b = KtBr[row, c]
+                for d in range(nr):
+                    ff[d, c] += Br[row, d] * a
+                for j in range(m):
+                    mf[c, j] += a * P2[row, j]
+                    fm[c, j] += b * P2[row, j]
+    for c in range(nr):
+        for d in range(nr):
+            K[c, d] = ff[c, d]
+        for j in range(m):
+            K[nr + j, c] = mf[c, j]
+            K[c, nr + j] = fm[c, j]
+
+
 def _modal_rank_rows(P2, act, slip, nl, dl, ml, kn, kt, mu):
     """The modal block's per-step part beyond the k_t Gram sum (see
     ``PatchContact._modal_block``) as rows: Σ_p Φ̄_pᵀ (K_l,p − k_t,p I) Φ̄_p =
@@ -311,10 +343,12 @@ try:
     patch_kinematics = _numba.njit(cache=True)(_patch_kinematics)
     frozen_patch_forces = _numba.njit(cache=True)(_frozen_patch_forces)
     modal_rank_rows = _numba.njit(cache=True)(_modal_rank_rows)
+    frame_blocks = _numba.njit(cache=True)(_frame_blocks)
     resultant = _numba.njit(cache=True)(_resultant)
 except Exception:  # pragma: no cover - numba is a declared dependency
     linearize_patches = _linearize_patches  # type: ignore[assignment]  # numba absent: the plain functions
     patch_kinematics = _patch_kinematics  # type: ignore[assignment]
     frozen_patch_forces = _frozen_patch_forces  # type: ignore[assignment]
     modal_rank_rows = _modal_rank_rows  # type: ignore[assignment]
+    frame_blocks = _frame_blocks  # type: ignore[assignment]
     resultant = _resultant  # type: ignore[assignment]
