@@ -8,7 +8,7 @@ a stiff penalty does not lock). Normal: unilateral penalty + damping, pressure-s
 the patch (the midpoint rule of ``cosim.patch_quadrature``, default 8 × 8), the
 patch pushes ``k_n Σ w max(0, d_s)`` along the depth-weighted terrain normal, with
 stiffness ``k_n n̄ mᵀ`` (m the depth gradient; see
-:func:`cosim.ffrf_sole.kernels.patch_integrals`), so a stone between patch centres
+:func:`cosim.ffrf_sole.patch_kernel.patch_integrals`), so a stone between patch centres
 is felt and the contact converges as the sampling is refined (with the same Exudyn
 coordinates: ``cosim.ffrf_sole.gravel_convergence``). The force acts at the patch
 point: the basis has one translation per patch, so a pressure gradient inside a
@@ -50,8 +50,10 @@ import numpy as np
 from cosim.ffrf_sole.config import FFRFSoleConfig
 from cosim.ffrf_sole.kernels import (
     DAMPING_RAMP,
+    frame_blocks,
     frozen_patch_forces,
     linearize_patches,
+    modal_rank_rows,
     patch_kinematics,
 )
 from cosim.ffrf_sole.kinematics import cross_rows
@@ -247,9 +249,7 @@ class PatchContact(PatchTerrain):
         # K = Σ_p B̄_pᵀ K_l,p B̄_p over the patches in contact (zero rows elsewhere)
         nq = 7 + self.m
         K = np.empty((nq, nq))
-        K[:7, :7] = Br.T @ KBr
-        K[7:, :7] = self.P2.T @ KBr
-        K[:7, 7:] = (self.P2.T @ KtBr).T
+        frame_blocks(self.P2, act, Br, KBr, KtBr, K)
         K[7:, 7:] = self._modal_block(act, slip, nl, dl, ml)
         c = self.cfg.contact_damping
         self.n_steps += 1
@@ -290,18 +290,12 @@ class PatchContact(PatchTerrain):
                 self._gram -= self._gram_of(off)
         self._gram_active = act.copy()
         S = self._gram.copy()
-        P = self.P
-        # normal correction k_n n mᵀ − k_t n nᵀ, where it does not vanish
-        corr = self.kn[:, None] * ml - self.kt[:, None] * nl
-        sel = act & (np.abs(corr).max(axis=1) > 1e-12 * self.kt)
-        if sel.any():
-            U = np.einsum("pim,pi->pm", P[sel], nl[sel])
-            W = np.einsum("pim,pi->pm", P[sel], corr[sel])
-            S += U.T @ W
-        if slip.any():
-            W = np.einsum("pim,pi->pm", P[slip], ml[slip])
-            V = np.einsum("pim,pi->pm", P[slip], dl[slip]) * (self.mu * self.kn[slip])[:, None]
-            S += V.T @ W
+        if act.any():
+            U, W, V, Z = modal_rank_rows(self.P2, act, slip, nl, dl, ml, self.kn, self.kt, self.mu)
+            if len(U):
+                S += U.T @ W
+            if len(V):
+                S += V.T @ Z
         return S
 
     def _gram_of(self, sel) -> np.ndarray:
