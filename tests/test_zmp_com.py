@@ -121,3 +121,54 @@ def test_windowed_integral_only_reduces_a_static_com_bias():
     expected = b * (1 + k3_) / (1 + k3_ + k1_ + tr.k_i * CFG.window)
     assert (X[0] + b) == pytest.approx(expected, rel=1e-3)
     assert expected == pytest.approx(-0.709 * b, rel=1e-3)
+
+
+def _sampled_radius(poles, discrete=False):
+    from walking_control.pole_placement import (
+        discrete_closed_loop,
+        discrete_pole_placement_gains,
+        pole_placement_gains,
+    )
+
+    if discrete:
+        k_r, k_i = discrete_pole_placement_gains(poles, OMEGA, TP, CFG.dt)
+    else:
+        k_r, k_i = pole_placement_gains(poles, OMEGA, TP)
+    return np.abs(np.linalg.eigvals(discrete_closed_loop(k_r, k_i, OMEGA, TP, CFG.dt))).max()
+
+
+def test_the_fastest_stable_real_pole_is_about_minus_two_over_dt():
+    lo, hi = -10.0, -1000.0  # stable, unstable
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _sampled_radius((-4.0, -4.0, mid, -OMEGA)) < 1 else (lo, mid)
+    assert -2.0 / CFG.dt * 1.0 < lo < -2.0 / CFG.dt * 0.98  # about -398 1/s at 200 Hz
+    ZmpComConfig(poles=(-4.0, -4.0, 0.995 * lo))  # just inside: accepted
+    with pytest.raises(ValueError, match=r"make the loop sampled at dt = 0.005 s unstable .*-2/dt = -400 1/s"):
+        ZmpComConfig(poles=(-4.0, -4.0, 1.005 * lo))
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"poles": (-4.0, -4.0, -500.0)}, r"zmp_com.poles \(-4, -4, -500, -3.546\) 1/s make the loop sampled"),
+        ({"poles": (-4.0, -4.0, -3.0, -450.0), "omega_pole": False}, r"spectral radius 1.\d+ >= 1"),
+        ({"poles": (-300 + 300j, -300 - 300j, -3.0, -4.0), "omega_pole": False}, r"-300\+300j, -300-300j"),
+        ({"poles": (-4.0, -4.0, 3.0)}, r"poles must have negative real parts"),
+        ({"tp": -0.11}, r"tp must be a positive"),
+        ({"window": -0.4}, r"window must be a positive"),
+        ({"window": 0.005}, r"zmp_com.window must be longer than one tick \(> zmp_com.dt = 0.005 s\), got 0.005"),
+    ],
+)
+def test_bad_gains_and_windows_are_refused(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        ZmpComConfig(**kwargs)
+
+
+def test_values_just_inside_the_bounds_are_accepted():
+    ZmpComConfig(window=0.0051)
+    ZmpComConfig(poles=(-4.0, -4.0, -3.0, -390.0), omega_pole=False)
+    # the discrete gains place the sampled poles at exp(λ dt): stable for any stable λ
+    poles = (-4.0, -4.0, -1000.0)
+    assert _sampled_radius((*poles, -OMEGA), discrete=True) < 1
+    ZmpComConfig(poles=poles, discrete_gains=True)

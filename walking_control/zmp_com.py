@@ -123,7 +123,27 @@ class ZmpComConfig:
         for name in ("tp", "com_height", "gravity", "window", "zmp_cmd_offset_limit"):
             positive(name, getattr(self, name))
         time_step(self.dt)
-        validate_poles(self.all_poles())
+        if not self.window > self.dt:
+            raise ValueError(
+                f"zmp_com.window must be longer than one tick (> zmp_com.dt = {self.dt} s), got {self.window!r}"
+            )
+        self._check_sampled_loop(validate_poles(self.all_poles()))
+
+    def _check_sampled_loop(self, poles) -> None:
+        """The gains of these poles must keep the loop sampled at dt stable (docs/controller.md §2)."""
+        omega = self.omega()
+        if self.discrete_gains:
+            k_r, k_i = discrete_pole_placement_gains(poles, omega, self.tp, self.dt)
+        else:
+            k_r, k_i = pole_placement_gains(poles, omega, self.tp)
+        radius = float(np.abs(np.linalg.eigvals(discrete_closed_loop(k_r, k_i, omega, self.tp, self.dt))).max())
+        if not radius < 1.0:
+            shown = ", ".join(f"{complex(p):.4g}" if p.imag else f"{p.real:.4g}" for p in poles)
+            raise ValueError(
+                f"zmp_com.poles ({shown}) 1/s make the loop sampled at dt = {self.dt} s unstable (spectral "
+                f"radius {radius:.3g} >= 1); allowed: poles whose sampled loop is stable, real ones above "
+                f"about -2/dt = {-2.0 / self.dt:.4g} 1/s"
+            )
 
     def omega(self) -> float:
         """ω = sqrt(g / z_c) (1/s)."""
