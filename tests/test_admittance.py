@@ -265,3 +265,19 @@ def test_default_law_on_a_linear_sole_model_converges_at_every_load():
         errs = _linear_sole_loop(sole, cfg, w, target, "fitted", 6)
         ratios = np.abs(errs[1:, 3] / errs[:-1, 3])
         assert np.all(np.abs(ratios - factor) < 0.02), (fz, ratios)
+
+
+@pytest.mark.parametrize("phase", ["ssp", "dsp"])
+def test_the_euler_step_is_stable_exactly_for_lambda_a_dt_above_minus_two(phase):
+    """On the model the per-tick factor is 1 + λ_a dt whatever k_f (J and the inverted J
+    carry the same k_f): |1 + λ_a dt| < 1 ⇔ −2 < λ_a dt < 0, the range
+    ``ControllerConfig.validate`` enforces (tests/test_config.py)."""
+    sole, dt = _sole(), 0.005
+    mu0 = np.array([0.0, 0.0, FZ0, 0.0, 0.0, 0.0])
+    target = mu0 + np.array([0.2, -0.1, 0.5, 2e-4, -1e-4, 5e-3])
+    big = (1e3,) * 6
+    for g, grows in ((1.98, False), (2.02, True)):
+        cfg = AdmittanceConfig(lambda_a=-g / dt, rate_limit=big, offset_limit=big)
+        errs = _run(FootAdmittance(sole, cfg), sole, mu0, target, phase, dt, 50)
+        np.testing.assert_allclose(errs[-1], errs[0] * (1 - g) ** 50, rtol=1e-6, atol=1e-12)
+        assert (np.abs(errs[-1]).max() > np.abs(errs[0]).max()) == grows

@@ -102,3 +102,61 @@ def test_bad_files_are_clear_errors(tmp_path, text, match):
 def test_missing_file_is_a_clear_error(tmp_path):
     with pytest.raises(ValueError, match="not found"):
         ControllerConfig.load(tmp_path / "nope.toml")
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("[admittance]\nlambda_a = -1e12\n", r"admittance.lambda_a must be in \(-400, 0\) 1/s \(\|lambda_a dt\| < 2"),
+        ("[admittance]\nlambda_a = -400.0\n", r"admittance.lambda_a must be in \(-400, 0\) 1/s"),
+        ("[admittance]\nleak_time_constant = -0.2\n", r"leak_time_constant must be a positive number"),
+        ("[admittance]\nleak_time_constant = 0.004\n", r"admittance.leak_time_constant must be at least one tick"),
+        ("[tp_estimator]\nmemory = 0.001\n", r"tp_estimator.memory must be at least one tick \(>= controller.dt"),
+        ("[tp_estimator]\nband_hz = 100.0\n", r"tp_estimator.band_hz must be below the Nyquist frequency .* = 100 Hz"),
+        ("[observer]\nvelocity_cutoff_hz = 120.0\n", r"observer.velocity_cutoff_hz must be below the Nyquist"),
+        (
+            "[zmp_com]\npoles = [-4.0, -4.0, -500.0]\n",
+            r"zmp_com.poles .* make the loop sampled at dt = 0.005 s unstable",
+        ),
+        ("[zmp_com]\ntp = -0.11\n", r"tp must be a positive"),
+        ("[zmp_com]\nwindow = 0.004\n", r"zmp_com.window must be longer than one tick"),
+    ],
+)
+def test_values_outside_the_physical_ranges_are_refused_naming_the_file(tmp_path, text, match):
+    p = tmp_path / "bad.toml"
+    p.write_text(text)
+    with pytest.raises(ValueError, match=match) as info:
+        ControllerConfig.load(p)
+    msg = str(info.value)
+    assert msg.startswith(f"controller configuration {p}: ") and "\n" not in msg, msg
+
+
+def test_values_just_inside_the_ranges_are_accepted(tmp_path):
+    p = tmp_path / "edge.toml"
+    p.write_text(
+        "[admittance]\nlambda_a = -399.0\nleak_time_constant = 0.005\n"
+        "[tp_estimator]\nmemory = 0.005\nband_hz = 99.0\n"
+        "[observer]\nvelocity_cutoff_hz = 99.0\n"
+        "[zmp_com]\npoles = [-4.0, -4.0, -390.0]\nwindow = 0.006\n"
+    )
+    c = ControllerConfig.load(p)
+    assert c.admittance.lambda_a == -399.0 and c.zmp_com.poles == (-4.0, -4.0, -390.0)
+
+
+def test_the_tick_ranges_follow_controller_dt(tmp_path):
+    p = tmp_path / "slow.toml"
+    ticks = "dt = 0.01\n"
+    p.write_text(
+        f"[controller]\n{ticks}[zmp_com]\n{ticks}[observer]\n{ticks}[wbc]\n{ticks}[wpg]\n{ticks}"
+        "[admittance]\nlambda_a = -199.0\n"
+    )
+    assert ControllerConfig.load(p).admittance.lambda_a == -199.0
+    p.write_text(p.read_text().replace("-199.0", "-201.0"))
+    with pytest.raises(ValueError, match=r"must be in \(-200, 0\) 1/s .* controller.dt = 0.01 s"):
+        ControllerConfig.load(p)
+
+
+def test_shipped_presets_and_defaults_are_inside_the_ranges():
+    for name in PRESETS:
+        controller_preset(name)[0].validate()
+    ControllerConfig().validate()

@@ -23,7 +23,11 @@ defaults. An unknown section or key, or a value of the wrong type, raises
 Shared physical constants must agree between blocks: ``validate`` checks that the tick
 (``controller.dt``, ``zmp_com.dt``, ``observer.dt``, ``wbc.dt``), the COM height
 (``zmp_com.com_height``, ``distribution.com_height``) and gravity agree, and raises
-``ValueError`` otherwise instead of silently using one of them.
+``ValueError`` otherwise instead of silently using one of them. It also checks the ranges
+that depend on that tick: −2/dt < ``admittance.lambda_a`` < 0 (the explicit Euler step,
+docs/controller.md §4), ``admittance.leak_time_constant`` and ``tp_estimator.memory`` at
+least one tick, ``tp_estimator.band_hz`` below the Nyquist frequency 1/(2 dt). ``load``
+prefixes any such error with "controller configuration <file>: ".
 """
 
 from __future__ import annotations
@@ -138,6 +142,7 @@ class ControllerConfig:
                 raise ValueError(
                     f"{where} = {v} s differs from controller.dt = {dt} s: every block must run at the control period"
                 )
+        self._check_tick_ranges(dt)
         if abs(self.zmp_com.com_height - self.distribution.com_height) > 1e-9:
             raise ValueError(
                 f"zmp_com.com_height = {self.zmp_com.com_height} m differs from "
@@ -148,6 +153,26 @@ class ControllerConfig:
         for key, ref in (("dt", dt), ("gravity", self.zmp_com.gravity)):
             if abs(float(getattr(self.wpg, key)) - ref) > 1e-9:
                 raise ValueError(f"wpg.{key} = {getattr(self.wpg, key)} differs from the controller's {key} = {ref}")
+
+    def _check_tick_ranges(self, dt: float) -> None:
+        """Ranges that depend on the control period dt (docs/controller.md §4, docs/stabilizer.md §3)."""
+        lam = self.admittance.lambda_a
+        if not -2.0 / dt < lam < 0:
+            raise ValueError(
+                f"admittance.lambda_a must be in ({-2.0 / dt:.4g}, 0) 1/s (|lambda_a dt| < 2, the Euler step's "
+                f"stability limit at controller.dt = {dt} s), got {lam!r}"
+            )
+        for where, v in (
+            ("admittance.leak_time_constant", self.admittance.leak_time_constant),
+            ("tp_estimator.memory", self.tp_estimator.memory),
+        ):
+            if not v >= dt:
+                raise ValueError(f"{where} must be at least one tick (>= controller.dt = {dt} s), got {v!r}")
+        if not self.tp_estimator.band_hz < 0.5 / dt:
+            raise ValueError(
+                f"tp_estimator.band_hz must be below the Nyquist frequency 1/(2 dt) = {0.5 / dt:.4g} Hz, "
+                f"got {self.tp_estimator.band_hz!r}"
+            )
 
     # ----------------------------------------------------------------- dict / TOML
     def to_dict(self) -> dict:
@@ -179,8 +204,13 @@ class ControllerConfig:
 
     @classmethod
     def load(cls, path) -> ControllerConfig:
-        """Read a TOML file (any subset of sections/keys)."""
-        return cls.from_dict(read_toml(path, what="controller configuration file"))
+        """Read a TOML file (any subset of sections/keys); a bad value is a ``ValueError``
+        naming the file."""
+        data = read_toml(path, what="controller configuration file")
+        try:
+            return cls.from_dict(data)
+        except ValueError as exc:
+            raise ValueError(f"controller configuration {path}: {exc}") from None
 
     def save(self, path) -> Path:
         """Write all sections to a TOML file, atomically."""

@@ -95,6 +95,11 @@ class ObserverConfig:
             raise ValueError(
                 f"observer.velocity_cutoff_hz must be a positive frequency in Hz, got {self.velocity_cutoff_hz!r}"
             )
+        if not self.velocity_cutoff_hz < 0.5 / self.dt:
+            raise ValueError(
+                f"observer.velocity_cutoff_hz must be below the Nyquist frequency 1/(2 dt) = {0.5 / self.dt:.4g} Hz, "
+                f"got {self.velocity_cutoff_hz!r}"
+            )
         if self.velocity_source not in ("kinematic", "difference"):
             raise ValueError(
                 f"observer.velocity_source must be 'kinematic' or 'difference', got {self.velocity_source!r}"
