@@ -373,3 +373,26 @@ def test_walk_set_options_are_checked(tmp_path, capsys):
         assert cli.main(["walk", "--scenario", "paper_flat", "--out", str(tmp_path), *argv]) == 2
         err = capsys.readouterr().err.strip()
         assert msg in err and "\n" not in err, err
+
+
+@pytest.mark.parametrize(
+    "text, pattern",
+    [
+        ("[admittance]\nlambda_a = -1e12\n", r"admittance.lambda_a must be in \(-400, 0\) 1/s"),
+        ("[zmp_com]\npoles = [-4.0, -4.0, -500.0]\n", r"zmp_com.poles .* unstable"),
+        ("[admittance]\nleak_time_constant = -0.2\n", r"leak_time_constant must be a positive number"),
+    ],
+)
+def test_a_bad_controller_file_exits_2_naming_it_before_any_physics(tmp_path, capsys, no_physics, text, pattern):
+    import re
+
+    bad = tmp_path / "BAD.toml"
+    bad.write_text(text)
+    out = tmp_path / "out"
+    argv = ["walk", "--scenario", "paper_flat", "--controller", str(bad), "--out", str(out), "--no-progress"]
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("softsole walk: error: "), err
+    assert f"controller configuration {bad}: " in err and re.search(pattern, err), err
+    assert not no_physics
+    assert not out.exists()
