@@ -41,12 +41,9 @@ Public API
 ----------
 - ``DistributionConfig`` (mass, gravity, com_height, foot size, margin)
 - ``split_double_support(zmp, p_R, p_L, total_fz) -> (fz_R, fz_L, cop_R, cop_L)``
-- ``foot_polygon(center, yaw, length, width, margin=0) -> (4, 2)`` CCW corners
-- ``closest_point_in_polygon(p, poly) -> (2,)`` (p itself when inside)
-- ``line_segment_in_polygon(point, direction, poly) -> (P1, P2)``
-- ``reduced_support_hull(pose_R, pose_L, length, width, margin=0) -> (4, 2)``
-- ``project_zmp(zmp, phase, stance, pose_R, pose_L, length, width, margin=0)
-  -> (zmp_s, support)`` with support in {"both", "right", "left"}
+- ``foot_polygon``, ``closest_point_in_polygon``, ``line_segment_in_polygon``,
+  ``reduced_support_hull``, ``project_zmp``: re-exported from
+  ``walking_control.support_area`` (their signatures are in its docstring)
 - ``ForceDistributor(config).distribute(zmp_cmd, com, phase, stance, pose_R, pose_L)
   -> DistributionResult``
 """
@@ -187,6 +184,7 @@ class ForceDistributor:
         c = self.config
         self.omega2 = c.gravity / c.com_height
         self._a, self._b = half_sizes(c.foot_length, c.foot_width, c.margin)
+        self._geo = np.empty(len(GEO))  # the kernel's workspace for the DSP geometry
 
     def net_force(self, com, zmp) -> np.ndarray:
         """F = M (ω²(c − z), g) (3,) N, the LIPM ground reaction for COM c and ZMP z (m)."""
@@ -208,17 +206,17 @@ class ForceDistributor:
         (used in SSP); pose_R, pose_L: (x, y, yaw) of the sole centres (m, m, rad).
         One compiled kernel (``walking_control.distribution_kernels.distribute``)."""
         c = self.config
+        if phase not in PHASES:
+            raise ValueError(f"phase must be one of {PHASES}, got {phase!r}")
         vs = (zmp_cmd, com, pose_R, pose_L)
         if not all(type(v) is np.ndarray and v.dtype == _F8 and v.shape == n for v, n in zip(vs, _SHAPES)):
             vs = self._checked(*vs)  # validated and converted; else the kernel tests finiteness
         out = np.empty(ROW)
         args = (phase == "ssp", SIDES.index(stance) if stance in SIDES else -1)
-        consts = (self._a, self._b, c.min_feet_distance, c.mass, self.omega2, c.gravity, np.empty(len(GEO)), out)
+        consts = (self._a, self._b, c.min_feet_distance, c.mass, self.omega2, c.gravity, self._geo, out)
         support = distribute(vs[0], vs[1], *args, vs[2], vs[3], *consts)
         if support == -3:  # not finite: the detailed error
             self._checked(*vs)
-        if phase not in PHASES:
-            raise ValueError(f"phase must be one of {PHASES}, got {phase!r}")
         if support < 0:
             raise ValueError(f"in SSP the stance foot must be one of {SIDES}, got {stance!r}")
         return DistributionResult(
