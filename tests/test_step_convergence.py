@@ -22,3 +22,28 @@ def test_contact_forces_the_controller_samples_converge_in_the_step_size():
     for k in range(2):
         assert rms[1e-3, k] < 0.02, rms
         assert rms[5e-4, k] < rms[1e-3, k], rms
+
+
+def test_the_whole_walk_study_writes_its_files_and_refuses_bad_steps(tmp_path):
+    import json
+
+    import pytest
+
+    from cosim.step_convergence import main
+
+    assert (
+        main(["--out", str(tmp_path), "--scenario", "paper_flat", "--steps", "1e-3", "5e-4", "--seconds", "0.3"]) == 0
+    )
+    data = json.loads((tmp_path / "step_convergence.json").read_text())
+    assert data["reference_h_s"] == 5e-4 and data["command"].endswith("--seconds 0.3")
+    (sc,) = data["scenarios"]
+    assert sc["seconds"] == pytest.approx(0.3) and [r["foot"] for r in sc["rows"]] == ["right", "left"]
+    for r in sc["rows"]:
+        # standing on both feet: each carries about half the weight, and the steps agree
+        assert 150 < r["mean_load_N"] < 230 and r["fz_rms_over_mean_load"] < 0.02
+    assert "| paper_flat | 1 | right |" in (tmp_path / "step_convergence.md").read_text()
+    assert (tmp_path / "step_convergence_paper_flat.png").stat().st_size > 5000
+    for bad in (["--steps", "1e-3"], ["--steps", "1e-3", "0"], ["--steps", "5e-4", "2.5e-4"], ["--seconds", "-1"]):
+        with pytest.raises(SystemExit):
+            main(["--out", str(tmp_path / "x"), *bad])
+    assert not (tmp_path / "x").exists()
