@@ -125,6 +125,19 @@ def _interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
+def _unraisable(hook):
+    """``sys.unraisablehook`` that drops the stop signal's own KeyboardInterrupt when a
+    library callback could not raise it (numba's compiler, through llvmlite's ctypes
+    callback, prints it with a traceback otherwise): the command reports it in one line."""
+
+    def quiet(unraisable):
+        if _RECEIVED and isinstance(unraisable.exc_value, KeyboardInterrupt):
+            return
+        hook(unraisable)
+
+    return quiet
+
+
 @contextlib.contextmanager
 def _sigterm_stops():
     """SIGTERM ends a command like Ctrl-C does (temporaries removed, open run folders
@@ -138,11 +151,13 @@ def _sigterm_stops():
     _RECEIVED.clear()
     old = signal.signal(signal.SIGTERM, _terminate)
     old_int = signal.signal(signal.SIGINT, _interrupt)
+    old_hook, sys.unraisablehook = sys.unraisablehook, _unraisable(sys.unraisablehook)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, old)
         signal.signal(signal.SIGINT, old_int)
+        sys.unraisablehook = old_hook
 
 
 def _one_line(exc: BaseException) -> str:

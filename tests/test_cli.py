@@ -126,7 +126,29 @@ def test_a_signal_stops_any_command_with_one_line(tmp_path, sig, code, word):
         proc.kill()
     assert proc.returncode == code, err
     assert err.strip().splitlines()[-1] == f"softsole stiffness: {word}"
+    assert "Traceback" not in err, err
     assert list(tmp_path.iterdir()) == []  # nothing half-written
+
+
+def test_a_stop_signal_a_library_callback_swallowed_prints_no_traceback(monkeypatch):
+    """numba's compiler runs Python callbacks through ctypes: a SIGINT's KeyboardInterrupt
+    raised there is 'unraisable' and Python prints it with a traceback; after a stop signal
+    the command's hook drops it (and only it), the command then reports one line."""
+    import types
+
+    from cosim import cli
+
+    seen = []
+    hook = cli._unraisable(seen.append)
+    event = types.SimpleNamespace(exc_value=KeyboardInterrupt())
+    other = types.SimpleNamespace(exc_value=RuntimeError("a real one"))
+    monkeypatch.setattr(cli, "_RECEIVED", [])
+    hook(event)
+    assert seen == [event]  # no stop signal yet: reported as Python would
+    monkeypatch.setattr(cli, "_RECEIVED", [2])
+    hook(event)
+    hook(other)
+    assert seen == [event, other]
 
 
 @pytest.mark.parametrize("sig, code, line", [("SIGINT", 130, "interrupted"), ("SIGTERM", 143, "terminated (SIGTERM)")])
