@@ -13,6 +13,21 @@ the flat-ground torque stiffness at F_z0 on the same mesh (the gravel/flat ratio
 
 ``python -m sole_fem.gravel_convergence --out DIR [--meshes 22,13,4 44,26,4 ...]``
 writes ``DIR/gravel_convergence.json``, ``.md`` and ``.png`` (atomically).
+
+The adaptive study (:func:`study_adaptive`, ``--adaptive BASE LEVELS``) refines only
+where the stones touch: from the box mesh BASE (a :class:`sole_fem.refine.ColumnMesh`
+with no split), it solves at every load, splits the columns that have a node in
+contact or a stone poking through their bottom face at *any* of the loads (the union:
+one mesh serves all loads, so the stiffness-vs-load curve of a level comes from one
+discretisation, and level k + 1 is a refinement of level k), and repeats LEVELS
+times: under the stones the cells are 2^k times finer than BASE after k levels, while
+the columns between the stones stay coarse. No ring of neighbours is added
+(``refine_where_touching(..., ring=False)``): a node in contact already marks the four
+columns around it, and with the ring the refined zone covers the whole footprint on
+gravel (the stones are everywhere under the sole). Each level reports the uniform
+study's quantities, the CPU time per solve, and the contact nodes that lie on no
+finest-level column (where the refinement lags the contact). It writes
+``DIR/gravel_adaptive.{json,md,png}`` (``gravel_adaptive_seedN.*`` for seed N > 0).
 """
 
 from __future__ import annotations
@@ -73,6 +88,260 @@ def study_mesh(mesh, seed: int = 0, ratios=RATIOS, progress=None) -> dict:
         "flat_torque_stiffness_y": float(-Jw[4, 4]),
         "flat_torque_stiffness_x": float(-Jw[3, 3]),
     }
+
+
+SIZE = (0.224, 0.13, 0.02)
+#: the per-load quantities compared between levels (the largest change of each is reported)
+QUANTITIES = (
+    "compression_m",
+    "torque_stiffness_y",
+    "torque_stiffness_x",
+    "dxcop_dthy",
+    "contact_area_fraction",
+)
+
+
+def _row(sc, cm, res, ratio, cpu) -> dict:
+    from .linearize import wrench_jacobian
+    from .model import dmu_dwrench
+    from .refine import face_penetration
+
+    Jw = wrench_jacobian(sc, res)
+    Jm = dmu_dwrench(res.wrench) @ Jw
+    return {
+        "fz_over_fz0": ratio,
+        "compression_m": float(-res.delta[2]),
+        "torque_stiffness_y": float(-Jw[4, 4]),
+        "torque_stiffness_x": float(-Jw[3, 3]),
+        "dxcop_dthy": float(Jm[3, 4]),
+        "contact_area_fraction": float(sc.area[res.active].sum() / sc.area.sum()),
+        "max_penetration_between_nodes_m": float(face_penetration(cm, sc, res).max()),
+        "contact_nodes": int(res.active.sum()),
+        "contact_nodes_off_finest": int(contact_off_finest(cm, sc, res).sum()),
+        "iterations": int(res.iterations),
+        "cpu_s": cpu,
+    }
+
+
+def contact_off_finest(cm, sc, res):
+    """(n_active,) bool: the nodes in contact in ``res`` that are a corner of no
+    finest-level column of ``cm`` (where the refinement lags the contact)."""
+    import numpy as np
+
+    on_finest = np.zeros(cm.n_nodes, bool)
+    for lv, i, j, k in cm.cells:
+        if lv == cm.max_level:
+            on_finest[[cm._corners[(i * k + a * k, j * k + b * k)] for a in (0, 1) for b in (0, 1)]] = True
+    return ~on_finest[sc.node_ids[sc.bottom[res.active]]]
+
+
+def study_adaptive(
+    base=(22, 13, 4), levels: int = 3, seed: int = 0, ratios=RATIOS, margin: float = 0.0, flat=True, progress=None
+) -> dict:
+    """The adaptive study of the module docstring: ``levels`` refinements of the
+    ``base`` box mesh where the stones touch at any load of ``ratios``; per level the
+    mesh size and the quantities of :func:`study_mesh` at every load. ``flat``: also
+    the flat-ground |∂τ/∂θ| at F_z0 on the uniform box mesh of twice ``base``'s x-y
+    resolution (flat ground needs no local refinement: 2589-2601 N·m/rad from 22 × 13
+    to 66 × 39 in the uniform study)."""
+    from .contact import SoleContact
+    from .ground import GravelGround
+    from .linearize import wrench_jacobian
+    from .material import Material
+    from .mesh import box_mesh
+    from .model import FZ0_DEFAULT
+    from .refine import ColumnMesh, refine_where_touching
+
+    g = GravelGround(seed=seed, extent=(-0.15, 0.15, -0.1, 0.1))
+    ratios = sorted(ratios)
+    cm = ColumnMesh(SIZE, base)
+    out_levels = []
+    for level in range(levels + 1):
+        sc = SoleContact(cm, Material(), model="neo_hookean", ground=g)
+        rows, results = [], []
+        prev = None
+        for r in ratios:
+            c0 = time.process_time()
+            # started from the previous load's state on this mesh: fewer Newton
+            # iterations, the same equilibrium (SoleContact.solve)
+            res = sc.solve(mu=[0, 0, r * FZ0_DEFAULT, 0, 0, 0], init=prev)
+            rows.append(_row(sc, cm, res, r, time.process_time() - c0))
+            results.append(res)
+            prev = res
+            if progress:
+                progress(level, cm, rows[-1])
+        by_level: dict[int, int] = {}
+        for lv, _, _ in cm.leaves:
+            by_level[lv] = by_level.get(lv, 0) + 1
+        out_levels.append(
+            {
+                "level": level,
+                "max_leaf_level": int(cm.max_level),
+                "nodes": int(cm.n_nodes),
+                "independent_nodes": int(len(sc.node_ids)),
+                "leaves": len(cm.leaves),
+                "leaves_by_level": {str(k): v for k, v in sorted(by_level.items())},
+                "rows": rows,
+            }
+        )
+        if level < levels:
+            cm = refine_where_touching(cm, sc, results, margin=margin, ring=False)
+    out = {
+        "base": list(base),
+        "levels": levels,
+        "seed": seed,
+        "margin_m": margin,
+        "ratios": list(ratios),
+        "results": out_levels,
+        "changes_last_two": last_changes(out_levels),
+    }
+    if flat:
+        fm = (2 * base[0], 2 * base[1], base[2])
+        sf = SoleContact(box_mesh(*SIZE, *fm), Material(), model="neo_hookean")
+        Jw = wrench_jacobian(sf, sf.solve(mu=[0, 0, FZ0_DEFAULT, 0, 0, 0]))
+        out.update(
+            flat_mesh=list(fm), flat_torque_stiffness_y=float(-Jw[4, 4]), flat_torque_stiffness_x=float(-Jw[3, 3])
+        )
+    return out
+
+
+def level_changes(a: dict, b: dict) -> dict:
+    """Per quantity, the relative change b / a − 1 at each load (level dicts of
+    :func:`study_adaptive`, same loads)."""
+    return {q: [rb[q] / ra[q] - 1 for ra, rb in zip(a["rows"], b["rows"], strict=True)] for q in QUANTITIES}
+
+
+def last_changes(levels: list[dict]) -> dict:
+    """Per quantity, the largest |relative change| over the loads between the last two
+    levels, and the load where it is (empty with one level)."""
+    if len(levels) < 2:
+        return {}
+    ch = level_changes(levels[-2], levels[-1])
+    ratios = [r["fz_over_fz0"] for r in levels[-1]["rows"]]
+    out = {}
+    for q, v in ch.items():
+        i = max(range(len(v)), key=lambda n: abs(v[n]))
+        out[q] = {"max_abs": abs(v[i]), "at_fz_over_fz0": ratios[i]}
+    return out
+
+
+def _mesh_label(lv: dict, base) -> str:
+    return f"level {lv['level']} ({'x'.join(str(b << lv['max_leaf_level']) for b in base[:2])} under the stones)"
+
+
+def markdown_adaptive(study: dict, command: str) -> str:
+    base = study["base"]
+    lv_all = study["results"]
+    lines = [
+        "# Sole FEM on gravel: adaptive refinement where the stones touch",
+        "",
+        f"Made by `{command}`.",
+        "",
+        "Neo-Hookean sole (0.224 × 0.13 × 0.02 m, E = 0.32 MPa, ν = 0.31) on the gravel "
+        f"of `softsole compare` (seed {study['seed']}, 10-20 mm stones), centred CoP. Base "
+        f"mesh {'x'.join(map(str, base))} (`sole_fem.refine.ColumnMesh`); each level splits "
+        "in x-y the columns with a node in contact, or with a stone through their bottom "
+        f"face between nodes (margin {1e3 * study['margin_m']:g} mm), at any of the loads "
+        "(one mesh for all loads), no ring of neighbours, 2:1 balanced; "
+        f"{base[2]} layers through the thickness throughout.",
+        "",
+        r"| level | nodes | leaves (by level) | F_z/F_z0 | compression (mm) | \|∂τ_y/∂θ_y\| "
+        r"(N·m/rad) | \|∂τ_x/∂θ_x\| | ∂x_CoP/∂θ_y (m/rad) | contact area | stones through the "
+        "bottom between nodes (mm) | contact nodes off the finest leaves | CPU (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for lv in lv_all:
+        leaves = f"{lv['leaves']} (" + ", ".join(f"{k}: {v}" for k, v in lv["leaves_by_level"].items()) + ")"
+        for row in lv["rows"]:
+            lines.append(
+                f"| {lv['level']} ({'x'.join(str(b << lv['max_leaf_level']) for b in base[:2])}) | "
+                f"{lv['nodes']} | {leaves} | {row['fz_over_fz0']:g} | "
+                f"{1e3 * row['compression_m']:.3f} | {row['torque_stiffness_y']:.0f} | "
+                f"{row['torque_stiffness_x']:.0f} | {row['dxcop_dthy']:.3f} | "
+                f"{100 * row['contact_area_fraction']:.1f} % | "
+                f"{1e3 * row['max_penetration_between_nodes_m']:.2f} | "
+                f"{row['contact_nodes_off_finest']} of {row['contact_nodes']} | {row['cpu_s']:.0f} |"
+            )
+    lines += ["", "The level column gives the cell count the finest leaves would have over the whole footprint.", ""]
+    if len(lv_all) > 1:
+        lines += [
+            "Change of |∂τ_y/∂θ_y| from each level to the next, per load (%):",
+            "",
+            "| levels | " + " | ".join(f"{r:g} F_z0" for r in study["ratios"]) + " |",
+            "|---|" + "---|" * len(study["ratios"]),
+        ]
+        for a, b in zip(lv_all, lv_all[1:]):
+            ch = level_changes(a, b)["torque_stiffness_y"]
+            lines.append(f"| {a['level']} → {b['level']} | " + " | ".join(f"{100 * c:+.1f}" for c in ch) + " |")
+        names = {
+            "compression_m": "compression",
+            "torque_stiffness_y": "|∂τ_y/∂θ_y|",
+            "torque_stiffness_x": "|∂τ_x/∂θ_x|",
+            "dxcop_dthy": "∂x_CoP/∂θ_y",
+            "contact_area_fraction": "contact area",
+        }
+        a, b = lv_all[-2], lv_all[-1]
+        lines += [
+            "",
+            f"Largest change between the last two levels ({a['level']} → {b['level']}), over the loads: "
+            + "; ".join(
+                f"{names[q]} {100 * c['max_abs']:.1f} % (at {c['at_fz_over_fz0']:g} F_z0)"
+                for q, c in study["changes_last_two"].items()
+            )
+            + ".",
+            "",
+        ]
+    if "flat_torque_stiffness_y" in study:
+        fl = study["flat_torque_stiffness_y"]
+        lines += [
+            f"Flat ground, F_z0, box mesh {'x'.join(map(str, study['flat_mesh']))}: |∂τ_y/∂θ_y| = {fl:.0f} "
+            f"N·m/rad, |∂τ_x/∂θ_x| = {study['flat_torque_stiffness_x']:.0f}; flat / gravel at F_z0 per level: "
+            + ", ".join(
+                f"{fl / _at(lv, 1.0)['torque_stiffness_y']:.2f}"
+                for lv in lv_all
+                if any(abs(r["fz_over_fz0"] - 1.0) < 1e-12 for r in lv["rows"])
+            )
+            + ".",
+            "",
+        ]
+    return "\n".join(lines)
+
+
+def plot_adaptive(study: dict, path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    lv_all = study["results"]
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    for lv in lv_all:
+        r = [row["fz_over_fz0"] for row in lv["rows"]]
+        label = _mesh_label(lv, study["base"])
+        axes[0].plot(r, [row["torque_stiffness_y"] for row in lv["rows"]], "o-", label=label)
+        axes[1].plot(r, [100 * row["contact_area_fraction"] for row in lv["rows"]], "o-", label=label)
+    for n, r in enumerate(study["ratios"]):
+        axes[2].plot(
+            [lv["nodes"] for lv in lv_all],
+            [lv["rows"][n]["torque_stiffness_y"] for lv in lv_all],
+            "o-",
+            label=f"{r:g} F_z0",
+        )
+    axes[0].set_xlabel("F_z / F_z0")
+    axes[0].set_ylabel("|∂τ_y/∂θ_y| on gravel (N·m/rad)")
+    axes[1].set_xlabel("F_z / F_z0")
+    axes[1].set_ylabel("bottom area in contact (%)")
+    axes[2].set_xscale("log")
+    axes[2].set_xlabel("nodes")
+    axes[2].set_ylabel("|∂τ_y/∂θ_y| (N·m/rad)")
+    axes[0].legend(fontsize=8)
+    axes[1].legend(fontsize=8)
+    axes[2].legend(fontsize=8, title="load")
+    fig.suptitle(
+        f"adaptive refinement where the stones touch, base {'x'.join(map(str, study['base']))}, seed {study['seed']}"
+    )
+    fig.tight_layout()
+    return save_figure(fig, path, dpi=110)
 
 
 def markdown(results: list[dict], command: str) -> str:
@@ -157,7 +426,26 @@ def main(argv=None) -> int:
         default=[",".join(map(str, m)) for m in DEFAULT_MESHES],
         help="meshes NX,NY,NZ (default %(default)s)",
     )
+    parser.add_argument(
+        "--adaptive",
+        nargs=2,
+        metavar=("BASE", "LEVELS"),
+        help="the adaptive study instead: base mesh NX,NY,NZ and the number of refinements where the stones touch",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="gravel bed (with --adaptive; default %(default)s)")
+    parser.add_argument(
+        "--ratios",
+        nargs="+",
+        type=float,
+        default=list(RATIOS),
+        help="loads F_z/F_z0 (with --adaptive; default %(default)s)",
+    )
+    parser.add_argument("--margin", type=float, default=0.0, help="refinement margin, m (with --adaptive; default 0)")
     args = parser.parse_args(argv)
+    if args.adaptive is not None:
+        return _main_adaptive(parser, args)
+    if args.seed != 0 or args.ratios != list(RATIOS) or args.margin != 0.0:
+        parser.error("--seed, --ratios and --margin apply to --adaptive only")
     try:
         meshes = [tuple(int(v) for v in m.split(",")) for m in args.meshes]
         if any(len(m) != 3 or min(m) < 1 for m in meshes):
@@ -184,6 +472,47 @@ def main(argv=None) -> int:
         )
         write_text(out / "gravel_convergence.md", markdown(results, command))
         plot(results, out / "gravel_convergence.png")
+    return 0
+
+
+def _main_adaptive(parser, args) -> int:
+    try:
+        base = tuple(int(v) for v in args.adaptive[0].split(","))
+        levels = int(args.adaptive[1])
+        if len(base) != 3 or min(base) < 1 or levels < 0:
+            raise ValueError
+    except ValueError:
+        parser.error(
+            f"--adaptive needs BASE as NX,NY,NZ integers >= 1 and LEVELS an integer >= 0, got {' '.join(args.adaptive)}"
+        )
+    if not all(0 < r <= 4 for r in args.ratios) or len(set(args.ratios)) != len(args.ratios):
+        parser.error(f"--ratios must be distinct loads F_z/F_z0 in (0, 4], got {args.ratios}")
+    if not 0 <= args.margin < 0.005:
+        parser.error(f"--margin must be in [0, 0.005) m, got {args.margin}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    command = f"python -m sole_fem.gravel_convergence --out DIR --adaptive {args.adaptive[0]} {levels}"
+    if args.seed != 0:
+        command += f" --seed {args.seed}"
+    if args.ratios != list(RATIOS):
+        command += " --ratios " + " ".join(f"{r:g}" for r in args.ratios)
+    if args.margin != 0.0:
+        command += f" --margin {args.margin:g}"
+    stem = "gravel_adaptive" if args.seed == 0 else f"gravel_adaptive_seed{args.seed}"
+
+    def progress(level, cm, row):
+        print(
+            f"seed {args.seed} level {level} ({cm.n_nodes} nodes, {len(cm.leaves)} leaves) F_z/F_z0 "
+            f"{row['fz_over_fz0']:g}: |dtau_y/dtheta_y| {row['torque_stiffness_y']:.0f} N m/rad, contact "
+            f"{100 * row['contact_area_fraction']:.1f} % ({row['cpu_s']:.0f} s)",
+            flush=True,
+        )
+
+    study = study_adaptive(base, levels, seed=args.seed, ratios=args.ratios, margin=args.margin, progress=progress)
+    study["command"] = command
+    write_text(out / f"{stem}.json", json.dumps(study, indent=2) + "\n")
+    write_text(out / f"{stem}.md", markdown_adaptive(study, command))
+    plot_adaptive(study, out / f"{stem}.png")
     return 0
 
 

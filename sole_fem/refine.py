@@ -29,7 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 import skfem
 
-__all__ = ["ColumnMesh", "face_penetration", "refine_where_touching"]
+__all__ = ["ColumnMesh", "face_penetration", "refine_where_touching", "touching_leaves"]
 
 #: skfem's MeshHex local corner order as (x, y, z) bits.
 _HEX_CORNERS = ((0, 0, 0), (0, 1, 0), (1, 0, 0), (0, 0, 1), (1, 1, 0), (0, 1, 1), (1, 0, 1), (1, 1, 1))
@@ -217,20 +217,33 @@ def face_penetration(cm: ColumnMesh, sc, res) -> np.ndarray:
     return out
 
 
+def touching_leaves(cm: ColumnMesh, sc, res, margin: float = 0.0) -> set:
+    """The leaves (level, i, j) of ``cm`` whose bottom face has a node in contact in
+    ``res`` (a ``sole_fem.contact.ContactResult`` of ``sc``, the ``SoleContact`` on
+    ``cm``, or a sequence of them: the union), or under which the ground, sampled at
+    4 × 4 points per face, rises to within ``margin`` [m] of the deformed face
+    (:func:`face_penetration`)."""
+    results = [res] if not isinstance(res, (list, tuple)) else list(res)
+    marked = set()
+    for r in results:
+        in_contact = np.zeros(cm.n_nodes, bool)
+        in_contact[sc.node_ids[sc.bottom[r.active]]] = True
+        pen = face_penetration(cm, sc, r)
+        for c, (lv, i, j, k) in enumerate(cm.cells):
+            ids = [cm._corners[(i * k + a * k, j * k + b * k)] for a in (0, 1) for b in (0, 1)]
+            if in_contact[ids].any() or pen[c] > -margin:
+                marked.add((lv, i, j))
+    return marked
+
+
 def refine_where_touching(cm: ColumnMesh, sc, res, margin: float = 0.0, ring: bool = True) -> ColumnMesh:
     """A finer :class:`ColumnMesh`: the columns of ``cm`` whose bottom face has a node in
     contact in ``res`` (a ``sole_fem.contact.ContactResult`` of ``sc``, the
-    ``SoleContact`` on ``cm``), or under which the ground, sampled at 4 × 4 points per
-    face, rises to within ``margin`` [m] of the deformed face (:func:`face_penetration`),
-    are split (with their edge neighbours if ``ring``), then balanced."""
-    in_contact = np.zeros(cm.n_nodes, bool)
-    in_contact[sc.node_ids[sc.bottom[res.active]]] = True
-    pen = face_penetration(cm, sc, res)
-    marked = set()
-    for c, (lv, i, j, k) in enumerate(cm.cells):
-        ids = [cm._corners[(i * k + a * k, j * k + b * k)] for a in (0, 1) for b in (0, 1)]
-        if in_contact[ids].any() or pen[c] > -margin:
-            marked.add((lv, i, j))
+    ``SoleContact`` on ``cm``; or a sequence of them, e.g. one per load: the union), or
+    under which the ground, sampled at 4 × 4 points per face, rises to within ``margin``
+    [m] of the deformed face (:func:`face_penetration`), are split (with their edge
+    neighbours if ``ring``), then balanced (:func:`touching_leaves`)."""
+    marked = touching_leaves(cm, sc, res, margin)
     out = ColumnMesh(cm.size, cm.base, cm.leaves)
     todo = set(marked)
     if ring:
