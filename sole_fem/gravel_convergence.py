@@ -159,15 +159,14 @@ def study_adaptive(
     for level in range(levels + 1):
         sc = SoleContact(cm, Material(), model="neo_hookean", ground=g)
         rows, results = [], []
-        prev = None
         for r in ratios:
             c0 = time.process_time()
-            # started from the previous load's state on this mesh: fewer Newton
-            # iterations, the same equilibrium (SoleContact.solve)
-            res = sc.solve(mu=[0, 0, r * FZ0_DEFAULT, 0, 0, 0], init=prev)
+            # each load solved from rest, as in study_mesh: started from the previous
+            # load's state instead, Newton can end on another active set (nodes touching
+            # with ~0 force) and the tangent with it (+1.7 % at 0.75 F_z0 on 22 x 13 x 4)
+            res = sc.solve(mu=[0, 0, r * FZ0_DEFAULT, 0, 0, 0])
             rows.append(_row(sc, cm, res, r, time.process_time() - c0))
             results.append(res)
-            prev = res
             if progress:
                 progress(level, cm, rows[-1])
         by_level: dict[int, int] = {}
