@@ -27,7 +27,9 @@ columns around it, and with the ring the refined zone covers the whole footprint
 gravel (the stones are everywhere under the sole). Each level reports the uniform
 study's quantities, the CPU time per solve, and the contact nodes that lie on no
 finest-level column (where the refinement lags the contact). It writes
-``DIR/gravel_adaptive.{json,md,png}`` (``gravel_adaptive_seedN.*`` for seed N > 0).
+``DIR/gravel_adaptive.{json,md,png}`` (``gravel_adaptive_seedN.*`` for seed N > 0)
+after every level (``levels_done`` in the JSON; the Markdown says so while the run is
+not finished), so a run stopped during a costly last level keeps the levels before it.
 """
 
 from __future__ import annotations
@@ -136,14 +138,23 @@ def contact_off_finest(cm, sc, res):
 
 
 def study_adaptive(
-    base=(22, 13, 4), levels: int = 3, seed: int = 0, ratios=RATIOS, margin: float = 0.0, flat=True, progress=None
+    base=(22, 13, 4),
+    levels: int = 3,
+    seed: int = 0,
+    ratios=RATIOS,
+    margin: float = 0.0,
+    flat=True,
+    progress=None,
+    on_level=None,
 ) -> dict:
     """The adaptive study of the module docstring: ``levels`` refinements of the
     ``base`` box mesh where the stones touch at any load of ``ratios``; per level the
     mesh size and the quantities of :func:`study_mesh` at every load. ``flat``: also
     the flat-ground |∂τ/∂θ| at F_z0 on the uniform box mesh of twice ``base``'s x-y
     resolution (flat ground needs no local refinement: 2589-2601 N·m/rad from 22 × 13
-    to 66 × 39 in the uniform study)."""
+    to 66 × 39 in the uniform study). ``on_level(study)``, if given, is called after
+    each level with the study so far (``levels_done`` = the levels solved), e.g. to
+    write it: a long run that is stopped keeps its finished levels."""
     from .contact import SoleContact
     from .ground import GravelGround
     from .linearize import wrench_jacobian
@@ -154,8 +165,16 @@ def study_adaptive(
 
     g = GravelGround(seed=seed, extent=(-0.15, 0.15, -0.1, 0.1))
     ratios = sorted(ratios)
+    out: dict = {"base": list(base), "levels": levels, "seed": seed, "margin_m": margin, "ratios": list(ratios)}
+    if flat:
+        fm = (2 * base[0], 2 * base[1], base[2])
+        sf = SoleContact(box_mesh(*SIZE, *fm), Material(), model="neo_hookean")
+        Jw = wrench_jacobian(sf, sf.solve(mu=[0, 0, FZ0_DEFAULT, 0, 0, 0]))
+        out.update(
+            flat_mesh=list(fm), flat_torque_stiffness_y=float(-Jw[4, 4]), flat_torque_stiffness_x=float(-Jw[3, 3])
+        )
     cm = ColumnMesh(SIZE, base)
-    out_levels = []
+    out_levels: list[dict] = []
     for level in range(levels + 1):
         sc = SoleContact(cm, Material(), model="neo_hookean", ground=g)
         rows, results = [], []
@@ -183,24 +202,11 @@ def study_adaptive(
                 "rows": rows,
             }
         )
+        out.update(results=out_levels, levels_done=level, changes_last_two=last_changes(out_levels))
+        if on_level:
+            on_level(out)
         if level < levels:
             cm = refine_where_touching(cm, sc, results, margin=margin, ring=False)
-    out = {
-        "base": list(base),
-        "levels": levels,
-        "seed": seed,
-        "margin_m": margin,
-        "ratios": list(ratios),
-        "results": out_levels,
-        "changes_last_two": last_changes(out_levels),
-    }
-    if flat:
-        fm = (2 * base[0], 2 * base[1], base[2])
-        sf = SoleContact(box_mesh(*SIZE, *fm), Material(), model="neo_hookean")
-        Jw = wrench_jacobian(sf, sf.solve(mu=[0, 0, FZ0_DEFAULT, 0, 0, 0]))
-        out.update(
-            flat_mesh=list(fm), flat_torque_stiffness_y=float(-Jw[4, 4]), flat_torque_stiffness_x=float(-Jw[3, 3])
-        )
     return out
 
 
@@ -234,7 +240,12 @@ def markdown_adaptive(study: dict, command: str) -> str:
     lines = [
         "# Sole FEM on gravel: adaptive refinement where the stones touch",
         "",
-        f"Made by `{command}`.",
+        f"Made by `{command}`"
+        + (
+            "."
+            if study.get("levels_done", study["levels"]) == study["levels"]
+            else f" (levels 0-{study['levels_done']} of {study['levels']} finished when these files were written)."
+        ),
         "",
         "Neo-Hookean sole (0.224 × 0.13 × 0.02 m, E = 0.32 MPa, ν = 0.31) on the gravel "
         f"of `softsole compare` (seed {study['seed']}, 10-20 mm stones), centred CoP. Base "
@@ -507,11 +518,15 @@ def _main_adaptive(parser, args) -> int:
             flush=True,
         )
 
-    study = study_adaptive(base, levels, seed=args.seed, ratios=args.ratios, margin=args.margin, progress=progress)
-    study["command"] = command
-    write_text(out / f"{stem}.json", json.dumps(study, indent=2) + "\n")
-    write_text(out / f"{stem}.md", markdown_adaptive(study, command))
-    plot_adaptive(study, out / f"{stem}.png")
+    def write(study):  # after every level: a stopped run keeps the levels it finished
+        study = {**study, "command": command}
+        write_text(out / f"{stem}.json", json.dumps(study, indent=2) + "\n")
+        write_text(out / f"{stem}.md", markdown_adaptive(study, command))
+        plot_adaptive(study, out / f"{stem}.png")
+
+    study_adaptive(
+        base, levels, seed=args.seed, ratios=args.ratios, margin=args.margin, progress=progress, on_level=write
+    )
     return 0
 
 

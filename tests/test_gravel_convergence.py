@@ -4,7 +4,15 @@ import json
 
 import pytest
 
-from sole_fem.gravel_convergence import QUANTITIES, RATIOS, level_changes, main, study_adaptive, study_mesh
+from sole_fem.gravel_convergence import (
+    QUANTITIES,
+    RATIOS,
+    level_changes,
+    main,
+    markdown_adaptive,
+    study_adaptive,
+    study_mesh,
+)
 
 
 def test_study_quantities_on_a_coarse_mesh():
@@ -104,7 +112,18 @@ def test_main_adaptive_writes_the_files(tmp_path):
     assert [lv["level"] for lv in data["results"]] == [0, 1] and data["seed"] == 2
     md = (tmp_path / "gravel_adaptive_seed2.md").read_text()
     assert "Made by `python -m sole_fem.gravel_convergence" in md and "Largest change between the last two levels" in md
+    assert "finished when these files were written" not in md and data["levels_done"] == 1
     assert (tmp_path / "gravel_adaptive_seed2.png").stat().st_size > 1000
+    # the files are written after every level; while levels are missing the Markdown says so
+    assert "levels 0-1 of 3 finished when" in markdown_adaptive({**data, "levels": 3}, data["command"])
+
+
+def test_adaptive_reports_every_level():
+    seen = []
+    study_adaptive(
+        (6, 4, 2), 1, ratios=(1.0,), flat=False, on_level=lambda s: seen.append((s["levels_done"], len(s["results"])))
+    )
+    assert seen == [(0, 1), (1, 2)]
 
 
 @pytest.mark.parametrize(
