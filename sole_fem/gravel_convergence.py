@@ -303,15 +303,19 @@ def markdown_adaptive(study: dict, command: str) -> str:
         ]
     if "flat_torque_stiffness_y" in study:
         fl = study["flat_torque_stiffness_y"]
+        ratios = [
+            f"{fl / _at(lv, 1.0)['torque_stiffness_y']:.2f}"
+            for lv in lv_all
+            if any(abs(r["fz_over_fz0"] - 1.0) < 1e-12 for r in lv["rows"])
+        ]
         lines += [
             f"Flat ground, F_z0, box mesh {'x'.join(map(str, study['flat_mesh']))}: |∂τ_y/∂θ_y| = {fl:.0f} "
-            f"N·m/rad, |∂τ_x/∂θ_x| = {study['flat_torque_stiffness_x']:.0f}; flat / gravel at F_z0 per level: "
-            + ", ".join(
-                f"{fl / _at(lv, 1.0)['torque_stiffness_y']:.2f}"
-                for lv in lv_all
-                if any(abs(r["fz_over_fz0"] - 1.0) < 1e-12 for r in lv["rows"])
-            )
-            + ".",
+            f"N·m/rad, |∂τ_x/∂θ_x| = {study['flat_torque_stiffness_x']:.0f}"
+            + (
+                f"; flat / gravel at F_z0 per level: {', '.join(ratios)}."
+                if ratios
+                else " (F_z0 is not among the loads)."
+            ),
             "",
         ]
     return "\n".join(lines)

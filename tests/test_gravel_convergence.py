@@ -116,6 +116,13 @@ def test_main_adaptive_writes_the_files(tmp_path):
     assert (tmp_path / "gravel_adaptive_seed2.png").stat().st_size > 1000
     # the files are written after every level; while levels are missing the Markdown says so
     assert "levels 0-1 of 3 finished when" in markdown_adaptive({**data, "levels": 3}, data["command"])
+    # with F_z0 among the loads the flat / gravel ratio per level; without, no empty list
+    flat = {**data, "flat_mesh": [12, 8, 2], "flat_torque_stiffness_y": 2000.0, "flat_torque_stiffness_x": 700.0}
+    assert "flat / gravel at F_z0 per level: " in markdown_adaptive(flat, data["command"])
+    for lv in flat["results"]:
+        for row in lv["rows"]:
+            row["fz_over_fz0"] = 0.5
+    assert "(F_z0 is not among the loads)." in markdown_adaptive(flat, data["command"])
 
 
 def test_adaptive_reports_every_level():
