@@ -37,3 +37,32 @@ def test_tilt_moves_the_centre_of_pressure(rows):
     level, pitch = rows[0]["wrench"][rows[0]["default"]], rows[1]["wrench"][rows[1]["default"]]
     # toe down (pitch > 0 about y): the load moves forward onto the front stones
     assert np.array(pitch["cop"])[0] > np.array(level["cop"])[0] + 0.02
+
+
+def test_bad_subsamples_exit_2_before_any_solve(capsys):
+    from cosim.ffrf_sole.gravel_convergence import main
+
+    with pytest.raises(SystemExit) as e:
+        main(["--subsamples", "0", "4", "--seeds", "0"])
+    assert e.value.code == 2
+    assert "--subsamples needs two integers >= 1, got 0 4" in capsys.readouterr().err
+
+
+def test_a_pose_that_did_not_converge_is_a_row_left_out_of_the_worst_case(rows, tmp_path):
+    import json
+
+    from cosim.ffrf_sole.gravel_convergence import solved, write_results
+
+    failed = {"seed": 7, "pose": "roll 20 mrad", "default": rows[0]["default"], "fine": rows[0]["fine"]}
+    failed["failed"] = "the static contact solve did not converge"
+    table = [*rows, failed]
+    js, md = write_results(table, tmp_path, "cmd")
+    assert solved(table) == rows
+    text = md.read_text()
+    assert "| 7 | roll 20 mrad | static solve did not converge: the static contact solve did not converge |" in text
+    worst_force = max(differences(r)["force_rel"] for r in rows)
+    assert f"Worst over the table ({len(rows)} of {len(table)} poses solved): force {100 * worst_force:.2f} %" in text
+    assert json.loads(js.read_text())["differences"][-1] is None
+    with pytest.raises(RuntimeError, match="no pose of the study converged"):
+        write_results([failed], tmp_path / "none", "cmd")
+    assert not (tmp_path / "none").exists()  # nothing written

@@ -36,7 +36,9 @@ class FFRFSoleConfig:
             ``cosim.patch_quadrature`` (default 8 × 8, 2.3 mm apart at 12 × 7
             patches; the stones are 10–20 mm; on five stone beds at the nominal load
             its force, CoP and moment are within 2.5 % / 1.7 mm / 1.7 % of 16 × 16,
-            17 of 20 cases within 2 % / 1 mm: ``cosim.ffrf_sole.gravel_convergence``);
+            17 of 20 cases within 2 % / 1 mm: ``cosim.ffrf_sole.gravel_convergence``;
+            on five other beds 2.4 % / 1.5 mm); 12 × 12 is within 1.5 % / 1.0 mm of
+            24 × 24 on ten beds (``data/results/ffrf_gravel_subsamples_12x12``);
             (1, 1) samples the patch point only.
     """
 

@@ -20,7 +20,10 @@ iteration converges linearly: a few hundred iterations to a relative step of 1e-
 The frame height for the load: the secant method.
 
 Command line: ``python -m cosim.ffrf_sole.gravel_convergence [--seeds 0 1 2 3 4]
-[--out DIR]`` writes ``ffrf_gravel_convergence.json`` and ``.md``.
+[--subsamples NX NY] [--out DIR]`` writes ``ffrf_gravel_convergence.json`` and ``.md``
+(``--subsamples``: the sampling compared with one twice as fine instead of the sole's
+default). A pose whose static problem does not converge is a row that says so, left
+out of the worst case.
 """
 
 from __future__ import annotations
@@ -137,27 +140,37 @@ def study(seeds=(0, 1, 2, 3, 4), poses=POSES, cfg=None, modes=None) -> list[dict
         for name, roll, pitch, shift in poses:
             e = _euler(roll, pitch)
             xy = [shift * pitch_x, 0.0]
-            wrench = {}
-            for s in (default, fine):
-                frame = frame_for_load(c[s], xy, e)
-                w = static_wrench(c[s], frame)
-                wrench["x".join(map(str, s))] = {
-                    "frame_z_m": float(frame[2]),
-                    **{k: np.asarray(w[k]).tolist() for k in ("force", "moment", "cop", "active")},
-                }
-                if s == default:
-                    point = static_wrench(c[(1, 1)], frame)
-            rows.append(
-                {
-                    "seed": int(seed),
-                    "pose": name,
-                    "default": "x".join(map(str, default)),
-                    "fine": "x".join(map(str, fine)),
-                    "wrench": wrench,
-                    "point_contact_fz_N": float(point["force"][2]),
-                }
-            )
+            row = {
+                "seed": int(seed),
+                "pose": name,
+                "default": "x".join(map(str, default)),
+                "fine": "x".join(map(str, fine)),
+            }
+            try:
+                wrench = {}
+                for s in (default, fine):
+                    frame = frame_for_load(c[s], xy, e)
+                    w = static_wrench(c[s], frame)
+                    wrench["x".join(map(str, s))] = {
+                        "frame_z_m": float(frame[2]),
+                        **{k: np.asarray(w[k]).tolist() for k in ("force", "moment", "cop", "active")},
+                    }
+                    if s == default:
+                        frame_default = frame
+            except RuntimeError as err:  # the static iteration or the height search did not converge
+                rows.append({**row, "failed": str(err)})
+                continue
+            try:
+                point_fz = float(static_wrench(c[(1, 1)], frame_default)["force"][2])
+            except RuntimeError:  # the old contact's own static solve: reported as missing
+                point_fz = float("nan")
+            rows.append({**row, "wrench": wrench, "point_contact_fz_N": point_fz})
     return rows
+
+
+def solved(rows) -> list[dict]:
+    """The rows whose static problems converged at both samplings."""
+    return [r for r in rows if "failed" not in r]
 
 
 def differences(row: dict) -> dict:
@@ -177,13 +190,22 @@ def differences(row: dict) -> dict:
 def write_results(rows, out_dir, command: str = "") -> tuple:
     from sole_fem.atomic import write_text
 
+    ok = solved(rows)
+    if not ok:  # checked before any file is written
+        raise RuntimeError("no pose of the study converged: nothing to compare")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     js = out_dir / "ffrf_gravel_convergence.json"
     write_text(
         js,
         json.dumps(
-            {"command": command, "load_N": LOAD, "rows": rows, "differences": [differences(r) for r in rows]}, indent=1
+            {
+                "command": command,
+                "load_N": LOAD,
+                "rows": rows,
+                "differences": [differences(r) if "failed" not in r else None for r in rows],
+            },
+            indent=1,
         )
         + "\n",
     )
@@ -204,16 +226,19 @@ def write_results(rows, out_dir, command: str = "") -> tuple:
         "|---|---|---|---|---|---|---|",
     ]
     for r in rows:
+        if "failed" in r:
+            lines.append(f"| {r['seed']} | {r['pose']} | static solve did not converge: {r['failed']} | | | | |")
+            continue
         d = differences(r)
         lines.append(
             f"| {r['seed']} | {r['pose']} | {r['wrench'][d0]['active']} | "
             f"{100 * d['force_rel']:.2f} % | {1e3 * d['cop_m']:.2f} | {100 * d['moment_rel']:.2f} % | "
             f"{r['point_contact_fz_N']:.1f} |"
         )
-    worst = {k: max(differences(r)[k] for r in rows) for k in ("force_rel", "cop_m", "moment_rel")}
+    worst = {k: max(differences(r)[k] for r in ok) for k in ("force_rel", "cop_m", "moment_rel")}
     lines += [
         "",
-        f"Worst over the table: force {100 * worst['force_rel']:.2f} %, CoP "
+        f"Worst over the table ({len(ok)} of {len(rows)} poses solved): force {100 * worst['force_rel']:.2f} %, CoP "
         f"{1e3 * worst['cop_m']:.2f} mm, moment {100 * worst['moment_rel']:.2f} %.",
     ]
     md = out_dir / "ffrf_gravel_convergence.md"
@@ -230,8 +255,21 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="stone beds")
     ap.add_argument("--out", default="out/ffrf_gravel_convergence")
+    ap.add_argument(
+        "--subsamples",
+        type=int,
+        nargs=2,
+        metavar=("NX", "NY"),
+        help="sub-points per patch of the sampling compared with one twice as fine (default: the sole's own, "
+        f"{'x'.join(map(str, FFRFSoleConfig().subsamples))})",
+    )
     args = ap.parse_args(argv)
-    rows = study(seeds=args.seeds)
+    cfg = FFRFSoleConfig()
+    if args.subsamples is not None:
+        if min(args.subsamples) < 1:
+            ap.error(f"--subsamples needs two integers >= 1, got {args.subsamples[0]} {args.subsamples[1]}")
+        cfg = replace(cfg, subsamples=tuple(args.subsamples))
+    rows = study(seeds=args.seeds, cfg=cfg)
     cmd = "python -m cosim.ffrf_sole.gravel_convergence " + " ".join(argv if argv is not None else sys.argv[1:])
     js, md = write_results(rows, args.out, cmd.strip())
     print(Path(md).read_text())
