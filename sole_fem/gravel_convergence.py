@@ -466,8 +466,7 @@ def main(argv=None) -> int:
             raise ValueError
     except ValueError:
         parser.error(f"--meshes must be NX,NY,NZ triples of integers >= 1, got {args.meshes}")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _out_dir(parser, args.out)
     command = "python -m sole_fem.gravel_convergence --out DIR --meshes " + " ".join(args.meshes)
     results = []
     for m in meshes:
@@ -489,6 +488,18 @@ def main(argv=None) -> int:
     return 0
 
 
+def _out_dir(parser: argparse.ArgumentParser, path: str) -> Path:
+    """The output folder, created and checked writable before any solve (an existing
+    file or a folder that cannot be written is a usage error, exit 2)."""
+    from sole_fem.atomic import check_output_dir
+    from sole_fem.errors import InputError
+
+    try:
+        return check_output_dir(path, what="--out")
+    except InputError as err:
+        parser.error(str(err))
+
+
 def _main_adaptive(parser, args) -> int:
     try:
         base = tuple(int(v) for v in args.adaptive[0].split(","))
@@ -503,8 +514,7 @@ def _main_adaptive(parser, args) -> int:
         parser.error(f"--ratios must be distinct loads F_z/F_z0 in (0, 4], got {args.ratios}")
     if not 0 <= args.margin < 0.005:
         parser.error(f"--margin must be in [0, 0.005) m, got {args.margin}")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _out_dir(parser, args.out)
     command = f"python -m sole_fem.gravel_convergence --out DIR --adaptive {args.adaptive[0]} {levels}"
     if args.seed != 0:
         command += f" --seed {args.seed}"

@@ -66,3 +66,15 @@ def test_a_pose_that_did_not_converge_is_a_row_left_out_of_the_worst_case(rows, 
     with pytest.raises(RuntimeError, match="no pose of the study converged"):
         write_results([failed], tmp_path / "none", "cmd")
     assert not (tmp_path / "none").exists()  # nothing written
+
+
+def test_an_out_that_is_a_file_is_refused_before_any_solve(tmp_path, capsys):
+    from cosim.ffrf_sole.gravel_convergence import main
+
+    f = tmp_path / "taken"
+    f.write_text("x")
+    with pytest.raises(SystemExit) as e:
+        main(["--out", str(f), "--seeds", "0"])
+    assert e.value.code == 2
+    err = capsys.readouterr()
+    assert "is an existing file; allowed: a folder" in err.err and err.out == ""

@@ -148,3 +148,17 @@ def test_main_adaptive_rejects_bad_input(tmp_path, argv, capsys):
         main(["--out", str(tmp_path), *argv])
     assert e.value.code == 2
     assert "error:" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("extra", [[], ["--adaptive", "8,5,2", "1"]])
+def test_an_out_that_is_a_file_is_refused_before_any_solve(tmp_path, capsys, extra):
+    from sole_fem.gravel_convergence import main
+
+    f = tmp_path / "taken"
+    f.write_text("x")
+    with pytest.raises(SystemExit) as e:
+        main(["--out", str(f), "--meshes", "8,5,2", *extra] if not extra else ["--out", str(f), *extra])
+    assert e.value.code == 2
+    err = capsys.readouterr()
+    assert "is an existing file; allowed: a folder" in err.err and err.out == ""  # no solve started
+    assert f.read_text() == "x"

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from cosim.step_convergence import walk_contacts
 
@@ -47,3 +48,15 @@ def test_the_whole_walk_study_writes_its_files_and_refuses_bad_steps(tmp_path):
         with pytest.raises(SystemExit):
             main(["--out", str(tmp_path / "x"), *bad])
     assert not (tmp_path / "x").exists()
+
+
+def test_an_out_that_is_a_file_is_refused_before_any_walk(tmp_path, capsys):
+    from cosim.step_convergence import main
+
+    f = tmp_path / "taken"
+    f.write_text("x")
+    with pytest.raises(SystemExit) as e:
+        main(["--out", str(f), "--seconds", "0.1"])
+    assert e.value.code == 2
+    err = capsys.readouterr()
+    assert "is an existing file; allowed: a folder" in err.err and err.out == ""
