@@ -41,6 +41,7 @@ import time
 from pathlib import Path
 
 from .atomic import save_figure, write_text
+from .cli_args import nonneg_int
 
 RATIOS = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0)
 DEFAULT_MESHES = ((22, 13, 4), (33, 20, 4), (44, 26, 4))
@@ -446,7 +447,9 @@ def main(argv=None) -> int:
         metavar=("BASE", "LEVELS"),
         help="the adaptive study instead: base mesh NX,NY,NZ and the number of refinements where the stones touch",
     )
-    parser.add_argument("--seed", type=int, default=0, help="gravel bed (with --adaptive; default %(default)s)")
+    parser.add_argument(
+        "--seed", type=nonneg_int("seed"), default=0, help="gravel bed (with --adaptive; default %(default)s)"
+    )
     parser.add_argument(
         "--ratios",
         nargs="+",

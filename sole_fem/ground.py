@@ -153,8 +153,8 @@ class GravelGround(Ground):
 
     def __post_init__(self):
         self.extent = _check_extent(self.extent)
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
-            raise ValueError(f"seed must be an integer, got {self.seed!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
         if not (np.isfinite(self.z)):
             raise ValueError(f"z must be a finite height in m, got {self.z!r}")
         if not (0 < self.d_min <= self.d_max <= 0.2):

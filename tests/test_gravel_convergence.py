@@ -162,3 +162,11 @@ def test_an_out_that_is_a_file_is_refused_before_any_solve(tmp_path, capsys, ext
     err = capsys.readouterr()
     assert "is an existing file; allowed: a folder" in err.err and err.out == ""  # no solve started
     assert f.read_text() == "x"
+
+
+def test_a_negative_bed_seed_is_a_usage_error(capsys):
+    from sole_fem.gravel_convergence import main
+
+    with pytest.raises(SystemExit) as e:
+        main(["--out", "unused", "--adaptive", "8,5,2", "0", "--seed", "-1"])
+    assert e.value.code == 2 and "seed must be an integer >= 0, got -1" in capsys.readouterr().err

@@ -81,6 +81,7 @@ def test_plank_to_gravel():
         dict(d_min=0.02, d_max=0.01),
         dict(packing=0.95),
         dict(seed=1.5),
+        dict(seed=-1),
         dict(relief=-0.001),
         dict(extent=(0, 1, 0)),
     ],
@@ -88,3 +89,8 @@ def test_plank_to_gravel():
 def test_gravel_bad_input(kw):
     with pytest.raises(ValueError):
         GravelGround(**kw)
+
+
+def test_a_negative_seed_says_what_is_allowed():
+    with pytest.raises(ValueError, match=r"seed must be an integer >= 0, got -1"):
+        GravelGround(seed=-1)

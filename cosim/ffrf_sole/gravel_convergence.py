@@ -38,6 +38,7 @@ import numpy as np
 from cosim.ffrf_sole.config import GRAVITY, FFRFSoleConfig
 from cosim.ffrf_sole.contact import PatchContact
 from cosim.ffrf_sole.kinematics import cross_rows
+from sole_fem.cli_args import nonneg_int
 
 #: the nominal load of one foot, N
 LOAD = 39.0 * GRAVITY / 2
@@ -253,7 +254,7 @@ def main(argv=None) -> int:
         prog="python -m cosim.ffrf_sole.gravel_convergence",
         description="Convergence of the flexible sole's gravel contact in the sampling.",
     )
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4], help="stone beds")
+    ap.add_argument("--seeds", type=nonneg_int("seed"), nargs="+", default=[0, 1, 2, 3, 4], help="stone beds")
     ap.add_argument("--out", default="out/ffrf_gravel_convergence")
     ap.add_argument(
         "--subsamples",
