@@ -179,13 +179,9 @@ def main(argv=None) -> int:
             load_scenario(name)
         except ValueError as exc:
             ap.error(str(exc))
-    from sole_fem.atomic import check_output_dir
-    from sole_fem.errors import InputError
+    from sole_fem.cli_args import output_dir
 
-    try:  # before any walk
-        out = check_output_dir(args.out, what="--out")
-    except InputError as err:
-        ap.error(str(err))
+    out = output_dir(ap, args.out)  # before any walk
     cmd = "python -m cosim.step_convergence " + " ".join(argv if argv is not None else sys.argv[1:])
     result: dict = {"command": cmd.strip(), "reference_h_s": min(args.steps), "scenarios": []}
     for name in args.scenario:

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
-__all__ = ["nonneg_int"]
+__all__ = ["nonneg_int", "output_dir"]
 
 
 def nonneg_int(what: str):
@@ -22,3 +23,16 @@ def nonneg_int(what: str):
 
     parse.__name__ = what
     return parse
+
+
+def output_dir(parser: argparse.ArgumentParser, path, what: str = "--out") -> Path:
+    """The folder ``path`` created and checked writable (``sole_fem.atomic.check_output_dir``)
+    before any work; an empty path, an existing file or a folder that cannot be written
+    is a one-line usage error (``parser.error``, exit 2)."""
+    from .atomic import check_output_dir
+    from .errors import InputError
+
+    try:
+        return check_output_dir(path, what=what)
+    except InputError as err:
+        parser.error(str(err))

@@ -41,58 +41,11 @@ import time
 from pathlib import Path
 
 from .atomic import save_figure, write_text
-from .cli_args import nonneg_int
+from .cli_args import nonneg_int, output_dir
 
 RATIOS = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0)
 DEFAULT_MESHES = ((22, 13, 4), (33, 20, 4), (44, 26, 4))
-
-
-def study_mesh(mesh, seed: int = 0, ratios=RATIOS, progress=None) -> dict:
-    """The gravel quantities of the module docstring on one (nx, ny, nz) box mesh."""
-    from .contact import SoleContact
-    from .ground import GravelGround
-    from .linearize import wrench_jacobian
-    from .material import Material
-    from .mesh import box_mesh
-    from .model import FZ0_DEFAULT, dmu_dwrench
-    from .refine import ColumnMesh, face_penetration
-
-    size = (0.224, 0.13, 0.02)
-    g = GravelGround(seed=seed, extent=(-0.15, 0.15, -0.1, 0.1))
-    cm = ColumnMesh(size, mesh)
-    sc = SoleContact(cm, Material(), model="neo_hookean", ground=g)
-    rows = []
-    for r in ratios:
-        c0 = time.process_time()
-        res = sc.solve(mu=[0, 0, r * FZ0_DEFAULT, 0, 0, 0])
-        Jw = wrench_jacobian(sc, res)
-        Jm = dmu_dwrench(res.wrench) @ Jw
-        rows.append(
-            {
-                "fz_over_fz0": r,
-                "compression_m": float(-res.delta[2]),
-                "torque_stiffness_y": float(-Jw[4, 4]),
-                "torque_stiffness_x": float(-Jw[3, 3]),
-                "dxcop_dthy": float(Jm[3, 4]),
-                "contact_area_fraction": float(sc.area[res.active].sum() / sc.area.sum()),
-                "max_penetration_between_nodes_m": float(face_penetration(cm, sc, res).max()),
-                "cpu_s": time.process_time() - c0,
-            }
-        )
-        if progress:
-            progress(mesh, rows[-1])
-    flat = SoleContact(box_mesh(*size, *mesh), Material(), model="neo_hookean")
-    Jw = wrench_jacobian(flat, flat.solve(mu=[0, 0, FZ0_DEFAULT, 0, 0, 0]))
-    return {
-        "mesh": list(mesh),
-        "nodes": int(cm.n_nodes),
-        "seed": seed,
-        "rows": rows,
-        "flat_torque_stiffness_y": float(-Jw[4, 4]),
-        "flat_torque_stiffness_x": float(-Jw[3, 3]),
-    }
-
-
+#: the sole's size (m) in both studies
 SIZE = (0.224, 0.13, 0.02)
 #: the per-load quantities compared between levels (the largest change of each is reported)
 QUANTITIES = (
@@ -104,7 +57,29 @@ QUANTITIES = (
 )
 
 
-def _row(sc, cm, res, ratio, cpu) -> dict:
+def _bed(seed: int):
+    """The stone bed of both studies (the ``softsole compare`` gravel for seed 0)."""
+    from .ground import GravelGround
+
+    return GravelGround(seed=seed, extent=(-0.15, 0.15, -0.1, 0.1))
+
+
+def _flat_torque_stiffness(mesh) -> tuple[float, float]:
+    """|∂τ_y/∂θ_y|, |∂τ_x/∂θ_x| at F_z0 on flat ground, uniform box mesh ``mesh``."""
+    from .contact import SoleContact
+    from .linearize import wrench_jacobian
+    from .material import Material
+    from .mesh import box_mesh
+    from .model import FZ0_DEFAULT
+
+    flat = SoleContact(box_mesh(*SIZE, *mesh), Material(), model="neo_hookean")
+    Jw = wrench_jacobian(flat, flat.solve(mu=[0, 0, FZ0_DEFAULT, 0, 0, 0]))
+    return float(-Jw[4, 4]), float(-Jw[3, 3])
+
+
+def _stiffness_row(sc, cm, res, ratio) -> dict:
+    """One load's quantities of the module docstring (both studies; each adds its CPU
+    time)."""
     from .linearize import wrench_jacobian
     from .model import dmu_dwrench
     from .refine import face_penetration
@@ -119,6 +94,43 @@ def _row(sc, cm, res, ratio, cpu) -> dict:
         "dxcop_dthy": float(Jm[3, 4]),
         "contact_area_fraction": float(sc.area[res.active].sum() / sc.area.sum()),
         "max_penetration_between_nodes_m": float(face_penetration(cm, sc, res).max()),
+    }
+
+
+def study_mesh(mesh, seed: int = 0, ratios=RATIOS, progress=None) -> dict:
+    """The gravel quantities of the module docstring on one (nx, ny, nz) box mesh."""
+    from .contact import SoleContact
+    from .material import Material
+    from .model import FZ0_DEFAULT
+    from .refine import ColumnMesh
+
+    cm = ColumnMesh(SIZE, mesh)
+    sc = SoleContact(cm, Material(), model="neo_hookean", ground=_bed(seed))
+    rows = []
+    for r in ratios:
+        c0 = time.process_time()
+        res = sc.solve(mu=[0, 0, r * FZ0_DEFAULT, 0, 0, 0])
+        row = _stiffness_row(sc, cm, res, r)
+        row["cpu_s"] = time.process_time() - c0  # the solve and its tangent
+        rows.append(row)
+        if progress:
+            progress(mesh, rows[-1])
+    flat_y, flat_x = _flat_torque_stiffness(mesh)
+    return {
+        "mesh": list(mesh),
+        "nodes": int(cm.n_nodes),
+        "seed": seed,
+        "rows": rows,
+        "flat_torque_stiffness_y": flat_y,
+        "flat_torque_stiffness_x": flat_x,
+    }
+
+
+def _row(sc, cm, res, ratio, cpu) -> dict:
+    """The adaptive study's row: the shared quantities, the contact's node counts, the
+    Newton iterations and the solve's CPU time."""
+    return {
+        **_stiffness_row(sc, cm, res, ratio),
         "contact_nodes": int(res.active.sum()),
         "contact_nodes_off_finest": int(contact_off_finest(cm, sc, res).sum()),
         "iterations": int(res.iterations),
@@ -157,23 +169,17 @@ def study_adaptive(
     each level with the study so far (``levels_done`` = the levels solved), e.g. to
     write it: a long run that is stopped keeps its finished levels."""
     from .contact import SoleContact
-    from .ground import GravelGround
-    from .linearize import wrench_jacobian
     from .material import Material
-    from .mesh import box_mesh
     from .model import FZ0_DEFAULT
     from .refine import ColumnMesh, refine_where_touching
 
-    g = GravelGround(seed=seed, extent=(-0.15, 0.15, -0.1, 0.1))
+    g = _bed(seed)
     ratios = sorted(ratios)
     out: dict = {"base": list(base), "levels": levels, "seed": seed, "margin_m": margin, "ratios": list(ratios)}
     if flat:
         fm = (2 * base[0], 2 * base[1], base[2])
-        sf = SoleContact(box_mesh(*SIZE, *fm), Material(), model="neo_hookean")
-        Jw = wrench_jacobian(sf, sf.solve(mu=[0, 0, FZ0_DEFAULT, 0, 0, 0]))
-        out.update(
-            flat_mesh=list(fm), flat_torque_stiffness_y=float(-Jw[4, 4]), flat_torque_stiffness_x=float(-Jw[3, 3])
-        )
+        flat_y, flat_x = _flat_torque_stiffness(fm)
+        out.update(flat_mesh=list(fm), flat_torque_stiffness_y=flat_y, flat_torque_stiffness_x=flat_x)
     cm = ColumnMesh(SIZE, base)
     out_levels: list[dict] = []
     for level in range(levels + 1):
@@ -469,7 +475,7 @@ def main(argv=None) -> int:
             raise ValueError
     except ValueError:
         parser.error(f"--meshes must be NX,NY,NZ triples of integers >= 1, got {args.meshes}")
-    out = _out_dir(parser, args.out)
+    out = output_dir(parser, args.out)
     command = "python -m sole_fem.gravel_convergence --out DIR --meshes " + " ".join(args.meshes)
     results = []
     for m in meshes:
@@ -491,18 +497,6 @@ def main(argv=None) -> int:
     return 0
 
 
-def _out_dir(parser: argparse.ArgumentParser, path: str) -> Path:
-    """The output folder, created and checked writable before any solve (an existing
-    file or a folder that cannot be written is a usage error, exit 2)."""
-    from sole_fem.atomic import check_output_dir
-    from sole_fem.errors import InputError
-
-    try:
-        return check_output_dir(path, what="--out")
-    except InputError as err:
-        parser.error(str(err))
-
-
 def _main_adaptive(parser, args) -> int:
     try:
         base = tuple(int(v) for v in args.adaptive[0].split(","))
@@ -517,7 +511,7 @@ def _main_adaptive(parser, args) -> int:
         parser.error(f"--ratios must be distinct loads F_z/F_z0 in (0, 4], got {args.ratios}")
     if not 0 <= args.margin < 0.005:
         parser.error(f"--margin must be in [0, 0.005) m, got {args.margin}")
-    out = _out_dir(parser, args.out)
+    out = output_dir(parser, args.out)
     command = f"python -m sole_fem.gravel_convergence --out DIR --adaptive {args.adaptive[0]} {levels}"
     if args.seed != 0:
         command += f" --seed {args.seed}"

@@ -70,3 +70,22 @@ def bed(sole_model):
     from cosim.soles import bed_sole
 
     return bed_sole(sole_model)
+
+
+@pytest.fixture
+def refuses_out_file(tmp_path, capsys):
+    """``check(main, *args)``: a study's ``main(["--out", FILE, *args])`` with ``FILE``
+    an existing file exits 2 with the one-line reason, prints nothing on stdout (no
+    work started) and leaves the file as it was."""
+
+    def check(main, *args):
+        f = tmp_path / "taken"
+        f.write_text("x")
+        with pytest.raises(SystemExit) as e:
+            main(["--out", str(f), *args])
+        assert e.value.code == 2
+        err = capsys.readouterr()
+        assert "is an existing file; allowed: a folder" in err.err and err.out == ""
+        assert f.read_text() == "x"
+
+    return check

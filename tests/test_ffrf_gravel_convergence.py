@@ -68,16 +68,10 @@ def test_a_pose_that_did_not_converge_is_a_row_left_out_of_the_worst_case(rows, 
     assert not (tmp_path / "none").exists()  # nothing written
 
 
-def test_an_out_that_is_a_file_is_refused_before_any_solve(tmp_path, capsys):
+def test_an_out_that_is_a_file_is_refused_before_any_solve(refuses_out_file):
     from cosim.ffrf_sole.gravel_convergence import main
 
-    f = tmp_path / "taken"
-    f.write_text("x")
-    with pytest.raises(SystemExit) as e:
-        main(["--out", str(f), "--seeds", "0"])
-    assert e.value.code == 2
-    err = capsys.readouterr()
-    assert "is an existing file; allowed: a folder" in err.err and err.out == ""
+    refuses_out_file(main, "--seeds", "0")
 
 
 def test_a_negative_bed_seed_is_a_usage_error(capsys):

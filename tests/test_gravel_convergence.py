@@ -150,18 +150,11 @@ def test_main_adaptive_rejects_bad_input(tmp_path, argv, capsys):
     assert "error:" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("extra", [[], ["--adaptive", "8,5,2", "1"]])
-def test_an_out_that_is_a_file_is_refused_before_any_solve(tmp_path, capsys, extra):
+@pytest.mark.parametrize("extra", [["--meshes", "8,5,2"], ["--adaptive", "8,5,2", "1"]])
+def test_an_out_that_is_a_file_is_refused_before_any_solve(refuses_out_file, extra):
     from sole_fem.gravel_convergence import main
 
-    f = tmp_path / "taken"
-    f.write_text("x")
-    with pytest.raises(SystemExit) as e:
-        main(["--out", str(f), "--meshes", "8,5,2", *extra] if not extra else ["--out", str(f), *extra])
-    assert e.value.code == 2
-    err = capsys.readouterr()
-    assert "is an existing file; allowed: a folder" in err.err and err.out == ""  # no solve started
-    assert f.read_text() == "x"
+    refuses_out_file(main, *extra)
 
 
 def test_a_negative_bed_seed_is_a_usage_error(capsys):

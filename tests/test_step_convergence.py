@@ -28,8 +28,6 @@ def test_contact_forces_the_controller_samples_converge_in_the_step_size():
 def test_the_whole_walk_study_writes_its_files_and_refuses_bad_steps(tmp_path):
     import json
 
-    import pytest
-
     from cosim.step_convergence import main
 
     assert (
@@ -50,13 +48,7 @@ def test_the_whole_walk_study_writes_its_files_and_refuses_bad_steps(tmp_path):
     assert not (tmp_path / "x").exists()
 
 
-def test_an_out_that_is_a_file_is_refused_before_any_walk(tmp_path, capsys):
+def test_an_out_that_is_a_file_is_refused_before_any_walk(refuses_out_file):
     from cosim.step_convergence import main
 
-    f = tmp_path / "taken"
-    f.write_text("x")
-    with pytest.raises(SystemExit) as e:
-        main(["--out", str(f), "--seconds", "0.1"])
-    assert e.value.code == 2
-    err = capsys.readouterr()
-    assert "is an existing file; allowed: a folder" in err.err and err.out == ""
+    refuses_out_file(main, "--seconds", "0.1")

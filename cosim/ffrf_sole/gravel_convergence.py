@@ -38,7 +38,7 @@ import numpy as np
 from cosim.ffrf_sole.config import GRAVITY, FFRFSoleConfig
 from cosim.ffrf_sole.contact import PatchContact
 from cosim.ffrf_sole.kinematics import cross_rows
-from sole_fem.cli_args import nonneg_int
+from sole_fem.cli_args import nonneg_int, output_dir
 
 #: the nominal load of one foot, N
 LOAD = 39.0 * GRAVITY / 2
@@ -270,13 +270,7 @@ def main(argv=None) -> int:
         if min(args.subsamples) < 1:
             ap.error(f"--subsamples needs two integers >= 1, got {args.subsamples[0]} {args.subsamples[1]}")
         cfg = replace(cfg, subsamples=tuple(args.subsamples))
-    from sole_fem.atomic import check_output_dir
-    from sole_fem.errors import InputError
-
-    try:  # before any solve
-        check_output_dir(args.out, what="--out")
-    except InputError as err:
-        ap.error(str(err))
+    output_dir(ap, args.out)  # before any solve
     rows = study(seeds=args.seeds, cfg=cfg)
     cmd = "python -m cosim.ffrf_sole.gravel_convergence " + " ".join(argv if argv is not None else sys.argv[1:])
     js, md = write_results(rows, args.out, cmd.strip())
