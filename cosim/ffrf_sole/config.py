@@ -33,12 +33,13 @@ class FFRFSoleConfig:
         max_pitch: largest allowed patch pitch, m.
         subsamples: (nx, ny) sub-points per patch: each patch's contact is the
             integral of its penetration over its area, by the midpoint rule of
-            ``cosim.patch_quadrature`` (default 8 × 8, 2.3 mm apart at 12 × 7
-            patches; the stones are 10–20 mm; on five stone beds at the nominal load
-            its force, CoP and moment are within 2.5 % / 1.7 mm / 1.7 % of 16 × 16,
-            17 of 20 cases within 2 % / 1 mm: ``cosim.ffrf_sole.gravel_convergence``;
-            on five other beds 2.4 % / 1.5 mm); 12 × 12 is within 1.5 % / 1.0 mm of
-            24 × 24 on ten beds (``data/results/ffrf_gravel_subsamples_12x12``);
+            ``cosim.patch_quadrature`` (default 12 × 12, 1.6 mm apart at 12 × 7
+            patches; the stones are 10–20 mm). On ten stone beds at the nominal load
+            its force, CoP and moment are within 1.5 % / 1.0 mm / 1.0 % of 24 × 24
+            (``cosim.ffrf_sole.gravel_convergence``,
+            ``data/results/ffrf_gravel_subsamples_12x12``); 8 × 8 missed 2 % / 1 mm in
+            5 of 39 cases (up to 2.5 % / 1.7 mm of 16 × 16,
+            ``data/results/ffrf_gravel_subsamples_8x8``);
             (1, 1) samples the patch point only.
     """
 
@@ -57,7 +58,7 @@ class FFRFSoleConfig:
     friction: float = 0.8
     stiffness_damping: float = 2e-3
     max_pitch: float = 0.02
-    subsamples: tuple = (8, 8)
+    subsamples: tuple = (12, 12)
 
     def __post_init__(self):
         for name in ("length", "width", "thickness", "E", "density", "penalty", "tangential_penalty", "max_pitch"):
