@@ -207,68 +207,27 @@ def test_roll_loss_factor_in_the_rocking_band(bed, sole_model, omega):
     assert im / re == pytest.approx(float(loss_factor(omega, tau, beta, bed.tau_m)), rel=0.1)
 
 
-def _height_for_load(c, R, xy, fz, lo, hi):
-    """Sole-frame height [m] at which the foot (rotation R, x-y position xy) carries
-    the vertical load fz [N] (bisection; static, fresh contact state)."""
-    z = np.zeros((1, 3))
-    for _ in range(50):
-        mid = 0.5 * (lo + hi)
-        c.reset()
-        f = c.evaluate(R[None], np.array([[xy[0], xy[1], mid]]), z, z, linearize=False).wrench[0, 2]
-        lo, hi = (mid, hi) if f > fz else (lo, mid)
-    return 0.5 * (lo + hi)
-
-
 @pytest.mark.parametrize("seed", [0, 3])
 def test_gravel_contact_converges_in_the_terrain_sampling(sole_model, seed):
     """Each bed patch's contact is the integral of the foam's response over its
     18.7 × 18.6 mm cell (cosim.patch_quadrature). On a stone bed, at the nominal load,
-    level, tilted 20 mrad in pitch and in roll, and shifted by half a patch: the
-    per-foot force, moment (at the sole-frame origin, relative to F_z L/2, the
-    largest moment the foot carries) and CoP at the default 5 × 5 sub-points are
-    within 2 % / 1 mm of 10 × 10, with the same 84 patches. The point contact of one
-    sample per patch (1 × 1) was far from converged."""
+    level, tilted 20 mrad in pitch and in roll, and shifted by half a patch
+    (cosim.bed_gravel_convergence, two sites): the per-foot force, moment (at the
+    sole-frame origin, relative to F_z L/2, the largest moment the foot carries) and
+    CoP at the default 5 × 5 sub-points are within 2 % / 1 mm of 10 × 10, with the
+    same 84 patches. The point contact of one sample per patch (1 × 1) was far from
+    converged. (On 20 beds 5 × 5 misses the aim on a few: data/results/bed_gravel_convergence.)"""
+    from cosim.bed_gravel_convergence import POSES, SITES, within_aim, worst, worst_rows
     from cosim.soles import BED_SUBDIVISIONS
 
-    g = GravelGround(seed=seed, extent=(-0.3, 0.3, -0.25, 0.25))
-    hf = as_height_field(g)
     n = BED_SUBDIVISIONS[0]
-    soles = {k: bed_sole(sole_model, n_sub=(k, k)) for k in (1, 2, n, 2 * n)}
-    assert soles[n].n_sub == BED_SUBDIVISIONS == (5, 5)
-    assert len({s.n_points for s in soles.values()}) == 1  # same patches, finer sampling
-    cs = {k: PointSoleContact(s, hf, n_feet=1) for k, s in soles.items()}
-    dx, dy = soles[n].patch
-    fz0 = sole_model.fz0
-    L = sole_model.length
-    z = np.zeros((1, 3))
-    rng = np.random.default_rng(seed)
-    worst = {k: np.zeros(3) for k in (1, n)}
-    for xy0 in rng.uniform(-0.1, 0.1, (2, 2)):
-        for shift, ang in (
-            ((0, 0), (0, 0, 0)),
-            ((0, 0), (0, 0.02, 0)),
-            ((0, 0), (0, 0, 0.02)),
-            ((dx / 2, dy / 2), (0, 0, 0)),
-        ):
-            R = rotation_zyx(*ang)
-            xy = xy0 + np.array(shift)
-            h = _height_for_load(cs[2 * n], R, xy, fz0, g.z - 0.01, g.z + 0.03)
-            p = np.array([[xy[0], xy[1], h]])
-            res = {}
-            for k, c in cs.items():
-                c.reset()
-                r = c.evaluate(R[None], p, z, z, linearize=False)
-                res[k] = (r.wrench[0], r.cop[0])
-            wf, cf = res[2 * n]
-            assert wf[2] == pytest.approx(fz0, rel=1e-6)
-            for k, (j, kk) in ((1, (1, 2)), (n, (n, 2 * n))):
-                wa, ca = res[j]
-                wb, cb = res[kk]
-                e = (
-                    np.linalg.norm(wa[:3] - wb[:3]) / np.linalg.norm(wb[:3]),
-                    np.linalg.norm(wa[3:] - wb[3:]) / (wb[2] * L / 2),
-                    np.linalg.norm(ca[:2] - cb[:2]),
-                )
-                worst[k] = np.maximum(worst[k], e)
-    assert worst[n][0] < 0.02 and worst[n][1] < 0.02 and worst[n][2] < 1e-3, worst[n]
-    assert worst[1][0] > 0.05 and worst[1][2] > 5e-3, worst[1]  # one point per patch
+    assert BED_SUBDIVISIONS == (5, 5)
+    assert len({bed_sole(sole_model, n_sub=(k, k)).n_points for k in (1, 2, n, 2 * n)}) == 1  # same patches
+    rows = worst_rows(sole_model, seed, subsamples=(1, n))
+    assert len(rows) == 2 * SITES * len(POSES)
+    for r in rows:
+        assert r["fine_fz_N"] == pytest.approx(sole_model.fz0, rel=1e-6)
+    w = worst(rows, n)
+    assert within_aim(w) and w["force_rel"] < 0.02 and w["moment_rel"] < 0.02 and w["cop_m"] < 1e-3, w
+    w1 = worst(rows, 1)
+    assert w1["force_rel"] > 0.05 and w1["cop_m"] > 5e-3, w1  # one point per patch
