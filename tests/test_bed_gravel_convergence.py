@@ -63,6 +63,7 @@ def test_cli_writes_json_md_and_png(tmp_path, capsys):
         (["--subsamples", "0", "5"], "--subsamples needs integers >= 1, got 0 5"),
         (["--reference", "-1"], "--reference needs an integer >= 1 (or 0: none), got -1"),
         (["--seeds", "-2"], "seed must be an integer >= 0, got -2"),
+        (["--resolution", "0.5"], "--resolution needs a grid in [1e-4, 0.01] m, got 0.5"),
     ],
 )
 def test_bad_options_exit_2_before_any_work(tmp_path, capsys, args, message):
