@@ -39,7 +39,7 @@ brackets)::
     plank_height = 0.0                 # [m] plank_to_gravel: top of the plank, in [-1, 1]
     width = 0.6                        # [m] plank_to_gravel: width of plank and gravel, in (0, 4]
     # (see TERRAIN_KEYS for the keys of each kind); the patch covers at most
-    # MAX_TERRAIN_AREA = 4 m² (the simulator samples it on a 1 mm grid)
+    # MAX_TERRAIN_AREA = 1.5 m² (the simulator samples it on a 0.5 mm grid)
 
     [sole]
     kind = "bed" | "rigid" | "ffrf" | "modal"  # default simulated sole (``--sole`` overrides)

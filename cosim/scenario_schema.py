@@ -39,8 +39,9 @@ def within(lo: float | None, hi: float, unit: str, base=POSITIVE):
 
 #: Simulated time of one walk at most (s): the loop keeps its log in memory.
 MAX_SIM_TIME = 3600.0
-#: Largest terrain patch (m²): the simulator samples it on a 1 mm grid.
-MAX_TERRAIN_AREA = 4.0
+#: Largest terrain patch (m²): the simulator samples it on a 0.5 mm grid
+#: (cosim.terrain.DEFAULT_RESOLUTION; with its margins at most 8e6 samples).
+MAX_TERRAIN_AREA = 1.5
 
 PLAN_STEP_KEYS = {
     "n_steps": (int, lambda v: 1 <= v <= 1000, "an integer >= 1, at most 1000"),
@@ -208,5 +209,13 @@ def check_terrain_area(where: str, kind: str, terrain: dict) -> None:
     if area > MAX_TERRAIN_AREA:
         raise InputError(
             f"{where}: [terrain] covers {what} = {area:.3g} m²; allowed: at most "
-            f"{MAX_TERRAIN_AREA:g} m² (the simulator samples it on a 1 mm grid)"
+            f"{MAX_TERRAIN_AREA:g} m² (the simulator samples it on a 0.5 mm grid)"
+        )
+    from cosim.terrain import DEFAULT_RESOLUTION, MAX_GRID_SAMPLES, grid_shape
+
+    nx, ny = grid_shape((x0, x1, y0, y1))
+    if nx * ny > MAX_GRID_SAMPLES:  # a long thin strip: the grid's margins count too
+        raise InputError(
+            f"{where}: [terrain] {x1 - x0:.3g} m x {y1 - y0:.3g} m needs {nx * ny} height samples on the "
+            f"{1e3 * DEFAULT_RESOLUTION:g} mm grid with its margins; allowed: at most {MAX_GRID_SAMPLES:.0e}"
         )

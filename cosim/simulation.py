@@ -39,7 +39,7 @@ Physics
   its error is the change of the contact set within one step (a point that touches
   down mid-step pushes from the next step on: ≤ v h = 0.1 mm at 0.1 m/s).
 - Terrain: flat is the exact plane; gravel and plank-to-gravel are
-  ``sole_fem.ground`` surfaces sampled on a 1 mm grid (``cosim.terrain``).
+  ``sole_fem.ground`` surfaces sampled on a 0.5 mm grid (``cosim.terrain``).
 
 - ``sole="ffrf"``: each foot carries a ``cosim.ffrf_sole.FFRFSole`` (the FEM foam as
   an ``ObjectFFRFreducedOrder`` body with patch contact on the terrain, one mode basis

@@ -8,11 +8,19 @@ hundreds of times per simulated second at a few microseconds per call:
 
 - flat ground: the exact plane (height ``z``, normal ``+z``);
 - any other ground: ``ground.height`` sampled once on a regular grid (default
-  1 mm spacing over the ground's extent plus a margin), then evaluated by bilinear
+  0.5 mm spacing over the ground's extent plus a margin), then evaluated by bilinear
   interpolation; the normal is that of the interpolated surface (its exact
   gradient within the grid cell). Outside the grid the edge values are used.
-  A 1 mm grid resolves the 10-20 mm stones (5-10 samples per stone radius);
-  the interpolation error against ``ground.height`` is measured in the tests.
+  The grid resolves the 10-20 mm stones (10-20 samples per stone radius); the
+  interpolation error against ``ground.height`` is measured in the tests. Why 0.5 mm
+  and not 1 mm: the interpolated surface has a kink along every grid line, and a sole
+  that integrates its contact over a patch (``cosim.patch_quadrature``) on sub-points a
+  few mm apart samples those kinks unevenly. On a 1 mm grid the bed sole's gravel
+  contact at its default 5 x 5 sub-points missed 2 % / 1 mm of 10 x 10 on 3 of 20 stone
+  beds (up to 2.37 %), and finer samplings did not get steadily closer; on a 0.5 mm grid
+  it is within 1.70 % / 0.80 mm on all 20 (``python -m cosim.bed_gravel_convergence``,
+  ``data/results/bed_gravel_convergence*``). The lookup costs the same; the grid takes
+  four times the memory (at most 8e6 samples, 64 MB, over ``MAX_TERRAIN_AREA``).
 
 ``to_trimesh()`` gives the same surface as a triangle mesh (for plots, and for
 Exudyn's own contact should one want it; the co-simulation does not use Exudyn's
@@ -25,8 +33,18 @@ from typing import Any
 
 import numpy as np
 
-DEFAULT_RESOLUTION = 0.001  # m
+DEFAULT_RESOLUTION = 0.0005  # m (see the module docstring)
 DEFAULT_MARGIN = 0.05  # m, beyond the ground's extent
+MAX_GRID_SAMPLES = 8_000_000  # samples of one GridHeightField (64 MB of heights)
+
+
+def grid_shape(extent, resolution: float = DEFAULT_RESOLUTION, margin: float = DEFAULT_MARGIN) -> tuple[int, int]:
+    """(nx, ny) samples of the grid over ``extent`` (x_min, x_max, y_min, y_max) [m]
+    plus ``margin`` on every side, ``resolution`` apart."""
+    xmin, xmax, ymin, ymax = extent
+    nx = int(np.ceil((xmax - xmin + 2 * margin) / resolution)) + 1
+    ny = int(np.ceil((ymax - ymin + 2 * margin) / resolution)) + 1
+    return nx, ny
 
 
 class HeightField:
@@ -81,12 +99,10 @@ class GridHeightField(HeightField):
             raise ValueError(f"resolution must be a positive length in m, got {resolution!r}")
         if not (np.isfinite(margin) and margin >= 0):
             raise ValueError(f"margin must be a non-negative length in m, got {margin!r}")
-        xmin, xmax, ymin, ymax = extent if extent is not None else ground.extent
-        xmin, ymin = xmin - margin, ymin - margin
-        xmax, ymax = xmax + margin, ymax + margin
-        nx = int(np.ceil((xmax - xmin) / resolution)) + 1
-        ny = int(np.ceil((ymax - ymin) / resolution)) + 1
-        if nx * ny > 8_000_000:
+        ext = extent if extent is not None else ground.extent
+        nx, ny = grid_shape(ext, resolution, margin)
+        xmin, ymin = ext[0] - margin, ext[2] - margin
+        if nx * ny > MAX_GRID_SAMPLES:
             raise ValueError(
                 f"a {resolution} m grid over this terrain needs {nx * ny} samples (limit 8e6): "
                 "use a coarser resolution or a smaller extent"

@@ -146,7 +146,13 @@ def test_good_file_loads(tmp_path):
         (
             "seed = 3",
             "seed = 3\nx_min = -4.0\nx_max = 4.0",
-            r"\[terrain\] covers \(x_max - x_min\) \* \(y_max - y_min\) = 4.8 m²; allowed: at most 4 m²",
+            r"\[terrain\] covers \(x_max - x_min\) \* \(y_max - y_min\) = 4.8 m²; allowed: at most 1.5 m²",
+        ),
+        (
+            "seed = 3",
+            "seed = 3\nx_min = -5.0\nx_max = 5.0\ny_min = -0.07\ny_max = 0.07",
+            r"\[terrain\] 10 m x 0.14 m needs 9716681 height samples on the 0.5 mm grid with its margins; "
+            r"allowed: at most 8e\+06",
         ),
         (
             "[run]",
