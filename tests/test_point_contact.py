@@ -216,7 +216,8 @@ def test_gravel_contact_converges_in_the_terrain_sampling(sole_model, seed):
     sole-frame origin, relative to F_z L/2, the largest moment the foot carries) and
     CoP at the default 5 × 5 sub-points are within 2 % / 1 mm of 10 × 10, with the
     same 84 patches. The point contact of one sample per patch (1 × 1) was far from
-    converged. (On 20 beds 5 × 5 misses the aim on a few: data/results/bed_gravel_convergence.)"""
+    converged. (All 20 beds of data/results/bed_gravel_convergence; on the former 1 mm
+    terrain grid 3 of them missed it.)"""
     from cosim.bed_gravel_convergence import POSES, SITES, within_aim, worst, worst_rows
     from cosim.soles import BED_SUBDIVISIONS
 
