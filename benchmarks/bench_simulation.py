@@ -92,10 +92,18 @@ def contact_cost() -> None:
     g = GravelGround(seed=0)
     R = np.stack([rotation_zyx(0, 0.005, 0), rotation_zyx(0, 0, -0.004)])
     z = np.zeros((2, 3))
-    print("bed-sole contact evaluation per step, both feet at F_z0 (CPU time, best of 15 x 400):")
+    print(
+        "bed-sole contact evaluation per step, both feet at F_z0 (CPU time, best of 15 x 400; "
+        "gravel on the default 0.5 mm grid and on the former 1 mm grid):"
+    )
     for n in (1, BED_SUBDIVISIONS[0]):
         line = f"  {n} x {n} sub-points per patch:"
-        for name, terrain in (("gravel", as_height_field(g)), ("flat", as_height_field("flat"))):
+        terrains = (
+            ("gravel", as_height_field(g)),
+            ("gravel on a 1 mm grid", as_height_field(g, resolution=0.001)),
+            ("flat", as_height_field("flat")),
+        )
+        for name, terrain in terrains:
             c = PointSoleContact(bed_sole(n_sub=(n, n)), terrain, n_feet=2)
             p = np.array([[0.0, -0.09, 0.0], [0.02, 0.09, 0.0]])
             for k in range(2):  # the height at which each foot carries F_z0
