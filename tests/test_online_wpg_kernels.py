@@ -38,3 +38,16 @@ def test_preview_tick_is_the_cart_step_then_the_jerk():
     e_want, u_want = preview_jerk(x_want, E0, C, REF, 120, G_I, G_X, G_P)
     assert np.array_equal(x1, x_want) and np.array_equal(e1, e_want) and np.array_equal(u1, u_want)
     assert not np.array_equal(x1, X)
+
+
+def test_preview_advance_is_preview_tick_in_place():
+    """The pattern's in-place tick: err_before takes the old sum, (x, err, u) the tick's
+    values, the same floats as ``preview_tick`` (compiled and plain Python alike)."""
+    from walking_control.online_wpg_kernels import _preview_advance, preview_advance
+
+    x1, e1, u1 = preview_tick(A, B, X, U, E0, C, REF, 120, G_I, G_X, G_P)
+    for fn in (preview_advance, _preview_advance):
+        x, u, before, err = X.copy(), U.copy(), np.full(2, np.nan), E0.copy()
+        fn(A, B, x, u, before, err, C, REF, 120, G_I, G_X, G_P)
+        assert np.array_equal(before, E0)
+        assert np.array_equal(x, x1) and np.array_equal(err, e1) and np.array_equal(u, u1)

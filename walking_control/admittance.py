@@ -66,9 +66,10 @@ import numpy as np
 
 from sole_fem.checks import floats6, time_step
 from sole_fem.model import dmu_dwrench
-from walking_control.admittance_kernels import admittance_step, sole_mu, tracking_error
+from walking_control.admittance_kernels import admittance_step, sole_mu, support_tick, tracking_error
 
 JACOBIANS = ("nominal", "state")
+_F8 = np.dtype(np.float64)
 
 
 @dataclass
@@ -197,6 +198,7 @@ class FootAdmittance:
         self._rl = np.array(self.config.rate_limit, dtype=float)
         self._ol = np.array(self.config.offset_limit, dtype=float)
         self._no_rate = np.zeros(6)
+        self._state_jacobian = self.config.jacobian == "state"
         self.reset()
 
     def reset(self) -> None:
@@ -233,6 +235,10 @@ class FootAdmittance:
         cfg = self.config
         tau = cfg.leak_time_constant
         g = -cfg.lambda_a
+        if in_contact and not self._state_jacobian:
+            out = self._support(mu_target, wrench, phase, g, tau, dt)
+            if out is not None:
+                return out
         k = 1.0
         rate_in = self._no_rate
         track_cop = False
@@ -254,11 +260,7 @@ class FootAdmittance:
             track_cop = code >= 2
             self.error = err
             self.cop_tracked = track_cop
-            if phase == "fitted" and not self._has_fitted:
-                # a sole model from the linear FEM: its own law, ∂CoP/∂θ = k_θ/F_z
-                k = self._fz0_lin / max(mu[2], cfg.fz_min)
-            else:
-                k = float(self.sole.kf(max(mu[2], 0.0), phase))
+            k = self._kf(mu[2], phase)  # a sole model from the linear FEM: its own law, ∂CoP/∂θ = k_θ/F_z
             if cfg.jacobian == "state":
                 rate_in = g * np.linalg.solve(self.J_state(wrench, k), self.error)
         off, rate = np.empty(6), np.empty(6)
@@ -279,6 +281,36 @@ class FootAdmittance:
             off,
             rate,
         )
+        self._off = off
+        self.rate = rate
+        return off.copy()
+
+    def _kf(self, fz: float, phase: str) -> float:
+        """k_f of the phase's law at the measured F_z (N; "fitted" without a fitted law:
+        the linear sole's F_z0 / F_z, F_z raised to ``fz_min``)."""
+        if phase == "fitted" and not self._has_fitted:
+            return self._fz0_lin / max(fz, self.config.fz_min)
+        return float(self.sole.kf(max(fz, 0.0), phase))
+
+    def _support(self, mu_target, wrench, phase: str, g: float, tau: float, dt: float):
+        """``update`` of a support foot with the nominal Jacobian in one kernel call
+        (``admittance_kernels.support_tick``; k_f from the measured F_z = the wrench's
+        F_z); None if the inputs are not two finite float 6-vectors (``update``'s checks
+        then raise)."""
+        t_a, w_a = mu_target, wrench
+        if not (type(t_a) is np.ndarray and type(w_a) is np.ndarray and t_a.dtype == w_a.dtype == _F8):
+            return None
+        if t_a.shape != (6,) or w_a.shape != (6,) or not math.isfinite(w_a[2]):
+            return None
+        mu, err, off, rate = np.empty(6), np.empty(6), np.empty(6), np.empty(6)
+        k = self._kf(float(w_a[2]), phase)
+        code, clamped = support_tick(
+            t_a, w_a, self.config.fz_min, mu, err, self._off, g, k, self._J_inv, tau, self._rl, self._ol, dt, off, rate
+        )
+        if code < 0:
+            return None
+        self.mu, self.error, self.cop_tracked = mu, err, code >= 2
+        self.clamped = clamped
         self._off = off
         self.rate = rate
         return off.copy()

@@ -5,7 +5,8 @@
 ``tracking_error``: the measured μ and the error μ^c − μ a support foot's admittance
 tracks; ``admittance_step``: one explicit-Euler tick of δ̇ = −λ_a J(F_z)⁻¹ (μ^c − μ) (nominal
 Jacobian, or a given rate), the leaks, and the clamps of ``AdmittanceConfig`` — the
-formulas of the admittance's module docstring.
+formulas of the admittance's module docstring; ``support_tick``: the two in one call, a
+support foot's tick with the nominal Jacobian.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import math
 
 from walking_control.jit import compiled
 
-__all__ = ["sole_mu", "tracking_error", "admittance_step"]
+__all__ = ["sole_mu", "tracking_error", "admittance_step", "support_tick"]
 
 
 def _sole_mu(wrench, fz_min, out) -> bool:
@@ -97,6 +98,19 @@ def _admittance_step(
     return clamped
 
 
+def _support_tick(target, wrench, fz_min, mu, err, off, g, k, J_inv, tau, rl, ol, dt, out_off, out_rate):
+    """A support foot's tick with the nominal Jacobian: ``tracking_error`` (into mu, err),
+    then ``admittance_step`` in contact from err (its CoP rows leak unless tracked).
+    Returns (code, clamped): the ``tracking_error`` code (−1: a non-finite entry, nothing
+    else done) and the clamp bit mask."""
+    code = tracking_error(target, wrench, fz_min, mu, err)
+    if code < 0:
+        return code, 0
+    clamped = admittance_step(off, err, err, False, True, code >= 2, g, k, J_inv, tau, rl, ol, dt, out_off, out_rate)
+    return code, clamped
+
+
 sole_mu = compiled(_sole_mu)
 tracking_error = compiled(_tracking_error)
 admittance_step = compiled(_admittance_step)
+support_tick = compiled(_support_tick)

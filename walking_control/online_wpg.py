@@ -46,7 +46,7 @@ import numpy as np
 
 from sole_fem.gait import SIDES, Side, check_side, other_side
 from walking_control.footsteps import FootstepPlan
-from walking_control.online_wpg_kernels import preview_jerk, preview_tick
+from walking_control.online_wpg_kernels import preview_advance, preview_jerk
 from walking_control.preview import WpgConfig, cart_table
 from walking_control.reach import wrap_angle
 from walking_control.schedule import build_schedule, stance_at
@@ -191,11 +191,10 @@ class OnlinePattern:
         )
 
     def _next_tick(self) -> None:
-        """Advance the state by one tick of real time (cart step and jerk: one kernel)."""
-        x, u = self._x, self._u
+        """Advance the state by one tick of real time (cart step and jerk: one kernel,
+        ``preview_advance``, which also moves the error sum into ``_err_before``)."""
         self._t_tick += self.dt
-        self._err_before = self._err
-        seg = self.segment
+        seg = self._segs[self._seg_i]
         tau_next = self._t0 + (self._i + 1) * self.dt
         if self._online and seg.phase == "ssp" and tau_next > seg.t1 + _EPS:
             if self._wait_from is None:  # the swing is over and has not landed
@@ -207,9 +206,10 @@ class OnlinePattern:
             self._i += 1
             self._update_segment()
         i = self._ref_row()
-        self._x, self._err, self._u = preview_tick(
-            self._A, self._B, x, u, self._err_before, self._C, self._ref, i, self._G_i, self._G_x, self._G_p
-        )
+        preview_advance(
+            self._A, self._B, self._x, self._u, self._err_before, self._err, self._C, self._ref, i, self._G_i,
+            self._G_x, self._G_p,
+        )  # fmt: skip
 
     def _update_segment(self) -> None:
         tau = self._tau()

@@ -5,7 +5,9 @@
 ``cart_step``: x_{k+1} = A x_k + B u_k, the jerk u_k (2,) held over the tick.
 ``preview_jerk``: the ZMP error e_k = e_{k−1} + C x_k − p^ref_k and the jerk
 u_k = −G_i e_k − G_x x_k − Σ_{j=1}^{N} G_p[j−1] p^ref_{k+j}, the reference held at its
-last sample beyond its end. ``preview_tick``: both, one tick on.
+last sample beyond its end. ``preview_tick``: both, one tick on; ``preview_advance``:
+the same tick written into the state arrays (the pattern's tick, nothing allocated
+outside the kernel).
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import numpy as np
 
 from walking_control.jit import compiled
 
-__all__ = ["cart_step", "preview_jerk", "preview_tick"]
+__all__ = ["cart_step", "preview_jerk", "preview_tick", "preview_advance"]
 
 
 def _cart_step(A, B, x, u):
@@ -49,6 +51,21 @@ def _preview_tick(A, B, x, u, err_before, C, ref, i, G_i, G_x, G_p):
     return x1, err, u1
 
 
+def _preview_advance(A, B, x, u, err_before, err, C, ref, i, G_i, G_x, G_p) -> None:
+    """``preview_tick`` in place: err_before ← err, then (x, err, u) ← (x_{k+1}, e_{k+1},
+    u_{k+1}) of ``preview_tick(A, B, x, u, err_before, ...)``."""
+    for a in range(2):
+        err_before[a] = err[a]
+    x1, e1, u1 = preview_tick(A, B, x, u, err_before, C, ref, i, G_i, G_x, G_p)
+    for r in range(3):
+        for a in range(2):
+            x[r, a] = x1[r, a]
+    for a in range(2):
+        err[a] = e1[a]
+        u[a] = u1[a]
+
+
 cart_step = compiled(_cart_step)
 preview_jerk = compiled(_preview_jerk)
 preview_tick = compiled(_preview_tick)
+preview_advance = compiled(_preview_advance)
