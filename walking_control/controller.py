@@ -339,48 +339,25 @@ class Controller:
 
         # ---- log: one packed row, in LOG_KEYS order
         e, r, com_predicted = self.wbc.task_summary()
-        row = [t, 0.0 if ref.phase == "dsp" else 1.0, 0.0 if ref.stance == "right" else 1.0]
-        row += ref.com.tolist()
-        row.append(z_c)
-        row += ref.comd.tolist()
-        row.append(0.0)
-        row += com_target.tolist()
-        row += obs.com.tolist()
-        row += obs.comd.tolist()
-        row += com_predicted.tolist()
-        row += ref.zmp.tolist()
-        row += zmp_cmd.tolist()
-        row += dist.zmp.tolist()
-        row += obs.zmp.tolist()
-        row += self.tracker.integral.tolist() if self.mode == "closed_loop" else [0.0, 0.0]
-        row += dist.fz.tolist()
-        row += obs.fz.tolist()
-        row += dist.cop_R.tolist()
-        row += dist.cop_L.tolist()
-        row += obs.cop_world.ravel().tolist()
-        row += mu_c_R.tolist()
-        row += mu_c_L.tolist()
-        row += obs.mu.ravel().tolist()
-        row += off_R.tolist()
-        row += off_L.tolist()
-        row += [float(support_R), float(support_L), float(obs.contact[0]), float(obs.contact[1])]
-        row += fR.tolist()
-        row += fL.tolist()
-        row += p_R
-        row += p_L
-        row += e[:3].tolist()
-        row += r.tolist()
-        row += [float(self.wbc.qp_iterations), float(self.wbc.box_active)]
-        row += q_cmd.tolist()
-        row.append(obs.weight_right)
-        if self.odometry is not None:
-            row += list(self.odometry.anchor("right")) + list(self.odometry.anchor("left"))
-        else:
-            row += [fR[0], fR[1], fR[2], fR[3], fL[0], fL[1], fL[2], fL[3]]
-        row += [float(touchdown), float(self.live.waiting), tp if cfg.tp_estimator.enabled else math.nan]
-        row += adm.right.rate.tolist() + adm.left.rate.tolist()
-        row += [float(adm.right.clamped), float(adm.left.clamped)]
-        row += [float(FALLBACK_MODES.index(sup.mode)), float(flags), float(self._qp_ok)]
+        odo, wbc = self.odometry, self.wbc
+        anchors = (*odo.anchor("right"), *odo.anchor("left")) if odo is not None else (*fR.tolist(), *fL.tolist())
+        integral = self.tracker.integral.tolist() if self.mode == "closed_loop" else (0.0, 0.0)
+        # fmt: off
+        row = [
+            t, 0.0 if ref.phase == "dsp" else 1.0, 0.0 if ref.stance == "right" else 1.0, *ref.com.tolist(), z_c,
+            *ref.comd.tolist(), 0.0, *com_target.tolist(), *obs.com.tolist(), *obs.comd.tolist(),
+            *com_predicted.tolist(), *ref.zmp.tolist(), *zmp_cmd.tolist(), *dist.zmp.tolist(), *obs.zmp.tolist(),
+            *integral, *dist.fz.tolist(), *obs.fz.tolist(), *dist.cop_R.tolist(), *dist.cop_L.tolist(),
+            *obs.cop_world.ravel().tolist(), *mu_c_R.tolist(), *mu_c_L.tolist(), *obs.mu.ravel().tolist(),
+            *off_R.tolist(), *off_L.tolist(), float(support_R), float(support_L),
+            float(obs.contact[0]), float(obs.contact[1]), *fR.tolist(), *fL.tolist(), *p_R, *p_L,
+            *e[:3].tolist(), *r.tolist(), float(wbc.qp_iterations), float(wbc.box_active), *q_cmd.tolist(),
+            obs.weight_right, *anchors, float(touchdown), float(self.live.waiting),
+            tp if cfg.tp_estimator.enabled else math.nan, *adm.right.rate.tolist(), *adm.left.rate.tolist(),
+            float(adm.right.clamped), float(adm.left.clamped), float(FALLBACK_MODES.index(sup.mode)),
+            float(flags), float(self._qp_ok),
+        ]
+        # fmt: on
         T7 = time.perf_counter()
         row += [
             (T1 - T0) * 1e6,

@@ -114,7 +114,9 @@ class TickLog:
             old = self._buf
             self._alloc(2 * self._cap)
             self._buf[: self._n] = old[: self._n]
-        self._buf[self._n] = row
+        if len(row) != _ROW:
+            raise ValueError(f"a log row has {_ROW} values, got {len(row)}")
+        self._buf[self._n] = np.fromiter(row, float, _ROW)  # quicker than from the list itself
         self._n += 1
 
     def as_dict(self) -> dict:
