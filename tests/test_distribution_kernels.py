@@ -48,3 +48,20 @@ def test_mu_in_sole_rotates_into_the_sole_frame(fn):
     out = np.empty(6)
     fn(10.0, 0.0, 300.0, 1.0, 2.01, np.array([1.0, 2.0, math.pi / 2]), out)
     np.testing.assert_allclose(out, [0.0, -10.0, 300.0, 0.01, 0.0, 0.0], atol=1e-15)
+
+
+@pytest.mark.parametrize("fn", ["top_face", "_top_face"])  # compiled and plain Python
+def test_top_face_moves_each_cop_up_by_h_along_the_force(fn):
+    """x_top = x_g + h F_x/F_z, y_top = y_g + h F_y/F_z; the forces and Γ_z are kept, and
+    an unloaded foot keeps its CoP."""
+    import walking_control.distribution_kernels as dk
+
+    mu_R = np.array([12.0, -8.0, 240.0, 0.011, -0.004, 0.3])
+    mu_L = np.array([3.0, 1.0, 0.0, 0.02, 0.01, -0.1])  # F_z = 0: no move
+    out = np.empty((2, 6))
+    getattr(dk, fn)(mu_R, mu_L, 0.02, out)
+    want = mu_R.copy()
+    want[3] += 0.02 * 12.0 / 240.0
+    want[4] += 0.02 * -8.0 / 240.0
+    assert out[0].tolist() == want.tolist()
+    assert out[1].tolist() == mu_L.tolist()

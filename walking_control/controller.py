@@ -66,6 +66,7 @@ from walking_control.command_world import CommandWorld, foot_target
 from walking_control.config import MODES, ControllerConfig
 from walking_control.controller_log import BLOCKS, LOG_KEYS, TickLog
 from walking_control.distribution import ForceDistributor
+from walking_control.distribution_kernels import top_face
 from walking_control.landing_tracker import LandingTracker
 from walking_control.leg_reach import LegReach
 from walking_control.observer import Observer
@@ -225,14 +226,13 @@ class Controller:
         return self.wbc.q.copy()
 
     # ------------------------------------------------------------------ helpers
-    def _mu_top(self, mu) -> np.ndarray:
-        """Move a target μ's CoP from the ground plane (distribution) to the foam's top
-        face (SoleModel/admittance): x_top = x_g + h F_x/F_z, y_top = y_g + h F_y/F_z."""
-        f0, f1, f2, x, y, g = np.asarray(mu, dtype=float).tolist()  # scalar math: the same floats
-        if f2 > 1e-9:
-            x += self.h_sole * f0 / f2
-            y += self.h_sole * f1 / f2
-        return np.array((f0, f1, f2, x, y, g))
+    def _mu_top(self, mu_R, mu_L) -> np.ndarray:
+        """(2, 6): both target μ with their CoPs moved from the ground plane (distribution)
+        to the foam's top face (SoleModel/admittance), x_top = x_g + h F_x/F_z,
+        y_top = y_g + h F_y/F_z (``distribution_kernels.top_face``)."""
+        out = np.empty((2, 6))
+        top_face(mu_R, mu_L, self.h_sole, out)
+        return out
 
     def _compensation(self, mu_top) -> np.ndarray:
         """Static sole deformation under the wrench w the sole exerts on the foot:
@@ -281,7 +281,7 @@ class Controller:
 
         pose_R, pose_L = ref.pose("right"), ref.pose("left")
         dist = self.distributor.distribute(zmp_cmd, com_for_force, ref.phase, ref.stance, pose_R, pose_L)
-        mu_c_R, mu_c_L = self._mu_top(dist.mu_R), self._mu_top(dist.mu_L)
+        mu_c_R, mu_c_L = self._mu_top(dist.mu_R, dist.mu_L)
         #: the ZMP commanded this tick (after the support projection), world x, y (m)
         self.zmp_command = dist.zmp
         # ZMP lag: the command applied over the last tick against the ZMP measured now

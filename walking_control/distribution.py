@@ -209,12 +209,28 @@ class ForceDistributor:
         if phase not in PHASES:
             raise ValueError(f"phase must be one of {PHASES}, got {phase!r}")
         vs = (zmp_cmd, com, pose_R, pose_L)
-        if not all(type(v) is np.ndarray and v.dtype == _F8 and v.shape == n for v, n in zip(vs, _SHAPES)):
+        nd = np.ndarray  # float arrays of the right shapes as they are (written out: quicker than a loop)
+        if not (
+            type(zmp_cmd) is nd
+            and type(com) is nd
+            and type(pose_R) is nd
+            and type(pose_L) is nd
+            and zmp_cmd.dtype == _F8
+            and com.dtype == _F8
+            and pose_R.dtype == _F8
+            and pose_L.dtype == _F8
+            and zmp_cmd.shape == _SHAPES[0]
+            and com.shape == _SHAPES[1]
+            and pose_R.shape == _SHAPES[2]
+            and pose_L.shape == _SHAPES[3]
+        ):
             vs = self._checked(*vs)  # validated and converted; else the kernel tests finiteness
         out = np.empty(ROW)
-        args = (phase == "ssp", SIDES.index(stance) if stance in SIDES else -1)
-        consts = (self._a, self._b, c.min_feet_distance, c.mass, self.omega2, c.gravity, self._geo, out)
-        support = distribute(vs[0], vs[1], *args, vs[2], vs[3], *consts)
+        side = SIDES.index(stance) if stance in SIDES else -1
+        support = distribute(
+            vs[0], vs[1], phase == "ssp", side, vs[2], vs[3], self._a, self._b, c.min_feet_distance, c.mass,
+            self.omega2, c.gravity, self._geo, out,
+        )  # fmt: skip
         if support == -3:  # not finite: the detailed error
             self._checked(*vs)
         if support < 0:

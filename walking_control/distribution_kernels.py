@@ -7,6 +7,9 @@ ankle-torque-minimizing split with each CoP kept on its foot's perpendicular
 (``bounded_split``) and the per-foot targets μ in the sole frames (``mu_in_sole``),
 written into one row laid out by ``SLOTS``. The formulas are those of the
 distribution's module docstring (``docs/controller.md`` §3).
+
+``top_face`` moves both feet's μ from the ground plane (the distribution's CoPs) to the
+foam's top face, where ``SoleModel`` and the admittance define μ.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ import math
 from walking_control.jit import compiled
 from walking_control.support_kernels import project, t_h
 
-__all__ = ["SLOTS", "ROW", "bounded_split", "mu_in_sole", "distribute"]
+__all__ = ["SLOTS", "ROW", "bounded_split", "mu_in_sole", "distribute", "top_face"]
 
 #: name -> (start, stop) in the row ``distribute`` writes
 SLOTS = {
@@ -109,3 +112,20 @@ def _distribute(zmp, com, ssp, stance, pR, pL, a, b, min_dist, mass, omega2, gra
 bounded_split = compiled(_bounded_split)
 mu_in_sole = compiled(_mu_in_sole)
 distribute = compiled(_distribute)
+
+
+def _top_face(mu_R, mu_L, h, out) -> None:
+    """out (2, 6) = μ_R, μ_L with their CoPs moved from the ground plane up to the foam's
+    top face, h (m) above it: x_top = x_g + h F_x/F_z, y_top = y_g + h F_y/F_z (a foot
+    with F_z ≤ 1e-9 N keeps its CoP)."""
+    for i in range(2):
+        mu = mu_R if i == 0 else mu_L
+        for k in range(6):
+            out[i, k] = mu[k]
+        f2 = mu[2]
+        if f2 > 1e-9:
+            out[i, 3] = mu[3] + h * mu[0] / f2
+            out[i, 4] = mu[4] + h * mu[1] / f2
+
+
+top_face = compiled(_top_face)

@@ -286,7 +286,18 @@ class ZmpComTracker:
     def update(self, com_ref, comd_ref, zmp_ref, com_meas, comd_meas, zmp_meas, dt: float) -> np.ndarray:
         """One tick (``zmp_com_kernels.track``): the commanded ZMP (2,), m."""
         vecs = (com_ref, comd_ref, zmp_ref, com_meas, comd_meas, zmp_meas)
-        if not all(type(v) is np.ndarray and v.ndim == 1 and v.dtype == _F8 for v in vecs):
+        nd = np.ndarray  # 1-D float arrays as they are (written out: quicker than a loop)
+        if not (
+            type(com_ref) is nd
+            and type(comd_ref) is nd
+            and type(zmp_ref) is nd
+            and type(com_meas) is nd
+            and type(comd_meas) is nd
+            and type(zmp_meas) is nd
+            and com_ref.ndim == comd_ref.ndim == zmp_ref.ndim == com_meas.ndim == comd_meas.ndim == zmp_meas.ndim == 1
+            and com_ref.dtype == comd_ref.dtype == zmp_ref.dtype == _F8
+            and com_meas.dtype == comd_meas.dtype == zmp_meas.dtype == _F8
+        ):
             try:
                 X = np.array(vecs, dtype=float)
             except (TypeError, ValueError):
