@@ -68,3 +68,53 @@ def test_minimizer_equals_numpy_on_random_problems(n):
     np.testing.assert_allclose(g, g_ref, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(x, np.linalg.solve(H, -g), rtol=1e-8, atol=1e-12)
     assert code == (1 if np.all((lb <= x) & (x <= ub)) else 0)
+
+
+@pytest.mark.parametrize("compiled_kernels", [True, False])
+def test_qp_tick_is_the_three_kernels_in_turn(compiled_kernels):
+    """One tick's kernel: the task errors (scaled by the row gains), the minimizer and,
+    inside the box, the task norms — the same floats as the kernels called one by one;
+    a rotation beyond π/2 is reported before anything is solved."""
+    from walking_control import wbc_kernels as wk
+
+    tick, errors, solve, norms = (
+        (wk.qp_tick, wk.task_errors, wk.assemble_and_solve, wk.task_norms)
+        if compiled_kernels
+        else (wk._qp_tick, wk._task_errors, wk._assemble_and_solve, wk._task_norms)
+    )
+    rng = np.random.default_rng(11)
+    m, n = 21, 20
+    X = [pin.SE3(pin.exp3(rng.normal(size=3) * 0.1), rng.normal(size=3) * 0.01) for _ in range(6)]
+    poses = [x.homogeneous for x in X]
+    R_up = pin.exp3(np.array([0.0, 0.0, 0.2]))
+    com_ref, com = np.array([0.01, 0.0, 0.8]), np.array([0.0, 0.002, 0.79])
+    k_rows = rng.uniform(0.5, 1.0, m)
+    A, sw = rng.normal(size=(m, n)), rng.uniform(0.1, 30.0, m)
+    nj = n - 6
+    q, qj_idx = rng.normal(size=7 + nj) * 0.1, np.arange(7, 7 + nj)
+    fixed = (np.full(n, 1e-3), 0.7, rng.normal(size=nj) * 0.1, q, qj_idx, np.full(nj, -1.0), np.full(nj, 1.0))
+    starts = np.array([0, 3, 9, 15])
+
+    def buffers():
+        return (np.full(nj, 1e3), np.full(n, -1e3), np.full(n, 1e3), np.zeros((n, n)), np.zeros(n))
+
+    e, (vdt, lb, ub, H, g), L, x = np.zeros(m), buffers(), np.zeros((n, n)), np.zeros(n)
+    err, res, ax = np.zeros(4), np.zeros(4), np.zeros(m)
+    got = tick(
+        e, com_ref, com, *poses, R_up, k_rows, True, A, sw, *fixed, vdt, lb, ub, H, g, L, x, starts, err, res, ax
+    )
+    e1, (vdt1, lb1, ub1, H1, g1), L1, x1 = np.zeros(m), buffers(), np.zeros((n, n)), np.zeros(n)
+    assert errors(e1, com_ref, com, *poses, R_up) == 0
+    e1 *= k_rows
+    code = solve(A, sw, e1, *fixed, vdt1, lb1, ub1, H1, g1, L1, x1)
+    assert got == (0, code) and code == 1
+    err1, res1, ax1 = np.zeros(4), np.zeros(4), np.zeros(m)
+    norms(A, x1, e1, starts, err1, res1, ax1)
+    for a, b in ((e, e1), (H, H1), (g, g1), (x, x1), (err, err1), (res, res1), (ax, ax1)):
+        assert a.tolist() == b.tolist()
+    poses[5] = pin.SE3(pin.exp3(np.array([3.0, 0.0, 0.0])), np.zeros(3)).homogeneous  # the torso upside down
+    x[:] = 7.0
+    got = tick(
+        e, com_ref, com, *poses, R_up, k_rows, True, A, sw, *fixed, vdt, lb, ub, H, g, L, x, starts, err, res, ax
+    )
+    assert got == (8, 0) and x.tolist() == [7.0] * n

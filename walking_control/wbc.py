@@ -47,7 +47,7 @@ import math
 import numpy as np
 
 from walking_control.wbc_config import WbcConfig, qp_variables
-from walking_control.wbc_kernels import assemble_and_solve, task_errors, task_norms
+from walking_control.wbc_kernels import assemble_and_solve, qp_tick, task_norms
 
 __all__ = ["WbcConfig", "WholeBodyQP", "yaw_of", "mean_yaw"]
 
@@ -154,6 +154,8 @@ class WholeBodyQP:
         self._q_post_act = self.q_posture[self._qj_idx].copy()
         self._stepped = False
         self._ax = np.zeros(self._m)  # A x of the last tick (with the norms)
+        self._err, self._res = np.zeros(4), np.zeros(4)  # its task error and residual norms
+        self._norms_now = False  # whether _err, _res, _ax are those of the last tick's A, x, e
         self._iter = 0
         #: whether the last tick's unconstrained minimizer left the box (ProxSuite solved it)
         self.box_active = False
@@ -257,55 +259,35 @@ class WholeBodyQP:
         c_ref = np.asarray(com_ref, dtype=float)
         if c_ref.shape != (3,):
             raise ValueError(f"WholeBodyQP.step: com_ref must be a (3,) position in m, got shape {c_ref.shape}")
-        X = [place(model, data, f) for f in (fR, fL, fP, fT)]
-        missed = task_errors(
-            e,
-            c_ref,
-            com,
-            X[0].homogeneous,
-            S_R.homogeneous,
-            X[1].homogeneous,
-            S_L.homogeneous,
-            X[2].homogeneous,
-            X[3].homogeneous,
-            R_up,
-        )
-        if missed:  # a rotation beyond π/2 (pose_kernels): Pinocchio's logarithms
-            e[3:9] = pin.log6(X[0].actInv(S_R)).vector
-            e[9:15] = pin.log6(X[1].actInv(S_L)).vector
-            e[15:18] = pin.log3(X[2].rotation.T @ R_up)
-            e[18:21] = pin.log3(X[3].rotation.T @ R_up)
-        if self._scale_e:
-            e *= self._k_rows
-
+        XR, XL, XP, XT = place(model, data, fR), place(model, data, fL), place(model, data, fP), place(model, data, fT)
         if foot_weights[0] != self._fw[0] or foot_weights[1] != self._fw[1]:
             self._fw = (float(foot_weights[0]), float(foot_weights[1]))
             sw[3:9] = math.sqrt(cfg.w_foot * self._fw[0])
             sw[9:15] = math.sqrt(cfg.w_foot * self._fw[1])
-        # posture: w_p ‖Δq_j − k_p (q^hs_j − q_j)‖²  →  g_j −= w_p k_p (q^hs_j − q_j);
-        # box: position limits (with margin), clipped to the velocity limits |Δq| ≤ v dt
-        # (lo ≤ hi always: a joint beyond a limit is driven back at most at full speed);
-        # the minimizer without the box (Cholesky); ProxSuite only if it leaves the box
-        H, g, x = self._H, self._g, self._x
-        code = assemble_and_solve(
-            A,
-            sw,
-            e,
-            self._diag,
-            self._wk_post,
-            self._q_post_act,
-            q,
-            self._qj_idx,
-            self._q_lo_m,
-            self._q_hi_m,
-            self._vdt,
-            self._lb,
-            self._ub,
-            H,
-            g,
-            self._L,
-            x,
-        )
+        # the task errors e = k_t e_t; the posture: w_p ‖Δq_j − k_p (q^hs_j − q_j)‖²  →
+        # g_j −= w_p k_p (q^hs_j − q_j); box: position limits (with margin), clipped to the
+        # velocity limits |Δq| ≤ v dt (lo ≤ hi always: a joint beyond a limit is driven
+        # back at most at full speed); the minimizer without the box (Cholesky) and its
+        # task norms: one kernel (``qp_tick``); ProxSuite only if it leaves the box
+        H, g, x, L, lb, ub = self._H, self._g, self._x, self._L, self._lb, self._ub
+        missed, code = qp_tick(
+            e, c_ref, com, XR.homogeneous, S_R.homogeneous, XL.homogeneous, S_L.homogeneous, XP.homogeneous,
+            XT.homogeneous, R_up, self._k_rows, self._scale_e, A, sw, self._diag, self._wk_post, self._q_post_act, q,
+            self._qj_idx, self._q_lo_m, self._q_hi_m, self._vdt, lb, ub, H, g, L, x, self._blocks, self._err,
+            self._res, self._ax,
+        )  # fmt: skip
+        if missed:  # a rotation beyond π/2 (pose_kernels): Pinocchio's logarithms
+            e[3:9] = pin.log6(XR.actInv(S_R)).vector
+            e[9:15] = pin.log6(XL.actInv(S_L)).vector
+            e[15:18] = pin.log3(XP.rotation.T @ R_up)
+            e[18:21] = pin.log3(XT.rotation.T @ R_up)
+            if self._scale_e:
+                e *= self._k_rows
+            code = assemble_and_solve(
+                A, sw, e, self._diag, self._wk_post, self._q_post_act, q, self._qj_idx, self._q_lo_m, self._q_hi_m,
+                self._vdt, lb, ub, H, g, L, x,
+            )  # fmt: skip
+        self._norms_now = code == 1 and not missed  # task_norms done by qp_tick
         if code < 0:
             raise ValueError("WholeBodyQP.step: non-finite target (CoM, foot pose or yaw)")
         inside = code == 1
@@ -379,6 +361,7 @@ class WholeBodyQP:
         c + J_c Δq (m, world). Before the first step: zeros, zeros and NaN."""
         if not self._stepped:
             return np.zeros(4), np.zeros(4), np.full(3, np.nan)
-        err, res = np.empty(4), np.empty(4)
-        task_norms(self._A, self._x, self._e, self._blocks, err, res, self._ax)
-        return err, res, self._com_before + self._ax[0:3]
+        if not self._norms_now:  # not done by the tick's kernel (ProxSuite solved the QP)
+            task_norms(self._A, self._x, self._e, self._blocks, self._err, self._res, self._ax)
+            self._norms_now = True
+        return self._err.copy(), self._res.copy(), self._com_before + self._ax[0:3]

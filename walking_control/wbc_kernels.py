@@ -16,7 +16,11 @@ frame; the pelvis' and the torso's log3 to the upright target), the logarithms f
 
 ``task_norms`` gives the per-task norms of the errors and of the linearized residuals
 ``A x − e`` (the log's ``qp_*_err`` / ``qp_res_*``) and ``A x`` (the CoM's first-order
-prediction), computed only when asked.
+prediction).
+
+``qp_tick`` is the three in one call (what ``WholeBodyQP.step`` runs): ``task_errors``,
+the per-row gains, ``assemble_and_solve`` and, when its minimizer is inside the box (the
+QP's solution), ``task_norms`` of it.
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ import numpy as np
 from walking_control.jit import compiled
 from walking_control.pose_kernels import log3, log6
 
-__all__ = ["task_errors", "assemble_and_solve", "task_norms"]
+__all__ = ["task_errors", "assemble_and_solve", "task_norms", "qp_tick"]
 
 
 def _task_errors(e, com_ref, com, MR, SR, ML, SL, MP, MT, R_up) -> int:
@@ -170,6 +174,28 @@ def _task_norms(A, x, e, starts, err, res, ax) -> None:
         res[b] = math.sqrt(res[b])
 
 
+def _qp_tick(
+    e, com_ref, com, MR, SR, ML, SL, MP, MT, R_up, k_rows, scale_e, A, sw, diag, wk_post, q_post, q, qj_idx,
+    q_lo, q_hi, vdt, lb, ub, H, g, L, x, starts, err, res, ax,
+):  # fmt: skip
+    """``task_errors`` into e (the task frames' poses and targets as there); if it missed
+    none, e *= k_rows (when ``scale_e``), ``assemble_and_solve`` and, if its minimizer is
+    inside the box, ``task_norms`` of it into err, res, ax. Returns (missed, code): the
+    ``task_errors`` bit mask (not 0: nothing else was done, code 0) and the
+    ``assemble_and_solve`` code."""
+    missed = task_errors(e, com_ref, com, MR, SR, ML, SL, MP, MT, R_up)
+    if missed:
+        return missed, 0
+    if scale_e:
+        for k in range(e.shape[0]):
+            e[k] *= k_rows[k]
+    code = assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, vdt, lb, ub, H, g, L, x)
+    if code == 1:
+        task_norms(A, x, e, starts, err, res, ax)
+    return 0, code
+
+
 task_errors = compiled(_task_errors)
 assemble_and_solve = compiled(_assemble_and_solve)
 task_norms = compiled(_task_norms)
+qp_tick = compiled(_qp_tick)
