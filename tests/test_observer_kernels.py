@@ -11,7 +11,7 @@ from walking_control.observer_kernels import ROW, SLOTS, foot_forces, prepare
 
 def _args(R, ftR=None, ftL=None, aR=None, anchored=(True, True), w=0.5):
     nj = 4
-    out, q, om = np.empty(ROW), np.empty(7 + nj), np.empty(3)
+    out, q, om, v = np.empty(ROW), np.empty(7 + nj), np.empty(3), np.zeros(6 + nj)
     X_ft = np.zeros((2, 3, 4))
     X_ft[:, :, :3] = np.eye(3)
     X_ft[:, 2, 3] = -0.1  # the sole 0.1 m below the sensor
@@ -19,8 +19,9 @@ def _args(R, ftR=None, ftL=None, aR=None, anchored=(True, True), w=0.5):
     ftL = np.array([0.0, 0.0, 100.0, 0.0, 0.0, 0.0]) if ftL is None else ftL
     aR = np.zeros(3) if aR is None else aR
     gyro = np.array([0.1, -0.2, 0.3])
-    args = (out, q, np.arange(nj, dtype=float), R, R, ftR, ftL, np.zeros(nj), gyro, aR, np.zeros(3), X_ft)
-    return args + (anchored[0], anchored[1], w, 10.0, om), out, q, om, gyro
+    dq = np.arange(nj, dtype=float) * 0.1 + 0.5
+    args = (out, q, np.arange(nj, dtype=float), R, R, ftR, ftL, dq, gyro, aR, np.zeros(3), X_ft)
+    return args + (anchored[0], anchored[1], w, 10.0, om, v), out, q, om, gyro
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -33,6 +34,8 @@ def test_quaternion_and_angular_velocity(seed):
     np.testing.assert_allclose(q[3:7], pin.Quaternion(R).coeffs(), rtol=0.0, atol=1e-15)
     assert np.array_equal(q[:3], np.zeros(3)) and np.array_equal(q[7:], np.arange(4.0))
     np.testing.assert_allclose(om, R @ gyro, rtol=0.0, atol=1e-15)
+    v = args[-1]  # the kinematic pass's velocity: base at rest, the joints' rates
+    assert v[:6].tolist() == [0.0] * 6 and v[6:].tolist() == args[7].tolist()
 
 
 def test_wrenches_and_anchor_weight():

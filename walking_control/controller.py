@@ -324,7 +324,7 @@ class Controller:
             side, progress = self.live.swing()
             X_R, X_L = self.command_world.targets(X_R, X_L, side, progress, self.wbc.q[:7], obs.q[:7], touchdown)
         p_R, p_L = X_R.translation.tolist(), X_L.translation.tolist()
-        com_target = np.array([ref.com[0], ref.com[1], z_c])
+        com_target = np.array((*ref.com.tolist(), z_c))
         tb = cfg.controller.startup_blend_time
         if self._t_first is None:
             self._t_first = t
@@ -332,7 +332,8 @@ class Controller:
         if tb > 0 and ts < tb:
             b = 0.5 * (1.0 + math.cos(math.pi * max(ts, 0.0) / tb))  # 1 → 0
             com_target = com_target + b * (self.com0 - com_target)
-        yaw_up = mean_yaw(float(fR[3]), float(fL[3]))  # mean reference yaw
+        fR_, fL_ = fR.tolist(), fL.tolist()
+        yaw_up = mean_yaw(fR_[3], fL_[3])  # mean reference yaw
         q_cmd = self.wbc.step(com_target, X_R, X_L, yaw_ref=yaw_up)
         self._qp_ok = self.wbc.solved
         T6 = time.perf_counter()
@@ -340,7 +341,7 @@ class Controller:
         # ---- log: one packed row, in LOG_KEYS order
         e, r, com_predicted = self.wbc.task_summary()
         odo, wbc = self.odometry, self.wbc
-        anchors = (*odo.anchor("right"), *odo.anchor("left")) if odo is not None else (*fR.tolist(), *fL.tolist())
+        anchors = (*odo.anchor("right"), *odo.anchor("left")) if odo is not None else (*fR_, *fL_)
         integral = self.tracker.integral.tolist() if self.mode == "closed_loop" else (0.0, 0.0)
         # fmt: off
         row = [
@@ -350,7 +351,7 @@ class Controller:
             *integral, *dist.fz.tolist(), *obs.fz.tolist(), *dist.cop_R.tolist(), *dist.cop_L.tolist(),
             *obs.cop_world.ravel().tolist(), *mu_c_R.tolist(), *mu_c_L.tolist(), *obs.mu.ravel().tolist(),
             *off_R.tolist(), *off_L.tolist(), float(support_R), float(support_L),
-            float(obs.contact[0]), float(obs.contact[1]), *fR.tolist(), *fL.tolist(), *p_R, *p_L,
+            float(obs.contact[0]), float(obs.contact[1]), *fR_, *fL_, *p_R, *p_L,
             *e[:3].tolist(), *r.tolist(), float(wbc.qp_iterations), float(wbc.box_active), *q_cmd.tolist(),
             obs.weight_right, *anchors, float(touchdown), float(self.live.waiting),
             tp if cfg.tp_estimator.enabled else math.nan, *adm.right.rate.tolist(), *adm.left.rate.tolist(),

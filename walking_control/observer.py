@@ -172,6 +172,7 @@ class Observer:
         if self._use_compliance:  # δ_p = −(K6⁻¹ w)[:3], rows of 6
             self._compliance = np.ascontiguousarray(-np.linalg.inv(np.asarray(sole_K6, dtype=float))[:3])
         self._v = np.zeros(model.nv)  # the velocity pass: base at rest, joints at q̇_j
+        self._om = np.empty(3)  # the pelvis angular velocity of the tick (world)
         self._no_vector = np.zeros(3)
         self.reset()
 
@@ -251,7 +252,7 @@ class Observer:
         fz_min = cfg.contact_fz_min
         row = np.empty(ROW)  # this tick's estimates (``observer_kernels.SLOTS``)
         q = np.empty(self._nq)
-        om = np.empty(3)
+        om = self._om
         R_W_base = R_W_imu if self._imu_is_base else R_W_imu @ self._R_imu_base
         code, w = prepare(
             row,
@@ -271,6 +272,7 @@ class Observer:
             self._w_right,
             fz_min,
             om,
+            self._v,
         )
         if code == 1:
             self._invalid(sensors)
@@ -281,8 +283,7 @@ class Observer:
         # --- kinematics with the base at the origin, IMU orientation
         kinematic = self._kinematic_velocity
         if kinematic:  # J q̇_j of the COM and the soles: one velocity pass, base at rest
-            v = self._v
-            v[6:] = dq_j
+            v = self._v  # its joint velocities written by ``prepare``
             com0 = pin.centerOfMass(model, data, q, v, False)  # data.com[0], cheaper as returned
             vc = data.vcom[0]
             LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -320,8 +321,8 @@ class Observer:
             vel,
             self._alpha,
             dt,
+            q,
         )
-        q[0:3] = row[12:15]
         com = row[0:3]
         self._comd = row[72:75]
         self._t_prev = t

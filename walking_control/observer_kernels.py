@@ -73,7 +73,7 @@ def _finite(a) -> bool:
     return True
 
 
-def _prepare(out, q, qj, R_imu, R_base, ftR, ftL, dq, gyro, aR, aL, X_ft, anchored_R, anchored_L, w, fz_min, om):
+def _prepare(out, q, qj, R_imu, R_base, ftR, ftL, dq, gyro, aR, aL, X_ft, anchored_R, anchored_L, w, fz_min, om, v):
     """The work of one tick before the kinematics. Returns (code, w): code 0 if every
     reading (qj, R_imu, ftR, ftL, dq, gyro) and anchor (aR, aL) is finite, 1 if some
     reading is not, 2 if only an anchor is not (then nothing else is meaningful).
@@ -81,7 +81,8 @@ def _prepare(out, q, qj, R_imu, R_base, ftR, ftL, dq, gyro, aR, aL, X_ft, anchor
     Writes the two sole-frame wrenches and F_z into ``out`` (X_ft: (2, 3, 4), each foot's
     sole ← sensor rotation and translation); the configuration q (nq,) with the base at
     the origin, oriented by R_base (its quaternion x, y, z, w, Eigen's rotation-matrix
-    conversion), joints qj; om = R_imu gyro (pelvis angular velocity, world). w: the
+    conversion), joints qj; om = R_imu gyro (pelvis angular velocity, world); v[6:] = dq
+    (the velocity of the kinematic pass, base at rest: v[:6] is left as it is). w: the
     right foot's anchor weight so far, returned updated: F_z,R / (F_z,R + F_z,L) over the
     anchored feet once they carry 2 fz_min, else all on the one foot anchored, else kept."""
     for r in range(3):
@@ -130,13 +131,15 @@ def _prepare(out, q, qj, R_imu, R_base, ftR, ftL, dq, gyro, aR, aL, X_ft, anchor
         q[3 + k] = (m[k, i] + m[i, k]) * t
     for i in range(qj.shape[0]):
         q[7 + i] = qj[i]
+    for i in range(dq.shape[0]):
+        v[6 + i] = dq[i]
     for r in range(3):
         om[r] = R_imu[r, 0] * gyro[0] + R_imu[r, 1] * gyro[1] + R_imu[r, 2] * gyro[2]
     return 0, w
 
 
 def _estimate(
-    out, MR, ML, aR, aL, C, use_C, relocate, w, com0, vc, vR, vL, om, kinematic, fz_min, h, vel, alpha, dt
+    out, MR, ML, aR, aL, C, use_C, relocate, w, com0, vc, vR, vL, om, kinematic, fz_min, h, vel, alpha, dt, q
 ) -> None:
     """One tick of the observer after the kinematics (base at the origin, IMU orientation).
 
@@ -148,7 +151,7 @@ def _estimate(
     om: pelvis angular velocity (world), used when ``kinematic``. vel: the velocity filter's state [started, ċ (3), c (3)] of the
     last tick, updated: the raw velocity is the kinematic one, or (c − c_prev) / dt
     (zero at the first tick), then ċ ← ċ + alpha (raw − ċ) (the raw value at the first
-    tick)."""
+    tick). q: the configuration, its base position set to the anchored one (``base``)."""
     oR, RR, oL, RL = MR[0:3, 3], MR[0:3, 0:3], ML[0:3, 3], ML[0:3, 0:3]
     w1 = 1.0 - w
     sR = np.empty(3)
@@ -184,6 +187,7 @@ def _estimate(
     for k in range(3):
         b = w * (sR[k] - oR[k]) + w1 * (sL[k] - oL[k])
         out[12 + k] = b
+        q[k] = b
         out[k] = com0[k] + b
         out[6 + k] = oR[k] + b
         out[9 + k] = oL[k] + b
