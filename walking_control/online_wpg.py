@@ -57,6 +57,8 @@ __all__ = ["OnlinePattern"]
 
 _EPS = 1e-9
 _CHUNK = 400  # samples of ZMP reference computed at a time beyond the preview horizon
+_AT_REST = np.zeros(4)  # the rate of a foot on the ground (read-only: shared by the samples)
+_AT_REST.flags.writeable = False
 
 
 def _zmp_samples(segs: list, times: np.ndarray) -> np.ndarray:
@@ -111,6 +113,8 @@ class OnlinePattern:
         self._wait_from: float | None = None
         self.replans = 0
         self.events: list[dict] = []
+        self._ground_seg = None  # the segment of ``_ground``: side -> pose of a foot on the ground
+        self._ground: dict = {}
 
     # ------------------------------------------------------------------ queries
     @property
@@ -367,6 +371,18 @@ class OnlinePattern:
                     vel[2] = -cfg.search_speed if dz < cfg.search_depth else 0.0
                 out[side] = (pos, vel, False)
             else:
-                f = seg.feet[side]
-                out[side] = (np.array((f[0], f[1], h[side], f[2])), np.zeros(4), True)
+                out[side] = (self._ground_pose(seg, side, h), _AT_REST, True)
         return out["right"][0], out["left"][0], out["right"][1], out["left"][1], out["right"][2], out["left"][2]
+
+    def _ground_pose(self, seg, side: Side, h: dict) -> np.ndarray:
+        """The pose (x, y, z, yaw) of a foot on the ground over ``seg``: made once per
+        segment and side, read-only (every sample of the segment returns it)."""
+        if seg is not self._ground_seg:
+            self._ground_seg, self._ground = seg, {}
+        pose = self._ground.get(side)
+        if pose is None:
+            f = seg.feet[side]
+            pose = np.array((f[0], f[1], h[side], f[2]))
+            pose.flags.writeable = False
+            self._ground[side] = pose
+        return pose
