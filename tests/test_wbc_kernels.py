@@ -71,16 +71,17 @@ def test_minimizer_equals_numpy_on_random_problems(n):
 
 
 @pytest.mark.parametrize("compiled_kernels", [True, False])
-def test_qp_tick_is_the_three_kernels_in_turn(compiled_kernels):
-    """One tick's kernel: the task errors (scaled by the row gains), the minimizer and,
-    inside the box, the task norms — the same floats as the kernels called one by one;
-    a rotation beyond π/2 is reported before anything is solved."""
+def test_qp_tick_is_the_kernels_in_turn(compiled_kernels):
+    """One tick's kernel: the frames' Jacobian rows, the task errors (scaled by the row
+    gains), the minimizer and, inside the box, the task norms — the same floats as the
+    kernels called one by one; a rotation beyond π/2 is reported before anything is
+    solved."""
     from walking_control import wbc_kernels as wk
 
-    tick, errors, solve, norms = (
-        (wk.qp_tick, wk.task_errors, wk.assemble_and_solve, wk.task_norms)
+    tick, rows, errors, solve, norms = (
+        (wk.qp_tick, wk.frame_rows, wk.task_errors, wk.assemble_and_solve, wk.task_norms)
         if compiled_kernels
-        else (wk._qp_tick, wk._task_errors, wk._assemble_and_solve, wk._task_norms)
+        else (wk._qp_tick, wk._frame_rows, wk._task_errors, wk._assemble_and_solve, wk._task_norms)
     )
     rng = np.random.default_rng(11)
     m, n = 21, 20
@@ -100,9 +101,36 @@ def test_qp_tick_is_the_three_kernels_in_turn(compiled_kernels):
 
     e, (vdt, lb, ub, H, g), L, x = np.zeros(m), buffers(), np.zeros((n, n)), np.zeros(n)
     err, res, ax = np.zeros(4), np.zeros(4), np.zeros(m)
+    J, cols = rng.normal(size=(6, n)), (rng.uniform(size=(4, n)) < 0.7).astype(float)
+    frames = (poses[0], poses[2], poses[4], poses[5])  # the four task frames' poses
+    A1 = A.copy()
     got = tick(
-        e, com_ref, com, *poses, R_up, k_rows, True, A, sw, *fixed, vdt, lb, ub, H, g, L, x, starts, err, res, ax
+        J,
+        cols,
+        e,
+        com_ref,
+        com,
+        *poses,
+        R_up,
+        k_rows,
+        True,
+        A,
+        sw,
+        *fixed,
+        vdt,
+        lb,
+        ub,
+        H,
+        g,
+        L,
+        x,
+        starts,
+        err,
+        res,
+        ax,
     )
+    rows(J, *frames, cols, A1)
+    assert A.tolist() == A1.tolist()
     e1, (vdt1, lb1, ub1, H1, g1), L1, x1 = np.zeros(m), buffers(), np.zeros((n, n)), np.zeros(n)
     assert errors(e1, com_ref, com, *poses, R_up) == 0
     e1 *= k_rows
@@ -115,6 +143,57 @@ def test_qp_tick_is_the_three_kernels_in_turn(compiled_kernels):
     poses[5] = pin.SE3(pin.exp3(np.array([3.0, 0.0, 0.0])), np.zeros(3)).homogeneous  # the torso upside down
     x[:] = 7.0
     got = tick(
-        e, com_ref, com, *poses, R_up, k_rows, True, A, sw, *fixed, vdt, lb, ub, H, g, L, x, starts, err, res, ax
+        J,
+        cols,
+        e,
+        com_ref,
+        com,
+        *poses,
+        R_up,
+        k_rows,
+        True,
+        A,
+        sw,
+        *fixed,
+        vdt,
+        lb,
+        ub,
+        H,
+        g,
+        L,
+        x,
+        starts,
+        err,
+        res,
+        ax,
     )
     assert got == (8, 0) and x.tolist() == [7.0] * n
+
+
+@pytest.mark.parametrize("compiled_kernels", [True, False])
+def test_frame_rows_equal_pinocchio_local_frame_jacobians(compiled_kernels):
+    """On the whole-body QP's reduced model at a random configuration: the feet's rows are
+    Pinocchio's LOCAL frame Jacobians, the pelvis' and the torso's their angular rows."""
+    from walking_control import wbc_kernels as wk
+    from walking_control.robot_model import build_pinocchio_model, half_sitting_q, load_robot_table
+    from walking_control.wbc import WholeBodyQP
+
+    model = build_pinocchio_model()
+    qp = WholeBodyQP(model, half_sitting_q(model, load_robot_table()))
+    rm, rd = qp._rmodel, qp._rdata
+    rng = np.random.default_rng(4)
+    q = pin.randomConfiguration(rm, -0.5 * np.ones(rm.nq), 0.5 * np.ones(rm.nq))
+    q[3:7] = pin.Quaternion(pin.exp3(rng.normal(size=3) * 0.3)).coeffs()
+    pin.computeJointJacobians(rm, rd, q)
+    keys = ("right", "left", "pelvis", "torso")
+    poses = [pin.updateFramePlacement(rm, rd, qp._rfid[k]).homogeneous for k in keys]
+    A = np.full((21, rm.nv), np.nan)
+    (wk.frame_rows if compiled_kernels else wk._frame_rows)(rd.J, *poses, qp._cols, A)
+    LOCAL = pin.ReferenceFrame.LOCAL
+    want = [pin.getFrameJacobian(rm, rd, qp._rfid[k], LOCAL) for k in keys]
+    np.testing.assert_allclose(A[3:9], want[0], rtol=0.0, atol=1e-14)
+    np.testing.assert_allclose(A[9:15], want[1], rtol=0.0, atol=1e-14)
+    np.testing.assert_allclose(A[15:18], want[2][3:6], rtol=0.0, atol=1e-14)
+    np.testing.assert_allclose(A[18:21], want[3][3:6], rtol=0.0, atol=1e-14)
+    assert np.isnan(A[0:3]).all()  # the CoM rows are not its
+    assert np.count_nonzero(A[3:9].any(axis=0)) == 12  # a leg and the free flyer

@@ -206,6 +206,12 @@ class WholeBodyQP:
         self._held_idx = np.setdiff1d(np.arange(7, self.nq), self._q_r_idx)
         self._held_q = q[self._held_idx].copy()
         self._rfid = {k: rm.getFrameId(n) for k, n in self._frame_names.items()}
+        # the columns of the joints that support each task frame (right, left, pelvis, torso)
+        self._cols = np.zeros((4, rm.nv))
+        for f, key in enumerate(("right", "left", "pelvis", "torso")):
+            for j in rm.supports[rm.frames[self._rfid[key]].parentJoint]:
+                if j > 0:
+                    self._cols[f, rm.joints[j].idx_v : rm.joints[j].idx_v + rm.joints[j].nv] = 1.0
 
     def kinematics(self, q=None) -> dict:
         """CoM (3,) and world poses (4×4) of the task frames at ``q`` (default: commanded)."""
@@ -243,12 +249,9 @@ class WholeBodyQP:
         self._com_before = com
         # feet: 6D error in the sole frame (LOCAL), e = log6(X_W_sole⁻¹ X_W_target);
         # upright pelvis and torso, yaw following the feet: log3(R_frameᵀ R_up)
-        fid, LOCAL, place = self._rfid, pin.ReferenceFrame.LOCAL, pin.updateFramePlacement
+        # (their Jacobian rows: LOCAL, from the joint Jacobians data.J, in ``qp_tick``)
+        fid, place = self._rfid, pin.updateFramePlacement
         fR, fL, fP, fT = fid["right"], fid["left"], fid["pelvis"], fid["torso"]
-        Af[3:9] = pin.getFrameJacobian(model, data, fR, LOCAL)
-        Af[9:15] = pin.getFrameJacobian(model, data, fL, LOCAL)
-        Af[15:18] = pin.getFrameJacobian(model, data, fP, LOCAL)[3:6]
-        Af[18:21] = pin.getFrameJacobian(model, data, fT, LOCAL)[3:6]
         if yaw_ref is None:
             yaw_ref = mean_yaw(yaw_of(S_R.rotation), yaw_of(S_L.rotation))
         R_up = self._R_up
@@ -271,7 +274,7 @@ class WholeBodyQP:
         # task norms: one kernel (``qp_tick``); ProxSuite only if it leaves the box
         H, g, x, L, lb, ub = self._H, self._g, self._x, self._L, self._lb, self._ub
         missed, code = qp_tick(
-            e, c_ref, com, XR.homogeneous, S_R.homogeneous, XL.homogeneous, S_L.homogeneous, XP.homogeneous,
+            data.J, self._cols, e, c_ref, com, XR.homogeneous, S_R.homogeneous, XL.homogeneous, S_L.homogeneous, XP.homogeneous,
             XT.homogeneous, R_up, self._k_rows, self._scale_e, A, sw, self._diag, self._wk_post, self._q_post_act, q,
             self._qj_idx, self._q_lo_m, self._q_hi_m, self._vdt, lb, ub, H, g, L, x, self._blocks, self._err,
             self._res, self._ax,

@@ -18,9 +18,15 @@ frame; the pelvis' and the torso's log3 to the upright target), the logarithms f
 ``A x − e`` (the log's ``qp_*_err`` / ``qp_res_*``) and ``A x`` (the CoM's first-order
 prediction).
 
-``qp_tick`` is the three in one call (what ``WholeBodyQP.step`` runs): ``task_errors``,
-the per-row gains, ``assemble_and_solve`` and, when its minimizer is inside the box (the
-QP's solution), ``task_norms`` of it.
+``frame_rows`` writes the task frames' rows of the task matrix from the joint Jacobians
+(world frame, ``pinocchio.computeJointJacobians``' ``data.J``): a frame's LOCAL
+Jacobian (what ``pinocchio.getFrameJacobian(..., LOCAL)`` gives), ω_f = Rᵀ ω and
+v_f = Rᵀ (v + ω × p) for each column (v, ω) of a joint that supports the frame, zero
+for the others; the feet take all six rows, the pelvis and the torso their angular ones.
+
+``qp_tick`` is one tick in one call (what ``WholeBodyQP.step`` runs): ``frame_rows``,
+``task_errors``, the per-row gains, ``assemble_and_solve`` and, when its minimizer is
+inside the box (the QP's solution), ``task_norms`` of it.
 """
 
 from __future__ import annotations
@@ -32,7 +38,7 @@ import numpy as np
 from walking_control.jit import compiled
 from walking_control.pose_kernels import log3, log6
 
-__all__ = ["task_errors", "assemble_and_solve", "task_norms", "qp_tick"]
+__all__ = ["frame_rows", "task_errors", "assemble_and_solve", "task_norms", "qp_tick"]
 
 
 def _task_errors(e, com_ref, com, MR, SR, ML, SL, MP, MT, R_up) -> int:
@@ -174,15 +180,44 @@ def _task_norms(A, x, e, starts, err, res, ax) -> None:
         res[b] = math.sqrt(res[b])
 
 
+def _frame_rows(J, MR, ML, MP, MT, cols, A) -> None:
+    """A[3:9], A[9:15] = the LOCAL Jacobians of the right and left sole frames (poses MR,
+    ML (4, 4), world), A[15:18], A[18:21] = the angular rows of the pelvis' and the
+    torso's (MP, MT), from J (6, n) = [v; ω] of each column in the world frame; cols (4, n):
+    1 where the column's joint supports the frame (right, left, pelvis, torso), else 0."""
+    n = J.shape[1]
+    for f in range(4):
+        M = MR if f == 0 else (ML if f == 1 else (MP if f == 2 else MT))
+        r0 = 3 + 6 * f if f < 2 else 15 + 3 * (f - 2)
+        p0, p1, p2 = M[0, 3], M[1, 3], M[2, 3]
+        for j in range(n):
+            if cols[f, j] == 0:
+                for r in range(6 if f < 2 else 3):
+                    A[r0 + r, j] = 0.0
+                continue
+            w0, w1, w2 = J[3, j], J[4, j], J[5, j]
+            if f < 2:  # v + ω × p, then Rᵀ
+                u0 = J[0, j] + (w1 * p2 - w2 * p1)
+                u1 = J[1, j] + (w2 * p0 - w0 * p2)
+                u2 = J[2, j] + (w0 * p1 - w1 * p0)
+                for r in range(3):
+                    A[r0 + r, j] = M[0, r] * u0 + M[1, r] * u1 + M[2, r] * u2
+                    A[r0 + 3 + r, j] = M[0, r] * w0 + M[1, r] * w1 + M[2, r] * w2
+            else:
+                for r in range(3):
+                    A[r0 + r, j] = M[0, r] * w0 + M[1, r] * w1 + M[2, r] * w2
+
+
 def _qp_tick(
-    e, com_ref, com, MR, SR, ML, SL, MP, MT, R_up, k_rows, scale_e, A, sw, diag, wk_post, q_post, q, qj_idx,
-    q_lo, q_hi, vdt, lb, ub, H, g, L, x, starts, err, res, ax,
+    J, cols, e, com_ref, com, MR, SR, ML, SL, MP, MT, R_up, k_rows, scale_e, A, sw, diag, wk_post, q_post, q,
+    qj_idx, q_lo, q_hi, vdt, lb, ub, H, g, L, x, starts, err, res, ax,
 ):  # fmt: skip
-    """``task_errors`` into e (the task frames' poses and targets as there); if it missed
-    none, e *= k_rows (when ``scale_e``), ``assemble_and_solve`` and, if its minimizer is
-    inside the box, ``task_norms`` of it into err, res, ax. Returns (missed, code): the
-    ``task_errors`` bit mask (not 0: nothing else was done, code 0) and the
-    ``assemble_and_solve`` code."""
+    """``frame_rows`` of J, cols into A (its CoM rows A[0:3] given); ``task_errors`` into e
+    (the task frames' poses and targets as there); if it missed none, e *= k_rows (when
+    ``scale_e``), ``assemble_and_solve`` and, if its minimizer is inside the box,
+    ``task_norms`` of it into err, res, ax. Returns (missed, code): the ``task_errors``
+    bit mask (not 0: nothing was solved, code 0) and the ``assemble_and_solve`` code."""
+    frame_rows(J, MR, ML, MP, MT, cols, A)
     missed = task_errors(e, com_ref, com, MR, SR, ML, SL, MP, MT, R_up)
     if missed:
         return missed, 0
@@ -195,6 +230,7 @@ def _qp_tick(
     return 0, code
 
 
+frame_rows = compiled(_frame_rows)
 task_errors = compiled(_task_errors)
 assemble_and_solve = compiled(_assemble_and_solve)
 task_norms = compiled(_task_norms)
