@@ -250,7 +250,8 @@ class SoleModel:
         """
         if phase not in PHASES:
             raise ValueError(f"phase must be one of {PHASES}, got {phase!r}")
-        fz = number("fz (N)", fz)
+        if not (type(fz) is float and math.isfinite(fz)):  # else checked (and raised) in full
+            fz = number("fz (N)", fz)
         paper = self.fz_law["paper"]
         if phase == "ssp":
             return float(paper["kf_ssp"])

@@ -231,7 +231,8 @@ class FootAdmittance:
         in_contact: whether the foot is a support foot now (False: swing, leak);
         phase: the k_f law ("dsp", "ssp", "fitted"); dt: tick (s).
         """
-        dt = time_step(dt)
+        if not (type(dt) is float and 0.0 < dt < math.inf):  # else checked (and raised) in full
+            dt = time_step(dt)
         cfg = self.config
         tau = cfg.leak_time_constant
         g = -cfg.lambda_a

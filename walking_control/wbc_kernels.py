@@ -97,16 +97,26 @@ def _assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, 
         we[k] = e[k] * sw[k]
         for i in range(n):
             WT[i, k] = A[k, i] * sw[k]
+    rows = np.empty(m, dtype=np.int64)
     for i in range(n):
         gi = 0.0
         for k in range(m):
             gi += WT[i, k] * we[k]
         g[i] = -gi
+        # the sums of row i over the tasks where column i is not zero (a leg's joint is
+        # zero in the other foot's rows): a product with an exact zero adds nothing, so
+        # skipping it leaves each sum the same floats, in k order
+        nr = 0
+        for k in range(m):
+            if WT[i, k] != 0.0:
+                rows[nr] = k
+                nr += 1
         # four entries of row i at a time: four independent sums, each in k order
         j = 0
         while j + 3 <= i:
             s0 = s1 = s2 = s3 = 0.0
-            for k in range(m):
+            for r in range(nr):
+                k = rows[r]
                 w = WT[i, k]
                 s0 += w * WT[j, k]
                 s1 += w * WT[j + 1, k]
@@ -119,7 +129,8 @@ def _assemble_and_solve(A, sw, e, diag, wk_post, q_post, q, qj_idx, q_lo, q_hi, 
             j += 4
         while j <= i:
             s = 0.0
-            for k in range(m):
+            for r in range(nr):
+                k = rows[r]
                 s += WT[i, k] * WT[j, k]
             H[i, j] = H[j, i] = s
             j += 1
