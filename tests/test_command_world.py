@@ -25,15 +25,16 @@ def test_touchdown_keeps_the_landed_foot_command_and_a_swing_moves_toward_the_bo
     XL = pin.SE3(np.eye(3), np.array([0.0, 0.1, 0.0]))
     base = np.array([0.0, 0.0, 0.7, 0.0, 0.0, 0.0, 1.0])
     a, b = cw.targets(XR, XL, None, None, base, base, 0)
-    assert a.isApprox(XR) and b.isApprox(XL)  # identity offsets before anything happened
+    # identity offsets before anything happened (the targets as (4, 4) matrices)
+    assert np.array_equal(a, XR.homogeneous) and np.array_equal(b, XL.homogeneous)
     # the right foot swings while the command's base is 2 cm ahead of the estimate
     ahead = base.copy()
     ahead[0] += 0.02
     for k in range(1, 201):
         a, _ = cw.targets(XR, XL, "right", k / 200, ahead, base, 0)
     # at the end of the swing H = M (low-passed over 50 ms: converged after 1 s)
-    np.testing.assert_allclose(a.translation, XR.translation + [0.02, 0.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(a[:3, 3], XR.translation + [0.02, 0.0, 0.0], atol=1e-9)
     # it lands where the plan put it, 1 cm short: its command does not jump
     XR_landed = pin.SE3(np.eye(3), np.array([-0.01, -0.1, 0.0]))
     c, _ = cw.targets(XR_landed, XL, None, None, ahead, base, 1)
-    np.testing.assert_allclose(c.translation, a.translation, atol=1e-12)
+    np.testing.assert_allclose(c[:3, 3], a[:3, 3], atol=1e-12)

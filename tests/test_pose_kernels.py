@@ -52,3 +52,17 @@ def test_logarithms_leave_rotations_beyond_a_quarter_turn_to_pinocchio():
     w, v = np.full(3, 7.0), np.full(6, 7.0)
     assert not log3(R, w)[0] and not log6(R, np.ones(3), v)
     assert (w == 7.0).all() and (v == 7.0).all()
+
+
+@pytest.mark.parametrize("kernel", ["compose", "_compose"])  # compiled and plain Python
+def test_compose_equals_the_pinocchio_product(kernel):
+    import walking_control.pose_kernels as pk
+
+    rng = np.random.default_rng(9)
+    for _ in range(50):
+        A = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+        B = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+        out = np.full((4, 4), np.nan)
+        getattr(pk, kernel)(A.homogeneous, B.homogeneous, out)
+        np.testing.assert_allclose(out, (A * B).homogeneous, rtol=0.0, atol=1e-15)
+        assert out[3].tolist() == [0.0, 0.0, 0.0, 1.0]

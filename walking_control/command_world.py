@@ -22,29 +22,33 @@ import math
 import numpy as np
 
 from sole_fem.gait import SIDES
-from walking_control.pose_kernels import foot_pose
+from walking_control.pose_kernels import compose, foot_pose
 from walking_control.swing import quintic
 
-__all__ = ["CommandWorld", "foot_target"]
+__all__ = ["CommandWorld", "foot_matrix", "foot_target"]
 
 _NO_OFFSET = np.zeros(6)
+_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 
 
-def foot_target(pin, foot, offset):
+def foot_matrix(foot, offset) -> np.ndarray:
     """Sole-frame target: reference (x, y, z, yaw) composed with a sole-frame offset
     δ = [p, θ] (m, rad; None: no offset): X = (R_z(yaw), p_ref) · (exp(θ), p), i.e.
-    p_W = p_ref + R_z(yaw) p, R_W = R_z(yaw) exp(θ) (``pose_kernels.foot_pose``).
-    ``pin``: the pinocchio module; returns a ``pinocchio.SE3``."""
+    p_W = p_ref + R_z(yaw) p, R_W = R_z(yaw) exp(θ) (``pose_kernels.foot_pose``), as a
+    (4, 4) homogeneous matrix."""
     f = np.asarray(foot, dtype=float)
     d = _NO_OFFSET if offset is None else np.asarray(offset, dtype=float)
     if f.shape != (4,) or d.shape != (6,):
         raise ValueError(f"foot_target needs a (4,) foot pose and a (6,) offset, got {f.shape} and {d.shape}")
-    out = np.empty((3, 4))
-    foot_pose(f, d, out)
-    X = pin.SE3.Identity()  # and two assignments: half the cost of SE3(R, p)
-    X.rotation = out[:, :3]
-    X.translation = out[:, 3]
-    return X
+    out = np.empty((4, 4))
+    foot_pose(f, d, out[:3])
+    out[3] = _LAST_ROW
+    return out
+
+
+def foot_target(pin, foot, offset):
+    """``foot_matrix`` as a ``pinocchio.SE3`` (``pin``: the pinocchio module)."""
+    return pin.SE3(foot_matrix(foot, offset))
 
 
 class CommandWorld:
@@ -61,20 +65,24 @@ class CommandWorld:
         self._H = [pin.SE3.Identity(), pin.SE3.Identity()]
         self._H_identity = [True, True]  # skip the product while H is still the identity
         self._H_liftoff = [pin.SE3.Identity(), pin.SE3.Identity()]
-        self._X_cmd = [None, None]
+        self._X_cmd: list = [None, None]  # the last commands (4, 4)
         self._swinging = [False, False]
         self._M = None
         self._m_alpha = 1.0 - math.exp(-dt / 0.05)
 
     def targets(self, X_R, X_L, side, progress, base_cmd, base_est, touchdown: int):
-        """(X_cmd_R, X_cmd_L) from the feet targets X_R, X_L (``pinocchio.SE3``, plan world).
+        """(X_cmd_R, X_cmd_L), (4, 4) homogeneous matrices, from the feet targets X_R, X_L
+        (plan world; (4, 4) matrices or ``pinocchio.SE3``).
 
         side, progress: the pattern's swing (``OnlinePattern.swing()``; None in double
         support); base_cmd, base_est: the commanded and the estimated floating base
         (x, y, z, quaternion xyzw); touchdown: 0, or 1 / 2 when the right / left foot
         landed this tick."""
         pin = self._pin
-        X = [X_R, X_L]
+        X = [
+            X_R.homogeneous if isinstance(X_R, pin.SE3) else np.asarray(X_R, dtype=float),
+            X_L.homogeneous if isinstance(X_L, pin.SE3) else np.asarray(X_L, dtype=float),
+        ]
         if side is not None and self.swing_target == "body":
             # command world against the estimated world at the body: M = B_cmd · B_act⁻¹,
             # low-passed over the swing (the IMU's orientation noise would shake the foot)
@@ -87,7 +95,7 @@ class CommandWorld:
         for i, name in enumerate(SIDES):
             swinging = side == name
             if touchdown == i + 1 and self._X_cmd[i] is not None:
-                self._H[i] = self._X_cmd[i] * X[i].inverse()
+                self._H[i] = pin.SE3(self._X_cmd[i]) * pin.SE3(X[i]).inverse()
                 self._H_identity[i] = False
             if swinging and not self._swinging[i]:
                 self._H_liftoff[i] = self._H[i]
@@ -99,6 +107,8 @@ class CommandWorld:
                 self._H[i] = H0 * pin.exp6(s * pin.log6(H0.inverse() * M))
                 self._H_identity[i] = False
             if not self._H_identity[i]:
-                X[i] = self._H[i] * X[i]
+                out = np.empty((4, 4))
+                compose(self._H[i].homogeneous, X[i], out)
+                X[i] = out
         self._X_cmd = [X[0], X[1]]
         return X[0], X[1]

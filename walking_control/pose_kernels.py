@@ -9,6 +9,9 @@ as the (3, 4) matrix [R_W | p_W]. exp(θ) is Rodrigues' formula as Pinocchio's `
 evaluates it (its series below |θ| = ε^(1/4), ε the float64 epsilon), so the result
 equals ``SE3(R_z, p_ref) * SE3(exp3(θ), p)`` to rounding.
 
+``compose``: the product X_a X_b of two poses given as (4, 4) homogeneous matrices
+(R_a R_b, R_a p_b + p_a), as ``pinocchio.SE3.__mul__`` evaluates it.
+
 ``log3`` / ``log6``: the rotation vector of R and the twist of (R, p), evaluated as
 Pinocchio's ``log3`` / ``log6`` do (R's columns renormalized; θ = arccos((tr R − 1)/2),
 its series near 0 below ε^(1/3)) for rotations up to θ = π/2, where they agree with
@@ -23,7 +26,7 @@ import math
 
 from walking_control.jit import compiled
 
-__all__ = ["foot_pose", "log3", "log6"]
+__all__ = ["foot_pose", "compose", "log3", "log6"]
 
 _EPS = 2.220446049250313e-16  # float64 epsilon
 _PREC3 = _EPS**0.25  # where exp3's Taylor series takes over
@@ -65,6 +68,17 @@ def _foot_pose(foot, off, out) -> None:
     out[0, 3] = foot[0] + (c * off[0] - s * off[1])
     out[1, 3] = foot[1] + (s * off[0] + c * off[1])
     out[2, 3] = foot[2] + off[2]
+
+
+def _compose(Xa, Xb, out) -> None:
+    """out (4, 4) = Xa Xb of two rigid poses (4, 4): [R_a R_b | R_a p_b + p_a; 0 0 0 1]."""
+    for i in range(3):
+        a0, a1, a2 = Xa[i, 0], Xa[i, 1], Xa[i, 2]
+        for j in range(4):
+            out[i, j] = a0 * Xb[0, j] + a1 * Xb[1, j] + a2 * Xb[2, j]
+        out[i, 3] += Xa[i, 3]
+    out[3, 0] = out[3, 1] = out[3, 2] = 0.0
+    out[3, 3] = 1.0
 
 
 def _log3(R, out):
@@ -117,5 +131,6 @@ def _log6(R, p, out) -> bool:
 
 
 foot_pose = compiled(_foot_pose)
+compose = compiled(_compose)
 log3 = compiled(_log3)
 log6 = compiled(_log6)

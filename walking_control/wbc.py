@@ -237,8 +237,10 @@ class WholeBodyQP:
         """
         pin = self._pin
         model, data, cfg = self._rmodel, self._rdata, self.config
-        S_R = X_W_right if isinstance(X_W_right, pin.SE3) else pin.SE3(np.asarray(X_W_right, dtype=float))
-        S_L = X_W_left if isinstance(X_W_left, pin.SE3) else pin.SE3(np.asarray(X_W_left, dtype=float))
+        SR = X_W_right.homogeneous if isinstance(X_W_right, pin.SE3) else np.asarray(X_W_right, dtype=float)
+        SL = X_W_left.homogeneous if isinstance(X_W_left, pin.SE3) else np.asarray(X_W_left, dtype=float)
+        if SR.shape != (4, 4) or SL.shape != (4, 4):
+            raise ValueError("WholeBodyQP.step: the feet targets must be (4, 4) poses or pinocchio.SE3")
         q = self.q
         q_r = q[self._q_r_idx]
         pin.computeJointJacobians(model, data, q_r)
@@ -253,7 +255,7 @@ class WholeBodyQP:
         fid, place = self._rfid, pin.updateFramePlacement
         fR, fL, fP, fT = fid["right"], fid["left"], fid["pelvis"], fid["torso"]
         if yaw_ref is None:
-            yaw_ref = mean_yaw(yaw_of(S_R.rotation), yaw_of(S_L.rotation))
+            yaw_ref = mean_yaw(yaw_of(SR[:3, :3]), yaw_of(SL[:3, :3]))
         R_up = self._R_up
         if yaw_ref != self._yaw_up:
             c, s_ = math.cos(yaw_ref), math.sin(yaw_ref)
@@ -274,14 +276,14 @@ class WholeBodyQP:
         # task norms: one kernel (``qp_tick``); ProxSuite only if it leaves the box
         H, g, x, L, lb, ub = self._H, self._g, self._x, self._L, self._lb, self._ub
         missed, code = qp_tick(
-            data.J, self._cols, e, c_ref, com, XR.homogeneous, S_R.homogeneous, XL.homogeneous, S_L.homogeneous, XP.homogeneous,
+            data.J, self._cols, e, c_ref, com, XR.homogeneous, SR, XL.homogeneous, SL, XP.homogeneous,
             XT.homogeneous, R_up, self._k_rows, self._scale_e, A, sw, self._diag, self._wk_post, self._q_post_act, q,
             self._qj_idx, self._q_lo_m, self._q_hi_m, self._vdt, lb, ub, H, g, L, x, self._blocks, self._err,
             self._res, self._ax,
         )  # fmt: skip
         if missed:  # a rotation beyond π/2 (pose_kernels): Pinocchio's logarithms
-            e[3:9] = pin.log6(XR.actInv(S_R)).vector
-            e[9:15] = pin.log6(XL.actInv(S_L)).vector
+            e[3:9] = pin.log6(XR.actInv(pin.SE3(SR))).vector
+            e[9:15] = pin.log6(XL.actInv(pin.SE3(SL))).vector
             e[15:18] = pin.log3(XP.rotation.T @ R_up)
             e[18:21] = pin.log3(XT.rotation.T @ R_up)
             if self._scale_e:
