@@ -59,6 +59,7 @@ _EPS = 1e-9
 _CHUNK = 400  # samples of ZMP reference computed at a time beyond the preview horizon
 _AT_REST = np.zeros(4)  # the rate of a foot on the ground (read-only: shared by the samples)
 _AT_REST.flags.writeable = False
+_FLAT = {"right": 0.0, "left": 0.0}  # the feet's heights of a segment on flat ground (read only)
 
 
 def _zmp_samples(segs: list, times: np.ndarray) -> np.ndarray:
@@ -328,7 +329,7 @@ class OnlinePattern:
         if not math.isfinite(t):
             raise ValueError(f"t must be finite (s), got {t!r}")
         self._advance_to(t)
-        seg = self.segment
+        seg = self._segs[self._seg_i]
         s = max(t - self._t_tick, 0.0)
         # the exact cubic of the held jerk (scalar math: 2-vectors)
         (c0, c1), (v0, v1), (a0, a1) = self._x.tolist()
@@ -349,30 +350,35 @@ class OnlinePattern:
 
     def _feet(self, seg, tau: float, t: float):
         """(pose_R, pose_L, vel_R, vel_L, contact_R, contact_L); poses (x, y, z, yaw)."""
-        h = seg.heights or {"right": 0.0, "left": 0.0}
-        out = {}
-        for side in SIDES:
-            if seg.phase == "ssp" and side == seg.swing:
-                f0, f1 = seg.feet[side], seg.swing_to
-                T = seg.t1 - seg.t0
-                tau_s = (tau - seg.t0) / T
-                s_, ds, _ = quintic(tau_s)
-                b, db, _ = bump(tau_s)
-                z0 = h[side]  # the swing ends level with the stance foot
-                d0, d1, d2, d3 = f1[0] - f0[0], f1[1] - f0[1], h[seg.stance] - z0, wrap_angle(f1[2] - f0[2])
-                hs, r = self.plan.step_height, ds / T
-                pos = np.array((f0[0] + s_ * d0, f0[1] + s_ * d1, (z0 + s_ * d2) + hs * b, f0[2] + s_ * d3))
-                vel = np.array((r * d0, r * d1, r * d2 + hs * db / T, r * d3))
-                if self._wait_from is not None:  # look for the ground below the plan
-                    cfg = self.config
-                    dz = min(cfg.search_speed * (t - self._wait_from + self.dt), cfg.search_depth)
-                    pos[2] -= dz
-                    vel[:] = 0.0
-                    vel[2] = -cfg.search_speed if dz < cfg.search_depth else 0.0
-                out[side] = (pos, vel, False)
-            else:
-                out[side] = (self._ground_pose(seg, side, h), _AT_REST, True)
-        return out["right"][0], out["left"][0], out["right"][1], out["left"][1], out["right"][2], out["left"][2]
+        h = seg.heights or _FLAT
+        if seg.phase != "ssp":
+            return self._ground_pose(seg, "right", h), self._ground_pose(seg, "left", h), _AT_REST, _AT_REST, True, True
+        side = seg.swing
+        pos, vel = self._swing_foot(seg, side, tau, t, h)
+        ground = self._ground_pose(seg, other_side(side), h)
+        if side == "right":
+            return pos, ground, vel, _AT_REST, False, True
+        return ground, pos, _AT_REST, vel, True, False
+
+    def _swing_foot(self, seg, side: Side, tau: float, t: float, h: dict) -> tuple:
+        """(pose, rate) of the swing foot of ``seg`` at pattern time tau (real time t)."""
+        f0, f1 = seg.feet[side], seg.swing_to
+        T = seg.t1 - seg.t0
+        tau_s = (tau - seg.t0) / T
+        s_, ds, _ = quintic(tau_s)
+        b, db, _ = bump(tau_s)
+        z0 = h[side]  # the swing ends level with the stance foot
+        d0, d1, d2, d3 = f1[0] - f0[0], f1[1] - f0[1], h[seg.stance] - z0, wrap_angle(f1[2] - f0[2])
+        hs, r = self.plan.step_height, ds / T
+        pos = np.array((f0[0] + s_ * d0, f0[1] + s_ * d1, (z0 + s_ * d2) + hs * b, f0[2] + s_ * d3))
+        vel = np.array((r * d0, r * d1, r * d2 + hs * db / T, r * d3))
+        if self._wait_from is not None:  # look for the ground below the plan
+            cfg = self.config
+            dz = min(cfg.search_speed * (t - self._wait_from + self.dt), cfg.search_depth)
+            pos[2] -= dz
+            vel[:] = 0.0
+            vel[2] = -cfg.search_speed if dz < cfg.search_depth else 0.0
+        return pos, vel
 
     def _ground_pose(self, seg, side: Side, h: dict) -> np.ndarray:
         """The pose (x, y, z, yaw) of a foot on the ground over ``seg``: made once per
