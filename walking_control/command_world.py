@@ -63,6 +63,7 @@ class CommandWorld:
         self._pin = pin
         self.swing_target = swing_target
         self._H = [pin.SE3.Identity(), pin.SE3.Identity()]
+        self._H4: list = [None, None]  # their (4, 4) matrices (set with them once not the identity)
         self._H_identity = [True, True]  # skip the product while H is still the identity
         self._H_liftoff = [pin.SE3.Identity(), pin.SE3.Identity()]
         self._X_cmd: list = [None, None]  # the last commands (4, 4)
@@ -96,6 +97,7 @@ class CommandWorld:
             swinging = side == name
             if touchdown == i + 1 and self._X_cmd[i] is not None:
                 self._H[i] = pin.SE3(self._X_cmd[i]) * pin.SE3(X[i]).inverse()
+                self._H4[i] = self._H[i].homogeneous
                 self._H_identity[i] = False
             if swinging and not self._swinging[i]:
                 self._H_liftoff[i] = self._H[i]
@@ -105,10 +107,11 @@ class CommandWorld:
                 s = quintic(progress)[0] if progress is not None else 0.0
                 H0 = self._H_liftoff[i]
                 self._H[i] = H0 * pin.exp6(s * pin.log6(H0.inverse() * M))
+                self._H4[i] = self._H[i].homogeneous
                 self._H_identity[i] = False
             if not self._H_identity[i]:
                 out = np.empty((4, 4))
-                compose(self._H[i].homogeneous, X[i], out)
+                compose(self._H4[i], X[i], out)
                 X[i] = out
         self._X_cmd = [X[0], X[1]]
         return X[0], X[1]

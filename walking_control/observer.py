@@ -66,6 +66,8 @@ from walking_control.sensors import SensorReadings
 
 __all__ = ["ObserverConfig", "Observation", "Observer"]
 
+_F8 = np.dtype(np.float64)
+
 
 @dataclass
 class ObserverConfig:
@@ -188,7 +190,9 @@ class Observer:
     def foot_forces(self, ft_right, ft_left) -> tuple:
         """(F_z right, F_z left) (N): the normal forces of two ankle F/T readings in the
         sole frames (what decides contact)."""
-        ftR, ftL = np.asarray(ft_right, dtype=float), np.asarray(ft_left, dtype=float)
+        ftR, ftL = ft_right, ft_left
+        if not (type(ftR) is np.ndarray and type(ftL) is np.ndarray and ftR.dtype == ftL.dtype == _F8):
+            ftR, ftL = np.asarray(ft_right, dtype=float), np.asarray(ft_left, dtype=float)
         if ftR.shape != (6,) or ftL.shape != (6,):
             raise ValueError(f"F/T readings must be (6,) wrenches, got shapes {ftR.shape} and {ftL.shape}")
         return foot_forces(self._X_ft, ftR, ftL)
