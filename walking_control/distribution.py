@@ -235,18 +235,19 @@ class ForceDistributor:
             self._checked(*vs)
         if support < 0:
             raise ValueError(f"in SSP the stance foot must be one of {SIDES}, got {stance!r}")
+        # positional, in the fields' order (quicker than by keyword)
         return DistributionResult(
-            zmp=out[0:2],
-            projected=bool(out[26]),
-            support=SUPPORT[support],
-            fz=out[2:4],
-            cop_R=out[4:6],
-            cop_L=out[6:8],
-            force_R=out[8:11],
-            force_L=out[11:14],
-            mu_R=out[14:20],
-            mu_L=out[20:26],
-            loaded_R=bool(out[2] > 0.0),
-            loaded_L=bool(out[3] > 0.0),
-            degenerate=bool(out[27]),
+            out[0:2],  # zmp
+            bool(out[26]),  # projected
+            SUPPORT[support],
+            out[2:4],  # fz
+            out[4:6],  # cop_R
+            out[6:8],  # cop_L
+            out[8:11],  # force_R
+            out[11:14],  # force_L
+            out[14:20],  # mu_R
+            out[20:26],  # mu_L
+            bool(out[2] > 0.0),  # loaded_R
+            bool(out[3] > 0.0),  # loaded_L
+            bool(out[27]),  # degenerate
         )

@@ -338,21 +338,22 @@ class Observer:
             zmp = com[:2].copy() if self._zmp is None else self._zmp.copy()
         self._zmp = zmp
 
+        # positional, in the fields' order (quicker than by keyword)
         return Observation(
-            t=t,
-            q=q,
-            com=com,
-            comd=self._comd,
-            comd_raw=row[3:6],
-            zmp=zmp,
-            zmp_valid=zmp_valid,
-            fz=row[75:77],
-            contact=row[40:42].astype(bool),  # the kernel writes 0.0 / 1.0
-            mu=row[21:33].reshape(2, 6),
-            cop_world=row[33:37].reshape(2, 2),
-            wrench_sole=row[42:54].reshape(2, 6),
-            p_sole=row[6:12].reshape(2, 3),
-            R_sole=row[54:72].reshape(2, 3, 3),
-            weight_right=w,
-            anchors=row[15:21].reshape(2, 3),
+            t,
+            q,
+            com,
+            self._comd,
+            row[3:6],  # comd_raw
+            zmp,
+            zmp_valid,
+            row[75:77],  # fz
+            row[40:42].astype(bool),  # contact: the kernel writes 0.0 / 1.0
+            row[21:33].reshape(2, 6),  # mu
+            row[33:37].reshape(2, 2),  # cop_world
+            row[42:54].reshape(2, 6),  # wrench_sole
+            row[6:12].reshape(2, 3),  # p_sole
+            row[54:72].reshape(2, 3, 3),  # R_sole
+            w,  # weight_right
+            row[15:21].reshape(2, 3),  # anchors
         )

@@ -32,8 +32,10 @@ Every task is written in the world frame with the free-flyer's tangent in the ba
 and yawing the whole scene (robot and targets) leaves the joint commands unchanged.
 
 Solve (``walking_control.wbc_kernels``, measured in ``benchmarks/bench_controller.py``):
-the dense task rows (their errors from the kernel ``task_errors``) go into one ``(m, nv)`` array; a compiled
-kernel forms ``H``, ``g`` and the minimizer without the box by Cholesky. The QP is
+the dense task rows go into one ``(m, nv)`` array — the CoM's from Pinocchio, the task
+frames' written from the joint Jacobians by the tick's kernel (``qp_tick``), which also
+computes the task errors, forms ``H``, ``g`` and the minimizer without the box by
+Cholesky, and the task norms the log reads, in one call. The QP is
 strictly convex, so when that minimizer is inside the box it is the QP's solution;
 otherwise (a joint at its velocity or position bound) ProxSuite (dense, warm started)
 solves the box QP with the same ``H``, ``g``. On the paper's plan the box is never
