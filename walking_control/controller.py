@@ -62,10 +62,11 @@ import numpy as np
 from sole_fem.gait import SIDES
 from sole_fem.geometry import rot_z
 from walking_control.admittance import AdmittanceController, wrench_from_mu
-from walking_control.command_world import CommandWorld, foot_target
+from walking_control.command_world import CommandWorld, foot_matrix
 from walking_control.config import MODES, ControllerConfig
 from walking_control.controller_log import BLOCKS, LOG_KEYS, TickLog
 from walking_control.distribution import ForceDistributor
+from walking_control.distribution_kernels import top_face
 from walking_control.landing_tracker import LandingTracker
 from walking_control.leg_reach import LegReach
 from walking_control.observer import Observer
@@ -225,14 +226,13 @@ class Controller:
         return self.wbc.q.copy()
 
     # ------------------------------------------------------------------ helpers
-    def _mu_top(self, mu) -> np.ndarray:
-        """Move a target μ's CoP from the ground plane (distribution) to the foam's top
-        face (SoleModel/admittance): x_top = x_g + h F_x/F_z, y_top = y_g + h F_y/F_z."""
-        f0, f1, f2, x, y, g = np.asarray(mu, dtype=float).tolist()  # scalar math: the same floats
-        if f2 > 1e-9:
-            x += self.h_sole * f0 / f2
-            y += self.h_sole * f1 / f2
-        return np.array((f0, f1, f2, x, y, g))
+    def _mu_top(self, mu_R, mu_L) -> np.ndarray:
+        """(2, 6): both target μ with their CoPs moved from the ground plane (distribution)
+        to the foam's top face (SoleModel/admittance), x_top = x_g + h F_x/F_z,
+        y_top = y_g + h F_y/F_z (``distribution_kernels.top_face``)."""
+        out = np.empty((2, 6))
+        top_face(mu_R, mu_L, self.h_sole, out)
+        return out
 
     def _compensation(self, mu_top) -> np.ndarray:
         """Static sole deformation under the wrench w the sole exerts on the foot:
@@ -281,7 +281,7 @@ class Controller:
 
         pose_R, pose_L = ref.pose("right"), ref.pose("left")
         dist = self.distributor.distribute(zmp_cmd, com_for_force, ref.phase, ref.stance, pose_R, pose_L)
-        mu_c_R, mu_c_L = self._mu_top(dist.mu_R), self._mu_top(dist.mu_L)
+        mu_c_R, mu_c_L = self._mu_top(dist.mu_R, dist.mu_L)
         #: the ZMP commanded this tick (after the support projection), world x, y (m)
         self.zmp_command = dist.zmp
         # ZMP lag: the command applied over the last tick against the ZMP measured now
@@ -318,13 +318,13 @@ class Controller:
             off_R = off_L = np.zeros(6)
         T5 = time.perf_counter()
 
-        X_R = foot_target(self._pin, fR, off_R if self._has_offsets else None)
-        X_L = foot_target(self._pin, fL, off_L if self._has_offsets else None)
+        X_R = foot_matrix(fR, off_R if self._has_offsets else None)
+        X_L = foot_matrix(fL, off_L if self._has_offsets else None)
         if self.online:
             side, progress = self.live.swing()
             X_R, X_L = self.command_world.targets(X_R, X_L, side, progress, self.wbc.q[:7], obs.q[:7], touchdown)
-        p_R, p_L = X_R.translation.tolist(), X_L.translation.tolist()
-        com_target = np.array([ref.com[0], ref.com[1], z_c])
+        p_R, p_L = X_R[:3, 3].tolist(), X_L[:3, 3].tolist()
+        com_target = np.array((*ref.com.tolist(), z_c))
         tb = cfg.controller.startup_blend_time
         if self._t_first is None:
             self._t_first = t
@@ -332,55 +332,33 @@ class Controller:
         if tb > 0 and ts < tb:
             b = 0.5 * (1.0 + math.cos(math.pi * max(ts, 0.0) / tb))  # 1 → 0
             com_target = com_target + b * (self.com0 - com_target)
-        yaw_up = mean_yaw(float(fR[3]), float(fL[3]))  # mean reference yaw
+        fR_, fL_ = fR.tolist(), fL.tolist()
+        yaw_up = mean_yaw(fR_[3], fL_[3])  # mean reference yaw
         q_cmd = self.wbc.step(com_target, X_R, X_L, yaw_ref=yaw_up)
         self._qp_ok = self.wbc.solved
         T6 = time.perf_counter()
 
         # ---- log: one packed row, in LOG_KEYS order
         e, r, com_predicted = self.wbc.task_summary()
-        row = [t, 0.0 if ref.phase == "dsp" else 1.0, 0.0 if ref.stance == "right" else 1.0]
-        row += ref.com.tolist()
-        row.append(z_c)
-        row += ref.comd.tolist()
-        row.append(0.0)
-        row += com_target.tolist()
-        row += obs.com.tolist()
-        row += obs.comd.tolist()
-        row += com_predicted.tolist()
-        row += ref.zmp.tolist()
-        row += zmp_cmd.tolist()
-        row += dist.zmp.tolist()
-        row += obs.zmp.tolist()
-        row += self.tracker.integral.tolist() if self.mode == "closed_loop" else [0.0, 0.0]
-        row += dist.fz.tolist()
-        row += obs.fz.tolist()
-        row += dist.cop_R.tolist()
-        row += dist.cop_L.tolist()
-        row += obs.cop_world.ravel().tolist()
-        row += mu_c_R.tolist()
-        row += mu_c_L.tolist()
-        row += obs.mu.ravel().tolist()
-        row += off_R.tolist()
-        row += off_L.tolist()
-        row += [float(support_R), float(support_L), float(obs.contact[0]), float(obs.contact[1])]
-        row += fR.tolist()
-        row += fL.tolist()
-        row += p_R
-        row += p_L
-        row += e[:3].tolist()
-        row += r.tolist()
-        row += [float(self.wbc.qp_iterations), float(self.wbc.box_active)]
-        row += q_cmd.tolist()
-        row.append(obs.weight_right)
-        if self.odometry is not None:
-            row += list(self.odometry.anchor("right")) + list(self.odometry.anchor("left"))
-        else:
-            row += [fR[0], fR[1], fR[2], fR[3], fL[0], fL[1], fL[2], fL[3]]
-        row += [float(touchdown), float(self.live.waiting), tp if cfg.tp_estimator.enabled else math.nan]
-        row += adm.right.rate.tolist() + adm.left.rate.tolist()
-        row += [float(adm.right.clamped), float(adm.left.clamped)]
-        row += [float(FALLBACK_MODES.index(sup.mode)), float(flags), float(self._qp_ok)]
+        odo, wbc = self.odometry, self.wbc
+        anchors = (*odo.anchor("right"), *odo.anchor("left")) if odo is not None else (*fR_, *fL_)
+        integral = self.tracker.integral.tolist() if self.mode == "closed_loop" else (0.0, 0.0)
+        # fmt: off
+        row = [
+            t, 0.0 if ref.phase == "dsp" else 1.0, 0.0 if ref.stance == "right" else 1.0, *ref.com.tolist(), z_c,
+            *ref.comd.tolist(), 0.0, *com_target.tolist(), *obs.com.tolist(), *obs.comd.tolist(),
+            *com_predicted.tolist(), *ref.zmp.tolist(), *zmp_cmd.tolist(), *dist.zmp.tolist(), *obs.zmp.tolist(),
+            *integral, *dist.fz.tolist(), *obs.fz.tolist(), *dist.cop_R.tolist(), *dist.cop_L.tolist(),
+            *obs.cop_world.ravel().tolist(), *mu_c_R.tolist(), *mu_c_L.tolist(), *obs.mu.ravel().tolist(),
+            *off_R.tolist(), *off_L.tolist(), float(support_R), float(support_L),
+            float(obs.contact[0]), float(obs.contact[1]), *fR_, *fL_, *p_R, *p_L,
+            *e[:3].tolist(), *r.tolist(), float(wbc.qp_iterations), float(wbc.box_active), *q_cmd.tolist(),
+            obs.weight_right, *anchors, float(touchdown), float(self.live.waiting),
+            tp if cfg.tp_estimator.enabled else math.nan, *adm.right.rate.tolist(), *adm.left.rate.tolist(),
+            float(adm.right.clamped), float(adm.left.clamped), float(FALLBACK_MODES.index(sup.mode)),
+            float(flags), float(self._qp_ok),
+        ]
+        # fmt: on
         T7 = time.perf_counter()
         row += [
             (T1 - T0) * 1e6,

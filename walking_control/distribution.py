@@ -209,28 +209,45 @@ class ForceDistributor:
         if phase not in PHASES:
             raise ValueError(f"phase must be one of {PHASES}, got {phase!r}")
         vs = (zmp_cmd, com, pose_R, pose_L)
-        if not all(type(v) is np.ndarray and v.dtype == _F8 and v.shape == n for v, n in zip(vs, _SHAPES)):
+        nd = np.ndarray  # float arrays of the right shapes as they are (written out: quicker than a loop)
+        if not (
+            type(zmp_cmd) is nd
+            and type(com) is nd
+            and type(pose_R) is nd
+            and type(pose_L) is nd
+            and zmp_cmd.dtype == _F8
+            and com.dtype == _F8
+            and pose_R.dtype == _F8
+            and pose_L.dtype == _F8
+            and zmp_cmd.shape == _SHAPES[0]
+            and com.shape == _SHAPES[1]
+            and pose_R.shape == _SHAPES[2]
+            and pose_L.shape == _SHAPES[3]
+        ):
             vs = self._checked(*vs)  # validated and converted; else the kernel tests finiteness
         out = np.empty(ROW)
-        args = (phase == "ssp", SIDES.index(stance) if stance in SIDES else -1)
-        consts = (self._a, self._b, c.min_feet_distance, c.mass, self.omega2, c.gravity, self._geo, out)
-        support = distribute(vs[0], vs[1], *args, vs[2], vs[3], *consts)
+        side = SIDES.index(stance) if stance in SIDES else -1
+        support = distribute(
+            vs[0], vs[1], phase == "ssp", side, vs[2], vs[3], self._a, self._b, c.min_feet_distance, c.mass,
+            self.omega2, c.gravity, self._geo, out,
+        )  # fmt: skip
         if support == -3:  # not finite: the detailed error
             self._checked(*vs)
         if support < 0:
             raise ValueError(f"in SSP the stance foot must be one of {SIDES}, got {stance!r}")
+        # positional, in the fields' order (quicker than by keyword)
         return DistributionResult(
-            zmp=out[0:2],
-            projected=bool(out[26]),
-            support=SUPPORT[support],
-            fz=out[2:4],
-            cop_R=out[4:6],
-            cop_L=out[6:8],
-            force_R=out[8:11],
-            force_L=out[11:14],
-            mu_R=out[14:20],
-            mu_L=out[20:26],
-            loaded_R=bool(out[2] > 0.0),
-            loaded_L=bool(out[3] > 0.0),
-            degenerate=bool(out[27]),
+            out[0:2],  # zmp
+            bool(out[26]),  # projected
+            SUPPORT[support],
+            out[2:4],  # fz
+            out[4:6],  # cop_R
+            out[6:8],  # cop_L
+            out[8:11],  # force_R
+            out[11:14],  # force_L
+            out[14:20],  # mu_R
+            out[20:26],  # mu_L
+            bool(out[2] > 0.0),  # loaded_R
+            bool(out[3] > 0.0),  # loaded_L
+            bool(out[27]),  # degenerate
         )

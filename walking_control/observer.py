@@ -66,6 +66,8 @@ from walking_control.sensors import SensorReadings
 
 __all__ = ["ObserverConfig", "Observation", "Observer"]
 
+_F8 = np.dtype(np.float64)
+
 
 @dataclass
 class ObserverConfig:
@@ -172,6 +174,7 @@ class Observer:
         if self._use_compliance:  # δ_p = −(K6⁻¹ w)[:3], rows of 6
             self._compliance = np.ascontiguousarray(-np.linalg.inv(np.asarray(sole_K6, dtype=float))[:3])
         self._v = np.zeros(model.nv)  # the velocity pass: base at rest, joints at q̇_j
+        self._om = np.empty(3)  # the pelvis angular velocity of the tick (world)
         self._no_vector = np.zeros(3)
         self.reset()
 
@@ -187,7 +190,9 @@ class Observer:
     def foot_forces(self, ft_right, ft_left) -> tuple:
         """(F_z right, F_z left) (N): the normal forces of two ankle F/T readings in the
         sole frames (what decides contact)."""
-        ftR, ftL = np.asarray(ft_right, dtype=float), np.asarray(ft_left, dtype=float)
+        ftR, ftL = ft_right, ft_left
+        if not (type(ftR) is np.ndarray and type(ftL) is np.ndarray and ftR.dtype == ftL.dtype == _F8):
+            ftR, ftL = np.asarray(ft_right, dtype=float), np.asarray(ft_left, dtype=float)
         if ftR.shape != (6,) or ftL.shape != (6,):
             raise ValueError(f"F/T readings must be (6,) wrenches, got shapes {ftR.shape} and {ftL.shape}")
         return foot_forces(self._X_ft, ftR, ftL)
@@ -251,7 +256,7 @@ class Observer:
         fz_min = cfg.contact_fz_min
         row = np.empty(ROW)  # this tick's estimates (``observer_kernels.SLOTS``)
         q = np.empty(self._nq)
-        om = np.empty(3)
+        om = self._om
         R_W_base = R_W_imu if self._imu_is_base else R_W_imu @ self._R_imu_base
         code, w = prepare(
             row,
@@ -271,6 +276,7 @@ class Observer:
             self._w_right,
             fz_min,
             om,
+            self._v,
         )
         if code == 1:
             self._invalid(sensors)
@@ -281,8 +287,7 @@ class Observer:
         # --- kinematics with the base at the origin, IMU orientation
         kinematic = self._kinematic_velocity
         if kinematic:  # J q̇_j of the COM and the soles: one velocity pass, base at rest
-            v = self._v
-            v[6:] = dq_j
+            v = self._v  # its joint velocities written by ``prepare``
             com0 = pin.centerOfMass(model, data, q, v, False)  # data.com[0], cheaper as returned
             vc = data.vcom[0]
             LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -320,8 +325,8 @@ class Observer:
             vel,
             self._alpha,
             dt,
+            q,
         )
-        q[0:3] = row[12:15]
         com = row[0:3]
         self._comd = row[72:75]
         self._t_prev = t
@@ -333,21 +338,22 @@ class Observer:
             zmp = com[:2].copy() if self._zmp is None else self._zmp.copy()
         self._zmp = zmp
 
+        # positional, in the fields' order (quicker than by keyword)
         return Observation(
-            t=t,
-            q=q,
-            com=com,
-            comd=self._comd,
-            comd_raw=row[3:6],
-            zmp=zmp,
-            zmp_valid=zmp_valid,
-            fz=row[75:77],
-            contact=row[40:42].astype(bool),  # the kernel writes 0.0 / 1.0
-            mu=row[21:33].reshape(2, 6),
-            cop_world=row[33:37].reshape(2, 2),
-            wrench_sole=row[42:54].reshape(2, 6),
-            p_sole=row[6:12].reshape(2, 3),
-            R_sole=row[54:72].reshape(2, 3, 3),
-            weight_right=w,
-            anchors=row[15:21].reshape(2, 3),
+            t,
+            q,
+            com,
+            self._comd,
+            row[3:6],  # comd_raw
+            zmp,
+            zmp_valid,
+            row[75:77],  # fz
+            row[40:42].astype(bool),  # contact: the kernel writes 0.0 / 1.0
+            row[21:33].reshape(2, 6),  # mu
+            row[33:37].reshape(2, 2),  # cop_world
+            row[42:54].reshape(2, 6),  # wrench_sole
+            row[6:12].reshape(2, 3),  # p_sole
+            row[54:72].reshape(2, 3, 3),  # R_sole
+            w,  # weight_right
+            row[15:21].reshape(2, 3),  # anchors
         )
