@@ -42,13 +42,18 @@ def test_the_robot_is_softer_and_slower_than_the_sole_model(flat):
 
 def test_default_pole_keeps_a_gain_margin_where_the_papers_does_not(flat, gravel):
     """At the nominal load the default λ_a = −50 s⁻¹ keeps every identified row stable
-    with a gain margin above 3 (measured: 6.4 or more); the paper's −200 s⁻¹ is stable
-    there with less than 2 on one row of each terrain, so a sole model that is off by a
-    factor 2 tips it over (and its load law multiplies r up to 19 at 10 N, docs §4)."""
+    with a gain margin above 3 on both terrains (measured: 7.3 or more); the paper's
+    −200 s⁻¹ is stable on flat ground with less than 2 on the double-support x_CoP row,
+    so a sole model that is off by a factor 2 tips it over (and its load law multiplies r
+    up to 19 at 10 N, docs §4). On gravel the double-support answer is softer than on flat
+    ground. (How much softer depends on how the foot rests on the stones: the paper's
+    margin there was 1.6 with the terrain on a 1 mm grid, 4.3 on the 0.5 mm grid, so it is
+    not asserted; docs/stabilizer.md §4.)"""
     lam = AdmittanceConfig().lambda_a
     for ident in (flat, gravel):
         for m in margins(ident, lam):
             if np.isfinite(m["gain_margin"]):
                 assert m["radius"] < 1.0 and m["gain_margin"] > 3.0, m
-        paper = [m["gain_margin"] for m in margins(ident, -200.0) if np.isfinite(m["gain_margin"])]
-        assert 1.0 < min(paper) < 2.0
+    paper = [m["gain_margin"] for m in margins(flat, -200.0) if np.isfinite(m["gain_margin"])]
+    assert 1.0 < min(paper) < 2.0
+    assert 0 < _row(gravel, "dsp", "y_CoP")["r"] < 0.5 * _row(flat, "dsp", "y_CoP")["r"]
