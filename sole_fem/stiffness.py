@@ -205,15 +205,21 @@ def solve_stiffness(
     ``fz0``, N), as a ``cls`` result (:class:`StiffnessResult` or a subclass, whose own
     fields are ``extra``) holding its :class:`SoleModel`; ``mesh_meta`` and ``meta`` go
     into the model's ``meta`` (``mesh`` and top level), ``t0`` is when the call began."""
+    from threadpoolctl import threadpool_limits
+
     from .contact import SoleContact
 
-    # one assembly and one factorization of the rest tangent (= the linear-elastic K,
-    # the neo-Hookean law's tangent at F = I) give K6 and the preloaded solve's first
-    # Newton step (the linear solution: a warm start for the nonlinear one)
-    sc = SoleContact(mesh, material, model="neo_hookean")
-    K6 = sc.bonded_plate_stiffness()
-    ctx = StiffnessContext(material, size, fz0, mesh, sc, K6)
-    J, delta0 = JACOBIAN_METHODS[method](ctx)
+    # BLAS on one thread: the dense products here are small, and a second thread only
+    # adds its start-up (default mesh, 2 cores: median 0.24 -> 0.19 s, results equal to
+    # 1e-15; benchmarks/bench_sole_linear.py)
+    with threadpool_limits(1):
+        # one assembly and one factorization of the rest tangent (= the linear-elastic K,
+        # the neo-Hookean law's tangent at F = I) give K6 and the preloaded solve's first
+        # Newton step (the linear solution: a warm start for the nonlinear one)
+        sc = SoleContact(mesh, material, model="neo_hookean")
+        K6 = sc.bonded_plate_stiffness()
+        ctx = StiffnessContext(material, size, fz0, mesh, sc, K6)
+        J, delta0 = JACOBIAN_METHODS[method](ctx)
     n_nodes, n_elements = int(mesh.p.shape[1]), int(mesh.t.shape[1])
     sole = SoleModel(
         length=size[0],
