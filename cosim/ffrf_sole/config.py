@@ -35,11 +35,12 @@ class FFRFSoleConfig:
             integral of its penetration over its area, by the midpoint rule of
             ``cosim.patch_quadrature`` (default 12 × 12, 1.6 mm apart at 12 × 7
             patches; the stones are 10–20 mm). On ten stone beds at the nominal load
-            its force, CoP and moment are within 1.5 % / 1.0 mm / 1.0 % of 24 × 24
+            its force, CoP and moment are within 0.86 % / 0.59 mm / 0.42 % of 24 × 24
             (``cosim.ffrf_sole.gravel_convergence``,
-            ``data/results/ffrf_gravel_subsamples_12x12``); 8 × 8 missed 2 % / 1 mm in
-            5 of 39 cases (up to 2.5 % / 1.7 mm of 16 × 16,
-            ``data/results/ffrf_gravel_subsamples_8x8``);
+            ``data/results/ffrf_gravel_convergence``; 1.5 % / 1.0 mm / 1.0 % on the
+            terrain's former 1 mm grid, ``data/results/ffrf_gravel_subsamples_12x12``);
+            8 × 8 missed 2 % / 1 mm in 5 of 39 cases there (up to 2.5 % / 1.7 mm of
+            16 × 16, ``data/results/ffrf_gravel_subsamples_8x8``);
             (1, 1) samples the patch point only.
     """
 
