@@ -104,31 +104,35 @@ def test_qp_tick_is_the_kernels_in_turn(compiled_kernels):
     J, cols = rng.normal(size=(6, n)), (rng.uniform(size=(4, n)) < 0.7).astype(float)
     frames = (poses[0], poses[2], poses[4], poses[5])  # the four task frames' poses
     A1 = A.copy()
-    got = tick(
-        J,
-        cols,
-        e,
-        com_ref,
-        com,
-        *poses,
-        R_up,
-        k_rows,
-        True,
-        A,
-        sw,
-        *fixed,
-        vdt,
-        lb,
-        ub,
-        H,
-        g,
-        L,
-        x,
-        starts,
-        err,
-        res,
-        ax,
-    )
+
+    def run_tick():  # the kernel on this test's buffers (poses read when called)
+        return tick(
+            J,
+            cols,
+            e,
+            com_ref,
+            com,
+            *poses,
+            R_up,
+            k_rows,
+            True,
+            A,
+            sw,
+            *fixed,
+            vdt,
+            lb,
+            ub,
+            H,
+            g,
+            L,
+            x,
+            starts,
+            err,
+            res,
+            ax,
+        )
+
+    got = run_tick()
     rows(J, *frames, cols, A1)
     assert A.tolist() == A1.tolist()
     e1, (vdt1, lb1, ub1, H1, g1), L1, x1 = np.zeros(m), buffers(), np.zeros((n, n)), np.zeros(n)
@@ -142,31 +146,7 @@ def test_qp_tick_is_the_kernels_in_turn(compiled_kernels):
         assert a.tolist() == b.tolist()
     poses[5] = pin.SE3(pin.exp3(np.array([3.0, 0.0, 0.0])), np.zeros(3)).homogeneous  # the torso upside down
     x[:] = 7.0
-    got = tick(
-        J,
-        cols,
-        e,
-        com_ref,
-        com,
-        *poses,
-        R_up,
-        k_rows,
-        True,
-        A,
-        sw,
-        *fixed,
-        vdt,
-        lb,
-        ub,
-        H,
-        g,
-        L,
-        x,
-        starts,
-        err,
-        res,
-        ax,
-    )
+    got = run_tick()
     assert got == (8, 0) and x.tolist() == [7.0] * n
 
 
