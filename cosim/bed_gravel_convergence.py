@@ -196,7 +196,7 @@ def write_results(rows, out_dir, command: str = "") -> tuple:
     import matplotlib.pyplot as plt
 
     from cosim.soles import BED_SUBDIVISIONS
-    from sole_fem.atomic import write_text
+    from sole_fem.atomic import save_figure, write_text
 
     if not rows:
         raise ValueError("no rows: nothing to write")
@@ -204,20 +204,17 @@ def write_results(rows, out_dir, command: str = "") -> tuple:
     out_dir.mkdir(parents=True, exist_ok=True)
     seeds = sorted({r["seed"] for r in rows})
     subsamples = sorted({r["n"] for r in rows})
-    has_ref = "vs_reference" in rows[0]
+    keys = ["vs_fine"] + (["vs_reference"] if "vs_reference" in rows[0] else [])
+    ref_n = rows[0].get("reference_n")
     js = out_dir / "bed_gravel_convergence.json"
     payload = {
         "command": command,
         "default": list(BED_SUBDIVISIONS),
         "aim": AIM,
-        "worst": {
-            str(n): {k: worst(rows, n, k) for k in ("vs_fine", "vs_reference") if k == "vs_fine" or has_ref}
-            for n in subsamples
-        },
+        "worst": {str(n): {k: worst(rows, n, k) for k in keys} for n in subsamples},
         "rows": rows,
     }
     write_text(js, json.dumps(payload, indent=1) + "\n")
-    ref_n = None
     lines = [
         "# Bed sole on gravel: contact convergence in the terrain sampling",
         "",
@@ -235,8 +232,7 @@ def write_results(rows, out_dir, command: str = "") -> tuple:
         "",
         *_table(rows, seeds, subsamples, "vs_fine"),
     ]
-    if has_ref:
-        ref_n = _reference_n(rows)
+    if "vs_reference" in keys:
         lines += [
             "",
             f"## Against a fine reference ({ref_n} x {ref_n})",
@@ -246,7 +242,6 @@ def write_results(rows, out_dir, command: str = "") -> tuple:
     md = out_dir / "bed_gravel_convergence.md"
     write_text(md, "\n".join(lines) + "\n")
 
-    keys = ["vs_fine"] + (["vs_reference"] if has_ref else [])
     fig, axes = plt.subplots(len(keys), 2, figsize=(10, 3.2 * len(keys)), squeeze=False)
     for row_ax, key in zip(axes, keys):
         for n in subsamples:
@@ -264,16 +259,8 @@ def write_results(rows, out_dir, command: str = "") -> tuple:
         row_ax[0].legend(fontsize=8)
     fig.suptitle("bed sole on gravel at F_z0: sampling convergence (dashed: the aim)")
     fig.tight_layout()
-    png = out_dir / "bed_gravel_convergence.png"
-    tmp = png.with_name(png.name + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(png)
+    png = save_figure(fig, out_dir / "bed_gravel_convergence.png", dpi=110)
     return js, md, png
-
-
-def _reference_n(rows) -> int | None:
-    return rows[0].get("reference_n")
 
 
 def main(argv=None) -> int:
