@@ -323,7 +323,6 @@ class Controller:
         if self.online:
             side, progress = self.live.swing()
             X_R, X_L = self.command_world.targets(X_R, X_L, side, progress, self.wbc.q[:7], obs.q[:7], touchdown)
-        p_R, p_L = X_R[:3, 3].tolist(), X_L[:3, 3].tolist()
         com_target = np.array((*ref.com.tolist(), z_c))
         tb = cfg.controller.startup_blend_time
         if self._t_first is None:
@@ -338,37 +337,31 @@ class Controller:
         self._qp_ok = self.wbc.solved
         T6 = time.perf_counter()
 
-        # ---- log: one packed row, in LOG_KEYS order
+        # ---- log: one packed row, its vector signals then its scalars (controller_log)
         e, r, com_predicted = self.wbc.task_summary()
         odo, wbc = self.odometry, self.wbc
         anchors = (*odo.anchor("right"), *odo.anchor("left")) if odo is not None else (*fR_, *fL_)
-        integral = self.tracker.integral.tolist() if self.mode == "closed_loop" else (0.0, 0.0)
-        # fmt: off
-        row = [
-            t, 0.0 if ref.phase == "dsp" else 1.0, 0.0 if ref.stance == "right" else 1.0, *ref.com.tolist(), z_c,
-            *ref.comd.tolist(), 0.0, *com_target.tolist(), *obs.com.tolist(), *obs.comd.tolist(),
-            *com_predicted.tolist(), *ref.zmp.tolist(), *zmp_cmd.tolist(), *dist.zmp.tolist(), *obs.zmp.tolist(),
-            *integral, *dist.fz.tolist(), *obs.fz.tolist(), *dist.cop_R.tolist(), *dist.cop_L.tolist(),
-            *obs.cop_world.ravel().tolist(), *mu_c_R.tolist(), *mu_c_L.tolist(), *obs.mu.ravel().tolist(),
-            *off_R.tolist(), *off_L.tolist(), float(support_R), float(support_L),
-            float(obs.contact[0]), float(obs.contact[1]), *fR_, *fL_, *p_R, *p_L,
-            *e[:3].tolist(), *r.tolist(), float(wbc.qp_iterations), float(wbc.box_active), *q_cmd.tolist(),
-            obs.weight_right, *anchors, float(touchdown), float(self.live.waiting),
-            tp if cfg.tp_estimator.enabled else math.nan, *adm.right.rate.tolist(), *adm.left.rate.tolist(),
-            float(adm.right.clamped), float(adm.left.clamped), float(FALLBACK_MODES.index(sup.mode)),
-            float(flags), float(self._qp_ok),
-        ]
-        # fmt: on
+        integral = self.tracker.integral if self.mode == "closed_loop" else (0.0, 0.0)
+        vectors = (
+            ref.com, (z_c,), ref.comd, (0.0,), com_target, obs.com, obs.comd, com_predicted, ref.zmp, zmp_cmd,
+            dist.zmp, obs.zmp, integral, dist.cop_R, dist.cop_L, obs.cop_world.ravel(), mu_c_R, mu_c_L,
+            obs.mu.ravel(), off_R, off_L, fR, fL, X_R[:3, 3], X_L[:3, 3], q_cmd, anchors, adm.right.rate,
+            adm.left.rate,
+        )  # fmt: skip
+        (fz_R, fz_L), (ofz_R, ofz_L) = dist.fz.tolist(), obs.fz.tolist()
+        e0, e1, e2, _ = e.tolist()
+        r0, r1, r2, r3 = r.tolist()
+        scalars = (
+            t, 0.0 if ref.phase == "dsp" else 1.0, 0.0 if ref.stance == "right" else 1.0, fz_R, fz_L, ofz_R, ofz_L,
+            float(support_R), float(support_L), float(obs.contact[0]), float(obs.contact[1]), e0, e1, e2, r0, r1, r2,
+            r3, float(wbc.qp_iterations), float(wbc.box_active), obs.weight_right, float(touchdown),
+            float(self.live.waiting), tp if cfg.tp_estimator.enabled else math.nan, float(adm.right.clamped),
+            float(adm.left.clamped), float(FALLBACK_MODES.index(sup.mode)), float(flags), float(self._qp_ok),
+        )  # fmt: skip
         T7 = time.perf_counter()
-        row += [
-            (T1 - T0) * 1e6,
-            (T2 - T1) * 1e6,
-            (T3 - T2) * 1e6,
-            (T4 - T3) * 1e6,
-            (T5 - T4) * 1e6,
-            (T6 - T5) * 1e6,
-            (T7 - T6) * 1e6,
-            (T7 - T0) * 1e6,
-        ]
-        self._log.append(row)
+        times = (
+            (T1 - T0) * 1e6, (T2 - T1) * 1e6, (T3 - T2) * 1e6, (T4 - T3) * 1e6, (T5 - T4) * 1e6, (T6 - T5) * 1e6,
+            (T7 - T6) * 1e6, (T7 - T0) * 1e6,
+        )  # fmt: skip
+        self._log.append(vectors, scalars + times)
         return q_cmd

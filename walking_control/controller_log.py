@@ -4,14 +4,15 @@
 ``_right`` / ``_left`` suffixes; ``time_<block>_us`` is each block's wall time, the
 blocks being ``BLOCKS``); ``TickLog`` stores the rows in a growing preallocated buffer
 and returns them as a dict of arrays, the string signals (``phase``, ``stance``)
-decoded and the contact flags as booleans.
+decoded and the contact flags as booleans. A row is packed as ``VECTOR_KEYS`` (the
+signals with a shape) then ``SCALAR_KEYS``, each group in ``LOG_KEYS`` order.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["BLOCKS", "LOG_KEYS", "TickLog"]
+__all__ = ["BLOCKS", "LOG_KEYS", "SCALAR_KEYS", "VECTOR_KEYS", "TickLog"]
 
 BLOCKS = ("safety", "observer_wpg", "zmp_com", "distribution", "admittance", "wbc", "log")
 
@@ -81,15 +82,20 @@ LOG_KEYS = {
 }
 #: string signals, stored as codes in the packed buffer
 _STR_CODES = {"phase": ("dsp", "ssp"), "stance": ("right", "left")}
+#: the packed row: first every vector signal, then every scalar one, each group in
+#: ``LOG_KEYS`` order (a tick's vectors are then one ``np.concatenate`` into the row)
+VECTOR_KEYS = tuple(k for k, shape in LOG_KEYS.items() if shape)
+SCALAR_KEYS = tuple(k for k, shape in LOG_KEYS.items() if not shape)
 _LAYOUT = {}
 _w = 0
-for _k, _shape in LOG_KEYS.items():
+for _k in VECTOR_KEYS + SCALAR_KEYS:
+    _shape = LOG_KEYS[_k]
     _size = int(np.prod(_shape)) if _shape else 1
     _LAYOUT[_k] = (_w, _w + _size, _shape)
     _w += _size
-_ROW = _w
-#: floats per row
-ROW = _ROW
+#: floats per row, and how many of them are the vector signals'
+ROW = _w
+VECTOR_SIZE = ROW - len(SCALAR_KEYS)
 del _k, _shape, _size, _w
 
 
@@ -103,20 +109,28 @@ class TickLog:
 
     def _alloc(self, n: int) -> None:
         self._cap = n
-        self._buf = np.full((n, _ROW), np.nan)
+        self._buf = np.full((n, ROW), np.nan)
 
     def __len__(self) -> int:
         return self._n
 
-    def append(self, row) -> None:
-        """Store one tick's row (a sequence of ``ROW`` floats)."""
+    def append(self, vectors, scalars) -> None:
+        """Store one tick's row: ``vectors``, a sequence of 1-D pieces (arrays or tuples
+        of floats) whose concatenation is the ``VECTOR_KEYS`` signals flattened in order
+        (``VECTOR_SIZE`` floats), and ``scalars``, the ``SCALAR_KEYS`` values in order."""
         if self._n >= self._cap:
             old = self._buf
             self._alloc(2 * self._cap)
             self._buf[: self._n] = old[: self._n]
-        if len(row) != _ROW:
-            raise ValueError(f"a log row has {_ROW} values, got {len(row)}")
-        self._buf[self._n] = np.fromiter(row, float, _ROW)  # quicker than from the list itself
+        if len(scalars) != len(SCALAR_KEYS):
+            raise ValueError(f"a log row has {len(SCALAR_KEYS)} scalar values, got {len(scalars)}")
+        row = self._buf[self._n]
+        try:
+            np.concatenate(vectors, out=row[:VECTOR_SIZE])
+        except ValueError as exc:
+            row[:] = np.nan
+            raise ValueError(f"a log row's vector signals are {VECTOR_SIZE} values ({exc})") from None
+        row[VECTOR_SIZE:] = scalars
         self._n += 1
 
     def as_dict(self) -> dict:
