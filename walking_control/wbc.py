@@ -204,6 +204,9 @@ class WholeBodyQP:
         if idx_v != self._act.tolist():  # pragma: no cover - buildReducedModel keeps the order
             raise ValueError("the reduced model's variables do not match the QP's")
         self._rmodel, self._rdata = rm, rm.createData()
+        # views of the reduced data's joint Jacobians and subtree CoMs (read each tick;
+        # the attribute lookups themselves cost more than the reads)
+        self._rJ, self._rcom = self._rdata.J, self._rdata.com
         self._q_r_idx = np.array(idx_q)
         self._held_idx = np.setdiff1d(np.arange(7, self.nq), self._q_r_idx)
         self._held_q = q[self._held_idx].copy()
@@ -249,7 +252,7 @@ class WholeBodyQP:
         A, e, sw = self._A, self._e, self._sw
         Af = A
         Af[0:3] = pin.jacobianCenterOfMass(model, data, False)
-        com = data.com[0]
+        com = self._rcom[0]
         self._com_before = com
         # feet: 6D error in the sole frame (LOCAL), e = log6(X_W_sole⁻¹ X_W_target);
         # upright pelvis and torso, yaw following the feet: log3(R_frameᵀ R_up)
@@ -278,7 +281,7 @@ class WholeBodyQP:
         # task norms: one kernel (``qp_tick``); ProxSuite only if it leaves the box
         H, g, x, L, lb, ub = self._H, self._g, self._x, self._L, self._lb, self._ub
         missed, code = qp_tick(
-            data.J, self._cols, e, c_ref, com, XR.homogeneous, SR, XL.homogeneous, SL, XP.homogeneous,
+            self._rJ, self._cols, e, c_ref, com, XR.homogeneous, SR, XL.homogeneous, SL, XP.homogeneous,
             XT.homogeneous, R_up, self._k_rows, self._scale_e, A, sw, self._diag, self._wk_post, self._q_post_act, q,
             self._qj_idx, self._q_lo_m, self._q_hi_m, self._vdt, lb, ub, H, g, L, x, self._blocks, self._err,
             self._res, self._ax,
