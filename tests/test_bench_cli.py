@@ -42,3 +42,12 @@ def test_bench_bad_ticks_is_a_one_line_error(capsys):
     assert main(["bench", "--ticks", "-3"]) == 2
     err = capsys.readouterr().err
     assert "--ticks must be an integer >= 0" in err and "Traceback" not in err
+
+
+def test_bench_replay_reproduces_the_commands(capsys):
+    assert main(["bench", "--json", "--ticks", "60", "--replay"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    rep = r["replay_step_us"]
+    assert 0 < rep["median"] <= rep["p99"] <= rep["max"]
+    # a fresh controller fed the same readings gives the same commands (deterministic)
+    assert r["replay_max_command_diff"] == 0.0

@@ -14,6 +14,11 @@ QP's box was active (ProxSuite called; otherwise the step is the Cholesky minimi
 ``walking_control.wbc``). ``--controller`` picks the preset ("default", "paper") or a
 .toml configuration. ``--json`` prints one JSON object with at least
 ``{"controller_step_us": {"median", "p99"}, "blocks_us": {...}}``.
+
+``--replay`` also times a second, fresh controller fed the readings the first run
+recorded, back to back with nothing between its ticks (``replay_step_us``): the step
+without the caches the plant's own work evicts between two ticks. Its commands are the
+first run's (the controller is deterministic; checked, ``replay_max_command_diff``).
 """
 
 from __future__ import annotations
@@ -45,6 +50,11 @@ def register(subparsers) -> None:
         default="default",
         help="controller preset (default, paper) or a .toml configuration (default: default)",
     )
+    p.add_argument(
+        "--replay",
+        action="store_true",
+        help="also time a fresh controller replaying the recorded readings with no plant between ticks",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_run)
 
@@ -61,10 +71,12 @@ def _stats(values) -> dict:
     }
 
 
-def bench_controller(ticks: int = 0, mode: str = "closed_loop", progress: bool = False, controller="default") -> dict:
+def bench_controller(
+    ticks: int = 0, mode: str = "closed_loop", progress: bool = False, controller="default", replay: bool = False
+) -> dict:
     """Run the bench (see module docstring); returns the figures as a dict.
     controller: a preset name, a .toml path or a ``ControllerConfig``
-    (``walking_control.config.controller_preset``)."""
+    (``walking_control.config.controller_preset``); replay: also the replayed run's."""
     import math
     import time
 
@@ -86,15 +98,30 @@ def bench_controller(ticks: int = 0, mode: str = "closed_loop", progress: bool =
     n = ticks or int(math.floor(ctrl.duration / ctrl.dt + 1e-9)) + 1
     step_us = np.empty(n)
     cpu_us = np.empty(n)
+    readings, commands = [], []
     for k in tqdm(range(n), disable=not progress, unit="tick", desc="softsole bench", leave=False):
         t = k * ctrl.dt
         s = plant.sensors(ctrl.q_command, t)
         c0 = time.thread_time_ns()
         t0 = time.perf_counter()
-        ctrl.step(s, t)
+        q = ctrl.step(s, t)
         step_us[k] = (time.perf_counter() - t0) * 1e6
         cpu_us[k] = (time.thread_time_ns() - c0) * 1e-3
+        if replay:
+            readings.append(s)
+            commands.append(q)
     log = ctrl.log
+    replayed = None
+    if replay:
+        again = Controller(FootstepPlan.paper(), sole, mode, cfg)
+        replay_us = np.empty(n)
+        diff = 0.0
+        for k in tqdm(range(n), disable=not progress, unit="tick", desc="softsole bench (replay)", leave=False):
+            t0 = time.perf_counter()
+            q = again.step(readings[k], k * ctrl.dt)
+            replay_us[k] = (time.perf_counter() - t0) * 1e6
+            diff = max(diff, float(np.max(np.abs(q - commands[k]))))
+        replayed = {"step_us": _stats(replay_us), "max_command_diff": diff}
     replan = log["touchdown"] != 0  # ticks at which a touchdown rebuilt the walk
     return {
         "controller_step_us": _stats(step_us),
@@ -109,6 +136,11 @@ def bench_controller(ticks: int = 0, mode: str = "closed_loop", progress: bool =
         "controller": preset,
         "plant": BENCH_PLANT,
         "aim_us": {"median": 150.0, "p99": 400.0},
+        **(
+            {"replay_step_us": replayed["step_us"], "replay_max_command_diff": replayed["max_command_diff"]}
+            if replayed
+            else {}
+        ),
     }
 
 
@@ -135,10 +167,16 @@ def format_report(r: dict) -> str:
         lines.append(
             f"ticks with a replan (touchdown): {r['replans']}, median {p['median']:.1f} us, max {p['max']:.1f} us"
         )
+    if "replay_step_us" in r:
+        p = r["replay_step_us"]
+        lines.append(
+            f"replayed readings, no plant between ticks: median {p['median']:.1f} us, p99 {p['p99']:.1f} us "
+            f"(commands equal to {r['replay_max_command_diff']:.1e} rad)"
+        )
     return "\n".join(lines)
 
 
 def _run(args) -> int:
-    r = bench_controller(args.ticks, args.mode, progress=not args.json, controller=args.controller)
+    r = bench_controller(args.ticks, args.mode, progress=not args.json, controller=args.controller, replay=args.replay)
     print(json.dumps(r, indent=2) if args.json else format_report(r))
     return 0
