@@ -28,4 +28,4 @@ def unrolled(items):
 
 
 if _numba is not None:
-    unrolled = _numba.literal_unroll  # noqa: F811
+    unrolled = _numba.literal_unroll  # type: ignore[assignment]  # noqa: F811
