@@ -59,7 +59,7 @@ def test_malformed_rows_are_refused_and_not_counted():
     v = _tick_values(0)
     flat = np.concatenate([np.ravel(v[k]) for k in VECTOR_KEYS])
     scalars = tuple(v[k] for k in SCALAR_KEYS)
-    with pytest.raises(ValueError, match="vector values"):
+    with pytest.raises(ValueError, match="vector signals"):
         log.append((flat[:-1],), scalars)
     with pytest.raises(ValueError, match="scalar values"):
         log.append((flat,), scalars[:-1])

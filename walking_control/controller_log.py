@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from walking_control.jit import compiled, unrolled
-
 __all__ = ["BLOCKS", "LOG_KEYS", "SCALAR_KEYS", "VECTOR_KEYS", "TickLog"]
 
 BLOCKS = ("safety", "observer_wpg", "zmp_com", "distribution", "admittance", "wbc", "log")
@@ -117,22 +115,22 @@ class TickLog:
         return self._n
 
     def append(self, vectors, scalars) -> None:
-        """Store one tick's row: ``vectors``, a tuple of 1-D pieces (float arrays or tuples
+        """Store one tick's row: ``vectors``, a sequence of 1-D pieces (arrays or tuples
         of floats) whose concatenation is the ``VECTOR_KEYS`` signals flattened in order
-        (``VECTOR_SIZE`` floats), and ``scalars``, a tuple of the ``SCALAR_KEYS`` values
-        (floats) in order (``_pack``, compiled)."""
+        (``VECTOR_SIZE`` floats), and ``scalars``, the ``SCALAR_KEYS`` values in order."""
         if self._n >= self._cap:
             old = self._buf
             self._alloc(2 * self._cap)
             self._buf[: self._n] = old[: self._n]
+        if len(scalars) != len(SCALAR_KEYS):
+            raise ValueError(f"a log row has {len(SCALAR_KEYS)} scalar values, got {len(scalars)}")
         row = self._buf[self._n]
-        n_vec, n_all = _pack(row, VECTOR_SIZE, vectors, scalars)
-        if n_vec != VECTOR_SIZE or n_all != ROW:
+        try:
+            np.concatenate(vectors, out=row[:VECTOR_SIZE])
+        except ValueError as exc:
             row[:] = np.nan
-            raise ValueError(
-                f"a log row has {VECTOR_SIZE} vector values and {ROW - VECTOR_SIZE} scalar values, "
-                f"got {n_vec} and {n_all - n_vec}"
-            )
+            raise ValueError(f"a log row's vector signals are {VECTOR_SIZE} values ({exc})") from None
+        row[VECTOR_SIZE:] = scalars
         self._n += 1
 
     def as_dict(self) -> dict:
@@ -148,24 +146,3 @@ class TickLog:
                 col = col.astype(bool)
             out[k] = col.copy() if shape else col
         return out
-
-
-@compiled
-def _pack(row, n_vec, vectors, scalars):
-    """Copy the pieces of ``vectors`` then the ``scalars`` into ``row`` (1-D); returns
-    (values in ``vectors``, values in all); writes only inside ``row``, and the scalars
-    only when ``vectors`` held exactly ``n_vec`` values."""
-    k = 0
-    for piece in unrolled(vectors):
-        for j in range(len(piece)):
-            if k < n_vec:
-                row[k] = piece[j]
-            k += 1
-    n = k
-    if n != n_vec:
-        return n, n
-    for v in unrolled(scalars):
-        if k < row.shape[0]:
-            row[k] = v
-        k += 1
-    return n, k

@@ -2,13 +2,12 @@
 
 ``compiled(fn)`` is ``numba.njit(cache=True)(fn)`` — compiled at its first call and
 cached next to the module — or ``fn`` itself, plain Python with the same results, if
-numba cannot be imported. ``unrolled(t)``, in a compiled function, loops over a tuple
-whose items differ in type (``numba.literal_unroll``); in plain Python it is ``t``.
+numba cannot be imported.
 """
 
 from __future__ import annotations
 
-__all__ = ["compiled", "unrolled"]
+__all__ = ["compiled"]
 
 try:
     import numba as _numba
@@ -19,13 +18,3 @@ except Exception:  # pragma: no cover - numba is a declared dependency
 def compiled(fn):
     """``fn`` compiled by numba (nopython, cached), or ``fn`` without numba."""
     return fn if _numba is None else _numba.njit(cache=True)(fn)
-
-
-def unrolled(items):
-    """``items`` (a tuple) to loop over in a compiled function although its items differ
-    in type (``numba.literal_unroll``); ``items`` itself in plain Python."""
-    return items
-
-
-if _numba is not None:
-    unrolled = _numba.literal_unroll  # type: ignore[assignment]  # noqa: F811
