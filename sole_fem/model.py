@@ -153,23 +153,40 @@ def _log_table(xs: tuple, ys: tuple) -> tuple:
     return [math.log(v) for v in xs], [math.log(v) for v in ys]
 
 
-def _interp(x: float, xs, ys, loglog: bool) -> float:
-    """The k_f table law at x = F_z/F_z0: ``numpy.interp`` (constant beyond the ends) of
-    ys against xs, or of log ys against log xs when ``loglog`` (then exp), in scalar math."""
-    if loglog:
-        x = math.log(x)
-        xs, ys = _log_table(tuple(xs), tuple(ys))
+#: codes of the k_f laws of ``kf_of``: the paper's DSP and SSP laws, the fitted table
+#: (linear in F_z), loglog table (linear in log k_f against log F_z) and power law
+KF_LAWS = {"dsp": 0, "ssp": 1, "table": 2, "loglog_table": 3, "power": 4}
+
+
+def kf_of(fz, law, p, xs, ys):
+    """k_f at the normal force fz (N) for the law coded ``law`` (``KF_LAWS``), in scalar
+    math (plain Python here; ``walking_control.admittance_kernels`` compiles this same
+    function for the admittance's tick). p = [F_z0, kf_min, kf_max, kf_ssp, exponent,
+    fitted kf_min, fitted kf_max]; xs, ys: a table's nodes (F_z/F_z0, k_f; their
+    logarithms for a loglog table). With r = F_z/F_z0: "dsp" clip(r, kf_min, kf_max);
+    "ssp" kf_ssp; "power" clip(max(r, 1e-12)^exponent, fitted kf_min, kf_max); the
+    tables: ``numpy.interp`` (constant beyond the ends) of ys against xs at r, or at
+    log max(r, 1e-300) and then exp."""
+    if law == 1:
+        return p[3]
+    ratio = fz / p[0]
+    if law == 0:
+        return min(max(ratio, p[1]), p[2])
+    if law == 4:
+        return min(max(max(ratio, 1e-12) ** p[4], p[5]), p[6])
+    loglog = law == 3
+    x = math.log(max(ratio, 1e-300)) if loglog else ratio
     n = len(xs)
     if x <= xs[0]:
-        y = float(ys[0])
+        y = ys[0]
     elif x >= xs[n - 1]:
-        y = float(ys[n - 1])
+        y = ys[n - 1]
     else:
         j = 0
         while xs[j + 1] <= x:
             j += 1
         slope = (ys[j + 1] - ys[j]) / (xs[j + 1] - xs[j])
-        y = float(slope * (x - xs[j]) + ys[j])
+        y = slope * (x - xs[j]) + ys[j]
     return math.exp(y) if loglog else y
 
 
@@ -252,23 +269,30 @@ class SoleModel:
             raise ValueError(f"phase must be one of {PHASES}, got {phase!r}")
         if not (type(fz) is float and math.isfinite(fz)):  # else checked (and raised) in full
             fz = number("fz (N)", fz)
+        return float(kf_of(fz, *self.kf_law(phase)))
+
+    def kf_law(self, phase: str) -> tuple:
+        """The arguments of ``kf_of`` after F_z for the phase's law: (code, p, xs, ys),
+        p and the table nodes as lists of floats (read from ``fz_law`` at each call)."""
+        if phase not in PHASES:
+            raise ValueError(f"phase must be one of {PHASES}, got {phase!r}")
         paper = self.fz_law["paper"]
-        if phase == "ssp":
-            return float(paper["kf_ssp"])
-        ratio = fz / self.fz0
-        if phase == "dsp":  # clip(ratio, kf_min, kf_max) in scalar math
-            return float(min(max(ratio, paper["kf_min"]), paper["kf_max"]))
+        p = [self.fz0, float(paper["kf_min"]), float(paper["kf_max"]), float(paper["kf_ssp"]), 0.0, 0.0, 0.0]
+        if phase != "fitted":
+            return KF_LAWS[phase], p, [0.0], [0.0]
         fitted = self.fz_law.get("fitted")
         if fitted is None:
             raise ValueError(
                 "this sole model has no fitted F_z law (it was built from the linear FEM); use phase 'dsp' or 'ssp'"
             )
-        if fitted["kind"] == "table":
-            return _interp(ratio, fitted["fz_over_fz0"], fitted["kf"], False)
-        if fitted["kind"] == "loglog_table":  # piecewise power law between the nodes
-            return _interp(max(ratio, 1e-300), fitted["fz_over_fz0"], fitted["kf"], True)
-        ratio = max(ratio, 1e-12)
-        return float(min(max(ratio ** float(fitted["exponent"]), fitted["kf_min"]), fitted["kf_max"]))
+        kind = fitted["kind"]
+        if kind == "power":
+            p[4:] = float(fitted["exponent"]), float(fitted["kf_min"]), float(fitted["kf_max"])
+            return KF_LAWS[kind], p, [0.0], [0.0]
+        xs, ys = [float(v) for v in fitted["fz_over_fz0"]], [float(v) for v in fitted["kf"]]
+        if kind == "loglog_table":  # piecewise power law between the nodes
+            xs, ys = _log_table(tuple(xs), tuple(ys))
+        return KF_LAWS[kind], p, xs, ys
 
     def J_at(self, fz: float, phase: str) -> np.ndarray:
         """J(F_z) = J(μ0) · blockdiag(I₃, k_f(F_z) I₃) (``docs/sole_model.md``)."""

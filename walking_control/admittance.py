@@ -66,7 +66,19 @@ import numpy as np
 
 from sole_fem.checks import floats6, time_step
 from sole_fem.model import dmu_dwrench
-from walking_control.admittance_kernels import admittance_step, sole_mu, support_tick, tracking_error
+from walking_control.admittance_kernels import (
+    HOLD,
+    LEAK,
+    LINEAR_LAW,
+    ROW_SIZE,
+    SUPPORT,
+    admittance_step,
+    feet_tick,
+    foot_kf,
+    foot_tick,
+    sole_mu,
+    tracking_error,
+)
 
 JACOBIANS = ("nominal", "state")
 _F8 = np.dtype(np.float64)
@@ -175,7 +187,11 @@ def critical_gain(ratio: float, delay_ticks: int = 0, lag_s: float = 0.0, dt: fl
 
 class FootAdmittance:
     """Admittance of one foot; ``sole`` is a ``sole_fem.model.SoleModel`` (uses ``J``
-    and ``kf(fz, phase)``)."""
+    and its k_f laws, ``kf_law``, read once here).
+
+    The foot's state and last outputs are one row (``admittance_kernels.ROW``), a new
+    array at every update: ``offset``, ``rate``, ``mu``, ``error``, ``cop_tracked`` and
+    ``clamped`` read it."""
 
     def __init__(self, sole, config: AdmittanceConfig | None = None):
         self.config = config or AdmittanceConfig()
@@ -193,23 +209,55 @@ class FootAdmittance:
                 raise ValueError("jacobian = 'state' needs the sole's 6x6 stiffness K6")
             self._K6 = np.asarray(K6, dtype=float)
             self._fz0 = float(sole.fz0)
-        self._has_fitted = bool(getattr(sole, "has_fitted_law", False))
-        self._fz0_lin = float(getattr(sole, "fz0", 1.0))
-        self._rl = np.array(self.config.rate_limit, dtype=float)
-        self._ol = np.array(self.config.offset_limit, dtype=float)
+        cfg = self.config
+        # the k_f law of each phase as ``admittance_kernels.foot_kf`` takes it
+        fz0 = float(getattr(sole, "fz0", 1.0))
+        self._laws: dict[str, tuple] = {}
+        for phase in ("dsp", "ssp", "fitted"):
+            if phase == "fitted" and not getattr(sole, "has_fitted_law", False):
+                code, p, xs, ys = LINEAR_LAW, [fz0], [0.0], [0.0]
+            else:
+                code, p, xs, ys = sole.kf_law(phase)
+            self._laws[phase] = (code, np.array(p, dtype=float), np.array(xs, dtype=float), np.array(ys, dtype=float))
+        self._lim = np.array((*cfg.rate_limit, *cfg.offset_limit), dtype=float)
+        self._rl, self._ol = self._lim[:6], self._lim[6:]
+        self._par = np.array([-cfg.lambda_a, cfg.leak_time_constant, cfg.fz_min])
         self._no_rate = np.zeros(6)
-        self._state_jacobian = self.config.jacobian == "state"
+        self._state_jacobian = cfg.jacobian == "state"
         self.reset()
 
     def reset(self) -> None:
-        self._off = np.zeros(6)
-        self.rate = np.zeros(6)
-        #: bit i (0-5): component i of δ̇ was clipped to ``rate_limit`` at the last update;
-        #: bit 6 + i: component i of δ was clipped to ``offset_limit``
-        self.clamped = 0
-        self.mu = np.zeros(6)
-        self.error = np.zeros(6)
-        self.cop_tracked = False
+        self._row = np.zeros(ROW_SIZE)
+
+    @property
+    def _off(self) -> np.ndarray:
+        return self._row[0:6]
+
+    @property
+    def rate(self) -> np.ndarray:
+        """δ̇ (6,) of the last update, after the clamps (m/s, rad/s)."""
+        return self._row[6:12]
+
+    @property
+    def mu(self) -> np.ndarray:
+        """The measured μ (6,) of the last update in contact."""
+        return self._row[12:18]
+
+    @property
+    def error(self) -> np.ndarray:
+        """The tracked error μ^c − μ (6,) of the last update (zeros off contact)."""
+        return self._row[18:24]
+
+    @property
+    def cop_tracked(self) -> bool:
+        """Whether the last update tracked the CoP rows."""
+        return bool(self._row[30])
+
+    @property
+    def clamped(self) -> int:
+        """Bit i (0-5): component i of δ̇ was clipped to ``rate_limit`` at the last update;
+        bit 6 + i: component i of δ was clipped to ``offset_limit``."""
+        return int(self._row[31])
 
     def J_inv(self, fz: float, phase: str) -> np.ndarray:
         """J(F_z)⁻¹ = blockdiag(I₃, I₃/k_f) J(μ0)⁻¹."""
@@ -233,94 +281,82 @@ class FootAdmittance:
         """
         if not (type(dt) is float and 0.0 < dt < math.inf):  # else checked (and raised) in full
             dt = time_step(dt)
-        cfg = self.config
-        tau = cfg.leak_time_constant
-        g = -cfg.lambda_a
-        if in_contact and not self._state_jacobian:
-            out = self._support(mu_target, wrench, phase, g, tau, dt)
+        if not in_contact or not self._state_jacobian:
+            out = self._tick(LEAK if not in_contact else SUPPORT, mu_target, wrench, phase, dt)
             if out is not None:
                 return out
-        k = 1.0
-        rate_in = self._no_rate
-        track_cop = False
-        if not in_contact:
-            self.error = np.zeros(6)
-            self.cop_tracked = False
-        else:
-            mu, err = np.empty(6), np.empty(6)
-            try:
-                t_a, w_a = np.asarray(mu_target, dtype=float), np.asarray(wrench, dtype=float)
-                code = tracking_error(t_a, w_a, cfg.fz_min, mu, err) if t_a.shape == w_a.shape == (6,) else -1
-            except (TypeError, ValueError):
-                code = -1
-            if code < 0:  # raise the detailed error
-                floats6("mu_target", mu_target)
-                floats6("wrench", wrench)
-                raise ValueError("mu_target and wrench must be finite 6-vectors")  # pragma: no cover
-            self.mu = mu
-            track_cop = code >= 2
-            self.error = err
-            self.cop_tracked = track_cop
-            k = self._kf(mu[2], phase)  # a sole model from the linear FEM: its own law, ∂CoP/∂θ = k_θ/F_z
-            if cfg.jacobian == "state":
-                rate_in = g * np.linalg.solve(self.J_state(wrench, k), self.error)
-        off, rate = np.empty(6), np.empty(6)
-        self.clamped = admittance_step(
+        cfg = self.config
+        g = -cfg.lambda_a
+        mu, err = np.empty(6), np.empty(6)
+        try:
+            t_a, w_a = np.asarray(mu_target, dtype=float), np.asarray(wrench, dtype=float)
+            code = tracking_error(t_a, w_a, cfg.fz_min, mu, err) if t_a.shape == w_a.shape == (6,) else -1
+        except (TypeError, ValueError):
+            code = -1
+        if code < 0:  # raise the detailed error
+            floats6("mu_target", mu_target)
+            floats6("wrench", wrench)
+            raise ValueError("mu_target and wrench must be finite 6-vectors")  # pragma: no cover
+        track_cop = code >= 2
+        k = self._kf(mu[2], phase)  # a sole model from the linear FEM: its own law, ∂CoP/∂θ = k_θ/F_z
+        rate_in = g * np.linalg.solve(self.J_state(wrench, k), err) if self._state_jacobian else self._no_rate
+        row = np.empty(ROW_SIZE)
+        row[12:18], row[18:24], row[30] = mu, err, float(track_cop)
+        row[31] = admittance_step(
             self._off,
-            self.error,
+            err,
             rate_in,
-            cfg.jacobian == "state",
-            bool(in_contact),
+            self._state_jacobian,
+            True,
             track_cop,
             g,
             k,
             self._J_inv,
-            tau,
+            cfg.leak_time_constant,
             self._rl,
             self._ol,
             dt,
-            off,
-            rate,
+            row[0:6],
+            row[6:12],
         )
-        self._off = off
-        self.rate = rate
-        return off.copy()
+        row[24:30] = row[0:6]
+        self._row = row
+        return row[24:30]
 
     def _kf(self, fz: float, phase: str) -> float:
-        """k_f of the phase's law at the measured F_z (N; "fitted" without a fitted law:
-        the linear sole's F_z0 / F_z, F_z raised to ``fz_min``)."""
-        if phase == "fitted" and not self._has_fitted:
-            return self._fz0_lin / max(fz, self.config.fz_min)
-        return float(self.sole.kf(max(fz, 0.0), phase))
+        """k_f of the phase's law at the measured F_z (N; ``admittance_kernels.foot_kf``:
+        "fitted" without a fitted law is the linear sole's F_z0 / F_z, F_z raised to
+        ``fz_min``)."""
+        law = self._laws.get(phase)
+        if law is None:
+            raise ValueError(f"phase must be one of {tuple(self._laws)}, got {phase!r}")
+        return float(foot_kf(float(fz), *law, self.config.fz_min))
 
-    def _support(self, mu_target, wrench, phase: str, g: float, tau: float, dt: float):
-        """``update`` of a support foot with the nominal Jacobian in one kernel call
-        (``admittance_kernels.support_tick``; k_f from the measured F_z = the wrench's
-        F_z); None if the inputs are not two finite float 6-vectors (``update``'s checks
-        then raise)."""
+    def _tick(self, mode: int, mu_target, wrench, phase: str, dt: float):
+        """``update`` (or ``hold``) with the nominal Jacobian in one kernel call
+        (``admittance_kernels.foot_tick``); None if the inputs are not two finite float
+        6-vectors or the phase is unknown (``update``'s checks then raise)."""
+        law = self._laws.get(phase)
         t_a, w_a = mu_target, wrench
-        if not (type(t_a) is np.ndarray and type(w_a) is np.ndarray and t_a.dtype == w_a.dtype == _F8):
+        if mode != SUPPORT:  # target, wrench and law unused
+            t_a = w_a = self._no_rate
+            law = self._laws["dsp"]
+        elif law is None or not (
+            type(t_a) is np.ndarray
+            and type(w_a) is np.ndarray
+            and t_a.dtype == w_a.dtype == _F8
+            and t_a.shape == w_a.shape == (6,)
+        ):
             return None
-        if t_a.shape != (6,) or w_a.shape != (6,) or not math.isfinite(w_a[2]):
+        row = np.empty(ROW_SIZE)
+        if foot_tick(mode, t_a, w_a, self._row, self._J_inv, self._lim, self._par, dt, *law, row) < 0:
             return None
-        mu, err, off, rate = np.empty(6), np.empty(6), np.empty(6), np.empty(6)
-        k = self._kf(float(w_a[2]), phase)
-        code, clamped = support_tick(
-            t_a, w_a, self.config.fz_min, mu, err, self._off, g, k, self._J_inv, tau, self._rl, self._ol, dt, off, rate
-        )
-        if code < 0:
-            return None
-        self.mu, self.error, self.cop_tracked = mu, err, code >= 2
-        self.clamped = clamped
-        self._off = off
-        self.rate = rate
-        return off.copy()
+        self._row = row
+        return row[24:30]
 
     def hold(self) -> np.ndarray:
         """Keep the offset this tick (δ̇ = 0): the foot's F/T reading is not trusted."""
-        self.rate = np.zeros(6)
-        self.clamped = 0
-        return self._off.copy()
+        return self._tick(HOLD, self._no_rate, self._no_rate, "dsp", 1.0)
 
     @property
     def offset(self) -> np.ndarray:
@@ -329,7 +365,9 @@ class FootAdmittance:
 
     @offset.setter
     def offset(self, value) -> None:
-        self._off = np.array(floats6("offset", value))
+        row = self._row.copy()
+        row[0:6] = floats6("offset", value)
+        self._row = row
 
 
 class AdmittanceController:
@@ -349,3 +387,37 @@ class AdmittanceController:
         off_R = self.right.update(mu_c_R, wrench_R, contact_R, phase, dt)
         off_L = self.left.update(mu_c_L, wrench_L, contact_L, phase, dt)
         return off_R, off_L
+
+    def tick(self, mu_c, wrenches, modes: tuple, phase: str, dt: float):
+        """Both feet in one kernel call (``admittance_kernels.feet_tick``): mu_c, wrenches
+        (2, 6) (right, left: targets and measured wrenches as in ``update``); modes: per
+        foot "support" (``update`` in contact), "swing" (``update`` off contact) or
+        "hold" (``FootAdmittance.hold``). Returns (offset_R, offset_L) as those would;
+        anything the kernel does not take (other inputs, the "state" Jacobian) goes
+        through them, with their errors."""
+        R, L = self.right, self.left
+        law = R._laws.get(phase)
+        m_R, m_L = _MODES.get(modes[0]), _MODES.get(modes[1])
+        if m_R is None or m_L is None:
+            raise ValueError(f"modes must be two of {tuple(_MODES)}, got {modes!r}")
+        if (
+            law is not None
+            and not R._state_jacobian
+            and type(mu_c) is np.ndarray
+            and type(wrenches) is np.ndarray
+            and mu_c.dtype == wrenches.dtype == _F8
+            and mu_c.shape == wrenches.shape == (2, 6)
+            and type(dt) is float
+            and 0.0 < dt < math.inf
+        ):
+            out = np.empty((2, ROW_SIZE))
+            if feet_tick(m_R, m_L, mu_c, wrenches, R._row, L._row, R._J_inv, R._lim, R._par, dt, *law, out) == 0:
+                R._row, L._row = out[0], out[1]
+                return out[0, 24:30], out[1, 24:30]
+        offs = []
+        for foot, m, mu, w in ((R, m_R, mu_c[0], wrenches[0]), (L, m_L, mu_c[1], wrenches[1])):
+            offs.append(foot.hold() if m == HOLD else foot.update(mu, w, m == SUPPORT, phase, dt))
+        return offs[0], offs[1]
+
+
+_MODES = {"swing": LEAK, "support": SUPPORT, "hold": HOLD}

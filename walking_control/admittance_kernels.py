@@ -5,17 +5,34 @@
 ``tracking_error``: the measured μ and the error μ^c − μ a support foot's admittance
 tracks; ``admittance_step``: one explicit-Euler tick of δ̇ = −λ_a J(F_z)⁻¹ (μ^c − μ) (nominal
 Jacobian, or a given rate), the leaks, and the clamps of ``AdmittanceConfig`` — the
-formulas of the admittance's module docstring; ``support_tick``: the two in one call, a
-support foot's tick with the nominal Jacobian.
+formulas of the admittance's module docstring; ``kf_law``: the sole's k_f laws
+(``sole_fem.model.kf_of`` compiled: one definition) and ``foot_kf`` the admittance's
+choice among them; ``foot_tick``: one foot's tick with the nominal Jacobian (support,
+swing or hold) into one row (``ROW``); ``feet_tick``: both feet in one call.
 """
 
 from __future__ import annotations
 
 import math
 
+from sole_fem.model import kf_of
 from walking_control.jit import compiled
 
-__all__ = ["sole_mu", "tracking_error", "admittance_step", "support_tick"]
+__all__ = [
+    "ROW",
+    "ROW_SIZE",
+    "LEAK",
+    "SUPPORT",
+    "HOLD",
+    "LINEAR_LAW",
+    "sole_mu",
+    "tracking_error",
+    "admittance_step",
+    "kf_law",
+    "foot_kf",
+    "foot_tick",
+    "feet_tick",
+]
 
 
 def _sole_mu(wrench, fz_min, out) -> bool:
@@ -98,19 +115,94 @@ def _admittance_step(
     return clamped
 
 
-def _support_tick(target, wrench, fz_min, mu, err, off, g, k, J_inv, tau, rl, ol, dt, out_off, out_rate):
-    """A support foot's tick with the nominal Jacobian: ``tracking_error`` (into mu, err),
-    then ``admittance_step`` in contact from err (its CoP rows leak unless tracked).
-    Returns (code, clamped): the ``tracking_error`` code (−1: a non-finite entry, nothing
-    else done) and the clamp bit mask."""
-    code = tracking_error(target, wrench, fz_min, mu, err)
-    if code < 0:
-        return code, 0
-    clamped = admittance_step(off, err, err, False, True, code >= 2, g, k, J_inv, tau, rl, ol, dt, out_off, out_rate)
-    return code, clamped
+#: a foot's row, written by ``foot_tick``: name -> (start, stop)
+ROW = {
+    "offset": (0, 6),  # δ, the state
+    "rate": (6, 12),  # δ̇ after the clamps
+    "mu": (12, 18),  # the measured μ (kept from the previous row when not measured)
+    "error": (18, 24),  # the tracked error μ^c − μ (zeros off contact)
+    "returned": (24, 30),  # a copy of δ, the caller's
+    "cop_tracked": (30, 31),  # 1.0 / 0.0
+    "clamped": (31, 32),  # the clamp bit mask (``admittance_step``)
+}
+ROW_SIZE = 32
+#: the modes of ``foot_tick``: swing (the offset leaks), support (tracked), hold
+LEAK, SUPPORT, HOLD = 0, 1, 2
+#: the k_f law code of a sole without a fitted law under the "fitted" phase: the linear
+#: sole's own law k_f = F_z0 / max(F_z, fz_min) (the other codes: ``sole_fem.model.KF_LAWS``)
+LINEAR_LAW = -1
+
+kf_law = compiled(kf_of)
+
+
+def _foot_kf(fz, law, p, xs, ys, fz_min) -> float:
+    """k_f at the measured F_z (N): the sole's law ``sole_fem.model.kf_of`` at max(F_z, 0)
+    (p, xs, ys as ``SoleModel.kf_law`` gives them), or for ``LINEAR_LAW`` p[0] / max(F_z,
+    fz_min) (p[0] = F_z0)."""
+    if law == LINEAR_LAW:
+        return p[0] / max(fz, fz_min)
+    return kf_law(max(fz, 0.0), law, p, xs, ys)
+
+
+foot_kf = compiled(_foot_kf)
+
+
+def _foot_tick(mode, target, wrench, prev, J_inv, lim, par, dt, law, p, xs, ys, out) -> int:
+    """One foot's tick with the nominal Jacobian into a new row out (``ROW``) from its
+    previous row prev. mode ``HOLD``: δ kept, δ̇ = 0 (μ, the error and the flag kept);
+    ``LEAK``: ``admittance_step`` off contact (error zeros, μ kept); ``SUPPORT``:
+    ``tracking_error`` (into out's μ and error), k_f = ``foot_kf`` at the wrench's F_z, then
+    ``admittance_step`` in contact. lim = [rate_limit, offset_limit], par = [g = −λ_a, τ
+    (leak, s), fz_min (N)]. Returns −1 if in support target or wrench has a non-finite
+    entry (out incomplete), else the ``tracking_error`` code (0 off support)."""
+    if mode == HOLD:
+        for i in range(ROW_SIZE):
+            out[i] = prev[i]
+        for i in range(6):
+            out[6 + i] = 0.0
+            out[24 + i] = prev[i]
+        out[31] = 0.0
+        return 0
+    g, tau, fz_min = par[0], par[1], par[2]
+    code = 0
+    k = 1.0
+    if mode == SUPPORT:
+        code = tracking_error(target, wrench, fz_min, out[12:18], out[18:24])
+        if code < 0:
+            return -1
+        k = foot_kf(wrench[2], law, p, xs, ys, fz_min)
+    else:
+        for i in range(6):
+            out[12 + i] = prev[12 + i]
+            out[18 + i] = 0.0
+    track = code >= 2
+    out[30] = 1.0 if track else 0.0
+    err = out[18:24]
+    clamped = admittance_step(
+        prev[0:6], err, err, False, mode == SUPPORT, track, g, k, J_inv, tau, lim[0:6], lim[6:12], dt, out[0:6],
+        out[6:12],
+    )  # fmt: skip
+    for i in range(6):
+        out[24 + i] = out[i]
+    out[31] = clamped
+    return code
+
+
+foot_tick = compiled(_foot_tick)
+
+
+def _feet_tick(mode_R, mode_L, targets, wrenches, prev_R, prev_L, J_inv, lim, par, dt, law, p, xs, ys, out) -> int:
+    """``foot_tick`` of both feet (right, left) in one call: targets, wrenches (2, 6),
+    out (2, ``ROW_SIZE``). Returns 0, or −1 / −2 if the right / left foot's inputs are not
+    finite (``foot_tick``; out then incomplete)."""
+    if foot_tick(mode_R, targets[0], wrenches[0], prev_R, J_inv, lim, par, dt, law, p, xs, ys, out[0]) < 0:
+        return -1
+    if foot_tick(mode_L, targets[1], wrenches[1], prev_L, J_inv, lim, par, dt, law, p, xs, ys, out[1]) < 0:
+        return -2
+    return 0
 
 
 sole_mu = compiled(_sole_mu)
 tracking_error = compiled(_tracking_error)
 admittance_step = compiled(_admittance_step)
-support_tick = compiled(_support_tick)
+feet_tick = compiled(_feet_tick)

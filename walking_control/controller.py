@@ -281,7 +281,8 @@ class Controller:
 
         pose_R, pose_L = ref.pose("right"), ref.pose("left")
         dist = self.distributor.distribute(zmp_cmd, com_for_force, ref.phase, ref.stance, pose_R, pose_L)
-        mu_c_R, mu_c_L = self._mu_top(dist.mu_R, dist.mu_L)
+        mu_top = self._mu_top(dist.mu_R, dist.mu_L)
+        mu_c_R, mu_c_L = mu_top[0], mu_top[1]
         #: the ZMP commanded this tick (after the support projection), world x, y (m)
         self.zmp_command = dist.zmp
         # ZMP lag: the command applied over the last tick against the ZMP measured now
@@ -298,19 +299,13 @@ class Controller:
         adm = self.admittance
         if self.mode == "closed_loop":
             phase = "fitted" if self._kf_law == "fitted" else ref.phase
-            feet = (
-                (adm.right, mu_c_R, obs.wrench_sole[0], support_R, FLAGS["ft_right"]),
-                (adm.left, mu_c_L, obs.wrench_sole[1], support_L, FLAGS["ft_left"]),
+            # degraded: rigid tracking, the offsets leak back to the references; a
+            # bridged F/T reading holds the offset
+            modes = (
+                "swing" if degraded else "hold" if flags & FLAGS["ft_right"] else "support" if support_R else "swing",
+                "swing" if degraded else "hold" if flags & FLAGS["ft_left"] else "support" if support_L else "swing",
             )
-            offs = []
-            for foot, mu_c, wrench, support, bit in feet:
-                if degraded:  # rigid tracking: the offsets leak back to the references
-                    offs.append(foot.update(mu_c, wrench, False, phase, self.dt))
-                elif flags & bit:  # the F/T reading is bridged: hold the offset
-                    offs.append(foot.hold())
-                else:
-                    offs.append(foot.update(mu_c, wrench, support, phase, self.dt))
-            off_R, off_L = offs
+            off_R, off_L = adm.tick(mu_top, obs.wrench_sole, modes, phase, self.dt)
         elif self.mode == "open_loop":
             off_R = self._compensation(mu_c_R) if support_R else np.zeros(6)
             off_L = self._compensation(mu_c_L) if support_L else np.zeros(6)
