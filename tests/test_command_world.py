@@ -38,3 +38,29 @@ def test_touchdown_keeps_the_landed_foot_command_and_a_swing_moves_toward_the_bo
     XR_landed = pin.SE3(np.eye(3), np.array([-0.01, -0.1, 0.0]))
     c, _ = cw.targets(XR_landed, XL, None, None, ahead, base, 1)
     np.testing.assert_allclose(c[:3, 3], a[:3, 3], atol=1e-12)
+
+
+def test_feet_is_targets_of_the_feet_matrices_through_swings_and_touchdowns():
+    """CommandWorld.feet (one kernel for both feet) equals targets(foot_matrix(...)) bit
+    for bit over swings and touchdowns of both feet; feet_matrices without H equals
+    foot_matrix, also for inputs the kernel does not take (lists, no offset)."""
+    from walking_control.command_world import feet_matrices, foot_matrix
+
+    rng = np.random.default_rng(2)
+    a, b = CommandWorld(0.005, "body"), CommandWorld(0.005, "body")
+    base = np.array([0.0, 0.0, 0.7, 0.0, 0.0, 0.0, 1.0])
+    schedule = [(None, None, 0)] * 3 + [("right", k / 20, 0) for k in range(1, 21)] + [(None, None, 1)]
+    schedule += [(None, None, 0)] * 2 + [("left", k / 20, 0) for k in range(1, 21)] + [(None, None, 2), (None, None, 0)]
+    for side, progress, touchdown in schedule:
+        fR, fL = rng.normal(size=4) * 0.1, rng.normal(size=4) * 0.1
+        oR, oL = rng.normal(size=6) * 1e-3, rng.normal(size=6) * 1e-3
+        est = base + np.r_[rng.normal(size=3) * 0.01, 0.0, 0.0, 0.0, 0.0]
+        got = a.feet(fR, fL, oR, oL, side, progress, base, est, touchdown)
+        want = b.targets(foot_matrix(fR, oR), foot_matrix(fL, oL), side, progress, base, est, touchdown)
+        assert got[0].tolist() == want[0].tolist() and got[1].tolist() == want[1].tolist()
+    assert not a._H_identity[0] and not a._H_identity[1]
+    fR, fL, oR = [0.1, -0.1, 0.0, 0.2], np.array([0.0, 0.1, 0.0, -0.1]), np.full(6, 1e-3)
+    for X, want in zip(feet_matrices(fR, fL, oR, None), (foot_matrix(fR, oR), foot_matrix(fL, None))):
+        assert X.tolist() == want.tolist()
+    for X, want in zip(feet_matrices(np.array(fR), fL, oR, None), (foot_matrix(fR, oR), foot_matrix(fL, None))):
+        assert X.tolist() == want.tolist()

@@ -66,3 +66,26 @@ def test_compose_equals_the_pinocchio_product(kernel):
         getattr(pk, kernel)(A.homogeneous, B.homogeneous, out)
         np.testing.assert_allclose(out, (A * B).homogeneous, rtol=0.0, atol=1e-15)
         assert out[3].tolist() == [0.0, 0.0, 0.0, 1.0]
+
+
+@pytest.mark.parametrize("kernel", ["feet_targets", "_feet_targets"])  # compiled and plain Python
+@pytest.mark.parametrize("mask", [0, 1, 2, 3])
+def test_feet_targets_are_foot_pose_then_compose_per_foot(kernel, mask):
+    """Both feet in one call equal foot_pose (with the last row [0 0 0 1]) of each foot,
+    composed with its H where the mask says so, bit for bit."""
+    import walking_control.pose_kernels as pk
+
+    rng = np.random.default_rng(11)
+    feet, offs = rng.normal(size=(2, 4)), rng.normal(size=(2, 6)) * 0.1
+    H = np.stack([pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3)).homogeneous for _ in range(2)])
+    out = np.full((2, 4, 4), np.nan)
+    getattr(pk, kernel)(feet[0], feet[1], offs[0], offs[1], H, mask, out)
+    for i in range(2):
+        X = np.empty((4, 4))
+        foot_pose(feet[i], offs[i], X[:3])
+        X[3] = [0.0, 0.0, 0.0, 1.0]
+        if mask & (1 << i):
+            Y = np.empty((4, 4))
+            pk.compose(H[i], X, Y)
+            X = Y
+        assert out[i].tolist() == X.tolist()

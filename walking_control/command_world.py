@@ -22,13 +22,15 @@ import math
 import numpy as np
 
 from sole_fem.gait import SIDES
-from walking_control.pose_kernels import compose, foot_pose
+from walking_control.pose_kernels import compose, feet_targets, foot_pose
 from walking_control.swing import quintic
 
-__all__ = ["CommandWorld", "foot_matrix", "foot_target"]
+__all__ = ["CommandWorld", "feet_matrices", "foot_matrix", "foot_target"]
 
 _NO_OFFSET = np.zeros(6)
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+_NO_H = np.zeros((2, 4, 4))
+_F8 = np.dtype(np.float64)
 
 
 def foot_matrix(foot, offset) -> np.ndarray:
@@ -44,6 +46,35 @@ def foot_matrix(foot, offset) -> np.ndarray:
     foot_pose(f, d, out[:3])
     out[3] = _LAST_ROW
     return out
+
+
+def feet_matrices(foot_R, foot_L, off_R, off_L, H=_NO_H, mask: int = 0) -> tuple:
+    """(X_R, X_L): ``foot_matrix`` of both feet in one kernel call
+    (``pose_kernels.feet_targets``), foot i's left-multiplied by H[i] ((2, 4, 4)) when bit
+    i of mask is set; views of one new (2, 4, 4) array. Inputs other than float (4,)
+    references and (6,) offsets (or None) go through ``foot_matrix``."""
+    d_R = _NO_OFFSET if off_R is None else off_R
+    d_L = _NO_OFFSET if off_L is None else off_L
+    nd = np.ndarray
+    if not (
+        type(foot_R) is nd
+        and type(foot_L) is nd
+        and type(d_R) is nd
+        and type(d_L) is nd
+        and foot_R.dtype == foot_L.dtype == d_R.dtype == d_L.dtype == _F8
+        and foot_R.shape == foot_L.shape == (4,)
+        and d_R.shape == d_L.shape == (6,)
+    ):
+        X = [foot_matrix(foot_R, off_R), foot_matrix(foot_L, off_L)]
+        for i in range(2):
+            if mask & (1 << i):
+                out = np.empty((4, 4))
+                compose(H[i], X[i], out)
+                X[i] = out
+        return X[0], X[1]
+    out = np.empty((2, 4, 4))
+    feet_targets(foot_R, foot_L, d_R, d_L, H, mask, out)
+    return out[0], out[1]
 
 
 def foot_target(pin, foot, offset):
@@ -63,7 +94,7 @@ class CommandWorld:
         self._pin = pin
         self.swing_target = swing_target
         self._H = [pin.SE3.Identity(), pin.SE3.Identity()]
-        self._H4: list = [None, None]  # their (4, 4) matrices (set with them once not the identity)
+        self._H4 = np.zeros((2, 4, 4))  # their (4, 4) matrices (set with them once not the identity)
         self._H_identity = [True, True]  # skip the product while H is still the identity
         self._H_liftoff = [pin.SE3.Identity(), pin.SE3.Identity()]
         self._X_cmd: list = [None, None]  # the last commands (4, 4)
@@ -84,6 +115,30 @@ class CommandWorld:
             X_R.homogeneous if isinstance(X_R, pin.SE3) else np.asarray(X_R, dtype=float),
             X_L.homogeneous if isinstance(X_L, pin.SE3) else np.asarray(X_L, dtype=float),
         ]
+        self._advance(side, progress, base_cmd, base_est, touchdown, X)
+        for i in range(2):
+            if not self._H_identity[i]:
+                out = np.empty((4, 4))
+                compose(self._H4[i], X[i], out)
+                X[i] = out
+        self._X_cmd = [X[0], X[1]]
+        return X[0], X[1]
+
+    def feet(self, foot_R, foot_L, off_R, off_L, side, progress, base_cmd, base_est, touchdown: int):
+        """``targets(foot_matrix(foot_R, off_R), foot_matrix(foot_L, off_L), ...)`` with
+        the feet's matrices and their products by H in one kernel call
+        (``feet_matrices``)."""
+        X = [foot_matrix(foot_R, off_R), foot_matrix(foot_L, off_L)] if touchdown else None
+        self._advance(side, progress, base_cmd, base_est, touchdown, X)
+        mask = (0 if self._H_identity[0] else 1) | (0 if self._H_identity[1] else 2)
+        X_R, X_L = feet_matrices(foot_R, foot_L, off_R, off_L, self._H4, mask)
+        self._X_cmd = [X_R, X_L]
+        return X_R, X_L
+
+    def _advance(self, side, progress, base_cmd, base_est, touchdown: int, X) -> None:
+        """This tick's H_i (``targets``): X, the feet targets before H, is read at a
+        touchdown only."""
+        pin = self._pin
         if side is not None and self.swing_target == "body":
             # command world against the estimated world at the body: M = B_cmd · B_act⁻¹,
             # low-passed over the swing (the IMU's orientation noise would shake the foot)
@@ -109,9 +164,3 @@ class CommandWorld:
                 self._H[i] = H0 * pin.exp6(s * pin.log6(H0.inverse() * M))
                 self._H4[i] = self._H[i].homogeneous
                 self._H_identity[i] = False
-            if not self._H_identity[i]:
-                out = np.empty((4, 4))
-                compose(self._H4[i], X[i], out)
-                X[i] = out
-        self._X_cmd = [X[0], X[1]]
-        return X[0], X[1]

@@ -62,7 +62,7 @@ import numpy as np
 from sole_fem.gait import SIDES
 from sole_fem.geometry import rot_z
 from walking_control.admittance import AdmittanceController, wrench_from_mu
-from walking_control.command_world import CommandWorld, foot_matrix
+from walking_control.command_world import CommandWorld, feet_matrices
 from walking_control.config import MODES, ControllerConfig
 from walking_control.controller_log import BLOCKS, LOG_KEYS, TickLog
 from walking_control.distribution import ForceDistributor
@@ -313,11 +313,12 @@ class Controller:
             off_R = off_L = np.zeros(6)
         T5 = time.perf_counter()
 
-        X_R = foot_matrix(fR, off_R if self._has_offsets else None)
-        X_L = foot_matrix(fL, off_L if self._has_offsets else None)
+        d_R, d_L = (off_R, off_L) if self._has_offsets else (None, None)
         if self.online:
             side, progress = self.live.swing()
-            X_R, X_L = self.command_world.targets(X_R, X_L, side, progress, self.wbc.q[:7], obs.q[:7], touchdown)
+            X_R, X_L = self.command_world.feet(fR, fL, d_R, d_L, side, progress, self.wbc.q[:7], obs.q[:7], touchdown)
+        else:
+            X_R, X_L = feet_matrices(fR, fL, d_R, d_L)
         p_R, p_L = X_R[:3, 3].tolist(), X_L[:3, 3].tolist()
         com_target = np.array((*ref.com.tolist(), z_c))
         tb = cfg.controller.startup_blend_time

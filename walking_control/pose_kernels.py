@@ -12,6 +12,9 @@ equals ``SE3(R_z, p_ref) * SE3(exp3(θ), p)`` to rounding.
 ``compose``: the product X_a X_b of two poses given as (4, 4) homogeneous matrices
 (R_a R_b, R_a p_b + p_a), as ``pinocchio.SE3.__mul__`` evaluates it.
 
+``feet_targets``: both feet's ``foot_pose`` as (4, 4) matrices in one call, each
+left-multiplied (``compose``) by its command-world offset H_i when asked.
+
 ``log3`` / ``log6``: the rotation vector of R and the twist of (R, p), evaluated as
 Pinocchio's ``log3`` / ``log6`` do (R's columns renormalized; θ = arccos((tr R − 1)/2),
 its series near 0 below ε^(1/3)) for rotations up to θ = π/2, where they agree with
@@ -24,9 +27,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from walking_control.jit import compiled
 
-__all__ = ["foot_pose", "compose", "log3", "log6"]
+__all__ = ["foot_pose", "compose", "feet_targets", "log3", "log6"]
 
 _EPS = 2.220446049250313e-16  # float64 epsilon
 _PREC3 = _EPS**0.25  # where exp3's Taylor series takes over
@@ -130,7 +135,22 @@ def _log6(R, p, out) -> bool:
     return True
 
 
+def _feet_targets(foot_R, foot_L, off_R, off_L, H, mask, out) -> None:
+    """out (2, 4, 4): foot i (0 right, 1 left) ``foot_pose`` of its reference (x, y, z,
+    yaw) and sole offset as a homogeneous matrix, times H[i] (4, 4) on the left
+    (``compose``) when bit i of mask is set."""
+    tmp = np.empty((4, 4))
+    for i in range(2):
+        X = tmp if mask & (1 << i) else out[i]
+        foot_pose(foot_R if i == 0 else foot_L, off_R if i == 0 else off_L, X[:3])
+        X[3, 0] = X[3, 1] = X[3, 2] = 0.0
+        X[3, 3] = 1.0
+        if mask & (1 << i):
+            compose(H[i], tmp, out[i])
+
+
 foot_pose = compiled(_foot_pose)
 compose = compiled(_compose)
+feet_targets = compiled(_feet_targets)
 log3 = compiled(_log3)
 log6 = compiled(_log6)
