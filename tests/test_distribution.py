@@ -208,3 +208,32 @@ def test_feet_closer_than_the_minimum_degrade_to_single_support_instead_of_raisi
     assert r.fz[1] == pytest.approx(39.0 * 9.81) and r.fz[0] == 0.0
     assert np.all(np.isfinite(r.mu_L)) and np.all(np.isfinite(r.mu_R))
     assert not d.distribute((0.0, 0.0), (0.0, 0.0), "dsp", "left", (0, -0.085, 0), (0, 0.085, 0)).degenerate
+
+
+def test_distribute_feet_is_distribute_of_the_references_poses():
+    """The feet references (x, y, z, yaw) give the distribution of their (x, y, yaw)
+    poses, field for field, in DSP and SSP and for lists (the checked path); bad
+    references give the same clear errors."""
+    rng = np.random.default_rng(4)
+    dist = ForceDistributor()
+    for phase, stance in (("dsp", "right"), ("dsp", "left"), ("ssp", "right"), ("ssp", "left")):
+        for _ in range(20):
+            fR = np.array([0.0, -0.09, 0.0, 0.0]) + rng.normal(size=4) * [0.05, 0.01, 0.01, 0.2]
+            fL = np.array([0.1, 0.09, 0.0, 0.0]) + rng.normal(size=4) * [0.05, 0.01, 0.01, 0.2]
+            zmp, com = rng.normal(size=2) * 0.1, rng.normal(size=2) * 0.05
+            want = dist.distribute(zmp, com, phase, stance, fR[[0, 1, 3]], fL[[0, 1, 3]])
+            for got in (
+                dist.distribute_feet(zmp, com, phase, stance, fR, fL),
+                dist.distribute_feet(zmp.tolist(), com, phase, stance, fR.tolist(), fL.tolist()),
+            ):
+                for name in ("zmp", "fz", "cop_R", "cop_L", "force_R", "force_L", "mu_R", "mu_L"):
+                    assert getattr(got, name).tolist() == getattr(want, name).tolist(), name
+                assert (got.support, got.projected, got.degenerate) == (want.support, want.projected, want.degenerate)
+    with pytest.raises(ValueError, match="pose_L must be finite"):  # float arrays: the kernel's test
+        dist.distribute_feet(
+            np.zeros(2), np.zeros(2), "dsp", None, np.array([0, -0.1, 0, 0.0]), np.array([0, 0.1, 0, np.inf])
+        )
+    with pytest.raises(ValueError, match="foot_R must be a foot reference"):
+        dist.distribute_feet([0, 0], [0, 0], "dsp", None, [0, -0.1, 0], [0, 0.1, 0, 0])
+    with pytest.raises(ValueError, match="phase"):
+        dist.distribute_feet([0, 0], [0, 0], "flight", None, [0, -0.1, 0, 0], [0, 0.1, 0, 0])

@@ -279,8 +279,7 @@ class Controller:
             com_for_force = ref.com
         T3 = time.perf_counter()
 
-        pose_R, pose_L = ref.pose("right"), ref.pose("left")
-        dist = self.distributor.distribute(zmp_cmd, com_for_force, ref.phase, ref.stance, pose_R, pose_L)
+        dist = self.distributor.distribute_feet(zmp_cmd, com_for_force, ref.phase, ref.stance, fR, fL)
         mu_top = self._mu_top(dist.mu_R, dist.mu_L)
         mu_c_R, mu_c_L = mu_top[0], mu_top[1]
         #: the ZMP commanded this tick (after the support projection), world x, y (m)

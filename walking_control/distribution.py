@@ -45,7 +45,8 @@ Public API
   ``reduced_support_hull``, ``project_zmp``: re-exported from
   ``walking_control.support_area`` (their signatures are in its docstring)
 - ``ForceDistributor(config).distribute(zmp_cmd, com, phase, stance, pose_R, pose_L)
-  -> DistributionResult``
+  -> DistributionResult``; ``distribute_feet(zmp_cmd, com, phase, stance, foot_R,
+  foot_L)`` the same from the feet references (x, y, z, yaw)
 """
 
 from __future__ import annotations
@@ -57,7 +58,7 @@ import numpy as np
 
 from sole_fem.checks import floats, number, vec2
 from sole_fem.gait import PHASES, SIDES
-from walking_control.distribution_kernels import ROW, distribute
+from walking_control.distribution_kernels import ROW, distribute, distribute_feet
 from walking_control.support_area import (
     closest_point_in_polygon,
     foot_polygon,
@@ -169,6 +170,20 @@ class DistributionResult:
 
 _F8 = np.dtype(np.float64)
 _SHAPES = ((2,), (2,), (3,), (3,))  # zmp_cmd, com, pose_R, pose_L
+_FOOT = (4,)  # a foot reference (x, y, z, yaw)
+_XY_YAW = [0, 1, 3]
+
+
+def _pose_of(foot, name: str):
+    """(x, y, yaw) of a foot reference (x, y, z, yaw): ``ValueError`` naming it if it is
+    not 4 numbers."""
+    try:
+        f = np.asarray(foot, dtype=float)
+    except (TypeError, ValueError):
+        f = None
+    if f is None or f.shape != _FOOT:
+        raise ValueError(f"{name} must be a foot reference (x, y, z, yaw) in m, m, m, rad, got {foot!r}")
+    return f[_XY_YAW]
 
 
 def _listed(v):
@@ -205,10 +220,20 @@ class ForceDistributor:
         """zmp_cmd, com: world 2-vectors (m); phase "dsp"/"ssp"; stance "right"/"left"
         (used in SSP); pose_R, pose_L: (x, y, yaw) of the sole centres (m, m, rad).
         One compiled kernel (``walking_control.distribution_kernels.distribute``)."""
+        return self._run(zmp_cmd, com, phase, stance, pose_R, pose_L, False)
+
+    def distribute_feet(self, zmp_cmd, com, phase: str, stance, foot_R, foot_L) -> DistributionResult:
+        """``distribute`` with the feet given by their references foot_R, foot_L (x, y,
+        z, yaw) (m, m, m, rad; the pose is (x, y, yaw)), in one kernel call
+        (``distribution_kernels.distribute_feet``)."""
+        return self._run(zmp_cmd, com, phase, stance, foot_R, foot_L, True)
+
+    def _run(self, zmp_cmd, com, phase: str, stance, pose_R, pose_L, feet: bool) -> DistributionResult:
         c = self.config
         if phase not in PHASES:
             raise ValueError(f"phase must be one of {PHASES}, got {phase!r}")
         vs = (zmp_cmd, com, pose_R, pose_L)
+        shape = _FOOT if feet else _SHAPES[2]
         nd = np.ndarray  # float arrays of the right shapes as they are (written out: quicker than a loop)
         if not (
             type(zmp_cmd) is nd
@@ -221,17 +246,22 @@ class ForceDistributor:
             and pose_L.dtype == _F8
             and zmp_cmd.shape == _SHAPES[0]
             and com.shape == _SHAPES[1]
-            and pose_R.shape == _SHAPES[2]
-            and pose_L.shape == _SHAPES[3]
+            and pose_R.shape == shape
+            and pose_L.shape == shape
         ):
+            if feet:  # the poses of the references, then validated as such
+                vs = (zmp_cmd, com, _pose_of(pose_R, "foot_R"), _pose_of(pose_L, "foot_L"))
+                feet = False
             vs = self._checked(*vs)  # validated and converted; else the kernel tests finiteness
         out = np.empty(ROW)
         side = SIDES.index(stance) if stance in SIDES else -1
-        support = distribute(
+        support = (distribute_feet if feet else distribute)(
             vs[0], vs[1], phase == "ssp", side, vs[2], vs[3], self._a, self._b, c.min_feet_distance, c.mass,
             self.omega2, c.gravity, self._geo, out,
         )  # fmt: skip
         if support == -3:  # not finite: the detailed error
+            if feet:
+                vs = (vs[0], vs[1], vs[2][_XY_YAW], vs[3][_XY_YAW])
             self._checked(*vs)
         if support < 0:
             raise ValueError(f"in SSP the stance foot must be one of {SIDES}, got {stance!r}")

@@ -6,7 +6,8 @@ projection (``walking_control.support_kernels.project``), the LIPM net force, th
 ankle-torque-minimizing split with each CoP kept on its foot's perpendicular
 (``bounded_split``) and the per-foot targets μ in the sole frames (``mu_in_sole``),
 written into one row laid out by ``SLOTS``. The formulas are those of the
-distribution's module docstring (``docs/controller.md`` §3).
+distribution's module docstring (``docs/controller.md`` §3). ``distribute_feet`` is the
+same with the feet given by their references (x, y, z, yaw).
 
 ``top_face`` moves both feet's μ from the ground plane (the distribution's CoPs) to the
 foam's top face, where ``SoleModel`` and the admittance define μ.
@@ -16,10 +17,12 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from walking_control.jit import compiled
 from walking_control.support_kernels import project, t_h
 
-__all__ = ["SLOTS", "ROW", "bounded_split", "mu_in_sole", "distribute", "top_face"]
+__all__ = ["SLOTS", "ROW", "bounded_split", "mu_in_sole", "distribute", "distribute_feet", "top_face"]
 
 #: name -> (start, stop) in the row ``distribute`` writes
 SLOTS = {
@@ -109,9 +112,19 @@ def _distribute(zmp, com, ssp, stance, pR, pL, a, b, min_dist, mass, omega2, gra
     return support
 
 
+def _distribute_feet(zmp, com, ssp, stance, fR, fL, a, b, min_dist, mass, omega2, gravity, g, out) -> int:
+    """``distribute`` with the feet given as references (x, y, z, yaw): the poses are
+    their (x, y, yaw)."""
+    pR, pL = np.empty(3), np.empty(3)
+    pR[0], pR[1], pR[2] = fR[0], fR[1], fR[3]
+    pL[0], pL[1], pL[2] = fL[0], fL[1], fL[3]
+    return distribute(zmp, com, ssp, stance, pR, pL, a, b, min_dist, mass, omega2, gravity, g, out)
+
+
 bounded_split = compiled(_bounded_split)
 mu_in_sole = compiled(_mu_in_sole)
 distribute = compiled(_distribute)
+distribute_feet = compiled(_distribute_feet)
 
 
 def _top_face(mu_R, mu_L, h, out) -> None:
