@@ -172,3 +172,22 @@ def test_values_just_inside_the_bounds_are_accepted():
     poles = (-4.0, -4.0, -1000.0)
     assert _sampled_radius((*poles, -OMEGA), discrete=True) < 1
     ZmpComConfig(poles=poles, discrete_gains=True)
+
+
+def test_tracker_integral_is_the_sliding_integral_across_its_exact_resums():
+    """Over 4500 ticks (more than 4096 samples forgotten: the exact re-sum runs inside the
+    tracker's tick) the tracker's integral equals a SlidingIntegral fed the same COM
+    errors at the same times, bit for bit, and the command is the law of it."""
+    rng = np.random.default_rng(8)
+    tr = ZmpComTracker(ZmpComConfig())
+    integ = SlidingIntegral(tr.config.window)
+    t, dt = 0.0, 0.005
+    for _ in range(4500):
+        c_r, cd_r, z_r, c_m, cd_m, z_m = (rng.normal(size=2) * 0.01 for _ in range(6))
+        cmd = tr.update(c_r, cd_r, z_r, c_m, cd_m, z_m, dt)
+        t += dt
+        v = integ.add(c_m - c_r, dt, t)
+        assert tr.integral.tolist() == v.tolist()
+    assert integ._ring[2] < 4096 and tr._integral._ring[2] < 4096  # both re-summed
+    o = -(tr.k_r[0] * (c_m - c_r) + tr.k_r[1] * (cd_m - cd_r) + tr.k_r[2] * (z_m - z_r)) - tr.k_i * v
+    np.testing.assert_allclose(cmd, z_r + np.clip(o, -0.3, 0.3), rtol=0.0, atol=1e-15)

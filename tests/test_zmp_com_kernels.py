@@ -66,6 +66,11 @@ def test_track_is_the_law_and_refuses_bad_inputs():
     assert track(c_r, cd_r, z_r, c_m, cd_m, z_m, -0.005, 0.01, 0.4, gains, times, samples, ring, sums, e, out) == -1
     for a, b in zip(state, (ring, sums, out)):
         np.testing.assert_array_equal(a, b)
+    ring[2] = 4096  # the exact re-sum is due: nothing done before it
+    state = (ring.copy(), sums.copy(), out.copy(), times.copy())
+    assert track(c_r, cd_r, z_r, c_m, cd_m, z_m, 0.005, 0.01, 0.4, gains, times, samples, ring, sums, e, out) == -4
+    for a, b in zip(state, (ring, sums, out, times)):
+        np.testing.assert_array_equal(a, b)
 
 
 def test_sliding_integral_grows_and_resums_exactly():

@@ -270,8 +270,8 @@ class Controller:
 
         closed = self.mode == "closed_loop" and not degraded
         if closed:
-            zmp_cmd = self.tracker.update(ref.com, ref.comd, ref.zmp, obs.com[:2], obs.comd[:2], obs.zmp, self.dt)
             com_for_force = obs.com[:2]
+            zmp_cmd = self.tracker.update(ref.com, ref.comd, ref.zmp, com_for_force, obs.comd[:2], obs.zmp, self.dt)
         else:
             if self.mode == "closed_loop":
                 self.tracker.reset()

@@ -309,15 +309,18 @@ class ZmpComTracker:
         if type(dt) is not float:
             dt = time_step(dt)
         integ, out = self._integral, np.empty(4)
-        integ._resum_if_due()
         t = self._t + dt
         while True:
             code = track(*vecs, dt, t, integ.window, self._gains, integ._times, integ._samples, integ._ring,
                          integ._sum, self._e, out)  # fmt: skip
+            if code == 0:
+                break
             if code == -1:
                 time_step(dt)
                 self._explain_bad_input(*vecs)
-            if not integ._check(code, t):
+            if code == -4:  # the exact re-sum first
+                integ._resum_if_due()
+            elif not integ._check(code, t):
                 break
         self._t = t
         self.integral = out[2:4]

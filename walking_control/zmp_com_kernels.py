@@ -13,8 +13,9 @@ full (the caller grows it). The exact re-sum every 4096 removals is the caller's
 ``track`` is one tick of the tracker: the finiteness of its six 2-vectors and of dt,
 the COM error's sample in the window, and the law
 ``zmp_cmd = zmp_ref − K_r (x − x^d) − k_i v`` clamped per axis to ``zmp_ref ± lim``;
-``out`` = [zmp_cmd x, y, v x, y]. Returns −1 (nothing done) on a bad input, else as
-``window_add``.
+``out`` = [zmp_cmd x, y, v x, y]. Returns −1 (nothing done) on a bad input, −4
+(nothing done) when the exact re-sum is due (4096 removals since the last: the caller
+re-sums and calls again), else as ``window_add``.
 """
 
 from __future__ import annotations
@@ -68,6 +69,8 @@ def _track(c_r, cd_r, z_r, c_m, cd_m, z_m, dt, t, window, gains, times, samples,
     ok = _finite2_c(c_r) and _finite2_c(cd_r) and _finite2_c(z_r)
     if not (ok and _finite2_c(c_m) and _finite2_c(cd_m) and _finite2_c(z_m) and math.isfinite(dt) and dt > 0.0):
         return -1
+    if ring[2] >= 4096:
+        return -4
     e[0] = c_m[0] - c_r[0]
     e[1] = c_m[1] - c_r[1]
     code = window_add(times, samples, ring, sums, e, dt, t, window)
