@@ -134,9 +134,13 @@ class SensorGuard:
         self._lo = np.asarray(model.lowerPositionLimit[7:], dtype=float) - m
         self._hi = np.asarray(model.upperPositionLimit[7:], dtype=float) + m
         self._vmax = 2.0 * np.asarray(model.velocityLimit[6:], dtype=float)
-        self._mid = np.concatenate((0.5 * (self._lo + self._hi), np.zeros(self.nj)))
-        self._half = np.concatenate((0.5 * (self._hi - self._lo), self._vmax))
+        mid = np.concatenate((0.5 * (self._lo + self._hi), np.zeros(self.nj)))
+        half = np.concatenate((0.5 * (self._hi - self._lo), self._vmax))
+        self._bounds = np.concatenate((mid, half))  # the clean kernel's ranges
         self._fmax = self.config.force_factor * mass * gravity
+        c = self.config
+        self._params = np.array([c.stuck_motion, c.gyro_max, self.dt, c.imu_jump, self._fmax, c.pull_max])
+        self._shape_q = (self.nj,)
         self.reset()
 
     def reset(self) -> None:
@@ -167,57 +171,28 @@ class SensorGuard:
             fR, fL = sensors.ft_right, sensors.ft_left
             dq, qc = sensors.dq, q_cmd_prev
             # float64 arrays of the right shapes only (the kernel indexes them unchecked)
+            nd, nq = np.ndarray, self._shape_q
             if not (
-                type(q) is np.ndarray
-                and q.shape == (self.nj,)
-                and q.dtype == _F8
-                and type(dq) is np.ndarray
-                and dq.shape == (self.nj,)
-                and dq.dtype == _F8
-                and type(qc) is np.ndarray
-                and qc.shape == (self.nj,)
-                and qc.dtype == _F8
-                and type(R) is np.ndarray
+                type(q) is nd
+                and type(dq) is nd
+                and type(qc) is nd
+                and type(R) is nd
+                and type(g) is nd
+                and type(fR) is nd
+                and type(fL) is nd
+                and q.dtype == dq.dtype == qc.dtype == R.dtype == g.dtype == fR.dtype == fL.dtype == _F8
+                and q.shape == dq.shape == qc.shape == nq
                 and R.shape == (3, 3)
-                and R.dtype == _F8
-                and type(g) is np.ndarray
                 and g.shape == (3,)
-                and g.dtype == _F8
-                and type(fR) is np.ndarray
-                and fR.shape == (6,)
-                and fR.dtype == _F8
-                and type(fL) is np.ndarray
-                and fL.shape == (6,)
-                and fL.dtype == _F8
+                and fR.shape == fL.shape == (6,)
             ):
                 return None
         except (TypeError, ValueError, AttributeError):
             return None
-        cfg = self.config
         if not readings_clean(
-            t,
-            prev_t,
-            q,
-            dq,
-            self._mid,
-            self._half,
-            qc,
-            cfg.stuck_motion,
-            g,
-            cfg.gyro_max,
-            R,
-            prev_R,
-            self.dt,
-            cfg.imu_jump,
-            fR,
-            fL,
-            self._fmax,
-            cfg.pull_max,
-            prev_q,
-            self._gyro,
-            self._ft,
+            t, prev_t, q, dq, qc, g, R, fR, fL, self._bounds, self._params, prev_R, prev_q, self._gyro, self._ft,
             self._same,
-        ):
+        ):  # fmt: skip
             return None
         self._t = t
         self.reasons = []

@@ -23,34 +23,24 @@ __all__ = ["readings_clean"]
 
 
 def _readings_clean(
-    t,
-    prev_t,
-    q,
-    dq,
-    mid,
-    half,
-    q_cmd,
-    stuck_motion,
-    gyro,
-    gyro_max,
-    R,
-    prev_R,
-    dt,
-    imu_jump,
-    f_right,
-    f_left,
-    fmax,
-    pull_max,
-    keep_q,
-    keep_gyro,
-    keep_ft,
-    same,
+    t, prev_t, q, dq, q_cmd, gyro, R, f_right, f_left, bounds, params, prev_R, keep_q, keep_gyro, keep_ft, same
 ) -> bool:
     """True if the readings pass every check (module docstring; then they are kept);
-    units as in ``SafetyConfig`` (s, rad, rad/s, N)."""
+    units as in ``SafetyConfig`` (s, rad, rad/s, N). bounds (4 nj,): the centres of the
+    encoders' and the joint rates' ranges, then their half ranges; params: stuck_motion,
+    gyro_max, dt, imu_jump, fmax, pull_max."""
     if not t > prev_t:
         return False
     nj = q.shape[0]
+    mid, half = bounds[: 2 * nj], bounds[2 * nj :]
+    stuck_motion, gyro_max, dt, imu_jump, fmax, pull_max = (
+        params[0],
+        params[1],
+        params[2],
+        params[3],
+        params[4],
+        params[5],
+    )
     for j in range(nj):
         if not abs(q[j] - mid[j]) <= half[j]:
             return False
