@@ -138,6 +138,10 @@ class CommandWorld:
     def _advance(self, side, progress, base_cmd, base_est, touchdown: int, X) -> None:
         """This tick's H_i (``targets``): X, the feet targets before H, is read at a
         touchdown only."""
+        if side is None and not touchdown:  # double support, nothing landed: H is held
+            self._M = None
+            self._swinging[0] = self._swinging[1] = False
+            return
         pin = self._pin
         if side is not None and self.swing_target == "body":
             # command world against the estimated world at the body: M = B_cmd · B_act⁻¹,
