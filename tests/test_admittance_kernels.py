@@ -36,8 +36,14 @@ def test_tracking_error_flags(err_fn):
 
 
 def _law(k=1.3):
-    """foot_kf's arguments for a constant k_f (the "ssp" code of sole_fem.model.kf_of)."""
-    return 1, np.array([200.0, 0.5, 1.5, k, 0.0, 0.0, 0.0]), np.zeros(1), np.zeros(1)
+    """foot_kf's law for a constant k_f (the "ssp" code of sole_fem.model.kf_of)."""
+    from walking_control.admittance_kernels import kf_spec
+
+    return kf_spec(1, [200.0, 0.5, 1.5, k, 0.0, 0.0, 0.0], [0.0], [0.0])
+
+
+def _params(J_inv, rl, ol, g, tau, fz_min):
+    return np.r_[J_inv.ravel(), rl, ol, g, tau, fz_min]
 
 
 @pytest.mark.parametrize("compiled_kernels", [True, False])
@@ -59,12 +65,13 @@ def test_support_tick_is_tracking_error_then_admittance_step(compiled_kernels, t
     off = prev[0:6].copy()
     J_inv = rng.normal(size=(6, 6))
     rl, ol = np.full(6, 0.05), np.full(6, 0.02)
-    lim, par = np.r_[rl, ol], np.array([-50.0, 0.4, 10.0])
+    params = _params(J_inv, rl, ol, 50.0, 0.4, 10.0)
+    assert params.shape == (ak.PARAMS_SIZE,)
     row = np.empty(ak.ROW_SIZE)
-    code = tick(ak.SUPPORT, target, w, prev, J_inv, lim, par, 0.005, *_law(), row)
+    code = tick(ak.SUPPORT, target, w, prev, params, 0.005, _law(), row)
     mu_ref, err_ref, o_ref, r_ref = np.empty(6), np.empty(6), np.empty(6), np.empty(6)
     code_ref = err_fn(target, w, 10.0, mu_ref, err_ref)
-    clamped_ref = step_fn(off, err_ref, err_ref, False, True, code_ref >= 2, -50.0, 1.3, J_inv, 0.4, rl, ol, 0.005,
+    clamped_ref = step_fn(off, err_ref, err_ref, False, True, code_ref >= 2, 50.0, 1.3, J_inv, 0.4, rl, ol, 0.005,
                           o_ref, r_ref)  # fmt: skip
     assert code == code_ref == (3 if target_fz >= 10.0 else 1)
     assert row[31] == clamped_ref and row[30] == float(code >= 2)
@@ -73,7 +80,7 @@ def test_support_tick_is_tracking_error_then_admittance_step(compiled_kernels, t
         assert row[a:b].tolist() == ref.tolist(), name
     bad = w.copy()
     bad[0] = np.inf
-    assert tick(ak.SUPPORT, target, bad, prev, J_inv, lim, par, 0.005, *_law(), row) == -1
+    assert tick(ak.SUPPORT, target, bad, prev, params, 0.005, _law(), row) == -1
 
 
 @pytest.mark.parametrize("compiled_kernels", [True, False])
@@ -87,16 +94,16 @@ def test_swing_and_hold_ticks(compiled_kernels):
     prev = rng.normal(size=ak.ROW_SIZE) * 1e-2
     prev[30], prev[31] = 1.0, 5.0
     J_inv = rng.normal(size=(6, 6))
-    lim, par = np.r_[np.full(6, 0.05), np.full(6, 0.02)], np.array([-50.0, 0.4, 10.0])
+    params = _params(J_inv, np.full(6, 0.05), np.full(6, 0.02), 50.0, 0.4, 10.0)
     z = np.zeros(6)
     row = np.empty(ak.ROW_SIZE)
-    assert tick(ak.LEAK, z, z, prev, J_inv, lim, par, 0.005, *_law(), row) == 0
+    assert tick(ak.LEAK, z, z, prev, params, 0.005, _law(), row) == 0
     rate = np.clip(-prev[0:6] / 0.4, -0.05, 0.05)
     np.testing.assert_array_equal(row[6:12], rate)
     np.testing.assert_array_equal(row[0:6], np.clip(prev[0:6] + rate * 0.005, -0.02, 0.02))
     np.testing.assert_array_equal(row[24:30], row[0:6])
     assert row[12:18].tolist() == prev[12:18].tolist() and row[18:24].tolist() == [0.0] * 6 and row[30] == 0.0
-    assert tick(ak.HOLD, z, z, prev, J_inv, lim, par, 0.005, *_law(), row) == 0
+    assert tick(ak.HOLD, z, z, prev, params, 0.005, _law(), row) == 0
     assert row[0:6].tolist() == prev[0:6].tolist() == row[24:30].tolist()
     assert row[6:12].tolist() == [0.0] * 6 and row[31] == 0.0
     assert row[12:24].tolist() == prev[12:24].tolist() and row[30] == 1.0
@@ -105,13 +112,13 @@ def test_swing_and_hold_ticks(compiled_kernels):
     wrenches = np.array([wrench_from_mu(np.array([1.0, 0.5, 250.0, -0.004, 0.005, 0.2])), [0.0] * 6])
     prev_L = prev[::-1].copy()
     out = np.empty((2, ak.ROW_SIZE))
-    assert feet(ak.SUPPORT, ak.LEAK, targets, wrenches, prev, prev_L, J_inv, lim, par, 0.005, *_law(), out) == 0
+    assert feet(ak.SUPPORT, ak.LEAK, targets, wrenches, prev, prev_L, params, 0.005, _law(), out) == 0
     r0, r1 = np.empty(ak.ROW_SIZE), np.empty(ak.ROW_SIZE)
-    tick(ak.SUPPORT, targets[0], wrenches[0], prev, J_inv, lim, par, 0.005, *_law(), r0)
-    tick(ak.LEAK, targets[1], wrenches[1], prev_L, J_inv, lim, par, 0.005, *_law(), r1)
+    tick(ak.SUPPORT, targets[0], wrenches[0], prev, params, 0.005, _law(), r0)
+    tick(ak.LEAK, targets[1], wrenches[1], prev_L, params, 0.005, _law(), r1)
     assert out[0].tolist() == r0.tolist() and out[1].tolist() == r1.tolist()
     wrenches[1, 2] = np.nan
-    assert feet(ak.HOLD, ak.SUPPORT, targets, wrenches, prev, prev_L, J_inv, lim, par, 0.005, *_law(), out) == -2
+    assert feet(ak.HOLD, ak.SUPPORT, targets, wrenches, prev, prev_L, params, 0.005, _law(), out) == -2
 
 
 @pytest.mark.parametrize("compiled_kernels", [True, False])
@@ -128,8 +135,7 @@ def test_foot_kf_is_the_sole_models_law(compiled_kernels):
     r, k = np.array(fitted["fz_over_fz0"]), np.array(fitted["kf"])
     for fz in (-5.0, 0.0, 20.0, 0.25 * sole.fz0, 150.0, sole.fz0, 230.0, 2.0 * sole.fz0, 900.0):
         for phase in ("dsp", "ssp", "fitted"):
-            args = [np.array(a, dtype=float) if isinstance(a, list) else a for a in sole.kf_law(phase)]
-            assert kf(fz, *args, 10.0) == sole.kf(max(fz, 0.0), phase), (fz, phase)
+            assert kf(fz, ak.kf_spec(*sole.kf_law(phase)), 10.0) == sole.kf(max(fz, 0.0), phase), (fz, phase)
         x = np.log(max(fz, 0.0) / sole.fz0) if fz > 0 else -np.inf
         want = np.exp(np.interp(x, np.log(r), np.log(k))) if fz > 0 else k[0]
         assert sole.kf(max(fz, 0.0), "fitted") == pytest.approx(want, rel=1e-14)
@@ -140,9 +146,9 @@ def test_foot_kf_is_the_sole_models_law(compiled_kernels):
     for law, want_fn in ((table, lambda q: np.interp(q, [0.0, 1.0, 2.0], [0.2, 1.0, 1.4])),
                          (power, lambda q: min(max(max(q, 1e-12) ** 0.5, 0.3), 2.0))):  # fmt: skip
         sole.fz_law["fitted"] = law
-        args = [np.array(a, dtype=float) if isinstance(a, list) else a for a in sole.kf_law("fitted")]
+        spec = ak.kf_spec(*sole.kf_law("fitted"))
         for fz in (0.0, 30.0, 0.5 * sole.fz0, 1.3 * sole.fz0, 3.0 * sole.fz0):
-            assert kf(fz, *args, 10.0) == sole.kf(fz, "fitted") == pytest.approx(want_fn(fz / sole.fz0), rel=1e-14)
-    p = np.array([sole.fz0])
-    assert kf(5.0, ak.LINEAR_LAW, p, np.zeros(1), np.zeros(1), 10.0) == sole.fz0 / 10.0
-    assert kf(150.0, ak.LINEAR_LAW, p, np.zeros(1), np.zeros(1), 10.0) == sole.fz0 / 150.0
+            assert kf(fz, spec, 10.0) == sole.kf(fz, "fitted") == pytest.approx(want_fn(fz / sole.fz0), rel=1e-14)
+    linear = ak.kf_spec(ak.LINEAR_LAW, [sole.fz0], [0.0], [0.0])
+    assert kf(5.0, linear, 10.0) == sole.fz0 / 10.0
+    assert kf(150.0, linear, 10.0) == sole.fz0 / 150.0

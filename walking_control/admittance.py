@@ -70,12 +70,14 @@ from walking_control.admittance_kernels import (
     HOLD,
     LEAK,
     LINEAR_LAW,
+    PARAMS_SIZE,
     ROW_SIZE,
     SUPPORT,
     admittance_step,
     feet_tick,
     foot_kf,
     foot_tick,
+    kf_spec,
     sole_mu,
     tracking_error,
 )
@@ -200,7 +202,7 @@ class FootAdmittance:
         if J.shape != (6, 6) or not np.all(np.isfinite(J)):
             raise ValueError("sole.J must be a finite 6x6 matrix")
         try:
-            self._J_inv = np.linalg.inv(J)
+            J_inv = np.linalg.inv(J)
         except np.linalg.LinAlgError:
             raise ValueError("sole.J is singular: the admittance needs an invertible J(μ0)") from None
         if self.config.jacobian == "state":
@@ -210,18 +212,20 @@ class FootAdmittance:
             self._K6 = np.asarray(K6, dtype=float)
             self._fz0 = float(sole.fz0)
         cfg = self.config
-        # the k_f law of each phase as ``admittance_kernels.foot_kf`` takes it
+        # the k_f law of each phase as ``admittance_kernels.foot_kf`` takes it (``kf_spec``)
         fz0 = float(getattr(sole, "fz0", 1.0))
-        self._laws: dict[str, tuple] = {}
+        self._laws: dict[str, np.ndarray] = {}
         for phase in ("dsp", "ssp", "fitted"):
             if phase == "fitted" and not getattr(sole, "has_fitted_law", False):
-                code, p, xs, ys = LINEAR_LAW, [fz0], [0.0], [0.0]
+                self._laws[phase] = kf_spec(LINEAR_LAW, [fz0], [0.0], [0.0])
             else:
-                code, p, xs, ys = sole.kf_law(phase)
-            self._laws[phase] = (code, np.array(p, dtype=float), np.array(xs, dtype=float), np.array(ys, dtype=float))
-        self._lim = np.array((*cfg.rate_limit, *cfg.offset_limit), dtype=float)
-        self._rl, self._ol = self._lim[:6], self._lim[6:]
-        self._par = np.array([-cfg.lambda_a, cfg.leak_time_constant, cfg.fz_min])
+                self._laws[phase] = kf_spec(*sole.kf_law(phase))
+        # the fixed parameters of ``admittance_kernels.foot_tick`` (``PARAMS``)
+        self._params = np.empty(PARAMS_SIZE)
+        self._params[:] = (*J_inv.ravel(), *cfg.rate_limit, *cfg.offset_limit, -cfg.lambda_a, cfg.leak_time_constant,
+                           cfg.fz_min)  # fmt: skip
+        self._J_inv = self._params[0:36].reshape(6, 6)
+        self._rl, self._ol = self._params[36:42], self._params[42:48]
         self._no_rate = np.zeros(6)
         self._state_jacobian = cfg.jacobian == "state"
         self.reset()
@@ -330,7 +334,7 @@ class FootAdmittance:
         law = self._laws.get(phase)
         if law is None:
             raise ValueError(f"phase must be one of {tuple(self._laws)}, got {phase!r}")
-        return float(foot_kf(float(fz), *law, self.config.fz_min))
+        return float(foot_kf(float(fz), law, self.config.fz_min))
 
     def _tick(self, mode: int, mu_target, wrench, phase: str, dt: float):
         """``update`` (or ``hold``) with the nominal Jacobian in one kernel call
@@ -349,7 +353,7 @@ class FootAdmittance:
         ):
             return None
         row = np.empty(ROW_SIZE)
-        if foot_tick(mode, t_a, w_a, self._row, self._J_inv, self._lim, self._par, dt, *law, row) < 0:
+        if foot_tick(mode, t_a, w_a, self._row, self._params, dt, law, row) < 0:
             return None
         self._row = row
         return row[24:30]
@@ -411,7 +415,7 @@ class AdmittanceController:
             and 0.0 < dt < math.inf
         ):
             out = np.empty((2, ROW_SIZE))
-            if feet_tick(m_R, m_L, mu_c, wrenches, R._row, L._row, R._J_inv, R._lim, R._par, dt, *law, out) == 0:
+            if feet_tick(m_R, m_L, mu_c, wrenches, R._row, L._row, R._params, dt, law, out) == 0:
                 R._row, L._row = out[0], out[1]
                 return out[0, 24:30], out[1, 24:30]
         offs = []

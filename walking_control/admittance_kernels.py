@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from sole_fem.model import kf_of
 from walking_control.jit import compiled
 
@@ -25,6 +27,9 @@ __all__ = [
     "SUPPORT",
     "HOLD",
     "LINEAR_LAW",
+    "PARAMS",
+    "PARAMS_SIZE",
+    "kf_spec",
     "sole_mu",
     "tracking_error",
     "admittance_step",
@@ -131,30 +136,53 @@ LEAK, SUPPORT, HOLD = 0, 1, 2
 #: the k_f law code of a sole without a fitted law under the "fitted" phase: the linear
 #: sole's own law k_f = F_z0 / max(F_z, fz_min) (the other codes: ``sole_fem.model.KF_LAWS``)
 LINEAR_LAW = -1
+#: the fixed parameters of ``foot_tick``: name -> (start, stop)
+PARAMS = {
+    "J_inv": (0, 36),  # J(μ0)⁻¹, row-major
+    "rate_limit": (36, 42),
+    "offset_limit": (42, 48),
+    "g": (48, 49),  # −λ_a (1/s)
+    "tau": (49, 50),  # the leak's time constant (s)
+    "fz_min": (50, 51),  # N
+}
+PARAMS_SIZE = 51
 
 kf_law = compiled(kf_of)
 
 
-def _foot_kf(fz, law, p, xs, ys, fz_min) -> float:
-    """k_f at the measured F_z (N): the sole's law ``sole_fem.model.kf_of`` at max(F_z, 0)
-    (p, xs, ys as ``SoleModel.kf_law`` gives them), or for ``LINEAR_LAW`` p[0] / max(F_z,
-    fz_min) (p[0] = F_z0)."""
+def kf_spec(code: int, p, xs, ys) -> np.ndarray:
+    """One k_f law as ``foot_kf`` reads it: [code, n, p (7 entries, zero-padded), xs (n),
+    ys (n)] (code, p, xs, ys as ``SoleModel.kf_law`` gives them, or ``LINEAR_LAW`` with
+    p = [F_z0])."""
+    n = len(xs)
+    if len(p) > 7 or len(ys) != n or n < 1:
+        raise ValueError(
+            f"a k_f law needs at most 7 parameters and two tables of one length, got {p!r}, {xs!r}, {ys!r}"
+        )
+    return np.array([float(code), float(n), *p, *([0.0] * (7 - len(p))), *xs, *ys], dtype=float)
+
+
+def _foot_kf(fz, spec, fz_min) -> float:
+    """k_f at the measured F_z (N) of the law spec (``kf_spec``): the sole's law
+    ``sole_fem.model.kf_of`` at max(F_z, 0), or for ``LINEAR_LAW`` F_z0 / max(F_z,
+    fz_min)."""
+    law, n = int(spec[0]), int(spec[1])
     if law == LINEAR_LAW:
-        return p[0] / max(fz, fz_min)
-    return kf_law(max(fz, 0.0), law, p, xs, ys)
+        return spec[2] / max(fz, fz_min)
+    return kf_law(max(fz, 0.0), law, spec[2:9], spec[9 : 9 + n], spec[9 + n : 9 + 2 * n])
 
 
 foot_kf = compiled(_foot_kf)
 
 
-def _foot_tick(mode, target, wrench, prev, J_inv, lim, par, dt, law, p, xs, ys, out) -> int:
+def _foot_tick(mode, target, wrench, prev, params, dt, spec, out) -> int:
     """One foot's tick with the nominal Jacobian into a new row out (``ROW``) from its
     previous row prev. mode ``HOLD``: δ kept, δ̇ = 0 (μ, the error and the flag kept);
     ``LEAK``: ``admittance_step`` off contact (error zeros, μ kept); ``SUPPORT``:
-    ``tracking_error`` (into out's μ and error), k_f = ``foot_kf`` at the wrench's F_z, then
-    ``admittance_step`` in contact. lim = [rate_limit, offset_limit], par = [g = −λ_a, τ
-    (leak, s), fz_min (N)]. Returns −1 if in support target or wrench has a non-finite
-    entry (out incomplete), else the ``tracking_error`` code (0 off support)."""
+    ``tracking_error`` (into out's μ and error), k_f = ``foot_kf`` of the law spec at the
+    wrench's F_z, then ``admittance_step`` in contact. params: ``PARAMS``. Returns −1 if
+    in support target or wrench has a non-finite entry (out incomplete), else the
+    ``tracking_error`` code (0 off support)."""
     if mode == HOLD:
         for i in range(ROW_SIZE):
             out[i] = prev[i]
@@ -163,14 +191,14 @@ def _foot_tick(mode, target, wrench, prev, J_inv, lim, par, dt, law, p, xs, ys, 
             out[24 + i] = prev[i]
         out[31] = 0.0
         return 0
-    g, tau, fz_min = par[0], par[1], par[2]
+    g, tau, fz_min = params[48], params[49], params[50]
     code = 0
     k = 1.0
     if mode == SUPPORT:
         code = tracking_error(target, wrench, fz_min, out[12:18], out[18:24])
         if code < 0:
             return -1
-        k = foot_kf(wrench[2], law, p, xs, ys, fz_min)
+        k = foot_kf(wrench[2], spec, fz_min)
     else:
         for i in range(6):
             out[12 + i] = prev[12 + i]
@@ -178,9 +206,10 @@ def _foot_tick(mode, target, wrench, prev, J_inv, lim, par, dt, law, p, xs, ys, 
     track = code >= 2
     out[30] = 1.0 if track else 0.0
     err = out[18:24]
+    J_inv = params[0:36].reshape((6, 6))
     clamped = admittance_step(
-        prev[0:6], err, err, False, mode == SUPPORT, track, g, k, J_inv, tau, lim[0:6], lim[6:12], dt, out[0:6],
-        out[6:12],
+        prev[0:6], err, err, False, mode == SUPPORT, track, g, k, J_inv, tau, params[36:42], params[42:48], dt,
+        out[0:6], out[6:12],
     )  # fmt: skip
     for i in range(6):
         out[24 + i] = out[i]
@@ -191,13 +220,13 @@ def _foot_tick(mode, target, wrench, prev, J_inv, lim, par, dt, law, p, xs, ys, 
 foot_tick = compiled(_foot_tick)
 
 
-def _feet_tick(mode_R, mode_L, targets, wrenches, prev_R, prev_L, J_inv, lim, par, dt, law, p, xs, ys, out) -> int:
+def _feet_tick(mode_R, mode_L, targets, wrenches, prev_R, prev_L, params, dt, spec, out) -> int:
     """``foot_tick`` of both feet (right, left) in one call: targets, wrenches (2, 6),
     out (2, ``ROW_SIZE``). Returns 0, or −1 / −2 if the right / left foot's inputs are not
     finite (``foot_tick``; out then incomplete)."""
-    if foot_tick(mode_R, targets[0], wrenches[0], prev_R, J_inv, lim, par, dt, law, p, xs, ys, out[0]) < 0:
+    if foot_tick(mode_R, targets[0], wrenches[0], prev_R, params, dt, spec, out[0]) < 0:
         return -1
-    if foot_tick(mode_L, targets[1], wrenches[1], prev_L, J_inv, lim, par, dt, law, p, xs, ys, out[1]) < 0:
+    if foot_tick(mode_L, targets[1], wrenches[1], prev_L, params, dt, spec, out[1]) < 0:
         return -2
     return 0
 
