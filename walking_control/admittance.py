@@ -51,10 +51,11 @@ Public API
 - ``AdmittanceConfig``
 - ``mu_from_wrench(wrench, fz_min) -> (mu (6,), cop_valid)``, ``wrench_from_mu(mu)``
 - ``FootAdmittance(sole, config)``: ``update(mu_target, wrench, in_contact, phase, dt)
-  -> offset (6,)``, ``offset``, ``rate``, ``reset()``
+  -> offset (6,)``, ``hold()``, ``offset``, ``rate``, ``reset()``
 - ``AdmittanceController(sole, config)``: ``update(mu_c_R, mu_c_L, wrench_R, wrench_L,
   contact_R, contact_L, phase, dt) -> (offset_R, offset_L)``; phase is the k_f law's
-  ("dsp", "ssp" or "fitted").
+  ("dsp", "ssp" or "fitted"); ``tick(mu_c, wrenches, modes, phase, dt)``: both feet
+  (support, swing or hold each) in one kernel call (``admittance_kernels.feet_tick``).
 """
 
 from __future__ import annotations

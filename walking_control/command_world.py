@@ -1,6 +1,7 @@
 """Feet targets of the whole-body QP: the reference pose composed with the sole offset
-(``foot_target``), moved into the *command world* with the online pattern
-(``CommandWorld``).
+(``foot_target``; both feet in one kernel call: ``feet_matrices``), moved into the
+*command world* with the online pattern (``CommandWorld``: ``targets`` of given
+matrices, or ``feet`` of the references and offsets in one kernel call).
 
 The robot is position controlled: the whole-body QP integrates its own commanded
 configuration, whose stance foot is where the *command* put it (its reference and
