@@ -237,3 +237,18 @@ def test_distribute_feet_is_distribute_of_the_references_poses():
         dist.distribute_feet([0, 0], [0, 0], "dsp", None, [0, -0.1, 0], [0, 0.1, 0, 0])
     with pytest.raises(ValueError, match="phase"):
         dist.distribute_feet([0, 0], [0, 0], "flight", None, [0, -0.1, 0, 0], [0, 0.1, 0, 0])
+
+
+def test_every_result_field_is_its_slot_of_the_row():
+    """The arrays are the kernel row's SLOTS, the flags read from it (F_z > 0 loads)."""
+    from walking_control.distribution_kernels import SLOTS
+
+    dist = ForceDistributor()
+    for zmp, phase in (((0.3, 0.0), "ssp"), ((0.02, 0.01), "dsp"), ((0.0, -0.3), "dsp")):
+        r = dist.distribute(zmp, (0.0, 0.0), phase, "right", (0.0, -0.09, 0.1), (0.05, 0.09, -0.1))
+        for name in ("zmp", "fz", "cop_R", "cop_L", "force_R", "force_L", "mu_R", "mu_L"):
+            a, b = SLOTS[name]
+            assert getattr(r, name).tolist() == r.row[a:b].tolist(), name
+        assert r.projected is bool(r.row[SLOTS["projected"][0]]) and r.degenerate is bool(r.row[27])
+        assert (r.loaded_R, r.loaded_L) == (bool(r.fz[0] > 0.0), bool(r.fz[1] > 0.0))
+    assert r.projected and not r.loaded_L and r.support == "right"

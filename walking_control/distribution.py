@@ -151,21 +151,42 @@ class DistributionResult:
     mu_R, mu_L: (6,) [F_x, F_y, F_z, x_CoP, y_CoP, Γ_z] in each sole frame (N, m, N·m);
     loaded_R, loaded_L: whether the foot is meant to carry load (F_z > 0);
     degenerate: the feet were closer than ``min_feet_distance`` in DSP (handled as SSP).
+    row: the kernel's row (``distribution_kernels.SLOTS``); the arrays are views of it,
+    projected, force_R, force_L, loaded_R, loaded_L and degenerate read from it when read.
     """
 
     zmp: np.ndarray
-    projected: bool
     support: str
     fz: np.ndarray
     cop_R: np.ndarray
     cop_L: np.ndarray
-    force_R: np.ndarray
-    force_L: np.ndarray
     mu_R: np.ndarray
     mu_L: np.ndarray
-    loaded_R: bool
-    loaded_L: bool
-    degenerate: bool = False
+    row: np.ndarray
+
+    @property
+    def projected(self) -> bool:
+        return bool(self.row[26])
+
+    @property
+    def force_R(self) -> np.ndarray:
+        return self.row[8:11]
+
+    @property
+    def force_L(self) -> np.ndarray:
+        return self.row[11:14]
+
+    @property
+    def loaded_R(self) -> bool:
+        return bool(self.row[2] > 0.0)
+
+    @property
+    def loaded_L(self) -> bool:
+        return bool(self.row[3] > 0.0)
+
+    @property
+    def degenerate(self) -> bool:
+        return bool(self.row[27])
 
 
 _F8 = np.dtype(np.float64)
@@ -254,7 +275,7 @@ class ForceDistributor:
                 feet = False
             vs = self._checked(*vs)  # validated and converted; else the kernel tests finiteness
         out = np.empty(ROW)
-        side = SIDES.index(stance) if stance in SIDES else -1
+        side = 0 if stance == "right" else 1 if stance == "left" else -1  # SIDES
         support = (distribute_feet if feet else distribute)(
             vs[0], vs[1], phase == "ssp", side, vs[2], vs[3], self._a, self._b, c.min_feet_distance, c.mass,
             self.omega2, c.gravity, self._geo, out,
@@ -268,16 +289,11 @@ class ForceDistributor:
         # positional, in the fields' order (quicker than by keyword)
         return DistributionResult(
             out[0:2],  # zmp
-            bool(out[26]),  # projected
             SUPPORT[support],
             out[2:4],  # fz
             out[4:6],  # cop_R
             out[6:8],  # cop_L
-            out[8:11],  # force_R
-            out[11:14],  # force_L
             out[14:20],  # mu_R
             out[20:26],  # mu_L
-            bool(out[2] > 0.0),  # loaded_R
-            bool(out[3] > 0.0),  # loaded_L
-            bool(out[27]),  # degenerate
+            out,
         )
