@@ -52,23 +52,25 @@ def test_window_add_refuses_going_back_and_a_full_buffer_unchanged():
 
 def test_track_is_the_law_and_refuses_bad_inputs():
     rng = np.random.default_rng(4)
-    gains = np.array([3.1, 0.9, -0.4, 6.0, 0.05])
+    gains = np.array([3.1, 0.9, -0.4, 6.0, 0.05, 0.4])  # K_r, k_i, lim, window
     times, samples, ring, sums = _ring(8)
-    e, out = np.empty(2), np.empty(4)
+    out = np.empty(8)
     c_r, cd_r, z_r, c_m, cd_m, z_m = (rng.normal(size=2) * 0.02 for _ in range(6))
-    assert track(c_r, cd_r, z_r, c_m, cd_m, z_m, 0.005, 0.005, 0.4, gains, times, samples, ring, sums, e, out) == 0
+    assert track(c_r, cd_r, z_r, c_m, cd_m, z_m, 0.005, 0.005, gains, times, samples, ring, sums, out) == 0
     v = (c_m - c_r) * 0.005
     o = -(gains[0] * (c_m - c_r) + gains[1] * (cd_m - cd_r) + gains[2] * (z_m - z_r)) - gains[3] * v
-    np.testing.assert_allclose(out, np.concatenate([z_r + np.clip(o, -0.05, 0.05), v]), rtol=0.0, atol=1e-15)
+    cmd = z_r + np.clip(o, -0.05, 0.05)
+    np.testing.assert_allclose(out, np.concatenate([cmd, v, cmd, c_m - c_r]), rtol=0.0, atol=1e-15)
+    assert out[4:6].tolist() == out[0:2].tolist()
     state = (ring.copy(), sums.copy(), out.copy())
     for bad in (np.array([np.nan, 0.0]), np.zeros(3)):
-        assert track(c_r, cd_r, z_r, bad, cd_m, z_m, 0.005, 0.01, 0.4, gains, times, samples, ring, sums, e, out) == -1
-    assert track(c_r, cd_r, z_r, c_m, cd_m, z_m, -0.005, 0.01, 0.4, gains, times, samples, ring, sums, e, out) == -1
+        assert track(c_r, cd_r, z_r, bad, cd_m, z_m, 0.005, 0.01, gains, times, samples, ring, sums, out) == -1
+    assert track(c_r, cd_r, z_r, c_m, cd_m, z_m, -0.005, 0.01, gains, times, samples, ring, sums, out) == -1
     for a, b in zip(state, (ring, sums, out)):
         np.testing.assert_array_equal(a, b)
     ring[2] = 4096  # the exact re-sum is due: nothing done before it
     state = (ring.copy(), sums.copy(), out.copy(), times.copy())
-    assert track(c_r, cd_r, z_r, c_m, cd_m, z_m, 0.005, 0.01, 0.4, gains, times, samples, ring, sums, e, out) == -4
+    assert track(c_r, cd_r, z_r, c_m, cd_m, z_m, 0.005, 0.01, gains, times, samples, ring, sums, out) == -4
     for a, b in zip(state, (ring, sums, out, times)):
         np.testing.assert_array_equal(a, b)
 

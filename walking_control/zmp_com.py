@@ -256,15 +256,15 @@ class ZmpComTracker:
         else:
             self.k_r, self.k_i = pole_placement_gains(cfg.all_poles(), self.omega, self.tp)
         self._lim = float(cfg.zmp_cmd_offset_limit)
-        self._set_gains(self.k_r, self.k_i)
         self._integral = SlidingIntegral(cfg.window, dim=2)
-        self._e = np.empty(2)  # the COM error of the tick (``zmp_com_kernels.track``)
+        self._set_gains(self.k_r, self.k_i)
         self.reset()
 
     def _set_gains(self, k_r, k_i) -> None:
         self.k_r, self.k_i = np.asarray(k_r, dtype=float), float(k_i)
         self.k_l = static_gain(self.k_r)
-        self._gains = np.array([*(float(k) for k in self.k_r), self.k_i, self._lim])
+        # ``zmp_com_kernels.track``'s gains: K_r, k_i, the clamp and the window (s)
+        self._gains = np.array([*(float(k) for k in self.k_r), self.k_i, self._lim, self._integral.window])
 
     def set_tp(self, tp: float) -> None:
         """Re-place the poles for a new ZMP lag T_p (s) (the online estimate)."""
@@ -308,11 +308,10 @@ class ZmpComTracker:
             vecs = tuple(X)
         if type(dt) is not float:
             dt = time_step(dt)
-        integ, out = self._integral, np.empty(4)
+        integ, out = self._integral, np.empty(8)
         t = self._t + dt
         while True:
-            code = track(*vecs, dt, t, integ.window, self._gains, integ._times, integ._samples, integ._ring,
-                         integ._sum, self._e, out)  # fmt: skip
+            code = track(*vecs, dt, t, self._gains, integ._times, integ._samples, integ._ring, integ._sum, out)
             if code == 0:
                 break
             if code == -1:
@@ -325,7 +324,7 @@ class ZmpComTracker:
         self._t = t
         self.integral = out[2:4]
         self.last_cmd = out[0:2]
-        return out[0:2].copy()
+        return out[4:6]  # the kernel's copy of the command
 
     @staticmethod
     def _explain_bad_input(*vectors) -> None:

@@ -13,7 +13,8 @@ full (the caller grows it). The exact re-sum every 4096 removals is the caller's
 ``track`` is one tick of the tracker: the finiteness of its six 2-vectors and of dt,
 the COM error's sample in the window, and the law
 ``zmp_cmd = zmp_ref − K_r (x − x^d) − k_i v`` clamped per axis to ``zmp_ref ± lim``;
-``out`` = [zmp_cmd x, y, v x, y]. Returns −1 (nothing done) on a bad input, −4
+``out`` (8,) = [zmp_cmd x, y, v x, y, zmp_cmd x, y again (the caller's copy), the COM
+error x, y]. Returns −1 (nothing done) on a bad input, −4
 (nothing done) when the exact re-sum is due (4096 removals since the last: the caller
 re-sums and calls again), else as ``window_add``.
 """
@@ -64,16 +65,17 @@ def _finite2(v) -> bool:
 _finite2_c = compiled(_finite2)
 
 
-def _track(c_r, cd_r, z_r, c_m, cd_m, z_m, dt, t, window, gains, times, samples, ring, sums, e, out) -> int:
-    """See the module docstring; gains = [k_r1, k_r2, k_r3, k_i, lim]."""
+def _track(c_r, cd_r, z_r, c_m, cd_m, z_m, dt, t, gains, times, samples, ring, sums, out) -> int:
+    """See the module docstring; gains = [k_r1, k_r2, k_r3, k_i, lim, window]."""
     ok = _finite2_c(c_r) and _finite2_c(cd_r) and _finite2_c(z_r)
     if not (ok and _finite2_c(c_m) and _finite2_c(cd_m) and _finite2_c(z_m) and math.isfinite(dt) and dt > 0.0):
         return -1
     if ring[2] >= 4096:
         return -4
+    e = out[6:8]
     e[0] = c_m[0] - c_r[0]
     e[1] = c_m[1] - c_r[1]
-    code = window_add(times, samples, ring, sums, e, dt, t, window)
+    code = window_add(times, samples, ring, sums, e, dt, t, gains[5])
     if code < 0:
         return code
     k1, k2, k3, ki, lim = gains[0], gains[1], gains[2], gains[3], gains[4]
@@ -82,6 +84,7 @@ def _track(c_r, cd_r, z_r, c_m, cd_m, z_m, dt, t, window, gains, times, samples,
         o = min(max(o, -lim), lim)
         out[i] = z_r[i] + o
         out[2 + i] = sums[i]
+        out[4 + i] = out[i]
     return 0
 
 
