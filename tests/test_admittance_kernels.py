@@ -112,11 +112,12 @@ def test_swing_and_hold_ticks(compiled_kernels):
     wrenches = np.array([wrench_from_mu(np.array([1.0, 0.5, 250.0, -0.004, 0.005, 0.2])), [0.0] * 6])
     prev_L = prev[::-1].copy()
     out = np.empty((2, ak.ROW_SIZE))
-    assert feet(ak.SUPPORT, ak.LEAK, targets, wrenches, prev, prev_L, params, 0.005, _law(), out) == 0
+    clamped = feet(ak.SUPPORT, ak.LEAK, targets, wrenches, prev, prev_L, params, 0.005, _law(), out)
     r0, r1 = np.empty(ak.ROW_SIZE), np.empty(ak.ROW_SIZE)
     tick(ak.SUPPORT, targets[0], wrenches[0], prev, params, 0.005, _law(), r0)
     tick(ak.LEAK, targets[1], wrenches[1], prev_L, params, 0.005, _law(), r1)
     assert out[0].tolist() == r0.tolist() and out[1].tolist() == r1.tolist()
+    assert clamped == int(r0[31]) | (int(r1[31]) << 12) and clamped >> 12 != 0  # the leak hits a clamp
     wrenches[1, 2] = np.nan
     assert feet(ak.HOLD, ak.SUPPORT, targets, wrenches, prev, prev_L, params, 0.005, _law(), out) == -2
 

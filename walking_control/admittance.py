@@ -193,8 +193,8 @@ class FootAdmittance:
     and its k_f laws, ``kf_law``, read once here).
 
     The foot's state and last outputs are one row (``admittance_kernels.ROW``), a new
-    array at every update: ``offset``, ``rate``, ``mu``, ``error``, ``cop_tracked`` and
-    ``clamped`` read it."""
+    array at every update: ``offset``, ``mu``, ``error`` and ``cop_tracked`` read it,
+    ``rate`` is a view of it and ``clamped`` its clamp mask as an int (both set with it)."""
 
     def __init__(self, sole, config: AdmittanceConfig | None = None):
         self.config = config or AdmittanceConfig()
@@ -232,16 +232,20 @@ class FootAdmittance:
         self.reset()
 
     def reset(self) -> None:
-        self._row = np.zeros(ROW_SIZE)
+        self._set(np.zeros(ROW_SIZE), 0)
+
+    def _set(self, row: np.ndarray, clamped: int) -> None:
+        """The new row (``admittance_kernels.ROW``) and its clamp mask."""
+        self._row = row
+        #: δ̇ (6,) of the last update, after the clamps (m/s, rad/s)
+        self.rate = row[6:12]
+        #: bit i (0-5): component i of δ̇ was clipped to ``rate_limit`` at the last update;
+        #: bit 6 + i: component i of δ was clipped to ``offset_limit``
+        self.clamped = clamped
 
     @property
     def _off(self) -> np.ndarray:
         return self._row[0:6]
-
-    @property
-    def rate(self) -> np.ndarray:
-        """δ̇ (6,) of the last update, after the clamps (m/s, rad/s)."""
-        return self._row[6:12]
 
     @property
     def mu(self) -> np.ndarray:
@@ -257,12 +261,6 @@ class FootAdmittance:
     def cop_tracked(self) -> bool:
         """Whether the last update tracked the CoP rows."""
         return bool(self._row[30])
-
-    @property
-    def clamped(self) -> int:
-        """Bit i (0-5): component i of δ̇ was clipped to ``rate_limit`` at the last update;
-        bit 6 + i: component i of δ was clipped to ``offset_limit``."""
-        return int(self._row[31])
 
     def J_inv(self, fz: float, phase: str) -> np.ndarray:
         """J(F_z)⁻¹ = blockdiag(I₃, I₃/k_f) J(μ0)⁻¹."""
@@ -325,7 +323,7 @@ class FootAdmittance:
             row[6:12],
         )
         row[24:30] = row[0:6]
-        self._row = row
+        self._set(row, int(row[31]))
         return row[24:30]
 
     def _kf(self, fz: float, phase: str) -> float:
@@ -356,7 +354,7 @@ class FootAdmittance:
         row = np.empty(ROW_SIZE)
         if foot_tick(mode, t_a, w_a, self._row, self._params, dt, law, row) < 0:
             return None
-        self._row = row
+        self._set(row, int(row[31]))
         return row[24:30]
 
     def hold(self) -> np.ndarray:
@@ -372,7 +370,7 @@ class FootAdmittance:
     def offset(self, value) -> None:
         row = self._row.copy()
         row[0:6] = floats6("offset", value)
-        self._row = row
+        self._set(row, self.clamped)
 
 
 class AdmittanceController:
@@ -416,9 +414,12 @@ class AdmittanceController:
             and 0.0 < dt < math.inf
         ):
             out = np.empty((2, ROW_SIZE))
-            if feet_tick(m_R, m_L, mu_c, wrenches, R._row, L._row, R._params, dt, law, out) == 0:
-                R._row, L._row = out[0], out[1]
-                return out[0, 24:30], out[1, 24:30]
+            clamped = feet_tick(m_R, m_L, mu_c, wrenches, R._row, L._row, R._params, dt, law, out)
+            if clamped >= 0:  # both feet's clamp masks (12 bits each)
+                r, l_ = out[0], out[1]
+                R._row, R.rate, R.clamped = r, r[6:12], clamped & 4095
+                L._row, L.rate, L.clamped = l_, l_[6:12], clamped >> 12
+                return r[24:30], l_[24:30]
         offs = []
         for foot, m, mu, w in ((R, m_R, mu_c[0], wrenches[0]), (L, m_L, mu_c[1], wrenches[1])):
             offs.append(foot.hold() if m == HOLD else foot.update(mu, w, m == SUPPORT, phase, dt))

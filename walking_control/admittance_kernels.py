@@ -222,13 +222,14 @@ foot_tick = compiled(_foot_tick)
 
 def _feet_tick(mode_R, mode_L, targets, wrenches, prev_R, prev_L, params, dt, spec, out) -> int:
     """``foot_tick`` of both feet (right, left) in one call: targets, wrenches (2, 6),
-    out (2, ``ROW_SIZE``). Returns 0, or −1 / −2 if the right / left foot's inputs are not
-    finite (``foot_tick``; out then incomplete)."""
+    out (2, ``ROW_SIZE``). Returns both clamp masks, the right's in bits 0-11 and the
+    left's in bits 12-23, or −1 / −2 if the right / left foot's inputs are not finite
+    (``foot_tick``; out then incomplete)."""
     if foot_tick(mode_R, targets[0], wrenches[0], prev_R, params, dt, spec, out[0]) < 0:
         return -1
     if foot_tick(mode_L, targets[1], wrenches[1], prev_L, params, dt, spec, out[1]) < 0:
         return -2
-    return 0
+    return int(out[0, 31]) | (int(out[1, 31]) << 12)
 
 
 sole_mu = compiled(_sole_mu)
