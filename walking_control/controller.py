@@ -62,7 +62,7 @@ import numpy as np
 from sole_fem.gait import SIDES
 from sole_fem.geometry import rot_z
 from walking_control.admittance import AdmittanceController, wrench_from_mu
-from walking_control.command_world import CommandWorld, foot_matrix
+from walking_control.command_world import CommandWorld, feet_matrices
 from walking_control.config import MODES, ControllerConfig
 from walking_control.controller_log import BLOCKS, LOG_KEYS, TickLog
 from walking_control.distribution import ForceDistributor
@@ -270,8 +270,8 @@ class Controller:
 
         closed = self.mode == "closed_loop" and not degraded
         if closed:
-            zmp_cmd = self.tracker.update(ref.com, ref.comd, ref.zmp, obs.com[:2], obs.comd[:2], obs.zmp, self.dt)
             com_for_force = obs.com[:2]
+            zmp_cmd = self.tracker.update(ref.com, ref.comd, ref.zmp, com_for_force, obs.comd[:2], obs.zmp, self.dt)
         else:
             if self.mode == "closed_loop":
                 self.tracker.reset()
@@ -279,9 +279,9 @@ class Controller:
             com_for_force = ref.com
         T3 = time.perf_counter()
 
-        pose_R, pose_L = ref.pose("right"), ref.pose("left")
-        dist = self.distributor.distribute(zmp_cmd, com_for_force, ref.phase, ref.stance, pose_R, pose_L)
-        mu_c_R, mu_c_L = self._mu_top(dist.mu_R, dist.mu_L)
+        dist = self.distributor.distribute_feet(zmp_cmd, com_for_force, ref.phase, ref.stance, fR, fL)
+        mu_top = self._mu_top(dist.mu_R, dist.mu_L)
+        mu_c_R, mu_c_L = mu_top[0], mu_top[1]
         #: the ZMP commanded this tick (after the support projection), world x, y (m)
         self.zmp_command = dist.zmp
         # ZMP lag: the command applied over the last tick against the ZMP measured now
@@ -298,19 +298,13 @@ class Controller:
         adm = self.admittance
         if self.mode == "closed_loop":
             phase = "fitted" if self._kf_law == "fitted" else ref.phase
-            feet = (
-                (adm.right, mu_c_R, obs.wrench_sole[0], support_R, FLAGS["ft_right"]),
-                (adm.left, mu_c_L, obs.wrench_sole[1], support_L, FLAGS["ft_left"]),
+            # degraded: rigid tracking, the offsets leak back to the references; a
+            # bridged F/T reading holds the offset
+            modes = (
+                "swing" if degraded else "hold" if flags & FLAGS["ft_right"] else "support" if support_R else "swing",
+                "swing" if degraded else "hold" if flags & FLAGS["ft_left"] else "support" if support_L else "swing",
             )
-            offs = []
-            for foot, mu_c, wrench, support, bit in feet:
-                if degraded:  # rigid tracking: the offsets leak back to the references
-                    offs.append(foot.update(mu_c, wrench, False, phase, self.dt))
-                elif flags & bit:  # the F/T reading is bridged: hold the offset
-                    offs.append(foot.hold())
-                else:
-                    offs.append(foot.update(mu_c, wrench, support, phase, self.dt))
-            off_R, off_L = offs
+            off_R, off_L = adm.tick(mu_top, obs.wrench_sole, modes, phase, self.dt)
         elif self.mode == "open_loop":
             off_R = self._compensation(mu_c_R) if support_R else np.zeros(6)
             off_L = self._compensation(mu_c_L) if support_L else np.zeros(6)
@@ -318,11 +312,12 @@ class Controller:
             off_R = off_L = np.zeros(6)
         T5 = time.perf_counter()
 
-        X_R = foot_matrix(fR, off_R if self._has_offsets else None)
-        X_L = foot_matrix(fL, off_L if self._has_offsets else None)
+        d_R, d_L = (off_R, off_L) if self._has_offsets else (None, None)
         if self.online:
             side, progress = self.live.swing()
-            X_R, X_L = self.command_world.targets(X_R, X_L, side, progress, self.wbc.q[:7], obs.q[:7], touchdown)
+            X_R, X_L = self.command_world.feet(fR, fL, d_R, d_L, side, progress, self.wbc.q[:7], obs.q[:7], touchdown)
+        else:
+            X_R, X_L = feet_matrices(fR, fL, d_R, d_L)
         com_target = np.array((*ref.com.tolist(), z_c))
         tb = cfg.controller.startup_blend_time
         if self._t_first is None:
