@@ -201,3 +201,25 @@ def test_task_summary_and_step_are_the_last_ticks(model):
     np.testing.assert_allclose(pin.integrate(model, q0, qp.dq), qp.q, rtol=0.0, atol=1e-12)
     e[:] = 1.0  # copies: the next summary is unchanged
     assert qp.task_summary()[0][0] == res["com_err"]
+
+
+def test_a_step_assembles_the_task_rows_pinocchio_gives_at_its_configuration(model):
+    """The tick's one kinematics pass (the CoM Jacobian, which also fills the joint
+    Jacobians and placements) gives the same task matrix as Pinocchio's CoM and LOCAL
+    frame Jacobians computed on their own at the configuration the step started from."""
+    qp = WholeBodyQP(model, half_sitting_q(model))
+    com, XR, XL = _targets(qp)
+    for _ in range(3):  # away from the start configuration
+        qp.step(com, XR, XL)
+    q_r = qp.q[qp._q_r_idx].copy()
+    qp.step(com, XR, XL)
+    rm = qp._rmodel
+    rd = rm.createData()
+    pin.computeJointJacobians(rm, rd, q_r)
+    pin.updateFramePlacements(rm, rd)
+    LOCAL = pin.ReferenceFrame.LOCAL
+    J = {k: pin.getFrameJacobian(rm, rd, qp._rfid[k], LOCAL) for k in ("right", "left", "pelvis", "torso")}
+    want = np.vstack([pin.jacobianCenterOfMass(rm, rd, q_r), J["right"], J["left"], J["pelvis"][3:], J["torso"][3:]])
+    assert want.shape == qp._A.shape
+    np.testing.assert_allclose(qp._A, want, rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(qp._com_before, pin.centerOfMass(rm, rd, q_r), rtol=0.0, atol=1e-14)

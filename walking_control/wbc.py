@@ -211,6 +211,7 @@ class WholeBodyQP:
         self._held_idx = np.setdiff1d(np.arange(7, self.nq), self._q_r_idx)
         self._held_q = q[self._held_idx].copy()
         self._rfid = {k: rm.getFrameId(n) for k, n in self._frame_names.items()}
+        self._rfid4 = tuple(self._rfid[k] for k in ("right", "left", "pelvis", "torso"))
         # the columns of the joints that support each task frame (right, left, pelvis, torso)
         self._cols = np.zeros((4, rm.nv))
         for f, key in enumerate(("right", "left", "pelvis", "torso")):
@@ -248,17 +249,18 @@ class WholeBodyQP:
             raise ValueError("WholeBodyQP.step: the feet targets must be (4, 4) poses or pinocchio.SE3")
         q = self.q
         q_r = q[self._q_r_idx]
-        pin.computeJointJacobians(model, data, q_r)
+        # one forward pass: the CoM Jacobian, the CoM (data.com[0]) and, on the way, the
+        # joint Jacobians data.J and placements data.oMi (what computeJointJacobians gives;
+        # tests/test_wbc.py checks the task rows against Pinocchio's frame Jacobians)
         A, e, sw = self._A, self._e, self._sw
-        Af = A
-        Af[0:3] = pin.jacobianCenterOfMass(model, data, False)
+        A[0:3] = pin.jacobianCenterOfMass(model, data, q_r, False)
         com = self._rcom[0]
         self._com_before = com
         # feet: 6D error in the sole frame (LOCAL), e = log6(X_W_sole⁻¹ X_W_target);
         # upright pelvis and torso, yaw following the feet: log3(R_frameᵀ R_up)
         # (their Jacobian rows: LOCAL, from the joint Jacobians data.J, in ``qp_tick``)
-        fid, place = self._rfid, pin.updateFramePlacement
-        fR, fL, fP, fT = fid["right"], fid["left"], fid["pelvis"], fid["torso"]
+        place = pin.updateFramePlacement
+        fR, fL, fP, fT = self._rfid4
         if yaw_ref is None:
             yaw_ref = mean_yaw(yaw_of(SR[:3, :3]), yaw_of(SL[:3, :3]))
         R_up = self._R_up
