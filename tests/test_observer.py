@@ -162,18 +162,20 @@ def test_velocity_low_pass_has_the_stated_cutoff(model):
         np.testing.assert_allclose(obs.comd, v * (1 - (1 - alpha) ** k), atol=1e-9)
 
 
-def _stance_scene(model, qj, X_W_sole):
-    """Configuration with joints qj whose right sole frame sits at X_W_sole."""
+def _stance_scene(model, qj, X_W_sole, sole="r_sole"):
+    """Configuration with joints qj whose ``sole`` frame sits at X_W_sole."""
     q = pin.neutral(model)
     q[7:] = qj
     d = model.createData()
     pin.framesForwardKinematics(model, d, q)
-    X_base_sole = d.oMf[model.getFrameId("r_sole")]
+    X_base_sole = d.oMf[model.getFrameId(sole)]
     q[:7] = pin.SE3ToXYZQUAT(X_W_sole * X_base_sole.inverse())
     return q
 
 
-def test_kinematic_com_velocity_matches_the_motion_with_the_stance_foot_fixed(model):
+# the stance foot alone anchored (single support) or both anchored with the other unloaded
+@pytest.mark.parametrize("stance, both_anchored", [("r", True), ("r", False), ("l", True), ("l", False)])
+def test_kinematic_com_velocity_matches_the_motion_with_the_stance_foot_fixed(model, stance, both_anchored):
     rng = np.random.default_rng(7)
     q0 = half_sitting_q(model)
     X_W_sole = pin.SE3(rot_z(0.3), np.array([0.2, -0.1, 0.0]))
@@ -185,31 +187,68 @@ def test_kinematic_com_velocity_matches_the_motion_with_the_stance_foot_fixed(mo
     def qj(tt):
         return q0[7:] + qdot * tt
 
-    qs = {tt: _stance_scene(model, qj(tt), X_W_sole) for tt in (t - h, t, t + h)}
+    sole, other = f"{stance}_sole", ("l_sole" if stance == "r" else "r_sole")
+    qs = {tt: _stance_scene(model, qj(tt), X_W_sole, sole) for tt in (t - h, t, t + h)}
     com = {tt: pin.centerOfMass(model, model.createData(), q) for tt, q in qs.items()}
     v_true = (com[t + h] - com[t - h]) / (2 * h)
     R = {tt: pin.XYZQUATToSE3(q[:7]).rotation for tt, q in qs.items()}
     gyro = np.asarray(pin.log3(R[t - h].T @ R[t + h])) / (2 * h)  # pelvis = IMU frame here
     fr, _ = _frames(model, qs[t])
-    g = fr["r_sole"].act(np.array([0, 0, -H]))
-    s = _sensors(model, qs[t], t, {"r": (g, np.array([0, 0, 380.0]))})
+    g = fr[sole].act(np.array([0, 0, -H]))
+    s = _sensors(model, qs[t], t, {stance: (g, np.array([0, 0, 380.0]))})
     s.dq = qdot.copy()
     s.imu_gyro = gyro
+    anchors = {sole: X_W_sole.translation, other: fr[other].translation}
+    anchored = (True, True) if both_anchored else ((True, False) if stance == "r" else (False, True))
     ob = Observer(model)
-    obs = ob.update(s, X_W_sole.translation, fr["l_sole"].translation)
-    assert obs.weight_right == 1.0
+    obs = ob.update(s, anchors["r_sole"], anchors["l_sole"], anchored=anchored)
+    assert obs.weight_right == (1.0 if stance == "r" else 0.0)
     np.testing.assert_allclose(obs.com, com[t], atol=1e-10)
     np.testing.assert_allclose(obs.comd_raw, v_true, atol=1e-6)
     assert np.linalg.norm(v_true) > 0.05  # a real motion
     np.testing.assert_allclose(obs.comd, obs.comd_raw)  # first tick: filter starts at it
     # the low-pass then moves by α of the difference
-    s2 = _sensors(model, qs[t], t + 0.005, {"r": (g, np.array([0, 0, 380.0]))})
+    s2 = _sensors(model, qs[t], t + 0.005, {stance: (g, np.array([0, 0, 380.0]))})
     s2.dq = np.zeros(34)
     s2.imu_gyro = np.zeros(3)
-    o2 = ob.update(s2, X_W_sole.translation, fr["l_sole"].translation)
+    o2 = ob.update(s2, anchors["r_sole"], anchors["l_sole"], anchored=anchored)
     alpha = 1 - math.exp(-2 * math.pi * 10.0 * 0.005)
     np.testing.assert_allclose(o2.comd_raw, 0.0, atol=1e-12)
     np.testing.assert_allclose(o2.comd, (1 - alpha) * obs.comd_raw, atol=1e-12)
+
+
+def test_read_then_estimate_is_update(model):
+    q = _scene(model, bend=0.0)
+    fr, _ = _frames(model, q)
+    gR, gL = fr["r_sole"].act(np.array([0.01, 0.0, -H])), fr["l_sole"].act(np.array([0.0, 0.02, -H]))
+    contacts = {"r": (gR, np.array([3.0, 0.0, 250.0])), "l": (gL, np.array([0.0, -2.0, 130.0]))}
+    aR, aL = fr["r_sole"].translation, fr["l_sole"].translation
+    a, b = Observer(model), Observer(model)
+    for k in range(3):
+        s = _sensors(model, q, 0.005 * k, contacts)
+        fz = a.read(s)
+        assert fz == b.foot_forces(s.ft_right, s.ft_left)
+        np.testing.assert_allclose(fz, [250.0, 130.0], atol=1e-9)  # level soles here
+        oa, ob_ = a.estimate(aR, aL), b.update(s, aR, aL)
+        for name in ("q", "com", "comd", "zmp", "mu", "cop_world", "wrench_sole", "p_sole", "anchors"):
+            assert np.array_equal(getattr(oa, name), getattr(ob_, name)), name
+    with pytest.raises(RuntimeError, match="read"):
+        a.estimate(aR, aL)  # a tick is completed once
+
+
+def test_a_bad_anchor_leaves_the_observer_as_it_was(model):
+    q = _scene(model)
+    fr, _ = _frames(model, q)
+    g = fr["r_sole"].act(np.array([0.0, 0.0, -H]))
+    aR, aL = fr["r_sole"].translation, fr["l_sole"].translation
+    a, b = Observer(model), Observer(model)
+    s = _sensors(model, q, 0.0, {"r": (g, np.array([0, 0, 380.0]))})
+    s.dq = np.full(34, 0.1)
+    with pytest.raises(ValueError, match="anchors"):
+        a.update(s, aR, np.array([0.0, np.nan, 0.0]))
+    oa, ob_ = a.update(s, aR, aL), b.update(s, aR, aL)
+    assert oa.weight_right == ob_.weight_right == 1.0
+    assert np.array_equal(oa.comd, ob_.comd) and np.array_equal(oa.com, ob_.com)
 
 
 def test_unloaded_feet_keep_the_last_zmp_and_report_no_contact(model):

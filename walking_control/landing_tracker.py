@@ -50,7 +50,7 @@ class LandingTracker:
         if odo is None:  # the paper: each foot anchored at its reference
             ref = live.sample(t)
             return self.observer.update(sensors, ref.foot_right[:3], ref.foot_left[:3]), ref, 0
-        fzR, fzL = self.observer.foot_forces(sensors.ft_right, sensors.ft_left)
+        fzR, fzL = self.observer.read(sensors)  # the tick's readings, completed by ``estimate``
         contact = odo.contact(fzR, fzL)
         side, progress = live.swing(t)
         if side is not None and live.segment is self._landed_segment:
@@ -84,7 +84,7 @@ class LandingTracker:
                     relocate = i
         aR, aL = odo.anchors
         anchored = (side != "right" or lands, side != "left" or lands)
-        obs = self.observer.update(sensors, aR, aL, relocate, anchored)
+        obs = self.observer.estimate(aR, aL, relocate, anchored)
         if relocate is not None:
             i = relocate
             rel = obs.R_sole[1 - i].T @ obs.R_sole[i]

@@ -176,6 +176,12 @@ class Observer:
         self._v = np.zeros(model.nv)  # the velocity pass: base at rest, joints at q̇_j
         self._om = np.empty(3)  # the pelvis angular velocity of the tick (world)
         self._no_vector = np.zeros(3)
+        # views of ``data``'s COM, COM velocity and sole placements: Pinocchio writes them
+        # in place at every tick (its returned copies and the std::vector accessors cost more)
+        self._com, self._vcom = self.data.com[0], self.data.vcom[0]
+        self._sole_views = tuple((self.data.oMf[f].translation, self.data.oMf[f].rotation) for f in self._fs)
+        self._shape_j = (self.nj,)
+        self._tick: tuple | None = None  # (t, row, q) of ``read``, until ``estimate``
         self.reset()
 
     def reset(self) -> None:
@@ -185,6 +191,7 @@ class Observer:
         self._comd = np.zeros(3)
         self._w_right = 0.5
         self._zmp: np.ndarray | None = None
+        self._tick = None
 
     # ------------------------------------------------------------------ wrenches
     def foot_forces(self, ft_right, ft_left) -> tuple:
@@ -200,20 +207,41 @@ class Observer:
     def _readings(self, sensors: SensorReadings) -> tuple:
         """The readings as float arrays of the right shapes (finiteness is tested by
         ``observer_kernels.prepare``); on any problem the full validation runs and raises
-        its detailed ``ValueError``."""
+        its detailed ``ValueError``. Float64 arrays (what ``SensorGuard`` passes on) are
+        taken as they are."""
+        q, R, ftR, ftL = sensors.q, sensors.imu_rotation, sensors.ft_right, sensors.ft_left
+        dq, gyro = sensors.dq, sensors.imu_gyro
+        nd, f8, sj = np.ndarray, _F8, self._shape_j
+        if not (
+            type(q) is nd
+            and type(R) is nd
+            and type(ftR) is nd
+            and type(ftL) is nd
+            and type(dq) is nd
+            and type(gyro) is nd
+            and q.dtype is f8
+            and R.dtype is f8
+            and ftR.dtype is f8
+            and ftL.dtype is f8
+            and dq.dtype is f8
+            and gyro.dtype is f8
+        ):
+            try:
+                q = np.asarray(q, dtype=float)
+                R = np.asarray(R, dtype=float)
+                ftR = np.asarray(ftR, dtype=float)
+                ftL = np.asarray(ftL, dtype=float)
+                dq = np.asarray(dq, dtype=float)
+                gyro = np.asarray(gyro, dtype=float)
+            except (TypeError, ValueError):
+                self._invalid(sensors)
         try:
-            q = np.asarray(sensors.q, dtype=float)
-            R = np.asarray(sensors.imu_rotation, dtype=float)
-            ftR = np.asarray(sensors.ft_right, dtype=float)
-            ftL = np.asarray(sensors.ft_left, dtype=float)
-            dq = np.asarray(sensors.dq, dtype=float)
-            gyro = np.asarray(sensors.imu_gyro, dtype=float)
             ok = (
-                q.shape == (self.nj,)
+                q.shape == sj
                 and R.shape == (3, 3)
                 and ftR.shape == (6,)
                 and ftL.shape == (6,)
-                and dq.shape == (self.nj,)
+                and dq.shape == sj
                 and gyro.shape == (3,)
                 and math.isfinite(sensors.t)
             )
@@ -228,105 +256,114 @@ class Observer:
         sensors.validate(self.nj)  # raises with the field and index
         raise ValueError("malformed sensor readings")  # pragma: no cover
 
+    def read(self, sensors: SensorReadings) -> tuple:
+        """Start a tick: validate the readings (``ValueError`` if malformed or not finite)
+        and compute what needs no anchor (the sole-frame wrenches, the base orientation,
+        the pelvis angular velocity). Returns (F_z right, F_z left) (N), the normal forces
+        in the sole frames (what decides contact, as ``foot_forces``); ``estimate`` then
+        completes the tick."""
+        self._tick = None
+        qj, R_W_imu, ftR, ftL, dq_j, gyro = self._readings(sensors)
+        row = np.empty(ROW)  # this tick's estimates (``observer_kernels.SLOTS``)
+        q = np.empty(self._nq)
+        R_W_base = R_W_imu if self._imu_is_base else R_W_imu @ self._R_imu_base
+        code, fzR, fzL = prepare(row, q, qj, R_W_imu, R_W_base, ftR, ftL, dq_j, gyro, self._X_ft, self._om, self._v)
+        if code:
+            self._invalid(sensors)
+        self._tick = (float(sensors.t), row, q)
+        return fzR, fzL
+
     def update(
         self, sensors: SensorReadings, anchor_right, anchor_left, relocate: int | None = None, anchored=(True, True)
     ) -> Observation:
-        """Estimate the state at this tick.
+        """Estimate the state at this tick: ``read(sensors)``, then ``estimate(anchor_right,
+        anchor_left, relocate, anchored)``."""
+        self.read(sensors)
+        return self.estimate(anchor_right, anchor_left, relocate, anchored)
 
-        sensors: the tick's readings (validated here). anchor_right / anchor_left: (3,)
-        world positions (m) of the sole frames of the feet as planned/last known.
-        relocate: None, or 0 (right) / 1 (left): that foot's anchor is re-derived this tick
-        through the other foot's anchor and the kinematics, ``a_i = a_j + (o_i − o_j)``
-        (leg odometry at touchdown, ``walking_control.odometry``); the anchors used are
-        returned in ``Observation.anchors``. anchored: (right, left) whether each foot's
-        anchor holds (False for a swing foot not landed yet: it gets no weight, whatever
-        its F_z).
+    def estimate(self, anchor_right, anchor_left, relocate: int | None = None, anchored=(True, True)) -> Observation:
+        """Complete the tick of the last ``read`` (once; ``RuntimeError`` without one).
+
+        anchor_right / anchor_left: (3,) world positions (m) of the sole frames of the feet
+        as planned/last known. relocate: None, or 0 (right) / 1 (left): that foot's anchor
+        is re-derived this tick through the other foot's anchor and the kinematics,
+        ``a_i = a_j + (o_i − o_j)`` (leg odometry at touchdown, ``walking_control.odometry``);
+        the anchors used are returned in ``Observation.anchors``. anchored: (right, left)
+        whether each foot's anchor holds (False for a swing foot not landed yet: it gets no
+        weight, whatever its F_z).
         """
-        pin = self._pin
-        cfg = self.config
-        qj, R_W_imu, ftR, ftL, dq_j, gyro = self._readings(sensors)
-        aR = np.asarray(anchor_right, dtype=float)
-        aL = np.asarray(anchor_left, dtype=float)
+        tick = self._tick
+        if tick is None:
+            raise RuntimeError("Observer.estimate completes a tick: call read(sensors) first")
+        aR, aL = anchor_right, anchor_left
+        if not (type(aR) is np.ndarray and type(aL) is np.ndarray and aR.dtype is _F8 and aL.dtype is _F8):
+            aR = np.asarray(anchor_right, dtype=float)
+            aL = np.asarray(anchor_left, dtype=float)
         if aR.shape != (3,) or aL.shape != (3,):
             raise ValueError("observer anchors must be finite (3,) world positions in m")
-        t = float(sensors.t)
+        self._tick = None
+        t, row, q = tick
+        pin = self._pin
+        cfg = self.config
         model, data = self.model, self.data
+        anchored_R, anchored_L = bool(anchored[0]), bool(anchored[1])
 
-        # --- forces first (they decide the anchor weight), the base orientation
-        fz_min = cfg.contact_fz_min
-        row = np.empty(ROW)  # this tick's estimates (``observer_kernels.SLOTS``)
-        q = np.empty(self._nq)
-        om = self._om
-        R_W_base = R_W_imu if self._imu_is_base else R_W_imu @ self._R_imu_base
-        code, w = prepare(
-            row,
-            q,
-            qj,
-            R_W_imu,
-            R_W_base,
-            ftR,
-            ftL,
-            dq_j,
-            gyro,
-            aR,
-            aL,
-            self._X_ft,
-            bool(anchored[0]),
-            bool(anchored[1]),
-            self._w_right,
-            fz_min,
-            om,
-            self._v,
-        )
-        if code == 1:
-            self._invalid(sensors)
-        if code == 2:
-            raise ValueError("observer anchors must be finite (3,) world positions in m")
-        self._w_right = w
-
-        # --- kinematics with the base at the origin, IMU orientation
+        # --- kinematics with the base at the origin, IMU orientation (Pinocchio writes
+        # the COM, its velocity and the sole placements into the views of ``__init__``)
         kinematic = self._kinematic_velocity
+        fR, fL = self._fs
         if kinematic:  # J q̇_j of the COM and the soles: one velocity pass, base at rest
-            v = self._v  # its joint velocities written by ``prepare``
-            com0 = pin.centerOfMass(model, data, q, v, False)  # data.com[0], cheaper as returned
-            vc = data.vcom[0]
+            pin.centerOfMass(model, data, q, self._v, False)  # the joint velocities of ``read``
             LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-            vR = pin.getFrameVelocity(model, data, self._fs[0], LWA).linear
-            vL = pin.getFrameVelocity(model, data, self._fs[1], LWA).linear if w != 1.0 else vR
+            # a foot that is certain to get no weight (the other one alone is anchored)
+            # needs no velocity: its slot gets the other foot's (times a zero weight)
+            if anchored_R == anchored_L:
+                vR = pin.getFrameVelocity(model, data, fR, LWA).linear
+                vL = pin.getFrameVelocity(model, data, fL, LWA).linear
+            else:
+                vR = vL = pin.getFrameVelocity(model, data, fR if anchored_R else fL, LWA).linear
         else:
-            com0 = pin.centerOfMass(model, data, q, False)
-            vc = vR = vL = self._no_vector
-        MR = pin.updateFramePlacement(model, data, self._fs[0])
-        ML = pin.updateFramePlacement(model, data, self._fs[1])
+            pin.centerOfMass(model, data, q, False)
+            vR = vL = self._no_vector
+        pin.updateFramePlacement(model, data, fR)
+        pin.updateFramePlacement(model, data, fL)
+        (oR, RR), (oL, RL) = self._sole_views
         vel = self._vel
         dt = cfg.dt
         if self._t_prev is not None and not kinematic:
             dt = t - self._t_prev
             if not dt > 0:
                 dt = cfg.dt
-        estimate(
+        code, w = estimate(
             row,
-            MR.homogeneous,
-            ML.homogeneous,
+            oR,
+            RR,
+            oL,
+            RL,
             aR,
             aL,
             self._compliance,
             self._use_compliance,
             -1 if relocate is None else int(relocate),
-            w,
-            com0,
-            vc,
+            anchored_R,
+            anchored_L,
+            self._w_right,
+            cfg.contact_fz_min,
+            self._com,
+            self._vcom if kinematic else self._no_vector,
             vR,
             vL,
-            om,
+            self._om,
             kinematic,
-            fz_min,
             cfg.sole_thickness,
             vel,
             self._alpha,
             dt,
             q,
         )
+        if code:
+            raise ValueError("observer anchors must be finite (3,) world positions in m")
+        self._w_right = w
         com = row[0:3]
         self._comd = row[72:75]
         self._t_prev = t

@@ -4,11 +4,11 @@
 ``sole_wrench`` moves an ankle F/T reading to the sole frame (``foot_forces``: the normal
 forces of both feet, for the contact detection). One tick of the observer
 is two kernels around Pinocchio's forward kinematics: ``prepare`` (the finiteness test
-of the readings and anchors, both sole-frame wrenches, the anchor weight, the base
-orientation's quaternion and the pelvis angular velocity) and ``estimate`` (anchoring,
-COM, COM velocity and its low-pass, per-foot μ, ground CoPs, ZMP), both writing one
-output row laid out by ``SLOTS``. The formulas are those of the observer's module
-docstring.
+of the readings, both sole-frame wrenches and their normal forces, the base
+orientation's quaternion and the pelvis angular velocity) and ``estimate`` (the
+finiteness test of the anchors, the anchor weight ``anchor_weight``, anchoring, COM,
+COM velocity and its low-pass, per-foot μ, ground CoPs, ZMP), both writing one output
+row laid out by ``SLOTS``. The formulas are those of the observer's module docstring.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import numpy as np
 
 from walking_control.jit import compiled
 
-__all__ = ["SLOTS", "ROW", "sole_wrench", "foot_forces", "prepare", "estimate"]
+__all__ = ["SLOTS", "ROW", "sole_wrench", "foot_forces", "anchor_weight", "prepare", "estimate"]
 
 #: name -> (start, stop) in the row ``estimate`` writes
 SLOTS = {
@@ -73,38 +73,41 @@ def _finite(a) -> bool:
     return True
 
 
-def _prepare(out, q, qj, R_imu, R_base, ftR, ftL, dq, gyro, aR, aL, X_ft, anchored_R, anchored_L, w, fz_min, om, v):
-    """The work of one tick before the kinematics. Returns (code, w): code 0 if every
-    reading (qj, R_imu, ftR, ftL, dq, gyro) and anchor (aR, aL) is finite, 1 if some
-    reading is not, 2 if only an anchor is not (then nothing else is meaningful).
+def _anchor_weight(fzR, fzL, anchored_R, anchored_L, w, fz_min):
+    """The right foot's anchor weight: F_z,R / (F_z,R + F_z,L) over the anchored feet
+    (negative forces count as 0) once they carry 2 fz_min, else all on the one foot
+    anchored, else w (the last weight) kept."""
+    gR = max(fzR, 0.0) if anchored_R else 0.0
+    gL = max(fzL, 0.0) if anchored_L else 0.0
+    total = gR + gL
+    if total >= 2.0 * fz_min:
+        return gR / total
+    if anchored_R != anchored_L:
+        return 1.0 if anchored_R else 0.0
+    return w
+
+
+def _prepare(out, q, qj, R_imu, R_base, ftR, ftL, dq, gyro, X_ft, om, v):
+    """The work of one tick before the kinematics. Returns (code, F_z right, F_z left):
+    code 0 if every reading (qj, R_imu, ftR, ftL, dq, gyro) is finite, else 1 (and
+    nothing is written, the forces are 0).
 
     Writes the two sole-frame wrenches and F_z into ``out`` (X_ft: (2, 3, 4), each foot's
     sole ← sensor rotation and translation); the configuration q (nq,) with the base at
     the origin, oriented by R_base (its quaternion x, y, z, w, Eigen's rotation-matrix
     conversion), joints qj; om = R_imu gyro (pelvis angular velocity, world); v[6:] = dq
-    (the velocity of the kinematic pass, base at rest: v[:6] is left as it is). w: the
-    right foot's anchor weight so far, returned updated: F_z,R / (F_z,R + F_z,L) over the
-    anchored feet once they carry 2 fz_min, else all on the one foot anchored, else kept."""
+    (the velocity of the kinematic pass, base at rest: v[:6] is left as it is)."""
     for r in range(3):
         for c in range(3):
             if not math.isfinite(R_imu[r, c]):
-                return 1, w
+                return 1, 0.0, 0.0
     if not (finite(qj) and finite(ftR) and finite(ftL) and finite(dq) and finite(gyro)):
-        return 1, w
-    if not (finite(aR) and finite(aL)):
-        return 2, w
+        return 1, 0.0, 0.0
     sole_wrench(X_ft[0, :, 0:3], X_ft[0, :, 3], ftR, out[42:48])
     sole_wrench(X_ft[1, :, 0:3], X_ft[1, :, 3], ftL, out[48:54])
     fzR, fzL = out[44], out[50]
     out[75] = fzR
     out[76] = fzL
-    gR = max(fzR, 0.0) if anchored_R else 0.0
-    gL = max(fzL, 0.0) if anchored_L else 0.0
-    total = gR + gL
-    if total >= 2.0 * fz_min:
-        w = gR / total
-    elif anchored_R != anchored_L:
-        w = 1.0 if anchored_R else 0.0
     m = R_base
     t = m[0, 0] + m[1, 1] + m[2, 2]
     q[0] = q[1] = q[2] = 0.0
@@ -135,24 +138,55 @@ def _prepare(out, q, qj, R_imu, R_base, ftR, ftL, dq, gyro, aR, aL, X_ft, anchor
         v[6 + i] = dq[i]
     for r in range(3):
         om[r] = R_imu[r, 0] * gyro[0] + R_imu[r, 1] * gyro[1] + R_imu[r, 2] * gyro[2]
-    return 0, w
+    return 0, fzR, fzL
 
 
 def _estimate(
-    out, MR, ML, aR, aL, C, use_C, relocate, w, com0, vc, vR, vL, om, kinematic, fz_min, h, vel, alpha, dt, q
-) -> None:
+    out,
+    oR,
+    RR,
+    oL,
+    RL,
+    aR,
+    aL,
+    C,
+    use_C,
+    relocate,
+    anchored_R,
+    anchored_L,
+    w,
+    fz_min,
+    com0,
+    vc,
+    vR,
+    vL,
+    om,
+    kinematic,
+    h,
+    vel,
+    alpha,
+    dt,
+    q,
+):
     """One tick of the observer after the kinematics (base at the origin, IMU orientation).
+    Returns (code, w): code 0, or 2 if an anchor (aR, aL) is not finite (then nothing is
+    written and w is returned as given); w the right foot's anchor weight, updated from
+    the weight so far (``anchor_weight`` of the anchored feet, ``anchored_R`` /
+    ``anchored_L``).
 
-    out: the row (``SLOTS``), its ``wrench_sole`` slots already holding the two sole-frame
-    wrenches. MR, ML: the (4, 4) sole poses (positions oR, oL, orientations RR, RL); aR, aL: anchors; C: the
-    deflection rows −(K6⁻¹)[:3] (used when ``use_C``); relocate: −1, 0 or 1; w: the right
-    foot's anchor weight; com0: the COM; vc, vR, vL: the velocities (world axes) of the
-    COM and of both sole frames from the joint velocities alone (base at rest: J q̇_j),
-    om: pelvis angular velocity (world), used when ``kinematic``. vel: the velocity filter's state [started, ċ (3), c (3)] of the
-    last tick, updated: the raw velocity is the kinematic one, or (c − c_prev) / dt
-    (zero at the first tick), then ċ ← ċ + alpha (raw − ċ) (the raw value at the first
-    tick). q: the configuration, its base position set to the anchored one (``base``)."""
-    oR, RR, oL, RL = MR[0:3, 3], MR[0:3, 0:3], ML[0:3, 3], ML[0:3, 0:3]
+    out: the row (``SLOTS``), its ``wrench_sole`` and ``fz`` slots already holding the
+    two sole-frame wrenches (``prepare``). oR, RR, oL, RL: the sole positions (3,) and
+    orientations (3, 3); aR, aL: anchors; C: the deflection rows −(K6⁻¹)[:3] (used when
+    ``use_C``); relocate: −1, 0 or 1; com0: the COM; vc, vR, vL: the velocities (world
+    axes) of the COM and of both sole frames from the joint velocities alone (base at
+    rest: J q̇_j), om: pelvis angular velocity (world), used when ``kinematic``. vel: the velocity
+    filter's state [started, ċ (3), c (3)] of the last tick, updated: the raw velocity is
+    the kinematic one, or (c − c_prev) / dt (zero at the first tick), then
+    ċ ← ċ + alpha (raw − ċ) (the raw value at the first tick). q: the configuration, its
+    base position set to the anchored one (``base``)."""
+    if not (finite(aR) and finite(aL)):
+        return 2, w
+    w = anchor_weight(out[75], out[76], anchored_R, anchored_L, w, fz_min)
     w1 = 1.0 - w
     sR = np.empty(3)
     sL = np.empty(3)
@@ -191,8 +225,9 @@ def _estimate(
         out[k] = com0[k] + b
         out[6 + k] = oR[k] + b
         out[9 + k] = oL[k] + b
-        out[54 + k * 3 : 57 + k * 3] = RR[k]
-        out[63 + k * 3 : 66 + k * 3] = RL[k]
+        for c in range(3):
+            out[54 + k * 3 + c] = RR[k, c]
+            out[63 + k * 3 + c] = RL[k, c]
     if kinematic:
         vj = np.empty(3)
         for r in range(3):
@@ -268,10 +303,12 @@ def _estimate(
         out[39] = 1.0
     else:
         out[39] = 0.0
+    return 0, w
 
 
 sole_wrench = compiled(_sole_wrench)
 foot_forces = compiled(_foot_forces)
 finite = compiled(_finite)
+anchor_weight = compiled(_anchor_weight)
 prepare = compiled(_prepare)
 estimate = compiled(_estimate)
