@@ -24,6 +24,10 @@ def test_contact_hysteresis_and_touchdown_window():
     assert not odo.touchdown("left", "left", 0.3)  # a bump early in the swing
     assert not odo.touchdown("left", "right", 0.9)  # not the swing foot
     assert not odo.touchdown("left", None, None)  # double support
+    # an infinite force is no reading either; the right foot leaves below fz_off, is back from fz_on
+    assert odo.contact(float("-inf"), 5.0) == (True, False)
+    assert odo.contact(9.0, float("inf")) == (False, False)
+    assert odo.contact(25.0, 24.0) == (True, False)
 
 
 def test_anchors_start_at_the_plan_and_hold_what_is_set():
@@ -31,6 +35,12 @@ def test_anchors_start_at_the_plan_and_hold_what_is_set():
     assert odo.anchor("right") == (0.0, -0.085, 0.0, 0.1)
     odo.set_anchor("right", (0.07, -0.09, 0.004, 0.02))
     assert odo.anchors[0] == (0.07, -0.09, 0.004) and odo.anchor("left")[3] == -0.1
+    points = odo.anchor_points
+    assert [p.tolist() for p in points] == [list(a) for a in odo.anchors]
+    assert points[0].dtype == np.float64 and not points[0].flags.writeable
+    odo.set_anchor("right", (0.1, -0.08, 0.0, 0.0))
+    assert points[0].tolist() == [0.07, -0.09, 0.004]  # the arrays handed out do not change
+    assert odo.anchor_points[0].tolist() == [0.1, -0.08, 0.0]
     with pytest.raises(ValueError, match="anchor"):
         odo.set_anchor("left", (0.0, float("nan"), 0.0, 0.0))
     ld = Landing("right", 4.0, 0, (0.07, -0.09, 0.0, 0.02), (0.0667, -0.085, 0.0), "early", -0.05)

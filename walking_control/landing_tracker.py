@@ -82,7 +82,7 @@ class LandingTracker:
             for i, name in enumerate(SIDES):
                 if onset[i] and name != side and not onset[1 - i] and contact[1 - i]:
                     relocate = i
-        aR, aL = odo.anchors
+        aR, aL = odo.anchor_points
         anchored = (side != "right" or lands, side != "left" or lands)
         obs = self.observer.estimate(aR, aL, relocate, anchored)
         if relocate is not None:

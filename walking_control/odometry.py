@@ -31,14 +31,16 @@ Public API
 - ``OdometryConfig(fz_on, fz_off, touchdown_window)``
 - ``Landing`` (side, t, step index, measured pose, planned pose, early/late)
 - ``LegOdometry(config, initial_right, initial_left)``: ``contact(fz_R, fz_L)``,
-  ``touchdown(side, fz, swing_side, swing_progress)``, ``set_anchor``, ``anchors``,
-  ``anchor(side)``, ``landings``.
+  ``touchdown(side, swing_side, swing_progress)``, ``set_anchor``, ``anchors``
+  (``anchor_points``: the same as arrays), ``anchor(side)``, ``landings``.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+
+import numpy as np
 
 __all__ = ["OdometryConfig", "Landing", "LegOdometry"]
 
@@ -152,21 +154,20 @@ class LegOdometry:
             "left": [float(l[0]), float(l[1]), 0.0, float(l[2])],
         }
         self._contact = {"right": True, "left": True}
+        self._points = {side: self._point(side) for side in self._anchor}
 
     # ------------------------------------------------------------ contact
     def contact(self, fz_right: float, fz_left: float) -> tuple:
         """Update the hysteresis contact states from the measured F_z (N); returns
         (contact_R, contact_L). A non-finite force leaves that foot's state unchanged."""
-        on, off = self.config.fz_on, self.config.fz_off
-        for side, fz in (("right", fz_right), ("left", fz_left)):
-            if not math.isfinite(fz):
-                continue
-            if self._contact[side]:
-                if fz < off:
-                    self._contact[side] = False
-            elif fz >= on:
-                self._contact[side] = True
-        return self._contact["right"], self._contact["left"]
+        cfg, c = self.config, self._contact
+        r, l = c["right"], c["left"]
+        if math.isfinite(fz_right):
+            r = fz_right >= cfg.fz_off if r else fz_right >= cfg.fz_on
+        if math.isfinite(fz_left):
+            l = fz_left >= cfg.fz_off if l else fz_left >= cfg.fz_on
+        c["right"], c["left"] = r, l
+        return r, l
 
     def in_contact(self, side: str) -> bool:
         return self._contact[side]
@@ -193,12 +194,23 @@ class LegOdometry:
         a, b = self._anchor["right"], self._anchor["left"]
         return (a[0], a[1], a[2]), (b[0], b[1], b[2])
 
+    @property
+    def anchor_points(self) -> tuple:
+        """``anchors`` as two read-only float arrays (3,) (new ones at each ``set_anchor``)."""
+        return self._points["right"], self._points["left"]
+
+    def _point(self, side: str) -> np.ndarray:
+        p = np.array(self._anchor[side][:3])
+        p.flags.writeable = False
+        return p
+
     def set_anchor(self, side: str, pose) -> None:
         """Hold a foot at ``pose`` = (x, y, z, yaw) (m, rad) from now on."""
         vals = [float(v) for v in pose]
         if len(vals) != 4 or not all(map(math.isfinite, vals)):
             raise ValueError(f"an anchor is 4 finite numbers (x, y, z, yaw), got {pose!r}")
         self._anchor[side] = vals
+        self._points[side] = self._point(side)
 
     def record(self, landing: Landing) -> None:
         self.landings.append(landing)
