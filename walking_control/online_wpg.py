@@ -114,8 +114,8 @@ class OnlinePattern:
         self._wait_from: float | None = None
         self.replans = 0
         self.events: list[dict] = []
-        self._ground_seg = None  # the segment of ``_ground``: side -> pose of a foot on the ground
-        self._ground: dict = {}
+        self._shared_seg = None  # the segment of ``_shared`` (``_segment_shared``)
+        self._shared: tuple = ()
 
     # ------------------------------------------------------------------ queries
     @property
@@ -164,7 +164,7 @@ class OnlinePattern:
         (None, None) in double support."""
         if t is not None:
             self._advance_to(float(t))
-        seg = self.segment
+        seg = self._segs[self._seg_i]
         if seg.phase != "ssp":
             return None, None
         extra = 0.0 if self._wait_from is None else self._t_tick - self._wait_from + self.dt
@@ -209,15 +209,15 @@ class OnlinePattern:
                 )
         else:
             self._i += 1
-            self._update_segment()
+            self._update_segment(tau_next)
         i = self._ref_row()
         preview_advance(
             self._A, self._B, self._x, self._u, self._err_before, self._err, self._C, self._ref, i, self._G_i,
             self._G_x, self._G_p,
         )  # fmt: skip
 
-    def _update_segment(self) -> None:
-        tau = self._tau()
+    def _update_segment(self, tau: float) -> None:
+        """Move on to the segment of pattern time tau (that of the current tick)."""
         while self._seg_i + 1 < len(self._segs) and tau >= self._segs[self._seg_i].t1 - _EPS:
             seg = self._segs[self._seg_i]
             if seg.phase == "ssp":
@@ -339,23 +339,40 @@ class OnlinePattern:
         comd = np.array((v0 + s * a0 + h2 * j0, v1 + s * a1 + h2 * j1))
         comdd = np.array((a0 + s * j0, a1 + s * j1))
         tau = self._tau() + (0.0 if self._wait_from is not None else s)
-        tau_seg = min(tau, seg.t1) if seg.phase == "ssp" else tau
+        if seg is not self._shared_seg:
+            self._shared_seg, self._shared = seg, self._segment_shared(seg)
+        (f0, f1, g0, g1), feet, xy = self._shared
+        ssp = seg.phase == "ssp"
+        tau_seg = min(tau, seg.t1) if ssp else tau
         q = quintic((tau_seg - seg.t0) / (seg.t1 - seg.t0))[0]
-        (f0, f1), (g0, g1) = seg.zmp_from.tolist(), seg.zmp_to.tolist()
         z = (f0 + q * (g0 - f0), f1 + q * (g1 - f1))  # scalar math, the same floats as numpy's
         zmp = np.array(z)
-        pR, pL, vR, vL, cR, cL = self._feet(seg, tau_seg, t)
-        stance = stance_at(seg, z, pR, pL)
+        if ssp:
+            pR, pL, vR, vL, cR, cL = self._swing_feet(seg, feet, tau_seg, t)
+            xyR, xyL = pR, pL
+        else:
+            (pR, pL, vR, vL, cR, cL), (xyR, xyL) = feet, xy
+        stance = stance_at(seg, z, xyR, xyL)
         return PatternSample(t, seg.phase, stance, cR, cL, pR, pL, vR, vL, com, comd, comdd, zmp, self.com_height)
 
-    def _feet(self, seg, tau: float, t: float):
-        """(pose_R, pose_L, vel_R, vel_L, contact_R, contact_L); poses (x, y, z, yaw)."""
+    def _segment_shared(self, seg) -> tuple:
+        """What every sample of ``seg`` shares, made once per segment: its ZMP ends
+        (x0, y0, x1, y1); in double support the feet (pose_R, pose_L, vel_R, vel_L,
+        contact_R, contact_L) and their poses as lists (for ``stance_at``), in single
+        support the stance foot's pose; poses (x, y, z, yaw), read-only arrays (every
+        sample of the segment returns them)."""
         h = seg.heights or _FLAT
-        if seg.phase != "ssp":
-            return self._ground_pose(seg, "right", h), self._ground_pose(seg, "left", h), _AT_REST, _AT_REST, True, True
+        ends = (*seg.zmp_from.tolist(), *seg.zmp_to.tolist())
+        if seg.phase == "ssp":
+            return ends, self._ground_pose(seg, other_side(seg.swing), h), None
+        pR, pL = self._ground_pose(seg, "right", h), self._ground_pose(seg, "left", h)
+        return ends, (pR, pL, _AT_REST, _AT_REST, True, True), (pR.tolist(), pL.tolist())
+
+    def _swing_feet(self, seg, ground: np.ndarray, tau: float, t: float):
+        """(pose_R, pose_L, vel_R, vel_L, contact_R, contact_L) in single support (ground:
+        the stance foot's pose); poses (x, y, z, yaw)."""
         side = seg.swing
-        pos, vel = self._swing_foot(seg, side, tau, t, h)
-        ground = self._ground_pose(seg, other_side(side), h)
+        pos, vel = self._swing_foot(seg, side, tau, t, seg.heights or _FLAT)
         if side == "right":
             return pos, ground, vel, _AT_REST, False, True
         return ground, pos, _AT_REST, vel, True, False
@@ -380,15 +397,10 @@ class OnlinePattern:
             vel[2] = -cfg.search_speed if dz < cfg.search_depth else 0.0
         return pos, vel
 
-    def _ground_pose(self, seg, side: Side, h: dict) -> np.ndarray:
-        """The pose (x, y, z, yaw) of a foot on the ground over ``seg``: made once per
-        segment and side, read-only (every sample of the segment returns it)."""
-        if seg is not self._ground_seg:
-            self._ground_seg, self._ground = seg, {}
-        pose = self._ground.get(side)
-        if pose is None:
-            f = seg.feet[side]
-            pose = np.array((f[0], f[1], h[side], f[2]))
-            pose.flags.writeable = False
-            self._ground[side] = pose
+    @staticmethod
+    def _ground_pose(seg, side: Side, h: dict) -> np.ndarray:
+        """The pose (x, y, z, yaw) of a foot on the ground over ``seg``, read-only."""
+        f = seg.feet[side]
+        pose = np.array((f[0], f[1], h[side], f[2]))
+        pose.flags.writeable = False
         return pose
