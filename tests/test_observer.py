@@ -9,6 +9,7 @@ import pytest
 from sole_fem.geometry import rot_z
 from sole_fem.model import mu_of_wrench
 from walking_control.observer import Observer, ObserverConfig
+from walking_control.observer_kernels import SLOTS
 from walking_control.robot_model import build_pinocchio_model, half_sitting_q
 from walking_control.sensors import SensorReadings
 
@@ -234,6 +235,12 @@ def test_read_then_estimate_is_update(model):
             assert np.array_equal(getattr(oa, name), getattr(ob_, name)), name
     with pytest.raises(RuntimeError, match="read"):
         a.estimate(aR, aL)  # a tick is completed once
+    # every array of the observation is its slots of the tick's row
+    for name, (i, j) in SLOTS.items():
+        if hasattr(oa, name) and name not in ("zmp", "zmp_valid"):  # zmp: held when not valid
+            value = np.asarray(getattr(oa, name), dtype=float)
+            assert np.shares_memory(value, oa.row) or name == "contact", name
+            assert value.ravel().tolist() == oa.row[i:j].tolist(), name
 
 
 def test_a_bad_anchor_leaves_the_observer_as_it_was(model):

@@ -116,14 +116,15 @@ class ObserverConfig:
 class Observation:
     """What the observer estimated at one tick (world frame W unless stated; m, m/s, N).
 
-    Per-foot arrays are ordered (right, left).
+    Per-foot arrays are ordered (right, left). The arrays are views of ``row``, the
+    observer kernels' output row of the tick (``observer_kernels.SLOTS``); ``comd_raw``,
+    ``p_sole``, ``R_sole`` and ``anchors`` are made from it when read.
     """
 
     t: float
     q: np.ndarray  # (nq,) estimated configuration (anchored floating base)
     com: np.ndarray  # (3,)
     comd: np.ndarray  # (3,) low-passed
-    comd_raw: np.ndarray  # (3,) before the low-pass
     zmp: np.ndarray  # (2,) x, y on the ground plane
     zmp_valid: bool
     fz: np.ndarray  # (2,) vertical force in each sole frame
@@ -131,10 +132,28 @@ class Observation:
     mu: np.ndarray  # (2, 6) [F, x_CoP, y_CoP, Γ_z] in each sole frame
     cop_world: np.ndarray  # (2, 2) ground CoP x, y in W
     wrench_sole: np.ndarray  # (2, 6) [f, τ] at each sole-frame origin, sole frame (N, N·m)
-    p_sole: np.ndarray  # (2, 3) sole-frame origins in W
-    R_sole: np.ndarray  # (2, 3, 3) sole-frame orientations in W
     weight_right: float  # anchor weight of the right foot in [0, 1]
-    anchors: np.ndarray  # (2, 3) the sole anchors used this tick (after ``relocate``)
+    row: np.ndarray  # (ROW,) the tick's row
+
+    @property
+    def comd_raw(self) -> np.ndarray:
+        """(3,) the COM velocity before the low-pass."""
+        return self.row[3:6]
+
+    @property
+    def p_sole(self) -> np.ndarray:
+        """(2, 3) sole-frame origins in W."""
+        return self.row[6:12].reshape(2, 3)
+
+    @property
+    def R_sole(self) -> np.ndarray:
+        """(2, 3, 3) sole-frame orientations in W."""
+        return self.row[54:72].reshape(2, 3, 3)
+
+    @property
+    def anchors(self) -> np.ndarray:
+        """(2, 3) the sole anchors used this tick (after ``relocate``)."""
+        return self.row[15:21].reshape(2, 3)
 
 
 class Observer:
@@ -381,7 +400,6 @@ class Observer:
             q,
             com,
             self._comd,
-            row[3:6],  # comd_raw
             zmp,
             zmp_valid,
             row[75:77],  # fz
@@ -389,8 +407,6 @@ class Observer:
             row[21:33].reshape(2, 6),  # mu
             row[33:37].reshape(2, 2),  # cop_world
             row[42:54].reshape(2, 6),  # wrench_sole
-            row[6:12].reshape(2, 3),  # p_sole
-            row[54:72].reshape(2, 3, 3),  # R_sole
             w,  # weight_right
-            row[15:21].reshape(2, 3),  # anchors
+            row,
         )
