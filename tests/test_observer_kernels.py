@@ -6,12 +6,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from walking_control.observer_kernels import ROW, SLOTS, anchor_weight, foot_forces, prepare
+from walking_control.observer_kernels import ROW, SLOTS, STATE, anchor_weight, foot_forces, prepare
 
 
 def _args(R, ftR=None, ftL=None):
     nj = 4
-    out, q, om, v = np.empty(ROW), np.empty(7 + nj), np.empty(3), np.zeros(6 + nj)
+    out, state, v = np.empty(ROW + 7 + nj), np.zeros(STATE), np.zeros(6 + nj)
+    q, om = out[ROW:], state[7:10]  # the configuration after the row; ω in the state
     X_ft = np.zeros((2, 3, 4))
     X_ft[:, :, :3] = np.eye(3)
     X_ft[:, 2, 3] = -0.1  # the sole 0.1 m below the sensor
@@ -19,8 +20,8 @@ def _args(R, ftR=None, ftL=None):
     ftL = np.array([0.0, 0.0, 100.0, 0.0, 0.0, 0.0]) if ftL is None else ftL
     gyro = np.array([0.1, -0.2, 0.3])
     dq = np.arange(nj, dtype=float) * 0.1 + 0.5
-    args = (out, q, np.arange(nj, dtype=float), R, R, ftR, ftL, dq, gyro, X_ft)
-    return args + (om, v), out, q, om, gyro
+    args = (out, np.arange(nj, dtype=float), R, R, ftR, ftL, dq, gyro, X_ft)
+    return args + (state, v), out, q, om, gyro
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -34,7 +35,7 @@ def test_quaternion_and_angular_velocity(seed):
     assert np.array_equal(q[:3], np.zeros(3)) and np.array_equal(q[7:], np.arange(4.0))
     np.testing.assert_allclose(om, R @ gyro, rtol=0.0, atol=1e-15)
     v = args[-1]  # the kinematic pass's velocity: base at rest, the joints' rates
-    assert v[:6].tolist() == [0.0] * 6 and v[6:].tolist() == args[7].tolist()
+    assert v[:6].tolist() == [0.0] * 6 and v[6:].tolist() == args[6].tolist()
 
 
 def test_wrenches_and_normal_forces():

@@ -61,12 +61,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from sole_fem.checks import time_step
-from walking_control.observer_kernels import ROW, estimate, foot_forces, prepare
+from walking_control.observer_kernels import PARAMS, ROW, STATE, estimate, foot_forces, prepare
 from walking_control.sensors import SensorReadings
 
 __all__ = ["ObserverConfig", "Observation", "Observer"]
 
 _F8 = np.dtype(np.float64)
+#: ``Observation.contact`` by the estimate kernel's code 2 c_R + c_L (read-only, shared)
+_CONTACTS = tuple(np.array(c) for c in ((False, False), (False, True), (True, False), (True, True)))
+for _c in _CONTACTS:
+    _c.flags.writeable = False
 
 
 @dataclass
@@ -116,9 +120,10 @@ class ObserverConfig:
 class Observation:
     """What the observer estimated at one tick (world frame W unless stated; m, m/s, N).
 
-    Per-foot arrays are ordered (right, left). The arrays are views of ``row``, the
-    observer kernels' output row of the tick (``observer_kernels.SLOTS``); ``comd_raw``,
-    ``p_sole``, ``R_sole`` and ``anchors`` are made from it when read.
+    Per-foot arrays are ordered (right, left). The arrays but ``contact`` are views of
+    ``row``, the observer kernels' output row of the tick (``observer_kernels.SLOTS``)
+    followed by q; ``comd_raw``, ``p_sole``, ``R_sole`` and ``anchors`` are made from it
+    when read.
     """
 
     t: float
@@ -128,12 +133,12 @@ class Observation:
     zmp: np.ndarray  # (2,) x, y on the ground plane
     zmp_valid: bool
     fz: np.ndarray  # (2,) vertical force in each sole frame
-    contact: np.ndarray  # (2,) bool
+    contact: np.ndarray  # (2,) bool (read-only)
     mu: np.ndarray  # (2, 6) [F, x_CoP, y_CoP, Γ_z] in each sole frame
     cop_world: np.ndarray  # (2, 2) ground CoP x, y in W
     wrench_sole: np.ndarray  # (2, 6) [f, τ] at each sole-frame origin, sole frame (N, N·m)
     weight_right: float  # anchor weight of the right foot in [0, 1]
-    row: np.ndarray  # (ROW,) the tick's row
+    row: np.ndarray  # (ROW + nq,) the tick's row, then q
 
     @property
     def comd_raw(self) -> np.ndarray:
@@ -193,8 +198,18 @@ class Observer:
         if self._use_compliance:  # δ_p = −(K6⁻¹ w)[:3], rows of 6
             self._compliance = np.ascontiguousarray(-np.linalg.inv(np.asarray(sole_K6, dtype=float))[:3])
         self._v = np.zeros(model.nv)  # the velocity pass: base at rest, joints at q̇_j
-        self._om = np.empty(3)  # the pelvis angular velocity of the tick (world)
         self._no_vector = np.zeros(3)
+        # the estimate kernel's constants (``observer_kernels.PARAMS``)
+        cfg = self.config
+        self._params = np.concatenate(
+            [
+                [float(self._use_compliance), float(self._kinematic_velocity)],
+                [cfg.contact_fz_min, cfg.sole_thickness, self._alpha],
+                self._compliance.ravel(),
+            ]
+        )
+        assert self._params.shape == (PARAMS,)
+        self._nbuf = ROW + model.nq  # a tick's row, then its configuration
         # views of ``data``'s COM, COM velocity and sole placements: Pinocchio writes them
         # in place at every tick (its returned copies and the std::vector accessors cost more)
         self._com, self._vcom = self.data.com[0], self.data.vcom[0]
@@ -206,7 +221,9 @@ class Observer:
     def reset(self) -> None:
         """Forget the filter state (next tick starts at rest)."""
         self._t_prev: float | None = None
-        self._vel = np.zeros(7)  # the velocity filter: [started, COM velocity, COM]
+        # the kernels' state (``observer_kernels.STATE``): the velocity filter [started, COM
+        # velocity, COM], then the pelvis angular velocity of the tick (world)
+        self._state = np.zeros(STATE)
         self._comd = np.zeros(3)
         self._w_right = 0.5
         self._zmp: np.ndarray | None = None
@@ -283,13 +300,12 @@ class Observer:
         completes the tick."""
         self._tick = None
         qj, R_W_imu, ftR, ftL, dq_j, gyro = self._readings(sensors)
-        row = np.empty(ROW)  # this tick's estimates (``observer_kernels.SLOTS``)
-        q = np.empty(self._nq)
+        row = np.empty(self._nbuf)  # this tick's estimates (``observer_kernels.SLOTS``), then q
         R_W_base = R_W_imu if self._imu_is_base else R_W_imu @ self._R_imu_base
-        code, fzR, fzL = prepare(row, q, qj, R_W_imu, R_W_base, ftR, ftL, dq_j, gyro, self._X_ft, self._om, self._v)
+        code, fzR, fzL = prepare(row, qj, R_W_imu, R_W_base, ftR, ftL, dq_j, gyro, self._X_ft, self._state, self._v)
         if code:
             self._invalid(sensors)
-        self._tick = (float(sensors.t), row, q)
+        self._tick = (float(sensors.t), row)
         return fzR, fzL
 
     def update(
@@ -321,7 +337,8 @@ class Observer:
         if aR.shape != (3,) or aL.shape != (3,):
             raise ValueError("observer anchors must be finite (3,) world positions in m")
         self._tick = None
-        t, row, q = tick
+        t, row = tick
+        q = row[ROW:]
         pin = self._pin
         cfg = self.config
         model, data = self.model, self.data
@@ -347,38 +364,30 @@ class Observer:
         pin.updateFramePlacement(model, data, fR)
         pin.updateFramePlacement(model, data, fL)
         (oR, RR), (oL, RL) = self._sole_views
-        vel = self._vel
         dt = cfg.dt
         if self._t_prev is not None and not kinematic:
             dt = t - self._t_prev
             if not dt > 0:
                 dt = cfg.dt
-        code, w = estimate(
+        code, w, contact, zmp_valid = estimate(
             row,
             oR,
             RR,
             oL,
             RL,
+            self._com,
+            self._vcom,
+            vR,
+            vL,
             aR,
             aL,
-            self._compliance,
-            self._use_compliance,
+            self._params,
+            self._state,
             -1 if relocate is None else int(relocate),
             anchored_R,
             anchored_L,
             self._w_right,
-            cfg.contact_fz_min,
-            self._com,
-            self._vcom if kinematic else self._no_vector,
-            vR,
-            vL,
-            self._om,
-            kinematic,
-            cfg.sole_thickness,
-            vel,
-            self._alpha,
             dt,
-            q,
         )
         if code:
             raise ValueError("observer anchors must be finite (3,) world positions in m")
@@ -387,7 +396,6 @@ class Observer:
         self._comd = row[72:75]
         self._t_prev = t
 
-        zmp_valid = bool(row[39])
         if zmp_valid:
             zmp = row[37:39]
         else:
@@ -403,7 +411,7 @@ class Observer:
             zmp,
             zmp_valid,
             row[75:77],  # fz
-            row[40:42].astype(bool),  # contact: the kernel writes 0.0 / 1.0
+            _CONTACTS[contact],
             row[21:33].reshape(2, 6),  # mu
             row[33:37].reshape(2, 2),  # cop_world
             row[42:54].reshape(2, 6),  # wrench_sole

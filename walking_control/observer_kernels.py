@@ -19,7 +19,7 @@ import numpy as np
 
 from walking_control.jit import compiled
 
-__all__ = ["SLOTS", "ROW", "sole_wrench", "foot_forces", "anchor_weight", "prepare", "estimate"]
+__all__ = ["SLOTS", "ROW", "PARAMS", "STATE", "sole_wrench", "foot_forces", "anchor_weight", "prepare", "estimate"]
 
 #: name -> (start, stop) in the row ``estimate`` writes
 SLOTS = {
@@ -39,6 +39,10 @@ SLOTS = {
     "fz": (75, 77),
 }
 ROW = 77
+#: the observer's constants ``estimate`` reads: use_C, kinematic, fz_min, h, alpha, C (3 × 6)
+PARAMS = 23
+#: the observer's state the kernels keep: [started, ċ (3), c (3)] (the velocity filter), ω (3)
+STATE = 10
 
 
 def _sole_wrench(R, p, ft, out) -> None:
@@ -87,16 +91,19 @@ def _anchor_weight(fzR, fzL, anchored_R, anchored_L, w, fz_min):
     return w
 
 
-def _prepare(out, q, qj, R_imu, R_base, ftR, ftL, dq, gyro, X_ft, om, v):
+def _prepare(out, qj, R_imu, R_base, ftR, ftL, dq, gyro, X_ft, state, v):
     """The work of one tick before the kinematics. Returns (code, F_z right, F_z left):
     code 0 if every reading (qj, R_imu, ftR, ftL, dq, gyro) is finite, else 1 (and
     nothing is written, the forces are 0).
 
-    Writes the two sole-frame wrenches and F_z into ``out`` (X_ft: (2, 3, 4), each foot's
-    sole ← sensor rotation and translation); the configuration q (nq,) with the base at
-    the origin, oriented by R_base (its quaternion x, y, z, w, Eigen's rotation-matrix
-    conversion), joints qj; om = R_imu gyro (pelvis angular velocity, world); v[6:] = dq
-    (the velocity of the kinematic pass, base at rest: v[:6] is left as it is)."""
+    out: (ROW + nq,): the row, then the configuration q. Writes the two sole-frame
+    wrenches and F_z into the row (X_ft: (2, 3, 4), each foot's sole ← sensor rotation
+    and translation); q with the base at the origin, oriented by R_base (its quaternion
+    x, y, z, w, Eigen's rotation-matrix conversion), joints qj; ``state[7:10]`` (``STATE``)
+    = R_imu gyro (pelvis angular velocity, world); v[6:] = dq (the velocity of the
+    kinematic pass, base at rest: v[:6] is left as it is)."""
+    q = out[ROW:]
+    om = state[7:10]
     for r in range(3):
         for c in range(3):
             if not math.isfinite(R_imu[r, c]):
@@ -141,51 +148,35 @@ def _prepare(out, q, qj, R_imu, R_base, ftR, ftL, dq, gyro, X_ft, om, v):
     return 0, fzR, fzL
 
 
-def _estimate(
-    out,
-    oR,
-    RR,
-    oL,
-    RL,
-    aR,
-    aL,
-    C,
-    use_C,
-    relocate,
-    anchored_R,
-    anchored_L,
-    w,
-    fz_min,
-    com0,
-    vc,
-    vR,
-    vL,
-    om,
-    kinematic,
-    h,
-    vel,
-    alpha,
-    dt,
-    q,
-):
+def _estimate(out, oR, RR, oL, RL, com0, vc, vR, vL, aR, aL, params, state, relocate, anchored_R, anchored_L, w, dt):
     """One tick of the observer after the kinematics (base at the origin, IMU orientation).
-    Returns (code, w): code 0, or 2 if an anchor (aR, aL) is not finite (then nothing is
-    written and w is returned as given); w the right foot's anchor weight, updated from
-    the weight so far (``anchor_weight`` of the anchored feet, ``anchored_R`` /
-    ``anchored_L``).
+    Returns (code, w, contact, zmp_valid): code 0, or 2 if an anchor (aR, aL) is not
+    finite (then nothing is written and w is returned as given); w the right foot's
+    anchor weight, updated from the weight so far (``anchor_weight`` of the anchored
+    feet, ``anchored_R`` / ``anchored_L``); contact 2 c_R + c_L of the feet's contact
+    flags; zmp_valid whether the ZMP was written.
 
-    out: the row (``SLOTS``), its ``wrench_sole`` and ``fz`` slots already holding the
-    two sole-frame wrenches (``prepare``). oR, RR, oL, RL: the sole positions (3,) and
-    orientations (3, 3); aR, aL: anchors; C: the deflection rows −(K6⁻¹)[:3] (used when
-    ``use_C``); relocate: −1, 0 or 1; com0: the COM; vc, vR, vL: the velocities (world
-    axes) of the COM and of both sole frames from the joint velocities alone (base at
-    rest: J q̇_j), om: pelvis angular velocity (world), used when ``kinematic``. vel: the velocity
-    filter's state [started, ċ (3), c (3)] of the last tick, updated: the raw velocity is
-    the kinematic one, or (c − c_prev) / dt (zero at the first tick), then
-    ċ ← ċ + alpha (raw − ċ) (the raw value at the first tick). q: the configuration, its
-    base position set to the anchored one (``base``)."""
+    out: (ROW + nq,) as ``prepare`` left it: the row (``SLOTS``), its ``wrench_sole``
+    and ``fz`` slots holding the two sole-frame wrenches, then the configuration q, its
+    base position set here to the anchored one (``base``). oR, RR, oL, RL: the sole
+    positions (3,) and orientations (3, 3); com0: the COM; vc, vR, vL: the velocities
+    (world axes) of the COM and of both sole frames from the joint velocities alone (base
+    at rest: J q̇_j), used when kinematic; aR, aL: anchors; params (``PARAMS``): use_C,
+    kinematic (1.0 / 0.0), fz_min, h, alpha, then the deflection rows
+    C = −(K6⁻¹)[:3] (3 × 6, used when use_C); relocate: −1, 0 or 1. state (``STATE``):
+    the velocity filter [started, ċ (3), c (3)] of the last tick, updated, then the
+    pelvis angular velocity ω (world, from ``prepare``): the raw velocity is the
+    kinematic one, or (c − c_prev) / dt (zero at the first tick), then
+    ċ ← ċ + alpha (raw − ċ) (the raw value at the first tick)."""
+    q = out[ROW:]
+    vel = state[0:7]
+    om = state[7:10]
+    use_C = params[0] != 0.0
+    kinematic = params[1] != 0.0
+    fz_min, h, alpha = params[2], params[3], params[4]
+    C = params[5:23].reshape((3, 6))
     if not (finite(aR) and finite(aL)):
-        return 2, w
+        return 2, w, 0, False
     w = anchor_weight(out[75], out[76], anchored_R, anchored_L, w, fz_min)
     w1 = 1.0 - w
     sR = np.empty(3)
@@ -303,7 +294,7 @@ def _estimate(
         out[39] = 1.0
     else:
         out[39] = 0.0
-    return 0, w
+    return 0, w, (2 if out[40] != 0.0 else 0) + (1 if out[41] != 0.0 else 0), out[39] != 0.0
 
 
 sole_wrench = compiled(_sole_wrench)
