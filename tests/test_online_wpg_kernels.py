@@ -4,7 +4,7 @@ formulas of the preview law, the reference held at its last row beyond its end."
 import numpy as np
 import pytest
 
-from walking_control.online_wpg_kernels import cart_step, preview_jerk, preview_tick
+from walking_control.online_wpg_kernels import cart_step, preview_jerk, preview_tick, sample_between
 from walking_control.preview import cart_table, preview_gains
 
 DT, ZC, G = 0.005, 0.78, 9.81
@@ -51,3 +51,17 @@ def test_preview_advance_is_preview_tick_in_place():
         fn(A, B, x, u, before, err, C, REF, 120, G_I, G_X, G_P)
         assert np.array_equal(before, E0)
         assert np.array_equal(x, x1) and np.array_equal(err, e1) and np.array_equal(u, u1)
+
+
+@pytest.mark.parametrize("s", [0.0, 0.0013, DT])
+def test_sample_between_is_the_cart_model_over_s(s):
+    # the cart-table model sampled at s integrates the held jerk exactly
+    A_s, B_s, _ = cart_table(s, ZC, G)
+    ends = np.array([0.1, -0.2, 0.3, 0.05])
+    out = np.empty(8)
+    z = sample_between(X, U, s, 0.25, ends, out)
+    np.testing.assert_allclose(out[0:6].reshape(3, 2), A_s @ X + np.outer(B_s, U), rtol=0, atol=1e-15)
+    assert z == (out[6], out[7])
+    np.testing.assert_allclose(out[6:8], 0.75 * ends[:2] + 0.25 * ends[2:], rtol=0, atol=1e-15)
+    sample_between(X, U, s, 1.0, ends, out)
+    np.testing.assert_allclose(out[6:8], ends[2:], rtol=0, atol=1e-15)

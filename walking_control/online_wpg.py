@@ -46,7 +46,7 @@ import numpy as np
 
 from sole_fem.gait import SIDES, Side, check_side, other_side
 from walking_control.footsteps import FootstepPlan
-from walking_control.online_wpg_kernels import preview_advance, preview_jerk
+from walking_control.online_wpg_kernels import preview_advance, preview_jerk, sample_between
 from walking_control.preview import WpgConfig, cart_table
 from walking_control.reach import wrap_angle
 from walking_control.schedule import build_schedule, stance_at
@@ -331,22 +331,17 @@ class OnlinePattern:
         self._advance_to(t)
         seg = self._segs[self._seg_i]
         s = max(t - self._t_tick, 0.0)
-        # the exact cubic of the held jerk (scalar math: 2-vectors)
-        (c0, c1), (v0, v1), (a0, a1) = self._x.tolist()
-        j0, j1 = self._u.tolist()
-        h2, h3 = 0.5 * s * s, s * s * s / 6.0
-        com = np.array((c0 + s * v0 + h2 * a0 + h3 * j0, c1 + s * v1 + h2 * a1 + h3 * j1))
-        comd = np.array((v0 + s * a0 + h2 * j0, v1 + s * a1 + h2 * j1))
-        comdd = np.array((a0 + s * j0, a1 + s * j1))
         tau = self._tau() + (0.0 if self._wait_from is not None else s)
         if seg is not self._shared_seg:
             self._shared_seg, self._shared = seg, self._segment_shared(seg)
-        (f0, f1, g0, g1), feet, xy = self._shared
+        ends, feet, xy = self._shared
         ssp = seg.phase == "ssp"
         tau_seg = min(tau, seg.t1) if ssp else tau
         q = quintic((tau_seg - seg.t0) / (seg.t1 - seg.t0))[0]
-        z = (f0 + q * (g0 - f0), f1 + q * (g1 - f1))  # scalar math, the same floats as numpy's
-        zmp = np.array(z)
+        # the COM's cubic of the held jerk and the ZMP reference: one kernel, one array
+        out = np.empty(8)
+        z = sample_between(self._x, self._u, s, q, ends, out)
+        com, comd, comdd, zmp = out[0:2], out[2:4], out[4:6], out[6:8]
         if ssp:
             pR, pL, vR, vL, cR, cL = self._swing_feet(seg, feet, tau_seg, t)
             xyR, xyL = pR, pL
@@ -357,12 +352,12 @@ class OnlinePattern:
 
     def _segment_shared(self, seg) -> tuple:
         """What every sample of ``seg`` shares, made once per segment: its ZMP ends
-        (x0, y0, x1, y1); in double support the feet (pose_R, pose_L, vel_R, vel_L,
+        [x0, y0, x1, y1] (an array); in double support the feet (pose_R, pose_L, vel_R, vel_L,
         contact_R, contact_L) and their poses as lists (for ``stance_at``), in single
         support the stance foot's pose; poses (x, y, z, yaw), read-only arrays (every
         sample of the segment returns them)."""
         h = seg.heights or _FLAT
-        ends = (*seg.zmp_from.tolist(), *seg.zmp_to.tolist())
+        ends = np.array((*seg.zmp_from.tolist(), *seg.zmp_to.tolist()))
         if seg.phase == "ssp":
             return ends, self._ground_pose(seg, other_side(seg.swing), h), None
         pR, pL = self._ground_pose(seg, "right", h), self._ground_pose(seg, "left", h)

@@ -7,7 +7,8 @@
 u_k = −G_i e_k − G_x x_k − Σ_{j=1}^{N} G_p[j−1] p^ref_{k+j}, the reference held at its
 last sample beyond its end. ``preview_tick``: both, one tick on; ``preview_advance``:
 the same tick written into the state arrays (the pattern's tick, nothing allocated
-outside the kernel).
+outside the kernel). ``sample_between``: the references at a time s after a tick: the
+exact cubic of the held jerk and the ZMP reference of a transfer.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 
 from walking_control.jit import compiled
 
-__all__ = ["cart_step", "preview_jerk", "preview_tick", "preview_advance"]
+__all__ = ["cart_step", "preview_jerk", "preview_tick", "preview_advance", "sample_between"]
 
 
 def _cart_step(A, B, x, u):
@@ -65,7 +66,25 @@ def _preview_advance(A, B, x, u, err_before, err, C, ref, i, G_i, G_x, G_p) -> N
         u[a] = u1[a]
 
 
+def _sample_between(x, u, s, q, ends, out):
+    """The references s (s) after a tick of state x (3, 2) and held jerk u (2,), per axis:
+    out[0:2] the COM c + s ċ + s²/2 c̈ + s³/6 u, out[2:4] its rate ċ + s c̈ + s²/2 u,
+    out[4:6] its acceleration c̈ + s u (the exact cubic of the held jerk); out[6:8] the
+    ZMP reference z0 + q (z1 − z0) of the transfer from z0 = ends[0:2] to z1 = ends[2:4]
+    at its profile value q. Returns the ZMP (x, y)."""
+    h2 = 0.5 * s * s
+    h3 = s * s * s / 6.0
+    for a in range(2):
+        c, v, acc, j = x[0, a], x[1, a], x[2, a], u[a]
+        out[a] = c + s * v + h2 * acc + h3 * j
+        out[2 + a] = v + s * acc + h2 * j
+        out[4 + a] = acc + s * j
+        out[6 + a] = ends[a] + q * (ends[2 + a] - ends[a])
+    return out[6], out[7]
+
+
 cart_step = compiled(_cart_step)
 preview_jerk = compiled(_preview_jerk)
 preview_tick = compiled(_preview_tick)
 preview_advance = compiled(_preview_advance)
+sample_between = compiled(_sample_between)
