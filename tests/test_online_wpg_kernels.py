@@ -46,9 +46,11 @@ def test_preview_advance_is_preview_tick_in_place():
     from walking_control.online_wpg_kernels import _preview_advance, preview_advance
 
     x1, e1, u1 = preview_tick(A, B, X, U, E0, C, REF, 120, G_I, G_X, G_P)
+    law = np.vstack([A, B, C, G_X])  # the packed law: rows A (3), B, C, G_x
     for fn in (preview_advance, _preview_advance):
-        x, u, before, err = X.copy(), U.copy(), np.full(2, np.nan), E0.copy()
-        fn(A, B, x, u, before, err, C, REF, 120, G_I, G_X, G_P)
+        state = np.vstack([X, U, np.full(2, np.nan), E0])  # x (3 rows), u, e_{k-1}, e_k
+        fn(law, state, REF, 120, G_I, G_P)
+        x, u, before, err = state[0:3], state[3], state[4], state[5]
         assert np.array_equal(before, E0)
         assert np.array_equal(x, x1) and np.array_equal(err, e1) and np.array_equal(u, u1)
 

@@ -92,6 +92,8 @@ class OnlinePattern:
         self._G_i, self._G_x, self._G_p = self.offline._G
         self._npv = len(self._G_p)
         self._A, self._B, self._C = cart_table(self.dt, self.com_height, self.offline.gravity)
+        # the preview law's matrices in one array for the tick kernel: rows A (3), B, C, G_x
+        self._law = np.vstack([self._A, self._B, self._C, self._G_x])
         # live state, from the offline pattern's start
         off = self.offline
         self._segs = list(off._segments)
@@ -103,10 +105,11 @@ class OnlinePattern:
         self._t0 = 0.0  # real time of ref[0] (and of the schedule's start)
         self._i = 0  # ref index of the current tick
         self._t_tick = 0.0  # real time of the current tick
-        self._x = np.array(off._poly[0, :3])
-        self._err_before = np.zeros(2)  # Σ of the ZMP error up to the previous tick
-        self._err = np.zeros(2)
-        self._u = np.zeros(2)
+        # the preview state in one array (views): x = [c, ċ, c̈] (3, 2), the jerk u, the Σ of
+        # the ZMP error up to the previous tick and up to this one; always written in place
+        self._state = np.zeros((6, 2))
+        self._x, self._u, self._err_before, self._err = (self._state[0:3], *self._state[3:6])
+        self._x[:] = off._poly[0, :3]
         self._control()
         self._next_step = 0
         self._stop_requested = False
@@ -182,22 +185,24 @@ class OnlinePattern:
     # ------------------------------------------------------------------ preview
     def _ref_row(self) -> int:
         """The reference row of the current tick (the samples extended as needed)."""
-        if self._i + self._npv + 2 > len(self._ref) and len(self._ref) < self._ref_end:
-            n0 = len(self._ref)
+        i, n0 = self._i, len(self._ref)
+        if i + self._npv + 2 > n0 and n0 < self._ref_end:
             n1 = min(n0 + _CHUNK, self._ref_end)
             self._ref = np.vstack([self._ref, _zmp_samples(self._segs, self._t0 + np.arange(n0, n1) * self.dt)])
-        return min(self._i, len(self._ref) - 1)
+            n0 = n1
+        return i if i < n0 else n0 - 1
 
     def _control(self) -> None:
         """Jerk of the current tick: the preview law of ``WalkingPattern``, one tick."""
         i = self._ref_row()
-        self._err, self._u = preview_jerk(
+        self._err[:], self._u[:] = preview_jerk(
             self._x, self._err_before, self._C, self._ref, i, self._G_i, self._G_x, self._G_p
         )
 
     def _next_tick(self) -> None:
         """Advance the state by one tick of real time (cart step and jerk: one kernel,
-        ``preview_advance``, which also moves the error sum into ``_err_before``)."""
+        ``preview_advance`` on the state array, which also moves the error sum into
+        ``_err_before``)."""
         self._t_tick += self.dt
         seg = self._segs[self._seg_i]
         tau_next = self._t0 + (self._i + 1) * self.dt
@@ -211,10 +216,7 @@ class OnlinePattern:
             self._i += 1
             self._update_segment(tau_next)
         i = self._ref_row()
-        preview_advance(
-            self._A, self._B, self._x, self._u, self._err_before, self._err, self._C, self._ref, i, self._G_i,
-            self._G_x, self._G_p,
-        )  # fmt: skip
+        preview_advance(self._law, self._state, self._ref, i, self._G_i, self._G_p)
 
     def _update_segment(self, tau: float) -> None:
         """Move on to the segment of pattern time tau (that of the current tick)."""
@@ -288,7 +290,7 @@ class OnlinePattern:
         lead = (np.array([feet[other_side(side)][0], feet[other_side(side)][1]], dtype=float), side)
         x_keep = self._x.copy()
         self._rebuild(t, feet, rest, lead)
-        self._x = x_keep
+        self._x[:] = x_keep
         if com is not None and comd is not None and self.config.replan_from_estimate:
             self._x[0] = np.asarray(com, dtype=float)[:2]
             self._x[1] = np.asarray(comd, dtype=float)[:2]
@@ -318,8 +320,8 @@ class OnlinePattern:
         x_keep = self._x.copy()
         self._rebuild(t, feet, [], (zmp_now, other_side(seg.stance)))
         self._stopped = True
-        self._x = x_keep
-        self._err_before = np.zeros(2)  # the caller computes this tick's jerk
+        self._x[:] = x_keep
+        self._err_before[:] = 0.0  # the caller computes this tick's jerk
         self.events.append({"t": t, "event": "safe_stop"})
 
     # ------------------------------------------------------------------ sampling

@@ -6,7 +6,7 @@
 ``preview_jerk``: the ZMP error e_k = e_{k−1} + C x_k − p^ref_k and the jerk
 u_k = −G_i e_k − G_x x_k − Σ_{j=1}^{N} G_p[j−1] p^ref_{k+j}, the reference held at its
 last sample beyond its end. ``preview_tick``: both, one tick on; ``preview_advance``:
-the same tick written into the state arrays (the pattern's tick, nothing allocated
+the same tick written into the pattern's state array (its tick, nothing allocated
 outside the kernel). ``sample_between``: the references at a time s after a tick: the
 exact cubic of the held jerk and the ZMP reference of a transfer.
 """
@@ -52,9 +52,12 @@ def _preview_tick(A, B, x, u, err_before, C, ref, i, G_i, G_x, G_p):
     return x1, err, u1
 
 
-def _preview_advance(A, B, x, u, err_before, err, C, ref, i, G_i, G_x, G_p) -> None:
-    """``preview_tick`` in place: err_before ← err, then (x, err, u) ← (x_{k+1}, e_{k+1},
-    u_{k+1}) of ``preview_tick(A, B, x, u, err_before, ...)``."""
+def _preview_advance(law, state, ref, i, G_i, G_p) -> None:
+    """``preview_tick`` in place on state (6, 2) = [x (3 rows), u, e_{k−1}, e_k] with
+    law (6, 3) = [A (3 rows), B, C, G_x]: e_{k−1} ← e_k, then (x, e_k, u) ← (x_{k+1},
+    e_{k+1}, u_{k+1}) of ``preview_tick(A, B, x, u, e_{k−1}, C, ref, i, G_i, G_x, G_p)``."""
+    A, B, C, G_x = law[0:3], law[3], law[4], law[5]
+    x, u, err_before, err = state[0:3], state[3], state[4], state[5]
     for a in range(2):
         err_before[a] = err[a]
     x1, e1, u1 = preview_tick(A, B, x, u, err_before, C, ref, i, G_i, G_x, G_p)
