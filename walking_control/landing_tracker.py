@@ -55,7 +55,7 @@ class LandingTracker:
         side, progress = live.swing(t)
         if side is not None and live.segment is self._landed_segment:
             side = progress = None  # this swing has landed already (the plan's clock runs on)
-        forced = live.wait_expired(t)
+        forced = side is not None and live.wait_expired(t)  # (a wait is always in a swing)
         # online, a swing ends at its detected touchdown; on the plan's clock the foot moves
         # on to its planned end, so it is anchored where it is when the swing ends (below)
         lands = (
