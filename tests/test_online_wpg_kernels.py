@@ -64,6 +64,8 @@ def test_sample_between_is_the_cart_model_over_s(s):
     z = sample_between(X, U, s, 0.25, ends, out)
     np.testing.assert_allclose(out[0:6].reshape(3, 2), A_s @ X + np.outer(B_s, U), rtol=0, atol=1e-15)
     assert z == (out[6], out[7])
-    np.testing.assert_allclose(out[6:8], 0.75 * ends[:2] + 0.25 * ends[2:], rtol=0, atol=1e-15)
-    sample_between(X, U, s, 1.0, ends, out)
-    np.testing.assert_allclose(out[6:8], ends[2:], rtol=0, atol=1e-15)
+    q = 0.103515625  # the quintic transfer's 10 τ³ − 15 τ⁴ + 6 τ⁵ at τ = 1/4
+    np.testing.assert_allclose(out[6:8], (1 - q) * ends[:2] + q * ends[2:], rtol=0, atol=1e-15)
+    for tau, z_want in ((1.0, ends[2:]), (1.7, ends[2:]), (0.0, ends[:2]), (-0.2, ends[:2])):  # clamped
+        sample_between(X, U, s, tau, ends, out)
+        np.testing.assert_allclose(out[6:8], z_want, rtol=0, atol=1e-15)

@@ -339,10 +339,9 @@ class OnlinePattern:
         ends, feet, xy = self._shared
         ssp = seg.phase == "ssp"
         tau_seg = min(tau, seg.t1) if ssp else tau
-        q = quintic((tau_seg - seg.t0) / (seg.t1 - seg.t0))[0]
         # the COM's cubic of the held jerk and the ZMP reference: one kernel, one array
         out = np.empty(8)
-        z = sample_between(self._x, self._u, s, q, ends, out)
+        z = sample_between(self._x, self._u, s, (tau_seg - seg.t0) / (seg.t1 - seg.t0), ends, out)
         com, comd, comdd, zmp = out[0:2], out[2:4], out[4:6], out[6:8]
         if ssp:
             pR, pL, vR, vL, cR, cL = self._swing_feet(seg, feet, tau_seg, t)

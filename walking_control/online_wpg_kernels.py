@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from walking_control.jit import compiled
+from walking_control.swing import quintic
 
 __all__ = ["cart_step", "preview_jerk", "preview_tick", "preview_advance", "sample_between"]
 
@@ -69,12 +70,13 @@ def _preview_advance(law, state, ref, i, G_i, G_p) -> None:
         u[a] = u1[a]
 
 
-def _sample_between(x, u, s, q, ends, out):
+def _sample_between(x, u, s, tau, ends, out):
     """The references s (s) after a tick of state x (3, 2) and held jerk u (2,), per axis:
     out[0:2] the COM c + s ċ + s²/2 c̈ + s³/6 u, out[2:4] its rate ċ + s c̈ + s²/2 u,
     out[4:6] its acceleration c̈ + s u (the exact cubic of the held jerk); out[6:8] the
-    ZMP reference z0 + q (z1 − z0) of the transfer from z0 = ends[0:2] to z1 = ends[2:4]
-    at its profile value q. Returns the ZMP (x, y)."""
+    ZMP reference z0 + q (z1 − z0) of the transfer from z0 = ends[0:2] to z1 = ends[2:4],
+    q = ``swing.quintic(tau)`` at the transfer's progress tau. Returns the ZMP (x, y)."""
+    q = quintic(tau)[0]
     h2 = 0.5 * s * s
     h3 = s * s * s / 6.0
     for a in range(2):

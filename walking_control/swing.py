@@ -3,19 +3,21 @@
 ZMP transfers and the horizontal swing motion use the quintic s(τ) = 10τ³ − 15τ⁴ + 6τ⁵
 (zero velocity and acceleration at both ends); the swing height is
 h · 64 τ³ (1 − τ)³ (peak h at mid-swing, zero velocity and acceleration at lift-off and
-touch-down); the yaw follows s(τ) along the shortest angle.
+touch-down); the yaw follows s(τ) along the shortest angle. ``quintic`` is compiled
+(numba, ``walking_control.jit``): the online pattern's sample kernel evaluates it.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from walking_control.jit import compiled
 from walking_control.reach import wrap_angle
 
 __all__ = ["quintic", "bump", "swing_trajectory"]
 
 
-def quintic(tau: float):
+def _quintic(tau: float):
     """s, ds/dτ, d²s/dτ² of 10τ³ − 15τ⁴ + 6τ⁵ on [0, 1] (clamped outside)."""
     if tau <= 0.0:
         return 0.0, 0.0, 0.0
@@ -27,6 +29,9 @@ def quintic(tau: float):
         30.0 * t2 * (1.0 - tau) ** 2,
         60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau),
     )
+
+
+quintic = compiled(_quintic)
 
 
 def bump(tau: float):
