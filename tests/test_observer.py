@@ -256,6 +256,13 @@ def test_a_bad_anchor_leaves_the_observer_as_it_was(model):
     oa, ob_ = a.update(s, aR, aL), b.update(s, aR, aL)
     assert oa.weight_right == ob_.weight_right == 1.0
     assert np.array_equal(oa.comd, ob_.comd) and np.array_equal(oa.com, ob_.com)
+    # reset forgets the filter: the next tick is a first one again
+    s2 = _sensors(model, q, 0.005, {"r": (g, np.array([0, 0, 380.0]))})
+    s2.dq = np.full(34, -0.2)
+    a.update(s2, aR, aL)
+    a.reset()
+    oa, oc = a.update(s2, aR, aL), Observer(model).update(s2, aR, aL)
+    assert np.array_equal(oa.comd, oc.comd) and not np.array_equal(oa.comd, ob_.comd)
 
 
 def test_unloaded_feet_keep_the_last_zmp_and_report_no_contact(model):

@@ -215,15 +215,29 @@ class Observer:
         self._com, self._vcom = self.data.com[0], self.data.vcom[0]
         self._sole_views = tuple((self.data.oMf[f].translation, self.data.oMf[f].rotation) for f in self._fs)
         self._shape_j = (self.nj,)
-        self._tick: tuple | None = None  # (t, row, q) of ``read``, until ``estimate``
+        self._tick: tuple | None = None  # (t, row) of ``read``, until ``estimate``
+        # the kernels' state (``observer_kernels.STATE``): the velocity filter [started, COM
+        # velocity, COM], then the pelvis angular velocity of the tick (world)
+        self._state = np.zeros(STATE)
+        # what ``estimate`` reads at every tick, in one tuple
+        self._tick_fixed = (
+            model,
+            self.data,
+            *self._fs,
+            pin.ReferenceFrame.LOCAL_WORLD_ALIGNED,
+            *self._sole_views[0],
+            *self._sole_views[1],
+            self._com,
+            self._vcom,
+            self._params,
+            self._state,
+        )
         self.reset()
 
     def reset(self) -> None:
         """Forget the filter state (next tick starts at rest)."""
         self._t_prev: float | None = None
-        # the kernels' state (``observer_kernels.STATE``): the velocity filter [started, COM
-        # velocity, COM], then the pelvis angular velocity of the tick (world)
-        self._state = np.zeros(STATE)
+        self._state[:] = 0.0
         self._comd = np.zeros(3)
         self._w_right = 0.5
         self._zmp: np.ndarray | None = None
@@ -341,16 +355,14 @@ class Observer:
         q = row[ROW:]
         pin = self._pin
         cfg = self.config
-        model, data = self.model, self.data
+        model, data, fR, fL, LWA, oR, RR, oL, RL, com0, vcom, params, state = self._tick_fixed
         anchored_R, anchored_L = bool(anchored[0]), bool(anchored[1])
 
         # --- kinematics with the base at the origin, IMU orientation (Pinocchio writes
         # the COM, its velocity and the sole placements into the views of ``__init__``)
         kinematic = self._kinematic_velocity
-        fR, fL = self._fs
         if kinematic:  # J q̇_j of the COM and the soles: one velocity pass, base at rest
             pin.centerOfMass(model, data, q, self._v, False)  # the joint velocities of ``read``
-            LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
             # a foot that is certain to get no weight (the other one alone is anchored)
             # needs no velocity: its slot gets the other foot's (times a zero weight)
             if anchored_R == anchored_L:
@@ -363,7 +375,6 @@ class Observer:
             vR = vL = self._no_vector
         pin.updateFramePlacement(model, data, fR)
         pin.updateFramePlacement(model, data, fL)
-        (oR, RR), (oL, RL) = self._sole_views
         dt = cfg.dt
         if self._t_prev is not None and not kinematic:
             dt = t - self._t_prev
@@ -375,14 +386,14 @@ class Observer:
             RR,
             oL,
             RL,
-            self._com,
-            self._vcom,
+            com0,
+            vcom,
             vR,
             vL,
             aR,
             aL,
-            self._params,
-            self._state,
+            params,
+            state,
             -1 if relocate is None else int(relocate),
             anchored_R,
             anchored_L,
