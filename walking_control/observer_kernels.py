@@ -8,7 +8,9 @@ of the readings, both sole-frame wrenches and their normal forces, the base
 orientation's quaternion and the pelvis angular velocity) and ``estimate`` (the
 finiteness test of the anchors, the anchor weight ``anchor_weight``, anchoring, COM,
 COM velocity and its low-pass, per-foot μ, ground CoPs, ZMP), both writing one output
-row laid out by ``SLOTS``. The formulas are those of the observer's module docstring.
+row laid out by ``SLOTS`` followed by the configuration, and keeping the observer's
+state in one array (``STATE``); ``estimate`` reads the observer's constants from one
+array (``PARAMS``). The formulas are those of the observer's module docstring.
 """
 
 from __future__ import annotations
