@@ -355,35 +355,40 @@ class OnlinePattern:
         """What every sample of ``seg`` shares, made once per segment: its ZMP ends
         [x0, y0, x1, y1] (an array); in double support the feet (pose_R, pose_L, vel_R, vel_L,
         contact_R, contact_L) and their poses as lists (for ``stance_at``), in single
-        support the stance foot's pose; poses (x, y, z, yaw), read-only arrays (every
-        sample of the segment returns them)."""
+        support the stance foot's pose and the swing's constants (``_swing_foot``); poses
+        (x, y, z, yaw), read-only arrays (every sample of the segment returns them)."""
         h = seg.heights or _FLAT
         ends = np.array((*seg.zmp_from.tolist(), *seg.zmp_to.tolist()))
         if seg.phase == "ssp":
-            return ends, self._ground_pose(seg, other_side(seg.swing), h), None
+            side = seg.swing
+            f0, f1 = seg.feet[side], seg.swing_to
+            z0 = h[side]  # the swing ends level with the stance foot
+            d = (f1[0] - f0[0], f1[1] - f0[1], h[seg.stance] - z0, wrap_angle(f1[2] - f0[2]))
+            swing = (side, (f0[0], f0[1], z0, f0[2]), d, seg.t1 - seg.t0)
+            return ends, (self._ground_pose(seg, other_side(side), h), swing), None
         pR, pL = self._ground_pose(seg, "right", h), self._ground_pose(seg, "left", h)
         return ends, (pR, pL, _AT_REST, _AT_REST, True, True), (pR.tolist(), pL.tolist())
 
-    def _swing_feet(self, seg, ground: np.ndarray, tau: float, t: float):
-        """(pose_R, pose_L, vel_R, vel_L, contact_R, contact_L) in single support (ground:
-        the stance foot's pose); poses (x, y, z, yaw)."""
-        side = seg.swing
-        pos, vel = self._swing_foot(seg, side, tau, t, seg.heights or _FLAT)
-        if side == "right":
+    def _swing_feet(self, seg, shared: tuple, tau: float, t: float):
+        """(pose_R, pose_L, vel_R, vel_L, contact_R, contact_L) in single support (shared:
+        the stance foot's pose and the swing's constants, ``_segment_shared``); poses
+        (x, y, z, yaw)."""
+        ground, swing = shared
+        pos, vel = self._swing_foot(seg, swing, tau, t)
+        if swing[0] == "right":
             return pos, ground, vel, _AT_REST, False, True
         return ground, pos, _AT_REST, vel, True, False
 
-    def _swing_foot(self, seg, side: Side, tau: float, t: float, h: dict) -> tuple:
-        """(pose, rate) of the swing foot of ``seg`` at pattern time tau (real time t)."""
-        f0, f1 = seg.feet[side], seg.swing_to
-        T = seg.t1 - seg.t0
+    def _swing_foot(self, seg, swing: tuple, tau: float, t: float) -> tuple:
+        """(pose, rate) of the swing foot of ``seg`` at pattern time tau (real time t);
+        swing: (side, start pose (x, y, z, yaw), its distance to the target per coordinate
+        (the yaw's the shortest angle), duration T) of the segment."""
+        _, (x0, y0, z0, yaw0), (d0, d1, d2, d3), T = swing
         tau_s = (tau - seg.t0) / T
         s_, ds, _ = quintic(tau_s)
         b, db, _ = bump(tau_s)
-        z0 = h[side]  # the swing ends level with the stance foot
-        d0, d1, d2, d3 = f1[0] - f0[0], f1[1] - f0[1], h[seg.stance] - z0, wrap_angle(f1[2] - f0[2])
         hs, r = self.plan.step_height, ds / T
-        pos = np.array((f0[0] + s_ * d0, f0[1] + s_ * d1, (z0 + s_ * d2) + hs * b, f0[2] + s_ * d3))
+        pos = np.array((x0 + s_ * d0, y0 + s_ * d1, (z0 + s_ * d2) + hs * b, yaw0 + s_ * d3))
         vel = np.array((r * d0, r * d1, r * d2 + hs * db / T, r * d3))
         if self._wait_from is not None:  # look for the ground below the plan
             cfg = self.config
