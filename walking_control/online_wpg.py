@@ -214,23 +214,20 @@ class OnlinePattern:
                 )
         else:
             self._i += 1
-            self._update_segment(tau_next)
+            # move on to the segment of the tick's pattern time
+            while self._seg_i + 1 < len(self._segs) and tau_next >= self._segs[self._seg_i].t1 - _EPS:
+                seg = self._segs[self._seg_i]
+                if seg.phase == "ssp":
+                    if self._online:
+                        break  # a swing ends at its touchdown only
+                    self._next_step += 1  # the paper's clock: the foot is down at the planned time
+                    if self._stop_requested and not self._stopped:
+                        self._seg_i += 1
+                        self._stop_at(tau_next, None)
+                        break
+                self._seg_i += 1
         i = self._ref_row()
         preview_advance(self._law, self._state, self._ref, i, self._G_i, self._G_p)
-
-    def _update_segment(self, tau: float) -> None:
-        """Move on to the segment of pattern time tau (that of the current tick)."""
-        while self._seg_i + 1 < len(self._segs) and tau >= self._segs[self._seg_i].t1 - _EPS:
-            seg = self._segs[self._seg_i]
-            if seg.phase == "ssp":
-                if self._online:
-                    return  # a swing ends at its touchdown only
-                self._next_step += 1  # the paper's clock: the foot is down at the planned time
-                if self._stop_requested and not self._stopped:
-                    self._seg_i += 1
-                    self._stop_at(tau, None)
-                    return
-            self._seg_i += 1
 
     def _advance_to(self, t: float) -> None:
         while self._t_tick + self.dt <= t + _EPS:
