@@ -4,7 +4,7 @@ formulas of the preview law, the reference held at its last row beyond its end."
 import numpy as np
 import pytest
 
-from walking_control.online_wpg_kernels import cart_step, preview_jerk, preview_tick
+from walking_control.online_wpg_kernels import cart_step, preview_jerk, preview_tick, sample_between
 from walking_control.preview import cart_table, preview_gains
 
 DT, ZC, G = 0.005, 0.78, 9.81
@@ -46,8 +46,26 @@ def test_preview_advance_is_preview_tick_in_place():
     from walking_control.online_wpg_kernels import _preview_advance, preview_advance
 
     x1, e1, u1 = preview_tick(A, B, X, U, E0, C, REF, 120, G_I, G_X, G_P)
+    law = np.vstack([A, B, C, G_X])  # the packed law: rows A (3), B, C, G_x
     for fn in (preview_advance, _preview_advance):
-        x, u, before, err = X.copy(), U.copy(), np.full(2, np.nan), E0.copy()
-        fn(A, B, x, u, before, err, C, REF, 120, G_I, G_X, G_P)
+        state = np.vstack([X, U, np.full(2, np.nan), E0])  # x (3 rows), u, e_{k-1}, e_k
+        fn(law, state, REF, 120, G_I, G_P)
+        x, u, before, err = state[0:3], state[3], state[4], state[5]
         assert np.array_equal(before, E0)
         assert np.array_equal(x, x1) and np.array_equal(err, e1) and np.array_equal(u, u1)
+
+
+@pytest.mark.parametrize("s", [0.0, 0.0013, DT])
+def test_sample_between_is_the_cart_model_over_s(s):
+    # the cart-table model sampled at s integrates the held jerk exactly
+    A_s, B_s, _ = cart_table(s, ZC, G)
+    ends = np.array([0.1, -0.2, 0.3, 0.05])
+    out = np.empty(8)
+    z = sample_between(X, U, s, 0.25, ends, out)
+    np.testing.assert_allclose(out[0:6].reshape(3, 2), A_s @ X + np.outer(B_s, U), rtol=0, atol=1e-15)
+    assert z == (out[6], out[7])
+    q = 0.103515625  # the quintic transfer's 10 τ³ − 15 τ⁴ + 6 τ⁵ at τ = 1/4
+    np.testing.assert_allclose(out[6:8], (1 - q) * ends[:2] + q * ends[2:], rtol=0, atol=1e-15)
+    for tau, z_want in ((1.0, ends[2:]), (1.7, ends[2:]), (0.0, ends[:2]), (-0.2, ends[:2])):  # clamped
+        sample_between(X, U, s, tau, ends, out)
+        np.testing.assert_allclose(out[6:8], z_want, rtol=0, atol=1e-15)

@@ -50,12 +50,12 @@ class LandingTracker:
         if odo is None:  # the paper: each foot anchored at its reference
             ref = live.sample(t)
             return self.observer.update(sensors, ref.foot_right[:3], ref.foot_left[:3]), ref, 0
-        fzR, fzL = self.observer.foot_forces(sensors.ft_right, sensors.ft_left)
+        fzR, fzL = self.observer.read(sensors)  # the tick's readings, completed by ``estimate``
         contact = odo.contact(fzR, fzL)
         side, progress = live.swing(t)
         if side is not None and live.segment is self._landed_segment:
             side = progress = None  # this swing has landed already (the plan's clock runs on)
-        forced = live.wait_expired(t)
+        forced = side is not None and live.wait_expired(t)  # (a wait is always in a swing)
         # online, a swing ends at its detected touchdown; on the plan's clock the foot moves
         # on to its planned end, so it is anchored where it is when the swing ends (below)
         lands = (
@@ -82,9 +82,9 @@ class LandingTracker:
             for i, name in enumerate(SIDES):
                 if onset[i] and name != side and not onset[1 - i] and contact[1 - i]:
                     relocate = i
-        aR, aL = odo.anchors
+        aR, aL = odo.anchor_points
         anchored = (side != "right" or lands, side != "left" or lands)
-        obs = self.observer.update(sensors, aR, aL, relocate, anchored)
+        obs = self.observer.estimate(aR, aL, relocate, anchored)
         if relocate is not None:
             i = relocate
             rel = obs.R_sole[1 - i].T @ obs.R_sole[i]

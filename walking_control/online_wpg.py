@@ -46,7 +46,7 @@ import numpy as np
 
 from sole_fem.gait import SIDES, Side, check_side, other_side
 from walking_control.footsteps import FootstepPlan
-from walking_control.online_wpg_kernels import preview_advance, preview_jerk
+from walking_control.online_wpg_kernels import preview_advance, preview_jerk, sample_between
 from walking_control.preview import WpgConfig, cart_table
 from walking_control.reach import wrap_angle
 from walking_control.schedule import build_schedule, stance_at
@@ -92,6 +92,8 @@ class OnlinePattern:
         self._G_i, self._G_x, self._G_p = self.offline._G
         self._npv = len(self._G_p)
         self._A, self._B, self._C = cart_table(self.dt, self.com_height, self.offline.gravity)
+        # the preview law's matrices in one array for the tick kernel: rows A (3), B, C, G_x
+        self._law = np.vstack([self._A, self._B, self._C, self._G_x])
         # live state, from the offline pattern's start
         off = self.offline
         self._segs = list(off._segments)
@@ -103,10 +105,11 @@ class OnlinePattern:
         self._t0 = 0.0  # real time of ref[0] (and of the schedule's start)
         self._i = 0  # ref index of the current tick
         self._t_tick = 0.0  # real time of the current tick
-        self._x = np.array(off._poly[0, :3])
-        self._err_before = np.zeros(2)  # Σ of the ZMP error up to the previous tick
-        self._err = np.zeros(2)
-        self._u = np.zeros(2)
+        # the preview state in one array (views): x = [c, ċ, c̈] (3, 2), the jerk u, the Σ of
+        # the ZMP error up to the previous tick and up to this one; always written in place
+        self._state = np.zeros((6, 2))
+        self._x, self._u, self._err_before, self._err = (self._state[0:3], *self._state[3:6])
+        self._x[:] = off._poly[0, :3]
         self._control()
         self._next_step = 0
         self._stop_requested = False
@@ -114,8 +117,8 @@ class OnlinePattern:
         self._wait_from: float | None = None
         self.replans = 0
         self.events: list[dict] = []
-        self._ground_seg = None  # the segment of ``_ground``: side -> pose of a foot on the ground
-        self._ground: dict = {}
+        self._shared_seg = None  # the segment of ``_shared`` (``_segment_shared``)
+        self._shared: tuple = ()
 
     # ------------------------------------------------------------------ queries
     @property
@@ -164,7 +167,7 @@ class OnlinePattern:
         (None, None) in double support."""
         if t is not None:
             self._advance_to(float(t))
-        seg = self.segment
+        seg = self._segs[self._seg_i]
         if seg.phase != "ssp":
             return None, None
         extra = 0.0 if self._wait_from is None else self._t_tick - self._wait_from + self.dt
@@ -182,22 +185,24 @@ class OnlinePattern:
     # ------------------------------------------------------------------ preview
     def _ref_row(self) -> int:
         """The reference row of the current tick (the samples extended as needed)."""
-        if self._i + self._npv + 2 > len(self._ref) and len(self._ref) < self._ref_end:
-            n0 = len(self._ref)
+        i, n0 = self._i, len(self._ref)
+        if i + self._npv + 2 > n0 and n0 < self._ref_end:
             n1 = min(n0 + _CHUNK, self._ref_end)
             self._ref = np.vstack([self._ref, _zmp_samples(self._segs, self._t0 + np.arange(n0, n1) * self.dt)])
-        return min(self._i, len(self._ref) - 1)
+            n0 = n1
+        return i if i < n0 else n0 - 1
 
     def _control(self) -> None:
         """Jerk of the current tick: the preview law of ``WalkingPattern``, one tick."""
         i = self._ref_row()
-        self._err, self._u = preview_jerk(
+        self._err[:], self._u[:] = preview_jerk(
             self._x, self._err_before, self._C, self._ref, i, self._G_i, self._G_x, self._G_p
         )
 
     def _next_tick(self) -> None:
         """Advance the state by one tick of real time (cart step and jerk: one kernel,
-        ``preview_advance``, which also moves the error sum into ``_err_before``)."""
+        ``preview_advance`` on the state array, which also moves the error sum into
+        ``_err_before``)."""
         self._t_tick += self.dt
         seg = self._segs[self._seg_i]
         tau_next = self._t0 + (self._i + 1) * self.dt
@@ -209,26 +214,20 @@ class OnlinePattern:
                 )
         else:
             self._i += 1
-            self._update_segment()
+            # move on to the segment of the tick's pattern time
+            while self._seg_i + 1 < len(self._segs) and tau_next >= self._segs[self._seg_i].t1 - _EPS:
+                seg = self._segs[self._seg_i]
+                if seg.phase == "ssp":
+                    if self._online:
+                        break  # a swing ends at its touchdown only
+                    self._next_step += 1  # the paper's clock: the foot is down at the planned time
+                    if self._stop_requested and not self._stopped:
+                        self._seg_i += 1
+                        self._stop_at(tau_next, None)
+                        break
+                self._seg_i += 1
         i = self._ref_row()
-        preview_advance(
-            self._A, self._B, self._x, self._u, self._err_before, self._err, self._C, self._ref, i, self._G_i,
-            self._G_x, self._G_p,
-        )  # fmt: skip
-
-    def _update_segment(self) -> None:
-        tau = self._tau()
-        while self._seg_i + 1 < len(self._segs) and tau >= self._segs[self._seg_i].t1 - _EPS:
-            seg = self._segs[self._seg_i]
-            if seg.phase == "ssp":
-                if self._online:
-                    return  # a swing ends at its touchdown only
-                self._next_step += 1  # the paper's clock: the foot is down at the planned time
-                if self._stop_requested and not self._stopped:
-                    self._seg_i += 1
-                    self._stop_at(tau, None)
-                    return
-            self._seg_i += 1
+        preview_advance(self._law, self._state, self._ref, i, self._G_i, self._G_p)
 
     def _advance_to(self, t: float) -> None:
         while self._t_tick + self.dt <= t + _EPS:
@@ -288,7 +287,7 @@ class OnlinePattern:
         lead = (np.array([feet[other_side(side)][0], feet[other_side(side)][1]], dtype=float), side)
         x_keep = self._x.copy()
         self._rebuild(t, feet, rest, lead)
-        self._x = x_keep
+        self._x[:] = x_keep
         if com is not None and comd is not None and self.config.replan_from_estimate:
             self._x[0] = np.asarray(com, dtype=float)[:2]
             self._x[1] = np.asarray(comd, dtype=float)[:2]
@@ -318,8 +317,8 @@ class OnlinePattern:
         x_keep = self._x.copy()
         self._rebuild(t, feet, [], (zmp_now, other_side(seg.stance)))
         self._stopped = True
-        self._x = x_keep
-        self._err_before = np.zeros(2)  # the caller computes this tick's jerk
+        self._x[:] = x_keep
+        self._err_before[:] = 0.0  # the caller computes this tick's jerk
         self.events.append({"t": t, "event": "safe_stop"})
 
     # ------------------------------------------------------------------ sampling
@@ -331,46 +330,62 @@ class OnlinePattern:
         self._advance_to(t)
         seg = self._segs[self._seg_i]
         s = max(t - self._t_tick, 0.0)
-        # the exact cubic of the held jerk (scalar math: 2-vectors)
-        (c0, c1), (v0, v1), (a0, a1) = self._x.tolist()
-        j0, j1 = self._u.tolist()
-        h2, h3 = 0.5 * s * s, s * s * s / 6.0
-        com = np.array((c0 + s * v0 + h2 * a0 + h3 * j0, c1 + s * v1 + h2 * a1 + h3 * j1))
-        comd = np.array((v0 + s * a0 + h2 * j0, v1 + s * a1 + h2 * j1))
-        comdd = np.array((a0 + s * j0, a1 + s * j1))
         tau = self._tau() + (0.0 if self._wait_from is not None else s)
-        tau_seg = min(tau, seg.t1) if seg.phase == "ssp" else tau
-        q = quintic((tau_seg - seg.t0) / (seg.t1 - seg.t0))[0]
-        (f0, f1), (g0, g1) = seg.zmp_from.tolist(), seg.zmp_to.tolist()
-        z = (f0 + q * (g0 - f0), f1 + q * (g1 - f1))  # scalar math, the same floats as numpy's
-        zmp = np.array(z)
-        pR, pL, vR, vL, cR, cL = self._feet(seg, tau_seg, t)
-        stance = stance_at(seg, z, pR, pL)
+        if seg is not self._shared_seg:
+            self._shared_seg, self._shared = seg, self._segment_shared(seg)
+        ends, feet, xy = self._shared
+        ssp = seg.phase == "ssp"
+        tau_seg = min(tau, seg.t1) if ssp else tau
+        # the COM's cubic of the held jerk and the ZMP reference: one kernel, one array
+        out = np.empty(8)
+        z = sample_between(self._x, self._u, s, (tau_seg - seg.t0) / (seg.t1 - seg.t0), ends, out)
+        com, comd, comdd, zmp = out[0:2], out[2:4], out[4:6], out[6:8]
+        if ssp:
+            pR, pL, vR, vL, cR, cL = self._swing_feet(seg, feet, tau_seg, t)
+            xyR, xyL = pR, pL
+        else:
+            (pR, pL, vR, vL, cR, cL), (xyR, xyL) = feet, xy
+        stance = stance_at(seg, z, xyR, xyL)
         return PatternSample(t, seg.phase, stance, cR, cL, pR, pL, vR, vL, com, comd, comdd, zmp, self.com_height)
 
-    def _feet(self, seg, tau: float, t: float):
-        """(pose_R, pose_L, vel_R, vel_L, contact_R, contact_L); poses (x, y, z, yaw)."""
+    def _segment_shared(self, seg) -> tuple:
+        """What every sample of ``seg`` shares, made once per segment: its ZMP ends
+        [x0, y0, x1, y1] (an array); in double support the feet (pose_R, pose_L, vel_R, vel_L,
+        contact_R, contact_L) and their poses as lists (for ``stance_at``), in single
+        support the stance foot's pose and the swing's constants (``_swing_foot``); poses
+        (x, y, z, yaw), read-only arrays (every sample of the segment returns them)."""
         h = seg.heights or _FLAT
-        if seg.phase != "ssp":
-            return self._ground_pose(seg, "right", h), self._ground_pose(seg, "left", h), _AT_REST, _AT_REST, True, True
-        side = seg.swing
-        pos, vel = self._swing_foot(seg, side, tau, t, h)
-        ground = self._ground_pose(seg, other_side(side), h)
-        if side == "right":
+        ends = np.array((*seg.zmp_from.tolist(), *seg.zmp_to.tolist()))
+        if seg.phase == "ssp":
+            side = seg.swing
+            f0, f1 = seg.feet[side], seg.swing_to
+            z0 = h[side]  # the swing ends level with the stance foot
+            d = (f1[0] - f0[0], f1[1] - f0[1], h[seg.stance] - z0, wrap_angle(f1[2] - f0[2]))
+            swing = (side, (f0[0], f0[1], z0, f0[2]), d, seg.t1 - seg.t0)
+            return ends, (self._ground_pose(seg, other_side(side), h), swing), None
+        pR, pL = self._ground_pose(seg, "right", h), self._ground_pose(seg, "left", h)
+        return ends, (pR, pL, _AT_REST, _AT_REST, True, True), (pR.tolist(), pL.tolist())
+
+    def _swing_feet(self, seg, shared: tuple, tau: float, t: float):
+        """(pose_R, pose_L, vel_R, vel_L, contact_R, contact_L) in single support (shared:
+        the stance foot's pose and the swing's constants, ``_segment_shared``); poses
+        (x, y, z, yaw)."""
+        ground, swing = shared
+        pos, vel = self._swing_foot(seg, swing, tau, t)
+        if swing[0] == "right":
             return pos, ground, vel, _AT_REST, False, True
         return ground, pos, _AT_REST, vel, True, False
 
-    def _swing_foot(self, seg, side: Side, tau: float, t: float, h: dict) -> tuple:
-        """(pose, rate) of the swing foot of ``seg`` at pattern time tau (real time t)."""
-        f0, f1 = seg.feet[side], seg.swing_to
-        T = seg.t1 - seg.t0
+    def _swing_foot(self, seg, swing: tuple, tau: float, t: float) -> tuple:
+        """(pose, rate) of the swing foot of ``seg`` at pattern time tau (real time t);
+        swing: (side, start pose (x, y, z, yaw), its distance to the target per coordinate
+        (the yaw's the shortest angle), duration T) of the segment."""
+        _, (x0, y0, z0, yaw0), (d0, d1, d2, d3), T = swing
         tau_s = (tau - seg.t0) / T
         s_, ds, _ = quintic(tau_s)
         b, db, _ = bump(tau_s)
-        z0 = h[side]  # the swing ends level with the stance foot
-        d0, d1, d2, d3 = f1[0] - f0[0], f1[1] - f0[1], h[seg.stance] - z0, wrap_angle(f1[2] - f0[2])
         hs, r = self.plan.step_height, ds / T
-        pos = np.array((f0[0] + s_ * d0, f0[1] + s_ * d1, (z0 + s_ * d2) + hs * b, f0[2] + s_ * d3))
+        pos = np.array((x0 + s_ * d0, y0 + s_ * d1, (z0 + s_ * d2) + hs * b, yaw0 + s_ * d3))
         vel = np.array((r * d0, r * d1, r * d2 + hs * db / T, r * d3))
         if self._wait_from is not None:  # look for the ground below the plan
             cfg = self.config
@@ -380,15 +395,10 @@ class OnlinePattern:
             vel[2] = -cfg.search_speed if dz < cfg.search_depth else 0.0
         return pos, vel
 
-    def _ground_pose(self, seg, side: Side, h: dict) -> np.ndarray:
-        """The pose (x, y, z, yaw) of a foot on the ground over ``seg``: made once per
-        segment and side, read-only (every sample of the segment returns it)."""
-        if seg is not self._ground_seg:
-            self._ground_seg, self._ground = seg, {}
-        pose = self._ground.get(side)
-        if pose is None:
-            f = seg.feet[side]
-            pose = np.array((f[0], f[1], h[side], f[2]))
-            pose.flags.writeable = False
-            self._ground[side] = pose
+    @staticmethod
+    def _ground_pose(seg, side: Side, h: dict) -> np.ndarray:
+        """The pose (x, y, z, yaw) of a foot on the ground over ``seg``, read-only."""
+        f = seg.feet[side]
+        pose = np.array((f[0], f[1], h[side], f[2]))
+        pose.flags.writeable = False
         return pose
