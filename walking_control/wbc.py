@@ -204,9 +204,9 @@ class WholeBodyQP:
         if idx_v != self._act.tolist():  # pragma: no cover - buildReducedModel keeps the order
             raise ValueError("the reduced model's variables do not match the QP's")
         self._rmodel, self._rdata = rm, rm.createData()
-        # views of the reduced data's joint Jacobians and subtree CoMs (read each tick;
-        # the attribute lookups themselves cost more than the reads)
-        self._rJ, self._rcom = self._rdata.J, self._rdata.com
+        # live views of the reduced data's joint Jacobians and CoM (data.com[0]), held from
+        # here: each tick's kinematics pass rewrites them in place
+        self._rJ, self._rcom0 = self._rdata.J, self._rdata.com[0]
         self._q_r_idx = np.array(idx_q)
         self._held_idx = np.setdiff1d(np.arange(7, self.nq), self._q_r_idx)
         self._held_q = q[self._held_idx].copy()
@@ -254,8 +254,7 @@ class WholeBodyQP:
         # tests/test_wbc.py checks the task rows against Pinocchio's frame Jacobians)
         A, e, sw = self._A, self._e, self._sw
         A[0:3] = pin.jacobianCenterOfMass(model, data, q_r, False)
-        com = self._rcom[0]
-        self._com_before = com
+        com = self._com_before = self._rcom0
         # feet: 6D error in the sole frame (LOCAL), e = log6(X_W_sole⁻¹ X_W_target);
         # upright pelvis and torso, yaw following the feet: log3(R_frameᵀ R_up)
         # (their Jacobian rows: LOCAL, from the joint Jacobians data.J, in ``qp_tick``)
