@@ -196,8 +196,14 @@ def _fixed_timing_config():
 
 
 def _step_feet(ctrl, offsets) -> None:
-    """Route the per-foot admittance calls of the controller to ``offsets`` too."""
+    """Route the controller's admittance to ``offsets``: its both-feet tick
+    (``AdmittanceController.tick``, what ``Controller.step`` calls) and the per-foot calls."""
     clock_feet = {"right": 0, "left": 1}
+
+    def tick(*_a, **_k):
+        return offsets()
+
+    ctrl.admittance.tick = tick
 
     for name, foot in (("right", ctrl.admittance.right), ("left", ctrl.admittance.left)):
         i = clock_feet[name]
