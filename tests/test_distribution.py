@@ -239,6 +239,35 @@ def test_distribute_feet_is_distribute_of_the_references_poses():
         dist.distribute_feet([0, 0], [0, 0], "flight", None, [0, -0.1, 0, 0], [0, 0.1, 0, 0])
 
 
+def test_distribute_feet_with_h_top_adds_the_top_face_mu_of_the_same_distribution():
+    """Given the foam's thickness, ``mu_top`` is ``top_face`` of the result's μ_R, μ_L
+    (bit for bit, for arrays and for lists: the checked path), the other fields as
+    without it; without it, ``mu_top`` is None; a bad stance still raises."""
+    from walking_control.distribution_kernels import top_face
+
+    rng = np.random.default_rng(5)
+    dist = ForceDistributor()
+    for phase, stance in (("dsp", "right"), ("ssp", "right"), ("ssp", "left")):
+        for h in (0.02, 0.035):
+            fR = np.array([0.0, -0.09, 0.0, 0.0]) + rng.normal(size=4) * [0.05, 0.01, 0.01, 0.2]
+            fL = np.array([0.1, 0.09, 0.0, 0.0]) + rng.normal(size=4) * [0.05, 0.01, 0.01, 0.2]
+            zmp, com = rng.normal(size=2) * 0.1, rng.normal(size=2) * 0.05
+            plain = dist.distribute_feet(zmp, com, phase, stance, fR, fL)
+            assert plain.mu_top is None
+            want = np.empty((2, 6))
+            top_face(plain.mu_R, plain.mu_L, h, want)
+            assert want.tolist() != [plain.mu_R.tolist(), plain.mu_L.tolist()]  # a CoP moved
+            for got in (
+                dist.distribute_feet(zmp, com, phase, stance, fR, fL, h),
+                dist.distribute_feet(zmp.tolist(), com, phase, stance, fR.tolist(), fL.tolist(), h),
+            ):
+                assert got.mu_top.tolist() == want.tolist()
+                for name in ("zmp", "fz", "cop_R", "cop_L", "mu_R", "mu_L"):
+                    assert getattr(got, name).tolist() == getattr(plain, name).tolist(), name
+    with pytest.raises(ValueError, match="stance foot"):
+        dist.distribute_feet(np.zeros(2), np.zeros(2), "ssp", None, fR, fL, 0.02)
+
+
 def test_every_result_field_is_its_slot_of_the_row():
     """The arrays are the kernel row's SLOTS, the flags read from it (F_z > 0 loads)."""
     from walking_control.distribution_kernels import SLOTS

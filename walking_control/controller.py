@@ -279,8 +279,9 @@ class Controller:
             com_for_force = ref.com
         T3 = time.perf_counter()
 
-        dist = self.distributor.distribute_feet(zmp_cmd, com_for_force, ref.phase, ref.stance, fR, fL)
-        mu_top = self._mu_top(dist.mu_R, dist.mu_L)
+        dist = self.distributor.distribute_feet(zmp_cmd, com_for_force, ref.phase, ref.stance, fR, fL, self.h_sole)
+        mu_top = dist.mu_top  # top-face μ (2, 6): distribute_feet was given h_sole
+        assert mu_top is not None
         mu_c_R, mu_c_L = mu_top[0], mu_top[1]
         #: the ZMP commanded this tick (after the support projection), world x, y (m)
         self.zmp_command = dist.zmp

@@ -58,7 +58,7 @@ import numpy as np
 
 from sole_fem.checks import floats, number, vec2
 from sole_fem.gait import PHASES, SIDES
-from walking_control.distribution_kernels import ROW, distribute, distribute_feet
+from walking_control.distribution_kernels import ROW, distribute, distribute_feet, distribute_feet_top, top_face
 from walking_control.support_area import (
     closest_point_in_polygon,
     foot_polygon,
@@ -149,6 +149,8 @@ class DistributionResult:
     cop_R, cop_L: (2,) m (a foot without load gets its sole centre);
     force_R, force_L: (3,) N, world frame;
     mu_R, mu_L: (6,) [F_x, F_y, F_z, x_CoP, y_CoP, Γ_z] in each sole frame (N, m, N·m);
+    mu_top: (2, 6) μ_R, μ_L with their CoPs on the foam's top face (``distribute_feet``
+    given its thickness h_top, ``distribution_kernels.top_face``), else None;
     loaded_R, loaded_L: whether the foot is meant to carry load (F_z > 0);
     degenerate: the feet were closer than ``min_feet_distance`` in DSP (handled as SSP).
     row: the kernel's row (``distribution_kernels.SLOTS``); the arrays are views of it,
@@ -163,6 +165,7 @@ class DistributionResult:
     mu_R: np.ndarray
     mu_L: np.ndarray
     row: np.ndarray
+    mu_top: np.ndarray | None = None
 
     @property
     def projected(self) -> bool:
@@ -221,6 +224,8 @@ class ForceDistributor:
         self.omega2 = c.gravity / c.com_height
         self._a, self._b = half_sizes(c.foot_length, c.foot_width, c.margin)
         self._geo = np.empty(len(GEO))  # the kernel's workspace for the DSP geometry
+        # ``distribution_kernels.distribute_feet_top``'s constants; the last, h_top, set by the call
+        self._consts = np.array([self._a, self._b, c.min_feet_distance, c.mass, self.omega2, c.gravity, math.nan])
 
     def net_force(self, com, zmp) -> np.ndarray:
         """F = M (ω²(c − z), g) (3,) N, the LIPM ground reaction for COM c and ZMP z (m)."""
@@ -243,13 +248,19 @@ class ForceDistributor:
         One compiled kernel (``walking_control.distribution_kernels.distribute``)."""
         return self._run(zmp_cmd, com, phase, stance, pose_R, pose_L, False)
 
-    def distribute_feet(self, zmp_cmd, com, phase: str, stance, foot_R, foot_L) -> DistributionResult:
+    def distribute_feet(
+        self, zmp_cmd, com, phase: str, stance, foot_R, foot_L, h_top: float | None = None
+    ) -> DistributionResult:
         """``distribute`` with the feet given by their references foot_R, foot_L (x, y,
         z, yaw) (m, m, m, rad; the pose is (x, y, yaw)), in one kernel call
-        (``distribution_kernels.distribute_feet``)."""
-        return self._run(zmp_cmd, com, phase, stance, foot_R, foot_L, True)
+        (``distribution_kernels.distribute_feet``). h_top: the foam's thickness (m): the
+        result's ``mu_top`` is then μ_R, μ_L moved to its top face (the same call,
+        ``distribution_kernels.distribute_feet_top``)."""
+        return self._run(zmp_cmd, com, phase, stance, foot_R, foot_L, True, h_top)
 
-    def _run(self, zmp_cmd, com, phase: str, stance, pose_R, pose_L, feet: bool) -> DistributionResult:
+    def _run(
+        self, zmp_cmd, com, phase: str, stance, pose_R, pose_L, feet: bool, h_top: float | None = None
+    ) -> DistributionResult:
         c = self.config
         if phase not in PHASES:
             raise ValueError(f"phase must be one of {PHASES}, got {phase!r}")
@@ -276,10 +287,22 @@ class ForceDistributor:
             vs = self._checked(*vs)  # validated and converted; else the kernel tests finiteness
         out = np.empty(ROW)
         side = 0 if stance == "right" else 1 if stance == "left" else -1  # SIDES
-        support = (distribute_feet if feet else distribute)(
-            vs[0], vs[1], phase == "ssp", side, vs[2], vs[3], self._a, self._b, c.min_feet_distance, c.mass,
-            self.omega2, c.gravity, self._geo, out,
-        )  # fmt: skip
+        top = None
+        if h_top is not None:
+            top = np.empty((2, 6))
+            if self._consts[6] != h_top:
+                self._consts[6] = float(h_top)
+        if feet and top is not None:
+            support = distribute_feet_top(
+                vs[0], vs[1], phase == "ssp", side, vs[2], vs[3], self._consts, self._geo, out, top
+            )
+        else:
+            support = (distribute_feet if feet else distribute)(
+                vs[0], vs[1], phase == "ssp", side, vs[2], vs[3], self._a, self._b, c.min_feet_distance, c.mass,
+                self.omega2, c.gravity, self._geo, out,
+            )  # fmt: skip
+            if top is not None and support >= 0:
+                top_face(out[14:20], out[20:26], self._consts[6], top)
         if support == -3:  # not finite: the detailed error
             if feet:
                 vs = (vs[0], vs[1], vs[2][_XY_YAW], vs[3][_XY_YAW])
@@ -296,4 +319,5 @@ class ForceDistributor:
             out[14:20],  # mu_R
             out[20:26],  # mu_L
             out,
+            top,
         )

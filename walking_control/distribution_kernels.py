@@ -7,7 +7,8 @@ ankle-torque-minimizing split with each CoP kept on its foot's perpendicular
 (``bounded_split``) and the per-foot targets μ in the sole frames (``mu_in_sole``),
 written into one row laid out by ``SLOTS``. The formulas are those of the
 distribution's module docstring (``docs/controller.md`` §3). ``distribute_feet`` is the
-same with the feet given by their references (x, y, z, yaw).
+same with the feet given by their references (x, y, z, yaw); ``distribute_feet_top``
+also moves the μ to the top face (``top_face``), in the same call.
 
 ``top_face`` moves both feet's μ from the ground plane (the distribution's CoPs) to the
 foam's top face, where ``SoleModel`` and the admittance define μ.
@@ -22,7 +23,16 @@ import numpy as np
 from walking_control.jit import compiled
 from walking_control.support_kernels import project, t_h
 
-__all__ = ["SLOTS", "ROW", "bounded_split", "mu_in_sole", "distribute", "distribute_feet", "top_face"]
+__all__ = [
+    "SLOTS",
+    "ROW",
+    "bounded_split",
+    "mu_in_sole",
+    "distribute",
+    "distribute_feet",
+    "distribute_feet_top",
+    "top_face",
+]
 
 #: name -> (start, stop) in the row ``distribute`` writes
 SLOTS = {
@@ -142,3 +152,18 @@ def _top_face(mu_R, mu_L, h, out) -> None:
 
 
 top_face = compiled(_top_face)
+
+
+def _distribute_feet_top(zmp, com, ssp, stance, fR, fL, consts, g, out, top) -> int:
+    """``distribute_feet`` into out, then ``top_face`` of its μ_R, μ_L into top (2, 6) (if
+    the distribution succeeded); consts: a, b, min_dist, mass, omega2, gravity, h (the
+    foam's thickness, m)."""
+    support = distribute_feet(
+        zmp, com, ssp, stance, fR, fL, consts[0], consts[1], consts[2], consts[3], consts[4], consts[5], g, out
+    )
+    if support >= 0:
+        top_face(out[14:20], out[20:26], consts[6], top)
+    return support
+
+
+distribute_feet_top = compiled(_distribute_feet_top)
