@@ -7,13 +7,30 @@ import numpy as np
 import pytest
 
 from sole_fem.geometry import rot_z
-from walking_control.safety_kernels import _readings_clean, readings_clean
+from walking_control.safety_kernels import _readings_clean, keep_size, keep_slots, readings_clean
 
 NJ = 4
 LO, HI, VMAX = -np.ones(NJ), np.ones(NJ), 2.0 * np.ones(NJ)
 MID = np.concatenate((0.5 * (LO + HI), np.zeros(NJ)))
 HALF = np.concatenate((0.5 * (HI - LO), VMAX))
 DT = 0.005
+
+
+SL = {k: slice(*v) for k, v in keep_slots(NJ).items()}
+
+
+def _keep():
+    """The kept readings of the previous tick: R = I, the rest zero, stuck counters at 3."""
+    k = np.zeros(keep_size(NJ))
+    k[SL["R"]] = np.eye(3).ravel()
+    k[SL["same"]] = 3.0
+    return k
+
+
+def test_keep_slots_tile_the_array():
+    stops = sorted(keep_slots(NJ).values())
+    assert stops[0][0] == 0 and stops[-1][1] == keep_size(NJ)
+    assert all(a[1] == b[0] for a, b in zip(stops, stops[1:]))
 
 
 def _args(**over):
@@ -27,14 +44,9 @@ def _args(**over):
         "R": rot_z(0.009),
         "f_right": np.array([5.0, 0.0, 200.0, 1.0, 2.0, 0.0]),
         "f_left": np.array([0.0, 5.0, 180.0, 0.0, 0.0, 0.1]),
-        "bounds": np.concatenate((MID, HALF)),
-        # stuck_motion, gyro_max, dt, imu_jump, fmax, pull_max
-        "params": np.array([0.02, 10.0, DT, 0.0, 500.0, 5.0]),
-        "prev_R": np.eye(3),
-        "keep_q": np.zeros(NJ),
-        "keep_gyro": np.zeros(3),
-        "keep_ft": np.zeros((2, 6)),
-        "same": np.full(NJ, 3),
+        # the ranges, then stuck_motion, gyro_max, dt, imu_jump, fmax, pull_max
+        "consts": np.concatenate((MID, HALF, [0.02, 10.0, DT, 0.0, 500.0, 5.0])),
+        "keep": _keep(),
     }
     a.update(over)
     return a
@@ -68,16 +80,14 @@ CASES = [
 def test_each_check_fails_on_its_own_and_compiled_equals_python(over, clean):
     for fn in (readings_clean, _readings_clean):
         a = _args(**over)
-        prev_R = a["prev_R"].copy()
+        keep = a["keep"]
         assert fn(*a.values()) is clean
         # clean readings are kept for the next tick, others leave every buffer as it was
         if clean:
-            np.testing.assert_array_equal(a["keep_q"], a["q"])
-            np.testing.assert_array_equal(a["prev_R"], a["R"])
-            np.testing.assert_array_equal(a["keep_gyro"], a["gyro"])
-            np.testing.assert_array_equal(a["keep_ft"], [a["f_right"], a["f_left"]])
-            assert not a["same"].any()
+            np.testing.assert_array_equal(keep[SL["q"]], a["q"])
+            np.testing.assert_array_equal(keep[SL["R"]].reshape(3, 3), a["R"])
+            np.testing.assert_array_equal(keep[SL["gyro"]], a["gyro"])
+            np.testing.assert_array_equal(keep[SL["ft"]].reshape(2, 6), [a["f_right"], a["f_left"]])
+            assert not keep[SL["same"]].any()
         else:
-            assert not a["keep_q"].any() and not a["keep_gyro"].any() and not a["keep_ft"].any()
-            np.testing.assert_array_equal(a["prev_R"], prev_R)
-            assert (a["same"] == 3).all()
+            np.testing.assert_array_equal(keep, _keep())

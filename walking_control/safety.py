@@ -49,7 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sole_fem.geometry import rotvec_matrix
-from walking_control.safety_kernels import readings_clean
+from walking_control.safety_kernels import keep_size, keep_slots, readings_clean
 from walking_control.sensors import SensorReadings
 
 __all__ = ["SafetyConfig", "SensorGuard", "FLAGS"]
@@ -136,21 +136,28 @@ class SensorGuard:
         self._vmax = 2.0 * np.asarray(model.velocityLimit[6:], dtype=float)
         mid = np.concatenate((0.5 * (self._lo + self._hi), np.zeros(self.nj)))
         half = np.concatenate((0.5 * (self._hi - self._lo), self._vmax))
-        self._bounds = np.concatenate((mid, half))  # the clean kernel's ranges
         self._fmax = self.config.force_factor * mass * gravity
         c = self.config
-        self._params = np.array([c.stuck_motion, c.gyro_max, self.dt, c.imu_jump, self._fmax, c.pull_max])
+        # the clean kernel's constants: the ranges, then its parameters
+        params = [c.stuck_motion, c.gyro_max, self.dt, c.imu_jump, self._fmax, c.pull_max]
+        self._consts = np.concatenate((mid, half, params))
         self._shape_q = (self.nj,)
+        # what is kept from tick to tick, in one array (``safety_kernels.keep_slots``; the
+        # clean kernel writes it): views of the last accepted IMU orientation, encoders,
+        # gyro, wrenches (right, left) and the stuck-encoder counters
+        self._keep = np.zeros(keep_size(self.nj))
+        sl = {k: slice(*v) for k, v in keep_slots(self.nj).items()}
+        self._R = self._keep[sl["R"]].reshape(3, 3)
+        self._q = self._keep[sl["q"]]
+        self._gyro = self._keep[sl["gyro"]]
+        self._ft = self._keep[sl["ft"]].reshape(2, 6)
+        self._same = self._keep[sl["same"]]
         self.reset()
 
     def reset(self) -> None:
         self._t: float | None = None
-        self._q: np.ndarray | None = None
-        self._R: np.ndarray | None = None
-        self._gyro = np.zeros(3)
-        # the last accepted wrenches (right, left); the clean kernel writes its rows
-        self._ft = np.zeros((2, 6))
-        self._same = np.zeros(self.nj, dtype=int)
+        self._primed = False  # whether _q and _R hold a previous reading
+        self._keep[:] = 0.0
         self._cmd_at_freeze: np.ndarray | None = None
         self.reasons: list[str] = []
 
@@ -160,8 +167,8 @@ class SensorGuard:
         away from its command, so every joint within ``stuck_motion`` of its command
         cannot be one, else the full check keeps the stuck counters); None if any check
         fails or cannot be run (then ``check`` looks closer)."""
-        prev_t, prev_q, prev_R = self._t, self._q, self._R
-        if prev_q is None or prev_R is None:
+        prev_t = self._t
+        if not self._primed:
             return None
         try:
             t = float(sensors.t)
@@ -170,8 +177,9 @@ class SensorGuard:
             g = sensors.imu_gyro
             fR, fL = sensors.ft_right, sensors.ft_left
             dq, qc = sensors.dq, q_cmd_prev
-            # float64 arrays of the right shapes only (the kernel indexes them unchecked)
-            nd, nq = np.ndarray, self._shape_q
+            # float64 arrays of the right shapes only (the kernel indexes them unchecked);
+            # another float64 dtype object than numpy's own takes the full check
+            nd, nq, f8 = np.ndarray, self._shape_q, _F8
             if not (
                 type(q) is nd
                 and type(dq) is nd
@@ -180,7 +188,13 @@ class SensorGuard:
                 and type(g) is nd
                 and type(fR) is nd
                 and type(fL) is nd
-                and q.dtype == dq.dtype == qc.dtype == R.dtype == g.dtype == fR.dtype == fL.dtype == _F8
+                and q.dtype is f8
+                and dq.dtype is f8
+                and qc.dtype is f8
+                and R.dtype is f8
+                and g.dtype is f8
+                and fR.dtype is f8
+                and fL.dtype is f8
                 and q.shape == dq.shape == qc.shape == nq
                 and R.shape == (3, 3)
                 and g.shape == (3,)
@@ -189,10 +203,7 @@ class SensorGuard:
                 return None
         except (TypeError, ValueError, AttributeError):
             return None
-        if not readings_clean(
-            t, prev_t, q, dq, qc, g, R, fR, fL, self._bounds, self._params, prev_R, prev_q, self._gyro, self._ft,
-            self._same,
-        ):  # fmt: skip
+        if not readings_clean(t, prev_t, q, dq, qc, g, R, fR, fL, self._consts, self._keep):
             return None
         self._t = t
         self.reasons = []
@@ -246,15 +257,16 @@ class SensorGuard:
             stale = False
 
         # encoders
+        primed = self._primed
         q = np.array(sensors.q, dtype=float)
-        if stale and self._q is not None:
+        if stale and primed:
             q = self._q.copy()
         bad = ~np.isfinite(q)
         with np.errstate(invalid="ignore"):
             bad |= (q < self._lo) | (q > self._hi)
-        if self._q is not None and not stale:
+        if primed and not stale:
             same = q == self._q
-            self._same = np.where(same, self._same + 1, 0)
+            self._same[:] = np.where(same, self._same + 1.0, 0.0)
             if self._cmd_at_freeze is None:
                 self._cmd_at_freeze = q_cmd.copy()
             self._cmd_at_freeze = np.where(self._same == 1, q_cmd, self._cmd_at_freeze)
@@ -267,7 +279,7 @@ class SensorGuard:
             q = np.where(bad, q_cmd, q)
         # the stuck test compares raw readings
         raw_q = np.asarray(sensors.q, dtype=float)
-        self._q = raw_q.copy() if np.isfinite(raw_q).all() else np.where(np.isfinite(raw_q), raw_q, q)
+        self._q[:] = raw_q if np.isfinite(raw_q).all() else np.where(np.isfinite(raw_q), raw_q, q)
 
         dq = np.array(sensors.dq, dtype=float)
         bad = ~np.isfinite(dq)
@@ -283,17 +295,17 @@ class SensorGuard:
             flags |= FLAGS["gyro"]
             reasons.append("gyro rejected")
             gyro = self._gyro.copy()
-        self._gyro = gyro.copy()  # private: the clean kernel writes into it
+        self._gyro[:] = gyro  # private: the clean kernel writes into it
 
         R = np.array(sensors.imu_rotation, dtype=float)
         ok = bool(np.isfinite(R).all()) and not stale
         if ok:
             ok = float(np.abs(R.T @ R - np.eye(3)).max()) <= 1e-3
-        if ok and self._R is not None:
+        if ok and primed:
             c = (float(np.trace(self._R.T @ R)) - 1.0) / 2.0
             angle = math.acos(min(1.0, max(-1.0, c)))
             ok = angle <= float(np.linalg.norm(gyro)) * dt + cfg.imu_jump
-        if not ok and self._R is not None:
+        if not ok and primed:
             flags |= FLAGS["imu"]
             reasons.append("IMU orientation rejected")
             R = self._R @ rotvec_matrix(gyro * dt)  # the gyro integrated over the tick
@@ -301,7 +313,7 @@ class SensorGuard:
             flags |= FLAGS["imu"]
             reasons.append("IMU orientation rejected (no previous reading: identity)")
             R = np.eye(3)
-        self._R = R.copy()  # private: the clean kernel writes into it
+        self._R[:] = R  # private: the clean kernel writes into it
 
         fts = []
         for i, name in enumerate(("ft_right", "ft_left")):
@@ -317,6 +329,7 @@ class SensorGuard:
             fts.append(w)
 
         self._t = t
+        self._primed = True
         self.reasons = reasons
         return SensorReadings(t=t, q=q, dq=dq, imu_rotation=R, imu_gyro=gyro, ft_right=fts[0], ft_left=fts[1]), flags
 
