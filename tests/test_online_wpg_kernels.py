@@ -4,7 +4,14 @@ formulas of the preview law, the reference held at its last row beyond its end."
 import numpy as np
 import pytest
 
-from walking_control.online_wpg_kernels import cart_step, preview_jerk, preview_tick, sample_between
+from walking_control.online_wpg_kernels import (
+    _swing_foot,
+    cart_step,
+    preview_jerk,
+    preview_tick,
+    sample_between,
+    swing_foot,
+)
 from walking_control.preview import cart_table, preview_gains
 
 DT, ZC, G = 0.005, 0.78, 9.81
@@ -69,3 +76,20 @@ def test_sample_between_is_the_cart_model_over_s(s):
     for tau, z_want in ((1.0, ends[2:]), (1.7, ends[2:]), (0.0, ends[:2]), (-0.2, ends[:2])):  # clamped
         sample_between(X, U, s, tau, ends, out)
         np.testing.assert_allclose(out[6:8], z_want, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("fn", [swing_foot, _swing_foot])  # compiled and plain Python
+def test_swing_foot_is_the_quintic_plus_the_bump(fn):
+    """pose p0 + s(τ) d + h b(τ) ẑ and rate (s'(τ) d + h b'(τ) ẑ) / T, clamped at both ends."""
+    p0, d, h, T = np.array([0.1, -0.09, 0.02, 0.3]), np.array([0.2, 0.01, -0.01, 0.4]), 0.05, 0.8
+    consts = np.concatenate((p0, d, [h, T]))
+    out = np.empty(8)
+    fn(0.5, consts, out)  # mid-swing: s = 1/2, s' = 15/8, b = 1, b' = 0
+    np.testing.assert_allclose(out[0:4], p0 + 0.5 * d + [0, 0, h, 0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(out[4:8], 15 / 8 * d / T, rtol=0, atol=1e-15)
+    fn(0.25, consts, out)  # b' = 192 τ² (1 − τ)² (1 − 2τ) = 27/8 at τ = 1/4
+    assert out[6] == pytest.approx((30 * 0.25**2 * 0.75**2 * d[2] + h * 27 / 8) / T, rel=1e-14)
+    for tau, want in ((0.0, p0), (-0.3, p0), (1.0, p0 + d), (1.4, p0 + d)):
+        fn(tau, consts, out)
+        np.testing.assert_allclose(out[0:4], want, rtol=0, atol=1e-15)
+        assert not out[4:8].any()

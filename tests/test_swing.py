@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from walking_control.swing import quintic, swing_trajectory
+from walking_control.swing import _bump, bump, quintic, swing_trajectory
 
 
 def test_quintic_is_clamped_and_exact_at_quarter_and_half():
@@ -36,3 +36,13 @@ def test_swing_boundary_conditions():
     # yaw takes the short way round
     pos, *_ = swing_trajectory((0, 0, 3.1), (0, 0, -3.1), h, T, T / 2)
     assert abs(abs(pos[3]) - math.pi) < 1e-9
+
+
+def test_bump_compiled_equals_plain_python_bit_for_bit():
+    """The compiled profile is the interpreted one to the last bit (the online pattern's
+    kernel evaluates it, the offline pattern too), and it is 64 τ³ (1 − τ)³."""
+    taus = np.random.default_rng(1).random(20000).tolist() + [0.0, 0.5, 1.0, -0.1, 1.1]
+    for tau in taus:
+        assert bump(tau) == _bump(tau), tau
+    assert bump(0.5) == (1.0, 0.0, -24.0)
+    assert _bump(0.25)[1] == pytest.approx(27 / 8, rel=1e-15)

@@ -46,11 +46,10 @@ import numpy as np
 
 from sole_fem.gait import SIDES, Side, check_side, other_side
 from walking_control.footsteps import FootstepPlan
-from walking_control.online_wpg_kernels import preview_advance, preview_jerk, sample_between
+from walking_control.online_wpg_kernels import preview_advance, preview_jerk, sample_between, swing_foot
 from walking_control.preview import WpgConfig, cart_table
 from walking_control.reach import wrap_angle
 from walking_control.schedule import build_schedule, stance_at
-from walking_control.swing import bump, quintic
 from walking_control.wpg import PatternSample, WalkingPattern
 
 __all__ = ["OnlinePattern"]
@@ -361,7 +360,9 @@ class OnlinePattern:
             f0, f1 = seg.feet[side], seg.swing_to
             z0 = h[side]  # the swing ends level with the stance foot
             d = (f1[0] - f0[0], f1[1] - f0[1], h[seg.stance] - z0, wrap_angle(f1[2] - f0[2]))
-            swing = (side, (f0[0], f0[1], z0, f0[2]), d, seg.t1 - seg.t0)
+            # the swing kernel's constants: start pose, distance, step height, duration
+            consts = np.array((f0[0], f0[1], z0, f0[2], *d, self.plan.step_height, seg.t1 - seg.t0))
+            swing = (side, consts, seg.t1 - seg.t0)
             return ends, (self._ground_pose(seg, other_side(side), h), swing), None
         pR, pL = self._ground_pose(seg, "right", h), self._ground_pose(seg, "left", h)
         return ends, (pR, pL, _AT_REST, _AT_REST, True, True), (pR.tolist(), pL.tolist())
@@ -378,15 +379,13 @@ class OnlinePattern:
 
     def _swing_foot(self, seg, swing: tuple, tau: float, t: float) -> tuple:
         """(pose, rate) of the swing foot of ``seg`` at pattern time tau (real time t);
-        swing: (side, start pose (x, y, z, yaw), its distance to the target per coordinate
-        (the yaw's the shortest angle), duration T) of the segment."""
-        _, (x0, y0, z0, yaw0), (d0, d1, d2, d3), T = swing
-        tau_s = (tau - seg.t0) / T
-        s_, ds, _ = quintic(tau_s)
-        b, db, _ = bump(tau_s)
-        hs, r = self.plan.step_height, ds / T
-        pos = np.array((x0 + s_ * d0, y0 + s_ * d1, (z0 + s_ * d2) + hs * b, yaw0 + s_ * d3))
-        vel = np.array((r * d0, r * d1, r * d2 + hs * db / T, r * d3))
+        swing: (side, the constants of ``online_wpg_kernels.swing_foot``: start pose (x, y,
+        z, yaw), its distance to the target per coordinate (the yaw's the shortest angle),
+        step height, duration T; T) of the segment. Both are views of one array."""
+        _, consts, T = swing
+        out = np.empty(8)
+        swing_foot((tau - seg.t0) / T, consts, out)
+        pos, vel = out[0:4], out[4:8]
         if self._wait_from is not None:  # look for the ground below the plan
             cfg = self.config
             dz = min(cfg.search_speed * (t - self._wait_from + self.dt), cfg.search_depth)

@@ -8,7 +8,9 @@ u_k = −G_i e_k − G_x x_k − Σ_{j=1}^{N} G_p[j−1] p^ref_{k+j}, the refere
 last sample beyond its end. ``preview_tick``: both, one tick on; ``preview_advance``:
 the same tick written into the pattern's state array (its tick, nothing allocated
 outside the kernel). ``sample_between``: the references at a time s after a tick: the
-exact cubic of the held jerk and the ZMP reference of a transfer.
+exact cubic of the held jerk and the ZMP reference of a transfer. ``swing_foot``: the
+swing foot's pose and rate (``swing.quintic`` horizontally and in yaw, plus
+``swing.bump`` in height).
 """
 
 from __future__ import annotations
@@ -16,9 +18,9 @@ from __future__ import annotations
 import numpy as np
 
 from walking_control.jit import compiled
-from walking_control.swing import quintic
+from walking_control.swing import bump, quintic
 
-__all__ = ["cart_step", "preview_jerk", "preview_tick", "preview_advance", "sample_between"]
+__all__ = ["cart_step", "preview_jerk", "preview_tick", "preview_advance", "sample_between", "swing_foot"]
 
 
 def _cart_step(A, B, x, u):
@@ -93,3 +95,25 @@ preview_jerk = compiled(_preview_jerk)
 preview_tick = compiled(_preview_tick)
 preview_advance = compiled(_preview_advance)
 sample_between = compiled(_sample_between)
+
+
+def _swing_foot(tau, swing, out) -> None:
+    """The swing foot at progress tau of its swing: out[0:4] its pose p0 + s(τ) d plus
+    h b(τ) in height, out[4:8] its rate (s'(τ) d + h b'(τ) ẑ) / T; swing (10,): the start
+    pose p0 (x, y, z, yaw), its distance d to the target per coordinate, the step height
+    h and the swing's duration T (m, rad, s)."""
+    s_, ds, _ = quintic(tau)
+    b, db, _ = bump(tau)
+    hs, T = swing[8], swing[9]
+    r = ds / T
+    out[0] = swing[0] + s_ * swing[4]
+    out[1] = swing[1] + s_ * swing[5]
+    out[2] = (swing[2] + s_ * swing[6]) + hs * b
+    out[3] = swing[3] + s_ * swing[7]
+    out[4] = r * swing[4]
+    out[5] = r * swing[5]
+    out[6] = r * swing[6] + hs * db / T
+    out[7] = r * swing[7]
+
+
+swing_foot = compiled(_swing_foot)

@@ -3,8 +3,8 @@
 ZMP transfers and the horizontal swing motion use the quintic s(τ) = 10τ³ − 15τ⁴ + 6τ⁵
 (zero velocity and acceleration at both ends); the swing height is
 h · 64 τ³ (1 − τ)³ (peak h at mid-swing, zero velocity and acceleration at lift-off and
-touch-down); the yaw follows s(τ) along the shortest angle. ``quintic`` is compiled
-(numba, ``walking_control.jit``): the online pattern's sample kernel evaluates it.
+touch-down); the yaw follows s(τ) along the shortest angle. ``quintic`` and ``bump`` are compiled
+(numba, ``walking_control.jit``): the online pattern's kernels evaluate them.
 """
 
 from __future__ import annotations
@@ -34,16 +34,22 @@ def _quintic(tau: float):
 quintic = compiled(_quintic)
 
 
-def bump(tau: float):
+def _bump(tau: float):
     """b, db/dτ, d²b/dτ² of 64 τ³ (1 − τ)³ (0 at both ends, 1 at τ = 1/2)."""
     if tau <= 0.0 or tau >= 1.0:
         return 0.0, 0.0, 0.0
     u = 1.0 - tau
+    # compiled and interpreted alike, bit for bit: a cube through pow() (a float exponent:
+    # an integer one compiles to products), a square as a product (LLVM makes pow(x, 2.0)
+    # one, libm's pow differs from it in the last bit at times)
     return (
-        64.0 * tau**3 * u**3,
-        192.0 * tau**2 * u**2 * (u - tau),
+        64.0 * tau**3.0 * u**3.0,
+        192.0 * (tau * tau) * (u * u) * (u - tau),
         384.0 * tau * u * (u * u - 3.0 * tau * u + tau * tau),
     )
+
+
+bump = compiled(_bump)
 
 
 def swing_trajectory(start, end, height: float, duration: float, t: float):
