@@ -296,3 +296,24 @@ def test_non_finite_sensor_is_a_clear_error(model):
         Observer(model, ObserverConfig(velocity_cutoff_hz=0.0))
     with pytest.raises(ValueError, match="velocity_source"):
         Observer(model, ObserverConfig(velocity_source="guess"))
+
+
+def test_read_of_the_guards_readings_skips_no_finiteness_check(model):
+    """``read(s, checked=True)`` (the ``SensorGuard``'s readings) gives what ``read(s)``
+    gives, and a non-finite reading still raises the clear error."""
+    q = _scene(model, bend=0.0)
+    fr, _ = _frames(model, q)
+    gR, gL = fr["r_sole"].act(np.array([0.01, 0.0, -H])), fr["l_sole"].act(np.array([0.0, 0.02, -H]))
+    contacts = {"r": (gR, np.array([3.0, 0.0, 250.0])), "l": (gL, np.array([0.0, -2.0, 130.0]))}
+    aR, aL = fr["r_sole"].translation, fr["l_sole"].translation
+    a, b = Observer(model), Observer(model)
+    for k in range(3):
+        s = _sensors(model, q, 0.005 * k, contacts)
+        assert a.read(s, checked=True) == b.read(s)
+        oa, ob_ = a.estimate(aR, aL), b.estimate(aR, aL)
+        assert oa.row.tolist() == ob_.row.tolist()
+        assert b.update(s, aR, aL, checked=True).row.tolist() == a.update(s, aR, aL).row.tolist()
+    s = _sensors(model, q, 0.02, contacts)
+    s.dq[3] = np.inf
+    with pytest.raises(ValueError, match="dq"):
+        a.read(s, checked=True)

@@ -117,3 +117,15 @@ def test_malformed_readings_are_a_wiring_error(model):
 def test_bad_safety_config(kwargs, match):
     with pytest.raises(ValueError, match=match):
         SafetyConfig(**kwargs)
+
+
+def test_an_infinite_time_after_clean_readings_is_bridged(model):
+    """A time reading of +inf comes after any previous one but is not finite: rejected
+    (the clean-readings kernel too), replaced by the previous t + dt."""
+    g = SensorGuard(model, dt=DT)
+    q = half_sitting_joints()
+    for k in range(3):
+        assert g.check(_reading(k * DT, q), q)[1] == 0
+    s, flags = g.check(_reading(math.inf, q), q)
+    assert flags & FLAGS["time"]
+    assert s.t == pytest.approx(3 * DT, abs=1e-15)

@@ -63,6 +63,7 @@ CASES = [
     ({}, True),
     ({"t": 0.995}, False),  # time does not advance
     ({"t": math.nan}, False),
+    ({"t": math.inf}, False),  # after any previous time, but not finite
     (_bad("q", 2, 1.01), False),  # beyond the upper limit
     (_bad("q", 1, math.nan), False),
     (_bad("dq", 0, -2.01), False),  # beyond the speed limit

@@ -263,7 +263,7 @@ class Controller:
             self.live.stop(t, now)
         T1 = time.perf_counter()
 
-        obs, ref, touchdown = self.landings_tracker.observe(sensors, t, degraded)
+        obs, ref, touchdown = self.landings_tracker.observe(sensors, t, degraded, checked=True)  # the guard's
         z_c = ref.com_height
         fR, fL = ref.foot_right, ref.foot_left
         T2 = time.perf_counter()

@@ -44,13 +44,14 @@ class LandingTracker:
         """side -> (x, y, z, yaw) of both anchors (measured), for the pattern."""
         return {"right": self.odometry.anchor("right"), "left": self.odometry.anchor("left")}
 
-    def observe(self, sensors: SensorReadings, t: float, degraded: bool):
-        """Observer + leg odometry + (online) pattern for this tick: (obs, ref, touchdown code)."""
+    def observe(self, sensors: SensorReadings, t: float, degraded: bool, checked: bool = False):
+        """Observer + leg odometry + (online) pattern for this tick: (obs, ref, touchdown
+        code); checked: the readings are ``SensorGuard.check``'s (``Observer.read``)."""
         live, odo = self.live, self.odometry
         if odo is None:  # the paper: each foot anchored at its reference
             ref = live.sample(t)
-            return self.observer.update(sensors, ref.foot_right[:3], ref.foot_left[:3]), ref, 0
-        fzR, fzL = self.observer.read(sensors)  # the tick's readings, completed by ``estimate``
+            return self.observer.update(sensors, ref.foot_right[:3], ref.foot_left[:3], checked=checked), ref, 0
+        fzR, fzL = self.observer.read(sensors, checked)  # the tick's readings, completed by ``estimate``
         contact = odo.contact(fzR, fzL)
         side, progress = live.swing(t)
         if side is not None and live.segment is self._landed_segment:

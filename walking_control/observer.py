@@ -306,14 +306,20 @@ class Observer:
         sensors.validate(self.nj)  # raises with the field and index
         raise ValueError("malformed sensor readings")  # pragma: no cover
 
-    def read(self, sensors: SensorReadings) -> tuple:
+    def read(self, sensors: SensorReadings, checked: bool = False) -> tuple:
         """Start a tick: validate the readings (``ValueError`` if malformed or not finite)
         and compute what needs no anchor (the sole-frame wrenches, the base orientation,
         the pelvis angular velocity). Returns (F_z right, F_z left) (N), the normal forces
         in the sole frames (what decides contact, as ``foot_forces``); ``estimate`` then
-        completes the tick."""
+        completes the tick. checked: the readings are ``SensorGuard.check``'s (float64
+        arrays of the right shapes, a finite t): their types and shapes are not tested
+        again (their finiteness still is)."""
         self._tick = None
-        qj, R_W_imu, ftR, ftL, dq_j, gyro = self._readings(sensors)
+        if checked:
+            qj, R_W_imu, ftR, ftL = sensors.q, sensors.imu_rotation, sensors.ft_right, sensors.ft_left
+            dq_j, gyro = sensors.dq, sensors.imu_gyro
+        else:
+            qj, R_W_imu, ftR, ftL, dq_j, gyro = self._readings(sensors)
         row = np.empty(self._nbuf)  # this tick's estimates (``observer_kernels.SLOTS``), then q
         R_W_base = R_W_imu if self._imu_is_base else R_W_imu @ self._R_imu_base
         code, fzR, fzL = prepare(row, qj, R_W_imu, R_W_base, ftR, ftL, dq_j, gyro, self._X_ft, self._state, self._v)
@@ -323,11 +329,17 @@ class Observer:
         return fzR, fzL
 
     def update(
-        self, sensors: SensorReadings, anchor_right, anchor_left, relocate: int | None = None, anchored=(True, True)
+        self,
+        sensors: SensorReadings,
+        anchor_right,
+        anchor_left,
+        relocate: int | None = None,
+        anchored=(True, True),
+        checked: bool = False,
     ) -> Observation:
-        """Estimate the state at this tick: ``read(sensors)``, then ``estimate(anchor_right,
-        anchor_left, relocate, anchored)``."""
-        self.read(sensors)
+        """Estimate the state at this tick: ``read(sensors, checked)``, then
+        ``estimate(anchor_right, anchor_left, relocate, anchored)``."""
+        self.read(sensors, checked)
         return self.estimate(anchor_right, anchor_left, relocate, anchored)
 
     def estimate(self, anchor_right, anchor_left, relocate: int | None = None, anchored=(True, True)) -> Observation:

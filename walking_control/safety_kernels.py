@@ -2,7 +2,7 @@
 ``walking_control.jit``).
 
 ``readings_clean``: whether one tick's readings pass every check of
-``SensorGuard`` at once — the time advances; encoders and joint rates finite and
+``SensorGuard`` at once — the time is finite and advances; encoders and joint rates finite and
 within their limits (|x − centre| ≤ half range); every encoder within ``stuck_motion``
 of its command (so none can be stuck); the gyro within ``gyro_max``; the IMU
 orientation a rotation (‖R‖²_F = 3 to 1e-3) that turned no more than the gyro allows
@@ -45,7 +45,7 @@ def _readings_clean(t, prev_t, q, dq, q_cmd, gyro, R, f_right, f_left, consts, k
     ``keep``, ``keep_slots``); units as in ``SafetyConfig`` (s, rad, rad/s, N). consts (4 nj + 6,):
     the centres of the encoders' and the joint rates' ranges, then their half ranges, then
     stuck_motion, gyro_max, dt, imu_jump, fmax, pull_max."""
-    if not t > prev_t:
+    if not (t > prev_t and math.isfinite(t)):
         return False
     nj = q.shape[0]
     mid, half = consts[: 2 * nj], consts[2 * nj : 4 * nj]
