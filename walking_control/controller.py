@@ -66,7 +66,6 @@ from walking_control.command_world import CommandWorld, feet_matrices
 from walking_control.config import MODES, ControllerConfig
 from walking_control.controller_log import BLOCKS, LOG_KEYS, TickLog
 from walking_control.distribution import ForceDistributor
-from walking_control.distribution_kernels import top_face
 from walking_control.landing_tracker import LandingTracker
 from walking_control.leg_reach import LegReach
 from walking_control.observer import Observer
@@ -226,14 +225,6 @@ class Controller:
         return self.wbc.q.copy()
 
     # ------------------------------------------------------------------ helpers
-    def _mu_top(self, mu_R, mu_L) -> np.ndarray:
-        """(2, 6): both target μ with their CoPs moved from the ground plane (distribution)
-        to the foam's top face (SoleModel/admittance), x_top = x_g + h F_x/F_z,
-        y_top = y_g + h F_y/F_z (``distribution_kernels.top_face``)."""
-        out = np.empty((2, 6))
-        top_face(mu_R, mu_L, self.h_sole, out)
-        return out
-
     def _compensation(self, mu_top) -> np.ndarray:
         """Static sole deformation under the wrench w the sole exerts on the foot:
         δ = −K6⁻¹ w (the foot pushes the plate with −w)."""
