@@ -331,7 +331,7 @@ class Controller:
         integral = self.tracker.integral if self.mode == "closed_loop" else (0.0, 0.0)
         vectors = (
             ref.com, (z_c,), ref.comd, (0.0,), com_target, obs.com, obs.comd, com_predicted, ref.zmp, zmp_cmd,
-            dist.zmp, obs.zmp, integral, dist.cop_R, dist.cop_L, obs.cop_world.ravel(), mu_c_R, mu_c_L,
+            dist.zmp, obs.zmp, integral, dist.cop_R, dist.cop_L, obs.cop_world.ravel(), mu_top.ravel(),
             obs.mu.ravel(), off_R, off_L, fR, fL, X_R[:3, 3], X_L[:3, 3], q_cmd, anchors, adm.right.rate,
             adm.left.rate,
         )  # fmt: skip
