@@ -18,7 +18,7 @@ time d ticks beyond the ideal one-tick loop, lag τ), over the first ``fit_windo
 (in single support the CoP even reverses: the body rotates about the ankle) is outside
 the admittance's bandwidth and not part of the fit.
 
-``walking_control.admittance.cop_loop_radius(g, r, d, τ, dt)`` then gives the spectral
+``walking_control.admittance_margins.cop_loop_radius(g, r, d, τ, dt)`` then gives the spectral
 radius of the sampled loop with that plant, and ``margins`` the gain margin of a pole
 λ_a on each identified row: the factor by which the robot could be stiffer (at the 5 ms
 scale) than identified before the loop goes unstable.
@@ -219,7 +219,7 @@ def margins(ident: Identification, lambda_a: float) -> list:
     """Per identified step: spectral radius of the sampled loop with pole λ_a (1/s) on the
     fitted plant, and the gain margin (critical gain / λ_a dt; inf if stable at any gain,
     negative static ratios excluded: that row is not a stiffness the loop can invert)."""
-    from walking_control.admittance import cop_loop_radius, critical_gain
+    from walking_control.admittance_margins import cop_loop_radius, critical_gain
 
     g = -float(lambda_a) * ident.dt
     rows = []

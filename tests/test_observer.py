@@ -218,12 +218,18 @@ def test_kinematic_com_velocity_matches_the_motion_with_the_stance_foot_fixed(mo
     np.testing.assert_allclose(o2.comd, (1 - alpha) * obs.comd_raw, atol=1e-12)
 
 
-def test_read_then_estimate_is_update(model):
+def _level_two_foot_contact(model):
+    """Level soles, both feet loaded (250 N right, 130 N left, CoPs off centre): the
+    configuration, the contacts for ``_sensors`` and the soles' positions as anchors."""
     q = _scene(model, bend=0.0)
     fr, _ = _frames(model, q)
     gR, gL = fr["r_sole"].act(np.array([0.01, 0.0, -H])), fr["l_sole"].act(np.array([0.0, 0.02, -H]))
     contacts = {"r": (gR, np.array([3.0, 0.0, 250.0])), "l": (gL, np.array([0.0, -2.0, 130.0]))}
-    aR, aL = fr["r_sole"].translation, fr["l_sole"].translation
+    return q, contacts, fr["r_sole"].translation, fr["l_sole"].translation
+
+
+def test_read_then_estimate_is_update(model):
+    q, contacts, aR, aL = _level_two_foot_contact(model)
     a, b = Observer(model), Observer(model)
     for k in range(3):
         s = _sensors(model, q, 0.005 * k, contacts)
@@ -301,11 +307,7 @@ def test_non_finite_sensor_is_a_clear_error(model):
 def test_read_of_the_guards_readings_skips_no_finiteness_check(model):
     """``read(s, checked=True)`` (the ``SensorGuard``'s readings) gives what ``read(s)``
     gives, and a non-finite reading still raises the clear error."""
-    q = _scene(model, bend=0.0)
-    fr, _ = _frames(model, q)
-    gR, gL = fr["r_sole"].act(np.array([0.01, 0.0, -H])), fr["l_sole"].act(np.array([0.0, 0.02, -H]))
-    contacts = {"r": (gR, np.array([3.0, 0.0, 250.0])), "l": (gL, np.array([0.0, -2.0, 130.0]))}
-    aR, aL = fr["r_sole"].translation, fr["l_sole"].translation
+    q, contacts, aR, aL = _level_two_foot_contact(model)
     a, b = Observer(model), Observer(model)
     for k in range(3):
         s = _sensors(model, q, 0.005 * k, contacts)
