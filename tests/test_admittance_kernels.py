@@ -36,7 +36,7 @@ def test_tracking_error_flags(err_fn):
 
 
 def _law(k=1.3):
-    """foot_kf's law for a constant k_f (the "ssp" code of sole_fem.model.kf_of)."""
+    """foot_kf's law for a constant k_f (the "ssp" code of sole_fem.kf_law.kf_of)."""
     from walking_control.admittance_kernels import kf_spec
 
     return kf_spec(1, [200.0, 0.5, 1.5, k, 0.0, 0.0, 0.0], [0.0], [0.0])
@@ -124,7 +124,7 @@ def test_swing_and_hold_ticks(compiled_kernels):
 
 @pytest.mark.parametrize("compiled_kernels", [True, False])
 def test_foot_kf_is_the_sole_models_law(compiled_kernels):
-    """The admittance's k_f is SoleModel.kf (one definition, sole_fem.model.kf_of) for
+    """The admittance's k_f is SoleModel.kf (one definition, sole_fem.kf_law.kf_of) for
     every law, numpy.interp of the fitted tables, and F_z0/max(F_z, fz_min) for a sole
     without a fitted law; the default sole's loglog table at its nodes."""
     from sole_fem.model import SoleModel

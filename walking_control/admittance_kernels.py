@@ -6,7 +6,7 @@
 tracks; ``admittance_step``: one explicit-Euler tick of δ̇ = −λ_a J(F_z)⁻¹ (μ^c − μ) (nominal
 Jacobian, or a given rate), the leaks, and the clamps of ``AdmittanceConfig`` — the
 formulas of the admittance's module docstring; ``kf_law``: the sole's k_f laws
-(``sole_fem.model.kf_of`` compiled: one definition) and ``foot_kf`` the admittance's
+(``sole_fem.kf_law.kf_of`` compiled: one definition) and ``foot_kf`` the admittance's
 choice among them; ``foot_tick``: one foot's tick with the nominal Jacobian (support,
 swing or hold) into one row (``ROW``); ``feet_tick``: both feet in one call.
 """
@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from sole_fem.model import kf_of
+from sole_fem.kf_law import kf_of
 from walking_control.jit import compiled
 
 __all__ = [
@@ -134,7 +134,7 @@ ROW_SIZE = 32
 #: the modes of ``foot_tick``: swing (the offset leaks), support (tracked), hold
 LEAK, SUPPORT, HOLD = 0, 1, 2
 #: the k_f law code of a sole without a fitted law under the "fitted" phase: the linear
-#: sole's own law k_f = F_z0 / max(F_z, fz_min) (the other codes: ``sole_fem.model.KF_LAWS``)
+#: sole's own law k_f = F_z0 / max(F_z, fz_min) (the other codes: ``sole_fem.kf_law.KF_LAWS``)
 LINEAR_LAW = -1
 #: the fixed parameters of ``foot_tick``: name -> (start, stop)
 PARAMS = {
@@ -164,7 +164,7 @@ def kf_spec(code: int, p, xs, ys) -> np.ndarray:
 
 def _foot_kf(fz, spec, fz_min) -> float:
     """k_f at the measured F_z (N) of the law spec (``kf_spec``): the sole's law
-    ``sole_fem.model.kf_of`` at max(F_z, 0), or for ``LINEAR_LAW`` F_z0 / max(F_z,
+    ``sole_fem.kf_law.kf_of`` at max(F_z, 0), or for ``LINEAR_LAW`` F_z0 / max(F_z,
     fz_min)."""
     law, n = int(spec[0]), int(spec[1])
     if law == LINEAR_LAW:

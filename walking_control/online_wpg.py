@@ -351,7 +351,7 @@ class OnlinePattern:
         """What every sample of ``seg`` shares, made once per segment: its ZMP ends
         [x0, y0, x1, y1] (an array); in double support the feet (pose_R, pose_L, vel_R, vel_L,
         contact_R, contact_L) and their poses as lists (for ``stance_at``), in single
-        support the stance foot's pose and the swing's constants (``_swing_foot``); poses
+        support the stance foot's pose and the swing's constants (``_swing_feet``); poses
         (x, y, z, yaw), read-only arrays (every sample of the segment returns them)."""
         h = seg.heights or _FLAT
         ends = np.array((*seg.zmp_from.tolist(), *seg.zmp_to.tolist()))
@@ -368,21 +368,13 @@ class OnlinePattern:
         return ends, (pR, pL, _AT_REST, _AT_REST, True, True), (pR.tolist(), pL.tolist())
 
     def _swing_feet(self, seg, shared: tuple, tau: float, t: float):
-        """(pose_R, pose_L, vel_R, vel_L, contact_R, contact_L) in single support (shared:
-        the stance foot's pose and the swing's constants, ``_segment_shared``); poses
-        (x, y, z, yaw)."""
-        ground, swing = shared
-        pos, vel = self._swing_foot(seg, swing, tau, t)
-        if swing[0] == "right":
-            return pos, ground, vel, _AT_REST, False, True
-        return ground, pos, _AT_REST, vel, True, False
-
-    def _swing_foot(self, seg, swing: tuple, tau: float, t: float) -> tuple:
-        """(pose, rate) of the swing foot of ``seg`` at pattern time tau (real time t);
-        swing: (side, the constants of ``online_wpg_kernels.swing_foot``: start pose (x, y,
-        z, yaw), its distance to the target per coordinate (the yaw's the shortest angle),
-        step height, duration T; T) of the segment. Both are views of one array."""
-        _, consts, T = swing
+        """(pose_R, pose_L, vel_R, vel_L, contact_R, contact_L) in single support at pattern
+        time tau (real time t); shared: the stance foot's pose and the swing (side, the
+        constants of ``online_wpg_kernels.swing_foot``: start pose (x, y, z, yaw), its
+        distance to the target per coordinate (the yaw's the shortest angle), step height,
+        duration T; T), ``_segment_shared``. The swing foot's pose and rate are views of
+        one array; poses (x, y, z, yaw)."""
+        ground, (side, consts, T) = shared
         out = np.empty(8)
         swing_foot((tau - seg.t0) / T, consts, out)
         pos, vel = out[0:4], out[4:8]
@@ -392,7 +384,9 @@ class OnlinePattern:
             pos[2] -= dz
             vel[:] = 0.0
             vel[2] = -cfg.search_speed if dz < cfg.search_depth else 0.0
-        return pos, vel
+        if side == "right":
+            return pos, ground, vel, _AT_REST, False, True
+        return ground, pos, _AT_REST, vel, True, False
 
     @staticmethod
     def _ground_pose(seg, side: Side, h: dict) -> np.ndarray:
