@@ -373,10 +373,9 @@ class AdmittanceController:
             out = np.empty((2, ROW_SIZE))
             clamped = feet_tick(m_R, m_L, mu_c, wrenches, R._row, L._row, R._params, dt, law, out)
             if clamped >= 0:  # both feet's clamp masks (12 bits each)
-                r, l_ = out[0], out[1]
-                R._row, R.rate, R.clamped = r, r[6:12], clamped & 4095
-                L._row, L.rate, L.clamped = l_, l_[6:12], clamped >> 12
-                return r[24:30], l_[24:30]
+                R._set(out[0], clamped & 4095)
+                L._set(out[1], clamped >> 12)
+                return out[0, 24:30], out[1, 24:30]
         offs = []
         for foot, m, mu, w in ((R, m_R, mu_c[0], wrenches[0]), (L, m_L, mu_c[1], wrenches[1])):
             offs.append(foot.hold() if m == HOLD else foot.update(mu, w, m == SUPPORT, phase, dt))
