@@ -66,16 +66,21 @@ def feet_matrices(foot_R, foot_L, off_R, off_L, H=_NO_H, mask: int = 0) -> tuple
         and foot_R.shape == foot_L.shape == (4,)
         and d_R.shape == d_L.shape == (6,)
     ):
-        X = [foot_matrix(foot_R, off_R), foot_matrix(foot_L, off_L)]
-        for i in range(2):
-            if mask & (1 << i):
-                out = np.empty((4, 4))
-                compose(H[i], X[i], out)
-                X[i] = out
-        return X[0], X[1]
+        return _times_H([foot_matrix(foot_R, off_R), foot_matrix(foot_L, off_L)], H, mask)
     out = np.empty((2, 4, 4))
     feet_targets(foot_R, foot_L, d_R, d_L, H, mask, out)
     return out[0], out[1]
+
+
+def _times_H(X: list, H, mask: int) -> tuple:
+    """(X_R, X_L): X[i] (4, 4) left-multiplied by H[i] (``compose``) where bit i of mask
+    is set, else X[i] itself."""
+    for i in range(2):
+        if mask & (1 << i):
+            out = np.empty((4, 4))
+            compose(H[i], X[i], out)
+            X[i] = out
+    return X[0], X[1]
 
 
 def foot_target(pin, foot, offset):
@@ -117,13 +122,9 @@ class CommandWorld:
             X_L.homogeneous if isinstance(X_L, pin.SE3) else np.asarray(X_L, dtype=float),
         ]
         self._advance(side, progress, base_cmd, base_est, touchdown, X)
-        for i in range(2):
-            if not self._H_identity[i]:
-                out = np.empty((4, 4))
-                compose(self._H4[i], X[i], out)
-                X[i] = out
-        self._X_cmd = [X[0], X[1]]
-        return X[0], X[1]
+        X_R, X_L = _times_H(X, self._H4, self._mask())
+        self._X_cmd = [X_R, X_L]
+        return X_R, X_L
 
     def feet(self, foot_R, foot_L, off_R, off_L, side, progress, base_cmd, base_est, touchdown: int):
         """``targets(foot_matrix(foot_R, off_R), foot_matrix(foot_L, off_L), ...)`` with
@@ -131,10 +132,13 @@ class CommandWorld:
         (``feet_matrices``)."""
         X = [foot_matrix(foot_R, off_R), foot_matrix(foot_L, off_L)] if touchdown else None
         self._advance(side, progress, base_cmd, base_est, touchdown, X)
-        mask = (0 if self._H_identity[0] else 1) | (0 if self._H_identity[1] else 2)
-        X_R, X_L = feet_matrices(foot_R, foot_L, off_R, off_L, self._H4, mask)
+        X_R, X_L = feet_matrices(foot_R, foot_L, off_R, off_L, self._H4, self._mask())
         self._X_cmd = [X_R, X_L]
         return X_R, X_L
+
+    def _mask(self) -> int:
+        """Bit i set where foot i's H is not the identity (its product is taken)."""
+        return (0 if self._H_identity[0] else 1) | (0 if self._H_identity[1] else 2)
 
     def _advance(self, side, progress, base_cmd, base_est, touchdown: int, X) -> None:
         """This tick's H_i (``targets``): X, the feet targets before H, is read at a
